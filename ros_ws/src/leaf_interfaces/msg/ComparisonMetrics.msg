@@ -1,0 +1,39 @@
+# Model vs measurement over a sliding window (leaf_lab compare_node).
+# header.stamp: end of the window (measurement time). NaN marks a metric without data.
+
+std_msgs/Header header
+float64 window_s                    # length of the window [s]
+float64 time_offset_s               # offset applied to the measurement stamps (estimated or set) [s]
+uint32 samples_model
+uint32 samples_measured
+
+# Angle and centre-deflection errors
+float64 rms_phi_natural_rad
+float64 rms_phi_artificial_rad
+float64 rms_yc_natural_m
+float64 rms_yc_artificial_m
+
+# Dominant frequency [Hz] and damping ratio [-] of each leaf's motion
+float64 freq_natural_model_hz
+float64 freq_natural_measured_hz
+float64 freq_artificial_model_hz
+float64 freq_artificial_measured_hz
+float64 damping_natural_model
+float64 damping_natural_measured
+float64 damping_artificial_model
+float64 damping_artificial_measured
+
+# Impacts
+float64 impact_rate_model_hz
+float64 impact_rate_tracked_hz         # from the tracked separation
+float64 impact_rate_electrical_hz      # from the electrometer events
+float64 event_match_tolerance_s
+float64 event_precision                # matched measured events / measured events
+float64 event_recall                   # matched model events / model events
+float64 phase_lag_s                    # measured lags model by this much (cross-correlation) [s]
+
+# Outcome classes (leaf_sim.outcome names: constant_contact, multiple_impacts, separated, flip)
+string outcome_model
+string outcome_measured
+
+float64 agreement_score                # 0 (no agreement) .. 1 (perfect); definition in the README
