@@ -30,6 +30,7 @@ setup(
     entry_points={
         'console_scripts': [
             'heartbeat = leaf_sim.heartbeat_node:main',
+            'sim_node = leaf_sim.sim_node:main',
         ],
     },
 )

@@ -30,6 +30,9 @@ setup(
     entry_points={
         'console_scripts': [
             'heartbeat = leaf_tracking.heartbeat_node:main',
+            'tracker_node = leaf_tracking.tracker_node:main',
+            'camera_node = leaf_tracking.camera_node:main',
+            'track = leaf_tracking.track_cli:main',
         ],
     },
 )

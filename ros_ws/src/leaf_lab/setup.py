@@ -30,6 +30,10 @@ setup(
     entry_points={
         'console_scripts': [
             'heartbeat = leaf_lab.heartbeat_node:main',
+            'compare_node = leaf_lab.compare_node:main',
+            'virtual_camera = leaf_lab.rig.virtual_camera_node:main',
+            'analyze = leaf_lab.analyze:main',
+            'live_view = leaf_lab.live_view:main',
         ],
     },
 )

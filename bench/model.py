@@ -1,0 +1,94 @@
+"""Benchmark of the leaf_sim model core (not a test: prints figures and ratios).
+
+1. a 10 s hybrid run at U = 6 m/s (default pair, Eq. 8 gust): wall time and real-time factor of
+   leaf_sim.solver.simulate (compiled Dormand-Prince 5(4), numba);
+2. the same equations integrated by scipy.integrate.solve_ivp(method='Radau', rtol=1e-6,
+   atol=1e-9) in the same process, with the same compiled right-hand side (so the ratio is the
+   integrator's, not numba vs Python), and with the pure-Python right-hand side for scale;
+   max |delta phi| between the two on the 1 ms output grid;
+3. the paper's 45-run sweep (10 s each) on all cores.
+
+Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=...
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from leaf_sim import assemble, dynamics
+from leaf_sim.params import load_pair
+from leaf_sim.solver import simulate
+from leaf_sim.sweep import run_sweep
+
+
+def best_of(n: int, fn):
+    times, out = [], None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def main() -> int:
+    t_end = 10.0
+    pair = load_pair(overrides={"wind.speed_mps": 6.0})
+    simulate(pair, 0.01)  # load the numba cache / compile once, not timed
+    wall, res = best_of(5, lambda: simulate(pair, t_end))
+    rtf = t_end / wall
+    print(f"hybrid run U=6 m/s, {t_end:g} s model time: wall {wall * 1e3:.1f} ms, "
+          f"real-time factor {rtf:.0f}, {res.n_steps} steps, {len(res.events)} contact events, "
+          f"status {res.status}")
+
+    p, ts, us, nat, art = assemble.pack(pair)
+    y0 = assemble.start_state(pair, p, nat, art)
+    assemble.freeze_wind_direction(p, y0)
+    rhs_c = dynamics.rhs
+
+    def f_compiled(t, y):
+        return rhs_c(t, y, p, ts, us)
+
+    def f_python(t, y):
+        return dynamics.rhs.py_func(t, y, p, ts, us)
+
+    def radau(f):
+        return solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9,
+                         t_eval=res.t_s)
+
+    wall_ref, ref = best_of(2, lambda: radau(f_compiled))  # first call may compile a layout
+    if not ref.success:
+        print(f"reference Radau failed: {ref.message}")
+        return 1
+    dphi = float(np.max(np.abs(ref.y[:2].T - res.phi)))
+    speedup = wall_ref / wall
+    print(f"reference solve_ivp Radau rtol=1e-6 (compiled RHS): wall {wall_ref:.3f} s, "
+          f"{ref.nfev} RHS calls; speedup {speedup:.1f}x; max |dphi| = {dphi:.2e} rad")
+    wall_py, _ = best_of(2, lambda: radau(f_python))
+    print(f"reference solve_ivp Radau rtol=1e-6 (Python RHS): wall {wall_py:.3f} s; "
+          f"speedup {wall_py / wall:.1f}x")
+    wall_lsoda, ls = best_of(2, lambda: solve_ivp(f_compiled, (0.0, t_end), y0,
+                                                  method="LSODA", rtol=1e-6, atol=1e-9,
+                                                  t_eval=res.t_s))
+    print(f"solve_ivp LSODA rtol=1e-6 (compiled RHS): wall {wall_lsoda:.3f} s; "
+          f"max |dphi| vs ours {np.max(np.abs(ls.y[:2].T - res.phi)):.2e} rad")
+
+    cores = os.cpu_count() or 1
+    t0 = time.perf_counter()
+    runs = run_sweep(t_end_s=10.0)
+    sweep_s = time.perf_counter() - t0
+    counts = {}
+    for r in runs:
+        counts[r.outcome] = counts.get(r.outcome, 0) + 1
+    print(f"45-run sweep (10 s each) on {cores} cores: {sweep_s:.2f} s; outcomes {counts}")
+    print(f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
+          f"max_dphi_rad={dphi:.1e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

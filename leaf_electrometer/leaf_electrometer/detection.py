@@ -1,0 +1,228 @@
+"""Online contact/separation event detection, block by block (no rclpy).
+
+Current and voltage show a spike per event; charge shows a step, turned into a spike by the
+difference Q[n] - Q[n-L] over ``diff_s``. On that spike signal a running baseline (EMA, frozen
+inside events, so drift goes but spikes stay) and a running noise level (EMA of |deviation|,
+also frozen) give a threshold of ``threshold_sigma`` noise sigmas; an event runs from the first
+sample beyond the threshold until ``hold`` samples fall below half of it (hysteresis), and its
+sign gives the kind (``impact_polarity``). Per event, over +-``window_s`` around the peak:
+charge (the step in Q, or the integral of I = V/R or I), peak value, energy into the load
+(R int I^2 dt or int V^2/R dt; NaN from charge alone, which says nothing about power).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.teng import njit
+
+QUANTITY_UNIT = {"current": "A", "voltage": "V", "charge": "C"}
+
+
+@dataclass
+class Event:
+    time_s: float
+    kind: str            # "impact" | "separation"
+    index: int           # sample index of the peak in the stream
+    charge_c: float
+    peak_value: float
+    peak_unit: str
+    energy_j: float
+    load_ohm: float
+
+
+@njit(cache=False, nogil=True)
+def _scan(y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx, ev_sign,
+          ev_peak):
+    # state: baseline, noise(mean |dev|), in_event, sign, peak, peak_idx, below, last_end, n0,
+    # and the running integrals of charge (fq * d) and energy (fe * d^2)
+    base, noise, inev, sign, peak, pidx, below, last_end, n0 = (
+        state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8])
+    acc_q, acc_e = state[9], state[10]
+    ne = 0
+    for j in range(y.shape[0]):
+        n = n0 + j
+        v = y[j]
+        if v != v:
+            cq[j] = acc_q
+            ce[j] = acc_e
+            continue
+        d = v - base
+        acc_q += fq * d
+        acc_e += fe * d * d
+        cq[j] = acc_q
+        ce[j] = acc_e
+        thr = k_sigma * 1.2533 * noise
+        if inev == 0.0:
+            if abs(d) > thr and n - last_end > dead:
+                inev = 1.0
+                sign = 1.0 if d > 0 else -1.0
+                peak = abs(d)
+                pidx = n
+                below = 0.0
+            else:
+                base += a_base * d
+                noise += a_noise * (abs(d) - noise)
+        else:
+            if sign * d > peak:
+                peak = sign * d
+                pidx = n
+            if sign * d < 0.5 * thr:
+                below += 1.0
+                if below >= hold:
+                    if ne < ev_idx.shape[0]:
+                        ev_idx[ne] = pidx
+                        ev_sign[ne] = sign
+                        ev_peak[ne] = sign * peak
+                        ne += 1
+                    inev = 0.0
+                    last_end = n
+            else:
+                below = 0.0
+    state[0], state[1], state[2], state[3], state[4] = base, noise, inev, sign, peak
+    state[5], state[6], state[7], state[8] = pidx, below, last_end, n0 + y.shape[0]
+    state[9], state[10] = acc_q, acc_e
+    return ne
+
+
+class EventDetector:
+    """Feed blocks with ``process(values, t0_s)``; returns the events whose window is complete."""
+
+    def __init__(self, quantity: str, sample_period_s: float, *, threshold_sigma: float = 8.0,
+                 impact_polarity: int = -1, window_s: float = 0.02, dead_time_s: float = 0.01,
+                 diff_s: float = 0.004, baseline_tau_s: float = 0.5, load_ohm: float = 10e6,
+                 hold_s: float = 0.0) -> None:
+        if quantity not in QUANTITY_UNIT:
+            raise InstrumentError(f"quantity={quantity!r}: events are detected in "
+                                  f"{sorted(QUANTITY_UNIT)} only")
+        if not 1e-9 <= sample_period_s <= 1.0:
+            raise InstrumentError(f"sample_period_s={sample_period_s!r} is outside 1e-9..1 s")
+        if impact_polarity not in (-1, 1):
+            raise InstrumentError(f"impact_polarity={impact_polarity!r} must be -1 or +1")
+        if not 2.0 <= threshold_sigma <= 100.0:
+            raise InstrumentError(f"threshold_sigma={threshold_sigma!r} is outside 2..100")
+        if not 0.0 < load_ohm <= 1e15:
+            raise InstrumentError(f"load_ohm={load_ohm!r} is outside (0, 1e15]")
+        self.quantity, self.dt = quantity, sample_period_s
+        self.unit = QUANTITY_UNIT[quantity]
+        self.k, self.polarity, self.load = threshold_sigma, impact_polarity, load_ohm
+        self.win = max(1, int(round(window_s / sample_period_s)))
+        self.lag = max(1, int(round(diff_s / sample_period_s))) if quantity == "charge" else 0
+        self.dead = int(round(dead_time_s / sample_period_s))
+        self.hold = max(1, int(round(hold_s / sample_period_s)))
+        self.a_base = min(1.0, sample_period_s / baseline_tau_s)
+        self.a_noise = min(1.0, sample_period_s / (4.0 * baseline_tau_s))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the stream (after a gap that breaks continuity)."""
+        self._state = np.zeros(11)
+        self._started = False
+        self._n = 0                          # samples seen
+        self._hist_q = np.empty(0)           # cumulative charge signal, from index _h0
+        self._hist_e = np.empty(0)           # cumulative energy
+        self._h0 = 0
+        self._prev_raw = np.empty(0)         # last `lag` raw samples (charge difference)
+        self._segments: list[tuple[int, float]] = []  # (first index, t0) of each block
+        self._pending: list[tuple[int, float, float]] = []
+        self.count = 0
+
+    def _time_of(self, idx: int) -> float:
+        for first, t0 in reversed(self._segments):
+            if idx >= first:
+                return t0 + (idx - first) * self.dt
+        first, t0 = self._segments[0]
+        return t0 + (idx - first) * self.dt
+
+    def process(self, values: np.ndarray, t0_s: float) -> list[Event]:
+        x = np.ascontiguousarray(values, dtype=np.float64)
+        if x.size == 0:
+            return []
+        first = self._n
+        self._segments.append((first, float(t0_s)))
+        if self.quantity == "charge":
+            q = _ffill(x, self._prev_raw[-1] if self._prev_raw.size else np.nan)
+            ext = np.concatenate([self._prev_raw, q])
+            y = np.full(x.size, np.nan)
+            y_from = ext[self.lag:] - ext[:-self.lag] if ext.size > self.lag else np.empty(0)
+            y[x.size - y_from.size:] = y_from
+            self._prev_raw = ext[-self.lag:]
+        else:
+            y = x
+        if not self._started:
+            good = y[np.isfinite(y)]
+            if good.size < 8:
+                self._n += x.size
+                level = q if self.quantity == "charge" else np.zeros(x.size)
+                self._append_hist(first, level, np.full(x.size, np.nan))
+                return []
+            med = float(np.median(good))
+            self._state[0] = med
+            self._state[1] = max(float(np.median(np.abs(good - med))) * 1.4826 / 1.2533, 1e-30)
+            self._state[7] = -10**12
+            self._state[8] = first
+            self._started = True
+        cq, ce = np.empty_like(y), np.empty_like(y)
+        cap = x.size // 2 + 4
+        idx, sgn, pk = np.empty(cap, np.int64), np.empty(cap), np.empty(cap)
+        self._state[8] = first
+        fq, fe = {"charge": (0.0, 0.0), "current": (self.dt, self.load * self.dt),
+                  "voltage": (self.dt / self.load, self.dt / self.load)}[self.quantity]
+        ne = _scan(y, self._state, self.k, self.a_base, self.a_noise, self.hold, self.dead,
+                   fq, fe, cq, ce, idx, sgn, pk)
+        self._n += x.size
+        for j in range(ne):  # pending first, so that trimming the history keeps their windows
+            self._pending.append((int(idx[j]), float(sgn[j]), float(pk[j])))
+        if self.quantity == "charge":
+            self._append_hist(first, q, np.full(x.size, np.nan))
+        else:
+            self._append_hist(first, cq, ce)
+        return self._emit()
+
+    def _append_hist(self, first: int, q_cum: np.ndarray, e_cum: np.ndarray) -> None:
+        """Keep only the samples that a pending or a future event window can still need."""
+        need = min([p[0] for p in self._pending] + [self._n - 1]) - self.win - self.lag - 2
+        need = max(need, self._h0)
+        old = max(0, need - self._h0)
+        new = max(0, need - first)
+        self._hist_q = np.concatenate([self._hist_q[old:], q_cum[new:]])
+        self._hist_e = np.concatenate([self._hist_e[old:], e_cum[new:]])
+        self._h0 = need
+        while len(self._segments) > 1 and self._segments[1][0] <= self._h0:
+            self._segments.pop(0)
+
+    def _level(self, arr: np.ndarray, idx: int) -> float:
+        return float(arr[min(max(idx - self._h0, 0), arr.size - 1)])
+
+    def _emit(self) -> list[Event]:
+        out, keep = [], []
+        for pidx, sign, peak in self._pending:
+            if pidx + self.win >= self._n:
+                keep.append((pidx, sign, peak))
+                continue
+            centre = pidx - self.lag // 2 if self.quantity == "charge" else pidx
+            lo, hi = centre - self.win, centre + self.win
+            charge = self._level(self._hist_q, hi) - self._level(self._hist_q, lo)
+            energy = self._level(self._hist_e, hi) - self._level(self._hist_e, lo)
+            peak_value = charge if self.quantity == "charge" else peak
+            kind = "impact" if int(sign) == self.polarity else "separation"
+            out.append(Event(self._time_of(centre), kind, centre, charge, peak_value, self.unit,
+                             energy, self.load))
+            self.count += 1
+        self._pending = keep
+        return out
+
+
+def _ffill(x: np.ndarray, before: float) -> np.ndarray:
+    """Forward-fill NaN (flagged readings) so that a charge step is measured across them."""
+    bad = ~np.isfinite(x)
+    if not bad.any():
+        return x
+    idx = np.where(~bad, np.arange(x.size), -1)
+    np.maximum.accumulate(idx, out=idx)
+    out = np.where(idx >= 0, x[np.maximum(idx, 0)], before)
+    return out

@@ -1,0 +1,124 @@
+"""The virtual instrument's physics: a TENG circuit advanced in real time from a gap source.
+
+A ring buffer keeps the last ``history_s`` of (Q, I, V) at ``dt_s`` so that readings can average
+over their NPLC integration window and timer-triggered buffers can be filled after the fact.
+Truth events (gap closing/opening, with the charge step Q(t+w) - Q(t-w), the same definition the
+detector uses) are reported through ``on_truth`` once their window has passed.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from leaf_electrometer.gap_sources import GapFunction
+from leaf_electrometer.teng import TengCircuit, TengParams, contact_crossings
+
+
+@dataclass
+class TruthEvent:
+    time_s: float        # instrument time of the gap crossing
+    kind: str            # "impact" | "separation"
+    charge_c: float      # Q(t + window) - Q(t - window) of the load circuit
+
+
+class VirtualSignal:
+    def __init__(self, gap: GapFunction, params: TengParams | None = None, *,
+                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.02,
+                 on_truth: Callable[[TruthEvent], None] | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.gap = gap
+        self.params = params or TengParams()
+        self.dt = dt_s
+        self.circuit = TengCircuit(self.params, dt_s)
+        self.n_ring = int(history_s / dt_s)
+        self.ring = np.zeros((3, self.n_ring))   # Q, I, V
+        self.ring_gap = np.zeros(self.n_ring)
+        self.n = 0                                 # samples computed so far (index of next)
+        self.window = window_s
+        self.on_truth = on_truth
+        self._pending: list[tuple[float, str]] = []
+        self._last_gap = None
+        self._lock = threading.RLock()
+        self._clock = clock
+        self.t_start = clock()
+
+    def now(self) -> float:
+        """Instrument time [s since start]."""
+        return self._clock() - self.t_start
+
+    def advance(self, t_s: float | None = None) -> None:
+        """Compute every sample up to time ``t_s`` (default: now)."""
+        t_end = self.now() if t_s is None else t_s
+        with self._lock:
+            n_end = int(t_end / self.dt)
+            while self.n < n_end:
+                m = min(n_end - self.n, self.n_ring // 4)
+                idx = self.n + np.arange(m)
+                t = idx * self.dt
+                g = np.asarray(self.gap(t), dtype=float)
+                q, i, v = self.circuit.step(g)
+                pos = idx % self.n_ring
+                self.ring[0, pos], self.ring[1, pos], self.ring[2, pos] = q, i, v
+                self.ring_gap[pos] = g
+                tt, gg = t, g
+                if self._last_gap is not None:
+                    tt = np.concatenate([[t[0] - self.dt], t])
+                    gg = np.concatenate([[self._last_gap], g])
+                self._pending.extend(contact_crossings(tt, gg))
+                self._last_gap = float(g[-1])
+                self.n += m
+            self._emit_truth()
+
+    def _emit_truth(self) -> None:
+        t_done = self.n * self.dt
+        keep = []
+        for t_c, kind in self._pending:
+            if t_c + self.window >= t_done:
+                keep.append((t_c, kind))
+                continue
+            charge = self.value_at(0, t_c + self.window) - self.value_at(0, t_c - self.window)
+            if self.on_truth is not None:
+                self.on_truth(TruthEvent(t_c, kind, charge))
+        self._pending = keep
+
+    def value_at(self, row: int, t_s: float) -> float:
+        k = int(round(t_s / self.dt))
+        k = min(max(k, self.n - self.n_ring + 1, 0), self.n - 1)
+        return float(self.ring[row, k % self.n_ring])
+
+    def mean(self, row: int, t_from: float, t_to: float) -> float:
+        """Mean of Q (row 0), I (1) or V (2) over [t_from, t_to] (an integrating ADC)."""
+        with self._lock:
+            if t_to > self.n * self.dt:
+                self.advance(t_to)
+            k1 = min(int(t_to / self.dt), self.n - 1)
+            k0 = max(min(int(t_from / self.dt), k1), self.n - self.n_ring + 1, 0)
+            pos = np.arange(k0, k1 + 1) % self.n_ring
+            return float(self.ring[row, pos].mean())
+
+
+class SignalThread:
+    """Keeps a VirtualSignal advancing (so truth events flow without readings being taken)."""
+
+    def __init__(self, signal: VirtualSignal, period_s: float = 0.01) -> None:
+        self.signal = signal
+        self.period = period_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="virtual-signal", daemon=True)
+
+    def start(self) -> SignalThread:
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period):
+            self.signal.advance()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)

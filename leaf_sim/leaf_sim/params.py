@@ -1,0 +1,396 @@
+"""Model parameters as data: YAML files with value/unit/source, loaded into validated dataclasses.
+
+The defaults live in ``leaf_sim/data/*.yaml``. Each value carries its unit and its source
+(``paper``, ``notes-inferred`` or ``calibrated``); ``docs/model.md`` explains the calibration.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from leaf_sim.errors import ModelError
+
+PSI_CONVENTIONS = ("leaf_frame", "fixed")
+WIND_SIDES = ("tip", "stem")
+AERO_MODELS = ("sine", "kpkv")
+MOMENT_ARMS = ("paper", "exact")
+STARTS = ("equilibrium", "unloaded")
+STIFFNESS_SOURCES = ("petiole", "table")
+
+
+@dataclass(frozen=True)
+class ThetaE:
+    """thetaE(phi) = sum c_k (phi - phi0)^k inside range_rad, linear extrapolation outside."""
+
+    phi0_rad: float
+    coeffs: tuple[float, float, float, float]
+    range_rad: tuple[float, float]
+
+    def __call__(self, phi: Any) -> Any:
+        import numpy as np
+
+        phi = np.asarray(phi, dtype=float)
+        lo, hi = self.range_rad
+        c0, c1, c2, c3 = self.coeffs
+
+        def poly(x):
+            return c0 + x * (c1 + x * (c2 + x * c3))
+
+        def dpoly(x):
+            return c1 + x * (2 * c2 + 3 * c3 * x)
+
+        x = np.clip(phi, lo, hi) - self.phi0_rad
+        xe = phi - np.clip(phi, lo, hi)
+        return poly(x) + dpoly(x) * xe
+
+
+@dataclass(frozen=True)
+class LeafParams:
+    """One leaf of Eq. 1: lamina of mass m at lever l beyond the petiole apex P."""
+
+    name: str
+    mass_kg: float
+    lever_m: float
+    petiole_chord_m: float
+    lamina_length_m: float
+    area_m2: float
+    damping_ratio: float
+    kt_nm_per_rad: float
+    theta_e: ThetaE
+    psi0_rad: float
+    damping_nms_per_rad: float | None = None  # None: from damping_ratio and K_eff
+    petiole: dict = field(default_factory=dict)
+    stiffness_source: str = "table"
+
+    @property
+    def jt_kgm2(self) -> float:
+        """Jt = m l^2 (paper, Eq. 1)."""
+        return self.mass_kg * self.lever_m**2
+
+
+@dataclass(frozen=True)
+class AeroParams:
+    rho_kg_m3: float = 1.22
+    model: str = "sine"
+    cn90: float = 1.4
+    kv: float = math.pi
+    alpha_m_deg: float = 40.0
+    moment_arm: str = "paper"
+
+
+@dataclass(frozen=True)
+class WindParams:
+    speed_mps: float = 6.0
+    gust_amplitude: float = 0.2
+    gust_period_s: float = 2.0
+    psi_convention: str = "leaf_frame"
+    wind_from: str = "tip"
+    direction_rad: float | None = None
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    enabled: bool = True
+    kc_nm_per_rad: float = 2.0
+    damping_ratio: float = 0.5
+
+
+@dataclass(frozen=True)
+class SolverParams:
+    rtol: float = 1e-7
+    atol: float = 1e-9
+    max_step_s: float = 2e-3
+    output_dt_s: float = 1e-3
+
+
+@dataclass(frozen=True)
+class PairParams:
+    """The hybrid pair. mu scales the artificial leaf's mass, kappa its Kt (Eq. 7)."""
+
+    natural: LeafParams
+    artificial: LeafParams
+    mu: float = 1.0
+    kappa: float = 1.0
+    gravity_mps2: float = 9.806
+    start: str = "equilibrium"
+    aero: AeroParams = AeroParams()
+    wind: WindParams = WindParams()
+    contact: ContactParams = ContactParams()
+    solver: SolverParams = SolverParams()
+
+    def leaf(self, index: int) -> LeafParams:
+        return (self.natural, self.artificial)[index]
+
+    def replace(self, overrides: dict[str, Any]) -> PairParams:
+        """A copy with dotted-key overrides, e.g. {"mu": 0.6, "wind.speed_mps": 5}."""
+        return validate_pair(_apply_overrides(self, overrides))
+
+
+# ---------------------------------------------------------------------------------------------
+# loading
+
+
+def _value(entry: Any) -> Any:
+    """A YAML entry is either {value, unit, source, note} or a bare value."""
+    if isinstance(entry, dict) and "value" in entry:
+        return entry["value"]
+    return entry
+
+
+def _read_yaml(path: str | Path | None, default_name: str) -> dict:
+    if path is None:
+        text = resources.files("leaf_sim").joinpath("data", default_name).read_text()
+        where = f"leaf_sim/data/{default_name}"
+    else:
+        p = Path(path)
+        if not p.is_file():
+            raise ModelError(f"parameter file {str(p)!r} does not exist")
+        text, where = p.read_text(), str(p)
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ModelError(f"parameter file {where}: not valid YAML ({exc})") from exc
+    if not isinstance(data, dict):
+        raise ModelError(f"parameter file {where}: expected a mapping at top level")
+    return data
+
+
+def _leaf_from_dict(d: dict, where: str) -> LeafParams:
+    try:
+        te = d["theta_e"]
+        theta = ThetaE(
+            phi0_rad=float(_value(te["phi0_rad"])),
+            coeffs=tuple(float(c) for c in _value(te["coeffs"])),
+            range_rad=tuple(float(c) for c in _value(te["range_rad"])),
+        )
+        petiole = {k: _value(v) for k, v in (d.get("petiole") or {}).items()}
+        damping = _value(d.get("damping_nms_per_rad"))
+        return LeafParams(
+            name=str(d.get("name", where)),
+            mass_kg=float(_value(d["mass_kg"])),
+            lever_m=float(_value(d["lever_m"])),
+            petiole_chord_m=float(_value(d["petiole_chord_m"])),
+            lamina_length_m=float(_value(d["lamina_length_m"])),
+            area_m2=float(_value(d["area_m2"])),
+            damping_ratio=float(_value(d["damping_ratio"])),
+            kt_nm_per_rad=float(_value(d["kt_nm_per_rad"])),
+            theta_e=theta,
+            psi0_rad=math.radians(float(_value(d["psi0_deg"]))),
+            damping_nms_per_rad=None if damping is None else float(damping),
+            petiole=petiole,
+            stiffness_source=str(_value(d.get("stiffness_source", "table"))),
+        )
+    except KeyError as exc:
+        raise ModelError(f"parameter file {where}: missing key {exc.args[0]!r}") from exc
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ModelError):
+            raise
+        raise ModelError(f"parameter file {where}: bad value ({exc})") from exc
+
+
+def _section(cls: type, d: dict | None) -> Any:
+    d = {k: _value(v) for k, v in (d or {}).items()}
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = set(d) - names
+    if unknown:
+        raise ModelError(f"unknown {cls.__name__} key(s) {sorted(unknown)}; allowed: {sorted(names)}")
+    return cls(**d)
+
+
+def load_pair(
+    natural_yaml: str | Path | None = None,
+    artificial_yaml: str | Path | None = None,
+    overrides: dict[str, Any] | None = None,
+    defaults_yaml: str | Path | None = None,
+) -> PairParams:
+    """Load both leaves and the pair settings; defaults from the package data; validate.
+
+    Leaves with ``stiffness_source: petiole`` get Kt and thetaE(phi) from the NMSA beam solver
+    (``leaf_sim.petiole``) when it is importable; otherwise the tabulated values are used.
+    """
+    nat = _leaf_from_dict(_read_yaml(natural_yaml, "natural_oleander.yaml"), "natural")
+    art = _leaf_from_dict(_read_yaml(artificial_yaml, "artificial_prototype.yaml"), "artificial")
+    g = _read_yaml(defaults_yaml, "model_defaults.yaml")
+    pair = PairParams(
+        natural=nat,
+        artificial=art,
+        mu=float(_value(g.get("mu", 1.0))),
+        kappa=float(_value(g.get("kappa", 1.0))),
+        gravity_mps2=float(_value(g.get("gravity_mps2", 9.806))),
+        start=str(_value(g.get("start", "equilibrium"))),
+        aero=_section(AeroParams, g.get("aero")),
+        wind=_section(WindParams, g.get("wind")),
+        contact=_section(ContactParams, g.get("contact")),
+        solver=_section(SolverParams, g.get("solver")),
+    )
+    if overrides:
+        pair = _apply_overrides(pair, overrides)
+    pair = validate_pair(pair)
+    return resolve_stiffness(pair)
+
+
+def _apply_overrides(pair: PairParams, overrides: dict[str, Any]) -> PairParams:
+    for key, val in overrides.items():
+        parts = key.split(".")
+        pair = _set_path(pair, parts, val, key)
+    return pair
+
+
+def _set_path(obj: Any, parts: list[str], val: Any, key: str) -> Any:
+    if isinstance(obj, dict):
+        new = dict(obj)
+        new[parts[0]] = val if len(parts) == 1 else _set_path(obj[parts[0]], parts[1:], val, key)
+        return new
+    names = {f.name for f in dataclasses.fields(obj)}
+    head = parts[0]
+    if head == "psi0_deg" and isinstance(obj, LeafParams):
+        head, val = "psi0_rad", math.radians(float(val))
+    if head not in names:
+        raise ModelError(f"override {key!r}: unknown field {head!r}; allowed: {sorted(names)}")
+    if len(parts) == 1:
+        return dataclasses.replace(obj, **{head: val})
+    return dataclasses.replace(obj, **{head: _set_path(getattr(obj, head), parts[1:], val, key)})
+
+
+# ---------------------------------------------------------------------------------------------
+# validation
+
+_LEAF_RANGES = {  # name: (lo, hi, unit) -- plausible physical ranges, inclusive
+    "mass_kg": (1e-5, 0.1, "kg"),
+    "lever_m": (1e-3, 0.5, "m"),
+    "petiole_chord_m": (1e-4, 0.1, "m"),
+    "lamina_length_m": (1e-3, 1.0, "m"),
+    "area_m2": (1e-6, 0.1, "m^2"),
+    "damping_ratio": (0.0, 2.0, "1"),
+    "kt_nm_per_rad": (1e-6, 10.0, "N m/rad"),
+    "psi0_rad": (-math.pi / 2, math.pi / 2, "rad"),
+}
+_E_RANGES = {"artificial": (0.5e9, 10e9), "natural": (1e6, 2e9)}  # Pa: polymers / plant tissue
+
+
+def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
+    """Return float(value) or raise ModelError naming the parameter, the value and the range."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} = {value!r} is not a number; allowed {lo:g}..{hi:g} {unit}") from None
+    if not math.isfinite(x) or not lo <= x <= hi:
+        raise ModelError(f"{name} = {value!r} {unit} is out of range; allowed {lo:g}..{hi:g} {unit}")
+    return x
+
+
+def _check_choice(name: str, value: Any, allowed: tuple) -> None:
+    if value not in allowed:
+        raise ModelError(f"{name} = {value!r} is not allowed; choose one of {list(allowed)}")
+
+
+def validate_leaf(leaf: LeafParams, prefix: str) -> None:
+    for key, (lo, hi, unit) in _LEAF_RANGES.items():
+        check_range(f"{prefix}.{key}", getattr(leaf, key), lo, hi, unit)
+    if leaf.damping_nms_per_rad is not None:
+        check_range(f"{prefix}.damping_nms_per_rad", leaf.damping_nms_per_rad, 0.0, 1.0, "N m s/rad")
+    te = leaf.theta_e
+    if len(te.coeffs) != 4:
+        raise ModelError(f"{prefix}.theta_e.coeffs has {len(te.coeffs)} values; 4 needed (c0..c3)")
+    for i, c in enumerate(te.coeffs):
+        check_range(f"{prefix}.theta_e.coeffs[{i}]", c, -100.0, 100.0)
+    check_range(f"{prefix}.theta_e.phi0_rad", te.phi0_rad, -math.pi, math.pi, "rad")
+    lo, hi = te.range_rad
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < te.phi0_rad < hi):
+        raise ModelError(
+            f"{prefix}.theta_e.range_rad = {te.range_rad!r}: need lo < phi0 ({te.phi0_rad:g}) < hi"
+        )
+    _check_choice(f"{prefix}.stiffness_source", leaf.stiffness_source, STIFFNESS_SOURCES)
+    if "e_pa" in leaf.petiole:
+        elo, ehi = _E_RANGES.get(leaf.petiole.get("kind", prefix), (1e5, 1e11))
+        check_range(f"{prefix}.petiole.e_pa", leaf.petiole["e_pa"], elo, ehi, "Pa")
+    if "d_m" in leaf.petiole:
+        check_range(f"{prefix}.petiole.d_m", leaf.petiole["d_m"], 2e-4, 2e-2, "m")
+
+
+def validate_pair(pair: PairParams) -> PairParams:
+    validate_leaf(pair.natural, "natural")
+    validate_leaf(pair.artificial, "artificial")
+    check_range("mu", pair.mu, 0.05, 20.0)
+    check_range("kappa", pair.kappa, 0.05, 20.0)
+    check_range("gravity_mps2", pair.gravity_mps2, 0.0, 30.0, "m/s^2")
+    _check_choice("start", pair.start, STARTS)
+    a, w, c, s = pair.aero, pair.wind, pair.contact, pair.solver
+    check_range("aero.rho_kg_m3", a.rho_kg_m3, 0.0, 2.0, "kg/m^3")
+    _check_choice("aero.model", a.model, AERO_MODELS)
+    check_range("aero.cn90", a.cn90, 0.0, 3.0)
+    check_range("aero.kv", a.kv, 0.0, 10.0)
+    check_range("aero.alpha_m_deg", a.alpha_m_deg, 5.0, 80.0, "deg")
+    _check_choice("aero.moment_arm", a.moment_arm, MOMENT_ARMS)
+    check_range("wind.speed_mps", w.speed_mps, 0.0, 60.0, "m/s")
+    check_range("wind.gust_amplitude", w.gust_amplitude, 0.0, 1.0)
+    check_range("wind.gust_period_s", w.gust_period_s, 1e-3, 1e4, "s")
+    _check_choice("wind.psi_convention", w.psi_convention, PSI_CONVENTIONS)
+    _check_choice("wind.wind_from", w.wind_from, WIND_SIDES)
+    if w.direction_rad is not None:
+        check_range("wind.direction_rad", w.direction_rad, -2 * math.pi, 2 * math.pi, "rad")
+    if not isinstance(c.enabled, bool):
+        raise ModelError(f"contact.enabled = {c.enabled!r}; allowed true or false")
+    check_range("contact.kc_nm_per_rad", c.kc_nm_per_rad, 0.0, 1e4, "N m/rad")
+    check_range("contact.damping_ratio", c.damping_ratio, 0.0, 5.0)
+    check_range("solver.rtol", s.rtol, 1e-12, 1e-2)
+    check_range("solver.atol", s.atol, 1e-15, 1e-2)
+    check_range("solver.max_step_s", s.max_step_s, 1e-6, 1.0, "s")
+    check_range("solver.output_dt_s", s.output_dt_s, 1e-6, 1.0, "s")
+    return pair
+
+
+# ---------------------------------------------------------------------------------------------
+# stiffness from the beam solver
+
+
+def resolve_stiffness(pair: PairParams) -> PairParams:
+    """Replace Kt and thetaE(phi) of leaves with stiffness_source 'petiole' by the NMSA result."""
+    out = pair
+    for attr in ("natural", "artificial"):
+        leaf = getattr(pair, attr)
+        if leaf.stiffness_source != "petiole":
+            continue
+        res = petiole_lumped(attr, leaf.mass_kg, leaf.lever_m, leaf.petiole_chord_m,
+                             tuple(sorted(leaf.petiole.items())), pair.gravity_mps2)
+        if res is None:
+            continue  # beam solver unavailable: keep the tabulated values
+        kt, phi0, coeffs, rng = res
+        new = dataclasses.replace(
+            leaf, kt_nm_per_rad=kt, theta_e=ThetaE(phi0, coeffs, rng), stiffness_source="table"
+        )
+        out = dataclasses.replace(out, **{attr: new})
+    return out
+
+
+@lru_cache(maxsize=64)
+def petiole_lumped(kind: str, mass_kg: float, lever_m: float, chord_m: float,
+                   petiole_items: tuple, g: float):
+    """(Kt, phi0, (c0..c3), range) from leaf_sim.petiole, or None if it is not importable."""
+    try:
+        from leaf_sim import petiole as pet
+    except ImportError:
+        return None
+    opts = dict(petiole_items)
+    opts.pop("kind", None)
+    if kind == "artificial":
+        geom = pet.artificial_petiole(e_pa=float(opts["e_pa"]))
+    else:
+        geom = pet.natural_petiole(
+            d_m=float(opts["d_m"]), e_pa=float(opts["e_pa"]), chord_m=chord_m,
+            orientation=str(opts.get("orientation", "vertical_to_horizontal")),
+        )
+    resp = pet.analyse_petiole(geom, mass_kg, lever_m, g=g)
+    table = resp.phi_table_rad
+    rng = (float(min(table)), float(max(table)))
+    coeffs = tuple(float(c) for c in resp.theta_e_poly)
+    coeffs = (coeffs + (0.0, 0.0, 0.0, 0.0))[:4]
+    return float(resp.kt_nm_per_rad), float(resp.phi0_rad), coeffs, rng

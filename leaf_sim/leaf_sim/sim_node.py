@@ -1,0 +1,214 @@
+"""sim_node: the hybrid leaf-pair model live on ROS 2.
+
+Publishes /model/joint_states (sensor_msgs/JointState), /model/state (HybridState),
+/model/contacts (ContactEvent) and /diagnostics. `realtime:=true` locks model time to the node
+clock (sim time under use_sim_time); `realtime:=false` runs `duration_s` of model time as fast
+as possible and exits.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
+from leaf_interfaces.srv import SetWind
+from rclpy.node import Node
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from leaf_sim.errors import ModelError
+from leaf_sim.live import LiveSim, turbulent_wind
+from leaf_sim.node_params import PARAMS, declare_all, pair_from_parameters
+from leaf_sim.sim_msgs import event_msg, state_msgs
+
+TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
+
+
+class SimNode(Node):
+    def __init__(self) -> None:
+        super().__init__('sim_node')
+        declare_all(self, PARAMS)
+        self.p = {name: self.get_parameter(name).value for name in PARAMS}
+        self.pub_js = self.create_publisher(JointState, '/model/joint_states', 50)
+        self.pub_state = self.create_publisher(HybridState, '/model/state', 50)
+        self.pub_ev = self.create_publisher(ContactEvent, '/model/contacts', 50)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._build()
+        self.add_on_set_parameters_callback(self._on_set)
+        self.create_service(Trigger, '~/reset', self._srv_reset)
+        self.create_service(SetWind, '~/set_wind', self._srv_set_wind)
+        self.create_subscription(WindSpeed, self.p['wind_topic'], self._on_wind, 10)
+        self.create_timer(TICK_S, self._tick)
+        self.create_timer(1.0, self._diagnose)
+        self.get_logger().info(
+            f"sim_node: U = {self.p['wind_speed']} m/s, mu = {self.p['mu']}, kappa = "
+            f"{self.p['kappa']}, {self.p['rate_hz']} Hz, "
+            f"{'realtime' if self.p['realtime'] else 'as fast as possible'}")
+
+    # -- model -----------------------------------------------------------------------------
+    def _build(self) -> None:
+        pair = pair_from_parameters(self.p)
+        wind = None
+        if self.p['turbulence_intensity'] > 0.0:
+            horizon = self.p['duration_s'] if self.p['duration_s'] > 0 else 3600.0
+            wind = turbulent_wind(self.p['wind_speed'], self.p['gust_amplitude'],
+                                  self.p['gust_period'], self.p['turbulence_intensity'],
+                                  self.p['seed'], horizon)
+        self.sim = LiveSim(pair, self.p['rate_hz'], wind)
+        self.t0: Time | None = None
+        self.n_pub = 0
+        self.n_events = 0
+        self.wall0 = time.monotonic()
+        self.done = False
+
+    def _on_set(self, params):
+        new = dict(self.p)
+        for prm in params:
+            if prm.name in PARAMS:
+                new[prm.name] = prm.value
+        for prm in params:
+            spec = PARAMS.get(prm.name)
+            if spec is None:
+                continue
+            reason = spec.check(prm.value)
+            if reason:
+                return rclpy.node.SetParametersResult(successful=False, reason=reason)
+            if spec.restart:
+                return rclpy.node.SetParametersResult(
+                    successful=False, reason=f'{prm.name} is read-only while running; restart '
+                    'the node with --ros-args -p ' f'{prm.name}:=...')
+        try:
+            st = self.sim.stepper
+            if new['mu'] != self.p['mu']:
+                st.set_mu(new['mu'])
+            if new['kappa'] != self.p['kappa']:
+                st.set_kappa(new['kappa'])
+            wind_keys = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
+            if any(new[k] != self.p[k] for k in wind_keys):
+                st.set_wind(speed_mps=new['wind_speed'], gust_amplitude=new['gust_amplitude'],
+                            gust_period_s=new['gust_period'],
+                            direction_rad=_direction(new['wind_direction_deg']))
+            if new['rate_hz'] != self.p['rate_hz']:
+                self.sim.set_rate(new['rate_hz'])
+        except ModelError as exc:
+            return rclpy.node.SetParametersResult(successful=False, reason=str(exc))
+        self.p = new
+        return rclpy.node.SetParametersResult(successful=True)
+
+    # -- loop ------------------------------------------------------------------------------
+    def _tick(self) -> None:
+        if self.done:
+            return
+        now = self.get_clock().now()
+        if now.nanoseconds == 0:
+            return  # use_sim_time and no /clock yet
+        if self.t0 is None or now < self.t0:
+            if self.t0 is not None:  # clock went back (a looped bag): start over
+                self.get_logger().warn('clock jumped back; resetting the model')
+                self.sim.reset()
+            self.t0 = now
+        if self.p['realtime']:
+            target = (now - self.t0).nanoseconds * 1e-9
+        else:
+            target = self.sim.t_s + self.p['fast_chunk_s']
+        if self.p['duration_s'] > 0:
+            target = min(target, self.p['duration_s'])
+        self._publish_until(target)
+        if self.p['duration_s'] > 0 and self.sim.t_s >= self.p['duration_s'] - 1e-12:
+            self.done = True
+            self._diagnose()
+            self.get_logger().info(
+                f"model time {self.p['duration_s']} s done: {self.n_pub} states, "
+                f"{self.n_events} contact events")
+            if self.p['exit_when_done']:
+                raise SystemExit(0)
+
+    def _publish_until(self, t_model: float) -> None:
+        samples, events = self.sim.due(t_model)
+        t0 = self.t0
+        frame = self.p['frame_id']
+        pair = self.sim.stepper.pair
+        for s in samples:
+            js, st = state_msgs(s, t0, frame, pair, self.p)
+            self.pub_js.publish(js)
+            self.pub_state.publish(st)
+        for ev in events:
+            self.n_events += 1
+            self.pub_ev.publish(event_msg(ev, t0, frame, self.n_events))
+        self.n_pub += len(samples)
+        if self.sim.stepper.status != 'ok' and not self.done:
+            self.get_logger().error(f'solver failed: {self.sim.stepper.message}')
+            self.done = True
+
+    # -- wind topic, services, diagnostics -------------------------------------------------
+    def _on_wind(self, msg: WindSpeed) -> None:
+        if self.p['wind_source'] != 'topic' or self.t0 is None:
+            return
+        t_model = (Time.from_msg(msg.header.stamp) - self.t0).nanoseconds * 1e-9
+        try:
+            self.sim.stepper.feed_wind(max(t_model, self.sim.t_s), msg.speed_mps)
+        except ModelError as exc:
+            self.get_logger().warn(f'wind sample ignored: {exc}')
+
+    def _srv_reset(self, _req, resp):
+        self.sim.reset()
+        self.t0 = None
+        self.done = False
+        resp.success, resp.message = True, 'model reset to its initial conditions'
+        return resp
+
+    def _srv_set_wind(self, req, resp):
+        vals = {'wind_speed': req.speed_mps, 'gust_amplitude': req.gust_amplitude,
+                'gust_period': req.gust_period_s,
+                'wind_direction_deg': math.degrees(req.direction_rad)}
+        params = [rclpy.parameter.Parameter(k, value=float(v)) for k, v in vals.items()
+                  if not math.isnan(v)]
+        results = self.set_parameters(params)
+        bad = [r.reason for r in results if not r.successful]
+        resp.success = not bad
+        resp.message = '; '.join(bad) if bad else 'wind set'
+        return resp
+
+    def _diagnose(self) -> None:
+        st = self.sim.stepper
+        wall = time.monotonic() - self.wall0
+        level = DiagnosticStatus.OK if st.status == 'ok' else DiagnosticStatus.ERROR
+        status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
+                                  message=st.message, hardware_id='leaf_sim')
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ('model_time_s', f'{self.sim.t_s:.3f}'), ('states_published', self.n_pub),
+            ('contact_events', self.n_events),
+            ('real_time_factor', f'{self.sim.t_s / wall:.2f}' if wall > 0 else 'nan'),
+            ('solver_status', st.status))]
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+
+def _direction(deg: float) -> float | None:
+    return None if math.isnan(deg) else math.radians(deg)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = SimNode()
+    except ModelError as exc:
+        print(f'sim_node: {exc}')
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException, SystemExit):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

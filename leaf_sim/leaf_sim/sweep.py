@@ -1,0 +1,195 @@
+"""Design sweep U x mu x kappa (Eq. 7) in parallel; the paper's 45-run grid is the default."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from leaf_sim.errors import ModelError
+from leaf_sim.outcome import classify
+from leaf_sim.params import PairParams, load_pair
+
+PAPER_U = (4.0, 5.0, 6.0, 8.0, 10.0)
+PAPER_MU = (0.6, 1.0, 1.4)
+PAPER_KAPPA = (0.6, 1.0, 1.4)
+TAU_ULTIMATE_PA = 0.74e6  # paper: mean ultimate shear stress of N. oleander petioles
+ITO_ULTIMATE_STRAIN = 0.022  # paper, after Cairns et al. 2001
+
+
+@dataclass(frozen=True)
+class RunResult:
+    u_mps: float
+    mu: float
+    kappa: float
+    t_end_s: float
+    outcome: str
+    impact_rate_hz: float
+    n_impacts: int
+    contact_fraction: float
+    mean_separation_m: float
+    max_phi_artificial_rad: float
+    max_petiole_stress_pa: float
+    safety_factor: float
+    max_ito_strain: float
+    ito_cracks: bool
+    status: str
+    message: str
+
+    def to_row(self) -> dict:
+        return asdict(self)
+
+
+CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
+
+
+def jourawski_tau_max_pa(shear_n: float | np.ndarray, d_m: float):
+    """Max Jourawski shear tau = V Q / (w I) at the centroid of a semicircle of diameter d.
+
+    Q = first moment about the centroidal axis of the part beyond it, w the chord width there,
+    I = pi d^4/128 - A yG^2, yG = 2d/(3 pi), A = pi d^2/8 (paper's formulas, notes sect. 0);
+    tau_max = 1.402 V/A = 3.57 V/d^2 (notes sect. 1)."""
+    r = d_m / 2
+    yg = 2 * d_m / (3 * math.pi)
+    area = math.pi * d_m**2 / 8
+    inertia = math.pi * d_m**4 / 128 - area * yg**2
+    half = math.sqrt(r * r - yg * yg)
+    width = 2 * half
+    area_beyond = r * r * math.acos(yg / r) - yg * half
+    q = 2.0 / 3.0 * half**3 - yg * area_beyond
+    return np.asarray(shear_n) * q / (width * inertia)
+
+
+def _ito_table(pair: PairParams):
+    """(phi table, ITO strain table) of the artificial petiole laminate, or None."""
+    try:
+        from leaf_sim import petiole, sections
+    except ImportError:
+        return None
+    e = float(pair.artificial.petiole.get("e_pa", 4.5e9))
+    geom = petiole.artificial_petiole(layers=sections.artificial_leaf_layers(e_pet_pa=e))
+    resp = petiole.analyse_petiole(geom, pair.artificial.mass_kg, pair.artificial.lever_m,
+                                   g=pair.gravity_mps2)
+    return np.asarray(resp.phi_table_rad), np.asarray(resp.ito_strain_table)
+
+
+def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: float,
+            ito_table=None, settle_s: float = 0.0) -> RunResult:
+    """One sweep point (top-level, picklable)."""
+    from leaf_sim.solver import simulate
+
+    p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu), "kappa": float(kappa)})
+    res = simulate(p, t_end_s)
+    if len(res.t_s) < 2:
+        nan = float("nan")
+        return RunResult(u_mps, mu, kappa, t_end_s, "failed", nan, 0, nan, nan, nan, nan, nan,
+                         nan, False, res.status, res.message)
+    oc = classify(res.t_s, res.gap_m, res.phi[:, 1], settle_s=settle_s)
+    tau = _petiole_stress(p, res)
+    d = float(p.natural.petiole.get("d_m", 3e-3))
+    v_break = TAU_ULTIMATE_PA / float(jourawski_tau_max_pa(1.0, d))
+    v_max = float(np.max(tau)) / float(jourawski_tau_max_pa(1.0, d))
+    strain = float("nan")
+    if ito_table is not None:
+        strain = float(np.max(_interp_linear_ends(res.phi[:, 1], *ito_table)))
+    return RunResult(
+        u_mps=float(u_mps), mu=float(mu), kappa=float(kappa), t_end_s=float(t_end_s),
+        outcome=oc.name if res.ok else "failed", impact_rate_hz=oc.impact_rate_hz,
+        n_impacts=oc.n_impacts, contact_fraction=oc.contact_fraction,
+        mean_separation_m=oc.mean_separation_m, max_phi_artificial_rad=oc.max_phi_artificial_rad,
+        max_petiole_stress_pa=float(np.max(tau)), safety_factor=v_break / v_max,
+        max_ito_strain=strain, ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
+        status=res.status, message=res.message,
+    )
+
+
+def _interp_linear_ends(x: np.ndarray, xt: np.ndarray, yt: np.ndarray) -> np.ndarray:
+    """Linear interpolation, extrapolated along the end segments (a flipped leaf leaves the
+    NMSA table; clamping would under-report its strain)."""
+    y = np.interp(x, xt, yt)
+    lo = (yt[1] - yt[0]) / (xt[1] - xt[0])
+    hi = (yt[-1] - yt[-2]) / (xt[-1] - xt[-2])
+    y = np.where(x < xt[0], yt[0] + lo * (x - xt[0]), y)
+    return np.where(x > xt[-1], yt[-1] + hi * (x - xt[-1]), y)
+
+
+def _petiole_stress(pair: PairParams, res) -> np.ndarray:
+    """Jourawski shear at the natural petiole base over time.
+
+    Both laminae hang on the natural petiole (A is fixed on its first 5 mm), contact forces are
+    internal, so the base shear is the vertical resultant of weights, inertia (m yC'') and the
+    normal wind forces M_wind / l along n = (-sin thE, cos thE).
+    """
+    from leaf_sim.assemble import effective_leaves
+
+    leaves = effective_leaves(pair)
+    dt = np.gradient(res.t_s)
+    v = np.zeros(res.t_s.size)
+    for j, leaf in enumerate(leaves):
+        acc = np.gradient(np.gradient(res.y_c[:, j]) / dt) / dt
+        f_wind_y = res.wind_moment_nm[:, j] / leaf.lever_m * np.cos(res.theta_e[:, j])
+        v += leaf.mass_kg * (pair.gravity_mps2 + acc) - f_wind_y
+    d = float(pair.natural.petiole.get("d_m", 3e-3))
+    return jourawski_tau_max_pa(np.abs(v), d)
+
+
+def _validate_values(name: str, values: Sequence[float], lo: float, hi: float) -> tuple:
+    vals = tuple(float(v) for v in values)
+    if not vals:
+        raise ModelError(f"{name}: at least one value needed")
+    for v in vals:
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ModelError(f"{name} value {v!r} out of range; allowed {lo:g}..{hi:g}")
+    return vals
+
+
+def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = PAPER_MU,
+              kappa_values: Sequence[float] = PAPER_KAPPA, *, t_end_s: float = 10.0,
+              workers: int | None = None, progress: Callable[[int, int], None] | None = None,
+              executor=None, pair: PairParams | None = None) -> list[RunResult]:
+    """All combinations, in grid order (U outer, then mu, then kappa).
+
+    executor: anything with submit() returning futures (concurrent.futures, dask Client);
+    default a ProcessPoolExecutor with `workers` processes (default: all cores).
+    """
+    us = _validate_values("u_values", u_values, 0.0, 60.0)
+    mus = _validate_values("mu_values", mu_values, 0.05, 20.0)
+    kas = _validate_values("kappa_values", kappa_values, 0.05, 20.0)
+    if not (math.isfinite(t_end_s) and 0 < t_end_s <= 1e5):
+        raise ModelError(f"t_end_s = {t_end_s!r}; allowed 0 < t_end_s <= 1e5 s")
+    pair = load_pair() if pair is None else pair
+    grid = list(itertools.product(us, mus, kas))
+    ito = _ito_table(pair)
+    own = None
+    if executor is None:
+        n = workers or os.cpu_count() or 1
+        if n < 1:
+            raise ModelError(f"workers = {workers!r}; allowed >= 1")
+        own = executor = ProcessPoolExecutor(max_workers=min(n, len(grid)))
+    try:
+        futures = [executor.submit(run_one, pair, u, m, k, t_end_s, ito) for u, m, k in grid]
+        results: list[RunResult | None] = [None] * len(grid)
+        index = {id(f): i for i, f in enumerate(futures)}
+        done = 0
+        for f in _as_completed(executor, futures):
+            results[index[id(f)]] = f.result()
+            done += 1
+            if progress is not None:
+                progress(done, len(grid))
+    finally:
+        if own is not None:
+            own.shutdown()
+    return results  # type: ignore[return-value]
+
+
+def _as_completed(executor, futures):
+    if hasattr(executor, "gather") and hasattr(executor, "scheduler"):  # dask.distributed
+        from distributed import as_completed
+        return as_completed(futures)
+    from concurrent.futures import as_completed
+    return as_completed(futures)

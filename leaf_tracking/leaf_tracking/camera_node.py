@@ -1,0 +1,101 @@
+"""camera_node: publishes a video file or image folder as sensor_msgs/Image on
+/camera/image_raw at the camera's true rate (stamps k/fps apart from the start), as the camera
+when a recorded test is replayed without a bag. mono8/mono16 frames stay mono, colour is bgr8."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+
+from . import ros_convert as rc
+from .errors import TrackingError
+from .image_msgs import array_to_image
+from .node_params import declare_all
+from .sources import open_source
+
+
+class CameraNode(Node):
+    def __init__(self) -> None:
+        super().__init__("camera_node")
+        self.p = declare_all(self, "camera")
+        if not self.p("source"):
+            raise TrackingError("camera_node: set the parameter source (video file or folder)")
+        self._src = open_source(self.p("source"))
+        # reliable, shallow: matches best-effort (sensor-data) and reliable subscribers alike
+        qos = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
+        self._pub = self.create_publisher(Image, "/camera/image_raw", qos)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._sent, self._late, self._state = 0, 0, "publishing"
+        self._n_last, self._t_last = 0, time.monotonic()
+        self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        period = 1.0 / self.p("fps")
+        k, t0_wall, t0 = 0, time.monotonic(), self.get_clock().now()
+        try:
+            while rclpy.ok():
+                for fr in self._src:
+                    delay = t0_wall + k * period - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    elif delay < -period:
+                        self._late += 1  # decoding is slower than the true rate
+                    stamp = (t0 + Duration(nanoseconds=int(k * period * 1e9))).to_msg()
+                    if not rclpy.ok():
+                        return
+                    self._pub.publish(array_to_image(fr.image, stamp, self.p("frame_id")))
+                    self._sent += 1
+                    k += 1
+                if not self.p("loop"):
+                    break
+        except TrackingError as e:
+            self.get_logger().error(str(e))
+            self._state = f"error: {e}"
+            return
+        self._state = "source finished"
+        self.get_logger().info(f"{self.p('source')}: finished after {self._sent} frames")
+
+    def _diagnose(self) -> None:
+        now = time.monotonic()
+        rate = (self._sent - self._n_last) / max(now - self._t_last, 1e-9)
+        self._n_last, self._t_last = self._sent, now
+        level = "error" if self._state.startswith("error") else (
+            "warn" if self._late else "ok")
+        st = rc.status(self.get_fully_qualified_name(), rc.LEVEL[level], self._state,
+                       {"frames_sent": self._sent, "rate_hz": f"{rate:.1f}",
+                        "target_fps": self.p("fps"), "frames_late": self._late})
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self._diag.publish(arr)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = CameraNode()
+    except (TrackingError, ParameterException) as e:
+        print(f"camera_node: error: {e}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

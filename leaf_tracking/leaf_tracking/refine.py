@@ -1,0 +1,151 @@
+"""Local sub-pixel marker refinement in small windows (the inner loop of the tracker).
+
+Written as a numba kernel rather than with cv2.moments on ROI copies because the tracker must
+(a) split pixels between markers that come close (a per-pixel nearest-marker test that OpenCV has
+no primitive for) and (b) stay under ~50 us per marker: numpy on six 20x20 windows costs more in
+per-call overhead than the arithmetic itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+# columns of the kernel's output rows
+OK, X, Y, CONTRAST, NOISE, AREA = range(6)
+N_OUT = 6
+
+
+@numba.njit(cache=True, nogil=True)
+def _excluded(j, i, rx, ry, comp_x, comp_y, own, excl_x, excl_y, excl_r2):
+    """Pixel (i, j) belongs to another marker: nearer to a competitor's point than to the own
+    reference (rx, ry), or inside an exclusion disk around an already-found marker."""
+    d_own = (j - rx) ** 2 + (i - ry) ** 2
+    for c in range(comp_x.shape[0]):
+        if c != own and (j - comp_x[c]) ** 2 + (i - comp_y[c]) ** 2 < d_own:
+            return True
+    for e in range(excl_x.shape[0]):
+        if (j - excl_x[e]) ** 2 + (i - excl_y[e]) ** 2 < excl_r2[e]:
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac,
+                   comp_x, comp_y, excl_x, excl_y, excl_r2, out):
+    """For each marker k in idx: search the signal peak (3x3 mean of sign*img, minus a small
+    penalty growing with the distance to the prediction, so that of two similar blobs the nearer
+    wins) within +-search[k] of (px[k], py[k]); take the background as the mean of a ring around
+    it; then iterate a thresholded intensity centroid in a disk of radius rmask[k].
+
+    comp_x/comp_y: Voronoi competitors (index k is the marker itself and is skipped);
+    excl_*: disks whose pixels are never used. out[k] = ok, x, y, contrast, noise, area.
+    """
+    h, w = img.shape
+    for n in range(idx.shape[0]):
+        k = idx[n]
+        out[k, OK] = 0.0
+        cx, cy, s, rm, sg = px[k], py[k], search[k], rmask[k], sign[k]
+        x0 = max(int(math.floor(cx - s)), 1)
+        x1 = min(int(math.ceil(cx + s)), w - 2)
+        y0 = max(int(math.floor(cy - s)), 1)
+        y1 = min(int(math.ceil(cy + s)), h - 2)
+        pen = 0.25 * ref_contrast[k] / max(s, 1.0)
+        best = -1e30
+        bi = -1
+        bj = -1
+        for i in range(y0, y1 + 1):
+            for j in range(x0, x1 + 1):
+                if _excluded(j, i, cx, cy, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+                    continue
+                acc = 0.0
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        acc += img[i + di, j + dj]
+                score = sg * acc / 9.0 - pen * math.sqrt((j - cx) ** 2 + (i - cy) ** 2)
+                if score > best:
+                    best = score
+                    bi = i
+                    bj = j
+        if bi < 0:
+            continue
+        peak = 0.0
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                peak += img[bi + di, bj + dj]
+        peak = sg * peak / 9.0
+        # background: ring just outside the centroid disk
+        r_in2 = rm * rm
+        r_out = rm + 2.5
+        r_out2 = r_out * r_out
+        ri = int(math.ceil(r_out))
+        sb = 0.0
+        sbb = 0.0
+        nb = 0
+        for i in range(max(bi - ri, 0), min(bi + ri + 1, h)):
+            for j in range(max(bj - ri, 0), min(bj + ri + 1, w)):
+                d2 = (j - bj) ** 2 + (i - bi) ** 2
+                if d2 <= r_in2 or d2 > r_out2:
+                    continue
+                if _excluded(j, i, bj, bi, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+                    continue
+                v = sg * img[i, j]
+                sb += v
+                sbb += v * v
+                nb += 1
+        if nb < 6:
+            continue
+        bg = sb / nb
+        noise = math.sqrt(max(sbb / nb - bg * bg, 0.0))
+        contrast = peak - bg
+        if contrast <= 0.0:
+            out[k, CONTRAST] = 0.0
+            out[k, NOISE] = noise
+            out[k, X] = cx
+            out[k, Y] = cy
+            continue
+        t = bg + thr_frac * contrast
+        ex = float(bj)
+        ey = float(bi)
+        area = 0.0
+        ri = int(math.ceil(rm)) + 1
+        for _it in range(6):
+            m00 = 0.0
+            m10 = 0.0
+            m01 = 0.0
+            area = 0.0
+            ci = int(round(ey))
+            cj = int(round(ex))
+            for i in range(max(ci - ri, 0), min(ci + ri + 1, h)):
+                for j in range(max(cj - ri, 0), min(cj + ri + 1, w)):
+                    if (j - ex) ** 2 + (i - ey) ** 2 > r_in2:
+                        continue
+                    wv = sg * img[i, j] - t
+                    if wv <= 0.0:
+                        continue
+                    if _excluded(j, i, ex, ey, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+                        continue
+                    m00 += wv
+                    m10 += wv * j
+                    m01 += wv * i
+                    area += 1.0
+            if m00 <= 0.0:
+                break
+            nx = m10 / m00
+            ny = m01 / m00
+            shift = (nx - ex) ** 2 + (ny - ey) ** 2
+            ex = nx
+            ey = ny
+            if shift < 1e-6:
+                break
+        out[k, X] = ex
+        out[k, Y] = ey
+        out[k, CONTRAST] = contrast
+        out[k, NOISE] = noise
+        out[k, AREA] = area
+        out[k, OK] = 1.0 if area > 0 else 0.0
+
+
+EMPTY = np.zeros(0, np.float64)

@@ -1,0 +1,164 @@
+"""`track`: batch marker tracking of a recorded video or image folder into CSV files.
+
+    track VIDEO --fps 900 --config markers.yaml -o tracks.csv [--preview preview.png]
+    track FOLDER --fps 900 --marker natural_tip=412,180 --marker ... -o tracks.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from .calibration import Calibration
+from .config import TrackerConfig, load_config, parse_marker_arg
+from .detect import detect_blobs
+from .errors import TrackingError
+from .frames import to_gray
+from .output import CsvWriter
+from .preview import annotate
+from .session import TrackingSession
+from .sources import open_source
+
+
+def _pair(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected X,Y in px") from None
+    return x, y
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="track", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("source", help="video file or folder of numbered TIFF/PNG frames")
+    ap.add_argument("--fps", type=float, help="the camera's true frame rate (overrides the "
+                    "config's fps; a container's fps is not trusted)")
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--config", help="marker configuration YAML (see docs/tracking.md)")
+    g.add_argument("--marker", action="append", metavar="NAME=X,Y", default=[],
+                   help="a marker and its position in the first frame [px]; repeat per marker")
+    ap.add_argument("--radius", type=float, default=4.0, help="marker radius [px] for --marker")
+    ap.add_argument("--polarity", choices=("dark", "bright"), default="dark",
+                    help="marker polarity for --marker and --list-blobs")
+    ap.add_argument("--mm-per-px", type=float, help="calibration scale (overrides the config)")
+    ap.add_argument("--origin", type=_pair, metavar="X,Y", help="petiole joint O [px]")
+    ap.add_argument("--axis-deg", type=float, help="world x axis, ccw from image x [deg]")
+    ap.add_argument("-o", "--output", help="tracks CSV (one row per marker per frame)")
+    ap.add_argument("--leaves", help="per-frame leaf CSV (default: <output>_leaves.csv)")
+    ap.add_argument("--preview", help="PNG of the last frame with the tracks drawn")
+    ap.add_argument("--start", type=int, default=0, help="first frame to track (0-based)")
+    ap.add_argument("--frames", type=int, help="track at most this many frames")
+    ap.add_argument("--list-blobs", action="store_true",
+                    help="print the marker-like blobs of the first frame and exit")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    return ap
+
+
+def _config(a: argparse.Namespace) -> TrackerConfig:
+    if a.config:
+        cfg = load_config(a.config)
+    elif a.marker:
+        cfg = TrackerConfig(tuple(parse_marker_arg(m, a.radius, a.polarity) for m in a.marker))
+    else:
+        raise TrackingError("no markers: give --config markers.yaml or --marker NAME=X,Y "
+                            "(use --list-blobs to find the positions)")
+    cal = cfg.calibration
+    if a.mm_per_px is not None or a.origin is not None or a.axis_deg is not None:
+        cal = Calibration(a.mm_per_px if a.mm_per_px is not None else cal.mm_per_px,
+                          a.origin if a.origin is not None else cal.origin_px,
+                          math.radians(a.axis_deg) if a.axis_deg is not None
+                          else cal.axis_angle_rad)
+    fps = a.fps if a.fps is not None else cfg.fps
+    return TrackerConfig(cfg.markers, cal, cfg.params, fps)
+
+
+def _list_blobs(a: argparse.Namespace) -> int:
+    for fr in open_source(a.source):
+        blobs = detect_blobs(to_gray(fr.image), a.polarity, a.radius)
+        print(f"{len(blobs)} {a.polarity} blobs of radius ~{a.radius} px in frame {fr.index}:")
+        for x, y, area in blobs:
+            print(f"  --marker NAME={x:.1f},{y:.1f}    (area {area:.0f} px)")
+        return 0
+    raise TrackingError(f"source {a.source}: no frames")
+
+
+def run(a: argparse.Namespace) -> int:
+    if a.start < 0 or (a.frames is not None and a.frames < 1):
+        raise TrackingError(f"--start={a.start} must be >= 0 and --frames={a.frames} >= 1")
+    if a.list_blobs:
+        return _list_blobs(a)
+    if not a.output:
+        raise TrackingError("-o/--output tracks.csv is required")
+    cfg = _config(a)
+    if cfg.fps is None:
+        raise TrackingError("the true frame rate is unknown: give --fps (e.g. --fps 900) or fps: "
+                            "in the config")
+    src = open_source(a.source)
+    if src.container_fps and abs(src.container_fps - cfg.fps) > 0.01 * cfg.fps:
+        print(f"track: note: the container says {src.container_fps:g} fps; using --fps "
+              f"{cfg.fps:g}", file=sys.stderr)
+    out = Path(a.output)
+    leaves = Path(a.leaves) if a.leaves else out.with_name(out.stem + "_leaves.csv")
+    session = TrackingSession(cfg)
+    n_total = len(src) - a.start if len(src) else None
+    if n_total is not None and a.frames:
+        n_total = min(n_total, a.frames)
+    tracks: dict[str, list[tuple[float, float]]] = {n: [] for n in cfg.names}
+    valid_count = np.zeros(len(cfg.names), int)
+    done, last, t0 = 0, None, time.perf_counter()
+    with CsvWriter(out, leaves) as w, tqdm(total=n_total, unit="frame", disable=a.quiet,
+                                          file=sys.stderr) as bar:
+        for fr in src:
+            if fr.index < a.start:
+                continue
+            r = session.process(fr.image, counter=fr.counter)
+            if done == 0 and session.tracker.init_failures:
+                print("track: warning: not found in the first frame (tracked as lost): "
+                      + "; ".join(session.tracker.init_failures), file=sys.stderr)
+            w.write(r)
+            valid_count += r.valid
+            if a.preview:
+                for i, n in enumerate(r.names):
+                    if r.valid[i]:
+                        tracks[n].append((float(r.x_px[i]), float(r.y_px[i])))
+                last = (fr.image, r)
+            done += 1
+            bar.update(1)
+            if a.frames and done >= a.frames:
+                break
+    dt = time.perf_counter() - t0
+    if done == 0:
+        raise TrackingError(f"source {a.source}: no frames at or after --start={a.start}")
+    if a.preview and last is not None:
+        img, r = last
+        radius = max(m.radius_px for m in cfg.markers)
+        pic = annotate(to_gray(img), r.names, r.x_px, r.y_px, r.valid, radius, tracks)
+        if not cv2.imwrite(a.preview, pic):
+            raise TrackingError(f"--preview {a.preview}: cannot write the PNG")
+    frac = ", ".join(f"{n} {c / done:.1%}" for n, c in zip(cfg.names, valid_count))
+    print(f"track: {done} frames in {dt:.1f} s ({done / dt:.0f} fps incl. decoding, "
+          f"{done / dt / cfg.fps:.2f}x real time at {cfg.fps:g} fps); "
+          f"dropped frames {session.dropped.total}; valid: {frac}; wrote {out} and {leaves}",
+          file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = build_parser().parse_args(argv)
+    try:
+        return run(a)
+    except TrackingError as e:
+        print(f"track: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

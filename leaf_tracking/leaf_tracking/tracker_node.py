@@ -1,0 +1,165 @@
+"""tracker_node: tracks the markers of /camera/image_raw (or of a video file / image folder) and
+publishes /tracking/markers, /tracking/leaves, /tracking/joint_states, /tracking/debug_image (on
+request) and /diagnostics. Frames it cannot use become diagnostics, never a crash."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import Header
+
+from . import ros_convert as rc
+from .config import TrackerConfig, load_config, parse_marker_arg
+from .errors import TrackingError
+from .frames import to_gray
+from .image_msgs import array_to_image, image_to_array
+from .node_params import declare_all
+from .preview import annotate
+from .session import TrackingSession
+from .sources import open_source
+
+
+class TrackerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("tracker_node")
+        self.p = declare_all(self, "tracker")
+        self._lock = threading.Lock()
+        self._session: TrackingSession | None = None
+        self._cfg = self._load_config()
+        self._stats = {"frames": 0, "unsupported": 0, "errors": 0, "last_error": ""}
+        self._t_last, self._n_last = time.monotonic(), 0
+        self._pub_m = self.create_publisher(TrackedMarkers, "/tracking/markers", 50)
+        self._pub_l = self.create_publisher(TrackedLeaves, "/tracking/leaves", 50)
+        self._pub_j = self.create_publisher(JointState, "/tracking/joint_states", 50)
+        self._pub_d = self.create_publisher(Image, "/tracking/debug_image", 2)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._last_result = None
+        self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
+        self._thread = None
+        if self.p("source"):
+            self._thread = threading.Thread(target=self._read_source, daemon=True)
+            self._thread.start()
+        else:
+            self.create_subscription(Image, "/camera/image_raw", self._on_image,
+                                     qos_profile_sensor_data)
+
+    def _load_config(self) -> TrackerConfig:
+        if self.p("config"):
+            cfg = load_config(self.p("config"))
+        else:
+            marks = [parse_marker_arg(m, self.p("radius_px"), self.p("polarity"))
+                     for m in self.p("markers") if m]
+            cfg = TrackerConfig(tuple(marks))  # raises 'no markers configured' when empty
+        fps = self.p("fps") or cfg.fps
+        if not fps:
+            raise TrackingError("tracker_node: the true frame rate is unknown: set the "
+                                "parameter fps (e.g. 900.0) or fps: in the config")
+        return TrackerConfig(cfg.markers, cfg.calibration, cfg.params, fps)
+
+    def _on_image(self, msg: Image) -> None:
+        try:
+            frame, order = image_to_array(msg)
+        except TrackingError as e:
+            self._fail(e, unsupported=True)
+            return
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._process(frame, order, msg.header, None, t)
+
+    def _read_source(self) -> None:
+        try:
+            src = open_source(self.p("source"))
+        except TrackingError as e:
+            self._fail(e)
+            return
+        period = 1.0 / self._cfg.fps
+        t0_wall, t0 = time.monotonic(), self.get_clock().now()
+        for fr in src:
+            if not rclpy.ok():
+                return
+            if self.p("realtime"):
+                delay = t0_wall + fr.index * period - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+            stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9)))
+            header = Header(stamp=stamp.to_msg(), frame_id=self.p("frame_id"))
+            self._process(fr.image, "bgr", header, fr.counter, None)
+        self.get_logger().info(f"source {self.p('source')} finished")
+        self._stats["last_error"] = "source finished"
+
+    def _process(self, frame, order, header, counter, t_s) -> None:
+        with self._lock:
+            try:
+                if self._session is None:
+                    self._session = TrackingSession(self._cfg)
+                gray = to_gray(frame, order)
+                r = self._session.process(gray, counter=counter, t_s=t_s)
+            except TrackingError as e:
+                self._session = None  # start again (first-frame search) on the next frame
+                self._fail(e)
+                return
+            self._stats["frames"] += 1
+            self._last_result = r
+            self._pub_m.publish(rc.markers_msg(r, header))
+            self._pub_l.publish(rc.leaves_msg(r, header))
+            self._pub_j.publish(rc.joint_msg(r, header))
+            if self.p("publish_debug_image") and r.frame_index % self.p("debug_every_n") == 0:
+                radius = max(m.radius_px for m in self._cfg.markers)
+                pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
+                self._pub_d.publish(array_to_image(pic, header.stamp, header.frame_id))
+
+    def _fail(self, e: Exception, unsupported: bool = False) -> None:
+        self._stats["unsupported" if unsupported else "errors"] += 1
+        if str(e) != self._stats["last_error"]:
+            self.get_logger().error(str(e))
+        self._stats["last_error"] = str(e)
+
+    def _diagnose(self) -> None:
+        now, n = time.monotonic(), self._stats["frames"]
+        fps = (n - self._n_last) / max(now - self._t_last, 1e-9)
+        self._t_last, self._n_last = now, n
+        r, s = self._last_result, self._session
+        lost = [nm for i, nm in enumerate(r.names) if not r.valid[i]] if r else []
+        dropped = s.dropped.total if s else 0
+        level, msg = "ok", f"tracking at {fps:.0f} fps"
+        if self._stats["unsupported"] or self._stats["errors"]:
+            level, msg = "error", self._stats["last_error"]
+        elif lost or dropped:
+            level, msg = "warn", f"lost: {', '.join(lost) or '-'}; dropped frames {dropped}"
+        vals = {"fps": f"{fps:.1f}", "frames": n, "lost_markers": ",".join(lost),
+                "dropped_frames": dropped, "unsupported_frames": self._stats["unsupported"],
+                "errors": self._stats["errors"], "last_error": self._stats["last_error"]}
+        st = rc.status(f"{self.get_fully_qualified_name()}", rc.LEVEL[level], msg, vals)
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diag.publish(arr)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = TrackerNode()
+    except (TrackingError, ParameterException) as e:
+        print(f"tracker_node: error: {e}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

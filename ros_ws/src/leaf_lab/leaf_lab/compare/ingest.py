@@ -1,0 +1,75 @@
+"""Messages -> CompareData rows. Duck-typed (attribute access only): no message imports, so the
+live node, `analyze` (deserialised bag messages) and tests share this exact translation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.data import CompareData
+
+IMPACT = 0  # leaf_interfaces/ContactEvent.IMPACT
+SOURCE_ELECTRICAL = 2
+
+
+def stamp_s(header) -> float:
+    """Stamp in seconds, computed from integer nanoseconds so that a window end written into a
+    header and read back (live node -> bag -> analyze) is bit-identical."""
+    return (header.stamp.sec * 1_000_000_000 + header.stamp.nanosec) / 1e9
+
+
+def round_to_stamp(t_s: float) -> float:
+    """The float a header stamp of t_s reads back as (see stamp_s); NaN stays NaN."""
+    return round(t_s * 1e9) / 1e9 if math.isfinite(t_s) else t_s
+
+
+def measured_phi(pose, lever_m: float) -> float:
+    """Chord angle phi of O->P from a tracked pose: P = C - l (cos theta, sin theta)."""
+    xp = pose.x_c_m - lever_m * math.cos(pose.lamina_angle_rad)
+    yp = pose.y_c_m - lever_m * math.sin(pose.lamina_angle_rad)
+    return math.atan2(yp, xp)
+
+
+def add_model_state(data: CompareData, msg) -> None:
+    """leaf_interfaces/HybridState."""
+    data.model.append(stamp_s(msg.header), msg.natural.theta_e_rad, msg.artificial.theta_e_rad,
+                      msg.natural.y_c_m, msg.artificial.y_c_m, msg.gap_m, msg.artificial.phi_rad)
+
+
+def add_model_contact(data: CompareData, msg) -> None:
+    """leaf_interfaces/ContactEvent from the model (impacts kept, separations only counted)."""
+    data.model_event_messages += 1
+    if msg.kind == IMPACT:
+        data.model_impacts.append(stamp_s(msg.header), msg.index)
+
+
+def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
+    """leaf_interfaces/TrackedLeaves; invalid poses / separation become NaN."""
+    nan = math.nan
+    n, a = msg.natural, msg.artificial
+    data.measured.append(
+        stamp_s(msg.header),
+        n.lamina_angle_rad if n.valid else nan,
+        a.lamina_angle_rad if a.valid else nan,
+        n.y_c_m if n.valid else nan,
+        a.y_c_m if a.valid else nan,
+        msg.separation_m if msg.separation_valid else nan,
+        measured_phi(a, cfg.lever_artificial_m) if a.valid else nan)
+
+
+def add_electrical_event(data: CompareData, msg) -> None:
+    """leaf_interfaces/ContactEvent from the electrometer."""
+    data.electrical_event_messages += 1
+    if msg.kind == IMPACT:
+        data.electrical_impacts.append(stamp_s(msg.header), msg.peak_value)
+
+
+def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
+    """leaf_interfaces/SampleBlock of the given quantity (others are ignored)."""
+    if msg.quantity != quantity or not len(msg.values):
+        return
+    v = np.asarray(msg.values, float)
+    t = stamp_s(msg.header) + msg.sample_period_s * np.arange(len(v))
+    data.voltage.extend(t, v)

@@ -1,0 +1,69 @@
+"""The agreement score: one number in [0, 1] summarising a window's comparison.
+
+Definition (also in docs/compare.md). Each available term maps an error e to 1 / (1 + (e/s)^2),
+which is 1 for e = 0, 0.5 at the term's scale s and tends to 0 for large errors:
+
+  angle       mean over the two leaves of the lamina-angle RMS error, s = score_angle_scale_rad
+  deflection  mean over the two leaves of the y_c RMS error, s = score_yc_scale_m
+  frequency   mean over the leaves of |f_meas - f_model|, s = score_freq_rel * f_model
+  impacts     |measured - model impact rate| (measured = the match source), s = score_rate_scale_hz
+  events      F1 = 2PR / (P + R) of the event matching (0 when one side has events, the other none)
+  outcome     1 if the measured outcome class equals the model's, else 0
+
+score = sum(w_k * term_k) / sum(w_k) over the terms that have data (NaN if none), weights WEIGHTS.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.window import WindowMetrics
+
+WEIGHTS = {"angle": 0.2, "deflection": 0.2, "frequency": 0.2, "impacts": 0.15, "events": 0.15,
+           "outcome": 0.1}
+
+
+def _term(err: float, scale: float) -> float:
+    return 1.0 / (1.0 + (err / scale) ** 2)
+
+
+def _mean(xs: list[float]) -> float:
+    xs = [x for x in xs if math.isfinite(x)]
+    return sum(xs) / len(xs) if xs else math.nan
+
+
+def agreement_score(m: WindowMetrics, cfg: CompareConfig) -> tuple[float, dict[str, float]]:
+    """(score, terms) of one window, as defined in the module docstring."""
+    terms: dict[str, float] = {}
+    terms["angle"] = _mean([_term(e, cfg.score_angle_scale_rad)
+                            for e in (m.rms_phi_natural_rad, m.rms_phi_artificial_rad)])
+    terms["deflection"] = _mean([_term(e, cfg.score_yc_scale_m)
+                                 for e in (m.rms_yc_natural_m, m.rms_yc_artificial_m)])
+    freq = []
+    for fm, fo in ((m.freq_natural_measured_hz, m.freq_natural_model_hz),
+                   (m.freq_artificial_measured_hz, m.freq_artificial_model_hz)):
+        if math.isfinite(fm) and math.isfinite(fo) and fo > 0:
+            freq.append(_term(fm - fo, cfg.score_freq_rel * fo))
+    terms["frequency"] = _mean(freq)
+    measured_rate = (m.impact_rate_electrical_hz if m.match_source == "electrical"
+                     else m.impact_rate_tracked_hz)
+    terms["impacts"] = (_term(measured_rate - m.impact_rate_model_hz, cfg.score_rate_scale_hz)
+                        if math.isfinite(measured_rate) and math.isfinite(m.impact_rate_model_hz)
+                        else math.nan)
+    p, r = m.event_precision, m.event_recall
+    if math.isfinite(p) and math.isfinite(r):
+        terms["events"] = 2 * p * r / (p + r) if p + r > 0 else 0.0
+    elif math.isfinite(p) or math.isfinite(r):
+        terms["events"] = 0.0  # events on one side only: none of them matched
+    else:
+        terms["events"] = math.nan
+    if m.outcome_model and m.outcome_measured:
+        terms["outcome"] = 1.0 if m.outcome_model == m.outcome_measured else 0.0
+    else:
+        terms["outcome"] = math.nan
+    num = sum(WEIGHTS[k] * v for k, v in terms.items() if math.isfinite(v))
+    den = sum(WEIGHTS[k] for k, v in terms.items() if math.isfinite(v))
+    return (num / den if den else math.nan), terms

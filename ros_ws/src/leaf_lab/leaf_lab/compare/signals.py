@@ -1,0 +1,137 @@
+"""Signal estimators on one window: resampling, lag, dominant frequency, damping, contacts."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from leaf_lab.compare.errors import CompareError
+
+# Below this many samples a spectrum or a correlation says nothing.
+MIN_SAMPLES = 16
+
+
+def resample(t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt: float) -> tuple[
+        np.ndarray, np.ndarray]:
+    """Linear interpolation of the finite samples of x(t) on a uniform grid in [t0, t1]."""
+    if dt <= 0:
+        raise CompareError(f"resample step dt={dt} s must be > 0")
+    ok = np.isfinite(x) & np.isfinite(t)
+    t, x = t[ok], x[ok]
+    if len(t) < 2:
+        return np.empty(0), np.empty(0)
+    lo, hi = max(t0, t[0]), min(t1, t[-1])
+    if hi <= lo:
+        return np.empty(0), np.empty(0)
+    grid = lo + dt * np.arange(int(np.floor((hi - lo) / dt + 1e-9)) + 1)
+    return grid, np.interp(grid, t, x)
+
+
+def cross_correlation_lag(model: np.ndarray, measured: np.ndarray, dt: float, max_lag_s: float,
+                          min_corr: float = 0.3) -> tuple[float, float]:
+    """Lag L [s] such that measured(t) ~ model(t - L) (positive: measured lags), and its
+    normalised correlation. Both series are on the same uniform grid. NaN when the best
+    correlation is below ``min_corr`` (no trustworthy lag) or the series are flat."""
+    n = min(len(model), len(measured))
+    if n < MIN_SAMPLES:
+        return np.nan, np.nan
+    a = model[:n] - np.mean(model[:n])
+    b = measured[:n] - np.mean(measured[:n])
+    if np.std(a) < 1e-15 or np.std(b) < 1e-15:
+        return np.nan, np.nan
+    kmax = min(int(round(max_lag_s / dt)), n // 2)
+    lags = np.arange(-kmax, kmax + 1)
+    corr = np.empty(len(lags))
+    for i, k in enumerate(lags):
+        # b[j] against a[j - k] over the overlap; normalised so that the overlap length cancels.
+        if k >= 0:
+            x, y = a[: n - k], b[k:]
+        else:
+            x, y = a[-k:], b[: n + k]
+        den = np.sqrt(np.dot(x, x) * np.dot(y, y))
+        corr[i] = np.dot(x, y) / den if den > 0 else 0.0
+    i = int(np.argmax(corr))
+    best = corr[i]
+    if best < min_corr:
+        return np.nan, float(best)
+    frac = 0.0
+    if 0 < i < len(lags) - 1:
+        c0, c1, c2 = corr[i - 1], corr[i], corr[i + 1]
+        den = c0 - 2 * c1 + c2
+        if den < 0:
+            frac = 0.5 * (c0 - c2) / den
+    return float((lags[i] + frac) * dt), float(best)
+
+
+def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> float:
+    """Frequency [Hz] of the largest spectral peak of x in [f_min, f_max] (Hann window, 8x zero
+    padding, parabolic interpolation on the log magnitude). NaN if x is too short or flat."""
+    if len(x) < MIN_SAMPLES:
+        return np.nan
+    n = len(x)
+    tt = np.arange(n)
+    y = x - np.polyval(np.polyfit(tt, x, 1), tt)  # a drift is not an oscillation
+    if np.std(y) < 1e-12 * max(1.0, np.max(np.abs(x))):
+        return np.nan
+    nfft = 8 * (1 << int(np.ceil(np.log2(n))))
+    spec = np.abs(np.fft.rfft(y * np.hanning(n), nfft))
+    freqs = np.fft.rfftfreq(nfft, dt)
+    band = np.flatnonzero((freqs >= f_min) & (freqs <= f_max))
+    if len(band) < 3:
+        return np.nan
+    i = band[int(np.argmax(spec[band]))]
+    if i in (band[0], band[-1]):
+        return float(freqs[i])
+    la, lb, lc = np.log(spec[i - 1] + 1e-300), np.log(spec[i] + 1e-300), np.log(spec[i + 1] + 1e-300)
+    den = la - 2 * lb + lc
+    frac = 0.5 * (la - lc) / den if den < 0 else 0.0
+    return float(freqs[i] + frac * (freqs[1] - freqs[0]))
+
+
+def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: float = 0.02
+                  ) -> float:
+    """Damping ratio from the logarithmic decrement of the half-cycle amplitudes of x.
+
+    Half-cycle amplitude = |extremum_k - extremum_{k-1}| (peak to adjacent trough), so a constant
+    offset or a slow equilibrium does not bias it; ln(amplitude) is fitted linearly in time,
+    slope -sigma, and zeta = sigma / sqrt(omega_d^2 + sigma^2). A steady oscillation gives ~0, a
+    growing one a negative value. NaN with fewer than 3 half cycles above the noise."""
+    if not np.isfinite(f_hz) or f_hz <= 0 or len(x) < MIN_SAMPLES:
+        return np.nan
+    dist = max(1, int(0.6 / (f_hz * dt)))  # extrema at least ~0.6 period apart
+    span = np.max(x) - np.min(x)
+    if span <= 0:
+        return np.nan
+    prom = min_rel_amplitude * span
+    peaks, _ = find_peaks(x, distance=dist, prominence=prom)
+    troughs, _ = find_peaks(-x, distance=dist, prominence=prom)
+    ext = np.sort(np.concatenate([peaks, troughs]))
+    if len(ext) < 4:
+        return np.nan
+    amp = np.abs(np.diff(x[ext]))
+    tmid = 0.5 * (ext[1:] + ext[:-1]) * dt
+    keep = amp > 0
+    if np.count_nonzero(keep) < 3:
+        return np.nan
+    sigma = -np.polyfit(tmid[keep], np.log(amp[keep]), 1)[0]
+    wd = 2 * np.pi * f_hz
+    return float(sigma / np.sqrt(wd * wd + sigma * sigma))
+
+
+def impact_times(t: np.ndarray, gap: np.ndarray, contact_gap_m: float,
+                 hysteresis_m: float) -> np.ndarray:
+    """Times at which the gap enters contact (gap <= contact_gap_m) after having been apart
+    (gap > contact_gap_m + hysteresis_m). Non-finite gaps (invalid frames) are skipped. The
+    hysteresis keeps tracking noise around the threshold from counting as impacts."""
+    ok = np.isfinite(gap)
+    t, gap = t[ok], gap[ok]
+    out = []
+    apart = None  # unknown until the gap is clearly on one side
+    for ti, g in zip(t, gap):
+        if g <= contact_gap_m:
+            if apart:
+                out.append(ti)
+            apart = False
+        elif g > contact_gap_m + hysteresis_m:
+            apart = True
+    return np.asarray(out, float)

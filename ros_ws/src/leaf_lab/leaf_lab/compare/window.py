@@ -1,0 +1,197 @@
+"""One sliding-window comparison: the single computation used live (compare_node) and offline
+(analyze), so that both give the same numbers on the same samples."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from leaf_lab.compare import signals
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.data import CompareData
+from leaf_lab.compare.events import precision_recall
+from leaf_lab.compare.outcome import classify_window
+from leaf_lab.compare.score import agreement_score
+
+NAN = float("nan")
+
+
+@dataclass
+class WindowMetrics:
+    """Field names equal leaf_interfaces/ComparisonMetrics (plus extras after `t_end_s`)."""
+
+    window_s: float = NAN
+    time_offset_s: float = NAN
+    samples_model: int = 0
+    samples_measured: int = 0
+    rms_phi_natural_rad: float = NAN  # lamina angle theta_E vs tracked lamina angle
+    rms_phi_artificial_rad: float = NAN
+    rms_yc_natural_m: float = NAN
+    rms_yc_artificial_m: float = NAN
+    freq_natural_model_hz: float = NAN
+    freq_natural_measured_hz: float = NAN
+    freq_artificial_model_hz: float = NAN
+    freq_artificial_measured_hz: float = NAN
+    damping_natural_model: float = NAN
+    damping_natural_measured: float = NAN
+    damping_artificial_model: float = NAN
+    damping_artificial_measured: float = NAN
+    impact_rate_model_hz: float = NAN
+    impact_rate_tracked_hz: float = NAN
+    impact_rate_electrical_hz: float = NAN
+    event_match_tolerance_s: float = NAN
+    event_precision: float = NAN
+    event_recall: float = NAN
+    phase_lag_s: float = NAN
+    outcome_model: str = ""
+    outcome_measured: str = ""
+    agreement_score: float = NAN
+    # extras (not in the message)
+    t_end_s: float = NAN  # end of the window, measurement time
+    lag_correlation: float = NAN
+    match_source: str = ""
+    outcome_source: str = ""
+    score_terms: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+EXTRA_FIELDS = ("t_end_s", "lag_correlation", "match_source", "outcome_source", "score_terms")
+# The fields that map 1:1 onto leaf_interfaces/ComparisonMetrics.
+MESSAGE_FIELDS = tuple(f.name for f in dataclasses.fields(WindowMetrics)
+                       if f.name not in EXTRA_FIELDS)
+
+
+def _rms(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if len(x) else NAN
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _rate(times: np.ndarray, t0: float, t1: float, span: float) -> float:
+    if not span > 0:
+        return NAN
+    return float(np.count_nonzero((times >= t0) & (times <= t1)) / span)
+
+
+def _covered(t: np.ndarray, t0: float, t1: float) -> float:
+    """Duration of [t0, t1] a stream actually covers (a rate over a half-filled window would be
+    biased low otherwise)."""
+    if len(t) < 2:
+        return NAN
+    return float(min(t1, t[-1]) - max(t0, t[0]))
+
+
+def window_end(data: CompareData, cfg: CompareConfig) -> float:
+    """Newest window end the data allow: the older of the two streams' newest stamps (in
+    measurement time), minus settle_s. NaN before both streams have data."""
+    m0, m1 = data.model.span()
+    s0, s1 = data.measured.span()
+    if not (math.isfinite(m1) and math.isfinite(s1)):
+        return NAN
+    return min(m1 - cfg.time_offset_s, s1) - cfg.settle_s
+
+
+def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
+                   window_s: float | None = None) -> WindowMetrics:
+    """Metrics of the window (t_end - window_s, t_end] of measurement time."""
+    w = cfg.window_s if window_s is None else window_s
+    dt = 1.0 / cfg.resample_hz
+    out = WindowMetrics(window_s=w, t_end_s=t_end, event_match_tolerance_s=cfg.event_tolerance_s)
+    offset = cfg.time_offset_s
+
+    def select(off: float):
+        # model-time window [a, b]; measurement rows shifted by off into model time
+        a, b = t_end - w + off, t_end + off
+        mod = data.model.between(a, b)
+        mea = data.measured.between(a - off, b - off)
+        mea = dict(mea, t=mea["t"] + off)
+        return a, b, mod, mea
+
+    a, b, mod, mea = select(offset)
+    # Phase lag on the artificial leaf's y_c (the paper's Fig. 5 quantity); natural as fallback.
+    lag, corr = NAN, NAN
+    for col in ("yc_a", "yc_n"):
+        g1, x1 = signals.resample(mod["t"], mod[col], a, b, dt)
+        g2, x2 = signals.resample(mea["t"], mea[col], a, b, dt)
+        if len(g1) and len(g2):
+            lo, hi = max(g1[0], g2[0]), min(g1[-1], g2[-1])
+            x1 = np.interp(np.arange(lo, hi + dt / 2, dt), g1, x1)
+            x2 = np.interp(np.arange(lo, hi + dt / 2, dt), g2, x2)
+            lag, corr = signals.cross_correlation_lag(x1, x2, dt, cfg.max_lag_s)
+            if math.isfinite(lag):
+                break
+    out.phase_lag_s, out.lag_correlation = lag, corr
+    if cfg.offset_mode == "estimate" and math.isfinite(lag):
+        # measured(t) ~ model(t - lag): shifting the measurement by -lag aligns it.
+        offset = cfg.time_offset_s - lag
+        a, b, mod, mea = select(offset)
+    out.time_offset_s = offset
+    out.samples_model = len(mod["t"])
+    out.samples_measured = len(mea["t"])
+
+    # RMS errors: model interpolated at the (aligned) measurement stamps inside the model span.
+    if len(mod["t"]) >= 2 and len(mea["t"]):
+        inside = (mea["t"] >= mod["t"][0]) & (mea["t"] <= mod["t"][-1])
+        tm = mea["t"][inside]
+        for col, name, is_angle in (("theta_n", "rms_phi_natural_rad", True),
+                                    ("theta_a", "rms_phi_artificial_rad", True),
+                                    ("yc_n", "rms_yc_natural_m", False),
+                                    ("yc_a", "rms_yc_artificial_m", False)):
+            ok = np.isfinite(mod[col])
+            if np.count_nonzero(ok) < 2:
+                continue
+            ref = np.interp(tm, mod["t"][ok], mod[col][ok])
+            diff = mea[col][inside] - ref
+            setattr(out, name, _rms(_wrap(diff) if is_angle else diff))
+
+    # Dominant frequency and damping of each leaf's y_c, model and measurement.
+    for src, rows in (("model", mod), ("measured", mea)):
+        for col, leaf in (("yc_n", "natural"), ("yc_a", "artificial")):
+            _, x = signals.resample(rows["t"], rows[col], a, b, dt)
+            f = signals.dominant_frequency(x, dt, cfg.freq_min_hz, cfg.freq_max_hz)
+            setattr(out, f"freq_{leaf}_{src}_hz", f)
+            setattr(out, f"damping_{leaf}_{src}", signals.damping_ratio(x, dt, f))
+
+    # Impacts. Model: its contact events, or (when it publishes none) its gap.
+    if data.model_event_messages:
+        model_imp = data.model_impacts.between(a - cfg.event_tolerance_s,
+                                               b + cfg.event_tolerance_s)["t"]
+    else:
+        model_imp = signals.impact_times(mod["t"], mod["gap"], cfg.contact_gap_m,
+                                         cfg.hysteresis_m)
+    tracked_imp = signals.impact_times(mea["t"], mea["sep"], cfg.contact_gap_m, cfg.hysteresis_m)
+    elec = data.electrical_impacts.between(a - offset - cfg.event_tolerance_s,
+                                           b - offset + cfg.event_tolerance_s)["t"] + offset
+    out.impact_rate_model_hz = _rate(model_imp, a, b, _covered(mod["t"], a, b))
+    out.impact_rate_tracked_hz = _rate(tracked_imp, a, b, _covered(mea["t"], a, b))
+    if data.electrical_event_messages:
+        out.impact_rate_electrical_hz = _rate(elec, a, b, _covered(mea["t"], a, b))
+    src = cfg.match_source
+    if src == "auto":
+        src = "electrical" if data.electrical_event_messages else "tracked"
+    out.match_source = src
+    measured_imp = elec if src == "electrical" else tracked_imp
+    if len(mod["t"]) and len(mea["t"]):
+        lo, hi = max(a, mod["t"][0], mea["t"][0]), min(b, mod["t"][-1], mea["t"][-1])
+        if hi > lo:
+            out.event_precision, out.event_recall, _ = precision_recall(
+                model_imp, measured_imp, cfg.event_tolerance_s, lo, hi)
+
+    # Outcome class of both sides by the same criteria.
+    out.outcome_model, out.outcome_source = classify_window(
+        mod["t"], mod["gap"], mod["phi_a"], contact_gap_m=cfg.contact_gap_m,
+        flip_angle_rad=cfg.flip_angle_rad)
+    out.outcome_measured, _ = classify_window(
+        mea["t"], mea["sep"], mea["phi_a"], contact_gap_m=cfg.contact_gap_m,
+        flip_angle_rad=cfg.flip_angle_rad)
+
+    out.agreement_score, out.score_terms = agreement_score(out, cfg)
+    return out

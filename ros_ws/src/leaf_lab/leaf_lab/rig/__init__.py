@@ -1,0 +1,1 @@
+"""The virtual rig: renders the world simulation into what the lab instruments would see."""

@@ -1,0 +1,148 @@
+"""compare_node on a private domain: publish model + measurement, get metrics, summary on SIGINT,
+and the live metrics equal the offline computation (same core) on the same messages."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/compare_node"
+T0 = 1000.0  # stamps far from 0: nothing may assume t starts at 0
+
+
+def _stamp(msg, t):
+    ns = round(t * 1e9)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+
+
+def _messages(f_meas: float):
+    """Time-ordered (topic, msg) of 5 s: model at 250 Hz, tracking at 200 fps, impacts."""
+    from leaf_interfaces.msg import ContactEvent, HybridState, TrackedLeaves
+
+    out = []
+    for t in np.arange(0, 5, 1 / 250):
+        m = HybridState()
+        _stamp(m, T0 + t)
+        m.artificial.y_c_m = -0.02 + 0.01 * math.cos(2 * math.pi * 4.0 * t)
+        m.natural.y_c_m = -0.03 + 0.008 * math.cos(2 * math.pi * 5.0 * t)
+        m.artificial.theta_e_rad = math.asin(m.artificial.y_c_m / 0.06)
+        m.natural.theta_e_rad = math.asin(m.natural.y_c_m / 0.07)
+        m.gap_m = max(0.0, 3e-3 * math.sin(2 * math.pi * 4.0 * t))
+        m.artificial.phi_rad = -0.3
+        out.append((t, "/model/state", m))
+    for k, t in enumerate(np.arange(0.125, 5, 0.25)):  # gap reaches 0 at t = 1/8 + k/4
+        e = ContactEvent(kind=ContactEvent.IMPACT, source=ContactEvent.SOURCE_MODEL, index=k)
+        _stamp(e, T0 + t)
+        out.append((t, "/model/contacts", e))
+    rng = np.random.default_rng(5)
+    for k, t in enumerate(np.arange(0, 5, 1 / 200)):
+        m = TrackedLeaves(frame_index=k, separation_valid=True)
+        _stamp(m, T0 + t)
+        for pose, f, amp, y0, lever in ((m.artificial, f_meas, 0.01, -0.02, 0.06),
+                                        (m.natural, 5.0, 0.008, -0.03, 0.07)):
+            pose.valid = True
+            pose.y_c_m = y0 + amp * math.cos(2 * math.pi * f * t) + rng.normal(0, 1e-4)
+            pose.lamina_angle_rad = math.asin(pose.y_c_m / lever)
+            pose.x_c_m = 0.05
+        m.separation_m = max(0.0, 3e-3 * math.sin(2 * math.pi * f_meas * t))
+        out.append((t, "/tracking/leaves", m))
+    out.sort(key=lambda x: x[0])
+    return [(topic, msg) for _, topic, msg in out]
+
+
+def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_process, tmp_path):
+    from leaf_interfaces.msg import ComparisonMetrics, ContactEvent, HybridState, TrackedLeaves
+    from rclpy.qos import QoSProfile
+
+    from leaf_lab.compare import ingest
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.data import CompareData
+    from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window
+
+    out_dir = tmp_path / "summary"
+    proc = start_process([EXE, "--ros-args", "-p", "window_s:=2.0", "-p", "rate_hz:=10.0",
+                          "-p", "contact_gap_m:=0.0002", "-p", f"output_dir:={out_dir}"])
+    qos = QoSProfile(depth=6000)
+    pubs = {"/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
+            "/model/contacts": rclpy_node.create_publisher(ContactEvent, "/model/contacts", qos),
+            "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves",
+                                                            qos)}
+    got: list = []
+    rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
+    assert rclpy_node.spin_until(
+        lambda: all(p.get_subscription_count() for p in pubs.values()) and
+        rclpy_node.count_publishers("/compare/metrics") > 0, 30.0), proc.output()
+
+    msgs = _messages(f_meas=4.0)
+    for i in range(0, len(msgs), 100):  # paced so that no reliable queue overflows
+        for topic, m in msgs[i:i + 100]:
+            pubs[topic].publish(m)
+        rclpy_node.spin_until(lambda: False, 0.05)
+    last = T0 + 5 - 1 / 200 - 0.2  # newest tracking stamp minus settle_s
+    assert rclpy_node.spin_until(
+        lambda: got and ingest.stamp_s(got[-1].header) >= last - 1e-6, 30.0), proc.output()
+    assert proc.stop() == 0
+    out = proc.output()
+    assert "summary written" in out, out
+
+    final = got[-1]
+    assert final.window_s == 2.0 and final.samples_measured == pytest.approx(400, abs=1)
+    # noise 0.1 mm on y_c -> rms ~1e-4; equal motion otherwise
+    assert final.rms_yc_artificial_m < 2e-4 and final.agreement_score > 0.9
+    assert final.freq_artificial_model_hz == pytest.approx(4.0, abs=0.1)
+    assert final.impact_rate_model_hz == pytest.approx(4.0, abs=0.6)
+    assert final.outcome_model == final.outcome_measured == "multiple_impacts"
+
+    # The same messages through the same core offline give the very same numbers.
+    cfg = CompareConfig(window_s=2.0, rate_hz=10.0, contact_gap_m=0.0002)
+    data = CompareData()
+    for topic, m in msgs:
+        {"/model/state": lambda m: ingest.add_model_state(data, m),
+         "/model/contacts": lambda m: ingest.add_model_contact(data, m),
+         "/tracking/leaves": lambda m: ingest.add_tracked_leaves(data, m, cfg)}[topic](m)
+    checked = 0
+    for live in got:
+        off = compute_window(data, ingest.stamp_s(live.header), cfg)
+        if live.samples_measured != off.samples_measured:
+            continue  # a window computed while its samples were still arriving (start only)
+        for name in MESSAGE_FIELDS:
+            a, b = getattr(live, name), getattr(off, name)
+            if isinstance(b, float):
+                assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, abs=1e-12), \
+                    name
+            else:
+                assert a == b, name
+        checked += 1
+    assert checked >= len(got) // 2 and checked >= 3
+
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert summary["windows"]["count"] == len(got)
+    assert summary["whole_run"]["agreement_score"] > 0.9
+    for name in ("summary.md", "deflection.png", "voltage_separation.png", "events.png"):
+        assert (out_dir / name).stat().st_size > 1000, name
+
+
+def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    proc = start_process([EXE, "--ros-args", "-r", "__node:=compare_probe"])
+    cli = rclpy_node.create_client(SetParameters, "/compare_probe/set_parameters")
+    assert rclpy_node.spin_until(cli.service_is_ready, 30.0), proc.output()
+    req = SetParameters.Request(parameters=[
+        Parameter("offset_mode", value="guess").to_parameter_msg(),
+        Parameter("freq_min_hz", value=60.0).to_parameter_msg(),
+        Parameter("window_s", value=8.0).to_parameter_msg()])
+    fut = cli.call_async(req)
+    assert rclpy_node.spin_until(fut.done, 20.0)
+    res = fut.result().results
+    assert not res[0].successful and "offset_mode='guess' is not one of" in res[0].reason
+    assert not res[1].successful and "freq_min_hz=60.0 must be below" in res[1].reason
+    assert res[2].successful
+    time.sleep(0)  # nothing to wait for: the fixture stops the node

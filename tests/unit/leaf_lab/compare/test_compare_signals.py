@@ -1,0 +1,123 @@
+"""Estimators of leaf_lab.compare.signals / events / outcome / series against known answers."""
+
+import numpy as np
+import pytest
+from synth import leaf_motion
+
+from leaf_lab.compare import signals
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.errors import CompareError
+from leaf_lab.compare.events import match_events, precision_recall
+from leaf_lab.compare.outcome import fallback_classify
+from leaf_lab.compare.series import Series
+
+DT = 0.002
+
+
+@pytest.mark.parametrize("f", [1.3, 3.5, 4.0, 12.0])
+def test_dominant_frequency(f):
+    t = np.arange(0, 4, DT)
+    # Tolerance 0.02 Hz: 4 s Hann window, 8x padding, parabolic peak interpolation.
+    assert signals.dominant_frequency(np.sin(2 * np.pi * f * t) + 0.3 * t, DT, 0.5, 40) == \
+        pytest.approx(f, abs=0.02)
+
+
+@pytest.mark.parametrize("zeta", [0.01, 0.05, 0.12])
+def test_damping_ratio_of_a_free_decay(zeta):
+    t = np.arange(0, 4, DT)
+    x = leaf_motion(t, 4.0, zeta, 0.01, -0.02)
+    # Tolerance 10 %: discrete extrema at 2 ms and the amplitude proxy (peak-to-trough).
+    assert signals.damping_ratio(x, DT, 4.0) == pytest.approx(zeta, rel=0.1)
+
+
+def test_damping_of_steady_oscillation_is_zero_and_flat_is_nan():
+    t = np.arange(0, 4, DT)
+    assert abs(signals.damping_ratio(np.cos(2 * np.pi * 4 * t), DT, 4.0)) < 1e-3
+    assert np.isnan(signals.damping_ratio(np.zeros_like(t), DT, 4.0))
+    assert np.isnan(signals.dominant_frequency(np.ones_like(t), DT, 0.5, 40))
+
+
+@pytest.mark.parametrize("lag", [-0.042, 0.0, 0.0173, 0.06])
+def test_cross_correlation_lag(lag):
+    t = np.arange(0, 4, DT)
+    model = np.sin(2 * np.pi * 4 * t) + 0.5 * np.sin(2 * np.pi * 5.3 * t)
+    measured = np.sin(2 * np.pi * 4 * (t - lag)) + 0.5 * np.sin(2 * np.pi * 5.3 * (t - lag))
+    est, corr = signals.cross_correlation_lag(model, measured, DT, 0.1)
+    assert est == pytest.approx(lag, abs=0.001) and corr > 0.95
+
+
+def test_uncorrelated_signals_give_no_lag():
+    rng = np.random.default_rng(1)
+    est, corr = signals.cross_correlation_lag(rng.normal(size=2000), rng.normal(size=2000), DT, 0.1)
+    assert np.isnan(est) and corr < 0.3
+
+
+def test_impact_times_with_hysteresis():
+    t = np.arange(0, 1, 0.001)
+    gap = np.maximum(0, 3e-3 * np.sin(2 * np.pi * 5 * t))  # contact starts at 0.1, 0.3, ...
+    rng = np.random.default_rng(0)
+    noisy = gap + rng.normal(0, 0.15e-3, len(t))
+    imp = signals.impact_times(t, noisy, 0.2e-3, 0.5e-3)
+    # apart from t = 0, contact at 0.1, 0.3, ... (a few ms early: the 0.2 mm threshold)
+    assert np.allclose(imp, [0.1, 0.3, 0.5, 0.7, 0.9], atol=0.005)
+    # starting in contact: the first contact is not an impact (no apart state before it)
+    assert len(signals.impact_times(t[120:], noisy[120:], 0.2e-3, 0.5e-3)) == 4
+    no_hyst = signals.impact_times(t, noisy, 0.2e-3, 0.0)
+    assert len(no_hyst) > len(imp)  # noise around the threshold is counted without hysteresis
+
+
+def test_match_events_known_sets():
+    model = np.array([0.10, 0.20, 0.30, 0.40])
+    measured = np.array([0.105, 0.19, 0.36, 0.50, 0.51])
+    assert match_events(model, measured, 0.02) == [(0, 0), (1, 1)]
+    p, r, n = precision_recall(model, measured, 0.02)
+    assert (p, r, n) == (pytest.approx(2 / 5), pytest.approx(2 / 4), 2)
+    p, r, _ = precision_recall(model, measured, 0.1)  # 0.30-0.36 and 0.40-0.50 now match
+    assert p == pytest.approx(4 / 5) and r == 1.0
+    # one measured event cannot match two model events
+    assert len(match_events([0.1, 0.11], [0.105], 0.02)) == 1
+    with pytest.raises(CompareError, match="tolerance"):
+        match_events(model, measured, 0.0)
+
+
+def test_precision_recall_at_window_edges():
+    # the partner of the event at 1.001 lies just outside [0, 1]: still matched, not counted
+    p, r, _ = precision_recall([0.5, 0.999], [0.5, 1.004], 0.01, 0.0, 1.0)
+    assert p == 1.0 and r == 1.0
+    p, r, _ = precision_recall([], [], 0.01)
+    assert np.isnan(p) and np.isnan(r)
+
+
+def test_fallback_outcome_classes():
+    t = np.arange(0, 2, 0.002)
+    kw = dict(contact_gap_m=1e-3, flip_angle_rad=np.pi / 2)
+    phi = np.full_like(t, -0.3)
+    assert fallback_classify(t, np.zeros_like(t), phi, **kw) == "constant_contact"
+    assert fallback_classify(t, np.full_like(t, 5e-3), phi, **kw) == "separated"
+    gap = np.maximum(0, 3e-3 * np.sin(2 * np.pi * 5 * t))
+    assert fallback_classify(t, gap, phi, **kw) == "multiple_impacts"
+    assert fallback_classify(t, gap, np.linspace(-0.3, 2.0, len(t)), **kw) == "flip"
+
+
+def test_series_sorts_late_rows_and_selects_windows():
+    s = Series(("x",))
+    for ti in (0.0, 0.1, 0.3):
+        s.append(ti, ti * 10)
+    s.all()
+    s.append(0.2, 2.0)  # late message
+    s.extend(np.array([0.4, 0.5]), np.array([4.0, 5.0]))
+    got = s.between(0.15, 0.45)
+    assert list(got["t"]) == [0.2, 0.3, 0.4] and list(got["x"]) == [2.0, 3.0, 4.0]
+    with pytest.raises(CompareError, match="expected 1"):
+        s.append(0.6, 1.0, 2.0)
+
+
+def test_config_rejects_bad_values_with_the_bound():
+    with pytest.raises(CompareError, match=r"window_s=0.1 is outside 0.5..600"):
+        CompareConfig(window_s=0.1)
+    with pytest.raises(CompareError, match="offset_mode='guess' is not one of fixed, estimate"):
+        CompareConfig().replace(offset_mode="guess")
+    with pytest.raises(CompareError, match="freq_min_hz"):
+        CompareConfig(freq_min_hz=20.0, freq_max_hz=10.0)
+    with pytest.raises(CompareError, match="unknown"):
+        CompareConfig().replace(nope=1)

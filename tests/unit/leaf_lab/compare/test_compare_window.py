@@ -1,0 +1,87 @@
+"""compute_window on synthetic series with known answers (no ROS)."""
+
+import numpy as np
+import pytest
+from synth import fill
+
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.data import CompareData
+from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window, window_end
+
+T_MODEL = np.arange(0, 6, 1 / 500)   # 500 Hz model
+T_MEAS = np.arange(0, 6, 1 / 300)    # 300 fps camera (not a multiple: interpolation is exercised)
+CFG = CompareConfig(window_s=4.0, contact_gap_m=0.2e-3, hysteresis_m=0.3e-3)
+
+
+def pair(**meas):
+    data = CompareData()
+    fill(data, "model", T_MODEL)
+    fill(data, "measured", T_MEAS, **meas)
+    return data
+
+
+def test_equal_series_give_zero_error_and_full_score():
+    m = compute_window(pair(), 5.0, CFG)
+    # Tolerance: linear interpolation of a 5 Hz, 10 mm cosine at 2 ms spacing errs < 0.05 mm.
+    assert m.rms_yc_artificial_m < 5e-5 and m.rms_yc_natural_m < 5e-5
+    assert m.rms_phi_artificial_rad < 1e-3
+    assert abs(m.phase_lag_s) < 1e-3
+    assert m.freq_artificial_model_hz == pytest.approx(4.0, abs=0.05)
+    assert m.freq_artificial_measured_hz == pytest.approx(m.freq_artificial_model_hz, abs=1e-3)
+    assert m.impact_rate_model_hz == pytest.approx(6.0, abs=0.3)
+    assert m.impact_rate_tracked_hz == pytest.approx(6.0, abs=0.3)
+    assert m.event_precision == 1.0 and m.event_recall == 1.0
+    assert m.outcome_model == m.outcome_measured == "multiple_impacts"
+    assert m.agreement_score > 0.99
+    assert set(MESSAGE_FIELDS) >= {"agreement_score", "rms_phi_natural_rad", "outcome_model"}
+
+
+def test_known_lag_is_estimated_and_removed_by_estimate_mode():
+    data = pair(lag=0.030)
+    fixed = compute_window(data, 5.0, CFG)
+    # Tolerance 1 ms: 2 ms grid with parabolic interpolation of the correlation peak.
+    assert fixed.phase_lag_s == pytest.approx(0.030, abs=1e-3)
+    assert fixed.time_offset_s == 0.0
+    est = compute_window(data, 5.0, CFG.replace(offset_mode="estimate"))
+    assert est.time_offset_s == pytest.approx(-0.030, abs=1e-3)
+    assert est.rms_yc_artificial_m < 0.1 * fixed.rms_yc_artificial_m
+    assert est.agreement_score > fixed.agreement_score
+
+
+def test_configured_offset_aligns_a_shifted_clock():
+    data = pair(lag=0.5)  # e.g. camera clock 0.5 s behind: beyond max_lag_s, so set by hand
+    off = compute_window(data, 5.0, CFG.replace(time_offset_s=-0.5))
+    assert off.rms_yc_artificial_m < 5e-5
+    assert abs(off.phase_lag_s) < 1e-3
+
+
+def test_different_frequency_and_damping_are_detected_and_score_drops():
+    same = compute_window(pair(), 5.0, CFG)
+    diff = compute_window(pair(f_a=3.5, zeta_a=0.08, impact_hz=4.0), 5.0, CFG)
+    assert diff.freq_artificial_measured_hz == pytest.approx(3.5, abs=0.05)
+    assert diff.freq_artificial_model_hz == pytest.approx(4.0, abs=0.05)
+    assert diff.damping_artificial_model == pytest.approx(0.02, abs=0.005)
+    assert diff.damping_artificial_measured == pytest.approx(0.08, rel=0.15)
+    assert diff.impact_rate_tracked_hz == pytest.approx(4.0, abs=0.3)
+    assert diff.rms_yc_artificial_m > 2e-3
+    assert diff.agreement_score < 0.6 < same.agreement_score
+
+
+def test_noise_lowers_score_a_little_not_a_lot():
+    m = compute_window(pair(noise=0.2e-3, rng=np.random.default_rng(3)), 5.0, CFG)
+    assert m.rms_yc_artificial_m == pytest.approx(0.2e-3, rel=0.1)
+    assert 0.9 < m.agreement_score < 1.0
+
+
+def test_empty_measurement_gives_nan_not_a_crash():
+    data = CompareData()
+    fill(data, "model", T_MODEL)
+    m = compute_window(data, 5.0, CFG)
+    assert m.samples_measured == 0 and np.isnan(m.rms_yc_artificial_m)
+    assert m.outcome_measured == ""
+    assert np.isnan(window_end(data, CFG))
+
+
+def test_window_end_waits_for_the_slower_stream():
+    data = pair()
+    assert window_end(data, CFG) == pytest.approx(T_MEAS[-1] - CFG.settle_s)
