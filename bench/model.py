@@ -2,10 +2,10 @@
 
 1. a 10 s hybrid run at U = 6 m/s (default pair, Eq. 8 gust): wall time and real-time factor of
    leaf_sim.solver.simulate (compiled Dormand-Prince 5(4), numba);
-2. the same equations integrated by scipy.integrate.solve_ivp(method='Radau', rtol=1e-6,
-   atol=1e-9) in the same process, with the same compiled right-hand side (so the ratio is the
-   integrator's, not numba vs Python), and with the pure-Python right-hand side for scale;
-   max |delta phi| between the two on the 1 ms output grid;
+2. the reference: the same equations (the same source, imported without numba) integrated by
+   scipy.integrate.solve_ivp(method='Radau', rtol=1e-6, atol=1e-9) in the same process;
+   speedup = its wall time / ours; max |delta phi| between the two on the 1 ms output grid.
+   For scale also Radau and LSODA driving our compiled RHS (the integrator-only ratio);
 3. the paper's 45-run sweep (10 s each) on all cores.
 
 Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=...
@@ -24,6 +24,32 @@ from leaf_sim import assemble, dynamics
 from leaf_sim.params import load_pair
 from leaf_sim.solver import simulate
 from leaf_sim.sweep import run_sweep
+
+
+def pure_python_rhs():
+    """The same model source imported with numba.njit replaced by the identity: a plain Python
+    right-hand side (the issue's 'straightforward implementation'), in this process."""
+    import importlib
+
+    import numba
+
+    names = ["leaf_sim.aero", "leaf_sim.wind", "leaf_sim.contact", "leaf_sim.dynamics"]
+    saved = {n: sys.modules.pop(n) for n in names}
+    real_njit = numba.njit
+
+    def identity(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+    numba.njit = identity
+    try:
+        pure = importlib.import_module("leaf_sim.dynamics")
+    finally:
+        numba.njit = real_njit
+        for n in names:
+            sys.modules[n] = saved[n]
+    return pure.rhs
 
 
 def best_of(n: int, fn):
@@ -53,24 +79,27 @@ def main() -> int:
     def f_compiled(t, y):
         return rhs_c(t, y, p, ts, us)
 
+    rhs_py = pure_python_rhs()
+
     def f_python(t, y):
-        return dynamics.rhs.py_func(t, y, p, ts, us)
+        return rhs_py(t, y, p, ts, us)
 
     def radau(f):
         return solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9,
                          t_eval=res.t_s)
 
-    wall_ref, ref = best_of(2, lambda: radau(f_compiled))  # first call may compile a layout
+    wall_ref, ref = best_of(2, lambda: radau(f_python))
     if not ref.success:
         print(f"reference Radau failed: {ref.message}")
         return 1
     dphi = float(np.max(np.abs(ref.y[:2].T - res.phi)))
     speedup = wall_ref / wall
-    print(f"reference solve_ivp Radau rtol=1e-6 (compiled RHS): wall {wall_ref:.3f} s, "
+    print(f"reference solve_ivp Radau rtol=1e-6, plain Python RHS: wall {wall_ref:.3f} s, "
           f"{ref.nfev} RHS calls; speedup {speedup:.1f}x; max |dphi| = {dphi:.2e} rad")
-    wall_py, _ = best_of(2, lambda: radau(f_python))
-    print(f"reference solve_ivp Radau rtol=1e-6 (Python RHS): wall {wall_py:.3f} s; "
-          f"speedup {wall_py / wall:.1f}x")
+    wall_c, ref_c = best_of(2, lambda: radau(f_compiled))  # first call may compile a layout
+    print(f"solve_ivp Radau rtol=1e-6 with our compiled RHS (integrator-only ratio): wall "
+          f"{wall_c:.3f} s; speedup {wall_c / wall:.1f}x; max |dphi| "
+          f"{np.max(np.abs(ref_c.y[:2].T - res.phi)):.2e} rad")
     wall_lsoda, ls = best_of(2, lambda: solve_ivp(f_compiled, (0.0, t_end), y0,
                                                   method="LSODA", rtol=1e-6, atol=1e-9,
                                                   t_eval=res.t_s))

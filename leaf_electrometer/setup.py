@@ -30,6 +30,9 @@ setup(
     entry_points={
         'console_scripts': [
             'heartbeat = leaf_electrometer.heartbeat_node:main',
+            'electrometer_node = leaf_electrometer.electrometer_node:main',
+            'virtual_electrometer = leaf_electrometer.virtual_electrometer_node:main',
+            'scope_node = leaf_electrometer.scope_node:main',
         ],
     },
 )

@@ -31,6 +31,8 @@ setup(
         'console_scripts': [
             'heartbeat = leaf_sim.heartbeat_node:main',
             'sim_node = leaf_sim.sim_node:main',
+            'sweep = leaf_sim.sweep_cli:main',
+            'damage_check = leaf_sim.damage_cli:main',
         ],
     },
 )

@@ -180,6 +180,11 @@ class Keithley6517B:
 
     def start_buffer(self, points: int, interval_s: float) -> None:
         """Arm a timer-triggered buffer run of ``points`` readings, ``interval_s`` apart."""
+        self.prepare_buffer(points, interval_s)
+        self.initiate()
+
+    def prepare_buffer(self, points: int, interval_s: float) -> None:
+        """Everything of a buffer run except the :INIT that starts it."""
         self.write(":ABOR")
         self.write(":TRAC:CLE")
         self.buffer_points = points  # coupled: send before FEED:CONT (manual, §1.3 notes)
@@ -188,6 +193,9 @@ class Keithley6517B:
         self.trigger_source = "TIM"
         self.trigger_timer = interval_s
         self.trigger_count = points
+
+    def initiate(self) -> None:
+        """Start the armed run: the first timer trigger follows at once."""
         self.write(":INIT")
 
     def buffer_data(self, strict: bool = False) -> tuple[list[Reading], int]:

@@ -68,6 +68,16 @@ class VisaTransport:
         inst.timeout = int(self.options.timeout_s * 1000)
         inst.read_termination = self.options.read_termination
         inst.write_termination = self.options.write_termination
+        if resource.upper().startswith("TCPIP"):
+            import socket
+
+            # pyvisa-py leaves Nagle on and its VI_ATTR_TCPIP_NODELAY setter raises
+            # UnknownAttribute (pyvisa-py 0.8): a write after a write then waits for the peer's
+            # delayed ACK (~40 ms on Linux), smearing trigger timing. Set it on the socket.
+            sock = getattr(inst.visalib.sessions.get(inst.session), "interface", None)
+            if isinstance(sock, socket.socket):
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
         if resource.upper().startswith("ASRL"):
             from pyvisa import constants
 

@@ -108,67 +108,64 @@ def add_link(model: BeamModel, from_node: int, length_m: float, angle_rad: float
     return new, xy.shape[0] - 1
 
 
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
-
-
-def _element(model: BeamModel, k: int, u: np.ndarray, need_k: bool = True):
-    """Local forces (N, M1, M2), current length, global internal force and tangent of element k."""
-    i, j = model.elements[k]
-    xi, yi = model.node_xy[i]
-    xj, yj = model.node_xy[j]
-    dx0, dy0 = xj - xi, yj - yi
-    dux, duy = u[3 * j] - u[3 * i], u[3 * j + 1] - u[3 * i + 1]
-    dx, dy = dx0 + dux, dy0 + duy
-    l0 = math.hypot(dx0, dy0)
-    ln = math.hypot(dx, dy)
-    c, s = dx / ln, dy / ln
-    c0, s0 = dx0 / l0, dy0 / l0
-    alpha = math.atan2(c0 * s - s0 * c, c0 * c + s0 * s)  # rigid rotation of the chord
-    # wrap so that the local rotations stay small even after whole turns of the node
-    th1 = _wrap(u[3 * i + 2] - alpha)
-    th2 = _wrap(u[3 * j + 2] - alpha)
+def _elements(model: BeamModel, u: np.ndarray, need_k: bool = True):
+    """All elements at once (vectorised over elements; the same formulas per element):
+    local forces (N, M1, M2), current lengths, element force vectors (m, 6) and tangents
+    (m, 6, 6) in global axes, and the global dof indices (m, 6)."""
+    i, j = model.elements[:, 0], model.elements[:, 1]
+    d0 = model.node_xy[j] - model.node_xy[i]
+    uu = u.reshape(-1, 3)
+    du = uu[j, :2] - uu[i, :2]
+    d = d0 + du
+    l0 = np.hypot(d0[:, 0], d0[:, 1])
+    ln = np.hypot(d[:, 0], d[:, 1])
+    c, s = d[:, 0] / ln, d[:, 1] / ln
+    c0, s0 = d0[:, 0] / l0, d0[:, 1] / l0
+    alpha = np.arctan2(c0 * s - s0 * c, c0 * c + s0 * s)  # rigid rotation of the chord
+    # wrap so that the local rotations stay small even after whole turns of the nodes
+    th1 = np.angle(np.exp(1j * (uu[i, 2] - alpha)))
+    th2 = np.angle(np.exp(1j * (uu[j, 2] - alpha)))
     # (ln^2 - l0^2)/(ln + l0) avoids cancellation for the tiny axial strains of slender beams
-    ul = (2.0 * (dx0 * dux + dy0 * duy) + dux * dux + duy * duy) / (ln + l0)
-    ea, ei = model.ea_n[k], model.ei_nm2[k]
+    ul = (2.0 * np.einsum("ek,ek->e", d0, du) + np.einsum("ek,ek->e", du, du)) / (ln + l0)
+    ea, ei = model.ea_n, model.ei_nm2
     n_ax = ea * ul / l0
     m1 = ei / l0 * (4.0 * th1 + 2.0 * th2)
     m2 = ei / l0 * (2.0 * th1 + 4.0 * th2)
-    r = np.array([-c, -s, 0.0, c, s, 0.0])
-    z = np.array([s, -c, 0.0, -s, c, 0.0])
-    b = np.empty((3, 6))
-    b[0] = r
-    b[1] = -z / ln
-    b[1, 2] += 1.0
-    b[2] = -z / ln
-    b[2, 5] += 1.0
-    f = b.T @ np.array([n_ax, m1, m2])
+    zero = np.zeros_like(c)
+    r = np.stack([-c, -s, zero, c, s, zero], axis=1)
+    z = np.stack([s, -c, zero, -s, c, zero], axis=1)
+    b = np.empty((c.size, 3, 6))
+    b[:, 0] = r
+    b[:, 1] = -z / ln[:, None]
+    b[:, 1, 2] += 1.0
+    b[:, 2] = -z / ln[:, None]
+    b[:, 2, 5] += 1.0
+    f = np.einsum("eak,ea->ek", b, np.stack([n_ax, m1, m2], axis=1))
     kt = None
     if need_k:
-        d = np.array([[ea / l0, 0.0, 0.0],
-                      [0.0, 4.0 * ei / l0, 2.0 * ei / l0],
-                      [0.0, 2.0 * ei / l0, 4.0 * ei / l0]])
-        kt = (b.T @ d @ b + (n_ax / ln) * np.outer(z, z)
-              + ((m1 + m2) / ln**2) * (np.outer(r, z) + np.outer(z, r)))
-    return (n_ax, m1, m2), ln, f, kt
+        dmat = np.zeros((c.size, 3, 3))
+        dmat[:, 0, 0] = ea / l0
+        dmat[:, 1, 1] = dmat[:, 2, 2] = 4.0 * ei / l0
+        dmat[:, 1, 2] = dmat[:, 2, 1] = 2.0 * ei / l0
+        rz = np.einsum("ek,el->ekl", r, z)
+        kt = (np.einsum("eak,eab,ebl->ekl", b, dmat, b)
+              + (n_ax / ln)[:, None, None] * np.einsum("ek,el->ekl", z, z)
+              + ((m1 + m2) / ln**2)[:, None, None] * (rz + rz.transpose(0, 2, 1)))
+    dofs = np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2], axis=1)
+    return (n_ax, m1, m2), ln, f, kt, dofs
 
 
-def _dofs(model: BeamModel, k: int) -> np.ndarray:
-    i, j = model.elements[k]
-    return np.array([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2])
-
-
-def internal_forces(model: BeamModel, u: np.ndarray, need_k: bool = True):
+def internal_forces(model: BeamModel, u: np.ndarray,
+                    need_k: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Global internal force vector and tangent stiffness at displacement u."""
     ndof = 3 * model.n_nodes
+    _, _, fe, ke, dofs = _elements(model, u, need_k)
     f = np.zeros(ndof)
-    kt = np.zeros((ndof, ndof)) if need_k else None
-    for k in range(model.n_elements):
-        _, _, fe, ke = _element(model, k, u, need_k)
-        idx = _dofs(model, k)
-        f[idx] += fe
-        if need_k:
-            kt[np.ix_(idx, idx)] += ke
+    np.add.at(f, dofs, fe)
+    kt = None
+    if need_k:
+        kt = np.zeros((ndof, ndof))
+        np.add.at(kt, (dofs[:, :, None], dofs[:, None, :]), ke)
     return f, kt
 
 
@@ -205,15 +202,11 @@ class BeamResult:
 
 
 def _state(model: BeamModel, u: np.ndarray, lam: float, iters: int) -> BeamState:
-    m = model.n_elements
-    ax, mom, sh = np.zeros(m), np.zeros((m, 2)), np.zeros(m)
-    fg, kap = np.zeros((m, 6)), np.zeros((m, 2))
-    for k in range(m):
-        (n_ax, m1, m2), ln, fe, _ = _element(model, k, u, need_k=False)
-        ax[k], mom[k], sh[k], fg[k] = n_ax, (m1, m2), (m1 + m2) / ln, fe
-        kap[k] = (-m1 / model.ei_nm2[k], m2 / model.ei_nm2[k])
+    (n_ax, m1, m2), ln, fe, _, _ = _elements(model, u, need_k=False)
+    kap = np.stack([-m1 / model.ei_nm2, m2 / model.ei_nm2], axis=1)
     xy = model.node_xy + u.reshape(-1, 3)[:, :2]
-    return BeamState(lam, xy, u.reshape(-1, 3)[:, 2].copy(), ax, mom, sh, fg, kap, iters)
+    return BeamState(lam, xy, u.reshape(-1, 3)[:, 2].copy(), n_ax, np.stack([m1, m2], axis=1),
+                     (m1 + m2) / ln, fe, kap, iters)
 
 
 def _scales(model: BeamModel) -> np.ndarray:

@@ -26,6 +26,17 @@ def centre(phi: float, th: float, dth: float, lever: float, chord: float):
 
 
 @njit(cache=True)
+def centre_sc(sp: float, cp: float, st: float, ct: float, dth: float, lever: float,
+              chord: float):
+    """centre() from precomputed sin/cos of phi and thE."""
+    xc = chord * cp + lever * ct
+    yc = chord * sp + lever * st
+    dx = -chord * sp - lever * st * dth
+    dy = chord * cp + lever * ct * dth
+    return xc, yc, math.atan2(yc, xc), (xc * dy - yc * dx) / (xc * xc + yc * yc)
+
+
+@njit(cache=True)
 def wrap_angle(a: float) -> float:
     return math.atan2(math.sin(a), math.cos(a))
 

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from leaf_sim.errors import ModelError
 from leaf_sim.sections import check_positive, semicircle_geometry
@@ -62,7 +63,8 @@ def breaking_shear_force_n(d_m: float, tau_u_pa: float = TAU_U_PA) -> float:
     """V_U = tau_U w I / Q: the shear force that breaks a petiole of diameter d."""
     tau_u = check_positive("tau_u_pa", tau_u_pa, "Pa")
     g = semicircle_geometry(d_m)
-    return tau_u * g.width_at_centroid_m * g.i_centroid_m4 / first_moment_above_neutral_axis_m3(d_m)
+    q = first_moment_above_neutral_axis_m3(d_m)
+    return tau_u * g.width_at_centroid_m * g.i_centroid_m4 / q
 
 
 def breaking_added_mass_kg(d_m: float, tau_u_pa: float = TAU_U_PA, g: float = G_PAPER) -> float:
@@ -72,7 +74,8 @@ def breaking_added_mass_kg(d_m: float, tau_u_pa: float = TAU_U_PA, g: float = G_
 
 def safety_factor(m_add_kg: float, m_leaf_kg: float) -> float:
     """m_add / m_leaf (the paper reports 111-409 for N. oleander)."""
-    return check_positive("m_add_kg", m_add_kg, "kg") / check_positive("m_leaf_kg", m_leaf_kg, "kg")
+    m_add = check_positive("m_add_kg", m_add_kg, "kg")
+    return m_add / check_positive("m_leaf_kg", m_leaf_kg, "kg")
 
 
 def drag_force_n(wind_speed_m_s: float, area_m2: float, rho_kg_m3: float = RHO_DRAG,
@@ -168,7 +171,7 @@ class DamageReport:
 
 
 def damage_report(d_m: float, leaf_mass_kg: float, device_mass_kg: float,
-                  wind_speed_m_s: float, area_m2: float, ito_strain: float | None = None,
+                  wind_speed_m_s: float, area_m2: float, ito_strain: ArrayLike | None = None,
                   tau_u_pa: float = TAU_U_PA, rho_kg_m3: float = RHO_DRAG, cd: float = 1.0,
                   g: float = G_PAPER,
                   ito_ultimate_strain: float = ITO_ULTIMATE_STRAIN) -> DamageReport:

@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
-from leaf_sim.aero import cn, fold_psi
-from leaf_sim.contact import centre, contact_moment, wrap_angle
+from leaf_sim.aero import MODEL_KPKV, MODEL_SINE, cn, fold_psi
+from leaf_sim.contact import centre, centre_sc, contact_moment, wrap_angle
 from leaf_sim.wind import wind_speed
 
 # per-leaf block layout in the parameter vector
@@ -58,14 +58,13 @@ def theta_e(phi: float, p: np.ndarray, o: int):
 
 
 @njit(cache=True)
-def _wind_moment(t: float, phi: float, dphi: float, th: float, dth: float, u: float,
-                 p: np.ndarray, o: int):
-    """(M_wind, psi folded) for one leaf."""
+def _wind_moment(phi: float, dphi: float, th: float, dth: float, sp: float, cp: float,
+                 st: float, ct: float, u: float, p: np.ndarray, o: int, full: bool):
+    """(M_wind, psi folded to [-pi/2, pi/2]; psi only if full) for one leaf."""
     lev = p[o + L_L]
     chord = p[o + L_LP]
-    st, ct = math.sin(th), math.cos(th)
-    vx = -chord * dphi * math.sin(phi) - lev * dth * dphi * st
-    vy = chord * dphi * math.cos(phi) + lev * dth * dphi * ct
+    vx = -chord * dphi * sp - lev * dth * dphi * st
+    vy = chord * dphi * cp + lev * dth * dphi * ct
     if p[G_PSIMODE] == PSI_LEAF:
         beta = th + p[o + L_BETA_REL]
     else:
@@ -74,58 +73,68 @@ def _wind_moment(t: float, phi: float, dphi: float, th: float, dth: float, u: fl
     ry = u * math.sin(beta) - vy
     vt = rx * ct + ry * st
     vn = -rx * st + ry * ct
-    psi = math.atan2(vn, vt)
-    vr2 = vt * vt + vn * vn
-    kp = p[o + L_KP]
-    coef = cn(psi, int(p[G_AERO]), p[G_CN90], kp, p[G_KV], p[G_ALPHA_M])
+    vr = math.sqrt(vt * vt + vn * vn)
+    psi = 0.0
+    if full:
+        psi = fold_psi(math.atan2(vn, vt))
+    if int(p[G_AERO]) == MODEL_SINE:
+        # |Vr|^2 CN90 sin(psi) = CN90 vn |Vr|: no trigonometry in the hot path
+        force = p[G_CN90] * vn * vr
+    else:
+        force = vr * vr * cn(math.atan2(vn, vt), MODEL_KPKV, p[G_CN90], p[o + L_KP], p[G_KV],
+                             p[G_ALPHA_M])
     arm = lev
     if p[G_ARM] != 0.0:
-        arm = lev + chord * math.cos(phi - th)
-    m = 0.5 * p[G_RHO] * p[o + L_S] * vr2 * coef * arm
-    return m, fold_psi(psi)
+        arm = lev + chord * (cp * ct + sp * st)  # l + lP cos(phi - thE)
+    return 0.5 * p[G_RHO] * p[o + L_S] * force * arm, psi
+
+
+@njit(cache=True)
+def _leaf(phi: float, dphi: float, u: float, p: np.ndarray, o: int, full: bool):
+    """One leaf: (phi'' without contact, thE, gamma, dgamma/dphi, xC, yC, psi, M_wind)."""
+    th, dth = theta_e(phi, p, o)
+    lev = p[o + L_L]
+    sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(th), math.cos(th)
+    xc, yc, g, dg = centre_sc(sp, cp, st, ct, dth, lev, p[o + L_LP])
+    m = p[o + L_M]
+    mom = -p[o + L_R] * dphi - p[o + L_KT] * (phi - p[o + L_PHI0])
+    mom -= m * p[G_G] * lev * ct
+    mw = 0.0
+    psi = 0.0
+    if u != 0.0:
+        mw, psi = _wind_moment(phi, dphi, th, dth, sp, cp, st, ct, u, p, o, full)
+    return (mom + mw) / (m * lev * lev), th, g, dg, xc, yc, psi, mw
 
 
 @njit(cache=True)
 def evaluate(t: float, y: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndarray,
-             dy: np.ndarray, obs: np.ndarray) -> None:
-    """Right-hand side into dy (len 4); observed quantities into obs (len N_OBS)."""
+             dy: np.ndarray, obs: np.ndarray, full: bool = True) -> None:
+    """Right-hand side into dy (len 4); observed quantities into obs (len N_OBS).
+
+    full=False skips psi (output only) in the integrator's inner stages."""
     u = wind_speed(t, int(p[G_WMODE]), p[G_U], p[G_A], p[G_T], ts, us)
-    obs[O_WIND] = u
-    gam = np.empty(2)
-    dgam = np.empty(2)
-    for j in range(2):
-        o = j * LEAF_BLOCK
-        phi = y[j]
-        dphi = y[2 + j]
-        th, dth = theta_e(phi, p, o)
-        xc, yc, g, dg = centre(phi, th, dth, p[o + L_L], p[o + L_LP])
-        gam[j] = g
-        dgam[j] = dg
-        obs[O_TH_N + j] = th
-        obs[O_GAM_N + j] = g
-        obs[O_YC_N + j] = yc
-        obs[O_XC_N + j] = xc
-        m = p[o + L_M]
-        lev = p[o + L_L]
-        mom = -p[o + L_R] * dphi - p[o + L_KT] * (phi - p[o + L_PHI0])
-        mom -= m * p[G_G] * lev * math.cos(th)
-        mw = 0.0
-        psi = 0.0
-        if u != 0.0:
-            mw, psi = _wind_moment(t, phi, dphi, th, dth, u, p, o)
-        obs[O_PSI_N + j] = psi
-        obs[O_MW_N + j] = mw
-        dy[j] = dphi
-        dy[2 + j] = (mom + mw) / (m * lev * lev)
-    delta = wrap_angle(gam[0] - gam[1])
-    ddelta = dgam[0] * y[2] - dgam[1] * y[3]
+    # scalars, no temporaries: this runs ~6 times per step
+    acc_n, th_n, g_n, dg_n, xc_n, yc_n, psi_n, mw_n = _leaf(y[0], y[2], u, p, 0, full)
+    acc_a, th_a, g_a, dg_a, xc_a, yc_a, psi_a, mw_a = _leaf(y[1], y[3], u, p, LEAF_BLOCK, full)
+    delta = wrap_angle(g_n - g_a)
+    ddelta = dg_n * y[2] - dg_a * y[3]
     mc = 0.0
     if p[G_CONTACT] != 0.0:
         mc = contact_moment(delta, ddelta, p[G_KC], p[G_CC])
         if mc != 0.0:
-            o_n, o_a = 0, LEAF_BLOCK
-            dy[2] -= mc * dgam[0] / (p[o_n + L_M] * p[o_n + L_L] ** 2)
-            dy[3] += mc * dgam[1] / (p[o_a + L_M] * p[o_a + L_L] ** 2)
+            acc_n -= mc * dg_n / (p[L_M] * p[L_L] ** 2)
+            acc_a += mc * dg_a / (p[LEAF_BLOCK + L_M] * p[LEAF_BLOCK + L_L] ** 2)
+    dy[0] = y[2]
+    dy[1] = y[3]
+    dy[2] = acc_n
+    dy[3] = acc_a
+    obs[O_WIND] = u
+    obs[O_TH_N], obs[O_TH_A] = th_n, th_a
+    obs[O_GAM_N], obs[O_GAM_A] = g_n, g_a
+    obs[O_YC_N], obs[O_YC_A] = yc_n, yc_a
+    obs[O_XC_N], obs[O_XC_A] = xc_n, xc_a
+    obs[O_PSI_N], obs[O_PSI_A] = psi_n, psi_a
+    obs[O_MW_N], obs[O_MW_A] = mw_n, mw_a
     obs[O_MC] = mc
     # gap: -penetration when touching, else the angular separation A above N (0..2 pi), x r_ref
     sep = -delta if (delta < 0.5 * math.pi) else 2.0 * math.pi - delta
@@ -146,12 +155,11 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndarray) 
 @njit(cache=True)
 def penetration(y: np.ndarray, p: np.ndarray) -> float:
     """delta = gamma_N - gamma_A wrapped to (-pi, pi] (> 0: A below N)."""
-    g = np.empty(2)
-    for j in range(2):
-        o = j * LEAF_BLOCK
-        th, dth = theta_e(y[j], p, o)
-        g[j] = centre(y[j], th, dth, p[o + L_L], p[o + L_LP])[2]
-    return wrap_angle(g[0] - g[1])
+    th, dth = theta_e(y[0], p, 0)
+    g_n = centre(y[0], th, dth, p[L_L], p[L_LP])[2]
+    th, dth = theta_e(y[1], p, LEAF_BLOCK)
+    g_a = centre(y[1], th, dth, p[LEAF_BLOCK + L_L], p[LEAF_BLOCK + L_LP])[2]
+    return wrap_angle(g_n - g_a)
 
 
 @njit(cache=True)

@@ -80,7 +80,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
     yn = np.empty(4)
     obs = np.empty(N_OBS)
     ytmp = np.empty(4)
-    evaluate(t, y, p, ts, us, k1, obs)
+    evaluate(t, y, p, ts, us, k1, obs, False)
     n_out = 0
     while n_out < t_out.size and t_out[n_out] <= t0:
         y_out[n_out, :] = y
@@ -107,23 +107,23 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             last = True
         for i in range(4):
             yt[i] = y[i] + h * A21 * k1[i]
-        evaluate(t + h / 5, yt, p, ts, us, k2, obs)
+        evaluate(t + h / 5, yt, p, ts, us, k2, obs, False)
         for i in range(4):
             yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        evaluate(t + 0.3 * h, yt, p, ts, us, k3, obs)
+        evaluate(t + 0.3 * h, yt, p, ts, us, k3, obs, False)
         for i in range(4):
             yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        evaluate(t + 0.8 * h, yt, p, ts, us, k4, obs)
+        evaluate(t + 0.8 * h, yt, p, ts, us, k4, obs, False)
         for i in range(4):
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        evaluate(t + 8 / 9 * h, yt, p, ts, us, k5, obs)
+        evaluate(t + 8 / 9 * h, yt, p, ts, us, k5, obs, False)
         for i in range(4):
             yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
                                 + A65 * k5[i])
-        evaluate(t + h, yt, p, ts, us, k6, obs)
+        evaluate(t + h, yt, p, ts, us, k6, obs, False)
         for i in range(4):
             yn[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        evaluate(t + h, yn, p, ts, us, k7, obs)
+        evaluate(t + h, yn, p, ts, us, k7, obs, False)
         err = 0.0
         finite = True
         for i in range(4):

@@ -105,9 +105,9 @@ class ContactParams:
 
 @dataclass(frozen=True)
 class SolverParams:
-    rtol: float = 1e-7
-    atol: float = 1e-9
-    max_step_s: float = 2e-3
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    max_step_s: float = 5e-3
     output_dt_s: float = 1e-3
 
 
@@ -201,7 +201,8 @@ def _section(cls: type, d: dict | None) -> Any:
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = set(d) - names
     if unknown:
-        raise ModelError(f"unknown {cls.__name__} key(s) {sorted(unknown)}; allowed: {sorted(names)}")
+        raise ModelError(
+            f"unknown {cls.__name__} key(s) {sorted(unknown)}; allowed: {sorted(names)}")
     return cls(**d)
 
 
@@ -281,9 +282,11 @@ def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> 
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ModelError(f"{name} = {value!r} is not a number; allowed {lo:g}..{hi:g} {unit}") from None
+        raise ModelError(
+            f"{name} = {value!r} is not a number; allowed {lo:g}..{hi:g} {unit}") from None
     if not math.isfinite(x) or not lo <= x <= hi:
-        raise ModelError(f"{name} = {value!r} {unit} is out of range; allowed {lo:g}..{hi:g} {unit}")
+        raise ModelError(
+            f"{name} = {value!r} {unit} is out of range; allowed {lo:g}..{hi:g} {unit}")
     return x
 
 
@@ -296,7 +299,8 @@ def validate_leaf(leaf: LeafParams, prefix: str) -> None:
     for key, (lo, hi, unit) in _LEAF_RANGES.items():
         check_range(f"{prefix}.{key}", getattr(leaf, key), lo, hi, unit)
     if leaf.damping_nms_per_rad is not None:
-        check_range(f"{prefix}.damping_nms_per_rad", leaf.damping_nms_per_rad, 0.0, 1.0, "N m s/rad")
+        check_range(f"{prefix}.damping_nms_per_rad", leaf.damping_nms_per_rad, 0.0, 1.0,
+                    "N m s/rad")
     te = leaf.theta_e
     if len(te.coeffs) != 4:
         raise ModelError(f"{prefix}.theta_e.coeffs has {len(te.coeffs)} values; 4 needed (c0..c3)")

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
 from leaf_sim.beam import add_link, build_beam, solve_static
@@ -173,19 +174,19 @@ class PetioleResponse:
     ito_strain_table: np.ndarray | None = None   # max |kappa z_ITO| per row, None without ITO
     _theta: _Smooth1D = field(default=None, repr=False, compare=False)
 
-    def theta_e(self, phi):
+    def theta_e(self, phi: ArrayLike) -> float | np.ndarray:
         """theta_E(phi), cubic spline over the table, linear extrapolation outside."""
         return self._theta.value(phi)
 
-    def dtheta_e_dphi(self, phi):
+    def dtheta_e_dphi(self, phi: ArrayLike) -> float | np.ndarray:
         """d theta_E / d phi of the same spline."""
         return self._theta.slope(phi)
 
-    def max_curvature(self, phi):
+    def max_curvature(self, phi: ArrayLike) -> float | np.ndarray:
         """Max |kappa| along the petiole [1/m] at chord angle phi (piecewise linear in phi)."""
         return _linear(self.phi_table_rad, self.max_curvature_table_per_m, phi)
 
-    def ito_strain(self, phi):
+    def ito_strain(self, phi: ArrayLike) -> float | np.ndarray:
         """Max |strain| in the ITO layer (kappa * extreme-fibre distance from the neutral axis)."""
         if self.ito_strain_table is None:
             raise ModelError(f"ito_strain needs a petiole section with a layer named "

@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from leaf_sim import damage
 from leaf_sim.errors import ModelError
 from leaf_sim.outcome import classify
 from leaf_sim.params import PairParams, load_pair
@@ -18,8 +19,8 @@ from leaf_sim.params import PairParams, load_pair
 PAPER_U = (4.0, 5.0, 6.0, 8.0, 10.0)
 PAPER_MU = (0.6, 1.0, 1.4)
 PAPER_KAPPA = (0.6, 1.0, 1.4)
-TAU_ULTIMATE_PA = 0.74e6  # paper: mean ultimate shear stress of N. oleander petioles
-ITO_ULTIMATE_STRAIN = 0.022  # paper, after Cairns et al. 2001
+TAU_ULTIMATE_PA = damage.TAU_U_PA  # paper: mean ultimate shear stress, 0.74 MPa
+ITO_ULTIMATE_STRAIN = damage.ITO_ULTIMATE_STRAIN  # paper, after Cairns et al. 2001: 0.022
 
 
 @dataclass(frozen=True)
@@ -48,23 +49,6 @@ class RunResult:
 CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
 
 
-def jourawski_tau_max_pa(shear_n: float | np.ndarray, d_m: float):
-    """Max Jourawski shear tau = V Q / (w I) at the centroid of a semicircle of diameter d.
-
-    Q = first moment about the centroidal axis of the part beyond it, w the chord width there,
-    I = pi d^4/128 - A yG^2, yG = 2d/(3 pi), A = pi d^2/8 (paper's formulas, notes sect. 0);
-    tau_max = 1.402 V/A = 3.57 V/d^2 (notes sect. 1)."""
-    r = d_m / 2
-    yg = 2 * d_m / (3 * math.pi)
-    area = math.pi * d_m**2 / 8
-    inertia = math.pi * d_m**4 / 128 - area * yg**2
-    half = math.sqrt(r * r - yg * yg)
-    width = 2 * half
-    area_beyond = r * r * math.acos(yg / r) - yg * half
-    q = 2.0 / 3.0 * half**3 - yg * area_beyond
-    return np.asarray(shear_n) * q / (width * inertia)
-
-
 def _ito_table(pair: PairParams):
     """(phi table, ITO strain table) of the artificial petiole laminate, or None."""
     try:
@@ -90,10 +74,10 @@ def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: fl
         return RunResult(u_mps, mu, kappa, t_end_s, "failed", nan, 0, nan, nan, nan, nan, nan,
                          nan, False, res.status, res.message)
     oc = classify(res.t_s, res.gap_m, res.phi[:, 1], settle_s=settle_s)
-    tau = _petiole_stress(p, res)
     d = float(p.natural.petiole.get("d_m", 3e-3))
-    v_break = TAU_ULTIMATE_PA / float(jourawski_tau_max_pa(1.0, d))
-    v_max = float(np.max(tau)) / float(jourawski_tau_max_pa(1.0, d))
+    v_max = float(np.max(_added_shear_n(p, res)))
+    tau_max = damage.jourawski_shear_stress_pa(v_max, d)
+    v_break = damage.breaking_shear_force_n(d, TAU_ULTIMATE_PA)
     strain = float("nan")
     if ito_table is not None:
         strain = float(np.max(_interp_linear_ends(res.phi[:, 1], *ito_table)))
@@ -102,7 +86,8 @@ def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: fl
         outcome=oc.name if res.ok else "failed", impact_rate_hz=oc.impact_rate_hz,
         n_impacts=oc.n_impacts, contact_fraction=oc.contact_fraction,
         mean_separation_m=oc.mean_separation_m, max_phi_artificial_rad=oc.max_phi_artificial_rad,
-        max_petiole_stress_pa=float(np.max(tau)), safety_factor=v_break / v_max,
+        max_petiole_stress_pa=tau_max,
+        safety_factor=v_break / v_max if v_max > 0 else float("inf"),
         max_ito_strain=strain, ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
         status=res.status, message=res.message,
     )
@@ -118,12 +103,13 @@ def _interp_linear_ends(x: np.ndarray, xt: np.ndarray, yt: np.ndarray) -> np.nda
     return np.where(x > xt[-1], yt[-1] + hi * (x - xt[-1]), y)
 
 
-def _petiole_stress(pair: PairParams, res) -> np.ndarray:
-    """Jourawski shear at the natural petiole base over time.
+def _added_shear_n(pair: PairParams, res) -> np.ndarray:
+    """Shear at the natural petiole base from the loads *added* to the natural leaf, over time.
 
-    Both laminae hang on the natural petiole (A is fixed on its first 5 mm), contact forces are
-    internal, so the base shear is the vertical resultant of weights, inertia (m yC'') and the
-    normal wind forces M_wind / l along n = (-sin thE, cos thE).
+    Both laminae hang on the natural petiole (A is fixed on its first 5 mm); contact forces are
+    internal. The base shear is the vertical resultant of weights, inertia (m yC'') and the
+    normal wind forces M_wind / l along n = (-sin thE, cos thE); as in the paper's Table 1
+    (leaf_sim.damage) the natural leaf's own weight is already inside tau_U and is removed.
     """
     from leaf_sim.assemble import effective_leaves
 
@@ -134,8 +120,7 @@ def _petiole_stress(pair: PairParams, res) -> np.ndarray:
         acc = np.gradient(np.gradient(res.y_c[:, j]) / dt) / dt
         f_wind_y = res.wind_moment_nm[:, j] / leaf.lever_m * np.cos(res.theta_e[:, j])
         v += leaf.mass_kg * (pair.gravity_mps2 + acc) - f_wind_y
-    d = float(pair.natural.petiole.get("d_m", 3e-3))
-    return jourawski_tau_max_pa(np.abs(v), d)
+    return np.abs(v - leaves[0].mass_kg * pair.gravity_mps2)
 
 
 def _validate_values(name: str, values: Sequence[float], lo: float, hi: float) -> tuple:

@@ -110,7 +110,8 @@ def _point(where: str, v: Any) -> tuple[float, float]:
 
 
 def parse_calibration(d: dict[str, Any] | None) -> Calibration:
-    """`calibration:` section: mm_per_px or stick {p1, p2, length_mm}; origin_px; axis_angle_deg."""
+    """`calibration:` section: mm_per_px or stick {p1, p2, length_mm}; origin_px;
+    axis_angle_deg."""
     if not d:
         return Calibration()
     if not isinstance(d, dict):
@@ -139,7 +140,8 @@ def parse_calibration(d: dict[str, Any] | None) -> Calibration:
 def config_from_dict(d: dict[str, Any], source: str = "config") -> TrackerConfig:
     """Build a TrackerConfig from the YAML structure (see docs/tracking.md)."""
     if not isinstance(d, dict):
-        raise TrackingError(f"{source}: expected a mapping at the top level, got {type(d).__name__}")
+        raise TrackingError(f"{source}: expected a mapping at the top level, got "
+                            f"{type(d).__name__}")
     unknown = set(d) - {"fps", "defaults", "markers", "calibration", "tracking"}
     if unknown:
         raise TrackingError(f"{source}: unknown keys {sorted(unknown)}; allowed are fps, "

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import LeafPose, Marker, TrackedLeaves, TrackedMarkers
 from sensor_msgs.msg import JointState
+
+from leaf_interfaces.msg import LeafPose, Marker, TrackedLeaves, TrackedMarkers
 
 from .session import FrameResult
 

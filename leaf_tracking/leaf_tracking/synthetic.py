@@ -62,9 +62,9 @@ def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, fl
         i0, i1 = max(int(np.floor(y)) - half, 0), min(int(np.floor(y)) + half + 2, h)
         if j0 >= j1 or i0 >= i1:
             continue
-        # 4x4 supersampling of the disk edge: area coverage per pixel, symmetric about (x, y),
-        # so the rendered blob's centroid is the true centre to ~0.01 px.
-        sub = (np.arange(4, dtype=np.float32) - 1.5) / 4.0
+        # 8x8 supersampling of the disk edge: area coverage per pixel, symmetric about (x, y),
+        # so the rendered blob's centroid is the true centre to < 0.01 px.
+        sub = (np.arange(8, dtype=np.float32) - 3.5) / 8.0
         yy = (np.arange(i0, i1, dtype=np.float32)[:, None, None, None] + sub[None, None, :, None])
         xx = (np.arange(j0, j1, dtype=np.float32)[None, :, None, None] + sub[None, None, None, :])
         cover = (((xx - x) ** 2 + (yy - y) ** 2) <= radius_px ** 2).mean(axis=(2, 3))
@@ -79,3 +79,30 @@ def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, fl
     if dtype == np.uint16:
         return np.clip(img * 256.0, 0, 65535).astype(np.uint16)
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def leaf_scene(t_s: float, origin_px: tuple[float, float] = (150.0, 240.0),
+               length_px: float = 200.0, pivot_gap_px: float = 30.0, min_gap_px: float = 10.0,
+               freq_hz: float = 6.0, sway_rad: float = 0.15) -> dict[str, tuple[float, float]]:
+    """Marker centres of a flapping leaf pair at time t_s (image coordinates, y down).
+
+    The natural lamina hangs from a pivot pivot_gap_px/2 above origin_px, the artificial one
+    from a pivot as far below; both sway together by sway_rad and open/close against each
+    other at freq_hz so that the two tips come within min_gap_px once per cycle. Base, centre and
+    tip markers sit at 0.2, 0.6 and 1.0 x length_px from each pivot. Not a mechanical model: a
+    ground-truth trajectory for tests and benchmarks."""
+    if not 0 <= min_gap_px < pivot_gap_px:
+        raise TrackingError(f"min_gap_px={min_gap_px}: must be in [0, pivot_gap_px="
+                            f"{pivot_gap_px})")
+    w = 2 * np.pi * freq_hz * t_s
+    phi = np.arcsin((pivot_gap_px - min_gap_px) / (2 * length_px)) * (1 - np.cos(w)) / 2
+    psi = sway_rad * np.sin(w + 0.7)
+    out = {}
+    for leaf, dy, ang in (("natural", -pivot_gap_px / 2, psi - phi),
+                          ("artificial", pivot_gap_px / 2, psi + phi)):
+        for part, f in (("base", 0.2), ("center", 0.6), ("tip", 1.0)):
+            r = f * length_px
+            # ang is measured y-up (counter-clockwise), image rows grow downwards
+            out[f"{leaf}_{part}"] = (float(origin_px[0] + r * np.cos(ang)),
+                                     float(origin_px[1] + dy - r * np.sin(ang)))
+    return out

@@ -8,15 +8,16 @@ import threading
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from diagnostic_msgs.msg import DiagnosticArray
-from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Header
+
+from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
 
 from . import ros_convert as rc
 from .config import TrackerConfig, load_config, parse_marker_arg

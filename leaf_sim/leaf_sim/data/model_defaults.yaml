@@ -22,7 +22,7 @@ contact:
   kc_nm_per_rad: {value: 2.0, unit: N m/rad, source: notes-inferred, note: "~1e3 x Kt_A (notes sect. 4)"}
   damping_ratio: {value: 0.5, unit: "1", source: notes-inferred, note: "cc = 2 zeta sqrt(kc J_A J_N / (J_A + J_N))"}
 solver:
-  rtol: {value: 1.0e-7, unit: "1", source: calibrated, note: "Dormand-Prince 5(4) tolerance; see bench/model.py"}
-  atol: {value: 1.0e-9, unit: rad, source: calibrated}
-  max_step_s: {value: 2.0e-3, unit: s, source: notes-inferred, note: "notes sect. 4: ~1e-3 s resolves contact"}
+  rtol: {value: 1.0e-6, unit: "1", source: calibrated, note: "Dormand-Prince 5(4); max |dphi| ~1e-6 rad vs Radau rtol 1e-6 (bench/model.py)"}
+  atol: {value: 1.0e-8, unit: rad, source: calibrated}
+  max_step_s: {value: 5.0e-3, unit: s, source: calibrated, note: "in contact the step is stability-limited to ~1.5 ms anyway (notes sect. 4: ~1e-3 s)"}
   output_dt_s: {value: 1.0e-3, unit: s, source: calibrated, note: "sample interval of simulate()"}

@@ -42,10 +42,10 @@ def test_small_deflection_tip_force():
     model = cantilever()
     p = 1e-4  # P L^2 / EI = 1e-4: geometric nonlinearity ~1e-8 relative
     st = solve_static(model, tip_load(model, fy=-p), [1.0]).states[-1]
-    # PL^3/3EI and PL^2/2EI; the brief asks 1 %, cubic elements are exact for nodal loads,
-    # so 1e-4 still leaves room for the residual nonlinearity
-    assert -st.node_xy[-1, 1] == pytest.approx(p * L**3 / (3 * EI), rel=1e-4)
-    assert -st.rotation_rad[-1] == pytest.approx(p * L**2 / (2 * EI), rel=1e-4)
+    # PL^3/3EI and PL^2/2EI; the brief asks 1 %, cubic elements are exact for nodal loads and
+    # the nonlinearity is ~theta^2 ~ 1e-9 (measured 1.1e-9), so 1e-6 is asserted
+    assert -st.node_xy[-1, 1] == pytest.approx(p * L**3 / (3 * EI), rel=1e-6)
+    assert -st.rotation_rad[-1] == pytest.approx(p * L**2 / (2 * EI), rel=1e-6)
     # element end forces: shear P everywhere, base moment P L
     assert np.allclose(np.abs(st.shear_force_n), p, rtol=1e-6)
     assert abs(st.end_moments_nm[0, 0]) == pytest.approx(p * L, rel=1e-4)
@@ -116,10 +116,11 @@ def test_curved_quarter_circle_small_load():
     model = build_beam(xy, [EA] * n, [EI] * n)
     st = solve_static(model, tip_load(model, fy=-p), [1.0]).states[-1]
     d = st.node_xy[-1] - xy[-1]
-    # polygonal axis: O(h^2) = (pi/80)^2 ~ 1.5e-3 of the curvature terms -> 1 % tolerance
-    assert d[1] == pytest.approx(-p * r**3 * math.pi / (4 * EI), rel=0.01)
-    assert d[0] == pytest.approx(p * r**3 / (2 * EI), rel=0.01)
-    assert st.rotation_rad[-1] == pytest.approx(-p * r**2 / EI, rel=0.01)
+    # polygonal axis: O(h^2) with h = pi/80 rad of arc, (pi/80)^2/4 ~ 4e-4 (measured <= 3.1e-4);
+    # brief: 1 %, 2e-3 asserted
+    assert d[1] == pytest.approx(-p * r**3 * math.pi / (4 * EI), rel=2e-3)
+    assert d[0] == pytest.approx(p * r**3 / (2 * EI), rel=2e-3)
+    assert st.rotation_rad[-1] == pytest.approx(-p * r**2 / EI, rel=2e-3)
 
 
 def test_stiff_link_transmits_force_and_moment():

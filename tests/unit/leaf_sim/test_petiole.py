@@ -1,4 +1,4 @@
-"""NMSA of the petioles: analytic limits, statics, and the independent elastica of model_notes 8."""
+"""NMSA of the petioles: analytic limits, statics, the independent elastica of model_notes 8."""
 
 import math
 
@@ -72,11 +72,11 @@ def test_natural_vertical_to_horizontal_default():
 
 
 def test_natural_mesh_convergence():
-    # the arc is a polygon of straight elements: O(h^2) error, 20 elements (default) within
-    # 0.5 % of 80 elements
+    # the arc is a polygon of straight elements: O(h^2) error; 20 elements (the default) are
+    # within 3e-4 of 80 (measured), 1e-3 asserted
     kts = [analyse_petiole(natural_petiole(n_elements=n), M_N, L_N, load_range=(0.0, 1.0),
                            n_steps=5).kt_nm_per_rad for n in (20, 80)]
-    assert kts[0] == pytest.approx(kts[1], rel=0.005)
+    assert kts[0] == pytest.approx(kts[1], rel=1e-3)
 
 
 def test_natural_default_frequency():

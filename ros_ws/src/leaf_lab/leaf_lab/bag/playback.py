@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 
 from leaf_lab.bag.errors import BagError
@@ -86,18 +87,25 @@ class PlaybackClock:
 class LatenessStats:
     """How late the player published, in wall milliseconds behind the schedule."""
 
-    def __init__(self) -> None:
-        self.samples: list[float] = []
+    def __init__(self, window: int = 100_000) -> None:
+        self.samples: deque[float] = deque(maxlen=window)  # for the p99 (recent window)
+        self.count = 0
+        self.total_ms = 0.0
+        self.max_ms = 0.0
 
     def add(self, late_s: float) -> None:
-        self.samples.append(max(0.0, late_s) * 1e3)
+        ms = max(0.0, late_s) * 1e3
+        self.samples.append(ms)
+        self.count += 1
+        self.total_ms += ms
+        self.max_ms = max(self.max_ms, ms)
 
     def summary(self) -> dict[str, float]:
-        if not self.samples:
+        if not self.count:
             return {"count": 0, "mean_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0}
         s = sorted(self.samples)
-        return {"count": len(s), "mean_ms": sum(s) / len(s),
-                "p99_ms": s[min(len(s) - 1, int(0.99 * len(s)))], "max_ms": s[-1]}
+        return {"count": self.count, "mean_ms": self.total_ms / self.count,
+                "p99_ms": s[min(len(s) - 1, int(0.99 * len(s)))], "max_ms": self.max_ms}
 
     def text(self) -> str:
         d = self.summary()

@@ -152,12 +152,17 @@ class _Loader:
     def entities(self, ents: list, ctx: Context, namespace: str, top: bool = False) -> None:
         for ent in ents:
             tag, body = _entity(ent, ctx.path)
-            if not self._condition(body, ctx, tag):
-                continue
-            if tag == "push-ros-namespace":
-                namespace = _join_ns(namespace, self._text(body, "namespace", ctx, tag))
-            else:
-                getattr(self, "_" + tag.replace("-", "_"))(body, ctx, namespace, top)
+            try:
+                if not self._condition(body, ctx, tag):
+                    continue
+                if tag == "push-ros-namespace":
+                    namespace = _join_ns(namespace, self._text(body, "namespace", ctx, tag))
+                else:
+                    getattr(self, "_" + tag.replace("-", "_"))(body, ctx, namespace, top)
+            except CliError as exc:
+                if f"'{ctx.path}'" in str(exc) or "In '" in str(exc):
+                    raise
+                raise CliError(f"In '{ctx.path}', {tag}: {exc}") from None
 
     def _text(self, body: dict, key: str, ctx: Context, tag: str, default: Any = ...) -> Any:
         if key not in body or body[key] is None:

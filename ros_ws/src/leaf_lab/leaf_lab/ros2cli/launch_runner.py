@@ -1,8 +1,10 @@
 """Supervise the processes of a launch: prefixed output, clean shutdown, exit status.
 
-Like launch: children stay in our process group (a terminal Ctrl-C reaches them directly) and
-are also sent SIGINT by us; whoever has not exited after ``sigterm_timeout`` gets SIGTERM, then
-SIGKILL after ``sigkill_timeout``. Unlike the real launch, a process that dies (non-zero exit
+Each child runs in its own process group and gets exactly one SIGINT, from us (the real launch
+leaves children in its group, so a terminal Ctrl-C plus launch's own SIGINT reach an rclpy node
+twice and it dies with exit code -2 instead of finishing cleanly). Whoever has not exited after
+``sigterm_timeout`` gets SIGTERM, then SIGKILL after ``sigkill_timeout``; signals go to the
+child's whole group, so a shell ``executable`` or a ``launch-prefix`` wrapper stops too. Unlike the real launch, a process that dies (non-zero exit
 or killed by a signal) stops all the others: for a rig a half-running pipeline is useless.
 """
 
@@ -42,6 +44,7 @@ class Supervisor:
         self._counts: Counter[str] = Counter()
         self._stop_reason: str | None = None
         self.failed: list[tuple[str, int]] = []
+        self._reported: set[int] = set()  # processes whose exit was already printed
 
     def log(self, level: str, who: str, text: str) -> None:
         with self._lock:
@@ -64,7 +67,8 @@ class Supervisor:
         env.setdefault("PYTHONUNBUFFERED", "1")  # line-by-line output of Python nodes
         env.update(spec.env)
         proc = subprocess.Popen(spec.cmd, env=env, cwd=spec.cwd, stdin=subprocess.DEVNULL,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                process_group=0)
         reader = threading.Thread(target=self._pump, args=(name, proc.stdout), daemon=True)
         reader.start()
         self.log("INFO", name, f"process started with pid [{proc.pid}]")
@@ -99,6 +103,7 @@ class Supervisor:
         return 1 if self.failed else 0
 
     def _finished(self, r: _Running) -> None:
+        self._reported.add(id(r))
         rc = r.proc.returncode
         if rc == 0:
             self.log("INFO", r.name, f"process has finished cleanly [pid {r.proc.pid}]")
@@ -107,9 +112,12 @@ class Supervisor:
                                       f"cmd '{shlex.join(r.spec.cmd)}'].")
 
     def _watch(self, running: list[_Running]) -> None:
-        while self._stop_reason is None and any(r.proc.poll() is None for r in running):
-            for i, r in enumerate(running):
-                if r.proc.returncode is not None or r.proc.poll() is None:
+        while self._stop_reason is None:
+            pending = [(i, r) for i, r in enumerate(running) if id(r) not in self._reported]
+            if not pending:
+                return  # everything finished (cleanly: a failure would have returned)
+            for i, r in pending:
+                if r.proc.poll() is None:
                     continue
                 r.reader.join(timeout=1.0)  # its last lines before the verdict
                 self._finished(r)
@@ -130,8 +138,6 @@ class Supervisor:
             time.sleep(0.05)
 
     def _shutdown(self, running: list[_Running]) -> None:
-        # A process reaped in _watch has its verdict printed already; the others get it here.
-        reported = {id(r) for r in running if r.proc.returncode is not None}
         for sig, timeout in ((signal.SIGINT, self.sigterm_timeout),
                              (signal.SIGTERM, self.sigkill_timeout), (signal.SIGKILL, 5.0)):
             alive = [r for r in running if r.proc.poll() is None]
@@ -141,13 +147,13 @@ class Supervisor:
                 level = "INFO" if sig == signal.SIGINT else "WARNING"
                 self.log(level, r.name, f"sending signal '{sig.name}' to process[{r.name}]")
                 try:
-                    os.kill(r.proc.pid, sig)
+                    os.killpg(r.proc.pid, sig)
                 except ProcessLookupError:
                     pass
             deadline = time.monotonic() + timeout
             while time.monotonic() < deadline and any(r.proc.poll() is None for r in alive):
                 time.sleep(0.05)
         for r in running:
-            if id(r) not in reported and r.proc.poll() is not None:
+            if id(r) not in self._reported and r.proc.poll() is not None:
                 r.reader.join(timeout=1.0)
                 self._finished(r)

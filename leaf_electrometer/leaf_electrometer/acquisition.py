@@ -1,0 +1,259 @@
+"""The electrometer acquisition loop (no rclpy): buffered reads, reconnect, counters, events.
+
+A worker thread arms timer-triggered buffer runs of ``points`` readings, reads them back and
+hands out uniform blocks (plus the events detected in them) through ``blocks`` (a queue the node
+drains). When the link drops it keeps trying to reconnect with exponential backoff, re-configures
+the instrument (which may have been power-cycled: zero check on again), and records the gap.
+Blocks already read are queued before any further I/O, so a later fault never loses them.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from leaf_electrometer.detection import Event, EventDetector
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.file_sources import FileSource
+from leaf_electrometer.keithley6517b import UNIT_OF, Keithley6517B
+from leaf_electrometer.readings import FLAG_INTERPOLATED, FLAG_OK, FLAG_OVERFLOW, Reading
+from leaf_electrometer.transport import Transport, VisaOptions
+
+
+@dataclass
+class AcquisitionConfig:
+    resource: str
+    function: str = "charge"
+    range_value: float | None = None          # None: autorange
+    nplc: float = 0.01
+    points: int = 250
+    interval_s: float = 0.002
+    zero_correct: bool = False
+    auto_discharge: bool = False
+    visa: VisaOptions = field(default_factory=VisaOptions)
+    realtime: bool = True                     # file sources: replay at the file's own rate
+    detector: dict = field(default_factory=dict)
+
+
+@dataclass
+class SampleBlockData:
+    t0_s: float                  # host wall time of values[0]
+    period_s: float
+    first_index: int
+    values: np.ndarray
+    flags: np.ndarray | None     # None when every sample is FLAG_OK
+    quantity: str
+    unit: str
+    source: str
+
+
+@dataclass
+class Stats:
+    connected: bool = False
+    readings: int = 0
+    malformed: int = 0
+    overflow: int = 0
+    zero_check: int = 0
+    reconnects: int = 0
+    link_gap_s: float = 0.0            # length of the last outage (last good read -> next)
+    outage_since: float | None = None  # wall time the current outage began
+    last_error: str = ""
+    events: int = 0
+    recent: deque = field(default_factory=lambda: deque(maxlen=64))  # (wall time, readings)
+
+    def rate(self) -> float:
+        if len(self.recent) < 2:
+            return 0.0
+        (t0, _), (t1, _) = self.recent[0], self.recent[-1]
+        n = sum(c for _, c in list(self.recent)[1:])
+        return n / (t1 - t0) if t1 > t0 else 0.0
+
+
+def readings_to_block(readings: list[Reading], points: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Place readings by reading number (holes -> NaN, FLAG_INTERPOLATED); count overflows."""
+    values = np.full(points, np.nan)
+    flags = np.full(points, FLAG_INTERPOLATED, dtype=np.uint8)
+    numbered = all(r.number is not None for r in readings)
+    base = readings[0].number if numbered and readings else 0
+    over = 0
+    for k, r in enumerate(readings):
+        pos = (r.number - base) if numbered else k  # type: ignore[operator]
+        if not 0 <= pos < points:
+            continue
+        values[pos] = r.value
+        flags[pos] = r.flag
+        over += r.flag == FLAG_OVERFLOW
+    return values, flags, over
+
+
+class Acquisition:
+    def __init__(self, config: AcquisitionConfig,
+                 transport_factory: Callable[[], Transport] | None = None,
+                 clock: Callable[[], float] = time.time) -> None:
+        if config.function not in UNIT_OF:
+            raise InstrumentError(f"function={config.function!r}; allowed: {sorted(UNIT_OF)}")
+        self.cfg = config
+        self._factory = transport_factory
+        self.clock = clock
+        self.stats = Stats()
+        self.blocks: queue.Queue[tuple[SampleBlockData, list[Event]]] = queue.Queue()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="electrometer", daemon=True)
+        self._next_index = 0
+        self._last_good: float | None = None
+        self._ever_connected = False
+        self.detector: EventDetector | None = None
+        if config.function in ("charge", "current", "voltage"):
+            period = config.interval_s
+            if config.resource.startswith("file:"):
+                period = FileSource(config.resource[5:], 1).period_s
+            self.detector = EventDetector(config.function, period, **config.detector)
+        self.source = ("file:" if config.resource.startswith("file:") else "6517B:") + (
+            config.resource[5:] if config.resource.startswith("file:") else config.resource)
+
+    def start(self) -> Acquisition:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=10.0)
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive()
+
+    # --- worker ----------------------------------------------------------------------------
+    def _run(self) -> None:
+        if self.cfg.resource.startswith("file:"):
+            self._run_file()
+            return
+        backoff = 0.25
+        while not self._stop.is_set():
+            inst = None
+            try:
+                inst = self._connect()
+                backoff = 0.25
+                while not self._stop.is_set():
+                    self._one_run(inst)
+            except InstrumentError as exc:
+                self._outage(exc)
+                if not exc.link_lost and not self._ever_connected:
+                    # a configuration the instrument refuses will not get better by retrying
+                    self.stats.last_error = f"fatal: {exc}"
+                    return
+            finally:
+                if inst is not None:
+                    inst.close()
+            self._stop.wait(backoff)
+            backoff = min(backoff * 2.0, 5.0)
+
+    def _connect(self) -> Keithley6517B:
+        if self._factory is not None:
+            inst = Keithley6517B(self._factory())
+        else:
+            inst = Keithley6517B(self.cfg.resource, self.cfg.visa)
+        try:
+            inst.configure(self.cfg.function, range_value=self.cfg.range_value,
+                           nplc=self.cfg.nplc, zero_correct=self.cfg.zero_correct,
+                           auto_discharge=self.cfg.auto_discharge)
+        except InstrumentError:
+            inst.close()
+            raise
+        if self._ever_connected:
+            self.stats.reconnects += 1
+        self._ever_connected = True
+        if self.detector is not None:
+            self.detector.reset()  # a re-zeroed instrument is not the same stream
+        self.stats.connected = True
+        return inst
+
+    def _outage(self, exc: InstrumentError) -> None:
+        self.stats.connected = False
+        self.stats.last_error = str(exc)
+        if self.stats.outage_since is None:
+            self.stats.outage_since = self._last_good or self.clock()
+
+    def _one_run(self, inst: Keithley6517B) -> None:
+        points, dt = self.cfg.points, self.cfg.interval_s
+        inst.prepare_buffer(points, dt)
+        t_before = self.clock()
+        inst.initiate()
+        t_init = 0.5 * (t_before + self.clock())  # the first trigger is taken at :INIT
+        deadline = time.monotonic() + points * dt * 2.0 + 5.0
+        self._stop.wait(max(points * dt - 0.01, 0.0))
+        while inst.buffer_count < points:
+            if time.monotonic() > deadline:
+                raise InstrumentError(f"buffer of {points} readings did not fill in time",
+                                      link_lost=True)
+            if self._stop.wait(min(0.02, dt * 5)):
+                return
+        readings, malformed = inst.buffer_data(strict=False)
+        self._publish(readings, malformed, t_init, points, dt)
+
+    def _publish(self, readings: list[Reading], malformed: int, t_init: float, points: int,
+                 dt: float) -> None:
+        values, flags, over = readings_to_block(readings, points)
+        tst = [r.timestamp_s for r in readings if r.timestamp_s is not None]
+        period = dt
+        if len(tst) == len(readings) and len(tst) > 1 and readings[-1].number is not None:
+            span = readings[-1].number - readings[0].number  # type: ignore[operator]
+            if span > 0 and tst[-1] > tst[0]:
+                period = (tst[-1] - tst[0]) / span  # what the instrument really did
+        now = self.clock()
+        st = self.stats
+        st.readings += len(readings)
+        st.malformed += malformed
+        st.overflow += over
+        st.zero_check += int(np.sum(flags == 2))
+        st.recent.append((now, len(readings)))
+        if st.outage_since is not None:
+            st.link_gap_s = t_init - st.outage_since
+            st.outage_since = None
+        self._last_good = now
+        block = SampleBlockData(t_init, period, self._next_index, values,
+                                None if np.all(flags == FLAG_OK) else flags, self.cfg.function,
+                                UNIT_OF[self.cfg.function], self.source)
+        self._next_index += points
+        events = self.detector.process(values, t_init) if self.detector is not None else []
+        st.events += len(events)
+        self.blocks.put((block, events))
+
+    def _run_file(self) -> None:
+        try:
+            src = FileSource(self.cfg.resource[5:], self.cfg.points, self.cfg.realtime)
+        except InstrumentError as exc:
+            self.stats.last_error = f"fatal: {exc}"
+            return
+        self.stats.connected = True
+        t_wall0 = self.clock()
+        for blk in src.blocks():
+            if self._stop.is_set():
+                return
+            finite = np.isfinite(blk.values)
+            flags = None if finite.all() else np.where(finite, FLAG_OK, FLAG_INTERPOLATED
+                                                       ).astype(np.uint8)
+            t0 = t_wall0 + (blk.t0_s - src.t[0]) if self.cfg.realtime else blk.t0_s
+            b = SampleBlockData(t0, blk.period_s, blk.first_index, blk.values, flags,
+                                self.cfg.function, UNIT_OF[self.cfg.function], self.source)
+            events = self.detector.process(blk.values, t0) if self.detector is not None else []
+            self.stats.readings += blk.values.size
+            self.stats.events += len(events)
+            self.stats.recent.append((self.clock(), blk.values.size))
+            self.blocks.put((b, events))
+        self.stats.connected = False
+        self.stats.last_error = "end of file"
+
+
+def is_fatal(stats: Stats) -> bool:
+    return stats.last_error.startswith("fatal:")
+
+
+__all__ = ["Acquisition", "AcquisitionConfig", "SampleBlockData", "Stats", "is_fatal",
+           "readings_to_block", "math"]

@@ -1,0 +1,157 @@
+"""electrometer_node: a Keithley 6517B (GPIB / serial / TCP adapter via VISA) or a recorded file
+-> /electrometer/samples (one SampleBlock per buffer run), /electrometer/events, /diagnostics.
+
+All instrument work happens in leaf_electrometer.acquisition (no rclpy); this node only wires
+parameters and topics. Instrument parameters are read at start (restart to change them).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from leaf_interfaces.msg import ContactEvent, SampleBlock
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.node import Node
+
+from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, is_fatal
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_params import declare, values
+from leaf_electrometer.transport import VisaOptions
+
+TERMINATORS = {"LF": "\n", "CR": "\r", "CRLF": "\r\n"}
+PARAMS = {
+    "resource": ("TCPIP::127.0.0.1::5025::SOCKET", "VISA resource (GPIB0::27::INSTR, "
+                 "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
+                 ("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
+    "function": ("charge", "measurement function", ("charge", "current", "voltage",
+                                                      "resistance")),
+    "range": (0.0, "fixed range (expected max reading, in the function's unit); 0 = autorange",
+              (0.0, 210e15)),
+    "nplc": (0.01, "integration time [power-line cycles]", (0.01, 10.0)),
+    "buffer_points": (250, "readings per buffer run (= per SampleBlock)", (2, 50000)),
+    "interval_s": (0.002, "timer trigger interval = sample period [s]", (0.001, 1000.0)),
+    "zero_correct": (False, "acquire and enable zero correction at start", None),
+    "auto_discharge": (False, "charge auto-discharge (resets Q at the level)", None),
+    "baud_rate": (9600, "serial (ASRL) baud rate, as set on the front panel", (300, 115200)),
+    "xonxoff": (False, "serial XON/XOFF flow control", None),
+    "termination": ("LF", "read/write terminator: LF (GPIB, TCP), CR or CRLF (RS-232)",
+                    tuple(TERMINATORS)),
+    "timeout_s": (3.0, "I/O timeout [s]", (0.1, 60.0)),
+    "realtime": (True, "file sources: replay at the file's own rate (false: as fast as possible)",
+                 None),
+    "threshold_sigma": (8.0, "event threshold [noise sigmas]", (2.0, 100.0)),
+    "impact_polarity": (-1, "sign of the signal at impact (contact): -1 or +1", (-1, 1)),
+    "window_s": (0.02, "half window for charge/energy per event [s]", (0.001, 1.0)),
+    "load_ohm": (10e6, "load the energy per event refers to [Ohm]", (1.0, 1e15)),
+    "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0)),
+}
+
+
+def _stamp(t: float) -> Time:
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=int((t - sec) * 1e9))
+
+
+class ElectrometerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("electrometer_node")
+        declare(self, PARAMS)
+        p = values(self, PARAMS)
+        if p["impact_polarity"] == 0:
+            raise SystemExit("impact_polarity=0 is not allowed; use -1 or +1")
+        term = TERMINATORS[p["termination"]]
+        cfg = AcquisitionConfig(
+            resource=p["resource"], function=p["function"],
+            range_value=p["range"] or None, nplc=p["nplc"], points=p["buffer_points"],
+            interval_s=p["interval_s"], zero_correct=p["zero_correct"],
+            auto_discharge=p["auto_discharge"], realtime=p["realtime"],
+            visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
+                             write_termination=term, baud_rate=p["baud_rate"],
+                             xonxoff=p["xonxoff"]),
+            detector={"threshold_sigma": p["threshold_sigma"],
+                      "impact_polarity": p["impact_polarity"], "window_s": p["window_s"],
+                      "load_ohm": p["load_ohm"]})
+        self._samples = self.create_publisher(SampleBlock, "/electrometer/samples", 10)
+        self._events = self.create_publisher(ContactEvent, "/electrometer/events", 50)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._acq = Acquisition(cfg).start()
+        self._n_events = 0
+        self.create_timer(0.02, self._drain)
+        self.create_timer(p["diagnostics_period_s"], self._diagnostics)
+
+    def _drain(self) -> None:
+        while not self._acq.blocks.empty():
+            block, events = self._acq.blocks.get_nowait()
+            msg = SampleBlock(source=block.source, quantity=block.quantity, unit=block.unit,
+                              sample_period_s=block.period_s, first_index=block.first_index)
+            msg.header.stamp = _stamp(block.t0_s)
+            msg.values = block.values.tolist()
+            msg.flags = [] if block.flags is None else block.flags.tolist()
+            self._samples.publish(msg)
+            for ev in events:
+                out = ContactEvent(kind=ContactEvent.IMPACT if ev.kind == "impact"
+                                   else ContactEvent.SEPARATION,
+                                   source=ContactEvent.SOURCE_ELECTRICAL, index=self._n_events,
+                                   relative_velocity_rad_s=math.nan,
+                                   relative_velocity_mps=math.nan, charge_c=ev.charge_c,
+                                   peak_value=ev.peak_value, peak_unit=ev.peak_unit,
+                                   energy_j=ev.energy_j, load_ohm=ev.load_ohm)
+                out.header.stamp = _stamp(ev.time_s)
+                self._events.publish(out)
+                self._n_events += 1
+
+    def _diagnostics(self) -> None:
+        st = self._acq.stats
+        level = DiagnosticStatus.OK if st.connected else DiagnosticStatus.ERROR
+        if st.connected and (st.malformed or st.overflow):
+            level = DiagnosticStatus.WARN
+        outage = 0.0 if st.outage_since is None else self._acq.clock() - st.outage_since
+        status = DiagnosticStatus(
+            level=level, name=self.get_fully_qualified_name(), hardware_id=self._acq.source,
+            message=("connected" if st.connected else f"disconnected: {st.last_error}"))
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+            ("connected", st.connected), ("readings_per_s", round(st.rate(), 2)),
+            ("readings", st.readings), ("malformed", st.malformed), ("overflow", st.overflow),
+            ("zero_check", st.zero_check), ("reconnects", st.reconnects),
+            ("link_gap_s", round(st.link_gap_s, 3)), ("outage_s", round(outage, 3)),
+            ("events", st.events), ("last_error", st.last_error))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag.publish(msg)
+        if is_fatal(st):
+            self.get_logger().error(st.last_error)
+            raise SystemExit(2)
+
+    def destroy_node(self) -> None:
+        self._acq.stop()
+        self._drain()  # what was read before the stop is still published
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = ElectrometerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 2
+    except (InvalidParameterValueException, InstrumentError) as exc:
+        print(f"electrometer_node: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,135 @@
+"""virtual_electrometer: a 6517B SCPI server on 127.0.0.1:<port> whose signal is a TENG driven by
+a gap: /rig/world/state (HybridState.gap_m, 0 while in_contact) by default, or a function
+(``gap_source:=flap:freq_hz=5,amp_m=5e-3,cut=0.3``) or a CSV file (``gap_source:=file:gap.csv``).
+
+Publishes the model's truth on ~/truth (ContactEvent, stamps = wall time of the gap crossing,
+charge_c = Q(t+w) - Q(t-w) of the load circuit) and /diagnostics.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import queue
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from leaf_interfaces.msg import ContactEvent, HybridState
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.node import Node
+
+from leaf_electrometer.electrometer_node import _stamp
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.gap_sources import LiveGap, parse_gap_spec
+from leaf_electrometer.node_params import declare, values
+from leaf_electrometer.scpi_server import ScpiServer
+from leaf_electrometer.teng import TengParams
+from leaf_electrometer.virtual_6517b import Virtual6517B
+from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
+
+PARAMS = {
+    "port": (5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)", (0, 65535)),
+    "gap_source": ("topic", "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m csv>",
+                   ("topic", "flap:*", "file:*")),
+    "gap_topic": ("/rig/world/state", "HybridState topic read when gap_source is topic", None),
+    "area_m2": (5e-4, "TENG contact area S [m^2]", (1e-8, 1.0)),
+    "sigma_c_m2": (1.8e-6, "tribo-charge density sigma [C/m^2]", (1e-9, 1e-2)),
+    "d0_m": (50e-6, "effective dielectric thickness d0 = sum d_i/eps_ri [m]", (1e-8, 1e-2)),
+    "load_ohm": (10e6, "load resistor the TENG drives [Ohm]", (1.0, 1e15)),
+    "noise_v": (5e-3, "reading noise sigma, voltage [V]", (0.0, 10.0)),
+    "noise_a": (5e-10, "reading noise sigma, current [A]", (0.0, 1e-3)),
+    "noise_c": (2e-12, "reading noise sigma, charge [C]", (0.0, 1e-6)),
+    "line_hz": (60.0, "power-line frequency for NPLC timing [Hz]", (50.0, 60.0)),
+    "model_dt_s": (20e-6, "TENG integration step [s]", (1e-6, 1e-3)),
+    "truth_window_s": (0.02, "half window of the truth charge step [s]", (0.001, 1.0)),
+    "seed": (0, "noise seed", (0, 2**31 - 1)),
+}
+
+
+class VirtualElectrometerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("virtual_electrometer")
+        declare(self, PARAMS)
+        p = values(self, PARAMS)
+        self._truth_q: queue.Queue = queue.Queue()
+        if p["gap_source"] == "topic":
+            self._live = LiveGap()
+            gap = self._live
+            self.create_subscription(HybridState, p["gap_topic"], self._on_state, 50)
+        else:
+            self._live = None
+            gap = parse_gap_spec(p["gap_source"])
+        teng = TengParams(p["area_m2"], p["sigma_c_m2"], p["d0_m"], p["load_ohm"])
+        self.signal = VirtualSignal(gap, teng, dt_s=p["model_dt_s"],
+                                    window_s=p["truth_window_s"], on_truth=self._truth_q.put)
+        # instrument time 0 expressed in wall time, for the truth stamps
+        self._wall0 = time.time() - self.signal.now()
+        self.instrument = Virtual6517B(self.signal, line_hz=p["line_hz"], seed=p["seed"],
+                                       noise={"VOLT": p["noise_v"], "CURR": p["noise_a"],
+                                              "CHAR": p["noise_c"]})
+        self.server = ScpiServer(self.instrument.handle, port=p["port"]).start()
+        self.thread = SignalThread(self.signal).start()
+        self.get_logger().info(f"virtual 6517B listening on TCPIP::127.0.0.1::"
+                               f"{self.server.port}::SOCKET (gap: {p['gap_source']})")
+        self._truth = self.create_publisher(ContactEvent, "~/truth", 50)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._n = 0
+        self.create_timer(0.02, self._publish_truth)
+        self.create_timer(1.0, self._diagnostics)
+
+    def _on_state(self, msg: HybridState) -> None:
+        gap = 0.0 if msg.in_contact else max(msg.gap_m, 0.0)
+        self._live.push(self.signal.now(), gap)  # arrival time: the instrument's own clock
+
+    def _publish_truth(self) -> None:
+        while not self._truth_q.empty():
+            ev = self._truth_q.get_nowait()
+            msg = ContactEvent(kind=ContactEvent.IMPACT if ev.kind == "impact"
+                               else ContactEvent.SEPARATION,
+                               source=ContactEvent.SOURCE_ELECTRICAL, index=self._n,
+                               relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
+                               charge_c=ev.charge_c, peak_value=ev.charge_c, peak_unit="C",
+                               energy_j=math.nan, load_ohm=self.signal.params.load_ohm)
+            msg.header.stamp = _stamp(self._wall0 + ev.time_s)
+            self._truth.publish(msg)
+            self._n += 1
+
+    def _diagnostics(self) -> None:
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+                                  message="serving", hardware_id=f"127.0.0.1:{self.server.port}")
+        status.values = [KeyValue(key="port", value=str(self.server.port)),
+                         KeyValue(key="truth_events", value=str(self._n)),
+                         KeyValue(key="gap_samples_received",
+                                  value=str(self._live.received if self._live else -1))]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._diag.publish(msg)
+
+    def destroy_node(self) -> None:
+        self.thread.stop()
+        self.server.stop()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = VirtualElectrometerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except (InvalidParameterValueException, InstrumentError, OSError) as exc:
+        print(f"virtual_electrometer: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)
+
+
+if __name__ == "__main__":
+    main()

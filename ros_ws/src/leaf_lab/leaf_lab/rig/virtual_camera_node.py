@@ -1,0 +1,139 @@
+"""virtual_camera: renders /rig/world/state (HybridState) into /camera/image_raw (mono8).
+
+A frame is rendered whenever the world's time has advanced by 1/fps since the last frame, from
+that world state, and stamped with the state's stamp (so frames follow world time at any sim
+speed). On the first state it writes the calibration + initial marker pixels to
+`calibration_file` (YAML) and logs them, to configure the tracker identically.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import rclpy
+import yaml
+from leaf_interfaces.msg import HybridState
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.node import Node
+from sensor_msgs.msg import Image
+
+from leaf_lab.compare.errors import CompareError
+from leaf_lab.rig.camera_render import (DEFAULT_GEOMETRY, Calibration, CameraRenderer,
+                                        LeafGeometry, RenderSettings, calibration_document)
+
+FLOATS = {  # name: (default, low, high, description)
+    "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
+    "mm_per_px": (0.25, 0.01, 10.0, "calibration scale [mm/px]"),
+    "origin_u_px": (64.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
+    "origin_v_px": (160.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
+    "marker_radius_px": (4.0, 1.0, 50.0, "marker radius [px]"),
+    "noise_std": (2.0, 0.0, 100.0, "Gaussian pixel noise [grey levels]"),
+    "flicker": (0.03, 0.0, 1.0, "brightness flicker, uniform +-flicker per frame [-]"),
+    "occlusion_prob": (0.0, 0.0, 1.0, "probability per frame that one random marker is hidden"),
+}
+for _leaf in ("natural", "artificial"):
+    for _f, _d in (("petiole_chord_m", "lP, joint O to petiole end P"),
+                   ("lever_m", "l, P to lamina centre C"),
+                   ("lamina_length_m", "P to lamina tip")):
+        FLOATS[f"{_leaf}_{_f}"] = (getattr(DEFAULT_GEOMETRY[_leaf], _f), 0.001, 0.999,
+                                   f"{_leaf} leaf {_d} [m]")
+INTS = {"width": (640, 16, 8192, "image width [px]"), "height": (480, 16, 8192, "image height [px]"),
+        "seed": (0, 0, 2**31 - 1, "random seed of noise, flicker and occlusion")}
+STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on bright"),
+           "calibration_file": ("", "YAML written with calibration + initial marker pixels "
+                                    "('' = only logged)"),
+           "frame_id": ("virtual_camera", "header.frame_id of the frames")}
+
+
+class VirtualCamera(Node):
+    def __init__(self) -> None:
+        super().__init__("virtual_camera")
+        for name, (d, lo, hi, desc) in FLOATS.items():
+            self.declare_parameter(name, float(d), ParameterDescriptor(
+                description=desc,
+                floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)]))
+        for name, (d, lo, hi, desc) in INTS.items():
+            self.declare_parameter(name, d, ParameterDescriptor(
+                description=desc, integer_range=[IntegerRange(from_value=lo, to_value=hi)]))
+        for name, (d, desc) in STRINGS.items():
+            self.declare_parameter(name, d, ParameterDescriptor(description=desc))
+        self.renderer = self._build({})
+        self.add_on_set_parameters_callback(self._check)
+        self._next_t = -math.inf
+        self._calibration_written = False
+        self.frames = 0
+        self._pub = self.create_publisher(Image, "/camera/image_raw", 10)
+        self.create_subscription(HybridState, "/rig/world/state", self._on_state, 100)
+
+    def _build(self, override: dict) -> CameraRenderer:
+        """A renderer from the parameters (with `override` applied); CompareError if invalid."""
+        v = {n: self.get_parameter(n).value for n in (*FLOATS, *INTS, *STRINGS)}
+        v.update(override)
+        geometry = {leaf: LeafGeometry(v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"],
+                                       v[f"{leaf}_lamina_length_m"])
+                    for leaf in ("natural", "artificial")}
+        settings = RenderSettings(width=v["width"], height=v["height"],
+                                  marker_radius_px=v["marker_radius_px"], polarity=v["polarity"],
+                                  noise_std=v["noise_std"], flicker=v["flicker"],
+                                  occlusion_prob=v["occlusion_prob"], seed=v["seed"])
+        calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
+        return CameraRenderer(calib, settings, geometry)
+
+    def _check(self, params) -> SetParametersResult:
+        try:
+            renderer = self._build({p.name: p.value for p in params})
+        except (CompareError, KeyError, TypeError) as e:
+            return SetParametersResult(successful=False, reason=str(e))
+        self.renderer = renderer
+        self._calibration_written = False  # a new calibration is written with the next frame
+        return SetParametersResult(successful=True)
+
+    def _on_state(self, msg: HybridState) -> None:
+        # integer nanoseconds: a frame period never drifts by float round-off
+        t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if t < self._next_t:
+            return
+        period = round(1e9 / self.get_parameter("fps").value)
+        # next frame one period later; after a pause or a world reset start again from t
+        self._next_t = t + period if t - self._next_t > period else self._next_t + period
+        angles = {"natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
+                  "artificial": (msg.artificial.phi_rad, msg.artificial.theta_e_rad)}
+        if not self._calibration_written:
+            self._write_calibration(angles)
+        frame, _ = self.renderer.render(angles)
+        img = Image(header=msg.header, height=frame.shape[0], width=frame.shape[1],
+                    encoding="mono8", is_bigendian=0, step=frame.shape[1])
+        img.header.frame_id = self.get_parameter("frame_id").value
+        img.data = frame.tobytes()
+        self._pub.publish(img)
+        self.frames += 1
+
+    def _write_calibration(self, angles) -> None:
+        r = self.renderer
+        doc = calibration_document(r.calib, r.s, r.markers_px(angles), r.geometry)
+        text = yaml.safe_dump(doc, sort_keys=False)
+        path = self.get_parameter("calibration_file").value
+        if path:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            Path(path).write_text(text)
+            self.get_logger().info(f"calibration written to {path}")
+        self.get_logger().info("camera calibration:\n" + text)
+        self._calibration_written = True
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = VirtualCamera()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

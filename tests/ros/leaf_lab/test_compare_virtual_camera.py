@@ -1,0 +1,61 @@
+"""virtual_camera on a private domain: world states in, mono8 frames at the world's fps out,
+stamped with the state time, markers where the geometry says, calibration YAML written."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+pytestmark = pytest.mark.ros
+EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/virtual_camera"
+
+
+def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path):
+    from leaf_interfaces.msg import HybridState
+    from sensor_msgs.msg import Image
+
+    from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
+
+    cal_file = tmp_path / "camera.yaml"
+    proc = start_process([EXE, "--ros-args", "-p", "fps:=50.0", "-p", "noise_std:=0.0",
+                          "-p", "width:=320", "-p", "height:=240", "-p", "mm_per_px:=0.5",
+                          "-p", "origin_u_px:=20.0", "-p", "origin_v_px:=80.0",
+                          "-p", f"calibration_file:={cal_file}"])
+    pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 100)
+    frames: list = []
+    rclpy_node.create_subscription(Image, "/camera/image_raw", frames.append, 100)
+    assert rclpy_node.spin_until(lambda: pub.get_subscription_count() > 0 and
+                                 rclpy_node.count_publishers("/camera/image_raw") > 0, 30.0), \
+        proc.output()
+    states = []
+    for k in range(100):  # 0.5 s of world at 200 Hz -> 25 frames at 50 fps
+        t = 10.0 + k * 0.005
+        m = HybridState()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(round(t * 1e9), 1_000_000_000)
+        m.artificial.phi_rad, m.artificial.theta_e_rad = -0.2, -0.3 + 0.2 * math.sin(6 * t)
+        m.natural.phi_rad, m.natural.theta_e_rad = -0.4, -0.5
+        states.append(m)
+        pub.publish(m)
+        rclpy_node.spin_until(lambda: False, 0.005)
+    assert rclpy_node.spin_until(lambda: len(frames) >= 25, 20.0), (len(frames), proc.output())
+    assert len(frames) == 25
+    f = frames[3]
+    assert (f.encoding, f.width, f.height, f.step, len(f.data)) == ("mono8", 320, 240, 320,
+                                                                    320 * 240)
+    stamps = [x.header.stamp.sec + 1e-9 * x.header.stamp.nanosec for x in frames]
+    assert np.allclose(np.diff(stamps), 0.02, atol=1e-6)  # world-time fps, stamps = state times
+    st = next(s for s in states if s.header.stamp == f.header.stamp)
+    img = np.frombuffer(bytes(f.data), np.uint8).reshape(240, 320)
+    r = CameraRenderer(Calibration(0.5, 20.0, 80.0), RenderSettings(width=320, height=240))
+    angles = {"natural": (-0.4, -0.5),
+              "artificial": (st.artificial.phi_rad, st.artificial.theta_e_rad)}
+    for name in ("artificial_tip", "natural_center"):
+        u, v = r.markers_px(angles)[name]
+        assert img[int(round(v)), int(round(u))] > 180, name  # a marker is at that pixel
+    doc = yaml.safe_load(cal_file.read_text())
+    assert doc["calibration"]["mm_per_px"] == 0.5
+    assert doc["calibration"]["origin_px"] == [20.0, 80.0]
+    assert len(doc["markers"]["initial_px"]) == 6

@@ -1,0 +1,45 @@
+"""`sweep` CLI: CSV rows and classes equal the core's; the flower PNG opens."""
+
+import csv
+
+import pytest
+from PIL import Image
+
+from leaf_sim.errors import ModelError
+from leaf_sim.sweep import run_one
+from leaf_sim.sweep_cli import main
+from leaf_sim.params import load_pair
+
+
+def test_small_grid_csv_and_flower(tmp_path):
+    out = tmp_path / "sw"
+    code = main(["--u", "5", "8", "--mu", "0.6", "1.0", "--kappa", "1.0", "--duration", "4",
+                 "-o", str(out), "--workers", "2", "--no-progress", "--plot-runs", "5,0.6,1"])
+    assert code == 0
+    rows = list(csv.DictReader((out / "sweep.csv").open()))
+    assert [(float(r["u_mps"]), float(r["mu"]), float(r["kappa"])) for r in rows] == [
+        (5.0, 0.6, 1.0), (5.0, 1.0, 1.0), (8.0, 0.6, 1.0), (8.0, 1.0, 1.0)]
+    for col in ("outcome", "impact_rate_hz", "mean_separation_m", "max_petiole_stress_pa",
+                "safety_factor", "max_ito_strain"):
+        assert col in rows[0]
+    pair = load_pair()
+    for r in rows:
+        core = run_one(pair, float(r["u_mps"]), float(r["mu"]), float(r["kappa"]), 4.0)
+        assert r["outcome"] == core.outcome
+        assert float(r["impact_rate_hz"]) == pytest.approx(core.impact_rate_hz)
+    with Image.open(out / "flower.png") as im:
+        assert im.size[0] > 500 and im.size[1] > 500
+    assert (out / "run_U5_mu0.6_kappa1.png").exists()
+
+
+def test_bad_value_is_refused(tmp_path, capsys):
+    assert main(["--u", "-3", "-o", str(tmp_path / "x"), "--no-progress"]) == 2
+    assert "u_values" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    from leaf_sim.sweep_cli import _client
+
+    with pytest.raises(ModelError, match="cannot connect"):
+        _client("tcp://127.0.0.1:1")

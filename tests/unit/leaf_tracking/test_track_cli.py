@@ -1,0 +1,120 @@
+"""The `track` CLI on recorded-style sources: a 16-bit TIFF folder with a missing file and a
+lossless (FFV1) video; positions checked against the rendered ground truth (RMS <= 0.2 px,
+issue 5)."""
+
+import csv
+
+import cv2
+import numpy as np
+import pytest
+import yaml
+
+from leaf_tracking.synthetic import leaf_scene
+from leaf_tracking.synthetic import render_markers as render
+from leaf_tracking.track_cli import main
+
+FPS = 900.0
+N = 60
+MISSING = 20
+
+
+def truth(k):
+    return leaf_scene(k / FPS, origin_px=(60.0, 120.0), length_px=200.0)
+
+
+def write_config(path, cal=True):
+    t0 = truth(0)
+    d = {"fps": FPS, "defaults": {"radius_px": 4.0, "polarity": "dark"},
+         "markers": {n: [round(x), round(y)] for n, (x, y) in t0.items()}}
+    if cal:
+        d["calibration"] = {"mm_per_px": 0.1, "origin_px": [60.0, 120.0]}
+    path.write_text(yaml.safe_dump(d))
+    return path
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def tiff_folder(tmp_path_factory):
+    d = tmp_path_factory.mktemp("tif")
+    rng = np.random.default_rng(4)
+    for k in range(N):
+        img = render((240, 320), truth(k), 4.0, "dark", 3.0, 1.0, 1.0, rng, dtype=np.uint16)
+        if k != MISSING:  # a frame the camera dropped
+            cv2.imwrite(str(d / f"shot_{1000 + k:06d}.tif"), img)
+    return d
+
+
+def test_tiff_folder_tracks_csv_and_leaves(tmp_path, tiff_folder, capsys):
+    out = tmp_path / "tracks.csv"
+    rc = main([str(tiff_folder), "--config", str(write_config(tmp_path / "m.yaml")),
+               "-o", str(out), "--preview", str(tmp_path / "p.png"), "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    rows = read(out)
+    assert list(rows[0])[:6] == ["frame", "t_s", "marker", "x_px", "y_px", "valid"]
+    assert {"x_mm", "y_mm", "quality"} <= set(rows[0])
+    assert len(rows) == 6 * (N - 1)
+    err = []
+    for r in rows:
+        k = int(r["frame"]) - 1000
+        assert float(r["t_s"]) == pytest.approx(k / FPS, abs=1e-6)
+        assert r["valid"] == "1"
+        tx, ty = truth(k)[r["marker"]]
+        err.append((float(r["x_px"]) - tx, float(r["y_px"]) - ty))
+        assert float(r["x_mm"]) == pytest.approx((float(r["x_px"]) - 60.0) * 0.1, abs=1e-3)
+    assert np.sqrt(np.mean(np.sum(np.square(err), axis=1))) <= 0.2
+    after = [r for r in rows if int(r["frame"]) == 1000 + MISSING + 1]
+    assert all(r["dropped_before"] == "1" for r in after)
+    leaves = read(tmp_path / "tracks_leaves.csv")
+    assert len(leaves) == N - 1
+    first = leaves[0]
+    t = truth(0)
+    (bx, by), (tx, ty) = t["natural_base"], t["natural_tip"]
+    assert float(first["natural_lamina_angle_rad"]) == pytest.approx(
+        np.arctan2(-(ty - by), tx - bx), abs=2e-3)   # 0.2 px over 160 px ~ 1.3 mrad
+    assert first["separation_valid"] == "1" and float(first["separation_m"]) > 0
+    png = cv2.imread(str(tmp_path / "p.png"))
+    assert png is not None and png.shape == (240, 320, 3)
+    assert "dropped frames 1" in capsys.readouterr().err
+
+
+def test_video_file(tmp_path):
+    video = tmp_path / "v.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"FFV1"), 30, (320, 240),
+                        isColor=False)
+    if not w.isOpened():
+        pytest.skip("this OpenCV build has no FFV1 encoder")
+    rng = np.random.default_rng(8)
+    for k in range(40):
+        w.write(render((240, 320), truth(k), 4.0, "dark", 3.0, 1.0, 1.0, rng))
+    w.release()
+    out = tmp_path / "t.csv"
+    assert main([str(video), "--fps", "900", "--config", str(write_config(tmp_path / "m.yaml",
+                                                                         cal=False)),
+                 "-o", str(out), "--quiet"]) == 0
+    rows = read(out)
+    assert len(rows) == 6 * 40 and all(r["valid"] == "1" for r in rows)
+    assert all(r["x_mm"] == "nan" for r in rows)   # no calibration -> no mm
+    err = [np.hypot(float(r["x_px"]) - truth(int(r["frame"]))[r["marker"]][0],
+                    float(r["y_px"]) - truth(int(r["frame"]))[r["marker"]][1]) for r in rows]
+    assert np.sqrt(np.mean(np.square(err))) <= 0.2
+
+
+def test_marker_args_and_errors(tmp_path, tiff_folder, capsys):
+    t0 = truth(0)
+    args = [str(tiff_folder), "--fps", "900", "-o", str(tmp_path / "t.csv"), "--quiet",
+            "--frames", "5"]
+    for n in ("natural_tip", "artificial_tip"):
+        args += ["--marker", f"{n}={t0[n][0]:.1f},{t0[n][1]:.1f}"]
+    assert main(args) == 0
+    assert len(read(tmp_path / "t.csv")) == 10
+    assert main([str(tiff_folder), "-o", str(tmp_path / "t.csv")]) == 2
+    assert "give --config markers.yaml or --marker" in capsys.readouterr().err
+    assert main([str(tmp_path / "nothing.avi"), "--marker", "a=1,2", "--fps", "900",
+                 "-o", str(tmp_path / "t.csv")]) == 2
+    assert "neither a video file nor an image folder" in capsys.readouterr().err
+    assert main([str(tiff_folder), "--list-blobs"]) == 0
+    assert "6 dark blobs" in capsys.readouterr().out
