@@ -88,7 +88,7 @@ def main() -> int:
         return solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9,
                          t_eval=res.t_s)
 
-    wall_ref, ref = best_of(2, lambda: radau(f_python))
+    wall_ref, ref = best_of(3, lambda: radau(f_python))  # min of 3: load on a shared machine
     if not ref.success:
         print(f"reference Radau failed: {ref.message}")
         return 1
@@ -105,6 +105,20 @@ def main() -> int:
                                                   t_eval=res.t_s))
     print(f"solve_ivp LSODA rtol=1e-6 (compiled RHS): wall {wall_lsoda:.3f} s; "
           f"max |dphi| vs ours {np.max(np.abs(ls.y[:2].T - res.phi)):.2e} rad")
+
+    # the same comparison on a multiple-impact point of Fig. 6 (U = 5, mu = 0.6), for scale
+    pair_i = load_pair(overrides={"wind.speed_mps": 5.0, "mu": 0.6})
+    simulate(pair_i, 0.01)
+    wall_i, res_i = best_of(3, lambda: simulate(pair_i, t_end))
+    p_i, ts_i, us_i, nat_i, art_i = assemble.pack(pair_i)
+    y0_i = assemble.start_state(pair_i, p_i, nat_i, art_i)
+    assemble.freeze_wind_direction(p_i, y0_i)
+    wall_ri, ref_i = best_of(2, lambda: solve_ivp(
+        lambda t, y: rhs_py(t, y, p_i, ts_i, us_i), (0.0, t_end), y0_i, method="Radau",
+        rtol=1e-6, atol=1e-9, t_eval=res_i.t_s))
+    print(f"impact run U=5 mu=0.6: ours {wall_i * 1e3:.1f} ms ({len(res_i.events)} events), "
+          f"plain Radau {wall_ri:.3f} s, speedup {wall_ri / wall_i:.1f}x, max |dphi| "
+          f"{np.max(np.abs(ref_i.y[:2].T - res_i.phi)):.2e} rad")
 
     cores = os.cpu_count() or 1
     t0 = time.perf_counter()

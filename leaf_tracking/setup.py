@@ -33,6 +33,7 @@ setup(
             'tracker_node = leaf_tracking.tracker_node:main',
             'camera_node = leaf_tracking.camera_node:main',
             'track = leaf_tracking.track_cli:main',
+            'synth_video = leaf_tracking.synth_cli:main',
         ],
     },
 )

@@ -114,6 +114,7 @@ class Acquisition:
             if config.resource.startswith("file:"):
                 period = FileSource(config.resource[5:], 1).period_s
             self.detector = EventDetector(config.function, period, **config.detector)
+            self.detector.warm_up()  # compile now, not in the middle of the first run
         self.source = ("file:" if config.resource.startswith("file:") else "6517B:") + (
             config.resource[5:] if config.resource.startswith("file:") else config.resource)
 
@@ -186,13 +187,17 @@ class Acquisition:
         t_before = self.clock()
         inst.initiate()
         t_init = 0.5 * (t_before + self.clock())  # the first trigger is taken at :INIT
-        deadline = time.monotonic() + points * dt * 2.0 + 5.0
-        self._stop.wait(max(points * dt - 0.01, 0.0))
+        # sleep until the run should be complete, then poll finely: the time between runs is
+        # time without samples, so it is kept to the transfer and the re-arm
+        t_mono = time.monotonic()
+        deadline = t_mono + points * dt * 2.0 + 5.0
+        if self._stop.wait(points * dt + 0.001):
+            return
         while inst.buffer_count < points:
             if time.monotonic() > deadline:
                 raise InstrumentError(f"buffer of {points} readings did not fill in time",
                                       link_lost=True)
-            if self._stop.wait(min(0.02, dt * 5)):
+            if self._stop.wait(min(0.002, dt)):
                 return
         readings, malformed = inst.buffer_data(strict=False)
         self._publish(readings, malformed, t_init, points, dt)

@@ -8,6 +8,9 @@ sample beyond the threshold until ``hold`` samples fall below half of it (hyster
 sign gives the kind (``impact_polarity``). Per event, over +-``window_s`` around the peak:
 charge (the step in Q, or the integral of I = V/R or I), peak value, energy into the load
 (R int I^2 dt or int V^2/R dt; NaN from charge alone, which says nothing about power).
+
+The baseline time constant is short (50 ms) because its lag behind a drifting offset, times
+the window, is a bias in the charge per event: 30 nA of lag over 20 ms is already 0.6 nC.
 """
 
 from __future__ import annotations
@@ -93,8 +96,8 @@ class EventDetector:
     """Feed blocks with ``process(values, t0_s)``; returns the events whose window is complete."""
 
     def __init__(self, quantity: str, sample_period_s: float, *, threshold_sigma: float = 8.0,
-                 impact_polarity: int = -1, window_s: float = 0.02, dead_time_s: float = 0.01,
-                 diff_s: float = 0.004, baseline_tau_s: float = 0.5, load_ohm: float = 10e6,
+                 impact_polarity: int = -1, window_s: float = 0.01, dead_time_s: float = 0.01,
+                 diff_s: float = 0.004, baseline_tau_s: float = 0.05, load_ohm: float = 10e6,
                  hold_s: float = 0.0) -> None:
         if quantity not in QUANTITY_UNIT:
             raise InstrumentError(f"quantity={quantity!r}: events are detected in "
@@ -112,10 +115,17 @@ class EventDetector:
         self.k, self.polarity, self.load = threshold_sigma, impact_polarity, load_ohm
         self.win = max(1, int(round(window_s / sample_period_s)))
         self.lag = max(1, int(round(diff_s / sample_period_s))) if quantity == "charge" else 0
+        # a spike's charge is corrected by the mean level in a window-long segment on each side
+        self.side = 0 if quantity == "charge" else 2 * self.win
         self.dead = int(round(dead_time_s / sample_period_s))
         self.hold = max(1, int(round(hold_s / sample_period_s)))
         self.a_base = min(1.0, sample_period_s / baseline_tau_s)
         self.a_noise = min(1.0, sample_period_s / (4.0 * baseline_tau_s))
+        self.reset()
+
+    def warm_up(self) -> None:
+        """Compile the numba kernel on a throw-away stream (takes ~1 s once per process)."""
+        self.process(np.random.default_rng(0).normal(size=64), 0.0)
         self.reset()
 
     def reset(self) -> None:
@@ -154,7 +164,10 @@ class EventDetector:
         else:
             y = x
         if not self._started:
-            good = y[np.isfinite(y)]
+            # start level and noise from the first ~0.1 s only: a median over a long block
+            # would put the start baseline where the drift is later, biasing early events
+            head = y[:max(64, int(round(0.1 / self.dt)))]
+            good = head[np.isfinite(head)]
             if good.size < 8:
                 self._n += x.size
                 level = q if self.quantity == "charge" else np.zeros(x.size)
@@ -185,7 +198,10 @@ class EventDetector:
 
     def _append_hist(self, first: int, q_cum: np.ndarray, e_cum: np.ndarray) -> None:
         """Keep only the samples that a pending or a future event window can still need."""
-        need = min([p[0] for p in self._pending] + [self._n - 1]) - self.win - self.lag - 2
+        starts = [p[0] for p in self._pending] + [self._n - 1]
+        if self._state[2]:  # an event still running has its peak (so far) here
+            starts.append(int(self._state[5]))
+        need = min(starts) - self.win - self.side - self.lag - 2
         need = max(need, self._h0)
         old = max(0, need - self._h0)
         new = max(0, need - first)
@@ -195,20 +211,45 @@ class EventDetector:
         while len(self._segments) > 1 and self._segments[1][0] <= self._h0:
             self._segments.pop(0)
 
+    def _gap_within(self, lo: int, hi: int) -> bool:
+        segs = self._segments
+        for k in range(1, len(segs)):
+            first, t0 = segs[k]
+            if lo < first <= hi:
+                prev_first, prev_t0 = segs[k - 1]
+                expected = prev_t0 + (first - prev_first) * self.dt
+                if abs(t0 - expected) > 0.5 * self.dt:
+                    return True
+        return False
+
     def _level(self, arr: np.ndarray, idx: int) -> float:
         return float(arr[min(max(idx - self._h0, 0), arr.size - 1)])
 
     def _emit(self) -> list[Event]:
         out, keep = [], []
         for pidx, sign, peak in self._pending:
-            if pidx + self.win >= self._n:
+            if pidx + self.win + self.side >= self._n:
                 keep.append((pidx, sign, peak))
                 continue
             centre = pidx - self.lag // 2 if self.quantity == "charge" else pidx
             lo, hi = centre - self.win, centre + self.win
-            charge = self._level(self._hist_q, hi) - self._level(self._hist_q, lo)
+            q = self._hist_q
+            charge = self._level(q, hi) - self._level(q, lo)
+            if self.side:
+                # local linear baseline from both sides: removes the EMA's lag behind drift and
+                # the hum it froze at the event start (sides of 2 x window = whole mains cycles
+                # for the 10 ms default)
+                pre = self._level(q, lo) - self._level(q, lo - self.side)
+                post = self._level(q, hi + self.side) - self._level(q, hi)
+                charge -= 0.5 * (pre + post) * (hi - lo) / self.side
             energy = self._level(self._hist_e, hi) - self._level(self._hist_e, lo)
+            if self._gap_within(lo - self.side, hi + self.side):
+                # the window spans unsampled time (a buffer re-arm, a reconnect): the event is
+                # real, but how much charge moved in the gap is unknown
+                charge = energy = math.nan
             peak_value = charge if self.quantity == "charge" else peak
+            if self.quantity == "charge" and not math.isfinite(charge):
+                peak_value = math.nan
             kind = "impact" if int(sign) == self.polarity else "separation"
             out.append(Event(self._time_of(centre), kind, centre, charge, peak_value, self.unit,
                              energy, self.load))

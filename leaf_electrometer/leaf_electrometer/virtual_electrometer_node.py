@@ -42,7 +42,7 @@ PARAMS = {
     "noise_c": (2e-12, "reading noise sigma, charge [C]", (0.0, 1e-6)),
     "line_hz": (60.0, "power-line frequency for NPLC timing [Hz]", (50.0, 60.0)),
     "model_dt_s": (20e-6, "TENG integration step [s]", (1e-6, 1e-3)),
-    "truth_window_s": (0.02, "half window of the truth charge step [s]", (0.001, 1.0)),
+    "truth_window_s": (0.01, "half window of the truth charge step [s]", (0.001, 1.0)),
     "seed": (0, "noise seed", (0, 2**31 - 1)),
 }
 

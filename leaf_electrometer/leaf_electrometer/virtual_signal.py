@@ -28,7 +28,7 @@ class TruthEvent:
 
 class VirtualSignal:
     def __init__(self, gap: GapFunction, params: TengParams | None = None, *,
-                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.02,
+                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.01,
                  on_truth: Callable[[TruthEvent], None] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.gap = gap

@@ -35,6 +35,8 @@ class DropFit:
     extra_name: str | None = None  # "e_pa" or "d_m" when fitted
     extra_value: float = float("nan")
     extra_std: float = float("nan")
+    offset: float = 0.0  # fitted record offset (fit_offset=True), unit of the record
+    offset_std: float = float("nan")
     success: bool = True
     message: str = ""
 
@@ -157,11 +159,13 @@ def simulate_drop(leaf: LeafParams, t_s, *, g: float = 9.806, quantity: str = "p
 def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float = 9.806,
              phi_start_rad: float | None = None,
              stiffness_model: Callable[[float], tuple[float, ThetaE]] | None = None,
-             extra_name: str | None = None, extra_guess: float | None = None) -> DropFit:
+             extra_name: str | None = None, extra_guess: float | None = None,
+             fit_offset: bool = False) -> DropFit:
     """Fit Kt and R (or, with stiffness_model, a material/geometry value such as E or d and R).
 
     leaf supplies m, l, lP and thetaE(phi); its Kt/R are not used except as fallbacks.
     stiffness_model(x) -> (Kt, thetaE) maps the extra parameter (e.g. E_PET from the NMSA).
+    fit_offset: also fit a constant offset of the record (a tracker whose origin is not O).
     Uncertainties are 1-sigma from the Jacobian at the optimum: cov = s^2 (J^T J)^-1.
     """
     t, x = _check_record(t_s, values)
@@ -187,12 +191,20 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
         return dataclasses.replace(leaf, kt_nm_per_rad=kt, theta_e=te, damping_nms_per_rad=r)
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return simulate_drop(make(p), t, g=g, quantity=quantity, phi_start_rad=phi_start_rad) - x
+        sim = simulate_drop(make(p), t, g=g, quantity=quantity, phi_start_rad=phi_start_rad)
+        return sim + (p[2] if fit_offset else 0.0) - x
 
     p0 = np.array([math.log(kt0 if stiffness_model is None else extra_guess), math.log(r0)])
     # bounded (a factor e^3 either way of the guess): wild trial steps would make Eq. 1 stiff
-    sol = least_squares(residual, p0, method="trf", bounds=(p0 - 3.0, p0 + 3.0),
-                        x_scale=np.array([0.1, 0.3]))
+    lo, hi, scale = p0 - 3.0, p0 + 3.0, np.array([0.1, 0.3])
+    if fit_offset:
+        span = float(np.ptp(x))
+        off0 = float(x[0]) - float(simulate_drop(make(p0), t[:2], g=g, quantity=quantity,
+                                                 phi_start_rad=phi_start_rad)[0])
+        p0 = np.append(p0, off0)
+        lo, hi = np.append(lo, off0 - 10 * span - 1.0), np.append(hi, off0 + 10 * span + 1.0)
+        scale = np.append(scale, 0.1 * span)
+    sol = least_squares(residual, p0, method="trf", bounds=(lo, hi), x_scale=scale)
     n, k = x.size, p0.size
     s2 = float(sol.fun @ sol.fun) / max(1, n - k)
     try:
@@ -216,6 +228,8 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
         damping_std=float(best.damping_nms_per_rad * sd[1]), frequency_hz=f_hz,
         log_decrement=delta, damping_ratio=zeta, residual_rms=math.sqrt(float(np.mean(
             sol.fun**2))), extra_name=extra_name, extra_value=extra_val, extra_std=extra_sd,
+        offset=float(sol.x[2]) if fit_offset else 0.0,
+        offset_std=float(sd[2]) if fit_offset else float("nan"),
         success=bool(sol.success), message=str(sol.message))
 
 

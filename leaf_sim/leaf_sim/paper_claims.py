@@ -27,8 +27,8 @@ class StatementCheck:
     holds: bool
 
     def describe_observed(self) -> str:
-        return ", ".join(f"U={u:g}: {o}" for (u, _, _), o in zip(self.statement.points,
-                                                                  self.observed))
+        return ", ".join(f"(U={u:g}, mu={m:g}, kappa={k:g}): {o}"
+                         for (u, m, k), o in zip(self.statement.points, self.observed))
 
 
 _MK = [(m, k) for m in (0.6, 1.0, 1.4) for k in (0.6, 1.0, 1.4)]

@@ -80,7 +80,7 @@ class LeafParams:
 class AeroParams:
     rho_kg_m3: float = 1.22
     model: str = "sine"
-    cn90: float = 1.4
+    cn90: float = 1.45
     kv: float = math.pi
     alpha_m_deg: float = 40.0
     moment_arm: str = "paper"
@@ -145,6 +145,16 @@ def _value(entry: Any) -> Any:
     return entry
 
 
+def _number_or_text(v: Any) -> Any:
+    """YAML 1.1 reads 3.5e9 (no exponent sign) as text: accept it as the number it means."""
+    if isinstance(v, str):
+        try:
+            return float(v)
+        except ValueError:
+            return v
+    return v
+
+
 def _read_yaml(path: str | Path | None, default_name: str) -> dict:
     if path is None:
         text = resources.files("leaf_sim").joinpath("data", default_name).read_text()
@@ -171,10 +181,10 @@ def _leaf_from_dict(d: dict, where: str) -> LeafParams:
             coeffs=tuple(float(c) for c in _value(te["coeffs"])),
             range_rad=tuple(float(c) for c in _value(te["range_rad"])),
         )
-        petiole = {k: _value(v) for k, v in (d.get("petiole") or {}).items()}
+        petiole = {k: _number_or_text(_value(v)) for k, v in (d.get("petiole") or {}).items()}
         damping = _value(d.get("damping_nms_per_rad"))
         return LeafParams(
-            name=str(d.get("name", where)),
+            name=str(d.get("name", Path(where).stem)),
             mass_kg=float(_value(d["mass_kg"])),
             lever_m=float(_value(d["lever_m"])),
             petiole_chord_m=float(_value(d["petiole_chord_m"])),
@@ -217,8 +227,10 @@ def load_pair(
     Leaves with ``stiffness_source: petiole`` get Kt and thetaE(phi) from the NMSA beam solver
     (``leaf_sim.petiole``) when it is importable; otherwise the tabulated values are used.
     """
-    nat = _leaf_from_dict(_read_yaml(natural_yaml, "natural_oleander.yaml"), "natural")
-    art = _leaf_from_dict(_read_yaml(artificial_yaml, "artificial_prototype.yaml"), "artificial")
+    nat = _leaf_from_dict(_read_yaml(natural_yaml, "natural_oleander.yaml"),
+                          str(natural_yaml or "leaf_sim/data/natural_oleander.yaml"))
+    art = _leaf_from_dict(_read_yaml(artificial_yaml, "artificial_prototype.yaml"),
+                          str(artificial_yaml or "leaf_sim/data/artificial_prototype.yaml"))
     g = _read_yaml(defaults_yaml, "model_defaults.yaml")
     pair = PairParams(
         natural=nat,

@@ -9,6 +9,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -54,7 +55,12 @@ class CameraNode(Node):
                     stamp = (t0 + Duration(nanoseconds=int(k * period * 1e9))).to_msg()
                     if not rclpy.ok():
                         return
-                    self._pub.publish(array_to_image(fr.image, stamp, self.p("frame_id")))
+                    try:
+                        self._pub.publish(array_to_image(fr.image, stamp, self.p("frame_id")))
+                    except RCLError:
+                        if self.context.ok():
+                            raise
+                        return  # shutting down (Ctrl-C): the publisher is gone
                     self._sent += 1
                     k += 1
                 if not self.p("loop"):

@@ -43,5 +43,5 @@ def annotate(gray: np.ndarray, names, x_px, y_px, valid, radius_px: float = 4.0,
                            cv2.MARKER_TILTED_CROSS, int(3 * radius_px * scale), 1)
         cv2.putText(img, name, (int(x_px[i] * scale + (radius_px + 5) * scale),
                                 int(y_px[i] * scale - 4)), cv2.FONT_HERSHEY_SIMPLEX,
-                    0.4, col, 1, cv2.LINE_AA)
+                    0.4 + 0.1 * scale, col, 1, cv2.LINE_AA)
     return img

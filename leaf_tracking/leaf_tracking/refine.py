@@ -19,12 +19,12 @@ N_OUT = 6
 
 
 @numba.njit(cache=True, nogil=True)
-def _excluded(j, i, rx, ry, comp_x, comp_y, own, excl_x, excl_y, excl_r2):
+def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
     """Pixel (i, j) belongs to another marker: nearer to a competitor's point than to the own
     reference (rx, ry), or inside an exclusion disk around an already-found marker."""
     d_own = (j - rx) ** 2 + (i - ry) ** 2
     for c in range(comp_x.shape[0]):
-        if c != own and (j - comp_x[c]) ** 2 + (i - comp_y[c]) ** 2 < d_own:
+        if (j - comp_x[c]) ** 2 + (i - comp_y[c]) ** 2 < d_own:
             return True
     for e in range(excl_x.shape[0]):
         if (j - excl_x[e]) ** 2 + (i - excl_y[e]) ** 2 < excl_r2[e]:
@@ -44,10 +44,39 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
     excl_*: disks whose pixels are never used. out[k] = ok, x, y, contrast, noise, area.
     """
     h, w = img.shape
+    ncomp = comp_x.shape[0]
+    nexcl = excl_x.shape[0]
+    lcx = np.empty(ncomp)
+    lcy = np.empty(ncomp)
+    lex = np.empty(nexcl)
+    ley = np.empty(nexcl)
+    ler = np.empty(nexcl)
     for n in range(idx.shape[0]):
         k = idx[n]
         out[k, OK] = 0.0
         cx, cy, s, rm, sg = px[k], py[k], search[k], rmask[k], sign[k]
+        # Only competitors / exclusion disks that can reach this marker's pixels are checked per
+        # pixel; usually none are, which keeps the per-pixel loops short.
+        reach = s + 2.0 * rm + 4.0
+        nc = 0
+        for c in range(ncomp):
+            if c != k and abs(comp_x[c] - cx) < 2 * reach and abs(comp_y[c] - cy) < 2 * reach:
+                lcx[nc] = comp_x[c]
+                lcy[nc] = comp_y[c]
+                nc += 1
+        ne = 0
+        for e in range(nexcl):
+            lim = reach + math.sqrt(excl_r2[e])
+            if abs(excl_x[e] - cx) < lim and abs(excl_y[e] - cy) < lim:
+                lex[ne] = excl_x[e]
+                ley[ne] = excl_y[e]
+                ler[ne] = excl_r2[e]
+                ne += 1
+        c_x = lcx[:nc]
+        c_y = lcy[:nc]
+        e_x = lex[:ne]
+        e_y = ley[:ne]
+        e_r = ler[:ne]
         x0 = max(int(math.floor(cx - s)), 1)
         x1 = min(int(math.ceil(cx + s)), w - 2)
         y0 = max(int(math.floor(cy - s)), 1)
@@ -56,9 +85,11 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
         best = -1e30
         bi = -1
         bj = -1
-        for i in range(y0, y1 + 1):
-            for j in range(x0, x1 + 1):
-                if _excluded(j, i, cx, cy, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+        # markers are >= 2 px wide: a 2-px stride still lands on the blob, the centroid refines
+        stride = 2 if rm >= 5.0 else 1
+        for i in range(y0, y1 + 1, stride):
+            for j in range(x0, x1 + 1, stride):
+                if _excluded(j, i, cx, cy, c_x, c_y, e_x, e_y, e_r):
                     continue
                 acc = 0.0
                 for di in range(-1, 2):
@@ -89,7 +120,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
                 d2 = (j - bj) ** 2 + (i - bi) ** 2
                 if d2 <= r_in2 or d2 > r_out2:
                     continue
-                if _excluded(j, i, bj, bi, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+                if _excluded(j, i, bj, bi, c_x, c_y, e_x, e_y, e_r):
                     continue
                 v = sg * img[i, j]
                 sb += v
@@ -111,7 +142,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
         ey = float(bi)
         area = 0.0
         ri = int(math.ceil(rm)) + 1
-        for _it in range(6):
+        for _it in range(5):
             m00 = 0.0
             m10 = 0.0
             m01 = 0.0
@@ -125,7 +156,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
                     wv = sg * img[i, j] - t
                     if wv <= 0.0:
                         continue
-                    if _excluded(j, i, ex, ey, comp_x, comp_y, k, excl_x, excl_y, excl_r2):
+                    if _excluded(j, i, ex, ey, c_x, c_y, e_x, e_y, e_r):
                         continue
                     m00 += wv
                     m10 += wv * j
@@ -138,7 +169,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
             shift = (nx - ex) ** 2 + (ny - ey) ** 2
             ex = nx
             ey = ny
-            if shift < 1e-6:
+            if shift < 1e-4:  # 0.01 px: the thresholded centroid barely depends on the disk
                 break
         out[k, X] = ex
         out[k, Y] = ey

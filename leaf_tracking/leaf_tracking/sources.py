@@ -9,7 +9,9 @@ often stored at 25/30 fps; the true rate is a parameter of the CLI and the nodes
 
 from __future__ import annotations
 
+import queue
 import re
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,7 +94,7 @@ class VideoSource:
                 if not ok:
                     break
                 if img.ndim == 3 and img.shape[2] == 3 and _is_gray_bgr(img):
-                    img = img[:, :, 0]
+                    img = cv2.extractChannel(img, 0)  # contiguous copy, ~5x faster than numpy
                 yield SourceFrame(i, None, img)
                 i += 1
         finally:
@@ -113,3 +115,46 @@ def open_source(path: str | Path) -> FolderSource | VideoSource:
     if p.is_file():
         return VideoSource(p)
     raise TrackingError(f"source {p}: neither a video file nor an image folder")
+
+
+def prefetch(frames: Iterator[SourceFrame] | FolderSource | VideoSource,
+             depth: int = 16) -> Iterator[SourceFrame]:
+    """Decode in a background thread while the caller tracks: OpenCV's decoders release the
+    GIL, so on 2 cores decoding and tracking overlap. Errors of the decoder are re-raised in the
+    caller; leaving the loop early stops the thread."""
+    q: queue.Queue = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+    end = object()
+
+    def work() -> None:
+        try:
+            for fr in frames:
+                while not stop.is_set():
+                    try:
+                        q.put(fr, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop.is_set():
+                    return
+            q.put(end)
+        except BaseException as e:  # noqa: BLE001 - handed to the consumer
+            q.put(e)
+
+    t = threading.Thread(target=work, name="frame-prefetch", daemon=True)
+    t.start()
+    try:
+        while True:
+            item = q.get()
+            if item is end:
+                return
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while t.is_alive():
+            try:
+                q.get_nowait()
+            except queue.Empty:
+                t.join(0.05)

@@ -24,7 +24,7 @@ from .frames import to_gray
 from .output import CsvWriter
 from .preview import annotate
 from .session import TrackingSession
-from .sources import open_source
+from .sources import open_source, prefetch
 
 
 def _pair(text: str) -> tuple[float, float]:
@@ -80,6 +80,23 @@ def _config(a: argparse.Namespace) -> TrackerConfig:
     return TrackerConfig(cfg.markers, cal, cfg.params, fps)
 
 
+def _preview(gray, r, tracks, radius, title) -> np.ndarray:
+    """Last frame cropped to the tracks (+ margin) and enlarged so that a 900-frame run of a
+    few-px marker stays legible."""
+    pts = np.array([p for tr in tracks.values() for p in tr] or
+                   [(x, y) for x, y in zip(r.x_px, r.y_px)])
+    h, w = gray.shape
+    m = 12 * radius + 20
+    x0, y0 = max(int(pts[:, 0].min() - m), 0), max(int(pts[:, 1].min() - m), 0)
+    x1, y1 = min(int(pts[:, 0].max() + m), w), min(int(pts[:, 1].max() + m), h)
+    scale = int(max(1, min(4, 800 // max(x1 - x0, 1))))
+    shifted = {n: [(x - x0, y - y0) for x, y in tr] for n, tr in tracks.items()}
+    pic = annotate(gray[y0:y1, x0:x1], r.names, r.x_px - x0, r.y_px - y0, r.valid, radius,
+                   shifted, scale)
+    cv2.putText(pic, title, (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+    return pic
+
+
 def _list_blobs(a: argparse.Namespace) -> int:
     for fr in open_source(a.source):
         blobs = detect_blobs(to_gray(fr.image), a.polarity, a.radius)
@@ -116,7 +133,7 @@ def run(a: argparse.Namespace) -> int:
     done, last, t0 = 0, None, time.perf_counter()
     with CsvWriter(out, leaves) as w, tqdm(total=n_total, unit="frame", disable=a.quiet,
                                           file=sys.stderr) as bar:
-        for fr in src:
+        for fr in prefetch(src):
             if fr.index < a.start:
                 continue
             r = session.process(fr.image, counter=fr.counter)
@@ -140,7 +157,8 @@ def run(a: argparse.Namespace) -> int:
     if a.preview and last is not None:
         img, r = last
         radius = max(m.radius_px for m in cfg.markers)
-        pic = annotate(to_gray(img), r.names, r.x_px, r.y_px, r.valid, radius, tracks)
+        pic = _preview(to_gray(img), r, tracks, radius, f"{Path(a.source).name}: {done} frames at "
+                       f"{cfg.fps:g} fps")
         if not cv2.imwrite(a.preview, pic):
             raise TrackingError(f"--preview {a.preview}: cannot write the PNG")
     frac = ", ".join(f"{n} {c / done:.1%}" for n, c in zip(cfg.names, valid_count))

@@ -60,7 +60,11 @@ class MarkerTracker:
         self._shape: tuple[int, int] | None = None
 
     # -- public -------------------------------------------------------------------------------
-    def step(self, frame: np.ndarray) -> MarkerFrame:
+    def step(self, frame: np.ndarray, gap: int = 1) -> MarkerFrame:
+        """Track one frame. gap: frames elapsed since the previous call (1 + frames dropped
+        in between), so that the prediction and the search box follow the missed motion."""
+        if gap < 1:
+            raise TrackingError(f"gap={gap}: frames since the previous frame must be >= 1")
         img = to_gray(frame)
         if self._shape is None:
             self._shape = img.shape
@@ -70,7 +74,7 @@ class MarkerTracker:
                 raise TrackingError(f"frame {self.frames}: size {img.shape[1]}x{img.shape[0]} "
                                     f"differs from the first frame's "
                                     f"{self._shape[1]}x{self._shape[0]}")
-            res = self._track(img)
+            res = self._track(img, int(gap))
         self.frames += 1
         return res
 
@@ -122,11 +126,12 @@ class MarkerTracker:
         q = np.where(o[:, rf.OK] > 0, np.clip(c_ratio, 0, 1) * np.clip(a_ratio, 0, 1), 0.0)
         return q, c_ratio, a_ratio
 
-    def _track(self, img: np.ndarray) -> MarkerFrame:
+    def _track(self, img: np.ndarray, gap: int) -> MarkerFrame:
         p = self.config.params
         n = len(self.names)
-        px = self._x + self._vx
-        py = self._y + self._vy
+        px = self._x + gap * self._vx
+        py = self._y + gap * self._vy
+        search0 = np.minimum(self._search + 2.0 * (gap - 1), p.max_search_px)
         valid = np.zeros(n, bool)
         quality = np.zeros(n)
         newx = px.copy()
@@ -135,20 +140,20 @@ class MarkerTracker:
         lost = np.flatnonzero(~self._valid)
         # phase 1: markers valid in the previous frame, pixels split by nearest prediction
         if tracked.size:
-            self._run(img, tracked, px, py, self._search, px, py, (rf.EMPTY, rf.EMPTY, rf.EMPTY))
+            self._run(img, tracked, px, py, search0, px, py, (rf.EMPTY, rf.EMPTY, rf.EMPTY))
             q, c_ratio, a_ratio = self._quality(tracked)
             o = self._out[tracked]
             jump = np.hypot(o[:, rf.X] - px[tracked], o[:, rf.Y] - py[tracked])
             ok = ((o[:, rf.OK] > 0) & (c_ratio >= p.min_contrast) & (a_ratio >= 0.25)
-                  & (jump <= 1.5 * self._search[tracked]))
+                  & (jump <= 1.5 * search0[tracked]))
             valid[tracked] = ok
             quality[tracked] = q
             newx[tracked[ok]] = o[ok, rf.X]
             newy[tracked[ok]] = o[ok, rf.Y]
         # phase 2: lost markers, in a box growing with the time lost, outside found markers
         if lost.size:
-            grow = self._search[lost] + 2.0 * self._lost[lost]
-            search = self._search.copy()
+            grow = search0[lost] + 2.0 * self._lost[lost]
+            search = search0.copy()
             search[lost] = np.minimum(grow, p.max_search_px)
             self._recover(img, lost, px, py, search, valid, quality, newx, newy)
             due = lost[(self._lost[lost] >= p.reacquire_after)
@@ -156,8 +161,8 @@ class MarkerTracker:
                        & ~valid[lost]]
             if due.size:
                 self._reacquire(img, due, px, py, valid, quality, newx, newy)
-        self._resolve_collisions(valid, newx, newy)
-        self._update(valid, newx, newy)
+        self._resolve_collisions(valid, newx, newy, gap)
+        self._update(valid, newx, newy, gap)
         return MarkerFrame(newx, newy, valid, quality)
 
     def _exclusions(self, valid, newx, newy):
@@ -211,7 +216,7 @@ class MarkerTracker:
             if valid[k]:
                 taken.append((newx[k], newy[k]))
 
-    def _resolve_collisions(self, valid, newx, newy) -> None:
+    def _resolve_collisions(self, valid, newx, newy, gap) -> None:
         v = np.flatnonzero(valid)
         for a_i, a in enumerate(v):
             for b in v[a_i + 1:]:
@@ -220,13 +225,14 @@ class MarkerTracker:
                 if np.hypot(newx[a] - newx[b], newy[a] - newy[b]) < min(self._r[a], self._r[b]):
                     weaker = a if self._out[a, rf.CONTRAST] < self._out[b, rf.CONTRAST] else b
                     valid[weaker] = False
-                    newx[weaker] = self._x[weaker] + self._vx[weaker]
-                    newy[weaker] = self._y[weaker] + self._vy[weaker]
+                    newx[weaker] = self._x[weaker] + gap * self._vx[weaker]
+                    newy[weaker] = self._y[weaker] + gap * self._vy[weaker]
 
-    def _update(self, valid, newx, newy) -> None:
+    def _update(self, valid, newx, newy, gap) -> None:
         both = valid & self._valid
-        self._vx = np.where(both, newx - self._x, np.where(valid, 0.0, 0.9 * self._vx))
-        self._vy = np.where(both, newy - self._y, np.where(valid, 0.0, 0.9 * self._vy))
+        # velocity in px per frame; a lost marker coasts with a decaying velocity
+        self._vx = np.where(both, (newx - self._x) / gap, np.where(valid, 0.0, 0.9 * self._vx))
+        self._vy = np.where(both, (newy - self._y) / gap, np.where(valid, 0.0, 0.9 * self._vy))
         self._x = newx.copy()
         self._y = newy.copy()
         self._lost = np.where(valid, 0, self._lost + 1)

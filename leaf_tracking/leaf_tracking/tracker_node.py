@@ -9,6 +9,7 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
@@ -27,7 +28,7 @@ from .image_msgs import array_to_image, image_to_array
 from .node_params import declare_all
 from .preview import annotate
 from .session import TrackingSession
-from .sources import open_source
+from .sources import open_source, prefetch
 
 
 class TrackerNode(Node):
@@ -84,7 +85,7 @@ class TrackerNode(Node):
             return
         period = 1.0 / self._cfg.fps
         t0_wall, t0 = time.monotonic(), self.get_clock().now()
-        for fr in src:
+        for fr in prefetch(src):
             if not rclpy.ok():
                 return
             if self.p("realtime"):
@@ -110,13 +111,20 @@ class TrackerNode(Node):
                 return
             self._stats["frames"] += 1
             self._last_result = r
-            self._pub_m.publish(rc.markers_msg(r, header))
-            self._pub_l.publish(rc.leaves_msg(r, header))
-            self._pub_j.publish(rc.joint_msg(r, header))
-            if self.p("publish_debug_image") and r.frame_index % self.p("debug_every_n") == 0:
-                radius = max(m.radius_px for m in self._cfg.markers)
-                pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
-                self._pub_d.publish(array_to_image(pic, header.stamp, header.frame_id))
+            try:
+                self._publish(r, gray, header)
+            except RCLError:
+                if self.context.ok():
+                    raise  # shutting down (Ctrl-C) invalidates the publishers: not an error
+
+    def _publish(self, r, gray, header) -> None:
+        self._pub_m.publish(rc.markers_msg(r, header))
+        self._pub_l.publish(rc.leaves_msg(r, header))
+        self._pub_j.publish(rc.joint_msg(r, header))
+        if self.p("publish_debug_image") and r.frame_index % self.p("debug_every_n") == 0:
+            radius = max(m.radius_px for m in self._cfg.markers)
+            pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
+            self._pub_d.publish(array_to_image(pic, header.stamp, header.frame_id))
 
     def _fail(self, e: Exception, unsupported: bool = False) -> None:
         self._stats["unsupported" if unsupported else "errors"] += 1

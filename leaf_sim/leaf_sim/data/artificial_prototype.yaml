@@ -9,7 +9,7 @@ area_m2: {value: 0.0030, unit: m^2, source: notes-inferred, note: "blade ~3000 m
 damping_ratio: {value: 0.07, unit: "1", source: notes-inferred, note: "zeta_A 0.05-0.1 (notes sect. 8); the paper fits R_A by log decrement"}
 petiole:
   kind: artificial
-  e_pa: {value: 3.5e9, unit: Pa, source: calibrated, note: "PET 2-5 GPa (notes sect. 6); 3.5 GPa gives the measured 3.5 Hz and 4/5 Fig. 6 statements (notes sect. 10)"}
+  e_pa: {value: 3.75e+9, unit: Pa, source: calibrated, note: "PET 2-5 GPa (notes sect. 6); 3.5-4 GPa keep 4/5 Fig. 6 statements (docs/model.md scan); 3.75 GPa: drop test 3.5 Hz (measured ~3.5 Hz)"}
 stiffness_source: {value: petiole, unit: "-", source: calibrated, note: "'petiole' = NMSA beam solver, 'table' = the values below"}
 kt_nm_per_rad: {value: 1.65e-3, unit: N m/rad, source: notes-inferred, note: "notes sect. 8 table, E_PET = 3.5 GPa"}
 theta_e:

@@ -6,7 +6,7 @@ start: {value: equilibrium, unit: "-", source: notes-inferred, note: "'equilibri
 aero:
   rho_kg_m3: {value: 1.22, unit: kg/m^3, source: paper, note: "Eq. 2"}
   model: {value: sine, unit: "-", source: notes-inferred, note: "'sine': CN = CN90 sin(psi) (Ortiz: CD/CL = tan psi); 'kpkv': Kp/Kv below alpha_m"}
-  cn90: {value: 1.4, unit: "1", source: calibrated, note: "flat plate 1.17-1.2 (Hoerner) .. 1.6 (notes sect. 2); notes sect. 10: 1.3-1.6"}
+  cn90: {value: 1.45, unit: "1", source: calibrated, note: "flat plate 1.17-1.2 (Hoerner) .. 1.6 (notes sect. 2); 4/5 statements hold for 1.3-1.6 at E_PET 3.75 GPa (docs/model.md)"}
   kv: {value: 3.14159265, unit: "1", source: notes-inferred, note: "Lamar side-edge suction ~pi for AR <= 1"}
   alpha_m_deg: {value: 40.0, unit: deg, source: notes-inferred, note: "Kp/Kv range limit (Torres & Mueller)"}
   moment_arm: {value: paper, unit: "-", source: paper, note: "'paper' = l (Eq. 2), 'exact' = l + lP cos(phi - thetaE)"}

@@ -12,7 +12,7 @@ damping_ratio: {value: 0.10, unit: "1", source: notes-inferred, note: "zeta_N ~ 
 petiole:
   kind: natural
   d_m: {value: 3.0e-3, unit: m, source: notes-inferred, note: "semicircle diameter from tau_U = 0.74 MPa and m_add 150-450 g (notes sect. 1)"}
-  e_pa: {value: 20.0e6, unit: Pa, source: paper, note: "E = 20 MPa after Ciupak et al. 2019"}
+  e_pa: {value: 20.0e+6, unit: Pa, source: paper, note: "E = 20 MPa after Ciupak et al. 2019"}
   orientation: {value: vertical_to_horizontal, unit: "-", source: calibrated, note: "arc orientation MISSING in the paper; notes sect. 10: vertical-to-horizontal keeps A resting on N"}
 # Lumped stiffness and theta_E(phi) used when the beam solver (leaf_sim.petiole) is not available
 # or stiffness_source is 'table'. Quarter arc vertical->horizontal: phi0 = 45 deg, thetaE0 = 0,

@@ -15,10 +15,10 @@ EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/live_view"
 
 
 def test_live_view_advertises_and_relays(rclpy_node, start_process):
-    from leaf_interfaces.msg import ComparisonMetrics, HybridState
     from rclpy.serialization import deserialize_message, serialize_message
     from websockets.sync.client import connect
 
+    from leaf_interfaces.msg import ComparisonMetrics, HybridState
     from leaf_lab.bag.msgdef import message_definition
 
     proc = start_process([EXE, "--ros-args", "-p", "port:=0"])

@@ -51,15 +51,39 @@ def _messages(f_meas: float):
             pose.lamina_angle_rad = math.asin(pose.y_c_m / lever)
             pose.x_c_m = 0.05
         m.separation_m = max(0.0, 3e-3 * math.sin(2 * math.pi * f_meas * t))
+        # the model's gap definition: (gamma_A - gamma_N) * 0.06 m
+        m.natural.chord_angle_rad = -0.4
+        m.artificial.chord_angle_rad = -0.4 + m.separation_m / 0.060
         out.append((t, "/tracking/leaves", m))
     out.sort(key=lambda x: x[0])
     return [(topic, msg) for _, topic, msg in out]
 
 
+TYPES = {"/model/state": "leaf_interfaces/msg/HybridState",
+         "/model/contacts": "leaf_interfaces/msg/ContactEvent",
+         "/tracking/leaves": "leaf_interfaces/msg/TrackedLeaves",
+         "/compare/metrics": "leaf_interfaces/msg/ComparisonMetrics"}
+
+
+def write_bag(path, msgs):
+    """A rosbag2 bag (the project's writer) of (topic, msg), log time = header stamp."""
+    from rclpy.serialization import serialize_message
+
+    from leaf_lab.bag.metadata import TopicInfo
+    from leaf_lab.bag.writer import BagWriter
+
+    with BagWriter(path) as w:
+        for topic in sorted({t for t, _ in msgs}):
+            w.add_topic(TopicInfo(name=topic, type=TYPES[topic]))
+        for topic, m in msgs:
+            w.write(topic, serialize_message(m),
+                    m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+
+
 def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_process, tmp_path):
-    from leaf_interfaces.msg import ComparisonMetrics, ContactEvent, HybridState, TrackedLeaves
     from rclpy.qos import QoSProfile
 
+    from leaf_interfaces.msg import ComparisonMetrics, ContactEvent, HybridState, TrackedLeaves
     from leaf_lab.compare import ingest
     from leaf_lab.compare.config import CompareConfig
     from leaf_lab.compare.data import CompareData
@@ -120,6 +144,16 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
                 assert a == b, name
         checked += 1
     assert checked >= len(got) // 2 and checked >= 3
+
+    # analyze on a bag of the same messages + the live metrics reproduces every live window.
+    bag = tmp_path / "run_bag"
+    write_bag(bag, msgs + [("/compare/metrics", m) for m in got])
+    from leaf_lab.analyze import main as analyze_main
+
+    assert analyze_main([str(bag), "--out", str(tmp_path / "offline"),
+                         "--contact-gap-m", "0.0002"]) == 0
+    lv = json.loads((tmp_path / "offline" / "summary.json").read_text())["live_vs_offline"]
+    assert lv["equal"] and lv["compared"] == checked, lv
 
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["windows"]["count"] == len(got)

@@ -14,9 +14,9 @@ EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/virtual_camera"
 
 
 def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path):
-    from leaf_interfaces.msg import HybridState
     from sensor_msgs.msg import Image
 
+    from leaf_interfaces.msg import HybridState
     from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
 
     cal_file = tmp_path / "camera.yaml"
@@ -56,6 +56,5 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
         u, v = r.markers_px(angles)[name]
         assert img[int(round(v)), int(round(u))] > 180, name  # a marker is at that pixel
     doc = yaml.safe_load(cal_file.read_text())
-    assert doc["calibration"]["mm_per_px"] == 0.5
-    assert doc["calibration"]["origin_px"] == [20.0, 80.0]
-    assert len(doc["markers"]["initial_px"]) == 6
+    assert doc["calibration"] == {"mm_per_px": 0.5, "origin_px": [20.0, 80.0]}
+    assert len(doc["markers"]) == 6 and doc["fps"] == 50.0

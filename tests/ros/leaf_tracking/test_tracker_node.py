@@ -2,7 +2,6 @@
 unsupported ones -> diagnostics), file mode with a dropped frame, camera_node -> tracker_node,
 parameter errors."""
 
-import sys
 from pathlib import Path
 
 import cv2
@@ -37,8 +36,9 @@ def config(tmp_path):
 
 def collect(node, *topics):
     from diagnostic_msgs.msg import DiagnosticArray
-    from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
     from sensor_msgs.msg import JointState
+
+    from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
     types = {"/tracking/markers": TrackedMarkers, "/tracking/leaves": TrackedLeaves,
              "/tracking/joint_states": JointState, "/diagnostics": DiagnosticArray}
     got = {t: [] for t in topics}
@@ -82,9 +82,12 @@ def test_topic_mode_encodings_and_unsupported_diagnostic(rclpy_node, start_proce
     from sensor_msgs.msg import Image
     got = collect(rclpy_node, "/tracking/markers", "/tracking/leaves", "/tracking/joint_states",
                   "/diagnostics")
+    debug = []
+    rclpy_node.create_subscription(Image, "/tracking/debug_image", debug.append, 10)
     pub = rclpy_node.create_publisher(Image, "/camera/image_raw", 10)
     proc = start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
-                          "-p", "diagnostics_period_s:=0.2"])
+                          "-p", "diagnostics_period_s:=0.2", "-p", "publish_debug_image:=true",
+                          "-p", "debug_every_n:=1"])
     assert rclpy_node.spin_until(lambda: pub.get_subscription_count() > 0, 30), proc.output()
     g8 = frame(1)
     g16 = frame(2, np.uint16)
@@ -104,6 +107,8 @@ def test_topic_mode_encodings_and_unsupported_diagnostic(rclpy_node, start_proce
                      t["natural_tip"][0] - t["natural_base"][0])
     assert js.position[0] == pytest.approx(lam, abs=2e-3)   # 0.2 px over 160 px
     assert rclpy_node.spin_until(lambda: len(got["/tracking/leaves"]) >= 5, 5)
+    assert rclpy_node.spin_until(lambda: len(debug) > 0, 5)
+    assert debug[-1].encoding == "bgr8" and (debug[-1].height, debug[-1].width) == SHAPE
     lv = got["/tracking/leaves"][-1]
     assert lv.natural.valid and lv.separation_valid and lv.separation_m > 0
     # an unsupported encoding: a diagnostic naming it, and the node carries on
@@ -157,9 +162,9 @@ def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_p
 
 
 @pytest.mark.parametrize("exe, args, expect", [
-    ("tracker_node", ["-p", "polarity:=purple", "-p", "markers:=[a=10,10]", "-p", "fps:=900.0"],
+    ("tracker_node", ["-p", "polarity:=purple", "-p", "markers:=['a=10,10']", "-p", "fps:=900.0"],
      "polarity='purple' is not one of dark, bright"),
-    ("tracker_node", ["-p", "markers:=[a=10,10]"], "true frame rate is unknown"),
+    ("tracker_node", ["-p", "markers:=['a=10,10']"], "true frame rate is unknown"),
     ("camera_node", [], "set the parameter source"),
 ])
 def test_bad_parameters_stop_with_a_clear_error(start_process, exe, args, expect):
@@ -172,4 +177,3 @@ def test_bad_parameters_stop_with_a_clear_error(start_process, exe, args, expect
     assert expect in proc.output()
 
 
-del sys

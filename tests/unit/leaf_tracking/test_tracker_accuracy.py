@@ -171,3 +171,23 @@ def test_frame_size_change_and_bad_dtype_are_errors():
         tr.step(render_markers((200, 320), {"m": (100.0, 100.0)}, R))
     with pytest.raises(TrackingError, match="dtype int32"):
         tr.step(np.zeros(SHAPE, np.int32))
+
+
+def test_dropped_frames_widen_the_prediction():
+    """Markers moving 2.5 px/frame; 7 frames missing at once = a 20 px jump, beyond the 8 px
+    search box: with gap = 8 the prediction follows, so no marker is lost."""
+    rng = np.random.default_rng(4)
+    ks = list(range(0, 30)) + list(range(37, 60))
+    truths = {k: {"m_a": (60 + 2.5 * k, 100.0), "m_b": (60 + 2.5 * k, 160.0 - 1.0 * k)}
+              for k in range(60)}
+    tr = MarkerTracker(TrackerConfig((MarkerSpec("m_a", 60.0, 100.0),
+                                      MarkerSpec("m_b", 60.0, 160.0))))
+    prev = None
+    for k in ks:
+        r = tr.step(render_markers(SHAPE, truths[k], R, "dark", 3.0, 1.0, 1.0, rng),
+                    gap=1 if prev is None else k - prev)
+        prev = k
+        assert r.valid.all(), f"frame {k}: {r.valid}"
+        assert np.hypot(r.x_px[0] - truths[k]["m_a"][0], r.y_px[0] - 100.0) < 0.2
+    with pytest.raises(TrackingError, match="gap=0"):
+        tr.step(render_markers(SHAPE, truths[59], R), gap=0)

@@ -12,12 +12,17 @@ import math
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import (ComparisonMetrics, ContactEvent, HybridState, SampleBlock,
-                                 TrackedLeaves)
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from leaf_interfaces.msg import (
+    ComparisonMetrics,
+    ContactEvent,
+    HybridState,
+    SampleBlock,
+    TrackedLeaves,
+)
 from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, DESCRIPTIONS, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData

@@ -155,8 +155,9 @@ class Player(Node):
                 for msg in self.reader.messages(topics=topics, start_ns=start, end_ns=end):
                     if not self._sleep_until(None, msg.log_time_ns):
                         return
+                    late = -self.playback.wall_until(msg.log_time_ns)
                     self._pubs[msg.topic].publish(msg.data)
-                    self.lateness.add(-self.playback.wall_until(msg.log_time_ns))
+                    self.lateness.add(late)
                     self._tick_clock()
                 if not o.loop:
                     return

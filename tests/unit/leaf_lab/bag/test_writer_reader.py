@@ -62,14 +62,23 @@ def test_metadata_written_at_open(tmp_path, string_cdr):
 
 
 def test_split_by_size_files_open_alone_and_replay_in_order(tmp_path, string_cdr):
-    bag = _write(tmp_path / "s", string_cdr, n=400, max_bag_size=4096, chunk_size=1024)
+    bag = _write(tmp_path / "s", string_cdr, n=400, max_bag_size=4096, chunk_size=1024,
+                 fsync=False)  # layout, not durability, is tested here
     files = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
     assert len(files) >= 3
     seen = []
     for f in files:
-        assert f.stat().st_size < 4096 + 1024 + 2048  # size lags by < one chunk + summary
         with open(f, "rb") as fh:  # each file opens alone, fully indexed
             reader = make_reader(fh)
+            # The split is decided on the data written so far (as rosbag2), not counting the
+            # rosbag2 metadata records (one at open, one at close) and the summary.
+            summary = reader.get_summary()
+            fh.seek(-8 - 29 + 9, 2)
+            summary_start = int.from_bytes(fh.read(8), "little")
+            records = sum(m.length for m in summary.metadata_indexes)
+            # tolerance 256 B: the writer estimates, rather than knows, the chunk and index
+            # headers and the schema/channel records of a chunk not yet written
+            assert summary_start - records <= 4096 + 256
             assert reader.get_summary() is not None
             seen += [m.data for _, _, m in reader.iter_messages()]
     assert seen == [string_cdr(f"m{i}") for i in range(400)]

@@ -28,6 +28,9 @@ def fill(data: CompareData, which: str, t, *, f_a=4.0, f_n=5.0, zeta_a=0.02, zet
     if noise:
         yc_a = yc_a + rng.normal(0, noise, len(t))
         yc_n = yc_n + rng.normal(0, noise, len(t))
-    series = data.model if which == "model" else data.measured
-    for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a):
-        series.append(*row)
+    if which == "model":
+        for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a):
+            data.model.append(*row)
+    else:  # the tracker's separation column (sep_raw) equal to the gap here
+        for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a, gap):
+            data.measured.append(*row)

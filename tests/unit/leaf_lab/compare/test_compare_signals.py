@@ -30,6 +30,14 @@ def test_damping_ratio_of_a_free_decay(zeta):
     assert signals.damping_ratio(x, DT, 4.0) == pytest.approx(zeta, rel=0.1)
 
 
+def test_peak_outside_the_band_gives_no_frequency():
+    t = np.arange(0, 8, DT)
+    gust = np.sin(2 * np.pi * 0.5 * t)  # the Eq. 8 gust, below f_min = 1 Hz
+    assert np.isnan(signals.dominant_frequency(gust, DT, 1.0, 40))
+    assert signals.dominant_frequency(gust + 0.3 * np.sin(2 * np.pi * 4 * t), DT, 1.0, 40) == \
+        pytest.approx(4.0, abs=0.02)
+
+
 def test_damping_of_steady_oscillation_is_zero_and_flat_is_nan():
     t = np.arange(0, 4, DT)
     assert abs(signals.damping_ratio(np.cos(2 * np.pi * 4 * t), DT, 4.0)) < 1e-3
@@ -48,7 +56,8 @@ def test_cross_correlation_lag(lag):
 
 def test_uncorrelated_signals_give_no_lag():
     rng = np.random.default_rng(1)
-    est, corr = signals.cross_correlation_lag(rng.normal(size=2000), rng.normal(size=2000), DT, 0.1)
+    a, b = rng.normal(size=2000), rng.normal(size=2000)
+    est, corr = signals.cross_correlation_lag(a, b, DT, 0.1)
     assert np.isnan(est) and corr < 0.3
 
 

@@ -4,11 +4,19 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.rig.camera_render import (DEFAULT_GEOMETRY, MARKERS, Calibration, CameraRenderer,
-                                        LeafGeometry, RenderSettings, calibration_document,
-                                        leaf_points)
+from leaf_lab.rig.camera_render import (
+    DEFAULT_GEOMETRY,
+    MARKERS,
+    Calibration,
+    CameraRenderer,
+    LeafGeometry,
+    RenderSettings,
+    calibration_document,
+    leaf_points,
+)
 
 CAL = Calibration(mm_per_px=0.25, origin_u_px=64.0, origin_v_px=160.0)
 ANGLES = {"natural": (-0.45, -0.52), "artificial": (-0.20, -0.31)}
@@ -70,11 +78,22 @@ def test_occlusion_hides_markers_and_is_deterministic():
     assert img1[int(round(v)), int(round(u))] < 155  # no marker there
 
 
-def test_calibration_document_lists_every_marker():
-    r = CameraRenderer(CAL, RenderSettings())
-    doc = calibration_document(CAL, r.s, r.markers_px(ANGLES))
-    assert set(doc["markers"]["initial_px"]) == set(MARKERS)
-    assert doc["calibration"]["mm_per_px"] == 0.25 and doc["calibration"]["y_up"] is True
+def test_calibration_document_is_a_tracker_config():
+    """The written YAML loads in leaf_tracking's own config parser with the same calibration."""
+    config = pytest.importorskip("leaf_tracking.config")
+    r = CameraRenderer(CAL, RenderSettings(polarity="bright", marker_radius_px=5.0))
+    doc = calibration_document(CAL, r.s, r.markers_px(ANGLES), fps=200.0)
+    cfg = config.config_from_dict(yaml.safe_load(yaml.safe_dump(doc)))
+    assert set(cfg.names) == set(MARKERS) and cfg.fps == 200.0
+    assert cfg.calibration.mm_per_px == 0.25 and cfg.calibration.origin_px == (64.0, 160.0)
+    m = {s.name: s for s in cfg.markers}["artificial_tip"]
+    assert (m.x_px, m.y_px) == pytest.approx(r.markers_px(ANGLES)["artificial_tip"], abs=1e-3)
+    assert m.polarity == "bright" and m.radius_px == 5.0
+    # and the tracker maps the marker pixels back to the world points of the geometry [mm]
+    x_mm, y_mm = cfg.calibration.to_mm(m.x_px, m.y_px)
+    assert (float(x_mm), float(y_mm)) == pytest.approx(
+        tuple(1e3 * c for c in leaf_points(*ANGLES["artificial"],
+                                           DEFAULT_GEOMETRY["artificial"])["tip"]), abs=1e-3)
 
 
 def test_bad_settings_are_rejected():

@@ -60,3 +60,13 @@ def test_bag_dispatches_to_the_recorder_cli(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(verb_bag, "BAG_CLI", "fake_bag_cli")
     assert main(["bag", "play", "-r", "2", "my_bag"]) == 3
     assert capsys.readouterr().out == "got ['play', '-r', '2', 'my_bag']\n"
+
+
+def test_run_parser_keeps_everything_after_the_executable():
+    from leaf_lab.ros2cli.main import build_parser
+
+    args = build_parser().parse_args(["run", "--prefix", "gdb -ex run --args", "alpha", "run_me",
+                                      "-h", "--prefix", "x", "--ros-args", "-p", "a:=1"])
+    assert (args.prefix, args.package_name, args.executable_name) == (
+        "gdb -ex run --args", "alpha", "run_me")
+    assert args.argv == ["-h", "--prefix", "x", "--ros-args", "-p", "a:=1"]

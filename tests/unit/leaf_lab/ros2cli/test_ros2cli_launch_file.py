@@ -44,6 +44,9 @@ def write(tmp_path, text, name="t.launch.yaml"):
 
 def test_defaults_overrides_and_command_lines(fake_prefix, tmp_path):
     path = write(tmp_path, TWO_NODES)
+    with pytest.raises(CliError, match="parameter file '.*params.yaml' .* does not exist"):
+        launch_file.load(path, {"tag": "T1"})
+    (tmp_path / "params.yaml").write_text("/**:\n  ros__parameters: {}\n")
     desc = launch_file.load(path, {"tag": "T1", "rate": "7.5"})
     a, b, say = desc.processes
     lib = fake_prefix / "lib" / "alpha"
@@ -59,6 +62,7 @@ def test_defaults_overrides_and_command_lines(fake_prefix, tmp_path):
 
 def test_missing_required_argument_is_a_clear_error(fake_prefix, tmp_path):
     path = write(tmp_path, TWO_NODES)
+    (tmp_path / "params.yaml").write_text("")
     with pytest.raises(CliError) as info:
         launch_file.load(path, {})
     assert str(info.value) == (f"In '{path}', arg: Required launch argument 'tag' (description: "
@@ -132,6 +136,8 @@ def test_launch_arguments_and_show_args(fake_prefix, tmp_path, capsys):
     with pytest.raises(CliError, match="Malformed launch argument 'a=1'"):
         parse_launch_arguments(["a=1"])
     path = write(tmp_path, TWO_NODES)
+    (tmp_path / "params.yaml").write_text("")
+    (fake_prefix / "share" / "alpha" / "launch" / "params.yaml").write_text("")
     assert show_args(path) == (
         "Arguments (pass arguments as '<name>:=<value>'):\n\n"
         "    'rate':\n        heartbeat rate [Hz]\n        (default: '4.0')\n\n"

@@ -52,18 +52,33 @@ def test_sigint_ignored_escalates_to_sigterm():
     assert "exit code -15" in out
 
 
-def test_on_exit_shutdown_and_respawn(tmp_path):
+def test_respawn_and_on_exit_shutdown(tmp_path):
     counter = tmp_path / "n"
-    # Fails twice, then succeeds: respawned until then; the clean exit ends the launch.
-    flaky = ("import pathlib, sys\n"
+    # Fails twice (respawned each time), then stays up.
+    flaky = ("import pathlib, sys, time\n"
              f"p = pathlib.Path({str(counter)!r})\n"
              "n = int(p.read_text()) + 1 if p.exists() else 1\n"
              "p.write_text(str(n))\n"
              "print('attempt', n, flush=True)\n"
-             "sys.exit(0 if n >= 3 else 1)\n")
-    rc, out = run([ProcessSpec("flaky", [PY, "-c", flaky], respawn=True, shutdown_on_exit=True),
-                   ProcessSpec("sleeper", [PY, "-c", SLEEPER])])
-    assert rc == 0
+             "sys.exit(1) if n < 3 else time.sleep(60)\n")
+    # Exits cleanly once the third attempt is up; on_exit: shutdown then ends the launch.
+    watcher = ("import pathlib, time\n"
+               f"p = pathlib.Path({str(counter)!r})\n"
+               "deadline = time.monotonic() + 30\n"
+               "while time.monotonic() < deadline and not (p.exists() and p.read_text() == '3'):\n"
+               "    time.sleep(0.05)\n")
+    rc, out = run([ProcessSpec("flaky", [PY, "-c", flaky], respawn=True),
+                   ProcessSpec("watcher", [PY, "-c", watcher], shutdown_on_exit=True)])
+    assert rc == 0, out
     assert counter.read_text() == "3"
     assert "[flaky-1] attempt 3" in out
-    assert "process flaky-1 exited (on_exit: shutdown)" in out
+    assert out.count("[ERROR] [flaky-1]: process has died") == 2 + 1  # 2 failures + final SIGINT
+    assert "process watcher-1 exited (on_exit: shutdown)" in out
+
+
+def test_a_command_that_cannot_start_stops_the_launch():
+    rc, out = run([ProcessSpec("sleeper", [PY, "-c", SLEEPER]),
+                   ProcessSpec("ghost", ["/nonexistent/lw-no-such-command", "x"])])
+    assert rc == 1
+    assert "[ERROR] [launch]: cannot start '/nonexistent/lw-no-such-command x': " in out
+    assert "[INFO] [sleeper-1]: sending signal 'SIGINT' to process[sleeper-1]" in out

@@ -1,10 +1,10 @@
 """The message -> YAML printer against text written out by hand (ros2 topic echo's format)."""
 
 import numpy as np
-from leaf_interfaces.msg import Heartbeat, Marker, SampleBlock, TrackedMarkers
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import ByteMultiArray, String
 
+from leaf_interfaces.msg import Heartbeat, Marker, SampleBlock, TrackedMarkers
 from leaf_lab.ros2cli.msg_yaml import to_yaml
 from leaf_lab.ros2cli.topic_echo import select_field
 

@@ -171,13 +171,14 @@ def load(path: Path) -> BagMetadata:
     return BagMetadata.from_dict(data[TOP_KEY], str(path))
 
 
-def save(meta: BagMetadata, directory: Path) -> Path:
+def save(meta: BagMetadata, directory: Path, fsync: bool = True) -> Path:
     """Write ``directory/metadata.yaml`` atomically (a kill mid-write leaves the old file)."""
     target = Path(directory) / METADATA_FILE
     tmp = target.with_name(f".{METADATA_FILE}.tmp")
     with open(tmp, "w", encoding="utf-8") as fh:
         fh.write(meta.to_yaml() + "\n")
         fh.flush()
-        os.fsync(fh.fileno())
+        if fsync:
+            os.fsync(fh.fileno())
     os.replace(tmp, target)
     return target

@@ -72,10 +72,11 @@ class PlaybackClock:
             self.changed.notify_all()
 
     def wall_until(self, bag_ns: int) -> float:
-        """Wall seconds until ``bag_ns`` is reached (inf while paused, <= 0 if reached)."""
+        """Wall seconds until ``bag_ns`` is due (<= 0: due now; inf while paused: nothing is
+        due while paused, not even a message at the paused time)."""
         with self.changed:
             if self._paused:
-                return math.inf if bag_ns > self._anchor_bag else 0.0
+                return math.inf
             return (bag_ns - self.bag_now()) / 1e9 / self._rate
 
     def wait(self, timeout: float) -> None:

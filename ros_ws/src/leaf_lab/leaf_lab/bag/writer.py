@@ -29,7 +29,10 @@ LIBRARY = f"leaf_lab-0.1.0 mcap-python/{getattr(mcap, '__version__', '?')}"
 COMPRESSIONS = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4,
                 "zstd": CompressionType.ZSTD}
 MIN_SPLIT_SIZE = 1024  # rosbag2_storage_mcap's get_minimum_split_file_size
-_MESSAGE_OVERHEAD = 31  # opcode, length, channel id, sequence, log and publish time
+# Bytes a message adds to the file beyond its data: the record (opcode, length, channel id,
+# sequence, log and publish time: 31) and its entry in the chunk's message index (16).
+_MESSAGE_OVERHEAD = 31 + 16
+_CHUNK_OVERHEAD = 80  # chunk record fields + one message index record header, roughly
 
 
 class BagWriter:
@@ -74,6 +77,7 @@ class BagWriter:
         self._fh: Any = None
         self._mcap: McapWriter | None = None
         self._closed = False
+        self._syncer = _Syncer()
         self.meta = BagMetadata(
             storage_identifier="mcap", custom_data=dict(custom_data or {}),
             ros_distro=ros_distro if ros_distro is not None else os.environ.get("ROS_DISTRO", ""))
@@ -131,7 +135,8 @@ class BagWriter:
             self._mcap.add_message(self._channel_ids[topic], log_time_ns, data,
                                    publish_time_ns if publish_time_ns is not None
                                    else log_time_ns)
-            self._pending += len(data) + _MESSAGE_OVERHEAD
+            self._pending += len(data) + _MESSAGE_OVERHEAD + (0 if self._pending else
+                                                              _CHUNK_OVERHEAD)
             tell = self._fh.tell()
             if tell != self._last_tell:  # the library finished a chunk: nothing pending
                 self._last_tell, self._pending = tell, 0
@@ -173,7 +178,8 @@ class BagWriter:
             if self._closed:
                 return self.meta
             self._finish_file()
-            md.save(self.meta, self.path)
+            md.save(self.meta, self.path, self._fsync)
+            self._syncer.stop()
             self._closed = True
             return self.meta
 
@@ -207,7 +213,7 @@ class BagWriter:
         self._pending = 0
         self._flush()
         self._last_tell = self._fh.tell()
-        md.save(self.meta, self.path)
+        md.save(self.meta, self.path, self._fsync)
 
     def _register(self, topic: TopicInfo) -> None:
         schema_id = 0
@@ -239,11 +245,14 @@ class BagWriter:
     def _flush(self) -> None:
         self._mcap.flush()
         if self._fsync:
-            os.fsync(self._fh.fileno())
+            self._syncer.request(self._fh)
         self._last_flush = time.monotonic()
         self._last_tell, self._pending = self._fh.tell(), 0
 
     def _finish_file(self) -> None:
+        if self._fsync:
+            self._syncer.wait()
+        self._mcap.flush()  # the last chunk first, so that the final record follows all data
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": self.meta.to_yaml(False)})
         self._mcap.finish()
         self._fh.flush()
@@ -253,5 +262,54 @@ class BagWriter:
 
     def _split(self) -> None:
         self._finish_file()
-        md.save(self.meta, self.path)
+        md.save(self.meta, self.path, self._fsync)
         self._open_file()
+
+
+class _Syncer:
+    """fsync in a thread: a flush must not stall the recording while the disk catches up.
+
+    A SIGKILL loses nothing that was flushed (the page cache survives the process); fsync
+    bounds what a power cut loses to about one flush interval plus the disk's own delay.
+    """
+
+    def __init__(self) -> None:
+        self._cond = threading.Condition()
+        self._pending: Any = None
+        self._busy = False
+        self._stopped = False
+        self._thread = threading.Thread(target=self._run, name="bag-fsync", daemon=True)
+        self._thread.start()
+
+    def request(self, fh: Any) -> None:
+        with self._cond:
+            self._pending = fh
+            self._cond.notify_all()
+
+    def wait(self) -> None:
+        with self._cond:
+            while self._pending is not None or self._busy:
+                self._cond.wait(timeout=1.0)
+
+    def stop(self) -> None:
+        self.wait()
+        with self._cond:
+            self._stopped = True
+            self._cond.notify_all()
+        self._thread.join(timeout=5.0)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._pending is None and not self._stopped:
+                    self._cond.wait()
+                if self._stopped:
+                    return
+                fh, self._pending, self._busy = self._pending, None, True
+            try:
+                os.fsync(fh.fileno())
+            except (OSError, ValueError):
+                pass  # the file was closed meanwhile; its close fsynced it
+            with self._cond:
+                self._busy = False
+                self._cond.notify_all()

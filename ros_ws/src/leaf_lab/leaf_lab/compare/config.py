@@ -13,22 +13,28 @@ from leaf_lab.compare.errors import CompareError
 BOUNDS: dict[str, tuple[float, float, str]] = {
     "window_s": (0.5, 600.0, "length of the sliding window [s]"),
     "rate_hz": (0.05, 50.0, "rate at which metrics are published [Hz]"),
-    "time_offset_s": (-60.0, 60.0, "offset added to measurement stamps to bring them to model "
-                                   "time (base value; 'estimate' adds the cross-correlation lag) [s]"),
+    "time_offset_s": (-60.0, 60.0, "offset added to measurement stamps to bring them to "
+                                   "model time (base value; 'estimate' adds the "
+                                   "cross-correlation lag) [s]"),
     "max_lag_s": (0.001, 5.0, "largest lag searched by the cross-correlation [s]; keep below half "
                               "an oscillation period, beyond that the lag is ambiguous"),
     "settle_s": (0.0, 10.0, "a window ends this long before the newest sample of the slower "
                             "stream, so that late messages are in it [s]"),
-    "event_tolerance_s": (0.0005, 1.0, "largest time difference of a matched model/measured "
-                                       "impact pair [s]"),
+    "event_tolerance_s": (0.0005, 1.0, "largest time difference of a matched "
+                                       "model/measured impact pair [s]"),
     "contact_gap_m": (0.0, 0.05, "gap at or below which the leaves count as in contact [m]"),
     "hysteresis_m": (0.0, 0.05, "gap above contact_gap_m needed to count as apart again [m]"),
-    "flip_angle_rad": (0.0, math.pi, "artificial-leaf angle phi beyond which it has flipped [rad]"),
-    "freq_min_hz": (0.01, 100.0, "lowest frequency of the dominant-frequency search [Hz]"),
+    "flip_angle_rad": (0.0, math.pi, "artificial-leaf angle phi beyond which it has flipped "
+                                     "[rad]"),
+    "freq_min_hz": (0.01, 100.0, "lowest frequency of the dominant-frequency search [Hz]; "
+                                 "above the 0.5 Hz gust of Eq. 8 so that the leaf's own "
+                                 "oscillation is found, not the forcing"),
     "freq_max_hz": (0.1, 500.0, "highest frequency of the dominant-frequency search [Hz]"),
     "resample_hz": (10.0, 5000.0, "uniform grid on which model and measurement are compared [Hz]"),
     "lever_natural_m": (0.001, 0.5, "natural leaf P->C distance l, to get the measured phi [m]"),
-    "lever_artificial_m": (0.001, 0.5, "artificial leaf P->C distance l, for the measured phi [m]"),
+    "lever_artificial_m": (0.001, 0.5, "artificial leaf P->C distance l, for measured phi [m]"),
+    "gap_ref_m": (0.001, 1.0, "r_ref of the model's gap (gamma_A - gamma_N) * r_ref: |O C_A| "
+                              "of the unloaded artificial leaf, lP_A + l_A [m]"),
     "score_angle_scale_rad": (1e-4, 3.0, "angle RMS error at which its score term is 0.5 [rad]"),
     "score_yc_scale_m": (1e-6, 0.5, "y_c RMS error at which its score term is 0.5 [m]"),
     "score_freq_rel": (1e-3, 10.0, "relative frequency error at which its term is 0.5 [-]"),
@@ -37,11 +43,15 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
 CHOICES: dict[str, tuple[str, ...]] = {
     "offset_mode": ("fixed", "estimate"),
     "match_source": ("auto", "electrical", "tracked"),
+    "gap_source": ("pose", "separation"),
 }
 DESCRIPTIONS: dict[str, str] = {
     "offset_mode": "fixed: use time_offset_s; estimate: add the per-window cross-correlation lag",
     "match_source": "measured impacts matched against the model's: electrical events, tracked "
                     "separation, or auto (electrical once any electrical event arrived)",
+    "gap_source": "measured gap compared with the model's: pose = the model's own definition "
+                  "(gamma_A - gamma_N) * gap_ref_m from the tracked chord angles; separation = "
+                  "the tracker's tip-to-lamina distance (a different quantity)",
 }
 
 
@@ -56,13 +66,15 @@ class CompareConfig:
     event_tolerance_s: float = 0.02
     contact_gap_m: float = 1.0e-3
     hysteresis_m: float = 0.5e-3
-    flip_angle_rad: float = math.pi / 2
+    flip_angle_rad: float = math.radians(55.0)  # leaf_sim.outcome.DEFAULT_FLIP_ANGLE_RAD
     match_source: str = "auto"
-    freq_min_hz: float = 0.5
+    freq_min_hz: float = 1.0
     freq_max_hz: float = 40.0
     resample_hz: float = 500.0
     lever_natural_m: float = 0.065
     lever_artificial_m: float = 0.050
+    gap_source: str = "pose"
+    gap_ref_m: float = 0.060  # leaf_sim: artificial lP 10 mm + l 50 mm
     score_angle_scale_rad: float = 0.05
     score_yc_scale_m: float = 0.002
     score_freq_rel: float = 0.1

@@ -17,8 +17,10 @@ LEAF_COLUMNS = ("theta_n", "theta_a", "yc_n", "yc_a")
 class CompareData:
     # model: lamina angles theta_E, centre heights y_c, gap, artificial phi (model time stamps)
     model: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("gap", "phi_a")))
-    # measured: tracked lamina angles, y_c, separation, artificial phi derived from the pose
-    measured: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("sep", "phi_a")))
+    # measured: tracked lamina angles, y_c, the gap compared with the model's (see
+    # CompareConfig.gap_source), artificial phi derived from the pose, the tracker's separation
+    measured: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("sep", "phi_a",
+                                                                            "sep_raw")))
     model_impacts: Series = field(default_factory=lambda: Series(("index",)))
     electrical_impacts: Series = field(default_factory=lambda: Series(("peak",)))
     voltage: Series = field(default_factory=lambda: Series(("v",)))

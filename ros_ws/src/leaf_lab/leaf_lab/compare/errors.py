@@ -2,4 +2,4 @@
 
 
 class CompareError(ValueError):
-    """A bad comparison input or parameter; the message names what, the value and what is allowed."""
+    """A bad comparison input or parameter; the message names what, the value, what is allowed."""

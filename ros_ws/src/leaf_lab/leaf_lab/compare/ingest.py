@@ -49,14 +49,22 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
     """leaf_interfaces/TrackedLeaves; invalid poses / separation become NaN."""
     nan = math.nan
     n, a = msg.natural, msg.artificial
+    sep = msg.separation_m if msg.separation_valid else nan
+    if cfg.gap_source == "pose":
+        # the model's gap definition (leaf_sim assemble: (gamma_A - gamma_N) * r_ref)
+        gap = (a.chord_angle_rad - n.chord_angle_rad) * cfg.gap_ref_m if (
+            a.valid and n.valid) else nan
+    else:
+        gap = sep
     data.measured.append(
         stamp_s(msg.header),
         n.lamina_angle_rad if n.valid else nan,
         a.lamina_angle_rad if a.valid else nan,
         n.y_c_m if n.valid else nan,
         a.y_c_m if a.valid else nan,
-        msg.separation_m if msg.separation_valid else nan,
-        measured_phi(a, cfg.lever_artificial_m) if a.valid else nan)
+        gap,
+        measured_phi(a, cfg.lever_artificial_m) if a.valid else nan,
+        sep)
 
 
 def add_electrical_event(data: CompareData, msg) -> None:

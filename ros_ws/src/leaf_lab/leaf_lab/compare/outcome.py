@@ -32,17 +32,25 @@ def fallback_classify(t_s: np.ndarray, gap_m: np.ndarray, phi_artificial_rad: np
 
 
 def classify_window(t_s: np.ndarray, gap_m: np.ndarray, phi_artificial_rad: np.ndarray, *,
-                    contact_gap_m: float, flip_angle_rad: float) -> tuple[str, str]:
-    """(outcome name or "" without data, source "leaf_sim" | "fallback")."""
+                    contact_gap_m: float, flip_angle_rad: float,
+                    release_gap_m: float | None = None) -> tuple[str, str]:
+    """(outcome name or "" without data, source "leaf_sim" | "fallback" | "none").
+
+    release_gap_m (contact_gap_m + the comparison's hysteresis) is passed to leaf_sim so that
+    its impact counting uses the same hysteresis as the comparison's impact rates."""
     ok = np.isfinite(gap_m) & np.isfinite(t_s)
-    if np.count_nonzero(ok) < 2:
+    t, gap = t_s[ok], gap_m[ok]
+    phi = phi_artificial_rad[ok]  # NaN where the pose was invalid (both classifiers skip it)
+    # leaf_sim wants strictly increasing stamps: drop repeated stamps (duplicated frames)
+    keep = np.concatenate([[True], np.diff(t) > 0]) if len(t) else np.zeros(0, bool)
+    t, gap, phi = t[keep], gap[keep], phi[keep]
+    if len(t) < 2:
         return "", "none"
-    phi = np.where(np.isfinite(phi_artificial_rad), phi_artificial_rad, 0.0)
     try:
         from leaf_sim.outcome import classify  # lazy: written in parallel
     except ImportError:
-        return fallback_classify(t_s[ok], gap_m[ok], phi[ok], contact_gap_m=contact_gap_m,
+        return fallback_classify(t, gap, phi, contact_gap_m=contact_gap_m,
                                  flip_angle_rad=flip_angle_rad), "fallback"
-    out = classify(t_s[ok], gap_m[ok], phi[ok], contact_gap_m=contact_gap_m,
-                   flip_angle_rad=flip_angle_rad)
+    out = classify(t, gap, phi, contact_gap_m=contact_gap_m, flip_angle_rad=flip_angle_rad,
+                   release_gap_m=release_gap_m)
     return str(out.name), "leaf_sim"

@@ -9,6 +9,7 @@ from leaf_lab.compare.errors import CompareError
 
 # Below this many samples a spectrum or a correlation says nothing.
 MIN_SAMPLES = 16
+LEAKAGE_FRACTION = 0.05
 
 
 def resample(t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt: float) -> tuple[
@@ -65,7 +66,10 @@ def cross_correlation_lag(model: np.ndarray, measured: np.ndarray, dt: float, ma
 
 def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> float:
     """Frequency [Hz] of the largest spectral peak of x in [f_min, f_max] (Hann window, 8x zero
-    padding, parabolic interpolation on the log magnitude). NaN if x is too short or flat."""
+    padding, parabolic interpolation on the log magnitude). NaN if x is too short or flat, or if
+    the largest value sits on a band edge or is below LEAKAGE_FRACTION of the spectrum outside
+    the band: that is the flank or a side lobe of a peak outside the band (e.g. the 0.5 Hz gust
+    below f_min), not an oscillation inside it."""
     if len(x) < MIN_SAMPLES:
         return np.nan
     n = len(x)
@@ -81,8 +85,13 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
         return np.nan
     i = band[int(np.argmax(spec[band]))]
     if i in (band[0], band[-1]):
-        return float(freqs[i])
-    la, lb, lc = np.log(spec[i - 1] + 1e-300), np.log(spec[i] + 1e-300), np.log(spec[i + 1] + 1e-300)
+        return np.nan
+    outside = np.concatenate([spec[1:band[0]], spec[band[-1] + 1:]])
+    # Hann side lobes are -31 dB (2.8 %): an in-band "peak" below 5 % of an out-of-band one is
+    # leakage of that one, not an oscillation of its own.
+    if len(outside) and spec[i] < LEAKAGE_FRACTION * outside.max():
+        return np.nan
+    la, lb, lc = (np.log(spec[k] + 1e-300) for k in (i - 1, i, i + 1))
     den = la - 2 * lb + lc
     frac = 0.5 * (la - lc) / den if den < 0 else 0.0
     return float(freqs[i] + frac * (freqs[1] - freqs[0]))

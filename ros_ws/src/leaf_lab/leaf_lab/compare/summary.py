@@ -146,7 +146,7 @@ def _figures(out: Path, data: CompareData, cfg: CompareConfig) -> dict[str, Path
     if len(mea["t"]):
         fig, ax = plt.subplots(figsize=(8, 3.5))
         t0 = mea["t"][0]
-        ax.plot(mea["t"] - t0, 1e3 * mea["sep"], color="tab:blue", lw=1)
+        ax.plot(mea["t"] - t0, 1e3 * mea["sep_raw"], color="tab:blue", lw=1)
         ax.set_ylabel("tracked separation [mm]", color="tab:blue")
         ax.set_xlabel("time [s] (measurement time)")
         if len(volt["t"]):

@@ -186,12 +186,13 @@ def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
                 model_imp, measured_imp, cfg.event_tolerance_s, lo, hi)
 
     # Outcome class of both sides by the same criteria.
+    release = cfg.contact_gap_m + cfg.hysteresis_m
     out.outcome_model, out.outcome_source = classify_window(
         mod["t"], mod["gap"], mod["phi_a"], contact_gap_m=cfg.contact_gap_m,
-        flip_angle_rad=cfg.flip_angle_rad)
+        flip_angle_rad=cfg.flip_angle_rad, release_gap_m=release)
     out.outcome_measured, _ = classify_window(
         mea["t"], mea["sep"], mea["phi_a"], contact_gap_m=cfg.contact_gap_m,
-        flip_angle_rad=cfg.flip_angle_rad)
+        flip_angle_rad=cfg.flip_angle_rad, release_gap_m=release)
 
     out.agreement_score, out.score_terms = agreement_score(out, cfg)
     return out

@@ -116,8 +116,10 @@ class CameraRenderer:
         self.calib, self.s, self.geometry = calib, settings, geometry
         self.rng = np.random.default_rng(settings.seed)
         h, w = settings.height, settings.width
-        self._noise = (self.rng.normal(0, settings.noise_std, (NOISE_BANK, h, w)).astype(np.float32)
-                       if settings.noise_std > 0 else None)
+        self._noise = None
+        if settings.noise_std > 0:
+            self._noise = self.rng.normal(0, settings.noise_std, (NOISE_BANK, h, w)).astype(
+                np.float32)
 
     def markers_px(self, angles: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
         return {k: self.calib.to_px(*v) for k, v in marker_world(angles, self.geometry).items()}
@@ -168,15 +170,16 @@ def _disk(img: np.ndarray, u: float, v: float, r: float, value: float) -> None:
 
 def calibration_document(calib: Calibration, settings: RenderSettings,
                          markers_px: dict[str, tuple[float, float]],
-                         geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY) -> dict:
-    """What the tracker needs to be configured like the camera (written as YAML by the node)."""
-    return {
-        "calibration": {"mm_per_px": calib.mm_per_px,
-                        "origin_px": [calib.origin_u_px, calib.origin_v_px],
-                        "y_up": True, "origin": "petiole joint O"},
-        "image": {"width": settings.width, "height": settings.height, "encoding": "mono8"},
-        "markers": {"radius_px": settings.marker_radius_px, "polarity": settings.polarity,
-                    "initial_px": {k: [round(u, 3), round(v, 3)]
-                                   for k, (u, v) in markers_px.items()}},
-        "leaves": {k: asdict(g) for k, g in geometry.items()},
-    }
+                         fps: float | None = None) -> dict:
+    """The tracker's marker configuration (leaf_tracking.config YAML: fps, defaults, markers,
+    calibration) describing this camera: same scale and origin, initial marker pixels."""
+    doc: dict = {}
+    if fps is not None:
+        doc["fps"] = float(fps)
+    doc["defaults"] = {"radius_px": float(settings.marker_radius_px),
+                       "polarity": settings.polarity}
+    doc["markers"] = {k: [round(float(u), 3), round(float(v), 3)]
+                      for k, (u, v) in markers_px.items()}
+    doc["calibration"] = {"mm_per_px": float(calib.mm_per_px),
+                          "origin_px": [float(calib.origin_u_px), float(calib.origin_v_px)]}
+    return doc

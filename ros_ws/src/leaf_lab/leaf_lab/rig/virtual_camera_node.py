@@ -13,21 +13,31 @@ from pathlib import Path
 
 import rclpy
 import yaml
-from leaf_interfaces.msg import HybridState
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
+from leaf_interfaces.msg import HybridState
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.rig.camera_render import (DEFAULT_GEOMETRY, Calibration, CameraRenderer,
-                                        LeafGeometry, RenderSettings, calibration_document)
+from leaf_lab.rig.camera_render import (
+    DEFAULT_GEOMETRY,
+    Calibration,
+    CameraRenderer,
+    LeafGeometry,
+    RenderSettings,
+    calibration_document,
+)
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
-    "mm_per_px": (0.25, 0.01, 10.0, "calibration scale [mm/px]"),
-    "origin_u_px": (64.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
-    "origin_v_px": (160.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
+    "mm_per_px": (0.3, 0.01, 10.0, "calibration scale [mm/px]"),
+    "origin_u_px": (40.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
+    "origin_v_px": (300.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
     "marker_radius_px": (4.0, 1.0, 50.0, "marker radius [px]"),
     "noise_std": (2.0, 0.0, 100.0, "Gaussian pixel noise [grey levels]"),
     "flicker": (0.03, 0.0, 1.0, "brightness flicker, uniform +-flicker per frame [-]"),
@@ -39,11 +49,13 @@ for _leaf in ("natural", "artificial"):
                    ("lamina_length_m", "P to lamina tip")):
         FLOATS[f"{_leaf}_{_f}"] = (getattr(DEFAULT_GEOMETRY[_leaf], _f), 0.001, 0.999,
                                    f"{_leaf} leaf {_d} [m]")
-INTS = {"width": (640, 16, 8192, "image width [px]"), "height": (480, 16, 8192, "image height [px]"),
+INTS = {"width": (640, 16, 8192, "image width [px]"),
+        "height": (480, 16, 8192, "image height [px]"),
         "seed": (0, 0, 2**31 - 1, "random seed of noise, flicker and occlusion")}
 STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on bright"),
-           "calibration_file": ("", "YAML written with calibration + initial marker pixels "
-                                    "('' = only logged)"),
+           "calibration_file": ("", "tracker config YAML (leaf_tracking format: calibration + "
+                                    "initial marker pixels) written on the first frame ('' = "
+                                    "only logged)"),
            "frame_id": ("virtual_camera", "header.frame_id of the frames")}
 
 
@@ -112,14 +124,17 @@ class VirtualCamera(Node):
 
     def _write_calibration(self, angles) -> None:
         r = self.renderer
-        doc = calibration_document(r.calib, r.s, r.markers_px(angles), r.geometry)
+        doc = calibration_document(r.calib, r.s, r.markers_px(angles),
+                                   self.get_parameter("fps").value)
         text = yaml.safe_dump(doc, sort_keys=False)
         path = self.get_parameter("calibration_file").value
         if path:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
             Path(path).write_text(text)
             self.get_logger().info(f"calibration written to {path}")
-        self.get_logger().info("camera calibration:\n" + text)
+        self.get_logger().info(
+            f"camera {r.s.width}x{r.s.height} mono8; leaves {r.geometry}; tracker config "
+            f"(leaf_tracking YAML):\n{text}")
         self._calibration_written = True
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 from .errors import CliError
 
-DEFAULT_SPIN_TIME = 1.5
+DEFAULT_SPIN_TIME = 2.0
 
 
 def is_hidden(name: str) -> bool:

@@ -281,7 +281,11 @@ class _Loader:
         files: list[str] = []
         for item in items:
             if isinstance(item, dict) and set(item) == {"from"}:
-                files.append(self._text(item, "from", ctx, "param"))
+                params_file = self._text(item, "from", ctx, "param")
+                if not Path(params_file).is_file():
+                    raise CliError(f"In '{ctx.path}': parameter file '{params_file}' "
+                                   "(param 'from') does not exist")
+                files.append(params_file)
             elif isinstance(item, dict) and set(item) == {"name", "value"}:
                 name = prefix + evaluate(str(item["name"]), ctx)
                 params.append((name, _param_value(item["value"], ctx)))

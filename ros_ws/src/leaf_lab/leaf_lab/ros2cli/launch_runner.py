@@ -4,8 +4,11 @@ Each child runs in its own process group and gets exactly one SIGINT, from us (t
 leaves children in its group, so a terminal Ctrl-C plus launch's own SIGINT reach an rclpy node
 twice and it dies with exit code -2 instead of finishing cleanly). Whoever has not exited after
 ``sigterm_timeout`` gets SIGTERM, then SIGKILL after ``sigkill_timeout``; signals go to the
-child's whole group, so a shell ``executable`` or a ``launch-prefix`` wrapper stops too. Unlike the real launch, a process that dies (non-zero exit
-or killed by a signal) stops all the others: for a rig a half-running pipeline is useless.
+child's whole group, so what a shell ``executable`` started stops too. The price: if this
+supervisor itself is SIGKILLed, its children keep running (as with the real launch).
+
+Unlike the real launch, a process that dies (non-zero exit or killed by a signal) stops all the
+others: for a rig a half-running pipeline is useless.
 """
 
 from __future__ import annotations
@@ -92,7 +95,12 @@ class Supervisor:
             for spec in self.specs:
                 if self._stop_reason:
                     break
-                running.append(self._start(spec))
+                try:
+                    running.append(self._start(spec))
+                except OSError as exc:  # e.g. an executable cmd that does not exist
+                    self.failed.append((spec.label, -1))
+                    self._stop_reason = f"cannot start '{shlex.join(spec.cmd)}': {exc}"
+                    self.log("ERROR", "launch", f"{self._stop_reason}; stopping the others")
             self._watch(running)
             self._shutdown(running)
         finally:
@@ -122,7 +130,7 @@ class Supervisor:
                 r.reader.join(timeout=1.0)  # its last lines before the verdict
                 self._finished(r)
                 rc = r.proc.returncode
-                if r.spec.respawn and self._stop_reason is None:
+                if r.spec.respawn and not r.spec.shutdown_on_exit and self._stop_reason is None:
                     time.sleep(r.spec.respawn_delay)
                     running[i] = self._start(r.spec, r.name)
                     continue

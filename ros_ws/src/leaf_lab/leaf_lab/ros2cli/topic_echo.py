@@ -32,7 +32,7 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     p.add_argument("--no-arr", action="store_true", help="Don't print array fields of messages")
     p.add_argument("--no-str", action="store_true", help="Don't print string fields of messages")
     p.add_argument("--flow-style", action="store_true",
-                   help="Print collections in the block style (not available with csv format)")
+                   help="Print sequences in YAML flow style ([a, b])")
     p.add_argument("--once", action="store_true", help="Print the first message received and exit")
     p.add_argument("--timeout", type=float, default=None, metavar="SECONDS",
                    help="Give up (exit code 1) if no message arrives within this time")

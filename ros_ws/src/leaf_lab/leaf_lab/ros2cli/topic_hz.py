@@ -47,7 +47,9 @@ def rate_stats(intervals: list[float]) -> tuple[float, float, float, float, int]
 
 
 def format_stats(stats: tuple[float, float, float, float, int]) -> str:
-    return "average rate: %.3f\n\tmin: %.3fs max: %.3fs std dev: %.5fs window: %s" % stats
+    rate, lo, hi, std, window = stats
+    return (f"average rate: {rate:.3f}\n\tmin: {lo:.3f}s max: {hi:.3f}s "
+            f"std dev: {std:.5f}s window: {window}")
 
 
 def main(args: argparse.Namespace) -> int:

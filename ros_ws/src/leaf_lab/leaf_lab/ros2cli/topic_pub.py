@@ -77,6 +77,7 @@ def main(args: argparse.Namespace) -> int:
             if times and count >= times:
                 break
             next_at += 1.0 / args.rate
-            g.spin_until(lambda: time.monotonic() >= next_at, max(0.0, next_at - time.monotonic()))
+            # Spin (not sleep) so that discovery and QoS events keep being served.
+            g.spin_for(max(0.0, next_at - time.monotonic()))
         g.spin_for(args.keep_alive)
     return 0

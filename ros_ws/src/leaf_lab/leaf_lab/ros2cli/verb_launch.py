@@ -64,9 +64,8 @@ def show_args(path: Path) -> str:
     lines = ["Arguments (pass arguments as '<name>:=<value>'):", ""]
     for d in decls:
         lines += [f"    '{d.name}':", f"        {d.description or 'no description given'}"]
-        lines.append(f"        (default: '{d.default}')" if d.default is not None else "")
-        if d.default is None:
-            lines.pop()
+        if d.default is not None:
+            lines.append(f"        (default: '{d.default}')")
         lines.append("")
     return "\n".join(lines).rstrip("\n")
 

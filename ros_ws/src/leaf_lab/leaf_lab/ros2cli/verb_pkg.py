@@ -14,7 +14,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lst.set_defaults(func=_list)
     exe = verbs.add_parser("executables", help="Output a list of package specific executables")
     exe.add_argument("package_name", nargs="?", help="Name of the ROS package")
-    exe.add_argument("--full-path", action="store_true", help="Output the full path of executables")
+    exe.add_argument("--full-path", action="store_true",
+                     help="Output the full path of executables")
     exe.set_defaults(func=_executables)
     pre = verbs.add_parser("prefix", help="Output the prefix path of a package")
     pre.add_argument("package_name", help="Name of the ROS package")

@@ -1,0 +1,203 @@
+"""`ros2 run leaf_sim reproduce_paper`: every checkable claim of the paper against the model.
+
+One row per claim: claim, paper value, model value, tolerance, verdict. Figures (drop tests,
+the sweep's flower) go to the output folder. The last line is `REPRODUCED n/m`. Nothing is
+looked up: every model value is computed here from the default parameters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from leaf_sim import damage
+from leaf_sim.assemble import effective_leaves
+from leaf_sim.errors import ModelError
+from leaf_sim.identify import natural_frequency_hz, simulate_drop
+from leaf_sim.outcome import OUTCOME_COLOURS, OUTCOME_NAMES
+from leaf_sim.paper_claims import check_statements
+from leaf_sim.params import PairParams, load_pair
+from leaf_sim.sweep import PAPER_KAPPA, PAPER_MU, PAPER_U, run_sweep
+
+
+@dataclass(frozen=True)
+class Row:
+    claim: str
+    paper: str
+    model: str
+    tolerance: str
+    ok: bool
+
+    @property
+    def verdict(self) -> str:
+        return "REPRODUCED" if self.ok else "NOT REPRODUCED"
+
+
+def drop_rows(pair: PairParams, out: Path | None) -> list[Row]:
+    nat, art = effective_leaves(pair)
+    t = np.arange(0.0, 3.0, 1 / 900)
+    y_a = simulate_drop(art, t, quantity="y_c", g=pair.gravity_mps2)
+    y_n = simulate_drop(nat, t, quantity="y_c", g=pair.gravity_mps2)
+    f_a, f_n = natural_frequency_hz(t, y_a), natural_frequency_hz(t, y_n)
+    if out is not None:
+        _drop_figure(t, y_a, y_n, f_a, f_n, out / "drop_tests.png")
+    return [
+        Row("Fig. 5A: artificial-leaf drop-test frequency",
+            "model ~4 Hz, measured ~3.5 Hz", f"{f_a:.2f} Hz", "3.5-4.0 Hz",
+            3.5 <= f_a <= 4.0),
+        Row("Fig. 5B: natural-leaf drop-test frequency", "~5 Hz (model and measured)",
+            f"{f_n:.2f} Hz", "5 Hz +- 10 %", 4.5 <= f_n <= 5.5),
+    ]
+
+
+def damage_rows(pair: PairParams) -> list[Row]:
+    d = float(pair.natural.petiole.get("d_m", 3e-3))
+    m_add = damage.breaking_added_mass_kg(d)
+    sf = damage.safety_factor(m_add, pair.natural.mass_kg)
+    ratio = m_add / pair.artificial.mass_kg
+    drag = damage.drag_force_n(10.0, 0.0026)
+    return [
+        Row("safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)", "111-409",
+            f"{sf:.0f} (d = {d * 1e3:.1f} mm, m_l = {pair.natural.mass_kg * 1e3:.1f} g)",
+            "inside 111-409", 111 <= sf <= 409),
+        Row("the 3 g artificial leaf vs m_add", "50-150 times less",
+            f"{ratio:.0f} times", "inside 50-150", 50 <= ratio <= 150),
+        Row("drag at 10 m/s on 0.13 x 0.02 m, rho 1.2", "0.156 N (~16 g)",
+            f"{drag:.3f} N ({drag / damage.G_PAPER * 1e3:.1f} g)", "+- 1 %",
+            abs(drag / 0.156 - 1) <= 0.01),
+    ]
+
+
+def sweep_rows(pair: PairParams, t_end_s: float, out: Path | None,
+               workers: int | None) -> list[Row]:
+    results = run_sweep(PAPER_U, PAPER_MU, PAPER_KAPPA, t_end_s=t_end_s, workers=workers,
+                        pair=pair)
+    if out is not None:
+        _write_csv(results, out / "sweep.csv")
+        _flower_figure(results, out / "flower.png")
+    rows = []
+    for c in check_statements(results):
+        allowed = " / ".join(sorted({a for al in c.statement.allowed for a in al}))
+        rows.append(Row(f"Fig. 6: {c.statement.text}", allowed, c.describe_observed(),
+                        "every listed run", c.holds))
+    return rows
+
+
+def _write_csv(results, path: Path) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(results[0].to_row()))
+        w.writeheader()
+        for r in results:
+            w.writerow(r.to_row())
+
+
+def _drop_figure(t, y_a, y_n, f_a, f_n, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax[0].plot(t, y_a * 1e3, color="#1f3b8c")
+    ax[0].set_title(f"artificial leaf dropped from horizontal: {f_a:.2f} Hz (paper: ~3.5-4)")
+    ax[1].plot(t, y_n * 1e3, color="#2a9d3f")
+    ax[1].set_title(f"natural leaf: {f_n:.2f} Hz (paper: ~5)")
+    for a in ax:
+        a.set_ylabel("yC [mm] (Eq. 5)")
+        a.grid(alpha=0.3)
+    ax[1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _flower_figure(results, path: Path) -> None:
+    """Fig. 6 style: one petal per (mu, kappa), rings = U, colour = outcome class."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    mk = [(m, k) for m in PAPER_MU for k in PAPER_KAPPA]
+    us = sorted({r.u_mps for r in results})
+    fig = plt.figure(figsize=(6.5, 6.5))
+    ax = fig.add_subplot(projection="polar")
+    width = 2 * math.pi / len(mk)
+    for r in results:
+        if (r.mu, r.kappa) not in mk:
+            continue
+        i = mk.index((r.mu, r.kappa))
+        ring = us.index(r.u_mps)
+        ax.bar(i * width, 1.0, width=width * 0.92, bottom=ring + 0.5,
+               color=OUTCOME_COLOURS.get(r.outcome, "#999999"), edgecolor="white")
+    ax.set_xticks([i * width for i in range(len(mk))])
+    ax.set_xticklabels([f"mu={m:g}\nkappa={k:g}" for m, k in mk], fontsize=7)
+    ax.set_yticks([i + 1.0 for i in range(len(us))])
+    ax.set_yticklabels([f"{u:g} m/s" for u in us], fontsize=7)
+    ax.legend(handles=[Patch(color=OUTCOME_COLOURS[n], label=n) for n in OUTCOME_NAMES],
+              loc="lower center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8)
+    ax.set_title("Design sweep (paper Fig. 6 layout): outcome per U, mu, kappa")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def conventions(pair: PairParams) -> str:
+    w, a = pair.wind, pair.aero
+    return (f"conventions: psi {w.psi_convention}, wind from the {w.wind_from}, "
+            f"CN = {a.model} (CN90 {a.cn90:g}), arm {a.moment_arm}, "
+            f"E_PET {pair.artificial.petiole.get('e_pa', float('nan')) / 1e9:g} GPa, "
+            f"d {pair.natural.petiole.get('d_m', float('nan')) * 1e3:g} mm, "
+            f"lP_N {pair.natural.petiole_chord_m * 1e3:g} mm, "
+            f"arc {pair.natural.petiole.get('orientation', '?')}, start {pair.start}")
+
+
+def print_table(rows: list[Row]) -> None:
+    heads = ("claim", "paper", "model", "tolerance", "verdict")
+    cells = [heads] + [(r.claim, r.paper, r.model, r.tolerance, r.verdict) for r in rows]
+    widths = [min(60, max(len(c[i]) for c in cells)) for i in range(5)]
+    for j, c in enumerate(cells):
+        print(" | ".join(s[:60].ljust(w) for s, w in zip(c, widths)))
+        if j == 0:
+            print("-+-".join("-" * w for w in widths))
+    for r in rows:  # long texts (the sweep's observed outcomes) in full below the table
+        if len(r.model) > 60 or len(r.claim) > 60:
+            print(f"  {r.claim}: {r.model}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="ros2 run leaf_sim reproduce_paper",
+                                 description="Reproduce the checkable claims of Meder et al. "
+                                             "2022 with the default model parameters.")
+    ap.add_argument("-o", "--output", default="reproduce_out", help="folder for the figures")
+    ap.add_argument("--duration", type=float, default=10.0, help="model time per sweep run [s]")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
+    ap.add_argument("--natural", default=None, help="natural leaf parameter YAML")
+    ap.add_argument("--artificial", default=None, help="artificial leaf parameter YAML")
+    args = ap.parse_args(argv)
+    try:
+        out = Path(args.output)
+        out.mkdir(parents=True, exist_ok=True)
+        pair = load_pair(args.natural, args.artificial)
+        rows = drop_rows(pair, out) + damage_rows(pair) + sweep_rows(pair, args.duration, out,
+                                                                   args.workers)
+    except (ModelError, OSError) as exc:
+        print(f"reproduce_paper: {exc}", file=sys.stderr)
+        return 2
+    print(conventions(pair))
+    print_table(rows)
+    print(f"figures and sweep.csv in {out.resolve()}")
+    n = sum(r.ok for r in rows)
+    print(f"REPRODUCED {n}/{len(rows)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,88 @@
+"""Recorder node: discovery during recording, values as published (read by rosbags and
+mcap_ros2, our own leaf_interfaces type included), split/pause/resume services, SIGINT close,
+loss accounting in metadata."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from bag_helpers import call_trigger, exe, wait_for
+
+pytestmark = pytest.mark.ros
+
+
+def test_record_discover_split_pause_and_decode(rclpy_node, start_process, tmp_path):
+    from leaf_interfaces.msg import WindSpeed
+    from std_msgs.msg import String
+
+    node = rclpy_node
+
+    def spin(t: float) -> None:
+        node.spin_until(lambda: False, t)
+
+    out = tmp_path / "wind_test_01"
+    rec = start_process([exe("recorder"), "-a", "-o", str(out), "--exclude-topics", "/rosout",
+                         "/parameter_events", "--node-name", "bagrec"])
+    wait_for(lambda: "bagrec" in node.get_node_names(), 20, "the recorder node", spin)
+    chatter = node.create_publisher(String, "/chatter", 10)
+    wait_for(lambda: chatter.get_subscription_count() > 0, 15, "recorder on /chatter", spin)
+    # a topic that appears after the recording started, of our own message type
+    wind = node.create_publisher(WindSpeed, "/wind", 10)
+    wait_for(lambda: wind.get_subscription_count() > 0, 15, "recorder on /wind", spin)
+
+    def publish(first: int, n: int) -> None:
+        for i in range(first, first + n):
+            chatter.publish(String(data=f"msg {i}"))
+            w = WindSpeed(speed_mps=0.5 * i, direction_rad=-0.01 * i)
+            w.header.frame_id = "fan"
+            wind.publish(w)
+            spin(0.01)
+
+    publish(0, 40)
+    spin(0.5)  # let the recorder drain its queue before the split
+    assert call_trigger(node, "/bagrec/split_bagfile").success
+    publish(40, 40)
+    spin(0.5)
+    assert call_trigger(node, "/bagrec/pause").success
+    publish(1000, 10)  # not recorded
+    spin(0.5)
+    assert call_trigger(node, "/bagrec/resume").success
+    publish(80, 20)
+    spin(0.5)
+    assert rec.stop() == 0, rec.output()
+
+    expected = list(range(0, 100))
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    with AnyReader([out], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        got = {"/chatter": [], "/wind": []}
+        for conn, t, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            got[conn.topic].append(msg)
+    assert [m.data for m in got["/chatter"]] == [f"msg {i}" for i in expected]
+    assert [(m.speed_mps, m.direction_rad, m.header.frame_id) for m in got["/wind"]] == \
+        [(0.5 * i, -0.01 * i, "fan") for i in expected]
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    files = sorted(out.glob("*.mcap"))
+    assert [f.name for f in files] == ["wind_test_01_0.mcap", "wind_test_01_1.mcap"]
+    speeds = []
+    for f in files:  # each file decodes alone
+        with open(f, "rb") as fh:
+            r = make_reader(fh, decoder_factories=[DecoderFactory()])
+            for _, ch, m, dec in r.iter_decoded_messages(topics=["/wind"]):
+                speeds.append(dec.speed_mps)
+                assert m.publish_time <= m.log_time  # source time, then reception time
+            qos = [c.metadata["offered_qos_profiles"] for c in r.get_summary().channels.values()]
+            assert all("reliability: reliable" in q for q in qos)
+    assert speeds == [0.5 * i for i in expected]
+
+    from leaf_lab.bag import metadata as md
+    meta = md.load(out / "metadata.yaml")
+    assert meta.message_count == 200 and len(meta.files) == 2
+    losses = json.loads(meta.custom_data["leaf_lab.loss"])
+    assert losses["/chatter"] == {"received": 100, "sequence_gaps": 0, "middleware_lost": 0}
+    assert losses["/wind"]["received"] == 100 and losses["/wind"]["sequence_gaps"] == 0
+    assert "/rosout" not in losses

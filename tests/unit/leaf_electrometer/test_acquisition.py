@@ -1,0 +1,107 @@
+"""The acquisition loop against the virtual 6517B: truth, malformed data, link drop/recovery."""
+
+import time
+
+import numpy as np
+import pytest
+
+from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, readings_to_block
+from leaf_electrometer.readings import FLAG_INTERPOLATED, FLAG_OK, Reading
+
+
+def collect(acq, until, timeout=20.0):
+    blocks, events = [], []
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not until(blocks, events):
+        try:
+            b, e = acq.blocks.get(timeout=0.1)
+        except Exception:  # noqa: BLE001 - queue.Empty
+            continue
+        blocks.append(b)
+        events += e
+    return blocks, events
+
+
+def test_events_match_the_instruments_truth(make_rig):
+    rig = make_rig()
+    wall0 = time.time() - rig.signal.now()
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=500)).start()
+    try:
+        blocks, events = collect(acq, lambda b, e: len(b) >= 4)
+    finally:
+        acq.stop()
+    assert len(blocks) >= 4
+    assert [b.first_index for b in blocks] == [500 * k for k in range(len(blocks))]
+    truth = [t for t in rig.truth if blocks[0].t0_s - wall0 + 0.02 < t.time_s
+             < blocks[-1].t0_s - wall0 + 0.98]
+    assert len(truth) >= 25
+    matched = with_charge = 0
+    for e in events:
+        same = [t for t in rig.truth if t.kind == e.kind]
+        tr = min(same, key=lambda t: abs(t.time_s - (e.time_s - wall0)))
+        # timing: within 5 ms; an event in a re-arm gap (~15 ms between runs) is stamped at the
+        # first sample after it and has no charge (NaN): it moved while nobody was measuring
+        if abs(tr.time_s - (e.time_s - wall0)) < 0.005:
+            matched += 1
+        if np.isfinite(e.charge_c):
+            with_charge += 1
+            # Q(t+w)-Q(t-w) on both sides; noise 2 pC per reading: 5 % is ~20 sigma of noise,
+            # the rest is the +-1 sample (2 ms) offset between the two windows
+            assert e.charge_c == pytest.approx(tr.charge_c, rel=0.05)
+    assert matched >= 0.9 * len(truth)
+    assert with_charge >= 0.85 * len(truth)
+    assert acq.stats.malformed == 0 and acq.stats.reconnects == 0
+
+
+def test_malformed_reading_is_skipped_counted_and_the_rest_kept(make_rig):
+    def corrupt(handler):
+        state = {"n": 0}
+
+        def wrapped(line):
+            reply = handler(line)
+            if line.startswith(":TRAC:DATA?") and state["n"] == 0:
+                state["n"] += 1
+                parts = reply.split(",")
+                parts[3 * 7] = "+1.2E-1#?garbage"  # reading 7 of the first run
+                return ",".join(parts)
+            return reply
+        return wrapped
+
+    rig = make_rig(handler_wrap=corrupt)
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
+    try:
+        blocks, _ = collect(acq, lambda b, e: len(b) >= 2)
+    finally:
+        acq.stop()
+    first = blocks[0]
+    assert acq.stats.malformed == 1
+    assert first.flags is not None and first.flags[7] == FLAG_INTERPOLATED
+    assert np.isnan(first.values[7])
+    assert np.isfinite(np.delete(first.values, 7)).all()
+    assert blocks[1].flags is None
+
+
+def test_link_drop_and_recovery_mid_run(make_rig):
+    rig = make_rig()
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
+                                        visa=__import__("leaf_electrometer.transport", fromlist=[
+                                            "VisaOptions"]).VisaOptions(timeout_s=0.5))).start()
+    try:
+        before, _ = collect(acq, lambda b, e: len(b) >= 2)
+        assert rig.server.drop_clients() >= 1       # the cable is pulled mid-run
+        after, _ = collect(acq, lambda b, e: acq.stats.reconnects >= 1 and len(b) >= 2)
+    finally:
+        acq.stop()
+    assert acq.stats.reconnects >= 1
+    assert acq.stats.link_gap_s > 0.0
+    assert acq.stats.connected
+    indices = [b.first_index for b in before + after]
+    assert indices == sorted(indices) and len(set(indices)) == len(indices)  # nothing twice
+    assert indices[:2] == [0, 100]                    # nothing read before the drop is lost
+
+
+def test_readings_to_block_places_by_number():
+    rs = [Reading(1.0, number=10), Reading(2.0, number=11), Reading(4.0, number=13)]
+    values, flags, over = readings_to_block(rs, 4)
+    assert values[:2].tolist() == [1.0, 2.0] and np.isnan(values[2]) and values[3] == 4.0
+    assert flags.tolist() == [FLAG_OK, FLAG_OK, FLAG_INTERPOLATED, FLAG_OK] and over == 0

@@ -1,0 +1,147 @@
+"""Event detection on synthetic signals with known events (issue 6, item 4).
+
+Acceptance: precision and recall >= 0.95 with a 5 ms tolerance, events at 5-10 Hz, realistic
+noise (white noise, mains hum, slow drift). Signals are seeded; the tolerance is the issue's.
+"""
+
+import re
+
+import numpy as np
+import pytest
+
+from leaf_electrometer.detection import EventDetector
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.teng import TengCircuit, TengParams, contact_crossings
+
+TOL_S = 0.005  # issue 6: 5 ms
+
+
+def match(detected, truth, tol=TOL_S):
+    """Greedy one-to-one matching in time (and kind); returns (precision, recall)."""
+    used = set()
+    hits = 0
+    for t, kind in detected:
+        best = None
+        for j, (tt, tk) in enumerate(truth):
+            if j not in used and tk == kind and abs(tt - t) <= tol:
+                if best is None or abs(tt - t) < abs(truth[best][0] - t):
+                    best = j
+        if best is not None:
+            used.add(best)
+            hits += 1
+    return hits / max(len(detected), 1), hits / max(len(truth), 1)
+
+
+def spike_signal(rng, fs, duration_s):
+    """Alternating contact (negative) / separation (positive) current lobes at 5-10 Hz."""
+    t = np.arange(int(duration_s * fs)) / fs
+    x = np.zeros_like(t)
+    truth, charges = [], []
+    te = 0.05
+    kind = "impact"
+    while te < duration_s - 0.05:
+        amp = rng.uniform(1e-6, 2e-6) * (-1 if kind == "impact" else 1)
+        width = rng.uniform(0.2e-3, 0.8e-3)
+        lobe = amp * np.exp(-0.5 * ((t - te) / width) ** 2)
+        x += lobe
+        truth.append((te, kind))
+        charges.append(amp * width * np.sqrt(2 * np.pi))
+        te += rng.uniform(0.05, 0.1)   # 10..20 events/s = 5..10 contact cycles/s
+        kind = "separation" if kind == "impact" else "impact"
+    noise = rng.normal(0, 50e-9, t.size)                       # 50 nA white
+    hum = 30e-9 * np.sin(2 * np.pi * 50 * t + 0.3)              # mains pickup
+    drift = 200e-9 * t / duration_s + 50e-9 * np.sin(2 * np.pi * 0.2 * t)
+    return t, x + noise + hum + drift, truth, np.array(charges)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_current_spikes_precision_recall(seed):
+    rng = np.random.default_rng(seed)
+    fs = 20_000.0
+    t, x, truth, charges = spike_signal(rng, fs, 12.0)
+    # +-10 ms = one mains cycle, so the hum integrates to ~0 in the charge
+    det = EventDetector("current", 1 / fs, window_s=0.01, dead_time_s=0.005)
+    events = []
+    for k in range(0, x.size, 4096):  # blocks of an odd size, events straddle boundaries
+        events += det.process(x[k:k + 4096], k / fs)
+    precision, recall = match([(e.time_s, e.kind) for e in events], truth)
+    assert precision >= 0.95 and recall >= 0.95, (precision, recall, len(events), len(truth))
+    # charge per event vs the lobe integral. White noise sigma_n over the 2w = 20 ms window of
+    # N = 400 samples gives sigma_q = sigma_n dt sqrt(N) = 50 pC; the side-baseline correction
+    # adds a factor sqrt(1 + N / (2 N_side)) = 1.12 -> 56 pC. Every event within 5 sigma; the
+    # mean error (~160 events) within 0.5 sigma: drift and hum must not bias it.
+    sigma_q = 50e-9 / fs * np.sqrt(400) * np.sqrt(1 + 400 / 1600)
+    times = np.array([tt for tt, _ in truth])
+    errors = []
+    for e in events:
+        j = int(np.argmin(np.abs(times - e.time_s)))
+        errors.append(e.charge_c - charges[j])
+        assert abs(errors[-1]) < 5 * sigma_q, (e.time_s, e.charge_c, charges[j])
+        assert np.sign(e.peak_value) == np.sign(charges[j])
+        assert e.energy_j > 0 and e.peak_unit == "A"
+    assert abs(np.mean(errors)) < 0.5 * sigma_q
+
+
+def test_blocks_do_not_change_the_result():
+    rng = np.random.default_rng(7)
+    fs = 10_000.0
+    _, x, _, _ = spike_signal(rng, fs, 4.0)
+    whole = EventDetector("current", 1 / fs).process(x, 0.0)
+    det = EventDetector("current", 1 / fs)
+    parts = det.process(x[:1000], 0.0)  # the start level comes from the first 0.1 s in both
+    for k in range(1000, x.size, 333):
+        parts += det.process(x[k:k + 333], k / fs)
+    assert len(whole) > 30
+    assert [(e.index, e.kind) for e in parts] == [(e.index, e.kind) for e in whole]
+    assert [e.charge_c for e in parts] == pytest.approx([e.charge_c for e in whole], rel=1e-6)
+    assert [e.time_s for e in parts] == pytest.approx([e.time_s for e in whole], abs=1e-9)
+
+
+def teng_charge_run(seed, fs=500.0, duration_s=10.0):
+    """The TENG model driven by an irregular flapping gap, read as charge at fs."""
+    rng = np.random.default_rng(seed)
+    dt = 20e-6
+    t = np.arange(int(duration_s / dt)) * dt
+    # flapping with a frequency wandering in 5..7 Hz and a varying opening amplitude
+    f = 6.0 + np.cumsum(rng.normal(0, 0.002, t.size)).clip(-1, 1)
+    phase = 2 * np.pi * np.cumsum(f) * dt
+    amp = 4e-3 * (1 + 0.2 * np.sin(2 * np.pi * 0.3 * t))
+    gap = amp * np.maximum(0, np.sin(phase) - 0.3) / 0.7
+    q, _, _ = TengCircuit(TengParams(), dt).step(gap)
+    step = int(round(1 / (fs * dt)))
+    qs = q[::step] + rng.normal(0, 5e-12, q[::step].size) + 2e-12 * t[::step]  # noise + leak
+    return t[::step], qs, contact_crossings(t, gap)
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+def test_charge_steps_precision_recall(seed):
+    ts, qs, truth = teng_charge_run(seed)
+    det = EventDetector("charge", ts[1] - ts[0])
+    events = []
+    for k in range(0, qs.size, 250):
+        events += det.process(qs[k:k + 250], ts[k])
+    precision, recall = match([(e.time_s, e.kind) for e in events], truth)
+    assert precision >= 0.95 and recall >= 0.95, (precision, recall)
+    for e in events:
+        # impact moves the charge back (Q -> 0), separation forward; ~0.9 nC each (S sigma)
+        assert (e.charge_c < 0) == (e.kind == "impact")
+        assert 0.7e-9 < abs(e.charge_c) < 0.91e-9
+
+
+def test_flagged_samples_do_not_make_events():
+    x = np.random.default_rng(0).normal(0, 1e-12, 5000)
+    x[1000:1010] = np.nan  # e.g. overflow readings
+    assert EventDetector("charge", 0.002).process(x, 0.0) == []
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"quantity": "resistance"}, "quantity='resistance'"),
+    ({"sample_period_s": 0.0}, "sample_period_s=0.0 is outside"),
+    ({"impact_polarity": 0}, "impact_polarity=0 must be -1 or +1"),
+    ({"threshold_sigma": 1.0}, "threshold_sigma=1.0 is outside 2..100"),
+])
+def test_bad_arguments(kwargs, words):
+    args = {"quantity": "current", "sample_period_s": 1e-3, **kwargs}
+    q, dt = args.pop("quantity"), args.pop("sample_period_s")
+    with pytest.raises(InstrumentError, match=re.escape(words)):
+        EventDetector(q, dt, **args)

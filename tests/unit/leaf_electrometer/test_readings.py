@@ -1,0 +1,96 @@
+"""Parser of the 6517B reading formats (manual p.14-53/54; notes §1.4)."""
+
+import math
+
+import pytest
+
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.readings import (
+    FLAG_OK,
+    FLAG_OVERFLOW,
+    FLAG_ZERO_CHECK,
+    parse_reading,
+    parse_readings,
+)
+
+
+@pytest.mark.parametrize("text, value, status, unit", [
+    ("+1.234567E-09NCOUL", 1.234567e-09, "N", "COUL"),   # PyMeasure returns None for this
+    ("-2.000000E-06NADC", -2e-06, "N", "ADC"),
+    ("+1.234567E+00NVDC", 1.234567, "N", "VDC"),
+    ("+1.000000E+06NOHM", 1e6, "N", "OHM"),
+    ("+1.000000E+06OHM", 1e6, "N", "OHM"),              # unit without status letter
+    ("+5.0E-01RVDC", 0.5, "R", "VDC"),
+    ("+0.000000E+00UCOUL", 0.0, "U", "COUL"),
+    ("-3.5E-12", -3.5e-12, "N", ""),                     # bare float (:FORM:ELEM READ)
+    ("12.5", 12.5, "N", ""),
+    ("+1.5E-09N", 1.5e-9, "N", ""),                      # status without unit
+])
+def test_reading_values(text, value, status, unit):
+    r = parse_reading(text)
+    assert r.value == pytest.approx(value, rel=1e-12)
+    assert (r.status, r.unit, r.flag) == (status, unit, FLAG_OK)
+
+
+def test_full_element_set():
+    r = parse_reading("+1.234567E-09NCOUL,+0000012.345secs,+00001RDNG#,+0001.000Vsrc")
+    assert r.value == pytest.approx(1.234567e-9)
+    assert r.timestamp_s == pytest.approx(12.345)
+    assert r.number == 1
+    assert r.vsource_v == pytest.approx(1.0)
+
+
+def test_real_time_clock_timestamp():
+    # logged by a user with :SYST:TST:TYPE RTCL (notes §1.4)
+    r = parse_reading("+01.01103E+00NVDC,09:00:20.00,26-Mar-2015,+01945RDNG#,+0001.000Vsrc")
+    assert r.value == pytest.approx(1.01103)
+    assert r.timestamp_s == pytest.approx(9 * 3600 + 20.0)
+    assert r.number == 1945
+
+
+@pytest.mark.parametrize("text, flag", [
+    ("+9.910000E+37ZCOUL", FLAG_ZERO_CHECK),
+    ("+9.91E37", FLAG_ZERO_CHECK),                       # bare: recognised by the number
+    ("+9.900000E+37OVDC", FLAG_OVERFLOW),
+    ("+9.9E37", FLAG_OVERFLOW),
+    ("-9.9E37", FLAG_OVERFLOW),
+    ("+1.0E+00LVDC", FLAG_OVERFLOW),                     # out of limits
+])
+def test_flags_not_numbers(text, flag):
+    r = parse_reading(text)
+    assert r.flag == flag
+    assert math.isnan(r.value)
+
+
+def test_buffer_of_many_readings():
+    text = ",".join(f"+{k}.0E-10NCOUL,+{k:07.3f}secs,+{k:05d}RDNG#" for k in range(5))
+    readings, bad = parse_readings(text)
+    assert bad == 0
+    assert [r.number for r in readings] == [0, 1, 2, 3, 4]
+    assert [r.value for r in readings] == pytest.approx([k * 1e-10 for k in range(5)])
+
+
+@pytest.mark.parametrize("garbage", ["", "hello", "+1.2E-09XCOUL", "1.2.3", "+1.0E-9NCOULX",
+                                     "NaN", "+00001RDNG"])
+def test_garbage_raises_naming_the_text(garbage):
+    with pytest.raises(InstrumentError) as info:
+        parse_readings(garbage)
+    if garbage:
+        assert repr(garbage.strip()) in str(info.value) or garbage in str(info.value)
+
+
+def test_lenient_mode_skips_and_counts_without_losing_the_rest():
+    text = ("+1.0E-10NCOUL,+0000000.000secs,+00000RDNG#,"
+            "+2.0E-1?garbled,+0000000.002secs,+00001RDNG#,"
+            "+3.0E-10NCOUL,+0000000.004secs,+00002RDNG#")
+    readings, bad = parse_readings(text, strict=False)
+    assert bad == 1
+    assert [r.number for r in readings] == [0, 2]         # orphans of the bad one are dropped
+    assert readings[1].value == pytest.approx(3e-10)
+    with pytest.raises(InstrumentError, match="garbled"):
+        parse_readings(text, strict=True)
+
+
+def test_orphan_element_is_an_error_in_strict_mode():
+    with pytest.raises(InstrumentError, match="no reading before it"):
+        parse_readings("+0000001.000secs,+1.0E-9NCOUL")

@@ -1,0 +1,105 @@
+"""The virtual 6517B over TCP on loopback, read through the real driver (pyvisa-py)."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.keithley6517b import Keithley6517B
+from leaf_electrometer.readings import FLAG_OK, FLAG_OVERFLOW, FLAG_ZERO_CHECK
+from leaf_electrometer.teng import TengParams
+from leaf_electrometer.virtual_6517b import normalise, short_form
+
+
+def test_short_forms_and_optional_nodes():
+    assert short_form("SENSe") == "SENS" and short_form("CHARge") == "CHAR"
+    assert short_form("ERRor") == "ERR" and short_form("LAYer2") == "LAY2"
+    assert normalise(":SENSe:CHARge:RANGe:UPPer") == "CHAR:RANG"
+    assert normalise(":SENS:VOLT:DC:NPLC") == "VOLT:NPLC"
+
+
+def test_power_up_zero_check_and_error_queue(make_rig):
+    rig = make_rig()
+    k = Keithley6517B(rig.resource)
+    try:
+        assert "6517B" in k.id
+        r = k.read()
+        assert r.flag == FLAG_ZERO_CHECK and r.status == "Z" and math.isnan(r.value)
+        k.write(":SENS:FROB 1")                 # unknown header
+        k.write(":SENS:CHAR:NPLC 50")           # out of range
+        k.write(":SENS:FUNC 'TEMP'")            # illegal value
+        with pytest.raises(InstrumentError, match="-113 Undefined header; -222 Parameter data "
+                                                  "out of range; -224 Illegal parameter value"):
+            k.check_errors()
+        k.check_errors()  # the queue was drained
+    finally:
+        k.close()
+
+
+def test_long_forms_compound_and_queries(make_rig):
+    rig = make_rig()
+    k = Keithley6517B(rig.resource)
+    try:
+        # SCPI: a header without ':' continues at the level of the previous one
+        k.write(":SENSe:FUNCtion 'CHARge';:SENSe:CHARge:NPLC 0.1;RANGe:UPPer 2e-9")
+        assert k.function == "charge"
+        assert k.charge_range == pytest.approx(2e-9)
+        assert k.charge_autorange is False
+        assert k.charge_nplc == pytest.approx(0.1)
+        k.check_errors()
+    finally:
+        k.close()
+
+
+def test_charge_readings_follow_the_model(make_rig):
+    rig = make_rig()
+    k = Keithley6517B(rig.resource)
+    try:
+        k.configure("charge", range_value=2e-9, nplc=0.01)
+        values = []
+        for _ in range(150):
+            r = k.read()
+            assert r.flag == FLAG_OK and r.unit == "COUL"
+            values.append(r.value)
+        # zero check left while the laminae were apart or touching: the readings swing by the
+        # short-circuit charge S sigma x/(d0+x) ~ 0.89 nC at 5 mm (+- 2 pC noise, +- sampling)
+        swing = max(values) - min(values)
+        assert 0.8e-9 < swing < 0.95e-9
+    finally:
+        k.close()
+
+
+def test_buffer_run_and_overflow(make_rig):
+    rig = make_rig(params=TengParams(sigma_c_m2=8e-6))  # ~4 nC: beyond a fixed 2 nC range
+    k = Keithley6517B(rig.resource)
+    try:
+        k.configure("charge", range_value=2e-9, nplc=0.01)
+        k.start_buffer(200, 0.002)
+        deadline = time.monotonic() + 10
+        while k.buffer_count < 200 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        readings, bad = k.buffer_data(strict=True)
+        assert bad == 0 and len(readings) == 200
+        assert [r.number for r in readings] == list(range(200))
+        tst = np.array([r.timestamp_s for r in readings])
+        assert np.diff(tst) == pytest.approx(0.002, abs=1.5e-3)  # 1 ms print resolution
+        flags = {r.flag for r in readings}
+        assert FLAG_OVERFLOW in flags and FLAG_OK in flags  # 0.4 s = 2 cycles: both phases
+    finally:
+        k.close()
+
+
+def test_unknown_query_times_out_as_a_lost_link(make_rig):
+    # the real instrument answers nothing to an undefined query; the driver must not hang
+    from leaf_electrometer.transport import VisaOptions
+
+    rig = make_rig()
+    k = Keithley6517B(rig.resource, VisaOptions(timeout_s=0.3))
+    try:
+        with pytest.raises(InstrumentError) as info:
+            k.ask(":FROB?")
+        assert info.value.link_lost
+    finally:
+        k.close()
