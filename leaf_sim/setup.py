@@ -33,6 +33,7 @@ setup(
             'sim_node = leaf_sim.sim_node:main',
             'sweep = leaf_sim.sweep_cli:main',
             'damage_check = leaf_sim.damage_cli:main',
+            'drop_test = leaf_sim.drop_cli:main',
             'reproduce_paper = leaf_sim.reproduce:main',
         ],
     },

@@ -108,6 +108,8 @@ class Acquisition:
         self._next_index = 0
         self._last_good: float | None = None
         self._ever_connected = False
+        self._offsets: deque[float] = deque(maxlen=30)   # host - instrument time, per run
+        self._tst_last: float | None = None
         self.detector: EventDetector | None = None
         if config.function in ("charge", "current", "voltage"):
             period = config.interval_s
@@ -172,6 +174,8 @@ class Acquisition:
         self._ever_connected = True
         if self.detector is not None:
             self.detector.reset()  # a re-zeroed instrument is not the same stream
+        self._offsets.clear()      # configure reset the instrument's timestamps
+        self._tst_last = None
         self.stats.connected = True
         return inst
 
@@ -211,6 +215,8 @@ class Acquisition:
             span = readings[-1].number - readings[0].number  # type: ignore[operator]
             if span > 0 and tst[-1] > tst[0]:
                 period = (tst[-1] - tst[0]) / span  # what the instrument really did
+        t0 = self._anchor(t_init, readings[0].timestamp_s if readings and len(tst) == len(
+            readings) else None, readings[-1].timestamp_s if readings else None)
         now = self.clock()
         st = self.stats
         st.readings += len(readings)
@@ -222,13 +228,32 @@ class Acquisition:
             st.link_gap_s = t_init - st.outage_since
             st.outage_since = None
         self._last_good = now
-        block = SampleBlockData(t_init, period, self._next_index, values,
+        block = SampleBlockData(t0, period, self._next_index, values,
                                 None if np.all(flags == FLAG_OK) else flags, self.cfg.function,
                                 UNIT_OF[self.cfg.function], self.source)
         self._next_index += points
-        events = self.detector.process(values, t_init) if self.detector is not None else []
+        events = self.detector.process(values, t0) if self.detector is not None else []
         st.events += len(events)
         self.blocks.put((block, events))
+
+    def _anchor(self, t_write: float, tst_first: float | None, tst_last: float | None) -> float:
+        """Host time of the first reading of a run.
+
+        The :INIT write time is only an upper bound on the instrument's latency: a busy adapter
+        or instrument starts later (we saw 8 ms on a loaded machine). When the buffer's
+        timestamps run on across runs (relative to the timestamp reset), host = tst + C with C
+        at least t_write - tst_first on every run, so the best C is the largest of the recent
+        ones (the run with the least latency); the window follows slow clock drift.
+        """
+        if tst_first is None or tst_last is None:
+            return t_write
+        if self._tst_last is not None and tst_first <= self._tst_last:
+            self._offsets.clear()  # timestamps restarted (reset, reconnect) or are per-run
+        self._tst_last = tst_last
+        self._offsets.append(t_write - tst_first)
+        if len(self._offsets) < 2 and tst_first < 1e-6:
+            return t_write  # per-run timestamps (first = 0): only the write time is known
+        return tst_first + max(self._offsets)
 
     def _run_file(self) -> None:
         try:

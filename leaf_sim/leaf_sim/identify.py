@@ -235,7 +235,7 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
 
 def petiole_stiffness_model(leaf: LeafParams, which: str, g: float = 9.806):
     """stiffness_model for fit_drop: 'e_pa' or 'd_m' of this leaf's petiole through the NMSA."""
-    from leaf_sim.params import petiole_lumped
+    from leaf_sim.lumped_stiffness import petiole_lumped
 
     if which not in ("e_pa", "d_m"):
         raise ModelError(f"which = {which!r}; allowed 'e_pa' or 'd_m'")

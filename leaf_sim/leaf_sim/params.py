@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -129,6 +128,12 @@ class PairParams:
     def leaf(self, index: int) -> LeafParams:
         return (self.natural, self.artificial)[index]
 
+    def effective_leaves(self) -> tuple[LeafParams, LeafParams]:
+        """(natural, artificial) as simulated: mu, kappa applied, damping R resolved."""
+        from leaf_sim.assemble import effective_leaves
+
+        return effective_leaves(self)
+
     def replace(self, overrides: dict[str, Any]) -> PairParams:
         """A copy with dotted-key overrides, e.g. {"mu": 0.6, "wind.speed_mps": 5}."""
         return validate_pair(_apply_overrides(self, overrides))
@@ -247,6 +252,8 @@ def load_pair(
     if overrides:
         pair = _apply_overrides(pair, overrides)
     pair = validate_pair(pair)
+    from leaf_sim.lumped_stiffness import resolve_stiffness  # params <- stiffness: no cycle
+
     return resolve_stiffness(pair)
 
 
@@ -362,51 +369,3 @@ def validate_pair(pair: PairParams) -> PairParams:
     check_range("solver.max_step_s", s.max_step_s, 1e-6, 1.0, "s")
     check_range("solver.output_dt_s", s.output_dt_s, 1e-6, 1.0, "s")
     return pair
-
-
-# ---------------------------------------------------------------------------------------------
-# stiffness from the beam solver
-
-
-def resolve_stiffness(pair: PairParams) -> PairParams:
-    """Replace Kt and thetaE(phi) of leaves with stiffness_source 'petiole' by the NMSA result."""
-    out = pair
-    for attr in ("natural", "artificial"):
-        leaf = getattr(pair, attr)
-        if leaf.stiffness_source != "petiole":
-            continue
-        res = petiole_lumped(attr, leaf.mass_kg, leaf.lever_m, leaf.petiole_chord_m,
-                             tuple(sorted(leaf.petiole.items())), pair.gravity_mps2)
-        if res is None:
-            continue  # beam solver unavailable: keep the tabulated values
-        kt, phi0, coeffs, rng = res
-        new = dataclasses.replace(
-            leaf, kt_nm_per_rad=kt, theta_e=ThetaE(phi0, coeffs, rng), stiffness_source="table"
-        )
-        out = dataclasses.replace(out, **{attr: new})
-    return out
-
-
-@lru_cache(maxsize=64)
-def petiole_lumped(kind: str, mass_kg: float, lever_m: float, chord_m: float,
-                   petiole_items: tuple, g: float):
-    """(Kt, phi0, (c0..c3), range) from leaf_sim.petiole, or None if it is not importable."""
-    try:
-        from leaf_sim import petiole as pet
-    except ImportError:
-        return None
-    opts = dict(petiole_items)
-    opts.pop("kind", None)
-    if kind == "artificial":
-        geom = pet.artificial_petiole(e_pa=float(opts["e_pa"]))
-    else:
-        geom = pet.natural_petiole(
-            d_m=float(opts["d_m"]), e_pa=float(opts["e_pa"]), chord_m=chord_m,
-            orientation=str(opts.get("orientation", "vertical_to_horizontal")),
-        )
-    resp = pet.analyse_petiole(geom, mass_kg, lever_m, g=g)
-    table = resp.phi_table_rad
-    rng = (float(min(table)), float(max(table)))
-    coeffs = tuple(float(c) for c in resp.theta_e_poly)
-    coeffs = (coeffs + (0.0, 0.0, 0.0, 0.0))[:4]
-    return float(resp.kt_nm_per_rad), float(resp.phi0_rad), coeffs, rng

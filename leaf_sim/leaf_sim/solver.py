@@ -152,6 +152,9 @@ class Stepper:
         self._pair0 = pair
         self._series = _as_series(wind)
         self._y0_override = None if y0 is None else _check_y0(y0)
+        self._ev = (np.empty(EVENT_BUFFER), np.empty(EVENT_BUFFER, dtype=np.int64),
+                    np.empty(EVENT_BUFFER))
+        self._no_t, self._no_y = np.empty(0), np.empty((0, 4))
         self.reset()
 
     # -- state ------------------------------------------------------------------------------
@@ -197,13 +200,9 @@ class Stepper:
         if t_s == self.t:
             return []
         s = self._pair.solver
-        ev_t = np.empty(EVENT_BUFFER)
-        ev_k = np.empty(EVENT_BUFFER, dtype=np.int64)
-        ev_v = np.empty(EVENT_BUFFER)
-        empty_t = np.empty(0)
-        empty_y = np.empty((0, 4))
+        ev_t, ev_k, ev_v = self._ev  # reused: a live node calls this at ~1 kHz
         code, t, y, h, _, n_ev, _, t_last, h_last = integ.integrate(
-            self.t, self._y, self._h, t_s, empty_t, empty_y, self._p, self._ts, self._us,
+            self.t, self._y, self._h, t_s, self._no_t, self._no_y, self._p, self._ts, self._us,
             s.rtol, s.atol, s.max_step_s, 50_000_000, ev_t, ev_k, ev_v, self._rc)
         self._y, self.t, self._h = y, t, h
         if h_last > 0:

@@ -131,11 +131,16 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
 
     # events of the node against the truth: kind, time within 5 ms, charge within 5 %
     t_truth = np.array([stamp(tr) for tr in probe.truth])
-    # events of the last run may still wait for their window when the probe stops
-    # and truth published before the probe had matched the publisher never arrived
-    span = (max(stamp(probe.blocks[0]), t_truth.min()) + 0.02,
-            min(stamp(probe.blocks[-1]) + 0.95, t_truth.max() - 0.02))
-    expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1]]
+    # an event is measurable when its +-window (plus a sample) lies inside one run; events in
+    # the re-arm gaps between runs (~20-80 ms per 1 s run, what the 6517B buffer costs) are
+    # reported with NaN charge or not at all. Truth published before the probe matched, and
+    # events of the last run still waiting for their window, are outside the span.
+    runs = [(stamp(b), stamp(b) + (len(b.values) - 1) * b.sample_period_s) for b in probe.blocks]
+    margin = WINDOW_S + 0.004
+    span = (t_truth.min() + 0.02, min(runs[-1][1] - margin, t_truth.max() - 0.02))
+    expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1] and any(
+        a + margin < stamp(tr) < b - margin for a, b in runs)]
+    assert len(expected) >= 25
     hits = 0
     dts = []
     for ev in probe.events:
@@ -150,10 +155,11 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
             hits += 1
             assert ev.charge_c == pytest.approx(probe.truth[j].charge_c, rel=0.05)
             assert (ev.charge_c < 0) == (ev.kind == ev.IMPACT)
-    # re-arm gaps (~15-25 ms per 1 s run) hide a few events or their charge (+-10 ms window):
-    # ~4 % of the time; 90 % is the bar
-    gaps = [stamp(b2) - stamp(b1) - 1.0 for b1, b2 in zip(probe.blocks, probe.blocks[1:])]
-    assert hits >= 0.9 * len(expected), (hits, len(expected), gaps, dts)
+    # recall on measurable events: the bar for detection (0.95); precision is covered
+    # by the charge/kind/time asserts on every hit and by the count below
+    assert hits >= 0.95 * len(expected), (hits, len(expected), dts)
+    in_span = [ev for ev in probe.events if span[0] < stamp(ev) < span[1]]
+    assert len(in_span) <= len([tr for tr in probe.truth if span[0] < stamp(tr) < span[1]]) + 1
     assert [e.index for e in probe.events] == list(range(len(probe.events)))
 
     rclpy_node.spin_until(lambda: len(probe.diag) >= 2, timeout=10.0)

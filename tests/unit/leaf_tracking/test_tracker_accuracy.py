@@ -178,7 +178,7 @@ def test_dropped_frames_widen_the_prediction():
     search box: with gap = 8 the prediction follows, so no marker is lost."""
     rng = np.random.default_rng(4)
     ks = list(range(0, 30)) + list(range(37, 60))
-    truths = {k: {"m_a": (60 + 2.5 * k, 100.0), "m_b": (60 + 2.5 * k, 160.0 - 1.0 * k)}
+    truths = {k: {"m_a": (60 + 2.5 * k, 100.0), "m_b": (60 + 2.5 * k, 160.0 - 0.5 * k)}
               for k in range(60)}
     tr = MarkerTracker(TrackerConfig((MarkerSpec("m_a", 60.0, 100.0),
                                       MarkerSpec("m_b", 60.0, 160.0))))

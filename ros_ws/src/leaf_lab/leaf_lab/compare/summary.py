@@ -72,7 +72,9 @@ def write_summary(out_dir: str | Path, data: CompareData, cfg: CompareConfig,
         raise CompareError(f"cannot create the summary folder {out}: {e}") from e
     run = whole_run(data, cfg)
     paths = {"json": out / "summary.json", "markdown": out / "summary.md"}
-    paths.update(_figures(out, data, cfg))
+    # plots use the offset the whole-run comparison applied (estimated or set)
+    off = run.time_offset_s if run and math.isfinite(run.time_offset_s) else cfg.time_offset_s
+    paths.update(_figures(out, data, cfg, off))
     doc = {
         "label": label,
         "config": cfg.__dict__,
@@ -122,7 +124,7 @@ def _markdown(label, run, windows, doc, paths) -> str:
     return "\n".join(lines)
 
 
-def _figures(out: Path, data: CompareData, cfg: CompareConfig) -> dict[str, Path]:
+def _figures(out: Path, data: CompareData, cfg: CompareConfig, off: float) -> dict[str, Path]:
     import matplotlib
 
     matplotlib.use("Agg")  # no display in the lab PC's service session
@@ -130,7 +132,6 @@ def _figures(out: Path, data: CompareData, cfg: CompareConfig) -> dict[str, Path
 
     paths: dict[str, Path] = {}
     mod, mea = data.model.all(), data.measured.all()
-    off = cfg.time_offset_s
     if len(mod["t"]) or len(mea["t"]):
         t0 = min([x["t"][0] for x in (mod, mea) if len(x["t"])])
         fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -139,7 +140,7 @@ def _figures(out: Path, data: CompareData, cfg: CompareConfig) -> dict[str, Path
             ax.plot(mod["t"] - t0, 1e3 * mod[col], color="tab:orange", lw=1.2, label="model")
             ax.set_ylabel(f"y_C {leaf} [mm]")
             ax.legend(loc="upper right", fontsize=8)
-        axes[-1].set_xlabel("time [s] (model time)")
+        axes[-1].set_xlabel(f"time [s] (model time; measurement shifted by {off:+.3f} s)")
         fig.suptitle("Vertical deflection of the lamina centre C")
         paths["deflection"] = _save(fig, out / "deflection.png")
     volt = data.voltage.all()
