@@ -40,13 +40,15 @@ def run(world_mu: float, duration: float, out: Path, env: dict) -> tuple[dict, f
         return p
 
     sim = exe("leaf_sim", "sim_node")
-    # world and model started together: their stamps (node clock) then line up to ~0.1 s
     start([sim, "--ros-args", "-r", "__node:=world", "-r", "/model/state:=/rig/world/state",
            "-r", "/model/joint_states:=/rig/world/joint_states",
            "-r", "/model/contacts:=/rig/world/contacts", "-p", f"mu:={world_mu}"], "world.log")
     start([sim, "--ros-args", "-r", "__node:=model", "-p", "mu:=1.0"], "model.log")
+    # the camera resets world and model, configures the tracker from the initial state and
+    # starts publishing (after a second reset) once the tracker subscribes
     start([exe("leaf_lab", "virtual_camera"), "--ros-args", "-p", "fps:=200.0",
-           "-p", f"calibration_file:={cal}"], "camera.log")
+           "-p", f"calibration_file:={cal}", "-p", "reset_services:=[/world/reset,/model/reset]",
+           "-p", "start_when_subscribed_by:=tracker_node"], "camera.log")
     start([exe("leaf_lab", "compare_node"), "--ros-args", "-p", f"output_dir:={out}/summary",
            "-p", "offset_mode:=estimate", "-p", "max_lag_s:=0.5"], "compare.log")
     deadline = time.monotonic() + 60

@@ -8,8 +8,12 @@ Measures, on one core (cv2.setNumThreads(1); the numba kernel is single-threaded
    do; instruments_tracking_notes.md 5.2), its rate and RMS -> ratio_cc = tracker / baseline;
 3. decode rate of the sources alone (MJPG AVI, uncompressed TIFF folder, PNG folder) at
    1280x1024, i.e. what bounds `track` end to end;
-4. RSS before/after a 10 000-frame run (memory must stay flat).
-Rates are the best of 3 repetitions because the machine is shared (the median is printed too).
+4. RSS before/after a 10 000-frame run (memory must stay flat);
+5. accuracy against conditions (radius, contrast / noise, blur) on 320x240 frames.
+The machine is shared with other jobs, so every rate is given twice: from the thread's CPU time
+(time.thread_time: the single-core throughput, insensitive to other processes) and from wall
+time (best of 3 repetitions). Tracker and baseline are measured interleaved, rep by rep, and
+ratio_cc is the median of the per-rep CPU-time ratios. The BENCH line uses the CPU-time rates.
 Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... ratio_cc=... rms_px=...
 """
 
@@ -47,14 +51,15 @@ def run_tracker(frames, truth, names, n):
     tr = MarkerTracker(cfg)
     tr.step(frames[0])
     err2, nvalid = 0.0, 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     for k in range(1, n):
         r = tr.step(frames[k % PERIOD])
         d = (r.x_px - truth[k % PERIOD, :, 0]) ** 2 + (r.y_px - truth[k % PERIOD, :, 1]) ** 2
         err2 += float(d[r.valid].sum())
         nvalid += int(r.valid.sum())
-    dt = time.perf_counter() - t0
-    return (n - 1) / dt, (err2 / max(nvalid, 1)) ** 0.5, nvalid / ((n - 1) * len(names))
+    dt, dc = time.perf_counter() - t0, time.thread_time() - c0
+    return (n - 1) / dc, (n - 1) / dt, (err2 / max(nvalid, 1)) ** 0.5, nvalid / ((n - 1) *
+                                                                                len(names))
 
 
 def run_cc(frames, truth, n):
@@ -65,7 +70,7 @@ def run_cc(frames, truth, n):
     thr = med - 0.5 * (med - float(f0.min()))
     prev = truth[0].copy()
     err2, cnt = 0.0, 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     for k in range(1, n):
         img = frames[k % PERIOD]
         _, mask = cv2.threshold(img, thr, 255, cv2.THRESH_BINARY_INV)
@@ -79,15 +84,44 @@ def run_cc(frames, truth, n):
             e = best - truth[k % PERIOD]
             err2 += float((e ** 2).sum())
             cnt += len(best)
-    dt = time.perf_counter() - t0
-    return (n - 1) / dt, (err2 / max(cnt, 1)) ** 0.5
+    dt, dc = time.perf_counter() - t0, time.thread_time() - c0
+    return (n - 1) / dc, (n - 1) / dt, (err2 / max(cnt, 1)) ** 0.5
 
 
-def best_of(reps, fn):
-    runs = [fn() for _ in range(reps)]
-    rates = [r[0] for r in runs]
-    best = max(runs, key=lambda r: r[0])
-    return best, statistics.median(rates)
+def interleaved(reps, tracker, baseline):
+    """-> (tracker cpu fps median, wall best, rms, valid), (baseline cpu, wall, rms), ratio"""
+    t_runs, b_runs = [], []
+    for _ in range(reps):
+        t_runs.append(tracker())
+        b_runs.append(baseline())
+    ratio = statistics.median(t[0] / b[0] for t, b in zip(t_runs, b_runs))
+    t = (statistics.median(r[0] for r in t_runs), max(r[1] for r in t_runs), t_runs[-1][2],
+         min(r[3] for r in t_runs))
+    b = (statistics.median(r[0] for r in b_runs), max(r[1] for r in b_runs), b_runs[-1][2])
+    return t, b, ratio
+
+
+CONDITIONS = ((4.0, 140.0, 4.0, 1.0), (2.0, 140.0, 4.0, 0.7), (4.0, 60.0, 8.0, 1.0),
+              (4.0, 40.0, 8.0, 1.0), (4.0, 140.0, 15.0, 1.0), (4.0, 140.0, 4.0, 2.5))
+
+
+def accuracy(radius, contrast, noise, blur, n=200):
+    """RMS / max error [px] and valid fraction of the 6 leaf_scene markers, 320x240."""
+    rng = np.random.default_rng(0)
+    truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(n)]
+    names = tuple(truths[0])
+    tr = MarkerTracker(TrackerConfig(tuple(MarkerSpec(nm, *truths[0][nm], radius)
+                                           for nm in names)))
+    err, valid = [], 0
+    for t in truths:
+        r = tr.step(render_markers((240, 320), t, radius, "dark", noise, blur, 1.0, rng,
+                                   contrast=contrast))
+        ref = np.array([t[nm] for nm in names])
+        d = np.hypot(r.x_px - ref[:, 0], r.y_px - ref[:, 1])
+        err += list(d[r.valid])
+        valid += int(r.valid.sum())
+    e = np.array(err)
+    return float(np.sqrt((e ** 2).mean())), float(e.max()), valid / (n * len(names))
 
 
 def decode_rates(frames, tmp: Path):
@@ -118,33 +152,37 @@ def main() -> int:
     f640, t640, names = scene_frames((480, 640), (150.0, 240.0), 200.0, 1)
     f1280, t1280, _ = scene_frames((1024, 1280), (300.0, 512.0), 500.0, 2)
     run_tracker(f640, t640, names, 50)  # numba kernels loaded/compiled outside the timing
-    (fps640, rms640, v640), med640 = best_of(3, lambda: run_tracker(f640, t640, names, 3000))
-    (fps1280, rms1280, v1280), med1280 = best_of(3, lambda: run_tracker(f1280, t1280, names,
-                                                                        3000))
-    (cc640, cc_rms640), cc_med640 = best_of(3, lambda: run_cc(f640, t640, 600))
-    (cc1280, cc_rms1280), cc_med1280 = best_of(3, lambda: run_cc(f1280, t1280, 300))
+    t640r, b640r, ratio640 = interleaved(3, lambda: run_tracker(f640, t640, names, 3000),
+                                         lambda: run_cc(f640, t640, 600))
+    t1280r, b1280r, ratio1280 = interleaved(3, lambda: run_tracker(f1280, t1280, names, 3000),
+                                            lambda: run_cc(f1280, t1280, 300))
     rss0 = proc.memory_info().rss / 2 ** 20
-    fps_long, rms_long, v_long = run_tracker(f640, t640, names, 10_000)
+    fps_long, wall_long, rms_long, v_long = run_tracker(f640, t640, names, 10_000)
     rss1 = proc.memory_info().rss / 2 ** 20
     with tempfile.TemporaryDirectory() as tmp:
         dec = decode_rates(f1280, Path(tmp))
-    print("tracking core, 6 markers, one core (best of 3 | median):")
-    print(f"  640x480   {fps640:8.0f} | {med640:6.0f} fps   RMS {rms640:.3f} px  valid {v640:.1%}")
-    print(f"  1280x1024 {fps1280:8.0f} | {med1280:6.0f} fps   RMS {rms1280:.3f} px  valid "
-          f"{v1280:.1%}")
+    print("tracking core, 6 markers, one core: CPU-time fps (median of 3) | wall fps (best):")
+    for size, (c, w, rms, v) in (("640x480  ", t640r), ("1280x1024", t1280r)):
+        print(f"  {size} {c:8.0f} | {w:6.0f} fps   RMS {rms:.3f} px  valid {v:.1%}")
     print("baseline: full-frame threshold + connectedComponentsWithStats + nearest assignment:")
-    print(f"  640x480   {cc640:8.0f} | {cc_med640:6.0f} fps   RMS {cc_rms640:.3f} px")
-    print(f"  1280x1024 {cc1280:8.0f} | {cc_med1280:6.0f} fps   RMS {cc_rms1280:.3f} px")
-    print(f"  ratio tracker/baseline: {fps640 / cc640:.1f}x at 640x480, "
-          f"{fps1280 / cc1280:.1f}x at 1280x1024")
-    print("decode only, 1280x1024 8-bit: " + ", ".join(f"{k} {v:.0f} fps" for k, v in
-                                                       dec.items()))
-    print(f"10 000-frame run at 640x480: {fps_long:.0f} fps, RMS {rms_long:.3f} px, valid "
-          f"{v_long:.1%}; RSS before {rss0:.1f} MiB, after {rss1:.1f} MiB "
-          f"(delta {rss1 - rss0:+.1f} MiB)")
-    rms = max(rms640, rms1280, rms_long)
-    print(f"BENCH tracking fps_640={fps640:.0f} fps_1280={fps1280:.0f} "
-          f"decode_fps={dec['mjpg_avi']:.0f} ratio_cc={fps640 / cc640:.1f} rms_px={rms:.3f}")
+    for size, (c, w, rms) in (("640x480  ", b640r), ("1280x1024", b1280r)):
+        print(f"  {size} {c:8.0f} | {w:6.0f} fps   RMS {rms:.3f} px")
+    print(f"  ratio tracker/baseline (CPU time): {ratio640:.1f}x at 640x480, "
+          f"{ratio1280:.1f}x at 1280x1024")
+    print("decode only, 1280x1024 8-bit, wall fps: " + ", ".join(f"{k} {v:.0f}" for k, v in
+                                                                 dec.items()))
+    print(f"10 000-frame run at 640x480: {fps_long:.0f} fps CPU ({wall_long:.0f} wall), RMS "
+          f"{rms_long:.3f} px, valid {v_long:.1%}; RSS before {rss0:.1f} MiB, after "
+          f"{rss1:.1f} MiB (delta {rss1 - rss0:+.1f} MiB)")
+    print("accuracy vs conditions (320x240, 200 frames, 6 markers):")
+    print("  radius contrast noise blur |  RMS px   max px  valid")
+    for c in CONDITIONS:
+        rms_c, max_c, v_c = accuracy(*c)
+        print(f"  {c[0]:6.1f} {c[1]:8.0f} {c[2]:5.0f} {c[3]:4.1f} | {rms_c:7.3f} {max_c:8.3f} "
+              f"{v_c:6.1%}")
+    rms = max(t640r[2], t1280r[2], rms_long)
+    print(f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
+          f"decode_fps={dec['mjpg_avi']:.0f} ratio_cc={ratio640:.1f} rms_px={rms:.3f}")
     return 0
 
 

@@ -25,7 +25,8 @@ setup(
     zip_safe=True,
     maintainer='Leafwind developers',
     maintainer_email='dev@leafwind.org',
-    description='Keithley 6517B electrometer and oscilloscope drivers, contact-event detection and a virtual electrometer.',
+    description=('Keithley 6517B electrometer and oscilloscope drivers, contact-event detection '
+                 'and a virtual electrometer.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

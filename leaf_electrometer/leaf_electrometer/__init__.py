@@ -1,1 +1,1 @@
-"""Keithley 6517B electrometer and oscilloscope drivers, contact-event detection and a virtual electrometer."""
+"""Keithley 6517B and oscilloscope drivers, contact-event detection, a virtual electrometer."""

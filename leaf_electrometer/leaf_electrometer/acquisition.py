@@ -284,6 +284,3 @@ class Acquisition:
 def is_fatal(stats: Stats) -> bool:
     return stats.last_error.startswith("fatal:")
 
-
-__all__ = ["Acquisition", "AcquisitionConfig", "SampleBlockData", "Stats", "is_fatal",
-           "readings_to_block", "math"]

@@ -13,7 +13,6 @@ import sys
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import ContactEvent, SampleBlock
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
@@ -21,6 +20,7 @@ from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, is_fat
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.transport import VisaOptions
+from leaf_interfaces.msg import ContactEvent, SampleBlock
 
 TERMINATORS = {"LF": "\n", "CR": "\r", "CRLF": "\r\n"}
 PARAMS = {

@@ -47,8 +47,8 @@ def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     t_arr = np.asarray(times)
     if np.any(np.diff(t_arr) <= 0):
         bad = int(np.flatnonzero(np.diff(t_arr) <= 0)[0])
-        raise InstrumentError(f"{p}: time must increase; row {bad + 2} has t={t_arr[bad + 1]!r} "
-                              f"after t={t_arr[bad]!r}")
+        raise InstrumentError(f"{p}: time must increase; row {bad + 2} has "
+                              f"t={float(t_arr[bad + 1])!r} after t={float(t_arr[bad])!r}")
     return t_arr, np.asarray(values)
 
 

@@ -34,7 +34,7 @@ _ON_OFF = {True: "ON", False: "OFF"}
 
 
 def _func_reply(reply: str) -> str:
-    text = reply.strip().strip('"').upper()
+    text = reply.strip().strip("\"'").upper()
     for name, mnemonic in FUNCTIONS.items():
         if text.split(":")[0] == mnemonic:
             return name

@@ -69,7 +69,8 @@ def parse_token(token: str) -> tuple[str, object]:
     tok = token.strip()
     m = _READING.match(tok)
     if m:
-        return "reading", (float(m.group(1)), (m.group(2) or "N").upper(), (m.group(3) or "").upper())
+        status, unit = (m.group(2) or "N").upper(), (m.group(3) or "").upper()
+        return "reading", (float(m.group(1)), status, unit)
     m = _TST.match(tok)
     if m:
         return "tst", float(m.group(1))

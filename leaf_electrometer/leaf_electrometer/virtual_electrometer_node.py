@@ -9,13 +9,12 @@ charge_c = Q(t+w) - Q(t-w) of the load circuit) and /diagnostics.
 from __future__ import annotations
 
 import math
-import sys
 import queue
+import sys
 import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import ContactEvent, HybridState
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
@@ -27,6 +26,7 @@ from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.teng import TengParams
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
+from leaf_interfaces.msg import ContactEvent, HybridState
 
 PARAMS = {
     "port": (5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)", (0, 65535)),

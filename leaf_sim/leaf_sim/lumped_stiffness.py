@@ -20,9 +20,8 @@ def resolve_stiffness(pair: PairParams) -> PairParams:
         if res is None:
             continue  # beam solver unavailable: keep the tabulated values
         kt, phi0, coeffs, rng = res
-        new = dataclasses.replace(
-            leaf, kt_nm_per_rad=kt, theta_e=ThetaE(phi0, coeffs, rng), stiffness_source="table"
-        )
+        # stiffness_source stays 'petiole': a later replace() of E, d, m or l recomputes it
+        new = dataclasses.replace(leaf, kt_nm_per_rad=kt, theta_e=ThetaE(phi0, coeffs, rng))
         out = dataclasses.replace(out, **{attr: new})
     return out
 

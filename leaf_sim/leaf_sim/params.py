@@ -135,8 +135,13 @@ class PairParams:
         return effective_leaves(self)
 
     def replace(self, overrides: dict[str, Any]) -> PairParams:
-        """A copy with dotted-key overrides, e.g. {"mu": 0.6, "wind.speed_mps": 5}."""
-        return validate_pair(_apply_overrides(self, overrides))
+        """A copy with dotted-key overrides, e.g. {"mu": 0.6, "wind.speed_mps": 5}.
+
+        Leaves with stiffness_source 'petiole' get Kt/thetaE recomputed (cached NMSA); setting
+        <leaf>.kt_nm_per_rad or <leaf>.theta_e switches that leaf to 'table'."""
+        from leaf_sim.lumped_stiffness import resolve_stiffness
+
+        return resolve_stiffness(validate_pair(_apply_overrides(self, overrides)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -261,6 +266,11 @@ def _apply_overrides(pair: PairParams, overrides: dict[str, Any]) -> PairParams:
     for key, val in overrides.items():
         parts = key.split(".")
         pair = _set_path(pair, parts, val, key)
+    for leaf in ("natural", "artificial"):
+        direct = any(k.startswith((f"{leaf}.kt_nm_per_rad", f"{leaf}.theta_e")) for k in overrides)
+        if direct and f"{leaf}.stiffness_source" not in overrides:
+            # a Kt/thetaE given by hand must not be overwritten by the beam solver
+            pair = _set_path(pair, [leaf, "stiffness_source"], "table", leaf)
     return pair
 
 

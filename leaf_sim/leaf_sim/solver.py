@@ -31,6 +31,14 @@ class ContactEventData:
 
 @dataclass
 class SimResult:
+    """Samples of a run; (N, 2) arrays have column 0 natural, 1 artificial. SI units, rad.
+
+    theta_e apex angle; gamma angle of the lamina centre C seen from O (Eq. 4); y_c, x_c its
+    position [m]; psi the angle of attack folded to [-pi/2, pi/2] (> 0: air on the lower face);
+    gap_m = (gamma_A - gamma_N) |O C_A| (< 0: penetration); contact_force_n ~ Mc / |O C_A|;
+    wind_moment_nm Eq. 2 per leaf.
+    """
+
     t_s: np.ndarray
     phi: np.ndarray  # (N, 2): column 0 natural, 1 artificial
     phi_dot: np.ndarray

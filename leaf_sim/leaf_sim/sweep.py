@@ -25,6 +25,14 @@ ITO_ULTIMATE_STRAIN = damage.ITO_ULTIMATE_STRAIN  # paper, after Cairns et al. 2
 
 @dataclass(frozen=True)
 class RunResult:
+    """One sweep point. outcome is one of OUTCOME_NAMES, or "failed" (status/message say why).
+
+    max_petiole_stress_pa: Jourawski shear at the natural petiole base from the added loads
+    (A's weight, inertia, wind; max over time); safety_factor = breaking shear force / that
+    load (the paper's m_add/m_device when there is no wind); max_ito_strain of the artificial
+    petiole's ITO layer (NMSA strain at phi_A, max over time), ito_cracks if > 0.022.
+    """
+
     u_mps: float
     mu: float
     kappa: float

@@ -38,22 +38,29 @@ class CameraNode(Node):
         self._sent, self._late, self._state = 0, 0, "publishing"
         self._n_last, self._t_last = 0, time.monotonic()
         self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
+
+    def stop(self) -> None:
+        """End the publishing thread before the context goes (a daemon thread killed inside
+        a publish aborts the process)."""
+        self._stop.set()
+        self._thread.join(5.0)
 
     def _run(self) -> None:
         period = 1.0 / self.p("fps")
         k, t0_wall, t0 = 0, time.monotonic(), self.get_clock().now()
         try:
-            while rclpy.ok():
+            while not self._stop.is_set():
                 for fr in self._src:
                     delay = t0_wall + k * period - time.monotonic()
-                    if delay > 0:
-                        time.sleep(delay)
+                    if delay > 0 and self._stop.wait(delay):
+                        return
                     elif delay < -period:
                         self._late += 1  # decoding is slower than the true rate
                     stamp = (t0 + Duration(nanoseconds=int(k * period * 1e9))).to_msg()
-                    if not rclpy.ok():
+                    if self._stop.is_set():
                         return
                     try:
                         self._pub.publish(array_to_image(fr.image, stamp, self.p("frame_id")))
@@ -99,6 +106,7 @@ def main(args=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.stop()
         node.destroy_node()
         rclpy.try_shutdown()
 

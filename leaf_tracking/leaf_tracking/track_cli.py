@@ -136,7 +136,8 @@ def run(a: argparse.Namespace) -> int:
         for fr in prefetch(src):
             if fr.index < a.start:
                 continue
-            r = session.process(fr.image, counter=fr.counter)
+            # videos have no camera counter: their index is the frame number (--start kept)
+            r = session.process(fr.image, counter=fr.index if fr.counter is None else fr.counter)
             if done == 0 and session.tracker.init_failures:
                 print("track: warning: not found in the first frame (tracked as lost): "
                       + "; ".join(session.tracker.init_failures), file=sys.stderr)

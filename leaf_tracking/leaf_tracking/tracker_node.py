@@ -48,12 +48,20 @@ class TrackerNode(Node):
         self._last_result = None
         self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
         self._thread = None
+        self._stop = threading.Event()
         if self.p("source"):
             self._thread = threading.Thread(target=self._read_source, daemon=True)
             self._thread.start()
         else:
             self.create_subscription(Image, "/camera/image_raw", self._on_image,
                                      qos_profile_sensor_data)
+
+    def stop(self) -> None:
+        """End the source thread before the context goes (a daemon thread killed inside a
+        publish aborts the process)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(5.0)
 
     def _load_config(self) -> TrackerConfig:
         if self.p("config"):
@@ -86,15 +94,16 @@ class TrackerNode(Node):
         period = 1.0 / self._cfg.fps
         t0_wall, t0 = time.monotonic(), self.get_clock().now()
         for fr in prefetch(src):
-            if not rclpy.ok():
+            if self._stop.is_set():
                 return
             if self.p("realtime"):
                 delay = t0_wall + fr.index * period - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
+                if delay > 0 and self._stop.wait(delay):
+                    return
             stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9)))
             header = Header(stamp=stamp.to_msg(), frame_id=self.p("frame_id"))
-            self._process(fr.image, "bgr", header, fr.counter, None)
+            self._process(fr.image, "bgr", header,
+                          fr.index if fr.counter is None else fr.counter, None)
         self.get_logger().info(f"source {self.p('source')} finished")
         self._stats["last_error"] = "source finished"
 
@@ -166,6 +175,7 @@ def main(args=None) -> None:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.stop()
         node.destroy_node()
         rclpy.try_shutdown()
 

@@ -45,6 +45,7 @@ def gap_file(tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray]:
 class Probe:
     def __init__(self, node) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
+
         from leaf_interfaces.msg import ContactEvent, SampleBlock
 
         self.blocks, self.events, self.truth, self.diag = [], [], [], []
@@ -91,18 +92,19 @@ def offline_truth(t, gap):
 def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start_process,
                                                                 tmp_path):
     port = free_port()
+    probe = Probe(rclpy_node)  # subscribed before anything is published
     virt, node = start_pair(start_process, tmp_path, port)
-    probe = Probe(rclpy_node)
     ok = rclpy_node.spin_until(lambda: len(probe.blocks) >= 5 and len(probe.events) >= 30,
                                timeout=60.0)
     assert ok, (len(probe.blocks), len(probe.events), node.output()[-2000:],
                 virt.output()[-2000:])
 
     # sample blocks: one message per buffer run, charge in C, uniform 2 ms, counted indices
+    base = probe.blocks[0].first_index  # 0 unless DDS matched after the first block
     for k, b in enumerate(probe.blocks):
         assert (b.quantity, b.unit, len(b.values)) == ("charge", "C", 500)
         assert b.sample_period_s == pytest.approx(0.002, rel=0.01)
-        assert b.first_index == 500 * k
+        assert b.first_index == base + 500 * k
         assert b.source == f"6517B:TCPIP::127.0.0.1::{port}::SOCKET"
     values = np.concatenate([b.values for b in probe.blocks[1:]])
     # swing of Q over whole cycles: S sigma x/(d0+x) at the widest opening (4-6 mm) ~0.89 nC
@@ -134,10 +136,10 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
     # an event is measurable when its +-window (plus a sample) lies inside one run; events in
     # the re-arm gaps between runs (~20-80 ms per 1 s run, what the 6517B buffer costs) are
     # reported with NaN charge or not at all. Truth published before the probe matched, and
-    # events of the last run still waiting for their window, are outside the span.
+    # the last run (its events follow its block, after the probe stopped), are outside the span.
     runs = [(stamp(b), stamp(b) + (len(b.values) - 1) * b.sample_period_s) for b in probe.blocks]
     margin = WINDOW_S + 0.004
-    span = (t_truth.min() + 0.02, min(runs[-1][1] - margin, t_truth.max() - 0.02))
+    span = (t_truth.min() + 0.02, min(runs[-1][0], t_truth.max() - 0.02))
     expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1] and any(
         a + margin < stamp(tr) < b - margin for a, b in runs)]
     assert len(expected) >= 25
@@ -170,8 +172,8 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
 
 def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
     port = free_port()
-    virt, node = start_pair(start_process, tmp_path, port, points=100)
     probe = Probe(rclpy_node)
+    virt, node = start_pair(start_process, tmp_path, port, points=100)
     assert rclpy_node.spin_until(lambda: len(probe.blocks) >= 3, timeout=60.0), node.output()
     virt.stop()  # the adapter goes away (power cycle): the link drops mid-run
     n_before = len(probe.blocks)
@@ -186,9 +188,10 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
     d = probe.diag[-1]
     assert int(d["reconnects"]) >= 1
     assert float(d["link_gap_s"]) > 1.0          # at least the second we waited
+    # every run read is published once, in order, before and after the drop: the run cut by
+    # the drop was never read back, so it has no index (its samples died in the instrument)
     idx = [b.first_index for b in probe.blocks]
-    assert idx == sorted(idx) and len(set(idx)) == len(idx)
-    assert idx[:3] == [0, 100, 200]              # what was read before the drop is all there
+    assert np.diff(idx).tolist() == [100] * (len(idx) - 1), idx
     assert node.p.poll() is None                 # the node kept running
 
 

@@ -180,3 +180,37 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
     assert not res[1].successful and "freq_min_hz=60.0 must be below" in res[1].reason
     assert res[2].successful
     time.sleep(0)  # nothing to wait for: the fixture stops the node
+
+
+def test_compare_node_under_use_sim_time(rclpy_node, start_process):
+    """With use_sim_time the windows tick on /clock (a replayed bag), not on the wall clock:
+    no /clock, no metrics; /clock advancing, metrics."""
+    from leaf_interfaces.msg import ComparisonMetrics, HybridState, TrackedLeaves
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+
+    proc = start_process([EXE, "--ros-args", "-p", "use_sim_time:=true", "-p", "window_s:=1.0",
+                          "-p", "rate_hz:=5.0"])
+    qos = QoSProfile(depth=6000)
+    pubs = {"/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
+            "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves",
+                                                            qos)}
+    clock = rclpy_node.create_publisher(Clock, "/clock", 10)
+    got: list = []
+    rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
+    assert rclpy_node.spin_until(
+        lambda: all(p.get_subscription_count() for p in pubs.values()) and
+        clock.get_subscription_count() > 0, 30.0), proc.output()
+    msgs = [(topic, m) for topic, m in _messages(4.0) if topic in pubs]
+    for topic, m in msgs[:1500]:
+        pubs[topic].publish(m)
+    rclpy_node.spin_until(lambda: bool(got), 2.0)
+    assert not got  # the sim clock has not moved: the timer never fired
+    for k in range(100):
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = 1000 + k // 10, (k % 10) * 100_000_000
+        clock.publish(c)
+        if rclpy_node.spin_until(lambda: bool(got), 0.05):
+            break
+    assert got, proc.output()
+    assert got[0].samples_model > 0 and got[0].samples_measured > 0

@@ -58,3 +58,61 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
     doc = yaml.safe_load(cal_file.read_text())
     assert doc["calibration"] == {"mm_per_px": 0.5, "origin_px": [20.0, 80.0]}
     assert len(doc["markers"]) == 6 and doc["fps"] == 50.0
+
+
+def test_start_sequence_resets_world_and_starts_on_the_configured_state(
+        rclpy_node, start_process, tmp_path):
+    """reset -> tracker config from s0 -> wait for the tracker's subscription -> reset -> frames
+    from s0 on, so the tracker's initial marker pixels match its first frame."""
+    from leaf_interfaces.msg import HybridState
+    from sensor_msgs.msg import Image
+    from std_srvs.srv import Trigger
+
+    from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
+
+    world = {"t_model": 5.0, "resets": 0}
+
+    def reset(_req, resp):
+        world["t_model"], world["resets"] = 0.0, world["resets"] + 1
+        resp.success = True
+        return resp
+
+    rclpy_node.create_service(Trigger, "/fakeworld/reset", reset)
+    pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 100)
+    cal_file = tmp_path / "tracker.yaml"
+    proc = start_process([EXE, "--ros-args", "-p", "fps:=100.0", "-p", "noise_std:=0.0",
+                          "-p", "reset_services:=[/fakeworld/reset]",
+                          "-p", f"start_when_subscribed_by:={rclpy_node.get_name()}",
+                          "-p", f"calibration_file:={cal_file}"])
+    stamp = {"t": 100.0}
+    sent: dict[int, float] = {}  # stamp ns -> t_model of the state
+
+    def step(n=10):
+        for _ in range(n):
+            m = HybridState(t_model_s=world["t_model"])
+            ns = round(stamp["t"] * 1e9)
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            m.artificial.phi_rad, m.artificial.theta_e_rad = -0.2, -0.3 + 0.5 * world["t_model"]
+            m.natural.phi_rad, m.natural.theta_e_rad = -0.4, -0.5
+            sent[ns] = world["t_model"]
+            pub.publish(m)
+            world["t_model"] += 0.005
+            stamp["t"] += 0.005
+        rclpy_node.spin_until(lambda: False, 0.02)
+        return False
+
+    assert rclpy_node.spin_until(lambda: step() or cal_file.exists(), 40.0), proc.output()
+    assert world["resets"] == 1
+    doc = yaml.safe_load(cal_file.read_text())
+    r = CameraRenderer(Calibration(0.3, 40.0, 300.0), RenderSettings())
+    s0 = {"natural": (-0.4, -0.5), "artificial": (-0.2, -0.3)}  # theta at t_model = 0
+    for name, (u, v) in r.markers_px(s0).items():
+        assert doc["markers"][name] == pytest.approx([u, v], abs=0.01), name
+    for _ in range(20):  # frames are held back until the tracker subscribes
+        step()
+    frames: list = []
+    rclpy_node.create_subscription(Image, "/camera/image_raw", frames.append, 100)
+    assert rclpy_node.spin_until(lambda: step() or len(frames) >= 3, 40.0), proc.output()
+    assert world["resets"] == 2
+    first = frames[0].header.stamp
+    assert sent[first.sec * 1_000_000_000 + first.nanosec] <= 0.05  # s0 again

@@ -85,3 +85,14 @@ def test_replace_keeps_validation():
     assert pair.replace({"mu": 0.6}).mu == 0.6
     with pytest.raises(ModelError, match="kappa"):
         pair.replace({"kappa": -1})
+
+
+def test_replace_recomputes_petiole_stiffness_and_respects_a_given_kt():
+    pair = load_pair()
+    stiffer = pair.replace({"artificial.petiole.e_pa": 5.0e9})
+    # Kt ~ E at fixed load shape; with the gravity geometry change ~ +30 % for 3.75 -> 5 GPa
+    assert stiffer.artificial.kt_nm_per_rad > 1.2 * pair.artificial.kt_nm_per_rad
+    assert pair.replace({"mu": 0.6}).artificial.kt_nm_per_rad == pair.artificial.kt_nm_per_rad
+    given = pair.replace({"artificial.kt_nm_per_rad": 2.0e-3})
+    assert given.artificial.kt_nm_per_rad == 2.0e-3
+    assert given.artificial.stiffness_source == "table"

@@ -52,3 +52,20 @@ def test_exact_moment_arm_adds_the_petiole_chord():
         ratio = (leaf.lever_m + leaf.petiole_chord_m * math.cos(phi - th)) / leaf.lever_m
         assert b.wind_moment_nm[0, j] / a.wind_moment_nm[0, j] == pytest.approx(ratio,
                                                                                  rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["sine", "kpkv"])
+def test_wind_moment_at_rest_is_eq2(model):
+    # at rest Vr = U~(0) = U and psi = psi0: M = 0.5 rho S l U^2 CN(psi0) exactly (Eq. 2)
+    from leaf_sim.aero import cn_array, helmbold_kp
+
+    pair = load_pair(overrides={"wind.speed_mps": 6.0, "aero.model": model})
+    s = Stepper(pair).state_at(0.0)
+    a = pair.aero
+    for j, leaf in enumerate((pair.natural, pair.artificial)):
+        width = leaf.area_m2 / leaf.lamina_length_m
+        kp = helmbold_kp(width**2 / leaf.area_m2)
+        c = cn_array([leaf.psi0_rad], model, cn90=a.cn90, kp=kp, kv=a.kv,
+                     alpha_m_deg=a.alpha_m_deg)[0]
+        expected = 0.5 * a.rho_kg_m3 * leaf.area_m2 * leaf.lever_m * 6.0**2 * c
+        assert s["wind_moment_nm"][j] == pytest.approx(expected, rel=1e-12)

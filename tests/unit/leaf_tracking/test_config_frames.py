@@ -87,3 +87,24 @@ def test_render_markers_centroid_is_the_truth():
         render_markers((10, 10), {}, noise_std=1.0)
     with pytest.raises(TrackingError, match="polarity='grey'"):
         render_markers((10, 10), {}, polarity="grey")
+
+
+def test_prefetch_keeps_order_reraises_and_stops_early():
+    import threading
+
+    from leaf_tracking.sources import SourceFrame, prefetch
+
+    def frames(n, fail_at=None):
+        for k in range(n):
+            if k == fail_at:
+                raise TrackingError(f"image {k}: OpenCV cannot decode it")
+            yield SourceFrame(k, None, np.zeros((8, 8), np.uint8))
+
+    assert [f.index for f in prefetch(frames(50), depth=4)] == list(range(50))
+    with pytest.raises(TrackingError, match="image 7"):
+        for _ in prefetch(frames(50, fail_at=7)):
+            pass
+    it = prefetch(frames(10_000), depth=4)
+    next(it)
+    it.close()   # leaving the loop early
+    assert not any(t.name == "frame-prefetch" for t in threading.enumerate())

@@ -95,6 +95,10 @@ def test_video_file(tmp_path):
     assert main([str(video), "--fps", "900", "--config", str(write_config(tmp_path / "m.yaml",
                                                                          cal=False)),
                  "-o", str(out), "--quiet"]) == 0
+    assert main([str(video), "--fps", "900", "--config", str(tmp_path / "m.yaml"), "--start",
+                 "30", "-o", str(tmp_path / "s.csv"), "--quiet"]) == 0
+    late = read(tmp_path / "s.csv")
+    assert late[0]["frame"] == "30" and len(late) == 6 * 10 and late[-1]["valid"] == "1"
     rows = read(out)
     assert len(rows) == 6 * 40 and all(r["valid"] == "1" for r in rows)
     assert all(r["x_mm"] == "nan" for r in rows)   # no calibration -> no mm
@@ -109,8 +113,9 @@ def test_marker_args_and_errors(tmp_path, tiff_folder, capsys):
             "--frames", "5"]
     for n in ("natural_tip", "artificial_tip"):
         args += ["--marker", f"{n}={t0[n][0]:.1f},{t0[n][1]:.1f}"]
-    assert main(args) == 0
-    assert len(read(tmp_path / "t.csv")) == 10
+    assert main(args + ["--start", "3"]) == 0
+    rows = read(tmp_path / "t.csv")
+    assert len(rows) == 10 and rows[0]["frame"] == "1003" and rows[0]["t_s"] == "0.000000"
     assert main([str(tiff_folder), "-o", str(tmp_path / "t.csv")]) == 2
     assert "give --config markers.yaml or --marker" in capsys.readouterr().err
     assert main([str(tmp_path / "nothing.avi"), "--marker", "a=1,2", "--fps", "900",

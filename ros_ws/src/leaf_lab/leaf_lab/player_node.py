@@ -9,6 +9,7 @@ measures how late it published each message and reports it (log and /diagnostics
 
 from __future__ import annotations
 
+import itertools
 import signal
 import sys
 import threading
@@ -151,8 +152,12 @@ class Player(Node):
                 self._tick_clock(force=True)  # /clock before any message
                 if o.delay > 0 and not self._sleep_until(time.monotonic() + o.delay, None):
                     return
+                # Open the files and read the first chunk before the schedule starts, or the
+                # first message is late by the time that takes (tens of ms).
+                stream = self.reader.messages(topics=topics, start_ns=start, end_ns=end)
+                first = next(stream, None)
                 self.playback.start(start)
-                for msg in self.reader.messages(topics=topics, start_ns=start, end_ns=end):
+                for msg in itertools.chain([first] if first else [], stream):
                     if not self._sleep_until(None, msg.log_time_ns):
                         return
                     late = -self.playback.wall_until(msg.log_time_ns)

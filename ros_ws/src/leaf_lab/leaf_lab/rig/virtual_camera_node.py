@@ -1,5 +1,7 @@
 """virtual_camera: renders /rig/world/state (HybridState) into /camera/image_raw (mono8).
 
+With `reset_services` it first runs the start-up sequence of leaf_lab/rig/start_sequence.py.
+
 A frame is rendered whenever the world's time has advanced by 1/fps since the last frame, from
 that world state, and stamped with the state's stamp (so frames follow world time at any sim
 speed). On the first state it writes the calibration + initial marker pixels to
@@ -21,6 +23,7 @@ from rcl_interfaces.msg import (
 )
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+from std_srvs.srv import Trigger
 
 from leaf_interfaces.msg import HybridState
 from leaf_lab.compare.errors import CompareError
@@ -32,6 +35,7 @@ from leaf_lab.rig.camera_render import (
     RenderSettings,
     calibration_document,
 )
+from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
@@ -56,7 +60,11 @@ STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on b
            "calibration_file": ("", "tracker config YAML (leaf_tracking format: calibration + "
                                     "initial marker pixels) written on the first frame ('' = "
                                     "only logged)"),
-           "frame_id": ("virtual_camera", "header.frame_id of the frames")}
+           "frame_id": ("virtual_camera", "header.frame_id of the frames"),
+           "start_when_subscribed_by": ("tracker_node", "with reset_services: node whose "
+                                        "subscription to /camera/image_raw starts the run")}
+RESET_HELP = ("std_srvs/Trigger services reset at start-up, e.g. [/world/reset, /model/reset] "
+              "(leaf_lab/rig/start_sequence.py); [''] = publish from the first state on")
 
 
 class VirtualCamera(Node):
@@ -71,6 +79,11 @@ class VirtualCamera(Node):
                 description=desc, integer_range=[IntegerRange(from_value=lo, to_value=hi)]))
         for name, (d, desc) in STRINGS.items():
             self.declare_parameter(name, d, ParameterDescriptor(description=desc))
+        self.declare_parameter("reset_services", [""], ParameterDescriptor(
+            description=RESET_HELP, read_only=True))
+        services = [s for s in self.get_parameter("reset_services").value if s]
+        self._reset_clients = [self.create_client(Trigger, s) for s in services]
+        self.sequence = StartSequence(enabled=bool(services))
         self.renderer = self._build({})
         self.add_on_set_parameters_callback(self._check)
         self._next_t = -math.inf
@@ -112,8 +125,17 @@ class VirtualCamera(Node):
         self._next_t = t + period if t - self._next_t > period else self._next_t + period
         angles = {"natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
                   "artificial": (msg.artificial.phi_rad, msg.artificial.theta_e_rad)}
-        if not self._calibration_written:
+        if self.sequence.phase in (IDLE, AWAIT_SUBSCRIBER) and not all(
+                c.service_is_ready() for c in self._reset_clients):
+            return  # wait until every reset service is discovered
+        reset, write, publish = self.sequence.on_state(msg.t_model_s, self._subscribed)
+        if reset:
+            self._reset_world()
+        if write or (publish and not self._calibration_written):
             self._write_calibration(angles)
+        if not publish:
+            self._next_t = -math.inf
+            return
         frame, _ = self.renderer.render(angles)
         img = Image(header=msg.header, height=frame.shape[0], width=frame.shape[1],
                     encoding="mono8", is_bigendian=0, step=frame.shape[1])
@@ -121,6 +143,17 @@ class VirtualCamera(Node):
         img.data = frame.tobytes()
         self._pub.publish(img)
         self.frames += 1
+
+    def _subscribed(self) -> bool:
+        who = self.get_parameter("start_when_subscribed_by").value
+        return any(not who or info.node_name == who
+                   for info in self.get_subscriptions_info_by_topic("/camera/image_raw"))
+
+    def _reset_world(self) -> None:
+        for cli in self._reset_clients:
+            cli.call_async(Trigger.Request())
+        self.get_logger().info(f"start-up: reset {[c.srv_name for c in self._reset_clients]} "
+                               f"({self.sequence.phase})")
 
     def _write_calibration(self, angles) -> None:
         r = self.renderer

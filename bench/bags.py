@@ -1,0 +1,190 @@
+"""Bag benchmark: recorder loss at 1 kHz / 4 kHz, throughput vs a bare raw subscriber, images.
+
+    python bench/bags.py            # ~2 minutes on 2 cores
+
+Every figure comes from counting: the publisher numbers its messages, the recorder's
+metadata reports what it received and what it found missing by sequence number. Printed:
+recorded/published per load, the loss the recorder reported (which must equal
+published - recorded), the recorder's message rate under a flood as a ratio to a bare raw
+subscriber that writes nothing, and MB/s of 640x480 mono8 images at 200 Hz. Last line:
+``BENCH bags ratio=... loss_1k=... loss_4k=... image_mbps=...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+RECORDER = ROOT / "ros_ws" / "install" / "leaf_lab" / "lib" / "leaf_lab" / "recorder"
+
+
+def publish(topic: str, kind: str, rate: float, duration: float) -> None:
+    """Publish numbered messages at `rate` (0 = as fast as possible) once someone listens."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    rclpy.init()
+    node = Node("bench_publisher")
+    if kind == "image":
+        from sensor_msgs.msg import Image
+        msg = Image(height=480, width=640, encoding="mono8", step=640)
+        msg.data = bytes(640 * 480)
+        cls = Image
+    else:
+        from std_msgs.msg import String
+        cls, msg = String, String()
+    pub = node.create_publisher(cls, topic, QoSProfile(depth=1000))
+    deadline = time.monotonic() + 30
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    time.sleep(1.0)  # both directions of discovery
+    n, t0 = 0, time.monotonic()
+    end = t0 + duration
+    while True:
+        now = time.monotonic()
+        if now >= end:
+            break
+        if rate:
+            target = t0 + n / rate
+            if now < target:
+                time.sleep(target - now)
+        if kind == "image":
+            msg.header.frame_id = str(n)
+        else:
+            msg.data = str(n)
+        pub.publish(msg)
+        n += 1
+    elapsed = time.monotonic() - t0
+    time.sleep(1.5)  # reliable delivery of the tail
+    print(json.dumps({"published": n, "seconds": elapsed}), flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def bare(topic: str, kind: str) -> None:
+    """A raw subscriber that only counts (the recorder's reference)."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import String
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("bench_bare")
+    count = [0]
+    node.create_subscription(String, topic, lambda d, i: count.__setitem__(0, count[0] + 1),
+                             QoSProfile(depth=1000), raw=True)
+    try:
+        rclpy.spin(node)
+    except KeyboardInterrupt:
+        pass
+    print(json.dumps({"received": count[0]}), flush=True)
+
+
+def _env(domain: int) -> dict[str, str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1",
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return env
+
+
+def _run_publisher(env, topic, kind, rate, duration) -> dict:
+    out = subprocess.run([sys.executable, __file__, "--publish", topic, kind, str(rate),
+                          str(duration)], env=env, capture_output=True, text=True,
+                         timeout=duration + 60)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _stop(proc: subprocess.Popen) -> str:
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, _ = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _ = proc.communicate()
+    return out
+
+
+def record_run(env, work: Path, name: str, kind: str, rate: float, duration: float) -> dict:
+    """Recorder + publisher; returns published, recorded, reported loss, bytes, seconds."""
+    from leaf_lab.bag import BagReader
+    bag = work / name
+    rec = subprocess.Popen([str(RECORDER), "--topics", "/bench", "-o", str(bag)], env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    pub = _run_publisher(env, "/bench", kind, rate, duration)
+    _stop(rec)
+    reader = BagReader(bag)
+    loss = json.loads(reader.metadata.custom_data.get("leaf_lab.loss", "{}")).get("/bench", {})
+    recorded = reader.topics["/bench"].message_count if "/bench" in reader.topics else 0
+    size = sum(f.stat().st_size for f in bag.glob("*.mcap"))
+    span = reader.metadata.duration_ns / 1e9
+    shutil.rmtree(bag)
+    return {"published": pub["published"], "pub_seconds": pub["seconds"], "recorded": recorded,
+            "reported_gaps": loss.get("sequence_gaps", 0),
+            "reported_mw_lost": loss.get("middleware_lost", 0), "bytes": size, "span": span}
+
+
+def bare_run(env, duration: float) -> dict:
+    sub = subprocess.Popen([sys.executable, __file__, "--bare", "/bench", "small"], env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    pub = _run_publisher(env, "/bench", "small", 0, duration)
+    out = _stop(sub)
+    got = json.loads([line for line in out.splitlines() if line.startswith("{")][-1])
+    return {"published": pub["published"], "received": got["received"]}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--publish", nargs=4)
+    p.add_argument("--bare", nargs=2)
+    p.add_argument("--seconds", type=float, default=10.0, help="duration of the 1k/4k loads")
+    ns = p.parse_args()
+    if ns.publish:
+        publish(ns.publish[0], ns.publish[1], float(ns.publish[2]), float(ns.publish[3]))
+        return
+    if ns.bare:
+        bare(*ns.bare)
+        return
+    env = _env(int(os.environ.get("BENCH_DOMAIN", 150 + os.getpid() % 50)))
+    work = Path(tempfile.mkdtemp(prefix="bench_bags_"))
+    try:
+        results = {}
+        for name, rate in (("1k", 1000.0), ("4k", 4000.0)):
+            r = record_run(env, work, name, "small", rate, ns.seconds)
+            lost = r["published"] - r["recorded"]
+            r["loss_exact"] = lost == r["reported_gaps"]
+            results[name] = r
+            print(f"{name}: recorded/published {r['recorded']}/{r['published']} "
+                  f"({r['published'] / r['pub_seconds']:.0f} msg/s offered); missing "
+                  f"{lost}, reported by sequence {r['reported_gaps']} "
+                  f"(exact: {r['loss_exact']}), middleware-reported {r['reported_mw_lost']}")
+        flood = 5.0
+        b = bare_run(env, flood)
+        f = record_run(env, work, "flood", "small", 0, flood)
+        ratio = f["recorded"] / b["received"] if b["received"] else 0.0
+        print(f"flood {flood:.0f} s: bare raw subscriber received {b['received']}/"
+              f"{b['published']} ({b['received'] / flood:.0f} msg/s), recorder recorded "
+              f"{f['recorded']}/{f['published']} ({f['recorded'] / flood:.0f} msg/s); "
+              f"ratio {ratio:.3f} (target >= 0.9)")
+        im = record_run(env, work, "image", "image", 200.0, 5.0)
+        mbps = im["bytes"] / 1e6 / im["span"] if im["span"] else 0.0
+        print(f"images 640x480 mono8 @200 Hz, 5 s: recorded/published {im['recorded']}/"
+              f"{im['published']}, reported missing {im['reported_gaps']}; {mbps:.1f} MB/s "
+              f"written ({im['bytes'] / 1e6:.0f} MB in {im['span']:.2f} s)")
+        loss_1k = 1 - results["1k"]["recorded"] / results["1k"]["published"]
+        loss_4k = 1 - results["4k"]["recorded"] / results["4k"]["published"]
+        print(f"BENCH bags ratio={ratio:.3f} loss_1k={loss_1k:.4f} loss_4k={loss_4k:.4f} "
+              f"image_mbps={mbps:.1f}")
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()

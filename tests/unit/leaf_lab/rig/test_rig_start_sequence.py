@@ -1,0 +1,24 @@
+"""The virtual rig's start-up sequence (reset, config from s0, wait, reset, run)."""
+
+from leaf_lab.rig.start_sequence import RUN, StartSequence
+
+
+def test_disabled_sequence_publishes_everything():
+    s = StartSequence(enabled=False)
+    assert s.on_state(12.3, lambda: False) == (False, False, True)
+
+
+def test_sequence_order():
+    s = StartSequence(enabled=True)
+    sub = {"now": False}
+    ask = lambda: sub["now"]  # noqa: E731
+    assert s.on_state(7.0, ask) == (True, False, False)  # first state: reset
+    assert s.on_state(7.002, ask) == (False, False, False)  # still in flight before the reset
+    assert s.on_state(0.0, ask) == (False, True, False)  # s0: write the tracker config
+    assert s.on_state(0.5, ask) == (False, False, False)  # nobody subscribed yet
+    sub["now"] = True
+    assert s.on_state(0.6, ask) == (True, False, False)  # tracker subscribed: reset again
+    assert s.on_state(0.602, ask) == (False, False, False)
+    assert s.on_state(0.0, ask) == (False, False, True)  # s0 again: publish from here on
+    assert s.phase == RUN and s.reset_requests == 2
+    assert s.on_state(0.004, ask) == (False, False, True)
