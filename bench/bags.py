@@ -71,19 +71,38 @@ def publish(topic: str, kind: str, rate: float, duration: float) -> None:
 
 
 def bare(topic: str, kind: str) -> None:
-    """A raw subscriber that only counts (the recorder's reference)."""
+    """A raw subscriber that only counts: the recorder's reference.
+
+    It takes queued messages the way the recorder does (drained in the callback), so the
+    ratio measures what recording costs, not a difference in how messages are taken.
+    """
     import rclpy
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import QoSProfile
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import String
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     node = Node("bench_bare")
     count = [0]
-    node.create_subscription(String, topic, lambda d, i: count.__setitem__(0, count[0] + 1),
-                             QoSProfile(depth=1000), raw=True)
+    subs = []
+
+    def on_message(data, info) -> None:
+        count[0] += 1
+        sub = subs[0]
+        for _ in range(256):
+            with sub.handle:
+                if sub.handle.take_message(sub.msg_type, True) is None:
+                    return
+            count[0] += 1
+
+    subs.append(node.create_subscription(String, topic, on_message, QoSProfile(depth=1000),
+                                         raw=True))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        executor.spin()
     except KeyboardInterrupt:
         pass
     print(json.dumps({"received": count[0]}), flush=True)
@@ -136,7 +155,10 @@ def bare_run(env, duration: float) -> dict:
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     pub = _run_publisher(env, "/bench", "small", 0, duration)
     out = _stop(sub)
-    got = json.loads([line for line in out.splitlines() if line.startswith("{")][-1])
+    lines = [line for line in out.splitlines() if line.startswith("{")]
+    if not lines:
+        raise RuntimeError(f"bare subscriber printed no count:\n{out}")
+    got = json.loads(lines[-1])
     return {"published": pub["published"], "received": got["received"]}
 
 

@@ -7,22 +7,20 @@ parameters and topics. Instrument parameters are read at start (restart to chang
 
 from __future__ import annotations
 
-import math
 import sys
 
 import rclpy
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
 from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, is_fatal
 from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_msgs import TERMINATORS, block_msg, diagnostics_msg, event_msg
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.transport import VisaOptions
 from leaf_interfaces.msg import ContactEvent, SampleBlock
 
-TERMINATORS = {"LF": "\n", "CR": "\r", "CRLF": "\r\n"}
 PARAMS = {
     "resource": ("TCPIP::127.0.0.1::5025::SOCKET", "VISA resource (GPIB0::27::INSTR, "
                  "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
@@ -32,7 +30,7 @@ PARAMS = {
     "range": (0.0, "fixed range (expected max reading, in the function's unit); 0 = autorange",
               (0.0, 210e15)),
     "nplc": (0.01, "integration time [power-line cycles]", (0.01, 10.0)),
-    "buffer_points": (250, "readings per buffer run (= per SampleBlock)", (2, 50000)),
+    "buffer_points": (500, "readings per buffer run (= per SampleBlock)", (2, 50000)),
     "interval_s": (0.002, "timer trigger interval = sample period [s]", (0.001, 1000.0)),
     "zero_correct": (False, "acquire and enable zero correction at start", None),
     "auto_discharge": (False, "charge auto-discharge (resets Q at the level)", None),
@@ -49,11 +47,6 @@ PARAMS = {
     "load_ohm": (10e6, "load the energy per event refers to [Ohm]", (1.0, 1e15)),
     "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0)),
 }
-
-
-def _stamp(t: float) -> Time:
-    sec = math.floor(t)
-    return Time(sec=int(sec), nanosec=int((t - sec) * 1e9))
 
 
 class ElectrometerNode(Node):
@@ -86,44 +79,15 @@ class ElectrometerNode(Node):
     def _drain(self) -> None:
         while not self._acq.blocks.empty():
             block, events = self._acq.blocks.get_nowait()
-            msg = SampleBlock(source=block.source, quantity=block.quantity, unit=block.unit,
-                              sample_period_s=block.period_s, first_index=block.first_index)
-            msg.header.stamp = _stamp(block.t0_s)
-            msg.values = block.values.tolist()
-            msg.flags = [] if block.flags is None else block.flags.tolist()
-            self._samples.publish(msg)
+            self._samples.publish(block_msg(block))
             for ev in events:
-                out = ContactEvent(kind=ContactEvent.IMPACT if ev.kind == "impact"
-                                   else ContactEvent.SEPARATION,
-                                   source=ContactEvent.SOURCE_ELECTRICAL, index=self._n_events,
-                                   relative_velocity_rad_s=math.nan,
-                                   relative_velocity_mps=math.nan, charge_c=ev.charge_c,
-                                   peak_value=ev.peak_value, peak_unit=ev.peak_unit,
-                                   energy_j=ev.energy_j, load_ohm=ev.load_ohm)
-                out.header.stamp = _stamp(ev.time_s)
-                self._events.publish(out)
+                self._events.publish(event_msg(ev, self._n_events))
                 self._n_events += 1
 
     def _diagnostics(self) -> None:
-        st = self._acq.stats
-        level = DiagnosticStatus.OK if st.connected else DiagnosticStatus.ERROR
-        if st.connected and (st.malformed or st.overflow):
-            level = DiagnosticStatus.WARN
-        outage = 0.0 if st.outage_since is None else self._acq.clock() - st.outage_since
-        status = DiagnosticStatus(
-            level=level, name=self.get_fully_qualified_name(), hardware_id=self._acq.source,
-            message=("connected" if st.connected else f"disconnected: {st.last_error}"))
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
-            ("connected", st.connected), ("readings_per_s", round(st.rate(), 2)),
-            ("readings", st.readings), ("malformed", st.malformed), ("overflow", st.overflow),
-            ("zero_check", st.zero_check), ("reconnects", st.reconnects),
-            ("link_gap_s", round(st.link_gap_s, 3)), ("outage_s", round(outage, 3)),
-            ("events", st.events), ("last_error", st.last_error))]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._diag.publish(msg)
-        if is_fatal(st):
-            self.get_logger().error(st.last_error)
+        self._diag.publish(diagnostics_msg(self, self._acq))
+        if is_fatal(self._acq.stats):
+            self.get_logger().error(self._acq.stats.last_error)
             raise SystemExit(2)
 
     def destroy_node(self) -> None:

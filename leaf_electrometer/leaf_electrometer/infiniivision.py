@@ -58,7 +58,7 @@ def convert(payload: bytes, pre: Preamble, *, big_endian: bool = True,
     if pre.format == 0:
         dtype = np.dtype("u1" if unsigned else "i1")
     elif pre.format == 1:
-        dtype = np.dtype(("u2" if unsigned else "i2")).newbyteorder(">" if big_endian else "<")
+        dtype = np.dtype("u2" if unsigned else "i2").newbyteorder(">" if big_endian else "<")
     else:
         raise InstrumentError(f"waveform format {pre.format} ({FORMATS.get(pre.format, '?')})"
                               " is not a binary format; use BYTE (0) or WORD (1)")

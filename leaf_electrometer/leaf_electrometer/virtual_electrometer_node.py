@@ -18,9 +18,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
-from leaf_electrometer.electrometer_node import _stamp
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.gap_sources import LiveGap, parse_gap_spec
+from leaf_electrometer.node_msgs import stamp
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.teng import TengParams
@@ -91,7 +91,7 @@ class VirtualElectrometerNode(Node):
                                relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
                                charge_c=ev.charge_c, peak_value=ev.charge_c, peak_unit="C",
                                energy_j=math.nan, load_ohm=self.signal.params.load_ohm)
-            msg.header.stamp = _stamp(self._wall0 + ev.time_s)
+            msg.header.stamp = stamp(self._wall0 + ev.time_s)
             self._truth.publish(msg)
             self._n += 1
 

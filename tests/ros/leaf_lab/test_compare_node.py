@@ -185,9 +185,10 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
 def test_compare_node_under_use_sim_time(rclpy_node, start_process):
     """With use_sim_time the windows tick on /clock (a replayed bag), not on the wall clock:
     no /clock, no metrics; /clock advancing, metrics."""
-    from leaf_interfaces.msg import ComparisonMetrics, HybridState, TrackedLeaves
     from rclpy.qos import QoSProfile
     from rosgraph_msgs.msg import Clock
+
+    from leaf_interfaces.msg import ComparisonMetrics, HybridState, TrackedLeaves
 
     proc = start_process([EXE, "--ros-args", "-p", "use_sim_time:=true", "-p", "window_s:=1.0",
                           "-p", "rate_hz:=5.0"])

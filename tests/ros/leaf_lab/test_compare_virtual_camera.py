@@ -64,10 +64,10 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
         rclpy_node, start_process, tmp_path):
     """reset -> tracker config from s0 -> wait for the tracker's subscription -> reset -> frames
     from s0 on, so the tracker's initial marker pixels match its first frame."""
-    from leaf_interfaces.msg import HybridState
     from sensor_msgs.msg import Image
     from std_srvs.srv import Trigger
 
+    from leaf_interfaces.msg import HybridState
     from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
 
     world = {"t_model": 5.0, "resets": 0}

@@ -43,3 +43,18 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
 
     with pytest.raises(ModelError, match="cannot connect"):
         _client("tcp://127.0.0.1:1")
+
+
+def test_dask_scheduler_gives_the_local_results(tmp_path):
+    from distributed import LocalCluster
+
+    args = ["--u", "5", "6", "--mu", "0.6", "--kappa", "1.0", "--duration", "3",
+            "--no-progress"]
+    assert main(args + ["-o", str(tmp_path / "local"), "--workers", "1"]) == 0
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, scheduler_port=0) as cluster:
+        assert main(args + ["-o", str(tmp_path / "dask"), "--scheduler",
+                            cluster.scheduler_address]) == 0
+    local = (tmp_path / "local" / "sweep.csv").read_text()
+    remote = (tmp_path / "dask" / "sweep.csv").read_text()
+    assert local == remote  # same code, same inputs: identical rows

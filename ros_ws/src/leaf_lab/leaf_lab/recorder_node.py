@@ -32,6 +32,7 @@ from leaf_lab.bag.options import RecordOptions, TopicFilter
 from leaf_lab.bag.writer import BagWriter
 
 _LIST_TYPE = Parameter.Type.STRING_ARRAY
+_DRAIN = 256  # messages taken per callback at most
 
 
 class Recorder(Node):
@@ -130,6 +131,19 @@ class Recorder(Node):
         self.get_logger().warning(f"Not recording {name}: {why}")
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        self._record(topic, data, info)
+        # Take what is already queued on this subscription here: a round trip through the
+        # executor costs ~100 us per message (wait set, task), more than the rest of recording
+        # a message; bounded so that services and timers still get their turn.
+        sub = self._bag_subs[topic]
+        for _ in range(_DRAIN):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is None:
+                return
+            self._record(topic, *taken)
+
+    def _record(self, topic: str, data: bytes, info: dict) -> None:
         if self.paused:
             return
         if self._sim_time:

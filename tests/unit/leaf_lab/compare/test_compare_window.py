@@ -85,3 +85,23 @@ def test_empty_measurement_gives_nan_not_a_crash():
 def test_window_end_waits_for_the_slower_stream():
     data = pair()
     assert window_end(data, CFG) == pytest.approx(T_MEAS[-1] - CFG.settle_s)
+
+
+def test_electrical_events_become_the_match_source():
+    """Electrical impacts 5 ms after the model's, plus one spurious: P = 3/4 over a window
+    holding 3 model impacts, R = 1; without electrical events the tracked impacts are used."""
+    data = pair()
+    model_imp = [3.125, 3.625, 4.125]  # gap of synth.fill reaches 0 at k/6 + 1/12 ... use events
+    for i, t in enumerate(model_imp):
+        data.model_impacts.append(t, i)
+    data.model_event_messages = 3
+    for t in [t + 0.005 for t in model_imp] + [3.9]:
+        data.electrical_impacts.append(t, 1.0)
+    data.electrical_event_messages = 4
+    cfg = CFG.replace(window_s=1.5)
+    m = compute_window(data, 4.5, cfg)
+    assert m.match_source == "electrical"
+    assert m.event_precision == pytest.approx(3 / 4) and m.event_recall == 1.0
+    assert m.impact_rate_electrical_hz == pytest.approx(4 / 1.5)
+    assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == \
+        "tracked"

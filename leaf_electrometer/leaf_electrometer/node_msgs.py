@@ -1,0 +1,62 @@
+"""Core results -> ROS messages (node side: imports message types, no rclpy node logic)."""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from leaf_electrometer.acquisition import SampleBlockData
+from leaf_electrometer.detection import Event
+from leaf_interfaces.msg import ContactEvent, SampleBlock
+
+TERMINATORS = {"LF": "\n", "CR": "\r", "CRLF": "\r\n"}
+
+
+def stamp(t: float) -> Time:
+    sec = math.floor(t)
+    return Time(sec=int(sec), nanosec=min(int((t - sec) * 1e9), 999_999_999))
+
+
+def block_msg(block: SampleBlockData) -> SampleBlock:
+    msg = SampleBlock(source=block.source, quantity=block.quantity, unit=block.unit,
+                      sample_period_s=float(block.period_s), first_index=int(block.first_index))
+    msg.header.stamp = stamp(block.t0_s)
+    msg.values = block.values.tolist()
+    msg.flags = [] if block.flags is None else block.flags.tolist()
+    return msg
+
+
+def event_msg(ev: Event, index: int) -> ContactEvent:
+    kind = ContactEvent.IMPACT if ev.kind == "impact" else ContactEvent.SEPARATION
+    out = ContactEvent(kind=kind,
+                       source=ContactEvent.SOURCE_ELECTRICAL, index=index,
+                       relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
+                       charge_c=float(ev.charge_c), peak_value=float(ev.peak_value),
+                       peak_unit=ev.peak_unit, energy_j=float(ev.energy_j),
+                       load_ohm=float(ev.load_ohm))
+    out.header.stamp = stamp(ev.time_s)
+    return out
+
+
+def diagnostics_msg(node, acq) -> DiagnosticArray:
+    """Health of an acquisition: connected, rate, malformed/overflow counts, reconnects, gap."""
+    st = acq.stats
+    level = DiagnosticStatus.OK if st.connected else DiagnosticStatus.ERROR
+    if st.connected and (st.malformed or st.overflow):
+        level = DiagnosticStatus.WARN
+    outage = 0.0 if st.outage_since is None else acq.clock() - st.outage_since
+    status = DiagnosticStatus(level=level, name=node.get_fully_qualified_name(),
+                              hardware_id=acq.source,
+                              message="connected" if st.connected else
+                              f"disconnected: {st.last_error}")
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in (
+        ("connected", st.connected), ("readings_per_s", round(st.rate(), 2)),
+        ("readings", st.readings), ("malformed", st.malformed), ("overflow", st.overflow),
+        ("zero_check", st.zero_check), ("reconnects", st.reconnects),
+        ("link_gap_s", round(st.link_gap_s, 3)), ("outage_s", round(outage, 3)),
+        ("events", st.events), ("last_error", st.last_error))]
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = node.get_clock().now().to_msg()
+    return msg

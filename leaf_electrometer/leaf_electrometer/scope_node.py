@@ -1,0 +1,106 @@
+"""scope_node: an InfiniiVision 7000 (VISA: USB/LAN/GPIB) or a recorded CSV -> /scope/samples
+(one SampleBlock per channel and record), /scope/events (voltage spikes), /diagnostics.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.node import Node
+
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_msgs import TERMINATORS, block_msg, diagnostics_msg, event_msg
+from leaf_electrometer.node_params import declare, values
+from leaf_electrometer.scope_acquisition import ScopeAcquisition, ScopeConfig
+from leaf_electrometer.transport import VisaOptions
+from leaf_interfaces.msg import ContactEvent, SampleBlock
+
+PARAMS = {
+    "resource": ("TCPIP::127.0.0.1::5026::SOCKET", "VISA resource of the scope (USB0::...::INSTR,"
+                 " TCPIP::host::INSTR, TCPIP::host::5025::SOCKET, GPIB0::7::INSTR) or "
+                 "file:<time,volts csv>", ("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
+    "channels": ("CHAN1", "comma-separated channels (CHAN1..CHAN4)", None),
+    "waveform_format": ("WORD", "transfer format", ("WORD", "BYTE")),
+    "points": (100000, "points per record", (100, 8000000)),
+    "points_mode": ("RAW", "points mode", ("RAW", "MAX", "NORM")),
+    "timebase_s_per_div": (0.05, "horizontal scale (record = 10 divisions) [s/div]",
+                           (1e-9, 50.0)),
+    "timeout_s": (5.0, "I/O timeout; must exceed one record [s]", (0.1, 600.0)),
+    "termination": ("LF", "read/write terminator", tuple(TERMINATORS)),
+    "threshold_sigma": (8.0, "event threshold on CHAN1 [noise sigmas]", (2.0, 100.0)),
+    "impact_polarity": (-1, "sign of the voltage at impact: -1 or +1", (-1, 1)),
+    "load_ohm": (10e6, "input/probe resistance the voltage is across [Ohm]", (1.0, 1e15)),
+    "realtime": (True, "file sources: replay at the file's own rate", None),
+}
+
+
+class ScopeNode(Node):
+    def __init__(self) -> None:
+        super().__init__("scope_node")
+        declare(self, PARAMS)
+        p = values(self, PARAMS)
+        channels = tuple(c.strip().upper() for c in p["channels"].split(",") if c.strip())
+        bad = [c for c in channels if c not in ("CHAN1", "CHAN2", "CHAN3", "CHAN4")]
+        if bad or not channels:
+            raise InstrumentError(f"channels={p['channels']!r}: allowed CHAN1..CHAN4")
+        if p["impact_polarity"] == 0:
+            raise InstrumentError("impact_polarity=0 is not allowed; use -1 or +1")
+        term = TERMINATORS[p["termination"]]
+        cfg = ScopeConfig(resource=p["resource"], channels=channels, points=p["points"],
+                          waveform_format=p["waveform_format"], points_mode=p["points_mode"],
+                          timebase_s_per_div=p["timebase_s_per_div"], realtime=p["realtime"],
+                          visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
+                                           write_termination=term),
+                          detector={"threshold_sigma": p["threshold_sigma"],
+                                    "impact_polarity": p["impact_polarity"],
+                                    "load_ohm": p["load_ohm"]})
+        self._samples = self.create_publisher(SampleBlock, "/scope/samples", 10)
+        self._events = self.create_publisher(ContactEvent, "/scope/events", 50)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._acq = ScopeAcquisition(cfg).start()
+        self._n = 0
+        self.create_timer(0.02, self._drain)
+        self.create_timer(1.0, self._diagnostics)
+
+    def _drain(self) -> None:
+        while not self._acq.blocks.empty():
+            block, events = self._acq.blocks.get_nowait()
+            self._samples.publish(block_msg(block))
+            for ev in events:
+                self._events.publish(event_msg(ev, self._n))
+                self._n += 1
+
+    def _diagnostics(self) -> None:
+        self._diag.publish(diagnostics_msg(self, self._acq))
+
+    def destroy_node(self) -> None:
+        self._acq.stop()
+        self._drain()
+        super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node, code = None, 0
+    try:
+        node = ScopeNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 2
+    except (InvalidParameterValueException, InstrumentError) as exc:
+        print(f"scope_node: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)
+
+
+if __name__ == "__main__":
+    main()
