@@ -102,7 +102,8 @@ def bare(topic: str, kind: str) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        executor.spin()
+        while True:  # spin_once with a timeout: a signal is only handled between waits
+            executor.spin_once(timeout_sec=0.1)
     except KeyboardInterrupt:
         pass
     print(json.dumps({"received": count[0]}), flush=True)

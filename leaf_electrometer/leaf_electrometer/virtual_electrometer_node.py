@@ -25,6 +25,7 @@ from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.teng import TengParams
 from leaf_electrometer.virtual_6517b import Virtual6517B
+from leaf_electrometer.virtual_scope import VirtualScope
 from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
 from leaf_interfaces.msg import ContactEvent, HybridState
 
@@ -44,6 +45,9 @@ PARAMS = {
     "model_dt_s": (20e-6, "TENG integration step [s]", (1e-6, 1e-3)),
     "truth_window_s": (0.01, "half window of the truth charge step [s]", (0.001, 1.0)),
     "seed": (0, "noise seed", (0, 2**31 - 1)),
+    "scope_port": (-1, "also serve a virtual InfiniiVision scope (CHAN1 = V across the load) "
+                   "on this port; -1 = no scope", (-1, 65535)),
+    "scope_noise_v": (0.05, "scope noise sigma [V]", (0.0, 10.0)),
 }
 
 
@@ -69,6 +73,12 @@ class VirtualElectrometerNode(Node):
                                        noise={"VOLT": p["noise_v"], "CURR": p["noise_a"],
                                               "CHAR": p["noise_c"]})
         self.server = ScpiServer(self.instrument.handle, port=p["port"]).start()
+        self.scope_server = None
+        if p["scope_port"] >= 0:
+            scope = VirtualScope(self.signal, noise_v=p["scope_noise_v"], seed=p["seed"] + 1)
+            self.scope_server = ScpiServer(scope.handle, port=p["scope_port"]).start()
+            self.get_logger().info(f"virtual scope listening on TCPIP::127.0.0.1::"
+                                   f"{self.scope_server.port}::SOCKET")
         self.thread = SignalThread(self.signal).start()
         self.get_logger().info(f"virtual 6517B listening on TCPIP::127.0.0.1::"
                                f"{self.server.port}::SOCKET (gap: {p['gap_source']})")
@@ -109,6 +119,8 @@ class VirtualElectrometerNode(Node):
     def destroy_node(self) -> None:
         self.thread.stop()
         self.server.stop()
+        if self.scope_server is not None:
+            self.scope_server.stop()
         super().destroy_node()
 
 

@@ -91,7 +91,7 @@ def test_electrical_events_become_the_match_source():
     """Electrical impacts 5 ms after the model's, plus one spurious: P = 3/4 over a window
     holding 3 model impacts, R = 1; without electrical events the tracked impacts are used."""
     data = pair()
-    model_imp = [3.125, 3.625, 4.125]  # gap of synth.fill reaches 0 at k/6 + 1/12 ... use events
+    model_imp = [3.125, 3.625, 4.125]  # model contact events (its gap is then not used)
     for i, t in enumerate(model_imp):
         data.model_impacts.append(t, i)
     data.model_event_messages = 3

@@ -1,0 +1,118 @@
+"""Benchmark of leaf_electrometer: driver read rate, waveform parsing, event detection.
+
+Each figure comes with a baseline measured in the same process:
+  read_ratio     readings/s through Keithley6517B.read() (query + full parse) over a bare
+                 pyvisa ``query(':READ?')`` loop, both against the same virtual 6517B on loopback
+                 (NPLC 0.01); target >= 0.9
+  wave_parse_ms  1 M-point WORD block (IEEE header check + codes -> volts), median of 7;
+                 baseline pyvisa.util.from_ieee_block + the same arithmetic; target <= 50 ms
+  detect_msps    EventDetector on 10 M samples of spiky noise, one core; baseline
+                 scipy.signal.find_peaks on the same samples; target >= 10 M samples/s
+Run: python bench/electrometer.py   (about 30 s)
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+import pyvisa
+from pyvisa.util import from_ieee_block
+from scipy.signal import find_peaks
+
+from leaf_electrometer.detection import EventDetector
+from leaf_electrometer.gap_sources import flapping_gap
+from leaf_electrometer.infiniivision import Preamble, convert
+from leaf_electrometer.keithley6517b import Keithley6517B
+from leaf_electrometer.scpi_server import ScpiServer
+from leaf_electrometer.transport import parse_block
+from leaf_electrometer.virtual_6517b import Virtual6517B
+from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
+
+
+def rate(fn, seconds: float) -> float:
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        fn()
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def bench_read() -> tuple[float, float]:
+    signal = VirtualSignal(flapping_gap())
+    thread = SignalThread(signal).start()
+    with ScpiServer(Virtual6517B(signal).handle, port=0) as srv:
+        res = f"TCPIP::127.0.0.1::{srv.port}::SOCKET"
+        k = Keithley6517B(res)
+        k.configure("charge", range_value=2e-9, nplc=0.01)
+        rm = pyvisa.ResourceManager("@py")
+        bare = rm.open_resource(res, read_termination="\n", write_termination="\n")
+        import socket  # same socket options as the driver, so only the driver's work differs
+
+        sock = rm.visalib.sessions[bare.session].interface
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        drv, raw = [], []
+        for _ in range(3):  # interleaved, so machine load hits both alike
+            drv.append(rate(k.read, 2.0))
+            raw.append(rate(lambda: bare.query(":READ?"), 2.0))
+        bare.close()
+        k.close()
+    thread.stop()
+    return statistics.median(drv), statistics.median(raw)
+
+
+def bench_wave() -> tuple[float, float]:
+    rng = np.random.default_rng(0)
+    codes = rng.integers(1, 65536, 1_000_000).astype(">u2")
+    payload = codes.tobytes()
+    data = b"#8" + f"{len(payload):08d}".encode() + payload
+    pre = Preamble.parse("1,0,1000000,1,1e-8,0,0,6.1e-4,0,32768")
+    ours, base = [], []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        v = convert(parse_block(data), pre)
+        ours.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        arr = np.asarray(from_ieee_block(data, datatype="H", is_big_endian=True))
+        w = (arr.astype(np.float64) - pre.y_reference) * pre.y_increment + pre.y_origin
+        base.append(time.perf_counter() - t0)
+    assert v.size == w.size == 1_000_000
+    return statistics.median(ours) * 1e3, statistics.median(base) * 1e3
+
+
+def bench_detect() -> tuple[float, float, int]:
+    rng = np.random.default_rng(1)
+    fs, n = 100_000.0, 10_000_000
+    x = rng.normal(0, 50e-9, n)
+    idx = np.arange(5000, n - 5000, int(fs / 12))  # 12 events/s
+    x[idx] += np.where(np.arange(idx.size) % 2, 1.5e-6, -1.5e-6)
+    det = EventDetector("current", 1 / fs)
+    det.warm_up()
+    t0 = time.perf_counter()
+    events = []
+    for k in range(0, n, 1_000_000):
+        events += det.process(x[k:k + 1_000_000], k / fs)
+    ours = n / (time.perf_counter() - t0) / 1e6
+    t0 = time.perf_counter()
+    find_peaks(np.abs(x), height=8 * 50e-9, distance=int(0.01 * fs))
+    base = n / (time.perf_counter() - t0) / 1e6
+    return ours, base, len(events) - idx.size
+
+
+def main() -> None:
+    drv, raw = bench_read()
+    print(f"read: driver {drv:.0f} readings/s, bare pyvisa query {raw:.0f} /s, "
+          f"ratio {drv / raw:.3f} (target >= 0.9)")
+    ours, base = bench_wave()
+    print(f"wave: 1 M-point WORD block {ours:.1f} ms, pyvisa from_ieee_block {base:.1f} ms "
+          f"(target <= 50 ms)")
+    msps, base_msps, extra = bench_detect()
+    print(f"detect: {msps:.1f} M samples/s (find_peaks baseline {base_msps:.1f} M samples/s, "
+          f"ratio {msps / base_msps:.2f}); events found - planted = {extra}")
+    print(f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
+          f"detect_msps={msps:.1f}")
+
+
+if __name__ == "__main__":
+    main()
