@@ -31,14 +31,6 @@ from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
 
 
-def rate(fn, seconds: float) -> float:
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        fn()
-        n += 1
-    return n / (time.perf_counter() - t0)
-
-
 def bench_read() -> tuple[float, float]:
     signal = VirtualSignal(flapping_gap())
     thread = SignalThread(signal).start()
@@ -52,14 +44,23 @@ def bench_read() -> tuple[float, float]:
 
         sock = rm.visalib.sessions[bare.session].interface
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        drv, raw = [], []
-        for _ in range(3):  # interleaved, so machine load hits both alike
-            drv.append(rate(k.read, 2.0))
-            raw.append(rate(lambda: bare.query(":READ?"), 2.0))
+        # alternate call by call so that the load of a shared machine hits both alike
+        t_drv = t_raw = 0.0
+        n = 0
+        t_end = time.perf_counter() + 8.0
+        while time.perf_counter() < t_end:
+            t0 = time.perf_counter()
+            k.read()
+            t1 = time.perf_counter()
+            bare.query(":READ?")
+            t2 = time.perf_counter()
+            t_drv += t1 - t0
+            t_raw += t2 - t1
+            n += 1
         bare.close()
         k.close()
     thread.stop()
-    return statistics.median(drv), statistics.median(raw)
+    return n / t_drv, n / t_raw
 
 
 def bench_wave() -> tuple[float, float]:

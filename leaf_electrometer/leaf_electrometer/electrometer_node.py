@@ -42,7 +42,8 @@ PARAMS = {
     "realtime": (True, "file sources: replay at the file's own rate (false: as fast as possible)",
                  None),
     "threshold_sigma": (8.0, "event threshold [noise sigmas]", (2.0, 100.0)),
-    "impact_polarity": (-1, "sign of the signal at impact (contact): -1 or +1", (-1, 1)),
+    "impact_polarity": (-1, "sign of the signal at impact (contact): -1 or +1",
+                        frozenset({-1, 1})),
     "window_s": (0.01, "half window for charge/energy per event [s]", (0.001, 1.0)),
     "load_ohm": (10e6, "load the energy per event refers to [Ohm]", (1.0, 1e15)),
     "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0)),
@@ -54,8 +55,6 @@ class ElectrometerNode(Node):
         super().__init__("electrometer_node")
         declare(self, PARAMS)
         p = values(self, PARAMS)
-        if p["impact_polarity"] == 0:
-            raise SystemExit("impact_polarity=0 is not allowed; use -1 or +1")
         term = TERMINATORS[p["termination"]]
         cfg = AcquisitionConfig(
             resource=p["resource"], function=p["function"],

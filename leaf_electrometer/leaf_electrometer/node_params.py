@@ -1,7 +1,7 @@
 """Declaring and validating ROS parameters from one table (used by the nodes; imports rclpy).
 
-Each entry: name -> (default, description, (lo, hi) or tuple of allowed strings or None);
-an allowed string ending in '*' is a prefix.
+Each entry: name -> (default, description, bound) where bound is (lo, hi), a tuple of allowed
+strings (one ending in '*' is a prefix), a frozenset of allowed numbers, or None.
 The node's on-set callback rejects a value with a reason naming parameter, value and bound.
 """
 
@@ -20,7 +20,9 @@ def declare(node, table: dict) -> None:
     node.add_on_set_parameters_callback(lambda params: check(table, params))
     for name, (default, description, bound) in table.items():
         desc = ParameterDescriptor(description=description)
-        if isinstance(bound, tuple) and len(bound) == 2 and not isinstance(bound[0], str):
+        if isinstance(bound, frozenset):
+            desc.additional_constraints = "one of: " + ", ".join(str(b) for b in sorted(bound))
+        elif isinstance(bound, tuple) and len(bound) == 2 and not isinstance(bound[0], str):
             if isinstance(default, bool):
                 pass
             elif isinstance(default, int):
@@ -41,6 +43,11 @@ def check(table: dict, params) -> SetParametersResult:
         default, _, bound = table[p.name]
         value = p.value
         if bound is None:
+            continue
+        if isinstance(bound, frozenset):
+            if value not in bound or isinstance(value, bool):
+                return SetParametersResult(successful=False, reason=(
+                    f"{p.name}={value!r} is not allowed; allowed: {sorted(bound)}"))
             continue
         if isinstance(bound[0], str):
             # an entry ending in '*' is a prefix (e.g. 'GPIB*' admits GPIB0::27::INSTR)

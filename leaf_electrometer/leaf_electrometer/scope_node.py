@@ -31,7 +31,7 @@ PARAMS = {
     "timeout_s": (5.0, "I/O timeout; must exceed one record [s]", (0.1, 600.0)),
     "termination": ("LF", "read/write terminator", tuple(TERMINATORS)),
     "threshold_sigma": (8.0, "event threshold on CHAN1 [noise sigmas]", (2.0, 100.0)),
-    "impact_polarity": (-1, "sign of the voltage at impact: -1 or +1", (-1, 1)),
+    "impact_polarity": (-1, "sign of the voltage at impact: -1 or +1", frozenset({-1, 1})),
     "load_ohm": (10e6, "input/probe resistance the voltage is across [Ohm]", (1.0, 1e15)),
     "realtime": (True, "file sources: replay at the file's own rate", None),
 }
@@ -46,8 +46,6 @@ class ScopeNode(Node):
         bad = [c for c in channels if c not in ("CHAN1", "CHAN2", "CHAN3", "CHAN4")]
         if bad or not channels:
             raise InstrumentError(f"channels={p['channels']!r}: allowed CHAN1..CHAN4")
-        if p["impact_polarity"] == 0:
-            raise InstrumentError("impact_polarity=0 is not allowed; use -1 or +1")
         term = TERMINATORS[p["termination"]]
         cfg = ScopeConfig(resource=p["resource"], channels=channels, points=p["points"],
                           waveform_format=p["waveform_format"], points_mode=p["points_mode"],

@@ -90,7 +90,11 @@ class VirtualElectrometerNode(Node):
 
     def _on_state(self, msg: HybridState) -> None:
         gap = 0.0 if msg.in_contact else max(msg.gap_m, 0.0)
-        self._live.push(self.signal.now(), gap)  # arrival time: the instrument's own clock
+        t_arrival = self.signal.now()
+        t_stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - self._wall0
+        # a live world stamps its states with wall time: use that (DDS delivers in bursts on a
+        # busy machine); a replay or sim-time stamp far from now falls back to arrival time
+        self._live.push(t_stamp if abs(t_stamp - t_arrival) < 1.0 else t_arrival, gap)
 
     def _publish_truth(self) -> None:
         while not self._truth_q.empty():

@@ -65,6 +65,7 @@ class TrackerNode(Node):
 
     def _load_config(self) -> TrackerConfig:
         if self.p("config"):
+            self._wait_for_file(self.p("config"), self.p("wait_for_config_s"))
             cfg = load_config(self.p("config"))
         else:
             marks = [parse_marker_arg(m, self.p("radius_px"), self.p("polarity"))
@@ -75,6 +76,15 @@ class TrackerNode(Node):
             raise TrackingError("tracker_node: the true frame rate is unknown: set the "
                                 "parameter fps (e.g. 900.0) or fps: in the config")
         return TrackerConfig(cfg.markers, cfg.calibration, cfg.params, fps)
+
+    def _wait_for_file(self, path: str, timeout_s: float) -> None:
+        from pathlib import Path
+
+        deadline = time.monotonic() + timeout_s
+        if timeout_s > 0 and not Path(path).exists():
+            self.get_logger().info(f"waiting up to {timeout_s:g} s for the config {path}")
+        while not Path(path).exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
 
     def _on_image(self, msg: Image) -> None:
         try:

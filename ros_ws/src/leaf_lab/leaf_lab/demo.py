@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     cmd = [_ros2(), 'launch', 'leaf_lab', 'virtual_wind_test.launch.yaml',
            f'wind_speed:={args.wind_speed}', f'mu:={args.mu}', f'kappa:={args.kappa}',
-           f'bag:={bag}', f'report_dir:={report}',
+           f'duration:={args.duration}', f'bag:={bag}', f'report_dir:={report}',
            f'world_like_model:={"true" if args.world_like_model else "false"}',
            f'live_view:={"true" if args.live_view else "false"}']
     print(f'virtual wind test "{name}": U = {args.wind_speed} m/s, {args.duration:g} s '
@@ -73,7 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     with log_path.open('w') as log:
         proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)
-        code = _wait(proc, STARTUP_S + args.duration)
+        # The world sim ends the launch after `duration` s of wind (on_exit: shutdown); the
+        # timeout only guards against a start-up that never completes.
+        code = _wait(proc, STARTUP_S + args.duration, grace_s=STARTUP_S * 8)
     if code is not None and code != 0:
         print(f'demo: the launch stopped early (exit {code}); its log: {log_path}',
               file=sys.stderr)
@@ -82,19 +84,23 @@ def main(argv: list[str] | None = None) -> int:
     return _summarise(bag, report, log_path)
 
 
-def _wait(proc: subprocess.Popen, seconds: float) -> int | None:
-    """Run for `seconds` with a progress bar, then SIGINT; None if it ran the whole time."""
+def _wait(proc: subprocess.Popen, seconds: float, grace_s: float) -> int | None:
+    """Wait for the launch to end by itself (progress bar over the expected `seconds`); after
+    seconds + grace_s stop it with SIGINT and return None."""
     from tqdm import tqdm
 
     t0 = time.monotonic()
     with tqdm(total=int(seconds), unit='s', desc='wind test', file=sys.stderr,
               bar_format='{desc}: {bar} {n_fmt}/{total_fmt} s') as bar:
-        while time.monotonic() - t0 < seconds:
+        while time.monotonic() - t0 < seconds + grace_s:
             if proc.poll() is not None:
+                bar.n = int(seconds)
+                bar.refresh()
                 return proc.returncode
             time.sleep(0.25)
             bar.n = min(int(time.monotonic() - t0), int(seconds))
             bar.refresh()
+    print('demo: the test did not end by itself; stopping it', file=sys.stderr)
     os.killpg(proc.pid, signal.SIGINT)
     try:
         proc.wait(timeout=60)
@@ -120,7 +126,7 @@ def _summarise(bag: Path, report: Path, log_path: Path) -> int:
     print(f'report: {report}')
     if summary.exists():
         data = json.loads(summary.read_text())
-        metrics = data.get('metrics', data)
+        metrics = data.get('whole_run', data)
         keys = ('agreement_score', 'rms_yc_artificial_m', 'rms_yc_natural_m',
                 'freq_artificial_model_hz', 'freq_artificial_measured_hz',
                 'impact_rate_model_hz', 'impact_rate_tracked_hz', 'impact_rate_electrical_hz',

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from dataclasses import asdict
 from functools import partial
 
@@ -55,6 +56,8 @@ class Recorder(Node):
         self._pub_counts: dict[str, int] = {}
         self._skipped: dict[str, str] = {}
         self.before_clock = 0
+        self._gaps_since_log: dict[str, int] = {}
+        self._last_gap_log = 0.0
         for name, cb in (("pause", self._pause), ("resume", self._resume),
                          ("split_bagfile", self._split)):
             self.create_service(Trigger, f"~/{name}", cb)
@@ -156,8 +159,13 @@ class Recorder(Node):
         gap = self.losses[topic].observe(info.get("publication_sequence_number", 0),
                                          self._pub_counts.get(topic, 1))
         if gap:
-            self.get_logger().warning(f"{topic}: {gap} message(s) lost (sequence gap)",
-                                      throttle_duration_sec=1.0)
+            self._gaps_since_log[topic] = self._gaps_since_log.get(topic, 0) + gap
+            now = time.monotonic()
+            if now - self._last_gap_log >= 1.0:  # our own throttle: rclpy's costs a realpath
+                self._last_gap_log = now
+                for name, n in self._gaps_since_log.items():
+                    self.get_logger().warning(f"{name}: {n} message(s) lost (sequence gaps)")
+                self._gaps_since_log.clear()
         self.writer.write(topic, data, log_time, info["source_timestamp"])
 
     def _lost(self, topic: str, event) -> None:

@@ -1,0 +1,66 @@
+# Lab wind test with real hardware: high-speed camera images on a topic, a Keithley 6517B on
+# GPIB / serial / a TCP adapter, the model, the comparison and the recorder.
+#   ros2 launch leaf_lab lab_wind_test.launch.yaml image_topic:=/hs_camera/image_raw \
+#       tracker_config:=markers.yaml electrometer:=GPIB0::27::INSTR wind_speed:=4.1 bag:=wt_01
+# Valid for the real `ros2 launch` and for Leafwind's own.
+launch:
+- arg: {name: wind_speed, default: "6.0", description: "fan wind speed U for the model [m/s]"}
+- arg: {name: mu, default: "1.0", description: "artificial-leaf mass factor of the model"}
+- arg: {name: kappa, default: "1.0", description: "artificial-petiole stiffness factor of the model"}
+- arg: {name: natural_params, default: "", description: "natural-leaf YAML of the model ('' = packaged N. oleander)"}
+- arg: {name: artificial_params, default: "", description: "artificial-leaf YAML of the model ('' = packaged prototype)"}
+- arg: {name: image_topic, default: "/camera/image_raw", description: "the camera driver's sensor_msgs/Image topic"}
+- arg: {name: tracker_config, description: "marker configuration YAML (docs/tracking.md)"}
+- arg: {name: camera_fps, default: "900.0", description: "the camera's true frame rate [Hz]"}
+- arg: {name: electrometer, default: "GPIB0::27::INSTR", description: "VISA resource of the 6517B (GPIB0::27::INSTR, ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET)"}
+- arg: {name: function, default: "voltage", description: "electrometer function: voltage, current or charge"}
+- arg: {name: wind_topic_source, default: "model", description: "model (Eq. 8) or topic (anemometer on /wind)"}
+- arg: {name: bag, default: "lab_wind_test", description: "output bag directory (must not exist)"}
+- arg: {name: report_dir, default: "lab_wind_test_report", description: "folder of the comparison summary"}
+- arg: {name: live_view, default: "false", description: "true: Foxglove WebSocket on 127.0.0.1:8765"}
+
+- node:
+    pkg: leaf_sim
+    exec: sim_node
+    name: model
+    param:
+    - {name: wind_speed, value: "$(var wind_speed)"}
+    - {name: mu, value: "$(var mu)"}
+    - {name: kappa, value: "$(var kappa)"}
+    - {name: natural_params_file, value: "$(var natural_params)"}
+    - {name: artificial_params_file, value: "$(var artificial_params)"}
+    - {name: wind_source, value: "$(var wind_topic_source)"}
+- node:
+    pkg: leaf_tracking
+    exec: tracker_node
+    name: tracker_node
+    param:
+    - {name: config, value: "$(var tracker_config)"}
+    - {name: fps, value: "$(var camera_fps)"}
+    remap:
+    - {from: /camera/image_raw, to: "$(var image_topic)"}
+- node:
+    pkg: leaf_electrometer
+    exec: electrometer_node
+    name: electrometer_node
+    param:
+    - {name: resource, value: "$(var electrometer)"}
+    - {name: function, value: "$(var function)"}
+- node:
+    pkg: leaf_lab
+    exec: compare_node
+    name: compare_node
+    param:
+    - {name: output_dir, value: "$(var report_dir)"}
+    - {name: offset_mode, value: estimate}
+    - {name: label, value: "lab wind test, U = $(var wind_speed) m/s"}
+- node:
+    pkg: leaf_lab
+    exec: recorder
+    name: recorder
+    args: "-a -o $(var bag) --exclude-regex /tracking/debug_image"
+- node:
+    pkg: leaf_lab
+    exec: live_view
+    name: live_view
+    if: "$(var live_view)"

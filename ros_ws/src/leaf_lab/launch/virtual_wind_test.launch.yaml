@@ -1,0 +1,128 @@
+# Virtual wind test: the whole pipeline without hardware.
+#   world sim (its own leaf parameters) -> virtual camera -> tracker
+#   world gap -> virtual Keithley 6517B (SCPI on loopback) -> electrometer driver
+#   model sim (the leaf_sim defaults) + compare_node + recorder (+ optional Foxglove live view)
+# Valid for the real `ros2 launch` and for Leafwind's own.
+#   ros2 launch leaf_lab virtual_wind_test.launch.yaml wind_speed:=6.0 duration:=20 bag:=runs/t1
+launch:
+- arg: {name: wind_speed, default: "6.0", description: "mean wind speed U [m/s]"}
+- arg: {name: duration, default: "0.0", description: "seconds of wind after start-up; 0 = until Ctrl-C"}
+- arg: {name: mu, default: "1.0", description: "artificial-leaf mass factor (model and world)"}
+- arg: {name: kappa, default: "1.0", description: "artificial-petiole stiffness factor (model and world)"}
+- arg: {name: bag, default: "wind_test", description: "output bag directory (must not exist)"}
+- arg: {name: report_dir, default: "wind_test_report", description: "folder of the comparison summary"}
+- arg: {name: world_like_model, default: "false", description: "true: the world uses the model's leaf parameters"}
+- arg: {name: world_natural, default: "$(find-pkg-share leaf_lab)/config/world_natural.yaml", description: "world natural-leaf YAML"}
+- arg: {name: world_artificial, default: "$(find-pkg-share leaf_lab)/config/world_artificial.yaml", description: "world artificial-leaf YAML"}
+- arg: {name: camera_fps, default: "200.0", description: "virtual camera frame rate [frames/s]"}
+- arg: {name: scpi_port, default: "5025", description: "TCP port of the virtual electrometer on 127.0.0.1"}
+- arg: {name: function, default: "voltage", description: "electrometer function: voltage, current or charge"}
+- arg: {name: record_images, default: "false", description: "true: also record /camera/image_raw (~60 MB/s)"}
+- arg: {name: live_view, default: "false", description: "true: Foxglove WebSocket on 127.0.0.1:8765"}
+
+# The world: what the camera and the electrometer see.
+- node:
+    pkg: leaf_sim
+    exec: sim_node
+    name: world
+    if: "$(var world_like_model)"
+    on_exit: shutdown
+    param:
+    - {name: wind_speed, value: "$(var wind_speed)"}
+    - {name: mu, value: "$(var mu)"}
+    - {name: kappa, value: "$(var kappa)"}
+    - {name: duration_s, value: "$(var duration)"}
+    - {name: frame_id, value: world}
+    remap:
+    - {from: /model/state, to: /rig/world/state}
+    - {from: /model/joint_states, to: /rig/world/joint_states}
+    - {from: /model/contacts, to: /rig/world/contacts}
+- node:
+    pkg: leaf_sim
+    exec: sim_node
+    name: world
+    unless: "$(var world_like_model)"
+    on_exit: shutdown
+    param:
+    - {name: wind_speed, value: "$(var wind_speed)"}
+    - {name: mu, value: "$(var mu)"}
+    - {name: kappa, value: "$(var kappa)"}
+    - {name: duration_s, value: "$(var duration)"}
+    - {name: natural_params_file, value: "$(var world_natural)"}
+    - {name: artificial_params_file, value: "$(var world_artificial)"}
+    - {name: frame_id, value: world}
+    remap:
+    - {from: /model/state, to: /rig/world/state}
+    - {from: /model/joint_states, to: /rig/world/joint_states}
+    - {from: /model/contacts, to: /rig/world/contacts}
+
+# The model under test.
+- node:
+    pkg: leaf_sim
+    exec: sim_node
+    name: model
+    param:
+    - {name: wind_speed, value: "$(var wind_speed)"}
+    - {name: mu, value: "$(var mu)"}
+    - {name: kappa, value: "$(var kappa)"}
+
+# Camera side: render the world, track it with the lab's tracker.
+- node:
+    pkg: leaf_lab
+    exec: virtual_camera
+    name: virtual_camera
+    param:
+    - {name: fps, value: "$(var camera_fps)"}
+    - {name: calibration_file, value: "$(var report_dir)/tracker_config.yaml"}
+    - {name: reset_services, value: ["/world/reset", "/model/reset"]}
+    - {name: start_when_subscribed_by, value: tracker_node}
+- node:
+    pkg: leaf_tracking
+    exec: tracker_node
+    name: tracker_node
+    param:
+    - {name: config, value: "$(var report_dir)/tracker_config.yaml"}
+    - {name: wait_for_config_s, value: 120.0}
+
+# Electrical side: the virtual 6517B on loopback, read by the real driver over SCPI.
+- node:
+    pkg: leaf_electrometer
+    exec: virtual_electrometer
+    name: virtual_electrometer
+    param:
+    - {name: port, value: "$(var scpi_port)"}
+    - {name: gap_topic, value: /rig/world/state}
+- node:
+    pkg: leaf_electrometer
+    exec: electrometer_node
+    name: electrometer_node
+    param:
+    - {name: resource, value: "TCPIP::127.0.0.1::$(var scpi_port)::SOCKET"}
+    - {name: function, value: "$(var function)"}
+
+# Model vs measurement, and everything into the bag.
+- node:
+    pkg: leaf_lab
+    exec: compare_node
+    name: compare_node
+    param:
+    - {name: output_dir, value: "$(var report_dir)"}
+    - {name: offset_mode, value: estimate}
+    - {name: label, value: "virtual wind test, U = $(var wind_speed) m/s"}
+- node:
+    pkg: leaf_lab
+    exec: recorder
+    name: recorder
+    if: "$(var record_images)"
+    args: "-a -o $(var bag) --compression-format zstd"
+- node:
+    pkg: leaf_lab
+    exec: recorder
+    name: recorder
+    unless: "$(var record_images)"
+    args: "-a -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image"
+- node:
+    pkg: leaf_lab
+    exec: live_view
+    name: live_view
+    if: "$(var live_view)"

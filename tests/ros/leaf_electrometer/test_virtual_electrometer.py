@@ -1,0 +1,52 @@
+"""virtual_electrometer driven by /rig/world/state (its default gap source)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from test_electrometer_node import BIN, free_port, stamp
+
+from leaf_electrometer.keithley6517b import Keithley6517B
+
+pytestmark = pytest.mark.ros
+
+
+def test_gap_from_the_world_state_topic(rclpy_node, start_process):
+    from leaf_interfaces.msg import ContactEvent, HybridState
+
+    truth = []
+    rclpy_node.create_subscription(ContactEvent, "/virtual_electrometer/truth", truth.append, 50)
+    pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 50)
+    port = free_port()
+    virt = start_process([str(BIN / "virtual_electrometer"), "--ros-args",
+                          "-p", f"port:={port}"])
+    sent = []  # (wall time, in_contact) of what we published
+
+    t0 = time.time()
+
+    def publish():
+        t = time.time() - t0
+        s = math.sin(2 * math.pi * 4.0 * t)
+        msg = HybridState(gap_m=max(0.0, 4e-3 * (s - 0.3) / 0.7), in_contact=s <= 0.3)
+        msg.header.stamp = rclpy_node.get_clock().now().to_msg()  # a live world: wall time
+        pub.publish(msg)
+        sent.append((time.time(), msg.in_contact))
+
+    rclpy_node.create_timer(0.002, publish)
+    assert rclpy_node.spin_until(lambda: len(truth) >= 8, timeout=40.0), virt.output()[-2000:]
+    # every truth event sits on a transition we published (2 ms publishing period, 5 ms)
+    changes = [t for (t, c), (_, c0) in zip(sent[1:], sent[:-1]) if c != c0]
+    kinds = [tr.kind for tr in truth]
+    assert all(a != b for a, b in zip(kinds, kinds[1:]))  # impact, separation, impact, ...
+    for tr in truth:
+        assert np.min(np.abs(np.array(changes) - stamp(tr))) < 0.005
+        assert abs(tr.charge_c) > 0.8e-9  # S sigma x/(d0+x) at 4 mm (0.89 nC) - the window
+    # and the SCPI side answers while the topic drives it
+    k = Keithley6517B(f"TCPIP::127.0.0.1::{port}::SOCKET")
+    try:
+        assert "6517B" in k.id
+    finally:
+        k.close()
