@@ -151,16 +151,26 @@ def record_run(env, work: Path, name: str, kind: str, rate: float, duration: flo
             "reported_mw_lost": loss.get("middleware_lost", 0), "bytes": size, "span": span}
 
 
-def bare_run(env, duration: float) -> dict:
+def flood_run(env, work: Path, duration: float) -> dict:
+    """One flooding publisher, the recorder and the bare subscriber listening side by side:
+    both see the same offered load and the same machine at the same moment."""
+    from leaf_lab.bag import BagReader
+    bag = work / "flood"
     sub = subprocess.Popen([sys.executable, __file__, "--bare", "/bench", "small"], env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rec = subprocess.Popen([str(RECORDER), "--topics", "/bench", "-o", str(bag)], env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(2.0)  # both subscribed before the publisher starts (it waits for one)
     pub = _run_publisher(env, "/bench", "small", 0, duration)
     out = _stop(sub)
+    _stop(rec)
     lines = [line for line in out.splitlines() if line.startswith("{")]
     if not lines:
         raise RuntimeError(f"bare subscriber printed no count:\n{out}")
-    got = json.loads(lines[-1])
-    return {"published": pub["published"], "received": got["received"]}
+    recorded = BagReader(bag).topics["/bench"].message_count
+    shutil.rmtree(bag)
+    return {"published": pub["published"], "bare": json.loads(lines[-1])["received"],
+            "recorded": recorded}
 
 
 def main() -> None:
@@ -189,13 +199,16 @@ def main() -> None:
                   f"{lost}, reported by sequence {r['reported_gaps']} "
                   f"(exact: {r['loss_exact']}), middleware-reported {r['reported_mw_lost']}")
         flood = 5.0
-        b = bare_run(env, flood)
-        f = record_run(env, work, "flood", "small", 0, flood)
-        ratio = f["recorded"] / b["received"] if b["received"] else 0.0
-        print(f"flood {flood:.0f} s: bare raw subscriber received {b['received']}/"
-              f"{b['published']} ({b['received'] / flood:.0f} msg/s), recorder recorded "
-              f"{f['recorded']}/{f['published']} ({f['recorded'] / flood:.0f} msg/s); "
-              f"ratio {ratio:.3f} (target >= 0.9)")
+        ratios = []
+        for _ in range(2):  # twice: one run on a shared machine is noisy
+            f = flood_run(env, work, flood)
+            ratios.append(f["recorded"] / f["bare"] if f["bare"] else 0.0)
+            print(f"flood {flood:.0f} s, {f['published']} published as fast as possible: bare "
+                  f"raw subscriber received {f['bare']} ({f['bare'] / flood:.0f} msg/s), "
+                  f"recorder recorded {f['recorded']} ({f['recorded'] / flood:.0f} msg/s); "
+                  f"ratio {ratios[-1]:.3f}")
+        ratio = sum(ratios) / len(ratios)
+        print(f"recorder/bare ratio, mean of {len(ratios)}: {ratio:.3f} (target >= 0.9)")
         im = record_run(env, work, "image", "image", 200.0, 5.0)
         mbps = im["bytes"] / 1e6 / im["span"] if im["span"] else 0.0
         print(f"images 640x480 mono8 @200 Hz, 5 s: recorded/published {im['recorded']}/"

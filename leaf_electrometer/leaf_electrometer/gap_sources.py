@@ -91,6 +91,8 @@ class LiveGap:
         self._initial = initial_gap_m
         self._keep = keep
         self.received = 0
+        # before the first state the gap is a guess: transitions before it are not truth
+        self.valid_from = float("inf")
 
     def push(self, t_s: float, gap_m: float) -> None:
         with self._lock:
@@ -99,6 +101,13 @@ class LiveGap:
             self._t = np.append(self._t[-self._keep:], t_s)
             self._g = np.append(self._g[-self._keep:], max(gap_m, 0.0))
             self.received += 1
+            if self.received == 1:
+                self.valid_from = t_s
+
+    def horizon(self) -> float:
+        """Time of the newest sample: integrating beyond it would freeze a guess."""
+        with self._lock:
+            return float(self._t[-1]) if self._t.size else float("-inf")
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         with self._lock:

@@ -269,7 +269,7 @@ class Virtual6517B:
         if self.arm is None:
             return
         t_first, count = self.arm
-        now = self.signal.now()
+        now = self.signal.now() - self.signal.settle_s  # readings whose gap input is final
         period = max(self.s.trig_timer, self.s.nplc[self.s.func] / self.line_hz)
         room = self.s.points if self.s.feed_cont == "NEXT" else 0
         while len(self.buffer) < min(count, room):

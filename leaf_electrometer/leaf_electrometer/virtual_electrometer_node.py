@@ -34,6 +34,9 @@ PARAMS = {
     "gap_source": ("topic", "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m csv>",
                    ("topic", "flap:*", "file:*")),
     "gap_topic": ("/rig/world/state", "HybridState topic read when gap_source is topic", None),
+    "topic_latency_s": (0.1, "topic gap source: how late a state may arrive and still be used "
+                        "at its stamp (buffered readings complete this much later) [s]",
+                        (0.0, 2.0)),
     "area_m2": (5e-4, "TENG contact area S [m^2]", (1e-8, 1.0)),
     "sigma_c_m2": (1.8e-6, "tribo-charge density sigma [C/m^2]", (1e-9, 1e-2)),
     "d0_m": (50e-6, "effective dielectric thickness d0 = sum d_i/eps_ri [m]", (1e-8, 1e-2)),
@@ -60,13 +63,15 @@ class VirtualElectrometerNode(Node):
         if p["gap_source"] == "topic":
             self._live = LiveGap()
             gap = self._live
-            self.create_subscription(HybridState, p["gap_topic"], self._on_state, 50)
+            # deep queue: a state lost in a burst would move a contact to the previous sample
+            self.create_subscription(HybridState, p["gap_topic"], self._on_state, 1000)
         else:
             self._live = None
             gap = parse_gap_spec(p["gap_source"])
         teng = TengParams(p["area_m2"], p["sigma_c_m2"], p["d0_m"], p["load_ohm"])
         self.signal = VirtualSignal(gap, teng, dt_s=p["model_dt_s"],
-                                    window_s=p["truth_window_s"], on_truth=self._truth_q.put)
+                                    window_s=p["truth_window_s"], on_truth=self._truth_q.put,
+                                    settle_s=p["topic_latency_s"] if self._live else 0.0)
         # instrument time 0 expressed in wall time, for the truth stamps
         self._wall0 = time.time() - self.signal.now()
         self.instrument = Virtual6517B(self.signal, line_hz=p["line_hz"], seed=p["seed"],

@@ -8,8 +8,11 @@ detector uses) are reported through ``on_truth`` once their window has passed.
 
 from __future__ import annotations
 
+import math
+import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,7 +33,7 @@ class VirtualSignal:
     def __init__(self, gap: GapFunction, params: TengParams | None = None, *,
                  dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.01,
                  on_truth: Callable[[TruthEvent], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, settle_s: float = 0.0) -> None:
         self.gap = gap
         self.params = params or TengParams()
         self.dt = dt_s
@@ -46,14 +49,25 @@ class VirtualSignal:
         self._lock = threading.RLock()
         self._clock = clock
         self.t_start = clock()
+        # a live gap arrives late (DDS latency, bursts): the background advance stays this far
+        # behind now so that late samples still land on their own time
+        self.settle_s = settle_s
 
     def now(self) -> float:
         """Instrument time [s since start]."""
         return self._clock() - self.t_start
 
     def advance(self, t_s: float | None = None) -> None:
-        """Compute every sample up to time ``t_s`` (default: now)."""
-        t_end = self.now() if t_s is None else t_s
+        """Compute every sample up to time ``t_s`` (default: now - settle_s)."""
+        if t_s is None:
+            t_end = self.now() - self.settle_s
+            horizon = getattr(self.gap, "horizon", None)
+            if horizon is not None:  # a live source: wait for its samples (readings force)
+                t_end = min(t_end, horizon())
+        else:
+            t_end = t_s
+        if not math.isfinite(t_end):
+            return  # a live source with no sample yet
         with self._lock:
             n_end = int(t_end / self.dt)
             while self.n < n_end:
@@ -77,7 +91,10 @@ class VirtualSignal:
     def _emit_truth(self) -> None:
         t_done = self.n * self.dt
         keep = []
+        valid_from = getattr(self.gap, "valid_from", -math.inf)  # a live source: 1st sample
         for t_c, kind in self._pending:
+            if t_c <= valid_from + self.window:
+                continue  # the jump from the initial guess to the first real state
             if t_c + self.window >= t_done:
                 keep.append((t_c, kind))
                 continue
@@ -108,6 +125,7 @@ class SignalThread:
     def __init__(self, signal: VirtualSignal, period_s: float = 0.01) -> None:
         self.signal = signal
         self.period = period_s
+        self.errors = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="virtual-signal", daemon=True)
 
@@ -117,7 +135,11 @@ class SignalThread:
 
     def _run(self) -> None:
         while not self._stop.wait(self.period):
-            self.signal.advance()
+            try:
+                self.signal.advance()
+            except Exception:  # noqa: BLE001 - report and keep the instrument alive
+                self.errors += 1
+                traceback.print_exc(file=sys.stderr)
 
     def stop(self) -> None:
         self._stop.set()

@@ -156,7 +156,11 @@ class SimNode(Node):
 
     def _srv_reset(self, _req, resp):
         self.sim.reset()
-        self.t0 = None
+        # Model time restarts at the moment of the reset, not at the next 50 Hz tick: two sims
+        # reset together (the virtual rig's world and model) then share t0 to within the service
+        # latency instead of differing by up to one tick (20 ms) in their stamps.
+        now = self.get_clock().now()
+        self.t0 = now if now.nanoseconds else None
         self.done = False
         resp.success, resp.message = True, 'model reset to its initial conditions'
         return resp

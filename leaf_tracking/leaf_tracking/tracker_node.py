@@ -7,6 +7,7 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
@@ -28,6 +29,7 @@ from .image_msgs import array_to_image, image_to_array
 from .node_params import declare_all
 from .preview import annotate
 from .session import TrackingSession
+from .tracker import MarkerTracker
 from .sources import open_source, prefetch
 
 
@@ -38,6 +40,7 @@ class TrackerNode(Node):
         self._lock = threading.Lock()
         self._session: TrackingSession | None = None
         self._cfg = self._load_config()
+        _warm_up(self._cfg)
         self._stats = {"frames": 0, "unsupported": 0, "errors": 0, "last_error": ""}
         self._t_last, self._n_last = time.monotonic(), 0
         self._pub_m = self.create_publisher(TrackedMarkers, "/tracking/markers", 50)
@@ -170,6 +173,17 @@ class TrackerNode(Node):
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(arr)
+
+
+def _warm_up(cfg: TrackerConfig) -> None:
+    """Load the numba kernel (cache) before subscribing: it costs 0.3-2 s on a loaded machine,
+    and spent on the first camera frame it made the node miss that long of motion (frames are
+    dropped meanwhile) and then re-acquire markers that had moved by tens of pixels, which could
+    swap identities. A blank 8-bit frame runs the first-frame search (and fails: no markers)."""
+    try:
+        MarkerTracker(cfg).step(np.zeros((64, 64), np.uint8))
+    except TrackingError:
+        pass
 
 
 def main(args=None) -> None:

@@ -25,6 +25,7 @@ def test_scope_blocks_and_events(rclpy_node, start_process):
     assert rclpy_node.spin_until(lambda: len(blocks) >= 3 and len(events) >= 4,
                                  timeout=60.0), node.output()[-2000:]
     for k, b in enumerate(blocks):
+        assert b.first_index == blocks[0].first_index + 20000 * k
         assert (b.quantity, b.unit, len(b.values)) == ("voltage", "V", 20000)
         assert b.sample_period_s == pytest.approx(0.3 / 20000)
         assert b.source.endswith(":CHAN1")

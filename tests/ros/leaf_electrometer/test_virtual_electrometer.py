@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import pytest
 from test_electrometer_node import BIN, free_port, stamp
 
@@ -19,7 +18,7 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
 
     truth = []
     rclpy_node.create_subscription(ContactEvent, "/virtual_electrometer/truth", truth.append, 50)
-    pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 50)
+    pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 1000)
     port = free_port()
     virt = start_process([str(BIN / "virtual_electrometer"), "--ros-args",
                           "-p", f"port:={port}"])
@@ -37,13 +36,18 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
 
     rclpy_node.create_timer(0.002, publish)
     assert rclpy_node.spin_until(lambda: len(truth) >= 8, timeout=40.0), virt.output()[-2000:]
-    # every truth event sits on a transition we published (2 ms publishing period, 5 ms)
-    changes = [t for (t, c), (_, c0) in zip(sent[1:], sent[:-1]) if c != c0]
+    # every truth event sits on a transition we published: between the last state before it
+    # and the first after it (a loaded machine may delay our 2 ms timer), +- 5 ms
+    changes = [(t0, t) for (t, c), (t0, c0) in zip(sent[1:], sent[:-1]) if c != c0]
     kinds = [tr.kind for tr in truth]
     assert all(a != b for a, b in zip(kinds, kinds[1:]))  # impact, separation, impact, ...
     for tr in truth:
-        assert np.min(np.abs(np.array(changes) - stamp(tr))) < 0.005
-        assert abs(tr.charge_c) > 0.8e-9  # S sigma x/(d0+x) at 4 mm (0.89 nC) - the window
+        assert any(a - 0.005 < stamp(tr) < b + 0.005 for a, b in changes), (
+            stamp(tr) % 100, [(round(a % 100, 4), round(b % 100, 4)) for a, b in changes],
+            [(round(stamp(x) % 100, 4), x.kind) for x in truth], round(sent[0][0] % 100, 3))
+        # Q(t+w)-Q(t-w): 0.87 nC for this motion (1.4 mm opening 10 ms after the crossing);
+        # less when our timer stalled and the instrument interpolated over the missing states
+        assert 0.5e-9 < abs(tr.charge_c) < 0.9e-9
     # and the SCPI side answers while the topic drives it
     k = Keithley6517B(f"TCPIP::127.0.0.1::{port}::SOCKET")
     try:

@@ -61,9 +61,10 @@ class Listener:
 
 def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_process,
                                                           tmp_path):
-    from leaf_interfaces.msg import WindSpeed
     from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
+
+    from leaf_interfaces.msg import WindSpeed
 
     node = rclpy_node
     t0 = _rosbags_wind_bag(tmp_path / "rb")
@@ -170,3 +171,23 @@ def test_rosbag2_testdata_plays(name, ros_env):
         assert "Skipping topic" in out and "test_msgs" in out  # not installed: warned
     else:
         assert "Skipping topic" not in out
+
+
+def test_remap_offset_duration_and_loop(rclpy_node, start_process, tmp_path):
+    from rclpy.serialization import deserialize_message
+
+    from leaf_interfaces.msg import WindSpeed
+
+    node = rclpy_node
+    _rosbags_wind_bag(tmp_path / "rb", n=40, spacing_ns=20_000_000)
+    wind = Listener(node, "/gust", WindSpeed)
+    player = start_process([exe("player"), str(tmp_path / "rb"), "--remap", "/wind:=/gust",
+                            "--start-offset", "0.2", "--playback-duration", "0.3", "-r", "2",
+                            "--loop", "-p", "--node-name", "loopplay"])
+    start_when_matched(node, ["/gust"], "loopplay")
+    node.spin_until(lambda: len(wind.received) >= 45, 30)  # three passes
+    assert player.stop(timeout=20) == 0, player.output()
+    speeds = [deserialize_message(d, WindSpeed).speed_mps for _, d in wind.received[:45]]
+    # 0.2 s into the bag for 0.3 s: messages 10..24, repeated by --loop
+    assert speeds == [float(i) for i in range(10, 25)] * 3
+    assert node.count_publishers("/wind") == 0

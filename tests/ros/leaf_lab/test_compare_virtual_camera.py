@@ -104,7 +104,7 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     assert rclpy_node.spin_until(lambda: step() or cal_file.exists(), 40.0), proc.output()
     assert world["resets"] == 1
     doc = yaml.safe_load(cal_file.read_text())
-    r = CameraRenderer(Calibration(0.3, 40.0, 300.0), RenderSettings())
+    r = CameraRenderer(Calibration(0.25, 30.0, 130.0), RenderSettings())  # defaults
     s0 = {"natural": (-0.4, -0.5), "artificial": (-0.2, -0.3)}  # theta at t_model = 0
     for name, (u, v) in r.markers_px(s0).items():
         assert doc["markers"][name] == pytest.approx([u, v], abs=0.01), name

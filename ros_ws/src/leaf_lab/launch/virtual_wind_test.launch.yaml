@@ -14,7 +14,10 @@ launch:
 - arg: {name: world_like_model, default: "false", description: "true: the world uses the model's leaf parameters"}
 - arg: {name: world_natural, default: "$(find-pkg-share leaf_lab)/config/world_natural.yaml", description: "world natural-leaf YAML"}
 - arg: {name: world_artificial, default: "$(find-pkg-share leaf_lab)/config/world_artificial.yaml", description: "world artificial-leaf YAML"}
-- arg: {name: camera_fps, default: "200.0", description: "virtual camera frame rate [frames/s]"}
+- arg: {name: camera_fps, default: "100.0", description: "virtual camera frame rate [frames/s] (the tracker keeps up with 100 here; docs/rig.md)"}
+- arg: {name: camera_mm_per_px, default: "0.25", description: "virtual camera scale [mm/px] (640x480 frame)"}
+- arg: {name: camera_origin_u_px, default: "30.0", description: "column of the petiole joint in the frame [px]"}
+- arg: {name: camera_origin_v_px, default: "130.0", description: "row of the petiole joint in the frame [px]"}
 - arg: {name: scpi_port, default: "5025", description: "TCP port of the virtual electrometer on 127.0.0.1"}
 - arg: {name: function, default: "voltage", description: "electrometer function: voltage, current or charge"}
 - arg: {name: record_images, default: "false", description: "true: also record /camera/image_raw (~60 MB/s)"}
@@ -76,6 +79,9 @@ launch:
     - {name: calibration_file, value: "$(var report_dir)/tracker_config.yaml"}
     - {name: reset_services, value: ["/world/reset", "/model/reset"]}
     - {name: start_when_subscribed_by, value: tracker_node}
+    - {name: mm_per_px, value: "$(var camera_mm_per_px)"}
+    - {name: origin_u_px, value: "$(var camera_origin_u_px)"}
+    - {name: origin_v_px, value: "$(var camera_origin_v_px)"}
 - node:
     pkg: leaf_tracking
     exec: tracker_node

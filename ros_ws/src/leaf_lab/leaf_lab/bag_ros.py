@@ -5,12 +5,22 @@ Bag-format code (leaf_lab.bag) works on plain dicts; this module maps them to rc
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
-from typing import Any
+from typing import Any, TypeVar
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.exceptions import ParameterUninitializedException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 
 from leaf_lab.bag import qos
 from leaf_lab.bag.errors import BagError
@@ -70,3 +80,26 @@ def dict_to_profile(d: dict[str, Any]) -> QoSProfile:
             kwargs[key] = Duration(nanoseconds=ns)
     kwargs["avoid_ros_namespace_conventions"] = bool(d["avoid_ros_namespace_conventions"])
     return QoSProfile(**kwargs)
+
+
+Options = TypeVar("Options")
+
+
+def declare_options(node: Node, opts: Options, verb: str, skip: tuple[str, ...] = ()) -> Options:
+    """Declare every field of ``opts`` as a read-only parameter whose default is the parsed
+    command-line value (so ``--ros-args -p name:=value`` overrides it); returns the result."""
+    values = {}
+    for key, default in dataclasses.asdict(opts).items():
+        if key in skip:
+            values[key] = default
+            continue
+        desc = ParameterDescriptor(description=f"ros2 bag {verb} option {key}", read_only=True)
+        if isinstance(default, list) and not default:  # an empty list has no inferable type
+            node.declare_parameter(key, Parameter.Type.STRING_ARRAY, desc)
+            try:
+                values[key] = list(node.get_parameter(key).value)
+            except ParameterUninitializedException:
+                values[key] = []
+        else:
+            values[key] = node.declare_parameter(key, default, desc).value
+    return type(opts)(**values)

@@ -129,6 +129,11 @@ def main(args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
+    except RuntimeError:
+        # SIGINT shuts the context down while the executor may be inside take_message, which
+        # then fails with a pybind RuntimeError: that is the shutdown, not a failure.
+        if node.context.ok():
+            raise
     finally:
         # The summary is written even on SIGINT: it is what the lab keeps from a live run.
         paths = node.write_summary()

@@ -18,7 +18,8 @@ import time
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.srv import SetRate
+from rclpy.clock import Clock as RosClock
+from rclpy.clock_type import ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -26,6 +27,7 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from leaf_interfaces.srv import SetRate
 from leaf_lab import bag_ros
 from leaf_lab.bag import qos
 from leaf_lab.bag.errors import BagError
@@ -50,6 +52,7 @@ def _overrides(path: str) -> dict[str, dict]:
 class Player(Node):
     def __init__(self, opts: PlayOptions, reader: BagReader) -> None:
         super().__init__(opts.node_name)
+        opts = bag_ros.declare_options(self, opts, "play", skip=("node_name", "bag_path"))
         self.opts, self.reader = opts, reader
         self.playback = PlaybackClock(opts.rate, paused=opts.start_paused)
         self.lateness = LatenessStats()
@@ -81,7 +84,7 @@ class Player(Node):
         self.create_service(Trigger, "~/resume", self._resume)
         self.create_service(SetRate, "~/set_rate", self._set_rate)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_timer(1.0, self._report)
+        self.create_timer(1.0, self._report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self._next_clock = 0.0
 
     # -- services ---------------------------------------------------------------------------
@@ -208,11 +211,11 @@ def _raise_interrupt(signum, frame) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """``ros2 run leaf_lab player [flags of ros2 bag play] [--ros-args ...]``."""
     from leaf_lab.bag.cli import main as cli_main
-    argv = sys.argv if argv is None else argv
-    args = rclpy.utilities.remove_ros_args(argv)[1:]
-    ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
-    sys.exit(cli_main(["play", *args, *ros_args]))
+    # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
+    args = list(sys.argv[1:] if argv is None else argv[1:])
+    sys.exit(cli_main(["play", *args]))
 
 
 if __name__ == "__main__":

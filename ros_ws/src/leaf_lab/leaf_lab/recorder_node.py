@@ -12,13 +12,12 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from dataclasses import asdict
 from functools import partial
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock as RosClock
+from rclpy.clock_type import ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -32,7 +31,6 @@ from leaf_lab.bag.metadata import TopicInfo
 from leaf_lab.bag.options import RecordOptions, TopicFilter
 from leaf_lab.bag.writer import BagWriter
 
-_LIST_TYPE = Parameter.Type.STRING_ARRAY
 _DRAIN = 256  # messages taken per callback at most
 
 
@@ -40,7 +38,8 @@ class Recorder(Node):
     def __init__(self, opts: RecordOptions) -> None:
         super().__init__(opts.node_name, parameter_overrides=[
             Parameter("use_sim_time", value=opts.use_sim_time)])
-        self.opts = self._declare(opts)
+        self.opts = bag_ros.declare_options(self, opts, "record", skip=("use_sim_time",
+                                                                            "node_name"))
         o = self.opts
         self._filter = TopicFilter(o.all_topics, o.topics, o.regex, o.exclude_regex,
                                    o.exclude_topics, o.include_hidden_topics)
@@ -61,8 +60,12 @@ class Recorder(Node):
         for name, cb in (("pause", self._pause), ("resume", self._resume),
                          ("split_bagfile", self._split)):
             self.create_service(Trigger, f"~/{name}", cb)
-        self.create_timer(o.polling_interval_ms / 1000.0, self._discover)
-        self.create_timer(min(0.25, o.flush_interval_s / 2), self.writer.flush_if_due)
+        # Steady-clock timers: under use_sim_time, ROS-time timers stop when /clock does, and
+        # discovery and the flush guarantee must not.
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(o.polling_interval_ms / 1000.0, self._discover, clock=steady)
+        self.create_timer(min(0.25, o.flush_interval_s / 2), self.writer.flush_if_due,
+                          clock=steady)
         self.get_logger().info(f"Recording to {o.output} ({'paused' if self.paused else 'live'})")
         try:
             self._discover()
@@ -70,24 +73,6 @@ class Recorder(Node):
             self.writer.close()  # never leave a half-open bag behind
             raise
 
-    def _declare(self, o: RecordOptions) -> RecordOptions:
-        """Every option as a read-only parameter whose default is the command-line value."""
-        values = {}
-        for key, default in asdict(o).items():
-            if key in ("use_sim_time", "node_name"):
-                values[key] = default
-                continue
-            desc = ParameterDescriptor(description=f"ros2 bag record option {key}",
-                                       read_only=True)
-            if isinstance(default, list) and not default:
-                self.declare_parameter(key, _LIST_TYPE, desc)
-                try:
-                    values[key] = list(self.get_parameter(key).value)
-                except ParameterUninitializedException:
-                    values[key] = []
-            else:
-                values[key] = self.declare_parameter(key, default, desc).value
-        return RecordOptions(**values)
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
@@ -134,17 +119,19 @@ class Recorder(Node):
         self.get_logger().warning(f"Not recording {name}: {why}")
 
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
-        self._record(topic, data, info)
+        record = self._record
+        record(topic, data, info)
         # Take what is already queued on this subscription here: a round trip through the
         # executor costs ~100 us per message (wait set, task), more than the rest of recording
         # a message; bounded so that services and timers still get their turn.
         sub = self._bag_subs[topic]
-        for _ in range(_DRAIN):
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is None:
-                return
-            self._record(topic, *taken)
+        handle, cls = sub.handle, sub.msg_type
+        with handle:
+            for _ in range(_DRAIN):
+                taken = handle.take_message(cls, True)
+                if taken is None:
+                    return
+                record(topic, taken[0], taken[1])
 
     def _record(self, topic: str, data: bytes, info: dict) -> None:
         if self.paused:
@@ -156,17 +143,20 @@ class Recorder(Node):
                 return
         else:
             log_time = info["received_timestamp"]
-        gap = self.losses[topic].observe(info.get("publication_sequence_number", 0),
-                                         self._pub_counts.get(topic, 1))
+        gap = self.losses[topic].observe(info["publication_sequence_number"],
+                                         self._pub_counts[topic])
         if gap:
-            self._gaps_since_log[topic] = self._gaps_since_log.get(topic, 0) + gap
-            now = time.monotonic()
-            if now - self._last_gap_log >= 1.0:  # our own throttle: rclpy's costs a realpath
-                self._last_gap_log = now
-                for name, n in self._gaps_since_log.items():
-                    self.get_logger().warning(f"{name}: {n} message(s) lost (sequence gaps)")
-                self._gaps_since_log.clear()
+            self._log_gap(topic, gap)
         self.writer.write(topic, data, log_time, info["source_timestamp"])
+
+    def _log_gap(self, topic: str, gap: int) -> None:
+        self._gaps_since_log[topic] = self._gaps_since_log.get(topic, 0) + gap
+        now = time.monotonic()
+        if now - self._last_gap_log >= 1.0:  # our own throttle: rclpy's costs a realpath
+            self._last_gap_log = now
+            for name, n in self._gaps_since_log.items():
+                self.get_logger().warning(f"{name}: {n} message(s) lost (sequence gaps)")
+            self._gaps_since_log.clear()
 
     def _lost(self, topic: str, event) -> None:
         self.losses[topic].middleware_lost = int(event.total_count)
@@ -215,7 +205,8 @@ def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
         node = Recorder(opts)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        while True:  # with a timeout: Python handles SIGINT only between waits
+            executor.spin_once(timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -233,11 +224,11 @@ def _raise_interrupt(signum, frame) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    """``ros2 run leaf_lab recorder [flags of ros2 bag record] [--ros-args ...]``."""
     from leaf_lab.bag.cli import main as cli_main
-    args = rclpy.utilities.remove_ros_args(sys.argv if argv is None else argv)[1:]
-    ros_args = (sys.argv if argv is None else argv)
-    ros_args = ros_args[ros_args.index("--ros-args"):] if "--ros-args" in ros_args else []
-    sys.exit(cli_main(["record", *args, *ros_args]))
+    # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
+    args = list(sys.argv[1:] if argv is None else argv[1:])
+    sys.exit(cli_main(["record", *args]))
 
 
 if __name__ == "__main__":

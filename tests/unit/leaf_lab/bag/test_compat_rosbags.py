@@ -8,8 +8,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from leaf_lab.bag import BagReader, BagWriter, TopicInfo
-from leaf_lab.bag import msgdef
+from leaf_lab.bag import BagReader, BagWriter, TopicInfo, msgdef
 
 
 def _wind_type(typestore):

@@ -6,7 +6,7 @@ recorder/player nodes lazily, only for ``record`` and ``play``).
 
 from leaf_lab.bag.errors import BagError
 from leaf_lab.bag.metadata import BagMetadata, FileInfo, TopicInfo
-from leaf_lab.bag.reader import BagReader, BagMessage
+from leaf_lab.bag.reader import BagMessage, BagReader
 from leaf_lab.bag.writer import BagWriter
 
 __all__ = ["BagError", "BagMetadata", "BagMessage", "BagReader", "BagWriter", "FileInfo",

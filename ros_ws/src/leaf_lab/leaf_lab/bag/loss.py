@@ -28,9 +28,12 @@ class TopicLoss:
         ``sequence`` <= 0 means the middleware does not provide numbers (nothing is counted).
         """
         self.received += 1
+        streams = self._streams
+        if streams and sequence == streams[0] + 1:  # the usual case, first
+            streams[0] = sequence
+            return 0
         if sequence <= 0:
             return 0
-        streams = self._streams
         for i, last in enumerate(streams):
             if sequence == last + 1:
                 streams[i] = sequence

@@ -115,8 +115,12 @@ def scan(path: Path) -> FileScan:
                 result.good_bytes = result.size
                 break
             except (McapError, struct.error, ValueError, EOFError, MemoryError) as exc:
-                result.problem = (f"file ends inside a record at byte {result.good_bytes} of "
-                                  f"{result.size} ({type(exc).__name__}: {exc})")
+                if result.good_bytes == result.size:
+                    result.problem = ("file ends after a complete record without summary and "
+                                      "footer (the writer did not close it)")
+                else:
+                    result.problem = (f"file ends inside a record at byte {result.good_bytes} "
+                                      f"of {result.size} ({type(exc).__name__}: {exc})")
                 break
             if isinstance(record, Chunk):
                 try:

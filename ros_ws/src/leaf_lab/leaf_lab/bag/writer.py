@@ -68,9 +68,10 @@ class BagWriter:
         self._chunk_size = chunk_size
         self._max_size = max_bag_size
         self._max_duration_ns = int(max_bag_duration_s * 1e9)
+        self._splits = bool(max_bag_size or self._max_duration_ns)
         self._flush_interval = flush_interval_s
         self._fsync = fsync
-        self._lock = threading.RLock()
+        self._lock = threading.Lock()  # internal methods never take it again
         self._topics: dict[str, TopicInfo] = {}
         self._channel_ids: dict[str, int] = {}
         self._file: FileInfo | None = None
@@ -122,25 +123,34 @@ class BagWriter:
     def write(self, topic: str, data: bytes, log_time_ns: int,
               publish_time_ns: int | None = None) -> None:
         """Append one serialized message; splits and flushes as configured."""
+        # This runs for every recorded message: kept to plain attribute and dict accesses.
         with self._lock:
-            self._check_open()
-            if topic not in self._channel_ids:
+            info = self._topics.get(topic)
+            if info is None or self._closed:
+                self._check_open()
                 raise BagError(f"{self.path}: topic {topic!r} was not added before writing "
                                f"(known: {sorted(self._topics)})")
             file = self._file
-            assert file is not None
-            if file.message_count and self._should_split(log_time_ns, len(data)):
+            if self._splits and file.message_count and self._should_split(log_time_ns,
+                                                                          len(data)):
                 self._split()
                 file = self._file
             self._mcap.add_message(self._channel_ids[topic], log_time_ns, data,
-                                   publish_time_ns if publish_time_ns is not None
-                                   else log_time_ns)
-            self._pending += len(data) + _MESSAGE_OVERHEAD + (0 if self._pending else
-                                                              _CHUNK_OVERHEAD)
-            tell = self._fh.tell()
-            if tell != self._last_tell:  # the library finished a chunk: nothing pending
-                self._last_tell, self._pending = tell, 0
-            self._count(file, self._topics[topic], log_time_ns)
+                                   log_time_ns if publish_time_ns is None else publish_time_ns)
+            if self._max_size:
+                # The file's size: what is written (tell, a syscall, so only when splitting by
+                # size) plus an estimate of what the chunk being built will add.
+                size = len(data) + _MESSAGE_OVERHEAD
+                self._pending += size if self._pending else size + _CHUNK_OVERHEAD
+                tell = self._fh.tell()
+                if tell != self._file_bytes:  # the library wrote a chunk: nothing pending
+                    self._file_bytes, self._pending = tell, 0
+            info.message_count += 1
+            if not file.message_count or not (
+                    file.starting_time_ns <= log_time_ns <= self._file_end):
+                self._extend(log_time_ns)
+            file.message_count += 1
+            self.meta.message_count += 1
             if time.monotonic() - self._last_flush >= self._flush_interval:
                 self._flush()
 
@@ -211,8 +221,8 @@ class BagWriter:
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": self.meta.to_yaml(False)})
         self._last_flush = time.monotonic()
         self._pending = 0
+        self._file_end = 0
         self._flush()
-        self._last_tell = self._fh.tell()
         md.save(self.meta, self.path, self._fsync)
 
     def _register(self, topic: TopicInfo) -> None:
@@ -229,25 +239,31 @@ class BagWriter:
              "topic_type_hash": topic.type_description_hash})
 
     def _should_split(self, log_time_ns: int, size: int) -> bool:
-        if self._max_size and self._fh.tell() + self._pending + size >= self._max_size:
+        if self._max_size and self._file_bytes + self._pending + size >= self._max_size:
             return True
         return bool(self._max_duration_ns
                     and log_time_ns - self._file.starting_time_ns > self._max_duration_ns)
 
-    def _count(self, file: FileInfo, topic: TopicInfo, t: int) -> None:
-        topic.message_count += 1
-        for rec in (file, self.meta):
-            end = rec.starting_time_ns + rec.duration_ns if rec.message_count else t
-            start = min(rec.starting_time_ns, t) if rec.message_count else t
-            rec.starting_time_ns, rec.duration_ns = start, max(end, t) - start
-            rec.message_count += 1
+    def _resync(self) -> None:
+        self._file_bytes, self._pending = self._fh.tell(), 0
+
+    def _extend(self, t: int) -> None:
+        """Widen the file's and the bag's time range to include ``t``."""
+        for rec in (self._file, self.meta):
+            if rec.message_count:
+                end = max(rec.starting_time_ns + rec.duration_ns, t)
+                rec.starting_time_ns = min(rec.starting_time_ns, t)
+            else:
+                rec.starting_time_ns, end = t, t
+            rec.duration_ns = end - rec.starting_time_ns
+        self._file_end = self._file.starting_time_ns + self._file.duration_ns
 
     def _flush(self) -> None:
         self._mcap.flush()
         if self._fsync:
             self._syncer.request(self._fh)
         self._last_flush = time.monotonic()
-        self._last_tell, self._pending = self._fh.tell(), 0
+        self._resync()
 
     def _finish_file(self) -> None:
         if self._fsync:

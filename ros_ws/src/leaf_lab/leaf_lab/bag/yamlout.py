@@ -1,4 +1,4 @@
-"""A YAML emitter that writes the block style of yaml-cpp (what rosbag2's metadata.yaml looks like).
+"""A YAML emitter in yaml-cpp's block style (what rosbag2's metadata.yaml looks like).
 
 PyYAML does not indent sequences under their key and quotes differently; rosbag2 users diff
 metadata files, so we write the same text rosbag2 writes for the same content.
@@ -56,8 +56,10 @@ def _emit(value: Any, indent: int, lines: list[str]) -> None:
                 first = sub[0][indent + 2:]
                 lines.append(f"{pad}- {first}")
                 lines.extend(sub[1:])
+            elif isinstance(item, list | dict):
+                lines.append(f"{pad}- []" if isinstance(item, list) else f"{pad}- {{}}")
             else:
-                lines.append(f"{pad}- {_scalar(item) if not isinstance(item, list | dict) else '[]'}")
+                lines.append(f"{pad}- {_scalar(item)}")
     else:
         lines.append(pad + _scalar(value))
 

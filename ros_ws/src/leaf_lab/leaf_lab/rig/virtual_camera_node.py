@@ -39,9 +39,11 @@ from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
-    "mm_per_px": (0.3, 0.01, 10.0, "calibration scale [mm/px]"),
-    "origin_u_px": (40.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
-    "origin_v_px": (300.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
+    # 0.25 mm/px with O at (30, 130): x -7.5..152.5 mm, y -87.5..+32.5 mm, the envelope of
+    # both leaves at U <= 6 m/s (lowest: the natural tip at rest, -77 mm; docs/rig.md)
+    "mm_per_px": (0.25, 0.01, 10.0, "calibration scale [mm/px]"),
+    "origin_u_px": (30.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
+    "origin_v_px": (130.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
     "marker_radius_px": (4.0, 1.0, 50.0, "marker radius [px]"),
     "noise_std": (2.0, 0.0, 100.0, "Gaussian pixel noise [grey levels]"),
     "flicker": (0.03, 0.0, 1.0, "brightness flicker, uniform +-flicker per frame [-]"),
@@ -84,6 +86,7 @@ class VirtualCamera(Node):
         services = [s for s in self.get_parameter("reset_services").value if s]
         self._reset_clients = [self.create_client(Trigger, s) for s in services]
         self.sequence = StartSequence(enabled=bool(services))
+        self._outside: set[str] = set()  # markers already reported outside the frame
         self.renderer = self._build({})
         self.add_on_set_parameters_callback(self._check)
         self._next_t = -math.inf
@@ -136,13 +139,28 @@ class VirtualCamera(Node):
         if not publish:
             self._next_t = -math.inf
             return
+        self._publish(msg.header, angles)
+
+    def _publish(self, header, angles) -> None:
         frame, _ = self.renderer.render(angles)
-        img = Image(header=msg.header, height=frame.shape[0], width=frame.shape[1],
+        img = Image(header=header, height=frame.shape[0], width=frame.shape[1],
                     encoding="mono8", is_bigendian=0, step=frame.shape[1])
         img.header.frame_id = self.get_parameter("frame_id").value
         img.data = frame.tobytes()
         self._pub.publish(img)
         self.frames += 1
+        self._warn_outside(angles)
+
+    def _warn_outside(self, angles) -> None:
+        """Log once per marker that leaves the frame (the tracker cannot follow it there)."""
+        s, r = self.renderer.s, self.renderer.s.marker_radius_px
+        for name, (u, v) in self.renderer.markers_px(angles).items():
+            if name not in self._outside and not (r <= u < s.width - r and r <= v < s.height - r):
+                self._outside.add(name)
+                self.get_logger().warn(
+                    f"marker {name} at ({u:.0f}, {v:.0f}) px is outside the "
+                    f"{s.width}x{s.height} frame: widen the view (mm_per_px, origin_u_px, "
+                    "origin_v_px, width, height)")
 
     def _subscribed(self) -> bool:
         who = self.get_parameter("start_when_subscribed_by").value
