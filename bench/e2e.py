@@ -130,7 +130,8 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         return h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
 
     node.create_subscription(TrackedLeaves, "/tracking/leaves",
-                             lambda m: tracked.append((stamp(m.header), ns())), QoSProfile(depth=2000))
+                             lambda m: tracked.append((stamp(m.header), ns())),
+                             QoSProfile(depth=2000))
     node.create_subscription(ComparisonMetrics, "/compare/metrics",
                              lambda m: metrics.append((stamp(m.header), ns())), 100)
 

@@ -62,6 +62,7 @@ class Stats:
     zero_check: int = 0
     reconnects: int = 0
     link_gap_s: float = 0.0            # length of the last outage (last good read -> next)
+    outage_total_s: float = 0.0        # all outages since start
     outage_since: float | None = None  # wall time the current outage began
     last_error: str = ""
     events: int = 0
@@ -226,6 +227,7 @@ class Acquisition:
         st.recent.append((now, len(readings)))
         if st.outage_since is not None:
             st.link_gap_s = t_init - st.outage_since
+            st.outage_total_s += st.link_gap_s
             st.outage_since = None
         self._last_good = now
         block = SampleBlockData(t0, period, self._next_index, values,

@@ -56,6 +56,7 @@ def diagnostics_msg(node, acq) -> DiagnosticArray:
         ("readings", st.readings), ("malformed", st.malformed), ("overflow", st.overflow),
         ("zero_check", st.zero_check), ("reconnects", st.reconnects),
         ("link_gap_s", round(st.link_gap_s, 3)), ("outage_s", round(outage, 3)),
+        ("outage_total_s", round(st.outage_total_s, 3)),
         ("events", st.events), ("last_error", st.last_error))]
     msg = DiagnosticArray(status=[status])
     msg.header.stamp = node.get_clock().now().to_msg()

@@ -65,6 +65,7 @@ class ScopeAcquisition(Acquisition):
         st = self.stats
         if st.outage_since is not None:
             st.link_gap_s = t_dig - st.outage_since
+            st.outage_total_s += st.link_gap_s
             st.outage_since = None
         self._last_good = now
         for ch, pre, volts in records:

@@ -37,6 +37,8 @@ class VirtualSignal:
         self.gap = gap
         self.params = params or TengParams()
         self.dt = dt_s
+        # compile the integrator now: a first reading must not wait ~1 s for numba
+        TengCircuit(self.params, dt_s).step(np.zeros(4))
         self.circuit = TengCircuit(self.params, dt_s)
         self.n_ring = int(history_s / dt_s)
         self.ring = np.zeros((3, self.n_ring))   # Q, I, V

@@ -29,8 +29,8 @@ from .image_msgs import array_to_image, image_to_array
 from .node_params import declare_all
 from .preview import annotate
 from .session import TrackingSession
-from .tracker import MarkerTracker
 from .sources import open_source, prefetch
+from .tracker import MarkerTracker
 
 
 class TrackerNode(Node):

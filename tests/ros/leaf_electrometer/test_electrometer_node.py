@@ -187,7 +187,8 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
     rclpy_node.spin_until(lambda: probe.diag[-1]["connected"] == "True", timeout=10.0)
     d = probe.diag[-1]
     assert int(d["reconnects"]) >= 1
-    assert float(d["link_gap_s"]) > 1.0          # at least the second we waited
+    assert float(d["link_gap_s"]) > 0.0
+    assert float(d["outage_total_s"]) > 1.0      # at least the second we waited
     # every run read is published once, in order, before and after the drop: the run cut by
     # the drop was never read back, so it has no index (its samples died in the instrument)
     idx = [b.first_index for b in probe.blocks]

@@ -27,12 +27,13 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
     t0 = time.time()
 
     def publish():
-        t = time.time() - t0
-        s = math.sin(2 * math.pi * 4.0 * t)
+        now = rclpy_node.get_clock().now()  # a live world stamps its states with wall time
+        t_wall = now.nanoseconds * 1e-9
+        s = math.sin(2 * math.pi * 4.0 * (t_wall - t0))  # the content belongs to the stamp
         msg = HybridState(gap_m=max(0.0, 4e-3 * (s - 0.3) / 0.7), in_contact=s <= 0.3)
-        msg.header.stamp = rclpy_node.get_clock().now().to_msg()  # a live world: wall time
+        msg.header.stamp = now.to_msg()
         pub.publish(msg)
-        sent.append((time.time(), msg.in_contact))
+        sent.append((t_wall, msg.in_contact))
 
     rclpy_node.create_timer(0.002, publish)
     assert rclpy_node.spin_until(lambda: len(truth) >= 8, timeout=40.0), virt.output()[-2000:]

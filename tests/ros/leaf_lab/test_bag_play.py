@@ -32,7 +32,7 @@ def _rosbags_wind_bag(path, n=40, spacing_ns=20_000_000):
     return t0
 
 
-def start_when_matched(node, topics: list[str], player_node: str) -> None:
+def start_when_matched(node, topics: list[str], player_node: str, ready=None) -> None:
     """Resume a player started with -p once its publishers are discovered here.
 
     Reliable volatile publishers do not resend to late subscribers (rosbag2 behaves the same),
@@ -41,6 +41,9 @@ def start_when_matched(node, topics: list[str], player_node: str) -> None:
     wait_for(lambda: all(node.count_publishers(t) > 0 for t in topics), 20,
              f"publishers of {topics}", lambda t: node.spin_until(lambda: False, t))
     node.spin_until(lambda: False, 0.3)  # the other direction of discovery
+    if ready is not None:
+        wait_for(ready, 20, "the paused player's first output",
+                 lambda t: node.spin_until(lambda: False, t))
     assert call_trigger(node, f"/{player_node}/resume").success
 
 
@@ -72,7 +75,8 @@ def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_pro
     clocks = Listener(node, "/clock", Clock)
     player = start_process([exe("player"), str(tmp_path / "rb"), "--clock", "100", "-p",
                             "--node-name", "clockplay"])
-    start_when_matched(node, ["/wind", "/clock"], "clockplay")
+    # /clock flows while paused: resume once it arrives here (the first value is then t0)
+    start_when_matched(node, ["/wind", "/clock"], "clockplay", lambda: bool(clocks.received))
     node.spin_until(lambda: len(wind.received) >= 40, 30)
     assert player.stop(timeout=20) == 0, player.output()
     msgs = [deserialize_message(d, WindSpeed) for _, d in wind.received]

@@ -159,6 +159,10 @@ class Player(Node):
                 # first message is late by the time that takes (tens of ms).
                 stream = self.reader.messages(topics=topics, start_ns=start, end_ns=end)
                 first = next(stream, None)
+                if first is None:
+                    self.get_logger().warning(f"{self.opts.bag_path}: no messages to play in "
+                                              "the selected topics and time range")
+                    return
                 self.playback.start(start)
                 for msg in itertools.chain([first] if first else [], stream):
                     if not self._sleep_until(None, msg.log_time_ns):

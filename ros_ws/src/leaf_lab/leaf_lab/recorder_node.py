@@ -21,6 +21,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import qos_policy_name_from_kind
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
@@ -94,7 +95,8 @@ class Recorder(Node):
             return
         infos = self.get_publishers_info_by_topic(name)
         offered = [bag_ros.profile_to_dict(i.qos_profile) for i in infos]
-        hashes = {str(i.topic_type_hash) for i in infos}
+        hashes = {str(i.topic_type_hash) for i in infos} - {""}
+        hashes = {h for h in hashes if h.startswith("RIHS01_")}  # unset hashes print otherwise
         topic = TopicInfo(name=name, type=type_name, offered_qos_profiles=offered,
                           type_description_hash=hashes.pop() if len(hashes) == 1 else "")
         try:
@@ -106,7 +108,8 @@ class Recorder(Node):
         request = bag_ros.dict_to_profile(qos.adapt_request(offered, self.opts.queue_depth))
         self.losses[name] = loss.TopicLoss()
         self._pub_counts[name] = max(1, len(infos))
-        events = SubscriptionEventCallbacks(message_lost=partial(self._lost, name))
+        events = SubscriptionEventCallbacks(message_lost=partial(self._lost, name),
+                                            incompatible_qos=partial(self._incompatible, name))
         self._bag_subs[name] = self.create_subscription(
             cls, name, partial(self._on_message, name), request, raw=True,
             event_callbacks=events)
@@ -160,6 +163,13 @@ class Recorder(Node):
 
     def _lost(self, topic: str, event) -> None:
         self.losses[topic].middleware_lost = int(event.total_count)
+
+    def _incompatible(self, topic: str, event) -> None:
+        # as rosbag2: a publisher that appeared later with QoS our subscription cannot match
+        policy = qos_policy_name_from_kind(event.last_policy_kind)
+        self.get_logger().warning(f"{topic}: a publisher offers QoS incompatible with the "
+                                  f"recording subscription ({policy}); its messages are not "
+                                  "recorded")
 
     def _pause(self, request, response):
         self.paused, response.success, response.message = True, True, "paused"

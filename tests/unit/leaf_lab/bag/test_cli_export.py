@@ -80,3 +80,16 @@ def test_export_flatten_expand_json(tmp_path, typestore):
         export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "f", progress=False)
     with pytest.raises(BagError, match="no topic '/nope'"):
         export_csv(tmp_path / "b", ["/nope"], tmp_path / "n", progress=False)
+
+
+def test_bag_export_command(tmp_path, string_cdr, capsys):
+    from leaf_lab.bag_export import main as export_main
+    with BagWriter(tmp_path / "b") as bag:
+        bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String"))
+        bag.write("/chatter", string_cdr("hello, wind"), 7)
+    assert export_main([str(tmp_path / "b"), "-o", str(tmp_path / "out"), "--no-progress"]) == 0
+    assert capsys.readouterr().out.strip().endswith("chatter.csv")
+    rows = list(csv.DictReader(open(tmp_path / "out" / "chatter.csv")))
+    assert rows == [{"log_time_ns": "7", "publish_time_ns": "7", "data": "hello, wind"}]
+    assert export_main([str(tmp_path / "b"), "-o", str(tmp_path / "out"), "--no-progress"]) == 1
+    assert "chatter.csv: already exists" in capsys.readouterr().err

@@ -44,9 +44,7 @@ class _File:
 
 
 def _open_file(path: Path) -> _File:
-    size = scan.check_magic(path)
-    del size
-    if scan.is_complete(path):
+    if scan.is_complete(path):  # (raises BagError for a missing, empty or non-MCAP file)
         with open(path, "rb") as fh:
             reader = SeekingReader(fh)
             summary = reader.get_summary()

@@ -152,10 +152,15 @@ def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
             diff = mea[col][inside] - ref
             setattr(out, name, _rms(_wrap(diff) if is_angle else diff))
 
-    # Dominant frequency and damping of each leaf's y_c, model and measurement.
+    # Dominant frequency and damping of each leaf's y_c, model and measurement, over the span
+    # both cover: a model that ran (or restarted) before the measurement began would otherwise
+    # be analysed over a different stretch of time (the virtual rig's start-up, a late camera).
+    s0, s1 = a, b
+    if len(mod["t"]) and len(mea["t"]):
+        s0, s1 = max(a, mod["t"][0], mea["t"][0]), min(b, mod["t"][-1], mea["t"][-1])
     for src, rows in (("model", mod), ("measured", mea)):
         for col, leaf in (("yc_n", "natural"), ("yc_a", "artificial")):
-            _, x = signals.resample(rows["t"], rows[col], a, b, dt)
+            _, x = signals.resample(rows["t"], rows[col], s0, s1, dt)
             f = signals.dominant_frequency(x, dt, cfg.freq_min_hz, cfg.freq_max_hz)
             setattr(out, f"freq_{leaf}_{src}_hz", f)
             setattr(out, f"damping_{leaf}_{src}", signals.damping_ratio(x, dt, f))
