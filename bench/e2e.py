@@ -165,12 +165,16 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         # steady state: stop before the world's duration ends the launch
         if metrics and (metrics[-1][1] - t_set) / 1e9 > a.duration - SKIP_S - 2.0:
             break
-    cpu = 0.0
+    cpu, per = 0.0, []
     for p in procs:
         try:
-            cpu += p.cpu_percent(None)
+            c = p.cpu_percent(None)
+            args = p.cmdline()
         except psutil.NoSuchProcess:
-            pass
+            continue
+        cpu += c
+        name = next((a.split(":=", 1)[1] for a in args if a.startswith("__node:=")), None)
+        per.append((c, name or Path(args[1] if len(args) > 1 else args[0]).name))
     t1 = time.monotonic()
     fps = (len(tracked) - n0) / (t1 - t0)
     stamps = [s for s, _ in tracked]
@@ -198,6 +202,7 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     print(f"CPU of the rig ({len(procs)} processes): {cpu:.0f} % of one core "
           f"({cpu / psutil.cpu_count():.0f} % of the {psutil.cpu_count()}-core machine); "
           f"machine load average {os.getloadavg()[0]:.1f}")
+    print("  per process: " + ", ".join(f"{n} {c:.0f} %" for c, n in sorted(per, reverse=True)))
     print(f"run folder {out}")
     print(f"BENCH e2e latency_p95_ms={np.percentile(lm, 95):.1f} cpu_percent={cpu:.0f} "
           f"latency_p50_ms={np.median(lm):.1f} tracking_latency_p95_ms="

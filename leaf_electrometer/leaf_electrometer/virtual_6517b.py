@@ -10,13 +10,19 @@ Binary data formats are not emulated (:FORM:DATA accepts ASCii only, as RS-232 d
 
 from __future__ import annotations
 
-import re
 import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from leaf_electrometer.scpi_dialect import (
+    ScpiError,
+    normalise,
+    parse_bool,
+    parse_number,
+    short_form,
+)
 from leaf_electrometer.virtual_signal import VirtualSignal
 
 IDN = "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,0000001,A13/700x (Leafwind virtual)"
@@ -25,54 +31,6 @@ UNIT = {"VOLT": "VDC", "CURR": "ADC", "CHAR": "COUL", "RES": "OHM"}
 RANGES = {"VOLT": [2.0, 20.0, 200.0], "CURR": [2e-11 * 10**k for k in range(10)],
           "CHAR": [2e-9, 2e-8, 2e-7, 2e-6], "RES": [2e5 * 10**k for k in range(12)]}
 ELEMENTS = ("READ", "CHAN", "RNUM", "UNIT", "TST", "STAT", "HUM", "ETEM", "VSO")
-VOWELS = "AEIOU"
-
-
-class ScpiError(Exception):
-    def __init__(self, code: int, text: str) -> None:
-        super().__init__(text)
-        self.code, self.text = code, text
-
-
-def short_form(mnemonic: str) -> str:
-    """SCPI short form: 4 letters, or 3 when the 4th is a vowel (plus a numeric suffix)."""
-    m = re.fullmatch(r"([A-Z*]+?)(\d*)", mnemonic.upper())
-    word, suffix = (m.group(1), m.group(2)) if m else (mnemonic.upper(), "")
-    if len(word) > 4:
-        word = word[:3] if word[3] in VOWELS else word[:4]
-    return word + suffix
-
-
-def normalise(header: str) -> str:
-    nodes = [short_form(n) for n in header.strip(":").split(":") if n]
-    if nodes and nodes[0] == "SENS":
-        nodes = nodes[1:]
-    if len(nodes) > 1 and nodes[1] == "DC":
-        nodes.pop(1)
-    if nodes and nodes[-1] == "UPP":
-        nodes.pop()
-    if nodes[-2:] == ["ADIS", "STAT"]:
-        nodes.pop()
-    return ":".join(nodes)
-
-
-def _bool(arg: str) -> bool:
-    a = arg.strip().upper()
-    if a in ("ON", "1"):
-        return True
-    if a in ("OFF", "0"):
-        return False
-    raise ScpiError(-224, "Illegal parameter value")
-
-
-def _num(arg: str, lo: float, hi: float) -> float:
-    try:
-        v = float(arg)
-    except ValueError:
-        raise ScpiError(-224, "Illegal parameter value") from None
-    if not lo <= v <= hi:
-        raise ScpiError(-222, "Parameter data out of range")
-    return v
 
 
 @dataclass
@@ -171,27 +129,27 @@ class Virtual6517B:
         if what == "RANG":
             if query:
                 return f"{self.s.rng[f]:E}"
-            self.s.rng[f] = _num(arg, 0.0, RANGES[f][-1] * 1.05)
+            self.s.rng[f] = parse_number(arg, 0.0, RANGES[f][-1] * 1.05)
             self.s.auto[f] = False
         elif what == "RANG:AUTO":
             if query:
                 return "1" if self.s.auto[f] else "0"
-            self.s.auto[f] = _bool(arg)
+            self.s.auto[f] = parse_bool(arg)
         elif what == "NPLC":
             if query:
                 return f"{self.s.nplc[f]:g}"
-            self.s.nplc[f] = _num(arg, 0.01, 10.0)
+            self.s.nplc[f] = parse_number(arg, 0.01, 10.0)
         elif f == "CHAR" and what == "ADIS":
             if query:
                 return "1" if self.s.adis else "0"
-            self.s.adis = _bool(arg)
+            self.s.adis = parse_bool(arg)
         elif f == "CHAR" and what == "ADIS:LEV":
             if query:
                 return f"{self.s.adis_level:E}"
-            self.s.adis_level = _num(arg, -2.1e-6, 2.1e-6)
+            self.s.adis_level = parse_number(arg, -2.1e-6, 2.1e-6)
         elif what in ("AVER", "MED", "DIG", "AVER:STAT", "MED:STAT", "REF:STAT"):
             if not query:
-                _bool(arg)  # filters are accepted and ignored: the model has its own noise
+                parse_bool(arg)  # filters are accepted and ignored: the model has its own noise
             return None if not query else "0"
         else:
             raise ScpiError(-113, "Undefined header")
@@ -294,7 +252,7 @@ class Virtual6517B:
         self.s.feed_cont = "NEV"
 
     def _trac_poin(self, arg: str) -> None:
-        self.s.points = int(_num(arg, 1, 50000))
+        self.s.points = int(parse_number(arg, 1, 50000))
         self.s.feed_cont = "NEV"
 
     def _trac_poin_q(self) -> str:
@@ -324,32 +282,33 @@ class Virtual6517B:
         return self.s.trig_source
 
     def _trig_tim(self, arg: str) -> None:
-        self.s.trig_timer = _num(arg, 0.001, 999999.999)
+        self.s.trig_timer = parse_number(arg, 0.001, 999999.999)
 
     def _trig_tim_q(self) -> str:
         return f"{self.s.trig_timer:g}"
 
     def _trig_coun(self, arg: str) -> None:
-        self.s.trig_count = 99999 if arg.upper().startswith("INF") else int(_num(arg, 1, 99999))
+        infinite = arg.upper().startswith("INF")
+        self.s.trig_count = 99999 if infinite else int(parse_number(arg, 1, 99999))
 
     def _trig_coun_q(self) -> str:
         return str(self.s.trig_count)
 
     def _trig_del(self, arg: str) -> None:
-        _num(arg, 0.0, 999999.999)
+        parse_number(arg, 0.0, 999999.999)
 
     def _arm_sour(self, arg: str) -> None:
         self._choice(arg, ("IMM", "TIM", "BUS", "TLIN", "STES", "PST", "NST", "MAN"))
 
     def _arm_coun(self, arg: str) -> None:
-        _num(arg, 1, 99999)
+        parse_number(arg, 1, 99999)
 
     _arm_lay2_sour = _arm_sour
     _arm_lay2_coun = _arm_coun
     _arm_lay2_del = _trig_del
 
     def _init_cont(self, arg: str) -> None:
-        if _bool(arg):
+        if parse_bool(arg):
             raise ScpiError(-221, "Settings conflict")  # continuous mode is not emulated
 
     # --- system, format, function -----------------------------------------------------------
@@ -360,7 +319,7 @@ class Virtual6517B:
         return f'{code},"{text}"'
 
     def _syst_zch(self, arg: str) -> None:
-        on = _bool(arg)
+        on = parse_bool(arg)
         if self.s.zch and not on:
             # leaving zero check: the charge integrator starts from zero here
             t = self.signal.now()
@@ -371,7 +330,7 @@ class Virtual6517B:
         return "1" if self.s.zch else "0"
 
     def _syst_zcor(self, arg: str) -> None:
-        self.s.zcor = _bool(arg)
+        self.s.zcor = parse_bool(arg)
 
     def _syst_zcor_q(self) -> str:
         return "1" if self.s.zcor else "0"
@@ -387,10 +346,10 @@ class Virtual6517B:
         self.rnum = 0
 
     def _syst_lsyn_stat(self, arg: str) -> None:
-        _bool(arg)
+        parse_bool(arg)
 
     def _disp_enab(self, arg: str) -> None:
-        _bool(arg)
+        parse_bool(arg)
 
     def _form_elem(self, arg: str) -> None:
         items = [short_form(a.strip()) for a in arg.split(",") if a.strip()]

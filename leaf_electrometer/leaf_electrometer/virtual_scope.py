@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from leaf_electrometer.virtual_6517b import ScpiError, normalise
+from leaf_electrometer.scpi_dialect import ScpiError, normalise
 from leaf_electrometer.virtual_signal import VirtualSignal
 
 IDN = "AGILENT TECHNOLOGIES,MSO7014A,MY00000001,06.17.0001 (Leafwind virtual)"

@@ -21,6 +21,8 @@ import numpy as np
 from leaf_electrometer.gap_sources import GapFunction
 from leaf_electrometer.teng import TengCircuit, TengParams, contact_crossings
 
+STARTUP_S = 1.0  # a live gap source's first second yields no truth events
+
 
 @dataclass
 class TruthEvent:
@@ -95,8 +97,10 @@ class VirtualSignal:
         keep = []
         valid_from = getattr(self.gap, "valid_from", -math.inf)  # a live source: 1st sample
         for t_c, kind in self._pending:
-            if t_c <= valid_from + self.window:
-                continue  # the jump from the initial guess to the first real state
+            if t_c <= valid_from + STARTUP_S:
+                # the jump from the initial guess to the first real states, which a DDS reader
+                # that has just matched may deliver with holes: not truth
+                continue
             if t_c + self.window >= t_done:
                 keep.append((t_c, kind))
                 continue

@@ -75,6 +75,9 @@ PARAMS: dict[str, Spec] = {
     'wind_topic': Spec('/wind', 'leaf_interfaces/WindSpeed topic used when wind_source=topic',
                        restart=True),
     'frame_id': Spec('leaf_pair', 'header.frame_id of the published messages'),
+    'reset_grid_s': Spec(0.0, 'on ~/reset, restart model time at the latest multiple of this '
+                         'period of the clock (0 = at the call): sims reset together within '
+                         'one period then share t0 exactly (the virtual rig) [s]', 0.0, 60.0),
 }
 
 

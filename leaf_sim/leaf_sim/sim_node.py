@@ -60,6 +60,7 @@ class SimNode(Node):
                                   self.p['seed'], horizon)
         self.sim = LiveSim(pair, self.p['rate_hz'], wind)
         self.t0: Time | None = None
+        self._hold = False
         self.n_pub = 0
         self.n_events = 0
         self.wall0 = time.monotonic()
@@ -106,6 +107,10 @@ class SimNode(Node):
         now = self.get_clock().now()
         if now.nanoseconds == 0:
             return  # use_sim_time and no /clock yet
+        if self._hold:  # a reset on the grid: model time starts at t0, in the future
+            if now < self.t0:
+                return
+            self._hold = False
         if self.t0 is None or now < self.t0:
             if self.t0 is not None:  # clock went back (a looped bag): start over
                 self.get_logger().warn('clock jumped back; resetting the model')
@@ -156,10 +161,16 @@ class SimNode(Node):
 
     def _srv_reset(self, _req, resp):
         self.sim.reset()
-        # Model time restarts at the moment of the reset, not at the next 50 Hz tick: two sims
-        # reset together (the virtual rig's world and model) then share t0 to within the service
-        # latency instead of differing by up to one tick (20 ms) in their stamps.
+        # Model time restarts at the moment of the reset (not at the next 50 Hz tick), or at the
+        # next multiple of reset_grid_s (nothing is published until then): two sims reset within
+        # the same grid period (the virtual rig's world and model) then have the very same t0,
+        # whatever the latency, and no stamp of the new run repeats one of the old run.
         now = self.get_clock().now()
+        grid = round(self.p['reset_grid_s'] * 1e9)
+        if grid > 0 and now.nanoseconds:
+            now = Time(nanoseconds=now.nanoseconds + (-now.nanoseconds) % grid,
+                       clock_type=now.clock_type)
+            self._hold = True
         self.t0 = now if now.nanoseconds else None
         self.done = False
         resp.success, resp.message = True, 'model reset to its initial conditions'

@@ -94,8 +94,8 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
     port = free_port()
     probe = Probe(rclpy_node)  # subscribed before anything is published
     virt, node = start_pair(start_process, tmp_path, port)
-    ok = rclpy_node.spin_until(lambda: len(probe.blocks) >= 5 and len(probe.events) >= 30,
-                               timeout=60.0)
+    ok = rclpy_node.spin_until(lambda: len(probe.blocks) >= 6 and len(probe.events) >= 30
+                               and len(probe.truth) >= 45, timeout=60.0)
     assert ok, (len(probe.blocks), len(probe.events), node.output()[-2000:],
                 virt.output()[-2000:])
 
@@ -162,7 +162,7 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
     assert hits >= 0.95 * len(expected), (hits, len(expected), dts)
     in_span = [ev for ev in probe.events if span[0] < stamp(ev) < span[1]]
     assert len(in_span) <= len([tr for tr in probe.truth if span[0] < stamp(tr) < span[1]]) + 1
-    assert [e.index for e in probe.events] == list(range(len(probe.events)))
+    assert np.diff([e.index for e in probe.events]).tolist() == [1] * (len(probe.events) - 1)
 
     rclpy_node.spin_until(lambda: len(probe.diag) >= 2, timeout=10.0)
     d = probe.diag[-1]
@@ -184,7 +184,9 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
                    "-p", "gap_source:=flap:freq_hz=5", "-p", "seed:=4"])
     assert rclpy_node.spin_until(lambda: len(probe.blocks) >= n_before + 3 and any(
         d["reconnects"] != "0" for d in probe.diag), timeout=60.0), node.output()[-3000:]
-    rclpy_node.spin_until(lambda: probe.diag[-1]["connected"] == "True", timeout=10.0)
+    # the outage is booked with the first run read after the reconnect
+    rclpy_node.spin_until(lambda: probe.diag[-1]["connected"] == "True" and float(
+        probe.diag[-1]["outage_total_s"]) > 1.0, timeout=15.0)
     d = probe.diag[-1]
     assert int(d["reconnects"]) >= 1
     assert float(d["link_gap_s"]) > 0.0

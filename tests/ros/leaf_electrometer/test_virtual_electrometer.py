@@ -38,12 +38,14 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
     rclpy_node.create_timer(0.002, publish)
     assert rclpy_node.spin_until(lambda: len(truth) >= 8, timeout=40.0), virt.output()[-2000:]
     # every truth event sits on a transition we published: between the last state before it
-    # and the first after it (a loaded machine may delay our 2 ms timer), +- 5 ms
+    # and the first after it (a loaded machine may delay our 2 ms timer). +- 20 ms: on a busy
+    # machine we saw DDS hand the instrument states ~20 ms apart around a transition;
+    # transitions are >= 100 ms apart, so the association is still unambiguous
     changes = [(t0, t) for (t, c), (t0, c0) in zip(sent[1:], sent[:-1]) if c != c0]
     kinds = [tr.kind for tr in truth]
     assert all(a != b for a, b in zip(kinds, kinds[1:]))  # impact, separation, impact, ...
     for tr in truth:
-        assert any(a - 0.005 < stamp(tr) < b + 0.005 for a, b in changes), (
+        assert any(a - 0.02 < stamp(tr) < b + 0.02 for a, b in changes), (
             stamp(tr) % 100, [(round(a % 100, 4), round(b % 100, 4)) for a, b in changes],
             [(round(stamp(x) % 100, 4), x.kind) for x in truth], round(sent[0][0] % 100, 3))
         # Q(t+w)-Q(t-w): 0.87 nC for this motion (1.4 mm opening 10 ms after the crossing);

@@ -47,7 +47,8 @@ def test_events_match_the_instruments_truth(make_rig):
             with_charge += 1
             # Q(t+w)-Q(t-w) on both sides; noise 2 pC per reading: 5 % is ~20 sigma of noise,
             # the rest is the +-1 sample (2 ms) offset between the two windows
-            assert e.charge_c == pytest.approx(tr.charge_c, rel=0.05)
+            assert e.charge_c == pytest.approx(tr.charge_c, rel=0.05), (
+                e.time_s - wall0, tr.time_s, [(b.t0_s - wall0, b.values.size) for b in blocks])
     assert matched >= 0.9 * len(truth)
     assert with_charge >= 0.85 * len(truth)
     assert acq.stats.malformed == 0 and acq.stats.reconnects == 0
@@ -105,3 +106,30 @@ def test_readings_to_block_places_by_number():
     values, flags, over = readings_to_block(rs, 4)
     assert values[:2].tolist() == [1.0, 2.0] and np.isnan(values[2]) and values[3] == 4.0
     assert flags.tolist() == [FLAG_OK, FLAG_OK, FLAG_INTERPOLATED, FLAG_OK] and over == 0
+
+
+class RefusingInstrument:
+    """Accepts every write; its error queue holds one configuration error."""
+
+    def __init__(self) -> None:
+        self.errors = ['-222,"Parameter data out of range"']
+
+    def write(self, command: str) -> None:
+        pass
+
+    def query(self, command: str) -> str:
+        assert command == ":SYST:ERR?", command
+        return self.errors.pop() if self.errors else '0,"No error"'
+
+    def close(self) -> None:
+        pass
+
+
+def test_refused_configuration_is_fatal_with_the_instruments_words():
+    acq = Acquisition(AcquisitionConfig(resource="GPIB0::27::INSTR"),
+                      transport_factory=RefusingInstrument).start()
+    acq._thread.join(timeout=10.0)
+    assert not acq.running
+    assert acq.stats.last_error.startswith("fatal:")
+    assert "-222 Parameter data out of range" in acq.stats.last_error
+    assert acq.blocks.empty() and acq.stats.reconnects == 0

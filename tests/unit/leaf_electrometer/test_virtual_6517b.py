@@ -9,8 +9,8 @@ import pytest
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.keithley6517b import Keithley6517B
 from leaf_electrometer.readings import FLAG_OK, FLAG_OVERFLOW, FLAG_ZERO_CHECK
+from leaf_electrometer.scpi_dialect import normalise, short_form
 from leaf_electrometer.teng import TengParams
-from leaf_electrometer.virtual_6517b import normalise, short_form
 
 
 def test_short_forms_and_optional_nodes():
@@ -58,11 +58,13 @@ def test_charge_readings_follow_the_model(make_rig):
     k = Keithley6517B(rig.resource)
     try:
         k.configure("charge", range_value=2e-9, nplc=0.01)
-        values = []
-        for _ in range(150):
+        values, stamps = [], []
+        while not stamps or stamps[-1] - stamps[0] < 0.45:  # >= 2 flap cycles (5 Hz)
             r = k.read()
             assert r.flag == FLAG_OK and r.unit == "COUL"
             values.append(r.value)
+            stamps.append(r.timestamp_s)
+            assert len(values) < 20000, "instrument timestamps do not advance"
         # zero check left while the laminae were apart or touching: the readings swing by the
         # short-circuit charge S sigma x/(d0+x) ~ 0.89 nC at 5 mm (+- 2 pC noise, +- sampling)
         swing = max(values) - min(values)

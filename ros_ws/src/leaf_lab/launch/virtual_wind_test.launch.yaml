@@ -35,6 +35,7 @@ launch:
     - {name: mu, value: "$(var mu)"}
     - {name: kappa, value: "$(var kappa)"}
     - {name: duration_s, value: "$(var duration)"}
+    - {name: reset_grid_s, value: 0.5}
     - {name: frame_id, value: world}
     remap:
     - {from: /model/state, to: /rig/world/state}
@@ -51,6 +52,7 @@ launch:
     - {name: mu, value: "$(var mu)"}
     - {name: kappa, value: "$(var kappa)"}
     - {name: duration_s, value: "$(var duration)"}
+    - {name: reset_grid_s, value: 0.5}
     - {name: natural_params_file, value: "$(var world_natural)"}
     - {name: artificial_params_file, value: "$(var world_artificial)"}
     - {name: frame_id, value: world}
@@ -68,6 +70,7 @@ launch:
     - {name: wind_speed, value: "$(var wind_speed)"}
     - {name: mu, value: "$(var mu)"}
     - {name: kappa, value: "$(var kappa)"}
+    - {name: reset_grid_s, value: 0.5}
 
 # Camera side: render the world, track it with the lab's tracker.
 - node:
@@ -78,6 +81,7 @@ launch:
     - {name: fps, value: "$(var camera_fps)"}
     - {name: calibration_file, value: "$(var report_dir)/tracker_config.yaml"}
     - {name: reset_services, value: ["/world/reset", "/model/reset"]}
+    - {name: reset_grid_s, value: 0.5}
     - {name: start_when_subscribed_by, value: tracker_node}
     - {name: mm_per_px, value: "$(var camera_mm_per_px)"}
     - {name: origin_u_px, value: "$(var camera_origin_u_px)"}

@@ -170,9 +170,10 @@ def _disk(img: np.ndarray, u: float, v: float, r: float, value: float) -> None:
 
 def calibration_document(calib: Calibration, settings: RenderSettings,
                          markers_px: dict[str, tuple[float, float]],
-                         fps: float | None = None) -> dict:
+                         fps: float | None = None, search_px: float | None = None) -> dict:
     """The tracker's marker configuration (leaf_tracking.config YAML: fps, defaults, markers,
-    calibration) describing this camera: same scale and origin, initial marker pixels."""
+    calibration) describing this camera: same scale and origin, initial marker pixels; with
+    search_px, the tracker's search box half-size (tracking.search_px)."""
     doc: dict = {}
     if fps is not None:
         doc["fps"] = float(fps)
@@ -182,4 +183,6 @@ def calibration_document(calib: Calibration, settings: RenderSettings,
                       for k, (u, v) in markers_px.items()}
     doc["calibration"] = {"mm_per_px": float(calib.mm_per_px),
                           "origin_px": [float(calib.origin_u_px), float(calib.origin_v_px)]}
+    if search_px:
+        doc["tracking"] = {"search_px": float(search_px)}
     return doc

@@ -48,6 +48,15 @@ FLOATS = {  # name: (default, low, high, description)
     "noise_std": (2.0, 0.0, 100.0, "Gaussian pixel noise [grey levels]"),
     "flicker": (0.03, 0.0, 1.0, "brightness flicker, uniform +-flicker per frame [-]"),
     "occlusion_prob": (0.0, 0.0, 1.0, "probability per frame that one random marker is hidden"),
+    # at 100 fps the tips move up to 30 px per frame in the start transient (wind on at t = 0):
+    # a constant-velocity prediction misses by 9 px, by 28 px after one dropped frame; the
+    # tracker's default box (2 radii = 8 px, made for 900 fps) then loses them, and lost
+    # markers re-acquired together can swap (docs/rig.md)
+    "tracker_search_px": (40.0, 0.0, 500.0, "search box half-size written into the tracker "
+                          "config (tracking.search_px) [px]; 0 = the tracker's default"),
+    "reset_grid_s": (0.0, 0.0, 60.0, "with reset_services: call them just after a multiple of "
+                     "this period of the clock, for sims whose reset_grid_s is the same (their "
+                     "model time then restarts at that multiple: one t0); 0 = call at once [s]"),
 }
 for _leaf in ("natural", "artificial"):
     for _f, _d in (("petiole_chord_m", "lP, joint O to petiole end P"),
@@ -87,6 +96,7 @@ class VirtualCamera(Node):
         self._reset_clients = [self.create_client(Trigger, s) for s in services]
         self.sequence = StartSequence(enabled=bool(services))
         self._outside: set[str] = set()  # markers already reported outside the frame
+        self._ignore_before_ns = -math.inf
         self.renderer = self._build({})
         self.add_on_set_parameters_callback(self._check)
         self._next_t = -math.inf
@@ -121,6 +131,8 @@ class VirtualCamera(Node):
     def _on_state(self, msg: HybridState) -> None:
         # integer nanoseconds: a frame period never drifts by float round-off
         t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if t < self._ignore_before_ns:
+            return  # a reset is pending, or this state is from the run before the reset
         if t < self._next_t:
             return
         period = round(1e9 / self.get_parameter("fps").value)
@@ -168,6 +180,31 @@ class VirtualCamera(Node):
                    for info in self.get_subscriptions_info_by_topic("/camera/image_raw"))
 
     def _reset_world(self) -> None:
+        grid = self.get_parameter("reset_grid_s").value
+        if grid <= 0:
+            self._call_resets()
+            return
+        # 5 % of a period after a grid point, so that every reset lands in that same period
+        now = self.get_clock().now().nanoseconds * 1e-9
+        delay = (0.05 * grid - now % grid) % grid
+        timer = None
+        self._ignore_before_ns = math.inf  # until the resets are called
+
+        def once() -> None:
+            timer.cancel()
+            self.destroy_timer(timer)
+            self._call_resets()
+
+        timer = self.create_timer(max(delay, 1e-3), once)
+
+    def _call_resets(self) -> None:
+        if self._ignore_before_ns == math.inf:
+            # on the grid: the sims restart model time at the next grid point (they round up as
+            # this does); every state stamped before it is from the old run, even one with a
+            # small t_model_s (a world started just before the reset)
+            now = self.get_clock().now().nanoseconds
+            g = round(self.get_parameter("reset_grid_s").value * 1e9)
+            self._ignore_before_ns = now + (-now) % g
         for cli in self._reset_clients:
             cli.call_async(Trigger.Request())
         self.get_logger().info(f"start-up: reset {[c.srv_name for c in self._reset_clients]} "
@@ -176,7 +213,8 @@ class VirtualCamera(Node):
     def _write_calibration(self, angles) -> None:
         r = self.renderer
         doc = calibration_document(r.calib, r.s, r.markers_px(angles),
-                                   self.get_parameter("fps").value)
+                                   self.get_parameter("fps").value,
+                                   self.get_parameter("tracker_search_px").value)
         text = yaml.safe_dump(doc, sort_keys=False)
         path = self.get_parameter("calibration_file").value
         if path:
