@@ -18,7 +18,7 @@ electrometer + driver, compare_node, recorder) and measures, on the steady part 
 * CPU: psutil over the launch's process tree, summed (100 % = one core; the machine has
   psutil.cpu_count() cores).
 
-    python bench/e2e.py [--duration 30] [--camera-fps 250]
+    python bench/e2e.py [--duration 30] [--camera-fps 100]
 Last line: BENCH e2e latency_p95_ms=... cpu_percent=... tracked_fps=... ...
 """
 
@@ -76,8 +76,9 @@ def _tree(pid: int) -> list[psutil.Process]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=30.0, help="seconds of wind (default 30)")
-    ap.add_argument("--camera-fps", type=float, default=250.0,
-                    help="virtual camera rate (<= the world's 500 Hz; default 250)")
+    ap.add_argument("--camera-fps", type=float, default=100.0,
+                    help="virtual camera rate (<= the world's 500 Hz; default 100, the launch's;"
+                         " 900 is out of reach: docs/rig.md)")
     ap.add_argument("--rate-hz", type=float, default=20.0, help="compare_node rate (default 20)")
     ap.add_argument("--settle-s", type=float, default=0.02, help="compare_node settle_s")
     a = ap.parse_args(argv)
