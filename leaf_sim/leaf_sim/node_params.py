@@ -67,6 +67,10 @@ PARAMS: dict[str, Spec] = {
                        restart=True),
     'fast_chunk_s': Spec(0.05, 'model time per loop tick when not realtime [s]', 0.001, 10.0),
     'exit_when_done': Spec(True, 'exit after duration_s of model time', restart=True),
+    'wait_for_subscribers_s': Spec(0.0, 'when not realtime: wait up to this long for a '
+                                   'subscriber of /model/state and /model/contacts before '
+                                   'running (a recorder started at the same time) [s]',
+                                   0.0, 600.0, restart=True),
     'seed': Spec(0, 'random seed of the turbulence', 0, 2**31 - 1, restart=True),
     'turbulence_intensity': Spec(0.0, 'seeded free-stream turbulence, std/U [-]', 0.0, 1.0,
                                  restart=True),

@@ -111,6 +111,8 @@ class SimNode(Node):
             if now < self.t0:
                 return
             self._hold = False
+        if self.t0 is None and not self.p['realtime'] and not self._subscribers_ready():
+            return
         if self.t0 is None or now < self.t0:
             if self.t0 is not None:  # clock went back (a looped bag): start over
                 self.get_logger().warn('clock jumped back; resetting the model')
@@ -131,6 +133,13 @@ class SimNode(Node):
                 f"{self.n_events} contact events")
             if self.p['exit_when_done']:
                 raise SystemExit(0)
+
+    def _subscribers_ready(self) -> bool:
+        wait = self.p['wait_for_subscribers_s']
+        if wait <= 0 or time.monotonic() - self.wall0 > wait:
+            return True
+        return (self.pub_state.get_subscription_count() > 0
+                and self.pub_ev.get_subscription_count() > 0)
 
     def _publish_until(self, t_model: float) -> None:
         samples, events = self.sim.due(t_model)

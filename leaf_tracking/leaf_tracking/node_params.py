@@ -31,6 +31,9 @@ TABLES: dict[str, dict[str, tuple[Any, str, Any, bool]]] = {
         "realtime": (True, "read the source at its true rate (false: as fast as possible)",
                      None, True),
         "frame_id": ("camera", "header.frame_id of frames read from a source", None, False),
+        "wait_for_subscribers_s": (0.0, "with source: wait up to this long for a subscriber "
+                                   "of /tracking/markers before reading [s]", (0.0, 600.0),
+                                   False),
         "wait_for_config_s": (0.0, "wait up to this long for the config file to appear (a "
                               "virtual camera writes it at start-up) [s]", (0.0, 600.0), False),
         "publish_debug_image": (False, "publish /tracking/debug_image", None, True),

@@ -105,6 +105,11 @@ class TrackerNode(Node):
             self._fail(e)
             return
         period = 1.0 / self._cfg.fps
+        # A file replay can be over before a recorder started alongside has discovered us.
+        deadline = time.monotonic() + self.p("wait_for_subscribers_s")
+        while (self._pub_m.get_subscription_count() == 0 and time.monotonic() < deadline
+               and not self._stop.is_set()):
+            time.sleep(0.05)
         t0_wall, t0 = time.monotonic(), self.get_clock().now()
         for fr in prefetch(src):
             if self._stop.is_set():

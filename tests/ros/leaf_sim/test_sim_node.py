@@ -52,14 +52,14 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     # Let discovery finish before the fast run starts publishing.
     proc = start_process([str(EXE), "--ros-args", "-p", "mu:=0.6", "-p", "wind_speed:=5.0",
                           "-p", "realtime:=false", "-p", "duration_s:=6.0",
-                          "-p", "rate_hz:=100.0", "-p", "fast_chunk_s:=0.02"])
+                          "-p", "rate_hz:=100.0", "-p", "fast_chunk_s:=0.02",
+                          "-p", "wait_for_subscribers_s:=30.0"])
     assert rclpy_node.spin_until(lambda: proc.p.poll() is not None, timeout=60), proc.output()
     rclpy_node.spin_until(lambda: len(events) >= len(ref.events), timeout=2)
     assert proc.p.returncode == 0, proc.output()
     kinds = ["impact" if e.kind == ContactEvent.IMPACT else "separation" for e in events]
-    # discovery may miss the very first messages of a fast run; the rest must match the core
-    assert len(events) >= len(ref.events) - 1
-    assert kinds == [e.kind for e in ref.events][-len(kinds):]
+    # the node waited for our subscriptions: every predicted event arrives, in order
+    assert kinds == [e.kind for e in ref.events]
     assert all(e.source == ContactEvent.SOURCE_MODEL for e in events)
     impacts = [e for e in events if e.kind == ContactEvent.IMPACT]
     assert impacts and all(e.relative_velocity_rad_s > 0 for e in impacts)

@@ -131,8 +131,9 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
             cv2.imwrite(str(folder / f"img{k:04d}.png"), frame(k))
     got = collect(rclpy_node, "/tracking/markers", "/diagnostics")
     start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
-                   "-p", f"source:={folder}", "-p", "realtime:=true", "-p", "fps:=20.0"])
-    # realtime at 20 fps: 1.5 s of frames, so discovery is done before most are sent
+                   "-p", f"source:={folder}", "-p", "realtime:=true", "-p", "fps:=20.0",
+                   "-p", "wait_for_subscribers_s:=30.0"])
+    # the node waits for our subscription before it reads the folder: no frame is missed
     assert rclpy_node.spin_until(
         lambda: any(m.frame_index == 29 for m in got["/tracking/markers"]), 40)
     by_index = {m.frame_index: m for m in got["/tracking/markers"]}
