@@ -1,4 +1,5 @@
 # Lab wind test with real hardware: high-speed camera images on a topic, a Keithley 6517B on
+# Numbers go through $(eval float(...)) so that "duration:=20" is a double for the nodes.
 # GPIB / serial / a TCP adapter, the model, the comparison and the recorder.
 #   ros2 launch leaf_lab lab_wind_test.launch.yaml image_topic:=/hs_camera/image_raw \
 #       tracker_config:=markers.yaml electrometer:=GPIB0::27::INSTR wind_speed:=4.1 bag:=wt_01
@@ -24,9 +25,9 @@ launch:
     exec: sim_node
     name: model
     param:
-    - {name: wind_speed, value: "$(var wind_speed)"}
-    - {name: mu, value: "$(var mu)"}
-    - {name: kappa, value: "$(var kappa)"}
+    - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
+    - {name: mu, value: "$(eval 'float($(var mu))')"}
+    - {name: kappa, value: "$(eval 'float($(var kappa))')"}
     - {name: natural_params_file, value: "$(var natural_params)"}
     - {name: artificial_params_file, value: "$(var artificial_params)"}
     - {name: wind_source, value: "$(var wind_topic_source)"}
@@ -36,7 +37,7 @@ launch:
     name: tracker_node
     param:
     - {name: config, value: "$(var tracker_config)"}
-    - {name: fps, value: "$(var camera_fps)"}
+    - {name: fps, value: "$(eval 'float($(var camera_fps))')"}
     remap:
     - {from: /camera/image_raw, to: "$(var image_topic)"}
 - node:

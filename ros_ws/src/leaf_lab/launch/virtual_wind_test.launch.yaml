@@ -1,4 +1,5 @@
 # Virtual wind test: the whole pipeline without hardware.
+# Numbers go through $(eval float(...)) so that "duration:=20" is a double for the nodes.
 #   world sim (its own leaf parameters) -> virtual camera -> tracker
 #   world gap -> virtual Keithley 6517B (SCPI on loopback) -> electrometer driver
 #   model sim (the leaf_sim defaults) + compare_node + recorder (+ optional Foxglove live view)
@@ -31,10 +32,10 @@ launch:
     if: "$(var world_like_model)"
     on_exit: shutdown
     param:
-    - {name: wind_speed, value: "$(var wind_speed)"}
-    - {name: mu, value: "$(var mu)"}
-    - {name: kappa, value: "$(var kappa)"}
-    - {name: duration_s, value: "$(var duration)"}
+    - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
+    - {name: mu, value: "$(eval 'float($(var mu))')"}
+    - {name: kappa, value: "$(eval 'float($(var kappa))')"}
+    - {name: duration_s, value: "$(eval 'float($(var duration))')"}
     - {name: reset_grid_s, value: 0.5}
     - {name: frame_id, value: world}
     remap:
@@ -48,10 +49,10 @@ launch:
     unless: "$(var world_like_model)"
     on_exit: shutdown
     param:
-    - {name: wind_speed, value: "$(var wind_speed)"}
-    - {name: mu, value: "$(var mu)"}
-    - {name: kappa, value: "$(var kappa)"}
-    - {name: duration_s, value: "$(var duration)"}
+    - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
+    - {name: mu, value: "$(eval 'float($(var mu))')"}
+    - {name: kappa, value: "$(eval 'float($(var kappa))')"}
+    - {name: duration_s, value: "$(eval 'float($(var duration))')"}
     - {name: reset_grid_s, value: 0.5}
     - {name: natural_params_file, value: "$(var world_natural)"}
     - {name: artificial_params_file, value: "$(var world_artificial)"}
@@ -67,9 +68,9 @@ launch:
     exec: sim_node
     name: model
     param:
-    - {name: wind_speed, value: "$(var wind_speed)"}
-    - {name: mu, value: "$(var mu)"}
-    - {name: kappa, value: "$(var kappa)"}
+    - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
+    - {name: mu, value: "$(eval 'float($(var mu))')"}
+    - {name: kappa, value: "$(eval 'float($(var kappa))')"}
     - {name: reset_grid_s, value: 0.5}
 
 # Camera side: render the world, track it with the lab's tracker.
@@ -78,14 +79,14 @@ launch:
     exec: virtual_camera
     name: virtual_camera
     param:
-    - {name: fps, value: "$(var camera_fps)"}
+    - {name: fps, value: "$(eval 'float($(var camera_fps))')"}
     - {name: calibration_file, value: "$(var report_dir)/tracker_config.yaml"}
     - {name: reset_services, value: ["/world/reset", "/model/reset"]}
     - {name: reset_grid_s, value: 0.5}
     - {name: start_when_subscribed_by, value: tracker_node}
-    - {name: mm_per_px, value: "$(var camera_mm_per_px)"}
-    - {name: origin_u_px, value: "$(var camera_origin_u_px)"}
-    - {name: origin_v_px, value: "$(var camera_origin_v_px)"}
+    - {name: mm_per_px, value: "$(eval 'float($(var camera_mm_per_px))')"}
+    - {name: origin_u_px, value: "$(eval 'float($(var camera_origin_u_px))')"}
+    - {name: origin_v_px, value: "$(eval 'float($(var camera_origin_v_px))')"}
 - node:
     pkg: leaf_tracking
     exec: tracker_node

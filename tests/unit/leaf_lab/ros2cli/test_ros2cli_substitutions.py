@@ -17,7 +17,9 @@ def ctx(tmp_path):
     ("/$(var ns)/camera_$(var rate)", "/rig/camera_2.5"),
     ("$(var $(var inner))", "2.5"),
     ("$(eval '$(var rate) * 2')", "5.0"),
-    ("$(eval 'round(pi, 2)' )", None),  # builtins are not offered: error below
+    ("$(eval 'round(pi, 2)' )", "3.14"),  # value converters as the real eval has them
+    ("$(eval 'float($(var rate))')", "2.5"),
+    ("$(eval '__import__(\"os\")' )", None),  # no imports: error below
     ("$(env LW_TEST_UNSET_VAR fallback)", "fallback"),
     ("$(env LW_TEST_UNSET_VAR 'two words')", "two words"),
     ("$(optenv LW_TEST_UNSET_VAR)", ""),

@@ -106,6 +106,12 @@ def _parse_subst(text: str, start: int) -> tuple[Subst, int]:
         args.append(arg)
 
 
+_EVAL_BUILTINS = {name: getattr(__builtins__, name, None) if not isinstance(__builtins__, dict)
+                  else __builtins__[name]
+                  for name in ("float", "int", "str", "bool", "abs", "min", "max", "round",
+                               "len", "True", "False", "None")}
+
+
 def evaluate(text: str, ctx: Context) -> str:
     """``text`` with every substitution replaced; CliError names the failing one."""
     return _join(parse(text), ctx, text)
@@ -157,10 +163,11 @@ def _apply(sub: Subst, ctx: Context, where: str) -> str:
         return ctx.anon.setdefault(args[0], f"{args[0]}_{uuid.uuid4().hex[:12]}")
     if n == "eval":
         need(1, 1)
-        # The real $(eval) is Python eval with math's names; builtins are not offered here.
+        # The real $(eval) is Python eval with math's names (and Python's builtins, which eval
+        # adds itself); the value converters and comparisons a launch file needs are offered.
         scope = {k: getattr(math, k) for k in dir(math) if not k.startswith("_")}
         try:
-            return str(eval(args[0], {"__builtins__": {}}, scope))  # noqa: S307
+            return str(eval(args[0], {"__builtins__": _EVAL_BUILTINS}, scope))  # noqa: S307
         except Exception as exc:
             raise CliError(f"$(eval '{args[0]}') in '{where}' failed: {exc}") from None
     raise CliError(f"Unknown substitution '$({n} ...)' in '{where}'; supported: "
