@@ -42,11 +42,14 @@ def run(world_mu: float, duration: float, out: Path, env: dict) -> tuple[dict, f
     sim = exe("leaf_sim", "sim_node")
     start([sim, "--ros-args", "-r", "__node:=world", "-r", "/model/state:=/rig/world/state",
            "-r", "/model/joint_states:=/rig/world/joint_states",
-           "-r", "/model/contacts:=/rig/world/contacts", "-p", f"mu:={world_mu}"], "world.log")
-    start([sim, "--ros-args", "-r", "__node:=model", "-p", "mu:=1.0"], "model.log")
+           "-r", "/model/contacts:=/rig/world/contacts", "-p", f"mu:={world_mu}",
+           "-p", "reset_grid_s:=0.5"], "world.log")
+    start([sim, "--ros-args", "-r", "__node:=model", "-p", "mu:=1.0", "-p", "reset_grid_s:=0.5"],
+          "model.log")
     # the camera resets world and model, configures the tracker from the initial state and
     # starts publishing (after a second reset) once the tracker subscribes
-    start([exe("leaf_lab", "virtual_camera"), "--ros-args", "-p", "fps:=200.0",
+    start([exe("leaf_lab", "virtual_camera"), "--ros-args", "-p", "fps:=100.0",
+           "-p", "reset_grid_s:=0.5",
            "-p", f"calibration_file:={cal}", "-p", "reset_services:=[/world/reset,/model/reset]",
            "-p", "start_when_subscribed_by:=tracker_node"], "camera.log")
     start([exe("leaf_lab", "compare_node"), "--ros-args", "-p", f"output_dir:={out}/summary",

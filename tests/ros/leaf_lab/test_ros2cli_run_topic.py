@@ -74,12 +74,18 @@ def test_unknown_executable_lists_valid_ones(ros_env):
 def test_pub_once_reaches_echo(start_process, ros_env):
     echo = start_process([ros2(), "topic", "echo", "/lw_cli_test", "std_msgs/msg/String",
                           "--once", "--timeout", "60"])
-    res = run(["topic", "pub", "--once", "--max-wait-time-secs", "30", "/lw_cli_test",
-               "std_msgs/msg/String", "{data: 'hello: leaf'}"], ros_env)
-    assert res.returncode == 0, res.stderr
-    assert "publishing #1: std_msgs.msg.String(data='hello: leaf')" in res.stdout
-    wait_for_output(echo, r"data: 'hello: leaf'\n---\n", timeout=30)
+    # A single message can be lost while the two processes still discover each other (the
+    # publisher sees the reader before the reader sees it); repeat at 5 Hz until echo has one.
+    pub = start_process([ros2(), "topic", "pub", "-r", "5", "/lw_cli_test",
+                         "std_msgs/msg/String", "{data: 'hello: leaf'}"])
+    wait_for_output(echo, r"data: 'hello: leaf'\n---\n", timeout=60)
     assert echo.p.wait(30) == 0
+    wait_for_output(pub, r"publishing #1: std_msgs.msg.String\(data='hello: leaf'\)", timeout=10)
+    res = run(["topic", "pub", "--once", "--max-wait-time-secs", "1", "/lw_cli_test_once",
+               "std_msgs/msg/String", "{data: 'x'}"], ros_env)
+    # --once with nobody listening waits --max-wait-time-secs for a subscriber, then says so
+    assert res.returncode == 1
+    assert "waiting for 1 matching subscription(s) on '/lw_cli_test_once'" in res.stderr
 
 
 def test_interface_show_expands_nested_types(ros_env):
