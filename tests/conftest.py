@@ -130,7 +130,8 @@ class Proc:
 
 @pytest.fixture
 def start_process(ros_env) -> Iterator[Callable[..., Proc]]:
-    """Start commands (e.g. ``["ros2", "run", ...]``) on the private domain; all stopped at the end."""
+    """Start commands (e.g. ``["ros2", "run", ...]``) on the private domain; all are stopped
+    at the end."""
     procs: list[Proc] = []
 
     def start(args: list[str], env: dict[str, str] | None = None, cwd: Path | None = None) -> Proc:

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy
 
 PY_INC = re.compile(r"/opt/python/cp3\d+-cp3\d+t?/include/python3\.\d+t?")
-NP_INC = re.compile(r"/opt/python/cp3\d+-cp3\d+t?/lib/python3\.\d+t?/site-packages/numpy/(_core|core)/include")
+NP_INC = re.compile(r"/opt/python/cp3\d+-cp3\d+t?/lib/python3\.\d+t?/site-packages/numpy/"
+                    r"(_core|core)/include")
 
 
 def main(prefix: str) -> int:

@@ -38,7 +38,7 @@ class Event:
     load_ohm: float
 
 
-@njit(cache=False, nogil=True)
+@njit(cache=True, nogil=True)
 def _scan(y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx, ev_sign,
           ev_peak):
     # state: baseline, noise(mean |dev|), in_event, sign, peak, peak_idx, below, last_end, n0,

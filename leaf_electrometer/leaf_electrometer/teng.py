@@ -55,7 +55,7 @@ class TengParams:
         return self.area_m2 * self.sigma_c_m2 * x / (self.d0_m + x)
 
 
-@njit(cache=False, nogil=True)
+@njit(cache=True, nogil=True)
 def _integrate(gap, dt, q0, area, sigma, d0, load, q_out, i_out):  # pragma: no cover - jitted
     q = q0
     for n in range(gap.shape[0]):

@@ -34,7 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='recorded quantity: y_c (centre height, Fig. 5) or phi [default y_c]')
     ap.add_argument('--time-column', default=None, help='CSV time column (default t_s)')
     ap.add_argument('--column', default=None,
-                    help='CSV value column (default <leaf>_y_c_m from the tracker, or y_c_m/phi_rad)')
+                    help='CSV value column (default <leaf>_y_c_m from the tracker, or '
+                    'y_c_m / phi_rad)')
     ap.add_argument('--t-start', type=float, default=None,
                     help='release time in the record [s] (default: its first sample)')
     ap.add_argument('--duration', type=float, default=2.0, help='model-only drop length [s]')
@@ -93,9 +94,9 @@ def read_record(path: str, which: str, quantity: str, time_col: str | None,
 def _read_bag(path: Path, which: str, quantity: str) -> tuple[np.ndarray, np.ndarray]:
     if quantity != 'y_c':
         raise ModelError('a bag gives the tracked centre height: use --quantity y_c')
-    from leaf_interfaces.msg import TrackedLeaves
     from rclpy.serialization import deserialize_message
 
+    from leaf_interfaces.msg import TrackedLeaves
     from leaf_lab.bag.reader import BagReader
 
     t, x = [], []
@@ -183,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
             figure(t, None, x, None, args.quantity, out / 'drop_test.png',
                    f'{args.leaf} leaf drop (model): {f:.2f} Hz')
             print(f'{args.leaf} leaf, model drop: frequency {f:.3f} Hz, Kt = '
-                  f'{leaf.kt_nm_per_rad:.4g} N m/rad, R = {leaf.damping_nms_per_rad:.4g} N m s/rad')
+                  f'{leaf.kt_nm_per_rad:.4g} N m/rad, '
+                  f'R = {leaf.damping_nms_per_rad:.4g} N m s/rad')
             print(f'figure: {out / "drop_test.png"}')
             return 0
         t, x = read_record(args.data, args.leaf, args.quantity, args.time_column, args.column)

@@ -87,7 +87,7 @@ PARAMS: dict[str, Spec] = {
 
 def declare_all(node, specs: dict[str, Spec]) -> None:
     """Declare every parameter with a descriptor (description, range, read-only)."""
-    from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor)
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
     for name, spec in specs.items():
         desc = ParameterDescriptor(description=spec.description)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time as TimeMsg
-from leaf_interfaces.msg import ContactEvent, HybridState, LeafState
 from rclpy.duration import Duration
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from leaf_interfaces.msg import ContactEvent, HybridState, LeafState
 from leaf_sim.live import Sample
 from leaf_sim.params import PairParams
 from leaf_sim.solver import ContactEventData
@@ -48,7 +48,8 @@ def state_msgs(s: Sample, t0: Time, frame: str, pair: PairParams,
 
 def event_msg(ev: ContactEventData, t0: Time, frame: str, index: int) -> ContactEvent:
     nan = math.nan
-    msg = ContactEvent(kind=ContactEvent.IMPACT if ev.kind == 'impact' else ContactEvent.SEPARATION,
+    kind = ContactEvent.IMPACT if ev.kind == 'impact' else ContactEvent.SEPARATION
+    msg = ContactEvent(kind=kind,
                        source=ContactEvent.SOURCE_MODEL, index=index,
                        relative_velocity_rad_s=ev.rel_velocity_rad_s,
                        relative_velocity_mps=ev.rel_velocity_mps, charge_c=nan, peak_value=nan,

@@ -13,13 +13,13 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
-from leaf_interfaces.srv import SetWind
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
+from leaf_interfaces.srv import SetWind
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim, turbulent_wind
 from leaf_sim.node_params import PARAMS, declare_all, pair_from_parameters

@@ -119,7 +119,8 @@ def _parse_runs(items: list[str]) -> set[tuple[float, float, float]] | None:
         try:
             u, m, k = (float(x) for x in it.split(','))
         except ValueError:
-            raise SystemExit(f'sweep: --plot-runs {it!r}: expected U,MU,KAPPA e.g. 6,0.6,1')
+            raise SystemExit(f'sweep: --plot-runs {it!r}: expected U,MU,KAPPA e.g. 6,0.6,1'
+                             ) from None
         wanted.add((u, m, k))
     return wanted
 

@@ -21,7 +21,8 @@ def test_second_setup_is_a_no_op():
 def test_environment_file_sets_ros_variables():
     script = f"source {ROOT}/ros_ws/setup.bash && env"
     env = {k: v for k, v in os.environ.items()
-           if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "AMENT_PREFIX_PATH", "RMW_IMPLEMENTATION")}
+           if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "AMENT_PREFIX_PATH",
+                        "RMW_IMPLEMENTATION")}
     out = subprocess.run(["bash", "-c", script], capture_output=True, text=True, env=env,
                          timeout=60)
     assert out.returncode == 0, out.stderr

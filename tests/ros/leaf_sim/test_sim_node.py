@@ -18,8 +18,9 @@ def _collect(node, msg_type, topic, store, depth=1000):
 
 
 def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
-    from leaf_interfaces.msg import HybridState
     from sensor_msgs.msg import JointState
+
+    from leaf_interfaces.msg import HybridState
 
     js, hs = [], []
     _collect(rclpy_node, JointState, "/model/joint_states", js)
@@ -40,7 +41,6 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
 
 def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     from leaf_interfaces.msg import ContactEvent, HybridState
-
     from leaf_sim.params import load_pair
     from leaf_sim.solver import simulate
 
@@ -93,8 +93,9 @@ def test_out_of_range_parameter_is_rejected_and_node_keeps_running(rclpy_node, s
 
 def test_use_sim_time_follows_clock(rclpy_node, start_process):
     from builtin_interfaces.msg import Time
-    from leaf_interfaces.msg import HybridState
     from rosgraph_msgs.msg import Clock
+
+    from leaf_interfaces.msg import HybridState
 
     hs = []
     _collect(rclpy_node, HybridState, "/model/state", hs)

@@ -1,7 +1,7 @@
 """The packages are what a real ROS 2 Jazzy colcon build expects (ros2 pkg create templates)."""
 
-import configparser
 import ast
+import configparser
 from pathlib import Path
 
 import pytest
@@ -50,7 +50,8 @@ def test_interfaces_package_is_rosidl():
     pkg.validate()
     assert "rosidl_interface_packages" in [g.name for g in pkg.member_of_groups]
     cmake = (d / "CMakeLists.txt").read_text()
-    listed = {line.strip().strip('"') for line in cmake.splitlines() if line.strip().startswith('"')}
+    listed = {line.strip().strip('"') for line in cmake.splitlines()
+              if line.strip().startswith('"')}
     on_disk = {f"{p.parent.name}/{p.name}" for p in list((d / "msg").glob("*.msg")) +
                list((d / "srv").glob("*.srv"))}
     assert listed == on_disk, "every .msg/.srv file is generated, and only those"

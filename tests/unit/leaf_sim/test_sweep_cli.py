@@ -6,9 +6,9 @@ import pytest
 from PIL import Image
 
 from leaf_sim.errors import ModelError
+from leaf_sim.params import load_pair
 from leaf_sim.sweep import run_one
 from leaf_sim.sweep_cli import main
-from leaf_sim.params import load_pair
 
 
 def test_small_grid_csv_and_flower(tmp_path):

@@ -1,1 +1,2 @@
-"""Recorder, player, model-vs-measurement comparison, virtual rig, launch files and the ros2 command for wheel-only installs."""
+"""Recorder, player, model-vs-measurement comparison, virtual rig, launch files and the ros2
+command for wheel-only installs."""

@@ -40,7 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _ros2() -> str:
     exe = shutil.which('ros2')
     if exe is None:
-        raise SystemExit('demo: no ros2 command; run `source ros_ws/setup.bash` (or ./leafwind demo)')
+        raise SystemExit('demo: no ros2 command; run `source ros_ws/setup.bash` '
+                         '(or ./leafwind demo)')
     return exe
 
 

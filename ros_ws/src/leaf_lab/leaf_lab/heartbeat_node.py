@@ -8,9 +8,10 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from leaf_interfaces.msg import Heartbeat
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+
+from leaf_interfaces.msg import Heartbeat
 
 
 class HeartbeatNode(Node):
