@@ -6,47 +6,27 @@ that concurrent pytest processes on the same machine (CI, developers, helpers) n
 
 from __future__ import annotations
 
-import fcntl
 import os
-import signal
-import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+from leafwind_testing import Proc, take_domain
 
 ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 # A process-wide domain for in-process rclpy use that does not take the fixture.
-_LOCK_DIR = Path(tempfile.gettempdir()) / "leafwind_domains"
-
-
-def _take_domain() -> tuple[int, object]:
-    _LOCK_DIR.mkdir(exist_ok=True)
-    start = os.getpid() % 100
-    for k in range(100):
-        dom = 1 + (start + k) % 100
-        fh = open(_LOCK_DIR / f"{dom}.lock", "w")
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            return dom, fh
-        except OSError:
-            fh.close()
-    raise RuntimeError("no free ROS_DOMAIN_ID in 1..100 (100 tests running at once?)")
-
-
-_PROCESS_DOMAIN, _PROCESS_LOCK = _take_domain()
+_PROCESS_DOMAIN, _PROCESS_LOCK = take_domain()
 os.environ["ROS_DOMAIN_ID"] = str(_PROCESS_DOMAIN)
 
 
 @pytest.fixture
 def domain_id() -> Iterator[int]:
     """A ROS_DOMAIN_ID nobody else on this machine uses while the test runs."""
-    dom, fh = _take_domain()
+    dom, fh = take_domain()
     try:
         yield dom
     finally:
@@ -101,31 +81,6 @@ def rclpy_node(rclpy_context):
     finally:
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
-
-
-class Proc:
-    """A started command whose output is collected; stopped with SIGINT, then SIGKILL."""
-
-    def __init__(self, args: list[str], env: dict[str, str], cwd: Path | None = None) -> None:
-        self.args = args
-        self.log = tempfile.TemporaryFile(mode="w+")
-        self.p = subprocess.Popen(args, env=env, cwd=cwd, stdout=self.log,
-                                  stderr=subprocess.STDOUT, start_new_session=True)
-
-    def output(self) -> str:
-        self.log.flush()
-        self.log.seek(0)
-        return self.log.read()
-
-    def stop(self, timeout: float = 10.0) -> int:
-        if self.p.poll() is None:
-            os.killpg(self.p.pid, signal.SIGINT)
-            try:
-                self.p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.p.pid, signal.SIGKILL)
-                self.p.wait(5)
-        return self.p.returncode
 
 
 @pytest.fixture

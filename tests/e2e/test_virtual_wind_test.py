@@ -24,7 +24,8 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import Proc, _take_domain
+from leafwind_testing import Proc
+from leafwind_testing import take_domain as _take_domain
 
 pytestmark = [pytest.mark.e2e, pytest.mark.ros, pytest.mark.slow]
 
