@@ -223,6 +223,10 @@ def test_analyze_reproduces_the_live_metrics(equal, out):
     assert lvo["recorded_windows"] >= 10
     assert lvo["compared"] >= lvo["recorded_windows"] // 2, lvo  # most windows were complete
     assert lvo["mismatched_fields"] == {} and lvo["equal"], lvo
+    # only the electrical metrics may lack data live: an electrometer event published before
+    # the live compare_node had discovered the electrometer reaches only the recorder
+    assert set(lvo["inputs_differ"]) <= {"impact_rate_electrical_hz", "event_precision",
+                                         "event_recall"}, lvo
     _assert_close(equal["summary"]["whole_run"], doc["whole_run"], WHOLE_RUN_TOL)
 
 

@@ -173,8 +173,13 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
         Parameter("offset_mode", value="guess").to_parameter_msg(),
         Parameter("freq_min_hz", value=60.0).to_parameter_msg(),
         Parameter("window_s", value=8.0).to_parameter_msg()])
-    fut = cli.call_async(req)
-    assert rclpy_node.spin_until(fut.done, 20.0)
+    # A request sent just after discovery can lose its response (the server's reply writer not
+    # yet matched with our reader; a known DDS race): ask again, up to three times.
+    for _ in range(3):
+        fut = cli.call_async(req)
+        if rclpy_node.spin_until(fut.done, 10.0):
+            break
+    assert fut.done(), proc.output()
     res = fut.result().results
     assert not res[0].successful and "offset_mode='guess' is not one of" in res[0].reason
     assert not res[1].successful and "freq_min_hz=60.0 must be below" in res[1].reason

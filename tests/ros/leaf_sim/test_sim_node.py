@@ -69,8 +69,12 @@ def _set(node, name, value):
     cli = node.create_client(SetParameters, "/sim_node/set_parameters")
     assert cli.wait_for_service(timeout_sec=20)
     pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
-    fut = cli.call_async(SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)]))
-    assert node.spin_until(fut.done, timeout=10)
+    req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)])
+    for _ in range(3):  # a response can be lost right after discovery (DDS race): ask again
+        fut = cli.call_async(req)
+        if node.spin_until(fut.done, timeout=10):
+            break
+    assert fut.done()
     return fut.result().results[0]
 
 

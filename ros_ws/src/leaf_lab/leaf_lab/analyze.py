@@ -85,9 +85,14 @@ def _close(a, b) -> bool:
     return abs(a - b) <= REL_TOL * max(1.0, abs(a), abs(b))
 
 
+def _nan(v) -> bool:
+    return isinstance(v, float) and math.isnan(v)
+
+
 def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "voltage") -> dict:
     data, recorded, problems = read_bag(bag, cfg, quantity)
     windows, mismatched, compared, skipped = [], {}, 0, 0
+    inputs_differ: dict[str, int] = {}
     if recorded:
         # the live node's window and tolerance travel in its messages
         cfg = cfg.replace(window_s=recorded[-1].window_s,
@@ -102,6 +107,13 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
                 continue
             compared += 1
             for name in MESSAGE_FIELDS:
+                if _nan(getattr(live, name)) != _nan(getattr(w, name)):
+                    # data offline but none live (or the reverse): an input stream the window
+                    # counts do not cover (e.g. an electrometer event published before the live
+                    # node had discovered it) reached only the recorder; not a computation
+                    # mismatch, so reported apart
+                    inputs_differ[name] = inputs_differ.get(name, 0) + 1
+                    continue
                 if not _close(getattr(live, name), getattr(w, name)):
                     mismatched[name] = mismatched.get(name, 0) + 1
     else:
@@ -118,7 +130,8 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
     doc["live_vs_offline"] = {
         "recorded_windows": len(recorded), "compared": compared,
         "skipped_sample_count_differs": skipped, "relative_tolerance": REL_TOL,
-        "mismatched_fields": mismatched, "equal": bool(recorded) and not mismatched}
+        "mismatched_fields": mismatched, "inputs_differ": inputs_differ,
+        "equal": bool(recorded) and not mismatched}
     paths["json"].write_text(json.dumps(doc, indent=1))
     return {"paths": paths, "doc": doc, "run": whole_run(data, cfg)}
 
