@@ -136,6 +136,8 @@ def _summarise(bag: Path, report: Path, log_path: Path) -> int:
         for k in keys:
             if k in metrics:
                 v = metrics[k]
+                if v is None:
+                    v = 'n/a (no data in this run)'
                 print(f'  {k:30s} {v:.4g}' if isinstance(v, float) else f'  {k:30s} {v}')
         md = report / 'summary.md'
         if md.exists():
