@@ -7,7 +7,6 @@ that concurrent pytest processes on the same machine (CI, developers, helpers) n
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -97,7 +96,3 @@ def start_process(ros_env) -> Iterator[Callable[..., Proc]]:
     yield start
     for proc in procs:
         proc.stop()
-
-
-def python_exe() -> str:
-    return sys.executable

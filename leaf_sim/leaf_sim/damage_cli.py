@@ -36,12 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def static_ito_strain(pair, device_mass_kg: float) -> float:
     """ITO strain of the artificial petiole at rest under the device's own weight."""
-    from leaf_sim import petiole, sections
+    from leaf_sim.sweep import ito_response
 
-    e_pet = float(pair.artificial.petiole.get('e_pa', 4.5e9))
-    geom = petiole.artificial_petiole(layers=sections.artificial_leaf_layers(e_pet_pa=e_pet))
-    resp = petiole.analyse_petiole(geom, device_mass_kg, pair.artificial.lever_m,
-                                   g=pair.gravity_mps2)
+    resp = ito_response(pair, device_mass_kg)
     return abs(float(resp.ito_strain(resp.phi_eq_rad)))
 
 
@@ -60,10 +57,11 @@ def main(argv: list[str] | None = None) -> int:
         strain = static_ito_strain(pair, device) if device > 0 else 0.0
         sim_line = None
         if args.simulate > 0:
-            from leaf_sim.sweep import run_one
+            from leaf_sim.sweep import ito_table, run_one
 
+            # the same ITO table the sweep uses for its column
             run = run_one(pair, args.wind, device / art.mass_kg, 1.0, args.simulate,
-                          _ito_table(pair))
+                          ito_table(pair))
             strain = max(strain, run.max_ito_strain)
             sim_line = (f'simulated {args.simulate:g} s at {args.wind:g} m/s: outcome '
                         f'{run.outcome}, max petiole stress {run.max_petiole_stress_pa / 1e3:.2f}'
@@ -79,12 +77,6 @@ def main(argv: list[str] | None = None) -> int:
         print(sim_line)
     print('RESULT: ' + ('PASS' if report.passed else 'FAIL'))
     return 0 if report.passed else 1
-
-
-def _ito_table(pair):
-    from leaf_sim import sweep
-
-    return sweep._ito_table(pair)  # the same table the sweep uses for its ITO column
 
 
 if __name__ == '__main__':

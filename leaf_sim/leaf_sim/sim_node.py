@@ -23,7 +23,7 @@ from leaf_interfaces.srv import SetWind
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim, turbulent_wind
 from leaf_sim.node_params import PARAMS, declare_all, pair_from_parameters
-from leaf_sim.sim_msgs import event_msg, state_msgs
+from leaf_sim.ros_convert import event_msg, state_msgs
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 

@@ -57,16 +57,20 @@ class RunResult:
 CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
 
 
-def _ito_table(pair: PairParams):
-    """(phi table, ITO strain table) of the artificial petiole laminate, or None."""
-    try:
-        from leaf_sim import petiole, sections
-    except ImportError:
-        return None
+def ito_response(pair: PairParams, mass_kg: float | None = None):
+    """NMSA of the artificial petiole laminate (PET/ITO/silicone) carrying mass_kg (default: the
+    prototype's mass)."""
+    from leaf_sim import petiole, sections
+
     e = float(pair.artificial.petiole.get("e_pa", 4.5e9))
     geom = petiole.artificial_petiole(layers=sections.artificial_leaf_layers(e_pet_pa=e))
-    resp = petiole.analyse_petiole(geom, pair.artificial.mass_kg, pair.artificial.lever_m,
-                                   g=pair.gravity_mps2)
+    mass = pair.artificial.mass_kg if mass_kg is None else mass_kg
+    return petiole.analyse_petiole(geom, mass, pair.artificial.lever_m, g=pair.gravity_mps2)
+
+
+def ito_table(pair: PairParams):
+    """(phi table, ITO strain table) of the artificial petiole laminate."""
+    resp = ito_response(pair)
     return np.asarray(resp.phi_table_rad), np.asarray(resp.ito_strain_table)
 
 
@@ -157,7 +161,7 @@ def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = 
         raise ModelError(f"t_end_s = {t_end_s!r}; allowed 0 < t_end_s <= 1e5 s")
     pair = load_pair() if pair is None else pair
     grid = list(itertools.product(us, mus, kas))
-    ito = _ito_table(pair)
+    ito = ito_table(pair)
     own = None
     if executor is None:
         n = workers or os.cpu_count() or 1

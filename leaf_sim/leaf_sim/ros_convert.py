@@ -1,4 +1,8 @@
-"""Core samples/events of leaf_sim.live -> ROS messages (the node's translation layer)."""
+"""Core samples/events of leaf_sim.live -> ROS messages.
+
+The node side of leaf_sim (like leaf_tracking.ros_convert): it imports rclpy and message types
+so that the core modules do not have to.
+"""
 
 from __future__ import annotations
 
