@@ -89,15 +89,36 @@ def offline_truth(t, gap):
     return out
 
 
+def measurable(probe):
+    """Truth events the node can be held to, and the time span they are taken from.
+
+    An event is measurable when its +-window (plus a sample) lies inside one run; events in
+    the re-arm gaps between runs (~20-80 ms per 1 s run, what the 6517B buffer costs) are
+    reported with NaN charge or not at all. Truth published before the probe matched, and
+    the last run (its events follow its block, after the probe stopped), are outside the span.
+    """
+    if not probe.blocks or not probe.truth:
+        return [], (0.0, 0.0)
+    t_truth = [stamp(tr) for tr in probe.truth]
+    runs = [(stamp(b), stamp(b) + (len(b.values) - 1) * b.sample_period_s) for b in probe.blocks]
+    margin = WINDOW_S + 0.004
+    span = (min(t_truth) + 0.02, min(runs[-1][0], max(t_truth) - 0.02))
+    expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1] and any(
+        a + margin < stamp(tr) < b - margin for a, b in runs)]
+    return expected, span
+
 def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start_process,
                                                                 tmp_path):
     port = free_port()
     probe = Probe(rclpy_node)  # subscribed before anything is published
     virt, node = start_pair(start_process, tmp_path, port)
+    # wait for enough measurable events, not a fixed number of blocks: on a loaded machine the
+    # re-arm gaps grow and fewer truth events fall inside the runs
     ok = rclpy_node.spin_until(lambda: len(probe.blocks) >= 6 and len(probe.events) >= 30
-                               and len(probe.truth) >= 45, timeout=60.0)
-    assert ok, (len(probe.blocks), len(probe.events), node.output()[-2000:],
-                virt.output()[-2000:])
+                               and len(probe.truth) >= 45 and len(measurable(probe)[0]) >= 25,
+                               timeout=90.0)
+    assert ok, (len(probe.blocks), len(probe.events), len(measurable(probe)[0]),
+                node.output()[-2000:], virt.output()[-2000:])
 
     # sample blocks: one message per buffer run, charge in C, uniform 2 ms, counted indices
     base = probe.blocks[0].first_index  # 0 unless DDS matched after the first block
@@ -133,15 +154,7 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
 
     # events of the node against the truth: kind, time within 5 ms, charge within 5 %
     t_truth = np.array([stamp(tr) for tr in probe.truth])
-    # an event is measurable when its +-window (plus a sample) lies inside one run; events in
-    # the re-arm gaps between runs (~20-80 ms per 1 s run, what the 6517B buffer costs) are
-    # reported with NaN charge or not at all. Truth published before the probe matched, and
-    # the last run (its events follow its block, after the probe stopped), are outside the span.
-    runs = [(stamp(b), stamp(b) + (len(b.values) - 1) * b.sample_period_s) for b in probe.blocks]
-    margin = WINDOW_S + 0.004
-    span = (t_truth.min() + 0.02, min(runs[-1][0], t_truth.max() - 0.02))
-    expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1] and any(
-        a + margin < stamp(tr) < b - margin for a, b in runs)]
+    expected, span = measurable(probe)
     assert len(expected) >= 25
     hits = 0
     dts = []
