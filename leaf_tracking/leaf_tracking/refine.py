@@ -18,7 +18,9 @@ OK, X, Y, CONTRAST, NOISE, AREA = range(6)
 N_OUT = 6
 
 
-@numba.njit(cache=True, nogil=True)
+# inline='always' (numba IR inlining): as a called function, passing its five arrays per pixel
+# cost ~10x the arithmetic (480 vs 40 us per 6-marker frame at r = 8 px)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
     """Pixel (i, j) belongs to another marker: nearer to a competitor's point than to the own
     reference (rx, ry), or inside an exclusion disk around an already-found marker."""

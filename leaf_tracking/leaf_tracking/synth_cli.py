@@ -2,7 +2,10 @@
 noise, blur) as a video or an image folder, plus the matching markers.yaml and the ground truth,
 to try `track` / `tracker_node` / `camera_node` without a lab recording.
 
-    synth_video out_dir --frames 900 --fps 900 [--format avi|tif|png] [--size 640x480]
+    synth_video out_dir --frames 900 --fps 900 [--format raw|avi|tif|png] [--size 640x480]
+
+raw = uncompressed 8-bit mono AVI (Y800), what high-speed camera software exports and what
+`track` reads fastest; avi = MJPG (lossy, small); tif (uncompressed) / png = numbered folder.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out_dir")
     ap.add_argument("--frames", type=int, default=900)
     ap.add_argument("--fps", type=float, default=900.0, help="true frame rate of the scene")
-    ap.add_argument("--format", choices=("avi", "tif", "png"), default="avi",
-                    help="avi = MJPG video (lossy), tif/png = numbered image folder")
+    ap.add_argument("--format", choices=("raw", "avi", "tif", "png"), default="avi",
+                    help="raw = uncompressed mono AVI, avi = MJPG video (lossy), tif/png = "
+                    "numbered image folder")
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT [px]")
     ap.add_argument("--noise", type=float, default=4.0, help="noise std [grey levels]")
     ap.add_argument("--seed", type=int, default=0)
@@ -46,11 +50,17 @@ def main(argv: list[str] | None = None) -> int:
     origin = (150.0 * scale, h / 2.0)
     rng = np.random.default_rng(a.seed)
     writer = None
-    if a.format == "avi":
-        writer = cv2.VideoWriter(str(out / "leaves.avi"), cv2.VideoWriter_fourcc(*"MJPG"),
-                                 30, (w, h), isColor=False)
+    if a.format in ("avi", "raw"):
+        # the container says 30 fps, as many high-speed exports do: the true rate is --fps
+        fourcc = cv2.VideoWriter_fourcc(*("MJPG" if a.format == "avi" else "Y800"))
+        writer = cv2.VideoWriter(str(out / "leaves.avi"), cv2.CAP_FFMPEG, fourcc, 30, (w, h),
+                                 isColor=False)
+        if not writer.isOpened():
+            print(f"synth_video: error: OpenCV cannot write {a.format} AVI here", file=sys.stderr)
+            return 2
     else:
         (out / "frames").mkdir(exist_ok=True)
+    params = [cv2.IMWRITE_TIFF_COMPRESSION, 1] if a.format == "tif" else []
     try:
         with open(out / "truth.csv", "w", newline="") as f:
             tw = csv.writer(f)
@@ -62,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                 if writer is not None:
                     writer.write(img)
                 else:
-                    cv2.imwrite(str(out / "frames" / f"frame_{k:06d}.{a.format}"), img)
+                    cv2.imwrite(str(out / "frames" / f"frame_{k:06d}.{a.format}"), img, params)
                 tw.writerows((k, n, f"{x:.4f}", f"{y:.4f}") for n, (x, y) in t.items())
                 if k == 0:
                     first = t

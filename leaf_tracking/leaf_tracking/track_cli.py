@@ -118,7 +118,7 @@ def run(a: argparse.Namespace) -> int:
     if cfg.fps is None:
         raise TrackingError("the true frame rate is unknown: give --fps (e.g. --fps 900) or fps: "
                             "in the config")
-    src = open_source(a.source)
+    src = open_source(a.source, mono=True)
     if src.container_fps and abs(src.container_fps - cfg.fps) > 0.01 * cfg.fps:
         print(f"track: note: the container says {src.container_fps:g} fps; using --fps "
               f"{cfg.fps:g}", file=sys.stderr)

@@ -218,6 +218,13 @@ class MarkerTracker:
 
     def _resolve_collisions(self, valid, newx, newy, gap) -> None:
         v = np.flatnonzero(valid)
+        # one vectorised test first: usually no two markers are that close, and the pairwise
+        # loop below cost ~40 us per frame in Python
+        d = np.hypot(newx[v, None] - newx[None, v], newy[v, None] - newy[None, v])
+        r = np.minimum(self._r[v, None], self._r[None, v])
+        np.fill_diagonal(d, np.inf)
+        if not (d < r).any():
+            return
         for a_i, a in enumerate(v):
             for b in v[a_i + 1:]:
                 if not (valid[a] and valid[b]):
