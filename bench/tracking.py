@@ -6,15 +6,17 @@ Measures, on one core (cv2.setNumThreads(1); the numba kernel is single-threaded
 2. the baseline measured in the same process on the same frames: full-frame threshold +
    cv2.connectedComponentsWithStats + nearest-neighbour assignment (what Tracker-less scripts
    do; instruments_tracking_notes.md 5.2), its rate and RMS -> ratio_cc = tracker / baseline;
-3. decode rate of the sources alone (MJPG AVI, uncompressed TIFF folder, PNG folder) at
-   1280x1024, i.e. what bounds `track` end to end;
+3. decode rate of the sources alone at 1280x1024 (raw mono AVI, MJPG AVI, uncompressed and
+   LZW TIFF folders, PNG folder), and `track` end to end (decode + track + CSV, as a user runs
+   it) on 900-frame 900 fps recordings: raw mono AVI at 1280x1024 and MJPG at 640x480;
 4. RSS before/after a 10 000-frame run (memory must stay flat);
 5. accuracy against conditions (radius, contrast / noise, blur) on 320x240 frames.
 The machine is shared with other jobs, so every rate is given twice: from the thread's CPU time
 (time.thread_time: the single-core throughput, insensitive to other processes) and from wall
 time (best of 3 repetitions). Tracker and baseline are measured interleaved, rep by rep, and
 ratio_cc is the median of the per-rep CPU-time ratios. The BENCH line uses the CPU-time rates.
-Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... ratio_cc=... rms_px=...
+Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... (raw AVI) decode_mjpg_fps=...
+e2e_raw_1280_x=... e2e_mjpg_640_x=... (x real time) ratio_cc=... rms_px=...
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import cv2
 import numpy as np
 import psutil
 
+from leaf_tracking import track_cli
 from leaf_tracking.config import MarkerSpec, TrackerConfig
 from leaf_tracking.sources import open_source
 from leaf_tracking.synthetic import leaf_scene, render_markers
@@ -124,26 +127,61 @@ def accuracy(radius, contrast, noise, blur, n=200):
     return float(np.sqrt((e ** 2).mean())), float(e.max()), valid / (n * len(names))
 
 
-def decode_rates(frames, tmp: Path):
-    out = {}
+def write_video(path: Path, frames, fourcc: str, n: int) -> None:
     h, w = frames[0].shape
-    video = tmp / "v.avi"
-    wr = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30, (w, h), isColor=False)
-    for f in frames:
-        wr.write(f)
+    wr = cv2.VideoWriter(str(path), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30, (w, h),
+                         isColor=False)
+    for k in range(n):
+        wr.write(frames[k % len(frames)])
     wr.release()
-    for ext in ("tif", "png"):
-        d = tmp / ext
+
+
+def decode_rates(frames, tmp: Path):
+    """Source alone, wall fps over the 150 frames: raw mono AVI (packet views), MJPG AVI
+    (OpenCV in threads), uncompressed TIFF folder (tifffile), LZW TIFF and PNG folders."""
+    out = {}
+    write_video(tmp / "raw.avi", frames, "Y800", len(frames))
+    write_video(tmp / "mjpg.avi", frames, "MJPG", len(frames))
+    for name, params in (("tif", [cv2.IMWRITE_TIFF_COMPRESSION, 1]), ("lzw", []), ("png", [])):
+        d = tmp / name
         d.mkdir()
         for k, f in enumerate(frames):
-            cv2.imwrite(str(d / f"frame_{k:05d}.{ext}"), f)
-    for name, path in (("mjpg_avi", video), ("tiff_folder", tmp / "tif"),
+            cv2.imwrite(str(d / f"frame_{k:05d}.{'png' if name == 'png' else 'tif'}"), f, params)
+    for name, path in (("raw_avi", tmp / "raw.avi"), ("mjpg_avi", tmp / "mjpg.avi"),
+                       ("tiff_folder", tmp / "tif"), ("lzw_tiff_folder", tmp / "lzw"),
                        ("png_folder", tmp / "png")):
-        src = open_source(path)
-        t0 = time.perf_counter()
-        n = sum(1 for _ in src)
-        out[name] = n / (time.perf_counter() - t0)
+        best = 0.0
+        for _ in range(2):  # the first pass also fills the page cache
+            src = open_source(path, mono=True)
+            t0 = time.perf_counter()
+            n = sum(1 for _ in src)
+            best = max(best, n / (time.perf_counter() - t0))
+        out[name] = best
     return out
+
+
+def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: float):
+    """`track` as a user runs it (decode + track + CSV) on an n-frame 900 fps recording:
+    -> (fps, x real time, RMS px against the truth)."""
+    video = tmp / f"e2e_{fourcc}.avi"
+    write_video(video, frames, fourcc, n)
+    cfg = tmp / "markers.yaml"
+    cfg.write_text("fps: 900.0\ndefaults: {radius_px: %g, polarity: dark}\nmarkers:\n" % radius
+                   + "".join(f"  {nm}: [{truth[0, i, 0]:.2f}, {truth[0, i, 1]:.2f}]\n"
+                             for i, nm in enumerate(names)))
+    out = tmp / "tracks.csv"
+    t0 = time.perf_counter()
+    code = track_cli.main([str(video), "--config", str(cfg), "-o", str(out), "--quiet"])
+    dt = time.perf_counter() - t0
+    if code != 0:
+        raise RuntimeError(f"track exited {code}")
+    rows = np.genfromtxt(out, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    k = rows["frame"] % len(frames)
+    ref = truth[k, [names.index(m) for m in rows["marker"]]]
+    ok = rows["valid"] == 1
+    err = np.hypot(rows["x_px"] - ref[:, 0], rows["y_px"] - ref[:, 1])[ok]
+    video.unlink()
+    return n / dt, n / dt / 900.0, float(np.sqrt((err ** 2).mean()))
 
 
 def main() -> int:
@@ -161,6 +199,8 @@ def main() -> int:
     rss1 = proc.memory_info().rss / 2 ** 20
     with tempfile.TemporaryDirectory() as tmp:
         dec = decode_rates(f1280, Path(tmp))
+        e2e_raw = end_to_end(f1280, t1280, list(names), Path(tmp), "Y800", 900, 4.0)
+        e2e_mjpg = end_to_end(f640, t640, list(names), Path(tmp), "MJPG", 900, 4.0)
     print("tracking core, 6 markers, one core: CPU-time fps (median of 3) | wall fps (best):")
     for size, (c, w, rms, v) in (("640x480  ", t640r), ("1280x1024", t1280r)):
         print(f"  {size} {c:8.0f} | {w:6.0f} fps   RMS {rms:.3f} px  valid {v:.1%}")
@@ -171,6 +211,10 @@ def main() -> int:
           f"{ratio1280:.1f}x at 1280x1024")
     print("decode only, 1280x1024 8-bit, wall fps: " + ", ".join(f"{k} {v:.0f}" for k, v in
                                                                  dec.items()))
+    print("end to end, `track` of a 900-frame 900 fps recording (decode + track + CSV, wall):")
+    for what, (fps, x, rms) in (("raw mono AVI 1280x1024", e2e_raw),
+                                ("MJPG AVI 640x480      ", e2e_mjpg)):
+        print(f"  {what} {fps:6.0f} fps = {x:.2f}x real time, RMS {rms:.3f} px")
     print(f"10 000-frame run at 640x480: {fps_long:.0f} fps CPU ({wall_long:.0f} wall), RMS "
           f"{rms_long:.3f} px, valid {v_long:.1%}; RSS before {rss0:.1f} MiB, after "
           f"{rss1:.1f} MiB (delta {rss1 - rss0:+.1f} MiB)")
@@ -182,7 +226,9 @@ def main() -> int:
               f"{v_c:6.1%}")
     rms = max(t640r[2], t1280r[2], rms_long)
     print(f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
-          f"decode_fps={dec['mjpg_avi']:.0f} ratio_cc={ratio640:.1f} rms_px={rms:.3f}")
+          f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "
+          f"e2e_raw_1280_x={e2e_raw[1]:.2f} e2e_mjpg_640_x={e2e_mjpg[1]:.2f} "
+          f"ratio_cc={ratio640:.1f} rms_px={rms:.3f}")
     return 0
 
 

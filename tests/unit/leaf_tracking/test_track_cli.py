@@ -1,5 +1,5 @@
 """The `track` CLI on recorded-style sources: a 16-bit TIFF folder with a missing file and a
-lossless (FFV1) video; positions checked against the rendered ground truth (RMS <= 0.2 px,
+video (FFV1, raw mono, MJPG); positions checked against the rendered ground truth (RMS <= 0.2 px,
 issue 5)."""
 
 import csv
@@ -81,12 +81,12 @@ def test_tiff_folder_tracks_csv_and_leaves(tmp_path, tiff_folder, capsys):
     assert "dropped frames 1" in capsys.readouterr().err
 
 
-def test_video_file(tmp_path):
+@pytest.mark.parametrize("fourcc", ["FFV1", "Y800", "MJPG"])  # FFmpeg decode, raw packets,
+def test_video_file(tmp_path, fourcc):                      # OpenCV JPEG threads
     video = tmp_path / "v.avi"
-    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"FFV1"), 30, (320, 240),
-                        isColor=False)
-    if not w.isOpened():
-        pytest.skip("this OpenCV build has no FFV1 encoder")
+    w = cv2.VideoWriter(str(video), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30,
+                        (320, 240), isColor=False)
+    assert w.isOpened(), f"opencv-python-headless writes {fourcc} AVI"
     rng = np.random.default_rng(8)
     for k in range(40):
         w.write(render((240, 320), truth(k), 4.0, "dark", 3.0, 1.0, 1.0, rng))
