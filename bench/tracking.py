@@ -166,7 +166,7 @@ def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: flo
     video = tmp / f"e2e_{fourcc}.avi"
     write_video(video, frames, fourcc, n)
     cfg = tmp / "markers.yaml"
-    cfg.write_text("fps: 900.0\ndefaults: {radius_px: %g, polarity: dark}\nmarkers:\n" % radius
+    cfg.write_text(f"fps: 900.0\ndefaults: {{radius_px: {radius:g}, polarity: dark}}\nmarkers:\n"
                    + "".join(f"  {nm}: [{truth[0, i, 0]:.2f}, {truth[0, i, 1]:.2f}]\n"
                              for i, nm in enumerate(names)))
     out = tmp / "tracks.csv"

@@ -29,10 +29,13 @@ def main() -> None:
 
     cfg = TrackerConfig((parse_marker_arg("natural_tip=20,20", 4.0, "dark"),))
     frame = render_markers((64, 64), {"natural_tip": (20.0, 20.0)}, 4.0, "dark")
-    try:
-        MarkerTracker(cfg).step(frame)
-    except TrackingError:
-        pass
+    frozen = frame.copy()
+    frozen.setflags(write=False)  # tracker_node's frames are read-only views: a second type
+    for f in (frame, frozen):
+        try:
+            MarkerTracker(cfg).step(f)
+        except TrackingError:
+            pass
     from leaf_electrometer.detection import EventDetector
     from leaf_electrometer.teng import TengCircuit, TengParams
 

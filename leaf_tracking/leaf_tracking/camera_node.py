@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import closing
 
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -18,10 +20,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from . import ros_convert as rc
+from .dds_profile import use_large_frame_profile
 from .errors import TrackingError
 from .image_msgs import array_to_image
 from .node_params import declare_all
-from .sources import open_source
+from .sources import open_source, prefetch
 
 
 class CameraNode(Node):
@@ -31,6 +34,8 @@ class CameraNode(Node):
         if not self.p("source"):
             raise TrackingError("camera_node: set the parameter source (video file or folder)")
         self._src = open_source(self.p("source"))
+        self._frames = (self._preload(self.p("preload_mb")) if self.p("preload_mb") > 0
+                        else None)
         # reliable, shallow: matches best-effort (sensor-data) and reliable subscribers alike
         qos = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
         self._pub = self.create_publisher(Image, "/camera/image_raw", qos)
@@ -48,30 +53,53 @@ class CameraNode(Node):
         self._stop.set()
         self._thread.join(5.0)
 
+    def _preload(self, limit_mb: float) -> list[Image]:
+        """Every frame of the source as a ready message (only the stamp changes later)."""
+        msgs, size = [], 0
+        self.get_logger().info(f"{self.p('source')}: decoding into memory")
+        for fr in prefetch(self._src):
+            size += fr.image.nbytes
+            if size > limit_mb * 1e6:
+                raise TrackingError(
+                    f"camera_node: {self.p('source')} holds more than preload_mb={limit_mb:g} "
+                    f"MB of frames ({len(msgs) + 1} decoded of {len(self._src)}); raise "
+                    "preload_mb or set it to 0 (decode while publishing)")
+            msgs.append(array_to_image(fr.image, Time(), self.p("frame_id")))
+        return msgs
+
+    def _messages(self) -> Iterator[Image]:
+        while True:
+            if self._frames is not None:
+                yield from self._frames
+            else:
+                for fr in prefetch(self._src):   # decode ahead on the other core
+                    yield array_to_image(fr.image, Time(), self.p("frame_id"))
+            if not self.p("loop"):
+                return
+
     def _run(self) -> None:
         period = 1.0 / self.p("fps")
-        k, t0_wall, t0 = 0, time.monotonic(), self.get_clock().now()
+        k, t0_wall, t0_ns = 0, time.monotonic(), self.get_clock().now().nanoseconds
         try:
-            while not self._stop.is_set():
-                for fr in self._src:
+            with closing(self._messages()) as msgs:
+                for msg in msgs:
                     delay = t0_wall + k * period - time.monotonic()
                     if delay > 0 and self._stop.wait(delay):
                         return
                     elif delay < -period:
                         self._late += 1  # decoding is slower than the true rate
-                    stamp = (t0 + Duration(nanoseconds=int(k * period * 1e9))).to_msg()
                     if self._stop.is_set():
                         return
+                    stamp = msg.header.stamp
+                    stamp.sec, stamp.nanosec = divmod(t0_ns + int(k * period * 1e9), 10**9)
                     try:
-                        self._pub.publish(array_to_image(fr.image, stamp, self.p("frame_id")))
+                        self._pub.publish(msg)
                     except RCLError:
                         if self.context.ok():
                             raise
                         return  # shutting down (Ctrl-C): the publisher is gone
                     self._sent += 1
                     k += 1
-                if not self.p("loop"):
-                    break
         except TrackingError as e:
             self.get_logger().error(str(e))
             self._state = f"error: {e}"
@@ -94,6 +122,7 @@ class CameraNode(Node):
 
 
 def main(args=None) -> None:
+    use_large_frame_profile()
     rclpy.init(args=args)
     try:
         node = CameraNode()

@@ -6,6 +6,7 @@ import numpy as np
 from sensor_msgs.msg import Image
 
 from .errors import TrackingError
+from .image_cdr import ImageView
 
 SUPPORTED = ("mono8", "8UC1", "mono16", "16UC1", "rgb8", "bgr8", "rgba8", "bgra8")
 _LAYOUT = {"mono8": (np.uint8, 1, "bgr"), "8UC1": (np.uint8, 1, "bgr"),
@@ -14,9 +15,10 @@ _LAYOUT = {"mono8": (np.uint8, 1, "bgr"), "8UC1": (np.uint8, 1, "bgr"),
            "rgba8": (np.uint8, 4, "rgb"), "bgra8": (np.uint8, 4, "bgr")}
 
 
-def image_to_array(msg: Image) -> tuple[np.ndarray, str]:
+def image_to_array(msg: Image | ImageView) -> tuple[np.ndarray, str]:
     """(frame, channel order). Raises TrackingError naming the encoding when unsupported or
-    when the buffer does not match width/height/step."""
+    when the buffer does not match width/height/step. A view of msg.data where the layout allows
+    (8-bit, or 16-bit in native byte order)."""
     lay = _LAYOUT.get(msg.encoding)
     if lay is None:
         raise TrackingError(f"image encoding {msg.encoding!r} is not supported; supported are "

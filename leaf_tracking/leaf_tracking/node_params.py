@@ -36,6 +36,16 @@ TABLES: dict[str, dict[str, tuple[Any, str, Any, bool]]] = {
                                    False),
         "wait_for_config_s": (0.0, "wait up to this long for the config file to appear (a "
                               "virtual camera writes it at start-up) [s]", (0.0, 600.0), False),
+        "image_queue_depth": (100, "frames of /camera/image_raw that may wait while one is "
+                              "tracked (sensor-data QoS, best-effort, with a deeper queue that "
+                              "absorbs scheduling hiccups at 900 fps) [frames]", (1, 10000),
+                              False),
+        "executor": ("events", "rclpy executor: events (rclpy.experimental EventsExecutor, less "
+                     "overhead per frame) or single_threaded", ("events", "single_threaded"),
+                     False),
+        "joint_states_every_n": (1, "publish /tracking/joint_states for every n-th frame "
+                                 "(markers and leaves go out for every frame)", (1, 100000),
+                                 True),
         "publish_debug_image": (False, "publish /tracking/debug_image", None, True),
         "debug_every_n": (10, "publish the debug image every n-th frame", (1, 100000), True),
         "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0), False),
@@ -46,6 +56,9 @@ TABLES: dict[str, dict[str, tuple[Any, str, Any, bool]]] = {
                 (0.001, 1e6), False),
         "loop": (False, "start again at the end of the source", None, True),
         "frame_id": ("camera", "header.frame_id of the images", None, False),
+        "preload_mb": (0.0, "decode the whole source into memory first, up to this size [MB], "
+                       "and publish from there (a decoder slower than fps); 0 = decode while "
+                       "publishing", (0.0, 1e6), False),
         "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0), False),
     },
 }

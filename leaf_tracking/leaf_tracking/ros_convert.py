@@ -43,6 +43,47 @@ def joint_msg(r: FrameResult, header) -> JointState:
                                 float(r.leaves["artificial"].lamina_angle_rad)])
 
 
+class ResultMessages:
+    """The three per-frame messages of one marker set, built once and refilled for every frame:
+    rosidl constructors build a default sub-message for every field, even a given one (four
+    Headers per frame with markers_msg/leaves_msg/joint_msg), and rclpy's publish converts the
+    message before it returns, so refilling one object is safe. Same content as the functions
+    above."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.markers = TrackedMarkers(markers=[Marker(name=n) for n in names])
+        self.leaves = TrackedLeaves()
+        self.joints = JointState(name=list(JOINTS))
+
+    def fill_markers(self, r: FrameResult, header) -> TrackedMarkers:
+        m = self.markers
+        m.header, m.frame_index, m.dropped_before = header, int(r.frame_index), \
+            int(r.dropped_before)
+        for mk, x, y, xm, ym, q, ok in zip(m.markers, r.x_px.tolist(), r.y_px.tolist(),
+                                          r.x_mm.tolist(), r.y_mm.tolist(),
+                                          r.quality.tolist(), r.valid.tolist()):
+            mk.x_px, mk.y_px, mk.x_mm, mk.y_mm, mk.quality, mk.valid = x, y, xm, ym, q, bool(ok)
+        return m
+
+    def fill_leaves(self, r: FrameResult, header) -> TrackedLeaves:
+        m = self.leaves
+        m.header, m.frame_index = header, int(r.frame_index)
+        for pose, p in ((m.natural, r.leaves["natural"]), (m.artificial, r.leaves["artificial"])):
+            pose.valid, pose.lamina_angle_rad, pose.chord_angle_rad = \
+                bool(p.valid), float(p.lamina_angle_rad), float(p.chord_angle_rad)
+            pose.x_c_m, pose.y_c_m, pose.deflection_m = \
+                float(p.x_c_m), float(p.y_c_m), float(p.deflection_m)
+        m.separation_m, m.separation_valid = float(r.separation_m), bool(r.separation_valid)
+        return m
+
+    def fill_joints(self, r: FrameResult, header) -> JointState:
+        m = self.joints
+        m.header = header
+        m.position = [float(r.leaves["natural"].lamina_angle_rad),
+                      float(r.leaves["artificial"].lamina_angle_rad)]
+        return m
+
+
 def status(name: str, level: int, message: str, values: dict[str, object]) -> DiagnosticStatus:
     return DiagnosticStatus(level=level, name=name, message=message, hardware_id="camera",
                             values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])

@@ -1,6 +1,10 @@
 """tracker_node: tracks the markers of /camera/image_raw (or of a video file / image folder) and
 publishes /tracking/markers, /tracking/leaves, /tracking/joint_states, /tracking/debug_image (on
-request) and /diagnostics. Frames it cannot use become diagnostics, never a crash."""
+request) and /diagnostics. Frames it cannot use become diagnostics, never a crash.
+
+Live intake at 900 fps (docs/tracking.md, "Live at 900 fps"): a raw subscription parsed in place
+(image_cdr), a queue of image_queue_depth frames, the EventsExecutor, result messages refilled
+rather than rebuilt, and the Fast DDS profile with a large shared-memory segment (dds_profile)."""
 
 from __future__ import annotations
 
@@ -9,13 +13,14 @@ import time
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Header
 
@@ -23,8 +28,10 @@ from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
 
 from . import ros_convert as rc
 from .config import TrackerConfig, load_config, parse_marker_arg
+from .dds_profile import use_large_frame_profile
 from .errors import TrackingError
 from .frames import to_gray
+from .image_cdr import parse_image
 from .image_msgs import array_to_image, image_to_array
 from .node_params import declare_all
 from .preview import annotate
@@ -49,6 +56,7 @@ class TrackerNode(Node):
         self._pub_d = self.create_publisher(Image, "/tracking/debug_image", 2)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._last_result = None
+        self._msgs = rc.ResultMessages(self._cfg.names)
         self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
         self._thread = None
         self._stop = threading.Event()
@@ -56,8 +64,10 @@ class TrackerNode(Node):
             self._thread = threading.Thread(target=self._read_source, daemon=True)
             self._thread.start()
         else:
-            self.create_subscription(Image, "/camera/image_raw", self._on_image,
-                                     qos_profile_sensor_data)
+            qos = QoSProfile(depth=self.p("image_queue_depth"),
+                             reliability=qos_profile_sensor_data.reliability,
+                             durability=qos_profile_sensor_data.durability)
+            self.create_subscription(Image, "/camera/image_raw", self._on_image, qos, raw=True)
 
     def stop(self) -> None:
         """End the source thread before the context goes (a daemon thread killed inside a
@@ -89,14 +99,16 @@ class TrackerNode(Node):
         while not Path(path).exists() and time.monotonic() < deadline:
             time.sleep(0.1)
 
-    def _on_image(self, msg: Image) -> None:
+    def _on_image(self, raw: bytes) -> None:
+        """A raw (serialized) sensor_msgs/Image: parsed in place, no message object."""
         try:
-            frame, order = image_to_array(msg)
+            img = parse_image(raw)
+            frame, order = image_to_array(img)
         except TrackingError as e:
             self._fail(e, unsupported=True)
             return
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        self._process(frame, order, msg.header, None, t)
+        header = Header(stamp=Time(sec=img.sec, nanosec=img.nanosec), frame_id=img.frame_id)
+        self._process(frame, order, header, None, img.sec + 1e-9 * img.nanosec)
 
     def _read_source(self) -> None:
         try:
@@ -145,9 +157,10 @@ class TrackerNode(Node):
                     raise  # shutting down (Ctrl-C) invalidates the publishers: not an error
 
     def _publish(self, r, gray, header) -> None:
-        self._pub_m.publish(rc.markers_msg(r, header))
-        self._pub_l.publish(rc.leaves_msg(r, header))
-        self._pub_j.publish(rc.joint_msg(r, header))
+        self._pub_m.publish(self._msgs.fill_markers(r, header))
+        self._pub_l.publish(self._msgs.fill_leaves(r, header))
+        if r.frame_index % self.p("joint_states_every_n") == 0:
+            self._pub_j.publish(self._msgs.fill_joints(r, header))
         if self.p("publish_debug_image") and r.frame_index % self.p("debug_every_n") == 0:
             radius = max(m.radius_px for m in self._cfg.markers)
             pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
@@ -185,13 +198,33 @@ def _warm_up(cfg: TrackerConfig) -> None:
     and spent on the first camera frame it made the node miss that long of motion (frames are
     dropped meanwhile) and then re-acquire markers that had moved by tens of pixels, which could
     swap identities. A blank 8-bit frame runs the first-frame search (and fails: no markers)."""
+    frozen = np.zeros((64, 64), np.uint8)
+    frozen.setflags(write=False)  # frames parsed from a raw subscription are read-only views
+    for blank in (np.zeros((64, 64), np.uint8), frozen):
+        try:
+            MarkerTracker(cfg).step(blank)
+        except TrackingError:
+            pass
+
+
+def spin(node: Node, kind: str) -> None:
+    """Until shutdown. The EventsExecutor is driven by spin_once: its spin() in rclpy 7.1.6
+    (Jazzy) neither runs timers nor returns on Ctrl-C."""
+    if kind == "events":
+        from rclpy.experimental.events_executor import EventsExecutor
+        executor = EventsExecutor(context=node.context)
+    else:
+        executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
     try:
-        MarkerTracker(cfg).step(np.zeros((64, 64), np.uint8))
-    except TrackingError:
-        pass
+        while node.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        executor.shutdown()
 
 
 def main(args=None) -> None:
+    use_large_frame_profile()
     rclpy.init(args=args)
     try:
         node = TrackerNode()
@@ -200,7 +233,7 @@ def main(args=None) -> None:
         rclpy.try_shutdown()
         raise SystemExit(2) from None
     try:
-        rclpy.spin(node)
+        spin(node, node.p("executor"))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

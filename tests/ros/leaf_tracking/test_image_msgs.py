@@ -35,3 +35,37 @@ def test_bad_images_name_the_problem():
         image_to_array(Image(height=4, width=4, encoding="mono8", step=4, data=bytes(8)))
     with pytest.raises(TrackingError, match="publishable are"):
         array_to_image(np.zeros((4, 4), np.float32), Image().header.stamp, "cam")
+
+
+@pytest.mark.parametrize("frame_id", ["", "c", "ca", "cam", "camera", "optical_frame_7"])
+def test_parse_image_matches_rclpy_serialization(frame_id):
+    """image_cdr.parse_image against rclpy's own CDR for every supported encoding, odd
+    frame_id lengths (alignment of what follows) and padded rows."""
+    from rclpy.serialization import serialize_message
+
+    from leaf_tracking.image_cdr import parse_image
+    from leaf_tracking.image_msgs import _LAYOUT, SUPPORTED
+
+    rng = np.random.default_rng(len(frame_id))
+    for enc in SUPPORTED:
+        dtype, ch, _ = _LAYOUT[enc]
+        for big in (0, 1) if np.dtype(dtype).itemsize > 1 else (0,):
+            pix = rng.integers(0, 60000 if dtype == np.uint16 else 255, (5, 7, ch)).astype(dtype)
+            row = pix[0].nbytes
+            rows = np.zeros((5, row + 3), np.uint8)  # 3 padding bytes per row
+            rows[:, :row] = pix.astype(pix.dtype.newbyteorder(">") if big else pix.dtype
+                                       ).view(np.uint8).reshape(5, row)
+            msg = Image(height=5, width=7, encoding=enc, is_bigendian=big, step=row + 3,
+                        data=rows.tobytes())
+            msg.header.frame_id = frame_id
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 1_700_000_123, 987_654_321
+            v = parse_image(serialize_message(msg))
+            assert (v.frame_id, v.encoding, v.height, v.width, v.step, v.is_bigendian) == \
+                (frame_id, enc, 5, 7, row + 3, big)
+            assert (v.sec, v.nanosec) == (1_700_000_123, 987_654_321)
+            assert v.data.tobytes() == bytes(msg.data)
+            arr, order = image_to_array(v)
+            ref, ref_order = image_to_array(msg)
+            assert order == ref_order and arr.dtype == ref.dtype
+            assert np.array_equal(arr, pix[:, :, 0] if ch == 1 else pix)
+            assert np.array_equal(arr, ref)

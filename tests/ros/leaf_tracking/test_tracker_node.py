@@ -1,5 +1,6 @@
 """tracker_node and camera_node on a private ROS domain: topic mode (all supported encodings,
-unsupported ones -> diagnostics), file mode with a dropped frame, camera_node -> tracker_node,
+unsupported ones -> diagnostics; frames arrive raw and are parsed by image_cdr), file mode with
+a dropped frame, camera_node -> tracker_node (both executors, camera preloading or not),
 parameter errors."""
 
 from pathlib import Path
@@ -129,10 +130,10 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
     for k in range(30):
         if k != 10:
             cv2.imwrite(str(folder / f"img{k:04d}.png"), frame(k))
-    got = collect(rclpy_node, "/tracking/markers", "/diagnostics")
+    got = collect(rclpy_node, "/tracking/markers", "/tracking/joint_states", "/diagnostics")
     start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
                    "-p", f"source:={folder}", "-p", "realtime:=true", "-p", "fps:=20.0",
-                   "-p", "wait_for_subscribers_s:=30.0"])
+                   "-p", "wait_for_subscribers_s:=30.0", "-p", "joint_states_every_n:=5"])
     # the node waits for our subscription before it reads the folder: no frame is missed
     assert rclpy_node.spin_until(
         lambda: any(m.frame_index == 29 for m in got["/tracking/markers"]), 40)
@@ -146,17 +147,31 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
     assert rclpy_node.spin_until(lambda: any(
         kv.key == "dropped_frames" and kv.value == "1"
         for a in got["/diagnostics"] for s in a.status for kv in s.values), 10)
+    # joint_states_every_n:=5: the joint states of frames 0, 5, ..., 25 only (markers: all)
+    index_of = {(m.header.stamp.sec, m.header.stamp.nanosec): m.frame_index
+                for m in got["/tracking/markers"]}
+    joints = [index_of[(j.header.stamp.sec, j.header.stamp.nanosec)]
+              for j in got["/tracking/joint_states"]]
+    # (the first ones may precede discovery of this topic; frame 10 is the dropped one)
+    assert joints[-3:] == [15, 20, 25] and set(joints) <= {0, 5, 15, 20, 25}
 
 
-def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_path):
+@pytest.mark.parametrize("executor, preload_mb", [("events", "0.0"),
+                                                  ("single_threaded", "50.0")])
+def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_path, executor,
+                                        preload_mb):
+    """Both executors of tracker_node; camera_node decoding while publishing and from memory
+    (preload_mb)."""
     folder = tmp_path / "frames16"
     folder.mkdir()
     for k in range(20):
         cv2.imwrite(str(folder / f"f_{k:03d}.tif"), frame(k, np.uint16))
     got = collect(rclpy_node, "/tracking/markers")
-    start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}"])
+    start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
+                   "-p", f"executor:={executor}"])
     cam = start_process([str(LIB / "camera_node"), "--ros-args", "-p", f"source:={folder}",
-                         "-p", "fps:=100.0", "-p", "loop:=true"])
+                         "-p", "fps:=100.0", "-p", "loop:=true",
+                         "-p", f"preload_mb:={preload_mb}"])
     assert rclpy_node.spin_until(lambda: len(got["/tracking/markers"]) >= 30, 40), cam.output()
     for m in got["/tracking/markers"][-5:]:
         check_markers(m)
@@ -166,9 +181,18 @@ def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_p
     ("tracker_node", ["-p", "polarity:=purple", "-p", "markers:=['a=10,10']", "-p", "fps:=900.0"],
      "polarity='purple' is not one of dark, bright"),
     ("tracker_node", ["-p", "markers:=['a=10,10']"], "true frame rate is unknown"),
+    ("tracker_node", ["-p", "markers:=['a=10,10']", "-p", "fps:=900.0", "-p", "executor:=fast"],
+     "executor='fast' is not one of events, single_threaded"),
     ("camera_node", [], "set the parameter source"),
+    ("camera_node", ["-p", "source:={folder}", "-p", "preload_mb:=0.1"],
+     "holds more than preload_mb=0.1 MB"),
 ])
-def test_bad_parameters_stop_with_a_clear_error(start_process, exe, args, expect):
+def test_bad_parameters_stop_with_a_clear_error(start_process, tmp_path, exe, args, expect):
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k in range(3):   # 3 x 76.8 kB of 8-bit frames
+        cv2.imwrite(str(folder / f"f_{k:03d}.png"), frame(k))
+    args = [a.format(folder=folder) for a in args]
     proc = start_process([str(LIB / exe), "--ros-args", *args])
     try:
         proc.p.wait(30)
