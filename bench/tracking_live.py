@@ -95,7 +95,8 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=15.0, help="measuring window per phase")
     ap.add_argument("--fps", type=float, default=900.0, help="camera rate")
     ap.add_argument("--frames", type=int, default=150, help="frames of the synthetic recording")
-    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "77")))
+    ap.add_argument("--domain", type=int, default=200 + os.getpid() % 30,
+                    help="ROS_DOMAIN_ID (default: a private one outside the tests' 1..100)")
     ap.add_argument("--count-outputs", action="store_true",
                     help="also count /tracking/markers and /tracking/leaves (raw) here")
     ap.add_argument("--tracker-arg", action="append", default=[],
