@@ -199,6 +199,9 @@ def run_player(opts: PlayOptions, ros_args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # A Ctrl-C arriving now (e.g. just as playback ended) must not cut the summary short
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.done.set()
             node.playback.resume()  # wake the playback thread

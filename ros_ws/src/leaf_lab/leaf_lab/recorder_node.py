@@ -220,6 +220,9 @@ def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # A second Ctrl-C while the bag is being closed must not leave it half written
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
         if node is not None:
             node.close()
             node.destroy_node()
