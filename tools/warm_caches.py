@@ -23,19 +23,9 @@ def main() -> None:
     Stepper(pair).advance_to(0.01)
 
     from leaf_tracking.config import TrackerConfig, parse_marker_arg
-    from leaf_tracking.errors import TrackingError
-    from leaf_tracking.synthetic import render_markers
-    from leaf_tracking.tracker import MarkerTracker
+    from leaf_tracking.tracker import warm_up
 
-    cfg = TrackerConfig((parse_marker_arg("natural_tip=20,20", 4.0, "dark"),))
-    frame = render_markers((64, 64), {"natural_tip": (20.0, 20.0)}, 4.0, "dark")
-    frozen = frame.copy()
-    frozen.setflags(write=False)  # tracker_node's frames are read-only views: a second type
-    for f in (frame, frozen):
-        try:
-            MarkerTracker(cfg).step(f)
-        except TrackingError:
-            pass
+    warm_up(TrackerConfig((parse_marker_arg("natural_tip=20,20", 4.0, "dark"),)))
     from leaf_electrometer.detection import EventDetector
     from leaf_electrometer.teng import TengCircuit, TengParams
 

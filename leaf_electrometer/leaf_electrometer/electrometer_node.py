@@ -7,15 +7,11 @@ parameters and topics. Instrument parameters are read at start (restart to chang
 
 from __future__ import annotations
 
-import sys
-
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
 from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, is_fatal
-from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_main import run_node
 from leaf_electrometer.node_msgs import TERMINATORS, block_msg, diagnostics_msg, event_msg
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.transport import VisaOptions
@@ -96,24 +92,7 @@ class ElectrometerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = ElectrometerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 2
-    except (InvalidParameterValueException, InstrumentError) as exc:
-        print(f"electrometer_node: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    run_node("electrometer_node", ElectrometerNode, args)
 
 
 if __name__ == "__main__":

@@ -14,8 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from leaf_electrometer.errors import InstrumentError
-from leaf_electrometer.scpi import control, measurement, strict_discrete_set, strict_range
-from leaf_electrometer.transport import Transport, VisaOptions, open_transport
+from leaf_electrometer.scpi import (
+    Instrument,
+    control,
+    measurement,
+    strict_discrete_set,
+    strict_range,
+)
 
 CHANNELS = ("CHAN1", "CHAN2", "CHAN3", "CHAN4")
 FORMATS = {0: "BYTE", 1: "WORD", 4: "ASCII"}
@@ -72,7 +77,7 @@ def convert(payload: bytes, pre: Preamble, *, big_endian: bool = True,
     return volts
 
 
-class InfiniiVision7000:
+class InfiniiVision7000(Instrument):
     id = measurement("*IDN?", "identification string")
     waveform_source = control(":WAV:SOUR?", ":WAV:SOUR {}", "channel transferred",
                               validator=strict_discrete_set, values=CHANNELS)
@@ -91,21 +96,6 @@ class InfiniiVision7000:
                              validator=strict_range, values=(1e-9, 50.0), get_process=float)
     timebase_reference = control(":TIM:REF?", ":TIM:REF {}", "trigger position on screen",
                                  validator=strict_discrete_set, values=("LEFT", "CENT", "RIGH"))
-
-    def __init__(self, adapter: Transport | str, options: VisaOptions | None = None) -> None:
-        self.adapter = open_transport(adapter, options) if isinstance(adapter, str) else adapter
-
-    def write(self, command: str) -> None:
-        self.adapter.write(command)
-
-    def ask(self, command: str) -> str:
-        return self.adapter.query(command)
-
-    def format_command(self, command: str) -> str:
-        return command
-
-    def close(self) -> None:
-        self.adapter.close()
 
     def configure(self, fmt: str = "WORD", points: int = 100_000, mode: str = "RAW") -> None:
         self.waveform_format = fmt

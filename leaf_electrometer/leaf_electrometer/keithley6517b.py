@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.readings import Reading, parse_reading, parse_readings
 from leaf_electrometer.scpi import (
+    Instrument,
     control,
     measurement,
     on_off,
@@ -18,7 +19,7 @@ from leaf_electrometer.scpi import (
     strict_range,
     truthy,
 )
-from leaf_electrometer.transport import Transport, VisaOptions, open_transport
+from leaf_electrometer.transport import Transport, VisaOptions
 
 FUNCTIONS = {"voltage": "VOLT", "current": "CURR", "charge": "CHAR", "resistance": "RES"}
 UNIT_OF = {"voltage": "V", "current": "A", "charge": "C", "resistance": "Ohm"}
@@ -69,7 +70,7 @@ def _nplc(mnemonic: str) -> control:
                    validator=strict_range, values=NPLC_LIMITS, get_process=float)
 
 
-class Keithley6517B:
+class Keithley6517B(Instrument):
     """A 6517B on any transport (VISA resource string or an adapter object)."""
 
     id = measurement("*IDN?", "identification string")
@@ -117,21 +118,8 @@ class Keithley6517B:
                                get_process=lambda r: int(float(r)))
 
     def __init__(self, adapter: Transport | str, options: VisaOptions | None = None) -> None:
-        self.adapter = open_transport(adapter, options) if isinstance(adapter, str) else adapter
+        super().__init__(adapter, options)
         self.resource = adapter if isinstance(adapter, str) else type(adapter).__name__
-
-    # --- transport -------------------------------------------------------------------------
-    def write(self, command: str) -> None:
-        self.adapter.write(command)
-
-    def ask(self, command: str) -> str:
-        return self.adapter.query(command)
-
-    def format_command(self, command: str) -> str:
-        return command
-
-    def close(self) -> None:
-        self.adapter.close()
 
     # --- procedures ------------------------------------------------------------------------
     def check_errors(self, limit: int = 20) -> None:

@@ -4,14 +4,11 @@
 
 from __future__ import annotations
 
-import sys
-
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
 from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_main import run_node
 from leaf_electrometer.node_msgs import TERMINATORS, block_msg, diagnostics_msg, event_msg
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.scope_acquisition import ScopeAcquisition, ScopeConfig
@@ -81,23 +78,7 @@ class ScopeNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node, code = None, 0
-    try:
-        node = ScopeNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 2
-    except (InvalidParameterValueException, InstrumentError) as exc:
-        print(f"scope_node: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    run_node("scope_node", ScopeNode, args)
 
 
 if __name__ == "__main__":

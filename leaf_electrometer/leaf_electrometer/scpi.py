@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.transport import Transport, VisaOptions, open_transport
 
 
 def strict_range(value: Any, values: Sequence[float], name: str) -> float:
@@ -71,7 +72,7 @@ class control:  # noqa: N801 - named like PyMeasure's so the declarations read t
             return self
         if self.get_command is None:
             raise InstrumentError(f"{self.name} cannot be read back from the instrument")
-        reply = obj.ask(obj.format_command(self.get_command))
+        reply = obj.ask(self.get_command)
         try:
             value = self.get_process(reply)
         except (TypeError, ValueError) as exc:
@@ -90,7 +91,7 @@ class control:  # noqa: N801 - named like PyMeasure's so the declarations read t
             value = self.validator(value, self.values, self.name)
         if self.map_values is not None:
             value = self.map_values[value]
-        obj.write(obj.format_command(self.set_command).format(value))
+        obj.write(self.set_command.format(value))
 
 
 def measurement(get_command: str, doc: str, *,
@@ -106,3 +107,20 @@ def on_off(reply: str) -> bool:
     if text in ("0", "OFF"):
         return False
     raise ValueError(reply)
+
+
+class Instrument:
+    """An instrument on any transport (a VISA resource string or an adapter object); the
+    drivers declare their commands as ``control`` / ``measurement`` class attributes."""
+
+    def __init__(self, adapter: Transport | str, options: VisaOptions | None = None) -> None:
+        self.adapter = open_transport(adapter, options) if isinstance(adapter, str) else adapter
+
+    def write(self, command: str) -> None:
+        self.adapter.write(command)
+
+    def ask(self, command: str) -> str:
+        return self.adapter.query(command)
+
+    def close(self) -> None:
+        self.adapter.close()

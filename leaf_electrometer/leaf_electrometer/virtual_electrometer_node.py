@@ -10,16 +10,13 @@ from __future__ import annotations
 
 import math
 import queue
-import sys
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 
-from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.gap_sources import LiveGap, parse_gap_spec
+from leaf_electrometer.node_main import run_node
 from leaf_electrometer.node_msgs import stamp
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.scpi_server import ScpiServer
@@ -134,22 +131,7 @@ class VirtualElectrometerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = VirtualElectrometerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except (InvalidParameterValueException, InstrumentError, OSError) as exc:
-        print(f"virtual_electrometer: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    raise SystemExit(code)
+    run_node("virtual_electrometer", VirtualElectrometerNode, args, errors=(OSError,))
 
 
 if __name__ == "__main__":

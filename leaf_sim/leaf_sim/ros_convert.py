@@ -1,7 +1,7 @@
 """Core samples/events of leaf_sim.live -> ROS messages.
 
-The node side of leaf_sim (like leaf_tracking.ros_convert): it imports rclpy and message types
-so that the core modules do not have to.
+The node side of leaf_sim (like leaf_tracking.ros_convert): it imports the message types so that
+the core modules do not have to; times are integer nanoseconds, no rclpy.
 """
 
 from __future__ import annotations
@@ -9,8 +9,6 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time as TimeMsg
-from rclpy.duration import Duration
-from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from leaf_interfaces.msg import ContactEvent, HybridState, LeafState
@@ -21,8 +19,10 @@ from leaf_sim.solver import ContactEventData
 JOINTS = ['natural_leaf', 'artificial_leaf']
 
 
-def stamp(t0: Time, t_model_s: float) -> TimeMsg:
-    return (t0 + Duration(nanoseconds=int(round(t_model_s * 1e9)))).to_msg()
+def stamp(t0_ns: int, t_model_s: float) -> TimeMsg:
+    """The stamp of model time t_model_s after the node's start t0_ns (ROS time, ns)."""
+    sec, nanosec = divmod(t0_ns + int(round(t_model_s * 1e9)), 1_000_000_000)
+    return TimeMsg(sec=sec, nanosec=nanosec)
 
 
 def _leaf(s: Sample, i: int) -> LeafState:
@@ -34,9 +34,9 @@ def _leaf(s: Sample, i: int) -> LeafState:
                      torque_aero_nm=s.wind_moment_nm[i])
 
 
-def state_msgs(s: Sample, t0: Time, frame: str, pair: PairParams,
+def state_msgs(s: Sample, t0_ns: int, frame: str, pair: PairParams,
                p: dict) -> tuple[JointState, HybridState]:
-    st = stamp(t0, s.t_s)
+    st = stamp(t0_ns, s.t_s)
     js = JointState(name=JOINTS, position=list(s.phi), velocity=list(s.phi_dot))
     js.header.stamp, js.header.frame_id = st, frame
     hs = HybridState(t_model_s=s.t_s, natural=_leaf(s, 0), artificial=_leaf(s, 1),
@@ -50,7 +50,7 @@ def state_msgs(s: Sample, t0: Time, frame: str, pair: PairParams,
     return js, hs
 
 
-def event_msg(ev: ContactEventData, t0: Time, frame: str, index: int) -> ContactEvent:
+def event_msg(ev: ContactEventData, t0_ns: int, frame: str, index: int) -> ContactEvent:
     nan = math.nan
     kind = ContactEvent.IMPACT if ev.kind == 'impact' else ContactEvent.SEPARATION
     msg = ContactEvent(kind=kind,
@@ -58,5 +58,5 @@ def event_msg(ev: ContactEventData, t0: Time, frame: str, index: int) -> Contact
                        relative_velocity_rad_s=ev.rel_velocity_rad_s,
                        relative_velocity_mps=ev.rel_velocity_mps, charge_c=nan, peak_value=nan,
                        peak_unit='', energy_j=nan, load_ohm=nan)
-    msg.header.stamp, msg.header.frame_id = stamp(t0, ev.t_s), frame
+    msg.header.stamp, msg.header.frame_id = stamp(t0_ns, ev.t_s), frame
     return msg

@@ -143,7 +143,7 @@ class SimNode(Node):
 
     def _publish_until(self, t_model: float) -> None:
         samples, events = self.sim.due(t_model)
-        t0 = self.t0
+        t0 = self.t0.nanoseconds
         frame = self.p['frame_id']
         pair = self.sim.stepper.pair
         for s in samples:

@@ -248,3 +248,17 @@ class MarkerTracker:
         self._ref_c[good] += 0.02 * (self._out[good, rf.CONTRAST] - self._ref_c[good])
         self._ref_a[good] += 0.02 * (self._out[good, rf.AREA] - self._ref_a[good])
         self._valid = valid.copy()
+
+
+def warm_up(config: TrackerConfig) -> None:
+    """Load (or compile) the numba kernel for both frame types the package meets, writable and
+    read-only (views on a received message's buffer), so that no node pays it on its first
+    camera frame: 0.3-2 s there made a node miss that long of motion and then re-acquire markers
+    that had moved by tens of pixels. A blank frame runs the first-frame search and fails."""
+    frozen = np.zeros((64, 64), np.uint8)
+    frozen.setflags(write=False)
+    for blank in (np.zeros((64, 64), np.uint8), frozen):
+        try:
+            MarkerTracker(config).step(blank)
+        except TrackingError:
+            pass

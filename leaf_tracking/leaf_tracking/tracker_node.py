@@ -11,7 +11,6 @@ from __future__ import annotations
 import threading
 import time
 
-import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
@@ -37,7 +36,7 @@ from .node_params import declare_all
 from .preview import annotate
 from .session import TrackingSession
 from .sources import open_source, prefetch
-from .tracker import MarkerTracker
+from .tracker import warm_up
 
 
 class TrackerNode(Node):
@@ -47,7 +46,7 @@ class TrackerNode(Node):
         self._lock = threading.Lock()
         self._session: TrackingSession | None = None
         self._cfg = self._load_config()
-        _warm_up(self._cfg)
+        warm_up(self._cfg)  # before subscribing: the first frames must not wait for it
         self._stats = {"frames": 0, "unsupported": 0, "errors": 0, "last_error": ""}
         self._t_last, self._n_last = time.monotonic(), 0
         self._pub_m = self.create_publisher(TrackedMarkers, "/tracking/markers", 50)
@@ -191,20 +190,6 @@ class TrackerNode(Node):
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(arr)
-
-
-def _warm_up(cfg: TrackerConfig) -> None:
-    """Load the numba kernel (cache) before subscribing: it costs 0.3-2 s on a loaded machine,
-    and spent on the first camera frame it made the node miss that long of motion (frames are
-    dropped meanwhile) and then re-acquire markers that had moved by tens of pixels, which could
-    swap identities. A blank 8-bit frame runs the first-frame search (and fails: no markers)."""
-    frozen = np.zeros((64, 64), np.uint8)
-    frozen.setflags(write=False)  # frames parsed from a raw subscription are read-only views
-    for blank in (np.zeros((64, 64), np.uint8), frozen):
-        try:
-            MarkerTracker(cfg).step(blank)
-        except TrackingError:
-            pass
 
 
 def spin(node: Node, kind: str) -> None:

@@ -1,18 +1,52 @@
 """ros_convert.ResultMessages (messages built once, refilled per frame) serializes exactly as
-the one-shot markers_msg / leaves_msg / joint_msg, frame after frame (no ROS graph)."""
+messages built anew for every frame (below), frame after frame (no ROS graph)."""
 
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from leaf_interfaces.msg import LeafPose, Marker, TrackedLeaves, TrackedMarkers
 from leaf_tracking import ros_convert as rc
 from leaf_tracking.calibration import Calibration
 from leaf_tracking.config import MarkerSpec, TrackerConfig
-from leaf_tracking.session import TrackingSession
+from leaf_tracking.session import FrameResult, TrackingSession
 from leaf_tracking.synthetic import leaf_scene, render_markers
 
 pytestmark = pytest.mark.ros
+
+
+# the messages built anew, field by field (what tracker_node published before the refill)
+def markers_msg(r: FrameResult, header) -> TrackedMarkers:
+    msg = TrackedMarkers(header=header, frame_index=int(r.frame_index),
+                         dropped_before=int(r.dropped_before))
+    msg.markers = [Marker(name=n, x_px=float(r.x_px[i]), y_px=float(r.y_px[i]),
+                          x_mm=float(r.x_mm[i]), y_mm=float(r.y_mm[i]),
+                          quality=float(r.quality[i]), valid=bool(r.valid[i]))
+                   for i, n in enumerate(r.names)]
+    return msg
+
+
+def _pose(p) -> LeafPose:
+    return LeafPose(valid=p.valid, lamina_angle_rad=p.lamina_angle_rad,
+                    chord_angle_rad=p.chord_angle_rad, x_c_m=p.x_c_m, y_c_m=p.y_c_m,
+                    deflection_m=p.deflection_m)
+
+
+def leaves_msg(r: FrameResult, header) -> TrackedLeaves:
+    return TrackedLeaves(header=header, frame_index=int(r.frame_index),
+                         natural=_pose(r.leaves["natural"]),
+                         artificial=_pose(r.leaves["artificial"]),
+                         separation_m=float(r.separation_m),
+                         separation_valid=bool(r.separation_valid))
+
+
+def joint_msg(r: FrameResult, header) -> JointState:
+    """position = lamina angle [rad] (NaN while a leaf is invalid), as sim_node's JointState."""
+    return JointState(header=header, name=list(rc.JOINTS),
+                      position=[float(r.leaves["natural"].lamina_angle_rad),
+                                float(r.leaves["artificial"].lamina_angle_rad)])
 
 
 def test_refilled_messages_equal_fresh_ones():
@@ -29,7 +63,7 @@ def test_refilled_messages_equal_fresh_ones():
         r = session.process(render_markers((240, 320), t, 4.0, "dark", 3.0, 1.0, 1.0, rng))
         h = Header(frame_id="cam")
         h.stamp.sec, h.stamp.nanosec = 10 + k, 1000 * k
-        for fresh, refilled in ((rc.markers_msg(r, h), msgs.fill_markers(r, h)),
-                                (rc.leaves_msg(r, h), msgs.fill_leaves(r, h)),
-                                (rc.joint_msg(r, h), msgs.fill_joints(r, h))):
+        for fresh, refilled in ((markers_msg(r, h), msgs.fill_markers(r, h)),
+                                (leaves_msg(r, h), msgs.fill_leaves(r, h)),
+                                (joint_msg(r, h), msgs.fill_joints(r, h))):
             assert serialize_message(refilled) == serialize_message(fresh), (k, type(fresh))
