@@ -243,9 +243,11 @@ class EventDetector:
                 post = self._level(q, hi + self.side) - self._level(q, hi)
                 charge -= 0.5 * (pre + post) * (hi - lo) / self.side
             energy = self._level(self._hist_e, hi) - self._level(self._hist_e, lo)
-            if self._gap_within(lo - self.side, hi + self.side):
-                # the window spans unsampled time (a buffer re-arm, a reconnect): the event is
-                # real, but how much charge moved in the gap is unknown
+            if lo - self.side < self._h0 or self._gap_within(lo - self.side, hi + self.side):
+                # the window spans unsampled time (before the first sample, a buffer re-arm, a
+                # reconnect): the event is real, but how much charge moved then is unknown
+                # (the history is only ever trimmed below what a window can need, so "before
+                # the retained history" means before the stream began)
                 charge = energy = math.nan
             peak_value = charge if self.quantity == "charge" else peak
             if self.quantity == "charge" and not math.isfinite(charge):

@@ -145,3 +145,17 @@ def test_bad_arguments(kwargs, words):
     q, dt = args.pop("quantity"), args.pop("sample_period_s")
     with pytest.raises(InstrumentError, match=re.escape(words)):
         EventDetector(q, dt, **args)
+
+
+def test_an_event_whose_window_starts_before_the_first_sample_has_no_charge():
+    # charge at 2 ms (the 6517B's buffer rate), steps of -0.9 nC / +0.9 nC: the first at 6 ms,
+    # its -10 ms window reaches before the recording began; the second well inside
+    rng = np.random.default_rng(4)
+    dt = 0.002
+    t = np.arange(500) * dt
+    q = 1e-9 + rng.normal(0, 2e-12, t.size) - 0.9e-9 * (t >= 0.006) + 0.9e-9 * (t >= 0.5)
+    events = EventDetector("charge", dt).process(q, 0.0)
+    early = [e for e in events if e.time_s < 0.02]
+    late = [e for e in events if abs(e.time_s - 0.5) < 0.01]
+    assert len(early) == 1 and early[0].kind == "impact" and np.isnan(early[0].charge_c)
+    assert len(late) == 1 and late[0].charge_c == pytest.approx(0.9e-9, rel=0.05)
