@@ -83,6 +83,7 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     proc = start_process([EXE, "--ros-args", "-p", "fps:=100.0", "-p", "noise_std:=0.0",
                           "-p", "reset_services:=[/fakeworld/reset]",
                           "-p", f"start_when_subscribed_by:={rclpy_node.get_name()}",
+                          "-p", f"start_after_subscribers:=[{rclpy_node.get_name()}@/lab/extra]",
                           "-p", f"calibration_file:={cal_file}"])
     stamp = {"t": 100.0}
     sent: dict[int, float] = {}  # stamp ns -> t_model of the state
@@ -112,6 +113,11 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
         step()
     frames: list = []
     rclpy_node.create_subscription(Image, "/camera/image_raw", frames.append, 100)
+    # ... and until every start_after_subscribers entry is subscribed as well
+    rclpy_node.spin_until(lambda: step() or bool(frames), 1.5)
+    assert not frames and world["resets"] == 1
+    from std_msgs.msg import String
+    rclpy_node.create_subscription(String, "/lab/extra", lambda _m: None, 10)
     assert rclpy_node.spin_until(lambda: step() or len(frames) >= 3, 40.0), proc.output()
     assert world["resets"] == 2
     first = frames[0].header.stamp

@@ -84,6 +84,8 @@ launch:
     - {name: reset_services, value: ["/world/reset", "/model/reset"]}
     - {name: reset_grid_s, value: 0.5}
     - {name: start_when_subscribed_by, value: tracker_node}
+    # the live comparison and the bag must see the run from its first state
+    - {name: start_after_subscribers, value: ["compare_node@/model/state", "compare_node@/tracking/leaves", "recorder@/model/state"]}
     - {name: mm_per_px, value: "$(eval 'float($(var camera_mm_per_px))')"}
     - {name: origin_u_px, value: "$(eval 'float($(var camera_origin_u_px))')"}
     - {name: origin_v_px, value: "$(eval 'float($(var camera_origin_v_px))')"}

@@ -74,6 +74,9 @@ STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on b
            "frame_id": ("virtual_camera", "header.frame_id of the frames"),
            "start_when_subscribed_by": ("tracker_node", "with reset_services: node whose "
                                         "subscription to /camera/image_raw starts the run")}
+AFTER_HELP = ("with reset_services: NODE@/topic entries that must also be subscribed before the "
+              "run starts, e.g. [compare_node@/model/state] (a comparison or a recorder that "
+              "subscribes late misses the start); [''] = only start_when_subscribed_by")
 RESET_HELP = ("std_srvs/Trigger services reset at start-up, e.g. [/world/reset, /model/reset] "
               "(leaf_lab/rig/start_sequence.py); [''] = publish from the first state on")
 
@@ -92,6 +95,14 @@ class VirtualCamera(Node):
             self.declare_parameter(name, d, ParameterDescriptor(description=desc))
         self.declare_parameter("reset_services", [""], ParameterDescriptor(
             description=RESET_HELP, read_only=True))
+        self.declare_parameter("start_after_subscribers", [""], ParameterDescriptor(
+            description=AFTER_HELP, read_only=True))
+        self._after = [e for e in self.get_parameter("start_after_subscribers").value if e]
+        for e in self._after:
+            node, _, topic = e.partition("@")
+            if not node or not topic.startswith("/"):
+                raise CompareError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
+                                   "e.g. compare_node@/model/state")
         services = [s for s in self.get_parameter("reset_services").value if s]
         self._reset_clients = [self.create_client(Trigger, s) for s in services]
         self.sequence = StartSequence(enabled=bool(services))
@@ -176,8 +187,10 @@ class VirtualCamera(Node):
 
     def _subscribed(self) -> bool:
         who = self.get_parameter("start_when_subscribed_by").value
-        return any(not who or info.node_name == who
-                   for info in self.get_subscriptions_info_by_topic("/camera/image_raw"))
+        wanted = [(who, "/camera/image_raw")] + [tuple(e.split("@", 1)) for e in self._after]
+        return all(any(not node or info.node_name == node
+                       for info in self.get_subscriptions_info_by_topic(topic))
+                   for node, topic in wanted)
 
     def _reset_world(self) -> None:
         grid = self.get_parameter("reset_grid_s").value
@@ -229,7 +242,12 @@ class VirtualCamera(Node):
 
 def main(args=None) -> None:
     rclpy.init(args=args)
-    node = VirtualCamera()
+    try:
+        node = VirtualCamera()
+    except CompareError as e:
+        print(f"virtual_camera: error: {e}", flush=True)
+        rclpy.try_shutdown()
+        raise SystemExit(2) from None
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
