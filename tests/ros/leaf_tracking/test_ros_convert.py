@@ -1,9 +1,12 @@
-"""ros_convert.ResultMessages (messages built once, refilled per frame) serializes exactly as
-messages built anew for every frame (below), frame after frame (no ROS graph)."""
+"""ros_convert.ResultMessages (messages built once, refilled per frame) carries exactly what
+messages built anew for every frame (below) carry through CDR, frame after frame (no ROS
+graph)."""
+
+import math
 
 import numpy as np
 import pytest
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
@@ -49,6 +52,19 @@ def joint_msg(r: FrameResult, header) -> JointState:
                                 float(r.leaves["artificial"].lamina_angle_rad)])
 
 
+def same(a, b) -> bool:
+    """Equal values, field by field and recursively; NaN equals NaN (an invalid leaf)."""
+    if hasattr(a, "get_fields_and_field_types"):
+        return type(a) is type(b) and all(same(getattr(a, f), getattr(b, f))
+                                          for f in a.get_fields_and_field_types())
+    if isinstance(a, (list, tuple)) or hasattr(a, "tolist"):
+        a, b = list(a), list(b)
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) and math.isnan(a):
+        return isinstance(b, float) and math.isnan(b)
+    return a == b
+
+
 def test_refilled_messages_equal_fresh_ones():
     truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(4)]
     names = tuple(truths[0])
@@ -66,4 +82,8 @@ def test_refilled_messages_equal_fresh_ones():
         for fresh, refilled in ((markers_msg(r, h), msgs.fill_markers(r, h)),
                                 (leaves_msg(r, h), msgs.fill_leaves(r, h)),
                                 (joint_msg(r, h), msgs.fill_joints(r, h))):
-            assert serialize_message(refilled) == serialize_message(fresh), (k, type(fresh))
+            # field by field after a round trip through CDR: the serialized bytes themselves
+            # may differ in the alignment padding, which the serializer does not clear
+            got, want = (deserialize_message(serialize_message(m), type(fresh))
+                         for m in (refilled, fresh))
+            assert same(got, want), (k, got, want)
