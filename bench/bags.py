@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-RECORDER = ROOT / "ros_ws" / "install" / "leaf_lab" / "lib" / "leaf_lab" / "recorder"
+RECORDER = ROOT / "ros_ws" / "install" / "leaf_bag" / "lib" / "leaf_bag" / "recorder"
 
 
 def publish(topic: str, kind: str, rate: float, duration: float) -> None:
@@ -134,7 +134,7 @@ def _stop(proc: subprocess.Popen) -> str:
 
 def record_run(env, work: Path, name: str, kind: str, rate: float, duration: float) -> dict:
     """Recorder + publisher; returns published, recorded, reported loss, bytes, seconds."""
-    from leaf_lab.bag import BagReader
+    from leaf_bag import BagReader
     bag = work / name
     rec = subprocess.Popen([str(RECORDER), "--topics", "/bench", "-o", str(bag)], env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -154,7 +154,7 @@ def record_run(env, work: Path, name: str, kind: str, rate: float, duration: flo
 def flood_run(env, work: Path, duration: float) -> dict:
     """One flooding publisher, the recorder and the bare subscriber listening side by side:
     both see the same offered load and the same machine at the same moment."""
-    from leaf_lab.bag import BagReader
+    from leaf_bag import BagReader
     bag = work / "flood"
     sub = subprocess.Popen([sys.executable, __file__, "--bare", "/bench", "small"], env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

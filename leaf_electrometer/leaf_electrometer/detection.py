@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from leaf_electrometer.errors import InstrumentError
-from leaf_electrometer.teng import njit
+from leaf_common.teng import njit
 
 QUANTITY_UNIT = {"current": "A", "voltage": "V", "charge": "C"}
 

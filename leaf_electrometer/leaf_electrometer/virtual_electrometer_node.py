@@ -20,7 +20,7 @@ from leaf_electrometer.node_main import run_node
 from leaf_electrometer.node_msgs import stamp
 from leaf_electrometer.node_params import declare, values
 from leaf_electrometer.scpi_server import ScpiServer
-from leaf_electrometer.teng import TengParams
+from leaf_common.teng import TengParams
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_scope import VirtualScope
 from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from leaf_electrometer.gap_sources import GapFunction
-from leaf_electrometer.teng import TengCircuit, TengParams, contact_crossings
+from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 
 STARTUP_S = 1.0  # a live gap source's first second yields no truth events
 

@@ -97,7 +97,7 @@ def _read_bag(path: Path, which: str, quantity: str) -> tuple[np.ndarray, np.nda
     from rclpy.serialization import deserialize_message
 
     from leaf_interfaces.msg import TrackedLeaves
-    from leaf_lab.bag.reader import BagReader
+    from leaf_bag.reader import BagReader
 
     t, x = [], []
     for m in BagReader(path).messages(topics=['/tracking/leaves']):

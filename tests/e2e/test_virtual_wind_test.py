@@ -124,7 +124,7 @@ def _bag_counts(bag: Path) -> dict[str, int]:
 def _read(bag: Path, topic: str, cls) -> list:
     from rclpy.serialization import deserialize_message
 
-    from leaf_lab.bag.reader import BagReader
+    from leaf_bag.reader import BagReader
     return [deserialize_message(m.data, cls) for m in BagReader(str(bag)).messages([topic])]
 
 

@@ -30,9 +30,6 @@ setup(
     entry_points={
         'console_scripts': [
             'heartbeat = leaf_lab.heartbeat_node:main',
-            'recorder = leaf_lab.recorder_node:main',
-            'player = leaf_lab.player_node:main',
-            'bag_export = leaf_lab.bag_export:main',
             'compare_node = leaf_lab.compare_node:main',
             'virtual_camera = leaf_lab.rig.virtual_camera_node:main',
             'analyze = leaf_lab.analyze:main',

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from leaf_electrometer.teng import TengCircuit, TengParams, contact_crossings
+from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[3]

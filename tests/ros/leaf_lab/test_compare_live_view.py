@@ -19,7 +19,7 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process):
     from websockets.sync.client import connect
 
     from leaf_interfaces.msg import ComparisonMetrics, HybridState
-    from leaf_lab.bag.msgdef import message_definition
+    from leaf_bag.msgdef import message_definition
 
     proc = start_process([EXE, "--ros-args", "-p", "port:=0"])
     metrics = rclpy_node.create_publisher(ComparisonMetrics, "/compare/metrics", 10)

@@ -69,8 +69,8 @@ def write_bag(path, msgs):
     """A rosbag2 bag (the project's writer) of (topic, msg), log time = header stamp."""
     from rclpy.serialization import serialize_message
 
-    from leaf_lab.bag.metadata import TopicInfo
-    from leaf_lab.bag.writer import BagWriter
+    from leaf_bag.metadata import TopicInfo
+    from leaf_bag.writer import BagWriter
 
     with BagWriter(path) as w:
         for topic in sorted({t for t, _ in msgs}):

@@ -13,6 +13,8 @@ PYTHON_PKGS = {
     "leaf_tracking": ROOT / "leaf_tracking",
     "leaf_electrometer": ROOT / "leaf_electrometer",
     "leaf_lab": ROOT / "ros_ws" / "src" / "leaf_lab",
+    "leaf_bag": ROOT / "ros_ws" / "src" / "leaf_bag",
+    "leaf_common": ROOT / "ros_ws" / "src" / "leaf_common",
 }
 
 

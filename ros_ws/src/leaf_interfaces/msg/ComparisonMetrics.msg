@@ -36,4 +36,17 @@ float64 phase_lag_s                    # measured lags model by this much (cross
 string outcome_model
 string outcome_measured
 
+# Contacts, charge and energy (contact episodes matched one to one; see docs/compare.md)
+uint32 episodes_model
+uint32 episodes_measured
+float64 event_f1                       # harmonic mean of event_precision and event_recall
+float64 charge_per_contact_model_c     # mean predicted charge per contact episode [C]
+float64 charge_per_contact_measured_c  # mean measured charge per contact episode [C]
+float64 energy_model_j                 # predicted energy into the load over the window [J]
+float64 energy_measured_j              # measured energy into the load over the window [J]
+float64 power_model_w                  # mean predicted power into the load [W]
+float64 power_measured_w               # mean measured power into the load [W]
+float64 load_ohm                       # the load the energy and power refer to [Ohm]
+float64 lag_s                          # how far the comparison runs behind the newest measurement [s]
+
 float64 agreement_score                # 0 (no agreement) .. 1 (perfect); definition in the README

@@ -10,3 +10,8 @@ float64 psi_rad          # angle of attack of the relative flow on the lamina [r
 float64 drag_n           # aerodynamic drag on the lamina [N]
 float64 lift_n           # aerodynamic lift on the lamina [N]
 float64 torque_aero_nm   # aerodynamic moment about the joint [N m]
+
+# Shape of a flexible lamina (lamina:=flexible): points from the lamina base to its tip in the
+# joint frame (x along the leaves, y up) [m]. Empty for the rigid model.
+float64[] lamina_x_m
+float64[] lamina_y_m

@@ -56,7 +56,7 @@ launch:
     - {name: offset_mode, value: estimate}
     - {name: label, value: "lab wind test, U = $(var wind_speed) m/s"}
 - node:
-    pkg: leaf_lab
+    pkg: leaf_bag
     exec: recorder
     name: recorder
     args: "-a -o $(var bag) --exclude-regex /tracking/debug_image"

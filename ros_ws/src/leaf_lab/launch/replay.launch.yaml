@@ -9,7 +9,7 @@ launch:
 - arg: {name: live_view, default: "false", description: "true: Foxglove WebSocket on 127.0.0.1:8765"}
 
 - node:
-    pkg: leaf_lab
+    pkg: leaf_bag
     exec: player
     name: player
     on_exit: shutdown

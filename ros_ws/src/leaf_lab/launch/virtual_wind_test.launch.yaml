@@ -123,13 +123,13 @@ launch:
     - {name: offset_mode, value: estimate}
     - {name: label, value: "virtual wind test, U = $(var wind_speed) m/s"}
 - node:
-    pkg: leaf_lab
+    pkg: leaf_bag
     exec: recorder
     name: recorder
     if: "$(var record_images)"
     args: "-a -o $(var bag) --compression-format zstd"
 - node:
-    pkg: leaf_lab
+    pkg: leaf_bag
     exec: recorder
     name: recorder
     unless: "$(var record_images)"

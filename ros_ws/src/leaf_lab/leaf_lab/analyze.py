@@ -1,6 +1,6 @@
 """analyze BAG: the model-vs-measurement comparison computed offline from a recorded bag.
 
-Reads the bag as fast as the disk allows (leaf_lab.bag.BagReader, CDR deserialised with rclpy),
+Reads the bag as fast as the disk allows (leaf_bag.BagReader, CDR deserialised with rclpy),
 feeds the very same leaf_lab.compare core as compare_node and writes the same summary. When the
 bag holds the live node's /compare/metrics, the windows are recomputed at the recorded window
 ends and compared with the live values (`live_vs_offline` in summary.json).
@@ -52,8 +52,8 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
     """(CompareData, recorded ComparisonMetrics list) from the bag."""
     from rclpy.serialization import deserialize_message
 
-    from leaf_lab.bag.errors import BagError
-    from leaf_lab.bag.reader import BagReader
+    from leaf_bag.errors import BagError
+    from leaf_bag.reader import BagReader
 
     try:
         reader = BagReader(path)

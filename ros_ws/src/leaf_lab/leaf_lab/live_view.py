@@ -2,7 +2,7 @@
 ros2msg schemas, so the Foxglove app plots angles, contacts and metrics live.
 
 Raw subscriptions (no decoding); one foxglove Channel per topic, created when the topic appears
-in the ROS graph; schema = leaf_lab.bag.msgdef.message_definition (the same text the recorder
+in the ROS graph; schema = leaf_bag.msgdef.message_definition (the same text the recorder
 writes into bags). Bound to 127.0.0.1 by default; `host` opens it to the lab network on purpose.
 """
 
@@ -22,8 +22,8 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from leaf_lab.bag.errors import BagError
-from leaf_lab.bag.msgdef import message_definition
+from leaf_bag.errors import BagError
+from leaf_bag.msgdef import message_definition
 
 # The suite's topics (CONTRIBUTING.md). /rosout and parameter events are left out on purpose.
 SUITE_TOPICS = ["/model/joint_states", "/model/state", "/model/contacts", "/wind",

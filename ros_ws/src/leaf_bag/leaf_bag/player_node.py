@@ -1,0 +1,229 @@
+"""Player node (``ros2 bag play``, ``ros2 run leaf_lab player``): a bag back onto its topics.
+
+Publishes the stored CDR bytes (never decoded) with the publisher QoS rosbag2 would use
+(recorded ``offered_qos_profiles``, or an override file), timed by log_time at ``rate``.
+``--clock`` publishes /clock from before the first message to the end. Services ``~/pause``,
+``~/resume`` (std_srvs/Trigger) and ``~/set_rate`` (leaf_interfaces/SetRate). The player
+measures how late it published each message and reports it (log and /diagnostics).
+"""
+
+from __future__ import annotations
+
+import itertools
+import signal
+import sys
+import threading
+import time
+
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock as RosClock
+from rclpy.clock_type import ClockType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from leaf_interfaces.srv import SetRate
+from leaf_bag import bag_ros
+from leaf_bag import qos
+from leaf_bag.errors import BagError
+from leaf_bag.info import SERVICE_EVENT_SUFFIX
+from leaf_bag.options import PlayOptions, TopicFilter
+from leaf_bag.playback import LatenessStats, PlaybackClock
+from leaf_bag.reader import BagReader
+
+
+def _overrides(path: str) -> dict[str, dict]:
+    if not path:
+        return {}
+    try:
+        data = yaml.safe_load(open(path)) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise BagError(f"{path}: cannot read QoS overrides ({exc})") from None
+    if not isinstance(data, dict):
+        raise BagError(f"{path}: QoS overrides must map topic names to profiles")
+    return {t: qos.normalize(p, f"{path}: {t}") for t, p in data.items()}
+
+
+class Player(Node):
+    def __init__(self, opts: PlayOptions, reader: BagReader) -> None:
+        super().__init__(opts.node_name)
+        opts = bag_ros.declare_options(self, opts, "play", skip=("node_name", "bag_path"))
+        self.opts, self.reader = opts, reader
+        self.playback = PlaybackClock(opts.rate, paused=opts.start_paused)
+        self.lateness = LatenessStats()
+        self.done = threading.Event()
+        remaps = dict(r.split(":=", 1) for r in opts.remap)
+        keep = TopicFilter(not (opts.topics or opts.regex), opts.topics, opts.regex,
+                           opts.exclude_regex, opts.exclude_topics, include_hidden=True)
+        overrides = _overrides(opts.qos_profile_overrides_path)
+        self._pubs = {}
+        for t in reader.metadata.topics:
+            if not keep(t.name) or t.name.endswith(SERVICE_EVENT_SUFFIX):
+                continue
+            if opts.clock_hz and t.name == "/clock":
+                continue  # rosbag2: --clock replaces the bag's own /clock
+            try:
+                cls = bag_ros.message_class(t.type)
+            except BagError as exc:
+                self.get_logger().warning(f"Skipping topic {t.name} ({t.message_count} "
+                                          f"messages): {exc}")
+                continue
+            profile = overrides.get(t.name) or qos.adapt_offer(t.offered_qos_profiles)
+            self._pubs[t.name] = self.create_publisher(
+                cls, remaps.get(t.name, t.name), bag_ros.dict_to_profile(profile))
+        self._clock_pub = None
+        if opts.clock_hz:
+            self._clock_pub = self.create_publisher(
+                Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        self.create_service(Trigger, "~/pause", self._pause)
+        self.create_service(Trigger, "~/resume", self._resume)
+        self.create_service(SetRate, "~/set_rate", self._set_rate)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(1.0, self._report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self._next_clock = 0.0
+
+    # -- services ---------------------------------------------------------------------------
+
+    def _pause(self, request, response):
+        self.playback.pause()
+        response.success, response.message = True, "paused"
+        return response
+
+    def _resume(self, request, response):
+        self.playback.resume()
+        response.success, response.message = True, "playing"
+        return response
+
+    def _set_rate(self, request, response):
+        try:
+            self.playback.set_rate(request.rate)
+            response.success, response.message = True, f"rate {request.rate}"
+        except BagError as exc:
+            response.success, response.message = False, str(exc)
+        return response
+
+    def _report(self) -> None:
+        d = self.lateness.summary()
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+                                  message="paused" if self.playback.paused else "playing",
+                                  hardware_id="leaf_lab")
+        status.values = [KeyValue(key=k, value=f"{v:.3f}") for k, v in d.items()]
+        status.values.append(KeyValue(key="rate", value=str(self.playback.rate)))
+        self._diag.publish(DiagnosticArray(status=[status]))
+
+    # -- playback (own thread; the executor serves the services meanwhile) -------------------
+
+    def _tick_clock(self, force: bool = False) -> None:
+        if self._clock_pub is None:
+            return
+        now = time.monotonic()
+        if force or now >= self._next_clock:
+            ns = self.playback.bag_now()
+            msg = Clock()
+            msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
+            self._clock_pub.publish(msg)
+            self._next_clock = now + 1.0 / self.opts.clock_hz
+
+    def _sleep_until(self, wall_deadline: float | None, bag_ns: int | None) -> bool:
+        """Wait (publishing /clock) for a wall deadline or a bag time; False when stopping."""
+        while not self.done.is_set():
+            if bag_ns is not None:
+                wait = self.playback.wall_until(bag_ns)
+            else:
+                wait = wall_deadline - time.monotonic()
+            if wait <= 0:
+                return True
+            if self._clock_pub is not None:
+                wait = min(wait, max(0.0, self._next_clock - time.monotonic()))
+            self.playback.wait(min(wait, 0.1))
+            self._tick_clock()
+        return False
+
+    def play(self) -> None:
+        o, meta = self.opts, self.reader.metadata
+        start = meta.starting_time_ns + int(o.start_offset * 1e9)
+        end = start + int(o.playback_duration * 1e9) if o.playback_duration >= 0 else None
+        topics = sorted(self._pubs)
+        try:
+            while not self.done.is_set():
+                self.playback.start(start)
+                self._tick_clock(force=True)  # /clock before any message
+                if o.delay > 0 and not self._sleep_until(time.monotonic() + o.delay, None):
+                    return
+                # Open the files and read the first chunk before the schedule starts, or the
+                # first message is late by the time that takes (tens of ms).
+                stream = self.reader.messages(topics=topics, start_ns=start, end_ns=end)
+                first = next(stream, None)
+                if first is None:
+                    self.get_logger().warning(f"{self.opts.bag_path}: no messages to play in "
+                                              "the selected topics and time range")
+                    return
+                self.playback.start(start)
+                for msg in itertools.chain([first] if first else [], stream):
+                    if not self._sleep_until(None, msg.log_time_ns):
+                        return
+                    late = -self.playback.wall_until(msg.log_time_ns)
+                    self._pubs[msg.topic].publish(msg.data)
+                    self.lateness.add(late)
+                    self._tick_clock()
+                if not o.loop:
+                    return
+        finally:
+            self.done.set()
+
+
+def run_player(opts: PlayOptions, ros_args: list[str] | None = None) -> int:
+    """Play until the end (or SIGINT/SIGTERM with --loop). Returns the exit code."""
+    reader = BagReader(opts.bag_path)  # bad bags fail before ROS starts
+    for problem in reader.problems:
+        print(f"[WARN] {problem}", file=sys.stderr)
+    rclpy.init(args=["player", *(ros_args or [])],
+               signal_handler_options=SignalHandlerOptions.NO)
+    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT,
+                                                                      signal.SIGTERM)}
+    node = None
+    try:
+        node = Player(opts, reader)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        worker = threading.Thread(target=node.play, name="playback", daemon=True)
+        worker.start()
+        while not node.done.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        worker.join(timeout=5.0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        # A Ctrl-C arriving now (e.g. just as playback ended) must not cut the summary short
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
+        if node is not None:
+            node.done.set()
+            node.playback.resume()  # wake the playback thread
+            node.get_logger().info(f"Playback of {opts.bag_path}: {node.lateness.text()}")
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``ros2 run leaf_lab player [flags of ros2 bag play] [--ros-args ...]``."""
+    from leaf_bag.cli import main as cli_main
+    # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
+    args = list(sys.argv[1:] if argv is None else argv[1:])
+    sys.exit(cli_main(["play", *args]))
+
+
+if __name__ == "__main__":
+    main()

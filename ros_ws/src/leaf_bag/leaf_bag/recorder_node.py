@@ -1,0 +1,248 @@
+"""Recorder node (``ros2 bag record``, ``ros2 run leaf_lab recorder``): raw topics into a bag.
+
+Subscribes with ``raw=True`` (CDR bytes, never deserialized) and message info: log_time is the
+middleware's reception time (the node clock under ``use_sim_time``), publish_time the source
+time, publication sequence numbers feed the loss accounting. Topics are discovered every
+``polling_interval_ms``; the subscription QoS adapts to the publishers as rosbag2's does.
+Services ``~/pause``, ``~/resume``, ``~/split_bagfile`` (std_srvs/Trigger).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from functools import partial
+
+import rclpy
+from rclpy.clock import Clock as RosClock
+from rclpy.clock_type import ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_policy_name_from_kind
+from rclpy.signals import SignalHandlerOptions
+from std_srvs.srv import Trigger
+
+from leaf_bag import bag_ros
+from leaf_bag import loss, msgdef, qos
+from leaf_bag.errors import BagError
+from leaf_bag.metadata import TopicInfo
+from leaf_bag.options import RecordOptions, TopicFilter
+from leaf_bag.writer import BagWriter
+
+_DRAIN = 256  # messages taken per callback at most
+
+
+class Recorder(Node):
+    def __init__(self, opts: RecordOptions) -> None:
+        super().__init__(opts.node_name, parameter_overrides=[
+            Parameter("use_sim_time", value=opts.use_sim_time)])
+        self.opts = bag_ros.declare_options(self, opts, "record", skip=("use_sim_time",
+                                                                            "node_name"))
+        o = self.opts
+        self._filter = TopicFilter(o.all_topics, o.topics, o.regex, o.exclude_regex,
+                                   o.exclude_topics, o.include_hidden_topics)
+        self._sim_time = bool(self.get_parameter("use_sim_time").value)
+        custom = dict(kv.split("=", 1) for kv in o.custom_data)
+        self.writer = BagWriter(o.output, compression=o.compression, chunk_size=o.chunk_size,
+                                max_bag_size=o.max_bag_size,
+                                max_bag_duration_s=o.max_bag_duration,
+                                flush_interval_s=o.flush_interval_s, custom_data=custom)
+        self.paused = o.start_paused
+        self.losses: dict[str, loss.TopicLoss] = {}
+        self._bag_subs: dict[str, object] = {}
+        self._pub_counts: dict[str, int] = {}
+        self._skipped: dict[str, str] = {}
+        self.before_clock = 0
+        self._gaps_since_log: dict[str, int] = {}
+        self._last_gap_log = 0.0
+        for name, cb in (("pause", self._pause), ("resume", self._resume),
+                         ("split_bagfile", self._split)):
+            self.create_service(Trigger, f"~/{name}", cb)
+        # Steady-clock timers: under use_sim_time, ROS-time timers stop when /clock does, and
+        # discovery and the flush guarantee must not.
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(o.polling_interval_ms / 1000.0, self._discover, clock=steady)
+        self.create_timer(min(0.25, o.flush_interval_s / 2), self.writer.flush_if_due,
+                          clock=steady)
+        self.get_logger().info(f"Recording to {o.output} ({'paused' if self.paused else 'live'})")
+        try:
+            self._discover()
+        except Exception:
+            self.writer.close()  # never leave a half-open bag behind
+            raise
+
+
+    def _discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            if name in self._bag_subs or name in self._skipped or not self._filter(name):
+                continue
+            self._subscribe(name, types)
+        for name in self._bag_subs:  # keep the publisher count fresh for the loss accounting
+            self._pub_counts[name] = max(1, self.count_publishers(name))
+
+    def _subscribe(self, name: str, types: list[str]) -> None:
+        if len(types) != 1:
+            self._skip(name, f"several types {types}")
+            return
+        type_name = types[0]
+        try:
+            cls = bag_ros.message_class(type_name)
+        except BagError as exc:
+            self._skip(name, str(exc))
+            return
+        infos = self.get_publishers_info_by_topic(name)
+        offered = [bag_ros.profile_to_dict(i.qos_profile) for i in infos]
+        hashes = {str(i.topic_type_hash) for i in infos} - {""}
+        hashes = {h for h in hashes if h.startswith("RIHS01_")}  # unset hashes print otherwise
+        topic = TopicInfo(name=name, type=type_name, offered_qos_profiles=offered,
+                          type_description_hash=hashes.pop() if len(hashes) == 1 else "")
+        try:
+            topic.schema_text = msgdef.message_definition(type_name)
+            topic.schema_encoding = msgdef.ENCODING
+        except BagError as exc:
+            self.get_logger().warning(f"{name}: recorded without schema: {exc}")
+        self.writer.add_topic(topic)
+        request = bag_ros.dict_to_profile(qos.adapt_request(offered, self.opts.queue_depth))
+        self.losses[name] = loss.TopicLoss()
+        self._pub_counts[name] = max(1, len(infos))
+        events = SubscriptionEventCallbacks(message_lost=partial(self._lost, name),
+                                            incompatible_qos=partial(self._incompatible, name))
+        self._bag_subs[name] = self.create_subscription(
+            cls, name, partial(self._on_message, name), request, raw=True,
+            event_callbacks=events)
+        self.get_logger().info(f"Subscribed to topic '{name}' ({type_name}, "
+                               f"{request.reliability.name.lower()}, "
+                               f"{request.durability.name.lower()})")
+
+    def _skip(self, name: str, why: str) -> None:
+        self._skipped[name] = why
+        self.get_logger().warning(f"Not recording {name}: {why}")
+
+    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        record = self._record
+        record(topic, data, info)
+        # Take what is already queued on this subscription here: a round trip through the
+        # executor costs ~100 us per message (wait set, task), more than the rest of recording
+        # a message; bounded so that services and timers still get their turn.
+        sub = self._bag_subs[topic]
+        handle, cls = sub.handle, sub.msg_type
+        with handle:
+            for _ in range(_DRAIN):
+                taken = handle.take_message(cls, True)
+                if taken is None:
+                    return
+                record(topic, taken[0], taken[1])
+
+    def _record(self, topic: str, data: bytes, info: dict) -> None:
+        if self.paused:
+            return
+        if self._sim_time:
+            log_time = self.get_clock().now().nanoseconds
+            if log_time == 0:  # as rosbag2: nothing is written before the first /clock
+                self.before_clock += 1
+                return
+        else:
+            log_time = info["received_timestamp"]
+        gap = self.losses[topic].observe(info["publication_sequence_number"],
+                                         self._pub_counts[topic])
+        if gap:
+            self._log_gap(topic, gap)
+        self.writer.write(topic, data, log_time, info["source_timestamp"])
+
+    def _log_gap(self, topic: str, gap: int) -> None:
+        self._gaps_since_log[topic] = self._gaps_since_log.get(topic, 0) + gap
+        now = time.monotonic()
+        if now - self._last_gap_log >= 1.0:  # our own throttle: rclpy's costs a realpath
+            self._last_gap_log = now
+            for name, n in self._gaps_since_log.items():
+                self.get_logger().warning(f"{name}: {n} message(s) lost (sequence gaps)")
+            self._gaps_since_log.clear()
+
+    def _lost(self, topic: str, event) -> None:
+        self.losses[topic].middleware_lost = int(event.total_count)
+
+    def _incompatible(self, topic: str, event) -> None:
+        # as rosbag2: a publisher that appeared later with QoS our subscription cannot match
+        policy = qos_policy_name_from_kind(event.last_policy_kind)
+        self.get_logger().warning(f"{topic}: a publisher offers QoS incompatible with the "
+                                  f"recording subscription ({policy}); its messages are not "
+                                  "recorded")
+
+    def _pause(self, request, response):
+        self.paused, response.success, response.message = True, True, "paused"
+        return response
+
+    def _resume(self, request, response):
+        for t in self.losses.values():
+            t.restart()  # messages skipped while paused are not losses
+        self.paused, response.success, response.message = False, True, "recording"
+        return response
+
+    def _split(self, request, response):
+        self.writer.set_custom_data(loss.CUSTOM_DATA_KEY, loss.to_custom_data(self.losses))
+        response.message = f"now writing {self.writer.split()}"
+        response.success = True
+        return response
+
+    def close(self) -> None:
+        self.writer.set_custom_data(loss.CUSTOM_DATA_KEY, loss.to_custom_data(self.losses))
+        if self.before_clock:
+            self.writer.set_custom_data("leaf_lab.before_first_clock", str(self.before_clock))
+        meta = self.writer.close()
+        log = self.get_logger()
+        for name, t in sorted(self.losses.items()):
+            lost = t.sequence_gaps + t.middleware_lost
+            (log.warning if lost else log.info)(
+                f"{name}: {t.received} received, {t.sequence_gaps} missing by sequence, "
+                f"{t.middleware_lost} reported lost by the middleware")
+        log.info(f"Closed {self.opts.output}: {meta.message_count} messages in "
+                 f"{len(meta.files)} file(s)")
+
+
+def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
+    """Record until SIGINT/SIGTERM; the bag is always closed. Returns the exit code."""
+    # Our own SIGINT/SIGTERM handling: rclpy's would shut the context down before we close.
+    rclpy.init(args=["recorder", *(ros_args or [])],
+               signal_handler_options=SignalHandlerOptions.NO)
+    # SIGINT too: a shell starts background jobs with SIGINT ignored.
+    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT,
+                                                                      signal.SIGTERM)}
+    node = None
+    try:
+        node = Recorder(opts)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while True:  # with a timeout: Python handles SIGINT only between waits
+            executor.spin_once(timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        # A second Ctrl-C while the bag is being closed must not leave it half written
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``ros2 run leaf_lab recorder [flags of ros2 bag record] [--ros-args ...]``."""
+    from leaf_bag.cli import main as cli_main
+    # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
+    args = list(sys.argv[1:] if argv is None else argv[1:])
+    sys.exit(cli_main(["record", *args]))
+
+
+if __name__ == "__main__":
+    main()
