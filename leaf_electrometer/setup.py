@@ -30,7 +30,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'heartbeat = leaf_electrometer.heartbeat_node:main',
+            'heartbeat = leaf_common.node.heartbeat:main',
             'electrometer_node = leaf_electrometer.electrometer_node:main',
             'virtual_electrometer = leaf_electrometer.virtual_electrometer_node:main',
             'scope_node = leaf_electrometer.scope_node:main',

@@ -29,7 +29,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'heartbeat = leaf_sim.heartbeat_node:main',
+            'heartbeat = leaf_common.node.heartbeat:main',
             'sim_node = leaf_sim.sim_node:main',
             'sweep = leaf_sim.sweep_cli:main',
             'damage_check = leaf_sim.damage_cli:main',

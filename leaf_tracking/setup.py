@@ -29,7 +29,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'heartbeat = leaf_tracking.heartbeat_node:main',
+            'heartbeat = leaf_common.node.heartbeat:main',
             'tracker_node = leaf_tracking.tracker_node:main',
             'camera_node = leaf_tracking.camera_node:main',
             'track = leaf_tracking.track_cli:main',

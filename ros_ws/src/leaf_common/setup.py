@@ -18,5 +18,7 @@ setup(
                  'table, diagnostics, QoS profiles, topic names, heartbeat) and the physics '
                  'cores several packages use (contact-mode TENG).'),
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'heartbeat = leaf_common.node.heartbeat:main',
+    ]},
 )

@@ -29,7 +29,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'heartbeat = leaf_lab.heartbeat_node:main',
+            'heartbeat = leaf_common.node.heartbeat:main',
             'compare_node = leaf_lab.compare_node:main',
             'virtual_camera = leaf_lab.rig.virtual_camera_node:main',
             'analyze = leaf_lab.analyze:main',

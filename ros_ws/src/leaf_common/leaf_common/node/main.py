@@ -1,0 +1,136 @@
+"""``run_node``: the one main() of every Leafwind node.
+
+- rclpy is initialised without its signal handlers; SIGINT and SIGTERM (a terminal's Ctrl-C,
+  a launcher's stop, ``kill``) end the spin between callbacks -- never inside one -- so a node
+  stops with exit code 0 and no KeyboardInterrupt / ExternalShutdownException traceback;
+- then the node's ``on_shutdown()`` runs (stop threads, write summaries, close files); a second
+  signal during it is noted on stderr and otherwise ignored, so what must be written is
+  finished (SIGKILL remains the way to abandon it);
+- a refused parameter (``ParamError``) or an error of the node's subsystem (``errors``) ends
+  the node with one line on stderr, ``<node>: <message>``, and exit code 2; anything else is a
+  bug: its traceback goes to stderr and the exit code is 1;
+- a callback may end the node with ``raise SystemExit(code)`` (a finished offline run: 0).
+
+A signal during construction (a node waiting for a file or compiling kernels) stops it too.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import traceback
+from collections.abc import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from leaf_common.errors import CommonError
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SPIN_PERIOD_S = 0.1  # how soon a signal is acted on while the executor waits
+
+
+class _Stop:
+    """Our SIGINT/SIGTERM handler: interrupts construction, ends the spin, then only notes."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.phase = "starting"
+        self.requested = False
+        self.previous = {}
+        for sig in SIGNALS:
+            try:
+                # installed even if the parent ignores SIGINT (a shell's background job)
+                self.previous[sig] = signal.signal(sig, self._handle)
+            except ValueError:  # not the main thread (a test calling main in a thread)
+                pass
+
+    def _handle(self, signum, frame) -> None:
+        if self.phase == "starting":
+            self.requested = True
+            raise KeyboardInterrupt
+        if self.phase == "running":
+            self.requested = True
+            return
+        print(f"{self.name}: {signal.Signals(signum).name} during shutdown: finishing what "
+              "must be written first", file=sys.stderr, flush=True)
+
+    def restore(self) -> None:
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+
+
+def make_executor(kind: str, context):
+    if kind == "events":
+        # rclpy 7.1 (Jazzy): EventsExecutor.spin() neither runs timers nor returns on a
+        # signal, so it is driven by spin_once like the others.
+        from rclpy.experimental.events_executor import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind == "single_threaded":
+        return SingleThreadedExecutor(context=context)
+    raise CommonError(f"executor={kind!r} is not one of events, single_threaded")
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, name: str,
+             errors: tuple[type[BaseException], ...] = (),
+             executor: str | Callable[[Node], str] = "single_threaded") -> int:
+    """Build the node with ``factory()``, spin until a signal or SystemExit, shut it down;
+    returns the exit code (0 stopped, 2 refused input, 1 bug). ``executor`` may be a function
+    of the node (a parameter chooses it)."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _Stop(name)
+    node, ex, code = None, None, 0
+    try:
+        node = factory()
+        kind = executor(node) if callable(executor) else executor
+        ex = make_executor(kind, node.context)
+        ex.add_node(node)
+        stop.phase = "running"
+        while not stop.requested and node.context.ok():
+            ex.spin_once(timeout_sec=SPIN_PERIOD_S)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+        if isinstance(exc.code, str):
+            print(f"{name}: {exc.code}", file=sys.stderr, flush=True)
+    except (CommonError, *errors) as exc:
+        print(f"{name}: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    except Exception:
+        traceback.print_exc()
+        code = 1
+    finally:
+        stop.phase = "stopping"
+        code = _shutdown(name, node, ex, errors) or code
+        stop.restore()
+    return code
+
+
+def _shutdown(name: str, node: Node | None, ex, errors) -> int:
+    code = 0
+    if node is not None:
+        hook = getattr(node, "on_shutdown", None)
+        try:
+            if hook is not None:
+                hook()
+        except (CommonError, *errors) as exc:
+            print(f"{name}: {exc}", file=sys.stderr, flush=True)
+            code = 2
+        except Exception:
+            traceback.print_exc()
+            code = 1
+        if ex is not None:
+            ex.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+    rclpy.try_shutdown()
+    return code
+
+
+def main_of(factory: Callable[[], Node], name: str, **kw) -> Callable[..., None]:
+    """A console_scripts ``main(args=None)`` for ``factory`` (exits with run_node's code)."""
+    def main(args: list[str] | None = None) -> None:
+        raise SystemExit(run_node(factory, args, name=name, **kw))
+    return main
