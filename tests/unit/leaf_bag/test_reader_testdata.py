@@ -78,7 +78,7 @@ def test_bad_inputs_name_file_and_problem(tmp_path, testdata):
     data = (testdata / "talker" / "talker.mcap").read_bytes()
     half.write_bytes(data[:3000])  # inside its only chunk (bytes 45..3010, one zstd block)
     reader = BagReader(half)  # readable up to the cut, and it says so
-    assert len(reader.problems) == 1 and "half.mcap: incomplete" in reader.problems[0]
+    assert len(reader.problems) == 1 and "half.mcap: truncated" in reader.problems[0]
     assert reader.metadata.message_count == 0  # a cut zstd block yields nothing
     half.write_bytes(data[:4000])  # the chunk complete, the summary cut
     assert BagReader(half).metadata.message_count == 20

@@ -44,8 +44,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         if ns.verb == "info":
-            from leaf_bag.info import info
-            print(info(ns.bag_path, topic_names_only=ns.topic_name))
+            from leaf_bag.info import info_and_warnings
+            text, warnings = info_and_warnings(ns.bag_path, topic_names_only=ns.topic_name)
+            print(text)
+            for w in warnings:
+                print(f"ros2 bag info: warning: {w}", file=sys.stderr)
             return 0
         if ns.verb == "reindex":
             from leaf_bag.reindex import reindex

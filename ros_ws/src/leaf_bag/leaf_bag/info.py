@@ -70,8 +70,15 @@ def format_info(meta: BagMetadata, bag_size: int) -> str:
 
 def info(path: str, topic_names_only: bool = False) -> str:
     """Info text of the bag at ``path`` (a directory or a bare ``.mcap``)."""
+    return info_and_warnings(path, topic_names_only)[0]
+
+
+def info_and_warnings(path: str, topic_names_only: bool = False) -> tuple[str, list[str]]:
+    """Info text and what is wrong with the files (truncated, without index, ...), each
+    warning saying how to repair it."""
     reader = BagReader(path)
+    warnings = list(reader.problems)
     if topic_names_only:
         return "\n".join(t.name for t in reader.metadata.topics
-                         if not t.name.endswith(SERVICE_EVENT_SUFFIX))
-    return format_info(reader.metadata, reader.size_bytes)
+                          if not t.name.endswith(SERVICE_EVENT_SUFFIX)), warnings
+    return format_info(reader.metadata, reader.size_bytes), warnings

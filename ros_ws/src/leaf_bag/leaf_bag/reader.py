@@ -102,10 +102,12 @@ class BagReader:
         for f in self._files:
             if not f.complete:
                 s = f.scanned
+                where = self.path if self.path.is_dir() else f"<a directory holding {f.path.name}>"
                 self.problems.append(
-                    f"{f.path}: incomplete ({s.problem or 'no footer'}); read "
-                    f"{len(s.messages)} messages, {s.dropped_bytes} bytes unreadable; "
-                    f"`ros2 bag reindex` repairs it")
+                    f"{f.path}: truncated or without index ({s.problem or 'no footer'}); read "
+                    f"{len(s.messages)} messages by scanning, {s.dropped_bytes} bytes "
+                    f"unreadable; repair it with `ros2 bag reindex {where}` (other readers "
+                    "need the index)")
         self.metadata = self._build_metadata(yaml_meta)
         self.topics: dict[str, TopicInfo] = {t.name: t for t in self.metadata.topics}
 

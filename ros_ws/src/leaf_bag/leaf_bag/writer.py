@@ -3,8 +3,9 @@
 Layout as rosbag2 (Jazzy): ``<dir>/<basename(dir)>_<N>.mcap`` + ``metadata.yaml`` (v9), header
 profile ``ros2``, ``ros2msg`` schemas, channel metadata ``offered_qos_profiles`` and
 ``topic_type_hash``, an in-file ``rosbag2`` metadata record at each file's open and close. Unlike
-rosbag2, metadata.yaml is written at open, at every split and at close, and chunks are flushed
-(and fsynced) at least every ``flush_interval_s``, so a killed recorder loses at most that much.
+rosbag2, metadata.yaml is written at open, at every flush, at every split and at close, and chunks
+are flushed (and fsynced) at least every ``flush_interval_s``, so a killed recorder loses at most
+that much and its metadata.yaml counts what the files hold up to the last flush.
 The MCAP container itself is written by the ``mcap`` library.
 """
 
@@ -154,6 +155,20 @@ class BagWriter:
             if time.monotonic() - self._last_flush >= self._flush_interval:
                 self._flush()
 
+    def flush_due(self) -> bool:
+        """Whether the next ``flush_if_due`` would flush (no lock: a hint for the caller)."""
+        return not self._closed and time.monotonic() - self._last_flush >= self._flush_interval
+
+    def add_offered_profiles(self, topic: str, profiles: list[dict[str, Any]]) -> None:
+        """Profiles of publishers that appeared after the topic was added (metadata.yaml and
+        the channels of later files list them; the current file's channel cannot change)."""
+        with self._lock:
+            info = self._topics[topic]
+            for p in profiles:
+                p = qos.normalize(p)
+                if p not in info.offered_qos_profiles:
+                    info.offered_qos_profiles.append(p)
+
     def flush_if_due(self) -> bool:
         """Flush when the last flush is older than the interval (call from an idle timer)."""
         with self._lock:
@@ -223,7 +238,8 @@ class BagWriter:
         self._pending = 0
         self._file_end = 0
         self._flush()
-        md.save(self.meta, self.path, self._fsync)
+        if self._fsync:
+            md.save(self.meta, self.path, True)
 
     def _register(self, topic: TopicInfo) -> None:
         schema_id = 0
@@ -262,6 +278,10 @@ class BagWriter:
         self._mcap.flush()
         if self._fsync:
             self._syncer.request(self._fh)
+        # metadata.yaml with the counts and times of what is now in the files: after a kill
+        # it tells the truth up to the last flush (rosbag2's reader trusts it). Replaced
+        # atomically; not fsynced here (a kill keeps the page cache; see _Syncer).
+        md.save(self.meta, self.path, fsync=False)
         self._last_flush = time.monotonic()
         self._resync()
 
