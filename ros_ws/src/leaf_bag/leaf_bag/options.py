@@ -27,6 +27,7 @@ class RecordOptions:
     exclude_regex: str = ""
     exclude_topics: list[str] = field(default_factory=list)
     include_hidden_topics: bool = False
+    include_unpublished_topics: bool = False
     compression: str = "none"  # MCAP chunk compression: none | lz4 | zstd
     chunk_size: int = 768 * 1024
     max_bag_size: int = 0
@@ -69,6 +70,9 @@ def add_record_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--exclude-regex", "-x", default="", help="exclude topics matching this")
     p.add_argument("--exclude-topics", nargs="+", default=[], help="topics not to record")
     p.add_argument("--include-hidden-topics", action="store_true")
+    p.add_argument("--include-unpublished-topics", action="store_true",
+                   help="also subscribe to topics that have no publisher yet (as rosbag2: "
+                        "their QoS is then the default, re-adapted when publishers appear)")
     p.add_argument("-o", "--output", default="",
                    help="bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); must not exist")
     p.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
@@ -137,7 +141,8 @@ def record_options(ns: argparse.Namespace) -> RecordOptions:
     return RecordOptions(
         output=output, all_topics=ns.all_topics, topics=topics, regex=ns.regex,
         exclude_regex=ns.exclude_regex, exclude_topics=list(ns.exclude_topics),
-        include_hidden_topics=ns.include_hidden_topics, compression=compression,
+        include_hidden_topics=ns.include_hidden_topics,
+        include_unpublished_topics=ns.include_unpublished_topics, compression=compression,
         chunk_size=chunk_size, max_bag_size=ns.max_bag_size,
         max_bag_duration=ns.max_bag_duration, polling_interval_ms=ns.polling_interval,
         start_paused=ns.start_paused, use_sim_time=ns.use_sim_time, node_name=ns.node_name,

@@ -131,3 +131,17 @@ def adapt_request(profiles: list[dict[str, Any]], depth: int) -> dict[str, Any]:
     if profiles and all(p["durability"] == "transient_local" for p in profiles):
         out["durability"] = "transient_local"
     return out
+
+
+def incompatible(request: dict[str, Any], offered: list[dict[str, Any]]) -> list[str]:
+    """Why a subscription with ``request`` cannot match some of the ``offered`` publishers
+    (empty if it matches them all): a best-effort publisher needs a best-effort subscription,
+    a volatile one a volatile subscription (the two policies rosbag2 adapts)."""
+    why = []
+    if request["reliability"] == "reliable" and any(
+            p["reliability"] == "best_effort" for p in offered):
+        why.append("reliability")
+    if request["durability"] == "transient_local" and any(
+            p["durability"] == "volatile" for p in offered):
+        why.append("durability")
+    return why

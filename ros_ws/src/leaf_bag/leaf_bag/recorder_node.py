@@ -35,9 +35,18 @@ from leaf_bag.writer import BagWriter
 _DRAIN = 256  # messages taken per callback at most
 
 
+class _Sub:
+    """One recording subscription and the QoS it requested."""
+
+    __slots__ = ("topic", "request", "sub")
+
+    def __init__(self, topic: str, request: dict) -> None:
+        self.topic, self.request, self.sub = topic, request, None
+
+
 class Recorder(Node):
-    def __init__(self, opts: RecordOptions) -> None:
-        super().__init__(opts.node_name, parameter_overrides=[
+    def __init__(self, opts: RecordOptions, context=None) -> None:
+        super().__init__(opts.node_name, context=context, parameter_overrides=[
             Parameter("use_sim_time", value=opts.use_sim_time)])
         self.opts = bag_ros.declare_options(self, opts, "record", skip=("use_sim_time",
                                                                             "node_name"))
@@ -52,7 +61,9 @@ class Recorder(Node):
                                 flush_interval_s=o.flush_interval_s, custom_data=custom)
         self.paused = o.start_paused
         self.losses: dict[str, loss.TopicLoss] = {}
-        self._bag_subs: dict[str, object] = {}
+        self._subs: dict[str, _Sub] = {}
+        self._retiring: list[tuple[_Sub, int, float]] = []  # replaced, publishers, since
+        self._seen: dict[str, set] = {}  # topic -> samples recorded while re-adapting
         self._pub_counts: dict[str, int] = {}
         self._skipped: dict[str, str] = {}
         self.before_clock = 0
@@ -65,8 +76,7 @@ class Recorder(Node):
         # discovery and the flush guarantee must not.
         steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(o.polling_interval_ms / 1000.0, self._discover, clock=steady)
-        self.create_timer(min(0.25, o.flush_interval_s / 2), self.writer.flush_if_due,
-                          clock=steady)
+        self.create_timer(min(0.25, o.flush_interval_s / 2), self._flush_tick, clock=steady)
         self.get_logger().info(f"Recording to {o.output} ({'paused' if self.paused else 'live'})")
         try:
             self._discover()
@@ -76,14 +86,21 @@ class Recorder(Node):
 
 
     def _discover(self) -> None:
+        """One discovery poll: subscribe to new published topics, re-adapt where needed."""
         for name, types in self.get_topic_names_and_types():
-            if name in self._bag_subs or name in self._skipped or not self._filter(name):
+            if name in self._skipped or not self._filter(name):
                 continue
-            self._subscribe(name, types)
-        for name in self._bag_subs:  # keep the publisher count fresh for the loss accounting
-            self._pub_counts[name] = max(1, self.count_publishers(name))
+            infos = self.get_publishers_info_by_topic(name)
+            if name in self._subs:
+                self._pub_counts[name] = max(1, len(infos))
+                self._readapt(name, infos)
+            elif infos or self.opts.include_unpublished_topics:
+                # As rosbag2: a topic known only from its subscribers waits for a publisher,
+                # whose QoS the subscription must match.
+                self._subscribe(name, types, infos)
+        self._retire()
 
-    def _subscribe(self, name: str, types: list[str]) -> None:
+    def _subscribe(self, name: str, types: list[str], infos: list) -> None:
         if len(types) != 1:
             self._skip(name, f"several types {types}")
             return
@@ -93,7 +110,6 @@ class Recorder(Node):
         except BagError as exc:
             self._skip(name, str(exc))
             return
-        infos = self.get_publishers_info_by_topic(name)
         offered = [bag_ros.profile_to_dict(i.qos_profile) for i in infos]
         hashes = {str(i.topic_type_hash) for i in infos} - {""}
         hashes = {h for h in hashes if h.startswith("RIHS01_")}  # unset hashes print otherwise
@@ -105,29 +121,74 @@ class Recorder(Node):
         except BagError as exc:
             self.get_logger().warning(f"{name}: recorded without schema: {exc}")
         self.writer.add_topic(topic)
-        request = bag_ros.dict_to_profile(qos.adapt_request(offered, self.opts.queue_depth))
         self.losses[name] = loss.TopicLoss()
         self._pub_counts[name] = max(1, len(infos))
+        self._subs[name] = self._create(name, cls, offered)
+
+    def _create(self, name: str, cls: type, offered: list[dict]) -> _Sub:
+        request = qos.adapt_request(offered, self.opts.queue_depth)
+        entry = _Sub(name, request)
         events = SubscriptionEventCallbacks(message_lost=partial(self._lost, name),
                                             incompatible_qos=partial(self._incompatible, name))
-        self._bag_subs[name] = self.create_subscription(
-            cls, name, partial(self._on_message, name), request, raw=True,
-            event_callbacks=events)
-        self.get_logger().info(f"Subscribed to topic '{name}' ({type_name}, "
-                               f"{request.reliability.name.lower()}, "
-                               f"{request.durability.name.lower()})")
+        entry.sub = self.create_subscription(
+            cls, name, partial(self._on_message, entry), bag_ros.dict_to_profile(request),
+            raw=True, event_callbacks=events)
+        self.get_logger().info(f"Subscribed to topic '{name}' ({cls.__name__}, "
+                               f"{request['reliability']}, {request['durability']})")
+        return entry
+
+    def _readapt(self, name: str, infos: list) -> None:
+        """Never hold a subscription that a live publisher cannot match: re-subscribe with the
+        QoS adapted to every publisher now offering (rosbag2 only warns here and loses that
+        publisher). Both subscriptions run until the new one has matched every publisher;
+        samples the two deliver twice are recorded once."""
+        entry = self._subs[name]
+        offered = [bag_ros.profile_to_dict(i.qos_profile) for i in infos]
+        why = qos.incompatible(entry.request, offered)
+        if not why:
+            return
+        self.get_logger().info(f"{name}: a new publisher needs another {' and '.join(why)}; "
+                               "re-subscribing with QoS adapted to all publishers")
+        self.writer.add_offered_profiles(name, offered)
+        new = self._create(name, entry.sub.msg_type, offered)
+        self._subs[name] = new
+        self._seen[name] = set()
+        self._retiring.append((entry, len(infos), time.monotonic()))
+
+    def _retire(self) -> None:
+        """Destroy replaced subscriptions once their successor matches every publisher (at
+        the latest after 5 s), and stop de-duplicating a while after."""
+        now = time.monotonic()
+        keep = []
+        for entry, publishers, since in self._retiring:
+            if entry.sub is None:
+                if now - since < 1.0:
+                    keep.append((entry, publishers, since))  # de-duplicating a while longer
+                elif not any(e.topic == entry.topic for e, _, _ in keep):
+                    self._seen.pop(entry.topic, None)
+                continue
+            successor = self._subs[entry.topic].sub
+            if successor.get_publisher_count() >= publishers or now - since > 5.0:
+                self.destroy_subscription(entry.sub)
+                entry.sub = None
+                since = now
+            keep.append((entry, publishers, since))
+        self._retiring = keep
 
     def _skip(self, name: str, why: str) -> None:
         self._skipped[name] = why
         self.get_logger().warning(f"Not recording {name}: {why}")
 
-    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+    def _on_message(self, entry: _Sub, data: bytes, info: dict) -> None:
+        topic = entry.topic
         record = self._record
         record(topic, data, info)
         # Take what is already queued on this subscription here: a round trip through the
         # executor costs ~100 us per message (wait set, task), more than the rest of recording
         # a message; bounded so that services and timers still get their turn.
-        sub = self._bag_subs[topic]
+        sub = entry.sub
+        if sub is None:
+            return
         handle, cls = sub.handle, sub.msg_type
         with handle:
             for _ in range(_DRAIN):
@@ -139,6 +200,12 @@ class Recorder(Node):
     def _record(self, topic: str, data: bytes, info: dict) -> None:
         if self.paused:
             return
+        seen = self._seen.get(topic)
+        if seen is not None:  # two subscriptions while re-adapting: each sample once
+            key = (info["source_timestamp"], info["publication_sequence_number"])
+            if key in seen:
+                return
+            seen.add(key)
         if self._sim_time:
             log_time = self.get_clock().now().nanoseconds
             if log_time == 0:  # as rosbag2: nothing is written before the first /clock
@@ -146,11 +213,12 @@ class Recorder(Node):
                 return
         else:
             log_time = info["received_timestamp"]
+        self.writer.write(topic, data, log_time, info["source_timestamp"])
+        # counted once written: the counts logged at close are the counts in the bag
         gap = self.losses[topic].observe(info["publication_sequence_number"],
                                          self._pub_counts[topic])
         if gap:
             self._log_gap(topic, gap)
-        self.writer.write(topic, data, log_time, info["source_timestamp"])
 
     def _log_gap(self, topic: str, gap: int) -> None:
         self._gaps_since_log[topic] = self._gaps_since_log.get(topic, 0) + gap
@@ -182,24 +250,44 @@ class Recorder(Node):
         return response
 
     def _split(self, request, response):
-        self.writer.set_custom_data(loss.CUSTOM_DATA_KEY, loss.to_custom_data(self.losses))
+        self.update_custom_data()
         response.message = f"now writing {self.writer.split()}"
         response.success = True
         return response
 
-    def close(self) -> None:
+    def update_custom_data(self) -> None:
+        """Loss figures into the metadata (written with it at every flush)."""
         self.writer.set_custom_data(loss.CUSTOM_DATA_KEY, loss.to_custom_data(self.losses))
         if self.before_clock:
             self.writer.set_custom_data("leaf_lab.before_first_clock", str(self.before_clock))
-        meta = self.writer.close()
+
+    def _flush_tick(self) -> None:
+        if self.writer.flush_due():
+            self.update_custom_data()
+            self.writer.flush_if_due()
+
+    def close(self) -> bool:
+        """Close the bag and log what it holds; never raises (False if closing failed)."""
         log = self.get_logger()
+        try:
+            self.update_custom_data()
+            meta = self.writer.close()
+        except Exception as exc:  # noqa: BLE001 - the close path must report, not raise
+            log.error(f"Closing {self.opts.output} failed: {type(exc).__name__}: {exc}; "
+                      f"`ros2 bag reindex {self.opts.output}` recovers what was flushed")
+            return False
+        stored = {t.name: t.message_count for t in meta.topics}
         for name, t in sorted(self.losses.items()):
-            lost = t.sequence_gaps + t.middleware_lost
-            (log.warning if lost else log.info)(
-                f"{name}: {t.received} received, {t.sequence_gaps} missing by sequence, "
-                f"{t.middleware_lost} reported lost by the middleware")
+            text = (f"{name}: {stored.get(name, 0)} recorded, {t.sequence_gaps} missing by "
+                    f"sequence, {t.middleware_lost} reported lost by the middleware")
+            # one call site per severity: rclpy refuses a call site that changes severity
+            if t.sequence_gaps or t.middleware_lost:
+                log.warning(text)
+            else:
+                log.info(text)
         log.info(f"Closed {self.opts.output}: {meta.message_count} messages in "
                  f"{len(meta.files)} file(s)")
+        return True
 
 
 def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
@@ -207,33 +295,38 @@ def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
     # Our own SIGINT/SIGTERM handling: rclpy's would shut the context down before we close.
     rclpy.init(args=["recorder", *(ros_args or [])],
                signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+
+    def request_stop(signum, frame) -> None:
+        # Only a flag: an exception raised here could land between writing a message and
+        # counting it. The spin loop below looks at the flag at least every 0.2 s.
+        stop.append(signum)
+
     # SIGINT too: a shell starts background jobs with SIGINT ignored.
-    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT,
-                                                                      signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT,
+                                                                  signal.SIGTERM)}
     node = None
+    code = 0
     try:
         node = Recorder(opts)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while True:  # with a timeout: Python handles SIGINT only between waits
+        while not stop:  # with a timeout: Python handles signals only between waits
             executor.spin_once(timeout_sec=0.2)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         # A second Ctrl-C while the bag is being closed must not leave it half written
         for sig in previous:
             signal.signal(sig, signal.SIG_IGN)
         if node is not None:
-            node.close()
+            if not node.close():
+                code = 1
             node.destroy_node()
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    return 0
-
-
-def _raise_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
+    return code
 
 
 def main(argv: list[str] | None = None) -> None:
