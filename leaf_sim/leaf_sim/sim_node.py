@@ -11,37 +11,39 @@ from __future__ import annotations
 import math
 import time
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
 from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
 from leaf_interfaces.srv import SetWind
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim, turbulent_wind
-from leaf_sim.node_params import PARAMS, declare_all, pair_from_parameters
+from leaf_sim.node_params import TABLE, pair_from_parameters
 from leaf_sim.ros_convert import event_msg, state_msgs
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
+WIND_KEYS = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
 
 
 class SimNode(Node):
     def __init__(self) -> None:
         super().__init__('sim_node')
-        declare_all(self, PARAMS)
-        self.p = {name: self.get_parameter(name).value for name in PARAMS}
-        self.pub_js = self.create_publisher(JointState, '/model/joint_states', 50)
-        self.pub_state = self.create_publisher(HybridState, '/model/state', 50)
-        self.pub_ev = self.create_publisher(ContactEvent, '/model/contacts', 50)
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.p = declare_params(self, TABLE, validate=_check_model, on_change=self._apply)
+        self.pub_js = self.create_publisher(JointState, topics.MODEL_JOINT_STATES, qos.STATE)
+        self.pub_state = self.create_publisher(HybridState, topics.MODEL_STATE, qos.STATE)
+        self.pub_ev = self.create_publisher(ContactEvent, topics.MODEL_CONTACTS, qos.EVENTS)
+        self.diag = Diagnostics(self, 'leaf_sim')
         self._build()
-        self.add_on_set_parameters_callback(self._on_set)
         self.create_service(Trigger, '~/reset', self._srv_reset)
         self.create_service(SetWind, '~/set_wind', self._srv_set_wind)
-        self.create_subscription(WindSpeed, self.p['wind_topic'], self._on_wind, 10)
+        self.create_subscription(WindSpeed, self.p['wind_topic'], self._on_wind, qos.WIND)
         self.create_timer(TICK_S, self._tick)
         self.create_timer(1.0, self._diagnose)
         self.get_logger().info(
@@ -66,39 +68,19 @@ class SimNode(Node):
         self.wall0 = time.monotonic()
         self.done = False
 
-    def _on_set(self, params):
-        new = dict(self.p)
-        for prm in params:
-            if prm.name in PARAMS:
-                new[prm.name] = prm.value
-        for prm in params:
-            spec = PARAMS.get(prm.name)
-            if spec is None:
-                continue
-            reason = spec.check(prm.value)
-            if reason:
-                return rclpy.node.SetParametersResult(successful=False, reason=reason)
-            if spec.restart:
-                return rclpy.node.SetParametersResult(
-                    successful=False, reason=f'{prm.name} is read-only while running; restart '
-                    'the node with --ros-args -p ' f'{prm.name}:=...')
-        try:
-            st = self.sim.stepper
-            if new['mu'] != self.p['mu']:
-                st.set_mu(new['mu'])
-            if new['kappa'] != self.p['kappa']:
-                st.set_kappa(new['kappa'])
-            wind_keys = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
-            if any(new[k] != self.p[k] for k in wind_keys):
-                st.set_wind(speed_mps=new['wind_speed'], gust_amplitude=new['gust_amplitude'],
-                            gust_period_s=new['gust_period'],
-                            direction_rad=_direction(new['wind_direction_deg']))
-            if new['rate_hz'] != self.p['rate_hz']:
-                self.sim.set_rate(new['rate_hz'])
-        except ModelError as exc:
-            return rclpy.node.SetParametersResult(successful=False, reason=str(exc))
-        self.p = new
-        return rclpy.node.SetParametersResult(successful=True)
+    def _apply(self, changes: dict) -> None:
+        """After a set was accepted (post-set): the running model follows the parameters."""
+        st = self.sim.stepper
+        if 'mu' in changes:
+            st.set_mu(self.p['mu'])
+        if 'kappa' in changes:
+            st.set_kappa(self.p['kappa'])
+        if changes.keys() & set(WIND_KEYS):
+            st.set_wind(speed_mps=self.p['wind_speed'], gust_amplitude=self.p['gust_amplitude'],
+                        gust_period_s=self.p['gust_period'],
+                        direction_rad=_direction(self.p['wind_direction_deg']))
+        if 'rate_hz' in changes:
+            self.sim.set_rate(self.p['rate_hz'])
 
     # -- loop ------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -186,31 +168,29 @@ class SimNode(Node):
         return resp
 
     def _srv_set_wind(self, req, resp):
+        """All given fields or none (one parameter set); a NaN field keeps its value."""
         vals = {'wind_speed': req.speed_mps, 'gust_amplitude': req.gust_amplitude,
                 'gust_period': req.gust_period_s,
                 'wind_direction_deg': math.degrees(req.direction_rad)}
-        params = [rclpy.parameter.Parameter(k, value=float(v)) for k, v in vals.items()
-                  if not math.isnan(v)]
-        results = self.set_parameters(params)
-        bad = [r.reason for r in results if not r.successful]
-        resp.success = not bad
-        resp.message = '; '.join(bad) if bad else 'wind set'
+        ok, reason = self.p.set_many({k: float(v) for k, v in vals.items() if not math.isnan(v)})
+        resp.success = ok
+        resp.message = 'wind set' if ok else f'nothing changed: {reason}'
         return resp
 
     def _diagnose(self) -> None:
         st = self.sim.stepper
         wall = time.monotonic() - self.wall0
-        level = DiagnosticStatus.OK if st.status == 'ok' else DiagnosticStatus.ERROR
-        status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
-                                  message=st.message, hardware_id='leaf_sim')
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in (
-            ('model_time_s', f'{self.sim.t_s:.3f}'), ('states_published', self.n_pub),
-            ('contact_events', self.n_events),
-            ('real_time_factor', f'{self.sim.t_s / wall:.2f}' if wall > 0 else 'nan'),
-            ('solver_status', st.status))]
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self.pub_diag.publish(arr)
+        self.diag.publish('ok' if st.status == 'ok' else 'error', st.message, {
+            'model_time_s': f'{self.sim.t_s:.3f}', 'states_published': self.n_pub,
+            'contact_events': self.n_events,
+            'real_time_factor': f'{self.sim.t_s / wall:.2f}' if wall > 0 else 'nan',
+            'solver_status': st.status})
+
+
+def _check_model(values: dict) -> None:
+    """The cross-check of a set of values: the model they describe builds (leaf files, ranges
+    of the core); ModelError names what is wrong."""
+    pair_from_parameters(values)
 
 
 def _direction(deg: float) -> float | None:
@@ -218,20 +198,7 @@ def _direction(deg: float) -> float | None:
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = SimNode()
-    except ModelError as exc:
-        print(f'sim_node: {exc}')
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException, SystemExit):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run_node(SimNode, args, name='sim_node', errors=(ModelError,)))
 
 
 if __name__ == '__main__':

@@ -1,5 +1,6 @@
 """sim_node on a private ROS domain: rates, contact events, parameter checks, sim time."""
 
+import math
 import time
 from pathlib import Path
 
@@ -26,17 +27,76 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
     _collect(rclpy_node, JointState, "/model/joint_states", js)
     _collect(rclpy_node, HybridState, "/model/state", hs)
     proc = start_process([str(EXE), "--ros-args", "-p", "rate_hz:=200.0"])
-    assert rclpy_node.spin_until(lambda: len(js) > 20, timeout=30), proc.output()
-    n0, t0 = len(js), time.monotonic()
-    rclpy_node.spin_until(lambda: time.monotonic() - t0 > 2.0, timeout=2.5)
-    rate = (len(js) - n0) / (time.monotonic() - t0)
-    assert 180 <= rate <= 220, f"{rate:.1f} Hz for 200 Hz"  # +-10 % (issue 4)
+    assert rclpy_node.spin_until(lambda: len(hs) > 100, timeout=30), proc.output()
+    # the rate is a definition of the stamps, not a wall-clock figure: consecutive states are
+    # 1/200 s apart in model time and in their stamps (integer ns: within 1 ns)
+    t_model = [m.t_model_s for m in hs]
+    assert all(abs(b - a - 0.005) < 1e-9 for a, b in zip(t_model, t_model[1:])), t_model[:5]
+    ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in js]
+    assert all(abs(b - a - 5_000_000) <= 1 for a, b in zip(ns, ns[1:]))
     m = js[-1]
     assert list(m.name) == ["natural_leaf", "artificial_leaf"]
     assert len(m.position) == 2 and len(m.velocity) == 2
     s = hs[-1]
     assert s.wind_speed_mps > 0 and s.mu == 1.0 and s.kappa == 1.0
     assert s.header.stamp.sec > 0
+
+
+@pytest.mark.parametrize("arg, line", [
+    ("wind_speed:=50.0", "sim_node: wind_speed=50.0 is outside 0..30"),
+    ("mu:=100", "sim_node: mu=100.0 is outside 0.05..5"),  # an integer: a range refusal
+    ("wind_from:=side", "sim_node: wind_from='side' is not allowed; one of tip, stem"),
+    ("mu:=heavy", "sim_node: mu='heavy' is a string; expected a number in 0.05..5"),
+    ("wind_sped:=4.0", "sim_node: unknown parameter 'wind_sped' for sim_node; "
+                       "did you mean wind_speed?"),
+])
+def test_bad_start_up_parameter_is_one_line_and_exit_2(ros_env, arg, line):
+    import subprocess
+
+    res = subprocess.run([str(EXE), "--ros-args", "-p", arg], env=ros_env, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert res.stderr.strip() == line
+    assert "Traceback" not in res.stdout + res.stderr
+
+
+def test_integer_for_a_float_parameter_and_atomic_set_wind(rclpy_node, start_process):
+    from leaf_interfaces.msg import HybridState
+    from leaf_interfaces.srv import SetWind
+
+    hs = []
+    _collect(rclpy_node, HybridState, "/model/state", hs)
+    proc = start_process([str(EXE), "--ros-args", "-p", "wind_speed:=6", "-p", "rate_hz:=50",
+                          "-p", "gust_amplitude:=0.0"])
+    assert rclpy_node.spin_until(lambda: len(hs) > 5, timeout=30), proc.output()
+    assert hs[-1].wind_speed_mps == pytest.approx(6.0, abs=1e-12)
+    cli = rclpy_node.create_client(SetWind, "/sim_node/set_wind")
+    assert cli.wait_for_service(timeout_sec=20)
+
+    def call(**fields):
+        req = SetWind.Request(speed_mps=math.nan, gust_amplitude=math.nan,
+                              gust_period_s=math.nan, direction_rad=math.nan)
+        for k, v in fields.items():
+            setattr(req, k, v)
+        fut = cli.call_async(req)
+        assert rclpy_node.spin_until(fut.done, timeout=15)
+        return fut.result()
+
+    # one field out of range: nothing changes (the speed stays 6 m/s)
+    res = call(speed_mps=9.0, gust_amplitude=5.0)
+    assert not res.success
+    # at run time rclpy's descriptor check (the table's range) answers first, in its words
+    assert res.message == ("nothing changed: Parameter gust_amplitude out of range "
+                           "Min: 0.0, Max: 1.0, value: 5.0")
+    n = len(hs)
+    assert rclpy_node.spin_until(lambda: len(hs) > n + 10, timeout=10)
+    assert hs[-1].wind_speed_mps == pytest.approx(6.0, abs=1e-12)
+    # omitted (NaN) fields keep their values; given ones apply
+    res = call(speed_mps=9.0)
+    assert res.success, res.message
+    assert rclpy_node.spin_until(
+        lambda: abs(hs[-1].wind_speed_mps - 9.0) < 1e-12, timeout=10), hs[-1].wind_speed_mps
+    assert _get(rclpy_node, "gust_amplitude") == 0.0
 
 
 def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
@@ -78,6 +138,16 @@ def _set(node, name, value):
     return fut.result().results[0]
 
 
+def _get(node, name):
+    from rcl_interfaces.srv import GetParameters
+
+    cli = node.create_client(GetParameters, "/sim_node/get_parameters")
+    assert cli.wait_for_service(timeout_sec=20)
+    fut = cli.call_async(GetParameters.Request(names=[name]))
+    assert node.spin_until(fut.done, timeout=10)
+    return fut.result().values[0].double_value
+
+
 def test_out_of_range_parameter_is_rejected_and_node_keeps_running(rclpy_node, start_process):
     from leaf_interfaces.msg import HybridState
 
@@ -87,7 +157,7 @@ def test_out_of_range_parameter_is_rejected_and_node_keeps_running(rclpy_node, s
     assert rclpy_node.spin_until(lambda: len(hs) > 5, timeout=30), proc.output()
     res = _set(rclpy_node, "wind_speed", 80.0)
     assert not res.successful
-    assert "wind_speed" in res.reason or "80" in res.reason, res.reason
+    assert res.reason == "Parameter wind_speed out of range Min: 0.0, Max: 30.0, value: 80.0"
     res = _set(rclpy_node, "mu", 0.6)
     assert res.successful, res.reason
     n = len(hs)
