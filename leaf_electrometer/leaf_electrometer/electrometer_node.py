@@ -7,50 +7,53 @@ parameters and topics. Instrument parameters are read at start (restart to chang
 
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
 from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig, is_fatal
-from leaf_electrometer.node_main import run_node
-from leaf_electrometer.node_msgs import TERMINATORS, block_msg, diagnostics_msg, event_msg
-from leaf_electrometer.node_params import declare, values
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.node_msgs import TERMINATORS, acquisition_status, block_msg, event_msg
 from leaf_electrometer.transport import VisaOptions
 from leaf_interfaces.msg import ContactEvent, SampleBlock
 
 PARAMS = {
-    "resource": ("TCPIP::127.0.0.1::5025::SOCKET", "VISA resource (GPIB0::27::INSTR, "
-                 "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
-                 ("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
-    "function": ("charge", "measurement function", ("charge", "current", "voltage",
-                                                      "resistance")),
-    "range": (0.0, "fixed range (expected max reading, in the function's unit); 0 = autorange",
-              (0.0, 210e15)),
-    "nplc": (0.01, "integration time [power-line cycles]", (0.01, 10.0)),
-    "buffer_points": (500, "readings per buffer run (= per SampleBlock)", (2, 50000)),
-    "interval_s": (0.002, "timer trigger interval = sample period [s]", (0.001, 1000.0)),
-    "zero_correct": (False, "acquire and enable zero correction at start", None),
-    "auto_discharge": (False, "charge auto-discharge (resets Q at the level)", None),
-    "baud_rate": (9600, "serial (ASRL) baud rate, as set on the front panel", (300, 115200)),
-    "xonxoff": (False, "serial XON/XOFF flow control", None),
-    "termination": ("LF", "read/write terminator: LF (GPIB, TCP), CR or CRLF (RS-232)",
-                    tuple(TERMINATORS)),
-    "timeout_s": (3.0, "I/O timeout [s]", (0.1, 60.0)),
-    "realtime": (True, "file sources: replay at the file's own rate (false: as fast as possible)",
-                 None),
-    "threshold_sigma": (8.0, "event threshold [noise sigmas]", (2.0, 100.0)),
-    "impact_polarity": (-1, "sign of the signal at impact (contact): -1 or +1",
-                        frozenset({-1, 1})),
-    "window_s": (0.01, "half window for charge/energy per event [s]", (0.001, 1.0)),
-    "load_ohm": (10e6, "load the energy per event refers to [Ohm]", (1.0, 1e15)),
-    "diagnostics_period_s": (1.0, "period of /diagnostics [s]", (0.1, 60.0)),
+    "resource": Param("TCPIP::127.0.0.1::5025::SOCKET", "VISA resource (GPIB0::27::INSTR, "
+                      "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
+                      choices=("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
+    "function": Param("charge", "measurement function",
+                      choices=("charge", "current", "voltage", "resistance")),
+    "range": Param(0.0, "fixed range (expected max reading, in the function's unit); "
+                   "0 = autorange", 0.0, 210e15),
+    "nplc": Param(0.01, "integration time [power-line cycles]", 0.01, 10.0),
+    "buffer_points": Param(500, "readings per buffer run (= per SampleBlock)", 2, 50000),
+    "interval_s": Param(0.002, "timer trigger interval = sample period [s]", 0.001, 1000.0),
+    "zero_correct": Param(False, "acquire and enable zero correction at start"),
+    "auto_discharge": Param(False, "charge auto-discharge (resets Q at the level)"),
+    "baud_rate": Param(9600, "serial (ASRL) baud rate, as set on the front panel", 300, 115200),
+    "xonxoff": Param(False, "serial XON/XOFF flow control"),
+    "termination": Param("LF", "read/write terminator: LF (GPIB, TCP), CR or CRLF (RS-232)",
+                         choices=tuple(TERMINATORS)),
+    "timeout_s": Param(3.0, "I/O timeout [s]", 0.1, 60.0),
+    "realtime": Param(True, "file sources: replay at the file's own rate (false: as fast as "
+                      "possible)"),
+    "threshold_sigma": Param(8.0, "event threshold [noise sigmas]", 2.0, 100.0),
+    "impact_polarity": Param(-1, "sign of the signal at impact (contact): -1 or +1",
+                             choices=(-1, 1)),
+    "window_s": Param(0.01, "half window for charge/energy per event [s]", 0.001, 1.0),
+    "load_ohm": Param(10e6, "load the energy per event refers to [Ohm]", 1.0, 1e15),
+    "diagnostics_period_s": Param(1.0, "period of /diagnostics [s]", 0.1, 60.0),
 }
 
 
 class ElectrometerNode(Node):
     def __init__(self) -> None:
         super().__init__("electrometer_node")
-        declare(self, PARAMS)
-        p = values(self, PARAMS)
+        p = declare_params(self, ParamTable("electrometer_node", PARAMS))
         term = TERMINATORS[p["termination"]]
         cfg = AcquisitionConfig(
             resource=p["resource"], function=p["function"],
@@ -63,10 +66,11 @@ class ElectrometerNode(Node):
             detector={"threshold_sigma": p["threshold_sigma"],
                       "impact_polarity": p["impact_polarity"], "window_s": p["window_s"],
                       "load_ohm": p["load_ohm"]})
-        self._samples = self.create_publisher(SampleBlock, "/electrometer/samples", 10)
-        self._events = self.create_publisher(ContactEvent, "/electrometer/events", 50)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._samples = self.create_publisher(SampleBlock, topics.ELECTROMETER_SAMPLES,
+                                              qos.SAMPLES)
+        self._events = self.create_publisher(ContactEvent, topics.ELECTROMETER_EVENTS, qos.EVENTS)
         self._acq = Acquisition(cfg).start()
+        self._diag = Diagnostics(self, self._acq.source)
         self._n_events = 0
         self.create_timer(0.02, self._drain)
         self.create_timer(p["diagnostics_period_s"], self._diagnostics)
@@ -80,19 +84,19 @@ class ElectrometerNode(Node):
                 self._n_events += 1
 
     def _diagnostics(self) -> None:
-        self._diag.publish(diagnostics_msg(self, self._acq))
+        self._diag.publish(*acquisition_status(self._acq))
         if is_fatal(self._acq.stats):
             self.get_logger().error(self._acq.stats.last_error)
             raise SystemExit(2)
 
-    def destroy_node(self) -> None:
+    def on_shutdown(self) -> None:
         self._acq.stop()
         self._drain()  # what was read before the stop is still published
-        super().destroy_node()
 
 
 def main(args=None) -> None:
-    run_node("electrometer_node", ElectrometerNode, args)
+    raise SystemExit(run_node(ElectrometerNode, args, name="electrometer_node",
+                              errors=(InstrumentError,)))
 
 
 if __name__ == "__main__":

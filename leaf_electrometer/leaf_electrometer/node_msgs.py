@@ -1,11 +1,11 @@
-"""Core results -> ROS messages (node side: imports message types, no rclpy node logic)."""
+"""Core results -> ROS messages and diagnostics (node side: message types, no rclpy node
+logic)."""
 
 from __future__ import annotations
 
 import math
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from leaf_electrometer.acquisition import SampleBlockData
 from leaf_electrometer.detection import Event
@@ -40,24 +40,20 @@ def event_msg(ev: Event, index: int) -> ContactEvent:
     return out
 
 
-def diagnostics_msg(node, acq) -> DiagnosticArray:
-    """Health of an acquisition: connected, rate, malformed/overflow counts, reconnects, gap."""
+def acquisition_status(acq) -> tuple[str, str, dict]:
+    """Health of an acquisition for Diagnostics.publish: (level, message, values) --
+    connected, rate, malformed/overflow counts, reconnects, gap."""
     st = acq.stats
-    level = DiagnosticStatus.OK if st.connected else DiagnosticStatus.ERROR
+    level = "ok" if st.connected else "error"
     if st.connected and (st.malformed or st.overflow):
-        level = DiagnosticStatus.WARN
+        level = "warn"
     outage = 0.0 if st.outage_since is None else acq.clock() - st.outage_since
-    status = DiagnosticStatus(level=level, name=node.get_fully_qualified_name(),
-                              hardware_id=acq.source,
-                              message="connected" if st.connected else
-                              f"disconnected: {st.last_error}")
-    status.values = [KeyValue(key=k, value=str(v)) for k, v in (
-        ("connected", st.connected), ("readings_per_s", round(st.rate(), 2)),
-        ("readings", st.readings), ("malformed", st.malformed), ("overflow", st.overflow),
-        ("zero_check", st.zero_check), ("reconnects", st.reconnects),
-        ("link_gap_s", round(st.link_gap_s, 3)), ("outage_s", round(outage, 3)),
-        ("outage_total_s", round(st.outage_total_s, 3)),
-        ("events", st.events), ("last_error", st.last_error))]
-    msg = DiagnosticArray(status=[status])
-    msg.header.stamp = node.get_clock().now().to_msg()
-    return msg
+    message = "connected" if st.connected else f"disconnected: {st.last_error}"
+    values = {
+        "connected": st.connected, "readings_per_s": round(st.rate(), 2),
+        "readings": st.readings, "malformed": st.malformed, "overflow": st.overflow,
+        "zero_check": st.zero_check, "reconnects": st.reconnects,
+        "link_gap_s": round(st.link_gap_s, 3), "outage_s": round(outage, 3),
+        "outage_total_s": round(st.outage_total_s, 3),
+        "events": st.events, "last_error": st.last_error}
+    return level, message, values

@@ -12,56 +12,61 @@ import math
 import queue
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
-from leaf_electrometer.gap_sources import LiveGap, parse_gap_spec
-from leaf_electrometer.node_main import run_node
-from leaf_electrometer.node_msgs import stamp
-from leaf_electrometer.node_params import declare, values
-from leaf_electrometer.scpi_server import ScpiServer
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
 from leaf_common.teng import TengParams
+from leaf_electrometer.errors import InstrumentError
+from leaf_electrometer.gap_sources import LiveGap, parse_gap_spec
+from leaf_electrometer.node_msgs import stamp
+from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_scope import VirtualScope
 from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
 from leaf_interfaces.msg import ContactEvent, HybridState
 
 PARAMS = {
-    "port": (5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)", (0, 65535)),
-    "gap_source": ("topic", "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m csv>",
-                   ("topic", "flap:*", "file:*")),
-    "gap_topic": ("/rig/world/state", "HybridState topic read when gap_source is topic", None),
-    "topic_latency_s": (0.1, "topic gap source: how late a state may arrive and still be used "
-                        "at its stamp (buffered readings complete this much later) [s]",
-                        (0.0, 2.0)),
-    "area_m2": (5e-4, "TENG contact area S [m^2]", (1e-8, 1.0)),
-    "sigma_c_m2": (1.8e-6, "tribo-charge density sigma [C/m^2]", (1e-9, 1e-2)),
-    "d0_m": (50e-6, "effective dielectric thickness d0 = sum d_i/eps_ri [m]", (1e-8, 1e-2)),
-    "load_ohm": (10e6, "load resistor the TENG drives [Ohm]", (1.0, 1e15)),
-    "noise_v": (5e-3, "reading noise sigma, voltage [V]", (0.0, 10.0)),
-    "noise_a": (5e-10, "reading noise sigma, current [A]", (0.0, 1e-3)),
-    "noise_c": (2e-12, "reading noise sigma, charge [C]", (0.0, 1e-6)),
-    "line_hz": (60.0, "power-line frequency for NPLC timing [Hz]", (50.0, 60.0)),
-    "model_dt_s": (20e-6, "TENG integration step [s]", (1e-6, 1e-3)),
-    "truth_window_s": (0.01, "half window of the truth charge step [s]", (0.001, 1.0)),
-    "seed": (0, "noise seed", (0, 2**31 - 1)),
-    "scope_port": (-1, "also serve a virtual InfiniiVision scope (CHAN1 = V across the load) "
-                   "on this port; -1 = no scope", (-1, 65535)),
-    "scope_noise_v": (0.05, "scope noise sigma [V]", (0.0, 10.0)),
+    "port": Param(5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)",
+                  0, 65535),
+    "gap_source": Param("topic", "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m "
+                        "csv>", choices=("topic", "flap:*", "file:*")),
+    "gap_topic": Param(topics.RIG_WORLD_STATE, "HybridState topic read when gap_source is "
+                       "topic"),
+    "topic_latency_s": Param(0.1, "topic gap source: how late a state may arrive and still be "
+                             "used at its stamp (buffered readings complete this much later) "
+                             "[s]", 0.0, 2.0),
+    "area_m2": Param(5e-4, "TENG contact area S [m^2]", 1e-8, 1.0),
+    "sigma_c_m2": Param(1.8e-6, "tribo-charge density sigma [C/m^2]", 1e-9, 1e-2),
+    "d0_m": Param(50e-6, "effective dielectric thickness d0 = sum d_i/eps_ri [m]", 1e-8, 1e-2),
+    "load_ohm": Param(10e6, "load resistor the TENG drives [Ohm]", 1.0, 1e15),
+    "noise_v": Param(5e-3, "reading noise sigma, voltage [V]", 0.0, 10.0),
+    "noise_a": Param(5e-10, "reading noise sigma, current [A]", 0.0, 1e-3),
+    "noise_c": Param(2e-12, "reading noise sigma, charge [C]", 0.0, 1e-6),
+    "line_hz": Param(60.0, "power-line frequency for NPLC timing [Hz]", 50.0, 60.0),
+    "model_dt_s": Param(20e-6, "TENG integration step [s]", 1e-6, 1e-3),
+    "truth_window_s": Param(0.01, "half window of the truth charge step [s]", 0.001, 1.0),
+    "seed": Param(0, "noise seed", 0, 2**31 - 1),
+    "scope_port": Param(-1, "also serve a virtual InfiniiVision scope (CHAN1 = V across the "
+                        "load) on this port; -1 = no scope", -1, 65535),
+    "scope_noise_v": Param(0.05, "scope noise sigma [V]", 0.0, 10.0),
 }
 
 
 class VirtualElectrometerNode(Node):
     def __init__(self) -> None:
         super().__init__("virtual_electrometer")
-        declare(self, PARAMS)
-        p = values(self, PARAMS)
+        p = declare_params(self, ParamTable("virtual_electrometer", PARAMS))
         self._truth_q: queue.Queue = queue.Queue()
         if p["gap_source"] == "topic":
             self._live = LiveGap()
             gap = self._live
             # deep queue: a state lost in a burst would move a contact to the previous sample
-            self.create_subscription(HybridState, p["gap_topic"], self._on_state, 1000)
+            self.create_subscription(HybridState, p["gap_topic"], self._on_state, qos.DEEP_INPUT)
         else:
             self._live = None
             gap = parse_gap_spec(p["gap_source"])
@@ -84,8 +89,8 @@ class VirtualElectrometerNode(Node):
         self.thread = SignalThread(self.signal).start()
         self.get_logger().info(f"virtual 6517B listening on TCPIP::127.0.0.1::"
                                f"{self.server.port}::SOCKET (gap: {p['gap_source']})")
-        self._truth = self.create_publisher(ContactEvent, "~/truth", 50)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._truth = self.create_publisher(ContactEvent, "~/truth", qos.EVENTS)
+        self._diag = Diagnostics(self, f"127.0.0.1:{self.server.port}")
         self._n = 0
         self.create_timer(0.02, self._publish_truth)
         self.create_timer(1.0, self._diagnostics)
@@ -112,26 +117,20 @@ class VirtualElectrometerNode(Node):
             self._n += 1
 
     def _diagnostics(self) -> None:
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
-                                  message="serving", hardware_id=f"127.0.0.1:{self.server.port}")
-        status.values = [KeyValue(key="port", value=str(self.server.port)),
-                         KeyValue(key="truth_events", value=str(self._n)),
-                         KeyValue(key="gap_samples_received",
-                                  value=str(self._live.received if self._live else -1))]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self._diag.publish(msg)
+        self._diag.publish("ok", "serving", {
+            "port": self.server.port, "truth_events": self._n,
+            "gap_samples_received": self._live.received if self._live else -1})
 
-    def destroy_node(self) -> None:
+    def on_shutdown(self) -> None:
         self.thread.stop()
         self.server.stop()
         if self.scope_server is not None:
             self.scope_server.stop()
-        super().destroy_node()
 
 
 def main(args=None) -> None:
-    run_node("virtual_electrometer", VirtualElectrometerNode, args, errors=(OSError,))
+    raise SystemExit(run_node(VirtualElectrometerNode, args, name="virtual_electrometer",
+                              errors=(InstrumentError, OSError)))
 
 
 if __name__ == "__main__":
