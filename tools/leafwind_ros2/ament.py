@@ -107,14 +107,28 @@ def interface_file(type_name: str) -> tuple[str, str, str, Path]:
     raise CliError(f"Unknown interface '{type_name}' (no {name}.{'|'.join(kinds)} in {share})")
 
 
+def interfaces_by_package() -> dict[str, dict[str, list[str]]]:
+    """{pkg: {'msg': ['pkg/msg/Name', ...], 'srv': [...], 'action': [...]}} of every package
+    with a ``rosidl_interfaces`` index entry (entries with '_' are hidden, as rosidl_runtime_py
+    hides them; ``.idl`` and ``.msg``/``.srv``/``.action`` lines name the same interface)."""
+    out: dict[str, dict[str, list[str]]] = {}
+    for pkg, prefix in sorted(resources("rosidl_interfaces").items()):
+        text = (prefix / _INDEX / "rosidl_interfaces" / pkg).read_text()
+        kinds: dict[str, set[str]] = {"msg": set(), "srv": set(), "action": set()}
+        for line in text.splitlines():
+            entry = line.strip()
+            kind, _, fname = entry.partition("/")
+            stem, _, ext = fname.rpartition(".")
+            if kind in kinds and "_" not in entry and ext in ("idl", kind):
+                kinds[kind].add(f"{pkg}/{kind}/{stem}")
+        out[pkg] = {k: sorted(v) for k, v in kinds.items()}
+    return out
+
+
 def interfaces() -> dict[str, list[str]]:
     """All interfaces of the index as {'msg': ['pkg/msg/Name', ...], 'srv': [...], ...}."""
     out: dict[str, list[str]] = {"msg": [], "srv": [], "action": []}
-    for pkg, prefix in resources("rosidl_interfaces").items():
-        text = (prefix / _INDEX / "rosidl_interfaces" / pkg).read_text()
-        for line in text.splitlines():
-            kind, _, fname = line.strip().partition("/")
-            stem, _, ext = fname.rpartition(".")
-            if kind in out and ext == "idl":
-                out[kind].append(f"{pkg}/{kind}/{stem}")
+    for kinds in interfaces_by_package().values():
+        for kind, names in kinds.items():
+            out[kind] += names
     return {k: sorted(v) for k, v in out.items()}

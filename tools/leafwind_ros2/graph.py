@@ -1,20 +1,67 @@
-"""A short-lived hidden node for the graph verbs (the daemon-less ``--no-daemon`` behaviour).
+"""A short-lived hidden node for the graph verbs (there is no daemon; see ``wait_for_discovery``).
 
 The node's name starts with '_' so that it is hidden from ``node list`` like ros2cli's own.
-Discovery is spun for a bounded time; every wait here has a timeout.
+Every wait here has a timeout.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
+import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 from .errors import CliError
 
-DEFAULT_SPIN_TIME = 2.0
+# The longest wait for discovery of the graph verbs; they return as soon as it is complete.
+DEFAULT_SPIN_TIME = 10.0
+# A fresh participant learns the graph in bursts; it is taken as complete once every
+# participant bound on this machine has been discovered and nothing changed for QUIET_S.
+MIN_SPIN_S = 0.3
+QUIET_S = 0.5
+# RTPS well-known ports (DDSI-RTPS 2.x, 9.6.1.1, the defaults of Fast DDS and Cyclone DDS):
+# a participant's metatraffic unicast port is PB + DG * domain + D1 + PG * participant_id.
+_PB, _DG, _PG, _D1 = 7400, 250, 2, 10
+_MAX_PARTICIPANTS = 120
+
+
+def add_spin_time(p: argparse.ArgumentParser, default: float = DEFAULT_SPIN_TIME) -> None:
+    """``--spin-time`` / ``--no-daemon`` / ``-s`` of ros2cli's graph verbs."""
+    p.add_argument("--spin-time", type=float, default=default, metavar="SECONDS",
+                   help="Longest wait for discovery in seconds; returns as soon as every "
+                        f"participant on this machine was seen (default: {default:g})")
+    p.add_argument("--no-daemon", action="store_true",
+                   help="Accepted for compatibility: this command never uses a daemon")
+    p.add_argument("-s", "--use-sim-time", action="store_true",
+                   help="Accepted for compatibility (the command's node keeps wall time)")
+
+
+def local_participant_ids(domain_id: int, tables: tuple[str, ...] = ("/proc/net/udp",
+                                                                     "/proc/net/udp6")) -> set:
+    """Participant ids of the DDS participants of ``domain_id`` on this machine (all users).
+
+    Read from the bound UDP ports, so it counts participants that have not answered discovery
+    yet (on a loaded machine a node can take seconds to answer); an empty set if unknown.
+    """
+    base = _PB + _DG * domain_id + _D1
+    ids: set = set()
+    for table in tables:
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            fields = line.split()
+            if len(fields) < 2 or ":" not in fields[1]:
+                continue
+            offset = int(fields[1].rsplit(":", 1)[1], 16) - base
+            if 0 <= offset < _PG * _MAX_PARTICIPANTS and offset % _PG == 0:
+                ids.add(offset // _PG)
+    return ids
 
 
 def is_hidden(name: str) -> bool:
@@ -40,6 +87,47 @@ class GraphNode:
             if time.monotonic() >= deadline:
                 return False
             self.executor.spin_once(timeout_sec=0.05)
+
+    def discovered_participants(self) -> int:
+        """Participants whose ROS graph information writer has been discovered (ours too)."""
+        return len(self.node.get_publishers_info_by_topic("ros_discovery_info", no_mangle=True))
+
+    def graph_signature(self) -> tuple:
+        node = self.node
+        topics = node.get_topic_names_and_types(no_demangle=True)
+        counts = tuple(
+            (len(node.get_publishers_info_by_topic(name, no_mangle=True)),
+             len(node.get_subscriptions_info_by_topic(name, no_mangle=True)))
+            for name, _ in topics)
+        return (tuple(sorted(node.get_node_names_and_namespaces())),
+                tuple((n, tuple(t)) for n, t in topics), counts)
+
+    def wait_for_discovery(self, bound: float) -> bool:
+        """Spin until the graph is complete (see MIN_SPIN_S / QUIET_S), at most ``bound`` s.
+
+        False (and a warning on stderr) when the bound ended the wait first.
+        """
+        domain = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
+        start = time.monotonic()
+        last_sig: tuple | None = None
+        last_change = start
+        expected = seen = 0
+        while True:
+            self.executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            sig = self.graph_signature()
+            if sig != last_sig:
+                last_sig, last_change = sig, now
+            expected = len(local_participant_ids(domain))
+            seen = self.discovered_participants()
+            if now - start >= MIN_SPIN_S and seen >= expected and now - last_change >= QUIET_S:
+                return True
+            if now - start >= bound:
+                break
+        print(f"WARNING: discovery was still incomplete after {bound:g} s ({seen} of "
+              f"{expected} participants on this machine seen); the output may miss entries "
+              "(raise --spin-time)", file=sys.stderr)
+        return False
 
     def topic_types(self, topic: str) -> list[str]:
         return dict(self.node.get_topic_names_and_types()).get(topic, [])
@@ -71,8 +159,13 @@ def resolve_topic(node: Any, topic: str) -> str:
 
 
 @contextmanager
-def graph_node(spin_time: float = 0.0) -> Iterator[GraphNode]:
-    """An initialised context + hidden node, spun ``spin_time`` s for discovery first."""
+def graph_node(spin_time: float = 0.0, node_name: str | None = None,
+               discover: bool = False) -> Iterator[GraphNode]:
+    """An initialised context + hidden node (or ``node_name``).
+
+    ``discover``: wait for discovery to complete, at most ``spin_time`` s; otherwise spin a
+    fixed ``spin_time`` s first (0: not at all).
+    """
     import rclpy
     import rclpy.signals
     from rclpy.context import Context
@@ -84,11 +177,14 @@ def graph_node(spin_time: float = 0.0) -> Iterator[GraphNode]:
     rclpy.init(args=[], context=ctx, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = executor = None
     try:
-        node = Node(f"_ros2cli_{os.getpid()}", context=ctx, start_parameter_services=False)
+        node = Node(node_name or f"_ros2cli_{os.getpid()}", context=ctx,
+                    start_parameter_services=False)
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         graph = GraphNode(node, executor)
-        if spin_time > 0:
+        if discover:
+            graph.wait_for_discovery(spin_time)
+        elif spin_time > 0:
             graph.spin_for(spin_time)
         yield graph
     finally:

@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except CliError as exc:
-        print(f"ros2 {args.command}: {exc}", file=sys.stderr)
+        print(f"ros2 {args.command}: {exc}" if exc.prefix else str(exc), file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         return signal.SIGINT  # what ros2cli returns on Ctrl-C

@@ -1,4 +1,4 @@
-"""Message -> YAML text exactly as ``ros2 topic echo`` prints it.
+"""Message -> YAML (and CSV) text exactly as ``ros2 topic echo`` prints it.
 
 rosidl_runtime_py (``message_to_yaml``) is missing from the PyPI wheels; this is the same
 conversion: fields in .msg order, ``bytes``/``byte`` as characters, ``uint8[]`` (array.array or
@@ -113,3 +113,36 @@ def to_yaml(value: Any, *, truncate_length: int | None = None, no_arr: bool = Fa
     if text.endswith("\n...\n"):
         text = text[: -len("...\n")]
     return text
+
+
+def _csv_value(value: Any, field_type: Any, truncate_length: int | None, no_arr: bool,
+               no_str: bool) -> str:
+    if isinstance(value, (list, tuple, array.array, numpy.ndarray)):
+        if no_arr and field_type is not None:
+            return _abbreviate(value, field_type)
+        parts = []
+        for i, item in enumerate(value):
+            if truncate_length is not None and i >= truncate_length:
+                parts.append("...")
+                break
+            parts.append(_csv_value(item, None, truncate_length, no_arr, no_str))
+        return ",".join(parts)
+    if isinstance(value, (bool, bytes, float, int, str, numpy.number)):
+        if isinstance(value, str) and no_str:
+            return f"<string length: <{len(value)}>>"
+        if isinstance(value, (bytes, str)) and truncate_length is not None and \
+                len(value) > truncate_length:
+            value = value[:truncate_length] + (b"..." if isinstance(value, bytes) else "...")
+        return str(value)
+    return to_csv(value, truncate_length=truncate_length, no_arr=no_arr, no_str=no_str)
+
+
+def to_csv(msg: Any, *, truncate_length: int | None = None, no_arr: bool = False,
+           no_str: bool = False) -> str:
+    """One message as ``ros2 topic echo --csv`` prints it (rosidl_runtime_py.message_to_csv):
+    every leaf field in .msg order, comma-separated, values as ``str()`` gives them (``True``,
+    ``0.1``, ``b'x'``), arrays flattened in place and cut after ``truncate_length`` with
+    ``...``; no quoting, so a comma inside a string is not escaped (as in the real tool)."""
+    fields = zip(msg.get_fields_and_field_types().keys(), msg.SLOT_TYPES)
+    return ",".join(_csv_value(getattr(msg, name), ftype, truncate_length, no_arr, no_str)
+                    for name, ftype in fields)

@@ -1,78 +1,136 @@
-"""``ros2 topic list | info | echo | hz | pub``."""
+"""``ros2 topic list | info | type | find | echo | hz | pub``."""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from . import topic_echo, topic_hz, topic_pub
-from .graph import DEFAULT_SPIN_TIME, graph_node, is_hidden, resolve_topic
+from .errors import CliError
+from .graph import add_spin_time, graph_node, is_hidden, resolve_topic
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("topic", help="Various topic related sub-commands")
+    p.add_argument("--include-hidden-topics", action="store_true",
+                   help="Consider hidden topics as well")
     verbs = p.add_subparsers(dest="topic_verb", metavar="Commands", required=True)
     lst = verbs.add_parser("list", help="Output a list of available topics")
     lst.add_argument("-t", "--show-types", action="store_true",
                      help="Additionally show the topic type")
     lst.add_argument("-c", "--count-topics", action="store_true",
                      help="Only display the number of topics discovered")
-    lst.add_argument("--include-hidden-topics", action="store_true",
-                     help="Consider hidden topics as well")
-    _spin_time(lst)
+    _hidden(lst)
+    lst.add_argument("-v", "--verbose", action="store_true",
+                     help="List full details about each topic")
+    add_spin_time(lst)
     lst.set_defaults(func=_list)
     info = verbs.add_parser("info", help="Print information about a topic")
     info.add_argument("topic_name", help="Name of the ROS topic to get info (e.g. '/chatter')")
     info.add_argument("-v", "--verbose", action="store_true",
                       help="Prints detailed information like the node name, node namespace, "
                            "topic type, GUID and QoS Profile of the publishers and subscribers")
-    _spin_time(info, 3.0)
+    add_spin_time(info)
     info.set_defaults(func=_info)
-    topic_echo.add_parser(verbs, _spin_time)
-    topic_hz.add_parser(verbs, _spin_time)
+    typ = verbs.add_parser("type", help="Print a topic's type")
+    typ.add_argument("topic_name", help="Name of the ROS topic to get type (e.g. '/chatter')")
+    _hidden(typ)
+    add_spin_time(typ)
+    typ.set_defaults(func=_type)
+    find = verbs.add_parser("find", help="Output a list of available topics of a given type")
+    find.add_argument("topic_type",
+                      help="Name of the ROS topic type to filter for (e.g. 'std_msgs/msg/String')")
+    find.add_argument("-c", "--count-topics", action="store_true",
+                      help="Only display the number of topics discovered")
+    _hidden(find)
+    add_spin_time(find)
+    find.set_defaults(func=_find)
+    topic_echo.add_parser(verbs, add_spin_time)
+    topic_hz.add_parser(verbs, add_spin_time)
     topic_pub.add_parser(verbs)
 
 
-def _spin_time(p: argparse.ArgumentParser, default: float = DEFAULT_SPIN_TIME) -> None:
-    p.add_argument("--spin-time", type=float, default=default, metavar="SECONDS",
-                   help=f"Spin time in seconds to wait for discovery (default: {default:g})")
-    p.add_argument("--no-daemon", action="store_true",
-                   help="Accepted for compatibility: this command never uses a daemon")
+def _hidden(p: argparse.ArgumentParser) -> None:
+    # Also accepted after the verb, as ros2topic does (argparse.SUPPRESS keeps the command's).
+    p.add_argument("--include-hidden-topics", action="store_true", default=argparse.SUPPRESS,
+                   help="Consider hidden topics as well")
+
+
+def _topics(args: argparse.Namespace, g: Any) -> list[tuple[str, list[str]]]:
+    return [(n, t) for n, t in g.node.get_topic_names_and_types()
+            if args.include_hidden_topics or not is_hidden(n)]
+
+
+def format_verbose_list(info: list[tuple[str, list[str], int, int]]) -> str:
+    """``topic list -v``: both sections, as ros2topic prints them (each ends in a blank line)."""
+    out = []
+    for title, column, noun in (("Published", 2, "publisher"), ("Subscribed", 3, "subscriber")):
+        out.append(f"{title} topics:\n")
+        for row in info:
+            count = row[column]
+            if count:
+                plural = "s" if count > 1 else ""
+                out.append(f" * {row[0]} [{', '.join(row[1])}] {count} {noun}{plural}\n")
+        out.append("\n")
+    return "".join(out)
 
 
 def _list(args: argparse.Namespace) -> int:
-    with graph_node(args.spin_time) as g:
-        topics = [(n, t) for n, t in g.node.get_topic_names_and_types()
-                  if args.include_hidden_topics or not is_hidden(n)]
+    with graph_node(args.spin_time, discover=True) as g:
+        topics = _topics(args, g)
+        info = [(n, t, g.node.count_publishers(n), g.node.count_subscribers(n)) for n, t in topics]
     if args.count_topics:
         print(len(topics))
-        return 0
-    for name, types in sorted(topics):
-        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    elif args.verbose:
+        if topics:
+            print(format_verbose_list(info), end="")
+    else:
+        for name, types in topics:
+            print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def _type(args: argparse.Namespace) -> int:
+    with graph_node(args.spin_time, discover=True) as g:
+        topics = dict(_topics(args, g))
+    if args.topic_name not in topics:
+        return 1  # ros2topic prints nothing and exits with 1
+    for type_name in topics[args.topic_name]:
+        print(type_name)
+    return 0
+
+
+def _find(args: argparse.Namespace) -> int:
+    with graph_node(args.spin_time, discover=True) as g:
+        found = [n for n, t in _topics(args, g) if args.topic_type in t]
+    if args.count_topics:
+        print(len(found))
+    else:
+        for name in found:
+            print(name)
     return 0
 
 
 def _info(args: argparse.Namespace) -> int:
     with graph_node(0.0) as g:
         topic = resolve_topic(g.node, args.topic_name)
-        # Wait for the topic within spin time, and a little more for all its endpoints.
-        g.spin_until(lambda: bool(g.topic_types(topic)), args.spin_time)
-        g.spin_for(0.2)
+        # Wait for the topic within spin time, then for the rest of the graph (all endpoints).
+        if g.spin_until(lambda: bool(g.topic_types(topic)), args.spin_time):
+            g.wait_for_discovery(args.spin_time)
         types = g.topic_types(topic)
         if not types:
-            print(f"Unknown topic '{topic}'")
-            return 1
+            raise CliError(f"Unknown topic '{topic}'", prefix=False)
         pubs = g.node.get_publishers_info_by_topic(topic)
         subs = g.node.get_subscriptions_info_by_topic(topic)
     type_str = types[0] if len(types) == 1 else types
-    print(f"Type: {type_str}")
+    end = "\n\n" if args.verbose else "\n"
+    print(f"Type: {type_str}", end=end)
+    print(f"Publisher count: {len(pubs)}", end=end)
     if args.verbose:
-        print(f"\nPublisher count: {len(pubs)}\n")
-        for info in pubs:
-            print(info, end="\n\n")
-        print(f"Subscription count: {len(subs)}\n")
-        for info in subs:
-            print(info, end="\n\n")
-    else:
-        print(f"Publisher count: {len(pubs)}")
-        print(f"Subscription count: {len(subs)}")
+        for endpoint in pubs:
+            print(endpoint, end=end)
+    print(f"Subscription count: {len(subs)}", end=end)
+    if args.verbose:
+        for endpoint in subs:
+            print(endpoint, end=end)
     return 0

@@ -35,8 +35,9 @@ def test_param_and_service_verbs(start_process, ros_env):
     res = run(["param", "get", "/leaf_sim_heartbeat", "rate_hz", "--timeout", "30"], ros_env)
     assert (res.returncode, res.stdout) == (0, "Double value is: 5.0\n"), res.stderr
     res = run(["param", "set", "/leaf_sim_heartbeat", "rate_hz", "500.0"], ros_env)
-    assert res.returncode == 1
-    assert res.stdout.startswith("Setting parameter failed: ")  # the node's range check
+    # the node's refusal (its range check) on stderr, exit code 0: as ros2param does
+    assert (res.returncode, res.stdout) == (0, ""), res.stderr
+    assert res.stderr.startswith("Setting parameter failed: ")
     res = run(["param", "set", "/leaf_sim_heartbeat", "rate_hz", "3.0"], ros_env)
     assert (res.returncode, res.stdout) == (0, "Set parameter successful\n"), res.stderr
     res = run(["service", "call", "/leaf_sim_heartbeat/get_parameters",
@@ -85,7 +86,8 @@ def test_pub_once_reaches_echo(start_process, ros_env):
                "std_msgs/msg/String", "{data: 'x'}"], ros_env)
     # --once with nobody listening waits --max-wait-time-secs for a subscriber, then says so
     assert res.returncode == 1
-    assert "waiting for 1 matching subscription(s) on '/lw_cli_test_once'" in res.stderr
+    assert res.stderr.startswith("Timed out waiting for subscribers: expected 1 matching "
+                                 "subscription(s) on '/lw_cli_test_once'")
 
 
 def test_interface_show_expands_nested_types(ros_env):
