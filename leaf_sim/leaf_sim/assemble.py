@@ -5,11 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import brentq
 
 from leaf_sim import dynamics as d
 from leaf_sim.aero import MODEL_KPKV, MODEL_SINE, helmbold_kp
-from leaf_sim.contact import contact_damping
+from leaf_sim.contact import contact_damping, touching, wrap_angle
+from leaf_sim.equilibrium import continuation
 from leaf_sim.errors import ModelError
 from leaf_sim.params import LeafParams, PairParams
 from leaf_sim.wind import MODE_CONSTANT, MODE_GUST, MODE_SERIES, WindSeries
@@ -142,17 +143,36 @@ def start_state(pair: PairParams, p: np.ndarray, nat: LeafParams, art: LeafParam
         return np.array([nat.theta_e.phi0_rad, art.theta_e.phi0_rad, 0.0, 0.0])
     g = pair.gravity_mps2
     y = np.array([leaf_equilibrium(nat, g), leaf_equilibrium(art, g), 0.0, 0.0])
-    if p[d.G_CONTACT] == 0.0 or d.penetration(y, p) <= 0.0:
+    if p[d.G_CONTACT] == 0.0 or not touching(d.penetration(y, p)):
         return y
-    q = p.copy()
-    q[d.G_U] = 0.0
-    q[d.G_WMODE] = MODE_CONSTANT
-    zero = np.zeros(1)
+    return np.array([*pair_rest(p, y[:2]), 0.0, 0.0])
 
-    def residual(x: np.ndarray) -> np.ndarray:
-        return d.rhs(0.0, np.array([x[0], x[1], 0.0, 0.0]), q, zero, zero)[2:]
 
-    sol, _, ier, msg = fsolve(residual, y[:2], full_output=True, xtol=1e-12)
-    if ier != 1 or np.max(np.abs(residual(sol))) > 1e-6:
-        raise ModelError(f"no static contact equilibrium of the pair found ({msg})")
-    return np.array([sol[0], sol[1], 0.0, 0.0])
+def pair_rest(p: np.ndarray, free_rest: np.ndarray) -> np.ndarray:
+    """[phi_N, phi_A] of the pair resting in contact, from the leaves' own rest positions
+    (leaf_sim.equilibrium: the contact stiffness ramped 0 -> kc on the smooth active-contact
+    equations). ModelError naming the petiole if there is none with the leaves in contact."""
+    scale = np.array([p[d.L_M] * p[d.G_G] * p[d.L_L],
+                      p[d.LEAF_BLOCK + d.L_M] * p[d.G_G] * p[d.LEAF_BLOCK + d.L_L]])
+    if not np.all(scale > 0):  # no gravity: nothing presses the leaves together
+        return np.asarray(free_rest, dtype=float)
+
+    def residual(x: np.ndarray, lam: float) -> np.ndarray:
+        mom_n, g_n, dg_n = _static_moment(x[0], p, 0)
+        mom_a, g_a, dg_a = _static_moment(x[1], p, d.LEAF_BLOCK)
+        mc = lam * p[d.G_KC] * wrap_angle(g_n - g_a)  # contact kept active: smooth
+        return np.array([(mom_n - mc * dg_n) / scale[0], (mom_a + mc * dg_a) / scale[1]])
+
+    x = continuation(residual, free_rest)
+    delta = d.penetration(np.array([x[0], x[1], 0.0, 0.0]), p)
+    if not touching(delta):
+        raise ModelError(f"no static contact equilibrium of the pair: the path ends with the "
+                         f"leaves apart (penetration {delta:.3g} rad) although they overlap "
+                         f"at their own rest positions")
+    return x
+
+
+def _static_moment(phi: float, p: np.ndarray, o: int) -> tuple[float, float, float]:
+    """(moment of spring and gravity on one leaf at rest, gamma, dgamma/dphi)."""
+    acc, _, g, dg, _, _, _, _ = d._leaf(phi, 0.0, 0.0, p, o, False)
+    return acc * p[o + d.L_M] * p[o + d.L_L] ** 2, g, dg

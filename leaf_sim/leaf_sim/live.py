@@ -6,11 +6,13 @@ grid samples (decimated from the solver's dense output) and the contact events i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from leaf_sim import validity
 from leaf_sim.errors import ModelError
 from leaf_sim.params import PairParams
 from leaf_sim.solver import ContactEventData, Stepper
@@ -34,6 +36,13 @@ class Sample:
     penetration_rad: float
     contact_force_n: float
     wind_speed_mps: float
+    # the laminae's gaps (a flexible model fills them along the laminae; rigid: = gap_m)
+    lamina_gap_min_m: float = math.nan
+    lamina_gap_mean_m: float = math.nan
+    laminae_in_contact: bool = False
+    petioles_in_contact: bool = False
+    valid: bool = True  # inside the model's validity (leaf_sim.validity); else invalid_reason
+    invalid_reason: str = ""
 
 
 def turbulent_wind(speed_mps: float, gust_amplitude: float, gust_period_s: float,
@@ -71,6 +80,8 @@ class LiveSim:
         self.stepper = Stepper(pair, wind=wind)
         self.rate_hz = float(rate_hz)
         self._k = -1  # last grid index published
+        self._invalid_reason = ""  # sticky until reset: set at the first invalid state
+        self._t_valid = -math.inf  # last published grid time still valid
 
     @property
     def t_s(self) -> float:
@@ -79,6 +90,12 @@ class LiveSim:
     def reset(self) -> None:
         self.stepper.reset()
         self._k = -1
+        self._invalid_reason = ""
+        self._t_valid = -math.inf
+
+    @property
+    def valid(self) -> bool:
+        return not self._invalid_reason
 
     def set_rate(self, rate_hz: float) -> None:
         if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 10000.0):
@@ -104,11 +121,19 @@ class LiveSim:
         self._k = k_end if self.stepper.status == "ok" else self._k + times.size
         pair = self.stepper.pair
         levers = (pair.natural.lever_m, pair.artificial.lever_m)
+        rng = validity.ranges(pair)
         out = []
         for i, t in enumerate(times):
             gam = arrays["gamma"][i]
             pen = max(0.0, float(gam[0] - gam[1]))  # Eq. 3: A must stay above N
             mw = arrays["wind_moment_nm"][i]
+            gap = float(arrays["gap_m"][i])
+            if not self._invalid_reason:
+                why = validity.reason(arrays["phi"][i], rng)
+                if why:
+                    self._invalid_reason = f"since t = {t:.4f} s: {why}"
+                else:
+                    self._t_valid = float(t)
             out.append(Sample(
                 t_s=float(t),
                 phi=tuple(map(float, arrays["phi"][i])),
@@ -120,9 +145,14 @@ class LiveSim:
                 wind_moment_nm=(float(mw[0]), float(mw[1])),
                 # Eq. 2 uses the arm l: the normal force on the lamina is M / l.
                 normal_force_n=(float(mw[0]) / levers[0], float(mw[1]) / levers[1]),
-                gap_m=float(arrays["gap_m"][i]),
+                gap_m=gap,
                 penetration_rad=pen,
                 contact_force_n=float(arrays["contact_force_n"][i]),
                 wind_speed_mps=float(arrays["wind_speed_mps"][i]),
+                lamina_gap_min_m=gap, lamina_gap_mean_m=gap,
+                laminae_in_contact=pen > 0.0, petioles_in_contact=False,
+                valid=not self._invalid_reason, invalid_reason=self._invalid_reason,
             ))
+        # an event counts only up to the last state known valid (a wrong value is never valid)
+        events = [dataclasses.replace(e, valid=e.t_s <= self._t_valid) for e in events]
         return out, events

@@ -45,7 +45,11 @@ def state_msgs(s: Sample, t0_ns: int, frame: str, pair: PairParams,
                      wind_speed_mps=s.wind_speed_mps,
                      wind_direction_rad=(math.nan if pair.wind.direction_rad is None
                                          else pair.wind.direction_rad),
-                     mu=pair.mu, kappa=pair.kappa)
+                     mu=pair.mu, kappa=pair.kappa,
+                     lamina_gap_min_m=s.lamina_gap_min_m, lamina_gap_mean_m=s.lamina_gap_mean_m,
+                     laminae_in_contact=s.laminae_in_contact,
+                     petioles_in_contact=s.petioles_in_contact, valid=s.valid,
+                     invalid_reason=s.invalid_reason)
     hs.header.stamp, hs.header.frame_id = st, frame
     return js, hs
 
@@ -57,6 +61,6 @@ def event_msg(ev: ContactEventData, t0_ns: int, frame: str, index: int) -> Conta
                        source=ContactEvent.SOURCE_MODEL, index=index,
                        relative_velocity_rad_s=ev.rel_velocity_rad_s,
                        relative_velocity_mps=ev.rel_velocity_mps, charge_c=nan, peak_value=nan,
-                       peak_unit='', energy_j=nan, load_ohm=nan)
+                       peak_unit='', energy_j=nan, load_ohm=nan, valid=ev.valid)
     msg.header.stamp, msg.header.frame_id = stamp(t0_ns, ev.t_s), frame
     return msg

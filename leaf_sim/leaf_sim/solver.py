@@ -6,6 +6,7 @@ in ``status``/``message``; results up to the failure are kept.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -14,6 +15,7 @@ import numpy as np
 from leaf_sim import assemble
 from leaf_sim import dynamics as d
 from leaf_sim import integrator as integ
+from leaf_sim import validity
 from leaf_sim.errors import ModelError
 from leaf_sim.params import PairParams, check_range
 from leaf_sim.wind import WindSeries
@@ -27,6 +29,7 @@ class ContactEventData:
     kind: str  # "impact" | "separation"
     rel_velocity_rad_s: float  # d(delta)/dt, delta = gamma_N - gamma_A
     rel_velocity_mps: float  # the same times r_ref (|O C_A|)
+    valid: bool = True  # False: outside the model's validity (leaf_sim.validity)
 
 
 @dataclass
@@ -55,6 +58,8 @@ class SimResult:
     status: str = "ok"
     message: str = "ok"
     n_steps: int = 0
+    valid_until_s: float = math.inf  # first sample outside the model's validity (inf: none)
+    invalid_reason: str = ""
 
     @property
     def ok(self) -> bool:
@@ -137,9 +142,16 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
         message = f"{message} at t = {t:.6g} s"
     t_out, y_out = t_out[:n_out], y_out[:n_out]
     obs = _observables(t_out, y_out, p, ts, us)
+    events = _events(ev_t, ev_k, ev_v, n_ev, p[d.G_RREF])
+    bad, why = validity.first_invalid(y_out[:, :2], validity.ranges(pair))
+    t_bad = math.inf
+    if bad is not None:
+        t_bad = float(t_out[bad])
+        t_ok = float(t_out[bad - 1]) if bad > 0 else -math.inf  # the last sample known valid
+        events = [dataclasses.replace(e, valid=e.t_s <= t_ok) for e in events]
     return SimResult(t_s=t_out, phi=y_out[:, :2].copy(), phi_dot=y_out[:, 2:].copy(),
-                     events=_events(ev_t, ev_k, ev_v, n_ev, p[d.G_RREF]), status=status,
-                     message=message, n_steps=int(n_steps), **obs)
+                     events=events, status=status, message=message, n_steps=int(n_steps),
+                     valid_until_s=t_bad, invalid_reason=why, **obs)
 
 
 def _check_y0(y0) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import os
@@ -13,7 +14,7 @@ import numpy as np
 
 from leaf_sim import damage
 from leaf_sim.errors import ModelError
-from leaf_sim.outcome import classify
+from leaf_sim.outcome import DEFAULT_FLIP_ANGLE_RAD, classify
 from leaf_sim.params import PairParams, load_pair
 
 PAPER_U = (4.0, 5.0, 6.0, 8.0, 10.0)
@@ -23,14 +24,23 @@ TAU_ULTIMATE_PA = damage.TAU_U_PA  # paper: mean ultimate shear stress, 0.74 MPa
 ITO_ULTIMATE_STRAIN = damage.ITO_ULTIMATE_STRAIN  # paper, after Cairns et al. 2001: 0.022
 
 
+STATUSES = ("ok", "failed", "setup_failed", "crashed")
+
+
 @dataclass(frozen=True)
 class RunResult:
     """One sweep point. outcome is one of OUTCOME_NAMES, or "failed" (status/message say why).
 
+    status: ok; failed (the solver stopped; figures up to there); setup_failed (no run: bad
+    parameters, no rest position, ...); crashed (an unexpected error in the worker).
+    valid / valid_until_s / invalid_reason: the run stayed inside the petioles' beam tables
+    (leaf_sim.validity) up to valid_until_s; every figure except the flip class is taken from
+    that valid part only (after a flip the tables are extrapolated: not physics).
     max_petiole_stress_pa: Jourawski shear at the natural petiole base from the added loads
     (A's weight, inertia, wind; max over time); safety_factor = breaking shear force / that
     load (the paper's m_add/m_device when there is no wind); max_ito_strain of the artificial
-    petiole's ITO layer (NMSA strain at phi_A, max over time), ito_cracks if > 0.022.
+    petiole's ITO layer (curvature of the dynamics' petiole at phi_A times the ITO fibre
+    distance of the laminate, max over time), ito_cracks if > 0.022.
     """
 
     u_mps: float
@@ -47,6 +57,9 @@ class RunResult:
     safety_factor: float
     max_ito_strain: float
     ito_cracks: bool
+    valid: bool
+    valid_until_s: float
+    invalid_reason: str
     status: str
     message: str
 
@@ -57,62 +70,84 @@ class RunResult:
 CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
 
 
-def ito_response(pair: PairParams, mass_kg: float | None = None):
-    """NMSA of the artificial petiole laminate (PET/ITO/silicone) carrying mass_kg (default: the
-    prototype's mass)."""
+def _no_run(u_mps: float, mu: float, kappa: float, t_end_s: float, status: str,
+            message: str) -> RunResult:
+    nan = float("nan")
+    return RunResult(float(u_mps), float(mu), float(kappa), float(t_end_s), "failed", nan, 0,
+                     nan, nan, nan, nan, nan, nan, False, False, 0.0, "", status, message)
+
+
+def ito_strain_table(pair: PairParams) -> tuple[np.ndarray, np.ndarray]:
+    """(phi_A table, ITO strain table) of the artificial petiole *as the dynamics models it*.
+
+    One petiole model: the curvature comes from the same NMSA petiole that gives Kt and
+    theta_E(phi) to the dynamics (PET at the calibrated E_PET, which stands for the whole
+    laminate's bending stiffness: the drop test calibrated it); the laminate (PET/ITO/silicone)
+    only gives the ITO fibre's distance from its neutral axis. The curvature at a given phi does
+    not depend on the lamina's mass (the load only scales along the table), so one table
+    serves every mu.
+    """
     from leaf_sim import petiole, sections
 
-    e = float(pair.artificial.petiole.get("e_pa", 4.5e9))
-    geom = petiole.artificial_petiole(layers=sections.artificial_leaf_layers(e_pet_pa=e))
-    mass = pair.artificial.mass_kg if mass_kg is None else mass_kg
-    return petiole.analyse_petiole(geom, mass, pair.artificial.lever_m, g=pair.gravity_mps2)
+    a = pair.artificial
+    e = float(a.petiole.get("e_pa", 4.5e9))
+    geom = petiole.artificial_petiole(e_pa=e)
+    resp = petiole.analyse_petiole(geom, a.mass_kg, a.lever_m, g=pair.gravity_mps2)
+    width = float(a.area_m2 / a.lamina_length_m)
+    laminate = sections.layered(width, sections.artificial_leaf_layers(e_pet_pa=e))
+    z_ito = laminate.distance_from_neutral_axis_m(petiole.ITO_LAYER)[1]
+    return (np.asarray(resp.phi_table_rad),
+            np.asarray(resp.max_curvature_table_per_m) * z_ito)
 
 
 def ito_table(pair: PairParams):
-    """(phi table, ITO strain table) of the artificial petiole laminate."""
-    resp = ito_response(pair)
-    return np.asarray(resp.phi_table_rad), np.asarray(resp.ito_strain_table)
+    """Kept name: the sweep's ITO table (ito_strain_table)."""
+    return ito_strain_table(pair)
 
 
 def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: float,
             ito_table=None, settle_s: float = 0.0) -> RunResult:
-    """One sweep point (top-level, picklable)."""
+    """One sweep point (top-level, picklable). Never raises for a bad point: the row says."""
+    from leaf_sim import validity
     from leaf_sim.solver import simulate
 
-    p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu), "kappa": float(kappa)})
-    res = simulate(p, t_end_s)
+    try:
+        p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu),
+                          "kappa": float(kappa)})
+        res = simulate(p, t_end_s)
+    except ModelError as exc:
+        return _no_run(u_mps, mu, kappa, t_end_s, "setup_failed", str(exc))
     if len(res.t_s) < 2:
-        nan = float("nan")
-        return RunResult(u_mps, mu, kappa, t_end_s, "failed", nan, 0, nan, nan, nan, nan, nan,
-                         nan, False, res.status, res.message)
-    oc = classify(res.t_s, res.gap_m, res.phi[:, 1], settle_s=settle_s)
+        return _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message)
+    bad, why = validity.first_invalid(res.phi, validity.ranges(p))
+    n_valid = res.t_s.size if bad is None else bad
+    valid_until = float(res.t_s[-1]) if bad is None else float(res.t_s[bad])
+    flipped = bool(np.nanmax(res.phi[:, 1]) > DEFAULT_FLIP_ANGLE_RAD)
+    if n_valid < 2:  # invalid from the start: no physics to report
+        row = _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message)
+        return dataclasses.replace(row, outcome="flip" if flipped else "failed",
+                                   valid_until_s=valid_until, invalid_reason=why)
+    t, gap, phi_a = res.t_s[:n_valid], res.gap_m[:n_valid], res.phi[:n_valid, 1]
+    oc = classify(t, gap, phi_a, settle_s=min(settle_s, 0.5 * float(t[-1] - t[0])))
+    outcome = "flip" if flipped else oc.name  # the one statement taken from beyond the tables
     d = float(p.natural.petiole.get("d_m", 3e-3))
-    v_max = float(np.max(_added_shear_n(p, res)))
+    v_max = float(np.max(_added_shear_n(p, res)[:n_valid]))
     tau_max = damage.jourawski_shear_stress_pa(v_max, d)
     v_break = damage.breaking_shear_force_n(d, TAU_ULTIMATE_PA)
     strain = float("nan")
     if ito_table is not None:
-        strain = float(np.max(_interp_linear_ends(res.phi[:, 1], *ito_table)))
+        strain = float(np.max(np.interp(phi_a, *ito_table)))  # valid part: inside the table
     return RunResult(
         u_mps=float(u_mps), mu=float(mu), kappa=float(kappa), t_end_s=float(t_end_s),
-        outcome=oc.name if res.ok else "failed", impact_rate_hz=oc.impact_rate_hz,
+        outcome=outcome if res.ok else "failed", impact_rate_hz=oc.impact_rate_hz,
         n_impacts=oc.n_impacts, contact_fraction=oc.contact_fraction,
         mean_separation_m=oc.mean_separation_m, max_phi_artificial_rad=oc.max_phi_artificial_rad,
         max_petiole_stress_pa=tau_max,
         safety_factor=v_break / v_max if v_max > 0 else float("inf"),
         max_ito_strain=strain, ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
+        valid=bad is None, valid_until_s=valid_until, invalid_reason=why,
         status=res.status, message=res.message,
     )
-
-
-def _interp_linear_ends(x: np.ndarray, xt: np.ndarray, yt: np.ndarray) -> np.ndarray:
-    """Linear interpolation, extrapolated along the end segments (a flipped leaf leaves the
-    NMSA table; clamping would under-report its strain)."""
-    y = np.interp(x, xt, yt)
-    lo = (yt[1] - yt[0]) / (xt[1] - xt[0])
-    hi = (yt[-1] - yt[-2]) / (xt[-1] - xt[-2])
-    y = np.where(x < xt[0], yt[0] + lo * (x - xt[0]), y)
-    return np.where(x > xt[-1], yt[-1] + hi * (x - xt[-1]), y)
 
 
 def _added_shear_n(pair: PairParams, res) -> np.ndarray:
@@ -161,7 +196,10 @@ def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = 
         raise ModelError(f"t_end_s = {t_end_s!r}; allowed 0 < t_end_s <= 1e5 s")
     pair = load_pair() if pair is None else pair
     grid = list(itertools.product(us, mus, kas))
-    ito = ito_table(pair)
+    try:
+        ito = ito_table(pair)
+    except ModelError:
+        ito = None  # no ITO column (NaN); the runs themselves still go ahead
     own = None
     if executor is None:
         n = workers or os.cpu_count() or 1
@@ -174,7 +212,13 @@ def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = 
         index = {id(f): i for i, f in enumerate(futures)}
         done = 0
         for f in _as_completed(executor, futures):
-            results[index[id(f)]] = f.result()
+            i = index[id(f)]
+            try:
+                results[i] = f.result()
+            except Exception as exc:  # noqa: BLE001 - one lost worker must not lose the others
+                u, m, k = grid[i]
+                results[i] = _no_run(u, m, k, t_end_s, "crashed",
+                                     f"{type(exc).__name__}: {exc}")
             done += 1
             if progress is not None:
                 progress(done, len(grid))

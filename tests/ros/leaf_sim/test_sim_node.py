@@ -40,6 +40,10 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
     s = hs[-1]
     assert s.wind_speed_mps > 0 and s.mu == 1.0 and s.kappa == 1.0
     assert s.header.stamp.sec > 0
+    # the rigid model fills the lamina fields from its single gap, and is in its valid range
+    assert s.lamina_gap_min_m == s.lamina_gap_mean_m == s.gap_m
+    assert s.laminae_in_contact == s.in_contact and not s.petioles_in_contact
+    assert s.valid and s.invalid_reason == ""
 
 
 @pytest.mark.parametrize("arg, line", [

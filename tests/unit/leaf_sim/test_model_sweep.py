@@ -63,3 +63,39 @@ def test_bad_grid_values():
         run_sweep([], [1.0], [1.0])
     with pytest.raises(ModelError, match="t_end_s"):
         run_sweep([4.0], [1.0], [1.0], t_end_s=0.0, pair=load_pair())
+
+
+def test_a_point_without_a_run_gets_a_row_and_the_others_run(monkeypatch):
+    # issue 16: one bad point (no rest position) aborted the whole 45-run sweep
+    from leaf_sim import assemble
+
+    real = assemble.start_state
+
+    def start_state(pair, *args):
+        if pair.mu == 1.4:
+            raise ModelError("no rest position found (test)")
+        return real(pair, *args)
+
+    monkeypatch.setattr(assemble, "start_state", start_state)
+    with ThreadPoolExecutor(max_workers=2) as ex:  # threads: the patch reaches the workers
+        rows = run_sweep([5.0], [0.6, 1.4], [1.0], t_end_s=1.0, executor=ex)
+    assert [r.status for r in rows] == ["ok", "setup_failed"]
+    assert rows[1].outcome == "failed" and "no rest position" in rows[1].message
+    assert set(rows[1].to_row()) == set(CSV_FIELDS)
+
+
+def test_a_crashing_worker_loses_only_its_own_row(monkeypatch):
+    from leaf_sim import sweep
+
+    real = sweep.run_one
+
+    def run_one(pair, u, mu, kappa, *args):
+        if kappa == 1.4:
+            raise RuntimeError("worker died")
+        return real(pair, u, mu, kappa, *args)
+
+    monkeypatch.setattr(sweep, "run_one", run_one)
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        rows = run_sweep([5.0], [0.6], [1.0, 1.4], t_end_s=1.0, executor=ex)
+    assert [r.status for r in rows] == ["ok", "crashed"]
+    assert "worker died" in rows[1].message
