@@ -78,9 +78,13 @@ def continuation(residual: Callable[[np.ndarray, float], np.ndarray], x0, *,
         lam_new = min(1.0, lam + step)
         # secant predictor along the path, then Newton at fixed lambda
         guess = x if lam == lam_prev else x + (x - x_prev) * (lam_new - lam) / (lam - lam_prev)
-        xn, ok = newton(lambda v: residual(v, lam_new), guess, tol=tol)
+
+        def at(v: np.ndarray, lam_new: float = lam_new) -> np.ndarray:
+            return residual(v, lam_new)
+
+        xn, ok = newton(at, guess, tol=tol)
         if not ok and lam != lam_prev:
-            xn, ok = newton(lambda v: residual(v, lam_new), x, tol=tol)
+            xn, ok = newton(at, x, tol=tol)
         if ok:
             x_prev, lam_prev = x, lam
             x, lam = xn, lam_new

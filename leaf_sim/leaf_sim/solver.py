@@ -12,10 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from leaf_sim import assemble
+from leaf_sim import assemble, validity
 from leaf_sim import dynamics as d
 from leaf_sim import integrator as integ
-from leaf_sim import validity
 from leaf_sim.errors import ModelError
 from leaf_sim.params import PairParams, check_range
 from leaf_sim.wind import WindSeries

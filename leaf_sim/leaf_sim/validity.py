@@ -35,7 +35,8 @@ def reason(phi: tuple[float, float] | np.ndarray, rng) -> str:
     for name, x, (lo, hi) in zip(NAMES, phi, rng):
         if not (math.isfinite(x) and lo <= x <= hi):
             return (f"phi_{name} = {math.degrees(x):.1f} deg outside the beam table "
-                    f"{math.degrees(lo + MARGIN_RAD):.1f}..{math.degrees(hi - MARGIN_RAD):.1f} deg "
+                    f"{math.degrees(lo + MARGIN_RAD):.1f}.."
+                    f"{math.degrees(hi - MARGIN_RAD):.1f} deg "
                     f"(+- {math.degrees(MARGIN_RAD):g} deg; extrapolated beyond)")
     return ""
 

@@ -1,4 +1,4 @@
-"""Static rest of the pair (leaf_sim.equilibrium + assemble.start_state) over plausible petioles."""
+"""Static rest of the pair (equilibrium + assemble.start_state) over plausible petioles."""
 
 import numpy as np
 import pytest
