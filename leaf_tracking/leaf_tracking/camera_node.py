@@ -9,45 +9,42 @@ import time
 from collections.abc import Iterator
 from contextlib import closing
 
-import rclpy
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
-from . import ros_convert as rc
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+
 from .dds_profile import use_large_frame_profile
 from .errors import TrackingError
 from .image_msgs import array_to_image
-from .node_params import declare_all
+from .node_params import CAMERA
 from .sources import open_source, prefetch
 
 
 class CameraNode(Node):
     def __init__(self) -> None:
         super().__init__("camera_node")
-        self.p = declare_all(self, "camera")
-        if not self.p("source"):
-            raise TrackingError("camera_node: set the parameter source (video file or folder)")
-        self._src = open_source(self.p("source"))
-        self._frames = (self._preload(self.p("preload_mb")) if self.p("preload_mb") > 0
+        self.p = declare_params(self, CAMERA)
+        if not self.p['source']:
+            raise TrackingError("set the parameter source (video file or folder)")
+        self._src = open_source(self.p['source'])
+        self._frames = (self._preload(self.p['preload_mb']) if self.p['preload_mb'] > 0
                         else None)
-        # reliable, shallow: matches best-effort (sensor-data) and reliable subscribers alike
-        qos = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
-        self._pub = self.create_publisher(Image, "/camera/image_raw", qos)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
+        self._diag = Diagnostics(self, "camera")
         self._sent, self._late, self._state = 0, 0, "publishing"
         self._n_last, self._t_last = 0, time.monotonic()
-        self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
+        self.create_timer(self.p['diagnostics_period_s'], self._diagnose)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
-    def stop(self) -> None:
+    def on_shutdown(self) -> None:
         """End the publishing thread before the context goes (a daemon thread killed inside
         a publish aborts the process)."""
         self._stop.set()
@@ -56,15 +53,15 @@ class CameraNode(Node):
     def _preload(self, limit_mb: float) -> list[Image]:
         """Every frame of the source as a ready message (only the stamp changes later)."""
         msgs, size = [], 0
-        self.get_logger().info(f"{self.p('source')}: decoding into memory")
+        self.get_logger().info(f"{self.p['source']}: decoding into memory")
         for fr in prefetch(self._src):
             size += fr.image.nbytes
             if size > limit_mb * 1e6:
                 raise TrackingError(
-                    f"camera_node: {self.p('source')} holds more than preload_mb={limit_mb:g} "
+                    f"{self.p['source']} holds more than preload_mb={limit_mb:g} "
                     f"MB of frames ({len(msgs) + 1} decoded of {len(self._src)}); raise "
                     "preload_mb or set it to 0 (decode while publishing)")
-            msgs.append(array_to_image(fr.image, Time(), self.p("frame_id")))
+            msgs.append(array_to_image(fr.image, Time(), self.p['frame_id']))
         return msgs
 
     def _messages(self) -> Iterator[Image]:
@@ -73,12 +70,12 @@ class CameraNode(Node):
                 yield from self._frames
             else:
                 for fr in prefetch(self._src):   # decode ahead on the other core
-                    yield array_to_image(fr.image, Time(), self.p("frame_id"))
-            if not self.p("loop"):
+                    yield array_to_image(fr.image, Time(), self.p['frame_id'])
+            if not self.p['loop']:
                 return
 
     def _run(self) -> None:
-        period = 1.0 / self.p("fps")
+        period = 1.0 / self.p['fps']
         k, t0_wall, t0_ns = 0, time.monotonic(), self.get_clock().now().nanoseconds
         try:
             with closing(self._messages()) as msgs:
@@ -94,10 +91,10 @@ class CameraNode(Node):
                     stamp.sec, stamp.nanosec = divmod(t0_ns + int(k * period * 1e9), 10**9)
                     try:
                         self._pub.publish(msg)
-                    except RCLError:
-                        if self.context.ok():
+                    except Exception:
+                        if not self._stop.is_set():
                             raise
-                        return  # shutting down (Ctrl-C): the publisher is gone
+                        return  # shutting down: the publisher is going
                     self._sent += 1
                     k += 1
         except TrackingError as e:
@@ -105,7 +102,7 @@ class CameraNode(Node):
             self._state = f"error: {e}"
             return
         self._state = "source finished"
-        self.get_logger().info(f"{self.p('source')}: finished after {self._sent} frames")
+        self.get_logger().info(f"{self.p['source']}: finished after {self._sent} frames")
 
     def _diagnose(self) -> None:
         now = time.monotonic()
@@ -113,31 +110,14 @@ class CameraNode(Node):
         self._n_last, self._t_last = self._sent, now
         level = "error" if self._state.startswith("error") else (
             "warn" if self._late else "ok")
-        st = rc.status(self.get_fully_qualified_name(), rc.LEVEL[level], self._state,
-                       {"frames_sent": self._sent, "rate_hz": f"{rate:.1f}",
-                        "target_fps": self.p("fps"), "frames_late": self._late})
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._diag.publish(arr)
+        self._diag.publish(level, self._state,
+                           {"frames_sent": self._sent, "rate_hz": f"{rate:.1f}",
+                            "target_fps": self.p['fps'], "frames_late": self._late})
 
 
 def main(args=None) -> None:
-    use_large_frame_profile()
-    rclpy.init(args=args)
-    try:
-        node = CameraNode()
-    except (TrackingError, ParameterException) as e:
-        print(f"camera_node: error: {e}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.stop()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
+    raise SystemExit(run_node(CameraNode, args, name="camera_node", errors=(TrackingError,)))
 
 
 if __name__ == "__main__":

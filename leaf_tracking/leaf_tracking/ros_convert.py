@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
 
 from leaf_interfaces.msg import Marker, TrackedLeaves, TrackedMarkers
@@ -51,12 +50,3 @@ class ResultMessages:
         m.position = [float(r.leaves["natural"].lamina_angle_rad),
                       float(r.leaves["artificial"].lamina_angle_rad)]
         return m
-
-
-def status(name: str, level: int, message: str, values: dict[str, object]) -> DiagnosticStatus:
-    return DiagnosticStatus(level=level, name=name, message=message, hardware_id="camera",
-                            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
-
-
-LEVEL = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
-         "error": DiagnosticStatus.ERROR}

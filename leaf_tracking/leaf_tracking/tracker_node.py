@@ -11,18 +11,17 @@ from __future__ import annotations
 import threading
 import time
 
-import rclpy
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import Header
 
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
 from leaf_interfaces.msg import TrackedLeaves, TrackedMarkers
 
 from . import ros_convert as rc
@@ -32,7 +31,7 @@ from .errors import TrackingError
 from .frames import to_gray
 from .image_cdr import parse_image
 from .image_msgs import array_to_image, image_to_array
-from .node_params import declare_all
+from .node_params import TRACKER
 from .preview import annotate
 from .session import TrackingSession
 from .sources import open_source, prefetch
@@ -42,33 +41,31 @@ from .tracker import warm_up
 class TrackerNode(Node):
     def __init__(self) -> None:
         super().__init__("tracker_node")
-        self.p = declare_all(self, "tracker")
+        self.p = declare_params(self, TRACKER)
         self._lock = threading.Lock()
         self._session: TrackingSession | None = None
         self._cfg = self._load_config()
         warm_up(self._cfg)  # before subscribing: the first frames must not wait for it
         self._stats = {"frames": 0, "unsupported": 0, "errors": 0, "last_error": ""}
         self._t_last, self._n_last = time.monotonic(), 0
-        self._pub_m = self.create_publisher(TrackedMarkers, "/tracking/markers", 50)
-        self._pub_l = self.create_publisher(TrackedLeaves, "/tracking/leaves", 50)
-        self._pub_j = self.create_publisher(JointState, "/tracking/joint_states", 50)
-        self._pub_d = self.create_publisher(Image, "/tracking/debug_image", 2)
-        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._pub_m = self.create_publisher(TrackedMarkers, topics.TRACKING_MARKERS, qos.STATE)
+        self._pub_l = self.create_publisher(TrackedLeaves, topics.TRACKING_LEAVES, qos.STATE)
+        self._pub_j = self.create_publisher(JointState, topics.TRACKING_JOINT_STATES, qos.STATE)
+        self._pub_d = self.create_publisher(Image, topics.TRACKING_DEBUG_IMAGE, qos.DEBUG_IMAGE)
+        self._diag = Diagnostics(self, "camera")
         self._last_result = None
         self._msgs = rc.ResultMessages(self._cfg.names)
-        self.create_timer(self.p("diagnostics_period_s"), self._diagnose)
+        self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._thread = None
         self._stop = threading.Event()
-        if self.p("source"):
+        if self.p["source"]:
             self._thread = threading.Thread(target=self._read_source, daemon=True)
             self._thread.start()
         else:
-            qos = QoSProfile(depth=self.p("image_queue_depth"),
-                             reliability=qos_profile_sensor_data.reliability,
-                             durability=qos_profile_sensor_data.durability)
-            self.create_subscription(Image, "/camera/image_raw", self._on_image, qos, raw=True)
+            self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image,
+                                     qos.sensor_input(self.p["image_queue_depth"]), raw=True)
 
-    def stop(self) -> None:
+    def on_shutdown(self) -> None:
         """End the source thread before the context goes (a daemon thread killed inside a
         publish aborts the process)."""
         self._stop.set()
@@ -76,16 +73,16 @@ class TrackerNode(Node):
             self._thread.join(5.0)
 
     def _load_config(self) -> TrackerConfig:
-        if self.p("config"):
-            self._wait_for_file(self.p("config"), self.p("wait_for_config_s"))
-            cfg = load_config(self.p("config"))
+        if self.p["config"]:
+            self._wait_for_file(self.p["config"], self.p["wait_for_config_s"])
+            cfg = load_config(self.p["config"])
         else:
-            marks = [parse_marker_arg(m, self.p("radius_px"), self.p("polarity"))
-                     for m in self.p("markers") if m]
+            marks = [parse_marker_arg(m, self.p["radius_px"], self.p["polarity"])
+                     for m in self.p["markers"] if m]
             cfg = TrackerConfig(tuple(marks))  # raises 'no markers configured' when empty
-        fps = self.p("fps") or cfg.fps
+        fps = self.p["fps"] or cfg.fps
         if not fps:
-            raise TrackingError("tracker_node: the true frame rate is unknown: set the "
+            raise TrackingError("the true frame rate is unknown: set the "
                                 "parameter fps (e.g. 900.0) or fps: in the config")
         return TrackerConfig(cfg.markers, cfg.calibration, cfg.params, fps)
 
@@ -111,13 +108,13 @@ class TrackerNode(Node):
 
     def _read_source(self) -> None:
         try:
-            src = open_source(self.p("source"))
+            src = open_source(self.p["source"])
         except TrackingError as e:
             self._fail(e)
             return
         period = 1.0 / self._cfg.fps
         # A file replay can be over before a recorder started alongside has discovered us.
-        deadline = time.monotonic() + self.p("wait_for_subscribers_s")
+        deadline = time.monotonic() + self.p["wait_for_subscribers_s"]
         while (self._pub_m.get_subscription_count() == 0 and time.monotonic() < deadline
                and not self._stop.is_set()):
             time.sleep(0.05)
@@ -125,15 +122,15 @@ class TrackerNode(Node):
         for fr in prefetch(src):
             if self._stop.is_set():
                 return
-            if self.p("realtime"):
+            if self.p["realtime"]:
                 delay = t0_wall + fr.index * period - time.monotonic()
                 if delay > 0 and self._stop.wait(delay):
                     return
             stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9)))
-            header = Header(stamp=stamp.to_msg(), frame_id=self.p("frame_id"))
+            header = Header(stamp=stamp.to_msg(), frame_id=self.p["frame_id"])
             self._process(fr.image, "bgr", header,
                           fr.index if fr.counter is None else fr.counter, None)
-        self.get_logger().info(f"source {self.p('source')} finished")
+        self.get_logger().info(f"source {self.p['source']} finished")
         self._stats["last_error"] = "source finished"
 
     def _process(self, frame, order, header, counter, t_s) -> None:
@@ -151,16 +148,16 @@ class TrackerNode(Node):
             self._last_result = r
             try:
                 self._publish(r, gray, header)
-            except RCLError:
-                if self.context.ok():
-                    raise  # shutting down (Ctrl-C) invalidates the publishers: not an error
+            except Exception:
+                if not self._stop.is_set():
+                    raise  # else shutting down: the source thread's publishers are going
 
     def _publish(self, r, gray, header) -> None:
         self._pub_m.publish(self._msgs.fill_markers(r, header))
         self._pub_l.publish(self._msgs.fill_leaves(r, header))
-        if r.frame_index % self.p("joint_states_every_n") == 0:
+        if r.frame_index % self.p["joint_states_every_n"] == 0:
             self._pub_j.publish(self._msgs.fill_joints(r, header))
-        if self.p("publish_debug_image") and r.frame_index % self.p("debug_every_n") == 0:
+        if self.p["publish_debug_image"] and r.frame_index % self.p["debug_every_n"] == 0:
             radius = max(m.radius_px for m in self._cfg.markers)
             pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
             self._pub_d.publish(array_to_image(pic, header.stamp, header.frame_id))
@@ -186,45 +183,13 @@ class TrackerNode(Node):
         vals = {"fps": f"{fps:.1f}", "frames": n, "lost_markers": ",".join(lost),
                 "dropped_frames": dropped, "unsupported_frames": self._stats["unsupported"],
                 "errors": self._stats["errors"], "last_error": self._stats["last_error"]}
-        st = rc.status(f"{self.get_fully_qualified_name()}", rc.LEVEL[level], msg, vals)
-        arr = DiagnosticArray(status=[st])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._pub_diag.publish(arr)
-
-
-def spin(node: Node, kind: str) -> None:
-    """Until shutdown. The EventsExecutor is driven by spin_once: its spin() in rclpy 7.1.6
-    (Jazzy) neither runs timers nor returns on Ctrl-C."""
-    if kind == "events":
-        from rclpy.experimental.events_executor import EventsExecutor
-        executor = EventsExecutor(context=node.context)
-    else:
-        executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
-    try:
-        while node.context.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        executor.shutdown()
+        self._diag.publish(level, msg, vals)
 
 
 def main(args=None) -> None:
-    use_large_frame_profile()
-    rclpy.init(args=args)
-    try:
-        node = TrackerNode()
-    except (TrackingError, ParameterException) as e:
-        print(f"tracker_node: error: {e}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        spin(node, node.p("executor"))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.stop()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
+    raise SystemExit(run_node(TrackerNode, args, name="tracker_node", errors=(TrackingError,),
+                              executor=lambda node: node.p["executor"]))
 
 
 if __name__ == "__main__":

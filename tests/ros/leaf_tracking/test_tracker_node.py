@@ -179,11 +179,11 @@ def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_p
 
 @pytest.mark.parametrize("exe, args, expect", [
     ("tracker_node", ["-p", "polarity:=purple", "-p", "markers:=['a=10,10']", "-p", "fps:=900.0"],
-     "polarity='purple' is not one of dark, bright"),
+     "tracker_node: polarity='purple' is not allowed; one of dark, bright"),
     ("tracker_node", ["-p", "markers:=['a=10,10']"], "true frame rate is unknown"),
     ("tracker_node", ["-p", "markers:=['a=10,10']", "-p", "fps:=900.0", "-p", "executor:=fast"],
-     "executor='fast' is not one of events, single_threaded"),
-    ("camera_node", [], "set the parameter source"),
+     "tracker_node: executor='fast' is not allowed; one of events, single_threaded"),
+    ("camera_node", [], "camera_node: set the parameter source"),
     ("camera_node", ["-p", "source:={folder}", "-p", "preload_mb:=0.1"],
      "holds more than preload_mb=0.1 MB"),
 ])
@@ -198,7 +198,8 @@ def test_bad_parameters_stop_with_a_clear_error(start_process, tmp_path, exe, ar
         proc.p.wait(30)
     except Exception:  # noqa: BLE001 - reported below with the output
         pass
-    assert proc.p.returncode not in (None, 0), proc.output()
+    assert proc.p.returncode == 2, proc.output()
     assert expect in proc.output()
+    assert "Traceback" not in proc.output()
 
 
