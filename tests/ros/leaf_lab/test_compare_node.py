@@ -181,7 +181,8 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
             break
     assert fut.done(), proc.output()
     res = fut.result().results
-    assert not res[0].successful and "offset_mode='guess' is not one of" in res[0].reason
+    assert not res[0].successful and (
+        res[0].reason == "offset_mode='guess' is not allowed; one of fixed, estimate")
     assert not res[1].successful and "freq_min_hz=60.0 must be below" in res[1].reason
     assert res[2].successful
     time.sleep(0)  # nothing to wait for: the fixture stops the node

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import math
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
 from leaf_interfaces.msg import (
     ComparisonMetrics,
     ContactEvent,
@@ -31,7 +33,38 @@ from leaf_lab.compare.summary import write_summary
 from leaf_lab.compare.window import MESSAGE_FIELDS, WindowMetrics, compute_window, window_end
 
 # Deep queues: tracking arrives at up to ~900 fps and a window must not lose samples.
-QOS = QoSProfile(depth=2000)
+QOS = qos.DEEP_INPUT
+
+
+def parameter_table() -> ParamTable:
+    """The comparison's fields (compare/config.py: bounds, choices, descriptions, the same
+    table analyze's command line uses) plus the node's own output parameters."""
+    default = CompareConfig()
+    params = {}
+    for name in field_names():
+        if name in BOUNDS:
+            lo, hi, desc = BOUNDS[name]
+            params[name] = Param(float(getattr(default, name)), desc, lo, hi, dynamic=True)
+        else:
+            params[name] = Param(getattr(default, name), DESCRIPTIONS[name],
+                                 choices=CHOICES[name], dynamic=True)
+    params["output_dir"] = Param("", "folder for summary.json/.md and figures when the node "
+                                 "stops ('' = none)", dynamic=True)
+    params["label"] = Param("live comparison", "title of the summary", dynamic=True)
+    params["electrical_quantity"] = Param("voltage", "SampleBlock quantity plotted against "
+                                          "the separation", choices=("voltage", "current",
+                                                                     "charge"), dynamic=True)
+    return ParamTable("compare_node", params)
+
+
+def _config(values: dict) -> CompareConfig:
+    """The comparison the values describe; CompareError (naming the field) if they do not
+    fit together (freq_min_hz < freq_max_hz)."""
+    return CompareConfig(**{n: values[n] for n in field_names()})
+
+
+def _check_config(values: dict) -> None:
+    _config(values)
 
 
 def metrics_to_msg(m: WindowMetrics) -> ComparisonMetrics:
@@ -47,57 +80,35 @@ def metrics_to_msg(m: WindowMetrics) -> ComparisonMetrics:
 class CompareNode(Node):
     def __init__(self) -> None:
         super().__init__("compare_node")
-        default = CompareConfig()
-        for name in field_names():
-            if name in BOUNDS:
-                lo, hi, desc = BOUNDS[name]
-                self.declare_parameter(name, float(getattr(default, name)), ParameterDescriptor(
-                    description=desc,
-                    floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)]))
-            else:
-                self.declare_parameter(name, getattr(default, name), ParameterDescriptor(
-                    description=f"{DESCRIPTIONS[name]} (one of {', '.join(CHOICES[name])})"))
-        self.declare_parameter("output_dir", "", ParameterDescriptor(
-            description="folder for summary.json/.md and figures when the node stops ('' = none)"))
-        self.declare_parameter("label", "live comparison", ParameterDescriptor(
-            description="title of the summary"))
-        self.declare_parameter("electrical_quantity", "voltage", ParameterDescriptor(
-            description="SampleBlock quantity plotted against the separation (voltage|current|"
-                        "charge)"))
-        self.cfg = CompareConfig(**{n: self.get_parameter(n).value for n in field_names()})
-        self.add_on_set_parameters_callback(self._check)
+        self.p = declare_params(self, parameter_table(), validate=_check_config,
+                                on_change=self._apply)
+        self.cfg = _config(self.p.values)
         self.data = CompareData()
         self.windows: list[WindowMetrics] = []
         self._last_end = -math.inf
         d = self.data
-        self.create_subscription(HybridState, "/model/state",
+        self.create_subscription(HybridState, topics.MODEL_STATE,
                                  lambda m: ingest.add_model_state(d, m), QOS)
-        self.create_subscription(ContactEvent, "/model/contacts",
+        self.create_subscription(ContactEvent, topics.MODEL_CONTACTS,
                                  lambda m: ingest.add_model_contact(d, m), QOS)
-        self.create_subscription(TrackedLeaves, "/tracking/leaves",
+        self.create_subscription(TrackedLeaves, topics.TRACKING_LEAVES,
                                  lambda m: ingest.add_tracked_leaves(d, m, self.cfg), QOS)
-        self.create_subscription(ContactEvent, "/electrometer/events",
+        self.create_subscription(ContactEvent, topics.ELECTROMETER_EVENTS,
                                  lambda m: ingest.add_electrical_event(d, m), QOS)
-        self.create_subscription(SampleBlock, "/electrometer/samples", lambda m: ingest.
-                                 add_sample_block(d, m, self._param("electrical_quantity")), QOS)
-        self._pub = self.create_publisher(ComparisonMetrics, "/compare/metrics", 10)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(SampleBlock, topics.ELECTROMETER_SAMPLES, lambda m: ingest.
+                                 add_sample_block(d, m, self.p["electrical_quantity"]), QOS)
+        self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
+        self._diag = Diagnostics(self, "leaf_lab")
         self._timer = self.create_timer(1.0 / self.cfg.rate_hz, self._tick)
 
-    def _param(self, name: str):
-        return self.get_parameter(name).value
-
-    def _check(self, params) -> SetParametersResult:
-        changes = {p.name: p.value for p in params if p.name in field_names()}
-        try:
-            new = self.cfg.replace(**changes)
-        except (CompareError, TypeError) as e:
-            return SetParametersResult(successful=False, reason=str(e))
+    def _apply(self, changes: dict) -> None:
+        """After a set was accepted (post-set): the comparison and its timer follow."""
+        new = _config(self.p.values)
         if new.rate_hz != self.cfg.rate_hz:
             self._timer.cancel()
+            self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / new.rate_hz, self._tick)
         self.cfg = new
-        return SetParametersResult(successful=True)
 
     def _tick(self) -> None:
         # rounded to a stamp so that analyze, reading it back, computes the very same window
@@ -109,39 +120,27 @@ class CompareNode(Node):
         self.windows.append(m)
         msg = metrics_to_msg(m)
         self._pub.publish(msg)
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
-                                  message="comparing", hardware_id="leaf_lab")
-        status.values = [KeyValue(key=k, value=str(getattr(m, k))) for k in (
-            "agreement_score", "samples_model", "samples_measured", "outcome_source")]
-        self._diag.publish(DiagnosticArray(header=msg.header, status=[status]))
+        self._diag.publish("ok", "comparing", {k: getattr(m, k) for k in (
+            "agreement_score", "samples_model", "samples_measured", "outcome_source")},
+            stamp=msg.header.stamp)
 
     def write_summary(self) -> dict | None:
-        out = self._param("output_dir")
+        out = self.p["output_dir"]
         if not out:
             return None
-        return write_summary(out, self.data, self.cfg, self.windows, self._param("label"))
+        return write_summary(out, self.data, self.cfg, self.windows, self.p["label"])
+
+    def on_shutdown(self) -> None:
+        # The summary is written on every stop (a second signal waits for it): it is what the
+        # lab keeps from a live run.
+        paths = self.write_summary()
+        if paths:
+            print(f"compare_node: summary written to {paths['markdown'].parent} "
+                  f"({len(self.windows)} windows)", flush=True)
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = CompareNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    except RuntimeError:
-        # SIGINT shuts the context down while the executor may be inside take_message, which
-        # then fails with a pybind RuntimeError: that is the shutdown, not a failure.
-        if node.context.ok():
-            raise
-    finally:
-        # The summary is written even on SIGINT: it is what the lab keeps from a live run.
-        paths = node.write_summary()
-        if paths:
-            print(f"compare_node: summary written to {paths['markdown'].parent} "
-                  f"({len(node.windows)} windows)", flush=True)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run_node(CompareNode, args, name="compare_node", errors=(CompareError,)))
 
 
 if __name__ == "__main__":

@@ -91,6 +91,8 @@ class NodeParams:
 def declare_params(node: Node, table: ParamTable, validate: Validate | None = None,
                    on_change: OnChange | None = None) -> NodeParams:
     """Declare ``table`` on ``node`` (see the module docstring); ParamError when refused."""
+    if table.node_name != node.get_name():  # remapped (-r __node:=...): messages say so
+        table = ParamTable(node.get_name(), table.params)
     overrides = _overrides(node)
     problems = table.unknown(overrides, declared=[n for n in overrides if node.has_parameter(n)])
     values = {}
