@@ -27,5 +27,10 @@ else
   # Discovery stays on this machine unless the user opens it (SUBNET for a lab network).
   export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
   export LEAFWIND_ROOT="$_lw_root"
+  # Tab completion of the project's ros2 (written by ./leafwind setup; bash only).
+  if [ -n "${BASH_VERSION:-}" ] && [ -f "$_lw_venv/etc/leafwind-ros2-completion.bash" ]; then
+    # shellcheck disable=SC1091
+    source "$_lw_venv/etc/leafwind-ros2-completion.bash"
+  fi
 fi
 unset _lw_ws _lw_root _lw_venv

@@ -8,6 +8,7 @@ import signal
 import sys
 
 from . import (
+    completers,
     verb_bag,
     verb_interface,
     verb_launch,
@@ -39,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = build_parser()
+    completers.autocomplete(parser)  # only when the shell asks for completions
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
