@@ -13,18 +13,16 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import rclpy
 import yaml
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
-)
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
+from leaf_common import topics
+from leaf_common.node import qos
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
 from leaf_interfaces.msg import HybridState
 from leaf_lab.compare.errors import CompareError
 from leaf_lab.rig.camera_render import (
@@ -76,68 +74,71 @@ STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on b
                                         "subscription to /camera/image_raw starts the run")}
 AFTER_HELP = ("with reset_services: NODE@/topic entries that must also be subscribed before the "
               "run starts, e.g. [compare_node@/model/state] (a comparison or a recorder that "
-              "subscribes late misses the start); [''] = only start_when_subscribed_by")
+              "subscribes late misses the start); [] = only start_when_subscribed_by")
 RESET_HELP = ("std_srvs/Trigger services reset at start-up, e.g. [/world/reset, /model/reset] "
-              "(leaf_lab/rig/start_sequence.py); [''] = publish from the first state on")
+              "(leaf_lab/rig/start_sequence.py); [] = publish from the first state on")
+
+# Everything but the start-up sequence may change while running: the renderer is rebuilt.
+PARAMS = {name: Param(float(d), desc, lo, hi, dynamic=True)
+          for name, (d, lo, hi, desc) in FLOATS.items()}
+PARAMS.update({name: Param(d, desc, lo, hi, dynamic=True)
+               for name, (d, lo, hi, desc) in INTS.items()})
+PARAMS.update({name: Param(d, desc, dynamic=True) for name, (d, desc) in STRINGS.items()})
+PARAMS["polarity"] = Param("bright", STRINGS["polarity"][1], choices=("bright", "dark"),
+                           dynamic=True)
+PARAMS["reset_services"] = Param([], RESET_HELP, kind="str[]")
+PARAMS["start_after_subscribers"] = Param([], AFTER_HELP, kind="str[]")
+TABLE = ParamTable("virtual_camera", PARAMS)
+
+
+def _entries(values: list[str]) -> list[str]:
+    return [e for e in values if e]  # [''] from older launch files means none
+
+
+def renderer_from(v: dict) -> CameraRenderer:
+    """The renderer the parameter values describe; CompareError if they are invalid."""
+    for e in _entries(v["start_after_subscribers"]):
+        node, _, topic = e.partition("@")
+        if not node or not topic.startswith("/"):
+            raise CompareError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
+                               "e.g. compare_node@/model/state")
+    geometry = {leaf: LeafGeometry(v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"],
+                                   v[f"{leaf}_lamina_length_m"])
+                for leaf in ("natural", "artificial")}
+    settings = RenderSettings(width=v["width"], height=v["height"],
+                              marker_radius_px=v["marker_radius_px"], polarity=v["polarity"],
+                              noise_std=v["noise_std"], flicker=v["flicker"],
+                              occlusion_prob=v["occlusion_prob"], seed=v["seed"])
+    calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
+    return CameraRenderer(calib, settings, geometry)
+
+
+def _check_renderer(values: dict) -> None:
+    renderer_from(values)
 
 
 class VirtualCamera(Node):
     def __init__(self) -> None:
         super().__init__("virtual_camera")
-        for name, (d, lo, hi, desc) in FLOATS.items():
-            self.declare_parameter(name, float(d), ParameterDescriptor(
-                description=desc,
-                floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi)]))
-        for name, (d, lo, hi, desc) in INTS.items():
-            self.declare_parameter(name, d, ParameterDescriptor(
-                description=desc, integer_range=[IntegerRange(from_value=lo, to_value=hi)]))
-        for name, (d, desc) in STRINGS.items():
-            self.declare_parameter(name, d, ParameterDescriptor(description=desc))
-        self.declare_parameter("reset_services", [""], ParameterDescriptor(
-            description=RESET_HELP, read_only=True))
-        self.declare_parameter("start_after_subscribers", [""], ParameterDescriptor(
-            description=AFTER_HELP, read_only=True))
-        self._after = [e for e in self.get_parameter("start_after_subscribers").value if e]
-        for e in self._after:
-            node, _, topic = e.partition("@")
-            if not node or not topic.startswith("/"):
-                raise CompareError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
-                                   "e.g. compare_node@/model/state")
-        services = [s for s in self.get_parameter("reset_services").value if s]
+        self.p = declare_params(self, TABLE, validate=_check_renderer, on_change=self._apply)
+        self._after = _entries(self.p["start_after_subscribers"])
+        services = _entries(self.p["reset_services"])
         self._reset_clients = [self.create_client(Trigger, s) for s in services]
         self.sequence = StartSequence(enabled=bool(services))
         self._outside: set[str] = set()  # markers already reported outside the frame
         self._ignore_before_ns = -math.inf
-        self.renderer = self._build({})
-        self.add_on_set_parameters_callback(self._check)
+        self.renderer = renderer_from(self.p.values)
         self._next_t = -math.inf
         self._calibration_written = False
         self.frames = 0
-        self._pub = self.create_publisher(Image, "/camera/image_raw", 10)
-        self.create_subscription(HybridState, "/rig/world/state", self._on_state, 100)
+        self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
+        self.create_subscription(HybridState, topics.RIG_WORLD_STATE, self._on_state,
+                                 qos.DEEP_INPUT)
 
-    def _build(self, override: dict) -> CameraRenderer:
-        """A renderer from the parameters (with `override` applied); CompareError if invalid."""
-        v = {n: self.get_parameter(n).value for n in (*FLOATS, *INTS, *STRINGS)}
-        v.update(override)
-        geometry = {leaf: LeafGeometry(v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"],
-                                       v[f"{leaf}_lamina_length_m"])
-                    for leaf in ("natural", "artificial")}
-        settings = RenderSettings(width=v["width"], height=v["height"],
-                                  marker_radius_px=v["marker_radius_px"], polarity=v["polarity"],
-                                  noise_std=v["noise_std"], flicker=v["flicker"],
-                                  occlusion_prob=v["occlusion_prob"], seed=v["seed"])
-        calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
-        return CameraRenderer(calib, settings, geometry)
-
-    def _check(self, params) -> SetParametersResult:
-        try:
-            renderer = self._build({p.name: p.value for p in params})
-        except (CompareError, KeyError, TypeError) as e:
-            return SetParametersResult(successful=False, reason=str(e))
-        self.renderer = renderer
-        self._calibration_written = False  # a new calibration is written with the next frame
-        return SetParametersResult(successful=True)
+    def _apply(self, changes: dict) -> None:
+        """After a set was accepted (post-set): a new renderer, a new calibration next frame."""
+        self.renderer = renderer_from(self.p.values)
+        self._calibration_written = False
 
     def _on_state(self, msg: HybridState) -> None:
         # integer nanoseconds: a frame period never drifts by float round-off
@@ -146,7 +147,7 @@ class VirtualCamera(Node):
             return  # a reset is pending, or this state is from the run before the reset
         if t < self._next_t:
             return
-        period = round(1e9 / self.get_parameter("fps").value)
+        period = round(1e9 / self.p["fps"])
         # next frame one period later; after a pause or a world reset start again from t
         self._next_t = t + period if t - self._next_t > period else self._next_t + period
         angles = {"natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
@@ -168,7 +169,7 @@ class VirtualCamera(Node):
         frame, _ = self.renderer.render(angles)
         img = Image(header=header, height=frame.shape[0], width=frame.shape[1],
                     encoding="mono8", is_bigendian=0, step=frame.shape[1])
-        img.header.frame_id = self.get_parameter("frame_id").value
+        img.header.frame_id = self.p["frame_id"]
         img.data = frame.tobytes()
         self._pub.publish(img)
         self.frames += 1
@@ -186,14 +187,14 @@ class VirtualCamera(Node):
                     "origin_v_px, width, height)")
 
     def _subscribed(self) -> bool:
-        who = self.get_parameter("start_when_subscribed_by").value
-        wanted = [(who, "/camera/image_raw")] + [tuple(e.split("@", 1)) for e in self._after]
+        who = self.p["start_when_subscribed_by"]
+        wanted = [(who, topics.CAMERA_IMAGE)] + [tuple(e.split("@", 1)) for e in self._after]
         return all(any(not node or info.node_name == node
                        for info in self.get_subscriptions_info_by_topic(topic))
                    for node, topic in wanted)
 
     def _reset_world(self) -> None:
-        grid = self.get_parameter("reset_grid_s").value
+        grid = self.p["reset_grid_s"]
         if grid <= 0:
             self._call_resets()
             return
@@ -216,7 +217,7 @@ class VirtualCamera(Node):
             # this does); every state stamped before it is from the old run, even one with a
             # small t_model_s (a world started just before the reset)
             now = self.get_clock().now().nanoseconds
-            g = round(self.get_parameter("reset_grid_s").value * 1e9)
+            g = round(self.p["reset_grid_s"] * 1e9)
             self._ignore_before_ns = now + (-now) % g
         for cli in self._reset_clients:
             cli.call_async(Trigger.Request())
@@ -226,10 +227,10 @@ class VirtualCamera(Node):
     def _write_calibration(self, angles) -> None:
         r = self.renderer
         doc = calibration_document(r.calib, r.s, r.markers_px(angles),
-                                   self.get_parameter("fps").value,
-                                   self.get_parameter("tracker_search_px").value)
+                                   self.p["fps"],
+                                   self.p["tracker_search_px"])
         text = yaml.safe_dump(doc, sort_keys=False)
-        path = self.get_parameter("calibration_file").value
+        path = self.p["calibration_file"]
         if path:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
             Path(path).write_text(text)
@@ -241,20 +242,7 @@ class VirtualCamera(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = VirtualCamera()
-    except CompareError as e:
-        print(f"virtual_camera: error: {e}", flush=True)
-        rclpy.try_shutdown()
-        raise SystemExit(2) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(CompareError,)))
 
 
 if __name__ == "__main__":
