@@ -14,7 +14,13 @@ pytestmark = pytest.mark.ros
 EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/live_view"
 
 
-def test_live_view_advertises_and_relays(rclpy_node, start_process):
+@pytest.mark.parametrize("offer, chosen", [
+    # the Foxglove app offers both; foxglove-sdk's server alone would refuse the second case
+    # (HTTP 400): older Foxglove builds and Lichtblick offer only foxglove.websocket.v1
+    (["foxglove.websocket.v1", "foxglove.sdk.v1"], "foxglove.sdk.v1"),
+    (["foxglove.websocket.v1"], "foxglove.websocket.v1"),
+])
+def test_live_view_advertises_and_relays(rclpy_node, start_process, offer, chosen):
     from rclpy.serialization import deserialize_message, serialize_message
     from websockets.sync.client import connect
 
@@ -33,11 +39,8 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process):
     assert url, proc.output()
     msg = ComparisonMetrics(agreement_score=0.75, outcome_model="separated")
     channels: dict[str, dict] = {}
-    # foxglove-sdk 0.30 speaks "foxglove.sdk.v1" (the successor of "foxglove.websocket.v1",
-    # which it rejects with HTTP 400); a client offering both, as the Foxglove app does, connects.
-    with connect(url, subprotocols=["foxglove.websocket.v1", "foxglove.sdk.v1"],
-                 open_timeout=10) as ws:
-        assert ws.subprotocol == "foxglove.sdk.v1"
+    with connect(url, subprotocols=offer, open_timeout=10) as ws:
+        assert ws.subprotocol == chosen
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not {"/compare/metrics", "/model/state"} <= set(
                 channels):
@@ -78,3 +81,20 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process):
         # not defined, so byte equality with a local serialize_message would be luck).
         assert len(payload) == len(serialize_message(msg))
         assert deserialize_message(payload, ComparisonMetrics) == msg
+
+
+def test_live_view_refuses_a_client_without_a_foxglove_subprotocol(start_process):
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    proc = start_process([EXE, "--ros-args", "-p", "port:=0"])
+    url = None
+    deadline = time.monotonic() + 30
+    while url is None and time.monotonic() < deadline:
+        m = re.search(r"live_view: (ws://127\.0\.0\.1:\d+)", proc.output())
+        url = m.group(1) if m else None
+        time.sleep(0.1)
+    assert url, proc.output()
+    with pytest.raises(InvalidStatus) as err:
+        connect(url, subprotocols=["chat"], open_timeout=10)
+    assert err.value.response.status_code == 400

@@ -12,27 +12,41 @@ import importlib
 import time
 
 import foxglove
-import rclpy
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
-)
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from leaf_bag.errors import BagError
 from leaf_bag.msgdef import message_definition
+from leaf_common import topics
+from leaf_common.errors import CommonError
+from leaf_common.node.main import run_node
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
+from leaf_lab.ws_subprotocols import SUBPROTOCOLS, SubprotocolFront
 
 # The suite's topics (CONTRIBUTING.md). /rosout and parameter events are left out on purpose.
-SUITE_TOPICS = ["/model/joint_states", "/model/state", "/model/contacts", "/wind",
-                "/camera/image_raw", "/tracking/markers", "/tracking/leaves",
-                "/tracking/joint_states", "/tracking/debug_image", "/electrometer/samples",
-                "/electrometer/events", "/scope/samples", "/rig/world/state", "/compare/metrics",
-                "/diagnostics", "/clock"]
+SUITE_TOPICS = [topics.MODEL_JOINT_STATES, topics.MODEL_STATE, topics.MODEL_CONTACTS,
+                topics.WIND, topics.CAMERA_IMAGE, topics.TRACKING_MARKERS,
+                topics.TRACKING_LEAVES, topics.TRACKING_JOINT_STATES,
+                topics.TRACKING_DEBUG_IMAGE, topics.ELECTROMETER_SAMPLES,
+                topics.ELECTROMETER_EVENTS, topics.SCOPE_SAMPLES, topics.RIG_WORLD_STATE,
+                topics.COMPARE_METRICS, topics.DIAGNOSTICS, topics.CLOCK]
 # Best effort matches reliable and best-effort publishers alike; a viewer may drop, not block.
 RELAY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+TABLE = ParamTable("live_view", {
+    "host": Param("127.0.0.1", "interface the WebSocket server binds to (loopback by default)"),
+    "port": Param(8765, "WebSocket port (0 = any free port)", 0, 65535),
+    "topics": Param(SUITE_TOPICS, "topics relayed when they appear in the graph",
+                    dynamic=True),
+    "image_max_hz": Param(10.0, "largest relay rate of sensor_msgs/Image topics [Hz] (900 fps "
+                          "frames would saturate the link)", 0.1, 1000.0, dynamic=True),
+})
+
+
+def _check_topics(values: dict) -> str | None:
+    bad = [t for t in values["topics"] if not t.startswith("/")]
+    return f"topics={bad}: names must be absolute (start with /)" if bad else None
 
 
 def message_class(type_name: str):
@@ -43,37 +57,27 @@ def message_class(type_name: str):
 class LiveView(Node):
     def __init__(self) -> None:
         super().__init__("live_view")
-        self.declare_parameter("host", "127.0.0.1", ParameterDescriptor(
-            description="interface the WebSocket server binds to (loopback by default)",
-            read_only=True))
-        self.declare_parameter("port", 8765, ParameterDescriptor(
-            description="WebSocket port (0 = any free port)", read_only=True,
-            integer_range=[IntegerRange(from_value=0, to_value=65535)]))
-        self.declare_parameter("topics", SUITE_TOPICS, ParameterDescriptor(
-            description="topics relayed when they appear in the graph"))
-        self.declare_parameter("image_max_hz", 10.0, ParameterDescriptor(
-            description="largest relay rate of sensor_msgs/Image topics [Hz] (900 fps frames "
-                        "would saturate the link)",
-            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=1000.0)]))
-        self.add_on_set_parameters_callback(self._check)
-        host, port = self.get_parameter("host").value, self.get_parameter("port").value
-        self.server = foxglove.start_server(name="leafwind", host=host, port=port)
-        self.get_logger().info(f"Foxglove WebSocket on ws://{host}:{self.server.port}")
-        print(f"live_view: ws://{host}:{self.server.port}", flush=True)
+        self.p = declare_params(self, TABLE, validate=_check_topics)
+        host, port = self.p["host"], self.p["port"]
+        # the SDK's server on a private loopback port; users connect to the front, which
+        # speaks both subprotocol names (ws_subprotocols.py)
+        self.server = foxglove.start_server(name="leafwind", host="127.0.0.1", port=0)
+        try:
+            self.front = SubprotocolFront(host, port, f"ws://127.0.0.1:{self.server.port}")
+        except OSError as e:
+            self.server.stop()
+            raise CommonError(f"cannot serve on {host}:{port}: {e.strerror or e}") from None
+        self.front.start()
+        self.get_logger().info(f"Foxglove WebSocket on ws://{host}:{self.front.port} "
+                               f"(subprotocols {', '.join(SUBPROTOCOLS)})")
+        print(f"live_view: ws://{host}:{self.front.port}", flush=True)
         self.channels: dict[str, foxglove.Channel] = {}
         self._last_image: dict[str, float] = {}
         self._discover()
         self.create_timer(1.0, self._discover)
 
-    def _check(self, params) -> SetParametersResult:
-        for p in params:
-            if p.name == "topics" and any(not t.startswith("/") for t in p.value):
-                return SetParametersResult(successful=False,
-                                           reason=f"topics={p.value}: names must be absolute")
-        return SetParametersResult(successful=True)
-
     def _discover(self) -> None:
-        wanted = set(self.get_parameter("topics").value)
+        wanted = set(self.p["topics"])
         for topic, types in self.get_topic_names_and_types():
             if topic not in wanted or topic in self.channels or not types:
                 continue
@@ -97,28 +101,19 @@ class LiveView(Node):
         def cb(data: bytes) -> None:
             if image:
                 now = time.monotonic()
-                if now - self._last_image.get(topic, -1e9) < 1.0 / self.get_parameter(
-                        "image_max_hz").value:
+                if now - self._last_image.get(topic, -1e9) < 1.0 / self.p["image_max_hz"]:
                     return
                 self._last_image[topic] = now
             ch.log(data, log_time=self.get_clock().now().nanoseconds)
         return cb
 
-    def close(self) -> None:
+    def on_shutdown(self) -> None:
+        self.front.stop()
         self.server.stop()
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = LiveView()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    raise SystemExit(run_node(LiveView, args, name="live_view"))
 
 
 if __name__ == "__main__":
