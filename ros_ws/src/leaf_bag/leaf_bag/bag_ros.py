@@ -9,11 +9,8 @@ import dataclasses
 import importlib
 from typing import Any, TypeVar
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import (
     DurabilityPolicy,
     HistoryPolicy,
@@ -24,6 +21,8 @@ from rclpy.qos import (
 
 from leaf_bag import qos
 from leaf_bag.errors import BagError
+from leaf_common.node.params import declare_params
+from leaf_common.node.spec import Param, ParamTable
 
 _POLICIES = {"history": HistoryPolicy, "reliability": ReliabilityPolicy,
              "durability": DurabilityPolicy, "liveliness": LivelinessPolicy}
@@ -86,20 +85,13 @@ Options = TypeVar("Options")
 
 
 def declare_options(node: Node, opts: Options, verb: str, skip: tuple[str, ...] = ()) -> Options:
-    """Declare every field of ``opts`` as a read-only parameter whose default is the parsed
-    command-line value (so ``--ros-args -p name:=value`` overrides it); returns the result."""
-    values = {}
-    for key, default in dataclasses.asdict(opts).items():
-        if key in skip:
-            values[key] = default
-            continue
-        desc = ParameterDescriptor(description=f"ros2 bag {verb} option {key}", read_only=True)
-        if isinstance(default, list) and not default:  # an empty list has no inferable type
-            node.declare_parameter(key, Parameter.Type.STRING_ARRAY, desc)
-            try:
-                values[key] = list(node.get_parameter(key).value)
-            except ParameterUninitializedException:
-                values[key] = []
-        else:
-            values[key] = node.declare_parameter(key, default, desc).value
-    return type(opts)(**values)
+    """Declare every field of ``opts`` as a read-only parameter (leaf_common's table) whose
+    default is the parsed command-line value, so ``--ros-args -p name:=value`` overrides it
+    and a misspelt ``-p`` key is refused; returns the result."""
+    fields = dataclasses.asdict(opts)
+    table = ParamTable(node.get_name(), {
+        key: Param(default, f"ros2 bag {verb} option {key}",
+                   kind="str[]" if isinstance(default, list) and not default else "")
+        for key, default in fields.items() if key not in skip})
+    params = declare_params(node, table)
+    return type(opts)(**{k: (v if k in skip else params[k]) for k, v in fields.items()})

@@ -10,31 +10,28 @@ measures how late it published each message and reports it (log and /diagnostics
 from __future__ import annotations
 
 import itertools
-import signal
 import sys
 import threading
 import time
 
-import rclpy
 import yaml
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock as RosClock
 from rclpy.clock_type import ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from leaf_interfaces.srv import SetRate
-from leaf_bag import bag_ros
-from leaf_bag import qos
+from leaf_bag import bag_ros, qos
 from leaf_bag.errors import BagError
 from leaf_bag.info import SERVICE_EVENT_SUFFIX
 from leaf_bag.options import PlayOptions, TopicFilter
 from leaf_bag.playback import LatenessStats, PlaybackClock
 from leaf_bag.reader import BagReader
+from leaf_common import topics as suite_topics
+from leaf_common.node.diagnostics import Diagnostics
+from leaf_common.node.main import run_node
+from leaf_interfaces.srv import SetRate
 
 
 def _overrides(path: str) -> dict[str, dict]:
@@ -79,13 +76,32 @@ class Player(Node):
         self._clock_pub = None
         if opts.clock_hz:
             self._clock_pub = self.create_publisher(
-                Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+                Clock, suite_topics.CLOCK,
+                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         self.create_service(Trigger, "~/pause", self._pause)
         self.create_service(Trigger, "~/resume", self._resume)
         self.create_service(SetRate, "~/set_rate", self._set_rate)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_timer(1.0, self._report, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self._diag = Diagnostics(self, "leaf_bag")
+        steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self._report, clock=steady)
+        self.create_timer(0.1, self._end_when_done, clock=steady)
         self._next_clock = 0.0
+        self._worker = threading.Thread(target=self.play, name="playback", daemon=True)
+
+    def start(self) -> Player:
+        self._worker.start()
+        return self
+
+    def _end_when_done(self) -> None:
+        if self.done.is_set():
+            raise SystemExit(0)  # run_node: the playback ended, shut down
+
+    def on_shutdown(self) -> None:
+        # also on a signal arriving just as playback ended: the summary is not cut short
+        self.done.set()
+        self.playback.resume()  # wake the playback thread
+        self._worker.join(timeout=5.0)
+        self.get_logger().info(f"Playback of {self.opts.bag_path}: {self.lateness.text()}")
 
     # -- services ---------------------------------------------------------------------------
 
@@ -108,13 +124,9 @@ class Player(Node):
         return response
 
     def _report(self) -> None:
-        d = self.lateness.summary()
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
-                                  message="paused" if self.playback.paused else "playing",
-                                  hardware_id="leaf_lab")
-        status.values = [KeyValue(key=k, value=f"{v:.3f}") for k, v in d.items()]
-        status.values.append(KeyValue(key="rate", value=str(self.playback.rate)))
-        self._diag.publish(DiagnosticArray(status=[status]))
+        values = {k: f"{v:.3f}" for k, v in self.lateness.summary().items()}
+        values["rate"] = self.playback.rate
+        self._diag.publish("ok", "paused" if self.playback.paused else "playing", values)
 
     # -- playback (own thread; the executor serves the services meanwhile) -------------------
 
@@ -178,43 +190,13 @@ class Player(Node):
 
 
 def run_player(opts: PlayOptions, ros_args: list[str] | None = None) -> int:
-    """Play until the end (or SIGINT/SIGTERM with --loop). Returns the exit code."""
+    """Play until the end (or SIGINT/SIGTERM, leaf_common's run_node). Returns the exit code;
+    a BagError goes to the caller (``ros2 bag play: error:``)."""
     reader = BagReader(opts.bag_path)  # bad bags fail before ROS starts
     for problem in reader.problems:
         print(f"[WARN] {problem}", file=sys.stderr)
-    rclpy.init(args=["player", *(ros_args or [])],
-               signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT,
-                                                                      signal.SIGTERM)}
-    node = None
-    try:
-        node = Player(opts, reader)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        worker = threading.Thread(target=node.play, name="playback", daemon=True)
-        worker.start()
-        while not node.done.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        worker.join(timeout=5.0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # A Ctrl-C arriving now (e.g. just as playback ended) must not cut the summary short
-        for sig in previous:
-            signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
-            node.done.set()
-            node.playback.resume()  # wake the playback thread
-            node.get_logger().info(f"Playback of {opts.bag_path}: {node.lateness.text()}")
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return 0
-
-
-def _raise_interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
+    return run_node(lambda: Player(opts, reader).start(), ["player", *(ros_args or [])],
+                    name="player", reraise=(BagError,))
 
 
 def main(argv: list[str] | None = None) -> None:

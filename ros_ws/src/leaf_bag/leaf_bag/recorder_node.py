@@ -9,28 +9,24 @@ Services ``~/pause``, ``~/resume``, ``~/split_bagfile`` (std_srvs/Trigger).
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from functools import partial
 
-import rclpy
 from rclpy.clock import Clock as RosClock
 from rclpy.clock_type import ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_policy_name_from_kind
-from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
-from leaf_bag import bag_ros
-from leaf_bag import loss, msgdef, qos
+from leaf_bag import bag_ros, loss, msgdef, qos
 from leaf_bag.errors import BagError
 from leaf_bag.metadata import TopicInfo
 from leaf_bag.options import RecordOptions, TopicFilter
 from leaf_bag.writer import BagWriter
+from leaf_common.node.main import run_node
 
 _DRAIN = 256  # messages taken per callback at most
 
@@ -266,6 +262,10 @@ class Recorder(Node):
             self.update_custom_data()
             self.writer.flush_if_due()
 
+    def on_shutdown(self) -> None:
+        if not self.close():
+            raise SystemExit(1)
+
     def close(self) -> bool:
         """Close the bag and log what it holds; never raises (False if closing failed)."""
         log = self.get_logger()
@@ -291,42 +291,11 @@ class Recorder(Node):
 
 
 def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
-    """Record until SIGINT/SIGTERM; the bag is always closed. Returns the exit code."""
-    # Our own SIGINT/SIGTERM handling: rclpy's would shut the context down before we close.
-    rclpy.init(args=["recorder", *(ros_args or [])],
-               signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-
-    def request_stop(signum, frame) -> None:
-        # Only a flag: an exception raised here could land between writing a message and
-        # counting it. The spin loop below looks at the flag at least every 0.2 s.
-        stop.append(signum)
-
-    # SIGINT too: a shell starts background jobs with SIGINT ignored.
-    previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT,
-                                                                  signal.SIGTERM)}
-    node = None
-    code = 0
-    try:
-        node = Recorder(opts)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop:  # with a timeout: Python handles signals only between waits
-            executor.spin_once(timeout_sec=0.2)
-    except ExternalShutdownException:
-        pass
-    finally:
-        # A second Ctrl-C while the bag is being closed must not leave it half written
-        for sig in previous:
-            signal.signal(sig, signal.SIG_IGN)
-        if node is not None:
-            if not node.close():
-                code = 1
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return code
+    """Record until SIGINT/SIGTERM (leaf_common's run_node: the signal only ends the spin, so no
+    message is counted and not written); the bag is always closed, a second signal waits for
+    it. Returns the exit code; a BagError goes to the caller (``ros2 bag record: error:``)."""
+    return run_node(lambda: Recorder(opts), ["recorder", *(ros_args or [])], name="recorder",
+                    reraise=(BagError,))
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -9,7 +9,10 @@
 - a refused parameter (``ParamError``) or an error of the node's subsystem (``errors``) ends
   the node with one line on stderr, ``<node>: <message>``, and exit code 2; anything else is a
   bug: its traceback goes to stderr and the exit code is 1;
-- a callback may end the node with ``raise SystemExit(code)`` (a finished offline run: 0).
+- a callback may end the node with ``raise SystemExit(code)`` (a finished offline run: 0), and
+  so may ``on_shutdown`` (a file that could not be closed completely: 1);
+- exceptions listed in ``reraise`` are raised again after the shutdown, for a caller that
+  reports them in its own words (``ros2 bag record: error: ...``).
 
 A signal during construction (a node waiting for a file or compiling kernels) stops it too.
 """
@@ -75,13 +78,14 @@ def make_executor(kind: str, context):
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, name: str,
              errors: tuple[type[BaseException], ...] = (),
-             executor: str | Callable[[Node], str] = "single_threaded") -> int:
+             executor: str | Callable[[Node], str] = "single_threaded",
+             reraise: tuple[type[BaseException], ...] = ()) -> int:
     """Build the node with ``factory()``, spin until a signal or SystemExit, shut it down;
     returns the exit code (0 stopped, 2 refused input, 1 bug). ``executor`` may be a function
     of the node (a parameter chooses it)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _Stop(name)
-    node, ex, code = None, None, 0
+    node, ex, code, pending = None, None, 0, None
     try:
         node = factory()
         kind = executor(node) if callable(executor) else executor
@@ -92,6 +96,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, name
             ex.spin_once(timeout_sec=SPIN_PERIOD_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except reraise as exc:
+        pending = exc
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
         if isinstance(exc.code, str):
@@ -106,6 +112,8 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, name
         stop.phase = "stopping"
         code = _shutdown(name, node, ex, errors) or code
         stop.restore()
+    if pending is not None:
+        raise pending
     return code
 
 
@@ -116,6 +124,8 @@ def _shutdown(name: str, node: Node | None, ex, errors) -> int:
         try:
             if hook is not None:
                 hook()
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 1
         except (CommonError, *errors) as exc:
             print(f"{name}: {exc}", file=sys.stderr, flush=True)
             code = 2
