@@ -15,6 +15,7 @@ import math
 import sys
 from pathlib import Path
 
+from leaf_common import topics as T
 from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
@@ -22,8 +23,8 @@ from leaf_lab.compare.errors import CompareError
 from leaf_lab.compare.summary import HEADLINE, whole_run, write_summary
 from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window, window_end
 
-TOPICS = ("/model/state", "/model/contacts", "/tracking/leaves", "/electrometer/events",
-          "/electrometer/samples", "/compare/metrics")
+TOPICS = (T.MODEL_STATE, T.MODEL_CONTACTS, T.TRACKING_LEAVES, T.ELECTROMETER_EVENTS,
+          T.ELECTROMETER_SAMPLES, T.COMPARE_METRICS)
 # Stated tolerance of the live/offline equality: windows whose sample counts agree are the same
 # computation on the same floats; only summation order could differ, so 1e-9 relative.
 REL_TOL = 1e-9
@@ -60,18 +61,18 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
     except BagError as e:
         raise CompareError(f"cannot read bag {path}: {e}") from e
     present = [t for t in TOPICS if t in reader.topics]
-    if "/model/state" not in present or "/tracking/leaves" not in present:
+    if T.MODEL_STATE not in present or T.TRACKING_LEAVES not in present:
         raise CompareError(f"bag {path} lacks /model/state or /tracking/leaves (has: "
                            f"{', '.join(sorted(reader.topics)) or 'no topics'}); nothing to "
                            "compare")
     classes = {t: _cls(reader.topics[t].type) for t in present}
     data, recorded = CompareData(), []
-    add = {"/model/state": lambda m: ingest.add_model_state(data, m),
-           "/model/contacts": lambda m: ingest.add_model_contact(data, m),
-           "/tracking/leaves": lambda m: ingest.add_tracked_leaves(data, m, cfg),
-           "/electrometer/events": lambda m: ingest.add_electrical_event(data, m),
-           "/electrometer/samples": lambda m: ingest.add_sample_block(data, m, quantity),
-           "/compare/metrics": recorded.append}
+    add = {T.MODEL_STATE: lambda m: ingest.add_model_state(data, m),
+           T.MODEL_CONTACTS: lambda m: ingest.add_model_contact(data, m),
+           T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
+           T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
+           T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
+           T.COMPARE_METRICS: recorded.append}
     for bm in reader.messages(present):
         add[bm.topic](deserialize_message(bm.data, classes[bm.topic]))
     return data, recorded, reader.problems
