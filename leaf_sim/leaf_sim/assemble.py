@@ -8,12 +8,13 @@ import numpy as np
 from scipy.optimize import brentq
 
 from leaf_sim import dynamics as d
+from leaf_sim import turbulence
 from leaf_sim.aero import MODEL_KPKV, MODEL_SINE, helmbold_kp
 from leaf_sim.contact import contact_damping, touching, wrap_angle
 from leaf_sim.equilibrium import continuation
 from leaf_sim.errors import ModelError
 from leaf_sim.params import LeafParams, PairParams
-from leaf_sim.wind import MODE_CONSTANT, MODE_GUST, MODE_SERIES, WindSeries
+from leaf_sim.wind import MODE_CONSTANT, MODE_GUST, MODE_SERIES, MODE_TURBULENT, WindSeries
 
 
 def effective_leaves(pair: PairParams) -> tuple[LeafParams, LeafParams]:
@@ -101,6 +102,13 @@ def pack(pair: PairParams, series: WindSeries | None = None) -> tuple[np.ndarray
     p[d.G_CN90] = a.cn90
     p[d.G_KV] = a.kv
     set_wind(p, w.speed_mps, w.gust_amplitude, w.gust_period_s, series is not None)
+    turb = None
+    if series is None and w.turbulence_intensity > 0.0 and w.speed_mps > 0.0:
+        turb = turbulence.modes(w.turbulence_intensity, w.turbulence_length_scale_m,
+                                w.speed_mps, spectrum=w.turbulence_spectrum,
+                                seed=w.turbulence_seed, cutoff_hz=w.turbulence_cutoff_hz,
+                                n_modes=w.turbulence_modes)
+        p[d.G_WMODE] = MODE_TURBULENT
     p[d.G_PSIMODE] = d.PSI_LEAF if w.psi_convention == "leaf_frame" else d.PSI_FIXED
     p[d.G_ARM] = 0.0 if a.moment_arm == "paper" else 1.0
     p[d.G_KC] = c.kc_nm_per_rad
@@ -109,7 +117,9 @@ def pack(pair: PairParams, series: WindSeries | None = None) -> tuple[np.ndarray
     p[d.G_DIRFIX] = np.nan if w.direction_rad is None else w.direction_rad
     # gap_m = (gamma_A - gamma_N) * r_ref with r_ref = |O C_A| of the unloaded artificial leaf
     p[d.G_RREF] = art.petiole_chord_m + art.lever_m
-    if series is None:
+    if turb is not None:
+        ts, us = turb.omega, np.concatenate([turb.amplitude, turb.phase])
+    elif series is None:
         ts, us = np.zeros(1), np.zeros(1)
     else:
         ts, us = series.t_s, series.speed_mps

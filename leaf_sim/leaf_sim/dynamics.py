@@ -7,7 +7,8 @@ State y = [phi_N, phi_A, phi'_N, phi'_A]. Per leaf J (notes sect. 0, sign note):
 phi0 is the unloaded chord angle (0 for the straight artificial petiole). Wind (Eq. 2 with
 CD sin + CL cos = CN, notes sect. 2/3): the air moves along w_hat with speed U~(t); the lamina
 centre C moves with vC; Vr = U~ w_hat - vC; psi = atan2(Vr.n, Vr.t) (> 0: air on the lower face,
-pushes up); M_wind = 0.5 rho S |Vr|^2 CN(psi) arm.
+pushes up); M_wind = 0.5 rho S |Vr|^2 CN(psi) arm. U~(t) is leaf_sim.wind.wind_speed (Eq. 8, plus
+turbulence modes or a measured series in the tables ts, us).
 
 w_hat convention (notes sect. 3 and 10), with beta_rel = atan2(sin psi0, side cos psi0),
 side = -1 for wind from the tip, +1 from the stem:

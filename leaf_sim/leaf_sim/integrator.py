@@ -7,6 +7,9 @@ switching need anyway, so no Jacobian is needed. One compiled loop, no Python pe
 
 Dense output: Hairer's 4th-order continuous extension of DOPRI5. Events: a sign change of the
 penetration delta over an accepted step is located by bisection on the dense output.
+
+numba's cache of this module holds the inlined right-hand side (dynamics, wind) but is keyed
+on this file only: a change there needs a change here (or an emptied __pycache__) to recompile.
 """
 
 from __future__ import annotations

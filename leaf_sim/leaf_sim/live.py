@@ -45,32 +45,6 @@ class Sample:
     invalid_reason: str = ""
 
 
-def turbulent_wind(speed_mps: float, gust_amplitude: float, gust_period_s: float,
-                   intensity: float, seed: int, duration_s: float,
-                   dt_s: float = 0.01, correlation_s: float = 0.1) -> WindSeries:
-    """Eq. 8 gust plus seeded turbulence (first-order low-pass noise, std = intensity*U).
-
-    The paper's wind is deterministic; free-stream turbulence of a fan is not, and a lab wants
-    to see how robust an outcome is to it, reproducibly (hence the seed).
-    """
-    for name, val, lo, hi in (("intensity", intensity, 0.0, 1.0),
-                              ("duration_s", duration_s, 0.0, 1e6)):
-        if not (math.isfinite(val) and lo <= val <= hi):
-            raise ModelError(f"{name} = {val!r}: allowed {lo}..{hi}")
-    n = int(math.ceil(duration_s / dt_s)) + 2
-    t = np.arange(n) * dt_s
-    rng = np.random.default_rng(seed)
-    a = math.exp(-dt_s / correlation_s)
-    noise = np.empty(n)
-    noise[0] = rng.standard_normal()
-    w = rng.standard_normal(n) * math.sqrt(1.0 - a * a)
-    for i in range(1, n):  # AR(1) keeps unit variance with the given correlation time
-        noise[i] = a * noise[i - 1] + w[i]
-    u = speed_mps * (1.0 + gust_amplitude * np.sin(2.0 * math.pi * t / gust_period_s))
-    u = np.maximum(u + intensity * speed_mps * noise, 0.0)
-    return WindSeries(t, u)
-
-
 class LiveSim:
     """A Stepper plus a publication grid of `rate_hz` samples per second of model time."""
 

@@ -46,8 +46,16 @@ PARAMS: dict[str, Param] = {
                                     'subscriber of /model/state and /model/contacts before '
                                     'running (a recorder started at the same time) [s]',
                                     0.0, 600.0),
-    'seed': Param(0, 'random seed of the turbulence', 0, 2**31 - 1),
-    'turbulence_intensity': Param(0.0, 'seeded free-stream turbulence, std/U [-]', 0.0, 1.0),
+    'seed': Param(0, 'seed of the turbulence (frequencies, phases): same seed, same wind',
+                  0, 2**31 - 1, dynamic=True),
+    'turbulence_intensity': Param(0.0, 'free-stream turbulence sigma_u/U on top of Eq. 8 '
+                                  '(0 = none; docs/model.md) [-]', 0.0, 1.0, dynamic=True),
+    'turbulence_length_scale': Param(0.2, 'integral length scale L of the turbulence [m]',
+                                     1e-3, 1e3, dynamic=True),
+    'turbulence_spectrum': Param('von_karman', 'turbulence spectrum: von_karman or kaimal',
+                                 choices=('von_karman', 'kaimal'), dynamic=True),
+    'turbulence_cutoff_hz': Param(50.0, 'highest turbulence frequency resolved [Hz]',
+                                  0.1, 1e3, dynamic=True),
     'wind_source': Param('model', 'model (Eq. 8) or topic (measured anemometer on wind_topic)',
                          choices=('model', 'topic'), dynamic=True),
     'wind_topic': Param('/wind', 'leaf_interfaces/WindSpeed topic used when wind_source=topic'),
@@ -72,6 +80,11 @@ def pair_from_parameters(p: dict[str, Any]) -> PairParams:
         'wind.wind_from': p['wind_from'],
         'natural.psi0_deg': float(p['psi0_natural_deg']),
         'artificial.psi0_deg': float(p['psi0_artificial_deg']),
+        'wind.turbulence_intensity': float(p['turbulence_intensity']),
+        'wind.turbulence_length_scale_m': float(p['turbulence_length_scale']),
+        'wind.turbulence_spectrum': p['turbulence_spectrum'],
+        'wind.turbulence_cutoff_hz': float(p['turbulence_cutoff_hz']),
+        'wind.turbulence_seed': int(p['seed']),
     }
     if not math.isnan(p['wind_direction_deg']):
         overrides['wind.direction_rad'] = math.radians(p['wind_direction_deg'])

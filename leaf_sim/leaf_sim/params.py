@@ -23,6 +23,7 @@ AERO_MODELS = ("sine", "kpkv")
 MOMENT_ARMS = ("paper", "exact")
 STARTS = ("equilibrium", "unloaded")
 STIFFNESS_SOURCES = ("petiole", "table")
+TURBULENCE_SPECTRA = ("von_karman", "kaimal")  # leaf_sim.turbulence.SPECTRA
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,13 @@ class WindParams:
     psi_convention: str = "leaf_frame"
     wind_from: str = "tip"
     direction_rad: float | None = None
+    # free-stream turbulence on top of Eq. 8 (leaf_sim.turbulence); intensity 0 = none
+    turbulence_intensity: float = 0.0
+    turbulence_length_scale_m: float = 0.2
+    turbulence_spectrum: str = "von_karman"
+    turbulence_cutoff_hz: float = 50.0
+    turbulence_modes: int = 64
+    turbulence_seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -370,6 +378,14 @@ def validate_pair(pair: PairParams) -> PairParams:
     _check_choice("wind.wind_from", w.wind_from, WIND_SIDES)
     if w.direction_rad is not None:
         check_range("wind.direction_rad", w.direction_rad, -2 * math.pi, 2 * math.pi, "rad")
+    check_range("wind.turbulence_intensity", w.turbulence_intensity, 0.0, 1.0)
+    check_range("wind.turbulence_length_scale_m", w.turbulence_length_scale_m, 1e-3, 1e3, "m")
+    _check_choice("wind.turbulence_spectrum", w.turbulence_spectrum, TURBULENCE_SPECTRA)
+    check_range("wind.turbulence_cutoff_hz", w.turbulence_cutoff_hz, 0.1, 1e3, "Hz")
+    for name, lo, hi in (("turbulence_modes", 4, 4096), ("turbulence_seed", 0, 2**63 - 1)):
+        v = getattr(w, name)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ModelError(f"wind.{name} = {v!r}: allowed an integer {lo}..{hi}")
     if not isinstance(c.enabled, bool):
         raise ModelError(f"contact.enabled = {c.enabled!r}; allowed true or false")
     check_range("contact.kc_nm_per_rad", c.kc_nm_per_rad, 0.0, 1e4, "N m/rad")

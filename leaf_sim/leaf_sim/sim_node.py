@@ -24,12 +24,15 @@ from leaf_common.node.params import declare_params
 from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
 from leaf_interfaces.srv import SetWind
 from leaf_sim.errors import ModelError
-from leaf_sim.live import LiveSim, turbulent_wind
+from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
 from leaf_sim.ros_convert import event_msg, state_msgs
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 WIND_KEYS = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
+TURBULENCE_KEYS = {'turbulence_intensity': 'intensity', 'turbulence_length_scale':
+                   'length_scale_m', 'turbulence_spectrum': 'spectrum',
+                   'turbulence_cutoff_hz': 'cutoff_hz', 'seed': 'seed'}
 
 
 class SimNode(Node):
@@ -53,14 +56,8 @@ class SimNode(Node):
 
     # -- model -----------------------------------------------------------------------------
     def _build(self) -> None:
-        pair = pair_from_parameters(self.p)
-        wind = None
-        if self.p['turbulence_intensity'] > 0.0:
-            horizon = self.p['duration_s'] if self.p['duration_s'] > 0 else 3600.0
-            wind = turbulent_wind(self.p['wind_speed'], self.p['gust_amplitude'],
-                                  self.p['gust_period'], self.p['turbulence_intensity'],
-                                  self.p['seed'], horizon)
-        self.sim = LiveSim(pair, self.p['rate_hz'], wind)
+        pair = pair_from_parameters(self.p)  # the turbulence is part of the pair's wind
+        self.sim = LiveSim(pair, self.p['rate_hz'])
         self.t0: Time | None = None
         self._hold = False
         self.n_pub = 0
@@ -79,6 +76,8 @@ class SimNode(Node):
             st.set_wind(speed_mps=self.p['wind_speed'], gust_amplitude=self.p['gust_amplitude'],
                         gust_period_s=self.p['gust_period'],
                         direction_rad=_direction(self.p['wind_direction_deg']))
+        if changes.keys() & TURBULENCE_KEYS.keys():
+            st.set_turbulence(**{arg: self.p[k] for k, arg in TURBULENCE_KEYS.items()})
         if 'rate_hz' in changes:
             self.sim.set_rate(self.p['rate_hz'])
 

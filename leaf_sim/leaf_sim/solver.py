@@ -284,6 +284,15 @@ class Stepper:
             upd["wind.direction_rad"] = direction_rad
         self._update(upd)
 
+    def set_turbulence(self, intensity: float | None = None, length_scale_m: float | None = None,
+                       spectrum: str | None = None, cutoff_hz: float | None = None,
+                       seed: int | None = None) -> None:
+        """Change the free-stream turbulence (leaf_sim.turbulence) from now on."""
+        upd = {f"wind.turbulence_{k}": v for k, v in (
+            ("intensity", intensity), ("length_scale_m", length_scale_m),
+            ("spectrum", spectrum), ("cutoff_hz", cutoff_hz), ("seed", seed)) if v is not None}
+        self._update(upd)
+
     def set_measured_wind(self, t_s, speed_mps) -> None:
         """Use measured samples (held at the ends) as U~(t) from now on."""
         self._series = WindSeries(np.asarray(t_s, dtype=float), np.asarray(speed_mps, float))

@@ -17,6 +17,12 @@ wind:
   psi_convention: {value: leaf_frame, unit: "-", source: calibrated, note: "'leaf_frame': flow keeps psi0 to the current lamina (notes sect. 10); 'fixed': direction fixed at t = 0 (notes sect. 3 option 1)"}
   wind_from: {value: tip, unit: "-", source: notes-inferred, note: "'tip' (downstream hinge, can flip) or 'stem'"}
   direction_rad: {value: null, unit: rad, source: notes-inferred, note: "explicit shared direction of travel of the air (fixed convention only); null = per leaf from psi0"}
+  turbulence_intensity: {value: 0.0, unit: "1", source: notes-inferred, note: "sigma_u / U of free-stream turbulence on top of Eq. 8 (leaf_sim.turbulence); 0 = the paper's deterministic wind; the paper gives no value (a fan-driven tunnel: typically 0.01-0.1)"}
+  turbulence_length_scale_m: {value: 0.2, unit: m, source: notes-inferred, note: "integral length scale L (S(0) = 4 sigma^2 L/U); not in the paper; of the order of the fan/nozzle size of a lab tunnel"}
+  turbulence_spectrum: {value: von_karman, unit: "-", source: notes-inferred, note: "'von_karman' or 'kaimal' (IEC 61400-1 form with the same L)"}
+  turbulence_cutoff_hz: {value: 50.0, unit: Hz, source: notes-inferred, note: "highest resolved frequency: above the 3-7 Hz leaf modes and the ~20 Hz second lamina mode; smaller eddies average out over a 0.1 m lamina (U/L_lamina ~ 30-80 Hz)"}
+  turbulence_modes: {value: 64, unit: "-", source: calibrated, note: "cosines, log-spaced 1e-3 Hz..cutoff (band variance exact; cost 64 cos per RHS call)"}
+  turbulence_seed: {value: 0, unit: "-", source: notes-inferred, note: "seed of the frequencies and phases: same seed, same signal"}
 contact:
   enabled: {value: true, unit: "-", source: paper}
   kc_nm_per_rad: {value: 2.0, unit: N m/rad, source: notes-inferred, note: "~1e3 x Kt_A (notes sect. 4)"}

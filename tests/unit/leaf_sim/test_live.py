@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from leaf_sim.errors import ModelError
-from leaf_sim.live import LiveSim, turbulent_wind
+from leaf_sim.live import LiveSim
 from leaf_sim.params import load_pair
 from leaf_sim.solver import simulate
 
@@ -74,16 +74,3 @@ def test_reset_starts_over(pair):
 def test_bad_rate_is_refused(pair, rate):
     with pytest.raises(ModelError, match="rate_hz"):
         LiveSim(pair, rate_hz=rate)
-
-
-def test_turbulence_is_seeded_and_has_the_asked_intensity():
-    a = turbulent_wind(6.0, 0.0, 2.0, 0.1, seed=3, duration_s=200.0)
-    b = turbulent_wind(6.0, 0.0, 2.0, 0.1, seed=3, duration_s=200.0)
-    c = turbulent_wind(6.0, 0.0, 2.0, 0.1, seed=4, duration_s=200.0)
-    np.testing.assert_array_equal(a.speed_mps, b.speed_mps)
-    assert not np.array_equal(a.speed_mps, c.speed_mps)
-    # std of an AR(1) record of 2000 correlation times: within 10 % of 0.1 * U
-    assert np.std(a.speed_mps) == pytest.approx(0.6, rel=0.1)
-    assert np.mean(a.speed_mps) == pytest.approx(6.0, abs=0.1)
-    with pytest.raises(ModelError, match="intensity"):
-        turbulent_wind(6.0, 0.2, 2.0, 1.5, seed=0, duration_s=1.0)
