@@ -56,7 +56,7 @@ def _band_integral(spectrum: str, tau: float, f0: float, f1: float) -> float:
 
 @dataclass(frozen=True)
 class TurbulenceModes:
-    """omega [rad/s], amplitude [m/s] and phase [rad] of each cosine: u'(t) = sum a cos(w t + p)."""
+    """omega [rad/s], amplitude [m/s], phase [rad] per cosine: u(t) = sum a cos(w t + p)."""
 
     omega: np.ndarray
     amplitude: np.ndarray
