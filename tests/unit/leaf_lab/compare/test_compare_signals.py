@@ -8,7 +8,7 @@ from leaf_lab.compare import signals
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.errors import CompareError
 from leaf_lab.compare.events import match_events, precision_recall
-from leaf_lab.compare.outcome import fallback_classify
+from leaf_lab.compare.outcome import classify_window
 from leaf_lab.compare.series import Series
 
 DT = 0.002
@@ -97,15 +97,28 @@ def test_precision_recall_at_window_edges():
     assert np.isnan(p) and np.isnan(r)
 
 
-def test_fallback_outcome_classes():
+def test_window_outcome_is_leaf_sims_classifier():
+    # one classifier for model and measurement: the window adapter answers as
+    # leaf_sim.outcome.classify, including for a repeated stamp (a duplicated frame) and NaN gaps
+    from leaf_sim.outcome import classify
+
     t = np.arange(0, 2, 0.002)
     kw = dict(contact_gap_m=1e-3, flip_angle_rad=np.pi / 2)
     phi = np.full_like(t, -0.3)
-    assert fallback_classify(t, np.zeros_like(t), phi, **kw) == "constant_contact"
-    assert fallback_classify(t, np.full_like(t, 5e-3), phi, **kw) == "separated"
     gap = np.maximum(0, 3e-3 * np.sin(2 * np.pi * 5 * t))
-    assert fallback_classify(t, gap, phi, **kw) == "multiple_impacts"
-    assert fallback_classify(t, gap, np.linspace(-0.3, 2.0, len(t)), **kw) == "flip"
+    cases = [(np.zeros_like(t), phi, "constant_contact"),
+             (np.full_like(t, 5e-3), phi, "separated"),
+             (gap, phi, "multiple_impacts"),
+             (gap, np.linspace(-0.3, 2.0, len(t)), "flip")]
+    for g, p, name in cases:
+        assert classify_window(t, g, p, **kw) == (name, "leaf_sim")
+        assert classify(t, g, p, **kw).name == name
+    t2 = np.concatenate([t[:10], t[9:]])  # stamp 9 repeated
+    g2 = np.concatenate([gap[:10], gap[9:]])
+    g2[50] = np.nan
+    assert classify_window(t2, g2, np.full_like(t2, -0.3), **kw) == ("multiple_impacts",
+                                                                      "leaf_sim")
+    assert classify_window(t[:1], gap[:1], phi[:1], **kw) == ("", "none")
 
 
 def test_series_sorts_late_rows_and_selects_windows():
