@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import yaml
 
-from leaf_lab.compare.errors import CompareError
 from leaf_lab.rig.camera_render import (
     DEFAULT_GEOMETRY,
     MARKERS,
@@ -17,6 +16,7 @@ from leaf_lab.rig.camera_render import (
     calibration_document,
     leaf_points,
 )
+from leaf_lab.rig.errors import RigError
 
 CAL = Calibration(mm_per_px=0.25, origin_u_px=64.0, origin_v_px=160.0)
 ANGLES = {"natural": (-0.45, -0.52), "artificial": (-0.20, -0.31)}
@@ -97,9 +97,9 @@ def test_calibration_document_is_a_tracker_config():
 
 
 def test_bad_settings_are_rejected():
-    with pytest.raises(CompareError, match="polarity"):
+    with pytest.raises(RigError, match="polarity"):
         RenderSettings(polarity="grey")
-    with pytest.raises(CompareError, match="lever_m"):
+    with pytest.raises(RigError, match="lever_m"):
         LeafGeometry(0.01, 0.2, 0.1)
-    with pytest.raises(CompareError, match="mm_per_px"):
+    with pytest.raises(RigError, match="mm_per_px"):
         Calibration(0.0, 0, 0)

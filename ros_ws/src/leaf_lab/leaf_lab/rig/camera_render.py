@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import cv2
 import numpy as np
 
-from leaf_lab.compare.errors import CompareError
+from leaf_lab.rig.errors import RigError
 
 LEAVES = ("natural", "artificial")
 MARKERS = tuple(f"{leaf}_{part}" for leaf in LEAVES for part in ("tip", "center", "base"))
@@ -30,9 +30,9 @@ class LeafGeometry:
     def __post_init__(self) -> None:
         for name, v in asdict(self).items():
             if not (0 < v < 1.0):
-                raise CompareError(f"leaf geometry {name}={v} m must be in (0, 1) m")
+                raise RigError(f"leaf geometry {name}={v} m must be in (0, 1) m")
         if self.lever_m >= self.lamina_length_m:
-            raise CompareError(f"lever_m={self.lever_m} must be shorter than "
+            raise RigError(f"lever_m={self.lever_m} must be shorter than "
                                f"lamina_length_m={self.lamina_length_m} (C lies on the lamina)")
 
 
@@ -50,7 +50,7 @@ class Calibration:
 
     def __post_init__(self) -> None:
         if not self.mm_per_px > 0:
-            raise CompareError(f"mm_per_px={self.mm_per_px} must be > 0")
+            raise RigError(f"mm_per_px={self.mm_per_px} must be > 0")
 
     def to_px(self, x_m: float, y_m: float) -> tuple[float, float]:
         s = 1e3 / self.mm_per_px
@@ -95,14 +95,14 @@ class RenderSettings:
 
     def __post_init__(self) -> None:
         if not (16 <= self.width <= 8192 and 16 <= self.height <= 8192):
-            raise CompareError(f"image size {self.width}x{self.height} must be 16..8192 px")
+            raise RigError(f"image size {self.width}x{self.height} must be 16..8192 px")
         if not 1.0 <= self.marker_radius_px <= 50.0:
-            raise CompareError(f"marker_radius_px={self.marker_radius_px} must be 1..50")
+            raise RigError(f"marker_radius_px={self.marker_radius_px} must be 1..50")
         if self.polarity not in ("bright", "dark"):
-            raise CompareError(f"polarity={self.polarity!r} must be 'bright' or 'dark'")
+            raise RigError(f"polarity={self.polarity!r} must be 'bright' or 'dark'")
         for name in ("noise_std", "flicker", "occlusion_prob"):
             if not 0 <= getattr(self, name) <= (1.0 if name != "noise_std" else 100.0):
-                raise CompareError(f"{name}={getattr(self, name)} is out of range")
+                raise RigError(f"{name}={getattr(self, name)} is out of range")
 
 
 # grey levels of the scene (bright polarity; dark polarity inverts them)

@@ -24,7 +24,6 @@ from leaf_common.node.main import run_node
 from leaf_common.node.params import declare_params
 from leaf_common.node.spec import Param, ParamTable
 from leaf_interfaces.msg import HybridState
-from leaf_lab.compare.errors import CompareError
 from leaf_lab.rig.camera_render import (
     DEFAULT_GEOMETRY,
     Calibration,
@@ -33,6 +32,7 @@ from leaf_lab.rig.camera_render import (
     RenderSettings,
     calibration_document,
 )
+from leaf_lab.rig.errors import RigError
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 
 FLOATS = {  # name: (default, low, high, description)
@@ -96,11 +96,11 @@ def _entries(values: list[str]) -> list[str]:
 
 
 def renderer_from(v: dict) -> CameraRenderer:
-    """The renderer the parameter values describe; CompareError if they are invalid."""
+    """The renderer the parameter values describe; RigError if they are invalid."""
     for e in _entries(v["start_after_subscribers"]):
         node, _, topic = e.partition("@")
         if not node or not topic.startswith("/"):
-            raise CompareError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
+            raise RigError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
                                "e.g. compare_node@/model/state")
     geometry = {leaf: LeafGeometry(v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"],
                                    v[f"{leaf}_lamina_length_m"])
@@ -242,7 +242,7 @@ class VirtualCamera(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(CompareError,)))
+    raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(RigError,)))
 
 
 if __name__ == "__main__":
