@@ -114,9 +114,9 @@ def _find(args: argparse.Namespace) -> int:
 def _info(args: argparse.Namespace) -> int:
     with graph_node(0.0) as g:
         topic = resolve_topic(g.node, args.topic_name)
-        # Wait for the topic within spin time, then for the rest of the graph (all endpoints).
-        if g.spin_until(lambda: bool(g.topic_types(topic)), args.spin_time):
-            g.wait_for_discovery(args.spin_time)
+        # The whole graph (every endpoint of the topic), then the topic: a name that is not
+        # there once discovery is complete is unknown (no wait for the full --spin-time).
+        g.wait_for_discovery(args.spin_time)
         types = g.topic_types(topic)
         if not types:
             raise CliError(f"Unknown topic '{topic}'", prefix=False)

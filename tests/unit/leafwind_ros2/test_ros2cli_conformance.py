@@ -329,3 +329,31 @@ def test_echo_output_per_format():
     # a selected non-message field (and --raw bytes) is printed with str(), in any format
     assert format_output("hello: leaf", None, args, 128) == "hello: leaf\n---\n"
     assert format_output(b"\x00\x01", None, args, 128) == "b'\\x00\\x01'\n---\n"
+
+
+def test_echo_qos_adapts_to_publishers_unless_overridden(capsys):
+    from rclpy.qos import DurabilityPolicy as D
+    from rclpy.qos import ReliabilityPolicy as R
+
+    from leafwind_ros2.qos_args import choose_qos
+
+    def pub(rel, dur):
+        return SimpleNamespace(qos_profile=SimpleNamespace(reliability=rel, durability=dur))
+
+    def qos(argv, pubs):
+        return choose_qos(cli.build_parser().parse_args(["topic", "echo", "/x", *argv]),
+                          "sensor_data", pubs)
+
+    latched = pub(R.RELIABLE, D.TRANSIENT_LOCAL)
+    q = qos([], [latched])
+    assert (q.reliability, q.durability, q.depth) == (R.RELIABLE, D.TRANSIENT_LOCAL, 5)
+    q = qos(["--qos-profile", "system_default"], [latched])  # a preset alone still adapts
+    assert (q.reliability, q.durability) == (R.RELIABLE, D.TRANSIENT_LOCAL)
+    q = qos([], [latched, pub(R.BEST_EFFORT, D.VOLATILE)])
+    assert (q.reliability, q.durability) == (R.BEST_EFFORT, D.VOLATILE)
+    assert capsys.readouterr().out.startswith("Some, but not all, publishers are offering "
+                                              "QoSReliabilityPolicy.RELIABLE.")
+    q = qos(["--qos-durability", "transient_local"], [latched])  # an override: no adapting
+    assert (q.reliability, q.durability, q.depth) == (R.BEST_EFFORT, D.TRANSIENT_LOCAL, 5)
+    q = qos(["--qos-depth", "0", "--qos-reliability", "reliable"], [])
+    assert (q.reliability, q.depth) == (R.RELIABLE, 5)  # a depth of 0 is ignored, as there
