@@ -20,20 +20,22 @@ from .errors import CliError
 # The longest wait for discovery of the graph verbs; they return as soon as it is complete.
 DEFAULT_SPIN_TIME = 10.0
 # A fresh participant learns the graph in bursts; it is taken as complete once every
-# participant bound on this machine has been discovered and nothing changed for QUIET_S.
+# participant bound on this machine has been discovered, every endpoint's node is known and
+# nothing changed for QUIET_S.
 MIN_SPIN_S = 0.3
 QUIET_S = 0.5
 # RTPS well-known ports (DDSI-RTPS 2.x, 9.6.1.1, the defaults of Fast DDS and Cyclone DDS):
 # a participant's metatraffic unicast port is PB + DG * domain + D1 + PG * participant_id.
 _PB, _DG, _PG, _D1 = 7400, 250, 2, 10
 _MAX_PARTICIPANTS = 120
+_UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw_dds_common's name for it
 
 
 def add_spin_time(p: argparse.ArgumentParser, default: float = DEFAULT_SPIN_TIME) -> None:
     """``--spin-time`` / ``--no-daemon`` / ``-s`` of ros2cli's graph verbs."""
     p.add_argument("--spin-time", type=float, default=default, metavar="SECONDS",
-                   help="Longest wait for discovery in seconds; returns as soon as every "
-                        f"participant on this machine was seen (default: {default:g})")
+                   help="Longest wait for discovery in seconds; the command goes on as soon "
+                        f"as what it needs was discovered (default: {default:g})")
     p.add_argument("--no-daemon", action="store_true",
                    help="Accepted for compatibility: this command never uses a daemon")
     p.add_argument("-s", "--use-sim-time", action="store_true",
@@ -92,15 +94,26 @@ class GraphNode:
         """Participants whose ROS graph information writer has been discovered (ours too)."""
         return len(self.node.get_publishers_info_by_topic("ros_discovery_info", no_mangle=True))
 
-    def graph_signature(self) -> tuple:
+    def graph_state(self) -> tuple[tuple, int]:
+        """(a signature of the whole graph, endpoints whose node is not known yet).
+
+        An endpoint is discovered separately from the graph information of its participant
+        (which names the nodes); until that arrives rmw reports the endpoint's node as
+        ``_NODE_NAME_UNKNOWN_`` and the node is missing from the node list.
+        """
         node = self.node
         topics = node.get_topic_names_and_types(no_demangle=True)
-        counts = tuple(
-            (len(node.get_publishers_info_by_topic(name, no_mangle=True)),
-             len(node.get_subscriptions_info_by_topic(name, no_mangle=True)))
-            for name, _ in topics)
-        return (tuple(sorted(node.get_node_names_and_namespaces())),
-                tuple((n, tuple(t)) for n, t in topics), counts)
+        counts = []
+        unknown = 0
+        for name, _ in topics:
+            pubs = node.get_publishers_info_by_topic(name, no_mangle=True)
+            subs = node.get_subscriptions_info_by_topic(name, no_mangle=True)
+            counts.append((len(pubs), len(subs)))
+            if name != "ros_discovery_info":  # rmw's own endpoints belong to no node
+                unknown += sum(e.node_name == _UNKNOWN_NODE for e in (*pubs, *subs))
+        signature = (tuple(sorted(node.get_node_names_and_namespaces())),
+                     tuple((n, tuple(t)) for n, t in topics), tuple(counts))
+        return signature, unknown
 
     def wait_for_discovery(self, bound: float) -> bool:
         """Spin until the graph is complete (see MIN_SPIN_S / QUIET_S), at most ``bound`` s.
@@ -115,18 +128,19 @@ class GraphNode:
         while True:
             self.executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
-            sig = self.graph_signature()
+            sig, unknown = self.graph_state()
             if sig != last_sig:
                 last_sig, last_change = sig, now
             expected = len(local_participant_ids(domain))
             seen = self.discovered_participants()
-            if now - start >= MIN_SPIN_S and seen >= expected and now - last_change >= QUIET_S:
+            if now - start >= MIN_SPIN_S and seen >= expected and not unknown and \
+                    now - last_change >= QUIET_S:
                 return True
             if now - start >= bound:
                 break
         print(f"WARNING: discovery was still incomplete after {bound:g} s ({seen} of "
-              f"{expected} participants on this machine seen); the output may miss entries "
-              "(raise --spin-time)", file=sys.stderr)
+              f"{expected} participants on this machine seen, {unknown} endpoints of unknown "
+              "nodes); the output may miss entries (raise --spin-time)", file=sys.stderr)
         return False
 
     def topic_types(self, topic: str) -> list[str]:
