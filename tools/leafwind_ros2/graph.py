@@ -154,9 +154,9 @@ class GraphNode:
             return bool(found)
 
         if not self.spin_until(known, timeout):
-            raise CliError(f"Could not determine the type for the passed topic '{topic}': "
-                           f"no publisher or subscription seen within {timeout:g} s "
-                           "(give the type explicitly or raise --spin-time)")
+            raise CliError("Could not determine the type for the passed topic "
+                           f"'{topic}': no publisher or subscription seen within {timeout:g} s "
+                           "(give the type explicitly or raise --spin-time)", prefix=False)
         if len(found) > 1:
             raise CliError(f"Topic '{topic}' has more than one type ({', '.join(found)}); "
                            "give the type explicitly")

@@ -46,8 +46,6 @@ def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
     assert "  Service Servers:\n    /hb/describe_parameters: " \
            "rcl_interfaces/srv/DescribeParameters\n" in res.stdout
     assert res.stdout.endswith("  Action Servers:\n\n  Action Clients:\n\n")
-    res = run(["node", "info", "/nobody"], ros_env)
-    assert (res.returncode, res.stderr) == (1, "Unable to find node '/nobody'\n")
 
     res = run(["param", "list", "/hb", "--param-type"], ros_env)
     assert res.returncode == 0, res.stderr
@@ -63,8 +61,6 @@ def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
     assert res.stdout == "Double value is: 4.0\n"
     res = run(["service", "type", "/hb/get_parameters"], ros_env)
     assert (res.returncode, res.stdout) == (0, "rcl_interfaces/srv/GetParameters\n")
-    res = run(["service", "type", "/hb/nothing"], ros_env)
-    assert (res.returncode, res.stdout) == (1, "")
     res = run(["topic", "find", "leaf_interfaces/msg/Heartbeat"], ros_env)
     assert res.stdout == "/hb/heartbeat\n"
 

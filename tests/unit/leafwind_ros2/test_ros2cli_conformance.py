@@ -357,3 +357,33 @@ def test_echo_qos_adapts_to_publishers_unless_overridden(capsys):
     assert (q.reliability, q.durability, q.depth) == (R.BEST_EFFORT, D.TRANSIENT_LOCAL, 5)
     q = qos(["--qos-depth", "0", "--qos-reliability", "reliable"], [])
     assert (q.reliability, q.depth) == (R.RELIABLE, 5)  # a depth of 0 is ignored, as there
+
+
+def test_graph_verbs_answer_for_names_not_in_the_graph(monkeypatch, capsys):
+    from contextlib import contextmanager
+
+    from leafwind_ros2 import verb_service
+
+    node = SimpleNamespace(
+        get_node_names_and_namespaces=lambda: [("sim", "/")],
+        get_topic_names_and_types=lambda: [("/chatter", ["std_msgs/msg/String"])],
+        get_service_names_and_types=lambda: [("/sim/reset", ["std_srvs/srv/Trigger"])])
+
+    @contextmanager
+    def fake_graph(*a, **kw):
+        yield SimpleNamespace(node=node)
+
+    for module in (verb_node, verb_topic, verb_service):
+        monkeypatch.setattr(module, "graph_node", fake_graph)
+    assert cli.main(["node", "info", "/nobody"]) == 1
+    assert capsys.readouterr().err == "Unable to find node '/nobody'\n"
+    assert cli.main(["service", "type", "/sim/nothing"]) == 1  # nothing printed, as ros2service
+    assert capsys.readouterr() == ("", "")
+    assert cli.main(["service", "type", "/sim/reset"]) == 0
+    assert capsys.readouterr().out == "std_srvs/srv/Trigger\n"
+    assert cli.main(["topic", "type", "/nothing"]) == 1
+    assert capsys.readouterr() == ("", "")
+    assert cli.main(["topic", "find", "std_msgs/msg/String", "-c"]) == 0
+    assert capsys.readouterr().out == "1\n"
+    assert cli.main(["node", "list", "-c"]) == 0
+    assert capsys.readouterr().out == "1\n"
