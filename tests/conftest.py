@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
+
 from leafwind_testing import Proc, take_domain
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -26,8 +26,8 @@ def main() -> None:
     from leaf_tracking.tracker import warm_up
 
     warm_up(TrackerConfig((parse_marker_arg("natural_tip=20,20", 4.0, "dark"),)))
-    from leaf_electrometer.detection import EventDetector
     from leaf_common.teng import TengCircuit, TengParams
+    from leaf_electrometer.detection import EventDetector
 
     TengCircuit(TengParams(), 1e-5).step(np.full(16, 1e-3))
     EventDetector("current", 1e-3).warm_up()

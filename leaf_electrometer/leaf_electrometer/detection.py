@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from leaf_electrometer.errors import InstrumentError
 from leaf_common.teng import njit
+from leaf_electrometer.errors import InstrumentError
 
 QUANTITY_UNIT = {"current": "A", "voltage": "V", "charge": "C"}
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from leaf_electrometer.gap_sources import GapFunction
 from leaf_common.teng import TengCircuit, TengParams, contact_crossings
+from leaf_electrometer.gap_sources import GapFunction
 
 STARTUP_S = 1.0  # a live gap source's first second yields no truth events
 

@@ -96,8 +96,8 @@ def _read_bag(path: Path, which: str, quantity: str) -> tuple[np.ndarray, np.nda
         raise ModelError('a bag gives the tracked centre height: use --quantity y_c')
     from rclpy.serialization import deserialize_message
 
-    from leaf_interfaces.msg import TrackedLeaves
     from leaf_bag.reader import BagReader
+    from leaf_interfaces.msg import TrackedLeaves
 
     t, x = [], []
     for m in BagReader(path).messages(topics=['/tracking/leaves']):

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import pytest
+
 from leafwind_testing import Proc
 from leafwind_testing import take_domain as _take_domain
 

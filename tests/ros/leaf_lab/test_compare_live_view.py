@@ -24,8 +24,8 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process, offer, chose
     from rclpy.serialization import deserialize_message, serialize_message
     from websockets.sync.client import connect
 
-    from leaf_interfaces.msg import ComparisonMetrics, HybridState
     from leaf_bag.msgdef import message_definition
+    from leaf_interfaces.msg import ComparisonMetrics, HybridState
 
     proc = start_process([EXE, "--ros-args", "-p", "port:=0"])
     metrics = rclpy_node.create_publisher(ComparisonMetrics, "/compare/metrics", 10)

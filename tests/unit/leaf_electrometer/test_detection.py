@@ -9,9 +9,9 @@ import re
 import numpy as np
 import pytest
 
+from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 from leaf_electrometer.detection import EventDetector
 from leaf_electrometer.errors import InstrumentError
-from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 
 TOL_S = 0.005  # issue 6: 5 ms
 

@@ -6,11 +6,11 @@ import time
 import numpy as np
 import pytest
 
+from leaf_common.teng import TengParams
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.keithley6517b import Keithley6517B
 from leaf_electrometer.readings import FLAG_OK, FLAG_OVERFLOW, FLAG_ZERO_CHECK
 from leaf_electrometer.scpi_dialect import normalise, short_form
-from leaf_common.teng import TengParams
 
 
 def test_short_forms_and_optional_nodes():
