@@ -84,6 +84,29 @@ def services(parsed_args: argparse.Namespace, **_: Any) -> list[str]:
                              if hidden or not is_hidden(n)])
 
 
+def parameters(parsed_args: argparse.Namespace, **_: Any) -> list[str]:
+    """The parameter names of the node already typed (its list_parameters service)."""
+    from .graph import graph_node
+
+    node = getattr(parsed_args, "node_name", None)
+    if not node:
+        return []
+    node = node if node.startswith("/") else "/" + node
+    try:
+        from rclpy.parameter_client import AsyncParameterClient
+
+        with graph_node(0.0) as g:
+            client = AsyncParameterClient(g.node, node)
+            if not g.spin_until(client.services_are_ready, 2 * GRAPH_SPIN_S):
+                return []
+            future = client.list_parameters()
+            if not g.spin_until(future.done, GRAPH_SPIN_S) or future.result() is None:
+                return []
+            return sorted(future.result().result.names)
+    except Exception:  # a completion must never print a traceback into the shell
+        return []
+
+
 # Argument name -> completer; the same names as ros2cli's arguments (and their completers).
 BY_DEST: dict[str, Callable[..., list[str]]] = {
     "package_name": packages,
@@ -94,6 +117,8 @@ BY_DEST: dict[str, Callable[..., list[str]]] = {
     "node_name": nodes,
     "topic_name": topics,
     "service_name": services,
+    "parameter_name": parameters,
+    "parameter_names": parameters,
 }
 # interface show's positional is called 'type'
 BY_PROG_DEST = {("show", "type"): interface_types}
