@@ -87,7 +87,7 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     from leaf_lab.compare import ingest
     from leaf_lab.compare.config import CompareConfig
     from leaf_lab.compare.data import CompareData
-    from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window
+    from leaf_lab.compare.window import LIVE_ONLY_FIELDS, MESSAGE_FIELDS, compute_window
 
     out_dir = tmp_path / "summary"
     proc = start_process([EXE, "--ros-args", "-p", "window_s:=2.0", "-p", "rate_hz:=10.0",
@@ -111,7 +111,8 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     last = T0 + 5 - 1 / 200 - 0.2  # newest tracking stamp minus settle_s
     assert rclpy_node.spin_until(
         lambda: got and ingest.stamp_s(got[-1].header) >= last - 1e-6, 30.0), proc.output()
-    assert proc.stop() == 0
+    # the summary (JSON, Markdown, five figures) takes 10-20 s at a load average of 20
+    assert proc.stop(timeout=90.0) == 0
     out = proc.output()
     assert "summary written" in out, out
 
@@ -136,6 +137,8 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
         if live.samples_measured != off.samples_measured:
             continue  # a window computed while its samples were still arriving (start only)
         for name in MESSAGE_FIELDS:
+            if name in LIVE_ONLY_FIELDS:
+                continue  # when the live node computed the window, not what it computed
             a, b = getattr(live, name), getattr(off, name)
             if isinstance(b, float):
                 assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, abs=1e-12), \
@@ -158,7 +161,8 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["windows"]["count"] == len(got)
     assert summary["whole_run"]["agreement_score"] > 0.9
-    for name in ("summary.md", "deflection.png", "voltage_separation.png", "events.png"):
+    for name in ("summary.md", "deflection.png", "voltage_separation.png", "events.png",
+                 "impact_rate.png"):
         assert (out_dir / name).stat().st_size > 1000, name
 
 

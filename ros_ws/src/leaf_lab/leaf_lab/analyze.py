@@ -1,9 +1,12 @@
 """analyze BAG: the model-vs-measurement comparison computed offline from a recorded bag.
 
 Reads the bag as fast as the disk allows (leaf_bag.BagReader, CDR deserialised with rclpy),
-feeds the very same leaf_lab.compare core as compare_node and writes the same summary. When the
-bag holds the live node's /compare/metrics, the windows are recomputed at the recorded window
-ends and compared with the live values (`live_vs_offline` in summary.json).
+feeds the very same leaf_lab.compare core as compare_node and writes the same summary. The
+configuration is the one the live comparison ran with, read from the bag's /compare/config
+(latched, published by compare_node); options override it; a bag without it gets the defaults
+(both said on the console and in summary.json `config_source`). When the bag holds the live
+node's /compare/metrics, the windows are recomputed at the recorded window ends and compared
+with the live values (`live_vs_offline` in summary.json).
 """
 
 from __future__ import annotations
@@ -21,10 +24,17 @@ from leaf_lab.compare.config import BOUNDS, CHOICES, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
 from leaf_lab.compare.summary import HEADLINE, whole_run, write_summary
-from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window, window_end
+from leaf_lab.compare.window import (
+    LIVE_ONLY_FIELDS,
+    MESSAGE_FIELDS,
+    compute_window,
+    context,
+    window_end,
+)
 
 TOPICS = (T.MODEL_STATE, T.MODEL_CONTACTS, T.TRACKING_LEAVES, T.ELECTROMETER_EVENTS,
           T.ELECTROMETER_SAMPLES, T.COMPARE_METRICS)
+CONFIG_TOPIC = "/compare/config"
 # Stated tolerance of the live/offline equality: windows whose sample counts agree are the same
 # computation on the same floats; only summation order could differ, so 1e-9 relative.
 REL_TOL = 1e-9
@@ -34,7 +44,9 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="analyze", description=__doc__.split("\n")[0])
     p.add_argument("bag", help="rosbag2 directory or .mcap file")
     p.add_argument("--out", help="summary folder (default: <bag>_analysis beside the bag)")
-    p.add_argument("--electrical-quantity", default="voltage")
+    p.add_argument("--electrical-quantity", default=None,
+                   help="SampleBlock quantity of the electrometer samples (default: the live "
+                        "node's, else voltage)")
     d = CompareConfig()
     for name in field_names():
         kind = str if name in CHOICES else float
@@ -49,17 +61,58 @@ def _cls(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
-def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
-    """(CompareData, recorded ComparisonMetrics list) from the bag."""
-    from rclpy.serialization import deserialize_message
-
+def _reader(path: str):
     from leaf_bag.errors import BagError
     from leaf_bag.reader import BagReader
 
     try:
-        reader = BagReader(path)
+        return BagReader(path)
     except BagError as e:
         raise CompareError(f"cannot read bag {path}: {e}") from e
+
+
+def recorded_config(path: str) -> dict | None:
+    """The live compare_node's configuration from the bag's /compare/config (the last message),
+    or None when the bag has none (recorded before it existed, or without compare_node)."""
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import String
+
+    reader = _reader(path)
+    if CONFIG_TOPIC not in reader.topics:
+        return None
+    doc = None
+    for bm in reader.messages([CONFIG_TOPIC]):
+        try:
+            doc = json.loads(deserialize_message(bm.data, String).data)
+        except (ValueError, TypeError) as e:
+            raise CompareError(f"bag {path}: {CONFIG_TOPIC} is not the comparison's JSON "
+                               f"configuration: {e}") from e
+    return doc
+
+
+def config_from(recorded: dict | None, options: dict) -> tuple[CompareConfig, str, list[str]]:
+    """(config, electrical quantity, description of where it came from): the recorded live
+    configuration (fields this version does not know are ignored, missing ones default),
+    options overriding it."""
+    base, quantity, source = {}, "voltage", "defaults (the bag has no /compare/config)"
+    if recorded is not None:
+        known = set(field_names())
+        base = {k: v for k, v in recorded.items() if k in known}
+        quantity = recorded.get("electrical_quantity", quantity)
+        source = f"the live comparison's, from the bag's {CONFIG_TOPIC}"
+    over = {k: v for k, v in options.items() if v is not None and k != "electrical_quantity"}
+    if options.get("electrical_quantity"):
+        quantity = options["electrical_quantity"]
+    cfg = CompareConfig().replace(**base).replace(**over)
+    notes = [source] + ([f"overridden by options: {', '.join(sorted(over))}"] if over else [])
+    return cfg, quantity, notes
+
+
+def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
+    """(CompareData, recorded ComparisonMetrics list) from the bag."""
+    from rclpy.serialization import deserialize_message
+
+    reader = _reader(path)
     present = [t for t in TOPICS if t in reader.topics]
     if T.MODEL_STATE not in present or T.TRACKING_LEAVES not in present:
         raise CompareError(f"bag {path} lacks /model/state or /tracking/leaves (has: "
@@ -90,17 +143,21 @@ def _nan(v) -> bool:
     return isinstance(v, float) and math.isnan(v)
 
 
-def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "voltage") -> dict:
+def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "voltage",
+            config_notes: list[str] | None = None, from_recorded_config: bool = False) -> dict:
     data, recorded, problems = read_bag(bag, cfg, quantity)
     windows, mismatched, compared, skipped = [], {}, 0, 0
     inputs_differ: dict[str, int] = {}
-    if recorded:
-        # the live node's window and tolerance travel in its messages
+    if recorded and not from_recorded_config:
+        # an older bag without /compare/config: at least the live node's window and tolerance
+        # travel in its messages
         cfg = cfg.replace(window_s=recorded[-1].window_s,
                           event_tolerance_s=recorded[-1].event_match_tolerance_s)
+    ctx = context(data, cfg, quantity)
+    if recorded:
         for live in recorded:
             t_end = ingest.stamp_s(live.header)
-            w = compute_window(data, t_end, cfg)
+            w = compute_window(data, t_end, cfg, ctx=ctx)
             windows.append(w)
             if (w.samples_model, w.samples_measured) != (live.samples_model,
                                                          live.samples_measured):
@@ -108,6 +165,8 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
                 continue
             compared += 1
             for name in MESSAGE_FIELDS:
+                if name in LIVE_ONLY_FIELDS or not hasattr(live, name):
+                    continue  # when the live node computed it / a field older bags lack
                 if _nan(getattr(live, name)) != _nan(getattr(w, name)):
                     # data offline but none live (or the reverse): an input stream the window
                     # counts do not cover (e.g. an electrometer event published before the live
@@ -122,29 +181,31 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
         s0 = max(data.measured.span()[0], data.model.span()[0] - cfg.time_offset_s)
         t = s0 + cfg.window_s
         while math.isfinite(end) and t <= end + 1e-12:
-            windows.append(compute_window(data, ingest.round_to_stamp(t), cfg))
+            windows.append(compute_window(data, ingest.round_to_stamp(t), cfg, ctx=ctx))
             t += 1.0 / cfg.rate_hz
-    paths = write_summary(out, data, cfg, windows, label=f"analyze {bag}")
+    extra = {"bag": str(bag), "bag_problems": problems, "config_source": config_notes or [],
+             "live_vs_offline": {
+                 "recorded_windows": len(recorded), "compared": compared,
+                 "skipped_sample_count_differs": skipped, "relative_tolerance": REL_TOL,
+                 "mismatched_fields": mismatched, "inputs_differ": inputs_differ,
+                 "equal": bool(recorded) and not mismatched}}
+    paths = write_summary(out, data, cfg, windows, label=f"analyze {bag}", quantity=quantity,
+                          extra=extra)
     doc = json.loads(paths["json"].read_text())
-    doc["bag"] = str(bag)
-    doc["bag_problems"] = problems
-    doc["live_vs_offline"] = {
-        "recorded_windows": len(recorded), "compared": compared,
-        "skipped_sample_count_differs": skipped, "relative_tolerance": REL_TOL,
-        "mismatched_fields": mismatched, "inputs_differ": inputs_differ,
-        "equal": bool(recorded) and not mismatched}
-    paths["json"].write_text(json.dumps(doc, indent=1))
-    return {"paths": paths, "doc": doc, "run": whole_run(data, cfg)}
+    return {"paths": paths, "doc": doc, "run": whole_run(data, cfg, ctx)}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        cfg = CompareConfig().replace(**{n: getattr(args, n) for n in field_names()
-                                         if getattr(args, n) is not None})
         bag = Path(args.bag)
+        recorded = recorded_config(str(bag))
+        options = {n: getattr(args, n) for n in field_names()}
+        options["electrical_quantity"] = args.electrical_quantity
+        cfg, quantity, notes = config_from(recorded, options)
         out = Path(args.out) if args.out else bag.parent / f"{bag.stem or bag.name}_analysis"
-        res = analyze(str(bag), cfg, out, args.electrical_quantity)
+        print(f"analyze: configuration: {'; '.join(notes)}", flush=True)
+        res = analyze(str(bag), cfg, out, quantity, notes, recorded is not None)
     except CompareError as e:
         print(f"analyze: error: {e}", file=sys.stderr)
         return 2

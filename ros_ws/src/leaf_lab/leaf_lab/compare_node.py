@@ -2,15 +2,21 @@
 
 Subscribes /model/state, /model/contacts, /tracking/leaves, /electrometer/events and
 /electrometer/samples; publishes leaf_interfaces/ComparisonMetrics on /compare/metrics at
-`rate_hz` over a sliding window of `window_s`; writes the summary into `output_dir` when it stops.
+`rate_hz` over a sliding window of `window_s`, and its configuration (JSON, std_msgs/String,
+latched) on /compare/config, which the recorder keeps so that `analyze` recomputes with the same
+settings; writes the summary into `output_dir` when it stops.
 The computation is leaf_lab.compare (the same code `analyze` runs offline on a bag).
 """
 
 from __future__ import annotations
 
+import json
 import math
 
+import numpy as np
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from std_msgs.msg import String
 
 from leaf_common import topics
 from leaf_common.node import qos
@@ -18,6 +24,7 @@ from leaf_common.node.diagnostics import Diagnostics
 from leaf_common.node.main import run_node
 from leaf_common.node.params import declare_params
 from leaf_common.node.spec import Param, ParamTable
+from leaf_common.teng import TengCircuit, TengParams
 from leaf_interfaces.msg import (
     ComparisonMetrics,
     ContactEvent,
@@ -29,11 +36,25 @@ from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, DESCRIPTIONS, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.compare.summary import write_summary
-from leaf_lab.compare.window import MESSAGE_FIELDS, WindowMetrics, compute_window, window_end
+from leaf_lab.compare.summary import preload_plotting, write_summary
+from leaf_lab.compare.window import (
+    MESSAGE_FIELDS,
+    WindowMetrics,
+    compute_window,
+    context,
+    window_end,
+)
 
 # Deep queues: tracking arrives at up to ~900 fps and a window must not lose samples.
 QOS = qos.DEEP_INPUT
+# /compare/config: latched, so that a recorder (or analyze's reader) that comes later gets it
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CONFIG_TOPIC = "/compare/config"
+
+
+def config_json(cfg: CompareConfig, quantity: str) -> str:
+    """The comparison's configuration as analyze reads it back (leaf_lab.analyze)."""
+    return json.dumps(dict(cfg.__dict__, electrical_quantity=quantity), sort_keys=True)
 
 
 def parameter_table() -> ParamTable:
@@ -83,6 +104,11 @@ class CompareNode(Node):
         self.p = declare_params(self, parameter_table(), validate=_check_config,
                                 on_change=self._apply)
         self.cfg = _config(self.p.values)
+        # load the TENG kernel (numba) and matplotlib now: on a loaded machine doing it while
+        # the summary is written at the stop took long enough for the launcher to kill the node
+        TengCircuit(TengParams(), 1e-3).step(np.zeros(4))
+        if self.p["output_dir"]:
+            preload_plotting()
         self.data = CompareData()
         self.windows: list[WindowMetrics] = []
         self._last_end = -math.inf
@@ -98,6 +124,8 @@ class CompareNode(Node):
         self.create_subscription(SampleBlock, topics.ELECTROMETER_SAMPLES, lambda m: ingest.
                                  add_sample_block(d, m, self.p["electrical_quantity"]), QOS)
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
+        self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
+        self._publish_config()
         self._diag = Diagnostics(self, "leaf_lab")
         self._timer = self.create_timer(1.0 / self.cfg.rate_hz, self._tick)
 
@@ -109,6 +137,11 @@ class CompareNode(Node):
             self.destroy_timer(self._timer)
             self._timer = self.create_timer(1.0 / new.rate_hz, self._tick)
         self.cfg = new
+        self._publish_config()
+
+    def _publish_config(self) -> None:
+        self._config_pub.publish(String(data=config_json(self.cfg,
+                                                         self.p["electrical_quantity"])))
 
     def _tick(self) -> None:
         # rounded to a stamp so that analyze, reading it back, computes the very same window
@@ -116,7 +149,9 @@ class CompareNode(Node):
         if not math.isfinite(t_end) or t_end <= self._last_end:
             return  # no new data since the last window (paused bag, stopped sim)
         self._last_end = t_end
-        m = compute_window(self.data, t_end, self.cfg)
+        m = compute_window(self.data, t_end, self.cfg,
+                           ctx=context(self.data, self.cfg, self.p["electrical_quantity"]))
+        m.lag_s = self.data.measured.span()[1] - t_end
         self.windows.append(m)
         msg = metrics_to_msg(m)
         self._pub.publish(msg)
@@ -128,7 +163,8 @@ class CompareNode(Node):
         out = self.p["output_dir"]
         if not out:
             return None
-        return write_summary(out, self.data, self.cfg, self.windows, self.p["label"])
+        return write_summary(out, self.data, self.cfg, self.windows, self.p["label"],
+                             quantity=self.p["electrical_quantity"])
 
     def on_shutdown(self) -> None:
         # The summary is written on every stop (a second signal waits for it): it is what the

@@ -29,7 +29,7 @@ def fill(data: CompareData, which: str, t, *, f_a=4.0, f_n=5.0, zeta_a=0.02, zet
         yc_a = yc_a + rng.normal(0, noise, len(t))
         yc_n = yc_n + rng.normal(0, noise, len(t))
     if which == "model":
-        for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a):
+        for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a, np.maximum(gap, 0.0)):
             data.model.append(*row)
     else:  # the tracker's separation column (sep_raw) equal to the gap here
         for row in zip(t, th_n, th_a, yc_n, yc_a, gap, phi_a, gap):

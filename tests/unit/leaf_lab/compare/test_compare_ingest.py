@@ -53,3 +53,36 @@ def test_stamps_round_trip_exactly_and_blocks_expand():
                                      sample_period_s=0.001, values=[9.0]))
     v = data.voltage.all()
     assert np.allclose(v["t"], [2.0, 2.001, 2.002]) and list(v["v"]) == [1.0, 2.0, 3.0]
+
+
+def _state(t, t_model, gap=1e-3, in_contact=False):
+    leaf = NS(theta_e_rad=-0.3, y_c_m=-0.02, phi_rad=-0.2)
+    return NS(header=header(t), t_model_s=t_model, natural=leaf, artificial=leaf, gap_m=gap,
+              in_contact=in_contact)
+
+
+def _event(t, kind, valid=True):
+    return NS(header=header(t), kind=kind, charge_c=math.nan, energy_j=math.nan,
+              load_ohm=math.nan, valid=valid)
+
+
+def test_a_model_reset_starts_a_new_run():
+    """The virtual rig resets the model twice at start-up: samples and events of the earlier
+    run are dropped and the reset is the run's time zero; an invalid event is no contact."""
+    data = CompareData()
+    for k in range(5):  # a run started at stamp 100
+        ingest.add_model_state(data, _state(100.0 + 0.1 * k, 0.1 * k))
+    ingest.add_model_contact(data, _event(100.25, ingest.IMPACT))
+    assert data.run_start_s == pytest.approx(100.0)
+    for k in range(3):  # reset: model time restarts at stamp 101
+        ingest.add_model_state(data, _state(101.0 + 0.1 * k, 0.1 * k, gap=-1e-5,
+                                            in_contact=True))
+    ingest.add_model_contact(data, _event(100.9, ingest.IMPACT))  # late, from before the reset
+    ingest.add_model_contact(data, _event(101.05, ingest.SEPARATION, valid=False))
+    ingest.add_model_contact(data, _event(101.15, ingest.SEPARATION))
+    assert data.run_start_s == pytest.approx(101.0)
+    rows = data.model.all()
+    assert rows["t"][0] == pytest.approx(101.0) and len(rows["t"]) == 3
+    assert np.all(rows["teng_gap"] == 0.0)  # in contact: the TENG sees no gap
+    assert list(data.model_events.all()["t"]) == [pytest.approx(101.15)]
+    assert data.model_event_messages == 4

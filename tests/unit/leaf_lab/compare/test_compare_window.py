@@ -64,7 +64,9 @@ def test_different_frequency_and_damping_are_detected_and_score_drops():
     assert diff.damping_artificial_measured == pytest.approx(0.08, rel=0.15)
     assert diff.impact_rate_tracked_hz == pytest.approx(4.0, abs=0.3)
     assert diff.rms_yc_artificial_m > 2e-3
-    assert diff.agreement_score < 0.6 < same.agreement_score
+    # 0.67 since contacts are episodes (onsets and releases both matched, a charge term): the
+    # 4 Hz and 6 Hz trains still coincide at every 0.5 s
+    assert diff.agreement_score < 0.7 and diff.agreement_score < same.agreement_score - 0.3
 
 
 def test_noise_lowers_score_a_little_not_a_lot():
@@ -88,20 +90,29 @@ def test_window_end_waits_for_the_slower_stream():
 
 
 def test_electrical_events_become_the_match_source():
-    """Electrical impacts 5 ms after the model's, plus one spurious: P = 3/4 over a window
-    holding 3 model impacts, R = 1; without electrical events the tracked impacts are used."""
+    """Electrical contacts (impact 5 ms after the model's, separation 20 ms after the model's
+    release: the source's own delays) plus one spurious contact: over a window holding 3 model
+    episodes (6 events) P = 6/8, R = 1, each delay estimated; without electrical events the
+    tracked episodes are used."""
     data = pair()
     model_imp = [3.125, 3.625, 4.125]  # model contact events (its gap is then not used)
-    for i, t in enumerate(model_imp):
-        data.model_impacts.append(t, i)
-    data.model_event_messages = 3
+    for t in model_imp:
+        data.model_events.append(t, 0, np.nan, np.nan, np.nan)
+        data.model_events.append(t + 0.1, 1, np.nan, np.nan, np.nan)
+    data.model_event_messages = 6
     for t in [t + 0.005 for t in model_imp] + [3.9]:
-        data.electrical_impacts.append(t, 1.0)
-    data.electrical_event_messages = 4
+        data.electrical_events.append(t, 0, -0.5e-9, np.nan, 10e6)
+        data.electrical_events.append(t + 0.125, 1, 0.5e-9, np.nan, 10e6)
+    data.electrical_event_messages = 8
     cfg = CFG.replace(window_s=1.5)
     m = compute_window(data, 4.5, cfg)
     assert m.match_source == "electrical"
-    assert m.event_precision == pytest.approx(3 / 4) and m.event_recall == 1.0
+    assert m.event_precision == pytest.approx(6 / 8) and m.event_recall == 1.0
+    assert m.event_f1 == pytest.approx(2 * 0.75 / 1.75)
+    assert m.event_onset_offset_s == pytest.approx(0.005)
+    assert m.event_release_offset_s == pytest.approx(0.03)
+    assert m.episodes_model == 3 and m.episodes_measured == 4
     assert m.impact_rate_electrical_hz == pytest.approx(4 / 1.5)
+    assert m.charge_per_contact_measured_c == pytest.approx(0.5e-9)
     assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == \
         "tracked"

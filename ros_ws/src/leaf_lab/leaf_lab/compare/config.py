@@ -20,8 +20,28 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
                               "an oscillation period, beyond that the lag is ambiguous"),
     "settle_s": (0.0, 10.0, "a window ends this long before the newest sample of the slower "
                             "stream, so that late messages are in it [s]"),
-    "event_tolerance_s": (0.0005, 1.0, "largest time difference of a matched "
-                                       "model/measured impact pair [s]"),
+    "event_tolerance_s": (0.0005, 1.0, "largest time difference of a matched model/measured "
+                                       "onset (or release) pair, after each source's median "
+                                       "delay is removed [s]"),
+    "episode_gap_m": (0.0, 0.05, "gap at or below which a gap-based contact episode (tracked, "
+                                 "or the model's gap when it sends no events) has begun; it "
+                                 "ends once the gap exceeds episode_gap_m + hysteresis_m, dated "
+                                 "at the episode_gap_m crossing [m]"),
+    "offset_search_s": (0.0, 5.0, "range of the first matching that estimates each measured "
+                                  "source's median onset and release delay (0 = no delay "
+                                  "estimate) [s]"),
+    "merge_gap_s": (0.0, 1.0, "a release followed by a re-contact within this time is a "
+                              "bounce of one contact episode (all sources, leaf_common."
+                              "contacts) [s]"),
+    "charge_window_s": (0.001, 1.0, "half window of the predicted charge per contact, "
+                                    "Q(onset + w) - Q(onset - w): the electrometer detector's "
+                                    "window_s [s]"),
+    "teng_area_m2": (1e-8, 1.0, "TENG contact area S of the predicted charge [m^2]"),
+    "teng_sigma_c_m2": (1e-9, 1e-2, "TENG tribo-charge density sigma of the prediction "
+                                    "[C/m^2]"),
+    "teng_d0_m": (1e-8, 1e-2, "TENG effective dielectric thickness d0 of the prediction [m]"),
+    "load_ohm": (1.0, 1e15, "load of the predicted energy and power (the electrometer events' "
+                            "load_ohm is used when they state one) [Ohm]"),
     "contact_gap_m": (0.0, 0.05, "gap at or below which the leaves count as in contact [m]"),
     "hysteresis_m": (0.0, 0.05, "gap above contact_gap_m needed to count as apart again [m]"),
     "flip_angle_rad": (0.0, math.pi, "artificial-leaf angle phi beyond which it has flipped "
@@ -39,6 +59,8 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
     "score_yc_scale_m": (1e-6, 0.5, "y_c RMS error at which its score term is 0.5 [m]"),
     "score_freq_rel": (1e-3, 10.0, "relative frequency error at which its term is 0.5 [-]"),
     "score_rate_scale_hz": (1e-3, 100.0, "impact-rate difference at which its term is 0.5 [Hz]"),
+    "score_charge_rel": (1e-3, 10.0, "relative charge-per-contact error at which its term is "
+                                     "0.5 [-]"),
 }
 CHOICES: dict[str, tuple[str, ...]] = {
     "offset_mode": ("fixed", "estimate"),
@@ -64,6 +86,15 @@ class CompareConfig:
     max_lag_s: float = 0.1
     settle_s: float = 0.2
     event_tolerance_s: float = 0.02
+    episode_gap_m: float = 0.2e-3
+    offset_search_s: float = 0.06  # below half the period of the 5-7 Hz lamina flapping
+    merge_gap_s: float = 0.03  # leaf_common.contacts.MERGE_GAP_S
+    charge_window_s: float = 0.01  # leaf_electrometer detector window_s
+    # the TENG of the prediction: leaf_common.teng.TengParams defaults (= the virtual 6517B's)
+    teng_area_m2: float = 5e-4
+    teng_sigma_c_m2: float = 1.8e-6
+    teng_d0_m: float = 50e-6
+    load_ohm: float = 10e6
     contact_gap_m: float = 1.0e-3
     hysteresis_m: float = 0.5e-3
     flip_angle_rad: float = math.radians(55.0)  # leaf_sim.outcome.DEFAULT_FLIP_ANGLE_RAD
@@ -79,6 +110,7 @@ class CompareConfig:
     score_yc_scale_m: float = 0.002
     score_freq_rel: float = 0.1
     score_rate_scale_hz: float = 1.0
+    score_charge_rel: float = 0.1
 
     def __post_init__(self) -> None:
         self.validate()

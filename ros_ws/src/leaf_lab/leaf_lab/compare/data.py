@@ -11,18 +11,27 @@ from dataclasses import dataclass, field
 from leaf_lab.compare.series import Series
 
 LEAF_COLUMNS = ("theta_n", "theta_a", "yc_n", "yc_a")
+EVENT_COLUMNS = ("kind", "charge", "energy", "load")
 
 
 @dataclass
 class CompareData:
-    # model: lamina angles theta_E, centre heights y_c, gap, artificial phi (model time stamps)
-    model: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("gap", "phi_a")))
+    # model: lamina angles theta_E, centre heights y_c, gap, artificial phi, and the gap the
+    # TENG sees (0 in contact, else max(gap, 0): what the virtual electrometer is driven by)
+    model: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("gap", "phi_a",
+                                                                         "teng_gap")))
     # measured: tracked lamina angles, y_c, the gap compared with the model's (see
     # CompareConfig.gap_source), artificial phi derived from the pose, the tracker's separation
     measured: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("sep", "phi_a",
                                                                             "sep_raw")))
-    model_impacts: Series = field(default_factory=lambda: Series(("index",)))
-    electrical_impacts: Series = field(default_factory=lambda: Series(("peak",)))
-    voltage: Series = field(default_factory=lambda: Series(("v",)))
-    model_event_messages: int = 0  # 0: derive model impacts from the model gap instead
+    # contact events (kind: 0 impact, 1 separation; charge/energy NaN where not given)
+    model_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))
+    electrical_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))
+    # electrometer samples of `electrical_quantity`, with their sample period
+    voltage: Series = field(default_factory=lambda: Series(("v", "dt")))
+    model_event_messages: int = 0  # 0: derive the model's contacts from its gap instead
     electrical_event_messages: int = 0
+    # stamp at which the model's current run began (its latest reset: t_model_s restarted);
+    # model samples and events from before it are dropped, the report's time axis starts here
+    run_start_s: float = float("nan")
+    last_t_model_s: float = float("-inf")

@@ -11,7 +11,10 @@ from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 
 IMPACT = 0  # leaf_interfaces/ContactEvent.IMPACT
+SEPARATION = 1
 SOURCE_ELECTRICAL = 2
+# t_model_s falling by more than this between two states: the model was reset (a new run)
+RESET_DROP_S = 0.1
 
 
 def stamp_s(header) -> float:
@@ -33,16 +36,39 @@ def measured_phi(pose, lever_m: float) -> float:
 
 
 def add_model_state(data: CompareData, msg) -> None:
-    """leaf_interfaces/HybridState."""
-    data.model.append(stamp_s(msg.header), msg.natural.theta_e_rad, msg.artificial.theta_e_rad,
-                      msg.natural.y_c_m, msg.artificial.y_c_m, msg.gap_m, msg.artificial.phi_rad)
+    """leaf_interfaces/HybridState. A state whose t_model_s went back (the model was reset: the
+    virtual rig resets it twice at start-up) starts a new run: earlier model samples and events
+    are another run's and are dropped, and the run's start (stamp - t_model_s) is kept as the
+    report's time zero."""
+    t = stamp_s(msg.header)
+    if (not math.isfinite(data.run_start_s)
+            or msg.t_model_s < data.last_t_model_s - RESET_DROP_S):
+        data.run_start_s = round_to_stamp(t - msg.t_model_s)
+        data.model.drop_before(data.run_start_s)
+        data.model_events.drop_before(data.run_start_s)
+    data.last_t_model_s = msg.t_model_s
+    gap = msg.gap_m
+    teng_gap = 0.0 if msg.in_contact else max(gap, 0.0)
+    data.model.append(t, msg.natural.theta_e_rad, msg.artificial.theta_e_rad,
+                      msg.natural.y_c_m, msg.artificial.y_c_m, gap, msg.artificial.phi_rad,
+                      teng_gap)
+
+
+def _event_row(msg) -> tuple[float, float, float, float]:
+    kind = 0.0 if msg.kind == IMPACT else 1.0
+    return kind, msg.charge_c, msg.energy_j, msg.load_ohm
 
 
 def add_model_contact(data: CompareData, msg) -> None:
-    """leaf_interfaces/ContactEvent from the model (impacts kept, separations only counted)."""
+    """leaf_interfaces/ContactEvent from the model. Events marked invalid (outside the model's
+    validity) are counted as messages but are not contacts."""
     data.model_event_messages += 1
-    if msg.kind == IMPACT:
-        data.model_impacts.append(stamp_s(msg.header), msg.index)
+    t = stamp_s(msg.header)
+    if not getattr(msg, "valid", True) or msg.kind not in (IMPACT, SEPARATION):
+        return
+    if math.isfinite(data.run_start_s) and t < data.run_start_s:
+        return  # from the run before the latest reset
+    data.model_events.append(t, *_event_row(msg))
 
 
 def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
@@ -70,8 +96,8 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
 def add_electrical_event(data: CompareData, msg) -> None:
     """leaf_interfaces/ContactEvent from the electrometer."""
     data.electrical_event_messages += 1
-    if msg.kind == IMPACT:
-        data.electrical_impacts.append(stamp_s(msg.header), msg.peak_value)
+    if msg.kind in (IMPACT, SEPARATION):
+        data.electrical_events.append(stamp_s(msg.header), *_event_row(msg))
 
 
 def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
@@ -80,4 +106,4 @@ def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
         return
     v = np.asarray(msg.values, float)
     t = stamp_s(msg.header) + msg.sample_period_s * np.arange(len(v))
-    data.voltage.extend(t, v)
+    data.voltage.extend(t, v, np.full(len(v), float(msg.sample_period_s)))

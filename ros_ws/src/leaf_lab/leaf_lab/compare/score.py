@@ -7,7 +7,9 @@ which is 1 for e = 0, 0.5 at the term's scale s and tends to 0 for large errors:
   deflection  mean over the two leaves of the y_c RMS error, s = score_yc_scale_m
   frequency   mean over the leaves of |f_meas - f_model|, s = score_freq_rel * f_model
   impacts     |measured - model impact rate| (measured = the match source), s = score_rate_scale_hz
-  events      F1 = 2PR / (P + R) of the event matching (0 when one side has events, the other none)
+  events      F1 = 2PR / (P + R) of the episode matching (0 when one side has events, the other
+              none)
+  charge      |q_meas - q_model| / q_model of the mean charge per contact, s = score_charge_rel
   outcome     1 if the measured outcome class equals the model's, else 0
 
 score = sum(w_k * term_k) / sum(w_k) over the terms that have data (NaN if none), weights WEIGHTS.
@@ -22,8 +24,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from leaf_lab.compare.config import CompareConfig
     from leaf_lab.compare.window import WindowMetrics
 
-WEIGHTS = {"angle": 0.2, "deflection": 0.2, "frequency": 0.2, "impacts": 0.15, "events": 0.15,
-           "outcome": 0.1}
+WEIGHTS = {"angle": 0.2, "deflection": 0.2, "frequency": 0.2, "impacts": 0.1, "events": 0.1,
+           "charge": 0.1, "outcome": 0.1}
 
 
 def _term(err: float, scale: float) -> float:
@@ -53,13 +55,10 @@ def agreement_score(m: WindowMetrics, cfg: CompareConfig) -> tuple[float, dict[s
     terms["impacts"] = (_term(measured_rate - m.impact_rate_model_hz, cfg.score_rate_scale_hz)
                         if math.isfinite(measured_rate) and math.isfinite(m.impact_rate_model_hz)
                         else math.nan)
-    p, r = m.event_precision, m.event_recall
-    if math.isfinite(p) and math.isfinite(r):
-        terms["events"] = 2 * p * r / (p + r) if p + r > 0 else 0.0
-    elif math.isfinite(p) or math.isfinite(r):
-        terms["events"] = 0.0  # events on one side only: none of them matched
-    else:
-        terms["events"] = math.nan
+    terms["events"] = m.event_f1  # NaN without events on either side (see window.py)
+    qm, qs = m.charge_per_contact_model_c, m.charge_per_contact_measured_c
+    terms["charge"] = (_term((qs - qm) / qm, cfg.score_charge_rel)
+                       if math.isfinite(qm) and math.isfinite(qs) and qm > 0 else math.nan)
     if m.outcome_model and m.outcome_measured:
         terms["outcome"] = 1.0 if m.outcome_model == m.outcome_measured else 0.0
     else:

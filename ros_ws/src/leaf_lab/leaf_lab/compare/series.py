@@ -78,3 +78,9 @@ class Series:
         if not len(data):
             return (np.nan, np.nan)
         return float(data[0, 0]), float(data[-1, 0])
+
+    def drop_before(self, t0: float) -> None:
+        """Forget the rows stamped before t0 (a restarted run: its earlier samples are another
+        run's)."""
+        data = self._compact()
+        self._data = data[int(np.searchsorted(data[:, 0], t0, side="left")):]

@@ -9,10 +9,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from leaf_lab.compare import episodes as ep
 from leaf_lab.compare import signals
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
-from leaf_lab.compare.events import precision_recall
 from leaf_lab.compare.outcome import classify_window
 from leaf_lab.compare.score import agreement_score
 
@@ -48,9 +48,22 @@ class WindowMetrics:
     phase_lag_s: float = NAN
     outcome_model: str = ""
     outcome_measured: str = ""
+    episodes_model: int = 0
+    episodes_measured: int = 0
+    event_f1: float = NAN
+    charge_per_contact_model_c: float = NAN
+    charge_per_contact_measured_c: float = NAN
+    energy_model_j: float = NAN
+    energy_measured_j: float = NAN
+    power_model_w: float = NAN
+    power_measured_w: float = NAN
+    load_ohm: float = NAN
+    lag_s: float = NAN  # live only: newest measurement stamp - window end when computed
     agreement_score: float = NAN
     # extras (not in the message)
     t_end_s: float = NAN  # end of the window, measurement time
+    event_onset_offset_s: float = NAN  # measured source's median onset delay (matching)
+    event_release_offset_s: float = NAN
     lag_correlation: float = NAN
     match_source: str = ""
     outcome_source: str = ""
@@ -60,7 +73,10 @@ class WindowMetrics:
         return dataclasses.asdict(self)
 
 
-EXTRA_FIELDS = ("t_end_s", "lag_correlation", "match_source", "outcome_source", "score_terms")
+EXTRA_FIELDS = ("t_end_s", "lag_correlation", "match_source", "outcome_source", "score_terms",
+                "event_onset_offset_s", "event_release_offset_s")
+# Fields that depend on when the live node computed the window, not on the samples.
+LIVE_ONLY_FIELDS = ("lag_s",)
 # The fields that map 1:1 onto leaf_interfaces/ComparisonMetrics.
 MESSAGE_FIELDS = tuple(f.name for f in dataclasses.fields(WindowMetrics)
                        if f.name not in EXTRA_FIELDS)
@@ -96,12 +112,39 @@ def window_end(data: CompareData, cfg: CompareConfig) -> float:
     s0, s1 = data.measured.span()
     if not (math.isfinite(m1) and math.isfinite(s1)):
         return NAN
-    return min(m1 - cfg.time_offset_s, s1) - cfg.settle_s
+    end = min(m1 - cfg.time_offset_s, s1) - cfg.settle_s
+    # a window that ends before both streams have begun holds nothing of one of them (seen
+    # when one subscription's queue was taken before the other's on a loaded machine)
+    return end if end > max(m0 - cfg.time_offset_s, s0) else NAN
+
+
+@dataclass
+class Context:
+    """What every window of one computation shares: the episodes of the three sources (built
+    over the whole run, see compare/episodes.py), the TENG prediction and the quantity of the
+    electrometer samples. Built once per tick (live) or once per bag (analyze)."""
+
+    teng: ep.TengPrediction | None
+    model: ep.SourceEpisodes
+    tracked: ep.SourceEpisodes
+    electrical: ep.SourceEpisodes
+    quantity: str = "voltage"
+
+
+def context(data: CompareData, cfg: CompareConfig, quantity: str = "voltage") -> Context:
+    teng = ep.teng_prediction(data, cfg)
+    return Context(teng, ep.model_episodes(data, cfg, teng), ep.tracked_episodes(data, cfg),
+                   ep.electrical_episodes(data, cfg), quantity)
+
+
+def cfg_quantity(ctx: Context | None) -> str:
+    return ctx.quantity if ctx is not None else "voltage"
 
 
 def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
-                   window_s: float | None = None) -> WindowMetrics:
-    """Metrics of the window (t_end - window_s, t_end] of measurement time."""
+                   window_s: float | None = None, ctx: Context | None = None) -> WindowMetrics:
+    """Metrics of the window (t_end - window_s, t_end] of measurement time. ctx: the shared
+    episodes (built from `data` when not given)."""
     w = cfg.window_s if window_s is None else window_s
     dt = 1.0 / cfg.resample_hz
     out = WindowMetrics(window_s=w, t_end_s=t_end, event_match_tolerance_s=cfg.event_tolerance_s)
@@ -165,30 +208,44 @@ def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
             setattr(out, f"freq_{leaf}_{src}_hz", f)
             setattr(out, f"damping_{leaf}_{src}", signals.damping_ratio(x, dt, f))
 
-    # Impacts. Model: its contact events, or (when it publishes none) its gap.
-    if data.model_event_messages:
-        model_imp = data.model_impacts.between(a - cfg.event_tolerance_s,
-                                               b + cfg.event_tolerance_s)["t"]
-    else:
-        model_imp = signals.impact_times(mod["t"], mod["gap"], cfg.contact_gap_m,
-                                         cfg.hysteresis_m)
-    tracked_imp = signals.impact_times(mea["t"], mea["sep"], cfg.contact_gap_m, cfg.hysteresis_m)
-    elec = data.electrical_impacts.between(a - offset - cfg.event_tolerance_s,
-                                           b - offset + cfg.event_tolerance_s)["t"] + offset
-    out.impact_rate_model_hz = _rate(model_imp, a, b, _covered(mod["t"], a, b))
-    out.impact_rate_tracked_hz = _rate(tracked_imp, a, b, _covered(mea["t"], a, b))
+    # Contacts: episodes of each source (leaf_common.contacts), built over the whole run and
+    # counted/matched inside the window; the electrical events shifted by the offset.
+    teng = ep.teng_prediction(data, cfg) if ctx is None else ctx.teng
+    model_eps = ep.model_episodes(data, cfg, teng) if ctx is None else ctx.model
+    tracked_eps = ep.tracked_episodes(data, cfg) if ctx is None else ctx.tracked
+    elec_eps = ep.electrical_episodes(data, cfg) if ctx is None else ctx.electrical
+    cov_mod, cov_mea = _covered(mod["t"], a, b), _covered(mea["t"], a, b)
+    out.impact_rate_model_hz = _rate(model_eps.onsets, a, b, cov_mod)
+    out.impact_rate_tracked_hz = _rate(tracked_eps.onsets + offset, a, b, cov_mea)
     if data.electrical_event_messages:
-        out.impact_rate_electrical_hz = _rate(elec, a, b, _covered(mea["t"], a, b))
+        out.impact_rate_electrical_hz = _rate(elec_eps.onsets + offset, a, b, cov_mea)
     src = cfg.match_source
     if src == "auto":
         src = "electrical" if data.electrical_event_messages else "tracked"
     out.match_source = src
-    measured_imp = elec if src == "electrical" else tracked_imp
+    measured_eps = elec_eps if src == "electrical" else tracked_eps
+    out.load_ohm = cfg.load_ohm
     if len(mod["t"]) and len(mea["t"]):
         lo, hi = max(a, mod["t"][0], mea["t"][0]), min(b, mod["t"][-1], mea["t"][-1])
         if hi > lo:
-            out.event_precision, out.event_recall, _ = precision_recall(
-                model_imp, measured_imp, cfg.event_tolerance_s, lo, hi)
+            c = ep.compare_contacts(model_eps, measured_eps, offset, lo, hi, cfg)
+            out.event_precision, out.event_recall = c.precision, c.recall
+            p, r = c.precision, c.recall
+            if math.isfinite(p) and math.isfinite(r):
+                out.event_f1 = 2 * p * r / (p + r) if p + r > 0 else 0.0
+            elif math.isfinite(p) or math.isfinite(r):
+                out.event_f1 = 0.0  # events on one side only: none of them matched
+            out.episodes_model, out.episodes_measured = c.episodes_model, c.episodes_measured
+            out.event_onset_offset_s, out.event_release_offset_s = (c.onset_offset_s,
+                                                                    c.release_offset_s)
+            out.charge_per_contact_model_c = c.charge_model_c
+            if src == "electrical":
+                out.charge_per_contact_measured_c = c.charge_measured_c
+            out.energy_model_j = ep.energy_model(teng, lo, hi)
+            out.power_model_w = out.energy_model_j / (hi - lo)
+            out.energy_measured_j = ep.energy_measured(data, cfg_quantity(ctx), cfg.load_ohm,
+                                                       lo - offset, hi - offset)
+            out.power_measured_w = out.energy_measured_j / (hi - lo)
 
     # Outcome class of both sides by the same criteria.
     release = cfg.contact_gap_m + cfg.hysteresis_m

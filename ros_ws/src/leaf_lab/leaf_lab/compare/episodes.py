@@ -1,0 +1,209 @@
+"""Contact episodes of the three sources, their matching, and charge/energy per contact.
+
+The episode rule is leaf_common.contacts (one definition for the model's events, the tracked gap
+and the electrical events). Episodes are built over the whole recorded run (so a window sees the
+same episodes as the whole run does), then counted and matched inside a window.
+
+Predicted charge and energy: from the model's ContactEvent.charge_c where the model provides it;
+otherwise from the same TENG relations the virtual electrometer integrates
+(leaf_common.teng.TengCircuit), driven by the model's gap (0 in contact) with the configured
+TENG parameters and load. The charge of a contact is Q(onset - w) - Q(onset + w), w =
+charge_window_s: the definition of the virtual electrometer's truth and the detector's window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from leaf_common.contacts import (
+    IMPACT,
+    SEPARATION,
+    Episode,
+    episodes,
+    gap_transitions,
+    match_episodes,
+)
+from leaf_common.teng import TengCircuit, TengParams
+
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.data import CompareData
+
+NAN = float("nan")
+KINDS = (IMPACT, SEPARATION)
+
+
+@dataclass
+class SourceEpisodes:
+    """One source's episodes with, per episode, the charge/energy of its onset event."""
+
+    episodes: list[Episode]
+    onset_charge_c: np.ndarray  # |charge| moved at the onset (NaN unknown)
+
+    @property
+    def onsets(self) -> np.ndarray:
+        return np.array([e.onset_s for e in self.episodes], float)
+
+    @property
+    def releases(self) -> np.ndarray:
+        return np.array([e.release_s for e in self.episodes], float)
+
+
+def _from_events(rows: dict[str, np.ndarray], merge_gap_s: float) -> SourceEpisodes:
+    trans = [(float(t), KINDS[int(k)]) for t, k in zip(rows["t"], rows["kind"])]
+    eps = episodes(trans, merge_gap_s)
+    charge = np.array([abs(rows["charge"][e.onset_index]) if e.onset_index >= 0 else NAN
+                       for e in eps], float)
+    return SourceEpisodes(eps, charge)
+
+
+def _from_gap(t: np.ndarray, gap: np.ndarray, cfg: CompareConfig) -> SourceEpisodes:
+    eps = episodes(gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m),
+                   cfg.merge_gap_s)
+    return SourceEpisodes(eps, np.full(len(eps), NAN))
+
+
+@dataclass
+class TengPrediction:
+    t: np.ndarray
+    q: np.ndarray  # transferred charge [C]
+    p: np.ndarray  # power into the load I^2 R [W], held over the step after each sample
+    load_ohm: float
+
+
+def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
+    """The TENG driven by the model's gap over the whole run (NaN-free samples only)."""
+    mod = data.model.all()
+    t, g = mod["t"], mod["teng_gap"]
+    ok = np.isfinite(g)
+    t, g = t[ok], g[ok]
+    if len(t) < 3:
+        return None
+    dt = float(np.median(np.diff(t)))
+    if not 1e-8 <= dt <= 1e-2:
+        return None
+    params = TengParams(cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
+    q, i, _ = TengCircuit(params, dt).step(g)
+    return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
+
+
+def model_episodes(data: CompareData, cfg: CompareConfig,
+                   teng: TengPrediction | None) -> SourceEpisodes:
+    """From the model's contact events, or (when it publishes none) from its gap. Charge per
+    onset: the event's own charge_c if finite, else the TENG prediction."""
+    if data.model_event_messages:
+        src = _from_events(data.model_events.all(), cfg.merge_gap_s)
+    else:
+        mod = data.model.all()
+        src = _from_gap(mod["t"], mod["gap"], cfg)
+    if teng is not None:
+        w = cfg.charge_window_s
+        for k, e in enumerate(src.episodes):
+            if math.isfinite(src.onset_charge_c[k]) or not math.isfinite(e.onset_s):
+                continue
+            if e.onset_s - w < teng.t[0] or e.onset_s + w > teng.t[-1]:
+                continue  # the window reaches outside the modelled stretch
+            q0, q1 = np.interp([e.onset_s - w, e.onset_s + w], teng.t, teng.q)
+            src.onset_charge_c[k] = abs(q0 - q1)
+    return src
+
+
+def tracked_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:
+    mea = data.measured.all()
+    return _from_gap(mea["t"], mea["sep"], cfg)
+
+
+def electrical_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:
+    return _from_events(data.electrical_events.all(), cfg.merge_gap_s)
+
+
+@dataclass
+class ContactMetrics:
+    episodes_model: int = 0
+    episodes_measured: int = 0
+    precision: float = NAN
+    recall: float = NAN
+    onset_offset_s: float = NAN
+    release_offset_s: float = NAN
+    charge_model_c: float = NAN
+    charge_measured_c: float = NAN
+    charge_pairs: int = 0
+
+
+def _inside(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    return np.isfinite(x) & (x >= lo) & (x <= hi)
+
+
+def _near(x: np.ndarray, lo: float, hi: float, tol: float) -> np.ndarray:
+    return np.isfinite(x) & (x >= lo - tol) & (x <= hi + tol)
+
+
+def compare_contacts(model: SourceEpisodes, measured: SourceEpisodes, offset_s: float,
+                     lo: float, hi: float, cfg: CompareConfig) -> ContactMetrics:
+    """Match the episodes of [lo, hi] (model time; measured shifted by offset_s into it).
+
+    Onsets and releases are the events: precision = matched measured events / measured events,
+    recall = matched model events / model events, counting events inside [lo, hi]; events up to
+    one tolerance outside take part in the matching, so that a pair straddling the edge is not a
+    miss. Charge per contact: the mean over the episodes with an onset inside [lo, hi] (model
+    and measured each over their own episodes), and the number of onset-matched pairs."""
+    tol = cfg.event_tolerance_s
+    out = ContactMetrics()
+    mo, mr = model.onsets, model.releases
+    so, sr = measured.onsets + offset_s, measured.releases + offset_s
+    reach = max(tol, cfg.offset_search_s)
+    keep_m = np.flatnonzero(_near(mo, lo, hi, reach) | _near(mr, lo, hi, reach))
+    keep_s = np.flatnonzero(_near(so, lo, hi, reach) | _near(sr, lo, hi, reach))
+    eps_m = [Episode(mo[k], mr[k]) for k in keep_m]
+    eps_s = [Episode(so[k], sr[k]) for k in keep_s]
+    m = match_episodes(eps_m, eps_s, tol, cfg.offset_search_s)
+    out.onset_offset_s, out.release_offset_s = m.onset_offset_s, m.release_offset_s
+    mo_k, mr_k, so_k, sr_k = mo[keep_m], mr[keep_m], so[keep_s], sr[keep_s]
+    in_mo, in_mr = _inside(mo_k, lo, hi), _inside(mr_k, lo, hi)
+    in_so, in_sr = _inside(so_k, lo, hi), _inside(sr_k, lo, hi)
+    n_model = int(in_mo.sum() + in_mr.sum())
+    n_meas = int(in_so.sum() + in_sr.sum())
+    hit_m = sum(1 for i, _ in m.onset_pairs if in_mo[i]) + sum(
+        1 for i, _ in m.release_pairs if in_mr[i])
+    hit_s = sum(1 for _, j in m.onset_pairs if in_so[j]) + sum(
+        1 for _, j in m.release_pairs if in_sr[j])
+    out.precision = hit_s / n_meas if n_meas else NAN
+    out.recall = hit_m / n_model if n_model else NAN
+    out.episodes_model = int(in_mo.sum())
+    out.episodes_measured = int(in_so.sum())
+    qm = model.onset_charge_c[keep_m][in_mo]
+    qs = measured.onset_charge_c[keep_s][in_so]
+    out.charge_model_c = float(np.mean(qm[np.isfinite(qm)])) if np.isfinite(qm).any() else NAN
+    out.charge_measured_c = (float(np.mean(qs[np.isfinite(qs)])) if np.isfinite(qs).any()
+                             else NAN)
+    out.charge_pairs = len(m.onset_pairs)
+    return out
+
+
+def energy_model(teng: TengPrediction | None, lo: float, hi: float) -> float:
+    """Predicted energy into the load over [lo, hi] (sum of I^2 R dt over the model steps)."""
+    if teng is None or not hi > lo:
+        return NAN
+    sel = (teng.t >= lo) & (teng.t < hi)
+    if np.count_nonzero(sel) < 2:
+        return NAN
+    dt = float(np.median(np.diff(teng.t)))
+    return float(np.sum(teng.p[sel]) * dt)
+
+
+def energy_measured(data: CompareData, quantity: str, load_ohm: float, lo: float,
+                    hi: float) -> float:
+    """Measured energy into the load over [lo, hi] from the electrometer samples: sum of
+    V^2/R dt (voltage) or I^2 R dt (current); NaN for charge readings or without samples."""
+    if quantity not in ("voltage", "current") or not hi > lo:
+        return NAN
+    rows = data.voltage.between(lo, hi)
+    v, dt = rows["v"], rows["dt"]
+    ok = np.isfinite(v) & np.isfinite(dt)
+    if np.count_nonzero(ok) < 2:
+        return NAN
+    v, dt = v[ok], dt[ok]
+    if quantity == "voltage":
+        return float(np.sum(v * v * dt) / load_ohm)
+    return float(np.sum(v * v * dt) * load_ohm)
