@@ -68,7 +68,12 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     from std_srvs.srv import Trigger
 
     from leaf_interfaces.msg import HybridState
-    from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
+    from leaf_lab.rig.camera_render import (
+        DEFAULT_GEOMETRY,
+        CameraRenderer,
+        RenderSettings,
+        reach_view,
+    )
 
     world = {"t_model": 5.0, "resets": 0}
 
@@ -105,7 +110,8 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     assert rclpy_node.spin_until(lambda: step() or cal_file.exists(), 40.0), proc.output()
     assert world["resets"] == 1
     doc = yaml.safe_load(cal_file.read_text())
-    r = CameraRenderer(Calibration(0.25, 30.0, 130.0), RenderSettings())  # defaults
+    # the defaults: 560 x 560, the view from the leaves' reach
+    r = CameraRenderer(reach_view(DEFAULT_GEOMETRY, 560, 560), RenderSettings(560, 560))
     s0 = {"natural": (-0.4, -0.5), "artificial": (-0.2, -0.3)}  # theta at t_model = 0
     for name, (u, v) in r.markers_px(s0).items():
         assert doc["markers"][name] == pytest.approx([u, v], abs=0.01), name

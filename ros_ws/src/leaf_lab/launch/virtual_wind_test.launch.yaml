@@ -16,7 +16,7 @@ launch:
 - arg: {name: world_natural, default: "$(find-pkg-share leaf_lab)/config/world_natural.yaml", description: "world natural-leaf YAML"}
 - arg: {name: world_artificial, default: "$(find-pkg-share leaf_lab)/config/world_artificial.yaml", description: "world artificial-leaf YAML"}
 - arg: {name: camera_fps, default: "100.0", description: "virtual camera frame rate [frames/s] (the tracker keeps up with 100 here; docs/rig.md)"}
-- arg: {name: camera_mm_per_px, default: "0.25", description: "virtual camera scale [mm/px] (640x480 frame)"}
+- arg: {name: camera_mm_per_px, default: "0.0", description: "virtual camera scale [mm/px]; 0 = the view from the leaves' reach (every marker in the frame, a flip included; origin args then ignored)"}
 - arg: {name: camera_origin_u_px, default: "30.0", description: "column of the petiole joint in the frame [px]"}
 - arg: {name: camera_origin_v_px, default: "130.0", description: "row of the petiole joint in the frame [px]"}
 - arg: {name: scpi_port, default: "5025", description: "TCP port of the virtual electrometer on 127.0.0.1"}

@@ -82,6 +82,24 @@ def marker_world(angles: dict[str, tuple[float, float]],
     return out
 
 
+def reach_view(geometry: dict[str, LeafGeometry], width: int, height: int,
+               margin_m: float = 0.004) -> Calibration:
+    """The view that holds every marker wherever the leaves can go: each point of a leaf lies
+    within its reach lP + L_lamina of the joint O. The artificial leaf can flip over (up and
+    behind O, seen at >= 8 m/s and at mu = 0.6), the natural one hangs from O and is pushed along
+    +x: so x in [-R_A, R], y in [-R, R_A] with R = the larger reach, plus a margin (a marker's
+    radius and some). The scale is the larger of the two axes' needs; O is placed so that the
+    box is centred in the frame."""
+    r_a = geometry["artificial"].petiole_chord_m + geometry["artificial"].lamina_length_m
+    r = max(r_a, geometry["natural"].petiole_chord_m + geometry["natural"].lamina_length_m)
+    x0, x1, y0, y1 = -r_a - margin_m, r + margin_m, -r - margin_m, r_a + margin_m
+    mm_per_px = 1e3 * max((x1 - x0) / width, (y1 - y0) / height)
+    s = 1e3 / mm_per_px
+    u0 = (width - (x1 - x0) * s) / 2 - x0 * s
+    v0 = (height - (y1 - y0) * s) / 2 + y1 * s
+    return Calibration(mm_per_px, u0, v0)
+
+
 @dataclass
 class RenderSettings:
     width: int = 640

@@ -31,15 +31,17 @@ from leaf_lab.rig.camera_render import (
     LeafGeometry,
     RenderSettings,
     calibration_document,
+    reach_view,
 )
 from leaf_lab.rig.errors import RigError
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
-    # 0.25 mm/px with O at (30, 130): x -7.5..152.5 mm, y -87.5..+32.5 mm, the envelope of
-    # both leaves at U <= 6 m/s (lowest: the natural tip at rest, -77 mm; docs/rig.md)
-    "mm_per_px": (0.25, 0.01, 10.0, "calibration scale [mm/px]"),
+    # 0 = from the leaves' reach (camera_render.reach_view): every marker stays in the frame
+    # wherever the leaves go, a flipping artificial leaf included (docs/rig.md)
+    "mm_per_px": (0.0, 0.0, 10.0, "calibration scale [mm/px]; 0 = the view from the leaves' "
+                  "reach (origin_u_px/origin_v_px then ignored)"),
     "origin_u_px": (30.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
     "origin_v_px": (130.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
     "marker_radius_px": (4.0, 1.0, 50.0, "marker radius [px]"),
@@ -62,8 +64,9 @@ for _leaf in ("natural", "artificial"):
                    ("lamina_length_m", "P to lamina tip")):
         FLOATS[f"{_leaf}_{_f}"] = (getattr(DEFAULT_GEOMETRY[_leaf], _f), 0.001, 0.999,
                                    f"{_leaf} leaf {_d} [m]")
-INTS = {"width": (640, 16, 8192, "image width [px]"),
-        "height": (480, 16, 8192, "image height [px]"),
+# square: the reach box is (R_A + R_N) wide and high; 560 x 560 has the pixels of 640 x 480
+INTS = {"width": (560, 16, 8192, "image width [px]"),
+        "height": (560, 16, 8192, "image height [px]"),
         "seed": (0, 0, 2**31 - 1, "random seed of noise, flicker and occlusion")}
 STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on bright"),
            "calibration_file": ("", "tracker config YAML (leaf_tracking format: calibration + "
@@ -109,7 +112,10 @@ def renderer_from(v: dict) -> CameraRenderer:
                               marker_radius_px=v["marker_radius_px"], polarity=v["polarity"],
                               noise_std=v["noise_std"], flicker=v["flicker"],
                               occlusion_prob=v["occlusion_prob"], seed=v["seed"])
-    calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
+    if v["mm_per_px"] > 0:
+        calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
+    else:
+        calib = reach_view(geometry, v["width"], v["height"])
     return CameraRenderer(calib, settings, geometry)
 
 
