@@ -1,9 +1,12 @@
-"""Virtual rig vs model, measured: world sim_node (its own mu) -> virtual_camera -> tracker_node,
-model sim_node (mu = 1), compare_node; for `--duration` s each with the world equal to the model
-and deliberately different. Prints the whole-run metrics and the CPU of the rig.
+"""The live comparison on the virtual rig, measured: `virtual_wind_test.launch.yaml` (world sim ->
+virtual camera -> tracker, world gap -> virtual 6517B -> electrometer driver, model sim,
+compare_node, recorder) for `--duration` s of wind, once with the world equal to the model
+(`world_like_model:=true`) and once with the default, deliberately different world; both at
+U = 6 m/s in the repeated-impact regime (mu = 0.6, kappa = 1). Prints the whole-run contact
+metrics and the CPU of the rig (psutil over the launch's process tree, 100 % = one core).
 
-    python bench/compare.py --duration 20
-Last line: BENCH compare score_equal=... score_different=... cpu_percent=...
+    python bench/compare.py --duration 12
+Last line: BENCH compare score_equal=... score_different=... event_f1_equal=... ...
 """
 
 from __future__ import annotations
@@ -11,7 +14,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
+import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -20,88 +24,97 @@ from pathlib import Path
 
 import psutil
 
-ROOT = Path(__file__).resolve().parent.parent
-INSTALL = ROOT / "ros_ws" / "install"
+NAN = float("nan")
 
 
-def exe(pkg: str, name: str) -> str:
-    return str(INSTALL / pkg / "lib" / pkg / name)
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
-def run(world_mu: float, duration: float, out: Path, env: dict) -> tuple[dict, float]:
-    out.mkdir(parents=True, exist_ok=True)
-    cal = out / "tracker.yaml"
-    procs: list[subprocess.Popen] = []
-
-    def start(args: list[str], log: str) -> subprocess.Popen:
-        p = subprocess.Popen(args, env=env, stdout=open(out / log, "w"),
-                             stderr=subprocess.STDOUT, start_new_session=True)
-        procs.append(p)
-        return p
-
-    sim = exe("leaf_sim", "sim_node")
-    start([sim, "--ros-args", "-r", "__node:=world", "-r", "/model/state:=/rig/world/state",
-           "-r", "/model/joint_states:=/rig/world/joint_states",
-           "-r", "/model/contacts:=/rig/world/contacts", "-p", f"mu:={world_mu}",
-           "-p", "reset_grid_s:=0.5"], "world.log")
-    start([sim, "--ros-args", "-r", "__node:=model", "-p", "mu:=1.0", "-p", "reset_grid_s:=0.5"],
-          "model.log")
-    # the camera resets world and model, configures the tracker from the initial state and
-    # starts publishing (after a second reset) once the tracker subscribes
-    start([exe("leaf_lab", "virtual_camera"), "--ros-args", "-p", "fps:=100.0",
-           "-p", "reset_grid_s:=0.5",
-           "-p", f"calibration_file:={cal}", "-p", "reset_services:=[/world/reset,/model/reset]",
-           "-p", "start_when_subscribed_by:=tracker_node"], "camera.log")
-    start([exe("leaf_lab", "compare_node"), "--ros-args", "-p", f"output_dir:={out}/summary",
-           "-p", "offset_mode:=estimate", "-p", "max_lag_s:=0.5"], "compare.log")
-    deadline = time.monotonic() + 60
-    while not cal.exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    if not cal.exists():
-        raise SystemExit(f"virtual_camera wrote no {cal}; see {out}/camera.log")
-    start([exe("leaf_tracking", "tracker_node"), "--ros-args", "-p", f"config:={cal}"],
-          "tracker.log")
-    ps = [psutil.Process(p.pid) for p in procs]
-    for p in ps:
-        p.cpu_percent(None)
-    time.sleep(duration)
-    cpu = sum(p.cpu_percent(None) for p in ps if p.is_running())
-    for p in reversed(procs):  # compare first: its summary must see everything
-        os.killpg(p.pid, signal.SIGINT)
-        try:
-            p.wait(30)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(5)
-    return json.loads((out / "summary" / "summary.json").read_text()), cpu
+def run(label: str, world_like_model: bool, args, out: Path, env: dict) -> tuple[dict, float]:
+    ros2 = shutil.which("ros2")
+    if ros2 is None:
+        raise SystemExit("bench/compare.py: no ros2 on PATH; source ros_ws/setup.bash")
+    bag, report = out / label, out / f"{label}_report"
+    cmd = [ros2, "launch", "leaf_lab", "virtual_wind_test.launch.yaml",
+           f"duration:={args.duration}", f"mu:={args.mu}", f"kappa:={args.kappa}",
+           f"wind_speed:={args.wind_speed}", f"bag:={bag}", f"report_dir:={report}",
+           f"scpi_port:={_free_port()}",
+           f"world_like_model:={'true' if world_like_model else 'false'}"]
+    with (out / f"{label}.log").open("w") as log:
+        p = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+        root = psutil.Process(p.pid)
+        samples: list[float] = []
+        procs: dict[int, psutil.Process] = {}
+        while p.poll() is None:
+            try:
+                for c in root.children(recursive=True):
+                    if c.pid not in procs:
+                        procs[c.pid] = c
+                        c.cpu_percent(None)
+            except psutil.NoSuchProcess:
+                break
+            time.sleep(1.0)
+            total = 0.0
+            for c in list(procs.values()):
+                try:
+                    total += c.cpu_percent(None)
+                except psutil.NoSuchProcess:
+                    procs.pop(c.pid, None)
+            samples.append(total)
+        p.wait()
+    summary = report / "summary.json"
+    if not summary.exists():
+        raise SystemExit(f"no summary from the {label} run; see {out}/{label}.log")
+    # the busy middle of the run (start-up and stop excluded)
+    busy = sorted(samples)[len(samples) // 2:] if samples else [NAN]
+    return json.loads(summary.read_text()), sum(busy) / len(busy)
 
 
-def main() -> None:
+def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--different-mu", type=float, default=0.6)
+    ap.add_argument("--duration", type=float, default=12.0)
+    ap.add_argument("--mu", type=float, default=0.6)
+    ap.add_argument("--kappa", type=float, default=1.0)
+    ap.add_argument("--wind-speed", type=float, default=6.0)
     ap.add_argument("--out", default=tempfile.mkdtemp(prefix="bench_compare_"))
     a = ap.parse_args()
     env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
     res = {}
-    for label, mu in (("equal", 1.0), ("different", a.different_mu)):
-        doc, cpu = run(mu, a.duration, Path(a.out) / label, env)
+    for label, like in (("equal", True), ("different", False)):
+        doc, cpu = run(label, like, a, out, env)
         w = doc["whole_run"] or {}
-        res[label] = (w, cpu, doc["windows"]["stats"].get("agreement_score", {}))
-        print(f"{label:9s} world mu={mu}: score {w.get('agreement_score')}, window score median "
-              f"{res[label][2].get('median')}, terms {w.get('score_terms')}, rms_yc_a "
-              f"{w.get('rms_yc_artificial_m')}, rms_yc_n {w.get('rms_yc_natural_m')}, freq a "
-              f"{w.get('freq_artificial_model_hz')}/{w.get('freq_artificial_measured_hz')} Hz, "
-              f"outcome {w.get('outcome_model')}/{w.get('outcome_measured')}, lag "
-              f"{w.get('phase_lag_s')} s, cpu {cpu:.0f} %", flush=True)
-    print(f"summaries in {a.out}")
-    e, d = res["equal"], res["different"]
-    print(f"BENCH compare score_equal={e[0].get('agreement_score', float('nan')):.3f} "
-          f"score_different={d[0].get('agreement_score', float('nan')):.3f} "
-          f"window_median_equal={e[2].get('median', float('nan')):.3f} "
-          f"window_median_different={d[2].get('median', float('nan')):.3f} "
-          f"cpu_percent={e[1]:.0f} duration_s={a.duration:g}")
+        res[label] = (w, cpu)
+        print(f"{label:9s}: score {w.get('agreement_score')}, terms {w.get('score_terms')}, "
+              f"impacts/s model {w.get('impact_rate_model_hz')} electrical "
+              f"{w.get('impact_rate_electrical_hz')} tracked {w.get('impact_rate_tracked_hz')}, "
+              f"event P {w.get('event_precision')} R {w.get('event_recall')}, charge/contact "
+              f"{w.get('charge_per_contact_model_c')} / {w.get('charge_per_contact_measured_c')}"
+              f" C, energy {w.get('energy_model_j')} / {w.get('energy_measured_j')} J, rms_yc "
+              f"a/n {w.get('rms_yc_artificial_m')}/{w.get('rms_yc_natural_m')} m, outcome "
+              f"{w.get('outcome_model')}/{w.get('outcome_measured')}, cpu {cpu:.0f} %",
+              flush=True)
+    print(f"bags and summaries in {out}")
+    e, d = res["equal"][0], res["different"][0]
+
+    def g(w, k):
+        v = w.get(k)
+        return NAN if v is None else v
+
+    qm, qs = g(e, "charge_per_contact_model_c"), g(e, "charge_per_contact_measured_c")
+    ratio = qs / qm if qm else NAN
+    print(f"BENCH compare score_equal={g(e, 'agreement_score'):.3f} "
+          f"score_different={g(d, 'agreement_score'):.3f} "
+          f"event_f1_equal={g(e, 'event_f1'):.3f} event_f1_different={g(d, 'event_f1'):.3f} "
+          f"charge_ratio_equal={ratio:.3f} "
+          f"cpu_percent={res['equal'][1]:.0f} duration_s={a.duration:g} mu={a.mu:g}")
+    return 0
 
 
 if __name__ == "__main__":

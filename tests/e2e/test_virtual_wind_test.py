@@ -1,13 +1,15 @@
-"""The virtual wind test end to end (issue 8), on a private ROS domain.
+"""The virtual wind test end to end (issues 8, 14), on a private ROS domain.
 
-Two 10 s runs of `ros2 launch leaf_lab virtual_wind_test.launch.yaml` share this module (one rig
-run each, several assertions on it): the world with the model's own leaf parameters
-(`world_like_model:=true`) and the default, deliberately different world. Then `analyze` and the
-`replay` launch on the equal run's bag, and a third run in which the tracker is SIGKILLed.
+Three runs of `ros2 launch leaf_lab virtual_wind_test.launch.yaml` share this module (one rig
+run each, several assertions on it), all at 6 m/s: the repeated-impact regime (mu = 0.6,
+kappa = 1, 12 s) with the world equal to the model (`world_like_model:=true`) and with the
+default, deliberately different world, and constant contact (mu = kappa = 1, world = model).
+Then `analyze` (no options) and the `replay` launch on the equal run's bag, and a fourth run in
+which the tracker is SIGKILLed.
 
-What the margins rest on (measured on this 2-core machine, other jobs running, docs/rig.md):
-equal parameters give score 1.000 and RMS y_c 3-10 um (the tracker's ~0.03 px centroid error at
-0.25 mm/px), the different world 0.55-0.60 and 2-6 mm.
+What the margins rest on (measured on this 2-core machine, other jobs running, docs/rig.md,
+docs/compare.md): equal parameters give RMS y_c of tens of um (the tracker's centroid error at
+0.46 mm/px), the different world mm.
 """
 
 from __future__ import annotations
@@ -30,7 +32,10 @@ from leafwind_testing import take_domain as _take_domain
 
 pytestmark = [pytest.mark.e2e, pytest.mark.ros, pytest.mark.slow]
 
-DURATION_S = 10.0
+DURATION_S = 12.0  # >= 12 s: six gust cycles, six contacts in the repeated-impact regime
+IMPACT_REGIME = ("mu:=0.6", "kappa:=1.0")
+MARKERS = ("natural_tip", "natural_center", "natural_base", "artificial_tip",
+           "artificial_center", "artificial_base")
 # start-up (numba caches, discovery, the camera's reset sequence) + 10 s + orderly stop; on a
 # loaded 2-core machine a run takes 25-35 s, so 180 s only catches a hang
 RUN_TIMEOUT_S = 180.0
@@ -48,7 +53,7 @@ NON_EMPTY = ("/model/joint_states", "/model/state", "/tracking/markers", "/track
              "/compare/metrics", "/diagnostics")
 DIAGNOSED = ("/world", "/model", "/tracker_node", "/electrometer_node", "/compare_node")
 SUMMARY_FILES = ("summary.json", "summary.md", "deflection.png", "voltage_separation.png",
-                 "events.png")
+                 "events.png", "impact_rate.png", "charge_per_contact.png")
 
 
 def _ros2() -> str:
@@ -78,10 +83,11 @@ def out(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("wind")
 
 
-def _launch(env, out: Path, name: str, *args: str) -> tuple[Proc, Path, Path]:
+def _launch(env, out: Path, name: str, *args: str,
+            duration: float = DURATION_S) -> tuple[Proc, Path, Path]:
     bag, report = out / name, out / f"{name}_report"
     cmd = [_ros2(), "launch", "leaf_lab", "virtual_wind_test.launch.yaml",
-           f"duration:={DURATION_S}", f"bag:={bag}", f"report_dir:={report}",
+           f"duration:={duration}", f"bag:={bag}", f"report_dir:={report}",
            f"scpi_port:={_free_port()}", *args]
     return Proc(cmd, env), bag, report
 
@@ -95,8 +101,8 @@ def _wait(proc: Proc, timeout: float = RUN_TIMEOUT_S) -> int:
         pytest.fail(f"{proc.args[:4]} did not end within {timeout} s; output:\n{text[-6000:]}")
 
 
-def _run(env, out: Path, name: str, *args: str) -> dict:
-    proc, bag, report = _launch(env, out, name, *args)
+def _run(env, out: Path, name: str, *args: str, duration: float = DURATION_S) -> dict:
+    proc, bag, report = _launch(env, out, name, *args, duration=duration)
     code = _wait(proc)
     text = proc.output()
     summary = report / "summary.json"
@@ -107,12 +113,30 @@ def _run(env, out: Path, name: str, *args: str) -> dict:
 
 @pytest.fixture(scope="module")
 def equal(env, out) -> dict:
-    return _run(env, out, "equal", "world_like_model:=true")
+    return _run(env, out, "equal", "world_like_model:=true", *IMPACT_REGIME)
 
 
 @pytest.fixture(scope="module")
 def different(env, out, equal) -> dict:  # after `equal`: the runs never overlap
-    return _run(env, out, "different")
+    return _run(env, out, "different", *IMPACT_REGIME)
+
+
+@pytest.fixture(scope="module")
+def constant(env, out, different) -> dict:
+    return _run(env, out, "constant", "world_like_model:=true", "mu:=1.0", "kappa:=1.0",
+                duration=8.0)
+
+
+def _marker_fractions(bag: Path) -> tuple[dict[str, float], int, int]:
+    """({marker: valid fraction of the processed frames}, frames processed, frames dropped)."""
+    from leaf_interfaces.msg import TrackedMarkers
+    frames = _read(bag, "/tracking/markers", TrackedMarkers)
+    valid = {n: 0 for n in MARKERS}
+    for f in frames:
+        for m in f.markers:
+            valid[m.name] += bool(m.valid)
+    n = max(len(frames), 1)
+    return {k: v / n for k, v in valid.items()}, len(frames), sum(f.dropped_before for f in frames)
 
 
 def _bag_counts(bag: Path) -> dict[str, int]:
@@ -162,64 +186,81 @@ def test_summary_files_and_published_metrics(equal):
 
 
 def test_equal_parameters_agree(equal):
-    """World = model: what is left is the measurement error of the virtual camera + tracker,
-    ~0.03 px = 8 um. Margins: RMS y_c <= 0.3 mm (30x the measured 3-10 um, 1/10 of the
-    different world's), lamina angle <= 5 mrad (measured 0.04-0.06 mrad), score >= 0.9."""
+    """World = model in the repeated-impact regime (mu = 0.6 at 6 m/s): the angles and
+    deflections agree to the tracker's error (RMS y_c <= 0.3 mm, lamina angle <= 5 mrad), and
+    the contacts are the same contacts: event precision and recall >= 0.95 (onsets and releases
+    of the model's and the electrometer's episodes), impact rate equal within 5 %, charge per
+    contact within 5 %, agreement score >= 0.95."""
     run = equal["summary"]["whole_run"]
-    assert run["agreement_score"] >= 0.9, run
     for leaf in ("natural", "artificial"):
         assert run[f"rms_yc_{leaf}_m"] <= 0.3e-3, run
         assert run[f"rms_phi_{leaf}_rad"] <= 5e-3, run
-    assert run["outcome_model"] == run["outcome_measured"]
-    # every full window agrees too, not only the whole run. The windows ending in the first
-    # window_s of the run hold the start transient and few samples (0.8-0.95 measured, the lag
-    # estimate is least reliable there; docs/rig.md); all later ones scored 1.000.
-    scored = [w for w in equal["summary"]["window_metrics"] if w["agreement_score"] is not None]
-    first_end = min(w["t_end_s"] for w in scored)
-    full = [w for w in scored if w["t_end_s"] >= first_end + w["window_s"]]
-    assert len(full) >= 8, len(full)
-    worst = min(w["agreement_score"] for w in full)
-    assert worst >= 0.9, [round(w["agreement_score"], 3) for w in full]
+    assert run["outcome_model"] == run["outcome_measured"] == "multiple_impacts", run
+    assert run["match_source"] == "electrical", run
+    assert run["episodes_model"] >= 5, run  # one contact per 2 s gust cycle
+    assert run["event_precision"] >= 0.95 and run["event_recall"] >= 0.95, run
+    rate_m, rate_e = run["impact_rate_model_hz"], run["impact_rate_electrical_hz"]
+    assert abs(rate_e - rate_m) <= 0.05 * rate_m, (rate_m, rate_e)
+    q_m, q_e = run["charge_per_contact_model_c"], run["charge_per_contact_measured_c"]
+    assert abs(q_e - q_m) <= 0.05 * q_m, (q_m, q_e)
+    assert run["energy_model_j"] > 0 and run["energy_measured_j"] > 0, run
+    assert run["agreement_score"] >= 0.95, run
+
+
+def test_every_marker_is_tracked(equal, different, constant):
+    """The view from the leaves' reach: every marker in >= 99 % of the processed frames in
+    each configuration (before: the artificial tip left the 640x480 frame at mu = 0.6)."""
+    for run in (equal, different, constant):
+        frac, frames, dropped = _marker_fractions(run["bag"])
+        assert frames >= 0.25 * 100 * 8, (frames, dropped)
+        assert min(frac.values()) >= 0.99, (run["bag"].name, frac, frames, dropped)
+        assert "outside the" not in run["log"], run["log"][-4000:]
+
+
+def test_constant_contact_has_no_spurious_events(constant):
+    """mu = kappa = 1 at 6 m/s: the pair stays in contact; no contact episode begins on either
+    side (model, electrometer, tracking)."""
+    run = constant["summary"]["whole_run"]
+    assert run["outcome_model"] == run["outcome_measured"] == "constant_contact", run
+    assert run["episodes_model"] == 0 and run["episodes_measured"] == 0, run
+    assert run["impact_rate_tracked_hz"] == 0.0, run
+    assert run["impact_rate_electrical_hz"] in (0.0, None), run
 
 
 def test_different_parameters_are_clearly_worse(equal, different):
     """The default world (stiffer petioles, less damping) is a different pair of leaves: the
-    score must drop by more than 0.2 (measured 1.00 -> 0.55-0.60) and the deflection error grow
-    beyond 1 mm (measured 2-6 mm, i.e. > 100x the equal run's)."""
+    score must drop by more than 0.2 and the deflection error grow beyond 1 mm (> 10x the equal
+    run's); the terms that differ are named in the score terms (angle and deflection < 0.9)."""
     eq, diff = equal["summary"]["whole_run"], different["summary"]["whole_run"]
     assert diff["agreement_score"] <= eq["agreement_score"] - 0.2, (eq, diff)
+    assert diff["score_terms"]["deflection"] < 0.9 and diff["score_terms"]["angle"] < 0.9, diff
     rms_eq = max(eq["rms_yc_natural_m"], eq["rms_yc_artificial_m"])
     rms_diff = max(diff["rms_yc_natural_m"], diff["rms_yc_artificial_m"])
     assert rms_diff >= 1e-3 and rms_diff >= 10 * rms_eq, (rms_eq, rms_diff)
 
 
-# Whole-run metrics of two computations over (nearly) the same samples: live vs analyze can
-# differ only by samples the live node had not received when it stopped (the recorder keeps
-# them); measured: identical in every run so far (same sample counts). Allowed: 1e-3 on the
-# score, 10 % + 1 um on the RMS values, a few samples' worth on ~800.
-WHOLE_RUN_TOL = {"agreement_score": (1e-3, 0.0), "rms_yc_natural_m": (1e-6, 0.1),
-                 "rms_yc_artificial_m": (1e-6, 0.1), "rms_phi_natural_rad": (1e-5, 0.1),
-                 "rms_phi_artificial_rad": (1e-5, 0.1)}
-
-
-def _assert_close(live: dict, other: dict, tol: dict) -> None:
-    for key, (abs_tol, rel_tol) in tol.items():
-        a, b = live[key], other[key]
-        assert abs(a - b) <= abs_tol + rel_tol * abs(a), (key, a, b)
-    for key in ("outcome_model", "outcome_measured"):
-        assert live[key] == other[key], key
+# The whole-run metrics analyze must reproduce exactly (1e-9 relative), charge and energy
+# included, from the bag alone (the live configuration travels on /compare/config).
+EXACT = ("agreement_score", "rms_yc_natural_m", "rms_yc_artificial_m", "rms_phi_natural_rad",
+         "rms_phi_artificial_rad", "time_offset_s", "impact_rate_model_hz",
+         "impact_rate_electrical_hz", "impact_rate_tracked_hz", "event_precision", "event_recall",
+         "event_f1", "episodes_model", "episodes_measured", "charge_per_contact_model_c",
+         "charge_per_contact_measured_c", "energy_model_j", "energy_measured_j", "power_model_w",
+         "power_measured_w", "load_ohm", "samples_model", "samples_measured")
 
 
 def test_analyze_reproduces_the_live_metrics(equal, out):
-    """`analyze` with the launch's compare settings (offset_mode estimate) recomputes every
-    recorded window whose samples had all arrived live, bit-identical up to 1e-9 relative
-    (leaf_lab/analyze.py REL_TOL), and the whole run within WHOLE_RUN_TOL."""
+    """`analyze BAG` with no options takes the live configuration from the bag (and says so),
+    recomputes every recorded window whose samples had all arrived live, bit-identical up to
+    1e-9 relative (leaf_lab/analyze.py REL_TOL), and the whole run exactly."""
     dest = out / "equal_analysis"
     res = subprocess.run([_ros2(), "run", "leaf_lab", "analyze", str(equal["bag"]),
-                          "--out", str(dest), "--offset-mode", "estimate"],
+                          "--out", str(dest)],
                          env=dict(os.environ), capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr + res.stdout
+    assert "the live comparison's, from the bag's /compare/config" in res.stdout, res.stdout
     doc = json.loads((dest / "summary.json").read_text())
+    assert doc["config"]["offset_mode"] == "estimate"  # the launch's setting, from the bag
     lvo = doc["live_vs_offline"]
     assert lvo["recorded_windows"] >= 10
     assert lvo["compared"] >= lvo["recorded_windows"] // 2, lvo  # most windows were complete
@@ -227,8 +268,15 @@ def test_analyze_reproduces_the_live_metrics(equal, out):
     # only the electrical metrics may lack data live: an electrometer event published before
     # the live compare_node had discovered the electrometer reaches only the recorder
     assert set(lvo["inputs_differ"]) <= {"impact_rate_electrical_hz", "event_precision",
-                                         "event_recall"}, lvo
-    _assert_close(equal["summary"]["whole_run"], doc["whole_run"], WHOLE_RUN_TOL)
+                                         "event_recall", "event_f1",
+                                         "charge_per_contact_measured_c", "energy_measured_j",
+                                         "power_measured_w"}, lvo
+    live, offline = equal["summary"]["whole_run"], doc["whole_run"]
+    for key in EXACT:
+        a, b = live[key], offline[key]
+        assert (a is None and b is None) or a == pytest.approx(b, rel=1e-9, abs=0), (key, a, b)
+    for key in ("outcome_model", "outcome_measured", "match_source"):
+        assert live[key] == offline[key], key
 
 
 # Replay goes through DDS again and the windows are laid on the /clock ticks, so only the whole
@@ -238,6 +286,14 @@ def test_analyze_reproduces_the_live_metrics(equal, out):
 REPLAY_TOL = {"agreement_score": (0.02, 0.0), "rms_yc_natural_m": (2e-6, 0.25),
               "rms_yc_artificial_m": (2e-6, 0.25), "rms_phi_natural_rad": (2e-5, 0.25),
               "rms_phi_artificial_rad": (2e-5, 0.25)}
+
+
+def _assert_close(live: dict, other: dict, tol: dict) -> None:
+    for key, (abs_tol, rel_tol) in tol.items():
+        a, b = live[key], other[key]
+        assert abs(a - b) <= abs_tol + rel_tol * abs(a), (key, a, b)
+    for key in ("outcome_model", "outcome_measured"):
+        assert live[key] == other[key], key
 
 
 def test_replay_reproduces_the_live_metrics(equal, env, out):
@@ -256,7 +312,7 @@ def test_replay_reproduces_the_live_metrics(equal, env, out):
     assert doc["windows"]["count"] >= 10
 
 
-def test_a_killed_node_stops_the_launch_and_the_bag_stays_readable(env, out, different):
+def test_a_killed_node_stops_the_launch_and_the_bag_stays_readable(env, out, constant):
     """SIGKILL the tracker mid-run: the launch names it, stops the others (exit code 1), and the
     bag written so far opens with `ros2 bag info` (after `ros2 bag reindex` if it must)."""
     proc, bag, _ = _launch(env, out, "killed")
