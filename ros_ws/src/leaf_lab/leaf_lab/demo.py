@@ -25,7 +25,10 @@ from pathlib import Path
 STARTUP_S = 8.0  # nodes load numba caches and discover each other before the wind test counts
 # sim_node's bounds (leaf_sim/node_params.py): the same range is checked here, with one line
 MU_RANGE = KAPPA_RANGE = (0.05, 5.0)
-STOP_TIMEOUT_S = 60.0  # after Ctrl-C: the launch's own stop (SIGINT, then SIGTERM) fits in this
+STOP_TIMEOUT_S = 60.0
+# the world ends the launch after --duration s of wind; beyond that only a hang is caught (at a
+# load average of 20-30 on the 2-core machine the start-up alone took 40-80 s)
+GRACE_S = 300.0  # after Ctrl-C: the launch's own stop (SIGINT, then SIGTERM) fits in this
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -93,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         # The world sim ends the launch after `duration` s of wind (on_exit: shutdown); the
         # timeout only guards against a start-up that never completes.
         try:
-            code = _wait(proc, STARTUP_S + args.duration, grace_s=STARTUP_S * 8)
+            code = _wait(proc, STARTUP_S + args.duration, grace_s=GRACE_S)
         except KeyboardInterrupt:
             code = _stop(proc)
             print('demo: stopped by Ctrl-C; what was recorded so far:', file=sys.stderr)
