@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>leaf_interfaces</exec_depend>
   <exec_depend>leaf_common</exec_depend>
   <exec_depend>leaf_bag</exec_depend>

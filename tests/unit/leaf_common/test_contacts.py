@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from leaf_common.contacts import (
     IMPACT,
     SEPARATION,
@@ -90,6 +91,11 @@ def test_the_tengs_spikes_and_the_gap_give_the_same_episodes():
 
 
 def test_match_times_one_to_one_and_offsets():
+    model = np.array([0.10, 0.20, 0.30, 0.40])
+    measured = np.array([0.105, 0.19, 0.36, 0.50, 0.51])
+    assert match_times(model, measured, 0.02) == [(0, 0), (1, 1)]
+    assert len(match_times(model, measured, 0.1)) == 4  # 0.30-0.36 and 0.40-0.50 now match
+    # one measured event cannot match two model events
     assert len(match_times([0.1, 0.11], [0.105], 0.02)) == 1
     assert match_times([1.0, np.nan], [np.nan, 1.01], 0.02) == [(0, 1)]
     with pytest.raises(CommonError):

@@ -7,7 +7,6 @@ from synth import leaf_motion
 from leaf_lab.compare import signals
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.compare.events import match_events, precision_recall
 from leaf_lab.compare.outcome import classify_window
 from leaf_lab.compare.series import Series
 
@@ -59,42 +58,6 @@ def test_uncorrelated_signals_give_no_lag():
     a, b = rng.normal(size=2000), rng.normal(size=2000)
     est, corr = signals.cross_correlation_lag(a, b, DT, 0.1)
     assert np.isnan(est) and corr < 0.3
-
-
-def test_impact_times_with_hysteresis():
-    t = np.arange(0, 1, 0.001)
-    gap = np.maximum(0, 3e-3 * np.sin(2 * np.pi * 5 * t))  # contact starts at 0.1, 0.3, ...
-    rng = np.random.default_rng(0)
-    noisy = gap + rng.normal(0, 0.15e-3, len(t))
-    imp = signals.impact_times(t, noisy, 0.2e-3, 0.5e-3)
-    # apart from t = 0, contact at 0.1, 0.3, ... (a few ms early: the 0.2 mm threshold)
-    assert np.allclose(imp, [0.1, 0.3, 0.5, 0.7, 0.9], atol=0.005)
-    # starting in contact: the first contact is not an impact (no apart state before it)
-    assert len(signals.impact_times(t[120:], noisy[120:], 0.2e-3, 0.5e-3)) == 4
-    no_hyst = signals.impact_times(t, noisy, 0.2e-3, 0.0)
-    assert len(no_hyst) > len(imp)  # noise around the threshold is counted without hysteresis
-
-
-def test_match_events_known_sets():
-    model = np.array([0.10, 0.20, 0.30, 0.40])
-    measured = np.array([0.105, 0.19, 0.36, 0.50, 0.51])
-    assert match_events(model, measured, 0.02) == [(0, 0), (1, 1)]
-    p, r, n = precision_recall(model, measured, 0.02)
-    assert (p, r, n) == (pytest.approx(2 / 5), pytest.approx(2 / 4), 2)
-    p, r, _ = precision_recall(model, measured, 0.1)  # 0.30-0.36 and 0.40-0.50 now match
-    assert p == pytest.approx(4 / 5) and r == 1.0
-    # one measured event cannot match two model events
-    assert len(match_events([0.1, 0.11], [0.105], 0.02)) == 1
-    with pytest.raises(CompareError, match="tolerance"):
-        match_events(model, measured, 0.0)
-
-
-def test_precision_recall_at_window_edges():
-    # the partner of the event at 1.001 lies just outside [0, 1]: still matched, not counted
-    p, r, _ = precision_recall([0.5, 0.999], [0.5, 1.004], 0.01, 0.0, 1.0)
-    assert p == 1.0 and r == 1.0
-    p, r, _ = precision_recall([], [], 0.01)
-    assert np.isnan(p) and np.isnan(r)
 
 
 def test_window_outcome_is_leaf_sims_classifier():

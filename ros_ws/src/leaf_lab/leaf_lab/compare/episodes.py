@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from leaf_common.contacts import (
     IMPACT,
     SEPARATION,
@@ -26,7 +27,6 @@ from leaf_common.contacts import (
     match_episodes,
 )
 from leaf_common.teng import TengCircuit, TengParams
-
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 

@@ -1,4 +1,5 @@
-"""Signal estimators on one window: resampling, lag, dominant frequency, damping, contacts."""
+"""Signal estimators on one window: resampling, lag, dominant frequency, damping (contacts:
+leaf_common.contacts)."""
 
 from __future__ import annotations
 
@@ -125,22 +126,3 @@ def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: floa
     sigma = -np.polyfit(tmid[keep], np.log(amp[keep]), 1)[0]
     wd = 2 * np.pi * f_hz
     return float(sigma / np.sqrt(wd * wd + sigma * sigma))
-
-
-def impact_times(t: np.ndarray, gap: np.ndarray, contact_gap_m: float,
-                 hysteresis_m: float) -> np.ndarray:
-    """Times at which the gap enters contact (gap <= contact_gap_m) after having been apart
-    (gap > contact_gap_m + hysteresis_m). Non-finite gaps (invalid frames) are skipped. The
-    hysteresis keeps tracking noise around the threshold from counting as impacts."""
-    ok = np.isfinite(gap)
-    t, gap = t[ok], gap[ok]
-    out = []
-    apart = None  # unknown until the gap is clearly on one side
-    for ti, g in zip(t, gap):
-        if g <= contact_gap_m:
-            if apart:
-                out.append(ti)
-            apart = False
-        elif g > contact_gap_m + hysteresis_m:
-            apart = True
-    return np.asarray(out, float)
