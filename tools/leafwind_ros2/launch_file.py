@@ -13,6 +13,7 @@ the real parser.
 from __future__ import annotations
 
 import shlex
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,8 +22,7 @@ import yaml
 
 from . import ament
 from .errors import CliError
-from .ros_args import build_ros_args
-from .substitutions import Context, evaluate, to_bool
+from .substitutions import Context, evaluate, evaluate_parts, parse, to_bool
 
 _COMMON = {"if", "unless"}
 _KEYS = {
@@ -64,6 +64,15 @@ class ProcessSpec:
 class LaunchDescription:
     args: list[ArgDecl] = field(default_factory=list)
     processes: list[ProcessSpec] = field(default_factory=list)
+    # launch's `sigterm_timeout` / `sigkill_timeout` launch configurations (default 5 and 5)
+    sigterm_timeout: float = 5.0
+    sigkill_timeout: float = 5.0
+    temp_files: list[str] = field(default_factory=list)  # parameter files written for nodes
+
+    def remove_temp_files(self) -> None:
+        for path in self.temp_files:
+            Path(path).unlink(missing_ok=True)
+        self.temp_files.clear()
 
 
 def find_launch_file(pkg: str, name: str) -> Path:
@@ -110,8 +119,64 @@ def declared_args(path: Path) -> list[ArgDecl]:
 def load(path: Path, cli_args: dict[str, str]) -> LaunchDescription:
     desc = LaunchDescription()
     ctx = Context(dict(cli_args), path.resolve())
-    _Loader(desc).entities(read_entities(path), ctx, namespace="", top=True)
+    try:
+        _Loader(desc).entities(read_entities(path), ctx, namespace="", top=True)
+        for key in ("sigterm_timeout", "sigkill_timeout"):
+            if key in ctx.variables:
+                setattr(desc, key, _seconds(ctx.variables[key], key))
+    except BaseException:
+        desc.remove_temp_files()
+        raise
     return desc
+
+
+def _seconds(text: str, what: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value >= 0:
+        raise CliError(f"Launch configuration {what}='{text}' is not a number of seconds >= 0")
+    return value
+
+
+def split_cmdline(text: str, ctx: Context) -> list[str]:
+    """A command line as launch's ``ExecuteProcess._parse_cmdline`` splits it: each literal
+    fragment between substitutions is split like a shell (so a quote must close inside it:
+    ``echo '$(var x) y'`` is "No closing quotation", as in the real launch); a substitution's
+    value is never split and joins the text it touches."""
+    args: list[str] = []
+    arg: list[str] | None = None
+    for part in parse(text):
+        if not isinstance(part, str):
+            value = evaluate_parts([part], ctx, text)
+            arg = [value] if arg is None else arg + [value]
+            continue
+        try:
+            tokens = shlex.split(part)
+        except ValueError as exc:
+            raise CliError(f"Cannot split '{text}' into arguments at the text '{part}': {exc} "
+                           "(the real launch splits the text between substitutions on its "
+                           "own: quote inside it, or quote the whole value in YAML)") from None
+        if not tokens:  # only spaces: they separate the arguments around them
+            if arg is not None:
+                args.append("".join(arg))
+                arg = None
+            continue
+        if part[0].isspace() and arg is not None:
+            args.append("".join(arg))
+            arg = None
+        arg = [tokens[0]] if arg is None else arg + [tokens[0]]
+        if len(tokens) > 1:
+            args.append("".join(arg))
+            args.extend(tokens[1:-1])
+            arg = [tokens[-1]]
+        if part[-1].isspace():
+            args.append("".join(arg))
+            arg = None
+    if arg is not None:
+        args.append("".join(arg))
+    return args
 
 
 def _opt_str(value: Any) -> str | None:
@@ -247,7 +312,9 @@ class _Loader:
             respawn_delay=respawn_delay, shutdown_on_exit=on_exit == "shutdown"))
 
     def _executable(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
-        cmd = shlex.split(self._text(body, "cmd", ctx, "executable"))
+        if body.get("cmd") is None:
+            raise CliError(f"In '{ctx.path}': 'executable' needs 'cmd'")
+        cmd = split_cmdline(_scalar_text(body["cmd"]), ctx)
         if not cmd:
             raise CliError(f"In '{ctx.path}': executable.cmd is empty")
         label = self._text(body, "name", ctx, "executable", Path(cmd[0]).name)
@@ -257,7 +324,6 @@ class _Loader:
         pkg = self._text(body, "pkg", ctx, "node")
         exe = self._text(body, "exec", ctx, "node")
         path = ament.find_executable(pkg, exe)
-        params, files = self._params(body.get("param") or [], ctx, "")
         remaps = []
         for item in body.get("remap") or []:
             if not isinstance(item, dict) or set(item) != {"from", "to"}:
@@ -266,49 +332,109 @@ class _Loader:
             remaps.append((evaluate(str(item["from"]), ctx), evaluate(str(item["to"]), ctx)))
         ns = self._text(body, "namespace", ctx, "node", "")
         ns = ns if ns.startswith("/") else _join_ns(namespace, ns)
-        cmd = [str(path), *shlex.split(self._text(body, "args", ctx, "node", ""))]
-        ros = build_ros_args(params, remaps, files, self._text(body, "name", ctx, "node", None),
-                             ns or None)
-        extra = shlex.split(self._text(body, "ros_args", ctx, "node", ""))
-        cmd += ros + (extra if ros else (["--ros-args", *extra] if extra else []))
+        name = self._text(body, "name", ctx, "node", None)
+        # launch_ros's order: executable, args, the node's own ros_args, then launch's
+        # --ros-args with name, namespace, parameters in their order, remappings.
+        cmd = [str(path)]
+        if body.get("args") is not None:
+            cmd += split_cmdline(_scalar_text(body["args"]), ctx)
+        if body.get("ros_args") is not None:
+            cmd += ["--ros-args", *split_cmdline(_scalar_text(body["ros_args"]), ctx)]
+        cmd.append("--ros-args")
+        if name:
+            cmd += ["-r", f"__node:={name}"]
+        if ns:
+            cmd += ["-r", f"__ns:={ns}"]
+        # Name/value parameters go into a parameter file keyed by the node's full name (or
+        # /** without a name), as launch_ros writes them; files and these in list order, so
+        # that whichever comes later wins, as with the real launch.
+        key = (ns.rstrip("/") + "/" + name) if name else "/**"
+        for kind, value in self._params(body.get("param") or [], ctx):
+            if kind == "file":
+                cmd += ["--params-file", value]
+            else:
+                cmd += ["--params-file", self._params_file(key, value)]
+        for src, dst in remaps:
+            cmd += ["-r", f"{src}:={dst}"]
         self._common(body, ctx, "node", self._text(body, "exec_name", ctx, "node", exe), cmd)
 
-    def _params(self, items: Any, ctx: Context, prefix: str
-                ) -> tuple[list[tuple[str, str]], list[str]]:
+    def _params_file(self, key: str, params: dict) -> str:
+        with tempfile.NamedTemporaryFile("w", prefix="launch_params_", suffix=".yaml",
+                                         delete=False) as fh:
+            yaml.safe_dump({key: {"ros__parameters": params}}, fh, default_flow_style=False)
+        self.desc.temp_files.append(fh.name)
+        return fh.name
+
+    def _params(self, items: Any, ctx: Context) -> list[tuple[str, Any]]:
+        """("file", path) and ("values", nested dict) in the order given; consecutive
+        name/value items share one dict."""
         if not isinstance(items, list):
             raise CliError(f"In '{ctx.path}': node.param must be a list, got {items!r}")
-        params: list[tuple[str, str]] = []
-        files: list[str] = []
+        out: list[tuple[str, Any]] = []
         for item in items:
             if isinstance(item, dict) and set(item) == {"from"}:
                 params_file = self._text(item, "from", ctx, "param")
                 if not Path(params_file).is_file():
                     raise CliError(f"In '{ctx.path}': parameter file '{params_file}' "
                                    "(param 'from') does not exist")
-                files.append(params_file)
-            elif isinstance(item, dict) and set(item) == {"name", "value"}:
-                name = prefix + evaluate(str(item["name"]), ctx)
-                params.append((name, _param_value(item["value"], ctx)))
-            elif isinstance(item, dict) and set(item) == {"name", "param"}:
-                sub, sub_files = self._params(item["param"], ctx,
-                                              prefix + evaluate(str(item["name"]), ctx) + ".")
-                params += sub
-                files += sub_files
-            else:
-                raise CliError(f"In '{ctx.path}': a node param is {{name, value}}, "
-                               f"{{name, param: [...]}} or {{from: file}}, got {item!r}")
-        return params, files
+                out.append(("file", params_file))
+                continue
+            if not out or out[-1][0] != "values":
+                out.append(("values", {}))
+            self._param_into(item, ctx, out[-1][1])
+        return out
+
+    def _param_into(self, item: Any, ctx: Context, into: dict) -> None:
+        if isinstance(item, dict) and set(item) == {"name", "value"}:
+            name = evaluate(str(item["name"]), ctx)
+            into[name] = _param_value(item["value"], ctx, name)
+        elif isinstance(item, dict) and set(item) == {"name", "param"}:
+            if not isinstance(item["param"], list):
+                raise CliError(f"In '{ctx.path}': node.param must be a list, got "
+                               f"{item['param']!r}")
+            inner = into.setdefault(evaluate(str(item["name"]), ctx), {})
+            for sub in item["param"]:
+                self._param_into(sub, ctx, inner)
+        else:
+            raise CliError(f"In '{ctx.path}': a node param is {{name, value}}, "
+                           f"{{name, param: [...]}} or {{from: file}}, got {item!r}")
 
 
-def _param_value(value: Any, ctx: Context) -> str:
-    """Command-line text for ``-p name:=value``; rcl reads it as YAML, like launch_ros does."""
-    if isinstance(value, str):
-        return evaluate(value, ctx)
+_SCALARS = (bool, int, float, str)
+
+
+def _param_value(value: Any, ctx: Context, name: str) -> Any:
+    """A parameter's value as launch_ros evaluates it: text (after substitution) is read as
+    YAML (``''`` for an empty text), numbers and booleans stay as they are; lists must be
+    non-empty and of one type."""
     if isinstance(value, list):
-        return "[" + ", ".join(_param_value(v, ctx) if isinstance(v, str) else
-                               yaml.safe_dump(v, default_flow_style=True).strip()
-                               .removesuffix("...").strip() for v in value) + "]"
-    return yaml.safe_dump(value, default_flow_style=True).strip().removesuffix("...").strip()
+        if value and not any(isinstance(v, str) for v in value) and \
+                {type(v) for v in value} == {int, float}:
+            value = [float(v) for v in value]  # as launch_ros: ints among floats are floats
+        return _uniform([_param_value(v, ctx, name) for v in value], name)
+    if isinstance(value, str):
+        text = evaluate(value, ctx)
+        if text == "":
+            return ""
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise CliError(f"parameter '{name}': cannot read '{text}' as YAML; quote it to "
+                           "make it a string") from None
+        if isinstance(value, list):
+            return _uniform(value, name)
+    if type(value) not in _SCALARS:
+        raise CliError(f"parameter '{name}': allowed value types are bool, int, float, str "
+                       f"and lists of one of them; got {type(value).__name__} {value!r}")
+    return value
+
+
+def _uniform(items: list, name: str) -> list:
+    if not items or type(items[0]) not in _SCALARS or \
+            any(type(i) is not type(items[0]) for i in items):
+        raise CliError(f"parameter '{name}': expected a non-empty list with items of one "
+                       f"type (bool, int, float or str), got {items!r}")
+    return items
 
 
 def _join_ns(base: str, ns: str) -> str:

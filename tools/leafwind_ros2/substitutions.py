@@ -117,6 +117,11 @@ def evaluate(text: str, ctx: Context) -> str:
     return _join(parse(text), ctx, text)
 
 
+def evaluate_parts(parts: list[str | Subst], ctx: Context, where: str) -> str:
+    """Already parsed text (``parse``) with its substitutions replaced."""
+    return _join(parts, ctx, where)
+
+
 def _join(parts: list[str | Subst], ctx: Context, where: str) -> str:
     return "".join(p if isinstance(p, str) else _apply(p, ctx, where) for p in parts)
 

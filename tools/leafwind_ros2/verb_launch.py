@@ -20,7 +20,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="Print the commands the launch would start, then exit (this "
                         "implementation prints command lines, not the launch description tree)")
     p.add_argument("-n", "--noninteractive", action="store_true",
-                   help="Accepted for compatibility (this launch never reads stdin)")
+                   help="The launch is not run from a terminal: on SIGINT, send SIGINT to "
+                        "every process itself (from a terminal they have it already)")
     p.add_argument("package_name", help="Name of the ROS package which contains the launch "
                                         "file, or a path to a launch file")
     p.add_argument("launch_file_name", nargs="?", help="Name of the launch file")
@@ -76,9 +77,14 @@ def main(args: argparse.Namespace) -> int:
         print(show_args(path))
         return 0
     desc = launch_file.load(path, parse_launch_arguments(rest))
-    if args.print:
-        for spec in desc.processes:
-            env = " ".join(f"{k}={shlex.quote(v)}" for k, v in spec.env.items())
-            print(f"{spec.label}: {(env + ' ') if env else ''}{shlex.join(spec.cmd)}")
-        return 0
-    return Supervisor(desc.processes).run()
+    try:
+        if args.print:
+            for spec in desc.processes:
+                env = " ".join(f"{k}={shlex.quote(v)}" for k, v in spec.env.items())
+                print(f"{spec.label}: {(env + ' ') if env else ''}{shlex.join(spec.cmd)}")
+            return 0
+        return Supervisor(desc.processes, sigterm_timeout=desc.sigterm_timeout,
+                          sigkill_timeout=desc.sigkill_timeout,
+                          noninteractive=args.noninteractive).run()
+    finally:
+        desc.remove_temp_files()

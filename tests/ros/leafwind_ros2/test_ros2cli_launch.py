@@ -56,20 +56,24 @@ def test_two_nodes_start_and_stop_on_sigint(start_process, rclpy_node, launch_fi
         assert f"[INFO] [{name}]: process has finished cleanly [pid {pid}]" in out
 
 
-def test_one_node_dying_stops_the_other(start_process, rclpy_node, launch_file):
+def test_a_node_dying_leaves_the_other_running_as_the_real_launch(start_process, rclpy_node,
+                                                                  launch_file):
+    """Without on_exit: shutdown the others go on (as the real launch); the exit code then
+    says that a node died."""
     proc = start_process([ros2(), "launch", str(launch_file)])
     pids = _pids(proc)
     assert rclpy_node.spin_until(lambda: _both_publishing(rclpy_node), timeout=30), \
         proc.output()
     os.kill(pids["heartbeat-2"], signal.SIGKILL)
-    rc = proc.p.wait(timeout=30)
-    out = proc.output()
-    assert rc == 1, out
-    assert f"[ERROR] [heartbeat-2]: process has died [pid {pids['heartbeat-2']}, exit code -9" \
-        in out
-    assert "[ERROR] [launch]: process heartbeat-2 died with exit code -9; stopping the others" \
-        in out
+    wait_for_output(proc, r"\[ERROR\] \[heartbeat-2\]: process has died \[pid \d+, exit code -9")
+    rclpy_node.spin_until(lambda: False, timeout=1.0)
+    assert proc.p.poll() is None and not pid_gone(pids["heartbeat-1"]), proc.output()
+    assert proc.stop(timeout=30) == 1, proc.output()  # SIGINT to the group, as Ctrl-C
     assert pid_gone(pids["heartbeat-1"])
+    out = proc.output()
+    assert f"[INFO] [heartbeat-1]: process has finished cleanly [pid {pids['heartbeat-1']}]" \
+        in out
+    assert "stopping the others" not in out
 
 
 def test_prefixed_output_and_show_args(start_process, tmp_path, launch_file, ros_env):
@@ -77,7 +81,7 @@ def test_prefixed_output_and_show_args(start_process, tmp_path, launch_file, ros
     path.write_text(textwrap.dedent("""\
         launch:
         - arg: {name: word}
-        - executable: {cmd: "echo '$(var word) from $(env LW_SAY_WHO nobody)'", name: say}
+        - executable: {cmd: "echo $(var word) from $(env LW_SAY_WHO nobody)", name: say}
         """))
     res = run(["launch", str(path), "word:=hello"], ros_env, timeout=60)
     assert res.returncode == 0, res.stdout + res.stderr

@@ -1,8 +1,10 @@
 """YAML launch files (the real ros2 launch frontend format) -> process command lines."""
 
 import textwrap
+from pathlib import Path
 
 import pytest
+import yaml
 
 from leafwind_ros2 import launch_file
 from leafwind_ros2.errors import CliError
@@ -20,7 +22,7 @@ launch:
     exec: run_me
     name: hb_a
     namespace: $(var ns)
-    args: "--label '$(var tag) x'"
+    args: "--label $(var tag) '-x y'"
     param:
     - {name: rate_hz, value: $(var rate)}
     - {name: gains, value: [1, 2.5]}
@@ -32,7 +34,7 @@ launch:
     remap:
     - {from: /heartbeat, to: $(var topic)}
 - node: {pkg: alpha, exec: other, exec_name: second, respawn: "true", respawn_delay: 0.5}
-- executable: {cmd: "echo '$(var tag)'", name: say, on_exit: shutdown}
+- executable: {cmd: "echo $(var tag)", name: say, on_exit: shutdown}
 """
 
 
@@ -51,13 +53,87 @@ def test_defaults_overrides_and_command_lines(fake_prefix, tmp_path):
     a, b, say = desc.processes
     lib = fake_prefix / "lib" / "alpha"
     assert a.label == "run_me"
-    assert a.cmd == [str(lib / "run_me"), "--label", "T1 x", "--ros-args", "-r", "__node:=hb_a",
-                     "-r", "__ns:=/rig", "--params-file", f"{tmp_path}/params.yaml",
-                     "-p", "rate_hz:=7.5", "-p", "gains:=[1, 2.5]", "-p", "flag:=true",
-                     "-p", "limits.max:=3", "-r", "/heartbeat:=/rig/beat"]
-    assert (b.label, b.cmd, b.respawn, b.respawn_delay) == ("second", [str(lib / "other")],
-                                                            True, 0.5)
+    # launch_ros's order: args, --ros-args, name, namespace, parameters in their order (the
+    # name/value ones in a file keyed by the node's full name), remappings
+    assert a.cmd[:9] == [str(lib / "run_me"), "--label", "T1", "-x y", "--ros-args", "-r",
+                         "__node:=hb_a", "-r", "__ns:=/rig"]
+    assert a.cmd[9] == "--params-file" and a.cmd[11:] == [
+        "--params-file", f"{tmp_path}/params.yaml", "-r", "/heartbeat:=/rig/beat"]
+    written = yaml.safe_load(Path(a.cmd[10]).read_text())
+    assert written == {"/rig/hb_a": {"ros__parameters": {
+        "rate_hz": 7.5, "gains": [1.0, 2.5], "flag": True, "limits": {"max": 3}}}}
+    assert desc.temp_files == [a.cmd[10]]
+    desc.remove_temp_files()
+    assert not Path(a.cmd[10]).exists()
+    assert (b.label, b.cmd, b.respawn, b.respawn_delay) == (
+        "second", [str(lib / "other"), "--ros-args"], True, 0.5)
     assert (say.label, say.cmd, say.shutdown_on_exit) == ("say", ["echo", "T1"], True)
+
+
+@pytest.mark.parametrize("cmd, expected", [
+    ("echo $(var ns) started", ["echo", "rig", "started"]),
+    ("echo x$(var ns)/y 'a b' c", ["echo", "xrig/y", "a b", "c"]),
+    ("$(var ns)$(var ns) 'q'", ["rigrig", "q"]),
+    ("echo $(var two)", ["echo", "a b"]),  # a substitution's value is never split
+])
+def test_command_lines_split_as_the_real_launch(tmp_path, cmd, expected):
+    path = write(tmp_path, f"""\
+        launch:
+        - arg: {{name: ns, default: rig}}
+        - let: {{name: two, value: a b}}
+        - executable: {{cmd: "{cmd}"}}
+        """)
+    assert launch_file.load(path, {}).processes[0].cmd == expected
+
+
+def test_a_quote_around_a_substitution_fails_as_in_the_real_launch(tmp_path):
+    # docs/ros2cli.md used to show this; the real launch says "No closing quotation"
+    path = write(tmp_path, """\
+        launch:
+        - arg: {name: ns, default: rig}
+        - executable: {cmd: "echo '$(var ns) started'"}
+        """)
+    with pytest.raises(CliError, match="No closing quotation"):
+        launch_file.load(path, {})
+
+
+def test_parameter_order_decides_as_in_the_real_launch(fake_prefix, tmp_path):
+    """Files and name/value parameters in their order: a later `from:` file wins over an
+    earlier value (the real launch passes both as --params-file, and rcl keeps the last)."""
+    (tmp_path / "p.yaml").write_text("/**:\n  ros__parameters: {rate_hz: 9.0}\n")
+    path = write(tmp_path, """\
+        launch:
+        - node:
+            pkg: alpha
+            exec: run_me
+            param:
+            - {name: rate_hz, value: 2.0}
+            - {name: label, value: ""}
+            - {from: $(dirname)/p.yaml}
+            - {name: late, value: "[a, b]"}
+        """)
+    desc = launch_file.load(path, {})
+    cmd = desc.processes[0].cmd
+    files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
+    assert files[1] == str(tmp_path / "p.yaml") and len(files) == 3
+    first, last = (yaml.safe_load(Path(f).read_text()) for f in (files[0], files[2]))
+    # an empty value is the empty string (not a broken `-p label:=` rule)
+    assert first == {"/**": {"ros__parameters": {"rate_hz": 2.0, "label": ""}}}
+    assert last == {"/**": {"ros__parameters": {"late": ["a", "b"]}}}
+    desc.remove_temp_files()
+
+
+def test_stop_timeouts_from_launch_configurations(tmp_path):
+    path = write(tmp_path, """\
+        launch:
+        - arg: {name: sigterm_timeout, default: "30"}
+        - executable: {cmd: "true"}
+        """)
+    desc = launch_file.load(path, {})
+    assert (desc.sigterm_timeout, desc.sigkill_timeout) == (30.0, 5.0)
+    assert launch_file.load(path, {"sigkill_timeout": "2.5"}).sigkill_timeout == 2.5
+    with pytest.raises(CliError, match="sigterm_timeout='soon'"):
+        launch_file.load(path, {"sigterm_timeout": "soon"})
 
 
 def test_missing_required_argument_is_a_clear_error(fake_prefix, tmp_path):
