@@ -5,6 +5,11 @@
 #       tracker_config:=markers.yaml electrometer:=GPIB0::27::INSTR wind_speed:=4.1 bag:=wt_01
 # Valid for the real `ros2 launch` and for Leafwind's own.
 launch:
+# Stopping (as the real launch reads it): SIGINT, then SIGTERM after sigterm_timeout s, SIGKILL
+# sigkill_timeout s later. compare_node writes its summary and draws figures when it stops,
+# which takes several seconds on a loaded machine: launch's 5 s would cut it short.
+- arg: {name: sigterm_timeout, default: "30", description: "seconds from SIGINT to SIGTERM when stopping"}
+- arg: {name: sigkill_timeout, default: "10", description: "seconds from SIGTERM to SIGKILL when stopping"}
 - arg: {name: wind_speed, default: "6.0", description: "fan wind speed U for the model [m/s]"}
 - arg: {name: mu, default: "1.0", description: "artificial-leaf mass factor of the model"}
 - arg: {name: kappa, default: "1.0", description: "artificial-petiole stiffness factor of the model"}
@@ -24,6 +29,8 @@ launch:
     pkg: leaf_sim
     exec: sim_node
     name: model
+    output: screen
+    on_exit: shutdown
     param:
     - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
     - {name: mu, value: "$(eval 'float($(var mu))')"}
@@ -35,6 +42,8 @@ launch:
     pkg: leaf_tracking
     exec: tracker_node
     name: tracker_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: config, value: "$(var tracker_config)"}
     - {name: fps, value: "$(eval 'float($(var camera_fps))')"}
@@ -44,6 +53,8 @@ launch:
     pkg: leaf_electrometer
     exec: electrometer_node
     name: electrometer_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: resource, value: "$(var electrometer)"}
     - {name: function, value: "$(var function)"}
@@ -51,6 +62,8 @@ launch:
     pkg: leaf_lab
     exec: compare_node
     name: compare_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: output_dir, value: "$(var report_dir)"}
     - {name: offset_mode, value: estimate}
@@ -59,9 +72,12 @@ launch:
     pkg: leaf_bag
     exec: recorder
     name: recorder
+    output: screen
+    on_exit: shutdown
     args: "-a -o $(var bag) --exclude-regex /tracking/debug_image"
 - node:
     pkg: leaf_lab
     exec: live_view
     name: live_view
+    output: screen
     if: "$(var live_view)"

@@ -6,6 +6,11 @@
 # Valid for the real `ros2 launch` and for Leafwind's own.
 #   ros2 launch leaf_lab virtual_wind_test.launch.yaml wind_speed:=6.0 duration:=20 bag:=runs/t1
 launch:
+# Stopping (as the real launch reads it): SIGINT, then SIGTERM after sigterm_timeout s, SIGKILL
+# sigkill_timeout s later. compare_node writes its summary and draws figures when it stops,
+# which takes several seconds on a loaded machine: launch's 5 s would cut it short.
+- arg: {name: sigterm_timeout, default: "30", description: "seconds from SIGINT to SIGTERM when stopping"}
+- arg: {name: sigkill_timeout, default: "10", description: "seconds from SIGTERM to SIGKILL when stopping"}
 - arg: {name: wind_speed, default: "6.0", description: "mean wind speed U [m/s]"}
 - arg: {name: duration, default: "0.0", description: "seconds of wind after start-up; 0 = until Ctrl-C"}
 - arg: {name: mu, default: "1.0", description: "artificial-leaf mass factor (model and world)"}
@@ -29,6 +34,7 @@ launch:
     pkg: leaf_sim
     exec: sim_node
     name: world
+    output: screen
     if: "$(var world_like_model)"
     on_exit: shutdown
     param:
@@ -46,6 +52,7 @@ launch:
     pkg: leaf_sim
     exec: sim_node
     name: world
+    output: screen
     unless: "$(var world_like_model)"
     on_exit: shutdown
     param:
@@ -67,6 +74,8 @@ launch:
     pkg: leaf_sim
     exec: sim_node
     name: model
+    output: screen
+    on_exit: shutdown
     param:
     - {name: wind_speed, value: "$(eval 'float($(var wind_speed))')"}
     - {name: mu, value: "$(eval 'float($(var mu))')"}
@@ -78,6 +87,8 @@ launch:
     pkg: leaf_lab
     exec: virtual_camera
     name: virtual_camera
+    output: screen
+    on_exit: shutdown
     param:
     - {name: fps, value: "$(eval 'float($(var camera_fps))')"}
     - {name: calibration_file, value: "$(var report_dir)/tracker_config.yaml"}
@@ -93,6 +104,8 @@ launch:
     pkg: leaf_tracking
     exec: tracker_node
     name: tracker_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: config, value: "$(var report_dir)/tracker_config.yaml"}
     - {name: wait_for_config_s, value: 120.0}
@@ -102,6 +115,8 @@ launch:
     pkg: leaf_electrometer
     exec: virtual_electrometer
     name: virtual_electrometer
+    output: screen
+    on_exit: shutdown
     param:
     - {name: port, value: "$(var scpi_port)"}
     - {name: gap_topic, value: /rig/world/state}
@@ -109,6 +124,8 @@ launch:
     pkg: leaf_electrometer
     exec: electrometer_node
     name: electrometer_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: resource, value: "TCPIP::127.0.0.1::$(var scpi_port)::SOCKET"}
     - {name: function, value: "$(var function)"}
@@ -118,6 +135,8 @@ launch:
     pkg: leaf_lab
     exec: compare_node
     name: compare_node
+    output: screen
+    on_exit: shutdown
     param:
     - {name: output_dir, value: "$(var report_dir)"}
     - {name: offset_mode, value: estimate}
@@ -126,16 +145,21 @@ launch:
     pkg: leaf_bag
     exec: recorder
     name: recorder
+    output: screen
+    on_exit: shutdown
     if: "$(var record_images)"
     args: "-a -o $(var bag) --compression-format zstd"
 - node:
     pkg: leaf_bag
     exec: recorder
     name: recorder
+    output: screen
+    on_exit: shutdown
     unless: "$(var record_images)"
     args: "-a -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image"
 - node:
     pkg: leaf_lab
     exec: live_view
     name: live_view
+    output: screen
     if: "$(var live_view)"

@@ -1,0 +1,46 @@
+"""The shipped launch files, read as the real `ros2 launch` reads them: every rig node whose
+death makes the run useless ends the launch (`on_exit: shutdown`), every node prints to the
+screen (the real launch's default `output: log` hides a node's stdout, e.g. compare_node's
+summary line), and the stop window (launch's `sigterm_timeout` / `sigkill_timeout` launch
+configurations, 5 s + 5 s by default) leaves compare_node time to write its summary."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+LAUNCH = Path(__file__).resolve().parents[3] / "ros_ws" / "src" / "leaf_lab" / "launch"
+FILES = sorted(LAUNCH.glob("*.launch.yaml"))
+OPTIONAL = {"live_view"}  # a viewer going away must not end a wind test
+
+
+def _nodes(entities):
+    for ent in entities:
+        (tag, body), = ent.items()
+        if tag == "node":
+            yield body
+        elif tag == "group":
+            yield from _nodes(body if isinstance(body, list) else body["children"])
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_shipped_launch_file_settings(path):
+    entities = yaml.safe_load(path.read_text())["launch"]
+    for node in _nodes(entities):
+        where = f"{path.name}: node {node.get('name', node['exec'])}"
+        assert node.get("output") == "screen", where
+        if node["exec"] in OPTIONAL:
+            assert "on_exit" not in node, where
+        else:
+            assert node.get("on_exit") == "shutdown", where
+    # top-level launch configurations, as ExecuteLocal evaluates them when stopping
+    args = {e["arg"]["name"]: e["arg"].get("default") for e in entities if "arg" in e}
+    assert float(args["sigterm_timeout"]) >= 20 and float(args["sigkill_timeout"]) >= 5, \
+        path.name
+
+
+def test_all_three_are_checked():
+    assert [p.name for p in FILES] == ["lab_wind_test.launch.yaml", "replay.launch.yaml",
+                                       "virtual_wind_test.launch.yaml"]
