@@ -93,3 +93,30 @@ def test_bag_export_command(tmp_path, string_cdr, capsys):
     assert rows == [{"log_time_ns": "7", "publish_time_ns": "7", "data": "hello, wind"}]
     assert export_main([str(tmp_path / "b"), "-o", str(tmp_path / "out"), "--no-progress"]) == 1
     assert "chatter.csv: already exists" in capsys.readouterr().err
+
+
+def test_export_is_atomic_and_an_unwritable_output_is_one_line(tmp_path, string_cdr, capsys,
+                                                               monkeypatch):
+    from leaf_bag import export
+    from leaf_bag.export_cli import main as export_main
+    with BagWriter(tmp_path / "b") as bag:
+        bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String"))
+        for i in range(3):
+            bag.write("/chatter", string_cdr(f"m{i}"), 7 + i)
+    assert export_main([str(tmp_path / "b"), "-o", "/proc/forbidden", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("bag_export: error: cannot create output "
+                                                   "folder /proc/forbidden"), err
+    # interrupted while writing rows: no CSV is left that looks complete
+    calls = []
+    real = export.flatten
+
+    def failing(msg, prefix, arrays):
+        calls.append(1)
+        if len(calls) > 4:  # in the writing pass (the first pass collects the columns)
+            raise KeyboardInterrupt
+        return real(msg, prefix, arrays)
+    monkeypatch.setattr(export, "flatten", failing)
+    with pytest.raises(KeyboardInterrupt):
+        export_csv(tmp_path / "b", ["/chatter"], tmp_path / "cut", progress=False)
+    assert sorted(p.name for p in (tmp_path / "cut").iterdir()) == []

@@ -64,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as exc:
         print(f"ros2 bag {ns.verb}: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # e.g. reindex in a folder that cannot be written
+        print(f"ros2 bag {ns.verb}: error: {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         return 0
 

@@ -13,11 +13,14 @@ import csv
 import json
 import os
 from collections.abc import Iterator
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
+
+from leaf_common.atomic import atomic_open, output_dir
 
 from leaf_bag.errors import BagError
 from leaf_bag.reader import BagReader
@@ -122,7 +125,7 @@ def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os
         target = out / _csv_name(name)
         if target.exists():
             raise BagError(f"{target}: already exists (nothing is overwritten)")
-    out.mkdir(parents=True, exist_ok=True)
+    output_dir(out)
     total = sum(reader.topics[n].message_count for n in selected)
     bar = _progress(2 * total, progress)
 
@@ -138,19 +141,20 @@ def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os
     columns: dict[str, dict[str, None]] = {n: {} for n in selected}
     for topic, row in rows():
         columns[topic].update(dict.fromkeys(row))
-    files, writers = {}, {}
-    try:
-        for name in selected:
-            files[name] = open(out / _csv_name(name), "x", newline="")
-            writers[name] = csv.DictWriter(files[name], fieldnames=list(columns[name]) or
-                                           ["log_time_ns", "publish_time_ns"])
-            writers[name].writeheader()
-        for topic, row in rows():
-            writers[topic].writerow(row)
-    finally:
-        for fh in files.values():
-            fh.close()
-        bar.close()
+    writers = {}
+    # Each CSV under a temporary name until all are complete: an interrupted export leaves
+    # no file that looks complete.
+    with ExitStack() as files:
+        try:
+            for name in selected:
+                fh = files.enter_context(atomic_open(out / _csv_name(name), "x", newline=""))
+                writers[name] = csv.DictWriter(fh, fieldnames=list(columns[name]) or
+                                               ["log_time_ns", "publish_time_ns"])
+                writers[name].writeheader()
+            for topic, row in rows():
+                writers[topic].writerow(row)
+        finally:
+            bar.close()
     return [out / _csv_name(n) for n in selected]
 
 

@@ -8,10 +8,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+from leaf_common.atomic import cli_errors
+
 from leaf_bag.errors import BagError
 from leaf_bag.export import ARRAY_MODES, export_csv
 
 
+@cli_errors("bag_export")
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="bag_export", description=__doc__.splitlines()[0])
     p.add_argument("bag", help="bag directory or .mcap file")
