@@ -68,13 +68,16 @@ launch:
     - {name: output_dir, value: "$(var report_dir)"}
     - {name: offset_mode, value: estimate}
     - {name: label, value: "lab wind test, U = $(var wind_speed) m/s"}
+# --include-unpublished-topics: subscribe also to topics known so far only from a
+# subscriber, so that each is recorded from its first message (a best-effort
+# publisher joining later is re-adapted to).
 - node:
     pkg: leaf_bag
     exec: recorder
     name: recorder
     output: screen
     on_exit: shutdown
-    args: "-a -o $(var bag) --exclude-regex /tracking/debug_image"
+    args: "-a --include-unpublished-topics -o $(var bag) --exclude-regex /tracking/debug_image"
 - node:
     pkg: leaf_lab
     exec: live_view

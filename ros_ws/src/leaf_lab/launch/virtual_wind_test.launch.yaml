@@ -141,6 +141,9 @@ launch:
     - {name: output_dir, value: "$(var report_dir)"}
     - {name: offset_mode, value: estimate}
     - {name: label, value: "virtual wind test, U = $(var wind_speed) m/s"}
+# --include-unpublished-topics: subscribe also to topics known so far only from a
+# subscriber, so that each is recorded from its first message (a best-effort
+# publisher joining later is re-adapted to).
 - node:
     pkg: leaf_bag
     exec: recorder
@@ -148,7 +151,7 @@ launch:
     output: screen
     on_exit: shutdown
     if: "$(var record_images)"
-    args: "-a -o $(var bag) --compression-format zstd"
+    args: "-a --include-unpublished-topics -o $(var bag) --compression-format zstd"
 - node:
     pkg: leaf_bag
     exec: recorder
@@ -156,7 +159,7 @@ launch:
     output: screen
     on_exit: shutdown
     unless: "$(var record_images)"
-    args: "-a -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image"
+    args: "-a --include-unpublished-topics -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image"
 - node:
     pkg: leaf_lab
     exec: live_view
