@@ -30,6 +30,23 @@ def test_complete_or_absent(tmp_path):
     assert (tmp_path / "s.json").read_text() == "{}"
 
 
+def test_check_output_dir_leaves_no_trace(tmp_path):
+    from leaf_common.atomic import check_output_dir
+    check_output_dir(tmp_path / "a" / "b")
+    assert not (tmp_path / "a").exists()
+    with pytest.raises(OutputError, match="cannot create output folder /proc/forbidden"):
+        check_output_dir("/proc/forbidden")
+
+
+def test_keep_partial(tmp_path):
+    target = tmp_path / "tracks.csv"
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_open(target, "w", keep_partial=True) as fh:
+            fh.write("frame 1\n")
+            raise KeyboardInterrupt
+    assert not target.exists() and (tmp_path / "tracks.csv.partial").read_text() == "frame 1\n"
+
+
 def test_writers_that_take_a_name(tmp_path):
     fig = tmp_path / "fig.png"
     with atomic_path(fig) as tmp:

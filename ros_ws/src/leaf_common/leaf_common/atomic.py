@@ -48,21 +48,47 @@ def output_dir(path: str | os.PathLike) -> Path:
     return path
 
 
+def check_output_dir(path: str | os.PathLike) -> Path:
+    """Whether ``output_dir(path)`` will work, tried now and undone (folders it had to create
+    are removed again): for tools that compute a long time before they write."""
+    path = Path(path)
+    missing = []
+    p = path
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    output_dir(path)
+    for created in missing:  # deepest first
+        try:
+            created.rmdir()
+        except OSError:
+            break
+    return path
+
+
 def temporary_name(path: Path) -> Path:
     """Hidden, unique per process, same folder and suffix (writers infer formats from it)."""
     return path.with_name(f".{path.stem}.tmp{os.getpid()}{path.suffix}")
 
 
+def partial_name(path: Path) -> Path:
+    """Where an interrupted write is kept when asked to (a name that does not look complete)."""
+    return path.with_name(path.name + ".partial")
+
+
 @contextmanager
-def atomic_path(path: str | os.PathLike, fsync: bool = True) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike, fsync: bool = True,
+                keep_partial: bool = False) -> Iterator[Path]:
     """Yield a temporary path to write ``path`` by name; renamed to ``path`` when the block
-    ends without an exception (the temporary file is removed otherwise)."""
+    ends without an exception. Otherwise the temporary file is removed, or with
+    ``keep_partial`` kept as ``<path>.partial`` (what was written up to the failure)."""
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"cannot write {path}: it is a folder")
     if not path.parent.is_dir():
         raise OutputError(f"cannot write {path}: folder {path.parent} does not exist")
     tmp = temporary_name(path)
+    done = False
     try:
         yield tmp
         if not tmp.exists():
@@ -74,24 +100,29 @@ def atomic_path(path: str | os.PathLike, fsync: bool = True) -> Iterator[Path]:
             finally:
                 os.close(fd)
         os.replace(tmp, path)
+        done = True
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {_why(exc)}") from None
     finally:
-        if tmp.exists():
-            tmp.unlink(missing_ok=True)
+        if not done and tmp.exists():
+            if keep_partial:
+                os.replace(tmp, partial_name(path))
+            else:
+                tmp.unlink(missing_ok=True)
 
 
 @contextmanager
 def atomic_open(path: str | os.PathLike, mode: str = "w", fsync: bool = True,
-                **kwargs: Any) -> Iterator[IO]:
+                keep_partial: bool = False, **kwargs: Any) -> Iterator[IO]:
     """``open(path, mode)`` on a temporary name, renamed to ``path`` once closed without an
-    exception. ``mode`` is "w", "wb", "x" or "xb" ("x": OutputError if ``path`` exists)."""
+    exception (``keep_partial``: see ``atomic_path``). ``mode`` is "w", "wb", "x" or "xb"
+    ("x": OutputError if ``path`` exists)."""
     path = Path(path)
     if mode.strip("tb") not in ("w", "x"):
         raise ValueError(f"atomic_open: mode {mode!r} is not a write mode (w, wb, x, xb)")
     if "x" in mode and path.exists():
         raise OutputError(f"cannot write {path}: it exists already (nothing is overwritten)")
-    with atomic_path(path, fsync=False) as tmp:
+    with atomic_path(path, fsync=False, keep_partial=keep_partial) as tmp:
         try:
             fh = open(tmp, mode.replace("x", "w"), **kwargs)
         except OSError as exc:
