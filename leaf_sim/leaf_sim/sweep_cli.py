@@ -12,6 +12,8 @@ import csv
 import sys
 from pathlib import Path
 
+from leaf_common.atomic import (atomic_open, atomic_path, check_output_dir, cli_errors,
+                                output_dir)
 from leaf_sim.errors import ModelError
 from leaf_sim.sweep import CSV_FIELDS, PAPER_KAPPA, PAPER_MU, PAPER_U, RunResult, run_sweep
 
@@ -40,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def write_csv(results: list[RunResult], path: Path) -> None:
-    with path.open('w', newline='') as fh:
+    with atomic_open(path, 'w', newline='') as fh:
         w = csv.DictWriter(fh, fieldnames=list(CSV_FIELDS))
         w.writeheader()
         for r in results:
@@ -59,9 +61,10 @@ def _client(address: str):
                          '`dask scheduler` and `dask worker tcp://HOST:8786`') from None
 
 
+@cli_errors('sweep')
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    out = Path(args.output)
+    out = check_output_dir(args.output)  # before the sweep: an unwritable folder fails at once
     try:
         from leaf_sim.params import load_pair
 
@@ -90,16 +93,19 @@ def main(argv: list[str] | None = None) -> int:
     except ModelError as exc:
         print(f'sweep: {exc}', file=sys.stderr)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
+    output_dir(out)
     write_csv(results, out / 'sweep.csv')
     from leaf_sim.sweep_figures import flower_figure, run_figure
 
-    flower_figure(results, out / 'flower.png')
+    with atomic_path(out / 'flower.png') as tmp:
+        flower_figure(results, tmp)
     if args.plot_runs is not None:
         wanted = _parse_runs(args.plot_runs)
         for r in results:
             if wanted is None or (r.u_mps, r.mu, r.kappa) in wanted:
-                run_figure(pair, r, out / f'run_U{r.u_mps:g}_mu{r.mu:g}_kappa{r.kappa:g}.png')
+                name = f'run_U{r.u_mps:g}_mu{r.mu:g}_kappa{r.kappa:g}.png'
+                with atomic_path(out / name) as tmp:
+                    run_figure(pair, r, tmp)
     counts: dict[str, int] = {}
     for r in results:
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
