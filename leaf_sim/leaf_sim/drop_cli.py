@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from leaf_common.atomic import atomic_path, cli_errors, output_dir, write_text
 from leaf_sim.errors import ModelError
 
 LEAVES = ("natural", "artificial")
@@ -139,8 +140,8 @@ def write_params(leaf_yaml_in: str | None, which: str, fit, out: Path, source: s
             'value': float(fit.extra_value), 'unit': 'Pa' if fit.extra_name == 'e_pa' else 'm',
             'source': 'fitted', 'note': f'{note}; 1-sigma {fit.extra_std:.3g}'}
     path = out / f'{which}_fitted.yaml'
-    path.write_text(f'# {which} leaf parameters identified by drop_test\n'
-                    + yaml.safe_dump(data, sort_keys=False))
+    write_text(path, f'# {which} leaf parameters identified by drop_test\n'
+               + yaml.safe_dump(data, sort_keys=False))
     return path
 
 
@@ -162,10 +163,12 @@ def figure(t, measured, model_default, model_fit, quantity: str, path: Path, tit
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
+@cli_errors('drop_test')
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from leaf_sim import identify
@@ -179,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise ModelError(f'--duration {args.duration}: allowed 0.05..60 s')
             t = np.arange(0.0, args.duration, 1e-3)
             x = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity)
-            out.mkdir(parents=True, exist_ok=True)
+            output_dir(out)
             f = identify.natural_frequency_hz(t, x)
             figure(t, None, x, None, args.quantity, out / 'drop_test.png',
                    f'{args.leaf} leaf drop (model): {f:.2f} Hz')
@@ -201,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     except ModelError as exc:
         print(f'drop_test: {exc}', file=sys.stderr)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
+    output_dir(out)
     fitted_leaf = dataclasses.replace(leaf, kt_nm_per_rad=fit.kt_nm_per_rad,
                                       damping_nms_per_rad=fit.damping_nms_per_rad)
     if fit.extra_name:
