@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import csv
 import math
+from contextlib import ExitStack
 from pathlib import Path
+
+from leaf_common.atomic import atomic_open
 
 from .config import LEAVES
 from .session import FrameResult
@@ -28,10 +31,15 @@ class CsvWriter:
     complete up to the last frame processed) even when the run stops on an error."""
 
     def __init__(self, tracks: str | Path, leaves: str | Path | None) -> None:
-        self._ft = open(tracks, "w", newline="")
+        # Each under a temporary name, renamed when complete; a run that stops on an error
+        # keeps what it wrote as <name>.partial (never a file that looks complete).
+        self._files = ExitStack()
+        self._ft = self._files.enter_context(atomic_open(tracks, "w", keep_partial=True,
+                                                         newline=""))
         self._t = csv.writer(self._ft)
         self._t.writerow(MARKER_COLUMNS)
-        self._fl = open(leaves, "w", newline="") if leaves else None
+        self._fl = self._files.enter_context(atomic_open(leaves, "w", keep_partial=True,
+                                                         newline="")) if leaves else None
         self._l = csv.writer(self._fl) if self._fl else None
         if self._l:
             self._l.writerow(LEAF_COLUMNS)
@@ -52,12 +60,10 @@ class CsvWriter:
             self._l.writerow(row)
 
     def close(self) -> None:
-        self._ft.close()
-        if self._fl:
-            self._fl.close()
+        self._files.close()
 
     def __enter__(self) -> CsvWriter:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.close()
+        self._files.__exit__(*exc)

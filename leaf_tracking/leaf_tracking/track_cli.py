@@ -14,6 +14,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from leaf_common.atomic import atomic_path, cli_errors
 from tqdm import tqdm
 
 from .calibration import Calibration
@@ -160,8 +161,9 @@ def run(a: argparse.Namespace) -> int:
         radius = max(m.radius_px for m in cfg.markers)
         pic = _preview(to_gray(img), r, tracks, radius, f"{Path(a.source).name}: {done} frames at "
                        f"{cfg.fps:g} fps")
-        if not cv2.imwrite(a.preview, pic):
-            raise TrackingError(f"--preview {a.preview}: cannot write the PNG")
+        with atomic_path(a.preview) as tmp:
+            if not cv2.imwrite(str(tmp), pic):
+                raise TrackingError(f"--preview {a.preview}: cannot write the PNG")
     frac = ", ".join(f"{n} {c / done:.1%}" for n, c in zip(cfg.names, valid_count))
     print(f"track: {done} frames in {dt:.1f} s ({done / dt:.0f} fps incl. decoding, "
           f"{done / dt / cfg.fps:.2f}x real time at {cfg.fps:g} fps); "
@@ -170,6 +172,7 @@ def run(a: argparse.Namespace) -> int:
     return 0
 
 
+@cli_errors("track")
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
     try:
