@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from leaf_common import topics as T
+from leaf_common.atomic import cli_errors
 from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
@@ -195,6 +196,7 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
     return {"paths": paths, "doc": doc, "run": whole_run(data, cfg, ctx)}
 
 
+@cli_errors("analyze")
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
