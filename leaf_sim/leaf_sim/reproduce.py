@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from leaf_common.atomic import OutputError, atomic_open, atomic_path
 from leaf_sim import damage
 from leaf_sim.assemble import effective_leaves
 from leaf_sim.errors import ModelError
@@ -90,7 +91,7 @@ def sweep_rows(pair: PairParams, t_end_s: float, out: Path | None,
 
 
 def _write_csv(results, path: Path) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(results[0].to_row()))
         w.writeheader()
         for r in results:
@@ -113,7 +114,8 @@ def _drop_figure(t, y_a, y_n, f_a, f_n, path: Path) -> None:
         a.grid(alpha=0.3)
     ax[1].set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -145,7 +147,8 @@ def _flower_figure(results, path: Path) -> None:
               loc="lower center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8)
     ax.set_title("Design sweep (paper Fig. 6 layout): outcome per U, mu, kappa")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -188,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
         pair = load_pair(args.natural, args.artificial)
         rows = drop_rows(pair, out) + damage_rows(pair) + sweep_rows(pair, args.duration, out,
                                                                    args.workers)
-    except (ModelError, OSError) as exc:
+    except (ModelError, OutputError, OSError) as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2
     print(conventions(pair))
