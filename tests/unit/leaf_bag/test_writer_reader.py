@@ -155,3 +155,33 @@ def test_flush_makes_data_readable_without_close(tmp_path, string_cdr):
     assert len(list(r.messages())) == 10 and r.problems
     bag.close()
     assert not BagReader(tmp_path / "f").problems
+
+
+def test_fast_message_path_writes_the_library_bytes():
+    """The writer's fast path for Writer.add_message gives byte-identical files (chunks,
+    message indexes, statistics), across several chunks and channels, times out of order."""
+    import io
+    import random
+
+    from mcap.writer import Writer as McapWriter
+
+    from leaf_bag.writer import _FastMessages
+
+    def build(fast: bool) -> bytes:
+        buf = io.BytesIO()
+        w = McapWriter(buf, chunk_size=2048)
+        w.start(profile="ros2", library="x")
+        sid = w.register_schema("s", "ros2msg", b"string data")
+        ids = [w.register_channel(f"/t{i}", "cdr", sid, {}) for i in range(3)]
+        add = _FastMessages.for_writer(w) if fast else w.add_message
+        assert add is not None
+        rng = random.Random(3)
+        for i in range(500):
+            t = 1_000_000 + i * 1000 + rng.randint(-5000, 5000)
+            add(ids[i % 3], t, bytes(rng.randint(0, 300)), t - 7)
+            if i == 250:
+                w.flush()
+        w.finish()
+        return buf.getvalue()
+
+    assert build(True) == build(False)

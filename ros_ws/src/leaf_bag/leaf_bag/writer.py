@@ -11,13 +11,17 @@ The MCAP container itself is written by the ``mcap`` library.
 
 from __future__ import annotations
 
+import io
 import os
+import struct
 import threading
 import time
 from pathlib import Path
 from typing import Any
 
 import mcap
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 
@@ -136,8 +140,8 @@ class BagWriter:
                                                                           len(data)):
                 self._split()
                 file = self._file
-            self._mcap.add_message(self._channel_ids[topic], log_time_ns, data,
-                                   log_time_ns if publish_time_ns is None else publish_time_ns)
+            self._add(self._channel_ids[topic], log_time_ns, data,
+                      log_time_ns if publish_time_ns is None else publish_time_ns)
             if self._max_size:
                 # The file's size: what is written (tell, a syscall, so only when splitting by
                 # size) plus an estimate of what the chunk being built will add.
@@ -147,9 +151,11 @@ class BagWriter:
                 if tell != self._file_bytes:  # the library wrote a chunk: nothing pending
                     self._file_bytes, self._pending = tell, 0
             info.message_count += 1
-            if not file.message_count or not (
-                    file.starting_time_ns <= log_time_ns <= self._file_end):
-                self._extend(log_time_ns)
+            # the time range is kept here and written into the metadata when it is saved
+            if log_time_ns > self._tmax:
+                self._tmax = log_time_ns
+            if log_time_ns < self._tmin:
+                self._tmin = log_time_ns
             file.message_count += 1
             self.meta.message_count += 1
             if time.monotonic() - self._last_flush >= self._flush_interval:
@@ -226,6 +232,7 @@ class BagWriter:
         self._mcap = McapWriter(self._fh, chunk_size=self._chunk_size,
                                 compression=COMPRESSIONS[self._compression])
         self._mcap.start(profile="ros2", library=LIBRARY)
+        self._add = _FastMessages.for_writer(self._mcap) or self._mcap.add_message
         self._file = FileInfo(path=name)
         self.meta.files.append(self._file)
         self.meta.relative_file_paths.append(name)
@@ -236,7 +243,7 @@ class BagWriter:
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": self.meta.to_yaml(False)})
         self._last_flush = time.monotonic()
         self._pending = 0
-        self._file_end = 0
+        self._tmin, self._tmax = md.NO_START, -1
         self._flush()
         if self._fsync:
             md.save(self.meta, self.path, True)
@@ -258,23 +265,24 @@ class BagWriter:
         if self._max_size and self._file_bytes + self._pending + size >= self._max_size:
             return True
         return bool(self._max_duration_ns
-                    and log_time_ns - self._file.starting_time_ns > self._max_duration_ns)
+                    and log_time_ns - self._tmin > self._max_duration_ns)
 
     def _resync(self) -> None:
         self._file_bytes, self._pending = self._fh.tell(), 0
 
-    def _extend(self, t: int) -> None:
-        """Widen the file's and the bag's time range to include ``t``."""
-        for rec in (self._file, self.meta):
-            if rec.message_count:
-                end = max(rec.starting_time_ns + rec.duration_ns, t)
-                rec.starting_time_ns = min(rec.starting_time_ns, t)
-            else:
-                rec.starting_time_ns, end = t, t
-            rec.duration_ns = end - rec.starting_time_ns
-        self._file_end = self._file.starting_time_ns + self._file.duration_ns
+    def _sync_times(self) -> None:
+        """The current file's and the bag's time range from what was written."""
+        f = self._file
+        if f.message_count:
+            f.starting_time_ns, f.duration_ns = self._tmin, self._tmax - self._tmin
+        files = [x for x in self.meta.files if x.message_count]
+        if files:
+            start = min(x.starting_time_ns for x in files)
+            end = max(x.starting_time_ns + x.duration_ns for x in files)
+            self.meta.starting_time_ns, self.meta.duration_ns = start, end - start
 
     def _flush(self) -> None:
+        self._sync_times()
         self._mcap.flush()
         if self._fsync:
             self._syncer.request(self._fh)
@@ -289,6 +297,7 @@ class BagWriter:
         if self._fsync:
             self._syncer.wait()
         self._mcap.flush()  # the last chunk first, so that the final record follows all data
+        self._sync_times()
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": self.meta.to_yaml(False)})
         self._mcap.finish()
         self._fh.flush()
@@ -300,6 +309,85 @@ class BagWriter:
         self._finish_file()
         md.save(self.meta, self.path, self._fsync)
         self._open_file()
+
+
+class _FastIndex(MessageIndex):
+    """A chunk's message index written in one pack (the library writes 2 fields per entry)."""
+
+    def write(self, stream) -> None:
+        records = self.records
+        n = len(records)
+        stream.write(struct.pack(f"<BQHI{2 * n}Q", Opcode.MESSAGE_INDEX, 6 + 16 * n,
+                                 self.channel_id, 16 * n,
+                                 *[v for record in records for v in record]))
+
+
+class _FastMessages:
+    """``Writer.add_message`` of the pinned mcap library (1.6.0) in two buffer writes.
+
+    The library builds each message record with ~10 small writes and two seeks (3-4 us per
+    message, most of what recording a small message costs). This appends the same bytes to the
+    same chunk and updates the same index and statistics, so the files are byte-identical
+    (tested against ``add_message``); used only when the writer has the expected internals,
+    else ``add_message`` is used.
+    """
+
+    _HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
+
+    def __init__(self, writer: McapWriter) -> None:
+        self._writer = writer
+        self._stats = writer._Writer__statistics
+        self._chunk = writer._Writer__chunk_builder
+        self._buffer = self._chunk.record_writer._buffer
+        self._finalize = writer._Writer__maybe_finalize_chunk
+        self._chunk_size = writer._Writer__chunk_size
+
+    @classmethod
+    def for_writer(cls, writer: McapWriter):
+        try:
+            fast = cls(writer)
+            if not (isinstance(fast._buffer, io.BytesIO)
+                    and hasattr(fast._chunk, "message_indices")
+                    and hasattr(fast._stats, "channel_message_counts")):
+                return None
+        except AttributeError:
+            return None
+        return fast.add_message
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes,
+                    publish_time: int, sequence: int = 0) -> None:
+        stats, chunk = self._stats, self._chunk
+        if stats.message_count == 0:
+            stats.message_start_time = log_time
+        elif log_time < stats.message_start_time:
+            stats.message_start_time = log_time
+        if log_time > stats.message_end_time:
+            stats.message_end_time = log_time
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        if chunk.num_messages == 0:
+            chunk.message_start_time = log_time
+        elif log_time < chunk.message_start_time:
+            chunk.message_start_time = log_time
+        if log_time > chunk.message_end_time:
+            chunk.message_end_time = log_time
+        index = chunk.message_indices.get(channel_id)
+        if not index:
+            index = chunk.message_indices[channel_id] = _FastIndex(channel_id=channel_id,
+                                                                   records=[])
+        buffer = self._buffer if not self._buffer.closed else self._rebind()
+        index.records.append((log_time, buffer.tell()))
+        chunk.num_messages += 1
+        buffer.write(self._HEADER.pack(Opcode.MESSAGE, 22 + len(data), channel_id, sequence,
+                                       log_time, publish_time))
+        buffer.write(data)
+        if buffer.tell() > self._chunk_size:
+            self._finalize()
+
+    def _rebind(self) -> io.BytesIO:
+        # the library replaces the chunk's buffer each time it finishes a chunk
+        self._buffer = self._chunk.record_writer._buffer
+        return self._buffer
 
 
 class _Syncer:
