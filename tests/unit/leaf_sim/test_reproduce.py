@@ -2,20 +2,42 @@
 
 import re
 
+import leaf_sim.reproduce as reproduce
 from leaf_sim.reproduce import main
 
+# The claims and their verdicts as the default model reproduces them today (README: 9/10).
+# A change of model, tolerance or claim list must change this table on purpose; new rows
+# (flexible laminae, drag) are added here with their verdicts.
+CLAIMS = {
+    "Fig. 5A: artificial-leaf drop-test frequency": "REPRODUCED",
+    "Fig. 5B: natural-leaf drop-test frequency": "REPRODUCED",
+    "safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)": "REPRODUCED",
+    "the 3 g artificial leaf vs m_add": "REPRODUCED",
+    "drag at 10 m/s on 0.13 x 0.02 m, rho 1.2": "REPRODUCED",
+    "Fig. 6: U = 4 m/s: constant contact for every mu, kappa": "REPRODUCED",
+    "Fig. 6: U = 10 m/s: the leaves never collide, or A flips": "REPRODUCED",
+    "Fig. 6: mu = 1, kappa = 1: constant contact or flip (every U)": "REPRODUCED",
+    "Fig. 6: mu = 0.6, kappa = 1: multiple impacts at U = 5, 6, 8": "NOT REPRODUCED",
+    "Fig. 6: mu = 0.6, kappa = 0.6: impacts at U = 5, flip at U = 6 and 8": "REPRODUCED",
+}
 
-def test_reproduce_paper_end_to_end(tmp_path, capsys):
+
+def test_reproduce_paper_end_to_end(tmp_path, capsys, monkeypatch):
+    rows = []
+    table = reproduce.print_table
+    monkeypatch.setattr(reproduce, "print_table", lambda rs: (rows.extend(rs), table(rs)))
     assert main(["-o", str(tmp_path), "--workers", "2"]) == 0
+    assert {r.claim: r.verdict for r in rows} == CLAIMS
+    assert len(rows) == len(CLAIMS)  # no claim twice
     out = capsys.readouterr().out.strip().splitlines()
     m = re.fullmatch(r"REPRODUCED (\d+)/(\d+)", out[-1])
     assert m, out[-1]
     n, total = int(m.group(1)), int(m.group(2))
-    assert total == 10  # 2 drop tests + 3 damage figures + 5 Fig. 6 statements
+    assert total == len(CLAIMS)
     verdicts = [line for line in out if line.rstrip().endswith("REPRODUCED")]
     assert len(verdicts) == total
     assert n == sum(1 for v in verdicts if not v.rstrip().endswith("NOT REPRODUCED"))
-    assert n >= 8  # drop tests, damage, and >= 4 Fig. 6 statements (docs/model.md)
+    assert n == sum(v == "REPRODUCED" for v in CLAIMS.values())
     for name in ("drop_tests.png", "flower.png", "sweep.csv"):
         assert (tmp_path / name).stat().st_size > 1000
     assert out[0].startswith("conventions: psi leaf_frame")
