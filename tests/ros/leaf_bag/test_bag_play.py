@@ -1,5 +1,6 @@
 """Player node: bags written by rosbags (custom type), by the plain mcap library and by rosbag2
-itself play; spacing, /clock before and during playback, pause/resume/set_rate services."""
+itself play; /clock before and during playback, pause/resume/set_rate services; the schedule
+(spacing at a rate, delay) with an injected clock."""
 
 from __future__ import annotations
 
@@ -82,21 +83,9 @@ def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_pro
     msgs = [deserialize_message(d, WindSpeed) for _, d in wind.received]
     assert [m.speed_mps for m in msgs] == [float(i) for i in range(40)]
     times = [t for t, _ in wind.received]
-    gaps_ms = [(b - a) / 1e6 for a, b in zip(times, times[1:])]
-    # The issue's tolerance: recorded spacing 20 ms, +-5 ms at rate 1. On this shared 2-core
-    # machine (load 4-8) the player is now and then not scheduled for 10-60 ms; it reports
-    # that as lateness and catches up (its schedule is absolute, errors do not accumulate),
-    # which spoils the intervals around the stall (in a CI rehearsal: mean lateness 9.5 ms,
-    # half the intervals outside +-5 ms). Hence: the median interval within +-1 ms, half of
-    # the intervals within +-5 ms (as-fast-as-possible playback would give none), the whole
-    # span within +-5 ms of the recorded 780 ms plus the lateness the player reports.
-    median = sorted(gaps_ms)[len(gaps_ms) // 2]
-    assert abs(median - 20.0) <= 1.0, (gaps_ms, player.output())
-    within = [15.0 <= g <= 25.0 for g in gaps_ms]
-    assert sum(within) >= 0.5 * len(gaps_ms), (gaps_ms, player.output())
-    import re
-    max_late = float(re.search(r"max ([0-9.]+) ms", player.output()).group(1))
-    assert abs((times[-1] - times[0]) / 1e6 - 780.0) <= 5.0 + max_late, player.output()
+    # The spacing is pinned by test_player_schedule_with_an_injected_clock (exact, no wall
+    # clock); here only what the middleware shows: in order, after /clock started.
+    assert times == sorted(times)
     clock_values = [deserialize_message(d, Clock).clock for _, d in clocks.received]
     ns = [c.sec * 1_000_000_000 + c.nanosec for c in clock_values]
     assert clocks.received[0][0] < times[0]  # /clock before the first message
@@ -196,3 +185,58 @@ def test_remap_offset_duration_and_loop(rclpy_node, start_process, tmp_path):
     # 0.2 s into the bag for 0.3 s: messages 10..24, repeated by --loop
     assert speeds == [float(i) for i in range(10, 25)] * 3
     assert node.count_publishers("/wind") == 0
+
+
+class FakeWallClock:
+    """The player's wall clock in a test: sleep advances it by exactly what was asked."""
+
+    def __init__(self, t0: float = 1000.0) -> None:
+        self.t = t0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        self.t += seconds
+
+
+class PublishLog:
+    def __init__(self, clock: FakeWallClock) -> None:
+        self.clock, self.times = clock, []
+
+    def publish(self, data) -> None:
+        self.times.append(self.clock.now())
+
+
+@pytest.mark.parametrize("rate, delay, spacing_s", [(1.0, 0.0, 0.020), (2.0, 0.5, 0.010),
+                                                     (0.5, 0.0, 0.040)])
+def test_player_schedule_with_an_injected_clock(tmp_path, rate, delay, spacing_s):
+    """The schedule itself, not a wall-clock measurement: with a clock that only advances
+    when the player sleeps, message k goes out exactly (log_time_k - log_time_0) / rate after
+    the delay, whatever the machine's load."""
+    import rclpy
+
+    from leaf_bag.options import PlayOptions
+    from leaf_bag.player_node import Player
+    from leaf_bag.reader import BagReader
+
+    _rosbags_wind_bag(tmp_path / "rb", n=40, spacing_ns=20_000_000)
+    clock = FakeWallClock()
+    rclpy.init()
+    try:
+        opts = PlayOptions(bag_path=str(tmp_path / "rb"), rate=rate, delay=delay,
+                           node_name="schedule_probe")
+        player = Player(opts, BagReader(opts.bag_path), now=clock.now, sleep=clock.sleep)
+        log = PublishLog(clock)
+        player._pubs = {"/wind": log}  # the schedule, without DDS in between
+        t_start = clock.now()
+        player.play()  # in this thread: returns at the end of the bag
+        player.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    assert len(log.times) == 40
+    expected = [t_start + delay + k * spacing_s for k in range(40)]
+    # bag time is integer ns (truncated): each send is within 1 ns of bag time of its moment,
+    # i.e. 1e-9 / rate s of wall time, plus float round-off of a 1000 s clock (~1e-13)
+    assert log.times == pytest.approx(expected, abs=1.01e-9 / rate)
+    assert player.lateness.summary()["max_ms"] == pytest.approx(0.0, abs=1e-6)

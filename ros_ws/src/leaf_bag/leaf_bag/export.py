@@ -20,10 +20,9 @@ from typing import Any
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
-from leaf_common.atomic import atomic_open, output_dir
-
 from leaf_bag.errors import BagError
 from leaf_bag.reader import BagReader
+from leaf_common.atomic import atomic_open, output_dir
 
 ARRAY_MODES = ("flatten", "expand", "json")
 

@@ -8,10 +8,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from leaf_common.atomic import cli_errors
-
 from leaf_bag.errors import BagError
 from leaf_bag.export import ARRAY_MODES, export_csv
+from leaf_common.atomic import cli_errors
 
 
 @cli_errors("bag_export")

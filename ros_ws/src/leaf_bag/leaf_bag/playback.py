@@ -17,10 +17,14 @@ from leaf_bag.errors import BagError
 
 class PlaybackClock:
     def __init__(self, rate: float = 1.0, paused: bool = False,
-                 now: Callable[[], float] = time.monotonic) -> None:
+                 now: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] | None = None) -> None:
+        """``now`` and ``sleep`` are the wall clock (injected by tests: a fake clock whose
+        sleep advances it makes the schedule exact and independent of the machine)."""
         if not rate > 0:
             raise BagError(f"playback rate {rate} must be > 0")
         self._now = now
+        self._sleep = sleep
         self._rate = rate
         self._paused = paused
         self._anchor_bag = 0
@@ -81,6 +85,9 @@ class PlaybackClock:
 
     def wait(self, timeout: float) -> None:
         """Sleep up to ``timeout`` s, waking early on a rate or pause change."""
+        if self._sleep is not None:
+            self._sleep(max(0.0, timeout))
+            return
         with self.changed:
             self.changed.wait(timeout=max(0.0, timeout))
 

@@ -13,6 +13,7 @@ import itertools
 import sys
 import threading
 import time
+from collections.abc import Callable
 
 import yaml
 from rclpy.clock import Clock as RosClock
@@ -47,11 +48,15 @@ def _overrides(path: str) -> dict[str, dict]:
 
 
 class Player(Node):
-    def __init__(self, opts: PlayOptions, reader: BagReader) -> None:
+    def __init__(self, opts: PlayOptions, reader: BagReader,
+                 now: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] | None = None) -> None:
+        """``now``/``sleep``: the wall clock of the schedule (tests inject a fake one)."""
         super().__init__(opts.node_name)
         opts = bag_ros.declare_options(self, opts, "play", skip=("node_name", "bag_path"))
         self.opts, self.reader = opts, reader
-        self.playback = PlaybackClock(opts.rate, paused=opts.start_paused)
+        self._now = now
+        self.playback = PlaybackClock(opts.rate, paused=opts.start_paused, now=now, sleep=sleep)
         self.lateness = LatenessStats()
         self.done = threading.Event()
         remaps = dict(r.split(":=", 1) for r in opts.remap)
@@ -133,7 +138,7 @@ class Player(Node):
     def _tick_clock(self, force: bool = False) -> None:
         if self._clock_pub is None:
             return
-        now = time.monotonic()
+        now = self._now()
         if force or now >= self._next_clock:
             ns = self.playback.bag_now()
             msg = Clock()
@@ -147,11 +152,11 @@ class Player(Node):
             if bag_ns is not None:
                 wait = self.playback.wall_until(bag_ns)
             else:
-                wait = wall_deadline - time.monotonic()
+                wait = wall_deadline - self._now()
             if wait <= 0:
                 return True
             if self._clock_pub is not None:
-                wait = min(wait, max(0.0, self._next_clock - time.monotonic()))
+                wait = min(wait, max(0.0, self._next_clock - self._now()))
             self.playback.wait(min(wait, 0.1))
             self._tick_clock()
         return False
@@ -165,7 +170,7 @@ class Player(Node):
             while not self.done.is_set():
                 self.playback.start(start)
                 self._tick_clock(force=True)  # /clock before any message
-                if o.delay > 0 and not self._sleep_until(time.monotonic() + o.delay, None):
+                if o.delay > 0 and not self._sleep_until(self._now() + o.delay, None):
                     return
                 # Open the files and read the first chunk before the schedule starts, or the
                 # first message is late by the time that takes (tens of ms).
