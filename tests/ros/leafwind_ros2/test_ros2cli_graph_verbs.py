@@ -39,7 +39,10 @@ def test_graph_lists_are_complete(start_process, ros_env):
 def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
     start_process([ros2(), "run", "leaf_sim", "heartbeat", "--ros-args", "-r", "__node:=hb",
                    "-p", "rate_hz:=5.0"])
-    res = run(["node", "info", "/hb", "--spin-time", "30"], ros_env)
+    # the node must be up first (node info, as ros2node's, does not wait for a name)
+    res = run(["param", "get", "/hb", "rate_hz", "--timeout", "60"], ros_env, timeout=90)
+    assert res.stdout == "Double value is: 5.0\n", res.stderr
+    res = run(["node", "info", "/hb"], ros_env)
     assert res.returncode == 0, res.stderr
     assert res.stdout.startswith("/hb\n  Subscribers:\n\n  Publishers:\n"), res.stdout
     assert "    /hb/heartbeat: leaf_interfaces/msg/Heartbeat\n" in res.stdout
