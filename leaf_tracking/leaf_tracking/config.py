@@ -56,15 +56,17 @@ class TrackingParams:
     threshold_frac: float = 0.3          # centroid threshold, fraction of the local contrast
     min_contrast: float = 0.4            # valid if contrast >= this x the marker's reference
     recover_contrast: float = 0.6        # a lost marker must show this much to be recovered
-    min_snr: float = 5.0                 # contrast / local noise needed (first frame, recovery)
+    min_snr: float = 1.5                 # contrast / pixel noise needed (first frame, recovery)
     reacquire_after: int = 20            # frames lost before full-frame detection is tried
     reacquire_every: int = 5             # ... and then every this many frames
+    reacquire_gap: int = 20              # a gap of more frames re-assigns every marker jointly
 
     def __post_init__(self) -> None:
         bounds = {"init_search_px": (1, 500), "max_search_px": (2, 2000),
                   "threshold_frac": (0.05, 0.9), "min_contrast": (0.05, 1.0),
-                  "recover_contrast": (0.05, 1.0), "min_snr": (1.0, 100.0),
-                  "reacquire_after": (1, 100000), "reacquire_every": (1, 100000)}
+                  "recover_contrast": (0.05, 1.0), "min_snr": (0.5, 100.0),
+                  "reacquire_after": (1, 100000), "reacquire_every": (1, 100000),
+                  "reacquire_gap": (1, 100000)}
         for name, (lo, hi) in bounds.items():
             v = getattr(self, name)
             if not (isinstance(v, int | float) and lo <= v <= hi):

@@ -1,6 +1,10 @@
-"""Full-frame marker detection (threshold + connected components): used to list candidate
-markers in a first frame and to re-acquire a marker lost for a while. ~1-3 ms per frame, so the
-tracker calls it only when a marker has been lost for several frames."""
+"""Full-frame marker detection: used to list candidate markers in a first frame and to
+re-acquire markers lost for a while (all of them jointly, identity.py). ~2-4 ms per 640x480
+frame, so the tracker calls it only when markers are lost.
+
+Markers are found by their contrast to their own surroundings (a morphological top-hat), not
+against the frame's median: a dark marker on a bright leaf strip can be brighter than the
+background around the leaf, and a global threshold then misses it."""
 
 from __future__ import annotations
 
@@ -13,29 +17,49 @@ from .errors import TrackingError
 
 
 def detect_blobs(img: np.ndarray, polarity: str, radius_px: float,
-                 level: float = 0.5) -> np.ndarray:
-    """Blobs of marker size (area pi r^2 / 4 .. 4 pi r^2) darker (or brighter) than the frame's
-    median by more than `level` x (median - extreme). Returns an (N, 3) array x, y, area [px],
-    largest first. The centroids are those of the binary components (~0.3 px); refine them."""
+                 min_contrast: float | None = None, k_noise: float = 6.0) -> np.ndarray:
+    """Blobs of marker size (area pi r^2 / 4 .. 4 pi r^2) darker (or brighter) than their
+    surroundings (a closing / opening with a square of side ~4 r) by more than k_noise x the
+    response's robust noise and than min_contrast [grey levels] (default: 0.4 x the strongest
+    response). Returns an (N, 4) array
+    x, y, area [px], peak response, strongest first. Centroids are the binary components'
+    (~0.3 px); refine them."""
     if img.ndim != 2:
         raise TrackingError(f"detect_blobs: expected a 2-D grayscale frame, got shape {img.shape}")
     if polarity not in ("dark", "bright"):
         raise TrackingError(f"detect_blobs: polarity={polarity!r}; allowed are dark, bright")
-    sub = img[::4, ::4]
+    f = cv2.GaussianBlur(img.astype(np.float32), (0, 0), 1.0)
+    side = 2 * int(math.ceil(2.0 * radius_px)) + 1
+    se = cv2.getStructuringElement(cv2.MORPH_RECT, (side, side))
+    op = cv2.MORPH_BLACKHAT if polarity == "dark" else cv2.MORPH_TOPHAT
+    resp = cv2.morphologyEx(f, op, se)
+    sub = resp[::3, ::3]
     med = float(np.median(sub))
-    if polarity == "dark":
-        extreme = float(img.min())
-        thr = med - level * (med - extreme)
-        mask = cv2.compare(img, thr, cv2.CMP_LT)
-    else:
-        extreme = float(img.max())
-        thr = med + level * (extreme - med)
-        mask = cv2.compare(img, thr, cv2.CMP_GT)
-    if abs(extreme - med) <= 0:
-        return np.zeros((0, 3))
-    n, _lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    area = stats[1:, cv2.CC_STAT_AREA].astype(float)
+    noise = 1.4826 * float(np.median(np.abs(sub - med)))
+    thr = med + k_noise * max(noise, 1e-6 * max(float(resp.max()), 1.0))
+    # without a known marker contrast: 0.4 x the strongest response
+    thr = max(thr, float(min_contrast) if min_contrast is not None else 0.4 * float(resp.max()))
     a0 = math.pi * radius_px ** 2
-    keep = (area >= a0 / 4) & (area <= 4 * a0)
-    out = np.column_stack([cents[1:, 0], cents[1:, 1], area])[keep]
-    return out[np.argsort(-out[:, 2])] if len(out) else np.zeros((0, 3))
+    found: list[tuple[float, float, float, float]] = []
+    # several levels (as MSER does): a dark gap between two bright strips close together also
+    # responds and joins the markers beside it into one large blob at a low level; at a higher
+    # one the markers stand alone
+    top = float(resp.max())
+    for level in (thr, 1.5 * thr, 2.2 * thr, 3.2 * thr):
+        if level >= top:
+            break
+        mask = cv2.compare(resp, level, cv2.CMP_GT)
+        n, lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        for i in range(1, n):
+            x, y, w, h, area = (int(v) for v in stats[i, :5])
+            if not (a0 / 4 <= area <= 4 * a0) or max(w, h) > 2.5 * min(w, h) + 1:
+                continue
+            cx, cy = float(cents[i, 0]), float(cents[i, 1])
+            if any(math.hypot(cx - fx, cy - fy) < radius_px for fx, fy, _a, _p in found):
+                continue   # already found at a lower level
+            win = lab[y:y + h, x:x + w] == i
+            found.append((cx, cy, float(area), float(resp[y:y + h, x:x + w][win].max())))
+    if not found:
+        return np.zeros((0, 4))
+    out = np.array(found)
+    return out[np.argsort(-out[:, 3])]

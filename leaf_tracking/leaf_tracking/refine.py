@@ -36,7 +36,7 @@ def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
 
 @numba.njit(cache=True, nogil=True)
 def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac,
-                   comp_x, comp_y, excl_x, excl_y, excl_r2, out):
+                   comp_x, comp_y, excl_x, excl_y, excl_r2, out, want_noise):
     """For each marker k in idx: search the signal peak (3x3 mean of sign*img, minus a small
     penalty growing with the distance to the prediction, so that of two similar blobs the nearer
     wins) within +-search[k] of (px[k], py[k]); take the background as the mean of a ring around
@@ -44,6 +44,8 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
 
     comp_x/comp_y: Voronoi competitors (index k is the marker itself and is skipped);
     excl_*: disks whose pixels are never used. out[k] = ok, x, y, contrast, noise, area.
+    want_noise: also the robust pixel noise (first
+    frame, recovery; it costs a median per marker).
     """
     h, w = img.shape
     ncomp = comp_x.shape[0]
@@ -53,6 +55,10 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
     lex = np.empty(nexcl)
     ley = np.empty(nexcl)
     ler = np.empty(nexcl)
+    sec_s = np.empty(8)
+    sec_n = np.empty(8)
+    diffs = np.empty(4 * int(math.ceil(np.max(rmask) + 3.5)) ** 2 + 16) if idx.shape[0] else \
+        np.empty(1)
     for n in range(idx.shape[0]):
         k = idx[n]
         out[k, OK] = 0.0
@@ -109,29 +115,61 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
             for dj in range(-1, 2):
                 peak += img[bi + di, bj + dj]
         peak = sg * peak / 9.0
-        # background: ring just outside the centroid disk
+        # background: ring just outside the centroid disk, in 8 sectors. The background is the
+        # second most marker-like sector mean: a bright leaf strip through the marker (or a
+        # dark gap beside it) then neither inflates the contrast nor passes for one, and a
+        # dark spot beside a bright strip has no contrast against its other side.
         r_in2 = rm * rm
         r_out = rm + 2.5
         r_out2 = r_out * r_out
         ri = int(math.ceil(r_out))
-        sb = 0.0
-        sbb = 0.0
+        for q in range(8):
+            sec_s[q] = 0.0
+            sec_n[q] = 0.0
+        nd = 0
         nb = 0
         for i in range(max(bi - ri, 0), min(bi + ri + 1, h)):
             for j in range(max(bj - ri, 0), min(bj + ri + 1, w)):
-                d2 = (j - bj) ** 2 + (i - bi) ** 2
+                dj = j - bj
+                di = i - bi
+                d2 = dj * dj + di * di
                 if d2 <= r_in2 or d2 > r_out2:
                     continue
                 if _excluded(j, i, bj, bi, c_x, c_y, e_x, e_y, e_r):
                     continue
                 v = sg * img[i, j]
-                sb += v
-                sbb += v * v
+                q = (4 if di < 0 else 0) + (2 if dj < 0 else 0) + (1 if abs(dj) > abs(di)
+                                                                   else 0)
+                sec_s[q] += v
+                sec_n[q] += 1.0
                 nb += 1
+                if want_noise and j + 1 < w:
+                    d2n = (dj + 1) * (dj + 1) + di * di
+                    if r_in2 < d2n <= r_out2:
+                        diffs[nd] = sg * img[i, j + 1] - v
+                        nd += 1
         if nb < 6:
             continue
-        bg = sb / nb
-        noise = math.sqrt(max(sbb / nb - bg * bg, 0.0))
+        first = -1e30
+        second = -1e30
+        for q in range(8):
+            if sec_n[q] >= 3.0:
+                m = sec_s[q] / sec_n[q]
+                if m > first:
+                    second = first
+                    first = m
+                elif m > second:
+                    second = m
+        bg = second if second > -1e29 else first
+        noise = 0.0
+        if want_noise and nd >= 8:
+            # robust pixel noise: MAD of neighbour differences (structure cancels, edges are
+            # a few outliers), / sqrt(2) for the difference of two pixels
+            dd = diffs[:nd]
+            med = np.median(dd)
+            for u in range(nd):
+                dd[u] = abs(dd[u] - med)
+            noise = 1.4826 * np.median(dd) / math.sqrt(2.0)
         contrast = peak - bg
         if contrast <= 0.0:
             out[k, CONTRAST] = 0.0
@@ -173,6 +211,20 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
             ey = ny
             if shift < 1e-4:  # 0.01 px: the thresholded centroid barely depends on the disk
                 break
+        # reported contrast: mean over the inner disc (0.6 r) at the centre found minus the
+        # background; averaging ~25 px instead of the 3x3 peak keeps a noise peak on empty
+        # background from passing for a faint marker
+        rc2 = (0.6 * (rm - 2.0) / 1.5) ** 2
+        rc2 = max(rc2, 1.0)
+        si = 0.0
+        ni = 0
+        for i in range(max(int(ey) - ri, 0), min(int(ey) + ri + 2, h)):
+            for j in range(max(int(ex) - ri, 0), min(int(ex) + ri + 2, w)):
+                if (j - ex) ** 2 + (i - ey) ** 2 <= rc2:
+                    si += sg * img[i, j]
+                    ni += 1
+        if ni > 0:
+            contrast = si / ni - bg
         out[k, X] = ex
         out[k, Y] = ey
         out[k, CONTRAST] = contrast

@@ -10,6 +10,7 @@ import argparse
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -49,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--radius", type=float, default=4.0, help="marker radius [px] for --marker")
     ap.add_argument("--polarity", choices=("dark", "bright"), default="dark",
                     help="marker polarity for --marker and --list-blobs")
+    ap.add_argument("--min-snr", type=float, metavar="S",
+                    help="contrast / pixel noise a marker needs in the first frame and to be "
+                    "re-found (default 1.5, or the config's tracking: min_snr)")
     ap.add_argument("--mm-per-px", type=float, help="calibration scale (overrides the config)")
     ap.add_argument("--origin", type=_pair, metavar="X,Y", help="petiole joint O [px]")
     ap.add_argument("--axis-deg", type=float, help="world x axis, ccw from image x [deg]")
@@ -78,7 +82,8 @@ def _config(a: argparse.Namespace) -> TrackerConfig:
                           math.radians(a.axis_deg) if a.axis_deg is not None
                           else cal.axis_angle_rad)
     fps = a.fps if a.fps is not None else cfg.fps
-    return TrackerConfig(cfg.markers, cal, cfg.params, fps)
+    params = cfg.params if a.min_snr is None else replace(cfg.params, min_snr=a.min_snr)
+    return TrackerConfig(cfg.markers, cal, params, fps)
 
 
 def _preview(gray, r, tracks, radius, title) -> np.ndarray:
@@ -102,7 +107,7 @@ def _list_blobs(a: argparse.Namespace) -> int:
     for fr in open_source(a.source):
         blobs = detect_blobs(to_gray(fr.image), a.polarity, a.radius)
         print(f"{len(blobs)} {a.polarity} blobs of radius ~{a.radius} px in frame {fr.index}:")
-        for x, y, area in blobs:
+        for x, y, area, _response in blobs:
             print(f"  --marker NAME={x:.1f},{y:.1f}    (area {area:.0f} px)")
         return 0
     raise TrackingError(f"source {a.source}: no frames")

@@ -2,10 +2,14 @@
 around it, a thresholded sub-pixel centroid (refine.py), a quality score per marker, loss and
 recovery without identity swaps, full-frame re-acquisition of markers lost for long.
 
-Identity is protected by three rules: (1) a pixel nearer to another marker's prediction than to
+Identity is protected by these rules: (1) a pixel nearer to another marker's prediction than to
 this marker's belongs to the other marker; (2) a lost marker searches only outside disks around
 the markers already found in the frame; (3) two valid markers closer than a radius cannot both be
-valid (the weaker is invalidated).
+valid (the weaker is invalidated); (4) base, centre and tip of a lamina keep their first-frame
+geometry (identity.py): a marker breaking it is invalid, and after a gap of more than
+reacquire_gap frames, or once markers have been lost for reacquire_after frames, the lost ones
+are assigned to full-frame candidates jointly under that geometry; (5) a marker whose disc
+leaves the frame is invalid.
 """
 
 from __future__ import annotations
@@ -19,8 +23,10 @@ from .config import TrackerConfig
 from .detect import detect_blobs
 from .errors import TrackingError
 from .frames import to_gray
+from .identity import LeafGeometry
 
 _FAR = 1e9  # coordinate of an inactive Voronoi competitor
+_NOISE_FLOOR = 0.5  # grey levels: a noise-free synthetic frame still needs some contrast
 
 
 @dataclass
@@ -55,6 +61,11 @@ class MarkerTracker:
         self._ref_c = np.zeros(n)
         self._ref_a = np.zeros(n)
         self._out = np.zeros((n, rf.N_OUT))
+        self._seen_x = self._x.copy()      # where each marker was last valid
+        self._seen_y = self._y.copy()
+        self._since = np.zeros(n)          # frames elapsed since then
+        self._geom: LeafGeometry | None = None
+        self._next_joint = 0               # frame of the next joint re-acquisition
         self.frames = 0
         self.init_failures: list[str] = []
         self._shape: tuple[int, int] | None = None
@@ -79,11 +90,15 @@ class MarkerTracker:
         return res
 
     # -- internals ----------------------------------------------------------------------------
-    def _run(self, img, idx, px, py, search, comp_x, comp_y, excl):
+    def _run(self, img, idx, px, py, search, comp_x, comp_y, excl, want_noise=False):
         ex, ey, er2 = excl
         rf.refine_markers(img, idx, px, py, search, self._rmask, self._sign, self._ref_c,
                           self.config.params.threshold_frac, comp_x, comp_y, ex, ey, er2,
-                          self._out)
+                          self._out, want_noise)
+
+    def _snr_ok(self, o: np.ndarray) -> np.ndarray:
+        return o[..., rf.CONTRAST] >= self.config.params.min_snr * np.maximum(o[..., rf.NOISE],
+                                                                             _NOISE_FLOOR)
 
     def _initialise(self, img: np.ndarray) -> MarkerFrame:
         p = self.config.params
@@ -91,15 +106,13 @@ class MarkerTracker:
         idx = np.arange(n)
         search = np.full(n, float(p.init_search_px))
         self._run(img, idx, self._x, self._y, search, self._x.copy(), self._y.copy(),
-                  (rf.EMPTY, rf.EMPTY, rf.EMPTY))
+                  (rf.EMPTY, rf.EMPTY, rf.EMPTY), want_noise=True)
         o = self._out
-        found = (o[:, rf.OK] > 0) & (o[:, rf.CONTRAST] >= p.min_snr * np.maximum(o[:, rf.NOISE],
-                                                                                 1.0))
+        found = (o[:, rf.OK] > 0) & self._snr_ok(o) & self._in_frame(o)
         if not found.any():
             raise TrackingError(
                 f"first frame: no marker found within init_search_px={p.init_search_px} px of "
-                f"its configured position ({', '.join(self._describe(k) for k in idx)}); "
-                "check the positions (x = column, y = row), the polarity and radius_px")
+                f"its configured position: {'; '.join(self._describe(k) for k in idx)}")
         self.init_failures = [self._describe(k) for k in idx if not found[k]]
         self._ref_c[found] = o[found, rf.CONTRAST]
         self._ref_a[found] = o[found, rf.AREA]
@@ -109,14 +122,40 @@ class MarkerTracker:
         self._y[found] = o[found, rf.Y]
         self._valid = found.copy()
         self._lost[~found] = 1
+        self._seen_x, self._seen_y = self._x.copy(), self._y.copy()
+        self._geom = LeafGeometry(self.names, self._x, self._y, found, float(self._r.min()))
         q = np.where(found, 1.0, 0.0)
         return MarkerFrame(self._x.copy(), self._y.copy(), found.copy(), q)
 
+    def _in_frame(self, o: np.ndarray, r: np.ndarray | float | None = None) -> np.ndarray:
+        """Kernel rows whose marker disc lies wholly in the frame: the measured centre at
+        least radius + 1 px from the edges (pixel centres at integers, edges at -0.5). The
+        extra pixel because a cut disc's centroid moves inwards (by < 1 px while the cut is
+        under 2 px, by 0.42 r when half the disc is gone)."""
+        h, w = self._shape
+        r = (self._r if r is None else r) + 1.0
+        x, y = o[..., rf.X], o[..., rf.Y]
+        return (x - r >= -0.5) & (y - r >= -0.5) & (x + r <= w - 0.5) & (y + r <= h - 0.5)
+
     def _describe(self, k: int) -> str:
+        """What the first-frame search saw for marker k, and what to do about it."""
         m = self.config.markers[k]
         o = self._out[k]
-        return (f"{m.name} at ({m.x_px:.1f}, {m.y_px:.1f}): {m.polarity} contrast "
-                f"{o[rf.CONTRAST]:.1f} vs noise {o[rf.NOISE]:.1f}")
+        p = self.config.params
+        where = f"{m.name} at ({m.x_px:.1f}, {m.y_px:.1f})"
+        c, noise = o[rf.CONTRAST], max(o[rf.NOISE], _NOISE_FLOOR)
+        if o[rf.OK] <= 0 or c <= 0:
+            return (f"{where}: nothing {m.polarity}er than its surroundings there; check the "
+                    "position (x = column, y = row, px) and the polarity")
+        if not self._in_frame(o, self._r[k]):
+            return (f"{where}: its disc (radius_px={m.radius_px:g}) is not wholly inside the "
+                    "frame")
+        if c < p.min_snr * noise:
+            return (f"{where}: {m.polarity} contrast {c:.1f} is only {c / noise:.2f} x the "
+                    f"pixel noise {noise:.1f}, below min_snr={p.min_snr:g}; if the marker is "
+                    "there, lower min_snr (--min-snr, or tracking: {min_snr: ...}); a start on "
+                    "empty background measures ~0.5")
+        return f"{where}: {m.polarity} contrast {c:.1f}, noise {noise:.1f}"
 
     def _quality(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         o = self._out[k]
@@ -129,6 +168,12 @@ class MarkerTracker:
     def _track(self, img: np.ndarray, gap: int) -> MarkerFrame:
         p = self.config.params
         n = len(self.names)
+        self._since += gap
+        if gap > p.reacquire_gap:
+            # the motion in the gap is unknown: no marker keeps its identity by continuity
+            self._valid[:] = False
+            self._vx[:] = 0.0
+            self._vy[:] = 0.0
         px = self._x + gap * self._vx
         py = self._y + gap * self._vy
         search0 = np.minimum(self._search + 2.0 * (gap - 1), p.max_search_px)
@@ -150,20 +195,39 @@ class MarkerTracker:
             quality[tracked] = q
             newx[tracked[ok]] = o[ok, rf.X]
             newy[tracked[ok]] = o[ok, rf.Y]
-        # phase 2: lost markers, in a box growing with the time lost, outside found markers
+        # phase 2: lost markers seen recently, in a box growing with the time lost, outside
+        # found markers; markers unseen for more than reacquire_gap frames (a long gap, or lost
+        # long) only by the joint full-frame assignment
         if lost.size:
-            grow = search0[lost] + 2.0 * self._lost[lost]
-            search = search0.copy()
-            search[lost] = np.minimum(grow, p.max_search_px)
-            self._recover(img, lost, px, py, search, valid, quality, newx, newy)
-            due = lost[(self._lost[lost] >= p.reacquire_after)
-                       & ((self._lost[lost] - p.reacquire_after) % p.reacquire_every == 0)
-                       & ~valid[lost]]
-            if due.size:
-                self._reacquire(img, due, px, py, valid, quality, newx, newy)
+            recent = lost[self._since[lost] <= p.reacquire_gap]
+            if recent.size:
+                grow = search0[recent] + 2.0 * self._lost[recent]
+                search = search0.copy()
+                search[recent] = np.minimum(grow, p.max_search_px)
+                self._recover(img, recent, px, py, search, valid, quality, newx, newy)
+            due = ((self._since[lost] > p.reacquire_gap) | (self._lost[lost] >= p.reacquire_after))
+            if (due & ~valid[lost]).any() and self.frames >= self._next_joint:
+                # every marker still lost takes part, so that none takes another's blob
+                self._next_joint = self.frames + p.reacquire_every
+                self._reacquire(img, lost[~valid[lost]], px, py, search0, valid, quality,
+                                newx, newy)
+        self._check_geometry(valid, quality, newx, newy, px, py)
+        inside = self._in_frame(self._out)
+        if not inside[valid].all():
+            out = valid & ~inside
+            valid[out] = False
+            newx[out], newy[out] = px[out], py[out]
         self._resolve_collisions(valid, newx, newy, gap)
         self._update(valid, newx, newy, gap)
         return MarkerFrame(newx, newy, valid, quality)
+
+    def _check_geometry(self, valid, quality, newx, newy, px, py) -> None:
+        if self._geom is None or not self._geom.laminae:
+            return
+        bad = self._geom.inconsistent(newx, newy, valid, valid & ~self._valid)
+        for k in bad:
+            valid[k] = False
+            newx[k], newy[k] = px[k], py[k]
 
     def _exclusions(self, valid, newx, newy):
         v = np.flatnonzero(valid)
@@ -174,7 +238,7 @@ class MarkerTracker:
         q, c_ratio, a_ratio = self._quality(k)
         o = self._out[k]
         ok = ((o[:, rf.OK] > 0) & (c_ratio >= p.recover_contrast) & (a_ratio >= 0.4)
-              & (o[:, rf.CONTRAST] >= p.min_snr * np.maximum(o[:, rf.NOISE], 1.0)))
+              & self._snr_ok(o))
         valid[k] = ok
         quality[k] = q
         newx[k[ok]] = o[ok, rf.X]
@@ -186,35 +250,74 @@ class MarkerTracker:
         comp_x[lost] = px[lost]
         comp_y[lost] = py[lost]
         self._run(img, lost, px, py, search, comp_x, comp_y,
-                  self._exclusions(valid, newx, newy))
+                  self._exclusions(valid, newx, newy), want_noise=True)
         self._accept_recovery(lost, valid, quality, newx, newy)
 
-    def _reacquire(self, img, due, px, py, valid, quality, newx, newy) -> None:
-        """Full-frame detection; each due marker takes the nearest free candidate."""
+    def _candidates(self, img, ks, valid, newx, newy) -> tuple[np.ndarray, np.ndarray]:
+        """Full-frame candidates for markers ks, refined by the kernel outside the valid
+        markers: (N, 2) positions and (N, N_OUT) kernel rows; kinds by polarity and radius."""
         ex, ey, er2 = self._exclusions(valid, newx, newy)
-        taken: list[tuple[float, float]] = []
-        for k in due:
-            m = self.config.markers[k]
-            cand = detect_blobs(img, m.polarity, m.radius_px)
-            if not len(cand):
+        pos, rows = [], []
+        kinds = {(self.config.markers[k].polarity, self._r[k]) for k in ks}
+        for pol, r in kinds:
+            same = [k for k in ks if (self.config.markers[k].polarity, self._r[k]) == (pol, r)]
+            floor = 0.5 * self.config.params.recover_contrast * float(self._ref_c[same].min())
+            blobs = detect_blobs(img, pol, r, min_contrast=floor)[:24]
+            if not len(blobs):
                 continue
-            free = np.ones(len(cand), bool)
-            for x, y, r2 in zip(ex, ey, er2):
-                free &= (cand[:, 0] - x) ** 2 + (cand[:, 1] - y) ** 2 >= r2
-            for x, y in taken:
-                free &= np.hypot(cand[:, 0] - x, cand[:, 1] - y) >= self._rmask[k]
-            cand = cand[free]
-            if not len(cand):
+            m = len(blobs)
+            out = np.zeros((m, rf.N_OUT))
+            sign = np.full(m, -1.0 if pol == "dark" else 1.0)
+            rf.refine_markers(img, np.arange(m), blobs[:, 0].copy(), blobs[:, 1].copy(),
+                              np.full(m, max(r, 3.0)), np.full(m, 1.5 * r + 2.0), sign,
+                              np.full(m, float(self._ref_c[same].mean())),
+                              self.config.params.threshold_frac, np.full(m, _FAR),
+                              np.full(m, _FAR), ex, ey, er2, out, True)
+            for o in out:
+                if o[rf.OK] > 0:
+                    pos.append((o[rf.X], o[rf.Y], pol, r))
+                    rows.append(o)
+        if not rows:
+            return np.zeros((0, 2)), np.zeros((0, rf.N_OUT))
+        rows = np.array(rows)
+        keep = np.ones(len(rows), bool)
+        xy = np.array([(x, y) for x, y, _, _ in pos])
+        for i in range(len(rows)):   # the same blob refined twice (two kinds): keep one
+            if keep[i]:
+                dup = np.hypot(xy[i + 1:, 0] - xy[i, 0], xy[i + 1:, 1] - xy[i, 1]) < 1.0
+                keep[i + 1:][dup] = False
+        self._cand_kind = [pos[i][2:] for i in np.flatnonzero(keep)]
+        return xy[keep], rows[keep]
+
+    def _reacquire(self, img, ks, px, py, search0, valid, quality, newx, newy) -> None:
+        """Full-frame detection; the lost markers ks are assigned to the candidates jointly
+        under the leaves' geometry (identity.py)."""
+        p = self.config.params
+        cand, rows = self._candidates(img, ks, valid, newx, newy)
+        if not len(cand):
+            return
+        n = len(self.names)
+        allowed = np.zeros((n, len(cand)), bool)
+        inside = self._in_frame(rows, float(self._r[list(ks)].max()))
+        snr_ok = self._snr_ok(rows)
+        for k in ks:
+            kind = (self.config.markers[k].polarity, self._r[k])
+            a = np.maximum(rows[:, rf.AREA], 1e-9)
+            a_ratio = np.minimum(a / self._ref_a[k], self._ref_a[k] / a)
+            c_ratio = rows[:, rf.CONTRAST] / self._ref_c[k]
+            allowed[k] = (np.array([ck == kind for ck in self._cand_kind]) & inside & snr_ok
+                          & (c_ratio >= p.recover_contrast) & (a_ratio >= 0.4))
+        anchor = np.column_stack([self._seen_x, self._seen_y])
+        unc = np.minimum(search0 + 3.0 * self._since, 2.0 * p.max_search_px)
+        got = self._geom.assign(np.asarray(ks), cand, anchor, unc, newx, newy, valid, allowed)
+        for k, j in got.items():
+            if j < 0:
                 continue
-            best = cand[np.argmin(np.hypot(cand[:, 0] - px[k], cand[:, 1] - py[k]))]
-            sx, sy = px.copy(), py.copy()
-            sx[k], sy[k] = best[0], best[1]
-            kk = np.array([k])
-            self._run(img, kk, sx, sy, self._search, np.full(len(px), _FAR),
-                      np.full(len(px), _FAR), (ex, ey, er2))
-            self._accept_recovery(kk, valid, quality, newx, newy)
-            if valid[k]:
-                taken.append((newx[k], newy[k]))
+            self._out[k] = rows[j]
+            q, _c, _a = self._quality(np.array([k]))
+            valid[k] = True
+            quality[k] = q[0]
+            newx[k], newy[k] = cand[j]
 
     def _resolve_collisions(self, valid, newx, newy, gap) -> None:
         v = np.flatnonzero(valid)
@@ -243,6 +346,9 @@ class MarkerTracker:
         self._x = newx.copy()
         self._y = newy.copy()
         self._lost = np.where(valid, 0, self._lost + 1)
+        self._seen_x = np.where(valid, newx, self._seen_x)
+        self._seen_y = np.where(valid, newy, self._seen_y)
+        self._since[valid] = 0.0
         good = valid & (self._out[:, rf.OK] > 0)
         # slow reference update follows illumination drift, not frame-to-frame flicker
         self._ref_c[good] += 0.02 * (self._out[good, rf.CONTRAST] - self._ref_c[good])
@@ -252,13 +358,14 @@ class MarkerTracker:
 
 def warm_up(config: TrackerConfig) -> None:
     """Load (or compile) the numba kernel for both frame types the package meets, writable and
-    read-only (views on a received message's buffer), so that no node pays it on its first
-    camera frame: 0.3-2 s there made a node miss that long of motion and then re-acquire markers
-    that had moved by tens of pixels. A blank frame runs the first-frame search and fails."""
+    read-only (views on a received message's buffer), with and without the noise estimate, so
+    that no node pays it on its first camera frames: 0.3-2 s there made a node miss that long
+    of motion and then re-acquire markers that had moved by tens of pixels."""
     frozen = np.zeros((64, 64), np.uint8)
     frozen.setflags(write=False)
+    one = np.zeros(1)
     for blank in (np.zeros((64, 64), np.uint8), frozen):
-        try:
-            MarkerTracker(config).step(blank)
-        except TrackingError:
-            pass
+        for want_noise in (False, True):
+            rf.refine_markers(blank, np.zeros(1, np.int64), one + 32, one + 32, one + 6,
+                              one + 8, -one - 1, one + 50, 0.3, one + _FAR, one + _FAR,
+                              rf.EMPTY, rf.EMPTY, rf.EMPTY, np.zeros((1, rf.N_OUT)), want_noise)
