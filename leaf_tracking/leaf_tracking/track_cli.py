@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import signal
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -113,6 +116,57 @@ def _list_blobs(a: argparse.Namespace) -> int:
     raise TrackingError(f"source {a.source}: no frames")
 
 
+class Stopped(Exception):
+    """SIGTERM (a launcher's or a scheduler's stop) during a run, handled as Ctrl-C is."""
+
+    def __init__(self, signal_name: str) -> None:
+        super().__init__(signal_name)
+        self.signal = signal_name
+
+
+def _partial(path: Path) -> Path:
+    return path.with_name(path.stem + ".partial" + path.suffix)
+
+
+def _why(e: BaseException) -> str:
+    if isinstance(e, Stopped):
+        return e.signal
+    return "SIGINT" if isinstance(e, KeyboardInterrupt) else f"error: {e}"
+
+
+def _quiet_signals() -> None:
+    """While the partial files are closed and reported, a further Ctrl-C / SIGTERM waits."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def _track_loop(a, src, session, w, bar, tracks, valid_count, state: list) -> None:
+    """Track and write frame by frame; state = [frames done, (last image, result)] so that an
+    interrupted loop still tells how far it got."""
+    done = 0
+    for fr in prefetch(src):
+        if fr.index < a.start:
+            continue
+        # videos have no camera counter: their index is the frame number (--start kept)
+        r = session.process(fr.image, counter=fr.index if fr.counter is None else fr.counter)
+        if done == 0 and session.tracker.init_failures:
+            print("track: warning: not found in the first frame (tracked as lost): "
+                  + "; ".join(session.tracker.init_failures), file=sys.stderr)
+        w.write(r)
+        valid_count += r.valid
+        if a.preview:
+            for i, n in enumerate(r.names):
+                if r.valid[i]:
+                    tracks[n].append((float(r.x_px[i]), float(r.y_px[i])))
+            state[1] = (fr.image, r)
+        done += 1
+        state[0] = done
+        bar.update(1)
+        if a.frames and done >= a.frames:
+            break
+
+
 def run(a: argparse.Namespace) -> int:
     if a.start < 0 or (a.frames is not None and a.frames < 1):
         raise TrackingError(f"--start={a.start} must be >= 0 and --frames={a.frames} >= 1")
@@ -130,34 +184,45 @@ def run(a: argparse.Namespace) -> int:
               f"{cfg.fps:g}", file=sys.stderr)
     out = Path(a.output)
     leaves = Path(a.leaves) if a.leaves else out.with_name(out.stem + "_leaves.csv")
+    # written under .partial names, renamed when the run is complete: an interrupted run's
+    # files say so by their name and stay plain CSV for any reader
+    part_out, part_leaves = _partial(out), _partial(leaves)
     session = TrackingSession(cfg)
     n_total = len(src) - a.start if len(src) else None
     if n_total is not None and a.frames:
         n_total = min(n_total, a.frames)
     tracks: dict[str, list[tuple[float, float]]] = {n: [] for n in cfg.names}
     valid_count = np.zeros(len(cfg.names), int)
-    done, last, t0 = 0, None, time.perf_counter()
-    with CsvWriter(out, leaves) as w, tqdm(total=n_total, unit="frame", disable=a.quiet,
-                                          file=sys.stderr) as bar:
-        for fr in prefetch(src):
-            if fr.index < a.start:
-                continue
-            # videos have no camera counter: their index is the frame number (--start kept)
-            r = session.process(fr.image, counter=fr.index if fr.counter is None else fr.counter)
-            if done == 0 and session.tracker.init_failures:
-                print("track: warning: not found in the first frame (tracked as lost): "
-                      + "; ".join(session.tracker.init_failures), file=sys.stderr)
-            w.write(r)
-            valid_count += r.valid
-            if a.preview:
-                for i, n in enumerate(r.names):
-                    if r.valid[i]:
-                        tracks[n].append((float(r.x_px[i]), float(r.y_px[i])))
-                last = (fr.image, r)
-            done += 1
-            bar.update(1)
-            if a.frames and done >= a.frames:
-                break
+    state: list = [0, None]
+    t0 = time.perf_counter()
+    try:
+        with CsvWriter(part_out, part_leaves) as w, tqdm(total=n_total, unit="frame",
+                                                        disable=a.quiet, file=sys.stderr) as bar:
+            _track_loop(a, src, session, w, bar, tracks, valid_count, state)
+    except (KeyboardInterrupt, Stopped, TrackingError) as e:
+        _quiet_signals()
+        done = state[0]
+        if not done:
+            for p in (part_out, part_leaves):
+                p.unlink(missing_ok=True)
+            if isinstance(e, TrackingError):
+                raise
+            print(f"track: stopped ({_why(e)}) before the first frame; nothing written",
+                  file=sys.stderr)
+            return 130
+        of = f" of {n_total}" if n_total else ""
+        print(f"track: stopped at frame {done}{of} ({_why(e)}); partial output in {part_out} "
+              f"and {part_leaves}", file=sys.stderr)
+        return 2 if isinstance(e, TrackingError) else 130
+    except OSError as e:
+        raise TrackingError(f"-o {out}: cannot write ({e.strerror})") from e
+    done, last = state
+    if done:
+        os.replace(part_out, out)
+        os.replace(part_leaves, leaves)
+    else:
+        for p in (part_out, part_leaves):
+            p.unlink(missing_ok=True)
     dt = time.perf_counter() - t0
     if done == 0:
         raise TrackingError(f"source {a.source}: no frames at or after --start={a.start}")
@@ -180,11 +245,24 @@ def run(a: argparse.Namespace) -> int:
 @cli_errors("track")
 def main(argv: list[str] | None = None) -> int:
     a = build_parser().parse_args(argv)
+    saved = {}
+    if threading.current_thread() is threading.main_thread():
+        def on_term(signum, frame):
+            raise Stopped(signal.Signals(signum).name)
+        saved = {signal.SIGTERM: signal.signal(signal.SIGTERM, on_term),
+                 signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler)}
     try:
         return run(a)
     except TrackingError as e:
         print(f"track: error: {e}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, Stopped) as e:   # before the run's loop (opening the source)
+        print(f"track: stopped ({getattr(e, 'signal', 'SIGINT')}); nothing written",
+              file=sys.stderr)
+        return 130
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

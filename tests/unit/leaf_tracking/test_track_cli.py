@@ -123,3 +123,45 @@ def test_marker_args_and_errors(tmp_path, tiff_folder, capsys):
     assert "neither a video file nor an image folder" in capsys.readouterr().err
     assert main([str(tiff_folder), "--list-blobs"]) == 0
     assert "6 dark blobs" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_interrupted_run_says_so_and_keeps_a_partial_file(tmp_path, tiff_folder, capsys,
+                                                          monkeypatch, sig):
+    """Ctrl-C / SIGTERM at the 10th frame: one line, no traceback, the rows so far in files
+    whose name says partial (plain CSV), no tracks.csv claiming to be complete."""
+    import os
+    import signal
+
+    from leaf_tracking.session import TrackingSession
+    real = TrackingSession.process
+    calls = []
+
+    def process(self, *a, **kw):
+        calls.append(1)
+        if len(calls) == 10:
+            os.kill(os.getpid(), getattr(signal, sig))
+        return real(self, *a, **kw)
+
+    monkeypatch.setattr(TrackingSession, "process", process)
+    out = tmp_path / "tracks.csv"
+    before = signal.getsignal(signal.SIGTERM)
+    rc = main([str(tiff_folder), "--config", str(write_config(tmp_path / "m.yaml")),
+               "-o", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 130
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    part = tmp_path / "tracks.partial.csv"
+    assert f"stopped at frame 9 of {N - 1} ({sig}); partial output in {part}" in lines[0]
+    assert not out.exists() and not (tmp_path / "tracks_leaves.csv").exists()
+    rows = read(part)
+    assert len(rows) == 6 * 9 and {r["frame"] for r in rows} == {str(1000 + k) for k in range(9)}
+    assert len(read(tmp_path / "tracks_leaves.partial.csv")) == 9
+    assert signal.getsignal(signal.SIGTERM) == before   # handlers restored
+    # a complete run afterwards writes the real names and leaves no partial file behind
+    monkeypatch.setattr(TrackingSession, "process", real)
+    assert main([str(tiff_folder), "--config", str(tmp_path / "m.yaml"), "-o", str(out),
+                 "--quiet"]) == 0
+    assert out.exists() and not part.exists()
