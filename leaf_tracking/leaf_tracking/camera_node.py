@@ -40,6 +40,8 @@ class CameraNode(Node):
         self._sent, self._late, self._state = 0, 0, "publishing"
         self._n_last, self._t_last = 0, time.monotonic()
         self.create_timer(self.p['diagnostics_period_s'], self._diagnose)
+        self._finished_at: float | None = None
+        self.create_timer(0.1, self._exit_when_finished)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
@@ -102,7 +104,14 @@ class CameraNode(Node):
             self._state = f"error: {e}"
             return
         self._state = "source finished"
-        self.get_logger().info(f"{self.p['source']}: finished after {self._sent} frames")
+        self.get_logger().info(f"{self.p['source']}: finished after {self._sent} frames; "
+                               "exiting")
+        self._finished_at = time.monotonic()
+
+    def _exit_when_finished(self) -> None:
+        # 0.5 s after the last frame, so that reliable subscribers still receive it
+        if self._finished_at is not None and time.monotonic() - self._finished_at > 0.5:
+            raise SystemExit(0)
 
     def _diagnose(self) -> None:
         now = time.monotonic()

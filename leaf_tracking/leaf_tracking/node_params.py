@@ -15,6 +15,10 @@ TRACKER = ParamTable("tracker_node", {
     "source": Param("", "video file or image folder to read; '' = subscribe /camera/image_raw"),
     "realtime": Param(True, "read the source at its true rate (false: as fast as possible)",
                       dynamic=True),
+    "loop": Param(False, "with source: start again at its end (false: the node exits 0 once "
+                  "the source is done)", dynamic=True),
+    "min_snr": Param(0.0, "contrast / pixel noise a marker needs in the first frame and to be "
+                     "re-found; 0 = the config's tracking.min_snr (default 1.5)", 0.0, 100.0),
     "frame_id": Param("camera", "header.frame_id of frames read from a source"),
     "wait_for_subscribers_s": Param(0.0, "with source: wait up to this long for a subscriber "
                                     "of /tracking/markers before reading [s]", 0.0, 600.0),
@@ -39,7 +43,8 @@ CAMERA = ParamTable("camera_node", {
     "source": Param("", "video file or image folder to publish (required)"),
     "fps": Param(900.0, "the camera's true frame rate [Hz] (stamps are k/fps apart)",
                  0.001, 1e6),
-    "loop": Param(False, "start again at the end of the source", dynamic=True),
+    "loop": Param(False, "start again at the end of the source (false: the node exits 0 once "
+                  "the source is done)", dynamic=True),
     "frame_id": Param("camera", "header.frame_id of the images"),
     "preload_mb": Param(0.0, "decode the whole source into memory first, up to this size [MB], "
                         "and publish from there (a decoder slower than fps); 0 = decode while "

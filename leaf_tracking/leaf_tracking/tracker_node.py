@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
@@ -58,6 +59,8 @@ class TrackerNode(Node):
         self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._thread = None
         self._stop = threading.Event()
+        self._finished_at: float | None = None   # source done (monotonic time)
+        self.create_timer(0.1, self._exit_when_finished)
         if self.p["source"]:
             self._thread = threading.Thread(target=self._read_source, daemon=True)
             self._thread.start()
@@ -84,7 +87,10 @@ class TrackerNode(Node):
         if not fps:
             raise TrackingError("the true frame rate is unknown: set the "
                                 "parameter fps (e.g. 900.0) or fps: in the config")
-        return TrackerConfig(cfg.markers, cfg.calibration, cfg.params, fps)
+        params = cfg.params
+        if self.p["min_snr"] > 0:
+            params = replace(params, min_snr=self.p["min_snr"])   # validated by TrackingParams
+        return TrackerConfig(cfg.markers, cfg.calibration, params, fps)
 
     def _wait_for_file(self, path: str, timeout_s: float) -> None:
         from pathlib import Path
@@ -119,19 +125,45 @@ class TrackerNode(Node):
                and not self._stop.is_set()):
             time.sleep(0.05)
         t0_wall, t0 = time.monotonic(), self.get_clock().now()
+        while True:
+            span = self._replay(src, period, t0_wall, t0)
+            if span is None:
+                return
+            if not self.p["loop"] or span == 0:
+                break
+            # the next pass: stamps go on where this one ended, a fresh first-frame search
+            t0_wall += span * period
+            t0 += Duration(nanoseconds=int(span * period * 1e9))
+            with self._lock:
+                self._session = None
+        self.get_logger().info(f"source {self.p['source']} finished after "
+                               f"{self._stats['frames']} frames; exiting")
+        self._stats["last_error"] = "source finished"
+        self._finished_at = time.monotonic()
+
+    def _exit_when_finished(self) -> None:
+        # 0.5 s after the last frame, so that subscribers still receive it
+        if self._finished_at is not None and time.monotonic() - self._finished_at > 0.5:
+            raise SystemExit(0)
+
+    def _replay(self, src, period, t0_wall, t0) -> int | None:
+        """One pass over the source: the frames it spanned (first to last index), None when
+        stopped."""
+        first = last = None
         for fr in prefetch(src):
             if self._stop.is_set():
-                return
+                return None
+            first = fr.index if first is None else first
+            last = fr.index
             if self.p["realtime"]:
                 delay = t0_wall + fr.index * period - time.monotonic()
                 if delay > 0 and self._stop.wait(delay):
-                    return
+                    return None
             stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9)))
             header = Header(stamp=stamp.to_msg(), frame_id=self.p["frame_id"])
             self._process(fr.image, "bgr", header,
                           fr.index if fr.counter is None else fr.counter, None)
-        self.get_logger().info(f"source {self.p['source']} finished")
-        self._stats["last_error"] = "source finished"
+        return 0 if first is None else last + 1 - first
 
     def _process(self, frame, order, header, counter, t_s) -> None:
         with self._lock:

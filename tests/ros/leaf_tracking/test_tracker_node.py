@@ -156,6 +156,35 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
     assert joints[-3:] == [15, 20, 25] and set(joints) <= {0, 5, 15, 20, 25}
 
 
+def test_file_sources_exit_when_done_or_loop(rclpy_node, start_process, config, tmp_path):
+    """camera_node and a file-source tracker_node exit 0 once the source is done (they used to
+    log 'finished' and spin forever); with loop:=true tracker_node goes on, stamps continuing."""
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k in range(8):
+        cv2.imwrite(str(folder / f"img{k:04d}.png"), frame(k))
+    cam = start_process([str(LIB / "camera_node"), "--ros-args", "-p", f"source:={folder}",
+                         "-p", "fps:=50.0"])
+    trk = start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
+                         "-p", f"source:={folder}", "-p", "fps:=50.0"])
+    for proc in (cam, trk):
+        try:
+            proc.p.wait(60)
+        except Exception:  # noqa: BLE001 - reported below with the output
+            pass
+        assert proc.p.returncode == 0, proc.output()
+        assert "finished after 8 frames; exiting" in proc.output()
+    got = collect(rclpy_node, "/tracking/markers")
+    looping = start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
+                             "-p", f"source:={folder}", "-p", "fps:=50.0", "-p", "loop:=true",
+                             "-p", "wait_for_subscribers_s:=30.0"])
+    assert rclpy_node.spin_until(lambda: len(got["/tracking/markers"]) >= 20, 40), \
+        looping.output()
+    assert looping.p.poll() is None
+    st = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got["/tracking/markers"]]
+    assert all(b > a for a, b in zip(st, st[1:])), "stamps must go on across passes"
+
+
 @pytest.mark.parametrize("executor, preload_mb", [("events", "0.0"),
                                                   ("single_threaded", "50.0")])
 def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_path, executor,
