@@ -36,7 +36,8 @@ def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
 
 @numba.njit(cache=True, nogil=True)
 def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac,
-                   comp_x, comp_y, excl_x, excl_y, excl_r2, out, want_noise):
+                   comp_x, comp_y, excl_x, excl_y, excl_r2, out, want_noise, prof, dprof,
+                   d2max):
     """For each marker k in idx: search the signal peak (3x3 mean of sign*img, minus a small
     penalty growing with the distance to the prediction, so that of two similar blobs the nearer
     wins) within +-search[k] of (px[k], py[k]); take the background as the mean of a ring around
@@ -44,6 +45,9 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
 
     comp_x/comp_y: Voronoi competitors (index k is the marker itself and is skipped);
     excl_*: disks whose pixels are never used. out[k] = ok, x, y, contrast, noise, area.
+    prof/dprof/d2max: the marker's edge profile E and dE/d(d^2) tabulated over d^2 in
+    [0, d2max[k]] (profile.py); the centroid is then refined by a Gauss-Newton fit of
+    bg + A E(|p - c|) (d2max[k] <= 0: centroid only).
     want_noise: also the robust pixel noise (first
     frame, recovery; it costs a median per marker).
     """
@@ -211,6 +215,12 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
             ey = ny
             if shift < 1e-4:  # 0.01 px: the thresholded centroid barely depends on the disk
                 break
+        if d2max[k] > 0.0 and area > 0:
+            fx, fy = _fit_profile(img, ex, ey, sg, contrast, bg, prof[k], dprof[k], d2max[k],
+                                  c_x, c_y, e_x, e_y, e_r)
+            if (fx - ex) ** 2 + (fy - ey) ** 2 < 2.25:   # a fit that ran away: keep centroid
+                ex = fx
+                ey = fy
         # reported contrast: mean over the inner disc (0.6 r) at the centre found minus the
         # background; averaging ~25 px instead of the 3x3 peak keeps a noise peak on empty
         # background from passing for a faint marker
@@ -234,3 +244,96 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
 
 
 EMPTY = np.zeros(0, np.float64)
+NO_PROFILE = (np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))   # centroid only
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _solve4(m, b):
+    """Solve the 4x4 system m x = b in place (Gaussian elimination, partial pivoting);
+    returns False when singular."""
+    for c in range(4):
+        piv = c
+        for r in range(c + 1, 4):
+            if abs(m[r, c]) > abs(m[piv, c]):
+                piv = r
+        if abs(m[piv, c]) < 1e-12:
+            return False
+        if piv != c:
+            for q in range(4):
+                m[c, q], m[piv, q] = m[piv, q], m[c, q]
+            b[c], b[piv] = b[piv], b[c]
+        for r in range(c + 1, 4):
+            f = m[r, c] / m[c, c]
+            for q in range(c, 4):
+                m[r, q] -= f * m[c, q]
+            b[r] -= f * b[c]
+    for c in range(3, -1, -1):
+        acc = b[c]
+        for q in range(c + 1, 4):
+            acc -= m[c, q] * b[q]
+        b[c] = acc / m[c, c]
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y, e_r):
+    """Gauss-Newton on (cx, cy, A, B) of sg*img = B + A E(d^2) over the pixels within d2max
+    (tables over d^2, linear interpolation: no erfc/exp per pixel). 3 iterations from the
+    centroid are enough (it starts < 0.5 px off)."""
+    h, w = img.shape
+    nb = tab.shape[0] - 1
+    inv = nb / d2max
+    rr = math.sqrt(d2max)
+    m = np.empty((4, 4))
+    b = np.empty(4)
+    ocx = cx
+    ocy = cy
+    for _it in range(3):
+        for p in range(4):
+            b[p] = 0.0
+            for q in range(4):
+                m[p, q] = 0.0
+        i0 = max(int(math.floor(cy - rr)), 0)
+        i1 = min(int(math.ceil(cy + rr)), h - 1)
+        j0 = max(int(math.floor(cx - rr)), 0)
+        j1 = min(int(math.ceil(cx + rr)), w - 1)
+        npx = 0
+        for i in range(i0, i1 + 1):
+            dy = i - cy
+            for j in range(j0, j1 + 1):
+                dx = j - cx
+                d2 = dx * dx + dy * dy
+                if d2 >= d2max:
+                    continue
+                if _excluded(j, i, ocx, ocy, c_x, c_y, e_x, e_y, e_r):
+                    continue
+                u = d2 * inv
+                t = int(u)
+                f = u - t
+                e = tab[t] * (1.0 - f) + tab[t + 1] * f
+                de = dtab[t] * (1.0 - f) + dtab[t + 1] * f
+                r = sg * img[i, j] - (bg + amp * e)
+                j0_ = -2.0 * amp * de * dx   # d model / d cx
+                j1_ = -2.0 * amp * de * dy
+                jj = (j0_, j1_, e, 1.0)
+                for p in range(4):
+                    b[p] += jj[p] * r
+                    for q in range(p, 4):
+                        m[p, q] += jj[p] * jj[q]
+                npx += 1
+        if npx < 12:
+            return ocx, ocy
+        for p in range(4):
+            for q in range(p):
+                m[p, q] = m[q, p]
+        if not _solve4(m, b):
+            return ocx, ocy
+        cx += b[0]
+        cy += b[1]
+        amp += b[2]
+        bg += b[3]
+        if amp <= 0.0:
+            return ocx, ocy
+        if b[0] * b[0] + b[1] * b[1] < 1e-6:
+            break
+    return cx, cy

@@ -24,6 +24,7 @@ from .detect import detect_blobs
 from .errors import TrackingError
 from .frames import to_gray
 from .identity import LeafGeometry
+from .profile import NB, S_DEFAULT, fit_profile, tables
 
 _FAR = 1e9  # coordinate of an inactive Voronoi competitor
 _NOISE_FLOOR = 0.5  # grey levels: a noise-free synthetic frame still needs some contrast
@@ -65,6 +66,8 @@ class MarkerTracker:
         self._seen_y = self._y.copy()
         self._since = np.zeros(n)          # frames elapsed since then
         self._geom: LeafGeometry | None = None
+        self.profile_rs = np.column_stack([self._r, np.full(n, S_DEFAULT)])  # R, s per marker
+        self._prof, self._dprof, self._d2max = rf.NO_PROFILE   # until the first frame
         self._next_joint = 0               # frame of the next joint re-acquisition
         self.frames = 0
         self.init_failures: list[str] = []
@@ -94,7 +97,7 @@ class MarkerTracker:
         ex, ey, er2 = excl
         rf.refine_markers(img, idx, px, py, search, self._rmask, self._sign, self._ref_c,
                           self.config.params.threshold_frac, comp_x, comp_y, ex, ey, er2,
-                          self._out, want_noise)
+                          self._out, want_noise, self._prof, self._dprof, self._d2max)
 
     def _snr_ok(self, o: np.ndarray) -> np.ndarray:
         return o[..., rf.CONTRAST] >= self.config.params.min_snr * np.maximum(o[..., rf.NOISE],
@@ -120,12 +123,39 @@ class MarkerTracker:
         self._ref_a[~found] = np.median(o[found, rf.AREA])
         self._x[found] = o[found, rf.X]
         self._y[found] = o[found, rf.Y]
+        self._fit_profiles(img, found)
+        # the first frame's positions from the profile fit too (noise estimate kept)
+        ok = np.flatnonzero(found)
+        noise = o[:, rf.NOISE].copy()
+        self._run(img, ok, self._x, self._y, np.full(n, 2.0), self._x.copy(), self._y.copy(),
+                  (rf.EMPTY, rf.EMPTY, rf.EMPTY))
+        self._out[:, rf.NOISE] = noise
+        self._x[found] = self._out[found, rf.X]
+        self._y[found] = self._out[found, rf.Y]
         self._valid = found.copy()
         self._lost[~found] = 1
         self._seen_x, self._seen_y = self._x.copy(), self._y.copy()
         self._geom = LeafGeometry(self.names, self._x, self._y, found, float(self._r.min()))
         q = np.where(found, 1.0, 0.0)
         return MarkerFrame(self._x.copy(), self._y.copy(), found.copy(), q)
+
+    def _fit_profiles(self, img: np.ndarray, found: np.ndarray) -> None:
+        """Each found marker's edge profile (R, s); markers not found take the median of the
+        found ones of the same radius, else their configured radius and S_DEFAULT."""
+        n = len(self.names)
+        rs = self.profile_rs
+        for k in np.flatnonzero(found):
+            rs[k] = fit_profile(img, float(self._x[k]), float(self._y[k]), float(self._r[k]),
+                                float(self._sign[k]))
+        for k in np.flatnonzero(~found):
+            same = found & (self._r == self._r[k])
+            if same.any():
+                rs[k] = np.median(rs[same], axis=0)
+        self._prof = np.zeros((n, NB + 1))
+        self._dprof = np.zeros((n, NB + 1))
+        self._d2max = np.zeros(n)
+        for k in range(n):
+            self._prof[k], self._dprof[k], self._d2max[k] = tables(*rs[k])
 
     def _in_frame(self, o: np.ndarray, r: np.ndarray | float | None = None) -> np.ndarray:
         """Kernel rows whose marker disc lies wholly in the frame: the measured centre at
@@ -268,11 +298,15 @@ class MarkerTracker:
             m = len(blobs)
             out = np.zeros((m, rf.N_OUT))
             sign = np.full(m, -1.0 if pol == "dark" else 1.0)
+            rep = same[0]
             rf.refine_markers(img, np.arange(m), blobs[:, 0].copy(), blobs[:, 1].copy(),
                               np.full(m, max(r, 3.0)), np.full(m, 1.5 * r + 2.0), sign,
                               np.full(m, float(self._ref_c[same].mean())),
                               self.config.params.threshold_frac, np.full(m, _FAR),
-                              np.full(m, _FAR), ex, ey, er2, out, True)
+                              np.full(m, _FAR), ex, ey, er2, out, True,
+                              np.repeat(self._prof[rep:rep + 1], m, axis=0),
+                              np.repeat(self._dprof[rep:rep + 1], m, axis=0),
+                              np.full(m, self._d2max[rep]))
             for o in out:
                 if o[rf.OK] > 0:
                     pos.append((o[rf.X], o[rf.Y], pol, r))
@@ -356,16 +390,22 @@ class MarkerTracker:
         self._valid = valid.copy()
 
 
+def _one_profile() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    e, de, d2max = tables(4.0, S_DEFAULT)
+    return e[None, :].copy(), de[None, :].copy(), np.array([d2max])
+
+
 def warm_up(config: TrackerConfig) -> None:
-    """Load (or compile) the numba kernel for both frame types the package meets, writable and
-    read-only (views on a received message's buffer), with and without the noise estimate, so
-    that no node pays it on its first camera frames: 0.3-2 s there made a node miss that long
-    of motion and then re-acquire markers that had moved by tens of pixels."""
-    frozen = np.zeros((64, 64), np.uint8)
-    frozen.setflags(write=False)
-    one = np.zeros(1)
-    for blank in (np.zeros((64, 64), np.uint8), frozen):
-        for want_noise in (False, True):
-            rf.refine_markers(blank, np.zeros(1, np.int64), one + 32, one + 32, one + 6,
-                              one + 8, -one - 1, one + 50, 0.3, one + _FAR, one + _FAR,
-                              rf.EMPTY, rf.EMPTY, rf.EMPTY, np.zeros((1, rf.N_OUT)), want_noise)
+    """Load (or compile) the numba kernel for the frame types the package meets (8 and 16 bit,
+    writable and read-only: views on a received message's buffer), so that no node pays it on
+    its first camera frames: 0.3-2 s there (tens of s on a loaded machine) made a node miss
+    that long of motion and then re-acquire markers that had moved by tens of pixels."""
+    one = np.ones(1)
+    for dtype in (np.uint8, np.uint16):
+        frozen = np.zeros((64, 64), dtype)
+        frozen.setflags(write=False)
+        for blank in (np.zeros((64, 64), dtype), frozen):
+            rf.refine_markers(blank, np.zeros(1, np.int64), one * 32, one * 32, one * 6,
+                              one * 8, -one, one * 50, 0.3, one * _FAR, one * _FAR,
+                              rf.EMPTY, rf.EMPTY, rf.EMPTY, np.zeros((1, rf.N_OUT)), True,
+                              *_one_profile())
