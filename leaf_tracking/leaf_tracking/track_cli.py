@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import signal
 import sys
 import threading
@@ -18,8 +17,9 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from leaf_common.atomic import atomic_path, cli_errors
 from tqdm import tqdm
+
+from leaf_common.atomic import atomic_path, cli_errors, partial_name
 
 from .calibration import Calibration
 from .config import TrackerConfig, load_config, parse_marker_arg
@@ -124,10 +124,6 @@ class Stopped(Exception):
         self.signal = signal_name
 
 
-def _partial(path: Path) -> Path:
-    return path.with_name(path.stem + ".partial" + path.suffix)
-
-
 def _why(e: BaseException) -> str:
     if isinstance(e, Stopped):
         return e.signal
@@ -184,9 +180,9 @@ def run(a: argparse.Namespace) -> int:
               f"{cfg.fps:g}", file=sys.stderr)
     out = Path(a.output)
     leaves = Path(a.leaves) if a.leaves else out.with_name(out.stem + "_leaves.csv")
-    # written under .partial names, renamed when the run is complete: an interrupted run's
-    # files say so by their name and stay plain CSV for any reader
-    part_out, part_leaves = _partial(out), _partial(leaves)
+    # CsvWriter writes atomically: an interrupted run's rows are kept as <name>.partial (plain
+    # CSV for any reader, a name that says what it is), a complete run renames to <name>
+    part_out, part_leaves = partial_name(out), partial_name(leaves)
     session = TrackingSession(cfg)
     n_total = len(src) - a.start if len(src) else None
     if n_total is not None and a.frames:
@@ -196,7 +192,7 @@ def run(a: argparse.Namespace) -> int:
     state: list = [0, None]
     t0 = time.perf_counter()
     try:
-        with CsvWriter(part_out, part_leaves) as w, tqdm(total=n_total, unit="frame",
+        with CsvWriter(out, leaves) as w, tqdm(total=n_total, unit="frame",
                                                         disable=a.quiet, file=sys.stderr) as bar:
             _track_loop(a, src, session, w, bar, tracks, valid_count, state)
     except (KeyboardInterrupt, Stopped, TrackingError) as e:
@@ -214,15 +210,7 @@ def run(a: argparse.Namespace) -> int:
         print(f"track: stopped at frame {done}{of} ({_why(e)}); partial output in {part_out} "
               f"and {part_leaves}", file=sys.stderr)
         return 2 if isinstance(e, TrackingError) else 130
-    except OSError as e:
-        raise TrackingError(f"-o {out}: cannot write ({e.strerror})") from e
     done, last = state
-    if done:
-        os.replace(part_out, out)
-        os.replace(part_leaves, leaves)
-    else:
-        for p in (part_out, part_leaves):
-            p.unlink(missing_ok=True)
     dt = time.perf_counter() - t0
     if done == 0:
         raise TrackingError(f"source {a.source}: no frames at or after --start={a.start}")

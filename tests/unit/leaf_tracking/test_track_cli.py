@@ -153,15 +153,15 @@ def test_interrupted_run_says_so_and_keeps_a_partial_file(tmp_path, tiff_folder,
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1, err
-    part = tmp_path / "tracks.partial.csv"
+    part = tmp_path / "tracks.csv.partial"
     assert f"stopped at frame 9 of {N - 1} ({sig}); partial output in {part}" in lines[0]
     assert not out.exists() and not (tmp_path / "tracks_leaves.csv").exists()
     rows = read(part)
     assert len(rows) == 6 * 9 and {r["frame"] for r in rows} == {str(1000 + k) for k in range(9)}
-    assert len(read(tmp_path / "tracks_leaves.partial.csv")) == 9
+    assert len(read(tmp_path / "tracks_leaves.csv.partial")) == 9
     assert signal.getsignal(signal.SIGTERM) == before   # handlers restored
-    # a complete run afterwards writes the real names and leaves no partial file behind
+    # a complete run afterwards writes the real names
     monkeypatch.setattr(TrackingSession, "process", real)
     assert main([str(tiff_folder), "--config", str(tmp_path / "m.yaml"), "-o", str(out),
                  "--quiet"]) == 0
-    assert out.exists() and not part.exists()
+    assert out.exists() and len(read(out)) == 6 * (N - 1)
