@@ -12,8 +12,7 @@ import csv
 import sys
 from pathlib import Path
 
-from leaf_common.atomic import (atomic_open, atomic_path, check_output_dir, cli_errors,
-                                output_dir)
+from leaf_common.atomic import atomic_open, atomic_path, check_output_dir, cli_errors, output_dir
 from leaf_sim.errors import ModelError
 from leaf_sim.sweep import CSV_FIELDS, PAPER_KAPPA, PAPER_MU, PAPER_U, RunResult, run_sweep
 

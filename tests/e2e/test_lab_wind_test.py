@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import shutil
+import signal
 import socket
 import subprocess
 import textwrap
@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+
 from leafwind_testing import Proc
 from leafwind_testing import take_domain as _take_domain
 

@@ -21,7 +21,6 @@ during the run or the stop, or could not start; the real ``ros2 launch`` returns
 
 from __future__ import annotations
 
-import os
 import shlex
 import signal
 import subprocess

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from leaf_common.atomic import (OutputError, atomic_open, atomic_path, cli_errors, output_dir,
-                                write_text)
+from leaf_common.atomic import (
+    OutputError,
+    atomic_open,
+    atomic_path,
+    cli_errors,
+    output_dir,
+    write_text,
+)
 
 
 def _leftovers(folder):
