@@ -80,53 +80,67 @@ class LiveSim:
 
     def due(self, t_model_s: float) -> tuple[list[Sample], list[ContactEventData]]:
         """Samples on the grid in (last published, t_model_s] and the events up to there."""
+        cols, events = self.due_columns(t_model_s)
+        if not cols:
+            return [], events
+        out = []
+        for i in range(cols["t_s"].size):
+            out.append(Sample(
+                t_s=float(cols["t_s"][i]),
+                **{k: tuple(map(float, cols[k][i])) for k in PAIR_FIELDS},
+                **{k: float(cols[k][i]) for k in SCALAR_FIELDS},
+                laminae_in_contact=bool(cols["laminae_in_contact"][i]),
+                petioles_in_contact=bool(cols["petioles_in_contact"][i]),
+                valid=bool(cols["valid"][i]),
+                invalid_reason="" if cols["valid"][i] else cols["invalid_reason"],
+            ))
+        return out, events
+
+    def due_columns(self, t_model_s: float) -> tuple[dict, list[ContactEventData]]:
+        """As due(), as arrays (one row per grid sample; pair fields (N, 2)) without a Python
+        object per sample: the offline node publishes ~10^4-10^5 states per second this way.
+        invalid_reason (one string) applies to the rows where valid is False."""
         if self.stepper.status != "ok":
-            return [], []
+            return {}, []
         k_end = int(math.floor(t_model_s * self.rate_hz + 1e-9))
         if k_end <= self._k:
-            return [], []
+            return {}, []
         times = np.arange(self._k + 1, k_end + 1) / self.rate_hz
-        arrays, events = self.stepper.sample(times)
-        if self.stepper.status != "ok":
-            # Keep what was integrated before the failure; the node reports the status.
-            ok = times <= self.stepper.t
-            times = times[ok]
-            arrays = {k: v[: times.size] for k, v in arrays.items()}
-        self._k = k_end if self.stepper.status == "ok" else self._k + times.size
+        arrays, events = self.stepper.sample_many(times)
+        # on a failure only the times reached come back; the node reports the status
+        n = arrays["t_s"].size if arrays else 0
+        self._k = k_end if self.stepper.status == "ok" else self._k + n
+        if n == 0:
+            return {}, events
         pair = self.stepper.pair
-        levers = (pair.natural.lever_m, pair.artificial.lever_m)
-        rng = validity.ranges(pair)
-        out = []
-        for i, t in enumerate(times):
-            gam = arrays["gamma"][i]
-            pen = max(0.0, float(gam[0] - gam[1]))  # Eq. 3: A must stay above N
-            mw = arrays["wind_moment_nm"][i]
-            gap = float(arrays["gap_m"][i])
-            if not self._invalid_reason:
-                why = validity.reason(arrays["phi"][i], rng)
-                if why:
-                    self._invalid_reason = f"since t = {t:.4f} s: {why}"
-                else:
-                    self._t_valid = float(t)
-            out.append(Sample(
-                t_s=float(t),
-                phi=tuple(map(float, arrays["phi"][i])),
-                phi_dot=tuple(map(float, arrays["phi_dot"][i])),
-                theta_e=tuple(map(float, arrays["theta_e"][i])),
-                gamma=(float(gam[0]), float(gam[1])),
-                y_c=tuple(map(float, arrays["y_c"][i])),
-                psi=tuple(map(float, arrays["psi"][i])),
-                wind_moment_nm=(float(mw[0]), float(mw[1])),
-                # Eq. 2 uses the arm l: the normal force on the lamina is M / l.
-                normal_force_n=(float(mw[0]) / levers[0], float(mw[1]) / levers[1]),
-                gap_m=gap,
-                penetration_rad=pen,
-                contact_force_n=float(arrays["contact_force_n"][i]),
-                wind_speed_mps=float(arrays["wind_speed_mps"][i]),
-                lamina_gap_min_m=gap, lamina_gap_mean_m=gap,
-                laminae_in_contact=pen > 0.0, petioles_in_contact=False,
-                valid=not self._invalid_reason, invalid_reason=self._invalid_reason,
-            ))
+        levers = np.array([pair.natural.lever_m, pair.artificial.lever_m])
+        gam = arrays["gamma"]
+        pen = np.maximum(gam[:, 0] - gam[:, 1], 0.0)  # Eq. 3: A must stay above N
+        gap = arrays["gap_m"]
+        valid = np.full(n, not self._invalid_reason)
+        if not self._invalid_reason:
+            bad, why = validity.first_invalid(arrays["phi"], validity.ranges(pair))
+            if bad is not None:
+                valid[bad:] = False
+                self._invalid_reason = f"since t = {arrays['t_s'][bad]:.4f} s: {why}"
+                if bad > 0:
+                    self._t_valid = float(arrays["t_s"][bad - 1])
+            else:
+                self._t_valid = float(arrays["t_s"][-1])
+        cols = {k: arrays[k] for k in ("t_s", *PAIR_FIELDS[:-1], "gap_m", "contact_force_n",
+                                       "wind_speed_mps")}
+        cols.update(
+            # Eq. 2 uses the arm l: the normal force on the lamina is M / l.
+            normal_force_n=arrays["wind_moment_nm"] / levers, penetration_rad=pen,
+            lamina_gap_min_m=gap, lamina_gap_mean_m=gap, laminae_in_contact=pen > 0.0,
+            petioles_in_contact=np.zeros(n, dtype=bool), valid=valid,
+            invalid_reason=self._invalid_reason)
         # an event counts only up to the last state known valid (a wrong value is never valid)
         events = [dataclasses.replace(e, valid=e.t_s <= self._t_valid) for e in events]
-        return out, events
+        return cols, events
+
+
+PAIR_FIELDS = ("phi", "phi_dot", "theta_e", "gamma", "y_c", "psi", "wind_moment_nm",
+               "normal_force_n")
+SCALAR_FIELDS = ("gap_m", "penetration_rad", "contact_force_n", "wind_speed_mps",
+                 "lamina_gap_min_m", "lamina_gap_mean_m")

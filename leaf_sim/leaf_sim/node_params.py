@@ -39,8 +39,13 @@ PARAMS: dict[str, Param] = {
     'realtime': Param(True, 'lock model time to the node clock (honours use_sim_time); false = '
                       'as fast as possible for duration_s'),
     'duration_s': Param(0.0, 'model time to run, 0 = forever (realtime only) [s]', 0.0, 1e6),
-    'fast_chunk_s': Param(0.05, 'model time per loop tick when not realtime [s]', 0.001, 10.0,
-                          dynamic=True),
+    'fast_chunk_s': Param(0.05, 'when not realtime: model time per step of the loop (steps '
+                          'run back to back for up to 50 ms of wall time per tick) [s]',
+                          0.001, 10.0, dynamic=True),
+    'max_real_time_factor': Param(0.0, 'when not realtime: cap model time at this multiple of '
+                                  'wall time (0 = as fast as the solver allows; a recorder '
+                                  'that cannot take ~10^4 states/s needs a cap) [-]',
+                                  0.0, 1e6, dynamic=True),
     'exit_when_done': Param(True, 'exit after duration_s of model time'),
     'wait_for_subscribers_s': Param(0.0, 'when not realtime: wait up to this long for a '
                                     'subscriber of /model/state and /model/contacts before '
@@ -59,6 +64,15 @@ PARAMS: dict[str, Param] = {
     'wind_source': Param('model', 'model (Eq. 8) or topic (measured anemometer on wind_topic)',
                          choices=('model', 'topic'), dynamic=True),
     'wind_topic': Param('/wind', 'leaf_interfaces/WindSpeed topic used when wind_source=topic'),
+    # predicted electrical output: the virtual electrometer's TENG parameters (names, defaults)
+    'area_m2': Param(5e-4, 'TENG contact area S [m^2]', 1e-8, 1.0),
+    'sigma_c_m2': Param(1.8e-6, 'tribo-charge density sigma [C/m^2]', 1e-9, 1e-2),
+    'd0_m': Param(50e-6, 'effective dielectric thickness d0 = sum d_i/eps_ri [m]', 1e-8, 1e-2),
+    'load_ohm': Param(10e6, 'load resistor the TENG drives [Ohm]', 1.0, 1e15),
+    'model_dt_s': Param(20e-6, 'TENG integration step [s]', 1e-7, 1e-3),
+    'charge_window_s': Param(0.01, 'half window of the predicted charge per contact event, '
+                             'Q(t+w) - Q(t-w) (the virtual electrometer\'s truth_window_s) [s]',
+                             0.001, 1.0),
     'frame_id': Param('leaf_pair', 'header.frame_id of the published messages', dynamic=True),
     'reset_grid_s': Param(0.0, 'on ~/reset, restart model time at the latest multiple of this '
                           'period of the clock (0 = at the call): sims reset together within '

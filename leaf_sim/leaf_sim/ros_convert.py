@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from sensor_msgs.msg import JointState
 
-from leaf_interfaces.msg import ContactEvent, HybridState, LeafState
+from leaf_interfaces.msg import ContactEvent, HybridState, LeafState, SampleBlock
 from leaf_sim.live import Sample
 from leaf_sim.params import PairParams
 from leaf_sim.solver import ContactEventData
@@ -54,13 +55,181 @@ def state_msgs(s: Sample, t0_ns: int, frame: str, pair: PairParams,
     return js, hs
 
 
-def event_msg(ev: ContactEventData, t0_ns: int, frame: str, index: int) -> ContactEvent:
+def event_msg(ev: ContactEventData, t0_ns: int, frame: str, index: int,
+              figures=None, load_ohm: float = math.nan) -> ContactEvent:
+    """figures: leaf_sim.electrical.EventFigures (predicted charge, energy, peak current), or
+    None (NaN)."""
     nan = math.nan
     kind = ContactEvent.IMPACT if ev.kind == 'impact' else ContactEvent.SEPARATION
+    charge, energy, peak = (nan, nan, nan) if figures is None else (
+        figures.charge_c, figures.energy_j, figures.peak_current_a)
     msg = ContactEvent(kind=kind,
                        source=ContactEvent.SOURCE_MODEL, index=index,
                        relative_velocity_rad_s=ev.rel_velocity_rad_s,
-                       relative_velocity_mps=ev.rel_velocity_mps, charge_c=nan, peak_value=nan,
-                       peak_unit='', energy_j=nan, load_ohm=nan, valid=ev.valid)
+                       relative_velocity_mps=ev.rel_velocity_mps, charge_c=charge,
+                       peak_value=peak, peak_unit='A' if figures is not None else '',
+                       energy_j=energy, load_ohm=load_ohm if figures is not None else nan,
+                       valid=ev.valid)
     msg.header.stamp, msg.header.frame_id = stamp(t0_ns, ev.t_s), frame
     return msg
+
+
+ELECTRICAL = (('charge', 'C', 'charge_c'), ('voltage', 'V', 'voltage_v'),
+              ('current', 'A', 'current_a'))
+
+
+def sample_blocks(block, t0_ns: int, frame: str, first_index: int, period_s: float,
+                  source: str = 'model:teng') -> list[SampleBlock]:
+    """leaf_sim.electrical.Block -> one SampleBlock per quantity (charge, voltage, current)."""
+    out = []
+    for quantity, unit, attr in ELECTRICAL:
+        msg = SampleBlock(source=source, quantity=quantity, unit=unit,
+                          sample_period_s=float(period_s), first_index=int(first_index),
+                          values=np.asarray(getattr(block, attr), dtype=float))
+        msg.header.stamp, msg.header.frame_id = stamp(t0_ns, float(block.t_s[0])), frame
+        out.append(msg)
+    return out
+
+
+# -- many states at once: CDR bytes by filling a template ----------------------------------------
+
+LEAF_FIELDS = ("phi_rad", "phi_dot_rad_s", "theta_e_rad", "gamma_rad", "y_c_m", "psi_rad",
+               "drag_n", "lift_n", "torque_aero_nm")
+HS_FLOATS = ("t_model_s", *(f"natural.{f}" for f in LEAF_FIELDS),
+             *(f"artificial.{f}" for f in LEAF_FIELDS), "gap_m", "penetration_rad",
+             "contact_force_n", "wind_speed_mps", "wind_direction_rad", "mu", "kappa",
+             "lamina_gap_min_m", "lamina_gap_mean_m")
+HS_BOOLS = ("in_contact", "laminae_in_contact", "petioles_in_contact", "valid")
+JS_FLOATS = ("position.0", "position.1", "velocity.0", "velocity.1")
+_SEC, _NSEC = 0x7A5C3E11, 0x3B6D2F13  # stamp sentinels (distinct 4-byte patterns)
+
+
+def _sentinel(k: int) -> float:
+    return -1.2345678901234e300 * (1.0 + 1e-3 * (k + 1))
+
+
+def _set(msg, path: str, value) -> None:
+    *head, last = path.split(".")
+    obj = msg
+    for part in head:
+        obj = getattr(obj, part)
+    if last.isdigit():  # an array element: position.0
+        obj[int(last)] = value
+    else:
+        setattr(obj, last, value)
+
+
+class _Template:
+    """One serialised message with the byte offset of each field to fill."""
+
+    def __init__(self, serialize, msg, floats: tuple[str, ...], bools: tuple[str, ...]) -> None:
+        import struct
+
+        for k, path in enumerate(floats):
+            _set(msg, path, _sentinel(k))
+        msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NSEC
+        for path in bools:
+            _set(msg, path, False)
+        base = bytes(serialize(msg))
+        if base[:2] != b"\x00\x01":  # CDR little endian: the fill below writes '<' values
+            raise ValueError(f"unexpected CDR encapsulation {base[:4]!r}")
+
+        def find(pattern: bytes, what: str) -> int:
+            if base.count(pattern) != 1:
+                raise ValueError(f"template: field {what} not found exactly once")
+            return base.find(pattern)
+
+        self.float_off = np.array([find(struct.pack("<d", _sentinel(k)), p)
+                                   for k, p in enumerate(floats)])
+        self.sec_off = find(struct.pack("<i", _SEC), "stamp.sec")
+        self.nsec_off = find(struct.pack("<I", _NSEC), "stamp.nanosec")
+        self.bool_off = []
+        for path in bools:
+            _set(msg, path, True)
+            flipped = bytes(serialize(msg))
+            _set(msg, path, False)
+            diff = [i for i, (a, b) in enumerate(zip(base, flipped)) if a != b]
+            if len(diff) != 1 or len(flipped) != len(base):
+                raise ValueError(f"template: bool field {path} not located")
+            self.bool_off.append(diff[0])
+        self.base = np.frombuffer(base, dtype=np.uint8)
+
+    def fill(self, stamps_ns: np.ndarray, floats: np.ndarray, bools: np.ndarray) -> list[bytes]:
+        """floats (N, len(floats)) and bools (N, len(bools)) in template order."""
+        n, size = stamps_ns.size, self.base.size
+        buf = np.tile(self.base, (n, 1))
+        sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
+        buf[:, self.sec_off:self.sec_off + 4] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
+        buf[:, self.nsec_off:self.nsec_off + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
+        f8 = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8).reshape(n, -1, 8)
+        for j, off in enumerate(self.float_off):
+            buf[:, off:off + 8] = f8[:, j, :]
+        for j, off in enumerate(self.bool_off):
+            buf[:, off] = bools[:, j]
+        raw = buf.tobytes()
+        return [raw[i * size:(i + 1) * size] for i in range(n)]
+
+
+class StateSerializer:
+    """HybridState and JointState of a batch of LiveSim.due_columns() rows as serialised bytes
+    for Publisher.publish(bytes): ~1 us a message instead of ~50 us to build and convert a
+    message object (the offline node publishes 10^4-10^5 states per second of wall time).
+
+    serialize is rclpy.serialization.serialize_message (passed in: no rclpy here). The byte
+    layout comes from it, a template with a distinct sentinel per field, so it follows the
+    message definitions; deserialising gives what state_msgs() builds (tests/ros/leaf_sim).
+    """
+
+    def __init__(self, serialize) -> None:
+        self._serialize = serialize
+        self._hs: dict[tuple[str, str], _Template] = {}
+        self._js: dict[str, _Template] = {}
+
+    def _templates(self, frame: str, reason: str) -> tuple[_Template, _Template]:
+        key = (frame, reason)
+        if key not in self._hs:
+            if len(self._hs) > 8:
+                self._hs.clear()
+            msg = HybridState()
+            msg.header.frame_id, msg.invalid_reason = frame, reason
+            self._hs[key] = _Template(self._serialize, msg, HS_FLOATS, HS_BOOLS)
+        if frame not in self._js:
+            js = JointState(name=JOINTS, position=[0.0, 0.0], velocity=[0.0, 0.0])
+            js.header.frame_id = frame
+            self._js[frame] = _Template(self._serialize, js, JS_FLOATS, ())
+        return self._hs[key], self._js[frame]
+
+    def serialize(self, cols: dict, t0_ns: int, frame: str,
+                  pair: PairParams) -> tuple[list[bytes], list[bytes]]:
+        """(JointState bytes, HybridState bytes), one per row of cols."""
+        n = cols["t_s"].size
+        stamps = t0_ns + np.rint(cols["t_s"] * 1e9).astype(np.int64)
+        valid = np.asarray(cols["valid"], dtype=bool)
+        direction = math.nan if pair.wind.direction_rad is None else pair.wind.direction_rad
+        fn, psi = cols["normal_force_n"], cols["psi"]
+        # Ortiz et al. 2015: the force is normal to the plate, CD = CN sin psi, CL = CN cos psi.
+        drag, lift = np.abs(fn) * np.sin(np.abs(psi)), fn * np.cos(psi)
+        leaf = [np.column_stack([cols["phi"][:, i], cols["phi_dot"][:, i],
+                                 cols["theta_e"][:, i], cols["gamma"][:, i], cols["y_c"][:, i],
+                                 psi[:, i], drag[:, i], lift[:, i],
+                                 cols["wind_moment_nm"][:, i]]) for i in range(2)]
+        const = np.tile([direction, pair.mu, pair.kappa], (n, 1))
+        floats = np.column_stack([
+            cols["t_s"], leaf[0], leaf[1], cols["gap_m"], cols["penetration_rad"],
+            cols["contact_force_n"], cols["wind_speed_mps"], const,
+            cols["lamina_gap_min_m"], cols["lamina_gap_mean_m"]])
+        bools = np.column_stack([cols["penetration_rad"] > 0.0, cols["laminae_in_contact"],
+                                 cols["petioles_in_contact"], valid]).astype(np.uint8)
+        js_floats = np.column_stack([cols["phi"], cols["phi_dot"]])
+        out_hs: list[bytes] = []
+        out_js: list[bytes] = []
+        # the rows before the run left its validity (a prefix) have no reason, the rest the
+        # sticky one
+        k = int(np.argmin(valid)) if not valid.all() else n
+        for sl, reason in ((slice(0, k), ""), (slice(k, n), str(cols.get("invalid_reason", "")))):
+            if sl.start == sl.stop:
+                continue
+            hs_t, js_t = self._templates(frame, reason)
+            out_hs += hs_t.fill(stamps[sl], floats[sl], bools[sl])
+            out_js += js_t.fill(stamps[sl], js_floats[sl], bools[sl, :0])
+        return out_js, out_hs

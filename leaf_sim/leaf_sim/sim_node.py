@@ -1,7 +1,9 @@
 """sim_node: the hybrid leaf-pair model live on ROS 2.
 
 Publishes /model/joint_states (sensor_msgs/JointState), /model/state (HybridState),
-/model/contacts (ContactEvent) and /diagnostics. `realtime:=true` locks model time to the node
+/model/contacts (ContactEvent, with the predicted charge/energy), /model/electrical
+(SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical) and
+/diagnostics. `realtime:=true` locks model time to the node
 clock (sim time under use_sim_time); `realtime:=false` runs `duration_s` of model time as fast
 as possible and exits.
 """
@@ -12,6 +14,7 @@ import math
 import time
 
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -21,14 +24,19 @@ from leaf_common.node import qos
 from leaf_common.node.diagnostics import Diagnostics
 from leaf_common.node.main import run_node
 from leaf_common.node.params import declare_params
-from leaf_interfaces.msg import ContactEvent, HybridState, WindSpeed
+from leaf_common.teng import TengParams
+from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock, WindSpeed
 from leaf_interfaces.srv import SetWind
+from leaf_sim.electrical import PredictedTeng
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
-from leaf_sim.ros_convert import event_msg, state_msgs
+from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
+FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
+FAST_BUDGET_S = 0.05  # then the executor serves services, parameters and the wind topic
+MODEL_ELECTRICAL = '/model/electrical'
 WIND_KEYS = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
 TURBULENCE_KEYS = {'turbulence_intensity': 'intensity', 'turbulence_length_scale':
                    'length_scale_m', 'turbulence_spectrum': 'spectrum',
@@ -42,12 +50,14 @@ class SimNode(Node):
         self.pub_js = self.create_publisher(JointState, topics.MODEL_JOINT_STATES, qos.STATE)
         self.pub_state = self.create_publisher(HybridState, topics.MODEL_STATE, qos.STATE)
         self.pub_ev = self.create_publisher(ContactEvent, topics.MODEL_CONTACTS, qos.EVENTS)
+        self.pub_el = self.create_publisher(SampleBlock, MODEL_ELECTRICAL, qos.SAMPLES)
+        self.serializer = StateSerializer(serialize_message)
         self.diag = Diagnostics(self, 'leaf_sim')
         self._build()
         self.create_service(Trigger, '~/reset', self._srv_reset)
         self.create_service(SetWind, '~/set_wind', self._srv_set_wind)
         self.create_subscription(WindSpeed, self.p['wind_topic'], self._on_wind, qos.WIND)
-        self.create_timer(TICK_S, self._tick)
+        self.create_timer(TICK_S if self.p['realtime'] else FAST_TICK_S, self._tick)
         self.create_timer(1.0, self._diagnose)
         self.get_logger().info(
             f"sim_node: U = {self.p['wind_speed']} m/s, mu = {self.p['mu']}, kappa = "
@@ -58,11 +68,18 @@ class SimNode(Node):
     def _build(self) -> None:
         pair = pair_from_parameters(self.p)  # the turbulence is part of the pair's wind
         self.sim = LiveSim(pair, self.p['rate_hz'])
+        teng = TengParams(self.p['area_m2'], self.p['sigma_c_m2'], self.p['d0_m'],
+                          self.p['load_ohm'])
+        self.teng = PredictedTeng(teng, dt_s=self.p['model_dt_s'],
+                                  window_s=self.p['charge_window_s'])
+        self._pending = []  # model events waiting for their charge window to be computed
+        self.n_el = 0  # electrical samples published since the start / reset
         self.t0: Time | None = None
         self._hold = False
         self.n_pub = 0
         self.n_events = 0
         self.wall0 = time.monotonic()
+        self.wall_fast0 = self.wall0  # offline pacing (max_real_time_factor) counts from here
         self.done = False
 
     def _apply(self, changes: dict) -> None:
@@ -97,16 +114,18 @@ class SimNode(Node):
         if self.t0 is None or now < self.t0:
             if self.t0 is not None:  # clock went back (a looped bag): start over
                 self.get_logger().warn('clock jumped back; resetting the model')
-                self.sim.reset()
+                self._reset_model()
             self.t0 = now
+            self.wall_fast0 = time.monotonic()
         if self.p['realtime']:
             target = (now - self.t0).nanoseconds * 1e-9
+            if self.p['duration_s'] > 0:
+                target = min(target, self.p['duration_s'])
+            self._publish_until(target)
         else:
-            target = self.sim.t_s + self.p['fast_chunk_s']
-        if self.p['duration_s'] > 0:
-            target = min(target, self.p['duration_s'])
-        self._publish_until(target)
+            self._run_fast()
         if self.p['duration_s'] > 0 and self.sim.t_s >= self.p['duration_s'] - 1e-12:
+            self._flush_events(final=True)
             self.done = True
             self._diagnose()
             self.get_logger().info(
@@ -114,6 +133,25 @@ class SimNode(Node):
                 f"{self.n_events} contact events")
             if self.p['exit_when_done']:
                 raise SystemExit(0)
+
+    def _run_fast(self) -> None:
+        """Offline: steps of fast_chunk_s back to back for up to FAST_BUDGET_S of wall time
+        (as fast as the solver and the publishing allow), or paced by max_real_time_factor."""
+        wall_end = time.monotonic() + FAST_BUDGET_S
+        cap = self.p['max_real_time_factor']
+        while not self.done and time.monotonic() < wall_end:
+            target = self.sim.t_s + self.p['fast_chunk_s']
+            if cap > 0:
+                target = min(target, cap * (time.monotonic() - self.wall_fast0))
+            if self.p['duration_s'] > 0:
+                target = min(target, self.p['duration_s'])
+            if target <= self.sim.t_s:
+                break
+            self._publish_until(target)
+            if self.sim.stepper.status != 'ok' or (
+                    self.p['duration_s'] > 0
+                    and self.sim.t_s >= self.p['duration_s'] - 1e-12):
+                break
 
     def _subscribers_ready(self) -> bool:
         wait = self.p['wait_for_subscribers_s']
@@ -123,21 +161,38 @@ class SimNode(Node):
                 and self.pub_ev.get_subscription_count() > 0)
 
     def _publish_until(self, t_model: float) -> None:
-        samples, events = self.sim.due(t_model)
+        cols, events = self.sim.due_columns(t_model)
         t0 = self.t0.nanoseconds
         frame = self.p['frame_id']
-        pair = self.sim.stepper.pair
-        for s in samples:
-            js, st = state_msgs(s, t0, frame, pair, self.p)
-            self.pub_js.publish(js)
-            self.pub_state.publish(st)
-        for ev in events:
-            self.n_events += 1
-            self.pub_ev.publish(event_msg(ev, t0, frame, self.n_events))
-        self.n_pub += len(samples)
+        if cols:
+            # serialised once per batch (StateSerializer): ~1 us a state, not ~50 us
+            js_raw, hs_raw = self.serializer.serialize(cols, t0, frame, self.sim.stepper.pair)
+            for js, hs in zip(js_raw, hs_raw):
+                self.pub_js.publish(js)
+                self.pub_state.publish(hs)
+            self.n_pub += len(hs_raw)
+            # the TENG sees the gap along the laminae (rigid: gap_m), 0 while they touch
+            gap = cols['lamina_gap_mean_m'].copy()
+            gap[cols['laminae_in_contact']] = 0.0
+            block = self.teng.feed(cols['t_s'], gap)
+            for msg in sample_blocks(block, t0, frame, self.n_el, 1.0 / self.sim.rate_hz):
+                self.pub_el.publish(msg)
+            self.n_el += block.t_s.size
+        self._pending += events
+        self._flush_events()
         if self.sim.stepper.status != 'ok' and not self.done:
             self.get_logger().error(f'solver failed: {self.sim.stepper.message}')
             self.done = True
+
+    def _flush_events(self, final: bool = False) -> None:
+        """Publish the events whose charge window has been computed (all of them when final:
+        a window reaching past the run's end gets NaN figures)."""
+        t0, frame = self.t0.nanoseconds, self.p['frame_id']
+        while self._pending and (final or self.teng.ready(self._pending[0].t_s)):
+            ev = self._pending.pop(0)
+            self.n_events += 1
+            self.pub_ev.publish(event_msg(ev, t0, frame, self.n_events,
+                                          self.teng.event(ev.t_s), self.p['load_ohm']))
 
     # -- wind topic, services, diagnostics -------------------------------------------------
     def _on_wind(self, msg: WindSpeed) -> None:
@@ -149,8 +204,15 @@ class SimNode(Node):
         except ModelError as exc:
             self.get_logger().warn(f'wind sample ignored: {exc}')
 
-    def _srv_reset(self, _req, resp):
+    def _reset_model(self) -> None:
         self.sim.reset()
+        self.teng.reset()
+        self._pending.clear()
+        self.n_el = 0
+        self.wall_fast0 = time.monotonic()
+
+    def _srv_reset(self, _req, resp):
+        self._reset_model()
         # Model time restarts at the moment of the reset (not at the next 50 Hz tick), or at the
         # next multiple of reset_grid_s (nothing is published until then): two sims reset within
         # the same grid period (the virtual rig's world and model) then have the very same t0,

@@ -218,10 +218,14 @@ class Stepper:
             raise ModelError(f"advance_to({t_s!r}): need a finite time >= t = {self.t!r} s")
         if t_s == self.t:
             return []
+        return self._run(t_s, self._no_t, self._no_y)[1]
+
+    def _run(self, t_end: float, t_out: np.ndarray, y_out: np.ndarray):
+        """One compiled call to t_end, filling y_out at t_out; (n_out, events)."""
         s = self._pair.solver
         ev_t, ev_k, ev_v = self._ev  # reused: a live node calls this at ~1 kHz
-        code, t, y, h, _, n_ev, _, t_last, h_last = integ.integrate(
-            self.t, self._y, self._h, t_s, self._no_t, self._no_y, self._p, self._ts, self._us,
+        code, t, y, h, n_out, n_ev, _, t_last, h_last = integ.integrate(
+            self.t, self._y, self._h, t_end, t_out, y_out, self._p, self._ts, self._us,
             s.rtol, s.atol, s.max_step_s, 50_000_000, ev_t, ev_k, ev_v, self._rc)
         self._y, self.t, self._h = y, t, h
         if h_last > 0:
@@ -229,7 +233,23 @@ class Stepper:
         self.status, self.message = _status(code)
         if self.status != "ok":
             self.message = f"{self.message} at t = {t:.6g} s"
-        return _events(ev_t, ev_k, ev_v, n_ev, self._p[d.G_RREF])
+        return int(n_out), _events(ev_t, ev_k, ev_v, n_ev, self._p[d.G_RREF])
+
+    def sample_many(self, times) -> tuple[dict, list[ContactEventData]]:
+        """As sample(), in one compiled call: the states at the increasing times come from the
+        integrator's dense output (no step is clipped to a sample time), then one vectorised
+        observation. On a solver failure only the times reached are returned."""
+        times = np.ascontiguousarray(times, dtype=float).reshape(-1)
+        if times.size and (np.any(np.diff(times) < 0) or times[0] < self.t):
+            raise ModelError(f"sample_many(): times must be increasing and >= t = {self.t!r} s")
+        if not times.size or self.status != "ok":
+            return {}, []
+        y_out = np.full((times.size, 4), np.nan)
+        n, events = self._run(float(times[-1]), times, y_out)
+        t_ok, y_ok = times[:n], y_out[:n]
+        out = _observables(t_ok, y_ok, self._p, self._ts, self._us)
+        out.update(t_s=t_ok, phi=y_ok[:, :2].copy(), phi_dot=y_ok[:, 2:].copy())
+        return out, events
 
     def state_at(self, t_s: float | None = None) -> dict:
         """Quantities at t_s within the last accepted step (default: now)."""

@@ -104,14 +104,15 @@ def test_integer_for_a_float_parameter_and_atomic_set_wind(rclpy_node, start_pro
 
 
 def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
-    from leaf_interfaces.msg import ContactEvent, HybridState
+    from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock
     from leaf_sim.params import load_pair
     from leaf_sim.solver import simulate
 
     ref = simulate(load_pair(overrides={"mu": 0.6, "wind.speed_mps": 5.0}), 6.0)
     assert len(ref.events) >= 3, "precondition: the core predicts repeated impacts here"
-    events, states = [], []
+    events, states, blocks = [], [], []
     _collect(rclpy_node, ContactEvent, "/model/contacts", events)
+    _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
     _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
     # Let discovery finish before the fast run starts publishing.
     proc = start_process([str(EXE), "--ros-args", "-p", "mu:=0.6", "-p", "wind_speed:=5.0",
@@ -127,6 +128,13 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     assert all(e.source == ContactEvent.SOURCE_MODEL for e in events)
     impacts = [e for e in events if e.kind == ContactEvent.IMPACT]
     assert impacts and all(e.relative_velocity_rad_s > 0 for e in impacts)
+    # predicted electrical output (leaf_common.teng on the model's gap, the virtual
+    # electrometer's defaults): an impact returns charge through the 10 MOhm load
+    assert all(e.valid and e.load_ohm == 10e6 and e.energy_j > 0 for e in impacts)
+    assert all(-0.9e-9 <= e.charge_c < 0 for e in impacts), [e.charge_c for e in impacts]
+    quantities = {(b.quantity, b.unit) for b in blocks}
+    assert quantities == {("charge", "C"), ("voltage", "V"), ("current", "A")}
+    assert all(b.sample_period_s == pytest.approx(0.01) for b in blocks)
 
 
 def _set(node, name, value):
