@@ -66,8 +66,12 @@ CHOICES: dict[str, tuple[str, ...]] = {
     "offset_mode": ("fixed", "estimate"),
     "match_source": ("auto", "electrical", "tracked"),
     "gap_source": ("pose", "separation"),
+    "charge_estimator": ("detector", "step"),
 }
 DESCRIPTIONS: dict[str, str] = {
+    "charge_estimator": "predicted charge per contact from the TENG's Q(t): detector = the "
+                        "electrometer detector's estimator (integral over +-charge_window_s "
+                        "minus the side baseline), step = Q(onset - w) - Q(onset + w)",
     "offset_mode": "fixed: use time_offset_s; estimate: add the per-window cross-correlation lag",
     "match_source": "measured impacts matched against the model's: electrical events, tracked "
                     "separation, or auto (electrical once any electrical event arrived)",
@@ -90,6 +94,7 @@ class CompareConfig:
     offset_search_s: float = 0.06  # below half the period of the 5-7 Hz lamina flapping
     merge_gap_s: float = 0.03  # leaf_common.contacts.MERGE_GAP_S
     charge_window_s: float = 0.01  # leaf_electrometer detector window_s
+    charge_estimator: str = "detector"
     # the TENG of the prediction: leaf_common.teng.TengParams defaults (= the virtual 6517B's)
     teng_area_m2: float = 5e-4
     teng_sigma_c_m2: float = 1.8e-6

@@ -88,6 +88,26 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
     return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
 
 
+def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -> float:
+    """|charge| moved at a contact at time t, from the TENG's Q(t).
+
+    "step": Q(t - w) - Q(t + w), the physical charge step (the virtual 6517B's truth).
+    "detector": what leaf_electrometer's detector reports for a spike at t, the same estimator
+    applied to the prediction: the integral of I over t +- w minus a linear baseline, the mean
+    current over the 2w-long segments on both sides (detection.py _emit). The current before a
+    contact (the gap closing) and after it is part of that baseline, so this is smaller than the
+    step (0.55 vs 0.65 nC per contact at mu = 0.6, 6 m/s)."""
+    if estimator == "step":
+        q0, q1 = np.interp([t - w, t + w], teng.t, teng.q)
+        return float(abs(q0 - q1))
+    side = 2 * w
+    qa, q0, q1, qb = np.interp([t - w - side, t - w, t + w, t + w + side], teng.t, teng.q)
+    # transferred charge Q falls at an impact: the current into the load is -dQ/dt
+    inside = q0 - q1
+    pre, post = qa - q0, q1 - qb
+    return float(abs(inside - 0.5 * (pre + post) * (2 * w) / side))
+
+
 def model_episodes(data: CompareData, cfg: CompareConfig,
                    teng: TengPrediction | None) -> SourceEpisodes:
     """From the model's contact events, or (when it publishes none) from its gap. Charge per
@@ -102,10 +122,10 @@ def model_episodes(data: CompareData, cfg: CompareConfig,
         for k, e in enumerate(src.episodes):
             if math.isfinite(src.onset_charge_c[k]) or not math.isfinite(e.onset_s):
                 continue
-            if e.onset_s - w < teng.t[0] or e.onset_s + w > teng.t[-1]:
+            reach = 3 * w if cfg.charge_estimator == "detector" else w
+            if e.onset_s - reach < teng.t[0] or e.onset_s + reach > teng.t[-1]:
                 continue  # the window reaches outside the modelled stretch
-            q0, q1 = np.interp([e.onset_s - w, e.onset_s + w], teng.t, teng.q)
-            src.onset_charge_c[k] = abs(q0 - q1)
+            src.onset_charge_c[k] = predicted_charge(teng, e.onset_s, w, cfg.charge_estimator)
     return src
 
 

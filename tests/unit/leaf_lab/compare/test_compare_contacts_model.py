@@ -1,0 +1,81 @@
+"""The contact comparison against code it did not write: leaf_sim's model (its impact,
+rebound and separation events) and leaf_electrometer's detector (spikes in a TENG voltage
+sampled like the 6517B), with the world equal to the model -- the virtual rig without its
+real-time chain. The same contacts must come out on both sides, with the same charge."""
+
+import numpy as np
+import pytest
+
+from leaf_common.teng import TengCircuit, TengParams
+from leaf_electrometer.detection import EventDetector
+from leaf_lab.compare.config import CompareConfig
+from leaf_lab.compare.data import CompareData
+from leaf_lab.compare.summary import whole_run
+from leaf_sim.params import load_pair
+from leaf_sim.solver import simulate
+
+T0 = 1000.0  # stamps far from 0
+
+
+def _rig(mu: float, t_end: float = 8.0) -> CompareData:
+    res = simulate(load_pair().replace({"wind.speed_mps": 6.0, "mu": mu, "kappa": 1.0}), t_end,
+                   output_dt_s=2e-3)
+    teng_gap = np.maximum(res.gap_m, 0.0)  # 0 in contact, as the virtual 6517B is driven
+    # the instrument: the TENG at 20 us, V averaged over each 2 ms reading (500 Hz), 5 mV noise
+    dt, n = 20e-6, 100
+    tf = np.arange(0.0, res.t_s[-1], dt)
+    gf = np.where(np.interp(tf, res.t_s, res.gap_m) <= 0, 0.0, np.interp(tf, res.t_s, teng_gap))
+    _, _, v = TengCircuit(TengParams(), dt).step(gf)
+    m = len(v) // n * n
+    volts = v[:m].reshape(-1, n).mean(1) + np.random.default_rng(1).normal(0, 5e-3, m // n)
+    t_read = tf[:m:n]
+    det = EventDetector("voltage", n * dt, load_ohm=10e6)
+    events = []
+    for k in range(0, len(volts), 250):  # blocks of 0.5 s, as the driver publishes them
+        events += det.process(volts[k:k + 250], T0 + t_read[k])
+    data = CompareData()
+    data.run_start_s = T0
+    for k in range(len(res.t_s)):
+        row = (res.theta_e[k, 0], res.theta_e[k, 1], res.y_c[k, 0], res.y_c[k, 1])
+        data.model.append(T0 + res.t_s[k], *row, res.gap_m[k], res.phi[k, 1], teng_gap[k])
+        data.measured.append(T0 + res.t_s[k], *row, res.gap_m[k], res.phi[k, 1], res.gap_m[k])
+    for e in res.events:
+        data.model_events.append(T0 + e.t_s, 0 if e.kind == "impact" else 1, np.nan, np.nan,
+                                 np.nan)
+    data.model_event_messages = len(res.events)
+    for e in events:
+        data.electrical_events.append(e.time_s, 0 if e.kind == "impact" else 1, e.charge_c,
+                                      e.energy_j, e.load_ohm)
+    data.electrical_event_messages = len(events)
+    data.voltage.extend(T0 + t_read, volts, np.full(len(volts), n * dt))
+    return data
+
+
+def test_repeated_impacts_are_the_same_contacts_with_the_same_charge():
+    """mu = 0.6 at 6 m/s: one contact per 2 s gust, which the model reports as an impact, a
+    2.6 ms rebound and a re-contact; merged into one episode it matches the electrical one
+    (onset and release) and the charge the detector measures is the predicted one."""
+    data = _rig(0.6)
+    run = whole_run(data, CompareConfig())
+    assert run.match_source == "electrical"
+    assert run.episodes_model == run.episodes_measured == 4
+    assert run.event_precision == 1.0 and run.event_recall == 1.0
+    assert run.impact_rate_electrical_hz == pytest.approx(run.impact_rate_model_hz, rel=0.05)
+    assert run.charge_per_contact_measured_c == pytest.approx(
+        run.charge_per_contact_model_c, rel=0.05)
+    assert 0.4e-9 < run.charge_per_contact_model_c < 0.8e-9
+    assert run.energy_measured_j == pytest.approx(run.energy_model_j, rel=0.3)
+    assert run.agreement_score >= 0.95
+    # the physical charge step is larger than what the detector's window reports
+    step = whole_run(data, CompareConfig(charge_estimator="step"))
+    assert step.charge_per_contact_model_c > 1.1 * run.charge_per_contact_measured_c
+    # without merging bounces the model has two impacts per contact (the old 0.33/0.17)
+    raw = whole_run(data, CompareConfig(merge_gap_s=0.0))
+    assert raw.episodes_model == 8 and raw.event_recall < 0.6
+
+
+def test_constant_contact_has_no_events_on_either_side():
+    run = whole_run(_rig(1.0), CompareConfig())
+    assert run.outcome_model == run.outcome_measured == "constant_contact"
+    assert run.episodes_model == 0 and run.episodes_measured == 0
+    assert run.impact_rate_tracked_hz == 0.0
