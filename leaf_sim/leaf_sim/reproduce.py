@@ -62,17 +62,40 @@ def damage_rows(pair: PairParams) -> list[Row]:
     m_add = damage.breaking_added_mass_kg(d)
     sf = damage.safety_factor(m_add, pair.natural.mass_kg)
     ratio = m_add / pair.artificial.mass_kg
-    drag = damage.drag_force_n(10.0, 0.0026)
+    # the paper's estimate (0.5 rho C_D S U^2, C_D = 1) with the model's rho and lamina area
+    nat, u = pair.natural, 10.0
+    rho, area = pair.aero.rho_kg_m3, nat.area_m2
+    drag = damage.drag_force_n(u, area, rho_kg_m3=rho, cd=1.0)
+    drag_g = drag / damage.G_PAPER * 1e3
+    # the force the dynamics itself puts on that lamina at 10 m/s, at its worst angle
+    cn_max = _max_normal_coefficient(pair)
+    force = damage.drag_force_n(u, area, rho_kg_m3=rho, cd=cn_max)
+    v_u = damage.breaking_shear_force_n(d)
     return [
         Row("safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)", "111-409",
             f"{sf:.0f} (d = {d * 1e3:.1f} mm, m_l = {pair.natural.mass_kg * 1e3:.1f} g)",
             "inside 111-409", 111 <= sf <= 409),
         Row("the 3 g artificial leaf vs m_add", "50-150 times less",
             f"{ratio:.0f} times", "inside 50-150", 50 <= ratio <= 150),
-        Row("drag at 10 m/s on 0.13 x 0.02 m, rho 1.2", "0.156 N (~16 g)",
-            f"{drag:.3f} N ({drag / damage.G_PAPER * 1e3:.1f} g)", "+- 1 %",
-            abs(drag / 0.156 - 1) <= 0.01),
+        Row("drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1",
+            "0.156 N (~16 g; S = 0.0026 m^2, rho 1.2)",
+            f"{drag:.3f} N = {drag_g:.1f} g (S = {area:.4g} m^2, rho {rho:g} of Eq. 2)",
+            "16 g as stated (15.5-16.5 g)", 15.5 <= drag_g < 16.5),
+        Row("the wind alone does not detach the leaf (10 m/s)", "drag << breaking load",
+            f"{force:.3f} N with the dynamics' max C_N = {cn_max:.2f}: {v_u / force:.1f} x "
+            f"below V_U = {v_u:.2f} N (d = {d * 1e3:.1f} mm)", "force < V_U", force < v_u),
     ]
+
+
+def _max_normal_coefficient(pair: PairParams) -> float:
+    """The largest C_N(psi) of the model's aerodynamics on the natural lamina (any psi)."""
+    from leaf_sim.aero import cn_array, helmbold_kp
+
+    a, nat = pair.aero, pair.natural
+    width = nat.area_m2 / nat.lamina_length_m
+    kp = helmbold_kp(width**2 / nat.area_m2)
+    psi = np.linspace(0.0, 0.5 * math.pi, 901)
+    return float(np.max(np.abs(cn_array(psi, a.model, a.cn90, kp, a.kv, a.alpha_m_deg))))
 
 
 def sweep_rows(pair: PairParams, t_end_s: float, out: Path | None,

@@ -36,8 +36,29 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument('--artificial', default=None, help='artificial leaf parameter YAML')
     ap.add_argument('--plot-runs', nargs='*', default=None, metavar='U,MU,KAPPA',
                     help='write a time-series figure per run (no value: every run)')
+    ap.add_argument('--turbulence-intensity', type=float, default=0.0, metavar='TI',
+                    help='free-stream turbulence sigma_u/U on top of Eq. 8 (default 0: none)')
+    ap.add_argument('--turbulence-length-scale', type=float, default=None, metavar='M',
+                    help='integral length scale L [m] (default: model_defaults.yaml, 0.2)')
+    ap.add_argument('--turbulence-spectrum', choices=('von_karman', 'kaimal'), default=None,
+                    help='turbulence spectrum (default von_karman)')
+    ap.add_argument('--turbulence-cutoff-hz', type=float, default=None, metavar='HZ',
+                    help='highest resolved turbulence frequency (default 50 Hz)')
+    ap.add_argument('--seed', type=int, default=None,
+                    help='turbulence seed (default 0; every run gets the same realisation)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap
+
+
+def turbulence_overrides(args) -> dict:
+    """The pair overrides of the --turbulence-* options that were given."""
+    over = {'wind.turbulence_intensity': args.turbulence_intensity}
+    for opt, key in (('turbulence_length_scale', 'length_scale_m'),
+                     ('turbulence_spectrum', 'spectrum'),
+                     ('turbulence_cutoff_hz', 'cutoff_hz'), ('seed', 'seed')):
+        if getattr(args, opt) is not None:
+            over[f'wind.turbulence_{key}'] = getattr(args, opt)
+    return over
 
 
 def write_csv(results: list[RunResult], path: Path) -> None:
@@ -67,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from leaf_sim.params import load_pair
 
-        pair = load_pair(args.natural, args.artificial)
+        pair = load_pair(args.natural, args.artificial, turbulence_overrides(args))
         runs = len(args.u) * len(args.mu) * len(args.kappa)
         bar = None
         if not args.no_progress:
@@ -101,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot_runs is not None:
         wanted = _parse_runs(args.plot_runs)
         for r in results:
+            if r.status == 'setup_failed':
+                continue  # nothing ran: no time series to draw (the row says why)
             if wanted is None or (r.u_mps, r.mu, r.kappa) in wanted:
                 name = f'run_U{r.u_mps:g}_mu{r.mu:g}_kappa{r.kappa:g}.png'
                 with atomic_path(out / name) as tmp:
@@ -110,9 +133,14 @@ def main(argv: list[str] | None = None) -> int:
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
     print(f'{len(results)} runs -> {out / "sweep.csv"}, {out / "flower.png"}')
     print('outcomes: ' + ', '.join(f'{k} {v}' for k, v in sorted(counts.items())))
+    invalid = [r for r in results if r.status == 'ok' and not r.valid]
+    if invalid:
+        print(f'{len(invalid)} runs left the model\'s validity (beam tables; figures over the '
+              'valid part only, column valid_until_s)')
     failed = [r for r in results if r.status != 'ok']
     for r in failed:
-        print(f'run U={r.u_mps} mu={r.mu} kappa={r.kappa} failed: {r.message}', file=sys.stderr)
+        print(f'run U={r.u_mps} mu={r.mu} kappa={r.kappa} {r.status}: {r.message}',
+              file=sys.stderr)
     return 1 if failed else 0
 
 

@@ -13,7 +13,8 @@ CLAIMS = {
     "Fig. 5B: natural-leaf drop-test frequency": "REPRODUCED",
     "safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)": "REPRODUCED",
     "the 3 g artificial leaf vs m_add": "REPRODUCED",
-    "drag at 10 m/s on 0.13 x 0.02 m, rho 1.2": "REPRODUCED",
+    "drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1": "REPRODUCED",
+    "the wind alone does not detach the leaf (10 m/s)": "REPRODUCED",
     "Fig. 6: U = 4 m/s: constant contact for every mu, kappa": "REPRODUCED",
     "Fig. 6: U = 10 m/s: the leaves never collide, or A flips": "REPRODUCED",
     "Fig. 6: mu = 1, kappa = 1: constant contact or flip (every U)": "REPRODUCED",
@@ -46,3 +47,20 @@ def test_reproduce_paper_end_to_end(tmp_path, capsys, monkeypatch):
 def test_reproduce_paper_bad_parameter_file(tmp_path, capsys):
     assert main(["-o", str(tmp_path), "--natural", str(tmp_path / "missing.yaml")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_drag_rows_come_from_the_model_inputs():
+    # issue 16: the drag row was fixed arithmetic (rho, C_D, area hard-coded)
+    from leaf_sim.params import load_pair
+
+    base = {r.claim: r for r in reproduce.damage_rows(load_pair())}
+    big = {r.claim: r for r in reproduce.damage_rows(
+        load_pair(overrides={"natural.area_m2": 0.0052}))}
+    name = "drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1"
+    assert base[name].ok and base[name].model.startswith("0.159 N")
+    assert not big[name].ok and big[name].model.startswith("0.317 N")  # twice the area
+    thin = {r.claim: r for r in reproduce.damage_rows(
+        load_pair(overrides={"aero.rho_kg_m3": 0.61}))}
+    assert not thin[name].ok  # half the air density: 8 g, not the paper's 16 g
+    held = "the wind alone does not detach the leaf (10 m/s)"
+    assert base[held].ok and "max C_N = 1.45" in base[held].model

@@ -58,3 +58,24 @@ def test_dask_scheduler_gives_the_local_results(tmp_path):
     local = (tmp_path / "local" / "sweep.csv").read_text()
     remote = (tmp_path / "dask" / "sweep.csv").read_text()
     assert local == remote  # same code, same inputs: identical rows
+
+
+def test_turbulence_options_reach_the_runs_and_rows_carry_validity(tmp_path):
+    rows = {}
+    for ti in ("0", "0.15"):
+        out = tmp_path / f"t{ti}"
+        assert main(["--u", "5", "--mu", "0.6", "--kappa", "1.0", "--duration", "3",
+                     "--turbulence-intensity", ti, "--seed", "3", "--turbulence-spectrum",
+                     "kaimal", "-o", str(out), "--workers", "1", "--no-progress"]) == 0
+        rows[ti] = next(csv.DictReader((out / "sweep.csv").open()))
+    assert rows["0"]["max_petiole_stress_pa"] != rows["0.15"]["max_petiole_stress_pa"]
+    for r in rows.values():
+        assert r["status"] == "ok" and r["valid"] == "True" and r["invalid_reason"] == ""
+        assert float(r["valid_until_s"]) == pytest.approx(3.0)
+
+
+def test_bad_turbulence_is_one_line(tmp_path, capsys):
+    assert main(["--u", "5", "--turbulence-intensity", "2", "-o", str(tmp_path / "x"),
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "wind.turbulence_intensity" in err and "Traceback" not in err
