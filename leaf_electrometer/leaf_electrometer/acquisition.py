@@ -22,7 +22,13 @@ from leaf_electrometer.detection import Event, EventDetector
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.file_sources import FileSource
 from leaf_electrometer.keithley6517b import UNIT_OF, Keithley6517B
-from leaf_electrometer.readings import FLAG_INTERPOLATED, FLAG_OK, FLAG_OVERFLOW, Reading
+from leaf_electrometer.readings import (
+    FLAG_INTERPOLATED,
+    FLAG_OK,
+    FLAG_OVERFLOW,
+    FLAG_ZERO_CHECK,
+    Reading,
+)
 from leaf_electrometer.transport import Transport, VisaOptions
 
 
@@ -38,6 +44,7 @@ class AcquisitionConfig:
     auto_discharge: bool = False
     visa: VisaOptions = field(default_factory=VisaOptions)
     realtime: bool = True                     # file sources: replay at the file's own rate
+    allow_other_model: bool = False           # accept an instrument whose *IDN? is no 6517B
     detector: dict = field(default_factory=dict)
 
 
@@ -66,6 +73,8 @@ class Stats:
     outage_since: float | None = None  # wall time the current outage began
     last_error: str = ""
     events: int = 0
+    zero_check_on: bool = False        # :SYST:ZCH? read back (front panel may turn it on)
+    identity: str = ""
     recent: deque = field(default_factory=lambda: deque(maxlen=64))  # (wall time, readings)
 
     def rate(self) -> float:
@@ -76,16 +85,36 @@ class Stats:
         return n / (t1 - t0) if t1 > t0 else 0.0
 
 
-def readings_to_block(readings: list[Reading], points: int) -> tuple[np.ndarray, np.ndarray, int]:
-    """Place readings by reading number (holes -> NaN, FLAG_INTERPOLATED); count overflows."""
+def readings_to_block(readings: list[Reading], points: int, *, base: int | None = None,
+                      period_s: float | None = None, tst0: float | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Place readings in ``points`` slots by reading number, else by timestamp; never by their
+    position in the reply (a reading lost in between would shift every later one).
+
+    ``base`` is the reading number of slot 0 (default: 0 when the numbers fit the run, as the
+    buffer numbers each run from 0, else the smallest number seen); without numbers, slot =
+    (timestamp - ``tst0``) / ``period_s``. Empty slots are NaN with FLAG_INTERPOLATED; a
+    reading whose slot is outside the run or already taken is dropped. Returns (values,
+    flags, overflow count).
+    """
     values = np.full(points, np.nan)
     flags = np.full(points, FLAG_INTERPOLATED, dtype=np.uint8)
-    numbered = all(r.number is not None for r in readings)
-    base = readings[0].number if numbered and readings else 0
+    numbered = bool(readings) and all(r.number is not None for r in readings)
+    timed = bool(readings) and all(r.timestamp_s is not None for r in readings)
+    if numbered and base is None:
+        nums = [r.number for r in readings]
+        base = 0 if min(nums) >= 0 and max(nums) < points else min(nums)  # type: ignore[type-var]
+    if not numbered and timed and period_s and tst0 is None:
+        tst0 = min(r.timestamp_s for r in readings)  # type: ignore[type-var]
     over = 0
     for k, r in enumerate(readings):
-        pos = (r.number - base) if numbered else k  # type: ignore[operator]
-        if not 0 <= pos < points:
+        if numbered:
+            pos = r.number - base  # type: ignore[operator]
+        elif timed and period_s:
+            pos = int(round((r.timestamp_s - tst0) / period_s))  # type: ignore[operator]
+        else:
+            pos = k  # bare readings: one field per reading, a bad field still holds its place
+        if not 0 <= pos < points or flags[pos] != FLAG_INTERPOLATED:
             continue
         values[pos] = r.value
         flags[pos] = r.flag
@@ -104,6 +133,9 @@ class Acquisition:
         self.clock = clock
         self.stats = Stats()
         self.blocks: queue.Queue[tuple[SampleBlockData, list[Event]]] = queue.Queue()
+        # (level, text) for the console: connects, drops, recoveries, every error (the node
+        # drains them into its logger; this module has no rclpy)
+        self.messages: queue.Queue[tuple[str, str]] = queue.Queue()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="electrometer", daemon=True)
         self._next_index = 0
@@ -147,11 +179,18 @@ class Acquisition:
                 while not self._stop.is_set():
                     self._one_run(inst)
             except InstrumentError as exc:
+                was_connected = self.stats.connected
                 self._outage(exc)
-                if not exc.link_lost and not self._ever_connected:
-                    # a configuration the instrument refuses will not get better by retrying
+                if exc.fatal or (not exc.link_lost and not self._ever_connected):
+                    # a configuration the instrument refuses, another instrument answering or a
+                    # malformed resource string will not get better by retrying
                     self.stats.last_error = f"fatal: {exc}"
+                    self._say("error", str(exc))
                     return
+                if was_connected:
+                    self._say("error", f"link lost: {exc}; reconnecting")
+                elif backoff == 0.25 or backoff >= 5.0:
+                    self._say("warn", f"cannot connect: {exc}; retrying every {backoff:g} s")
             finally:
                 if inst is not None:
                     inst.close()
@@ -164,14 +203,21 @@ class Acquisition:
         else:
             inst = Keithley6517B(self.cfg.resource, self.cfg.visa)
         try:
+            self.stats.identity = inst.check_identity(self.cfg.allow_other_model)
             inst.configure(self.cfg.function, range_value=self.cfg.range_value,
                            nplc=self.cfg.nplc, zero_correct=self.cfg.zero_correct,
                            auto_discharge=self.cfg.auto_discharge)
+            self._check_zero(inst)
         except InstrumentError:
             inst.close()
             raise
         if self._ever_connected:
             self.stats.reconnects += 1
+            gap = self.clock() - (self.stats.outage_since or self.clock())
+            self._say("info", f"reconnected to {self.cfg.resource} after {gap:.2f} s "
+                              f"(reconnect {self.stats.reconnects})")
+        else:
+            self._say("info", f"connected to {self.cfg.resource}: {self.stats.identity}")
         self._ever_connected = True
         if self.detector is not None:
             self.detector.reset()  # a re-zeroed instrument is not the same stream
@@ -179,6 +225,19 @@ class Acquisition:
         self._tst_last = None
         self.stats.connected = True
         return inst
+
+    def _say(self, level: str, text: str) -> None:
+        self.messages.put((level, text))
+
+    def _check_zero(self, inst: Keithley6517B) -> None:
+        """Read :SYST:ZCH? back: zero check left on (front panel) makes every reading 9.91E37."""
+        on = bool(inst.zero_check)
+        if on and not self.stats.zero_check_on:
+            self._say("warn", "zero check is ON at the instrument (:SYST:ZCH? = 1): readings "
+                              "are flagged zero-check (NaN); turn ZCHK off on the front panel")
+        elif not on and self.stats.zero_check_on:
+            self._say("info", "zero check is off again: readings are valid")
+        self.stats.zero_check_on = on
 
     def _outage(self, exc: InstrumentError) -> None:
         self.stats.connected = False
@@ -192,6 +251,7 @@ class Acquisition:
         t_before = self.clock()
         inst.initiate()
         t_init = 0.5 * (t_before + self.clock())  # the first trigger is taken at :INIT
+        self._check_zero(inst)  # while the run fills: costs no sampling time
         # sleep until the run should be complete, then poll finely: the time between runs is
         # time without samples, so it is kept to the transfer and the re-arm
         t_mono = time.monotonic()
@@ -204,26 +264,38 @@ class Acquisition:
                                       link_lost=True)
             if self._stop.wait(min(0.002, dt)):
                 return
-        readings, malformed = inst.buffer_data(strict=False)
+        readings, malformed = inst.buffer_data()
         self._publish(readings, malformed, t_init, points, dt)
 
     def _publish(self, readings: list[Reading], malformed: int, t_init: float, points: int,
                  dt: float) -> None:
         values, flags, over = readings_to_block(readings, points)
-        tst = [r.timestamp_s for r in readings if r.timestamp_s is not None]
-        period = dt
-        if len(tst) == len(readings) and len(tst) > 1 and readings[-1].number is not None:
-            span = readings[-1].number - readings[0].number  # type: ignore[operator]
-            if span > 0 and tst[-1] > tst[0]:
-                period = (tst[-1] - tst[0]) / span  # what the instrument really did
-        t0 = self._anchor(t_init, readings[0].timestamp_s if readings and len(tst) == len(
-            readings) else None, readings[-1].timestamp_s if readings else None)
+        period, tst0, tst_last = dt, None, None
+        numbered = [r for r in readings if r.number is not None and r.timestamp_s is not None]
+        if len(numbered) == len(readings) and numbered:
+            first, last = numbered[0], numbered[-1]
+            span = last.number - first.number  # type: ignore[operator]
+            if span > 0 and last.timestamp_s > first.timestamp_s:  # type: ignore[operator]
+                period = (last.timestamp_s - first.timestamp_s) / span  # what it really did
+            nums = [r.number for r in numbered]
+            base = 0 if min(nums) >= 0 and max(nums) < points else min(nums)
+            # the timestamp of slot 0, even when the run's first reading was malformed
+            tst0 = first.timestamp_s - (first.number - base) * period  # type: ignore[operator]
+            tst_last = last.timestamp_s
+        t0 = self._anchor(t_init, tst0, tst_last)
         now = self.clock()
         st = self.stats
         st.readings += len(readings)
         st.malformed += malformed
         st.overflow += over
-        st.zero_check += int(np.sum(flags == 2))
+        n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))
+        if n_zero and not st.zero_check:
+            self._say("warn", f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
+                              f"index {self._next_index}: zero check is on")
+        if malformed:
+            self._say("warn", f"{malformed} malformed reading(s) in the block at index "
+                              f"{self._next_index}: their slots are NaN (flagged)")
+        st.zero_check += n_zero
         st.recent.append((now, len(readings)))
         if st.outage_since is not None:
             st.link_gap_s = t_init - st.outage_since

@@ -46,6 +46,7 @@ PARAMS = {
                              choices=(-1, 1)),
     "window_s": Param(0.01, "half window for charge/energy per event [s]", 0.001, 1.0),
     "load_ohm": Param(10e6, "load the energy per event refers to [Ohm]", 1.0, 1e15),
+    "allow_other_model": Param(False, "accept an instrument whose *IDN? is not a 6517B"),
     "diagnostics_period_s": Param(1.0, "period of /diagnostics [s]", 0.1, 60.0),
 }
 
@@ -60,6 +61,7 @@ class ElectrometerNode(Node):
             range_value=p["range"] or None, nplc=p["nplc"], points=p["buffer_points"],
             interval_s=p["interval_s"], zero_correct=p["zero_correct"],
             auto_discharge=p["auto_discharge"], realtime=p["realtime"],
+            allow_other_model=p["allow_other_model"],
             visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
                              write_termination=term, baud_rate=p["baud_rate"],
                              xonxoff=p["xonxoff"]),
@@ -76,6 +78,16 @@ class ElectrometerNode(Node):
         self.create_timer(p["diagnostics_period_s"], self._diagnostics)
 
     def _drain(self) -> None:
+        log = self.get_logger()
+        while not self._acq.messages.empty():
+            level, text = self._acq.messages.get_nowait()
+            # one call site per severity: rclpy refuses a severity change at the same line
+            if level == "info":
+                log.info(text)
+            elif level == "warn":
+                log.warning(text)
+            else:
+                log.error(text)
         while not self._acq.blocks.empty():
             block, events = self._acq.blocks.get_nowait()
             self._samples.publish(block_msg(block))

@@ -9,7 +9,7 @@ import re
 from collections.abc import Sequence
 
 from leaf_electrometer.errors import InstrumentError
-from leaf_electrometer.readings import Reading, parse_reading, parse_readings
+from leaf_electrometer.readings import Layout, Reading, parse_buffer, parse_reading
 from leaf_electrometer.scpi import (
     Instrument,
     control,
@@ -31,6 +31,7 @@ BUFFER_MAX = 50_000          # front-panel data store (manual p.8); PyMeasure's 
 TIMER_LIMITS = (0.001, 999999.999)
 ELEMENTS = ("READ", "CHAN", "RNUM", "UNIT", "TST", "STAT", "HUM", "ETEM", "VSO")
 DEFAULT_ELEMENTS = ("READ", "STAT", "UNIT", "TST", "RNUM")
+MODEL = "6517B"
 _ON_OFF = {True: "ON", False: "OFF"}
 
 
@@ -120,10 +121,31 @@ class Keithley6517B(Instrument):
     def __init__(self, adapter: Transport | str, options: VisaOptions | None = None) -> None:
         super().__init__(adapter, options)
         self.resource = adapter if isinstance(adapter, str) else type(adapter).__name__
+        self._record: list[str] | None = None
+        self.layout = Layout.of(DEFAULT_ELEMENTS)
+        self.identity = ""
+
+    def check_identity(self, allow_other_model: bool = False) -> str:
+        """``*IDN?`` must name a 6517B; anything else is refused (fatal) unless allowed."""
+        reply = self.ask("*IDN?").strip()
+        self.identity = reply
+        fields = [f.strip() for f in reply.split(",")]
+        model = fields[1] if len(fields) > 1 else reply
+        if MODEL not in model.upper().replace(" ", "") and not allow_other_model:
+            raise InstrumentError(
+                f"{self.resource} answered *IDN? with {reply!r}: not a Keithley {MODEL}; "
+                "check the resource, or set allow_other_model:=true to use it anyway",
+                fatal=True)
+        return reply
 
     # --- procedures ------------------------------------------------------------------------
-    def check_errors(self, limit: int = 20) -> None:
-        """Drain ``:SYST:ERR?``; raise InstrumentError listing every error found."""
+    def write(self, command: str) -> None:
+        if self._record is not None:
+            self._record.append(command)
+        super().write(command)
+
+    def drain_errors(self, limit: int = 20) -> list[str]:
+        """Empty ``:SYST:ERR?``; the errors found, as '<code> <text>'."""
         errors = []
         for _ in range(limit):
             reply = self.ask(":SYST:ERR?").strip()
@@ -133,16 +155,53 @@ class Keithley6517B(Instrument):
             if int(m.group(1)) == 0:
                 break
             errors.append(f"{int(m.group(1))} {m.group(2)}")
+        return errors
+
+    def check_errors(self, limit: int = 20) -> None:
+        """Drain ``:SYST:ERR?``; raise InstrumentError listing every error found."""
+        errors = self.drain_errors(limit)
         if errors:
             raise InstrumentError("6517B reported errors after configuration: "
                                   + "; ".join(errors))
 
+    def _name_refused(self, commands: list[str], errors: list[str]) -> InstrumentError:
+        """Send ``commands`` again one by one, each followed by the error queue, to say which
+        the instrument refused (the queue holds numbers, not commands). Only on the error path:
+        a good configuration costs no extra queries."""
+        refused = []
+        for cmd in commands:
+            super().write(cmd)
+            errs = self.drain_errors()
+            if errs:
+                refused.append(f"{cmd!r} -> {'; '.join(errs)}")
+        what = "; ".join(refused) if refused else (
+            "; ".join(errors) + " (no single command reproduces it)")
+        return InstrumentError(f"6517B refused the configuration: {what}")
+
     def configure(self, function: str, *, range_value: float | None = None,
                   nplc: float = 1.0, elements: Sequence[str] = DEFAULT_ELEMENTS,
                   zero_correct: bool = False, auto_discharge: bool = False) -> None:
-        """Set up one function; ``range_value`` None means autorange. Checks the error queue."""
+        """Set up one function; ``range_value`` None means autorange.
+
+        The error queue is read once at the end; when it holds errors the commands are replayed
+        one by one so that the refusal names the command, not only the error number.
+        """
         name = strict_discrete_set(function, tuple(FUNCTIONS), "function")
-        self.write("*CLS")
+        Layout.of(elements)  # refuse an element list the buffer parser cannot check
+        super().write("*CLS")
+        self._record = []
+        try:
+            self._configure(name, range_value, nplc, elements, zero_correct, auto_discharge)
+        finally:
+            sent, self._record = self._record, None
+        errors = self.drain_errors()
+        if errors:
+            raise self._name_refused(sent, errors)
+        self.layout = Layout.of(elements)
+        self._function = name
+
+    def _configure(self, name: str, range_value: float | None, nplc: float,
+                   elements: Sequence[str], zero_correct: bool, auto_discharge: bool) -> None:
         self.zero_check = True  # measure nothing while the input is being reconfigured
         self.function = name
         if range_value is None:
@@ -159,8 +218,6 @@ class Keithley6517B(Instrument):
         self.elements = elements
         self.write(":SYST:TST:REL:RES")
         self.zero_check = False
-        self.check_errors()
-        self._function = name
 
     def read(self) -> Reading:
         """One triggered reading (``:READ?``)."""
@@ -186,6 +243,7 @@ class Keithley6517B(Instrument):
         """Start the armed run: the first timer trigger follows at once."""
         self.write(":INIT")
 
-    def buffer_data(self, strict: bool = False) -> tuple[list[Reading], int]:
-        """The stored readings and the number of malformed elements skipped."""
-        return parse_readings(self.ask(":TRAC:DATA?"), strict=strict)
+    def buffer_data(self) -> tuple[list[Reading], int]:
+        """The stored readings (each complete in every configured element) and the number of
+        malformed ones skipped."""
+        return parse_buffer(self.ask(":TRAC:DATA?"), self.layout)

@@ -45,14 +45,18 @@ def acquisition_status(acq) -> tuple[str, str, dict]:
     connected, rate, malformed/overflow counts, reconnects, gap."""
     st = acq.stats
     level = "ok" if st.connected else "error"
-    if st.connected and (st.malformed or st.overflow):
+    if st.connected and (st.malformed or st.overflow or st.zero_check or st.zero_check_on):
         level = "warn"
     outage = 0.0 if st.outage_since is None else acq.clock() - st.outage_since
     message = "connected" if st.connected else f"disconnected: {st.last_error}"
+    if st.connected and (st.zero_check_on or st.zero_check):
+        message = (f"zero check {'ON' if st.zero_check_on else 'was on'}: "
+                   f"{st.zero_check} readings flagged")
     values = {
         "connected": st.connected, "readings_per_s": round(st.rate(), 2),
         "readings": st.readings, "malformed": st.malformed, "overflow": st.overflow,
-        "zero_check": st.zero_check, "reconnects": st.reconnects,
+        "zero_check": st.zero_check, "zero_check_on": st.zero_check_on,
+        "identity": st.identity, "reconnects": st.reconnects,
         "link_gap_s": round(st.link_gap_s, 3), "outage_s": round(outage, 3),
         "outage_total_s": round(st.outage_total_s, 3),
         "events": st.events, "last_error": st.last_error}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from leaf_electrometer.errors import InstrumentError
@@ -96,12 +97,12 @@ def _make(raw: float, status: str, unit: str) -> Reading:
 
 
 def parse_readings(text: str, *, strict: bool = True) -> tuple[list[Reading], int]:
-    """Parse a reply of :READ?/:FETC?/:TRAC:DATA? holding one or many readings.
+    """Parse a reply whose element layout is not known (a single ``:READ?`` in tests, files).
 
-    Returns (readings, malformed): each reading element starts a new Reading and the elements
-    after it (timestamp, number, V-source) attach to it. With ``strict`` the first bad element
-    raises InstrumentError; otherwise bad elements (and the orphans after a bad reading) are
-    skipped and counted so that one corrupted reading never loses the rest of a buffer.
+    Each reading element starts a new Reading and the elements after it attach to it. With
+    ``strict`` the first bad element raises InstrumentError; otherwise bad elements (and the
+    orphans after a bad reading) are skipped and counted. Buffers read by the driver go through
+    ``parse_buffer`` instead, which knows the configured elements and checks every one.
     """
     readings: list[Reading] = []
     malformed = 0
@@ -137,6 +138,122 @@ def parse_readings(text: str, *, strict: bool = True) -> tuple[list[Reading], in
         elif kind == "vsrc":
             last.vsource_v = float(val)  # type: ignore[arg-type]
     return readings, malformed
+
+
+# Elements the strict buffer parser knows, in the order the instrument sends them (manual
+# p.14-53: fixed order whatever the order of the :FORM:ELEM list). STAT and UNIT are attached
+# to the reading itself; CHAN/HUM/ETEM are not used by the driver.
+LAYOUT_ELEMENTS = ("READ", "STAT", "UNIT", "TST", "RNUM", "VSO")
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What every reading of a reply must carry (from the configured ``:FORM:ELEM``)."""
+
+    status: bool = True
+    unit: bool = True
+    timestamp: bool = True
+    number: bool = True
+    vsource: bool = False
+
+    @classmethod
+    def of(cls, elements: Sequence[str]) -> Layout:
+        items = {str(e).strip().upper()[:4] for e in elements}
+        unknown = items - set(LAYOUT_ELEMENTS)
+        if "READ" not in items or unknown:
+            raise InstrumentError(
+                f"reading elements {list(elements)!r}: the buffer parser needs READ and takes "
+                f"only {list(LAYOUT_ELEMENTS)}")
+        return cls("STAT" in items, "UNIT" in items, "TST" in items, "RNUM" in items,
+                   "VSO" in items)
+
+    @property
+    def size(self) -> int:
+        """Comma-separated fields per reading (an RTC timestamp adds a date field)."""
+        return 1 + self.timestamp + self.number + self.vsource
+
+
+_STRICT_NUM = r"[+-]?\d+\.\d+E[+-]?\d+"
+
+
+def _reading_pattern(layout: Layout) -> re.Pattern:
+    stat = "([NORZUL])" if layout.status else "()"
+    unit = "(VDC|ADC|COUL|OHM)" if layout.unit else "()"
+    # a bare number is accepted only when neither status nor unit is configured: a fragment
+    # such as '+0000' (a timestamp cut short) must never pass for a reading
+    num = _STRICT_NUM if (layout.status or layout.unit) else _NUM
+    return re.compile(rf"^({num}){stat}{unit}$", re.IGNORECASE)
+
+
+def parse_buffer(text: str, layout: Layout) -> tuple[list[Reading], int]:
+    """Parse ``:TRAC:DATA?`` / ``:FETC?`` replies strictly against ``layout``.
+
+    A reading is kept only when every configured element is present and well formed; anything
+    else (a line cut short, a garbled character, a missing reading number) makes that reading
+    malformed. After a malformed one the parser resynchronises on the next field that is a
+    complete reading element, so one bad reading never shifts or loses the others. Returns
+    (readings, malformed) where malformed counts the bad readings (or runs of stray fields).
+    """
+    readings: list[Reading] = []
+    malformed = 0
+    fields = text.strip().split(",") if text.strip() else []
+    pat = _reading_pattern(layout)
+    i, n = 0, len(fields)
+    while i < n:
+        m = pat.match(fields[i].strip())
+        if not m and layout.size == 1:
+            # bare readings: one field each, so a bad field still holds its reading's place
+            malformed += 1
+            readings.append(Reading(math.nan, FLAG_INTERPOLATED, status="?"))
+            i += 1
+            continue
+        if not m:
+            malformed += 1
+            i += 1
+            while i < n and not pat.match(fields[i].strip()):
+                i += 1  # stray fields of the same broken reading
+            continue
+        j = i + 1
+        r = _make(float(m.group(1)), (m.group(2) or "N").upper(), (m.group(3) or "").upper())
+        ok = True
+        if layout.timestamp:
+            ok, j = _take_timestamp(fields, j, r)
+        if ok and layout.number:
+            mm = _RNUM.match(fields[j].strip()) if j < n else None
+            ok = mm is not None
+            if ok:
+                r.number = int(mm.group(1))
+                j += 1
+        if ok and layout.vsource:
+            mm = _VSRC.match(fields[j].strip()) if j < n else None
+            ok = mm is not None
+            if ok:
+                r.vsource_v = float(mm.group(1))
+                j += 1
+        if not ok:
+            malformed += 1
+            i = j if j > i + 1 else i + 1
+            while i < n and not pat.match(fields[i].strip()):
+                i += 1
+            continue
+        readings.append(r)
+        i = j
+    return readings, malformed
+
+
+def _take_timestamp(fields: list[str], j: int, r: Reading) -> tuple[bool, int]:
+    if j >= len(fields):
+        return False, j
+    tok = fields[j].strip()
+    m = _TST.match(tok)
+    if m:
+        r.timestamp_s = float(m.group(1))
+        return True, j + 1
+    m = _CLOCK.match(tok)
+    if m and j + 1 < len(fields) and _DATE.match(fields[j + 1].strip()):
+        r.timestamp_s = int(m.group(1)) * 3600.0 + int(m.group(2)) * 60.0 + float(m.group(3))
+        return True, j + 2
+    return False, j
 
 
 def parse_reading(text: str) -> Reading:

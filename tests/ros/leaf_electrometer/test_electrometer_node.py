@@ -197,7 +197,7 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
     virt.stop()  # the adapter goes away (power cycle): the link drops mid-run
     n_before = len(probe.blocks)
     assert rclpy_node.spin_until(
-        lambda: any(d["connected"] == "False" for d in probe.diag[-2:]), timeout=20.0)
+        lambda: any(d["connected"] == "False" for d in probe.diag[-2:]), timeout=20.0), node.output()[-3000:]
     time.sleep(1.0)
     start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}",
                    "-p", "gap_source:=flap:freq_hz=5", "-p", "seed:=4"])

@@ -82,6 +82,51 @@ def test_malformed_reading_is_skipped_counted_and_the_rest_kept(make_rig):
     assert blocks[1].flags is None
 
 
+def test_a_reading_cut_short_is_no_value_no_shift_no_false_impact(make_rig):
+    # on the wire a reading loses its tail ('+1.234500E-07NCOUL,+0000'): before, '+0000'
+    # parsed as a valid 0.0, the block fell back to placing by position (every later sample
+    # one slot late) and in charge mode each 0.0 was a false impact
+    cut = (5, 60, 61, 150)
+
+    sent = []
+
+    def truncate(handler):
+        state = {"n": 0}
+
+        def wrapped(line):
+            reply = handler(line)
+            if line.startswith(":TRAC:DATA?") and state["n"] < 3:
+                state["n"] += 1
+                parts = reply.split(",")
+                sent.append([float(p[:13]) for p in parts[0::3]])
+                for k in cut:
+                    parts[3 * k + 1] = "+0000"
+                    parts[3 * k + 2] = ""
+                return ",".join(p for p in parts if p)
+            return reply
+        return wrapped
+
+    rig = make_rig(handler_wrap=truncate)
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=200)).start()
+    try:
+        blocks, events = collect(acq, lambda b, e: len(b) >= 4)
+    finally:
+        acq.stop()
+    assert acq.stats.malformed == 3 * len(cut)
+    for b, full in zip(blocks[:3], sent):
+        assert b.flags is not None
+        assert np.flatnonzero(b.flags == FLAG_INTERPOLATED).tolist() == list(cut)
+        # no shift: every other slot holds exactly the reading the instrument took there
+        assert np.delete(b.values, cut) == pytest.approx(np.delete(full, cut), rel=1e-6)
+    wall0 = time.time() - rig.signal.now()
+    for b in blocks[:3]:
+        for k in cut:  # no event at a lost reading unless the instrument had a contact there
+            t_cut = b.t0_s + k * b.period_s - wall0
+            near = [e for e in events if abs(e.time_s - wall0 - t_cut) < 0.004]
+            real = [t for t in rig.truth if abs(t.time_s - t_cut) < 0.008]
+            assert not near or real, (k, near)
+
+
 def test_link_drop_and_recovery_mid_run(make_rig):
     rig = make_rig()
     acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
@@ -109,27 +154,74 @@ def test_readings_to_block_places_by_number():
 
 
 class RefusingInstrument:
-    """Accepts every write; its error queue holds one configuration error."""
+    """A 6517B that refuses one command of the configuration (-222 out of range)."""
 
     def __init__(self) -> None:
-        self.errors = ['-222,"Parameter data out of range"']
+        self.errors: list[str] = []
 
     def write(self, command: str) -> None:
-        pass
+        if command.startswith(":SENS:CHAR:RANG "):
+            self.errors.append('-222,"Parameter data out of range"')
 
     def query(self, command: str) -> str:
+        if command == "*IDN?":
+            return "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,4096123,A13/700x"
         assert command == ":SYST:ERR?", command
-        return self.errors.pop() if self.errors else '0,"No error"'
+        return self.errors.pop(0) if self.errors else '0,"No error"'
 
     def close(self) -> None:
         pass
 
 
-def test_refused_configuration_is_fatal_with_the_instruments_words():
-    acq = Acquisition(AcquisitionConfig(resource="GPIB0::27::INSTR"),
+def test_refused_configuration_is_fatal_naming_the_command():
+    acq = Acquisition(AcquisitionConfig(resource="GPIB0::27::INSTR", range_value=5e-9),
                       transport_factory=RefusingInstrument).start()
     acq._thread.join(timeout=10.0)
     assert not acq.running
     assert acq.stats.last_error.startswith("fatal:")
-    assert "-222 Parameter data out of range" in acq.stats.last_error
+    assert "':SENS:CHAR:RANG 5e-09' -> -222 Parameter data out of range" in acq.stats.last_error
     assert acq.blocks.empty() and acq.stats.reconnects == 0
+    said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+    assert any(level == "error" and ":SENS:CHAR:RANG 5e-09" in text for level, text in said)
+
+
+def _said(acq):
+    return [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+
+
+def test_another_instrument_is_refused_naming_what_answered(make_rig):
+    def model_2000(handler):
+        return lambda line: ("KEITHLEY INSTRUMENTS INC.,MODEL 2000,1234567,A02"
+                             if line.strip() == "*IDN?" else handler(line))
+
+    rig = make_rig(handler_wrap=model_2000)
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
+    acq._thread.join(timeout=10.0)
+    assert not acq.running and acq.blocks.empty()
+    assert acq.stats.last_error.startswith("fatal:") and "MODEL 2000" in acq.stats.last_error
+    assert any(lv == "error" and "not a Keithley 6517B" in t for lv, t in _said(acq))
+    ok = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
+                                       allow_other_model=True)).start()
+    try:
+        blocks, _ = collect(ok, lambda b, e: len(b) >= 1)
+    finally:
+        ok.stop()
+    assert blocks and "MODEL 2000" in ok.stats.identity
+
+
+def test_zero_check_left_on_raises_warn_and_says_so(make_rig):
+    from leaf_electrometer.node_msgs import acquisition_status
+
+    rig = make_rig()
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
+    try:
+        collect(acq, lambda b, e: len(b) >= 1)
+        rig.instrument.s.zch = True          # someone presses ZCHK on the front panel
+        blocks, _ = collect(acq, lambda b, e: acq.stats.zero_check_on and len(b) >= 2)
+    finally:
+        acq.stop()
+    assert acq.stats.zero_check_on and acq.stats.zero_check > 0
+
+    level, message, _ = acquisition_status(acq)
+    assert level == "warn" and "zero check ON" in message
+    assert any(lv == "warn" and "zero check is ON" in t for lv, t in _said(acq))

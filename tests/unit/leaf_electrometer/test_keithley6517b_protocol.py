@@ -30,13 +30,33 @@ def test_configure_voltage_autorange_with_zero_correct():
         Keithley6517B(ad).configure("voltage", nplc=1, elements=["READ"], zero_correct=True)
 
 
-def test_error_queue_is_reported():
-    pairs = CONFIGURE_CHARGE[:-1] + [(":SYST:ERR?", '-113,"Undefined header"'),
-                                     (":SYST:ERR?", '-222,"Parameter data out of range"'),
-                                     (":SYST:ERR?", '0,"No error"')]
+def test_a_refusal_names_the_command():
+    # the queue holds only numbers: on an error the commands are replayed one by one, each
+    # followed by the queue, so that the message names the refused one
+    ok = '0,"No error"'
+    replay = []
+    for cmd, _ in CONFIGURE_CHARGE[1:-1]:
+        replay.append((cmd, None))
+        if cmd.startswith(":SENS:CHAR:RANG"):
+            replay.append((":SYST:ERR?", '-222,"Parameter data out of range"'))
+        replay.append((":SYST:ERR?", ok))
+    pairs = CONFIGURE_CHARGE[:-1] + [(":SYST:ERR?", '-222,"Parameter data out of range"'),
+                                     (":SYST:ERR?", ok)] + replay
     with ProtocolAdapter(pairs) as ad:
-        with pytest.raises(InstrumentError, match="-113 Undefined header; -222"):
+        with pytest.raises(InstrumentError,
+                           match="':SENS:CHAR:RANG 2e-09' -> -222 Parameter data out of range"):
             Keithley6517B(ad).configure("charge", range_value=2e-9, nplc=0.01)
+
+
+def test_identity_other_than_6517b_is_refused_unless_allowed():
+    with ProtocolAdapter([("*IDN?", "KEITHLEY INSTRUMENTS INC.,MODEL 2000,1234,A01")]) as ad:
+        with pytest.raises(InstrumentError, match="MODEL 2000.*not a Keithley 6517B") as info:
+            Keithley6517B(ad).check_identity()
+        assert info.value.fatal
+    with ProtocolAdapter([("*IDN?", "KEITHLEY INSTRUMENTS INC.,MODEL 2000,1234,A01")]) as ad:
+        assert "2000" in Keithley6517B(ad).check_identity(allow_other_model=True)
+    with ProtocolAdapter([("*IDN?", "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,1,A13")]) as ad:
+        Keithley6517B(ad).check_identity()
 
 
 def test_queries_and_charge_reading():

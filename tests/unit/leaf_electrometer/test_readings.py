@@ -2,13 +2,18 @@
 
 import math
 
+import numpy as np
 import pytest
 
+from leaf_electrometer.acquisition import readings_to_block
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.readings import (
+    FLAG_INTERPOLATED,
     FLAG_OK,
     FLAG_OVERFLOW,
     FLAG_ZERO_CHECK,
+    Layout,
+    parse_buffer,
     parse_reading,
     parse_readings,
 )
@@ -94,3 +99,58 @@ def test_lenient_mode_skips_and_counts_without_losing_the_rest():
 def test_orphan_element_is_an_error_in_strict_mode():
     with pytest.raises(InstrumentError, match="no reading before it"):
         parse_readings("+0000001.000secs,+1.0E-9NCOUL")
+
+
+def _buffer(n, cut=None, number0=0):
+    """n charge readings as the 6517B sends them; reading ``cut`` is cut short on the wire
+    (value and the start of its timestamp arrive, the rest of it is lost)."""
+    parts = []
+    for k in range(n):
+        text = f"+{1.0 + k:.6E}NCOUL,+{0.002 * k:011.3f}secs,+{number0 + k:05d}RDNG#"
+        if k == cut:
+            text = f"+{1.0 + k:.6E}NCOUL,+0000"
+        parts.append(text)
+    return ",".join(parts)
+
+
+def test_a_reading_cut_short_is_malformed_and_shifts_nothing():
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    readings, bad = parse_buffer(_buffer(10, cut=4), layout)
+    assert bad == 1
+    assert [r.number for r in readings] == [0, 1, 2, 3, 5, 6, 7, 8, 9]
+    assert all(r.value == pytest.approx(1.0 + r.number) for r in readings)  # no 0.0 from '+0000'
+    values, flags, _ = readings_to_block(readings, 10)
+    assert np.isnan(values[4]) and flags[4] == FLAG_INTERPOLATED
+    assert np.delete(values, 4) == pytest.approx(np.delete(np.arange(10) + 1.0, 4))
+
+
+@pytest.mark.parametrize("broken", [
+    "+1.000000E+00NCOUL,+0000000.000secs",            # reading number missing
+    "+1.000000E+00COUL,+0000000.000secs,+00000RDNG#",  # status letter missing
+    "+1.000000E+00N,+0000000.000secs,+00000RDNG#",     # unit missing
+    "+1.0000,+0000000.000secs,+00000RDNG#",            # value cut short
+    "+1.000000E+00NCOUL,+00000RDNG#",                  # timestamp missing
+    "+1.000000E+00NCOUL,+0000000.000secs,+000",        # reading number cut short
+])
+def test_every_configured_element_must_be_there(broken):
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    good = "+2.000000E+00NCOUL,+0000000.002secs,+00001RDNG#"
+    readings, bad = parse_buffer(broken + "," + good, layout)
+    assert bad == 1
+    assert [(r.number, r.value) for r in readings] == [(1, 2.0)]
+
+
+def test_first_reading_lost_keeps_slots_by_number():
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    readings, bad = parse_buffer(_buffer(6, cut=0), layout)
+    assert bad == 1 and readings[0].number == 1
+    values, flags, _ = readings_to_block(readings, 6)
+    assert np.isnan(values[0]) and values[1:] == pytest.approx([2, 3, 4, 5, 6])
+
+
+def test_bare_readings_keep_their_place():
+    readings, bad = parse_buffer("+1.5E-09,garbage,+2.5E-09", Layout.of(("READ",)))
+    assert bad == 1
+    values, flags, _ = readings_to_block(readings, 3)
+    assert values[0] == pytest.approx(1.5e-9) and np.isnan(values[1])
+    assert values[2] == pytest.approx(2.5e-9)

@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from leaf_common.teng import TengParams
 
 from leaf_common.teng import TengParams
 from leaf_electrometer.errors import InstrumentError
@@ -82,7 +83,7 @@ def test_buffer_run_and_overflow(make_rig):
         deadline = time.monotonic() + 10
         while k.buffer_count < 200 and time.monotonic() < deadline:
             time.sleep(0.05)
-        readings, bad = k.buffer_data(strict=True)
+        readings, bad = k.buffer_data()
         assert bad == 0 and len(readings) == 200
         assert [r.number for r in readings] == list(range(200))
         tst = np.array([r.timestamp_s for r in readings])
