@@ -18,10 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from leaf_electrometer.clock_map import ClockMap
 from leaf_electrometer.detection import Event, EventDetector
 from leaf_electrometer.errors import InstrumentError
 from leaf_electrometer.file_sources import FileSource
-from leaf_electrometer.keithley6517b import UNIT_OF, Keithley6517B
+from leaf_electrometer.keithley6517b import BUFFER_MAX, UNIT_OF, Keithley6517B
 from leaf_electrometer.readings import (
     FLAG_INTERPOLATED,
     FLAG_OK,
@@ -45,6 +46,8 @@ class AcquisitionConfig:
     visa: VisaOptions = field(default_factory=VisaOptions)
     realtime: bool = True                     # file sources: replay at the file's own rate
     allow_other_model: bool = False           # accept an instrument whose *IDN? is no 6517B
+    buffer_mode: str = "continuous"           # continuous (ring, never stops) | runs
+    anchor_probes: int = 24                   # :READ? clock anchors at each connect
     detector: dict = field(default_factory=dict)
 
 
@@ -74,6 +77,9 @@ class Stats:
     last_error: str = ""
     events: int = 0
     zero_check_on: bool = False        # :SYST:ZCH? read back (front panel may turn it on)
+    unmeasured: int = 0                # slots published without a reading (lost, overwritten)
+    sampled_s: float = 0.0             # time covered by published slots with a reading
+    span_s: float = 0.0                # time covered by published blocks and the gaps between
     identity: str = ""
     recent: deque = field(default_factory=lambda: deque(maxlen=64))  # (wall time, readings)
 
@@ -122,6 +128,87 @@ def readings_to_block(readings: list[Reading], points: int, *, base: int | None 
     return values, flags, over
 
 
+PROBE_S = 0.005  # :FETC? clock probes between ring reads [s]
+
+
+class _Ring:
+    """Readings of one continuous run, placed in stream slots by reading number (timestamps
+    confirm them), cut into blocks of ``points`` once each slot is in or can no longer come."""
+
+    def __init__(self, points: int, ring: int, dt: float) -> None:
+        self.points, self.ring, self.period = points, ring, dt
+        self.slots: dict[int, Reading] = {}
+        self.first: Reading | None = None      # the run's first reading (slot 0)
+        self.n0 = 0                            # its reading number
+        self.newest = -1                       # newest slot seen
+        self.newest_tau: float | None = None
+        self.emit_from = 0
+        self.anchored = False
+        self.inconsistent = 0
+        self._sums = np.zeros(5)               # n, sum k, sum k^2, sum dtau, sum k dtau
+        self._tau0 = 0.0                        # fitted (timestamps are printed to 1 ms)
+
+    def tau_of(self, slot: int) -> float | None:
+        if self.first is None or self.first.timestamp_s is None:
+            return None
+        return self.first.timestamp_s + self._tau0 + slot * self.period
+
+    def _fit(self) -> None:
+        n, sk, skk, sy, sky = self._sums
+        den = n * skk - sk * sk
+        if n >= 20 and den > 0 and self.newest > 50:
+            self.period = float((n * sky - sk * sy) / den)
+            self._tau0 = float((sy - self.period * sk) / n)
+
+    def ingest(self, readings: list[Reading]) -> int:
+        good = [r for r in readings if r.number is not None]
+        if not good:
+            return 0
+        if self.first is None:
+            self.first = min(good, key=lambda r: r.number)  # type: ignore[arg-type,return-value]
+            self.n0 = self.first.number  # type: ignore[assignment]
+        fresh = 0
+        for r in good:
+            slot = r.number - self.n0  # type: ignore[operator]
+            if slot < self.emit_from or slot in self.slots:
+                continue
+            tau = self.tau_of(slot)
+            if tau is not None and r.timestamp_s is not None and \
+                    abs(r.timestamp_s - tau) > 0.5 * self.period + 1e-3:
+                self.inconsistent += 1   # number and timestamp disagree: trust neither
+                continue
+            self.slots[slot] = r
+            fresh += 1
+            if r.timestamp_s is not None and self.first.timestamp_s is not None:
+                d = r.timestamp_s - self.first.timestamp_s
+                self._sums += (1.0, slot, slot * slot, d, slot * d)
+            if slot > self.newest:
+                self.newest, self.newest_tau = slot, r.timestamp_s
+        # the instrument's own timer fixes the period; a line through all its (1 ms-printed)
+        # timestamps measures it and the run's start to far better than the print
+        self._fit()
+        return fresh
+
+    def blocks(self):
+        """Complete blocks: every slot in, or past its chance (out of the ring, or read again
+        on a later poll while still in it and still not intact)."""
+        while self.newest >= self.emit_from + self.points - 1:
+            start, end = self.emit_from, self.emit_from + self.points
+            present = sum(1 for k in range(start, end) if k in self.slots)
+            settled = self.newest - (end - 1) >= min(self.points, self.ring // 2) or \
+                start < self.newest - self.ring + 1
+            if present < self.points and not settled:
+                return
+            values = np.full(self.points, np.nan)
+            flags = np.full(self.points, FLAG_INTERPOLATED, dtype=np.uint8)
+            for k in range(start, end):
+                r = self.slots.pop(k, None)
+                if r is not None:
+                    values[k - start], flags[k - start] = r.value, r.flag
+            self.emit_from = end
+            yield start, values, flags, self.points - present
+
+
 class Acquisition:
     def __init__(self, config: AcquisitionConfig,
                  transport_factory: Callable[[], Transport] | None = None,
@@ -141,7 +228,7 @@ class Acquisition:
         self._next_index = 0
         self._last_good: float | None = None
         self._ever_connected = False
-        self._offsets: deque[float] = deque(maxlen=30)   # host - instrument time, per run
+        self.clock_map = ClockMap()                        # instrument time -> host time
         self._tst_last: float | None = None
         self.detector: EventDetector | None = None
         if config.function in ("charge", "current", "voltage"):
@@ -176,6 +263,8 @@ class Acquisition:
             try:
                 inst = self._connect()
                 backoff = 0.25
+                if self.cfg.buffer_mode == "continuous":
+                    self._continuous(inst)
                 while not self._stop.is_set():
                     self._one_run(inst)
             except InstrumentError as exc:
@@ -221,7 +310,7 @@ class Acquisition:
         self._ever_connected = True
         if self.detector is not None:
             self.detector.reset()  # a re-zeroed instrument is not the same stream
-        self._offsets.clear()      # configure reset the instrument's timestamps
+        self.clock_map.reset()     # configure reset the instrument's timestamps
         self._tst_last = None
         self.stats.connected = True
         return inst
@@ -245,12 +334,129 @@ class Acquisition:
         if self.stats.outage_since is None:
             self.stats.outage_since = self._last_good or self.clock()
 
+    # --- continuous mode: one never-ending timer run into a ring, read while it fills -------
+    def _anchors(self, inst: Keithley6517B) -> None:
+        """Clock anchors: ``:READ?`` takes its reading on arrival, so the host time read just
+        before the send is a lower bound on that reading's host time (a busy host only loosens
+        it); the largest of a few is within the link's one-way latency."""
+        if not inst.layout.timestamp:
+            return
+        inst.single_trigger()
+        for _ in range(self.cfg.anchor_probes):
+            # spread over ~0.1 s: one of them meets an instrument (and a link) not busy
+            self._stop.wait(0.004)
+            t_before = self.clock()
+            r = inst.triggered_reading()
+            # the print rounds the timestamp: the reading may be up to half a digit later
+            self.clock_map.add(r.timestamp_s + 0.5 * r.timestamp_res_s,  # type: ignore[operator]
+                               t_before)
+
+    def _continuous(self, inst: Keithley6517B) -> None:
+        cfg = self.cfg
+        points, dt = cfg.points, cfg.interval_s
+        ring = min(BUFFER_MAX, max(2 * points, 64))
+        self._anchors(inst)
+        inst.prepare_continuous(ring, dt)
+        t_init = self.clock()
+        inst.initiate()
+        c = _Ring(points, ring, dt)
+        poll_s = max(0.05, min(points, ring // 2) * dt * 0.5)
+        next_poll = time.monotonic() + poll_s
+        last_fresh, quiet_s = time.monotonic(), max(2.0, 4.0 * poll_s + 20.0 * dt)
+        while not self._stop.is_set():
+            # between ring reads, cheap :FETC? probes: the newest reading's successor was not
+            # yet taken when the probe left, a bound that measures the clocks' drift
+            while time.monotonic() < next_poll - PROBE_S:
+                if c.first is not None:
+                    t_probe = self.clock()
+                    try:
+                        r = inst.latest()
+                    except InstrumentError as exc:
+                        if exc.link_lost:
+                            raise
+                        r = None  # a malformed probe reply: the ring read still counts it
+                    if r is not None and r.timestamp_s is not None:
+                        self.clock_map.add(r.timestamp_s + c.period + 0.5 * r.timestamp_res_s,
+                                           t_probe, anchor=False)
+                if self._stop.wait(PROBE_S):
+                    return
+            if self._stop.wait(max(0.0, next_poll - time.monotonic())):
+                return
+            next_poll = max(next_poll + poll_s, time.monotonic() + 0.25 * poll_s)
+            t_before = self.clock()
+            readings, malformed = inst.buffer_data()
+            self.stats.malformed += malformed
+            if malformed:
+                self._say("warn", f"{malformed} malformed reading(s) in a ring read: left out "
+                                  "(read again on the next poll while still in the ring)")
+            fresh = c.ingest(readings)
+            if c.first is not None and not c.anchored and c.newest > 50:
+                c.anchored = True
+                tau_first = c.tau_of(0)  # the :INIT's own reading, from the fitted line
+                if tau_first is not None:
+                    if len(self.clock_map) and tau_first < self._tst_last_anchor():
+                        # buffer timestamps count from the buffer's first reading, not from
+                        # the timestamp reset: only the :INIT itself anchors them
+                        self.clock_map.reset()
+                    self.clock_map.add(tau_first, t_init)
+            if c.newest_tau is not None:
+                self.clock_map.add(c.newest_tau + c.period + 5e-4, t_before, anchor=False)
+            if fresh:
+                last_fresh = time.monotonic()
+            elif time.monotonic() - last_fresh > quiet_s:
+                # someone stopped it at the front panel, or it was reset: arm it again
+                raise InstrumentError(f"the instrument stored no new reading for {quiet_s:g} s",
+                                      link_lost=True)
+            self._check_zero(inst)
+            for start, values, flags, lost in c.blocks():
+                self._emit(values, flags, lost, c.tau_of(start), c.period, points)
+
+    def _tst_last_anchor(self) -> float:
+        return max(t for t, _ in self.clock_map._anchors)
+
+    def _emit(self, values: np.ndarray, flags: np.ndarray, lost: int, tau0: float | None,
+              period_inst: float, points: int) -> None:
+        st = self.stats
+        if tau0 is None or not len(self.clock_map):
+            return
+        t0 = self.clock_map.host(tau0)
+        period = period_inst * (1.0 + self.clock_map.drift)
+        n_ok = int(np.sum(np.isfinite(values)))
+        over = int(np.sum(flags == FLAG_OVERFLOW))
+        n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))
+        if n_zero and not st.zero_check:
+            self._say("warn", f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
+                              f"index {self._next_index}: zero check is on")
+        if lost:
+            self._say("warn", f"{lost} reading(s) of the block at index {self._next_index} "
+                              "never arrived intact (overwritten or malformed): NaN, flagged")
+        st.zero_check += n_zero
+        st.overflow += over
+        st.readings += n_ok + over + n_zero
+        st.unmeasured += lost
+        st.sampled_s += (points - lost) * period
+        st.span_s += points * period
+        now = self.clock()
+        st.recent.append((now, points - lost))
+        if st.outage_since is not None:
+            st.link_gap_s = t0 - st.outage_since
+            st.outage_total_s += max(st.link_gap_s, 0.0)
+            st.outage_since = None
+        self._last_good = now
+        block = SampleBlockData(t0, period, self._next_index, values,
+                                None if np.all(flags == FLAG_OK) else flags, self.cfg.function,
+                                UNIT_OF[self.cfg.function], self.source)
+        self._next_index += points
+        events = self.detector.process(values, t0) if self.detector is not None else []
+        st.events += len(events)
+        self.blocks.put((block, events))
+
+    # --- runs mode: fill-and-stop buffer runs, re-armed in between --------------------------
     def _one_run(self, inst: Keithley6517B) -> None:
         points, dt = self.cfg.points, self.cfg.interval_s
         inst.prepare_buffer(points, dt)
-        t_before = self.clock()
+        t_init = self.clock()  # read just before the :INIT: its first reading is no earlier
         inst.initiate()
-        t_init = 0.5 * (t_before + self.clock())  # the first trigger is taken at :INIT
         self._check_zero(inst)  # while the run fills: costs no sampling time
         # sleep until the run should be complete, then poll finely: the time between runs is
         # time without samples, so it is kept to the transfer and the re-arm
@@ -271,18 +477,21 @@ class Acquisition:
                  dt: float) -> None:
         values, flags, over = readings_to_block(readings, points)
         period, tst0, tst_last = dt, None, None
-        numbered = [r for r in readings if r.number is not None and r.timestamp_s is not None]
-        if len(numbered) == len(readings) and numbered:
-            first, last = numbered[0], numbered[-1]
-            span = last.number - first.number  # type: ignore[operator]
-            if span > 0 and last.timestamp_s > first.timestamp_s:  # type: ignore[operator]
-                period = (last.timestamp_s - first.timestamp_s) / span  # what it really did
-            nums = [r.number for r in numbered]
-            base = 0 if min(nums) >= 0 and max(nums) < points else min(nums)
-            # the timestamp of slot 0, even when the run's first reading was malformed
-            tst0 = first.timestamp_s - (first.number - base) * period  # type: ignore[operator]
-            tst_last = last.timestamp_s
+        timed = [r for r in readings if r.number is not None and r.timestamp_s is not None]
+        if len(timed) == len(readings) and timed:
+            nums = np.array([r.number for r in timed], dtype=float)
+            tst = np.array([r.timestamp_s for r in timed])
+            base = 0 if nums.min() >= 0 and nums.max() < points else nums.min()
+            if len(timed) >= 3 and np.ptp(nums) > 0:
+                # a line through the (1 ms-printed) timestamps: the instrument's real period
+                # and the time of slot 0, even when the run's first reading was malformed
+                period, tst0 = np.polyfit(nums - base, tst, 1)
+                period, tst0 = float(period), float(tst0)
+            else:
+                tst0 = float(tst[0] - (nums[0] - base) * dt)
+            tst_last = float(tst.max())
         t0 = self._anchor(t_init, tst0, tst_last)
+        period = self._period_host(period)
         now = self.clock()
         st = self.stats
         st.readings += len(readings)
@@ -310,24 +519,25 @@ class Acquisition:
         st.events += len(events)
         self.blocks.put((block, events))
 
-    def _anchor(self, t_write: float, tst_first: float | None, tst_last: float | None) -> float:
+    def _anchor(self, t_before: float, tst_first: float | None, tst_last: float | None) -> float:
         """Host time of the first reading of a run.
 
-        The :INIT write time is only an upper bound on the instrument's latency: a busy adapter
-        or instrument starts later (we saw 8 ms on a loaded machine). When the buffer's
-        timestamps run on across runs (relative to the timestamp reset), host = tst + C with C
-        at least t_write - tst_first on every run, so the best C is the largest of the recent
-        ones (the run with the least latency); the window follows slow clock drift.
+        ``t_before`` is the host time read just before the :INIT that triggered that reading:
+        a lower bound on its host time whatever the load (a late write only loosens it). With
+        timestamps that run on across runs (relative to the timestamp reset) the bounds of all
+        runs feed one ClockMap (upper envelope with drift); per-run timestamps (first = 0)
+        leave only this run's bound.
         """
         if tst_first is None or tst_last is None:
-            return t_write
+            return t_before
         if self._tst_last is not None and tst_first <= self._tst_last:
-            self._offsets.clear()  # timestamps restarted (reset, reconnect) or are per-run
+            self.clock_map.reset()  # timestamps restarted (reset, reconnect) or are per-run
         self._tst_last = tst_last
-        self._offsets.append(t_write - tst_first)
-        if len(self._offsets) < 2 and tst_first < 1e-6:
-            return t_write  # per-run timestamps (first = 0): only the write time is known
-        return tst_first + max(self._offsets)
+        self.clock_map.add(tst_first, t_before)
+        return self.clock_map.host(tst_first)
+
+    def _period_host(self, period_inst: float) -> float:
+        return period_inst * (1.0 + self.clock_map.drift) if len(self.clock_map) else period_inst
 
     def _run_file(self) -> None:
         try:

@@ -36,6 +36,8 @@ class Event:
     peak_unit: str
     energy_j: float
     load_ohm: float
+    measured: bool = True    # False: its window spans unmeasured time (a gap, lost readings):
+    #                          the contact is real but its time and charge are not measured
 
 
 @njit(cache=True, nogil=True)
@@ -135,6 +137,8 @@ class EventDetector:
         self._n = 0                          # samples seen
         self._hist_q = np.empty(0)           # cumulative charge signal, from index _h0
         self._hist_e = np.empty(0)           # cumulative energy
+        self._hist_n = np.empty(0)           # cumulative count of unmeasured (NaN) samples
+        self._n_bad = 0.0
         self._h0 = 0
         self._prev_raw = np.empty(0)         # last `lag` raw samples (charge difference)
         self._segments: list[tuple[int, float]] = []  # (first index, t0) of each block
@@ -171,7 +175,7 @@ class EventDetector:
             if good.size < 8:
                 self._n += x.size
                 level = q if self.quantity == "charge" else np.zeros(x.size)
-                self._append_hist(first, level, np.full(x.size, np.nan))
+                self._append_hist(first, level, np.full(x.size, np.nan), x)
                 return []
             med = float(np.median(good))
             self._state[0] = med
@@ -191,13 +195,17 @@ class EventDetector:
         for j in range(ne):  # pending first, so that trimming the history keeps their windows
             self._pending.append((int(idx[j]), float(sgn[j]), float(pk[j])))
         if self.quantity == "charge":
-            self._append_hist(first, q, np.full(x.size, np.nan))
+            self._append_hist(first, q, np.full(x.size, np.nan), x)
         else:
-            self._append_hist(first, cq, ce)
+            self._append_hist(first, cq, ce, x)
         return self._emit()
 
-    def _append_hist(self, first: int, q_cum: np.ndarray, e_cum: np.ndarray) -> None:
+    def _append_hist(self, first: int, q_cum: np.ndarray, e_cum: np.ndarray,
+                     raw: np.ndarray | None = None) -> None:
         """Keep only the samples that a pending or a future event window can still need."""
+        bad = np.zeros(q_cum.size) if raw is None else (~np.isfinite(raw)).astype(float)
+        n_cum = self._n_bad + np.cumsum(bad)
+        self._n_bad = float(n_cum[-1]) if n_cum.size else self._n_bad
         starts = [p[0] for p in self._pending] + [self._n - 1]
         if self._state[2]:  # an event still running has its peak (so far) here
             starts.append(int(self._state[5]))
@@ -207,6 +215,7 @@ class EventDetector:
         new = max(0, need - first)
         self._hist_q = np.concatenate([self._hist_q[old:], q_cum[new:]])
         self._hist_e = np.concatenate([self._hist_e[old:], e_cum[new:]])
+        self._hist_n = np.concatenate([self._hist_n[old:], n_cum[new:]])
         self._h0 = need
         while len(self._segments) > 1 and self._segments[1][0] <= self._h0:
             self._segments.pop(0)
@@ -243,7 +252,10 @@ class EventDetector:
                 post = self._level(q, hi + self.side) - self._level(q, hi)
                 charge -= 0.5 * (pre + post) * (hi - lo) / self.side
             energy = self._level(self._hist_e, hi) - self._level(self._hist_e, lo)
-            if lo - self.side < self._h0 or self._gap_within(lo - self.side, hi + self.side):
+            unmeasured = self._level(self._hist_n, hi) - self._level(self._hist_n, lo - 1)
+            gap = self._gap_within(lo - self.side, hi + self.side)
+            measured = not gap and unmeasured == 0 and lo - self.side >= self._h0
+            if lo - self.side < self._h0 or gap:
                 # the window spans unsampled time (before the first sample, a buffer re-arm, a
                 # reconnect): the event is real, but how much charge moved then is unknown
                 # (the history is only ever trimmed below what a window can need, so "before
@@ -254,7 +266,7 @@ class EventDetector:
                 peak_value = math.nan
             kind = "impact" if int(sign) == self.polarity else "separation"
             out.append(Event(self._time_of(centre), kind, centre, charge, peak_value, self.unit,
-                             energy, self.load))
+                             energy, self.load, measured))
             self.count += 1
         self._pending = keep
         return out

@@ -30,7 +30,11 @@ PARAMS = {
     "range": Param(0.0, "fixed range (expected max reading, in the function's unit); "
                    "0 = autorange", 0.0, 210e15),
     "nplc": Param(0.01, "integration time [power-line cycles]", 0.01, 10.0),
-    "buffer_points": Param(500, "readings per buffer run (= per SampleBlock)", 2, 50000),
+    "buffer_points": Param(500, "readings per SampleBlock (runs mode: per buffer run)", 2,
+                           25000),
+    "buffer_mode": Param("continuous", "continuous: one endless timer run into a ring read "
+                         "while it fills (no sampling gaps); runs: fill-and-stop runs re-armed "
+                         "in between", choices=("continuous", "runs")),
     "interval_s": Param(0.002, "timer trigger interval = sample period [s]", 0.001, 1000.0),
     "zero_correct": Param(False, "acquire and enable zero correction at start"),
     "auto_discharge": Param(False, "charge auto-discharge (resets Q at the level)"),
@@ -61,7 +65,7 @@ class ElectrometerNode(Node):
             range_value=p["range"] or None, nplc=p["nplc"], points=p["buffer_points"],
             interval_s=p["interval_s"], zero_correct=p["zero_correct"],
             auto_discharge=p["auto_discharge"], realtime=p["realtime"],
-            allow_other_model=p["allow_other_model"],
+            allow_other_model=p["allow_other_model"], buffer_mode=p["buffer_mode"],
             visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
                              write_termination=term, baud_rate=p["baud_rate"],
                              xonxoff=p["xonxoff"]),

@@ -243,6 +243,42 @@ class Keithley6517B(Instrument):
         """Start the armed run: the first timer trigger follows at once."""
         self.write(":INIT")
 
+    def triggered_reading(self) -> Reading:
+        """One ``:READ?`` with the trigger model set to a single immediate reading (the
+        instrument may still hold a timer run's settings): taken on arrival of the command."""
+        readings, _ = parse_buffer(self.ask(":READ?"), self.layout)
+        if len(readings) != 1:
+            raise InstrumentError("reply to :READ? is not one complete reading")
+        return readings[0]
+
+    def latest(self) -> Reading:
+        """``:FETC?``: the newest reading, triggering nothing (a running ring keeps sampling)."""
+        readings, _ = parse_buffer(self.ask(":FETC?"), self.layout)
+        if len(readings) != 1:
+            raise InstrumentError("reply to :FETC? is not one complete reading")
+        return readings[0]
+
+    def single_trigger(self) -> None:
+        """Idle, no buffer, one immediate reading per :READ? (for clock anchors)."""
+        self.write(":ABOR")
+        self.write(":TRAC:FEED:CONT NEV")
+        self.trigger_source = "IMM"
+        self.trigger_count = 1
+
+    def prepare_continuous(self, ring_points: int, interval_s: float) -> None:
+        """Timer-triggered readings without end into a ring of ``ring_points`` (``:TRAC:FEED:CONT
+        ALW``: after the buffer fills, new readings overwrite the oldest; manual p.14-142),
+        everything but the :INIT. The host reads the ring while it fills, so the instrument
+        never stops sampling between reads."""
+        self.write(":ABOR")
+        self.write(":TRAC:CLE")
+        self.buffer_points = ring_points  # coupled: send before FEED:CONT (manual, §1.3 notes)
+        self.write(":TRAC:FEED SENS")
+        self.write(":TRAC:FEED:CONT ALW")
+        self.trigger_source = "TIM"
+        self.trigger_timer = interval_s
+        self.write(":TRIG:COUN INF")
+
     def buffer_data(self) -> tuple[list[Reading], int]:
         """The stored readings (each complete in every configured element) and the number of
         malformed ones skipped."""

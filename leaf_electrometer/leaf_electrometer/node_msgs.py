@@ -35,7 +35,7 @@ def event_msg(ev: Event, index: int) -> ContactEvent:
                        relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
                        charge_c=float(ev.charge_c), peak_value=float(ev.peak_value),
                        peak_unit=ev.peak_unit, energy_j=float(ev.energy_j),
-                       load_ohm=float(ev.load_ohm))
+                       load_ohm=float(ev.load_ohm), valid=bool(ev.measured))
     out.header.stamp = stamp(ev.time_s)
     return out
 

@@ -50,6 +50,7 @@ class Reading:
     timestamp_s: float | None = None
     number: int | None = None
     vsource_v: float | None = None
+    timestamp_res_s: float = 0.0      # print resolution of the timestamp (0.001 for 'x.xxxsecs')
 
 
 def _flag_for(raw: float, status: str) -> int:
@@ -241,6 +242,12 @@ def parse_buffer(text: str, layout: Layout) -> tuple[list[Reading], int]:
     return readings, malformed
 
 
+def _resolution(number: str) -> float:
+    digits = number.split(".")[1] if "." in number else ""
+    digits = digits.split("E")[0].split("e")[0]
+    return 10.0 ** -len(digits)
+
+
 def _take_timestamp(fields: list[str], j: int, r: Reading) -> tuple[bool, int]:
     if j >= len(fields):
         return False, j
@@ -248,10 +255,12 @@ def _take_timestamp(fields: list[str], j: int, r: Reading) -> tuple[bool, int]:
     m = _TST.match(tok)
     if m:
         r.timestamp_s = float(m.group(1))
+        r.timestamp_res_s = _resolution(m.group(1))
         return True, j + 1
     m = _CLOCK.match(tok)
     if m and j + 1 < len(fields) and _DATE.match(fields[j + 1].strip()):
         r.timestamp_s = int(m.group(1)) * 3600.0 + int(m.group(2)) * 60.0 + float(m.group(3))
+        r.timestamp_res_s = _resolution(m.group(3))
         return True, j + 2
     return False, j
 

@@ -48,6 +48,23 @@ def parse_block(data: bytes) -> bytes:
     return payload
 
 
+def check_resource(resource: str) -> None:
+    """Refuse a malformed VISA resource string at once (fatal: retrying cannot fix it)."""
+    from pyvisa import rname
+
+    try:
+        parsed = rname.parse_resource_name(resource)
+    except ValueError as exc:  # rname.InvalidResourceName
+        raise InstrumentError(
+            f"resource={resource!r} is not a VISA resource string ({exc}); e.g. "
+            "GPIB0::27::INSTR, ASRL/dev/ttyUSB0::INSTR, TCPIP::192.168.0.20::1234::SOCKET",
+            fatal=True) from None
+    port = getattr(parsed, "port", None)
+    if port is not None and (not str(port).isdigit() or not 0 < int(port) < 65536):
+        raise InstrumentError(f"resource={resource!r}: port {port!r} is not a number in "
+                              "1..65535", fatal=True)
+
+
 class VisaTransport:
     """A pyvisa resource, e.g. ``GPIB0::27::INSTR``, ``ASRL/dev/ttyUSB0::INSTR``,
     ``TCPIP::192.168.0.20::1234::SOCKET`` (GPIB-Ethernet or serial-Ethernet adapter)."""
@@ -59,12 +76,18 @@ class VisaTransport:
         self.options = options or VisaOptions()
         self._errors: tuple[type[BaseException], ...] = (pyvisa.errors.VisaIOError, OSError,
                                                            EOFError)
+        check_resource(resource)
         try:
             self._rm = pyvisa.ResourceManager(self.options.backend)
             inst = self._rm.open_resource(resource)
-        except (pyvisa.errors.Error, OSError, ValueError) as exc:
+        except (pyvisa.errors.Error, OSError) as exc:
+            # nothing answers (yet): an instrument being switched on, an adapter rebooting
             raise InstrumentError(f"cannot open VISA resource {resource!r}: {exc}",
                                   link_lost=True) from exc
+        except ValueError as exc:
+            # a backend library missing (PySerial, linux-gpib): retrying cannot help
+            raise InstrumentError(f"cannot open VISA resource {resource!r}: "
+                                  f"{' '.join(str(exc).split())}", fatal=True) from exc
         inst.timeout = int(self.options.timeout_s * 1000)
         inst.read_termination = self.options.read_termination
         inst.write_termination = self.options.write_termination

@@ -10,6 +10,7 @@ Binary data formats are not emulated (:FORM:DATA accepts ASCii only, as RS-232 d
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass, field
@@ -47,7 +48,7 @@ class _State:
     elements: tuple = ("READ", "UNIT", "TST", "RNUM", "STAT")
     trig_source: str = "IMM"
     trig_timer: float = 0.1
-    trig_count: int = 1
+    trig_count: float = 1           # math.inf for :TRIG:COUN INF
     points: int = 100
     feed: str = "SENS"
     feed_cont: str = "NEV"
@@ -74,6 +75,7 @@ class Virtual6517B:
         self.t_zero = self.signal.now()
         self.rnum = 0
         self.buffer: list[str] = []
+        self.taken = 0                               # readings of the current run so far
         self.arm: tuple[float, int] | None = None   # (t of first trigger, count) of a run
 
     # --- dispatch --------------------------------------------------------------------------
@@ -207,7 +209,13 @@ class Virtual6517B:
             raise ScpiError(-213, "Init ignored")
         return self._take()
 
-    _fetc_q = _read_q
+    def _fetc_q(self) -> str:
+        if self.arm is not None and self.s.feed_cont == "ALW":
+            self._fill_buffer()  # the newest reading of the running ring, nothing triggered
+            if self.buffer:
+                return self.buffer[-1]
+        return self._read_q()
+
     _meas_q = _read_q
 
     def _meas_volt_q(self) -> str:
@@ -229,6 +237,18 @@ class Virtual6517B:
         t_first, count = self.arm
         now = self.signal.now() - self.signal.settle_s  # readings whose gap input is final
         period = max(self.s.trig_timer, self.s.nplc[self.s.func] / self.line_hz)
+        if self.s.feed_cont == "ALW":
+            # continuous: a ring of `points`, the oldest overwritten; numbered on from :INIT
+            while self.taken < count:
+                t_k = t_first + self.taken * period
+                if t_k > now:
+                    return
+                self.buffer.append(self._format(self._integrate(t_k), t_k, self.taken))
+                self.taken += 1
+                if len(self.buffer) > self.s.points:
+                    del self.buffer[:len(self.buffer) - self.s.points]
+            self.arm = None
+            return
         room = self.s.points if self.s.feed_cont == "NEXT" else 0
         while len(self.buffer) < min(count, room):
             t_k = t_first + len(self.buffer) * period
@@ -242,6 +262,7 @@ class Virtual6517B:
         if self.s.trig_source not in ("IMM", "TIM"):
             raise ScpiError(-221, "Settings conflict")  # only timer/immediate are emulated
         self.arm = (self.signal.now(), self.s.trig_count)
+        self.taken = 0
 
     def _abor(self, arg: str) -> None:
         self._fill_buffer()
@@ -289,10 +310,10 @@ class Virtual6517B:
 
     def _trig_coun(self, arg: str) -> None:
         infinite = arg.upper().startswith("INF")
-        self.s.trig_count = 99999 if infinite else int(parse_number(arg, 1, 99999))
+        self.s.trig_count = math.inf if infinite else int(parse_number(arg, 1, 99999))
 
     def _trig_coun_q(self) -> str:
-        return str(self.s.trig_count)
+        return "+9.900000E+37" if math.isinf(self.s.trig_count) else str(self.s.trig_count)
 
     def _trig_del(self, arg: str) -> None:
         parse_number(arg, 0.0, 999999.999)

@@ -183,7 +183,8 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
     # the rate is a definition of the blocks, not a wall-clock figure: the timer trigger's
     # period (interval_s default 2 ms), 500 readings per run, runs numbered without a gap
     assert float(d["readings_per_s"]) >= 0.0  # reported (its value depends on the machine)
-    assert {b.sample_period_s for b in probe.blocks} == {0.002}
+    # the instrument's period in host seconds: the timer setting through the clock's drift
+    assert all(b.sample_period_s == pytest.approx(0.002, rel=2e-4) for b in probe.blocks)
     assert {len(b.values) for b in probe.blocks} == {500}
     assert np.diff([b.first_index for b in probe.blocks]).tolist() == [500] * (
         len(probe.blocks) - 1)
@@ -197,7 +198,8 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
     virt.stop()  # the adapter goes away (power cycle): the link drops mid-run
     n_before = len(probe.blocks)
     assert rclpy_node.spin_until(
-        lambda: any(d["connected"] == "False" for d in probe.diag[-2:]), timeout=20.0), node.output()[-3000:]
+        lambda: any(d["connected"] == "False" for d in probe.diag[-2:]), timeout=20.0
+    ), node.output()[-3000:]
     time.sleep(1.0)
     start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}",
                    "-p", "gap_source:=flap:freq_hz=5", "-p", "seed:=4"])

@@ -69,7 +69,8 @@ def test_malformed_reading_is_skipped_counted_and_the_rest_kept(make_rig):
         return wrapped
 
     rig = make_rig(handler_wrap=corrupt)
-    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
+                                        buffer_mode="runs")).start()
     try:
         blocks, _ = collect(acq, lambda b, e: len(b) >= 2)
     finally:
@@ -82,42 +83,47 @@ def test_malformed_reading_is_skipped_counted_and_the_rest_kept(make_rig):
     assert blocks[1].flags is None
 
 
-def test_a_reading_cut_short_is_no_value_no_shift_no_false_impact(make_rig):
+@pytest.mark.parametrize("mode", ["runs", "continuous"])
+def test_a_reading_cut_short_is_no_value_no_shift_no_false_impact(make_rig, mode):
     # on the wire a reading loses its tail ('+1.234500E-07NCOUL,+0000'): before, '+0000'
     # parsed as a valid 0.0, the block fell back to placing by position (every later sample
-    # one slot late) and in charge mode each 0.0 was a false impact
+    # one slot late) and in charge mode each 0.0 was a false impact. Here the same readings
+    # (by number) are cut in every reply, so that re-reading the ring cannot heal them.
     cut = (5, 60, 61, 150)
-
-    sent = []
+    sent, runs = {}, []
 
     def truncate(handler):
-        state = {"n": 0}
-
         def wrapped(line):
             reply = handler(line)
-            if line.startswith(":TRAC:DATA?") and state["n"] < 3:
-                state["n"] += 1
-                parts = reply.split(",")
-                sent.append([float(p[:13]) for p in parts[0::3]])
-                for k in cut:
-                    parts[3 * k + 1] = "+0000"
-                    parts[3 * k + 2] = ""
-                return ",".join(p for p in parts if p)
-            return reply
+            if not line.startswith(":TRAC:DATA?") or not reply:
+                return reply
+            parts = reply.split(",")
+            runs.append({})
+            for i in range(0, len(parts) - 2, 3):
+                n = int(parts[i + 2][:-5])
+                sent[n] = runs[-1][n] = float(parts[i][:13])
+                if n < 600 and n % 200 in cut:
+                    parts[i + 1], parts[i + 2] = "+0000", ""
+            return ",".join(p for p in parts if p)
         return wrapped
 
     rig = make_rig(handler_wrap=truncate)
-    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=200)).start()
+    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=200,
+                                        buffer_mode=mode)).start()
     try:
         blocks, events = collect(acq, lambda b, e: len(b) >= 4)
     finally:
         acq.stop()
-    assert acq.stats.malformed == 3 * len(cut)
-    for b, full in zip(blocks[:3], sent):
+    assert acq.stats.malformed >= 3 * len(cut)
+    for k, b in enumerate(blocks[:3]):
         assert b.flags is not None
         assert np.flatnonzero(b.flags == FLAG_INTERPOLATED).tolist() == list(cut)
         # no shift: every other slot holds exactly the reading the instrument took there
-        assert np.delete(b.values, cut) == pytest.approx(np.delete(full, cut), rel=1e-6)
+        if mode == "runs":  # each run is numbered from 0
+            want = np.array([runs[k].get(j, np.nan) for j in range(200)])
+        else:
+            want = np.array([sent.get(200 * k + j, np.nan) for j in range(200)])
+        assert np.delete(b.values, cut) == pytest.approx(np.delete(want, cut), rel=1e-6)
     wall0 = time.time() - rig.signal.now()
     for b in blocks[:3]:
         for k in cut:  # no event at a lost reading unless the instrument had a contact there

@@ -8,7 +8,6 @@ import re
 
 import numpy as np
 import pytest
-from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 
 from leaf_common.teng import TengCircuit, TengParams, contact_crossings
 from leaf_electrometer.detection import EventDetector

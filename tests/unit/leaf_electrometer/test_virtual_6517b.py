@@ -5,7 +5,6 @@ import time
 
 import numpy as np
 import pytest
-from leaf_common.teng import TengParams
 
 from leaf_common.teng import TengParams
 from leaf_electrometer.errors import InstrumentError

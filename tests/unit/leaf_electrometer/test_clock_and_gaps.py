@@ -1,0 +1,200 @@
+"""Stamps under load, sampling without gaps, and faults, against instruments in child processes.
+
+The instrument runs in its own process (as a real one is its own box): a CPU-hogging thread in
+this process then delays only the driver -- every reply it reads waits for the GIL -- not the
+instrument's clock. Truth = the host monotonic time at which the instrument took each reading,
+looked up by the reading's printed value (the acquisition runs on ``time.monotonic`` here).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from strict_6517b import Emulator
+from virtual_child import VirtualChild
+
+from leaf_electrometer.acquisition import Acquisition, AcquisitionConfig
+from leaf_electrometer.readings import FLAG_INTERPOLATED
+from leaf_electrometer.transport import VisaOptions
+
+
+class Hog:
+    """A thread that never sleeps: holds the GIL, so the driver's thread gets it only at the
+    interpreter's switch interval (5 ms) -- the load that made stamps 2-10 ms late."""
+
+    def __enter__(self) -> Hog:
+        self._stop = threading.Event()
+        self._t = threading.Thread(target=self._burn, daemon=True)
+        self._t.start()
+        return self
+
+    def _burn(self) -> None:
+        while not self._stop.is_set():
+            sum(range(3000))
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._t.join(timeout=5.0)
+
+
+def run(resource, until, timeout=30.0, **cfg):
+    acq = Acquisition(AcquisitionConfig(resource=resource, **cfg), clock=time.monotonic).start()
+    blocks, events = [], []
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline and not until(blocks):
+            try:
+                b, e = acq.blocks.get(timeout=0.1)
+            except Exception:  # noqa: BLE001 - queue.Empty
+                continue
+            blocks.append(b)
+            events += e
+    finally:
+        acq.stop()
+    said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+    return acq, blocks, events, said
+
+
+def stamp_errors(blocks, truth):
+    err = []
+    for b in blocks:
+        for j, v in enumerate(b.values):
+            t = truth.get(float(f"{v:+.6E}")) if np.isfinite(v) else None
+            if t is not None:
+                err.append(b.t0_s + j * b.period_s - t)
+    return np.array(err)
+
+
+def within_1ms(err: np.ndarray) -> None:
+    """95 % of the stamps within 1 ms of the truth, none beyond 2.5 ms. The instruments here
+    share the host's two cores with the test and (on the lead's machine) ~8 developers: at a
+    load of 20-30 their own replies are late by 1-2 ms for stretches, which no host-side
+    estimate can see (the old anchor was 2.5-10 ms late here, all of the time)."""
+    a = np.abs(err)
+    assert np.percentile(a, 95) < 1e-3 and a.max() < 2.5e-3, (
+        np.min(err), np.max(err), np.median(err), np.percentile(a, 95))
+
+
+@pytest.fixture
+def strict():
+    emus = []
+
+    def make(**kwargs):
+        emu = Emulator(**kwargs).start()
+        emus.append(emu)
+        return emu
+
+    yield make
+    for emu in emus:
+        emu.stop()
+
+
+@pytest.mark.parametrize("mode", ["continuous", "runs"])
+def test_stamps_within_1ms_of_the_strict_emulator_while_a_thread_hogs_the_cpu(strict, mode):
+    # its clock runs 60 ppm fast and 1234 s ahead: offset and drift must both be measured
+    emu = strict(jitter_s=0.002)
+    with Hog():
+        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 16, points=250,
+                                buffer_mode=mode)
+    err = stamp_errors(blocks, emu.truth())
+    assert len(blocks) >= 16 and err.size > 0.8 * 250 * len(blocks)
+    within_1ms(err)
+
+
+def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu():
+    virt = VirtualChild().start()
+    try:
+        with Hog():
+            acq, blocks, _, _ = run(virt.resource, lambda b: len(b) >= 14, points=250)
+        truth = virt.truth()
+    finally:
+        virt.stop()
+    err = stamp_errors(blocks, truth)
+    assert len(blocks) >= 14 and err.size > 0.8 * 250 * len(blocks)
+    within_1ms(err)
+
+
+def test_continuous_sampling_has_no_gaps_between_blocks(strict):
+    # fill-and-stop runs left the instrument idle between runs (median 28-69 ms per 1 s run);
+    # the ring is read while it fills, so consecutive blocks are consecutive readings
+    emu = strict()
+    acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 15, points=100)
+    assert len(blocks) >= 15 and acq.stats.unmeasured == 0
+    t0 = np.array([b.t0_s for b in blocks])
+    expected = np.array([b.period_s * b.values.size for b in blocks[:-1]])
+    assert np.abs(np.diff(t0) - expected).max() < 1e-3        # no time between blocks
+    assert acq.stats.sampled_s >= 0.99 * (blocks[-1].t0_s + 100 * blocks[-1].period_s - t0[0])
+    assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
+
+
+def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
+    # the host (or the link) stalls longer than the ring holds: the lost readings become NaN
+    # slots flagged in their own place, the stream keeps its timeline, nothing shifts
+    emu = strict()
+    state = {"paused": False}
+
+    def until(blocks):
+        if len(blocks) == 3 and not state["paused"]:
+            emu.set("pause_s", 1.2)  # ring = 2 x 100 readings x 2 ms = 0.4 s
+            state["paused"] = True
+        return len(blocks) >= 14
+    acq, blocks, _, said = run(emu.resource, until, points=100,
+                               visa=VisaOptions(timeout_s=3.0))
+    truth = emu.truth()
+    lost = [b for b in blocks if b.flags is not None]
+    assert lost and acq.stats.unmeasured >= 300
+    for b in lost:
+        assert np.isnan(b.values[b.flags == FLAG_INTERPOLATED]).all()
+    err = stamp_errors(blocks, truth)
+    assert np.max(np.abs(err)) < 1e-3                       # the readings kept their places
+    assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
+    assert any(lv == "warn" and "never arrived" in t for lv, t in said)
+
+
+def test_link_drop_is_said_on_the_console_and_recovered(strict):
+    emu = strict()
+    state = {"dropped": False}
+
+    def until(blocks):
+        if len(blocks) == 2 and not state["dropped"]:
+            emu.drop()
+            state["dropped"] = True
+        return len(blocks) >= 6
+    acq, blocks, _, said = run(emu.resource, until, points=100,
+                               visa=VisaOptions(timeout_s=0.5))
+    assert acq.stats.reconnects >= 1 and acq.stats.connected
+    idx = [b.first_index for b in blocks]
+    assert idx == sorted(idx) and len(set(idx)) == len(idx)
+    levels = {lv for lv, _ in said}
+    text = " | ".join(t for _, t in said)
+    assert "link lost" in text and "reconnected" in text and "error" in levels, text
+
+
+def test_a_port_with_nothing_listening_is_said_and_retried():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]       # closed again: nothing listens there
+    acq = Acquisition(AcquisitionConfig(resource=f"TCPIP::127.0.0.1::{port}::SOCKET"))
+    acq.start()
+    time.sleep(0.8)
+    acq.stop()
+    said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+    assert not acq.stats.last_error.startswith("fatal:")   # it may be switched on later
+    assert any(lv == "warn" and "cannot connect" in t and "refused" in t.lower()
+               for lv, t in said), said
+
+
+@pytest.mark.parametrize("resource", ["TCPIP::127.0.0.1::notaport::SOCKET", "GPIB0:27:INSTR",
+                                      "TCPIP::127.0.0.1::70000::SOCKET"])
+def test_a_malformed_resource_string_is_fatal_with_one_line(resource):
+    acq = Acquisition(AcquisitionConfig(resource=resource)).start()
+    acq._thread.join(timeout=10.0)
+    assert not acq.running                                  # not retried forever
+    said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+    assert acq.stats.last_error.startswith("fatal:") and resource in acq.stats.last_error
+    assert len(said) == 1 and said[0][0] == "error" and "\n" not in said[0][1]
