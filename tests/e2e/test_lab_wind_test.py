@@ -115,8 +115,8 @@ def test_lab_wind_test_with_stand_ins_and_packaged_leaves_stops_on_group_sigint(
                     f"electrometer:=TCPIP::127.0.0.1::{port}::SOCKET", "wind_speed:=6.0",
                     f"camera_fps:={FPS}", f"bag:={bag}", f"report_dir:={report}"], env)
         wanted = ("/tracking/leaves", "/electrometer/samples", "/model/state",
-                  "/camera/image_raw")
-        _wait(lambda: all(_counts(bag).get(t, 0) > 0 for t in wanted), 150,
+                  "/camera/image_raw", "/compare/metrics")  # the last: the comparison runs
+        _wait(lambda: all(_counts(bag).get(t, 0) > 0 for t in wanted), 240,
               f"{wanted} in the live bag", lab, stand_ins)
         time.sleep(3.0)  # a few seconds of comparison
         os.killpg(lab.p.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole group
@@ -128,6 +128,7 @@ def test_lab_wind_test_with_stand_ins_and_packaged_leaves_stops_on_group_sigint(
         assert code == 0, out[-6000:]
         assert "process has died" not in out, out[-6000:]
         assert "[WARNING] [launch]: user interrupted with ctrl-c (SIGINT)" in out
+        assert (report / "summary.json").exists(), out[-8000:]
         summary = json.loads((report / "summary.json").read_text())
         # the live comparison saw both sides (a 3 s run is too short for the whole-run metrics)
         assert summary["samples"]["model"] > 0 and summary["samples"]["measured"] > 0, \
