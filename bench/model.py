@@ -6,7 +6,10 @@
    scipy.integrate.solve_ivp(method='Radau', rtol=1e-6, atol=1e-9) in the same process;
    speedup = its wall time / ours; max |delta phi| between the two on the 1 ms output grid.
    For scale also Radau and LSODA driving our compiled RHS (the integrator-only ratio);
-3. the paper's 45-run sweep (10 s each) on all cores.
+3. the paper's 45-run sweep (10 s each) on all cores;
+4. offline sim_node (realtime:=false, defaults: 500 states/s of model time published, the TENG
+   prediction at 20 us) in this process: model time per wall second and per CPU second of the
+   process (the fair figure on a shared machine), against the solver alone (its ceiling).
 
 Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=...
 """
@@ -59,6 +62,41 @@ def best_of(n: int, fn):
         out = fn()
         times.append(time.perf_counter() - t0)
     return min(times), out
+
+
+def offline_sim_node(duration_s: float = 60.0) -> dict:
+    """sim_node with realtime:=false in this process on a private ROS domain, default
+    parameters (500 states/s of model time, the TENG at 20 us): model time per wall and per CPU
+    second of the process, and the solver alone on the same run for the ceiling."""
+    import random
+
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 200))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from leaf_sim.sim_node import SimNode
+
+    rclpy.init(args=["--ros-args", "-p", "realtime:=false", "-p", f"duration_s:={duration_s}",
+                     "-p", "exit_when_done:=false"])
+    try:
+        node = SimNode()
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        c0, w0 = time.process_time(), time.perf_counter()
+        while not node.done:
+            ex.spin_once(timeout_sec=0.1)
+        cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        n_states = node.n_pub
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    pair = load_pair()
+    c0 = time.process_time()
+    simulate(pair, duration_s)
+    solver_cpu = time.process_time() - c0
+    return {"node_rtf_wall": duration_s / wall, "node_rtf_cpu": duration_s / cpu,
+            "solver_rtf_cpu": duration_s / solver_cpu, "states": n_states}
 
 
 def main() -> int:
@@ -128,8 +166,14 @@ def main() -> int:
     for r in runs:
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
     print(f"45-run sweep (10 s each) on {cores} cores: {sweep_s:.2f} s; outcomes {counts}")
+    node = offline_sim_node(60.0)
+    print(f"offline sim_node, 60 s of model time, {node['states']} states published: real-time "
+          f"factor {node['node_rtf_wall']:.0f} (wall), {node['node_rtf_cpu']:.0f} (process CPU); "
+          f"the solver alone {node['solver_rtf_cpu']:.0f} (CPU): node/solver "
+          f"{node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}")
     print(f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
-          f"max_dphi_rad={dphi:.1e}")
+          f"max_dphi_rad={dphi:.1e} node_rtf_cpu={node['node_rtf_cpu']:.0f} "
+          f"node_rtf_wall={node['node_rtf_wall']:.0f}")
     return 0
 
 

@@ -97,18 +97,27 @@ class PredictedTeng:
             # fine steps: each published interval in whole TENG steps (>= 1)
             tk = np.concatenate([[self._t_last], t])
             gk = np.concatenate([[self._g_last], g])
-            n = np.maximum(np.rint(np.diff(tk) / self.dt_s).astype(np.int64), 1)
+            dtk = np.diff(tk)
+            n = np.maximum(np.rint(dtk / self.dt_s).astype(np.int64), 1)
             ends = np.cumsum(n)
-            frac = (np.arange(1, ends[-1] + 1) - np.repeat(ends - n, n)) / np.repeat(n, n)
-            k = np.repeat(np.arange(t.size), n)
-            gap_fine = gk[k] + (gk[k + 1] - gk[k]) * frac
-            t_fine = tk[k] + (tk[k + 1] - tk[k]) * frac
-            dt_fine = np.repeat(np.diff(tk) / n, n)
+            if np.all(n == n[0]):  # a uniform grid (the node's): broadcast, no index arrays
+                frac = np.arange(1, n[0] + 1) / n[0]
+                gap_fine = (gk[:-1, None] + np.diff(gk)[:, None] * frac).reshape(-1)
+                dt_fine = dtk / n
+                t_fine = (tk[:-1, None] + dtk[:, None] * frac).reshape(-1)
+                dt_rep = np.repeat(dt_fine, n)
+            else:
+                frac = (np.arange(1, ends[-1] + 1) - np.repeat(ends - n, n)) / np.repeat(n, n)
+                k = np.repeat(np.arange(t.size), n)
+                gap_fine = gk[k] + (gk[k + 1] - gk[k]) * frac
+                t_fine = tk[k] + dtk[k] * frac
+                dt_rep = np.repeat(dtk / n, n)
             q_before = self._q_at_last
             q, i, _ = self._circuit.step(gap_fine)
             # the circuit steps with dt_s; a rounded interval is rescaled in time only
-            i = i * self.dt_s / dt_fine
-            e = self._e_cum + np.cumsum(i * i * self.params.load_ohm * dt_fine)
+            i *= self.dt_s / dt_rep
+            e = np.cumsum(i * i * (self.params.load_ohm * dt_rep))
+            e += self._e_cum
             self._e_cum = float(e[-1])
             self._append(t_fine, q, e, np.abs(i))
             q_out = q[ends - 1]

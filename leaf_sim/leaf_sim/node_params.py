@@ -39,7 +39,7 @@ PARAMS: dict[str, Param] = {
     'realtime': Param(True, 'lock model time to the node clock (honours use_sim_time); false = '
                       'as fast as possible for duration_s'),
     'duration_s': Param(0.0, 'model time to run, 0 = forever (realtime only) [s]', 0.0, 1e6),
-    'fast_chunk_s': Param(0.05, 'when not realtime: model time per step of the loop (steps '
+    'fast_chunk_s': Param(0.5, 'when not realtime: model time per step of the loop (steps '
                           'run back to back for up to 50 ms of wall time per tick) [s]',
                           0.001, 10.0, dynamic=True),
     'max_real_time_factor': Param(0.0, 'when not realtime: cap model time at this multiple of '
