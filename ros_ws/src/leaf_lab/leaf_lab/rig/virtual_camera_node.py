@@ -239,7 +239,11 @@ class VirtualCamera(Node):
         path = self.p["calibration_file"]
         if path:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-            Path(path).write_text(text)
+            # atomically: the tracker polls for this file and read a half-written (empty) one
+            # on a loaded machine ("expected a mapping at the top level, got NoneType")
+            tmp = Path(path).with_name(Path(path).name + ".tmp")
+            tmp.write_text(text)
+            tmp.replace(path)
             self.get_logger().info(f"calibration written to {path}")
         self.get_logger().info(
             f"camera {r.s.width}x{r.s.height} mono8; leaves {r.geometry}; tracker config "
