@@ -33,8 +33,9 @@ from leaf_lab.compare.window import (
     window_end,
 )
 
+MODEL_ELECTRICAL = "/model/electrical"  # leaf_sim sim_node's predicted TENG output
 TOPICS = (T.MODEL_STATE, T.MODEL_CONTACTS, T.TRACKING_LEAVES, T.ELECTROMETER_EVENTS,
-          T.ELECTROMETER_SAMPLES, T.COMPARE_METRICS)
+          T.ELECTROMETER_SAMPLES, T.COMPARE_METRICS, MODEL_ELECTRICAL)
 CONFIG_TOPIC = "/compare/config"
 # Stated tolerance of the live/offline equality: windows whose sample counts agree are the same
 # computation on the same floats; only summation order could differ, so 1e-9 relative.
@@ -126,7 +127,8 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
            T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
            T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
            T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
-           T.COMPARE_METRICS: recorded.append}
+           T.COMPARE_METRICS: recorded.append,
+           MODEL_ELECTRICAL: lambda m: ingest.add_model_electrical(data, m)}
     for bm in reader.messages(present):
         add[bm.topic](deserialize_message(bm.data, classes[bm.topic]))
     return data, recorded, reader.problems

@@ -50,6 +50,7 @@ QOS = qos.DEEP_INPUT
 # /compare/config: latched, so that a recorder (or analyze's reader) that comes later gets it
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONFIG_TOPIC = "/compare/config"
+MODEL_ELECTRICAL = "/model/electrical"  # leaf_sim sim_node's predicted TENG output
 
 
 def config_json(cfg: CompareConfig, quantity: str) -> str:
@@ -121,6 +122,8 @@ class CompareNode(Node):
                                  lambda m: ingest.add_tracked_leaves(d, m, self.cfg), QOS)
         self.create_subscription(ContactEvent, topics.ELECTROMETER_EVENTS,
                                  lambda m: ingest.add_electrical_event(d, m), QOS)
+        self.create_subscription(SampleBlock, MODEL_ELECTRICAL,
+                                 lambda m: ingest.add_model_electrical(d, m), QOS)
         self.create_subscription(SampleBlock, topics.ELECTROMETER_SAMPLES, lambda m: ingest.
                                  add_sample_block(d, m, self.p["electrical_quantity"]), QOS)
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)

@@ -61,3 +61,19 @@ def test_analyze_takes_the_recorded_configuration_options_override():
     assert "/compare/config" in notes[0] and "merge_gap_s" in notes[1]
     cfg, quantity, notes = config_from(None, {})
     assert cfg == CompareConfig() and quantity == "voltage" and "defaults" in notes[0]
+
+
+def test_the_teng_prediction_is_the_same_in_chunks_and_at_once():
+    """Live, the prediction is extended tick by tick; analyze computes it in one pass: the very
+    same numbers (so analyze reproduces the live charge and energy exactly)."""
+    from leaf_lab.compare.episodes import teng_prediction
+
+    cfg = CompareConfig()
+    live, offline = CompareData(), CompareData()
+    fill(offline, "model", T + 1.797e9)
+    for lo in range(0, len(T), 137):  # ticks
+        fill(live, "model", T[lo:lo + 137] + 1.797e9)
+        teng_prediction(live, cfg)
+    a, b = teng_prediction(live, cfg), teng_prediction(offline, cfg)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.p, b.p)
+    assert np.ptp(a.q) > 0.1e-9

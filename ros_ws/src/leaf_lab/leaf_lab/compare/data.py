@@ -27,6 +27,8 @@ class CompareData:
     # contact events (kind: 0 impact, 1 separation; charge/energy NaN where not given)
     model_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))
     electrical_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))
+    # the model's predicted transferred charge Q(t) (/model/electrical, quantity charge)
+    model_charge: Series = field(default_factory=lambda: Series(("q",)))
     # electrometer samples of `electrical_quantity`, with their sample period
     voltage: Series = field(default_factory=lambda: Series(("v", "dt")))
     model_event_messages: int = 0  # 0: derive the model's contacts from its gap instead
@@ -35,3 +37,5 @@ class CompareData:
     # model samples and events from before it are dropped, the report's time axis starts here
     run_start_s: float = float("nan")
     last_t_model_s: float = float("-inf")
+    # the fallback TENG prediction, extended incrementally (compare/episodes.py teng_prediction)
+    teng_cache: dict | None = None

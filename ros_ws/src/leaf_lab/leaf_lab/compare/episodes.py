@@ -31,6 +31,7 @@ from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 
 NAN = float("nan")
+SUBSTEPS = 20  # TENG steps per model sample in the fallback prediction (100 us at 500 Hz)
 KINDS = (IMPACT, SEPARATION)
 
 
@@ -73,18 +74,53 @@ class TengPrediction:
 
 
 def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
-    """The TENG driven by the model's gap over the whole run (NaN-free samples only)."""
+    """The model's predicted Q(t): its own /model/electrical charge where it publishes one
+    (leaf_sim.electrical, the same TENG), else the TENG driven by the model's gap over the whole
+    run (NaN-free samples only). Power into the load: (dQ/dt)^2 R per step."""
+    mc = data.model_charge.all()
+    ok = np.isfinite(mc["q"])
+    if np.count_nonzero(ok) >= 3:
+        t, q = mc["t"][ok], mc["q"][ok]
+        i = np.concatenate([[0.0], np.diff(q) / np.maximum(np.diff(t), 1e-12)])
+        return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
     mod = data.model.all()
     t, g = mod["t"], mod["teng_gap"]
     ok = np.isfinite(g)
     t, g = t[ok], g[ok]
     if len(t) < 3:
         return None
-    dt = float(np.median(np.diff(t)))
-    if not 1e-8 <= dt <= 1e-2:
-        return None
-    params = TengParams(cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
-    q, i, _ = TengCircuit(params, dt).step(g)
+    key = (cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
+    c = data.teng_cache
+    n0 = c["n"] if c else 0
+    if not (c and c["key"] == key and n0 <= len(t) and t[n0 - 1] == c["t_last"]
+            and g[n0 - 1] == c["g_last"]):
+        # new run, other parameters, or rows inserted before the cached end: from the start.
+        # The step is the model's sample period rounded to 10 us (stamps of ~1.8e9 s carry
+        # 0.2 us of float jitter), so the live chunks and analyze's single pass agree
+        dt = round(float(np.median(np.diff(t))), 5)
+        if not 1e-5 <= dt <= 1e-2:
+            return None
+        params = TengParams(*key)
+        circuit = TengCircuit(params, dt / SUBSTEPS)
+        q_first, _, _ = circuit.step(g[:1])
+        c = data.teng_cache = {"key": key, "circuit": circuit, "q": [q_first[-1:]], "n": 1,
+                               "t_last": t[0], "g_last": g[0]}
+        n0 = 1
+    if len(t) > n0:
+        # SUBSTEPS per model interval, the gap interpolated linearly (leaf_sim.electrical and
+        # the virtual 6517B do the same at 20 us): holding the gap over a whole 2 ms sample
+        # makes the current spikier and the energy ~20 % larger. Anchored on the model's
+        # samples, so the result does not depend on how the run is cut into chunks.
+        g0, g1 = g[n0 - 1:-1], g[n0:]
+        frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
+        gf = (g0[:, None] + (g1 - g0)[:, None] * frac[None, :]).ravel()
+        qf, _, _ = c["circuit"].step(gf)
+        c["q"].append(qf[SUBSTEPS - 1::SUBSTEPS])
+        c["n"], c["t_last"], c["g_last"] = len(t), t[-1], g[-1]
+    q = np.concatenate(c["q"])
+    # Q read at the model's stamps; power (dQ/dt)^2 R of each sample period, as the 6517B's
+    # readings average over theirs
+    i = np.concatenate([[0.0], np.diff(q) / np.maximum(np.diff(t), 1e-12)])
     return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
 
 
@@ -111,7 +147,8 @@ def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -
 def model_episodes(data: CompareData, cfg: CompareConfig,
                    teng: TengPrediction | None) -> SourceEpisodes:
     """From the model's contact events, or (when it publishes none) from its gap. Charge per
-    onset: the event's own charge_c if finite, else the TENG prediction."""
+    onset: the TENG prediction read by charge_estimator (with "step", the event's own charge_c
+    where the model sends one: leaf_sim.electrical computes that step)."""
     if data.model_event_messages:
         src = _from_events(data.model_events.all(), cfg.merge_gap_s)
     else:
@@ -120,8 +157,10 @@ def model_episodes(data: CompareData, cfg: CompareConfig,
     if teng is not None:
         w = cfg.charge_window_s
         for k, e in enumerate(src.episodes):
-            if math.isfinite(src.onset_charge_c[k]) or not math.isfinite(e.onset_s):
+            if not math.isfinite(e.onset_s):
                 continue
+            if cfg.charge_estimator == "step" and math.isfinite(src.onset_charge_c[k]):
+                continue  # the model's own event charge is the step Q(t + w) - Q(t - w)
             reach = 3 * w if cfg.charge_estimator == "detector" else w
             if e.onset_s - reach < teng.t[0] or e.onset_s + reach > teng.t[-1]:
                 continue  # the window reaches outside the modelled stretch

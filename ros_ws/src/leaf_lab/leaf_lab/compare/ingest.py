@@ -46,6 +46,7 @@ def add_model_state(data: CompareData, msg) -> None:
         data.run_start_s = round_to_stamp(t - msg.t_model_s)
         data.model.drop_before(data.run_start_s)
         data.model_events.drop_before(data.run_start_s)
+        data.model_charge.drop_before(data.run_start_s)
     data.last_t_model_s = msg.t_model_s
     gap = msg.gap_m
     teng_gap = 0.0 if msg.in_contact else max(gap, 0.0)
@@ -98,6 +99,20 @@ def add_electrical_event(data: CompareData, msg) -> None:
     data.electrical_event_messages += 1
     if msg.kind in (IMPACT, SEPARATION):
         data.electrical_events.append(stamp_s(msg.header), *_event_row(msg))
+
+
+def add_model_electrical(data: CompareData, msg) -> None:
+    """leaf_interfaces/SampleBlock on /model/electrical: the model's predicted TENG output; the
+    charge blocks are kept (the predicted charge per contact and energy are read from them)."""
+    if msg.quantity != "charge" or not len(msg.values):
+        return
+    q = np.asarray(msg.values, float)
+    t = stamp_s(msg.header) + msg.sample_period_s * np.arange(len(q))
+    if math.isfinite(data.run_start_s):
+        keep = t >= data.run_start_s
+        t, q = t[keep], q[keep]
+    if len(t):
+        data.model_charge.extend(t, q)
 
 
 def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
