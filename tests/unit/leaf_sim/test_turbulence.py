@@ -93,3 +93,23 @@ def test_bad_turbulence_is_refused(kw, match):
 def test_bad_turbulence_in_the_pair_is_refused():
     with pytest.raises(ModelError, match="wind.turbulence_spectrum"):
         load_pair(overrides={"wind.turbulence_spectrum": "dryden"})
+
+
+def test_turbulence_changes_live_from_the_current_state():
+    from leaf_sim.solver import Stepper
+
+    st = Stepper(load_pair(overrides={"wind.speed_mps": U}))
+    st.advance_to(0.5)
+    y = st.y
+    st.set_turbulence(intensity=TI, length_scale_m=L, seed=5)
+    assert np.array_equal(st.y, y)  # the state is kept
+    a, _ = st.sample_many(np.linspace(0.5, 1.5, 101))
+    w = load_pair().wind
+    eq8 = U * (1 + w.gust_amplitude * np.sin(2 * np.pi * a["t_s"] / w.gust_period_s))
+    assert np.std(a["wind_speed_mps"] - eq8) > 0.2 * TI * U
+    st.set_turbulence(intensity=0.0)
+    b, _ = st.sample_many(np.linspace(1.5, 2.0, 11))
+    eq8 = U * (1 + w.gust_amplitude * np.sin(2 * np.pi * b["t_s"] / w.gust_period_s))
+    np.testing.assert_allclose(b["wind_speed_mps"], eq8, atol=1e-12)
+    with pytest.raises(ModelError, match="turbulence_spectrum"):
+        st.set_turbulence(spectrum="dryden")
