@@ -8,6 +8,11 @@ Each figure comes with a baseline measured in the same process:
                  baseline pyvisa.util.from_ieee_block + the same arithmetic; target <= 50 ms
   detect_msps    EventDetector on 10 M samples of spiky noise, one core; baseline
                  scipy.signal.find_peaks on the same samples; target >= 10 M samples/s
+  ring_parse_kps the strict buffer parser (readings.parse_buffer: every configured element
+                 checked) on a 1000-reading :TRAC:DATA? reply, k readings/s, median of 7;
+                 baseline the lenient element-by-element parser it replaced (parse_readings);
+                 continuous mode parses the ring ~4 times per reading, at 500 readings/s
+                 that needs >= 2 k readings/s
 Run: python bench/electrometer.py   (about 30 s)
 """
 
@@ -25,6 +30,7 @@ from leaf_electrometer.detection import EventDetector
 from leaf_electrometer.gap_sources import flapping_gap
 from leaf_electrometer.infiniivision import Preamble, convert
 from leaf_electrometer.keithley6517b import Keithley6517B
+from leaf_electrometer.readings import Layout, parse_buffer, parse_readings
 from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.transport import parse_block
 from leaf_electrometer.virtual_6517b import Virtual6517B
@@ -101,6 +107,24 @@ def bench_detect() -> tuple[float, float, int]:
     return ours, base, len(events) - idx.size
 
 
+def bench_ring_parse() -> tuple[float, float]:
+    text = ",".join(f"{-1e-10 * (k % 7):+.6E}NCOUL,+{0.002 * k:015.3f}secs,+{k:05d}RDNG#"
+                    for k in range(1000))
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+
+    def rate(fn) -> float:
+        times = []
+        for _ in range(7):
+            t0 = time.perf_counter()
+            readings, bad = fn()
+            times.append(time.perf_counter() - t0)
+            assert len(readings) == 1000 and bad == 0
+        return 1000 / statistics.median(times) / 1e3
+
+    return rate(lambda: parse_buffer(text, layout)), rate(
+        lambda: parse_readings(text, strict=False))
+
+
 def main() -> None:
     drv, raw = bench_read()
     print(f"read: driver {drv:.0f} readings/s, bare pyvisa query {raw:.0f} /s, "
@@ -111,8 +135,11 @@ def main() -> None:
     msps, base_msps, extra = bench_detect()
     print(f"detect: {msps:.1f} M samples/s (find_peaks baseline {base_msps:.1f} M samples/s, "
           f"ratio {msps / base_msps:.2f}); events found - planted = {extra}")
+    strict, lenient = bench_ring_parse()
+    print(f"ring parse: strict {strict:.0f} k readings/s, lenient baseline {lenient:.0f} k/s, "
+          f"ratio {strict / lenient:.2f} (need >= 2 k readings/s)")
     print(f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
-          f"detect_msps={msps:.1f}")
+          f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f}")
 
 
 if __name__ == "__main__":

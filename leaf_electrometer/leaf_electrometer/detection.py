@@ -24,6 +24,12 @@ from leaf_common.teng import njit
 from leaf_electrometer.errors import InstrumentError
 
 QUANTITY_UNIT = {"current": "A", "voltage": "V", "charge": "C"}
+# Half window per event when none is given. Charge: Q(t+w) - Q(t-w) of a contact-mode TENG
+# keeps rising while the laminae open (Q_sc = S sigma x/(d0 + x)); at 5-7 Hz, 5 mm, sampled
+# every 2 ms, 10 ms was 1.4 % (5 Hz) low against the plateau step, 25 ms is within 0.3 %, and
+# 4 ms raised-cosine steps are within 0.1 % at either (scan in docs/electrometer.md). Current /
+# voltage: the side baselines (2 windows each side) must not reach the next event: 15 ms.
+DEFAULT_WINDOW_S = {"charge": 0.025, "current": 0.015, "voltage": 0.015}
 
 
 @dataclass
@@ -98,7 +104,8 @@ class EventDetector:
     """Feed blocks with ``process(values, t0_s)``; returns the events whose window is complete."""
 
     def __init__(self, quantity: str, sample_period_s: float, *, threshold_sigma: float = 8.0,
-                 impact_polarity: int = -1, window_s: float = 0.01, dead_time_s: float = 0.01,
+                 impact_polarity: int = -1, window_s: float | None = None,
+                 dead_time_s: float = 0.01,
                  diff_s: float = 0.004, baseline_tau_s: float = 0.05, load_ohm: float = 10e6,
                  hold_s: float = 0.0) -> None:
         if quantity not in QUANTITY_UNIT:
@@ -115,6 +122,9 @@ class EventDetector:
         self.quantity, self.dt = quantity, sample_period_s
         self.unit = QUANTITY_UNIT[quantity]
         self.k, self.polarity, self.load = threshold_sigma, impact_polarity, load_ohm
+        if window_s is None:
+            window_s = DEFAULT_WINDOW_S[quantity]
+        self.window_s = float(window_s)
         self.win = max(1, int(round(window_s / sample_period_s)))
         self.lag = max(1, int(round(diff_s / sample_period_s))) if quantity == "charge" else 0
         # a spike's charge is corrected by the mean level in a window-long segment on each side

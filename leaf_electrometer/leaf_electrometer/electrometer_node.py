@@ -48,7 +48,8 @@ PARAMS = {
     "threshold_sigma": Param(8.0, "event threshold [noise sigmas]", 2.0, 100.0),
     "impact_polarity": Param(-1, "sign of the signal at impact (contact): -1 or +1",
                              choices=(-1, 1)),
-    "window_s": Param(0.01, "half window for charge/energy per event [s]", 0.001, 1.0),
+    "window_s": Param(0.0, "half window for charge/energy per event [s]; 0 = the function's "
+                      "default (charge 0.025, current/voltage 0.015)", 0.0, 1.0),
     "load_ohm": Param(10e6, "load the energy per event refers to [Ohm]", 1.0, 1e15),
     "allow_other_model": Param(False, "accept an instrument whose *IDN? is not a 6517B"),
     "diagnostics_period_s": Param(1.0, "period of /diagnostics [s]", 0.1, 60.0),
@@ -70,7 +71,7 @@ class ElectrometerNode(Node):
                              write_termination=term, baud_rate=p["baud_rate"],
                              xonxoff=p["xonxoff"]),
             detector={"threshold_sigma": p["threshold_sigma"],
-                      "impact_polarity": p["impact_polarity"], "window_s": p["window_s"],
+                      "impact_polarity": p["impact_polarity"], "window_s": p["window_s"] or None,
                       "load_ohm": p["load_ohm"]})
         self._samples = self.create_publisher(SampleBlock, topics.ELECTROMETER_SAMPLES,
                                               qos.SAMPLES)

@@ -49,7 +49,8 @@ PARAMS = {
     "noise_c": Param(2e-12, "reading noise sigma, charge [C]", 0.0, 1e-6),
     "line_hz": Param(60.0, "power-line frequency for NPLC timing [Hz]", 50.0, 60.0),
     "model_dt_s": Param(20e-6, "TENG integration step [s]", 1e-6, 1e-3),
-    "truth_window_s": Param(0.01, "half window of the truth charge step [s]", 0.001, 1.0),
+    "truth_window_s": Param(0.025, "half window of the truth charge step [s] (electrometer_node's "
+                            "default window_s for charge)", 0.001, 1.0),
     "seed": Param(0, "noise seed", 0, 2**31 - 1),
     "scope_port": Param(-1, "also serve a virtual InfiniiVision scope (CHAN1 = V across the "
                         "load) on this port; -1 = no scope", -1, 65535),

@@ -33,7 +33,7 @@ class TruthEvent:
 
 class VirtualSignal:
     def __init__(self, gap: GapFunction, params: TengParams | None = None, *,
-                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.01,
+                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.025,
                  on_truth: Callable[[TruthEvent], None] | None = None,
                  clock: Callable[[], float] = time.monotonic, settle_s: float = 0.0) -> None:
         self.gap = gap

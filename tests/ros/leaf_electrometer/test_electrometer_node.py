@@ -19,7 +19,7 @@ pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[3]
 BIN = ROOT / "ros_ws/install/leaf_electrometer/lib/leaf_electrometer"
 PERIOD_S = 2.0
-WINDOW_S = 0.01
+WINDOW_S = 0.025  # virtual_electrometer's truth_window_s = electrometer_node's charge window
 
 
 def free_port() -> int:

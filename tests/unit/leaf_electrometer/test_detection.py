@@ -123,6 +123,9 @@ def test_charge_steps_precision_recall(seed):
     precision, recall = match([(e.time_s, e.kind) for e in events], truth)
     assert precision >= 0.95 and recall >= 0.95, (precision, recall)
     for e in events:
+        if not e.measured:  # its window reaches before the first sample: no charge
+            assert e.time_s < det.window_s + 0.01 and np.isnan(e.charge_c)
+            continue
         # impact moves the charge back (Q -> 0), separation forward; ~0.9 nC each (S sigma)
         assert (e.charge_c < 0) == (e.kind == "impact")
         assert 0.7e-9 < abs(e.charge_c) < 0.91e-9
@@ -159,3 +162,63 @@ def test_an_event_whose_window_starts_before_the_first_sample_has_no_charge():
     late = [e for e in events if abs(e.time_s - 0.5) < 0.01]
     assert len(early) == 1 and early[0].kind == "impact" and np.isnan(early[0].charge_c)
     assert len(late) == 1 and late[0].charge_c == pytest.approx(0.9e-9, rel=0.05)
+
+
+def _plateau_steps(t, q, crossings):
+    """Charge moved per contact: from the extreme of Q before a crossing to the extreme after
+    it (the plateau the laminae reach), the reference the default window must meet."""
+    tcs = np.array([c[0] for c in crossings])
+    ref = {}
+    for j in range(1, len(crossings) - 1):
+        tc, kind = crossings[j]
+        after = q[(t > tc) & (t < tcs[j + 1])]
+        before = q[(t > tcs[j - 1]) & (t < tc)]
+        ref[j] = after.max() - before.min() if kind == "separation" else after.min() - before.max()
+    return tcs, ref
+
+
+@pytest.mark.parametrize("freq", [5.0, 7.0])
+def test_default_window_gives_the_teng_charge_within_1_percent(freq):
+    # the virtual instrument's TENG: Q keeps rising while the laminae open, so a +-10 ms
+    # window was 1.4 % low at 5 Hz against the plateau step (-0.28 % at 25 ms)
+    from leaf_electrometer.gap_sources import flapping_gap
+
+    dt = 2e-5
+    t = np.arange(0.0, 4.0, dt)
+    gap = flapping_gap(freq_hz=freq, amp_m=5e-3, cut=0.3)(t)
+    q, _, _ = TengCircuit(TengParams(), dt).step(gap)
+    crossings = [c for c in contact_crossings(t, gap) if 0.5 < c[0] < 3.7]
+    tcs, ref = _plateau_steps(t, q, crossings)
+    n = 100  # the electrometer's 2 ms sampling
+    qs = q[::n] + np.random.default_rng(3).normal(0.0, 2e-12, q[::n].size)
+    det = EventDetector("charge", dt * n)
+    events = det.process(qs, 0.0)
+    rel = []
+    for e in events:
+        j = int(np.argmin(np.abs(tcs - e.time_s)))
+        if j in ref and abs(tcs[j] - e.time_s) < 0.005:
+            rel.append(e.charge_c / ref[j] - 1.0)
+    assert len(rel) >= 0.9 * len(ref)
+    assert abs(np.mean(rel)) < 0.01, np.mean(rel)
+
+
+def test_default_window_gives_emulated_steps_within_1_percent():
+    # independently emulated: 0.9 nC steps with a 4 ms raised-cosine rise, 5-8 Hz, 2 pC noise
+    rng = np.random.default_rng(11)
+    ts = np.arange(0.0, 6.0, 0.002)
+    steps, tk, sign = [], 0.3, -1.0
+    while tk < 5.6:
+        steps.append((tk, sign))
+        tk += 0.5 / 6.0 * rng.uniform(0.7, 1.3)
+        sign = -sign
+    q = np.zeros_like(ts)
+    for tk, s in steps:
+        x = np.clip((ts - tk) / 0.004, 0.0, 1.0)
+        q += s * 0.9e-9 * (0.5 - 0.5 * np.cos(np.pi * x))
+    det = EventDetector("charge", 0.002)
+    events = []
+    for k in range(0, ts.size, 500):
+        events += det.process(q[k:k + 500] + rng.normal(0.0, 2e-12, ts[k:k + 500].size), ts[k])
+    charges = np.array([abs(e.charge_c) for e in events if np.isfinite(e.charge_c)])
+    assert len(charges) >= len(steps) - 2
+    assert np.all(np.abs(charges / 0.9e-9 - 1.0) < 0.01)
