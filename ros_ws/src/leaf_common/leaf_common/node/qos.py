@@ -28,6 +28,10 @@ WIND = QoSProfile(depth=10)
 # A subscriber that must not lose a sample of a burst (compare_node's window, the virtual
 # electrometer's gap): ~2 s of the fastest stream.
 DEEP_INPUT = QoSProfile(depth=2000)
+# A subscriber that renders from the latest state and must not fall behind a burst: a short
+# queue (0.2 s of the 500 Hz world) drops the oldest instead of replaying stale states late
+# (the virtual camera).
+FOLLOW_INPUT = QoSProfile(depth=100)
 # Camera frames as published by camera_node / virtual_camera: reliable and shallow, which
 # matches best-effort (sensor-data) and reliable subscribers alike.
 IMAGE_PUBLISH = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)

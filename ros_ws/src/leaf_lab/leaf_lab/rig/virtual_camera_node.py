@@ -139,7 +139,7 @@ class VirtualCamera(Node):
         self.frames = 0
         self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
         self.create_subscription(HybridState, topics.RIG_WORLD_STATE, self._on_state,
-                                 qos.DEEP_INPUT)
+                                 qos.FOLLOW_INPUT)
 
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): a new renderer, a new calibration next frame."""
