@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
@@ -36,7 +37,6 @@ from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
 FAST_BUDGET_S = 0.05  # then the executor serves services, parameters and the wind topic
-MODEL_ELECTRICAL = '/model/electrical'
 WIND_KEYS = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
 TURBULENCE_KEYS = {'turbulence_intensity': 'intensity', 'turbulence_length_scale':
                    'length_scale_m', 'turbulence_spectrum': 'spectrum',
@@ -50,7 +50,8 @@ class SimNode(Node):
         self.pub_js = self.create_publisher(JointState, topics.MODEL_JOINT_STATES, qos.STATE)
         self.pub_state = self.create_publisher(HybridState, topics.MODEL_STATE, qos.STATE)
         self.pub_ev = self.create_publisher(ContactEvent, topics.MODEL_CONTACTS, qos.EVENTS)
-        self.pub_el = self.create_publisher(SampleBlock, MODEL_ELECTRICAL, qos.SAMPLES)
+        self.pub_el = self.create_publisher(SampleBlock, topics.MODEL_ELECTRICAL,
+                                            qos.SAMPLES)
         self.serializer = StateSerializer(serialize_message)
         self.diag = Diagnostics(self, 'leaf_sim')
         self._build()
@@ -132,6 +133,10 @@ class SimNode(Node):
                 f"model time {self.p['duration_s']} s done: {self.n_pub} states, "
                 f"{self.n_events} contact events")
             if self.p['exit_when_done']:
+                # an offline run ends within ms of its last messages: let the reliable
+                # subscribers (a recorder, a test) take them before the process goes
+                for pub in (self.pub_ev, self.pub_state, self.pub_js, self.pub_el):
+                    pub.wait_for_all_acked(Duration(seconds=5.0))
                 raise SystemExit(0)
 
     def _run_fast(self) -> None:

@@ -7,6 +7,7 @@ remaps, so these are the defaults a lab changes with ``-r /from:=/to``, not fixe
 MODEL_JOINT_STATES = "/model/joint_states"
 MODEL_STATE = "/model/state"
 MODEL_CONTACTS = "/model/contacts"
+MODEL_ELECTRICAL = "/model/electrical"  # sim_node: predicted TENG output (SampleBlock)
 WIND = "/wind"
 CAMERA_IMAGE = "/camera/image_raw"
 TRACKING_MARKERS = "/tracking/markers"
