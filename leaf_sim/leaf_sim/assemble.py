@@ -26,6 +26,7 @@ def effective_leaves(pair: PairParams) -> tuple[LeafParams, LeafParams]:
     art = dataclasses.replace(
         a, mass_kg=a.mass_kg * pair.mu, kt_nm_per_rad=a.kt_nm_per_rad * pair.kappa,
         damping_nms_per_rad=r_a,
+        inertia_kgm2=None if a.inertia_kgm2 is None else a.inertia_kgm2 * pair.mu,
     )
     nat = dataclasses.replace(pair.natural, damping_nms_per_rad=damping_r(pair, pair.natural))
     return nat, art
@@ -73,6 +74,7 @@ def damping_r(pair: PairParams, leaf: LeafParams) -> float:
 def _fill_leaf(p: np.ndarray, o: int, leaf: LeafParams, side: float, pair: PairParams) -> None:
     te = leaf.theta_e
     p[o + d.L_M] = leaf.mass_kg
+    p[o + d.L_JT] = leaf.jt_kgm2
     p[o + d.L_L] = leaf.lever_m
     p[o + d.L_LP] = leaf.petiole_chord_m
     p[o + d.L_S] = leaf.area_m2

@@ -4,6 +4,9 @@ State y = [phi_N, phi_A, phi'_N, phi'_A]. Per leaf J (notes sect. 0, sign note):
 
     Jt phi'' = -R phi' - Kt (phi - phi0) - m g l cos(thE(phi)) + M_wind + Q_contact,  Jt = m l^2
 
+(Jt = LeafParams.jt_kgm2: m l^2 as Eq. 1 unless inertia_kgm2 is given, e.g. the distributed
+lamina's J_P.)
+
 phi0 is the unloaded chord angle (0 for the straight artificial petiole). Wind (Eq. 2 with
 CD sin + CL cos = CN, notes sect. 2/3): the air moves along w_hat with speed U~(t); the lamina
 centre C moves with vC; Vr = U~ w_hat - vC; psi = atan2(Vr.n, Vr.t) (> 0: air on the lower face,
@@ -30,8 +33,8 @@ from leaf_sim.wind import wind_speed
 
 # per-leaf block layout in the parameter vector
 L_M, L_L, L_LP, L_S, L_R, L_KT, L_PHI0, L_C0, L_C1, L_C2, L_C3 = range(11)
-L_LO, L_HI, L_BETA_REL, L_BETA_FIX, L_KP = 11, 12, 13, 14, 15
-LEAF_BLOCK = 16
+L_LO, L_HI, L_BETA_REL, L_BETA_FIX, L_KP, L_JT = 11, 12, 13, 14, 15, 16
+LEAF_BLOCK = 17
 G0 = 2 * LEAF_BLOCK
 (G_RHO, G_G, G_AERO, G_ALPHA_M, G_CN90, G_KV, G_WMODE, G_U, G_A, G_T, G_PSIMODE, G_ARM,
  G_KC, G_CC, G_CONTACT, G_RREF, G_DIRFIX) = range(G0, G0 + 17)
@@ -104,7 +107,7 @@ def _leaf(phi: float, dphi: float, u: float, p: np.ndarray, o: int, full: bool):
     psi = 0.0
     if u != 0.0:
         mw, psi = _wind_moment(phi, dphi, th, dth, sp, cp, st, ct, u, p, o, full)
-    return (mom + mw) / (m * lev * lev), th, g, dg, xc, yc, psi, mw
+    return (mom + mw) / p[o + L_JT], th, g, dg, xc, yc, psi, mw
 
 
 @njit(cache=True)
@@ -123,8 +126,8 @@ def evaluate(t: float, y: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndar
     if p[G_CONTACT] != 0.0:
         mc = contact_moment(delta, ddelta, p[G_KC], p[G_CC])
         if mc != 0.0:
-            acc_n -= mc * dg_n / (p[L_M] * p[L_L] ** 2)
-            acc_a += mc * dg_a / (p[LEAF_BLOCK + L_M] * p[LEAF_BLOCK + L_L] ** 2)
+            acc_n -= mc * dg_n / p[L_JT]
+            acc_a += mc * dg_a / p[LEAF_BLOCK + L_JT]
     dy[0] = y[2]
     dy[1] = y[3]
     dy[2] = acc_n

@@ -10,6 +10,7 @@ penetration delta over an accepted step is located by bisection on the dense out
 
 numba's cache of this module holds the inlined right-hand side (dynamics, wind) but is keyed
 on this file only: a change there needs a change here (or an emptied __pycache__) to recompile.
+(Changed with the dynamics' L_JT slot, issue 16.)
 """
 
 from __future__ import annotations

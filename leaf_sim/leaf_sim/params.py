@@ -24,6 +24,7 @@ MOMENT_ARMS = ("paper", "exact")
 STARTS = ("equilibrium", "unloaded")
 STIFFNESS_SOURCES = ("petiole", "table")
 TURBULENCE_SPECTRA = ("von_karman", "kaimal")  # leaf_sim.turbulence.SPECTRA
+LAMINA_MODELS = ("rigid", "flexible")
 
 
 @dataclass(frozen=True)
@@ -69,10 +70,14 @@ class LeafParams:
     damping_nms_per_rad: float | None = None  # None: from damping_ratio and K_eff
     petiole: dict = field(default_factory=dict)
     stiffness_source: str = "table"
+    lamina: dict = field(default_factory=dict)  # bending data of the flexible model
+    inertia_kgm2: float | None = None  # None: Eq. 1's point mass m l^2
 
     @property
     def jt_kgm2(self) -> float:
-        """Jt = m l^2 (paper, Eq. 1)."""
+        """Jt = m l^2 (paper, Eq. 1), or the given inertia about P (e.g. distributed mass)."""
+        if self.inertia_kgm2 is not None:
+            return self.inertia_kgm2
         return self.mass_kg * self.lever_m**2
 
 
@@ -132,6 +137,8 @@ class PairParams:
     wind: WindParams = WindParams()
     contact: ContactParams = ContactParams()
     solver: SolverParams = SolverParams()
+    lamina_model: str = "rigid"  # 'rigid' (Eq. 1) or 'flexible' (leaf_sim.flexible)
+    lamina_segments: int = 3  # flexible: bending hinges per lamina (leaf_sim.laminate)
 
     def leaf(self, index: int) -> LeafParams:
         return (self.natural, self.artificial)[index]
@@ -201,6 +208,8 @@ def _leaf_from_dict(d: dict, where: str) -> LeafParams:
         )
         petiole = {k: _number_or_text(_value(v)) for k, v in (d.get("petiole") or {}).items()}
         damping = _value(d.get("damping_nms_per_rad"))
+        lamina = {k: _number_or_text(_value(v)) for k, v in (d.get("lamina") or {}).items()}
+        inertia = _value(d.get("inertia_kgm2"))
         return LeafParams(
             name=str(d.get("name", Path(where).stem)),
             mass_kg=float(_value(d["mass_kg"])),
@@ -215,6 +224,8 @@ def _leaf_from_dict(d: dict, where: str) -> LeafParams:
             damping_nms_per_rad=None if damping is None else float(damping),
             petiole=petiole,
             stiffness_source=str(_value(d.get("stiffness_source", "table"))),
+            lamina=lamina,
+            inertia_kgm2=None if inertia is None else float(inertia),
         )
     except KeyError as exc:
         raise ModelError(f"parameter file {where}: missing key {exc.args[0]!r}") from exc
@@ -261,6 +272,8 @@ def load_pair(
         wind=_section(WindParams, g.get("wind")),
         contact=_section(ContactParams, g.get("contact")),
         solver=_section(SolverParams, g.get("solver")),
+        lamina_model=str(_value(g.get("lamina_model", "rigid"))),
+        lamina_segments=int(_value(g.get("lamina_segments", 3))),
     )
     if overrides:
         pair = _apply_overrides(pair, overrides)
@@ -311,6 +324,12 @@ _LEAF_RANGES = {  # name: (lo, hi, unit) -- plausible physical ranges, inclusive
     "kt_nm_per_rad": (1e-6, 10.0, "N m/rad"),
     "psi0_rad": (-math.pi / 2, math.pi / 2, "rad"),
 }
+_LAMINA_RANGES = {
+    "ei_nm2": (1e-8, 1e2, "N m^2"),
+    "width_m": (1e-3, 0.5, "m"),
+    "tip_length_m": (0.0, 0.5, "m"),
+    "damping_ratio": (0.0, 2.0, "1"),
+}
 _E_RANGES = {"artificial": (0.5e9, 10e9), "natural": (1e6, 2e9)}  # Pa: polymers / plant tissue
 
 
@@ -353,6 +372,11 @@ def validate_leaf(leaf: LeafParams, prefix: str) -> None:
     if "e_pa" in leaf.petiole:
         elo, ehi = _E_RANGES.get(leaf.petiole.get("kind", prefix), (1e5, 1e11))
         check_range(f"{prefix}.petiole.e_pa", leaf.petiole["e_pa"], elo, ehi, "Pa")
+    if leaf.inertia_kgm2 is not None:
+        check_range(f"{prefix}.inertia_kgm2", leaf.inertia_kgm2, 1e-10, 1.0, "kg m^2")
+    for key, (lo, hi, unit) in _LAMINA_RANGES.items():
+        if leaf.lamina.get(key) is not None:
+            check_range(f"{prefix}.lamina.{key}", leaf.lamina[key], lo, hi, unit)
     if "d_m" in leaf.petiole:
         check_range(f"{prefix}.petiole.d_m", leaf.petiole["d_m"], 2e-4, 2e-2, "m")
 
@@ -364,6 +388,13 @@ def validate_pair(pair: PairParams) -> PairParams:
     check_range("kappa", pair.kappa, 0.05, 20.0)
     check_range("gravity_mps2", pair.gravity_mps2, 0.0, 30.0, "m/s^2")
     _check_choice("start", pair.start, STARTS)
+    _check_choice("lamina_model", pair.lamina_model, LAMINA_MODELS)
+    from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
+
+    if not (isinstance(pair.lamina_segments, int) and not isinstance(pair.lamina_segments, bool)
+            and MIN_SEGMENTS <= pair.lamina_segments <= MAX_SEGMENTS):
+        raise ModelError(f"lamina_segments = {pair.lamina_segments!r} is not allowed; integers "
+                         f"{MIN_SEGMENTS}..{MAX_SEGMENTS}")
     a, w, c, s = pair.aero, pair.wind, pair.contact, pair.solver
     check_range("aero.rho_kg_m3", a.rho_kg_m3, 0.0, 2.0, "kg/m^3")
     _check_choice("aero.model", a.model, AERO_MODELS)

@@ -17,3 +17,16 @@ theta_e:
   coeffs: {value: [0.0, 1.69, 0.0, 0.0], unit: "rad, -, 1/rad, 1/rad^2", source: notes-inferred, note: "thetaE ~ 1.69 phi at E = 3.5 GPa (notes sect. 8)"}
   range_rad: {value: [-0.9, 0.9], unit: rad, source: notes-inferred}
 psi0_deg: {value: 12.0, unit: deg, source: paper, note: "psi0_A"}
+# Lamina bending (lamina_model: flexible; leaf_sim.laminate, docs/model.md "Flexible laminae").
+lamina:
+  width_m: {value: 0.030, unit: m, source: paper, note: "blade 30 x 105 mm"}
+  tip_length_m: {value: 0.010, unit: m, source: paper, note: "10 mm triangular tip; blade area 3000 mm2, centroid 50.0 mm"}
+  layers:
+    value:
+      - {name: PET, thickness_m: 200.0e-6, e_pa: 3.75e+9, density_kg_m3: 1390.0}
+      - {name: ITO, thickness_m: 100.0e-9, e_pa: 100.0e+9, density_kg_m3: 7140.0}
+      - {name: silicone, thickness_m: 500.0e-6, e_pa: 3.6e+6, density_kg_m3: 1200.0}
+    unit: "m, Pa, kg/m^3"
+    source: inferred
+    note: "stack bottom first: 200 um PET, 50-100 nm ITO, 500 um silicone (paper); E_PET 3.75 GPa as the petiole (calibrated, same film), density 1.39 g/cm3 (Mylar datasheet, found); ITO 100 GPa (paper, Cairns 2001), 7.14 g/cm3 (inferred); silicone Shore A 60: E 3.6 MPa (Gent, inferred), SG 1.2 (found). EI = 8.5e-5 N m2 (laminate_ei)"
+  damping_ratio: {value: 0.05, unit: "1", source: notes-inferred, note: "first bending mode; PET/silicone laminate, not measured (drop_test --fit-lamina identifies it)"}

@@ -24,3 +24,9 @@ theta_e:
   coeffs: {value: [0.0, 1.9, 0.0, 0.0], unit: "rad, -, 1/rad, 1/rad^2", source: notes-inferred, note: "thetaE = sum c_k (phi - phi0)^k"}
   range_rad: {value: [-0.6, 1.6], unit: rad, source: notes-inferred, note: "polynomial used inside, linear extrapolation outside"}
 psi0_deg: {value: 6.0, unit: deg, source: paper, note: "initial angle between leaf and flow, psi0_N"}
+# Lamina bending (lamina_model: flexible; leaf_sim.laminate, docs/model.md "Flexible laminae").
+lamina:
+  width_m: {value: 0.020, unit: m, source: paper, note: "0.13 x 0.02 m leaf (drag check)"}
+  tip_length_m: {value: 0.0, unit: m, source: paper, note: "the paper's rectangle S = 0.13 x 0.02 m"}
+  ei_nm2: {value: 2.5e-4, unit: N m^2, source: inferred, note: "no thickness or modulus in the paper; carried by the midrib (issue 16: order 2.5e-4, first mode ~5.5 Hz); blade-only 0.3-0.5 mm at 50-300 MPa would sag wL3/EI 3-88. Identify it from a drop test: drop_test --fit-lamina"}
+  damping_ratio: {value: 0.10, unit: "1", source: notes-inferred, note: "as the petiole's zeta_N (notes sect. 8)"}

@@ -24,8 +24,10 @@ def test_defaults_load_and_every_yaml_value_has_unit_and_source():
 def _walk(d: dict, path: str) -> None:
     for k, v in d.items():
         if isinstance(v, dict) and "value" in v:
+            # issue 16 adds found / inferred / fitted (lamina data, drop-test fits)
             assert "unit" in v and v.get("source") in (
-                "paper", "notes-inferred", "calibrated"), f"{path}{k}"
+                "paper", "notes-inferred", "calibrated", "found", "inferred", "fitted"), \
+                f"{path}{k}"
         elif isinstance(v, dict):
             _walk(v, f"{path}{k}.")
 
