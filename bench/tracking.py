@@ -10,13 +10,18 @@ Measures, on one core (cv2.setNumThreads(1); the numba kernel is single-threaded
    LZW TIFF folders, PNG folder), and `track` end to end (decode + track + CSV, as a user runs
    it) on 900-frame 900 fps recordings: raw mono AVI at 1280x1024 and MJPG at 640x480;
 4. RSS before/after a 10 000-frame run (memory must stay flat);
-5. accuracy against conditions (radius, contrast / noise, blur) on 320x240 frames.
+5. accuracy against conditions (radius, contrast / noise, blur) on 320x240 frames;
+6. accuracy on the independent renderer's noisier scenes (tests/leaf_video_scene.py: markers on
+   bright bending leaf strips, paint discs with a soft rim, defocus, shot + read noise, flicker)
+   at contrast/noise 3 and 2.5 (noise 15), with the profile fit and, as the baseline in the same
+   run, the thresholded centroid alone (the tracker before the fit).
 The machine is shared with other jobs, so every rate is given twice: from the thread's CPU time
 (time.thread_time: the single-core throughput, insensitive to other processes) and from wall
 time (best of 3 repetitions). Tracker and baseline are measured interleaved, rep by rep, and
 ratio_cc is the median of the per-rep CPU-time ratios. The BENCH line uses the CPU-time rates.
 Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... (raw AVI) decode_mjpg_fps=...
 e2e_raw_1280_x=... e2e_mjpg_640_x=... (x real time) ratio_cc=... rms_px=...
+rms_scene_snr3_px=... rms_scene_snr2_5_px=... rms_scene_snr3_centroid_px=...
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from leaf_tracking.synthetic import leaf_scene, render_markers
 from leaf_tracking.tracker import MarkerTracker
 
 PERIOD = 150  # frames per 6 Hz cycle at 900 fps: looping over one cycle is seamless
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 
 def scene_frames(shape, origin, length, seed):
@@ -125,6 +131,28 @@ def accuracy(radius, contrast, noise, blur, n=200):
         valid += int(r.valid.sum())
     e = np.array(err)
     return float(np.sqrt((e ** 2).mean())), float(e.max()), valid / (n * len(names))
+
+
+def scene_accuracy(noise, contrast, fit=True, n=300):
+    """RMS / p99 error [px] and valid fraction on the independent renderer's scene."""
+    from leaf_video_scene import LeafVideo, names
+    v = LeafVideo(noise=noise, contrast=contrast, seed=11)
+    nm = names()
+    t0 = v.truth(0)
+    tr = MarkerTracker(TrackerConfig(tuple(MarkerSpec(m, t0[m][0] + 0.8, t0[m][1] - 0.6,
+                                                      v.radius) for m in nm)))
+    err, valid = [], 0
+    for k in range(n):
+        r = tr.step(v.frame(k))
+        if k == 0 and not fit:
+            tr._d2max[:] = 0.0   # the baseline: thresholded centroid only (no profile fit)
+        t = v.truth(k)
+        d = np.hypot(r.x_px - np.array([t[m][0] for m in nm]),
+                     r.y_px - np.array([t[m][1] for m in nm]))
+        err += list(d[r.valid])
+        valid += int(r.valid.sum())
+    e = np.array(err)
+    return float(np.sqrt((e ** 2).mean())), float(np.percentile(e, 99)), valid / (n * len(nm))
 
 
 def write_video(path: Path, frames, fourcc: str, n: int) -> None:
@@ -224,11 +252,25 @@ def main() -> int:
         rms_c, max_c, v_c = accuracy(*c)
         print(f"  {c[0]:6.1f} {c[1]:8.0f} {c[2]:5.0f} {c[3]:4.1f} | {rms_c:7.3f} {max_c:8.3f} "
               f"{v_c:6.1%}")
+    print("independent renderer (tests/leaf_video_scene.py), 320x240, 300 frames, 6 markers on "
+          "bright strips, noise 15:")
+    print("  contrast/noise  method            |  RMS px   p99 px  valid")
+    scene = {}
+    for c, label in ((45.0, "3"), (37.5, "2.5")):
+        for fit in (True, False):
+            if not fit and label != "3":
+                continue
+            rms_s, p99_s, v_s = scene_accuracy(15.0, c, fit)
+            scene[(label, fit)] = rms_s
+            print(f"  {label:>14}  {'profile fit' if fit else 'centroid only':16s}  | "
+                  f"{rms_s:7.3f} {p99_s:8.3f} {v_s:6.1%}")
     rms = max(t640r[2], t1280r[2], rms_long)
     print(f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
           f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "
           f"e2e_raw_1280_x={e2e_raw[1]:.2f} e2e_mjpg_640_x={e2e_mjpg[1]:.2f} "
-          f"ratio_cc={ratio640:.1f} rms_px={rms:.3f}")
+          f"ratio_cc={ratio640:.1f} rms_px={rms:.3f} rms_scene_snr3_px={scene[('3', True)]:.3f} "
+          f"rms_scene_snr2_5_px={scene[('2.5', True)]:.3f} "
+          f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f}")
     return 0
 
 

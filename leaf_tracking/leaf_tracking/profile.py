@@ -39,10 +39,11 @@ def tables(radius: float, s: float) -> tuple[np.ndarray, np.ndarray, float]:
 
 def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
                 sign: float) -> tuple[float, float]:
-    """(R, s) of the marker centred near (x, y): Gauss-Newton on (c_x, c_y, A, B, R, s) over
-    the disc + rim; falls back to (radius, S_DEFAULT) when the fit does not settle inside
-    sane bounds (0.5..1.5 x radius, 0.3..3 px)."""
-    rad = radius + 4.0
+    """(R, s) of the marker centred near (x, y): damped Gauss-Newton on (c_x, c_y, A, B, R, s)
+    over the disc + rim, starting from the configured radius (which may be off by half);
+    falls back to (radius, S_DEFAULT) when the fit does not settle inside sane bounds
+    (0.4..2.5 x radius, 0.3..3 px)."""
+    rad = 1.6 * radius + 3.0
     h, w = img.shape
     i0, i1 = max(int(y - rad) - 1, 0), min(int(y + rad) + 2, h)
     j0, j1 = max(int(x - rad) - 1, 0), min(int(x + rad) + 2, w)
@@ -58,7 +59,7 @@ def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
         return radius, S_DEFAULT
     b0 = float(np.median(v[outer]))
     p = np.array([x, y, float(v[inner].mean()) - b0, b0, radius, S_DEFAULT])
-    for _ in range(15):
+    for _ in range(30):
         d = np.hypot(X - p[0], Y - p[1])
         e = edge(d, p[4], p[5])
         g = np.exp(-((d - p[4]) ** 2) / (2 * p[5] ** 2)) / (math.sqrt(2 * math.pi) * p[5])
@@ -70,10 +71,14 @@ def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(6), jac.T @ r)
         except np.linalg.LinAlgError:
             return radius, S_DEFAULT
-        p += step
-        p[5] = abs(p[5])
-        if not (0.5 * radius <= p[4] <= 1.5 * radius and 0.3 <= p[5] <= 3.0):
-            return radius, S_DEFAULT
-        if np.abs(step).max() < 1e-4:
+        # steps limited to 0.5 px (centre, R) and 0.25 px (s): far from the solution the
+        # linearisation overshoots, and a wrong start radius is far
+        lim = np.array([0.5, 0.5, np.inf, np.inf, 0.5, 0.25])
+        p += np.clip(step, -lim, lim)
+        p[5] = min(max(abs(p[5]), 0.2), 4.0)
+        if np.abs(step[[0, 1, 4, 5]]).max() < 1e-4:
             break
+    if not (0.4 * radius <= p[4] <= 2.5 * radius and 0.3 <= p[5] <= 3.0 and p[2] > 0
+            and math.hypot(p[0] - x, p[1] - y) < radius):
+        return radius, S_DEFAULT
     return float(p[4]), float(p[5])

@@ -148,3 +148,20 @@ def test_marker_leaving_the_frame_is_invalid():
                 checked_in += 1
                 assert r.valid[i], f"frame {k}: {n} invalid although inside (y={y:.2f})"
     assert checked_out > 20 and checked_in > 600, (checked_out, checked_in)
+
+
+@pytest.mark.parametrize("radius_cfg", [4.6, 4.0])
+def test_accuracy_at_contrast_to_noise_3_on_the_independent_scene(radius_cfg):
+    """<= 0.2 px RMS (the lab's requirement, issue 12) at contrast/noise 3 (paint 45 below the
+    background, noise 15), markers on the bright strips; also with the config's radius 0.6 px
+    off (the profile's radius is fitted on the first frame). The thresholded centroid alone
+    gave 0.34 px here (bench/tracking.py prints both)."""
+    v = LeafVideo(noise=15.0, contrast=45.0, seed=12)
+    tr = tracker(v, radius=radius_cfg)
+    err = []
+    for k in range(90):
+        r = tr.step(v.frame(k))
+        assert r.valid.all(), f"frame {k}: {r.valid}"
+        err += list(errors(r, v.truth(k)))
+    rms = float(np.sqrt(np.mean(np.square(err))))
+    assert rms <= 0.2, f"RMS {rms:.3f} px"
