@@ -27,8 +27,9 @@ def edge(d: np.ndarray, radius: float, s: float) -> np.ndarray:
 
 def tables(radius: float, s: float) -> tuple[np.ndarray, np.ndarray, float]:
     """E and dE/d(d^2) sampled at NB + 1 points over d^2 in [0, d2max]; d2max covers the
-    disc and its rim out to 4 s beyond R (+ 1 px)."""
-    d2max = (radius + 4.0 * s + 1.0) ** 2
+    disc and its rim out to 3 s beyond R (+ 0.5 px): farther out the pixels carry no position
+    information, only the background's structure."""
+    d2max = (radius + 3.0 * s + 0.5) ** 2
     d2 = np.linspace(0.0, d2max, NB + 1)
     d = np.sqrt(d2)
     e = edge(d, radius, s)

@@ -278,8 +278,8 @@ def _solve4(m, b):
 @numba.njit(cache=True, nogil=True)
 def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y, e_r):
     """Gauss-Newton on (cx, cy, A, B) of sg*img = B + A E(d^2) over the pixels within d2max
-    (tables over d^2, linear interpolation: no erfc/exp per pixel). 3 iterations from the
-    centroid are enough (it starts < 0.5 px off)."""
+    (tables over d^2, linear interpolation: no erfc/exp per pixel). 2 iterations from the
+    centroid are enough (it starts < 0.5 px off; a third moved the RMS by < 0.005 px)."""
     h, w = img.shape
     nb = tab.shape[0] - 1
     inv = nb / d2max
@@ -288,7 +288,7 @@ def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y,
     b = np.empty(4)
     ocx = cx
     ocy = cy
-    for _it in range(3):
+    for _it in range(2):
         for p in range(4):
             b[p] = 0.0
             for q in range(4):

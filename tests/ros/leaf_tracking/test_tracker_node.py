@@ -169,7 +169,7 @@ def test_file_sources_exit_when_done_or_loop(rclpy_node, start_process, config, 
                          "-p", f"source:={folder}", "-p", "fps:=50.0"])
     for proc in (cam, trk):
         try:
-            proc.p.wait(60)
+            proc.p.wait(120)   # start-up alone took 40-80 s at load 20-30
         except Exception:  # noqa: BLE001 - reported below with the output
             pass
         assert proc.p.returncode == 0, proc.output()
@@ -178,7 +178,7 @@ def test_file_sources_exit_when_done_or_loop(rclpy_node, start_process, config, 
     looping = start_process([str(LIB / "tracker_node"), "--ros-args", "-p", f"config:={config}",
                              "-p", f"source:={folder}", "-p", "fps:=50.0", "-p", "loop:=true",
                              "-p", "wait_for_subscribers_s:=30.0"])
-    assert rclpy_node.spin_until(lambda: len(got["/tracking/markers"]) >= 20, 40), \
+    assert rclpy_node.spin_until(lambda: len(got["/tracking/markers"]) >= 20, 120), \
         looping.output()
     assert looping.p.poll() is None
     st = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got["/tracking/markers"]]
@@ -212,6 +212,8 @@ def test_camera_node_feeds_tracker_node(rclpy_node, start_process, config, tmp_p
     ("tracker_node", ["-p", "markers:=['a=10,10']"], "true frame rate is unknown"),
     ("tracker_node", ["-p", "markers:=['a=10,10']", "-p", "fps:=900.0", "-p", "executor:=fast"],
      "tracker_node: executor='fast' is not allowed; one of events, single_threaded"),
+    ("tracker_node", ["-p", "markers:=['a=10,10']", "-p", "fps:=900.0", "-p", "min_snr:=0.3"],
+     "min_snr=0.3 is outside 0.5..100"),
     ("camera_node", [], "camera_node: set the parameter source"),
     ("camera_node", ["-p", "source:={folder}", "-p", "preload_mb:=0.1"],
      "holds more than preload_mb=0.1 MB"),
