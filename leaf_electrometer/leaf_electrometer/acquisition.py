@@ -265,6 +265,8 @@ class Acquisition:
                 backoff = 0.25
                 if self.cfg.buffer_mode == "continuous":
                     self._continuous(inst)
+                else:
+                    self._anchors(inst)  # so that the first run is not stamped by one bound
                 while not self._stop.is_set():
                     self._one_run(inst)
             except InstrumentError as exc:

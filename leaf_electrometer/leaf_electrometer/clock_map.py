@@ -4,11 +4,11 @@ Every observation is a *lower bound* on host-minus-instrument time: the host rea
 just before it sends a command that makes the instrument take a reading now (``:INIT``,
 ``:READ?``), so that reading was taken no earlier than the host time read. A busy host (a
 thread that lost the CPU or the GIL between the clock read and the send, a late write) only
-makes a bound looser, never wrong, so the best bounds are the largest ones: the mapping is the
-*upper envelope* of the bounds, a line (offset + drift) fitted to the largest bound of each
-stretch of instrument time and then raised to touch them. The old anchor took the largest
-midpoint of (before, after) the write: one late "after" on a loaded machine moved every stamp
-2-10 ms late for the next 30 runs.
+makes a bound looser, never wrong, so the best bounds are the largest ones: the offset is the
+largest anchor bound, the drift the slope of the line resting on the best drift bounds (upper
+convex hull, linear programming). The old anchor took the largest midpoint of (before, after)
+the write: one late "after" on a loaded machine moved every stamp 2-10 ms late for the next
+30 runs.
 
 Upper bounds (a reply received after the reading existed) are not used for the offset: on a
 loaded host the receiving side waits for the scheduler or the GIL (5 ms on CPython with a busy
@@ -19,11 +19,8 @@ from __future__ import annotations
 
 from collections import deque
 
-import numpy as np
-
 MIN_SPAN_S = 4.0     # below this the drift is not measurable against the latency noise
-BINS = 8
-FLOOR_S = 2e-4       # noise floor of the bounds' scatter [s]
+BUCKET_S = 0.1       # drift bounds are thinned to the largest per bucket of instrument time
 
 
 class ClockMap:
@@ -36,7 +33,7 @@ class ClockMap:
     late); those give the drift, never the offset.
     """
 
-    def __init__(self, window_s: float = 600.0, max_points: int = 4096) -> None:
+    def __init__(self, window_s: float = 600.0, max_points: int = 8192) -> None:
         self.window_s = window_s
         self._anchors: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._slope: deque[tuple[float, float]] = deque(maxlen=max_points)
@@ -52,8 +49,17 @@ class ClockMap:
         return len(self._anchors)
 
     def add(self, tau: float, host_before: float, anchor: bool = True) -> None:
+        y = float(host_before) - float(tau)
+        if not anchor:
+            # only the largest bound of each 0.1 s can touch the envelope: keep that one
+            key = int(tau // BUCKET_S)
+            if self._slope and int(self._slope[-1][0] // BUCKET_S) == key:
+                if y > self._slope[-1][1]:
+                    self._slope[-1] = (float(tau), y)
+                    self._fit = None
+                return
         pts = self._anchors if anchor else self._slope
-        pts.append((float(tau), float(host_before) - float(tau)))
+        pts.append((float(tau), y))
         # old bounds go once the window has enough newer ones (drift may change slowly)
         while len(pts) > 8 and pts[0][0] < tau - self.window_s:
             pts.popleft()
@@ -84,34 +90,31 @@ class ClockMap:
 
 
 def _envelope_slope(points) -> float | None:
-    """Slope of the upper envelope of (tau, bound): the largest bound of each stretch of
-    instrument time (the rest were late), a Theil-Sen line through those (a stretch that was
-    busy throughout cannot tilt it), shrunk towards 0 by its own uncertainty so that a short or
-    noisy history does not invent a drift. None when the span is too short to say."""
+    """Slope of the upper envelope of (tau, bound) bounds, by linear programming (Moon, Skelly
+    & Towsley 1999): the line lying on or above every bound with the least total gap to them.
+    Every bound is valid (a busy host only lowers one), so the line rests on the best ones and
+    late ones cannot tilt it; it is the edge of the upper convex hull over the span's middle.
+    None when the span is too short to tell drift from the bounds' slack."""
     if len(points) < 4:
         return None
-    tau = np.array([p[0] for p in points])
-    y = np.array([p[1] for p in points])
-    if float(tau.max() - tau.min()) < MIN_SPAN_S:
+    pts = sorted(points)
+    if pts[-1][0] - pts[0][0] < MIN_SPAN_S:
         return None
-    edges = np.linspace(tau.min(), tau.max(), BINS + 1)
-    idx = np.clip(np.searchsorted(edges, tau, side="right") - 1, 0, BINS - 1)
-    bt, by = [], []
-    for b in range(BINS):
-        sel = np.flatnonzero(idx == b)
-        if sel.size:
-            k = sel[int(np.argmax(y[sel]))]
-            bt.append(tau[k])
-            by.append(y[k])
-    if len(bt) < 3:
+    hull: list[tuple[float, float]] = []
+    for p in pts:  # upper hull, monotone chain
+        while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) >= 0.0:
+            hull.pop()
+        hull.append(p)
+    if len(hull) < 2:
         return None
-    bt_a, by_a = np.array(bt), np.array(by)
-    i, j = np.triu_indices(bt_a.size, 1)
-    dt = bt_a[j] - bt_a[i]
-    ok = dt > 0.25 * (bt_a.max() - bt_a.min()) / BINS
-    if ok.sum() < 3:
-        return None
-    slopes = (by_a[j] - by_a[i])[ok] / dt[ok]
-    drift = float(np.median(slopes))
-    se = 1.4826 * float(np.median(np.abs(slopes - drift))) / np.sqrt(bt_a.size)
-    return drift * drift * drift / (drift * drift + se * se) if drift else 0.0
+    # the least gap integrated over the span (not over the points: 24 anchors at the connect
+    # would pull the edge to the first 0.1 s): the hull edge over the span's middle
+    mid = 0.5 * (pts[0][0] + pts[-1][0])
+    for (t0, y0), (t1, y1) in zip(hull, hull[1:]):
+        if t0 <= mid <= t1 and t1 > t0:
+            return float((y1 - y0) / (t1 - t0))
+    return None
+
+
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])

@@ -68,14 +68,16 @@ def stamp_errors(blocks, truth):
     return np.array(err)
 
 
-def within_1ms(err: np.ndarray) -> None:
+def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
     """95 % of the stamps within 1 ms of the truth, none beyond 2.5 ms. The instruments here
     share the host's two cores with the test and (on the lead's machine) ~8 developers: at a
     load of 20-30 their own replies are late by 1-2 ms for stretches, which no host-side
     estimate can see (the old anchor was 2.5-10 ms late here, all of the time)."""
     a = np.abs(err)
+    per_block = [round(float(np.median(stamp_errors([b], truth))) * 1e3, 2)
+                 for b in blocks or [] if stamp_errors([b], truth).size]
     assert np.percentile(a, 95) < 1e-3 and a.max() < 2.5e-3, (
-        np.min(err), np.max(err), np.median(err), np.percentile(a, 95))
+        np.min(err), np.max(err), np.median(err), np.percentile(a, 95), per_block)
 
 
 @pytest.fixture
@@ -99,9 +101,10 @@ def test_stamps_within_1ms_of_the_strict_emulator_while_a_thread_hogs_the_cpu(st
     with Hog():
         acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 16, points=250,
                                 buffer_mode=mode)
-    err = stamp_errors(blocks, emu.truth())
+    truth = emu.truth()
+    err = stamp_errors(blocks, truth)
     assert len(blocks) >= 16 and err.size > 0.8 * 250 * len(blocks)
-    within_1ms(err)
+    within_1ms(err, blocks, truth)
 
 
 def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu():
@@ -114,7 +117,7 @@ def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu
         virt.stop()
     err = stamp_errors(blocks, truth)
     assert len(blocks) >= 14 and err.size > 0.8 * 250 * len(blocks)
-    within_1ms(err)
+    within_1ms(err, blocks, truth)
 
 
 def test_continuous_sampling_has_no_gaps_between_blocks(strict):
