@@ -196,7 +196,7 @@ class Recorder(Node):
     def _record(self, topic: str, data: bytes, info: dict) -> None:
         if self.paused:
             return
-        seen = self._seen.get(topic)
+        seen = self._seen.get(topic) if self._seen else None
         if seen is not None:  # two subscriptions while re-adapting: each sample once
             key = (info["source_timestamp"], info["publication_sequence_number"])
             if key in seen:

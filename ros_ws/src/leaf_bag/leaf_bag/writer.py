@@ -311,6 +311,9 @@ class BagWriter:
         self._open_file()
 
 
+_OP_MESSAGE = int(Opcode.MESSAGE)
+
+
 class _FastIndex(MessageIndex):
     """A chunk's message index written in one pack (the library writes 2 fields per entry)."""
 
@@ -341,6 +344,7 @@ class _FastMessages:
         self._buffer = self._chunk.record_writer._buffer
         self._finalize = writer._Writer__maybe_finalize_chunk
         self._chunk_size = writer._Writer__chunk_size
+        self._pack = self._HEADER.pack
 
     @classmethod
     def for_writer(cls, writer: McapWriter):
@@ -375,13 +379,17 @@ class _FastMessages:
         if not index:
             index = chunk.message_indices[channel_id] = _FastIndex(channel_id=channel_id,
                                                                    records=[])
-        buffer = self._buffer if not self._buffer.closed else self._rebind()
-        index.records.append((log_time, buffer.tell()))
+        buffer = self._buffer
+        if buffer.closed:
+            buffer = self._rebind()
+        offset = buffer.tell()
+        index.records.append((log_time, offset))
         chunk.num_messages += 1
-        buffer.write(self._HEADER.pack(Opcode.MESSAGE, 22 + len(data), channel_id, sequence,
-                                       log_time, publish_time))
+        size = len(data)
+        buffer.write(self._pack(_OP_MESSAGE, 22 + size, channel_id, sequence, log_time,
+                                publish_time))
         buffer.write(data)
-        if buffer.tell() > self._chunk_size:
+        if offset + 31 + size > self._chunk_size:
             self._finalize()
 
     def _rebind(self) -> io.BytesIO:
