@@ -22,3 +22,22 @@ def test_sequence_order():
     assert s.on_state(0.0, ask) == (False, False, True)  # s0 again: publish from here on
     assert s.phase == RUN and s.reset_requests == 2
     assert s.on_state(0.004, ask) == (False, False, True)
+
+
+def test_a_slow_tracker_does_not_let_the_world_run_out():
+    """While nobody has subscribed the world is reset again each time its model time passes
+    REARM_S (once per reset, not per state in flight), so a world with a duration cannot end
+    before the run begins."""
+    from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, REARM_S
+
+    s = StartSequence(enabled=True)
+    ask = lambda: False  # noqa: E731
+    s.on_state(5.0, ask)
+    s.on_state(0.0, ask)  # s0, config written
+    assert s.phase == AWAIT_SUBSCRIBER
+    assert s.on_state(REARM_S - 0.01, ask) == (False, False, False)
+    assert s.on_state(REARM_S + 0.01, ask) == (True, False, False)  # re-arm
+    assert s.on_state(REARM_S + 0.02, ask) == (False, False, False)  # in flight: no 2nd reset
+    assert s.on_state(0.0, ask) == (False, False, False)  # restarted from s0, still waiting
+    assert s.on_state(REARM_S + 0.01, ask) == (True, False, False)  # and again
+    assert s.phase == AWAIT_SUBSCRIBER and s.reset_requests == 3
