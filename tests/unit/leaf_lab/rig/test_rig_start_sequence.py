@@ -38,6 +38,7 @@ def test_a_slow_tracker_does_not_let_the_world_run_out():
     assert s.on_state(REARM_S - 0.01, ask) == (False, False, False)
     assert s.on_state(REARM_S + 0.01, ask) == (True, False, False)  # re-arm
     assert s.on_state(REARM_S + 0.02, ask) == (False, False, False)  # in flight: no 2nd reset
-    assert s.on_state(0.0, ask) == (False, False, False)  # restarted from s0, still waiting
+    # restarted from s0 (its first states lost from a full queue: seen at load 20), waiting
+    assert s.on_state(0.3, ask) == (False, False, False)
     assert s.on_state(REARM_S + 0.01, ask) == (True, False, False)  # and again
     assert s.phase == AWAIT_SUBSCRIBER and s.reset_requests == 3

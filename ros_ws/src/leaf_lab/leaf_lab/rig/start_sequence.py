@@ -43,7 +43,8 @@ class StartSequence:
                 return False, True, False
             return False, False, False
         if self.phase == AWAIT_SUBSCRIBER:
-            if t_model_s <= FRESH_S:
+            if t_model_s < REARM_S:
+                # restarted (the t = 0 state itself may have been lost from a full queue)
                 self._rearmed = False
             if subscribed():
                 self.phase = AWAIT_RESTART
