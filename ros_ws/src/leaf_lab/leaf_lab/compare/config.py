@@ -33,9 +33,10 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
     "merge_gap_s": (0.0, 1.0, "a release followed by a re-contact within this time is a "
                               "bounce of one contact episode (all sources, leaf_common."
                               "contacts) [s]"),
-    "charge_window_s": (0.001, 1.0, "half window of the predicted charge per contact, "
-                                    "Q(onset + w) - Q(onset - w): the electrometer detector's "
-                                    "window_s [s]"),
+    "charge_window_s": (0.0, 1.0, "half window w of the predicted charge per contact: the "
+                                  "electrometer detector's window_s; 0 = the detector's default "
+                                  "for electrical_quantity (leaf_electrometer.detection."
+                                  "DEFAULT_WINDOW_S) [s]"),
     "teng_area_m2": (1e-8, 1.0, "TENG contact area S of the predicted charge [m^2]"),
     "teng_sigma_c_m2": (1e-9, 1e-2, "TENG tribo-charge density sigma of the prediction "
                                     "[C/m^2]"),
@@ -70,8 +71,9 @@ CHOICES: dict[str, tuple[str, ...]] = {
 }
 DESCRIPTIONS: dict[str, str] = {
     "charge_estimator": "predicted charge per contact from the TENG's Q(t): detector = the "
-                        "electrometer detector's estimator (integral over +-charge_window_s "
-                        "minus the side baseline), step = Q(onset - w) - Q(onset + w)",
+                        "electrometer detector's estimator for electrical_quantity (voltage, "
+                        "current: integral over +-w minus the side baseline; charge: the "
+                        "step), step = Q(onset - w) - Q(onset + w)",
     "offset_mode": "fixed: use time_offset_s; estimate: add the per-window cross-correlation lag",
     "match_source": "measured impacts matched against the model's: electrical events, tracked "
                     "separation, or auto (electrical once any electrical event arrived)",
@@ -93,7 +95,7 @@ class CompareConfig:
     episode_gap_m: float = 0.2e-3
     offset_search_s: float = 0.06  # below half the period of the 5-7 Hz lamina flapping
     merge_gap_s: float = 0.03  # leaf_common.contacts.MERGE_GAP_S
-    charge_window_s: float = 0.01  # leaf_electrometer detector window_s
+    charge_window_s: float = 0.0  # 0: leaf_electrometer.detection.DEFAULT_WINDOW_S
     charge_estimator: str = "detector"
     # the TENG of the prediction: leaf_common.teng.TengParams defaults (= the virtual 6517B's)
     teng_area_m2: float = 5e-4

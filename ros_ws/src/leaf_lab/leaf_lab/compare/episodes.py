@@ -144,8 +144,21 @@ def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -
     return float(abs(inside - 0.5 * (pre + post) * (2 * w) / side))
 
 
+def charge_reading(cfg: CompareConfig, quantity: str) -> tuple[float, str]:
+    """(half window w, estimator) of the predicted charge: what the electrometer's detector
+    does for this quantity (its window default unless charge_window_s is set; the step for
+    charge readings, which the detector takes without side baselines)."""
+    from leaf_electrometer.detection import DEFAULT_WINDOW_S
+
+    w = cfg.charge_window_s or DEFAULT_WINDOW_S.get(quantity, DEFAULT_WINDOW_S["voltage"])
+    estimator = cfg.charge_estimator
+    if estimator == "detector" and quantity == "charge":
+        estimator = "step"
+    return w, estimator
+
+
 def model_episodes(data: CompareData, cfg: CompareConfig,
-                   teng: TengPrediction | None) -> SourceEpisodes:
+                   teng: TengPrediction | None, quantity: str = "voltage") -> SourceEpisodes:
     """From the model's contact events, or (when it publishes none) from its gap. Charge per
     onset: the TENG prediction read by charge_estimator (with "step", the event's own charge_c
     where the model sends one: leaf_sim.electrical computes that step)."""
@@ -155,16 +168,16 @@ def model_episodes(data: CompareData, cfg: CompareConfig,
         mod = data.model.all()
         src = _from_gap(mod["t"], mod["gap"], cfg)
     if teng is not None:
-        w = cfg.charge_window_s
+        w, estimator = charge_reading(cfg, quantity)
         for k, e in enumerate(src.episodes):
             if not math.isfinite(e.onset_s):
                 continue
-            if cfg.charge_estimator == "step" and math.isfinite(src.onset_charge_c[k]):
+            if estimator == "step" and math.isfinite(src.onset_charge_c[k]):
                 continue  # the model's own event charge is the step Q(t + w) - Q(t - w)
-            reach = 3 * w if cfg.charge_estimator == "detector" else w
+            reach = 3 * w if estimator == "detector" else w
             if e.onset_s - reach < teng.t[0] or e.onset_s + reach > teng.t[-1]:
                 continue  # the window reaches outside the modelled stretch
-            src.onset_charge_c[k] = predicted_charge(teng, e.onset_s, w, cfg.charge_estimator)
+            src.onset_charge_c[k] = predicted_charge(teng, e.onset_s, w, estimator)
     return src
 
 

@@ -346,7 +346,10 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
         ax.set_ylabel("charge per contact [nC]")
         ax.set_xlabel(xlabel)
         ax.set_ylim(bottom=0)
-        ax.set_title(f"Charge per contact (Q over ±{cfg.charge_window_s * 1e3:g} ms around the "
+        from leaf_lab.compare.episodes import charge_reading
+
+        w, how = charge_reading(cfg, ctx.quantity)
+        ax.set_title(f"Charge per contact ({how} estimate over ±{w * 1e3:g} ms around the "
                      "onset)")
         ax.legend(fontsize=8)
         paths["charge_per_contact"] = _save(fig, out / "charge_per_contact.png")

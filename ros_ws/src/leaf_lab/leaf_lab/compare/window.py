@@ -133,7 +133,8 @@ class Context:
 
 def context(data: CompareData, cfg: CompareConfig, quantity: str = "voltage") -> Context:
     teng = ep.teng_prediction(data, cfg)
-    return Context(teng, ep.model_episodes(data, cfg, teng), ep.tracked_episodes(data, cfg),
+    return Context(teng, ep.model_episodes(data, cfg, teng, quantity),
+                   ep.tracked_episodes(data, cfg),
                    ep.electrical_episodes(data, cfg), quantity)
 
 
