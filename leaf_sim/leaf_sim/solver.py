@@ -113,6 +113,7 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
     (t_s, speed_mps) tuple of measured samples. y0 overrides the start state
     [phi_N, phi_A, phi'_N, phi'_A].
     """
+    _rigid_only(pair)
     t_end = check_range("t_end_s", t_end_s, 0.0, 1e6, "s")
     s = pair.solver
     rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
@@ -153,6 +154,14 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
                      valid_until_s=t_bad, invalid_reason=why, **obs)
 
 
+def _rigid_only(pair: PairParams) -> None:
+    """The rigid solver must not silently run a pair asked to be flexible."""
+    if pair.lamina_model != "rigid":
+        raise ModelError(f"lamina_model = {pair.lamina_model!r}: this solver is the rigid "
+                         "model; use leaf_sim.flex_solver.simulate_flexible (not yet in "
+                         "sim_node, sweep, drop_test, reproduce_paper)")
+
+
 def _check_y0(y0) -> np.ndarray:
     y = np.asarray(y0, dtype=float).reshape(-1)
     if y.size != 4 or not np.all(np.isfinite(y)):
@@ -168,6 +177,7 @@ class Stepper:
     """
 
     def __init__(self, pair: PairParams, wind=None, y0: np.ndarray | None = None) -> None:
+        _rigid_only(pair)
         self._pair0 = pair
         self._series = _as_series(wind)
         self._y0_override = None if y0 is None else _check_y0(y0)

@@ -103,3 +103,14 @@ def test_rigid_model_takes_the_distributed_inertia():
     ratio = math.sqrt(art.jt_kgm2 / dist.jt_kgm2)
     assert 0.85 < ratio < 0.87  # issue 16: J_P ~ 1.33 m l^2
     assert f_dist / f_point == pytest.approx(ratio, rel=0.01)
+
+
+def test_rigid_solver_refuses_a_flexible_pair():
+    """lamina_model: flexible must not run the rigid model silently (sim_node, sweep)."""
+    from leaf_sim.solver import Stepper, simulate
+
+    pair = load_pair(overrides={"lamina_model": "flexible"})
+    with pytest.raises(ModelError, match="lamina_model = 'flexible'"):
+        simulate(pair, 0.1)
+    with pytest.raises(ModelError, match="simulate_flexible"):
+        Stepper(pair)
