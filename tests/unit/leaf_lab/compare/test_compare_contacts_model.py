@@ -93,6 +93,8 @@ def test_the_models_own_electrical_output_gives_the_same_prediction():
     mod = data.model.all()
     block = PredictedTeng(P()).feed(mod["t"] - T0, mod["gap"])
     data.model_charge.extend(block.t_s + T0, block.charge_c)
+    # repeated stamps with other values (overlapping blocks, seen in a rig run)
+    data.model_charge.extend(block.t_s[100:300] + T0, block.charge_c[100:300] + 1e-11)
     theirs = whole_run(data, CompareConfig())
     assert theirs.charge_per_contact_model_c == pytest.approx(
         own.charge_per_contact_model_c, rel=0.02)

@@ -81,8 +81,13 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
     ok = np.isfinite(mc["q"])
     if np.count_nonzero(ok) >= 3:
         t, q = mc["t"][ok], mc["q"][ok]
-        i = np.concatenate([[0.0], np.diff(q) / np.maximum(np.diff(t), 1e-12)])
-        return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
+        # one sample per stamp: the blocks' stamps (header + i * period) repeat where blocks
+        # overlap (seen: 3287 of 13310 in a rig run), and dQ over dt = 0 made the energy 1e15x
+        keep = np.concatenate([[True], np.diff(t) > 0])
+        t, q = t[keep], q[keep]
+        if len(t) >= 3:
+            i = np.concatenate([[0.0], np.diff(q) / np.diff(t)])
+            return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
     mod = data.model.all()
     t, g = mod["t"], mod["teng_gap"]
     ok = np.isfinite(g)
