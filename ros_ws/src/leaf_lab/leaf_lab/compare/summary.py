@@ -303,14 +303,20 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
         fig, ax = plt.subplots(figsize=(8, 1.2 + 0.6 * len(rows)))
         for k, (name, color_key, src, shift) in enumerate(rows):
             on, rel = src.onsets + shift, src.releases + shift
-            spans = [(o if math.isfinite(o) else 0.0,
-                      (r if math.isfinite(r) else t_end) - (o if math.isfinite(o) else 0.0))
-                     for o, r in zip(on, rel)]
-            spans = [(a, w) for a, w in spans if w > 0 and a + w >= 0]
+            last = len(on) - 1
+            spans, shown = [], 0
+            for j, (o, r) in enumerate(zip(on, rel)):
+                if (not math.isfinite(r) and j != last) or (not math.isfinite(o) and j != 0):
+                    continue  # a release (onset) not seen between two contacts: no bar
+                a = max(o, 0.0) if math.isfinite(o) else 0.0
+                b = r if math.isfinite(r) else t_end
+                if b > a and b >= 0:  # nothing from before the wind test started
+                    spans.append((a, b - a))
+                    shown += 1
             ax.broken_barh(spans, (k - 0.3, 0.6), color=COLORS[color_key], alpha=0.35)
             ax.plot(on[np.isfinite(on) & (on >= 0)], np.full(np.count_nonzero(
                 np.isfinite(on) & (on >= 0)), k), "|", color=COLORS[color_key], ms=14,
-                label=f"{name}: {len(src.episodes)} episodes (| = onset)")
+                label=f"{name}: {shown} episodes (| = onset)")
         ax.set_yticks(range(len(rows)), [r[0] for r in rows])
         ax.set_ylim(-0.6, len(rows) - 0.4)
         ax.set_xlim(0, t_end)
