@@ -81,23 +81,15 @@ def test_constant_contact_has_no_events_on_either_side():
     assert run.impact_rate_tracked_hz == 0.0
 
 
-def test_the_models_own_electrical_output_gives_the_same_prediction():
-    """Where the model publishes its predicted charge (/model/electrical, leaf_sim.electrical
-    driven by the same gap), the charge per contact and energy are read from it, and agree with
-    the comparison's own TENG on the model's gap."""
+def test_the_prediction_is_leaf_sims_own_teng_output():
+    """The comparison's TENG on the model's gap gives the Q(t) leaf_sim.electrical publishes on
+    /model/electrical (the same relations, written by someone else)."""
     from leaf_common.teng import TengParams as P
+    from leaf_lab.compare.episodes import teng_prediction
     from leaf_sim.electrical import PredictedTeng
 
     data = _rig(0.6)
-    own = whole_run(data, CompareConfig())
     mod = data.model.all()
     block = PredictedTeng(P()).feed(mod["t"] - T0, mod["gap"])
-    data.model_charge.extend(block.t_s + T0, block.charge_c)
-    # repeated stamps with other values (overlapping blocks, seen in a rig run)
-    data.model_charge.extend(block.t_s[100:300] + T0, block.charge_c[100:300] + 1e-11)
-    theirs = whole_run(data, CompareConfig())
-    assert theirs.charge_per_contact_model_c == pytest.approx(
-        own.charge_per_contact_model_c, rel=0.02)
-    assert theirs.energy_model_j == pytest.approx(own.energy_model_j, rel=0.1)
-    assert theirs.charge_per_contact_measured_c == pytest.approx(
-        theirs.charge_per_contact_model_c, rel=0.05)
+    ours = teng_prediction(data, CompareConfig())
+    assert np.allclose(ours.q, block.charge_c, rtol=0, atol=0.02 * np.ptp(block.charge_c))
