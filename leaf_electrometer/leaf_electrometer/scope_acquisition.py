@@ -25,6 +25,8 @@ class ScopeConfig(AcquisitionConfig):
     points_mode: str = "RAW"
     timebase_s_per_div: float = 0.05
     detect_channel: str = "CHAN1"
+    # a scope captures one waveform per run: the 6517B's continuous ring does not apply
+    buffer_mode: str = "runs"
 
 
 class ScopeAcquisition(Acquisition):
@@ -56,6 +58,9 @@ class ScopeAcquisition(Acquisition):
         self._ever_connected = True
         self.stats.connected = True
         return scope
+
+    def _anchors(self, scope: InfiniiVision7000) -> None:  # type: ignore[override]
+        """The scope stamps each capture itself; the 6517B's :READ? clock anchors do not apply."""
 
     def _one_run(self, scope: InfiniiVision7000) -> None:  # type: ignore[override]
         t_dig = self.clock()

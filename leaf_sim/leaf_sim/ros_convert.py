@@ -145,11 +145,22 @@ class _Template:
         self.nsec_off = find(struct.pack("<I", _NSEC), "stamp.nanosec")
         self.bool_off = []
         for path in bools:
-            _set(msg, path, True)
-            flipped = bytes(serialize(msg))
-            _set(msg, path, False)
-            diff = [i for i, (a, b) in enumerate(zip(base, flipped)) if a != b]
-            if len(diff) != 1 or len(flipped) != len(base):
+            # Fast CDR leaves alignment padding uninitialised, so two serialisations may differ
+            # in padding bytes too: the field is the one byte that is 0 with False and 1 with
+            # True in every one of a few independent pairs.
+            cands: set[int] | None = None
+            for _ in range(4):
+                _set(msg, path, False)
+                off = bytes(serialize(msg))
+                _set(msg, path, True)
+                on = bytes(serialize(msg))
+                _set(msg, path, False)
+                if len(on) != len(off) or len(off) != len(base):
+                    raise ValueError(f"template: bool field {path} changes the message length")
+                hits = {i for i, (a, b) in enumerate(zip(off, on)) if a == 0 and b == 1}
+                cands = hits if cands is None else cands & hits
+            diff = sorted(cands or ())
+            if len(diff) != 1:
                 raise ValueError(f"template: bool field {path} not located")
             self.bool_off.append(diff[0])
         self.base = np.frombuffer(base, dtype=np.uint8)
