@@ -32,15 +32,18 @@ def publish(topic: str, kind: str, rate: float, duration: float) -> None:
     import rclpy
     from rclpy.node import Node
     from rclpy.qos import QoSProfile
+
     rclpy.init()
     node = Node("bench_publisher")
     if kind == "image":
         from sensor_msgs.msg import Image
+
         msg = Image(height=480, width=640, encoding="mono8", step=640)
         msg.data = bytes(640 * 480)
         cls = Image
     else:
         from std_msgs.msg import String
+
         cls, msg = String, String()
     pub = node.create_publisher(cls, topic, QoSProfile(depth=1000))
     deadline = time.monotonic() + 30
@@ -82,6 +85,7 @@ def bare(topic: str, kind: str) -> None:
     from rclpy.qos import QoSProfile
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import String
+
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     node = Node("bench_bare")
@@ -97,8 +101,9 @@ def bare(topic: str, kind: str) -> None:
                     return
             count[0] += 1
 
-    subs.append(node.create_subscription(String, topic, on_message, QoSProfile(depth=1000),
-                                         raw=True))
+    subs.append(
+        node.create_subscription(String, topic, on_message, QoSProfile(depth=1000), raw=True)
+    )
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
@@ -110,15 +115,23 @@ def bare(topic: str, kind: str) -> None:
 
 
 def _env(domain: int) -> dict[str, str]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1",
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain),
+        PYTHONUNBUFFERED="1",
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
     return env
 
 
 def _run_publisher(env, topic, kind, rate, duration) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--publish", topic, kind, str(rate),
-                          str(duration)], env=env, capture_output=True, text=True,
-                         timeout=duration + 60)
+    out = subprocess.run(
+        [sys.executable, __file__, "--publish", topic, kind, str(rate), str(duration)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=duration + 60,
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -135,9 +148,15 @@ def _stop(proc: subprocess.Popen) -> str:
 def record_run(env, work: Path, name: str, kind: str, rate: float, duration: float) -> dict:
     """Recorder + publisher; returns published, recorded, reported loss, bytes, seconds."""
     from leaf_bag import BagReader
+
     bag = work / name
-    rec = subprocess.Popen([str(RECORDER), "--topics", "/bench", "-o", str(bag)], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rec = subprocess.Popen(
+        [str(RECORDER), "--topics", "/bench", "-o", str(bag)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     pub = _run_publisher(env, "/bench", kind, rate, duration)
     _stop(rec)
     reader = BagReader(bag)
@@ -146,20 +165,37 @@ def record_run(env, work: Path, name: str, kind: str, rate: float, duration: flo
     size = sum(f.stat().st_size for f in bag.glob("*.mcap"))
     span = reader.metadata.duration_ns / 1e9
     shutil.rmtree(bag)
-    return {"published": pub["published"], "pub_seconds": pub["seconds"], "recorded": recorded,
-            "reported_gaps": loss.get("sequence_gaps", 0),
-            "reported_mw_lost": loss.get("middleware_lost", 0), "bytes": size, "span": span}
+    return {
+        "published": pub["published"],
+        "pub_seconds": pub["seconds"],
+        "recorded": recorded,
+        "reported_gaps": loss.get("sequence_gaps", 0),
+        "reported_mw_lost": loss.get("middleware_lost", 0),
+        "bytes": size,
+        "span": span,
+    }
 
 
 def flood_run(env, work: Path, duration: float) -> dict:
     """One flooding publisher, the recorder and the bare subscriber listening side by side:
     both see the same offered load and the same machine at the same moment."""
     from leaf_bag import BagReader
+
     bag = work / "flood"
-    sub = subprocess.Popen([sys.executable, __file__, "--bare", "/bench", "small"], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    rec = subprocess.Popen([str(RECORDER), "--topics", "/bench", "-o", str(bag)], env=env,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sub = subprocess.Popen(
+        [sys.executable, __file__, "--bare", "/bench", "small"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    rec = subprocess.Popen(
+        [str(RECORDER), "--topics", "/bench", "-o", str(bag)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     time.sleep(2.0)  # both subscribed before the publisher starts (it waits for one)
     pub = _run_publisher(env, "/bench", "small", 0, duration)
     out = _stop(sub)
@@ -169,8 +205,11 @@ def flood_run(env, work: Path, duration: float) -> dict:
         raise RuntimeError(f"bare subscriber printed no count:\n{out}")
     recorded = BagReader(bag).topics["/bench"].message_count
     shutil.rmtree(bag)
-    return {"published": pub["published"], "bare": json.loads(lines[-1])["received"],
-            "recorded": recorded}
+    return {
+        "published": pub["published"],
+        "bare": json.loads(lines[-1])["received"],
+        "recorded": recorded,
+    }
 
 
 def main() -> None:
@@ -194,30 +233,38 @@ def main() -> None:
             lost = r["published"] - r["recorded"]
             r["loss_exact"] = lost == r["reported_gaps"]
             results[name] = r
-            print(f"{name}: recorded/published {r['recorded']}/{r['published']} "
-                  f"({r['published'] / r['pub_seconds']:.0f} msg/s offered); missing "
-                  f"{lost}, reported by sequence {r['reported_gaps']} "
-                  f"(exact: {r['loss_exact']}), middleware-reported {r['reported_mw_lost']}")
+            print(
+                f"{name}: recorded/published {r['recorded']}/{r['published']} "
+                f"({r['published'] / r['pub_seconds']:.0f} msg/s offered); missing "
+                f"{lost}, reported by sequence {r['reported_gaps']} "
+                f"(exact: {r['loss_exact']}), middleware-reported {r['reported_mw_lost']}"
+            )
         flood = 5.0
         ratios = []
         for _ in range(2):  # twice: one run on a shared machine is noisy
             f = flood_run(env, work, flood)
             ratios.append(f["recorded"] / f["bare"] if f["bare"] else 0.0)
-            print(f"flood {flood:.0f} s, {f['published']} published as fast as possible: bare "
-                  f"raw subscriber received {f['bare']} ({f['bare'] / flood:.0f} msg/s), "
-                  f"recorder recorded {f['recorded']} ({f['recorded'] / flood:.0f} msg/s); "
-                  f"ratio {ratios[-1]:.3f}")
+            print(
+                f"flood {flood:.0f} s, {f['published']} published as fast as possible: bare "
+                f"raw subscriber received {f['bare']} ({f['bare'] / flood:.0f} msg/s), "
+                f"recorder recorded {f['recorded']} ({f['recorded'] / flood:.0f} msg/s); "
+                f"ratio {ratios[-1]:.3f}"
+            )
         ratio = sum(ratios) / len(ratios)
         print(f"recorder/bare ratio, mean of {len(ratios)}: {ratio:.3f} (target >= 0.9)")
         im = record_run(env, work, "image", "image", 200.0, 5.0)
         mbps = im["bytes"] / 1e6 / im["span"] if im["span"] else 0.0
-        print(f"images 640x480 mono8 @200 Hz, 5 s: recorded/published {im['recorded']}/"
-              f"{im['published']}, reported missing {im['reported_gaps']}; {mbps:.1f} MB/s "
-              f"written ({im['bytes'] / 1e6:.0f} MB in {im['span']:.2f} s)")
+        print(
+            f"images 640x480 mono8 @200 Hz, 5 s: recorded/published {im['recorded']}/"
+            f"{im['published']}, reported missing {im['reported_gaps']}; {mbps:.1f} MB/s "
+            f"written ({im['bytes'] / 1e6:.0f} MB in {im['span']:.2f} s)"
+        )
         loss_1k = 1 - results["1k"]["recorded"] / results["1k"]["published"]
         loss_4k = 1 - results["4k"]["recorded"] / results["4k"]["published"]
-        print(f"BENCH bags ratio={ratio:.3f} loss_1k={loss_1k:.4f} loss_4k={loss_4k:.4f} "
-              f"image_mbps={mbps:.1f}")
+        print(
+            f"BENCH bags ratio={ratio:.3f} loss_1k={loss_1k:.4f} loss_4k={loss_4k:.4f} "
+            f"image_mbps={mbps:.1f}"
+        )
     finally:
         shutil.rmtree(work, ignore_errors=True)
 

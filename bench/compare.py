@@ -38,14 +38,24 @@ def run(label: str, world_like_model: bool, args, out: Path, env: dict) -> tuple
     if ros2 is None:
         raise SystemExit("bench/compare.py: no ros2 on PATH; source ros_ws/setup.bash")
     bag, report = out / label, out / f"{label}_report"
-    cmd = [ros2, "launch", "leaf_lab", "virtual_wind_test.launch.yaml",
-           f"duration:={args.duration}", f"mu:={args.mu}", f"kappa:={args.kappa}",
-           f"wind_speed:={args.wind_speed}", f"bag:={bag}", f"report_dir:={report}",
-           f"scpi_port:={_free_port()}",
-           f"world_like_model:={'true' if world_like_model else 'false'}"]
+    cmd = [
+        ros2,
+        "launch",
+        "leaf_lab",
+        "virtual_wind_test.launch.yaml",
+        f"duration:={args.duration}",
+        f"mu:={args.mu}",
+        f"kappa:={args.kappa}",
+        f"wind_speed:={args.wind_speed}",
+        f"bag:={bag}",
+        f"report_dir:={report}",
+        f"scpi_port:={_free_port()}",
+        f"world_like_model:={'true' if world_like_model else 'false'}",
+    ]
     with (out / f"{label}.log").open("w") as log:
-        p = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
-                             start_new_session=True)
+        p = subprocess.Popen(
+            cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
         root = psutil.Process(p.pid)
         samples: list[float] = []
         procs: dict[int, psutil.Process] = {}
@@ -70,7 +80,7 @@ def run(label: str, world_like_model: bool, args, out: Path, env: dict) -> tuple
     if not summary.exists():
         raise SystemExit(f"no summary from the {label} run; see {out}/{label}.log")
     # the busy middle of the run (start-up and stop excluded)
-    busy = sorted(samples)[len(samples) // 2:] if samples else [NAN]
+    busy = sorted(samples)[len(samples) // 2 :] if samples else [NAN]
     return json.loads(summary.read_text()), sum(busy) / len(busy)
 
 
@@ -82,8 +92,12 @@ def main() -> int:
     ap.add_argument("--wind-speed", type=float, default=6.0)
     ap.add_argument("--out", default=tempfile.mkdtemp(prefix="bench_compare_"))
     a = ap.parse_args()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     res = {}
@@ -91,15 +105,17 @@ def main() -> int:
         doc, cpu = run(label, like, a, out, env)
         w = doc["whole_run"] or {}
         res[label] = (w, cpu)
-        print(f"{label:9s}: score {w.get('agreement_score')}, terms {w.get('score_terms')}, "
-              f"impacts/s model {w.get('impact_rate_model_hz')} electrical "
-              f"{w.get('impact_rate_electrical_hz')} tracked {w.get('impact_rate_tracked_hz')}, "
-              f"event P {w.get('event_precision')} R {w.get('event_recall')}, charge/contact "
-              f"{w.get('charge_per_contact_model_c')} / {w.get('charge_per_contact_measured_c')}"
-              f" C, energy {w.get('energy_model_j')} / {w.get('energy_measured_j')} J, rms_yc "
-              f"a/n {w.get('rms_yc_artificial_m')}/{w.get('rms_yc_natural_m')} m, outcome "
-              f"{w.get('outcome_model')}/{w.get('outcome_measured')}, cpu {cpu:.0f} %",
-              flush=True)
+        print(
+            f"{label:9s}: score {w.get('agreement_score')}, terms {w.get('score_terms')}, "
+            f"impacts/s model {w.get('impact_rate_model_hz')} electrical "
+            f"{w.get('impact_rate_electrical_hz')} tracked {w.get('impact_rate_tracked_hz')}, "
+            f"event P {w.get('event_precision')} R {w.get('event_recall')}, charge/contact "
+            f"{w.get('charge_per_contact_model_c')} / {w.get('charge_per_contact_measured_c')}"
+            f" C, energy {w.get('energy_model_j')} / {w.get('energy_measured_j')} J, rms_yc "
+            f"a/n {w.get('rms_yc_artificial_m')}/{w.get('rms_yc_natural_m')} m, outcome "
+            f"{w.get('outcome_model')}/{w.get('outcome_measured')}, cpu {cpu:.0f} %",
+            flush=True,
+        )
     print(f"bags and summaries in {out}")
     e, d = res["equal"][0], res["different"][0]
 
@@ -109,11 +125,13 @@ def main() -> int:
 
     qm, qs = g(e, "charge_per_contact_model_c"), g(e, "charge_per_contact_measured_c")
     ratio = qs / qm if qm else NAN
-    print(f"BENCH compare score_equal={g(e, 'agreement_score'):.3f} "
-          f"score_different={g(d, 'agreement_score'):.3f} "
-          f"event_f1_equal={g(e, 'event_f1'):.3f} event_f1_different={g(d, 'event_f1'):.3f} "
-          f"charge_ratio_equal={ratio:.3f} "
-          f"cpu_percent={res['equal'][1]:.0f} duration_s={a.duration:g} mu={a.mu:g}")
+    print(
+        f"BENCH compare score_equal={g(e, 'agreement_score'):.3f} "
+        f"score_different={g(d, 'agreement_score'):.3f} "
+        f"event_f1_equal={g(e, 'event_f1'):.3f} event_f1_different={g(d, 'event_f1'):.3f} "
+        f"charge_ratio_equal={ratio:.3f} "
+        f"cpu_percent={res['equal'][1]:.0f} duration_s={a.duration:g} mu={a.mu:g}"
+    )
     return 0
 
 

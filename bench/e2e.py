@@ -56,10 +56,14 @@ def _set_compare_params(node, executor, rate_hz: float, settle_s: float) -> bool
     cli = node.create_client(SetParameters, "/compare_node/set_parameters")
     if not cli.wait_for_service(timeout_sec=20.0):
         return False
-    req = SetParameters.Request(parameters=[
-        Parameter(name=n, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                               double_value=v))
-        for n, v in (("rate_hz", rate_hz), ("settle_s", settle_s))])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter(
+                name=n, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+            )
+            for n, v in (("rate_hz", rate_hz), ("settle_s", settle_s))
+        ]
+    )
     fut = cli.call_async(req)
     executor.spin_until_future_complete(fut, timeout_sec=20.0)
     return fut.done() and all(r.successful for r in fut.result().results)
@@ -76,9 +80,13 @@ def _tree(pid: int) -> list[psutil.Process]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=30.0, help="seconds of wind (default 30)")
-    ap.add_argument("--camera-fps", type=float, default=100.0,
-                    help="virtual camera rate (<= the world's 500 Hz; default 100, the launch's;"
-                         " 900 is out of reach: docs/rig.md)")
+    ap.add_argument(
+        "--camera-fps",
+        type=float,
+        default=100.0,
+        help="virtual camera rate (<= the world's 500 Hz; default 100, the launch's;"
+        " 900 is out of reach: docs/rig.md)",
+    )
     ap.add_argument("--rate-hz", type=float, default=20.0, help="compare_node rate (default 20)")
     ap.add_argument("--settle-s", type=float, default=0.02, help="compare_node settle_s")
     a = ap.parse_args(argv)
@@ -88,15 +96,29 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(tempfile.mkdtemp(prefix="bench_e2e_"))
     domain = 101 + os.getpid() % 50  # outside the tests' 1..100
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(domain),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [ros2, "launch", "leaf_lab", "virtual_wind_test.launch.yaml", "world_like_model:=true",
-           f"duration:={float(a.duration)}", f"camera_fps:={float(a.camera_fps)}",
-           f"bag:={out / 'bag'}", f"report_dir:={out / 'report'}", f"scpi_port:={_free_port()}"]
+    cmd = [
+        ros2,
+        "launch",
+        "leaf_lab",
+        "virtual_wind_test.launch.yaml",
+        "world_like_model:=true",
+        f"duration:={float(a.duration)}",
+        f"camera_fps:={float(a.camera_fps)}",
+        f"bag:={out / 'bag'}",
+        f"report_dir:={out / 'report'}",
+        f"scpi_port:={_free_port()}",
+    ]
     log = open(out / "launch.log", "w")
-    launch = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
-                              start_new_session=True)
+    launch = subprocess.Popen(
+        cmd, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+    )
     try:
         return _measure(a, launch, out)
     finally:
@@ -130,11 +152,18 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     def stamp(h) -> int:
         return h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
 
-    node.create_subscription(TrackedLeaves, "/tracking/leaves",
-                             lambda m: tracked.append((stamp(m.header), ns())),
-                             QoSProfile(depth=2000))
-    node.create_subscription(ComparisonMetrics, "/compare/metrics",
-                             lambda m: metrics.append((stamp(m.header), ns())), 100)
+    node.create_subscription(
+        TrackedLeaves,
+        "/tracking/leaves",
+        lambda m: tracked.append((stamp(m.header), ns())),
+        QoSProfile(depth=2000),
+    )
+    node.create_subscription(
+        ComparisonMetrics,
+        "/compare/metrics",
+        lambda m: metrics.append((stamp(m.header), ns())),
+        100,
+    )
 
     def on_diag(m) -> None:
         for s in m.status:
@@ -146,8 +175,11 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     while not metrics and time.monotonic() < deadline and launch.poll() is None:
         ex.spin_once(timeout_sec=0.1)
     if not metrics:
-        print(f"bench e2e: no /compare/metrics within {STARTUP_TIMEOUT_S:g} s; log "
-              f"{out / 'launch.log'}", file=sys.stderr)
+        print(
+            f"bench e2e: no /compare/metrics within {STARTUP_TIMEOUT_S:g} s; log "
+            f"{out / 'launch.log'}",
+            file=sys.stderr,
+        )
         return 1
     if not _set_compare_params(node, ex, a.rate_hz, a.settle_s):
         print("bench e2e: could not set compare_node rate_hz/settle_s", file=sys.stderr)
@@ -191,24 +223,36 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         print("bench e2e: no metric in the steady part", file=sys.stderr)
         return 1
     lm, lt = np.array(lat_metric), np.array(lat_meas)
-    print(f"rig: world/model 500 Hz, camera {a.camera_fps:g} fps requested, 640x480; compare "
-          f"rate {a.rate_hz:g} Hz, settle {a.settle_s:g} s; {t1 - t0:.1f} s measured")
-    print(f"tracked {fps:.0f} fps achieved (tracker diagnostics: fps {diag.get('fps')}, dropped "
-          f"frames {diag.get('dropped_frames')} of {diag.get('frames')} tracked)")
-    print(f"measurement latency (stamp -> /tracking/leaves here): p50 {np.median(lt):.1f} ms, "
-          f"p95 {np.percentile(lt, 95):.1f} ms, n={len(lt)}")
-    print(f"metric latency (newest measurement in the window -> /compare/metrics here): p50 "
-          f"{np.median(lm):.1f} ms, p95 {np.percentile(lm, 95):.1f} ms, max {lm.max():.1f} ms, "
-          f"n={len(lm)}")
-    print(f"CPU of the rig ({len(procs)} processes): {cpu:.0f} % of one core "
-          f"({cpu / psutil.cpu_count():.0f} % of the {psutil.cpu_count()}-core machine); "
-          f"machine load average {os.getloadavg()[0]:.1f}")
+    print(
+        f"rig: world/model 500 Hz, camera {a.camera_fps:g} fps requested, 640x480; compare "
+        f"rate {a.rate_hz:g} Hz, settle {a.settle_s:g} s; {t1 - t0:.1f} s measured"
+    )
+    print(
+        f"tracked {fps:.0f} fps achieved (tracker diagnostics: fps {diag.get('fps')}, dropped "
+        f"frames {diag.get('dropped_frames')} of {diag.get('frames')} tracked)"
+    )
+    print(
+        f"measurement latency (stamp -> /tracking/leaves here): p50 {np.median(lt):.1f} ms, "
+        f"p95 {np.percentile(lt, 95):.1f} ms, n={len(lt)}"
+    )
+    print(
+        f"metric latency (newest measurement in the window -> /compare/metrics here): p50 "
+        f"{np.median(lm):.1f} ms, p95 {np.percentile(lm, 95):.1f} ms, max {lm.max():.1f} ms, "
+        f"n={len(lm)}"
+    )
+    print(
+        f"CPU of the rig ({len(procs)} processes): {cpu:.0f} % of one core "
+        f"({cpu / psutil.cpu_count():.0f} % of the {psutil.cpu_count()}-core machine); "
+        f"machine load average {os.getloadavg()[0]:.1f}"
+    )
     print("  per process: " + ", ".join(f"{n} {c:.0f} %" for c, n in sorted(per, reverse=True)))
     print(f"run folder {out}")
-    print(f"BENCH e2e latency_p95_ms={np.percentile(lm, 95):.1f} cpu_percent={cpu:.0f} "
-          f"latency_p50_ms={np.median(lm):.1f} tracking_latency_p95_ms="
-          f"{np.percentile(lt, 95):.1f} tracked_fps={fps:.0f} camera_fps={a.camera_fps:g} "
-          f"model_hz=500")
+    print(
+        f"BENCH e2e latency_p95_ms={np.percentile(lm, 95):.1f} cpu_percent={cpu:.0f} "
+        f"latency_p50_ms={np.median(lm):.1f} tracking_latency_p95_ms="
+        f"{np.percentile(lt, 95):.1f} tracked_fps={fps:.0f} camera_fps={a.camera_fps:g} "
+        f"model_hz=500"
+    )
     return 0
 
 

@@ -99,7 +99,7 @@ def bench_detect() -> tuple[float, float, int]:
     t0 = time.perf_counter()
     events = []
     for k in range(0, n, 1_000_000):
-        events += det.process(x[k:k + 1_000_000], k / fs)
+        events += det.process(x[k : k + 1_000_000], k / fs)
     ours = n / (time.perf_counter() - t0) / 1e6
     t0 = time.perf_counter()
     find_peaks(np.abs(x), height=8 * 50e-9, distance=int(0.01 * fs))
@@ -108,8 +108,9 @@ def bench_detect() -> tuple[float, float, int]:
 
 
 def bench_ring_parse() -> tuple[float, float]:
-    text = ",".join(f"{-1e-10 * (k % 7):+.6E}NCOUL,+{0.002 * k:015.3f}secs,+{k:05d}RDNG#"
-                    for k in range(1000))
+    text = ",".join(
+        f"{-1e-10 * (k % 7):+.6E}NCOUL,+{0.002 * k:015.3f}secs,+{k:05d}RDNG#" for k in range(1000)
+    )
     layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
 
     def rate(fn) -> float:
@@ -122,24 +123,35 @@ def bench_ring_parse() -> tuple[float, float]:
         return 1000 / statistics.median(times) / 1e3
 
     return rate(lambda: parse_buffer(text, layout)), rate(
-        lambda: parse_readings(text, strict=False))
+        lambda: parse_readings(text, strict=False)
+    )
 
 
 def main() -> None:
     drv, raw = bench_read()
-    print(f"read: driver {drv:.0f} readings/s, bare pyvisa query {raw:.0f} /s, "
-          f"ratio {drv / raw:.3f} (target >= 0.9)")
+    print(
+        f"read: driver {drv:.0f} readings/s, bare pyvisa query {raw:.0f} /s, "
+        f"ratio {drv / raw:.3f} (target >= 0.9)"
+    )
     ours, base = bench_wave()
-    print(f"wave: 1 M-point WORD block {ours:.1f} ms, pyvisa from_ieee_block {base:.1f} ms "
-          f"(target <= 50 ms)")
+    print(
+        f"wave: 1 M-point WORD block {ours:.1f} ms, pyvisa from_ieee_block {base:.1f} ms "
+        f"(target <= 50 ms)"
+    )
     msps, base_msps, extra = bench_detect()
-    print(f"detect: {msps:.1f} M samples/s (find_peaks baseline {base_msps:.1f} M samples/s, "
-          f"ratio {msps / base_msps:.2f}); events found - planted = {extra}")
+    print(
+        f"detect: {msps:.1f} M samples/s (find_peaks baseline {base_msps:.1f} M samples/s, "
+        f"ratio {msps / base_msps:.2f}); events found - planted = {extra}"
+    )
     strict, lenient = bench_ring_parse()
-    print(f"ring parse: strict {strict:.0f} k readings/s, lenient baseline {lenient:.0f} k/s, "
-          f"ratio {strict / lenient:.2f} (need >= 2 k readings/s)")
-    print(f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
-          f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f}")
+    print(
+        f"ring parse: strict {strict:.0f} k readings/s, lenient baseline {lenient:.0f} k/s, "
+        f"ratio {strict / lenient:.2f} (need >= 2 k readings/s)"
+    )
+    print(
+        f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
+        f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f}"
+    )
 
 
 if __name__ == "__main__":

@@ -77,8 +77,17 @@ def offline_sim_node(duration_s: float = 60.0) -> dict:
 
     from leaf_sim.sim_node import SimNode
 
-    rclpy.init(args=["--ros-args", "-p", "realtime:=false", "-p", f"duration_s:={duration_s}",
-                     "-p", "exit_when_done:=false"])
+    rclpy.init(
+        args=[
+            "--ros-args",
+            "-p",
+            "realtime:=false",
+            "-p",
+            f"duration_s:={duration_s}",
+            "-p",
+            "exit_when_done:=false",
+        ]
+    )
     try:
         node = SimNode()
         ex = SingleThreadedExecutor()
@@ -95,8 +104,12 @@ def offline_sim_node(duration_s: float = 60.0) -> dict:
     c0 = time.process_time()
     simulate(pair, duration_s)
     solver_cpu = time.process_time() - c0
-    return {"node_rtf_wall": duration_s / wall, "node_rtf_cpu": duration_s / cpu,
-            "solver_rtf_cpu": duration_s / solver_cpu, "states": n_states}
+    return {
+        "node_rtf_wall": duration_s / wall,
+        "node_rtf_cpu": duration_s / cpu,
+        "solver_rtf_cpu": duration_s / solver_cpu,
+        "states": n_states,
+    }
 
 
 def main() -> int:
@@ -105,9 +118,11 @@ def main() -> int:
     simulate(pair, 0.01)  # load the numba cache / compile once, not timed
     wall, res = best_of(5, lambda: simulate(pair, t_end))
     rtf = t_end / wall
-    print(f"hybrid run U=6 m/s, {t_end:g} s model time: wall {wall * 1e3:.1f} ms, "
-          f"real-time factor {rtf:.0f}, {res.n_steps} steps, {len(res.events)} contact events, "
-          f"status {res.status}")
+    print(
+        f"hybrid run U=6 m/s, {t_end:g} s model time: wall {wall * 1e3:.1f} ms, "
+        f"real-time factor {rtf:.0f}, {res.n_steps} steps, {len(res.events)} contact events, "
+        f"status {res.status}"
+    )
 
     p, ts, us, nat, art = assemble.pack(pair)
     y0 = assemble.start_state(pair, p, nat, art)
@@ -123,8 +138,7 @@ def main() -> int:
         return rhs_py(t, y, p, ts, us)
 
     def radau(f):
-        return solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9,
-                         t_eval=res.t_s)
+        return solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9, t_eval=res.t_s)
 
     wall_ref, ref = best_of(3, lambda: radau(f_python))  # min of 3: load on a shared machine
     if not ref.success:
@@ -132,17 +146,26 @@ def main() -> int:
         return 1
     dphi = float(np.max(np.abs(ref.y[:2].T - res.phi)))
     speedup = wall_ref / wall
-    print(f"reference solve_ivp Radau rtol=1e-6, plain Python RHS: wall {wall_ref:.3f} s, "
-          f"{ref.nfev} RHS calls; speedup {speedup:.1f}x; max |dphi| = {dphi:.2e} rad")
+    print(
+        f"reference solve_ivp Radau rtol=1e-6, plain Python RHS: wall {wall_ref:.3f} s, "
+        f"{ref.nfev} RHS calls; speedup {speedup:.1f}x; max |dphi| = {dphi:.2e} rad"
+    )
     wall_c, ref_c = best_of(2, lambda: radau(f_compiled))  # first call may compile a layout
-    print(f"solve_ivp Radau rtol=1e-6 with our compiled RHS (integrator-only ratio): wall "
-          f"{wall_c:.3f} s; speedup {wall_c / wall:.1f}x; max |dphi| "
-          f"{np.max(np.abs(ref_c.y[:2].T - res.phi)):.2e} rad")
-    wall_lsoda, ls = best_of(2, lambda: solve_ivp(f_compiled, (0.0, t_end), y0,
-                                                  method="LSODA", rtol=1e-6, atol=1e-9,
-                                                  t_eval=res.t_s))
-    print(f"solve_ivp LSODA rtol=1e-6 (compiled RHS): wall {wall_lsoda:.3f} s; "
-          f"max |dphi| vs ours {np.max(np.abs(ls.y[:2].T - res.phi)):.2e} rad")
+    print(
+        f"solve_ivp Radau rtol=1e-6 with our compiled RHS (integrator-only ratio): wall "
+        f"{wall_c:.3f} s; speedup {wall_c / wall:.1f}x; max |dphi| "
+        f"{np.max(np.abs(ref_c.y[:2].T - res.phi)):.2e} rad"
+    )
+    wall_lsoda, ls = best_of(
+        2,
+        lambda: solve_ivp(
+            f_compiled, (0.0, t_end), y0, method="LSODA", rtol=1e-6, atol=1e-9, t_eval=res.t_s
+        ),
+    )
+    print(
+        f"solve_ivp LSODA rtol=1e-6 (compiled RHS): wall {wall_lsoda:.3f} s; "
+        f"max |dphi| vs ours {np.max(np.abs(ls.y[:2].T - res.phi)):.2e} rad"
+    )
 
     # the same comparison on a multiple-impact point of Fig. 6 (U = 5, mu = 0.6), for scale
     pair_i = load_pair(overrides={"wind.speed_mps": 5.0, "mu": 0.6})
@@ -151,12 +174,23 @@ def main() -> int:
     p_i, ts_i, us_i, nat_i, art_i = assemble.pack(pair_i)
     y0_i = assemble.start_state(pair_i, p_i, nat_i, art_i)
     assemble.freeze_wind_direction(p_i, y0_i)
-    wall_ri, ref_i = best_of(2, lambda: solve_ivp(
-        lambda t, y: rhs_py(t, y, p_i, ts_i, us_i), (0.0, t_end), y0_i, method="Radau",
-        rtol=1e-6, atol=1e-9, t_eval=res_i.t_s))
-    print(f"impact run U=5 mu=0.6: ours {wall_i * 1e3:.1f} ms ({len(res_i.events)} events), "
-          f"plain Radau {wall_ri:.3f} s, speedup {wall_ri / wall_i:.1f}x, max |dphi| "
-          f"{np.max(np.abs(ref_i.y[:2].T - res_i.phi)):.2e} rad")
+    wall_ri, ref_i = best_of(
+        2,
+        lambda: solve_ivp(
+            lambda t, y: rhs_py(t, y, p_i, ts_i, us_i),
+            (0.0, t_end),
+            y0_i,
+            method="Radau",
+            rtol=1e-6,
+            atol=1e-9,
+            t_eval=res_i.t_s,
+        ),
+    )
+    print(
+        f"impact run U=5 mu=0.6: ours {wall_i * 1e3:.1f} ms ({len(res_i.events)} events), "
+        f"plain Radau {wall_ri:.3f} s, speedup {wall_ri / wall_i:.1f}x, max |dphi| "
+        f"{np.max(np.abs(ref_i.y[:2].T - res_i.phi)):.2e} rad"
+    )
 
     cores = os.cpu_count() or 1
     t0 = time.perf_counter()
@@ -167,13 +201,17 @@ def main() -> int:
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
     print(f"45-run sweep (10 s each) on {cores} cores: {sweep_s:.2f} s; outcomes {counts}")
     node = offline_sim_node(60.0)
-    print(f"offline sim_node, 60 s of model time, {node['states']} states published: real-time "
-          f"factor {node['node_rtf_wall']:.0f} (wall), {node['node_rtf_cpu']:.0f} (process CPU); "
-          f"the solver alone {node['solver_rtf_cpu']:.0f} (CPU): node/solver "
-          f"{node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}")
-    print(f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
-          f"max_dphi_rad={dphi:.1e} node_rtf_cpu={node['node_rtf_cpu']:.0f} "
-          f"node_rtf_wall={node['node_rtf_wall']:.0f}")
+    print(
+        f"offline sim_node, 60 s of model time, {node['states']} states published: real-time "
+        f"factor {node['node_rtf_wall']:.0f} (wall), {node['node_rtf_cpu']:.0f} (process CPU); "
+        f"the solver alone {node['solver_rtf_cpu']:.0f} (CPU): node/solver "
+        f"{node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}"
+    )
+    print(
+        f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
+        f"max_dphi_rad={dphi:.1e} node_rtf_cpu={node['node_rtf_cpu']:.0f} "
+        f"node_rtf_wall={node['node_rtf_wall']:.0f}"
+    )
     return 0
 
 

@@ -67,8 +67,12 @@ def run_tracker(frames, truth, names, n):
         err2 += float(d[r.valid].sum())
         nvalid += int(r.valid.sum())
     dt, dc = time.perf_counter() - t0, time.thread_time() - c0
-    return (n - 1) / dc, (n - 1) / dt, (err2 / max(nvalid, 1)) ** 0.5, nvalid / ((n - 1) *
-                                                                                len(names))
+    return (
+        (n - 1) / dc,
+        (n - 1) / dt,
+        (err2 / max(nvalid, 1)) ** 0.5,
+        nvalid / ((n - 1) * len(names)),
+    )
 
 
 def run_cc(frames, truth, n):
@@ -91,7 +95,7 @@ def run_cc(frames, truth, n):
             best = c[np.argmin(d, axis=0)]
             prev = best
             e = best - truth[k % PERIOD]
-            err2 += float((e ** 2).sum())
+            err2 += float((e**2).sum())
             cnt += len(best)
     dt, dc = time.perf_counter() - t0, time.thread_time() - c0
     return (n - 1) / dc, (n - 1) / dt, (err2 / max(cnt, 1)) ** 0.5
@@ -104,14 +108,24 @@ def interleaved(reps, tracker, baseline):
         t_runs.append(tracker())
         b_runs.append(baseline())
     ratio = statistics.median(t[0] / b[0] for t, b in zip(t_runs, b_runs))
-    t = (statistics.median(r[0] for r in t_runs), max(r[1] for r in t_runs), t_runs[-1][2],
-         min(r[3] for r in t_runs))
+    t = (
+        statistics.median(r[0] for r in t_runs),
+        max(r[1] for r in t_runs),
+        t_runs[-1][2],
+        min(r[3] for r in t_runs),
+    )
     b = (statistics.median(r[0] for r in b_runs), max(r[1] for r in b_runs), b_runs[-1][2])
     return t, b, ratio
 
 
-CONDITIONS = ((4.0, 140.0, 4.0, 1.0), (2.0, 140.0, 4.0, 0.7), (4.0, 60.0, 8.0, 1.0),
-              (4.0, 40.0, 8.0, 1.0), (4.0, 140.0, 15.0, 1.0), (4.0, 140.0, 4.0, 2.5))
+CONDITIONS = (
+    (4.0, 140.0, 4.0, 1.0),
+    (2.0, 140.0, 4.0, 0.7),
+    (4.0, 60.0, 8.0, 1.0),
+    (4.0, 40.0, 8.0, 1.0),
+    (4.0, 140.0, 15.0, 1.0),
+    (4.0, 140.0, 4.0, 2.5),
+)
 
 
 def accuracy(radius, contrast, noise, blur, n=200):
@@ -119,46 +133,52 @@ def accuracy(radius, contrast, noise, blur, n=200):
     rng = np.random.default_rng(0)
     truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(n)]
     names = tuple(truths[0])
-    tr = MarkerTracker(TrackerConfig(tuple(MarkerSpec(nm, *truths[0][nm], radius)
-                                           for nm in names)))
+    tr = MarkerTracker(
+        TrackerConfig(tuple(MarkerSpec(nm, *truths[0][nm], radius) for nm in names))
+    )
     err, valid = [], 0
     for t in truths:
-        r = tr.step(render_markers((240, 320), t, radius, "dark", noise, blur, 1.0, rng,
-                                   contrast=contrast))
+        r = tr.step(
+            render_markers((240, 320), t, radius, "dark", noise, blur, 1.0, rng, contrast=contrast)
+        )
         ref = np.array([t[nm] for nm in names])
         d = np.hypot(r.x_px - ref[:, 0], r.y_px - ref[:, 1])
         err += list(d[r.valid])
         valid += int(r.valid.sum())
     e = np.array(err)
-    return float(np.sqrt((e ** 2).mean())), float(e.max()), valid / (n * len(names))
+    return float(np.sqrt((e**2).mean())), float(e.max()), valid / (n * len(names))
 
 
 def scene_accuracy(noise, contrast, fit=True, n=300):
     """RMS / p99 error [px] and valid fraction on the independent renderer's scene."""
     from leaf_video_scene import LeafVideo, names
+
     v = LeafVideo(noise=noise, contrast=contrast, seed=11)
     nm = names()
     t0 = v.truth(0)
-    tr = MarkerTracker(TrackerConfig(tuple(MarkerSpec(m, t0[m][0] + 0.8, t0[m][1] - 0.6,
-                                                      v.radius) for m in nm)))
+    tr = MarkerTracker(
+        TrackerConfig(tuple(MarkerSpec(m, t0[m][0] + 0.8, t0[m][1] - 0.6, v.radius) for m in nm))
+    )
     err, valid = [], 0
     for k in range(n):
         r = tr.step(v.frame(k))
         if k == 0 and not fit:
-            tr._d2max[:] = 0.0   # the baseline: thresholded centroid only (no profile fit)
+            tr._d2max[:] = 0.0  # the baseline: thresholded centroid only (no profile fit)
         t = v.truth(k)
-        d = np.hypot(r.x_px - np.array([t[m][0] for m in nm]),
-                     r.y_px - np.array([t[m][1] for m in nm]))
+        d = np.hypot(
+            r.x_px - np.array([t[m][0] for m in nm]), r.y_px - np.array([t[m][1] for m in nm])
+        )
         err += list(d[r.valid])
         valid += int(r.valid.sum())
     e = np.array(err)
-    return float(np.sqrt((e ** 2).mean())), float(np.percentile(e, 99)), valid / (n * len(nm))
+    return float(np.sqrt((e**2).mean())), float(np.percentile(e, 99)), valid / (n * len(nm))
 
 
 def write_video(path: Path, frames, fourcc: str, n: int) -> None:
     h, w = frames[0].shape
-    wr = cv2.VideoWriter(str(path), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30, (w, h),
-                         isColor=False)
+    wr = cv2.VideoWriter(
+        str(path), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30, (w, h), isColor=False
+    )
     for k in range(n):
         wr.write(frames[k % len(frames)])
     wr.release()
@@ -175,9 +195,13 @@ def decode_rates(frames, tmp: Path):
         d.mkdir()
         for k, f in enumerate(frames):
             cv2.imwrite(str(d / f"frame_{k:05d}.{'png' if name == 'png' else 'tif'}"), f, params)
-    for name, path in (("raw_avi", tmp / "raw.avi"), ("mjpg_avi", tmp / "mjpg.avi"),
-                       ("tiff_folder", tmp / "tif"), ("lzw_tiff_folder", tmp / "lzw"),
-                       ("png_folder", tmp / "png")):
+    for name, path in (
+        ("raw_avi", tmp / "raw.avi"),
+        ("mjpg_avi", tmp / "mjpg.avi"),
+        ("tiff_folder", tmp / "tif"),
+        ("lzw_tiff_folder", tmp / "lzw"),
+        ("png_folder", tmp / "png"),
+    ):
         best = 0.0
         for _ in range(2):  # the first pass also fills the page cache
             src = open_source(path, mono=True)
@@ -194,9 +218,12 @@ def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: flo
     video = tmp / f"e2e_{fourcc}.avi"
     write_video(video, frames, fourcc, n)
     cfg = tmp / "markers.yaml"
-    cfg.write_text(f"fps: 900.0\ndefaults: {{radius_px: {radius:g}, polarity: dark}}\nmarkers:\n"
-                   + "".join(f"  {nm}: [{truth[0, i, 0]:.2f}, {truth[0, i, 1]:.2f}]\n"
-                             for i, nm in enumerate(names)))
+    cfg.write_text(
+        f"fps: 900.0\ndefaults: {{radius_px: {radius:g}, polarity: dark}}\nmarkers:\n"
+        + "".join(
+            f"  {nm}: [{truth[0, i, 0]:.2f}, {truth[0, i, 1]:.2f}]\n" for i, nm in enumerate(names)
+        )
+    )
     out = tmp / "tracks.csv"
     t0 = time.perf_counter()
     code = track_cli.main([str(video), "--config", str(cfg), "-o", str(out), "--quiet"])
@@ -209,7 +236,7 @@ def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: flo
     ok = rows["valid"] == 1
     err = np.hypot(rows["x_px"] - ref[:, 0], rows["y_px"] - ref[:, 1])[ok]
     video.unlink()
-    return n / dt, n / dt / 900.0, float(np.sqrt((err ** 2).mean()))
+    return n / dt, n / dt / 900.0, float(np.sqrt((err**2).mean()))
 
 
 def main() -> int:
@@ -218,13 +245,15 @@ def main() -> int:
     f640, t640, names = scene_frames((480, 640), (150.0, 240.0), 200.0, 1)
     f1280, t1280, _ = scene_frames((1024, 1280), (300.0, 512.0), 500.0, 2)
     run_tracker(f640, t640, names, 50)  # numba kernels loaded/compiled outside the timing
-    t640r, b640r, ratio640 = interleaved(3, lambda: run_tracker(f640, t640, names, 3000),
-                                         lambda: run_cc(f640, t640, 600))
-    t1280r, b1280r, ratio1280 = interleaved(3, lambda: run_tracker(f1280, t1280, names, 3000),
-                                            lambda: run_cc(f1280, t1280, 300))
-    rss0 = proc.memory_info().rss / 2 ** 20
+    t640r, b640r, ratio640 = interleaved(
+        3, lambda: run_tracker(f640, t640, names, 3000), lambda: run_cc(f640, t640, 600)
+    )
+    t1280r, b1280r, ratio1280 = interleaved(
+        3, lambda: run_tracker(f1280, t1280, names, 3000), lambda: run_cc(f1280, t1280, 300)
+    )
+    rss0 = proc.memory_info().rss / 2**20
     fps_long, wall_long, rms_long, v_long = run_tracker(f640, t640, names, 10_000)
-    rss1 = proc.memory_info().rss / 2 ** 20
+    rss1 = proc.memory_info().rss / 2**20
     with tempfile.TemporaryDirectory() as tmp:
         dec = decode_rates(f1280, Path(tmp))
         e2e_raw = end_to_end(f1280, t1280, list(names), Path(tmp), "Y800", 900, 4.0)
@@ -235,25 +264,37 @@ def main() -> int:
     print("baseline: full-frame threshold + connectedComponentsWithStats + nearest assignment:")
     for size, (c, w, rms) in (("640x480  ", b640r), ("1280x1024", b1280r)):
         print(f"  {size} {c:8.0f} | {w:6.0f} fps   RMS {rms:.3f} px")
-    print(f"  ratio tracker/baseline (CPU time): {ratio640:.1f}x at 640x480, "
-          f"{ratio1280:.1f}x at 1280x1024")
-    print("decode only, 1280x1024 8-bit, wall fps: " + ", ".join(f"{k} {v:.0f}" for k, v in
-                                                                 dec.items()))
+    print(
+        f"  ratio tracker/baseline (CPU time): {ratio640:.1f}x at 640x480, "
+        f"{ratio1280:.1f}x at 1280x1024"
+    )
+    print(
+        "decode only, 1280x1024 8-bit, wall fps: "
+        + ", ".join(f"{k} {v:.0f}" for k, v in dec.items())
+    )
     print("end to end, `track` of a 900-frame 900 fps recording (decode + track + CSV, wall):")
-    for what, (fps, x, rms) in (("raw mono AVI 1280x1024", e2e_raw),
-                                ("MJPG AVI 640x480      ", e2e_mjpg)):
+    for what, (fps, x, rms) in (
+        ("raw mono AVI 1280x1024", e2e_raw),
+        ("MJPG AVI 640x480      ", e2e_mjpg),
+    ):
         print(f"  {what} {fps:6.0f} fps = {x:.2f}x real time, RMS {rms:.3f} px")
-    print(f"10 000-frame run at 640x480: {fps_long:.0f} fps CPU ({wall_long:.0f} wall), RMS "
-          f"{rms_long:.3f} px, valid {v_long:.1%}; RSS before {rss0:.1f} MiB, after "
-          f"{rss1:.1f} MiB (delta {rss1 - rss0:+.1f} MiB)")
+    print(
+        f"10 000-frame run at 640x480: {fps_long:.0f} fps CPU ({wall_long:.0f} wall), RMS "
+        f"{rms_long:.3f} px, valid {v_long:.1%}; RSS before {rss0:.1f} MiB, after "
+        f"{rss1:.1f} MiB (delta {rss1 - rss0:+.1f} MiB)"
+    )
     print("accuracy vs conditions (320x240, 200 frames, 6 markers):")
     print("  radius contrast noise blur |  RMS px   max px  valid")
     for c in CONDITIONS:
         rms_c, max_c, v_c = accuracy(*c)
-        print(f"  {c[0]:6.1f} {c[1]:8.0f} {c[2]:5.0f} {c[3]:4.1f} | {rms_c:7.3f} {max_c:8.3f} "
-              f"{v_c:6.1%}")
-    print("independent renderer (tests/leaf_video_scene.py), 320x240, 300 frames, 6 markers on "
-          "bright strips, noise 15:")
+        print(
+            f"  {c[0]:6.1f} {c[1]:8.0f} {c[2]:5.0f} {c[3]:4.1f} | {rms_c:7.3f} {max_c:8.3f} "
+            f"{v_c:6.1%}"
+        )
+    print(
+        "independent renderer (tests/leaf_video_scene.py), 320x240, 300 frames, 6 markers on "
+        "bright strips, noise 15:"
+    )
     print("  contrast/noise  method            |  RMS px   p99 px  valid")
     scene = {}
     for c, label in ((45.0, "3"), (37.5, "2.5")):
@@ -262,15 +303,19 @@ def main() -> int:
                 continue
             rms_s, p99_s, v_s = scene_accuracy(15.0, c, fit)
             scene[(label, fit)] = rms_s
-            print(f"  {label:>14}  {'profile fit' if fit else 'centroid only':16s}  | "
-                  f"{rms_s:7.3f} {p99_s:8.3f} {v_s:6.1%}")
+            print(
+                f"  {label:>14}  {'profile fit' if fit else 'centroid only':16s}  | "
+                f"{rms_s:7.3f} {p99_s:8.3f} {v_s:6.1%}"
+            )
     rms = max(t640r[2], t1280r[2], rms_long)
-    print(f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
-          f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "
-          f"e2e_raw_1280_x={e2e_raw[1]:.2f} e2e_mjpg_640_x={e2e_mjpg[1]:.2f} "
-          f"ratio_cc={ratio640:.1f} rms_px={rms:.3f} rms_scene_snr3_px={scene[('3', True)]:.3f} "
-          f"rms_scene_snr2_5_px={scene[('2.5', True)]:.3f} "
-          f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f}")
+    print(
+        f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
+        f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "
+        f"e2e_raw_1280_x={e2e_raw[1]:.2f} e2e_mjpg_640_x={e2e_mjpg[1]:.2f} "
+        f"ratio_cc={ratio640:.1f} rms_px={rms:.3f} rms_scene_snr3_px={scene[('3', True)]:.3f} "
+        f"rms_scene_snr2_5_px={scene[('2.5', True)]:.3f} "
+        f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f}"
+    )
     return 0
 
 

@@ -41,8 +41,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def start(args: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
     fh = open(log, "w")
-    return subprocess.Popen(args, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+    return subprocess.Popen(
+        args, env=env, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True
+    )
 
 
 def stop(p: subprocess.Popen) -> None:
@@ -90,22 +91,42 @@ def rate(samples: list[dict[str, str]], key: str) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--seconds", type=float, default=15.0, help="measuring window per phase")
     ap.add_argument("--fps", type=float, default=900.0, help="camera rate")
     ap.add_argument("--frames", type=int, default=150, help="frames of the synthetic recording")
-    ap.add_argument("--domain", type=int, default=200 + os.getpid() % 30,
-                    help="ROS_DOMAIN_ID (default: a private one outside the tests' 1..100)")
-    ap.add_argument("--count-outputs", action="store_true",
-                    help="also count /tracking/markers and /tracking/leaves (raw) here")
-    ap.add_argument("--tracker-arg", action="append", default=[],
-                    help="extra -p NAME:=VALUE for tracker_node (repeatable)")
-    ap.add_argument("--camera-arg", action="append", default=[],
-                    help="extra -p NAME:=VALUE for camera_node (repeatable)")
+    ap.add_argument(
+        "--domain",
+        type=int,
+        default=200 + os.getpid() % 30,
+        help="ROS_DOMAIN_ID (default: a private one outside the tests' 1..100)",
+    )
+    ap.add_argument(
+        "--count-outputs",
+        action="store_true",
+        help="also count /tracking/markers and /tracking/leaves (raw) here",
+    )
+    ap.add_argument(
+        "--tracker-arg",
+        action="append",
+        default=[],
+        help="extra -p NAME:=VALUE for tracker_node (repeatable)",
+    )
+    ap.add_argument(
+        "--camera-arg",
+        action="append",
+        default=[],
+        help="extra -p NAME:=VALUE for camera_node (repeatable)",
+    )
     a = ap.parse_args()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(a.domain), PYTHONUNBUFFERED="1",
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(a.domain),
+        PYTHONUNBUFFERED="1",
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    )
     os.environ.update(ROS_DOMAIN_ID=str(a.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
 
     import rclpy
@@ -149,22 +170,46 @@ def main() -> int:
         with open(os.devnull, "w") as devnull:
             old, sys.stdout = sys.stdout, devnull
             try:
-                synth([str(tmp), "--frames", str(a.frames), "--size", "640x480",
-                       "--format", "png", "--fps", str(a.fps)])
+                synth(
+                    [
+                        str(tmp),
+                        "--frames",
+                        str(a.frames),
+                        "--size",
+                        "640x480",
+                        "--format",
+                        "png",
+                        "--fps",
+                        str(a.fps),
+                    ]
+                )
             finally:
                 sys.stdout = old
         node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)
-        cam_args = ["ros2", "run", "leaf_tracking", "camera_node", "--ros-args",
-                    "-p", f"source:={tmp / 'frames'}", "-p", f"fps:={a.fps}",
-                    "-p", "loop:=true", "-p", "preload_mb:=1000.0"]
+        cam_args = [
+            "ros2",
+            "run",
+            "leaf_tracking",
+            "camera_node",
+            "--ros-args",
+            "-p",
+            f"source:={tmp / 'frames'}",
+            "-p",
+            f"fps:={a.fps}",
+            "-p",
+            "loop:=true",
+            "-p",
+            "preload_mb:=1000.0",
+        ]
         for extra in a.camera_arg:
             cam_args += ["-p", extra]
         cam = start(cam_args, env, tmp / "camera.log")
         procs.append(cam)
         cam_name = "/camera_node"
         if not spin_until(lambda: len(diags.get(cam_name, [])) >= 2, 60):
-            raise RuntimeError("camera_node sends no diagnostics:\n"
-                               f"{(tmp / 'camera.log').read_text()}")
+            raise RuntimeError(
+                f"camera_node sends no diagnostics:\n{(tmp / 'camera.log').read_text()}"
+            )
 
         # 1. the ceiling: bare subscribers that only count, (a) as rclpy does by default
         # (sensor-data QoS, SingleThreadedExecutor), (b) with tracker_node's intake (sensor-data
@@ -174,20 +219,22 @@ def main() -> int:
             count = [0]
             qos = qos_profile_sensor_data
             if kind == "intake":
-                qos = QoSProfile(depth=100, reliability=qos.reliability,
-                                 durability=qos.durability)
+                qos = QoSProfile(depth=100, reliability=qos.reliability, durability=qos.durability)
             bnode = node if kind == "default" else Node("bench_bare_intake")
-            sub = bnode.create_subscription(Image, "/camera/image_raw",
-                                            lambda _m, c=count: c.__setitem__(0, c[0] + 1), qos)
+            sub = bnode.create_subscription(
+                Image, "/camera/image_raw", lambda _m, c=count: c.__setitem__(0, c[0] + 1), qos
+            )
             stop_bg = threading.Event()
             bg = None
             if kind == "intake":
+
                 def spin_bg(n=bnode, stop_bg=stop_bg) -> None:
                     ev = EventsExecutor()
                     ev.add_node(n)
                     while not stop_bg.is_set():
                         ev.spin_once(timeout_sec=0.05)
                     ev.shutdown()
+
                 bg = threading.Thread(target=spin_bg, daemon=True)
                 bg.start()
             try:
@@ -200,9 +247,11 @@ def main() -> int:
                 fps = (count[0] - n0) / (time.monotonic() - w0)
                 bare[kind] = fps
                 cam_fps_a = rate(window(cam_name, t0), "frames_sent")
-                print(f"bare subscriber ({kind}): {fps:.0f} fps received (camera published "
-                      f"{cam_fps_a:.0f} fps); CPU bench {me.percent():.0f}%, camera "
-                      f"{cpu_cam.percent():.0f}%")
+                print(
+                    f"bare subscriber ({kind}): {fps:.0f} fps received (camera published "
+                    f"{cam_fps_a:.0f} fps); CPU bench {me.percent():.0f}%, camera "
+                    f"{cpu_cam.percent():.0f}%"
+                )
             finally:
                 stop_bg.set()
                 if bg is not None:
@@ -212,8 +261,17 @@ def main() -> int:
                     bnode.destroy_node()
 
         # 2. tracker_node on the topic
-        trk_args = ["ros2", "run", "leaf_tracking", "tracker_node", "--ros-args",
-                    "-p", f"config:={tmp / 'markers.yaml'}", "-p", f"fps:={a.fps}"]
+        trk_args = [
+            "ros2",
+            "run",
+            "leaf_tracking",
+            "tracker_node",
+            "--ros-args",
+            "-p",
+            f"config:={tmp / 'markers.yaml'}",
+            "-p",
+            f"fps:={a.fps}",
+        ]
         for extra in a.tracker_arg:
             trk_args += ["-p", extra]
         trk = start(trk_args, env, tmp / "tracker.log")
@@ -223,16 +281,21 @@ def main() -> int:
         if a.count_outputs:
             for topic, typ in (("markers", TrackedMarkers), ("leaves", TrackedLeaves)):
                 node.create_subscription(
-                    typ, f"/tracking/{topic}",
-                    lambda _m, k=topic: outs.__setitem__(k, outs[k] + 1), 1000, raw=True)
+                    typ,
+                    f"/tracking/{topic}",
+                    lambda _m, k=topic: outs.__setitem__(k, outs[k] + 1),
+                    1000,
+                    raw=True,
+                )
 
         def tracking() -> bool:
             d = diags.get(trk_name, [])
             return bool(d) and int(d[-1]["frames"]) > 100
 
         if not spin_until(tracking, 90):
-            raise RuntimeError(f"tracker_node processes no frames:\n"
-                               f"{(tmp / 'tracker.log').read_text()}")
+            raise RuntimeError(
+                f"tracker_node processes no frames:\n{(tmp / 'tracker.log').read_text()}"
+            )
         spin_for(2.0)
         cpu_cam, cpu_trk, me = CpuMeter(cam.pid), CpuMeter(trk.pid), CpuMeter(os.getpid())
         t0, w0, o0 = time.time(), time.monotonic(), dict(outs)
@@ -244,20 +307,28 @@ def main() -> int:
         drop_rate = rate(tw, "dropped_frames")
         dropped_frac = drop_rate / max(trk_fps + drop_rate, 1e-9)
         lost_frac = 1.0 - trk_fps / max(cam_fps, 1e-9)
-        print(f"tracker_node: {trk_fps:.0f} fps processed, {drop_rate:.0f} fps dropped "
-              f"({dropped_frac:.1%}); camera published {cam_fps:.0f} fps (target {a.fps:g}); "
-              f"CPU tracker {trk_cpu:.0f}%, camera {cam_cpu:.0f}%, bench {bench_cpu:.0f}%")
+        print(
+            f"tracker_node: {trk_fps:.0f} fps processed, {drop_rate:.0f} fps dropped "
+            f"({dropped_frac:.1%}); camera published {cam_fps:.0f} fps (target {a.fps:g}); "
+            f"CPU tracker {trk_cpu:.0f}%, camera {cam_cpu:.0f}%, bench {bench_cpu:.0f}%"
+        )
         if a.count_outputs:
-            print("  received here: " + ", ".join(
-                f"/tracking/{k} {(outs[k] - o0[k]) / wall:.0f}/s" for k in outs))
+            print(
+                "  received here: "
+                + ", ".join(f"/tracking/{k} {(outs[k] - o0[k]) / wall:.0f}/s" for k in outs)
+            )
         if tw:
-            print(f"  tracker diagnostics: {tw[-1].get('lost_markers') or 'no marker lost'}, "
-                  f"errors {tw[-1].get('errors')}")
+            print(
+                f"  tracker diagnostics: {tw[-1].get('lost_markers') or 'no marker lost'}, "
+                f"errors {tw[-1].get('errors')}"
+            )
         ratio = trk_fps / max(bare["intake"], 1e-9)
-        print(f"BENCH tracking_live camera_fps={cam_fps:.0f} tracker_fps={trk_fps:.0f} "
-              f"dropped_frac={dropped_frac:.3f} lost_frac={lost_frac:.3f} "
-              f"bare_sub_fps={bare['default']:.0f} bare_intake_fps={bare['intake']:.0f} "
-              f"ratio={ratio:.2f} cpu_tracker={trk_cpu:.0f} cpu_camera={cam_cpu:.0f}")
+        print(
+            f"BENCH tracking_live camera_fps={cam_fps:.0f} tracker_fps={trk_fps:.0f} "
+            f"dropped_frac={dropped_frac:.3f} lost_frac={lost_frac:.3f} "
+            f"bare_sub_fps={bare['default']:.0f} bare_intake_fps={bare['intake']:.0f} "
+            f"ratio={ratio:.2f} cpu_tracker={trk_cpu:.0f} cpu_camera={cam_cpu:.0f}"
+        )
         return 0
     finally:
         for p in procs:

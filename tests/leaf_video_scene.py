@@ -35,18 +35,18 @@ class LeafVideo:
     fps: float = 900.0
     freq_hz: float = 5.5
     pivot: tuple[float, float] = (52.0, 118.0)
-    pivot_gap: float = 26.0      # natural pivot above, artificial below [px]
-    length: float = 190.0        # arc length of a lamina [px]
-    band_px: float = 11.0        # lamina width
-    radius: float = 4.6          # paint disc radius [px]
-    rim: float = 0.8             # raised-cosine rim width [px]
-    psf_radius: float = 1.2      # defocus disc radius [px]
+    pivot_gap: float = 26.0  # natural pivot above, artificial below [px]
+    length: float = 190.0  # arc length of a lamina [px]
+    band_px: float = 11.0  # lamina width
+    radius: float = 4.6  # paint disc radius [px]
+    rim: float = 0.8  # raised-cosine rim width [px]
+    psf_radius: float = 1.2  # defocus disc radius [px]
     background: float = 95.0
-    band_gain: float = 42.0      # lamina brighter than the background by this much
-    contrast: float = 60.0       # paint below the background
-    noise: float = 4.0           # noise std at the background level
-    flicker: float = 0.06        # 100 Hz flicker amplitude (fraction)
-    min_tip_gap: float = 13.0    # closest approach of the two tip markers [px]
+    band_gain: float = 42.0  # lamina brighter than the background by this much
+    contrast: float = 60.0  # paint below the background
+    noise: float = 4.0  # noise std at the background level
+    flicker: float = 0.06  # 100 Hz flicker amplitude (fraction)
+    min_tip_gap: float = 13.0  # closest approach of the two tip markers [px]
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -60,7 +60,7 @@ class LeafVideo:
         self._bg = (self.background * light + tex).astype(np.float32)
         self._row = np.arange(h, dtype=np.float32)
         # fixed supersampling grid, symmetric about 0 (exact coverage centroid)
-        self._sub = ((np.arange(7, dtype=np.float32) - 3.0) / 7.0)
+        self._sub = (np.arange(7, dtype=np.float32) - 3.0) / 7.0
 
     # -- kinematics ---------------------------------------------------------------------------
     def _angles(self, t: float) -> dict[str, tuple[float, float]]:
@@ -100,7 +100,7 @@ class LeafVideo:
         h, w = self.shape
         band = np.zeros((h, w), np.uint8)
         rib = np.zeros_like(band)
-        sh = 3   # polylines' fractional bits: 1/8 px vertices, anti-aliased edges
+        sh = 3  # polylines' fractional bits: 1/8 px vertices, anti-aliased edges
         for leaf in LEAVES:
             pts = self._arc(leaf, t, np.linspace(-6.0, self.length + 5.0, 40))
             ip = np.round(pts * (1 << sh)).astype(np.int32)
@@ -108,8 +108,9 @@ class LeafVideo:
             cv2.polylines(rib, [ip], False, 255, 1, cv2.LINE_AA, sh)
         # petiole: a narrower strip from the left edge to the pivots
         p0 = np.array([[0, self.pivot[1] + 3], [self.pivot[0] - 4, self.pivot[1]]])
-        cv2.polylines(band, [np.round(p0 * (1 << sh)).astype(np.int32)], False, 255, 6,
-                      cv2.LINE_AA, sh)
+        cv2.polylines(
+            band, [np.round(p0 * (1 << sh)).astype(np.int32)], False, 255, 6, cv2.LINE_AA, sh
+        )
         bandf = band.astype(np.float32) * np.float32(1 / 255)
         ribf = rib.astype(np.float32) * np.float32(1 / 255)
         img = self._bg + self.band_gain * bandf - 9.0 * ribf * bandf
@@ -119,8 +120,7 @@ class LeafVideo:
                 continue
             self._paint(img, x, y, paint)
         if self.psf_radius > 0:
-            img = cv2.filter2D(img, -1, _pillbox(self.psf_radius),
-                               borderType=cv2.BORDER_REPLICATE)
+            img = cv2.filter2D(img, -1, _pillbox(self.psf_radius), borderType=cv2.BORDER_REPLICATE)
         return img
 
     def _paint(self, img: np.ndarray, x: float, y: float, paint: float) -> None:
@@ -145,25 +145,30 @@ class LeafVideo:
         """8-bit frame k with flicker and sensor noise (noise drawn from the scene's rng)."""
         img = self.clean(k, hidden)
         t = k / self.fps
-        img *= np.float32(1 + self.flicker * math.sin(2 * math.pi * 100 * t + 0.3)
-                          + 0.02 * math.sin(2 * math.pi * 0.7 * t))
+        img *= np.float32(
+            1
+            + self.flicker * math.sin(2 * math.pi * 100 * t + 0.3)
+            + 0.02 * math.sin(2 * math.pi * 0.7 * t)
+        )
         if self.noise > 0:
             rng = self._rng
             read = 0.5 * self.noise
-            shot2 = self.noise ** 2 - read ** 2   # at the background level
-            var = np.float32(read ** 2) + np.float32(shot2 / self.background) * np.maximum(img, 0)
+            shot2 = self.noise**2 - read**2  # at the background level
+            var = np.float32(read**2) + np.float32(shot2 / self.background) * np.maximum(img, 0)
             img += np.sqrt(var) * rng.standard_normal(img.shape, dtype=np.float32)
             img += (0.25 * self.noise * rng.standard_normal(img.shape[0], dtype=np.float32))[
-                :, None]
+                :, None
+            ]
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 
 def _pillbox(r: float) -> np.ndarray:
     n = int(math.ceil(r)) + 1
     sub = (np.arange(9) - 4) / 9.0
-    yy, xx = np.mgrid[-n:n + 1, -n:n + 1].astype(float)
-    d2 = (xx[..., None, None] + sub[None, None, :, None]) ** 2 + \
-        (yy[..., None, None] + sub[None, None, None, :]) ** 2
+    yy, xx = np.mgrid[-n : n + 1, -n : n + 1].astype(float)
+    d2 = (xx[..., None, None] + sub[None, None, :, None]) ** 2 + (
+        yy[..., None, None] + sub[None, None, None, :]
+    ) ** 2
     k = (d2 <= r * r).mean(axis=(2, 3)).astype(np.float32)
     return k / k.sum()
 

@@ -28,16 +28,20 @@ def take_domain() -> tuple[int, object]:
     raise RuntimeError("no free ROS_DOMAIN_ID in 1..100 (100 tests running at once?)")
 
 
-
-
 class Proc:
     """A started command whose output is collected; stopped with SIGINT, then SIGKILL."""
 
     def __init__(self, args: list[str], env: dict[str, str], cwd: Path | None = None) -> None:
         self.args = args
         self.log = tempfile.TemporaryFile(mode="w+")
-        self.p = subprocess.Popen(args, env=env, cwd=cwd, stdout=self.log,
-                                  stderr=subprocess.STDOUT, start_new_session=True)
+        self.p = subprocess.Popen(
+            args,
+            env=env,
+            cwd=cwd,
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
 
     def output(self) -> str:
         self.log.flush()

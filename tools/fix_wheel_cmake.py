@@ -17,16 +17,21 @@ from pathlib import Path
 import numpy
 
 PY_INC = re.compile(r"/opt/python/cp3\d+-cp3\d+t?/include/python3\.\d+t?")
-NP_INC = re.compile(r"/opt/python/cp3\d+-cp3\d+t?/lib/python3\.\d+t?/site-packages/numpy/"
-                    r"(_core|core)/include")
+NP_INC = re.compile(
+    r"/opt/python/cp3\d+-cp3\d+t?/lib/python3\.\d+t?/site-packages/numpy/"
+    r"(_core|core)/include"
+)
 
 
 def main(prefix: str) -> int:
     py_inc = sysconfig.get_paths()["include"]
     np_inc = numpy.get_include()
     if not Path(py_inc, "Python.h").exists():
-        print(f"fix_wheel_cmake: Python.h not found in {py_inc}; install the Python headers "
-              "(apt-get install python3-dev)", file=sys.stderr)
+        print(
+            f"fix_wheel_cmake: Python.h not found in {py_inc}; install the Python headers "
+            "(apt-get install python3-dev)",
+            file=sys.stderr,
+        )
         return 1
     changed = 0
     for path in Path(prefix, "share").glob("*/cmake/*.cmake"):

@@ -18,4 +18,5 @@ for dist in md.distributions():
     if (dist.read_text("INSTALLER") or "").strip() == "pip" and dist.metadata["Name"] != "pip":
         pins.add(f"{dist.metadata['Name'].lower()}=={dist.version}")
 Path(__file__).resolve().parent.parent.joinpath("requirements.txt").write_text(
-    HEADER + "\n".join(sorted(pins)) + "\n")
+    HEADER + "\n".join(sorted(pins)) + "\n"
+)

@@ -33,11 +33,15 @@ def tables():
         ("leaf_sim sim_node", SIM),
         ("leaf_tracking tracker_node", TRACKER),
         ("leaf_tracking camera_node", CAMERA),
-        ("leaf_electrometer electrometer_node",
-         ParamTable("electrometer_node", electrometer_node.PARAMS)),
+        (
+            "leaf_electrometer electrometer_node",
+            ParamTable("electrometer_node", electrometer_node.PARAMS),
+        ),
         ("leaf_electrometer scope_node", ParamTable("scope_node", scope_node.PARAMS)),
-        ("leaf_electrometer virtual_electrometer",
-         ParamTable("virtual_electrometer", virtual_electrometer_node.PARAMS)),
+        (
+            "leaf_electrometer virtual_electrometer",
+            ParamTable("virtual_electrometer", virtual_electrometer_node.PARAMS),
+        ),
         ("leaf_lab compare_node", compare_node.parameter_table()),
         ("leaf_lab virtual_camera", virtual_camera_node.TABLE),
         ("leaf_lab live_view", live_view.TABLE),
@@ -58,14 +62,19 @@ def _value(v) -> str:
 def markdown() -> str:
     out = [BEGIN, ""]
     for exe, table in tables():
-        out += [f"### `ros2 run {exe}`", "",
-                "| parameter | default | allowed | while running | description |",
-                "|---|---|---|---|---|"]
+        out += [
+            f"### `ros2 run {exe}`",
+            "",
+            "| parameter | default | allowed | while running | description |",
+            "|---|---|---|---|---|",
+        ]
         for name, p in table.params.items():
             allowed = (p.bound_text() or p.kind).replace("|", "\\|")
             desc = p.description.replace("|", "\\|")
-            out.append(f"| `{name}` | `{_value(p.default)}` | {allowed} | "
-                       f"{'yes' if p.dynamic else 'restart'} | {desc} |")
+            out.append(
+                f"| `{name}` | `{_value(p.default)}` | {allowed} | "
+                f"{'yes' if p.dynamic else 'restart'} | {desc} |"
+            )
         out.append("")
     out.append(END)
     return "\n".join(out)

@@ -37,27 +37,27 @@ from leaf_electrometer.transport import Transport, VisaOptions
 class AcquisitionConfig:
     resource: str
     function: str = "charge"
-    range_value: float | None = None          # None: autorange
+    range_value: float | None = None  # None: autorange
     nplc: float = 0.01
     points: int = 250
     interval_s: float = 0.002
     zero_correct: bool = False
     auto_discharge: bool = False
     visa: VisaOptions = field(default_factory=VisaOptions)
-    realtime: bool = True                     # file sources: replay at the file's own rate
-    allow_other_model: bool = False           # accept an instrument whose *IDN? is no 6517B
-    buffer_mode: str = "continuous"           # continuous (ring, never stops) | runs
-    anchor_probes: int = 24                   # :READ? clock anchors at each connect
+    realtime: bool = True  # file sources: replay at the file's own rate
+    allow_other_model: bool = False  # accept an instrument whose *IDN? is no 6517B
+    buffer_mode: str = "continuous"  # continuous (ring, never stops) | runs
+    anchor_probes: int = 24  # :READ? clock anchors at each connect
     detector: dict = field(default_factory=dict)
 
 
 @dataclass
 class SampleBlockData:
-    t0_s: float                  # host wall time of values[0]
+    t0_s: float  # host wall time of values[0]
     period_s: float
     first_index: int
     values: np.ndarray
-    flags: np.ndarray | None     # None when every sample is FLAG_OK
+    flags: np.ndarray | None  # None when every sample is FLAG_OK
     quantity: str
     unit: str
     source: str
@@ -71,15 +71,15 @@ class Stats:
     overflow: int = 0
     zero_check: int = 0
     reconnects: int = 0
-    link_gap_s: float = 0.0            # length of the last outage (last good read -> next)
-    outage_total_s: float = 0.0        # all outages since start
+    link_gap_s: float = 0.0  # length of the last outage (last good read -> next)
+    outage_total_s: float = 0.0  # all outages since start
     outage_since: float | None = None  # wall time the current outage began
     last_error: str = ""
     events: int = 0
-    zero_check_on: bool = False        # :SYST:ZCH? read back (front panel may turn it on)
-    unmeasured: int = 0                # slots published without a reading (lost, overwritten)
-    sampled_s: float = 0.0             # time covered by published slots with a reading
-    span_s: float = 0.0                # time covered by published blocks and the gaps between
+    zero_check_on: bool = False  # :SYST:ZCH? read back (front panel may turn it on)
+    unmeasured: int = 0  # slots published without a reading (lost, overwritten)
+    sampled_s: float = 0.0  # time covered by published slots with a reading
+    span_s: float = 0.0  # time covered by published blocks and the gaps between
     identity: str = ""
     recent: deque = field(default_factory=lambda: deque(maxlen=64))  # (wall time, readings)
 
@@ -91,9 +91,14 @@ class Stats:
         return n / (t1 - t0) if t1 > t0 else 0.0
 
 
-def readings_to_block(readings: list[Reading], points: int, *, base: int | None = None,
-                      period_s: float | None = None, tst0: float | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, int]:
+def readings_to_block(
+    readings: list[Reading],
+    points: int,
+    *,
+    base: int | None = None,
+    period_s: float | None = None,
+    tst0: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, int]:
     """Place readings in ``points`` slots by reading number, else by timestamp; never by their
     position in the reply (a reading lost in between would shift every later one).
 
@@ -138,15 +143,15 @@ class _Ring:
     def __init__(self, points: int, ring: int, dt: float) -> None:
         self.points, self.ring, self.period = points, ring, dt
         self.slots: dict[int, Reading] = {}
-        self.first: Reading | None = None      # the run's first reading (slot 0)
-        self.n0 = 0                            # its reading number
-        self.newest = -1                       # newest slot seen
+        self.first: Reading | None = None  # the run's first reading (slot 0)
+        self.n0 = 0  # its reading number
+        self.newest = -1  # newest slot seen
         self.newest_tau: float | None = None
         self.emit_from = 0
         self.anchored = False
         self.inconsistent = 0
-        self._sums = np.zeros(5)               # n, sum k, sum k^2, sum dtau, sum k dtau
-        self._tau0 = 0.0                        # fitted (timestamps are printed to 1 ms)
+        self._sums = np.zeros(5)  # n, sum k, sum k^2, sum dtau, sum k dtau
+        self._tau0 = 0.0  # fitted (timestamps are printed to 1 ms)
 
     def tau_of(self, slot: int) -> float | None:
         if self.first is None or self.first.timestamp_s is None:
@@ -173,9 +178,12 @@ class _Ring:
             if slot < self.emit_from or slot in self.slots:
                 continue
             tau = self.tau_of(slot)
-            if tau is not None and r.timestamp_s is not None and \
-                    abs(r.timestamp_s - tau) > 0.5 * self.period + 1e-3:
-                self.inconsistent += 1   # number and timestamp disagree: trust neither
+            if (
+                tau is not None
+                and r.timestamp_s is not None
+                and abs(r.timestamp_s - tau) > 0.5 * self.period + 1e-3
+            ):
+                self.inconsistent += 1  # number and timestamp disagree: trust neither
                 continue
             self.slots[slot] = r
             fresh += 1
@@ -195,8 +203,10 @@ class _Ring:
         while self.newest >= self.emit_from + self.points - 1:
             start, end = self.emit_from, self.emit_from + self.points
             present = sum(1 for k in range(start, end) if k in self.slots)
-            settled = self.newest - (end - 1) >= min(self.points, self.ring // 2) or \
-                start < self.newest - self.ring + 1
+            settled = (
+                self.newest - (end - 1) >= min(self.points, self.ring // 2)
+                or start < self.newest - self.ring + 1
+            )
             if present < self.points and not settled:
                 return
             values = np.full(self.points, np.nan)
@@ -210,9 +220,12 @@ class _Ring:
 
 
 class Acquisition:
-    def __init__(self, config: AcquisitionConfig,
-                 transport_factory: Callable[[], Transport] | None = None,
-                 clock: Callable[[], float] = time.time) -> None:
+    def __init__(
+        self,
+        config: AcquisitionConfig,
+        transport_factory: Callable[[], Transport] | None = None,
+        clock: Callable[[], float] = time.time,
+    ) -> None:
         if config.function not in UNIT_OF:
             raise InstrumentError(f"function={config.function!r}; allowed: {sorted(UNIT_OF)}")
         self.cfg = config
@@ -228,7 +241,7 @@ class Acquisition:
         self._next_index = 0
         self._last_good: float | None = None
         self._ever_connected = False
-        self.clock_map = ClockMap()                        # instrument time -> host time
+        self.clock_map = ClockMap()  # instrument time -> host time
         self._tst_last: float | None = None
         self.detector: EventDetector | None = None
         if config.function in ("charge", "current", "voltage"):
@@ -238,7 +251,8 @@ class Acquisition:
             self.detector = EventDetector(config.function, period, **config.detector)
             self.detector.warm_up()  # compile now, not in the middle of the first run
         self.source = ("file:" if config.resource.startswith("file:") else "6517B:") + (
-            config.resource[5:] if config.resource.startswith("file:") else config.resource)
+            config.resource[5:] if config.resource.startswith("file:") else config.resource
+        )
 
     def start(self) -> Acquisition:
         self._thread.start()
@@ -295,9 +309,13 @@ class Acquisition:
             inst = Keithley6517B(self.cfg.resource, self.cfg.visa)
         try:
             self.stats.identity = inst.check_identity(self.cfg.allow_other_model)
-            inst.configure(self.cfg.function, range_value=self.cfg.range_value,
-                           nplc=self.cfg.nplc, zero_correct=self.cfg.zero_correct,
-                           auto_discharge=self.cfg.auto_discharge)
+            inst.configure(
+                self.cfg.function,
+                range_value=self.cfg.range_value,
+                nplc=self.cfg.nplc,
+                zero_correct=self.cfg.zero_correct,
+                auto_discharge=self.cfg.auto_discharge,
+            )
             self._check_zero(inst)
         except InstrumentError:
             inst.close()
@@ -305,14 +323,17 @@ class Acquisition:
         if self._ever_connected:
             self.stats.reconnects += 1
             gap = self.clock() - (self.stats.outage_since or self.clock())
-            self._say("info", f"reconnected to {self.cfg.resource} after {gap:.2f} s "
-                              f"(reconnect {self.stats.reconnects})")
+            self._say(
+                "info",
+                f"reconnected to {self.cfg.resource} after {gap:.2f} s "
+                f"(reconnect {self.stats.reconnects})",
+            )
         else:
             self._say("info", f"connected to {self.cfg.resource}: {self.stats.identity}")
         self._ever_connected = True
         if self.detector is not None:
             self.detector.reset()  # a re-zeroed instrument is not the same stream
-        self.clock_map.reset()     # configure reset the instrument's timestamps
+        self.clock_map.reset()  # configure reset the instrument's timestamps
         self._tst_last = None
         self.stats.connected = True
         return inst
@@ -324,8 +345,11 @@ class Acquisition:
         """Read :SYST:ZCH? back: zero check left on (front panel) makes every reading 9.91E37."""
         on = bool(inst.zero_check)
         if on and not self.stats.zero_check_on:
-            self._say("warn", "zero check is ON at the instrument (:SYST:ZCH? = 1): readings "
-                              "are flagged zero-check (NaN); turn ZCHK off on the front panel")
+            self._say(
+                "warn",
+                "zero check is ON at the instrument (:SYST:ZCH? = 1): readings "
+                "are flagged zero-check (NaN); turn ZCHK off on the front panel",
+            )
         elif not on and self.stats.zero_check_on:
             self._say("info", "zero check is off again: readings are valid")
         self.stats.zero_check_on = on
@@ -350,8 +374,10 @@ class Acquisition:
             t_before = self.clock()
             r = inst.triggered_reading()
             # the print rounds the timestamp: the reading may be up to half a digit later
-            self.clock_map.add(r.timestamp_s + 0.5 * r.timestamp_res_s,  # type: ignore[operator]
-                               t_before)
+            self.clock_map.add(
+                r.timestamp_s + 0.5 * r.timestamp_res_s,  # type: ignore[operator]
+                t_before,
+            )
 
     def _continuous(self, inst: Keithley6517B) -> None:
         cfg = self.cfg
@@ -378,8 +404,11 @@ class Acquisition:
                             raise
                         r = None  # a malformed probe reply: the ring read still counts it
                     if r is not None and r.timestamp_s is not None:
-                        self.clock_map.add(r.timestamp_s + c.period + 0.5 * r.timestamp_res_s,
-                                           t_probe, anchor=False)
+                        self.clock_map.add(
+                            r.timestamp_s + c.period + 0.5 * r.timestamp_res_s,
+                            t_probe,
+                            anchor=False,
+                        )
                 if self._stop.wait(PROBE_S):
                     return
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
@@ -389,8 +418,11 @@ class Acquisition:
             readings, malformed = inst.buffer_data()
             self.stats.malformed += malformed
             if malformed:
-                self._say("warn", f"{malformed} malformed reading(s) in a ring read: left out "
-                                  "(read again on the next poll while still in the ring)")
+                self._say(
+                    "warn",
+                    f"{malformed} malformed reading(s) in a ring read: left out "
+                    "(read again on the next poll while still in the ring)",
+                )
             fresh = c.ingest(readings)
             if c.first is not None and not c.anchored and c.newest > 50:
                 c.anchored = True
@@ -407,8 +439,9 @@ class Acquisition:
                 last_fresh = time.monotonic()
             elif time.monotonic() - last_fresh > quiet_s:
                 # someone stopped it at the front panel, or it was reset: arm it again
-                raise InstrumentError(f"the instrument stored no new reading for {quiet_s:g} s",
-                                      link_lost=True)
+                raise InstrumentError(
+                    f"the instrument stored no new reading for {quiet_s:g} s", link_lost=True
+                )
             self._check_zero(inst)
             for start, values, flags, lost in c.blocks():
                 self._emit(values, flags, lost, c.tau_of(start), c.period, points)
@@ -416,8 +449,15 @@ class Acquisition:
     def _tst_last_anchor(self) -> float:
         return max(t for t, _ in self.clock_map._anchors)
 
-    def _emit(self, values: np.ndarray, flags: np.ndarray, lost: int, tau0: float | None,
-              period_inst: float, points: int) -> None:
+    def _emit(
+        self,
+        values: np.ndarray,
+        flags: np.ndarray,
+        lost: int,
+        tau0: float | None,
+        period_inst: float,
+        points: int,
+    ) -> None:
         st = self.stats
         if tau0 is None or not len(self.clock_map):
             return
@@ -427,11 +467,17 @@ class Acquisition:
         over = int(np.sum(flags == FLAG_OVERFLOW))
         n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))
         if n_zero and not st.zero_check:
-            self._say("warn", f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
-                              f"index {self._next_index}: zero check is on")
+            self._say(
+                "warn",
+                f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
+                f"index {self._next_index}: zero check is on",
+            )
         if lost:
-            self._say("warn", f"{lost} reading(s) of the block at index {self._next_index} "
-                              "never arrived intact (overwritten or malformed): NaN, flagged")
+            self._say(
+                "warn",
+                f"{lost} reading(s) of the block at index {self._next_index} "
+                "never arrived intact (overwritten or malformed): NaN, flagged",
+            )
         st.zero_check += n_zero
         st.overflow += over
         st.readings += n_ok + over + n_zero
@@ -445,9 +491,16 @@ class Acquisition:
             st.outage_total_s += max(st.link_gap_s, 0.0)
             st.outage_since = None
         self._last_good = now
-        block = SampleBlockData(t0, period, self._next_index, values,
-                                None if np.all(flags == FLAG_OK) else flags, self.cfg.function,
-                                UNIT_OF[self.cfg.function], self.source)
+        block = SampleBlockData(
+            t0,
+            period,
+            self._next_index,
+            values,
+            None if np.all(flags == FLAG_OK) else flags,
+            self.cfg.function,
+            UNIT_OF[self.cfg.function],
+            self.source,
+        )
         self._next_index += points
         events = self.detector.process(values, t0) if self.detector is not None else []
         st.events += len(events)
@@ -468,15 +521,17 @@ class Acquisition:
             return
         while inst.buffer_count < points:
             if time.monotonic() > deadline:
-                raise InstrumentError(f"buffer of {points} readings did not fill in time",
-                                      link_lost=True)
+                raise InstrumentError(
+                    f"buffer of {points} readings did not fill in time", link_lost=True
+                )
             if self._stop.wait(min(0.002, dt)):
                 return
         readings, malformed = inst.buffer_data()
         self._publish(readings, malformed, t_init, points, dt)
 
-    def _publish(self, readings: list[Reading], malformed: int, t_init: float, points: int,
-                 dt: float) -> None:
+    def _publish(
+        self, readings: list[Reading], malformed: int, t_init: float, points: int, dt: float
+    ) -> None:
         values, flags, over = readings_to_block(readings, points)
         period, tst0, tst_last = dt, None, None
         timed = [r for r in readings if r.number is not None and r.timestamp_s is not None]
@@ -501,11 +556,17 @@ class Acquisition:
         st.overflow += over
         n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))
         if n_zero and not st.zero_check:
-            self._say("warn", f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
-                              f"index {self._next_index}: zero check is on")
+            self._say(
+                "warn",
+                f"{n_zero} readings flagged zero-check (9.91E37) in the block at "
+                f"index {self._next_index}: zero check is on",
+            )
         if malformed:
-            self._say("warn", f"{malformed} malformed reading(s) in the block at index "
-                              f"{self._next_index}: their slots are NaN (flagged)")
+            self._say(
+                "warn",
+                f"{malformed} malformed reading(s) in the block at index "
+                f"{self._next_index}: their slots are NaN (flagged)",
+            )
         st.zero_check += n_zero
         st.recent.append((now, len(readings)))
         if st.outage_since is not None:
@@ -513,9 +574,16 @@ class Acquisition:
             st.outage_total_s += st.link_gap_s
             st.outage_since = None
         self._last_good = now
-        block = SampleBlockData(t0, period, self._next_index, values,
-                                None if np.all(flags == FLAG_OK) else flags, self.cfg.function,
-                                UNIT_OF[self.cfg.function], self.source)
+        block = SampleBlockData(
+            t0,
+            period,
+            self._next_index,
+            values,
+            None if np.all(flags == FLAG_OK) else flags,
+            self.cfg.function,
+            UNIT_OF[self.cfg.function],
+            self.source,
+        )
         self._next_index += points
         events = self.detector.process(values, t0) if self.detector is not None else []
         st.events += len(events)
@@ -553,11 +621,22 @@ class Acquisition:
             if self._stop.is_set():
                 return
             finite = np.isfinite(blk.values)
-            flags = None if finite.all() else np.where(finite, FLAG_OK, FLAG_INTERPOLATED
-                                                       ).astype(np.uint8)
+            flags = (
+                None
+                if finite.all()
+                else np.where(finite, FLAG_OK, FLAG_INTERPOLATED).astype(np.uint8)
+            )
             t0 = t_wall0 + (blk.t0_s - src.t[0]) if self.cfg.realtime else blk.t0_s
-            b = SampleBlockData(t0, blk.period_s, blk.first_index, blk.values, flags,
-                                self.cfg.function, UNIT_OF[self.cfg.function], self.source)
+            b = SampleBlockData(
+                t0,
+                blk.period_s,
+                blk.first_index,
+                blk.values,
+                flags,
+                self.cfg.function,
+                UNIT_OF[self.cfg.function],
+                self.source,
+            )
             events = self.detector.process(blk.values, t0) if self.detector is not None else []
             self.stats.readings += blk.values.size
             self.stats.events += len(events)
@@ -569,4 +648,3 @@ class Acquisition:
 
 def is_fatal(stats: Stats) -> bool:
     return stats.last_error.startswith("fatal:")
-

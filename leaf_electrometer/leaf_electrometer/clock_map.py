@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from collections import deque
 
-MIN_SPAN_S = 4.0     # below this the drift is not measurable against the latency noise
-BUCKET_S = 0.1       # drift bounds are thinned to the largest per bucket of instrument time
+MIN_SPAN_S = 4.0  # below this the drift is not measurable against the latency noise
+BUCKET_S = 0.1  # drift bounds are thinned to the largest per bucket of instrument time
 
 
 class ClockMap:
@@ -37,7 +37,7 @@ class ClockMap:
         self.window_s = window_s
         self._anchors: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._slope: deque[tuple[float, float]] = deque(maxlen=max_points)
-        self._fit: tuple[float, float, float] | None = None   # (tau_ref, offset, drift)
+        self._fit: tuple[float, float, float] | None = None  # (tau_ref, offset, drift)
 
     def reset(self) -> None:
         """The instrument's time base restarted (timestamp reset, reconnect)."""

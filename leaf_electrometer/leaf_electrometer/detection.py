@@ -35,24 +35,34 @@ DEFAULT_WINDOW_S = {"charge": 0.025, "current": 0.015, "voltage": 0.015}
 @dataclass
 class Event:
     time_s: float
-    kind: str            # "impact" | "separation"
-    index: int           # sample index of the peak in the stream
+    kind: str  # "impact" | "separation"
+    index: int  # sample index of the peak in the stream
     charge_c: float
     peak_value: float
     peak_unit: str
     energy_j: float
     load_ohm: float
-    measured: bool = True    # False: its window spans unmeasured time (a gap, lost readings):
+    measured: bool = True  # False: its window spans unmeasured time (a gap, lost readings):
     #                          the contact is real but its time and charge are not measured
 
 
 @njit(cache=True, nogil=True)
-def _scan(y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx, ev_sign,
-          ev_peak):
+def _scan(
+    y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx, ev_sign, ev_peak
+):
     # state: baseline, noise(mean |dev|), in_event, sign, peak, peak_idx, below, last_end, n0,
     # and the running integrals of charge (fq * d) and energy (fe * d^2)
     base, noise, inev, sign, peak, pidx, below, last_end, n0 = (
-        state[0], state[1], state[2], state[3], state[4], state[5], state[6], state[7], state[8])
+        state[0],
+        state[1],
+        state[2],
+        state[3],
+        state[4],
+        state[5],
+        state[6],
+        state[7],
+        state[8],
+    )
     acc_q, acc_e = state[9], state[10]
     ne = 0
     for j in range(y.shape[0]):
@@ -103,14 +113,24 @@ def _scan(y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx
 class EventDetector:
     """Feed blocks with ``process(values, t0_s)``; returns the events whose window is complete."""
 
-    def __init__(self, quantity: str, sample_period_s: float, *, threshold_sigma: float = 8.0,
-                 impact_polarity: int = -1, window_s: float | None = None,
-                 dead_time_s: float = 0.01,
-                 diff_s: float = 0.004, baseline_tau_s: float = 0.05, load_ohm: float = 10e6,
-                 hold_s: float = 0.0) -> None:
+    def __init__(
+        self,
+        quantity: str,
+        sample_period_s: float,
+        *,
+        threshold_sigma: float = 8.0,
+        impact_polarity: int = -1,
+        window_s: float | None = None,
+        dead_time_s: float = 0.01,
+        diff_s: float = 0.004,
+        baseline_tau_s: float = 0.05,
+        load_ohm: float = 10e6,
+        hold_s: float = 0.0,
+    ) -> None:
         if quantity not in QUANTITY_UNIT:
-            raise InstrumentError(f"quantity={quantity!r}: events are detected in "
-                                  f"{sorted(QUANTITY_UNIT)} only")
+            raise InstrumentError(
+                f"quantity={quantity!r}: events are detected in {sorted(QUANTITY_UNIT)} only"
+            )
         if not 1e-9 <= sample_period_s <= 1.0:
             raise InstrumentError(f"sample_period_s={sample_period_s!r} is outside 1e-9..1 s")
         if impact_polarity not in (-1, 1):
@@ -144,13 +164,13 @@ class EventDetector:
         """Forget the stream (after a gap that breaks continuity)."""
         self._state = np.zeros(11)
         self._started = False
-        self._n = 0                          # samples seen
-        self._hist_q = np.empty(0)           # cumulative charge signal, from index _h0
-        self._hist_e = np.empty(0)           # cumulative energy
-        self._hist_n = np.empty(0)           # cumulative count of unmeasured (NaN) samples
+        self._n = 0  # samples seen
+        self._hist_q = np.empty(0)  # cumulative charge signal, from index _h0
+        self._hist_e = np.empty(0)  # cumulative energy
+        self._hist_n = np.empty(0)  # cumulative count of unmeasured (NaN) samples
         self._n_bad = 0.0
         self._h0 = 0
-        self._prev_raw = np.empty(0)         # last `lag` raw samples (charge difference)
+        self._prev_raw = np.empty(0)  # last `lag` raw samples (charge difference)
         self._segments: list[tuple[int, float]] = []  # (first index, t0) of each block
         self._pending: list[tuple[int, float, float]] = []
         self.count = 0
@@ -172,15 +192,15 @@ class EventDetector:
             q = _ffill(x, self._prev_raw[-1] if self._prev_raw.size else np.nan)
             ext = np.concatenate([self._prev_raw, q])
             y = np.full(x.size, np.nan)
-            y_from = ext[self.lag:] - ext[:-self.lag] if ext.size > self.lag else np.empty(0)
-            y[x.size - y_from.size:] = y_from
-            self._prev_raw = ext[-self.lag:]
+            y_from = ext[self.lag :] - ext[: -self.lag] if ext.size > self.lag else np.empty(0)
+            y[x.size - y_from.size :] = y_from
+            self._prev_raw = ext[-self.lag :]
         else:
             y = x
         if not self._started:
             # start level and noise from the first ~0.1 s only: a median over a long block
             # would put the start baseline where the drift is later, biasing early events
-            head = y[:max(64, int(round(0.1 / self.dt)))]
+            head = y[: max(64, int(round(0.1 / self.dt)))]
             good = head[np.isfinite(head)]
             if good.size < 8:
                 self._n += x.size
@@ -190,17 +210,34 @@ class EventDetector:
             med = float(np.median(good))
             self._state[0] = med
             self._state[1] = max(float(np.median(np.abs(good - med))) * 1.4826 / 1.2533, 1e-30)
-            self._state[7] = -10**12
+            self._state[7] = -(10**12)
             self._state[8] = first
             self._started = True
         cq, ce = np.empty_like(y), np.empty_like(y)
         cap = x.size // 2 + 4
         idx, sgn, pk = np.empty(cap, np.int64), np.empty(cap), np.empty(cap)
         self._state[8] = first
-        fq, fe = {"charge": (0.0, 0.0), "current": (self.dt, self.load * self.dt),
-                  "voltage": (self.dt / self.load, self.dt / self.load)}[self.quantity]
-        ne = _scan(y, self._state, self.k, self.a_base, self.a_noise, self.hold, self.dead,
-                   fq, fe, cq, ce, idx, sgn, pk)
+        fq, fe = {
+            "charge": (0.0, 0.0),
+            "current": (self.dt, self.load * self.dt),
+            "voltage": (self.dt / self.load, self.dt / self.load),
+        }[self.quantity]
+        ne = _scan(
+            y,
+            self._state,
+            self.k,
+            self.a_base,
+            self.a_noise,
+            self.hold,
+            self.dead,
+            fq,
+            fe,
+            cq,
+            ce,
+            idx,
+            sgn,
+            pk,
+        )
         self._n += x.size
         for j in range(ne):  # pending first, so that trimming the history keeps their windows
             self._pending.append((int(idx[j]), float(sgn[j]), float(pk[j])))
@@ -210,8 +247,9 @@ class EventDetector:
             self._append_hist(first, cq, ce, x)
         return self._emit()
 
-    def _append_hist(self, first: int, q_cum: np.ndarray, e_cum: np.ndarray,
-                     raw: np.ndarray | None = None) -> None:
+    def _append_hist(
+        self, first: int, q_cum: np.ndarray, e_cum: np.ndarray, raw: np.ndarray | None = None
+    ) -> None:
         """Keep only the samples that a pending or a future event window can still need."""
         bad = np.zeros(q_cum.size) if raw is None else (~np.isfinite(raw)).astype(float)
         n_cum = self._n_bad + np.cumsum(bad)
@@ -275,8 +313,19 @@ class EventDetector:
             if self.quantity == "charge" and not math.isfinite(charge):
                 peak_value = math.nan
             kind = "impact" if int(sign) == self.polarity else "separation"
-            out.append(Event(self._time_of(centre), kind, centre, charge, peak_value, self.unit,
-                             energy, self.load, measured))
+            out.append(
+                Event(
+                    self._time_of(centre),
+                    kind,
+                    centre,
+                    charge,
+                    peak_value,
+                    self.unit,
+                    energy,
+                    self.load,
+                    measured,
+                )
+            )
             self.count += 1
         self._pending = keep
         return out

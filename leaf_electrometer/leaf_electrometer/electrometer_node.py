@@ -22,34 +22,55 @@ from leaf_electrometer.transport import VisaOptions
 from leaf_interfaces.msg import ContactEvent, SampleBlock
 
 PARAMS = {
-    "resource": Param("TCPIP::127.0.0.1::5025::SOCKET", "VISA resource (GPIB0::27::INSTR, "
-                      "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
-                      choices=("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
-    "function": Param("charge", "measurement function",
-                      choices=("charge", "current", "voltage", "resistance")),
-    "range": Param(0.0, "fixed range (expected max reading, in the function's unit); "
-                   "0 = autorange", 0.0, 210e15),
+    "resource": Param(
+        "TCPIP::127.0.0.1::5025::SOCKET",
+        "VISA resource (GPIB0::27::INSTR, "
+        "ASRL/dev/ttyUSB0::INSTR, TCPIP::host::port::SOCKET) or file:<path.csv>",
+        choices=("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*"),
+    ),
+    "function": Param(
+        "charge", "measurement function", choices=("charge", "current", "voltage", "resistance")
+    ),
+    "range": Param(
+        0.0,
+        "fixed range (expected max reading, in the function's unit); 0 = autorange",
+        0.0,
+        210e15,
+    ),
     "nplc": Param(0.01, "integration time [power-line cycles]", 0.01, 10.0),
-    "buffer_points": Param(500, "readings per SampleBlock (runs mode: per buffer run)", 2,
-                           25000),
-    "buffer_mode": Param("continuous", "continuous: one endless timer run into a ring read "
-                         "while it fills (no sampling gaps); runs: fill-and-stop runs re-armed "
-                         "in between", choices=("continuous", "runs")),
+    "buffer_points": Param(500, "readings per SampleBlock (runs mode: per buffer run)", 2, 25000),
+    "buffer_mode": Param(
+        "continuous",
+        "continuous: one endless timer run into a ring read "
+        "while it fills (no sampling gaps); runs: fill-and-stop runs re-armed "
+        "in between",
+        choices=("continuous", "runs"),
+    ),
     "interval_s": Param(0.002, "timer trigger interval = sample period [s]", 0.001, 1000.0),
     "zero_correct": Param(False, "acquire and enable zero correction at start"),
     "auto_discharge": Param(False, "charge auto-discharge (resets Q at the level)"),
     "baud_rate": Param(9600, "serial (ASRL) baud rate, as set on the front panel", 300, 115200),
     "xonxoff": Param(False, "serial XON/XOFF flow control"),
-    "termination": Param("LF", "read/write terminator: LF (GPIB, TCP), CR or CRLF (RS-232)",
-                         choices=tuple(TERMINATORS)),
+    "termination": Param(
+        "LF",
+        "read/write terminator: LF (GPIB, TCP), CR or CRLF (RS-232)",
+        choices=tuple(TERMINATORS),
+    ),
     "timeout_s": Param(3.0, "I/O timeout [s]", 0.1, 60.0),
-    "realtime": Param(True, "file sources: replay at the file's own rate (false: as fast as "
-                      "possible)"),
+    "realtime": Param(
+        True, "file sources: replay at the file's own rate (false: as fast as possible)"
+    ),
     "threshold_sigma": Param(8.0, "event threshold [noise sigmas]", 2.0, 100.0),
-    "impact_polarity": Param(-1, "sign of the signal at impact (contact): -1 or +1",
-                             choices=(-1, 1)),
-    "window_s": Param(0.0, "half window for charge/energy per event [s]; 0 = the function's "
-                      "default (charge 0.025, current/voltage 0.015)", 0.0, 1.0),
+    "impact_polarity": Param(
+        -1, "sign of the signal at impact (contact): -1 or +1", choices=(-1, 1)
+    ),
+    "window_s": Param(
+        0.0,
+        "half window for charge/energy per event [s]; 0 = the function's "
+        "default (charge 0.025, current/voltage 0.015)",
+        0.0,
+        1.0,
+    ),
     "load_ohm": Param(10e6, "load the energy per event refers to [Ohm]", 1.0, 1e15),
     "allow_other_model": Param(False, "accept an instrument whose *IDN? is not a 6517B"),
     "diagnostics_period_s": Param(1.0, "period of /diagnostics [s]", 0.1, 60.0),
@@ -62,19 +83,34 @@ class ElectrometerNode(Node):
         p = declare_params(self, ParamTable("electrometer_node", PARAMS))
         term = TERMINATORS[p["termination"]]
         cfg = AcquisitionConfig(
-            resource=p["resource"], function=p["function"],
-            range_value=p["range"] or None, nplc=p["nplc"], points=p["buffer_points"],
-            interval_s=p["interval_s"], zero_correct=p["zero_correct"],
-            auto_discharge=p["auto_discharge"], realtime=p["realtime"],
-            allow_other_model=p["allow_other_model"], buffer_mode=p["buffer_mode"],
-            visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
-                             write_termination=term, baud_rate=p["baud_rate"],
-                             xonxoff=p["xonxoff"]),
-            detector={"threshold_sigma": p["threshold_sigma"],
-                      "impact_polarity": p["impact_polarity"], "window_s": p["window_s"] or None,
-                      "load_ohm": p["load_ohm"]})
-        self._samples = self.create_publisher(SampleBlock, topics.ELECTROMETER_SAMPLES,
-                                              qos.SAMPLES)
+            resource=p["resource"],
+            function=p["function"],
+            range_value=p["range"] or None,
+            nplc=p["nplc"],
+            points=p["buffer_points"],
+            interval_s=p["interval_s"],
+            zero_correct=p["zero_correct"],
+            auto_discharge=p["auto_discharge"],
+            realtime=p["realtime"],
+            allow_other_model=p["allow_other_model"],
+            buffer_mode=p["buffer_mode"],
+            visa=VisaOptions(
+                timeout_s=p["timeout_s"],
+                read_termination=term,
+                write_termination=term,
+                baud_rate=p["baud_rate"],
+                xonxoff=p["xonxoff"],
+            ),
+            detector={
+                "threshold_sigma": p["threshold_sigma"],
+                "impact_polarity": p["impact_polarity"],
+                "window_s": p["window_s"] or None,
+                "load_ohm": p["load_ohm"],
+            },
+        )
+        self._samples = self.create_publisher(
+            SampleBlock, topics.ELECTROMETER_SAMPLES, qos.SAMPLES
+        )
         self._events = self.create_publisher(ContactEvent, topics.ELECTROMETER_EVENTS, qos.EVENTS)
         self._acq = Acquisition(cfg).start()
         self._diag = Diagnostics(self, self._acq.source)
@@ -112,8 +148,9 @@ class ElectrometerNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run_node(ElectrometerNode, args, name="electrometer_node",
-                              errors=(InstrumentError,)))
+    raise SystemExit(
+        run_node(ElectrometerNode, args, name="electrometer_node", errors=(InstrumentError,))
+    )
 
 
 if __name__ == "__main__":

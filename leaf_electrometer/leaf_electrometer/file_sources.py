@@ -39,7 +39,8 @@ def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
                 if not times:
                     continue  # a header line before the first data row
                 raise InstrumentError(
-                    f"{p}:{lineno}: expected 'time, value' numbers, got {text[:60]!r}") from None
+                    f"{p}:{lineno}: expected 'time, value' numbers, got {text[:60]!r}"
+                ) from None
             times.append(t)
             values.append(v)
     if not times:
@@ -47,8 +48,10 @@ def read_table(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     t_arr = np.asarray(times)
     if np.any(np.diff(t_arr) <= 0):
         bad = int(np.flatnonzero(np.diff(t_arr) <= 0)[0])
-        raise InstrumentError(f"{p}: time must increase; row {bad + 2} has "
-                              f"t={float(t_arr[bad + 1])!r} after t={float(t_arr[bad])!r}")
+        raise InstrumentError(
+            f"{p}: time must increase; row {bad + 2} has "
+            f"t={float(t_arr[bad + 1])!r} after t={float(t_arr[bad])!r}"
+        )
     return t_arr, np.asarray(values)
 
 
@@ -72,7 +75,8 @@ class FileSource:
         if jitter > 0.01 * self.period_s:
             # a block claims uniform sampling; resample rather than publish wrong stamps
             grid = self.t[0] + self.period_s * np.arange(
-                int(round((self.t[-1] - self.t[0]) / self.period_s)) + 1)
+                int(round((self.t[-1] - self.t[0]) / self.period_s)) + 1
+            )
             self.v = np.interp(grid, self.t, self.v)
             self.t = grid
         self.block_size = block_size

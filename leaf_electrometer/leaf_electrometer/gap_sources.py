@@ -47,8 +47,9 @@ def parse_gap_spec(spec: str) -> GapFunction:
         for item in filter(None, rest.split(",")):
             key, _, val = item.partition("=")
             if key not in ("freq_hz", "amp_m", "cut"):
-                raise InstrumentError(f"gap spec {spec!r}: unknown key {key!r} "
-                                      "(allowed: freq_hz, amp_m, cut)")
+                raise InstrumentError(
+                    f"gap spec {spec!r}: unknown key {key!r} (allowed: freq_hz, amp_m, cut)"
+                )
             try:
                 kwargs[key] = float(val)
             except ValueError:
@@ -98,8 +99,8 @@ class LiveGap:
         with self._lock:
             if self._t.size and t_s <= self._t[-1]:
                 return  # out-of-order or duplicate sample: the newer one already holds
-            self._t = np.append(self._t[-self._keep:], t_s)
-            self._g = np.append(self._g[-self._keep:], max(gap_m, 0.0))
+            self._t = np.append(self._t[-self._keep :], t_s)
+            self._g = np.append(self._g[-self._keep :], max(gap_m, 0.0))
             self.received += 1
             if self.received == 1:
                 self.valid_from = t_s

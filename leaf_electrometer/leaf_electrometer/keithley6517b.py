@@ -27,7 +27,7 @@ UNIT_OF = {"voltage": "V", "current": "A", "charge": "C", "resistance": "Ohm"}
 # sensitive range that holds the value given.
 RANGE_MAX = {"voltage": 210.0, "current": 21e-3, "charge": 2.1e-6, "resistance": 210e15}
 NPLC_LIMITS = (0.01, 10.0)
-BUFFER_MAX = 50_000          # front-panel data store (manual p.8); PyMeasure's 6.875 M is wrong
+BUFFER_MAX = 50_000  # front-panel data store (manual p.8); PyMeasure's 6.875 M is wrong
 TIMER_LIMITS = (0.001, 999999.999)
 ELEMENTS = ("READ", "CHAN", "RNUM", "UNIT", "TST", "STAT", "HUM", "ETEM", "VSO")
 DEFAULT_ELEMENTS = ("READ", "STAT", "UNIT", "TST", "RNUM")
@@ -54,30 +54,51 @@ def _elements(value: Sequence[str], values: Sequence[str], name: str) -> str:
 
 
 def _range(mnemonic: str, hi: float) -> control:
-    return control(f":SENS:{mnemonic}:RANG?", f":SENS:{mnemonic}:RANG {{:g}}",
-                   f"{mnemonic} range (expected reading, 0..{hi:g})",
-                   validator=strict_range, values=(0.0, hi), get_process=float)
+    return control(
+        f":SENS:{mnemonic}:RANG?",
+        f":SENS:{mnemonic}:RANG {{:g}}",
+        f"{mnemonic} range (expected reading, 0..{hi:g})",
+        validator=strict_range,
+        values=(0.0, hi),
+        get_process=float,
+    )
 
 
 def _auto(mnemonic: str) -> control:
-    return control(f":SENS:{mnemonic}:RANG:AUTO?", f":SENS:{mnemonic}:RANG:AUTO {{}}",
-                   f"{mnemonic} autorange", validator=truthy, map_values=_ON_OFF,
-                   get_process=on_off)
+    return control(
+        f":SENS:{mnemonic}:RANG:AUTO?",
+        f":SENS:{mnemonic}:RANG:AUTO {{}}",
+        f"{mnemonic} autorange",
+        validator=truthy,
+        map_values=_ON_OFF,
+        get_process=on_off,
+    )
 
 
 def _nplc(mnemonic: str) -> control:
-    return control(f":SENS:{mnemonic}:NPLC?", f":SENS:{mnemonic}:NPLC {{:g}}",
-                   f"{mnemonic} integration time in power-line cycles",
-                   validator=strict_range, values=NPLC_LIMITS, get_process=float)
+    return control(
+        f":SENS:{mnemonic}:NPLC?",
+        f":SENS:{mnemonic}:NPLC {{:g}}",
+        f"{mnemonic} integration time in power-line cycles",
+        validator=strict_range,
+        values=NPLC_LIMITS,
+        get_process=float,
+    )
 
 
 class Keithley6517B(Instrument):
     """A 6517B on any transport (VISA resource string or an adapter object)."""
 
     id = measurement("*IDN?", "identification string")
-    function = control(":SENS:FUNC?", ":SENS:FUNC '{}'", "measurement function",
-                       validator=strict_discrete_set, values=tuple(FUNCTIONS),
-                       map_values=FUNCTIONS, get_process=_func_reply)
+    function = control(
+        ":SENS:FUNC?",
+        ":SENS:FUNC '{}'",
+        "measurement function",
+        validator=strict_discrete_set,
+        values=tuple(FUNCTIONS),
+        map_values=FUNCTIONS,
+        get_process=_func_reply,
+    )
     voltage_range = _range("VOLT", RANGE_MAX["voltage"])
     current_range = _range("CURR", RANGE_MAX["current"])
     charge_range = _range("CHAR", RANGE_MAX["charge"])
@@ -90,33 +111,86 @@ class Keithley6517B(Instrument):
     current_nplc = _nplc("CURR")
     charge_nplc = _nplc("CHAR")
     resistance_nplc = _nplc("RES")
-    zero_check = control(":SYST:ZCH?", ":SYST:ZCH {}", "zero check (on at power-up)",
-                         validator=truthy, map_values=_ON_OFF, get_process=on_off)
-    zero_correct = control(":SYST:ZCOR?", ":SYST:ZCOR {}", "zero correct",
-                           validator=truthy, map_values=_ON_OFF, get_process=on_off)
-    charge_auto_discharge = control(":SENS:CHAR:ADIS?", ":SENS:CHAR:ADIS {}",
-                                    "reset the charge integrator at the discharge level",
-                                    validator=truthy, map_values=_ON_OFF, get_process=on_off)
-    charge_discharge_level = control(":SENS:CHAR:ADIS:LEV?", ":SENS:CHAR:ADIS:LEV {:g}",
-                                     "auto-discharge level [C]", validator=strict_range,
-                                     values=(-2.1e-6, 2.1e-6), get_process=float)
-    elements = control(":FORM:ELEM?", ":FORM:ELEM {}", "reading elements sent",
-                       validator=_elements, values=ELEMENTS)
-    data_format = control(":FORM:DATA?", ":FORM:DATA {}", "data format (ASCII only here)",
-                          validator=strict_discrete_set, values=("ASC",))
-    trigger_source = control(":TRIG:SOUR?", ":TRIG:SOUR {}", "trigger source",
-                             validator=strict_discrete_set,
-                             values=("IMM", "TIM", "MAN", "BUS", "TLIN", "EXT"))
-    trigger_timer = control(":TRIG:TIM?", ":TRIG:TIM {:g}", "timer trigger interval [s]",
-                            validator=strict_range, values=TIMER_LIMITS, get_process=float)
-    trigger_count = control(":TRIG:COUN?", ":TRIG:COUN {:d}", "readings per INIT",
-                            validator=lambda v, vals, n: int(strict_range(v, vals, n)),
-                            values=(1, 99999), get_process=lambda r: int(float(r)))
-    buffer_points = control(":TRAC:POIN?", ":TRAC:POIN {:d}", "buffer size",
-                            validator=lambda v, vals, n: int(strict_range(v, vals, n)),
-                            values=(1, BUFFER_MAX), get_process=lambda r: int(float(r)))
-    buffer_count = measurement(":TRAC:POIN:ACT?", "readings stored in the buffer",
-                               get_process=lambda r: int(float(r)))
+    zero_check = control(
+        ":SYST:ZCH?",
+        ":SYST:ZCH {}",
+        "zero check (on at power-up)",
+        validator=truthy,
+        map_values=_ON_OFF,
+        get_process=on_off,
+    )
+    zero_correct = control(
+        ":SYST:ZCOR?",
+        ":SYST:ZCOR {}",
+        "zero correct",
+        validator=truthy,
+        map_values=_ON_OFF,
+        get_process=on_off,
+    )
+    charge_auto_discharge = control(
+        ":SENS:CHAR:ADIS?",
+        ":SENS:CHAR:ADIS {}",
+        "reset the charge integrator at the discharge level",
+        validator=truthy,
+        map_values=_ON_OFF,
+        get_process=on_off,
+    )
+    charge_discharge_level = control(
+        ":SENS:CHAR:ADIS:LEV?",
+        ":SENS:CHAR:ADIS:LEV {:g}",
+        "auto-discharge level [C]",
+        validator=strict_range,
+        values=(-2.1e-6, 2.1e-6),
+        get_process=float,
+    )
+    elements = control(
+        ":FORM:ELEM?",
+        ":FORM:ELEM {}",
+        "reading elements sent",
+        validator=_elements,
+        values=ELEMENTS,
+    )
+    data_format = control(
+        ":FORM:DATA?",
+        ":FORM:DATA {}",
+        "data format (ASCII only here)",
+        validator=strict_discrete_set,
+        values=("ASC",),
+    )
+    trigger_source = control(
+        ":TRIG:SOUR?",
+        ":TRIG:SOUR {}",
+        "trigger source",
+        validator=strict_discrete_set,
+        values=("IMM", "TIM", "MAN", "BUS", "TLIN", "EXT"),
+    )
+    trigger_timer = control(
+        ":TRIG:TIM?",
+        ":TRIG:TIM {:g}",
+        "timer trigger interval [s]",
+        validator=strict_range,
+        values=TIMER_LIMITS,
+        get_process=float,
+    )
+    trigger_count = control(
+        ":TRIG:COUN?",
+        ":TRIG:COUN {:d}",
+        "readings per INIT",
+        validator=lambda v, vals, n: int(strict_range(v, vals, n)),
+        values=(1, 99999),
+        get_process=lambda r: int(float(r)),
+    )
+    buffer_points = control(
+        ":TRAC:POIN?",
+        ":TRAC:POIN {:d}",
+        "buffer size",
+        validator=lambda v, vals, n: int(strict_range(v, vals, n)),
+        values=(1, BUFFER_MAX),
+        get_process=lambda r: int(float(r)),
+    )
+    buffer_count = measurement(
+        ":TRAC:POIN:ACT?", "readings stored in the buffer", get_process=lambda r: int(float(r))
+    )
 
     def __init__(self, adapter: Transport | str, options: VisaOptions | None = None) -> None:
         super().__init__(adapter, options)
@@ -135,7 +209,8 @@ class Keithley6517B(Instrument):
             raise InstrumentError(
                 f"{self.resource} answered *IDN? with {reply!r}: not a Keithley {MODEL}; "
                 "check the resource, or set allow_other_model:=true to use it anyway",
-                fatal=True)
+                fatal=True,
+            )
         return reply
 
     # --- procedures ------------------------------------------------------------------------
@@ -161,8 +236,9 @@ class Keithley6517B(Instrument):
         """Drain ``:SYST:ERR?``; raise InstrumentError listing every error found."""
         errors = self.drain_errors(limit)
         if errors:
-            raise InstrumentError("6517B reported errors after configuration: "
-                                  + "; ".join(errors))
+            raise InstrumentError(
+                "6517B reported errors after configuration: " + "; ".join(errors)
+            )
 
     def _name_refused(self, commands: list[str], errors: list[str]) -> InstrumentError:
         """Send ``commands`` again one by one, each followed by the error queue, to say which
@@ -174,13 +250,23 @@ class Keithley6517B(Instrument):
             errs = self.drain_errors()
             if errs:
                 refused.append(f"{cmd!r} -> {'; '.join(errs)}")
-        what = "; ".join(refused) if refused else (
-            "; ".join(errors) + " (no single command reproduces it)")
+        what = (
+            "; ".join(refused)
+            if refused
+            else ("; ".join(errors) + " (no single command reproduces it)")
+        )
         return InstrumentError(f"6517B refused the configuration: {what}")
 
-    def configure(self, function: str, *, range_value: float | None = None,
-                  nplc: float = 1.0, elements: Sequence[str] = DEFAULT_ELEMENTS,
-                  zero_correct: bool = False, auto_discharge: bool = False) -> None:
+    def configure(
+        self,
+        function: str,
+        *,
+        range_value: float | None = None,
+        nplc: float = 1.0,
+        elements: Sequence[str] = DEFAULT_ELEMENTS,
+        zero_correct: bool = False,
+        auto_discharge: bool = False,
+    ) -> None:
         """Set up one function; ``range_value`` None means autorange.
 
         The error queue is read once at the end; when it holds errors the commands are replayed
@@ -200,8 +286,15 @@ class Keithley6517B(Instrument):
         self.layout = Layout.of(elements)
         self._function = name
 
-    def _configure(self, name: str, range_value: float | None, nplc: float,
-                   elements: Sequence[str], zero_correct: bool, auto_discharge: bool) -> None:
+    def _configure(
+        self,
+        name: str,
+        range_value: float | None,
+        nplc: float,
+        elements: Sequence[str],
+        zero_correct: bool,
+        auto_discharge: bool,
+    ) -> None:
         self.zero_check = True  # measure nothing while the input is being reconfigured
         self.function = name
         if range_value is None:

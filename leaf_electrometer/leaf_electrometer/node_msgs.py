@@ -20,8 +20,13 @@ def stamp(t: float) -> Time:
 
 
 def block_msg(block: SampleBlockData) -> SampleBlock:
-    msg = SampleBlock(source=block.source, quantity=block.quantity, unit=block.unit,
-                      sample_period_s=float(block.period_s), first_index=int(block.first_index))
+    msg = SampleBlock(
+        source=block.source,
+        quantity=block.quantity,
+        unit=block.unit,
+        sample_period_s=float(block.period_s),
+        first_index=int(block.first_index),
+    )
     msg.header.stamp = stamp(block.t0_s)
     msg.values = block.values.tolist()
     msg.flags = [] if block.flags is None else block.flags.tolist()
@@ -30,12 +35,19 @@ def block_msg(block: SampleBlockData) -> SampleBlock:
 
 def event_msg(ev: Event, index: int) -> ContactEvent:
     kind = ContactEvent.IMPACT if ev.kind == "impact" else ContactEvent.SEPARATION
-    out = ContactEvent(kind=kind,
-                       source=ContactEvent.SOURCE_ELECTRICAL, index=index,
-                       relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
-                       charge_c=float(ev.charge_c), peak_value=float(ev.peak_value),
-                       peak_unit=ev.peak_unit, energy_j=float(ev.energy_j),
-                       load_ohm=float(ev.load_ohm), valid=bool(ev.measured))
+    out = ContactEvent(
+        kind=kind,
+        source=ContactEvent.SOURCE_ELECTRICAL,
+        index=index,
+        relative_velocity_rad_s=math.nan,
+        relative_velocity_mps=math.nan,
+        charge_c=float(ev.charge_c),
+        peak_value=float(ev.peak_value),
+        peak_unit=ev.peak_unit,
+        energy_j=float(ev.energy_j),
+        load_ohm=float(ev.load_ohm),
+        valid=bool(ev.measured),
+    )
     out.header.stamp = stamp(ev.time_s)
     return out
 
@@ -50,14 +62,24 @@ def acquisition_status(acq) -> tuple[str, str, dict]:
     outage = 0.0 if st.outage_since is None else acq.clock() - st.outage_since
     message = "connected" if st.connected else f"disconnected: {st.last_error}"
     if st.connected and (st.zero_check_on or st.zero_check):
-        message = (f"zero check {'ON' if st.zero_check_on else 'was on'}: "
-                   f"{st.zero_check} readings flagged")
+        message = (
+            f"zero check {'ON' if st.zero_check_on else 'was on'}: "
+            f"{st.zero_check} readings flagged"
+        )
     values = {
-        "connected": st.connected, "readings_per_s": round(st.rate(), 2),
-        "readings": st.readings, "malformed": st.malformed, "overflow": st.overflow,
-        "zero_check": st.zero_check, "zero_check_on": st.zero_check_on,
-        "identity": st.identity, "reconnects": st.reconnects,
-        "link_gap_s": round(st.link_gap_s, 3), "outage_s": round(outage, 3),
+        "connected": st.connected,
+        "readings_per_s": round(st.rate(), 2),
+        "readings": st.readings,
+        "malformed": st.malformed,
+        "overflow": st.overflow,
+        "zero_check": st.zero_check,
+        "zero_check_on": st.zero_check_on,
+        "identity": st.identity,
+        "reconnects": st.reconnects,
+        "link_gap_s": round(st.link_gap_s, 3),
+        "outage_s": round(outage, 3),
         "outage_total_s": round(st.outage_total_s, 3),
-        "events": st.events, "last_error": st.last_error}
+        "events": st.events,
+        "last_error": st.last_error,
+    }
     return level, message, values

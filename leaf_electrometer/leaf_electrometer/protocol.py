@@ -48,8 +48,9 @@ class ProtocolAdapter:
 
     def assert_all_used(self) -> None:
         if self.pos != len(self.pairs):
-            raise AssertionError(f"{len(self.pairs) - self.pos} pair(s) unused, first "
-                                 f"{self.pairs[self.pos]!r}")
+            raise AssertionError(
+                f"{len(self.pairs) - self.pos} pair(s) unused, first {self.pairs[self.pos]!r}"
+            )
 
     def __enter__(self) -> ProtocolAdapter:
         return self

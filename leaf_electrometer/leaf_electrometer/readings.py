@@ -28,8 +28,12 @@ FLAG_INTERPOLATED = 3
 OVERFLOW_VALUE = 9.9e37
 ZERO_CHECK_VALUE = 9.91e37
 
-UNITS = {"VDC": ("voltage", "V"), "ADC": ("current", "A"), "COUL": ("charge", "C"),
-         "OHM": ("resistance", "Ohm")}
+UNITS = {
+    "VDC": ("voltage", "V"),
+    "ADC": ("current", "A"),
+    "COUL": ("charge", "C"),
+    "OHM": ("resistance", "Ohm"),
+}
 _NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:E[+-]?\d+)?"
 _READING = re.compile(rf"^({_NUM})([NORZUL]?)(VDC|ADC|COUL|OHM)?$", re.IGNORECASE)
 _TST = re.compile(rf"^({_NUM})secs$", re.IGNORECASE)
@@ -50,7 +54,7 @@ class Reading:
     timestamp_s: float | None = None
     number: int | None = None
     vsource_v: float | None = None
-    timestamp_res_s: float = 0.0      # print resolution of the timestamp (0.001 for 'x.xxxsecs')
+    timestamp_res_s: float = 0.0  # print resolution of the timestamp (0.001 for 'x.xxxsecs')
 
 
 def _flag_for(raw: float, status: str) -> int:
@@ -89,7 +93,8 @@ def parse_token(token: str) -> tuple[str, object]:
         return "date", tok
     raise InstrumentError(
         f"cannot parse 6517B reading element {token!r}: expected a number with optional status "
-        "N/O/Z/U/R/L and unit VDC/ADC/COUL/OHM, '<n>secs', '<n>RDNG#', '<n>Vsrc' or hh:mm:ss")
+        "N/O/Z/U/R/L and unit VDC/ADC/COUL/OHM, '<n>secs', '<n>RDNG#', '<n>Vsrc' or hh:mm:ss"
+    )
 
 
 def _make(raw: float, status: str, unit: str) -> Reading:
@@ -164,9 +169,11 @@ class Layout:
         if "READ" not in items or unknown:
             raise InstrumentError(
                 f"reading elements {list(elements)!r}: the buffer parser needs READ and takes "
-                f"only {list(LAYOUT_ELEMENTS)}")
-        return cls("STAT" in items, "UNIT" in items, "TST" in items, "RNUM" in items,
-                   "VSO" in items)
+                f"only {list(LAYOUT_ELEMENTS)}"
+            )
+        return cls(
+            "STAT" in items, "UNIT" in items, "TST" in items, "RNUM" in items, "VSO" in items
+        )
 
     @property
     def size(self) -> int:

@@ -40,8 +40,10 @@ class ScopeAcquisition(Acquisition):
             self.source = "scope:" + config.resource
 
     def _connect(self) -> InfiniiVision7000:  # type: ignore[override]
-        scope = InfiniiVision7000(self._factory() if self._factory else self.cfg.resource,
-                                  None if self._factory else self.cfg.visa)
+        scope = InfiniiVision7000(
+            self._factory() if self._factory else self.cfg.resource,
+            None if self._factory else self.cfg.visa,
+        )
         try:
             scope.configure(self.cfg.waveform_format, self.cfg.points, self.cfg.points_mode)
             scope.timebase_scale = self.cfg.timebase_s_per_div
@@ -75,17 +77,27 @@ class ScopeAcquisition(Acquisition):
         self._last_good = now
         for ch, pre, volts in records:
             finite = np.isfinite(volts)
-            flags = None if finite.all() else np.where(finite, FLAG_OK, FLAG_INTERPOLATED
-                                                       ).astype(np.uint8)
+            flags = (
+                None
+                if finite.all()
+                else np.where(finite, FLAG_OK, FLAG_INTERPOLATED).astype(np.uint8)
+            )
             t0 = t_dig + pre.x_origin - pre.x_reference * pre.x_increment
-            block = SampleBlockData(t0, pre.x_increment, self._index[ch], volts, flags,
-                                    "voltage", "V", f"{self.source}:{ch}")
+            block = SampleBlockData(
+                t0,
+                pre.x_increment,
+                self._index[ch],
+                volts,
+                flags,
+                "voltage",
+                "V",
+                f"{self.source}:{ch}",
+            )
             self._index[ch] += volts.size
             events = []
             if ch == self.cfg.detect_channel:
                 if self.detector is None or abs(self.detector.dt - pre.x_increment) > 1e-12:
-                    self.detector = EventDetector("voltage", pre.x_increment,
-                                                  **self.cfg.detector)
+                    self.detector = EventDetector("voltage", pre.x_increment, **self.cfg.detector)
                 events = self.detector.process(volts, t0)
             st.readings += volts.size
             st.events += len(events)

@@ -19,16 +19,20 @@ from leaf_electrometer.transport import VisaOptions
 from leaf_interfaces.msg import ContactEvent, SampleBlock
 
 PARAMS = {
-    "resource": Param("TCPIP::127.0.0.1::5026::SOCKET", "VISA resource of the scope "
-                      "(USB0::...::INSTR, TCPIP::host::INSTR, TCPIP::host::5025::SOCKET, "
-                      "GPIB0::7::INSTR) or file:<time,volts csv>",
-                      choices=("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*")),
+    "resource": Param(
+        "TCPIP::127.0.0.1::5026::SOCKET",
+        "VISA resource of the scope "
+        "(USB0::...::INSTR, TCPIP::host::INSTR, TCPIP::host::5025::SOCKET, "
+        "GPIB0::7::INSTR) or file:<time,volts csv>",
+        choices=("GPIB*", "ASRL*", "TCPIP*", "USB*", "file:*"),
+    ),
     "channels": Param("CHAN1", "comma-separated channels (CHAN1..CHAN4)"),
     "waveform_format": Param("WORD", "transfer format", choices=("WORD", "BYTE")),
     "points": Param(100000, "points per record", 100, 8000000),
     "points_mode": Param("RAW", "points mode", choices=("RAW", "MAX", "NORM")),
-    "timebase_s_per_div": Param(0.05, "horizontal scale (record = 10 divisions) [s/div]",
-                                1e-9, 50.0),
+    "timebase_s_per_div": Param(
+        0.05, "horizontal scale (record = 10 divisions) [s/div]", 1e-9, 50.0
+    ),
     "timeout_s": Param(5.0, "I/O timeout; must exceed one record [s]", 0.1, 600.0),
     "termination": Param("LF", "read/write terminator", choices=tuple(TERMINATORS)),
     "threshold_sigma": Param(8.0, "event threshold on CHAN1 [noise sigmas]", 2.0, 100.0),
@@ -47,14 +51,23 @@ class ScopeNode(Node):
         if bad or not channels:
             raise InstrumentError(f"channels={p['channels']!r}: allowed CHAN1..CHAN4")
         term = TERMINATORS[p["termination"]]
-        cfg = ScopeConfig(resource=p["resource"], channels=channels, points=p["points"],
-                          waveform_format=p["waveform_format"], points_mode=p["points_mode"],
-                          timebase_s_per_div=p["timebase_s_per_div"], realtime=p["realtime"],
-                          visa=VisaOptions(timeout_s=p["timeout_s"], read_termination=term,
-                                           write_termination=term),
-                          detector={"threshold_sigma": p["threshold_sigma"],
-                                    "impact_polarity": p["impact_polarity"],
-                                    "load_ohm": p["load_ohm"]})
+        cfg = ScopeConfig(
+            resource=p["resource"],
+            channels=channels,
+            points=p["points"],
+            waveform_format=p["waveform_format"],
+            points_mode=p["points_mode"],
+            timebase_s_per_div=p["timebase_s_per_div"],
+            realtime=p["realtime"],
+            visa=VisaOptions(
+                timeout_s=p["timeout_s"], read_termination=term, write_termination=term
+            ),
+            detector={
+                "threshold_sigma": p["threshold_sigma"],
+                "impact_polarity": p["impact_polarity"],
+                "load_ohm": p["load_ohm"],
+            },
+        )
         self._samples = self.create_publisher(SampleBlock, topics.SCOPE_SAMPLES, qos.SAMPLES)
         self._events = self.create_publisher(ContactEvent, topics.SCOPE_EVENTS, qos.EVENTS)
         self._acq = ScopeAcquisition(cfg).start()

@@ -51,10 +51,17 @@ class control:  # noqa: N801 - named like PyMeasure's so the declarations read t
     is sent as a query and its reply converted by ``get_process``.
     """
 
-    def __init__(self, get_command: str | None, set_command: str | None, doc: str, *,
-                 validator: Callable[[Any, Sequence[Any], str], Any] | None = None,
-                 values: Sequence[Any] = (), map_values: dict[Any, str] | None = None,
-                 get_process: Callable[[str], Any] = str.strip) -> None:
+    def __init__(
+        self,
+        get_command: str | None,
+        set_command: str | None,
+        doc: str,
+        *,
+        validator: Callable[[Any, Sequence[Any], str], Any] | None = None,
+        values: Sequence[Any] = (),
+        map_values: dict[Any, str] | None = None,
+        get_process: Callable[[str], Any] = str.strip,
+    ) -> None:
         self.get_command = get_command
         self.set_command = set_command
         self.__doc__ = doc
@@ -77,7 +84,8 @@ class control:  # noqa: N801 - named like PyMeasure's so the declarations read t
             value = self.get_process(reply)
         except (TypeError, ValueError) as exc:
             raise InstrumentError(
-                f"reply {reply!r} to {self.get_command!r} is not a valid {self.name}") from exc
+                f"reply {reply!r} to {self.get_command!r} is not a valid {self.name}"
+            ) from exc
         if self.map_values and isinstance(value, str):
             for key, text in self.map_values.items():
                 if text.upper() == str(value).upper():
@@ -94,8 +102,9 @@ class control:  # noqa: N801 - named like PyMeasure's so the declarations read t
         obj.write(self.set_command.format(value))
 
 
-def measurement(get_command: str, doc: str, *,
-                get_process: Callable[[str], Any] = str.strip) -> control:
+def measurement(
+    get_command: str, doc: str, *, get_process: Callable[[str], Any] = str.strip
+) -> control:
     """A read-only property (PyMeasure's ``Instrument.measurement``)."""
     return control(get_command, None, doc, get_process=get_process)
 

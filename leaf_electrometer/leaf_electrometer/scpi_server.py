@@ -66,8 +66,9 @@ class ScpiServer:
         self._srv.clients = set()  # type: ignore[attr-defined]
         self._srv.lock = threading.Lock()  # type: ignore[attr-defined]
         self.port = self._srv.server_address[1]
-        self._thread = threading.Thread(target=self._srv.serve_forever, name="scpi-server",
-                                        daemon=True)
+        self._thread = threading.Thread(
+            target=self._srv.serve_forever, name="scpi-server", daemon=True
+        )
 
     def start(self) -> ScpiServer:
         self._thread.start()

@@ -27,22 +27,21 @@ class VisaOptions:
     timeout_s: float = 3.0
     read_termination: str = "\n"
     write_termination: str = "\n"
-    baud_rate: int = 9600          # 6517B front-panel default per ISIS IBEX notes (§1.5)
-    xonxoff: bool = False          # the 6517B supports XON/XOFF only, no hardware handshake
-    backend: str = "@py"           # pyvisa-py: no vendor VISA needed for GPIB-Ethernet/serial
+    baud_rate: int = 9600  # 6517B front-panel default per ISIS IBEX notes (§1.5)
+    xonxoff: bool = False  # the 6517B supports XON/XOFF only, no hardware handshake
+    backend: str = "@py"  # pyvisa-py: no vendor VISA needed for GPIB-Ethernet/serial
 
 
 def parse_block(data: bytes) -> bytes:
     """Return the payload of a definite-length block ``#<n><len><payload>``."""
     if len(data) < 2 or data[:1] != b"#" or not data[1:2].isdigit() or data[1:2] == b"0":
-        raise InstrumentError(
-            f"expected an IEEE 488.2 block '#<n><length>...', got {data[:12]!r}")
+        raise InstrumentError(f"expected an IEEE 488.2 block '#<n><length>...', got {data[:12]!r}")
     n = int(data[1:2])
     try:
-        length = int(data[2:2 + n])
+        length = int(data[2 : 2 + n])
     except ValueError:
-        raise InstrumentError(f"bad block length field {data[2:2 + n]!r}") from None
-    payload = data[2 + n:2 + n + length]
+        raise InstrumentError(f"bad block length field {data[2 : 2 + n]!r}") from None
+    payload = data[2 + n : 2 + n + length]
     if len(payload) != length:
         raise InstrumentError(f"block announced {length} bytes, got {len(payload)}")
     return payload
@@ -58,11 +57,13 @@ def check_resource(resource: str) -> None:
         raise InstrumentError(
             f"resource={resource!r} is not a VISA resource string ({exc}); e.g. "
             "GPIB0::27::INSTR, ASRL/dev/ttyUSB0::INSTR, TCPIP::192.168.0.20::1234::SOCKET",
-            fatal=True) from None
+            fatal=True,
+        ) from None
     port = getattr(parsed, "port", None)
     if port is not None and (not str(port).isdigit() or not 0 < int(port) < 65536):
-        raise InstrumentError(f"resource={resource!r}: port {port!r} is not a number in "
-                              "1..65535", fatal=True)
+        raise InstrumentError(
+            f"resource={resource!r}: port {port!r} is not a number in 1..65535", fatal=True
+        )
 
 
 class VisaTransport:
@@ -74,20 +75,25 @@ class VisaTransport:
 
         self.resource = resource
         self.options = options or VisaOptions()
-        self._errors: tuple[type[BaseException], ...] = (pyvisa.errors.VisaIOError, OSError,
-                                                           EOFError)
+        self._errors: tuple[type[BaseException], ...] = (
+            pyvisa.errors.VisaIOError,
+            OSError,
+            EOFError,
+        )
         check_resource(resource)
         try:
             self._rm = pyvisa.ResourceManager(self.options.backend)
             inst = self._rm.open_resource(resource)
         except (pyvisa.errors.Error, OSError) as exc:
             # nothing answers (yet): an instrument being switched on, an adapter rebooting
-            raise InstrumentError(f"cannot open VISA resource {resource!r}: {exc}",
-                                  link_lost=True) from exc
+            raise InstrumentError(
+                f"cannot open VISA resource {resource!r}: {exc}", link_lost=True
+            ) from exc
         except ValueError as exc:
             # a backend library missing (PySerial, linux-gpib): retrying cannot help
-            raise InstrumentError(f"cannot open VISA resource {resource!r}: "
-                                  f"{' '.join(str(exc).split())}", fatal=True) from exc
+            raise InstrumentError(
+                f"cannot open VISA resource {resource!r}: {' '.join(str(exc).split())}", fatal=True
+            ) from exc
         inst.timeout = int(self.options.timeout_s * 1000)
         inst.read_termination = self.options.read_termination
         inst.write_termination = self.options.write_termination
@@ -110,8 +116,9 @@ class VisaTransport:
         self._inst = inst
 
     def _fail(self, what: str, exc: BaseException) -> InstrumentError:
-        return InstrumentError(f"link to {self.resource} failed during {what!r}: {exc}",
-                               link_lost=True)
+        return InstrumentError(
+            f"link to {self.resource} failed during {what!r}: {exc}", link_lost=True
+        )
 
     def write(self, command: str) -> None:
         try:
@@ -137,8 +144,7 @@ class VisaTransport:
             payload = bytes(self._inst.read_bytes(length, break_on_termchar=False))
             # the block is followed by the read terminator; consume it to keep the stream aligned
             if self.options.read_termination:
-                self._inst.read_bytes(len(self.options.read_termination),
-                                      break_on_termchar=False)
+                self._inst.read_bytes(len(self.options.read_termination), break_on_termchar=False)
         except self._errors as exc:
             raise self._fail(command, exc) from exc
         return payload

@@ -29,16 +29,21 @@ from leaf_electrometer.virtual_signal import VirtualSignal
 IDN = "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,0000001,A13/700x (Leafwind virtual)"
 ROW = {"VOLT": 2, "CURR": 1, "CHAR": 0, "RES": 2}
 UNIT = {"VOLT": "VDC", "CURR": "ADC", "CHAR": "COUL", "RES": "OHM"}
-RANGES = {"VOLT": [2.0, 20.0, 200.0], "CURR": [2e-11 * 10**k for k in range(10)],
-          "CHAR": [2e-9, 2e-8, 2e-7, 2e-6], "RES": [2e5 * 10**k for k in range(12)]}
+RANGES = {
+    "VOLT": [2.0, 20.0, 200.0],
+    "CURR": [2e-11 * 10**k for k in range(10)],
+    "CHAR": [2e-9, 2e-8, 2e-7, 2e-6],
+    "RES": [2e5 * 10**k for k in range(12)],
+}
 ELEMENTS = ("READ", "CHAN", "RNUM", "UNIT", "TST", "STAT", "HUM", "ETEM", "VSO")
 
 
 @dataclass
 class _State:
     func: str = "VOLT"
-    rng: dict = field(default_factory=lambda: {"VOLT": 200.0, "CURR": 2e-2, "CHAR": 2e-6,
-                                               "RES": 2e16})
+    rng: dict = field(
+        default_factory=lambda: {"VOLT": 200.0, "CURR": 2e-2, "CHAR": 2e-6, "RES": 2e16}
+    )
     auto: dict = field(default_factory=lambda: dict.fromkeys(ROW, True))
     nplc: dict = field(default_factory=lambda: dict.fromkeys(ROW, 1.0))
     zch: bool = True
@@ -48,7 +53,7 @@ class _State:
     elements: tuple = ("READ", "UNIT", "TST", "RNUM", "STAT")
     trig_source: str = "IMM"
     trig_timer: float = 0.1
-    trig_count: float = 1           # math.inf for :TRIG:COUN INF
+    trig_count: float = 1  # math.inf for :TRIG:COUN INF
     points: int = 100
     feed: str = "SENS"
     feed_cont: str = "NEV"
@@ -58,8 +63,14 @@ class _State:
 class Virtual6517B:
     """Handles one line of SCPI and returns the reply (None when there is none)."""
 
-    def __init__(self, signal: VirtualSignal, *, line_hz: float = 60.0,
-                 noise: dict[str, float] | None = None, seed: int = 0) -> None:
+    def __init__(
+        self,
+        signal: VirtualSignal,
+        *,
+        line_hz: float = 60.0,
+        noise: dict[str, float] | None = None,
+        seed: int = 0,
+    ) -> None:
         self.signal = signal
         self.line_hz = line_hz
         self.noise = {"VOLT": 5e-3, "CURR": 5e-10, "CHAR": 2e-12, "RES": 1e3}
@@ -75,8 +86,8 @@ class Virtual6517B:
         self.t_zero = self.signal.now()
         self.rnum = 0
         self.buffer: list[str] = []
-        self.taken = 0                               # readings of the current run so far
-        self.arm: tuple[float, int] | None = None   # (t of first trigger, count) of a run
+        self.taken = 0  # readings of the current run so far
+        self.arm: tuple[float, int] | None = None  # (t of first trigger, count) of a run
 
     # --- dispatch --------------------------------------------------------------------------
     def handle(self, line: str) -> str | None:
@@ -177,8 +188,11 @@ class Virtual6517B:
         if self.s.zch:
             value, status = 9.91e37, "Z"
         else:
-            limit = RANGES[f][-1] if self.s.auto[f] else next(
-                (r for r in RANGES[f] if r >= self.s.rng[f]), RANGES[f][-1])
+            limit = (
+                RANGES[f][-1]
+                if self.s.auto[f]
+                else next((r for r in RANGES[f] if r >= self.s.rng[f]), RANGES[f][-1])
+            )
             if abs(value) > 1.05 * limit:
                 value, status = 9.9e37, "O"
         el = self.s.elements
@@ -246,7 +260,7 @@ class Virtual6517B:
                 self.buffer.append(self._format(self._integrate(t_k), t_k, self.taken))
                 self.taken += 1
                 if len(self.buffer) > self.s.points:
-                    del self.buffer[:len(self.buffer) - self.s.points]
+                    del self.buffer[: len(self.buffer) - self.s.points]
             self.arm = None
             return
         room = self.s.points if self.s.feed_cont == "NEXT" else 0

@@ -31,15 +31,21 @@ from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
 from leaf_interfaces.msg import ContactEvent, HybridState
 
 PARAMS = {
-    "port": Param(5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)",
-                  0, 65535),
-    "gap_source": Param("topic", "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m "
-                        "csv>", choices=("topic", "flap:*", "file:*")),
-    "gap_topic": Param(topics.RIG_WORLD_STATE, "HybridState topic read when gap_source is "
-                       "topic"),
-    "topic_latency_s": Param(0.1, "topic gap source: how late a state may arrive and still be "
-                             "used at its stamp (buffered readings complete this much later) "
-                             "[s]", 0.0, 2.0),
+    "port": Param(5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)", 0, 65535),
+    "gap_source": Param(
+        "topic",
+        "topic | flap:freq_hz=..,amp_m=..,cut=.. | file:<time,gap_m csv>",
+        choices=("topic", "flap:*", "file:*"),
+    ),
+    "gap_topic": Param(topics.RIG_WORLD_STATE, "HybridState topic read when gap_source is topic"),
+    "topic_latency_s": Param(
+        0.1,
+        "topic gap source: how late a state may arrive and still be "
+        "used at its stamp (buffered readings complete this much later) "
+        "[s]",
+        0.0,
+        2.0,
+    ),
     "area_m2": Param(5e-4, "TENG contact area S [m^2]", 1e-8, 1.0),
     "sigma_c_m2": Param(1.8e-6, "tribo-charge density sigma [C/m^2]", 1e-9, 1e-2),
     "d0_m": Param(50e-6, "effective dielectric thickness d0 = sum d_i/eps_ri [m]", 1e-8, 1e-2),
@@ -49,11 +55,21 @@ PARAMS = {
     "noise_c": Param(2e-12, "reading noise sigma, charge [C]", 0.0, 1e-6),
     "line_hz": Param(60.0, "power-line frequency for NPLC timing [Hz]", 50.0, 60.0),
     "model_dt_s": Param(20e-6, "TENG integration step [s]", 1e-6, 1e-3),
-    "truth_window_s": Param(0.025, "half window of the truth charge step [s] (electrometer_node's "
-                            "default window_s for charge)", 0.001, 1.0),
+    "truth_window_s": Param(
+        0.025,
+        "half window of the truth charge step [s] (electrometer_node's "
+        "default window_s for charge)",
+        0.001,
+        1.0,
+    ),
     "seed": Param(0, "noise seed", 0, 2**31 - 1),
-    "scope_port": Param(-1, "also serve a virtual InfiniiVision scope (CHAN1 = V across the "
-                        "load) on this port; -1 = no scope", -1, 65535),
+    "scope_port": Param(
+        -1,
+        "also serve a virtual InfiniiVision scope (CHAN1 = V across the "
+        "load) on this port; -1 = no scope",
+        -1,
+        65535,
+    ),
     "scope_noise_v": Param(0.05, "scope noise sigma [V]", 0.0, 10.0),
 }
 
@@ -72,24 +88,35 @@ class VirtualElectrometerNode(Node):
             self._live = None
             gap = parse_gap_spec(p["gap_source"])
         teng = TengParams(p["area_m2"], p["sigma_c_m2"], p["d0_m"], p["load_ohm"])
-        self.signal = VirtualSignal(gap, teng, dt_s=p["model_dt_s"],
-                                    window_s=p["truth_window_s"], on_truth=self._truth_q.put,
-                                    settle_s=p["topic_latency_s"] if self._live else 0.0)
+        self.signal = VirtualSignal(
+            gap,
+            teng,
+            dt_s=p["model_dt_s"],
+            window_s=p["truth_window_s"],
+            on_truth=self._truth_q.put,
+            settle_s=p["topic_latency_s"] if self._live else 0.0,
+        )
         # instrument time 0 expressed in wall time, for the truth stamps
         self._wall0 = time.time() - self.signal.now()
-        self.instrument = Virtual6517B(self.signal, line_hz=p["line_hz"], seed=p["seed"],
-                                       noise={"VOLT": p["noise_v"], "CURR": p["noise_a"],
-                                              "CHAR": p["noise_c"]})
+        self.instrument = Virtual6517B(
+            self.signal,
+            line_hz=p["line_hz"],
+            seed=p["seed"],
+            noise={"VOLT": p["noise_v"], "CURR": p["noise_a"], "CHAR": p["noise_c"]},
+        )
         self.server = ScpiServer(self.instrument.handle, port=p["port"]).start()
         self.scope_server = None
         if p["scope_port"] >= 0:
             scope = VirtualScope(self.signal, noise_v=p["scope_noise_v"], seed=p["seed"] + 1)
             self.scope_server = ScpiServer(scope.handle, port=p["scope_port"]).start()
-            self.get_logger().info(f"virtual scope listening on TCPIP::127.0.0.1::"
-                                   f"{self.scope_server.port}::SOCKET")
+            self.get_logger().info(
+                f"virtual scope listening on TCPIP::127.0.0.1::{self.scope_server.port}::SOCKET"
+            )
         self.thread = SignalThread(self.signal).start()
-        self.get_logger().info(f"virtual 6517B listening on TCPIP::127.0.0.1::"
-                               f"{self.server.port}::SOCKET (gap: {p['gap_source']})")
+        self.get_logger().info(
+            f"virtual 6517B listening on TCPIP::127.0.0.1::"
+            f"{self.server.port}::SOCKET (gap: {p['gap_source']})"
+        )
         self._truth = self.create_publisher(ContactEvent, "~/truth", qos.EVENTS)
         self._diag = Diagnostics(self, f"127.0.0.1:{self.server.port}")
         self._n = 0
@@ -107,20 +134,32 @@ class VirtualElectrometerNode(Node):
     def _publish_truth(self) -> None:
         while not self._truth_q.empty():
             ev = self._truth_q.get_nowait()
-            msg = ContactEvent(kind=ContactEvent.IMPACT if ev.kind == "impact"
-                               else ContactEvent.SEPARATION,
-                               source=ContactEvent.SOURCE_ELECTRICAL, index=self._n,
-                               relative_velocity_rad_s=math.nan, relative_velocity_mps=math.nan,
-                               charge_c=ev.charge_c, peak_value=ev.charge_c, peak_unit="C",
-                               energy_j=math.nan, load_ohm=self.signal.params.load_ohm)
+            msg = ContactEvent(
+                kind=ContactEvent.IMPACT if ev.kind == "impact" else ContactEvent.SEPARATION,
+                source=ContactEvent.SOURCE_ELECTRICAL,
+                index=self._n,
+                relative_velocity_rad_s=math.nan,
+                relative_velocity_mps=math.nan,
+                charge_c=ev.charge_c,
+                peak_value=ev.charge_c,
+                peak_unit="C",
+                energy_j=math.nan,
+                load_ohm=self.signal.params.load_ohm,
+            )
             msg.header.stamp = stamp(self._wall0 + ev.time_s)
             self._truth.publish(msg)
             self._n += 1
 
     def _diagnostics(self) -> None:
-        self._diag.publish("ok", "serving", {
-            "port": self.server.port, "truth_events": self._n,
-            "gap_samples_received": self._live.received if self._live else -1})
+        self._diag.publish(
+            "ok",
+            "serving",
+            {
+                "port": self.server.port,
+                "truth_events": self._n,
+                "gap_samples_received": self._live.received if self._live else -1,
+            },
+        )
 
     def on_shutdown(self) -> None:
         self.thread.stop()
@@ -130,8 +169,14 @@ class VirtualElectrometerNode(Node):
 
 
 def main(args=None) -> None:
-    raise SystemExit(run_node(VirtualElectrometerNode, args, name="virtual_electrometer",
-                              errors=(InstrumentError, OSError)))
+    raise SystemExit(
+        run_node(
+            VirtualElectrometerNode,
+            args,
+            name="virtual_electrometer",
+            errors=(InstrumentError, OSError),
+        )
+    )
 
 
 if __name__ == "__main__":

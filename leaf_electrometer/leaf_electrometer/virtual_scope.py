@@ -43,8 +43,13 @@ class VirtualScope:
     def _one(self, header: str, arg: str) -> str | bytes | None:
         q = header.endswith("?")
         key = normalise(header.rstrip("?")) if not header.startswith("*") else header.rstrip("?")
-        simple = {"WAV:SOUR": "source", "WAV:FORM": "fmt", "WAV:BYT": "order",
-                  "WAV:POIN:MODE": "mode", "TIM:REF": "ref"}
+        simple = {
+            "WAV:SOUR": "source",
+            "WAV:FORM": "fmt",
+            "WAV:BYT": "order",
+            "WAV:POIN:MODE": "mode",
+            "TIM:REF": "ref",
+        }
         if key == "*IDN" and q:
             return IDN
         if key in ("*RST", "*CLS", "RUN", "STOP", "SING") and not q:

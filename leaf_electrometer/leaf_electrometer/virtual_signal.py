@@ -26,16 +26,24 @@ STARTUP_S = 1.0  # a live gap source's first second yields no truth events
 
 @dataclass
 class TruthEvent:
-    time_s: float        # instrument time of the gap crossing
-    kind: str            # "impact" | "separation"
-    charge_c: float      # Q(t + window) - Q(t - window) of the load circuit
+    time_s: float  # instrument time of the gap crossing
+    kind: str  # "impact" | "separation"
+    charge_c: float  # Q(t + window) - Q(t - window) of the load circuit
 
 
 class VirtualSignal:
-    def __init__(self, gap: GapFunction, params: TengParams | None = None, *,
-                 dt_s: float = 20e-6, history_s: float = 20.0, window_s: float = 0.025,
-                 on_truth: Callable[[TruthEvent], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic, settle_s: float = 0.0) -> None:
+    def __init__(
+        self,
+        gap: GapFunction,
+        params: TengParams | None = None,
+        *,
+        dt_s: float = 20e-6,
+        history_s: float = 20.0,
+        window_s: float = 0.025,
+        on_truth: Callable[[TruthEvent], None] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        settle_s: float = 0.0,
+    ) -> None:
         self.gap = gap
         self.params = params or TengParams()
         self.dt = dt_s
@@ -43,9 +51,9 @@ class VirtualSignal:
         TengCircuit(self.params, dt_s).step(np.zeros(4))
         self.circuit = TengCircuit(self.params, dt_s)
         self.n_ring = int(history_s / dt_s)
-        self.ring = np.zeros((3, self.n_ring))   # Q, I, V
+        self.ring = np.zeros((3, self.n_ring))  # Q, I, V
         self.ring_gap = np.zeros(self.n_ring)
-        self.n = 0                                 # samples computed so far (index of next)
+        self.n = 0  # samples computed so far (index of next)
         self.window = window_s
         self.on_truth = on_truth
         self._pending: list[tuple[float, str]] = []

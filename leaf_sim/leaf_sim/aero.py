@@ -52,8 +52,14 @@ def cn(psi: float, model: int, cn90: float, kp: float, kv: float, alpha_m: float
     return (1.0 - w) * low + w * high
 
 
-def cn_array(psi, model: str = "sine", cn90: float = 1.17, kp: float = 0.0, kv: float = math.pi,
-             alpha_m_deg: float = 40.0) -> np.ndarray:
+def cn_array(
+    psi,
+    model: str = "sine",
+    cn90: float = 1.17,
+    kp: float = 0.0,
+    kv: float = math.pi,
+    alpha_m_deg: float = 40.0,
+) -> np.ndarray:
     """Vectorised CN for plotting and tests."""
     mid = {"sine": MODEL_SINE, "kpkv": MODEL_KPKV}[model]
     psi = np.atleast_1d(np.asarray(psi, dtype=float))

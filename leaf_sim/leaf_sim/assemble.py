@@ -24,7 +24,9 @@ def effective_leaves(pair: PairParams) -> tuple[LeafParams, LeafParams]:
     a = pair.artificial
     r_a = damping_r(pair, a)  # R stays that of the prototype: the sweep changes m and Kt only
     art = dataclasses.replace(
-        a, mass_kg=a.mass_kg * pair.mu, kt_nm_per_rad=a.kt_nm_per_rad * pair.kappa,
+        a,
+        mass_kg=a.mass_kg * pair.mu,
+        kt_nm_per_rad=a.kt_nm_per_rad * pair.kappa,
         damping_nms_per_rad=r_a,
         inertia_kgm2=None if a.inertia_kgm2 is None else a.inertia_kgm2 * pair.mu,
     )
@@ -38,7 +40,8 @@ def leaf_equilibrium(leaf: LeafParams, g: float) -> float:
 
     def f(phi: float) -> float:
         return leaf.kt_nm_per_rad * (phi - leaf.theta_e.phi0_rad) + mgl * math.cos(
-            float(leaf.theta_e(phi)))
+            float(leaf.theta_e(phi))
+        )
 
     phi0 = leaf.theta_e.phi0_rad
     if mgl == 0.0 or f(phi0) == 0.0:
@@ -58,8 +61,10 @@ def k_eff(leaf: LeafParams, g: float, phi: float) -> float:
     """Linearised stiffness d/dphi [Kt (phi - phi0) + m g l cos thE] at phi."""
     eps = 1e-6
     dth = (float(leaf.theta_e(phi + eps)) - float(leaf.theta_e(phi - eps))) / (2 * eps)
-    return leaf.kt_nm_per_rad - leaf.mass_kg * g * leaf.lever_m * math.sin(
-        float(leaf.theta_e(phi))) * dth
+    return (
+        leaf.kt_nm_per_rad
+        - leaf.mass_kg * g * leaf.lever_m * math.sin(float(leaf.theta_e(phi))) * dth
+    )
 
 
 def damping_r(pair: PairParams, leaf: LeafParams) -> float:
@@ -81,7 +86,7 @@ def _fill_leaf(p: np.ndarray, o: int, leaf: LeafParams, side: float, pair: PairP
     p[o + d.L_R] = leaf.damping_nms_per_rad
     p[o + d.L_KT] = leaf.kt_nm_per_rad
     p[o + d.L_PHI0] = te.phi0_rad
-    p[o + d.L_C0: o + d.L_C3 + 1] = te.coeffs
+    p[o + d.L_C0 : o + d.L_C3 + 1] = te.coeffs
     p[o + d.L_LO], p[o + d.L_HI] = te.range_rad
     p[o + d.L_BETA_REL] = math.atan2(math.sin(leaf.psi0_rad), side * math.cos(leaf.psi0_rad))
     width = leaf.area_m2 / leaf.lamina_length_m
@@ -106,10 +111,15 @@ def pack(pair: PairParams, series: WindSeries | None = None) -> tuple[np.ndarray
     set_wind(p, w.speed_mps, w.gust_amplitude, w.gust_period_s, series is not None)
     turb = None
     if series is None and w.turbulence_intensity > 0.0 and w.speed_mps > 0.0:
-        turb = turbulence.modes(w.turbulence_intensity, w.turbulence_length_scale_m,
-                                w.speed_mps, spectrum=w.turbulence_spectrum,
-                                seed=w.turbulence_seed, cutoff_hz=w.turbulence_cutoff_hz,
-                                n_modes=w.turbulence_modes)
+        turb = turbulence.modes(
+            w.turbulence_intensity,
+            w.turbulence_length_scale_m,
+            w.speed_mps,
+            spectrum=w.turbulence_spectrum,
+            seed=w.turbulence_seed,
+            cutoff_hz=w.turbulence_cutoff_hz,
+            n_modes=w.turbulence_modes,
+        )
         p[d.G_WMODE] = MODE_TURBULENT
     p[d.G_PSIMODE] = d.PSI_LEAF if w.psi_convention == "leaf_frame" else d.PSI_FIXED
     p[d.G_ARM] = 0.0 if a.moment_arm == "paper" else 1.0
@@ -164,8 +174,12 @@ def pair_rest(p: np.ndarray, free_rest: np.ndarray) -> np.ndarray:
     """[phi_N, phi_A] of the pair resting in contact, from the leaves' own rest positions
     (leaf_sim.equilibrium: the contact stiffness ramped 0 -> kc on the smooth active-contact
     equations). ModelError naming the petiole if there is none with the leaves in contact."""
-    scale = np.array([p[d.L_M] * p[d.G_G] * p[d.L_L],
-                      p[d.LEAF_BLOCK + d.L_M] * p[d.G_G] * p[d.LEAF_BLOCK + d.L_L]])
+    scale = np.array(
+        [
+            p[d.L_M] * p[d.G_G] * p[d.L_L],
+            p[d.LEAF_BLOCK + d.L_M] * p[d.G_G] * p[d.LEAF_BLOCK + d.L_L],
+        ]
+    )
     if not np.all(scale > 0):  # no gravity: nothing presses the leaves together
         return np.asarray(free_rest, dtype=float)
 
@@ -178,9 +192,11 @@ def pair_rest(p: np.ndarray, free_rest: np.ndarray) -> np.ndarray:
     x = continuation(residual, free_rest)
     delta = d.penetration(np.array([x[0], x[1], 0.0, 0.0]), p)
     if not touching(delta):
-        raise ModelError(f"no static contact equilibrium of the pair: the path ends with the "
-                         f"leaves apart (penetration {delta:.3g} rad) although they overlap "
-                         f"at their own rest positions")
+        raise ModelError(
+            f"no static contact equilibrium of the pair: the path ends with the "
+            f"leaves apart (penetration {delta:.3g} rad) although they overlap "
+            f"at their own rest positions"
+        )
     return x
 
 

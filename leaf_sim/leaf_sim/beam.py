@@ -50,9 +50,13 @@ class BeamModel:
         return np.hypot(d[:, 0], d[:, 1])
 
 
-def build_beam(node_xy: np.ndarray | Sequence[Sequence[float]], ea_n: Sequence[float],
-               ei_nm2: Sequence[float], elements: np.ndarray | None = None,
-               fixed_nodes: Sequence[int] = (0,)) -> BeamModel:
+def build_beam(
+    node_xy: np.ndarray | Sequence[Sequence[float]],
+    ea_n: Sequence[float],
+    ei_nm2: Sequence[float],
+    elements: np.ndarray | None = None,
+    fixed_nodes: Sequence[int] = (0,),
+) -> BeamModel:
     """A beam model; elements default to the chain 0-1, 1-2, ...; fixed nodes are clamped."""
     xy = np.asarray(node_xy, dtype=float)
     if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 2:
@@ -60,15 +64,19 @@ def build_beam(node_xy: np.ndarray | Sequence[Sequence[float]], ea_n: Sequence[f
     if not np.all(np.isfinite(xy)):
         raise ModelError("node_xy must be finite")
     n = xy.shape[0]
-    el = (np.column_stack([np.arange(n - 1), np.arange(1, n)]) if elements is None
-          else np.asarray(elements, dtype=int))
+    el = (
+        np.column_stack([np.arange(n - 1), np.arange(1, n)])
+        if elements is None
+        else np.asarray(elements, dtype=int)
+    )
     if el.ndim != 2 or el.shape[1] != 2 or np.any(el < 0) or np.any(el >= n):
         raise ModelError(f"elements must be pairs of node indices in [0, {n - 1}]")
     ea = np.asarray(ea_n, dtype=float).reshape(-1)
     ei = np.asarray(ei_nm2, dtype=float).reshape(-1)
     if ea.size != el.shape[0] or ei.size != el.shape[0]:
-        raise ModelError(f"need one EA and one EI per element ({el.shape[0]}), "
-                         f"got {ea.size} and {ei.size}")
+        raise ModelError(
+            f"need one EA and one EI per element ({el.shape[0]}), got {ea.size} and {ei.size}"
+        )
     for k in range(el.shape[0]):
         check_positive(f"ea_n[{k}]", ea[k], "N")
         check_positive(f"ei_nm2[{k}]", ei[k], "N m^2")
@@ -85,8 +93,13 @@ def build_beam(node_xy: np.ndarray | Sequence[Sequence[float]], ea_n: Sequence[f
     return BeamModel(xy, el, ea, ei, tuple(sorted(set(fixed))))
 
 
-def add_link(model: BeamModel, from_node: int, length_m: float, angle_rad: float,
-             stiffness_factor: float = 1e6) -> tuple[BeamModel, int]:
+def add_link(
+    model: BeamModel,
+    from_node: int,
+    length_m: float,
+    angle_rad: float,
+    stiffness_factor: float = 1e6,
+) -> tuple[BeamModel, int]:
     """Append a stiff link element from `from_node` of `length_m` at `angle_rad` (from +x).
 
     Its EI is `stiffness_factor` times the largest EI of the model, so its bending is ~1e-6 of
@@ -103,8 +116,9 @@ def add_link(model: BeamModel, from_node: int, length_m: float, angle_rad: float
     el = np.vstack([model.elements, [from_node, xy.shape[0] - 1]])
     ei_link = factor * model.ei_nm2.max()
     ea_link = max(model.ea_n.max(), 1200.0 * ei_link / length**2)
-    new = BeamModel(xy, el, np.append(model.ea_n, ea_link), np.append(model.ei_nm2, ei_link),
-                    model.fixed_dofs)
+    new = BeamModel(
+        xy, el, np.append(model.ea_n, ea_link), np.append(model.ei_nm2, ei_link), model.fixed_dofs
+    )
     return new, xy.shape[0] - 1
 
 
@@ -148,15 +162,18 @@ def _elements(model: BeamModel, u: np.ndarray, need_k: bool = True):
         dmat[:, 1, 1] = dmat[:, 2, 2] = 4.0 * ei / l0
         dmat[:, 1, 2] = dmat[:, 2, 1] = 2.0 * ei / l0
         rz = np.einsum("ek,el->ekl", r, z)
-        kt = (np.einsum("eak,eab,ebl->ekl", b, dmat, b)
-              + (n_ax / ln)[:, None, None] * np.einsum("ek,el->ekl", z, z)
-              + ((m1 + m2) / ln**2)[:, None, None] * (rz + rz.transpose(0, 2, 1)))
+        kt = (
+            np.einsum("eak,eab,ebl->ekl", b, dmat, b)
+            + (n_ax / ln)[:, None, None] * np.einsum("ek,el->ekl", z, z)
+            + ((m1 + m2) / ln**2)[:, None, None] * (rz + rz.transpose(0, 2, 1))
+        )
     dofs = np.stack([3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2], axis=1)
     return (n_ax, m1, m2), ln, f, kt, dofs
 
 
-def internal_forces(model: BeamModel, u: np.ndarray,
-                    need_k: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+def internal_forces(
+    model: BeamModel, u: np.ndarray, need_k: bool = True
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Global internal force vector and tangent stiffness at displacement u."""
     ndof = 3 * model.n_nodes
     _, _, fe, ke, dofs = _elements(model, u, need_k)
@@ -179,14 +196,14 @@ class BeamState:
     """
 
     load_factor: float
-    node_xy: np.ndarray           # current coordinates (n, 2)
-    rotation_rad: np.ndarray      # total nodal rotations from the initial shape (n,)
-    axial_force_n: np.ndarray     # N per element, tension positive (m,)
-    end_moments_nm: np.ndarray    # (M1, M2) local end moments per element (m, 2)
-    shear_force_n: np.ndarray     # (M1 + M2) / L per element (m,)
+    node_xy: np.ndarray  # current coordinates (n, 2)
+    rotation_rad: np.ndarray  # total nodal rotations from the initial shape (n,)
+    axial_force_n: np.ndarray  # N per element, tension positive (m,)
+    end_moments_nm: np.ndarray  # (M1, M2) local end moments per element (m, 2)
+    shear_force_n: np.ndarray  # (M1 + M2) / L per element (m,)
     end_forces_global: np.ndarray  # element end forces (Fx1, Fy1, M1, Fx2, Fy2, M2) (m, 6)
-    curvature_per_m: np.ndarray   # (m, 2)
-    iterations: int               # Newton iterations spent reaching this state
+    curvature_per_m: np.ndarray  # (m, 2)
+    iterations: int  # Newton iterations spent reaching this state
 
 
 @dataclass(frozen=True)
@@ -205,8 +222,17 @@ def _state(model: BeamModel, u: np.ndarray, lam: float, iters: int) -> BeamState
     (n_ax, m1, m2), ln, fe, _, _ = _elements(model, u, need_k=False)
     kap = np.stack([-m1 / model.ei_nm2, m2 / model.ei_nm2], axis=1)
     xy = model.node_xy + u.reshape(-1, 3)[:, :2]
-    return BeamState(lam, xy, u.reshape(-1, 3)[:, 2].copy(), n_ax, np.stack([m1, m2], axis=1),
-                     (m1 + m2) / ln, fe, kap, iters)
+    return BeamState(
+        lam,
+        xy,
+        u.reshape(-1, 3)[:, 2].copy(),
+        n_ax,
+        np.stack([m1, m2], axis=1),
+        (m1 + m2) / ln,
+        fe,
+        kap,
+        iters,
+    )
 
 
 def _scales(model: BeamModel) -> np.ndarray:
@@ -250,9 +276,16 @@ def _newton(model, u0, lam, f_ref, free, scale, tol, max_iter):
     return None, max_iter
 
 
-def solve_static(model: BeamModel, reference_loads: np.ndarray, load_factors: Sequence[float],
-                 *, max_increment: float | None = None, min_increment: float = 1e-6,
-                 tol: float = 1e-9, max_iterations: int = 25) -> BeamResult:
+def solve_static(
+    model: BeamModel,
+    reference_loads: np.ndarray,
+    load_factors: Sequence[float],
+    *,
+    max_increment: float | None = None,
+    min_increment: float = 1e-6,
+    tol: float = 1e-9,
+    max_iterations: int = 25,
+) -> BeamResult:
     """March from the unloaded shape through `load_factors` (in the given order).
 
     reference_loads: (n_nodes, 3) nodal (Fx, Fy, M) dead loads multiplied by lambda.
@@ -262,13 +295,15 @@ def solve_static(model: BeamModel, reference_loads: np.ndarray, load_factors: Se
     """
     f_ref = np.asarray(reference_loads, dtype=float)
     if f_ref.shape != (model.n_nodes, 3) or not np.all(np.isfinite(f_ref)):
-        raise ModelError(f"reference_loads must be finite with shape ({model.n_nodes}, 3), "
-                         f"got {f_ref.shape}")
+        raise ModelError(
+            f"reference_loads must be finite with shape ({model.n_nodes}, 3), got {f_ref.shape}"
+        )
     f_ref = f_ref.reshape(-1)
     targets = [float(x) for x in load_factors]
     if not targets or not all(math.isfinite(x) for x in targets):
-        raise ModelError(f"load_factors must be a non-empty sequence of finite numbers, "
-                         f"got {load_factors!r}")
+        raise ModelError(
+            f"load_factors must be a non-empty sequence of finite numbers, got {load_factors!r}"
+        )
     check_positive("min_increment", min_increment)
     check_positive("tol", tol)
     if max_increment is not None:
@@ -297,11 +332,14 @@ def solve_static(model: BeamModel, reference_loads: np.ndarray, load_factors: Se
                 bisections += 1
                 step = size / 2.0
                 if step < min_increment:
-                    msg = (f"Newton did not converge from lambda={lam:.6g} towards {trial:.6g} "
-                           f"with increments down to {min_increment:g} (target {target:.6g}); "
-                           f"the load may exceed a limit point or the mesh is too coarse")
-                    return BeamResult(tuple(states), False, msg, total_its, bisections,
-                                      tuple(targets))
+                    msg = (
+                        f"Newton did not converge from lambda={lam:.6g} towards {trial:.6g} "
+                        f"with increments down to {min_increment:g} (target {target:.6g}); "
+                        f"the load may exceed a limit point or the mesh is too coarse"
+                    )
+                    return BeamResult(
+                        tuple(states), False, msg, total_its, bisections, tuple(targets)
+                    )
                 continue
             u, lam = u_new, trial
             # grow again after ordinary increments (Newton here takes ~6 iterations), keep the

@@ -26,8 +26,7 @@ def centre(phi: float, th: float, dth: float, lever: float, chord: float):
 
 
 @njit(cache=True)
-def centre_sc(sp: float, cp: float, st: float, ct: float, dth: float, lever: float,
-              chord: float):
+def centre_sc(sp: float, cp: float, st: float, ct: float, dth: float, lever: float, chord: float):
     """centre() from precomputed sin/cos of phi and thE."""
     xc = chord * cp + lever * ct
     yc = chord * sp + lever * st

@@ -22,10 +22,10 @@ from numpy.typing import ArrayLike
 from leaf_sim.errors import ModelError
 from leaf_sim.sections import check_positive, semicircle_geometry
 
-TAU_U_PA = 0.74e6          # mean ultimate shear stress of N. oleander petioles [PAPER]
-G_PAPER = 9.806            # m/s^2, the paper's g
+TAU_U_PA = 0.74e6  # mean ultimate shear stress of N. oleander petioles [PAPER]
+G_PAPER = 9.806  # m/s^2, the paper's g
 ITO_ULTIMATE_STRAIN = 0.022  # [PAPER] citing Cairns et al. 2001
-RHO_DRAG = 1.2             # kg/m^3, the paper's drag estimate (Eq. 2 uses 1.22)
+RHO_DRAG = 1.2  # kg/m^3, the paper's drag estimate (Eq. 2 uses 1.22)
 
 
 def _nonneg(name: str, value: float, unit: str) -> float:
@@ -78,8 +78,9 @@ def safety_factor(m_add_kg: float, m_leaf_kg: float) -> float:
     return m_add / check_positive("m_leaf_kg", m_leaf_kg, "kg")
 
 
-def drag_force_n(wind_speed_m_s: float, area_m2: float, rho_kg_m3: float = RHO_DRAG,
-                 cd: float = 1.0) -> float:
+def drag_force_n(
+    wind_speed_m_s: float, area_m2: float, rho_kg_m3: float = RHO_DRAG, cd: float = 1.0
+) -> float:
     """F = 0.5 rho C_D S U^2 (paper: 10 m/s, 0.0026 m^2, rho 1.2, C_D 1 -> 0.156 N)."""
     u = _nonneg("wind_speed_m_s", wind_speed_m_s, "m/s")
     s = check_positive("area_m2", area_m2, "m^2")
@@ -88,8 +89,9 @@ def drag_force_n(wind_speed_m_s: float, area_m2: float, rho_kg_m3: float = RHO_D
     return 0.5 * rho * c * s * u * u
 
 
-def max_wind_speed_m_s(capacity_n: float, area_m2: float, rho_kg_m3: float = RHO_DRAG,
-                       cd: float = 1.0) -> float:
+def max_wind_speed_m_s(
+    capacity_n: float, area_m2: float, rho_kg_m3: float = RHO_DRAG, cd: float = 1.0
+) -> float:
     """Wind speed whose drag alone equals `capacity_n` (0 if capacity_n is 0)."""
     cap = _nonneg("capacity_n", capacity_n, "N")
     s = check_positive("area_m2", area_m2, "m^2")
@@ -132,15 +134,15 @@ class DamageReport:
     breaking_force_n: float
     m_add_break_kg: float
     leaf_mass_kg: float
-    safety_factor: float             # m_add / m_leaf
+    safety_factor: float  # m_add / m_leaf
     device_mass_kg: float
-    device_ratio: float              # m_add / m_device (paper: 3 g is "50 to 150 times less")
+    device_ratio: float  # m_add / m_device (paper: 3 g is "50 to 150 times less")
     wind_speed_m_s: float
     drag_force_n: float
     drag_equivalent_mass_kg: float
-    shear_stress_pa: float           # from device weight + drag, added as magnitudes
-    remaining_added_mass_kg: float   # what can still be hung on with this device and wind
-    max_wind_speed_m_s: float        # wind that breaks the petiole with this device on it
+    shear_stress_pa: float  # from device weight + drag, added as magnitudes
+    remaining_added_mass_kg: float  # what can still be hung on with this device and wind
+    max_wind_speed_m_s: float  # wind that breaks the petiole with this device on it
     ito_strain: float | None
     checks: tuple[Check, ...]
 
@@ -165,16 +167,26 @@ class DamageReport:
         ]
         for c in self.checks:
             verdict = "PASS" if c.passed else "FAIL"
-            out.append(f"{verdict} {c.name}: {c.value:.4g} {c.unit} < {c.limit:.4g} {c.unit} "
-                       f"(margin x{c.margin:.3g})")
+            out.append(
+                f"{verdict} {c.name}: {c.value:.4g} {c.unit} < {c.limit:.4g} {c.unit} "
+                f"(margin x{c.margin:.3g})"
+            )
         return out
 
 
-def damage_report(d_m: float, leaf_mass_kg: float, device_mass_kg: float,
-                  wind_speed_m_s: float, area_m2: float, ito_strain: ArrayLike | None = None,
-                  tau_u_pa: float = TAU_U_PA, rho_kg_m3: float = RHO_DRAG, cd: float = 1.0,
-                  g: float = G_PAPER,
-                  ito_ultimate_strain: float = ITO_ULTIMATE_STRAIN) -> DamageReport:
+def damage_report(
+    d_m: float,
+    leaf_mass_kg: float,
+    device_mass_kg: float,
+    wind_speed_m_s: float,
+    area_m2: float,
+    ito_strain: ArrayLike | None = None,
+    tau_u_pa: float = TAU_U_PA,
+    rho_kg_m3: float = RHO_DRAG,
+    cd: float = 1.0,
+    g: float = G_PAPER,
+    ito_ultimate_strain: float = ITO_ULTIMATE_STRAIN,
+) -> DamageReport:
     """All damage checks for a natural petiole of diameter d carrying a device in wind.
 
     ito_strain: the ITO strain of a run (a number or a time series; its max |.| is used), or
@@ -199,11 +211,20 @@ def damage_report(d_m: float, leaf_mass_kg: float, device_mass_kg: float,
         strain = float(np.abs(arr).max())
         checks.append(_check("ITO strain", strain, ult, ""))
     return DamageReport(
-        d_m=float(d_m), tau_u_pa=float(tau_u_pa), breaking_force_n=v_u, m_add_break_kg=m_add,
-        leaf_mass_kg=m_leaf, safety_factor=m_add / m_leaf,
-        device_ratio=math.inf if m_dev == 0.0 else m_add / m_dev, device_mass_kg=m_dev,
-        wind_speed_m_s=float(wind_speed_m_s), drag_force_n=f_drag,
-        drag_equivalent_mass_kg=f_drag / g, shear_stress_pa=tau,
+        d_m=float(d_m),
+        tau_u_pa=float(tau_u_pa),
+        breaking_force_n=v_u,
+        m_add_break_kg=m_add,
+        leaf_mass_kg=m_leaf,
+        safety_factor=m_add / m_leaf,
+        device_ratio=math.inf if m_dev == 0.0 else m_add / m_dev,
+        device_mass_kg=m_dev,
+        wind_speed_m_s=float(wind_speed_m_s),
+        drag_force_n=f_drag,
+        drag_equivalent_mass_kg=f_drag / g,
+        shear_stress_pa=tau,
         remaining_added_mass_kg=max(0.0, (v_u - load) / g),
         max_wind_speed_m_s=max_wind_speed_m_s(max(0.0, v_u - m_dev * g), area_m2, rho_kg_m3, cd),
-        ito_strain=strain, checks=tuple(checks))
+        ito_strain=strain,
+        checks=tuple(checks),
+    )

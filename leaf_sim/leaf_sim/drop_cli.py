@@ -26,26 +26,46 @@ LEAVES = ("natural", "artificial")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog='ros2 run leaf_sim drop_test', description=__doc__)
-    ap.add_argument('--leaf', choices=LEAVES, default='artificial', help='which leaf dropped')
-    ap.add_argument('--params', default=None, help="that leaf's parameter YAML (default packaged)")
-    ap.add_argument('--data', default=None,
-                    help='measured record: CSV file (tracker leaves.csv or generic) or bag dir')
-    ap.add_argument('--quantity', choices=('y_c', 'phi'), default='y_c',
-                    help='recorded quantity: y_c (centre height, Fig. 5) or phi [default y_c]')
-    ap.add_argument('--time-column', default=None, help='CSV time column (default t_s)')
-    ap.add_argument('--column', default=None,
-                    help='CSV value column (default <leaf>_y_c_m from the tracker, or '
-                    'y_c_m / phi_rad)')
-    ap.add_argument('--t-start', type=float, default=None,
-                    help='release time in the record [s] (default: its first sample)')
-    ap.add_argument('--duration', type=float, default=2.0, help='model-only drop length [s]')
-    ap.add_argument('--fit', choices=('kt', 'e_pa', 'd_m'), default='kt',
-                    help='fit Kt (default), or the petiole modulus E or diameter d through the '
-                    'beam solver (always with R)')
-    ap.add_argument('--no-offset', action='store_true',
-                    help='do not fit a constant offset of the record (tracker origin = joint O)')
-    ap.add_argument('-o', '--output', default='drop_test_out', help='output folder')
+    ap = argparse.ArgumentParser(prog="ros2 run leaf_sim drop_test", description=__doc__)
+    ap.add_argument("--leaf", choices=LEAVES, default="artificial", help="which leaf dropped")
+    ap.add_argument("--params", default=None, help="that leaf's parameter YAML (default packaged)")
+    ap.add_argument(
+        "--data",
+        default=None,
+        help="measured record: CSV file (tracker leaves.csv or generic) or bag dir",
+    )
+    ap.add_argument(
+        "--quantity",
+        choices=("y_c", "phi"),
+        default="y_c",
+        help="recorded quantity: y_c (centre height, Fig. 5) or phi [default y_c]",
+    )
+    ap.add_argument("--time-column", default=None, help="CSV time column (default t_s)")
+    ap.add_argument(
+        "--column",
+        default=None,
+        help="CSV value column (default <leaf>_y_c_m from the tracker, or y_c_m / phi_rad)",
+    )
+    ap.add_argument(
+        "--t-start",
+        type=float,
+        default=None,
+        help="release time in the record [s] (default: its first sample)",
+    )
+    ap.add_argument("--duration", type=float, default=2.0, help="model-only drop length [s]")
+    ap.add_argument(
+        "--fit",
+        choices=("kt", "e_pa", "d_m"),
+        default="kt",
+        help="fit Kt (default), or the petiole modulus E or diameter d through the "
+        "beam solver (always with R)",
+    )
+    ap.add_argument(
+        "--no-offset",
+        action="store_true",
+        help="do not fit a constant offset of the record (tracker origin = joint O)",
+    )
+    ap.add_argument("-o", "--output", default="drop_test_out", help="output folder")
     return ap
 
 
@@ -53,34 +73,43 @@ def load_leaf(which: str, params: str | None):
     from leaf_sim.assemble import effective_leaves
     from leaf_sim.params import load_pair
 
-    pair = load_pair(params if which == 'natural' else None,
-                     params if which == 'artificial' else None)
+    pair = load_pair(
+        params if which == "natural" else None, params if which == "artificial" else None
+    )
     return pair, effective_leaves(pair)[LEAVES.index(which)]
 
 
-def read_record(path: str, which: str, quantity: str, time_col: str | None,
-                value_col: str | None) -> tuple[np.ndarray, np.ndarray]:
+def read_record(
+    path: str, which: str, quantity: str, time_col: str | None, value_col: str | None
+) -> tuple[np.ndarray, np.ndarray]:
     p = Path(path)
     if not p.exists():
-        raise ModelError(f'--data {path}: no such file or bag directory')
-    if p.is_dir() or p.suffix == '.mcap':
+        raise ModelError(f"--data {path}: no such file or bag directory")
+    if p.is_dir() or p.suffix == ".mcap":
         return _read_bag(p, which, quantity)
-    with p.open(newline='') as fh:
+    with p.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     if not rows:
-        raise ModelError(f'--data {path}: no rows (a CSV with a header line is expected)')
+        raise ModelError(f"--data {path}: no rows (a CSV with a header line is expected)")
     cols = rows[0].keys()
-    tc = time_col or 't_s'
-    want = [value_col] if value_col else (
-        [f'{which}_y_c_m', 'y_c_m'] if quantity == 'y_c' else [f'{which}_phi_rad', 'phi_rad'])
+    tc = time_col or "t_s"
+    want = (
+        [value_col]
+        if value_col
+        else (
+            [f"{which}_y_c_m", "y_c_m"] if quantity == "y_c" else [f"{which}_phi_rad", "phi_rad"]
+        )
+    )
     vc = next((c for c in want if c in cols), None)
     if tc not in cols or vc is None:
-        raise ModelError(f'--data {path}: need columns {tc!r} and one of {want}; '
-                         f'found {sorted(cols)} (use --time-column/--column)')
-    valid_col = f'{which}_valid' if f'{which}_valid' in cols else None
+        raise ModelError(
+            f"--data {path}: need columns {tc!r} and one of {want}; "
+            f"found {sorted(cols)} (use --time-column/--column)"
+        )
+    valid_col = f"{which}_valid" if f"{which}_valid" in cols else None
     t, x = [], []
     for r in rows:
-        if valid_col and r[valid_col] not in ('1', 'True', 'true'):
+        if valid_col and r[valid_col] not in ("1", "True", "true"):
             continue  # frames where the tracker lost the leaf
         try:
             tv, xv = float(r[tc]), float(r[vc])
@@ -93,73 +122,99 @@ def read_record(path: str, which: str, quantity: str, time_col: str | None,
 
 
 def _read_bag(path: Path, which: str, quantity: str) -> tuple[np.ndarray, np.ndarray]:
-    if quantity != 'y_c':
-        raise ModelError('a bag gives the tracked centre height: use --quantity y_c')
+    if quantity != "y_c":
+        raise ModelError("a bag gives the tracked centre height: use --quantity y_c")
     from rclpy.serialization import deserialize_message
 
     from leaf_bag.reader import BagReader
     from leaf_interfaces.msg import TrackedLeaves
 
     t, x = [], []
-    for m in BagReader(path).messages(topics=['/tracking/leaves']):
+    for m in BagReader(path).messages(topics=["/tracking/leaves"]):
         msg = deserialize_message(m.data, TrackedLeaves)
         pose = getattr(msg, which)
         if pose.valid:
             t.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
             x.append(pose.y_c_m)
     if not t:
-        raise ModelError(f'{path}: no valid /tracking/leaves samples of the {which} leaf')
+        raise ModelError(f"{path}: no valid /tracking/leaves samples of the {which} leaf")
     return np.array(t), np.array(x)
 
 
-def write_params(leaf_yaml_in: str | None, which: str, fit, out: Path, source: str,
-                 theta_e) -> Path:
+def write_params(
+    leaf_yaml_in: str | None, which: str, fit, out: Path, source: str, theta_e
+) -> Path:
     """The leaf's YAML with the identified Kt (table stiffness) and R, sources noted."""
     from importlib.resources import files
 
-    name = 'natural_oleander.yaml' if which == 'natural' else 'artificial_prototype.yaml'
-    src = Path(leaf_yaml_in) if leaf_yaml_in else files('leaf_sim') / 'data' / name
+    name = "natural_oleander.yaml" if which == "natural" else "artificial_prototype.yaml"
+    src = Path(leaf_yaml_in) if leaf_yaml_in else files("leaf_sim") / "data" / name
     data = yaml.safe_load(Path(src).read_text())
-    note = f'fitted by drop_test from {source}'
-    data['kt_nm_per_rad'] = {'value': float(fit.kt_nm_per_rad), 'unit': 'N m/rad',
-                             'source': 'fitted', 'note': f'{note}; 1-sigma {fit.kt_std:.3g}'}
-    data['damping_nms_per_rad'] = {'value': float(fit.damping_nms_per_rad),
-                                   'unit': 'N m s/rad', 'source': 'fitted',
-                                   'note': f'{note}; 1-sigma {fit.damping_std:.3g}'}
+    note = f"fitted by drop_test from {source}"
+    data["kt_nm_per_rad"] = {
+        "value": float(fit.kt_nm_per_rad),
+        "unit": "N m/rad",
+        "source": "fitted",
+        "note": f"{note}; 1-sigma {fit.kt_std:.3g}",
+    }
+    data["damping_nms_per_rad"] = {
+        "value": float(fit.damping_nms_per_rad),
+        "unit": "N m s/rad",
+        "source": "fitted",
+        "note": f"{note}; 1-sigma {fit.damping_std:.3g}",
+    }
     # the thetaE(phi) the fit used (from the NMSA), so the file reproduces the fitted motion
-    data['theta_e'] = {
-        'phi0_rad': {'value': float(theta_e.phi0_rad), 'unit': 'rad', 'source': 'fitted'},
-        'coeffs': {'value': [float(c) for c in theta_e.coeffs], 'unit': 'rad, -, 1/rad, 1/rad^2',
-                   'source': 'fitted', 'note': 'thetaE = sum c_k (phi - phi0)^k'},
-        'range_rad': {'value': [float(c) for c in theta_e.range_rad], 'unit': 'rad',
-                      'source': 'fitted'}}
-    data['stiffness_source'] = {'value': 'table', 'unit': '-', 'source': 'fitted',
-                                'note': 'Kt identified from the drop test'}
+    data["theta_e"] = {
+        "phi0_rad": {"value": float(theta_e.phi0_rad), "unit": "rad", "source": "fitted"},
+        "coeffs": {
+            "value": [float(c) for c in theta_e.coeffs],
+            "unit": "rad, -, 1/rad, 1/rad^2",
+            "source": "fitted",
+            "note": "thetaE = sum c_k (phi - phi0)^k",
+        },
+        "range_rad": {
+            "value": [float(c) for c in theta_e.range_rad],
+            "unit": "rad",
+            "source": "fitted",
+        },
+    }
+    data["stiffness_source"] = {
+        "value": "table",
+        "unit": "-",
+        "source": "fitted",
+        "note": "Kt identified from the drop test",
+    }
     if fit.extra_name:
-        data.setdefault('petiole', {})[fit.extra_name] = {
-            'value': float(fit.extra_value), 'unit': 'Pa' if fit.extra_name == 'e_pa' else 'm',
-            'source': 'fitted', 'note': f'{note}; 1-sigma {fit.extra_std:.3g}'}
-    path = out / f'{which}_fitted.yaml'
-    write_text(path, f'# {which} leaf parameters identified by drop_test\n'
-               + yaml.safe_dump(data, sort_keys=False))
+        data.setdefault("petiole", {})[fit.extra_name] = {
+            "value": float(fit.extra_value),
+            "unit": "Pa" if fit.extra_name == "e_pa" else "m",
+            "source": "fitted",
+            "note": f"{note}; 1-sigma {fit.extra_std:.3g}",
+        }
+    path = out / f"{which}_fitted.yaml"
+    write_text(
+        path,
+        f"# {which} leaf parameters identified by drop_test\n"
+        + yaml.safe_dump(data, sort_keys=False),
+    )
     return path
 
 
 def figure(t, measured, model_default, model_fit, quantity: str, path: Path, title: str) -> None:
     import matplotlib
 
-    matplotlib.use('Agg')
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    scale, unit = (1e3, 'mm') if quantity == 'y_c' else (180 / math.pi, 'deg')
+    scale, unit = (1e3, "mm") if quantity == "y_c" else (180 / math.pi, "deg")
     fig, ax = plt.subplots(figsize=(8, 4))
     if measured is not None:
-        ax.plot(t, measured * scale, '.', ms=2, color='k', label='experiment')
-    ax.plot(t, model_default * scale, '--', color='tab:grey', label='model, default parameters')
+        ax.plot(t, measured * scale, ".", ms=2, color="k", label="experiment")
+    ax.plot(t, model_default * scale, "--", color="tab:grey", label="model, default parameters")
     if model_fit is not None:
-        ax.plot(t, model_fit * scale, color='tab:red', label='model, identified parameters')
-    ax.set_xlabel('t since release [s]')
-    ax.set_ylabel(('vertical deflection $y_C$' if quantity == 'y_c' else 'φ') + f' [{unit}]')
+        ax.plot(t, model_fit * scale, color="tab:red", label="model, identified parameters")
+    ax.set_xlabel("t since release [s]")
+    ax.set_ylabel(("vertical deflection $y_C$" if quantity == "y_c" else "φ") + f" [{unit}]")
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=10)
     fig.tight_layout()
@@ -168,7 +223,7 @@ def figure(t, measured, model_default, model_fit, quantity: str, path: Path, tit
     plt.close(fig)
 
 
-@cli_errors('drop_test')
+@cli_errors("drop_test")
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from leaf_sim import identify
@@ -179,62 +234,88 @@ def main(argv: list[str] | None = None) -> int:
         g = pair.gravity_mps2
         if args.data is None:
             if not 0.05 <= args.duration <= 60:
-                raise ModelError(f'--duration {args.duration}: allowed 0.05..60 s')
+                raise ModelError(f"--duration {args.duration}: allowed 0.05..60 s")
             t = np.arange(0.0, args.duration, 1e-3)
             x = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity)
             output_dir(out)
             f = identify.natural_frequency_hz(t, x)
-            figure(t, None, x, None, args.quantity, out / 'drop_test.png',
-                   f'{args.leaf} leaf drop (model): {f:.2f} Hz')
-            print(f'{args.leaf} leaf, model drop: frequency {f:.3f} Hz, Kt = '
-                  f'{leaf.kt_nm_per_rad:.4g} N m/rad, '
-                  f'R = {leaf.damping_nms_per_rad:.4g} N m s/rad')
-            print(f'figure: {out / "drop_test.png"}')
+            figure(
+                t,
+                None,
+                x,
+                None,
+                args.quantity,
+                out / "drop_test.png",
+                f"{args.leaf} leaf drop (model): {f:.2f} Hz",
+            )
+            print(
+                f"{args.leaf} leaf, model drop: frequency {f:.3f} Hz, Kt = "
+                f"{leaf.kt_nm_per_rad:.4g} N m/rad, "
+                f"R = {leaf.damping_nms_per_rad:.4g} N m s/rad"
+            )
+            print(f"figure: {out / 'drop_test.png'}")
             return 0
         t, x = read_record(args.data, args.leaf, args.quantity, args.time_column, args.column)
         t0 = t[0] if args.t_start is None else args.t_start
         keep = t >= t0
         t, x = t[keep] - t0, x[keep]
-        extra = None if args.fit == 'kt' else args.fit
+        extra = None if args.fit == "kt" else args.fit
         model = identify.petiole_stiffness_model(leaf, extra, g) if extra else None
         guess = None if extra is None else float(leaf.petiole[extra])
-        fit = identify.fit_drop(t, x, leaf, quantity=args.quantity, g=g, stiffness_model=model,
-                                extra_name=extra, extra_guess=guess,
-                                fit_offset=not args.no_offset)
+        fit = identify.fit_drop(
+            t,
+            x,
+            leaf,
+            quantity=args.quantity,
+            g=g,
+            stiffness_model=model,
+            extra_name=extra,
+            extra_guess=guess,
+            fit_offset=not args.no_offset,
+        )
     except ModelError as exc:
-        print(f'drop_test: {exc}', file=sys.stderr)
+        print(f"drop_test: {exc}", file=sys.stderr)
         return 2
     output_dir(out)
-    fitted_leaf = dataclasses.replace(leaf, kt_nm_per_rad=fit.kt_nm_per_rad,
-                                      damping_nms_per_rad=fit.damping_nms_per_rad)
+    fitted_leaf = dataclasses.replace(
+        leaf, kt_nm_per_rad=fit.kt_nm_per_rad, damping_nms_per_rad=fit.damping_nms_per_rad
+    )
     if fit.extra_name:
         _, te = model(fit.extra_value)
         fitted_leaf = dataclasses.replace(fitted_leaf, theta_e=te)
     x_fit = identify.simulate_drop(fitted_leaf, t, g=g, quantity=args.quantity) + fit.offset
     x_def = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity) + fit.offset
-    yaml_path = write_params(args.params, args.leaf, fit, out, Path(args.data).name,
-                             fitted_leaf.theta_e)
-    figure(t, x, x_def, x_fit, args.quantity, out / 'drop_test.png',
-           f'{args.leaf} leaf drop: measured {fit.frequency_hz:.2f} Hz, '
-           f'log decrement {fit.log_decrement:.3f}')
-    unit = 'm' if args.quantity == 'y_c' else 'rad'
-    print(f'{args.leaf} leaf drop test ({t.size} samples, {t[-1]:.2f} s)')
-    print(f'  frequency        {fit.frequency_hz:.4f} Hz')
-    print(f'  log decrement    {fit.log_decrement:.4f} (damping ratio {fit.damping_ratio:.4f})')
-    print(f'  Kt               {fit.kt_nm_per_rad:.5g} +- {fit.kt_std:.2g} N m/rad')
-    print(f'  R                {fit.damping_nms_per_rad:.5g} +- {fit.damping_std:.2g} N m s/rad')
+    yaml_path = write_params(
+        args.params, args.leaf, fit, out, Path(args.data).name, fitted_leaf.theta_e
+    )
+    figure(
+        t,
+        x,
+        x_def,
+        x_fit,
+        args.quantity,
+        out / "drop_test.png",
+        f"{args.leaf} leaf drop: measured {fit.frequency_hz:.2f} Hz, "
+        f"log decrement {fit.log_decrement:.3f}",
+    )
+    unit = "m" if args.quantity == "y_c" else "rad"
+    print(f"{args.leaf} leaf drop test ({t.size} samples, {t[-1]:.2f} s)")
+    print(f"  frequency        {fit.frequency_hz:.4f} Hz")
+    print(f"  log decrement    {fit.log_decrement:.4f} (damping ratio {fit.damping_ratio:.4f})")
+    print(f"  Kt               {fit.kt_nm_per_rad:.5g} +- {fit.kt_std:.2g} N m/rad")
+    print(f"  R                {fit.damping_nms_per_rad:.5g} +- {fit.damping_std:.2g} N m s/rad")
     if fit.extra_name:
-        print(f'  {fit.extra_name:16s} {fit.extra_value:.5g} +- {fit.extra_std:.2g}')
+        print(f"  {fit.extra_name:16s} {fit.extra_value:.5g} +- {fit.extra_std:.2g}")
     if not args.no_offset:
-        print(f'  record offset    {fit.offset:.4g} {unit}')
-    print(f'  residual RMS     {fit.residual_rms:.3g} {unit}')
-    print(f'parameters: {yaml_path}  (sim_node: -p {args.leaf}_params_file:={yaml_path})')
-    print(f'figure:     {out / "drop_test.png"}')
+        print(f"  record offset    {fit.offset:.4g} {unit}")
+    print(f"  residual RMS     {fit.residual_rms:.3g} {unit}")
+    print(f"parameters: {yaml_path}  (sim_node: -p {args.leaf}_params_file:={yaml_path})")
+    print(f"figure:     {out / 'drop_test.png'}")
     if not fit.success:
-        print(f'drop_test: the fit did not converge: {fit.message}', file=sys.stderr)
+        print(f"drop_test: the fit did not converge: {fit.message}", file=sys.stderr)
         return 1
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

@@ -36,16 +36,50 @@ L_M, L_L, L_LP, L_S, L_R, L_KT, L_PHI0, L_C0, L_C1, L_C2, L_C3 = range(11)
 L_LO, L_HI, L_BETA_REL, L_BETA_FIX, L_KP, L_JT = 11, 12, 13, 14, 15, 16
 LEAF_BLOCK = 17
 G0 = 2 * LEAF_BLOCK
-(G_RHO, G_G, G_AERO, G_ALPHA_M, G_CN90, G_KV, G_WMODE, G_U, G_A, G_T, G_PSIMODE, G_ARM,
- G_KC, G_CC, G_CONTACT, G_RREF, G_DIRFIX) = range(G0, G0 + 17)
+(
+    G_RHO,
+    G_G,
+    G_AERO,
+    G_ALPHA_M,
+    G_CN90,
+    G_KV,
+    G_WMODE,
+    G_U,
+    G_A,
+    G_T,
+    G_PSIMODE,
+    G_ARM,
+    G_KC,
+    G_CC,
+    G_CONTACT,
+    G_RREF,
+    G_DIRFIX,
+) = range(G0, G0 + 17)
 N_PARAMS = G0 + 17
 
 PSI_FIXED = 0
 PSI_LEAF = 1
 
 N_OBS = 17  # observe() columns
-(O_TH_N, O_TH_A, O_GAM_N, O_GAM_A, O_YC_N, O_YC_A, O_XC_N, O_XC_A, O_PSI_N, O_PSI_A,
- O_GAP, O_FORCE, O_WIND, O_MW_N, O_MW_A, O_MC, O_DDELTA) = range(N_OBS)
+(
+    O_TH_N,
+    O_TH_A,
+    O_GAM_N,
+    O_GAM_A,
+    O_YC_N,
+    O_YC_A,
+    O_XC_N,
+    O_XC_A,
+    O_PSI_N,
+    O_PSI_A,
+    O_GAP,
+    O_FORCE,
+    O_WIND,
+    O_MW_N,
+    O_MW_A,
+    O_MC,
+    O_DDELTA,
+) = range(N_OBS)
 
 
 @njit(cache=True)
@@ -62,8 +96,20 @@ def theta_e(phi: float, p: np.ndarray, o: int):
 
 
 @njit(cache=True)
-def _wind_moment(phi: float, dphi: float, th: float, dth: float, sp: float, cp: float,
-                 st: float, ct: float, u: float, p: np.ndarray, o: int, full: bool):
+def _wind_moment(
+    phi: float,
+    dphi: float,
+    th: float,
+    dth: float,
+    sp: float,
+    cp: float,
+    st: float,
+    ct: float,
+    u: float,
+    p: np.ndarray,
+    o: int,
+    full: bool,
+):
     """(M_wind, psi folded to [-pi/2, pi/2]; psi only if full) for one leaf."""
     lev = p[o + L_L]
     chord = p[o + L_LP]
@@ -85,8 +131,11 @@ def _wind_moment(phi: float, dphi: float, th: float, dth: float, sp: float, cp: 
         # |Vr|^2 CN90 sin(psi) = CN90 vn |Vr|: no trigonometry in the hot path
         force = p[G_CN90] * vn * vr
     else:
-        force = vr * vr * cn(math.atan2(vn, vt), MODEL_KPKV, p[G_CN90], p[o + L_KP], p[G_KV],
-                             p[G_ALPHA_M])
+        force = (
+            vr
+            * vr
+            * cn(math.atan2(vn, vt), MODEL_KPKV, p[G_CN90], p[o + L_KP], p[G_KV], p[G_ALPHA_M])
+        )
     arm = lev
     if p[G_ARM] != 0.0:
         arm = lev + chord * (cp * ct + sp * st)  # l + lP cos(phi - thE)
@@ -111,8 +160,16 @@ def _leaf(phi: float, dphi: float, u: float, p: np.ndarray, o: int, full: bool):
 
 
 @njit(cache=True)
-def evaluate(t: float, y: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndarray,
-             dy: np.ndarray, obs: np.ndarray, full: bool = True) -> None:
+def evaluate(
+    t: float,
+    y: np.ndarray,
+    p: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+    dy: np.ndarray,
+    obs: np.ndarray,
+    full: bool = True,
+) -> None:
     """Right-hand side into dy (len 4); observed quantities into obs (len N_OBS).
 
     full=False skips psi (output only) in the integrator's inner stages."""
@@ -167,8 +224,9 @@ def penetration(y: np.ndarray, p: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def observe_many(t: np.ndarray, y: np.ndarray, p: np.ndarray, ts: np.ndarray,
-                 us: np.ndarray) -> np.ndarray:
+def observe_many(
+    t: np.ndarray, y: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndarray
+) -> np.ndarray:
     out = np.empty((t.size, N_OBS))
     dy = np.empty(4)
     for i in range(t.size):

@@ -43,13 +43,20 @@ class EventFigures:
 class PredictedTeng:
     """Feed (time, gap) of the published states in order; read Q, I, V and per-event figures."""
 
-    def __init__(self, params: TengParams, dt_s: float = 20e-6, window_s: float = 0.01,
-                 history_s: float = 5.0) -> None:
+    def __init__(
+        self,
+        params: TengParams,
+        dt_s: float = 20e-6,
+        window_s: float = 0.01,
+        history_s: float = 5.0,
+    ) -> None:
         if not (math.isfinite(window_s) and 1e-4 <= window_s <= 1.0):
             raise ModelError(f"charge window = {window_s!r} s: allowed 1e-4..1 s")
         if not (math.isfinite(dt_s) and 1e-7 <= dt_s <= min(1e-3, window_s / 5)):
-            raise ModelError(f"TENG step model_dt_s = {dt_s!r} s: allowed 1e-7..1e-3 s and at "
-                             f"most a fifth of the charge window ({window_s:g} s)")
+            raise ModelError(
+                f"TENG step model_dt_s = {dt_s!r} s: allowed 1e-7..1e-3 s and at "
+                f"most a fifth of the charge window ({window_s:g} s)"
+            )
         self.params = params
         self.dt_s = float(dt_s)
         self.window_s = float(window_s)
@@ -126,8 +133,9 @@ class PredictedTeng:
             self._t_last, self._g_last = float(t[-1]), float(g[-1])
         q_all = np.concatenate([first[0], q_out])
         i_all = np.concatenate([first[1], i_out])
-        return Block(np.asarray(t_s, dtype=float).reshape(-1), q_all, i_all,
-                     i_all * self.params.load_ohm)
+        return Block(
+            np.asarray(t_s, dtype=float).reshape(-1), q_all, i_all, i_all * self.params.load_ohm
+        )
 
     def _append(self, t, q, e, i) -> None:
         self._chunks.append((t, q, e, i))

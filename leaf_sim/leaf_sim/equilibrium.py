@@ -25,8 +25,14 @@ import numpy as np
 from leaf_sim.errors import ModelError
 
 
-def newton(residual: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, tol: float = 1e-10,
-           max_iter: int = 40, max_step: float = 0.2) -> tuple[np.ndarray, bool]:
+def newton(
+    residual: Callable[[np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    *,
+    tol: float = 1e-10,
+    max_iter: int = 40,
+    max_step: float = 0.2,
+) -> tuple[np.ndarray, bool]:
     """Damped Newton with a central-difference Jacobian; steps limited to max_step (rad) and
     backtracked until |r| decreases. Returns (x, converged: max|r| <= tol)."""
     x = np.array(x0, dtype=float)
@@ -63,15 +69,22 @@ def newton(residual: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, *, tol:
     return x, bool(np.max(np.abs(r)) <= tol)
 
 
-def continuation(residual: Callable[[np.ndarray, float], np.ndarray], x0, *,
-                 tol: float = 1e-10, first_step: float = 0.05,
-                 min_step: float = 1e-6) -> np.ndarray:
+def continuation(
+    residual: Callable[[np.ndarray, float], np.ndarray],
+    x0,
+    *,
+    tol: float = 1e-10,
+    first_step: float = 0.05,
+    min_step: float = 1e-6,
+) -> np.ndarray:
     """Follow r(x, lam) = 0 from (x0, lam = 0) to lam = 1; ModelError if the path is lost."""
     x = np.array(x0, dtype=float)
     r0 = residual(x, 0.0)
     if not np.all(np.isfinite(r0)) or np.max(np.abs(r0)) > 1e-6:
-        raise ModelError(f"continuation: x0 = {x0!r} is not a solution at lambda = 0 "
-                         f"(max |r| = {np.max(np.abs(r0)):.3g})")
+        raise ModelError(
+            f"continuation: x0 = {x0!r} is not a solution at lambda = 0 "
+            f"(max |r| = {np.max(np.abs(r0)):.3g})"
+        )
     lam, step = 0.0, first_step
     x_prev, lam_prev = x.copy(), 0.0
     while lam < 1.0:
@@ -92,6 +105,8 @@ def continuation(residual: Callable[[np.ndarray, float], np.ndarray], x0, *,
             continue
         step *= 0.5
         if step < min_step:
-            raise ModelError(f"no rest position found: the solution path was lost at "
-                             f"lambda = {lam:.6g} of 1 (contact stiffness ramp)")
+            raise ModelError(
+                f"no rest position found: the solution path was lost at "
+                f"lambda = {lam:.6g} of 1 (contact stiffness ramp)"
+            )
     return x

@@ -78,10 +78,25 @@ def dense_eval(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray)
 
 
 @njit(cache=True)
-def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndarray,
-              y_out: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
-              ts: np.ndarray, us: np.ndarray, rtol: float, atol: float, max_step: float,
-              max_steps: int, ev: np.ndarray, rc: np.ndarray):
+def integrate(
+    t0: float,
+    y0: np.ndarray,
+    h0: float,
+    t_end: float,
+    t_out: np.ndarray,
+    y_out: np.ndarray,
+    p: np.ndarray,
+    ch: np.ndarray,
+    fp: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    max_steps: int,
+    ev: np.ndarray,
+    rc: np.ndarray,
+):
     """Integrate from t0 to t_end; y_out rows for t_out in (t0, t_end]; events into ev rows
     (t, kind +1 impact / -1 separation, location, station index, flags after).
 
@@ -144,8 +159,9 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
         evaluate(t + 8 / 9 * h, yt, p, ch, fp, ts, us, k5, W, H, bv, xv, out)
         for i in range(ny):
-            yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
-                                + A65 * k5[i])
+            yt[i] = y[i] + h * (
+                A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
+            )
         evaluate(t + h, yt, p, ch, fp, ts, us, k6, W, H, bv, xv, out)
         for i in range(ny):
             yn[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
@@ -153,8 +169,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
         err = 0.0
         finite = True
         for i in range(ny):
-            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                     + E7 * k7[i])
+            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
             sc = atol + rtol * max(abs(y[i]), abs(yn[i]))
             err += (e / sc) ** 2
             if not math.isfinite(yn[i]):
@@ -167,7 +182,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             h *= 0.1
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err ** -0.2)
+            h *= max(0.2, 0.9 * err**-0.2)
             continue
         for i in range(ny):
             ydiff = yn[i] - y[i]
@@ -176,8 +191,9 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             rc[1, i] = ydiff
             rc[2, i] = bspl
             rc[3, i] = ydiff - h * k7[i] - bspl
-            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
-                            + D7 * k7[i])
+            rc[4, i] = h * (
+                D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]
+            )
         t_new = t_end if last else t + h
         f_new, d_new = contact_flags(yn, p, ch, fp, W)
         for bit in (FLAG_PETIOLE, FLAG_LAMINA):
@@ -221,6 +237,6 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             y[i] = yn[i]
             k1[i] = k7[i]
         n_steps += 1
-        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
         h = min((h_free if last else h) * fac, max_step)
     return status, t, y, h, n_out, n_ev, n_steps, t_last, h_last

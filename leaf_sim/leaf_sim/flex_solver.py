@@ -78,8 +78,13 @@ def _station_inertia(c: Chain, k: int, off: float, r: float) -> float:
     return j_hinge / arm**2 * r**2
 
 
-def build(pair: PairParams, series: WindSeries | None = None, wind_load: str = "strip",
-          lamina_contact: bool = True, contact_inertia: str = "local") -> FlexModel:
+def build(
+    pair: PairParams,
+    series: WindSeries | None = None,
+    wind_load: str = "strip",
+    lamina_contact: bool = True,
+    contact_inertia: str = "local",
+) -> FlexModel:
     """contact_inertia: the inertia the penalty damping cc of the petiole contact is designed on
     (damping ratio contact.damping_ratio): 'local' -- what the contact moves at the impact
     time scale, the first piece with the chain's mass at hinge 1 (H_00); 'leaf' -- the whole
@@ -87,12 +92,13 @@ def build(pair: PairParams, series: WindSeries | None = None, wind_load: str = "
     if wind_load not in WIND_LOADS:
         raise ModelError(f"wind_load = {wind_load!r}; allowed {list(WIND_LOADS)}")
     if contact_inertia not in CONTACT_INERTIA:
-        raise ModelError(f"contact_inertia = {contact_inertia!r}; allowed "
-                         f"{list(CONTACT_INERTIA)}")
+        raise ModelError(f"contact_inertia = {contact_inertia!r}; allowed {list(CONTACT_INERTIA)}")
     n = pair.lamina_segments
     base = dataclasses.replace(
-        pair, natural=with_distributed_inertia(pair.natural),
-        artificial=with_distributed_inertia(pair.artificial))
+        pair,
+        natural=with_distributed_inertia(pair.natural),
+        artificial=with_distributed_inertia(pair.artificial),
+    )
     p, ts, us, nat, art = assemble.pack(base, series)
     chains = []
     for leaf in (nat, art):
@@ -111,8 +117,9 @@ def build(pair: PairParams, series: WindSeries | None = None, wind_load: str = "
         ch[j, 1:, fx.C_CH] = c.c_hinge
     if contact_inertia == "local":
         j_loc = [_root_inertia(c) for c in chains]
-        p[d.G_CC] = contact_damping(pair.contact.kc_nm_per_rad, j_loc[1], j_loc[0],
-                                    pair.contact.damping_ratio)
+        p[d.G_CC] = contact_damping(
+            pair.contact.kc_nm_per_rad, j_loc[1], j_loc[0], pair.contact.damping_ratio
+        )
     # stations: from the centre (the Eq. 3 point) to the tip, matched by fraction of length
     frac_c = max(nat.lever_m / nat.lamina_length_m, art.lever_m / art.lamina_length_m)
     # at the middle of each piece beyond the centre (not at a hinge, where a point load would
@@ -150,8 +157,7 @@ def build(pair: PairParams, series: WindSeries | None = None, wind_load: str = "
         fp[b + fx.ST_CC] = contact_damping(k_s, ja, jn, zc)
         fp[b + fx.ST_W] = widths[i] * ds[i]
         fp[b + fx.ST_S] = s_a[i]
-    return FlexModel(p, ch, fp, ts, us, nat, art, (chains[0], chains[1]), n, s_a,
-                     widths * ds)
+    return FlexModel(p, ch, fp, ts, us, nat, art, (chains[0], chains[1]), n, s_a, widths * ds)
 
 
 def _residual_fn(m: FlexModel):
@@ -163,7 +169,7 @@ def _residual_fn(m: FlexModel):
 
     def residual(x: np.ndarray) -> np.ndarray:
         y = np.zeros(m.ny)
-        y[:2 * n1] = x
+        y[: 2 * n1] = x
         return fx.forces(y, q, m.ch, m.fp, zero, zero) * 1e3  # N m -> mN m
 
     return residual
@@ -189,7 +195,7 @@ def start_state(pair: PairParams, m: FlexModel) -> np.ndarray:
         sol, info, ier, msg = fsolve(res, sol, full_output=True, xtol=1e-13)
     if np.max(np.abs(res(sol))) > 1e-6:
         raise ModelError(f"flexible model: no static equilibrium of the pair found ({msg})")
-    y[:2 * n1] = sol
+    y[: 2 * n1] = sol
     return y
 
 
@@ -200,15 +206,32 @@ def _settle(pair: PairParams, m: FlexModel, x0: np.ndarray) -> np.ndarray:
     q[d.G_WMODE] = MODE_CONSTANT
     zero = np.zeros(1)
     y = np.zeros(m.ny)
-    y[:2 * n1] = x0
+    y[: 2 * n1] = x0
     ev = np.zeros((EVENT_BUFFER, 5))
     rc = np.zeros((5, m.ny))
     for _ in range(6):  # up to 12 s of model time, 2 s at a time, until at rest
-        y = fi.integrate(0.0, y, 1e-4, 2.0, np.empty(0), np.empty((0, m.ny)), q, m.ch, m.fp,
-                         zero, zero, 1e-6, 1e-9, 5e-3, 10_000_000, ev, rc)[2]
-        if np.max(np.abs(y[2 * n1:])) < 1e-6:
+        y = fi.integrate(
+            0.0,
+            y,
+            1e-4,
+            2.0,
+            np.empty(0),
+            np.empty((0, m.ny)),
+            q,
+            m.ch,
+            m.fp,
+            zero,
+            zero,
+            1e-6,
+            1e-9,
+            5e-3,
+            10_000_000,
+            ev,
+            rc,
+        )[2]
+        if np.max(np.abs(y[2 * n1 :])) < 1e-6:
             break
-    return y[:2 * n1].copy()
+    return y[: 2 * n1].copy()
 
 
 def freeze_wind_direction(m: FlexModel, y: np.ndarray) -> None:
@@ -280,18 +303,24 @@ def observe(m: FlexModel, t: np.ndarray, y: np.ndarray) -> dict:
         fl[i] = fx.contact_flags(y[i], m.p, m.ch, m.fp, W)[0]
         y4[0], y4[1] = y[i, 0], y[i, n1]
         gpet[i] = -d.penetration(y4, m.p) * rref
-        wind[i] = d.wind_speed(float(t[i]), int(m.p[d.G_WMODE]), m.p[d.G_U], m.p[d.G_A],
-                               m.p[d.G_T], m.ts, m.us)
+        wind[i] = d.wind_speed(
+            float(t[i]), int(m.p[d.G_WMODE]), m.p[d.G_U], m.p[d.G_A], m.p[d.G_T], m.ts, m.us
+        )
     w = m.station_w
     pos = np.maximum(gaps, 0.0)
     return dict(
         phi=np.stack([y[:, 0], y[:, n1]], axis=1),
         phi_dot=np.stack([y[:, 2 * n1], y[:, 3 * n1]], axis=1),
-        q=np.stack([y[:, 1:n1], y[:, n1 + 1:2 * n1]], axis=1),
-        shape=shape, gap_petiole_m=gpet, station_gap_m=gaps,
-        lamina_gap_min_m=gaps.min(axis=1), lamina_gap_mean_m=pos @ w / w.sum(),
+        q=np.stack([y[:, 1:n1], y[:, n1 + 1 : 2 * n1]], axis=1),
+        shape=shape,
+        gap_petiole_m=gpet,
+        station_gap_m=gaps,
+        lamina_gap_min_m=gaps.min(axis=1),
+        lamina_gap_mean_m=pos @ w / w.sum(),
         petioles_in_contact=(fl & fx.FLAG_PETIOLE) != 0,
-        laminae_in_contact=(fl & fx.FLAG_LAMINA) != 0, wind_speed_mps=wind)
+        laminae_in_contact=(fl & fx.FLAG_LAMINA) != 0,
+        wind_speed_mps=wind,
+    )
 
 
 def _events(m: FlexModel, ev: np.ndarray, n: int) -> list[FlexEvent]:
@@ -300,16 +329,29 @@ def _events(m: FlexModel, ev: np.ndarray, n: int) -> list[FlexEvent]:
         loc = int(ev[i, 2])
         st = int(ev[i, 3])
         pos = float(m.station_s_a[st]) if loc != fi.LOC_PETIOLE and st >= 0 else math.nan
-        out.append(FlexEvent(float(ev[i, 0]), "impact" if ev[i, 1] > 0 else "separation",
-                             LOCATIONS[loc], pos))
+        out.append(
+            FlexEvent(
+                float(ev[i, 0]), "impact" if ev[i, 1] > 0 else "separation", LOCATIONS[loc], pos
+            )
+        )
     return out
 
 
-def simulate_flexible(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None = None,
-                      atol: float | None = None, max_step: float | None = None,
-                      output_dt_s: float | None = None, y0: np.ndarray | None = None,
-                      wind_load: str = "strip", lamina_contact: bool = True,
-                      contact_inertia: str = "local", max_steps: int = 20_000_000) -> FlexResult:
+def simulate_flexible(
+    pair: PairParams,
+    t_end_s: float,
+    *,
+    wind=None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_step: float | None = None,
+    output_dt_s: float | None = None,
+    y0: np.ndarray | None = None,
+    wind_load: str = "strip",
+    lamina_contact: bool = True,
+    contact_inertia: str = "local",
+    max_steps: int = 20_000_000,
+) -> FlexResult:
     """Integrate the flexible pair from its start state; samples every output_dt_s."""
     from leaf_sim.solver import _as_series, _status
 
@@ -318,8 +360,11 @@ def simulate_flexible(pair: PairParams, t_end_s: float, *, wind=None, rtol: floa
     rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
     atol = s.atol if atol is None else check_range("atol", atol, 1e-15, 1e-2)
     max_step = s.max_step_s if max_step is None else check_range("max_step", max_step, 1e-6, 1.0)
-    dt = s.output_dt_s if output_dt_s is None else check_range("output_dt_s", output_dt_s,
-                                                               1e-6, 10.0, "s")
+    dt = (
+        s.output_dt_s
+        if output_dt_s is None
+        else check_range("output_dt_s", output_dt_s, 1e-6, 10.0, "s")
+    )
     m = build(pair, _as_series(wind), wind_load, lamina_contact, contact_inertia)
     if y0 is None:
         y = start_state(pair, m)
@@ -336,12 +381,34 @@ def simulate_flexible(pair: PairParams, t_end_s: float, *, wind=None, rtol: floa
     ev = np.zeros((EVENT_BUFFER, 5))
     rc = np.zeros((5, m.ny))
     code, t, _, _, n_out, n_ev, n_steps, _, _ = fi.integrate(
-        0.0, y, 1e-4, t_end, t_out, y_out, m.p, m.ch, m.fp, m.ts, m.us, rtol, atol, max_step,
-        max_steps, ev, rc)
+        0.0,
+        y,
+        1e-4,
+        t_end,
+        t_out,
+        y_out,
+        m.p,
+        m.ch,
+        m.fp,
+        m.ts,
+        m.us,
+        rtol,
+        atol,
+        max_step,
+        max_steps,
+        ev,
+        rc,
+    )
     status, message = _status(code)
     if status != "ok":
         message = f"{message} at t = {t:.6g} s"
     t_out, y_out = t_out[:n_out], y_out[:n_out]
-    return FlexResult(t_s=t_out, events=_events(m, ev, n_ev), status=status, message=message,
-                      n_steps=int(n_steps), model=m, **observe(m, t_out, y_out))
-
+    return FlexResult(
+        t_s=t_out,
+        events=_events(m, ev, n_ev),
+        status=status,
+        message=message,
+        n_steps=int(n_steps),
+        model=m,
+        **observe(m, t_out, y_out),
+    )

@@ -153,8 +153,12 @@ def _point(j: int, k: int, off: float, W: np.ndarray):
     ca = math.cos(a)
     sa = math.sin(a)
     om = W[j, k, W_OM]
-    return (W[j, k, W_JX] + off * ca, W[j, k, W_JY] + off * sa,
-            W[j, k, W_VX] - om * off * sa, W[j, k, W_VY] + om * off * ca)
+    return (
+        W[j, k, W_JX] + off * ca,
+        W[j, k, W_JY] + off * sa,
+        W[j, k, W_VX] - om * off * sa,
+        W[j, k, W_VY] + om * off * ca,
+    )
 
 
 @njit(cache=True)
@@ -166,8 +170,9 @@ def _apply(j: int, k: int, off: float, fx: float, fy: float, W: np.ndarray) -> N
 
 
 @njit(cache=True)
-def _aero(u: float, beta: float, vx: float, vy: float, a: float, area: float, p: np.ndarray,
-          o: int):
+def _aero(
+    u: float, beta: float, vx: float, vy: float, a: float, area: float, p: np.ndarray, o: int
+):
     """(normal force along n = (-sin a, cos a), psi folded) of a plate at angle a."""
     ca = math.cos(a)
     sa = math.sin(a)
@@ -208,9 +213,22 @@ def _cholesky_solve(H: np.ndarray, b: np.ndarray, n: int, x: np.ndarray) -> None
 
 
 @njit(cache=True)
-def evaluate(t: float, y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
-             ts: np.ndarray, us: np.ndarray, dy: np.ndarray, W: np.ndarray, H: np.ndarray,
-             bv: np.ndarray, xv: np.ndarray, out: np.ndarray, solve: bool = True) -> None:
+def evaluate(
+    t: float,
+    y: np.ndarray,
+    p: np.ndarray,
+    ch: np.ndarray,
+    fp: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+    dy: np.ndarray,
+    W: np.ndarray,
+    H: np.ndarray,
+    bv: np.ndarray,
+    xv: np.ndarray,
+    out: np.ndarray,
+    solve: bool = True,
+) -> None:
     """dy = f(t, y) (solve=False: the generalised forces tau - velocity terms in place of the
     accelerations, for the static equilibrium); out = (wind, Mc petiole, sum of station
     moments, flags, psi_N, psi_A, wind moment about P of N, of A)."""
@@ -369,8 +387,7 @@ N_EVAL_OUT = 8
 
 
 @njit(cache=True)
-def contact_flags(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
-                  W: np.ndarray):
+def contact_flags(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, W: np.ndarray):
     """(flags, index of the most distal touching station or -1) from the positions only."""
     n = int(fp[F_N])
     flags = 0
@@ -383,8 +400,9 @@ def contact_flags(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
         o = j * LEAF_BLOCK
         th, dth = theta_e(y[j * (n + 1)], p, o)
         phi = y[j * (n + 1)]
-        r = centre_sc(math.sin(phi), math.cos(phi), math.sin(th), math.cos(th), dth,
-                      p[o + L_L], p[o + L_LP])
+        r = centre_sc(
+            math.sin(phi), math.cos(phi), math.sin(th), math.cos(th), dth, p[o + L_L], p[o + L_LP]
+        )
         gam[j] = r[2]
     if touching(wrap_angle(gam[0] - gam[1])):
         flags |= FLAG_PETIOLE
@@ -400,8 +418,9 @@ def contact_flags(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
 
 
 @njit(cache=True)
-def station_gaps(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, W: np.ndarray,
-                 gaps: np.ndarray) -> None:
+def station_gaps(
+    y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, W: np.ndarray, gaps: np.ndarray
+) -> None:
     """gaps[i] = (gamma_A - gamma_N) |r_A| at station i [m] (< 0: penetration)."""
     n = int(fp[F_N])
     for j in range(2):
@@ -417,8 +436,15 @@ def station_gaps(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, W
 
 
 @njit(cache=True)
-def rhs(t: float, y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
-        ts: np.ndarray, us: np.ndarray) -> np.ndarray:
+def rhs(
+    t: float,
+    y: np.ndarray,
+    p: np.ndarray,
+    ch: np.ndarray,
+    fp: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+) -> np.ndarray:
     n1 = int(fp[F_N]) + 1
     dy = np.empty(y.size)
     W = np.empty((2, n1 + 1, N_WF))
@@ -431,8 +457,9 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
 
 
 @njit(cache=True)
-def forces(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, ts: np.ndarray,
-           us: np.ndarray) -> np.ndarray:
+def forces(
+    y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, ts: np.ndarray, us: np.ndarray
+) -> np.ndarray:
     """Generalised forces (in the piece-rate coordinates) at rest: zero at a static equilibrium."""
     n1 = int(fp[F_N]) + 1
     dy = np.empty(y.size)
@@ -442,12 +469,11 @@ def forces(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, ts: np.
     xv = np.empty(n1)
     out = np.empty(N_EVAL_OUT)
     evaluate(0.0, y, p, ch, fp, ts, us, dy, W, H, bv, xv, out, False)
-    return dy[2 * n1:]
+    return dy[2 * n1 :]
 
 
 @njit(cache=True)
-def shapes(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray,
-           pts: np.ndarray) -> None:
+def shapes(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, pts: np.ndarray) -> None:
     """pts[leaf, i, 0:2]: the joint frame points P, hinges..., tip (n + 2 points per leaf)."""
     n = int(fp[F_N])
     W = np.empty((2, n + 2, N_WF))

@@ -45,8 +45,9 @@ def _check_record(t_s, x) -> tuple[np.ndarray, np.ndarray]:
     t = np.asarray(t_s, dtype=float).reshape(-1)
     x = np.asarray(x, dtype=float).reshape(-1)
     if t.size < 20 or t.shape != x.shape:
-        raise ModelError(f"drop record: t_s and values need equal length >= 20, got {t.shape} "
-                         f"and {x.shape}")
+        raise ModelError(
+            f"drop record: t_s and values need equal length >= 20, got {t.shape} and {x.shape}"
+        )
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
         raise ModelError("drop record: t_s and values must be finite (drop lost samples first)")
     if np.any(np.diff(t) <= 0):
@@ -56,7 +57,7 @@ def _check_record(t_s, x) -> tuple[np.ndarray, np.ndarray]:
 
 def _equilibrium_level(x: np.ndarray) -> float:
     """Mean of the last 20 % of the record (the oscillation has decayed there)."""
-    return float(np.mean(x[int(0.8 * x.size):]))
+    return float(np.mean(x[int(0.8 * x.size) :]))
 
 
 def _smoothed(x: np.ndarray) -> np.ndarray:
@@ -97,8 +98,10 @@ def natural_frequency_hz(t_s, x) -> float:
     z = xs - _equilibrium_level(xs)
     idx = _crossings(z)
     if idx.size < 3:
-        raise ModelError("drop record: fewer than 3 crossings of the rest level; record longer "
-                         "or less damped needed")
+        raise ModelError(
+            "drop record: fewer than 3 crossings of the rest level; record longer "
+            "or less damped needed"
+        )
     tc = t[idx] - z[idx] * (t[idx + 1] - t[idx]) / (z[idx + 1] - z[idx])
     return 0.5 / float(np.mean(np.diff(tc)))
 
@@ -110,9 +113,11 @@ def log_decrement(t_s, x) -> tuple[float, float]:
     t, x = _check_record(t_s, x)
     xs = _smoothed(x)
     z = xs - _equilibrium_level(xs)
-    ext = [i for i in range(1, z.size - 1)
-           if abs(z[i]) >= abs(z[i - 1]) and abs(z[i]) > abs(z[i + 1])
-           and np.sign(z[i]) != 0]
+    ext = [
+        i
+        for i in range(1, z.size - 1)
+        if abs(z[i]) >= abs(z[i - 1]) and abs(z[i]) > abs(z[i + 1]) and np.sign(z[i]) != 0
+    ]
     # keep one extremum per half cycle: the largest between sign changes
     peaks: list[float] = []
     sign = 0.0
@@ -133,8 +138,14 @@ def log_decrement(t_s, x) -> tuple[float, float]:
     return float(delta), float(delta / math.sqrt(4 * math.pi**2 + delta**2))
 
 
-def simulate_drop(leaf: LeafParams, t_s, *, g: float = 9.806, quantity: str = "phi",
-                  phi_start_rad: float | None = None) -> np.ndarray:
+def simulate_drop(
+    leaf: LeafParams,
+    t_s,
+    *,
+    g: float = 9.806,
+    quantity: str = "phi",
+    phi_start_rad: float | None = None,
+) -> np.ndarray:
     """Eq. 1 for one leaf released at rest from phi_start (default phi0: unloaded)."""
     from leaf_sim.solver import simulate
 
@@ -143,24 +154,43 @@ def simulate_drop(leaf: LeafParams, t_s, *, g: float = 9.806, quantity: str = "p
     t = np.asarray(t_s, dtype=float)
     if leaf.damping_nms_per_rad is None:
         raise ModelError("simulate_drop: leaf.damping_nms_per_rad must be set")
-    pair = PairParams(natural=leaf, artificial=leaf, gravity_mps2=g, start="unloaded",
-                      wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
-                      contact=ContactParams(enabled=False))
+    pair = PairParams(
+        natural=leaf,
+        artificial=leaf,
+        gravity_mps2=g,
+        start="unloaded",
+        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
+        contact=ContactParams(enabled=False),
+    )
     phi_s = leaf.theta_e.phi0_rad if phi_start_rad is None else float(phi_start_rad)
     dt = float(np.min(np.diff(t))) if t.size > 1 else 1e-3
-    res = simulate(pair, float(t[-1]), y0=np.array([phi_s, phi_s, 0.0, 0.0]),
-                   output_dt_s=min(dt, 1e-3), rtol=1e-8, atol=1e-10)
+    res = simulate(
+        pair,
+        float(t[-1]),
+        y0=np.array([phi_s, phi_s, 0.0, 0.0]),
+        output_dt_s=min(dt, 1e-3),
+        rtol=1e-8,
+        atol=1e-10,
+    )
     if not res.ok:
         raise ModelError(f"drop simulation failed: {res.message}")
     col = res.phi[:, 0] if quantity == "phi" else res.y_c[:, 0]
     return np.interp(t, res.t_s, col)
 
 
-def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float = 9.806,
-             phi_start_rad: float | None = None,
-             stiffness_model: Callable[[float], tuple[float, ThetaE]] | None = None,
-             extra_name: str | None = None, extra_guess: float | None = None,
-             fit_offset: bool = False) -> DropFit:
+def fit_drop(
+    t_s,
+    values,
+    leaf: LeafParams,
+    *,
+    quantity: str = "phi",
+    g: float = 9.806,
+    phi_start_rad: float | None = None,
+    stiffness_model: Callable[[float], tuple[float, ThetaE]] | None = None,
+    extra_name: str | None = None,
+    extra_guess: float | None = None,
+    fit_offset: bool = False,
+) -> DropFit:
     """Fit Kt and R (or, with stiffness_model, a material/geometry value such as E or d and R).
 
     leaf supplies m, l, lP and thetaE(phi); its Kt/R are not used except as fallbacks.
@@ -185,8 +215,7 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
     def make(p: np.ndarray) -> LeafParams:
         r = math.exp(p[1])
         if stiffness_model is None:
-            return dataclasses.replace(leaf, kt_nm_per_rad=math.exp(p[0]),
-                                       damping_nms_per_rad=r)
+            return dataclasses.replace(leaf, kt_nm_per_rad=math.exp(p[0]), damping_nms_per_rad=r)
         kt, te = stiffness_model(math.exp(p[0]))
         return dataclasses.replace(leaf, kt_nm_per_rad=kt, theta_e=te, damping_nms_per_rad=r)
 
@@ -199,8 +228,9 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
     lo, hi, scale = p0 - 3.0, p0 + 3.0, np.array([0.1, 0.3])
     if fit_offset:
         span = float(np.ptp(x))
-        off0 = float(x[0]) - float(simulate_drop(make(p0), t[:2], g=g, quantity=quantity,
-                                                 phi_start_rad=phi_start_rad)[0])
+        off0 = float(x[0]) - float(
+            simulate_drop(make(p0), t[:2], g=g, quantity=quantity, phi_start_rad=phi_start_rad)[0]
+        )
         p0 = np.append(p0, off0)
         lo, hi = np.append(lo, off0 - 10 * span - 1.0), np.append(hi, off0 + 10 * span + 1.0)
         scale = np.append(scale, 0.1 * span)
@@ -223,14 +253,22 @@ def fit_drop(t_s, values, leaf: LeafParams, *, quantity: str = "phi", g: float =
         k_lo = stiffness_model(extra_val * (1 - h))[0]
         kt_std = abs(k_hi - k_lo) / (2 * h) * sd[0]
     return DropFit(
-        kt_nm_per_rad=best.kt_nm_per_rad, kt_std=float(kt_std),
+        kt_nm_per_rad=best.kt_nm_per_rad,
+        kt_std=float(kt_std),
         damping_nms_per_rad=float(best.damping_nms_per_rad),
-        damping_std=float(best.damping_nms_per_rad * sd[1]), frequency_hz=f_hz,
-        log_decrement=delta, damping_ratio=zeta, residual_rms=math.sqrt(float(np.mean(
-            sol.fun**2))), extra_name=extra_name, extra_value=extra_val, extra_std=extra_sd,
+        damping_std=float(best.damping_nms_per_rad * sd[1]),
+        frequency_hz=f_hz,
+        log_decrement=delta,
+        damping_ratio=zeta,
+        residual_rms=math.sqrt(float(np.mean(sol.fun**2))),
+        extra_name=extra_name,
+        extra_value=extra_val,
+        extra_std=extra_sd,
         offset=float(sol.x[2]) if fit_offset else 0.0,
         offset_std=float(sd[2]) if fit_offset else float("nan"),
-        success=bool(sol.success), message=str(sol.message))
+        success=bool(sol.success),
+        message=str(sol.message),
+    )
 
 
 def petiole_stiffness_model(leaf: LeafParams, which: str, g: float = 9.806):
@@ -246,8 +284,9 @@ def petiole_stiffness_model(leaf: LeafParams, which: str, g: float = 9.806):
     def model(x: float) -> tuple[float, ThetaE]:
         items = dict(leaf.petiole)
         items[which] = float(x)
-        res = petiole_lumped(kind, leaf.mass_kg, leaf.lever_m, leaf.petiole_chord_m,
-                             tuple(sorted(items.items())), g)
+        res = petiole_lumped(
+            kind, leaf.mass_kg, leaf.lever_m, leaf.petiole_chord_m, tuple(sorted(items.items())), g
+        )
         if res is None:
             raise ModelError("fitting E or d needs the beam solver leaf_sim.petiole")
         kt, phi0, coeffs, rng = res

@@ -61,10 +61,25 @@ def dense_eval(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray)
 
 
 @njit(cache=True)
-def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndarray,
-              y_out: np.ndarray, p: np.ndarray, ts: np.ndarray, us: np.ndarray, rtol: float,
-              atol: float, max_step: float, max_steps: int, ev_t: np.ndarray,
-              ev_kind: np.ndarray, ev_vel: np.ndarray, rc: np.ndarray):
+def integrate(
+    t0: float,
+    y0: np.ndarray,
+    h0: float,
+    t_end: float,
+    t_out: np.ndarray,
+    y_out: np.ndarray,
+    p: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    max_steps: int,
+    ev_t: np.ndarray,
+    ev_kind: np.ndarray,
+    ev_vel: np.ndarray,
+    rc: np.ndarray,
+):
     """Integrate from t0 to exactly t_end; fill y_out rows for t_out in (t0, t_end].
 
     Returns (status, t, y, h_next, n_out, n_events, n_steps, t_last_step, h_last_step);
@@ -122,8 +137,9 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
         evaluate(t + 8 / 9 * h, yt, p, ts, us, k5, obs, False)
         for i in range(4):
-            yt[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]
-                                + A65 * k5[i])
+            yt[i] = y[i] + h * (
+                A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
+            )
         evaluate(t + h, yt, p, ts, us, k6, obs, False)
         for i in range(4):
             yn[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
@@ -131,8 +147,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
         err = 0.0
         finite = True
         for i in range(4):
-            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]
-                     + E7 * k7[i])
+            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
             sc = atol + rtol * max(abs(y[i]), abs(yn[i]))
             err += (e / sc) ** 2
             if not math.isfinite(yn[i]):
@@ -145,7 +160,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             h *= 0.1
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err ** -0.2)
+            h *= max(0.2, 0.9 * err**-0.2)
             continue
         # accepted: dense-output coefficients
         for i in range(4):
@@ -155,8 +170,9 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             rc[1, i] = ydiff
             rc[2, i] = bspl
             rc[3, i] = ydiff - h * k7[i] - bspl
-            rc[4, i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i]
-                            + D7 * k7[i])
+            rc[4, i] = h * (
+                D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]
+            )
         t_new = t_end if last else t + h
         delta_new = penetration(yn, p)
         if touching(delta_old) != touching(delta_new):
@@ -190,7 +206,7 @@ def integrate(t0: float, y0: np.ndarray, h0: float, t_end: float, t_out: np.ndar
             y[i] = yn[i]
             k1[i] = k7[i]
         n_steps += 1
-        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** -0.2))
+        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
         # after a step clipped to t_end, continue from the unclipped size (Stepper calls)
         h = min((h_free if last else h) * fac, max_step)
     return status, t, y, h, n_out, n_ev, n_steps, t_last, h_last

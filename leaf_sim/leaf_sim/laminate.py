@@ -57,9 +57,10 @@ def laminate_ei(layers: list[Layer], width_m: float) -> tuple[float, float]:
         eaz += ly.e_pa * width_m * ly.thickness_m * mid
         z += ly.thickness_m
     zna = eaz / ea
-    ei = sum(ly.e_pa * (width_m * ly.thickness_m**3 / 12.0
-                        + width_m * ly.thickness_m * (m - zna) ** 2)
-             for ly, m in zip(layers, mids))
+    ei = sum(
+        ly.e_pa * (width_m * ly.thickness_m**3 / 12.0 + width_m * ly.thickness_m * (m - zna) ** 2)
+        for ly, m in zip(layers, mids)
+    )
     return ei, zna
 
 
@@ -147,8 +148,9 @@ def discretise(blade: Blade, n: int, damping_ratio: float) -> Chain:
     (a stiffness-proportional damping would over-damp the upper chain modes into fast real
     eigenvalues that an explicit integrator must resolve)."""
     if not (isinstance(n, (int, np.integer)) and MIN_SEGMENTS <= n <= MAX_SEGMENTS):
-        raise ModelError(f"lamina_segments = {n!r}; allowed integers {MIN_SEGMENTS}.."
-                         f"{MAX_SEGMENTS}")
+        raise ModelError(
+            f"lamina_segments = {n!r}; allowed integers {MIN_SEGMENTS}..{MAX_SEGMENTS}"
+        )
     L = blade.length_m
     e = L / n
     edges = np.concatenate(([0.0], (np.arange(n) + 0.5) * e, [L]))
@@ -168,19 +170,25 @@ def discretise(blade: Blade, n: int, damping_ratio: float) -> Chain:
         m_out = blade._moments(edges[j], L)[0]
         j_out[j - 1] = s2 - 2 * edges[j] * s1 + edges[j] ** 2 * m_out
     c_h = 2.0 * damping_ratio * np.sqrt(k_h * j_out)
-    return Chain(seg, edges[:-1].copy(), mass, com, inertia, area, k_h, c_h,
-                 blade.width_at(edges))
+    return Chain(seg, edges[:-1].copy(), mass, com, inertia, area, k_h, c_h, blade.width_at(edges))
 
 
 def layers_from_dict(items: list) -> list[Layer]:
     out = []
     for i, d in enumerate(items):
         try:
-            out.append(Layer(str(d.get("name", f"layer{i}")), float(d["thickness_m"]),
-                             float(d["e_pa"]), float(d["density_kg_m3"])))
+            out.append(
+                Layer(
+                    str(d.get("name", f"layer{i}")),
+                    float(d["thickness_m"]),
+                    float(d["e_pa"]),
+                    float(d["density_kg_m3"]),
+                )
+            )
         except (KeyError, TypeError, ValueError) as exc:
-            raise ModelError(f"lamina.layers[{i}] = {d!r}: need thickness_m, e_pa, "
-                             f"density_kg_m3 ({exc})") from None
+            raise ModelError(
+                f"lamina.layers[{i}] = {d!r}: need thickness_m, e_pa, density_kg_m3 ({exc})"
+            ) from None
     return out
 
 
@@ -191,16 +199,23 @@ def lamina_ei(leaf) -> float:
         return float(lam["ei_nm2"])
     if lam.get("layers"):
         return laminate_ei(layers_from_dict(lam["layers"]), float(lam["width_m"]))[0]
-    raise ModelError(f"{leaf.name}: lamina.ei_nm2 or lamina.layers is needed for the flexible "
-                     "model (leaf YAML, section lamina)")
+    raise ModelError(
+        f"{leaf.name}: lamina.ei_nm2 or lamina.layers is needed for the flexible "
+        "model (leaf YAML, section lamina)"
+    )
 
 
 def blade(leaf) -> Blade:
     """The Blade of a LeafParams (lamina length, lamina.width_m, lamina.tip_length_m, mass)."""
     lam = leaf.lamina
     width = float(lam.get("width_m", leaf.area_m2 / leaf.lamina_length_m))
-    return Blade(leaf.lamina_length_m, width, float(lam.get("tip_length_m", 0.0)),
-                 leaf.mass_kg, lamina_ei(leaf))
+    return Blade(
+        leaf.lamina_length_m,
+        width,
+        float(lam.get("tip_length_m", 0.0)),
+        leaf.mass_kg,
+        lamina_ei(leaf),
+    )
 
 
 def with_distributed_inertia(leaf):

@@ -85,15 +85,17 @@ class LiveSim:
             return [], events
         out = []
         for i in range(cols["t_s"].size):
-            out.append(Sample(
-                t_s=float(cols["t_s"][i]),
-                **{k: tuple(map(float, cols[k][i])) for k in PAIR_FIELDS},
-                **{k: float(cols[k][i]) for k in SCALAR_FIELDS},
-                laminae_in_contact=bool(cols["laminae_in_contact"][i]),
-                petioles_in_contact=bool(cols["petioles_in_contact"][i]),
-                valid=bool(cols["valid"][i]),
-                invalid_reason="" if cols["valid"][i] else cols["invalid_reason"],
-            ))
+            out.append(
+                Sample(
+                    t_s=float(cols["t_s"][i]),
+                    **{k: tuple(map(float, cols[k][i])) for k in PAIR_FIELDS},
+                    **{k: float(cols[k][i]) for k in SCALAR_FIELDS},
+                    laminae_in_contact=bool(cols["laminae_in_contact"][i]),
+                    petioles_in_contact=bool(cols["petioles_in_contact"][i]),
+                    valid=bool(cols["valid"][i]),
+                    invalid_reason="" if cols["valid"][i] else cols["invalid_reason"],
+                )
+            )
         return out, events
 
     def due_columns(self, t_model_s: float) -> tuple[dict, list[ContactEventData]]:
@@ -127,20 +129,41 @@ class LiveSim:
                     self._t_valid = float(arrays["t_s"][bad - 1])
             else:
                 self._t_valid = float(arrays["t_s"][-1])
-        cols = {k: arrays[k] for k in ("t_s", *PAIR_FIELDS[:-1], "gap_m", "contact_force_n",
-                                       "wind_speed_mps")}
+        cols = {
+            k: arrays[k]
+            for k in ("t_s", *PAIR_FIELDS[:-1], "gap_m", "contact_force_n", "wind_speed_mps")
+        }
         cols.update(
             # Eq. 2 uses the arm l: the normal force on the lamina is M / l.
-            normal_force_n=arrays["wind_moment_nm"] / levers, penetration_rad=pen,
-            lamina_gap_min_m=gap, lamina_gap_mean_m=gap, laminae_in_contact=pen > 0.0,
-            petioles_in_contact=np.zeros(n, dtype=bool), valid=valid,
-            invalid_reason=self._invalid_reason)
+            normal_force_n=arrays["wind_moment_nm"] / levers,
+            penetration_rad=pen,
+            lamina_gap_min_m=gap,
+            lamina_gap_mean_m=gap,
+            laminae_in_contact=pen > 0.0,
+            petioles_in_contact=np.zeros(n, dtype=bool),
+            valid=valid,
+            invalid_reason=self._invalid_reason,
+        )
         # an event counts only up to the last state known valid (a wrong value is never valid)
         events = [dataclasses.replace(e, valid=e.t_s <= self._t_valid) for e in events]
         return cols, events
 
 
-PAIR_FIELDS = ("phi", "phi_dot", "theta_e", "gamma", "y_c", "psi", "wind_moment_nm",
-               "normal_force_n")
-SCALAR_FIELDS = ("gap_m", "penetration_rad", "contact_force_n", "wind_speed_mps",
-                 "lamina_gap_min_m", "lamina_gap_mean_m")
+PAIR_FIELDS = (
+    "phi",
+    "phi_dot",
+    "theta_e",
+    "gamma",
+    "y_c",
+    "psi",
+    "wind_moment_nm",
+    "normal_force_n",
+)
+SCALAR_FIELDS = (
+    "gap_m",
+    "penetration_rad",
+    "contact_force_n",
+    "wind_speed_mps",
+    "lamina_gap_min_m",
+    "lamina_gap_mean_m",
+)

@@ -15,8 +15,14 @@ def resolve_stiffness(pair: PairParams) -> PairParams:
         leaf = getattr(pair, attr)
         if leaf.stiffness_source != "petiole":
             continue
-        res = petiole_lumped(attr, leaf.mass_kg, leaf.lever_m, leaf.petiole_chord_m,
-                             tuple(sorted(leaf.petiole.items())), pair.gravity_mps2)
+        res = petiole_lumped(
+            attr,
+            leaf.mass_kg,
+            leaf.lever_m,
+            leaf.petiole_chord_m,
+            tuple(sorted(leaf.petiole.items())),
+            pair.gravity_mps2,
+        )
         if res is None:
             continue  # beam solver unavailable: keep the tabulated values
         kt, phi0, coeffs, rng = res
@@ -27,8 +33,9 @@ def resolve_stiffness(pair: PairParams) -> PairParams:
 
 
 @lru_cache(maxsize=64)
-def petiole_lumped(kind: str, mass_kg: float, lever_m: float, chord_m: float,
-                   petiole_items: tuple, g: float):
+def petiole_lumped(
+    kind: str, mass_kg: float, lever_m: float, chord_m: float, petiole_items: tuple, g: float
+):
     """(Kt, phi0, (c0..c3), range) from leaf_sim.petiole, or None if it is not importable."""
     try:
         from leaf_sim import petiole as pet
@@ -40,7 +47,9 @@ def petiole_lumped(kind: str, mass_kg: float, lever_m: float, chord_m: float,
         geom = pet.artificial_petiole(e_pa=float(opts["e_pa"]))
     else:
         geom = pet.natural_petiole(
-            d_m=float(opts["d_m"]), e_pa=float(opts["e_pa"]), chord_m=chord_m,
+            d_m=float(opts["d_m"]),
+            e_pa=float(opts["e_pa"]),
+            chord_m=chord_m,
             orientation=str(opts.get("orientation", "vertical_to_horizontal")),
         )
     resp = pet.analyse_petiole(geom, mass_kg, lever_m, g=g)

@@ -52,11 +52,17 @@ class Outcome:
         return asdict(self)
 
 
-def classify(t_s, gap_m, phi_artificial_rad=None, *,
-             contact_gap_m: float = DEFAULT_CONTACT_GAP_M,
-             flip_angle_rad: float = DEFAULT_FLIP_ANGLE_RAD,
-             release_gap_m: float | None = None, min_impacts: int = 2,
-             settle_s: float = 0.0) -> Outcome:
+def classify(
+    t_s,
+    gap_m,
+    phi_artificial_rad=None,
+    *,
+    contact_gap_m: float = DEFAULT_CONTACT_GAP_M,
+    flip_angle_rad: float = DEFAULT_FLIP_ANGLE_RAD,
+    release_gap_m: float | None = None,
+    min_impacts: int = 2,
+    settle_s: float = 0.0,
+) -> Outcome:
     """Classify a run. gap_m may hold NaN (lost tracking): those samples are skipped.
 
     phi_artificial_rad may be None for a separation-only measurement (then flipped = False).
@@ -65,16 +71,19 @@ def classify(t_s, gap_m, phi_artificial_rad=None, *,
     t = np.asarray(t_s, dtype=float).reshape(-1)
     gap = np.asarray(gap_m, dtype=float).reshape(-1)
     if t.size < 2 or gap.shape != t.shape:
-        raise ModelError(f"classify: t_s and gap_m need equal length >= 2, got {t.shape} and "
-                         f"{gap.shape}")
+        raise ModelError(
+            f"classify: t_s and gap_m need equal length >= 2, got {t.shape} and {gap.shape}"
+        )
     if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ModelError("classify: t_s must be finite and strictly increasing")
     if not (math.isfinite(contact_gap_m) and contact_gap_m >= 0):
         raise ModelError(f"classify: contact_gap_m = {contact_gap_m!r}; allowed >= 0 m")
     release = 2.0 * contact_gap_m if release_gap_m is None else float(release_gap_m)
     if not (math.isfinite(release) and release >= contact_gap_m):
-        raise ModelError(f"classify: release_gap_m = {release_gap_m!r}; allowed >= "
-                         f"contact_gap_m = {contact_gap_m}")
+        raise ModelError(
+            f"classify: release_gap_m = {release_gap_m!r}; allowed >= "
+            f"contact_gap_m = {contact_gap_m}"
+        )
     if not math.isfinite(flip_angle_rad):
         raise ModelError(f"classify: flip_angle_rad = {flip_angle_rad!r}; must be finite")
     if not (isinstance(min_impacts, int) and min_impacts >= 1):
@@ -88,8 +97,9 @@ def classify(t_s, gap_m, phi_artificial_rad=None, *,
     if phi_artificial_rad is not None:
         phi = np.asarray(phi_artificial_rad, dtype=float).reshape(-1)
         if phi.shape != keep.shape:
-            raise ModelError(f"classify: phi_artificial_rad has shape {phi.shape}, "
-                             f"expected {keep.shape}")
+            raise ModelError(
+                f"classify: phi_artificial_rad has shape {phi.shape}, expected {keep.shape}"
+            )
         phi = phi[keep]
         if np.any(np.isfinite(phi)):
             phi_max = float(np.nanmax(phi))
@@ -113,10 +123,16 @@ def classify(t_s, gap_m, phi_artificial_rad=None, *,
         name = "constant_contact"
     else:
         name = "separated"
-    return Outcome(name=name, contact_fraction=contact_fraction, n_impacts=n_impacts,
-                   impact_rate_hz=n_impacts / duration if duration > 0 else 0.0,
-                   mean_separation_m=mean_sep, flipped=bool(flipped),
-                   max_phi_artificial_rad=phi_max, duration_s=duration)
+    return Outcome(
+        name=name,
+        contact_fraction=contact_fraction,
+        n_impacts=n_impacts,
+        impact_rate_hz=n_impacts / duration if duration > 0 else 0.0,
+        mean_separation_m=mean_sep,
+        flipped=bool(flipped),
+        max_phi_artificial_rad=phi_max,
+        duration_s=duration,
+    )
 
 
 def _count_impacts(gap: np.ndarray, contact_gap: float, release_gap: float) -> int:

@@ -241,7 +241,8 @@ def _section(cls: type, d: dict | None) -> Any:
     unknown = set(d) - names
     if unknown:
         raise ModelError(
-            f"unknown {cls.__name__} key(s) {sorted(unknown)}; allowed: {sorted(names)}")
+            f"unknown {cls.__name__} key(s) {sorted(unknown)}; allowed: {sorted(names)}"
+        )
     return cls(**d)
 
 
@@ -256,10 +257,14 @@ def load_pair(
     Leaves with ``stiffness_source: petiole`` get Kt and thetaE(phi) from the NMSA beam solver
     (``leaf_sim.petiole``) when it is importable; otherwise the tabulated values are used.
     """
-    nat = _leaf_from_dict(_read_yaml(natural_yaml, "natural_oleander.yaml"),
-                          str(natural_yaml or "leaf_sim/data/natural_oleander.yaml"))
-    art = _leaf_from_dict(_read_yaml(artificial_yaml, "artificial_prototype.yaml"),
-                          str(artificial_yaml or "leaf_sim/data/artificial_prototype.yaml"))
+    nat = _leaf_from_dict(
+        _read_yaml(natural_yaml, "natural_oleander.yaml"),
+        str(natural_yaml or "leaf_sim/data/natural_oleander.yaml"),
+    )
+    art = _leaf_from_dict(
+        _read_yaml(artificial_yaml, "artificial_prototype.yaml"),
+        str(artificial_yaml or "leaf_sim/data/artificial_prototype.yaml"),
+    )
     g = _read_yaml(defaults_yaml, "model_defaults.yaml")
     pair = PairParams(
         natural=nat,
@@ -339,10 +344,12 @@ def check_range(name: str, value: Any, lo: float, hi: float, unit: str = "") -> 
         x = float(value)
     except (TypeError, ValueError):
         raise ModelError(
-            f"{name} = {value!r} is not a number; allowed {lo:g}..{hi:g} {unit}") from None
+            f"{name} = {value!r} is not a number; allowed {lo:g}..{hi:g} {unit}"
+        ) from None
     if not math.isfinite(x) or not lo <= x <= hi:
         raise ModelError(
-            f"{name} = {value!r} {unit} is out of range; allowed {lo:g}..{hi:g} {unit}")
+            f"{name} = {value!r} {unit} is out of range; allowed {lo:g}..{hi:g} {unit}"
+        )
     return x
 
 
@@ -355,8 +362,9 @@ def validate_leaf(leaf: LeafParams, prefix: str) -> None:
     for key, (lo, hi, unit) in _LEAF_RANGES.items():
         check_range(f"{prefix}.{key}", getattr(leaf, key), lo, hi, unit)
     if leaf.damping_nms_per_rad is not None:
-        check_range(f"{prefix}.damping_nms_per_rad", leaf.damping_nms_per_rad, 0.0, 1.0,
-                    "N m s/rad")
+        check_range(
+            f"{prefix}.damping_nms_per_rad", leaf.damping_nms_per_rad, 0.0, 1.0, "N m s/rad"
+        )
     te = leaf.theta_e
     if len(te.coeffs) != 4:
         raise ModelError(f"{prefix}.theta_e.coeffs has {len(te.coeffs)} values; 4 needed (c0..c3)")
@@ -391,10 +399,15 @@ def validate_pair(pair: PairParams) -> PairParams:
     _check_choice("lamina_model", pair.lamina_model, LAMINA_MODELS)
     from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
 
-    if not (isinstance(pair.lamina_segments, int) and not isinstance(pair.lamina_segments, bool)
-            and MIN_SEGMENTS <= pair.lamina_segments <= MAX_SEGMENTS):
-        raise ModelError(f"lamina_segments = {pair.lamina_segments!r} is not allowed; integers "
-                         f"{MIN_SEGMENTS}..{MAX_SEGMENTS}")
+    if not (
+        isinstance(pair.lamina_segments, int)
+        and not isinstance(pair.lamina_segments, bool)
+        and MIN_SEGMENTS <= pair.lamina_segments <= MAX_SEGMENTS
+    ):
+        raise ModelError(
+            f"lamina_segments = {pair.lamina_segments!r} is not allowed; integers "
+            f"{MIN_SEGMENTS}..{MAX_SEGMENTS}"
+        )
     a, w, c, s = pair.aero, pair.wind, pair.contact, pair.solver
     check_range("aero.rho_kg_m3", a.rho_kg_m3, 0.0, 2.0, "kg/m^3")
     _check_choice("aero.model", a.model, AERO_MODELS)

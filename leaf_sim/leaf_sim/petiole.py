@@ -63,9 +63,13 @@ class PetioleGeometry:
         return all(s.has_part(ITO_LAYER) for s in self.sections)
 
 
-def artificial_petiole(e_pa: float = 4.5e9, length_m: float = 0.010, thickness_m: float = 2e-4,
-                       widths_m: Sequence[float] = (4e-3, 4e-3, 4e-3, 4e-3, 6e-3, 8e-3),
-                       layers: Sequence[LayerSpec] | None = None) -> PetioleGeometry:
+def artificial_petiole(
+    e_pa: float = 4.5e9,
+    length_m: float = 0.010,
+    thickness_m: float = 2e-4,
+    widths_m: Sequence[float] = (4e-3, 4e-3, 4e-3, 4e-3, 6e-3, 8e-3),
+    layers: Sequence[LayerSpec] | None = None,
+) -> PetioleGeometry:
     """The paper's artificial petiole: straight, horizontal, one equal element per width.
 
     layers=None: PET only (the paper's model), modulus e_pa, thickness thickness_m. With layers
@@ -92,9 +96,13 @@ def artificial_petiole(e_pa: float = 4.5e9, length_m: float = 0.010, thickness_m
 ORIENTATIONS = ("vertical_to_horizontal", "symmetric")
 
 
-def natural_petiole(d_m: float = 3.0e-3, e_pa: float = 20e6, chord_m: float = 0.005,
-                    orientation: str = "vertical_to_horizontal",
-                    n_elements: int = 20) -> PetioleGeometry:
+def natural_petiole(
+    d_m: float = 3.0e-3,
+    e_pa: float = 20e6,
+    chord_m: float = 0.005,
+    orientation: str = "vertical_to_horizontal",
+    n_elements: int = 20,
+) -> PetioleGeometry:
     """N. oleander petiole: a 90 deg circular arc (chord O -> P = chord_m, radius chord/sqrt 2),
     semicircular section of diameter d (flat face up).
 
@@ -131,15 +139,24 @@ class _Smooth1D:
 
     def value(self, x):
         x = np.asarray(x, dtype=float)
-        out = np.where(x < self._x0, self._y0 + self._d0 * (x - self._x0),
-                       np.where(x > self._x1, self._y1 + self._d1 * (x - self._x1),
-                                self._s(np.clip(x, self._x0, self._x1))))
+        out = np.where(
+            x < self._x0,
+            self._y0 + self._d0 * (x - self._x0),
+            np.where(
+                x > self._x1,
+                self._y1 + self._d1 * (x - self._x1),
+                self._s(np.clip(x, self._x0, self._x1)),
+            ),
+        )
         return out if out.ndim else float(out)
 
     def slope(self, x):
         x = np.asarray(x, dtype=float)
-        out = np.where(x < self._x0, self._d0,
-                       np.where(x > self._x1, self._d1, self._ds(np.clip(x, self._x0, self._x1))))
+        out = np.where(
+            x < self._x0,
+            self._d0,
+            np.where(x > self._x1, self._d1, self._ds(np.clip(x, self._x0, self._x1))),
+        )
         return out if out.ndim else float(out)
 
 
@@ -163,15 +180,15 @@ class PetioleResponse:
     theta_e0_rad: float
     phi_eq_rad: float
     theta_e_eq_rad: float
-    phi_table_rad: np.ndarray            # ascending
+    phi_table_rad: np.ndarray  # ascending
     theta_e_table_rad: np.ndarray
-    load_factor_table: np.ndarray        # lambda of each row
+    load_factor_table: np.ndarray  # lambda of each row
     theta_e_poly: tuple[float, float, float, float]  # theta_E ~ sum c_k (phi - phi0)^k
     fit_max_error_rad: float
     max_curvature_table_per_m: np.ndarray
     curvature_at_equilibrium_per_m: np.ndarray  # both ends of every element, base to apex
-    s_at_equilibrium_m: np.ndarray               # arc length of those points (undeformed)
-    ito_strain_table: np.ndarray | None = None   # max |kappa z_ITO| per row, None without ITO
+    s_at_equilibrium_m: np.ndarray  # arc length of those points (undeformed)
+    ito_strain_table: np.ndarray | None = None  # max |kappa z_ITO| per row, None without ITO
     _theta: _Smooth1D = field(default=None, repr=False, compare=False)
 
     def theta_e(self, phi: ArrayLike) -> float | np.ndarray:
@@ -189,15 +206,22 @@ class PetioleResponse:
     def ito_strain(self, phi: ArrayLike) -> float | np.ndarray:
         """Max |strain| in the ITO layer (kappa * extreme-fibre distance from the neutral axis)."""
         if self.ito_strain_table is None:
-            raise ModelError(f"ito_strain needs a petiole section with a layer named "
-                             f"{ITO_LAYER!r}; build it with artificial_petiole(layers="
-                             f"artificial_leaf_layers())")
+            raise ModelError(
+                f"ito_strain needs a petiole section with a layer named "
+                f"{ITO_LAYER!r}; build it with artificial_petiole(layers="
+                f"artificial_leaf_layers())"
+            )
         return _linear(self.phi_table_rad, self.ito_strain_table, phi)
 
 
-def analyse_petiole(geometry: PetioleGeometry, mass_kg: float, lever_m: float, g: float = 9.806,
-                    load_range: tuple[float, float] = (-3.0, 3.0),
-                    n_steps: int = 61) -> PetioleResponse:
+def analyse_petiole(
+    geometry: PetioleGeometry,
+    mass_kg: float,
+    lever_m: float,
+    g: float = 9.806,
+    load_range: tuple[float, float] = (-3.0, 3.0),
+    n_steps: int = 61,
+) -> PetioleResponse:
     """NMSA of a petiole carrying a rigid lamina (mass at distance lever_m from the apex).
 
     load_range: lambda span of the table (must contain 0 and 1); n_steps rows evenly spaced, plus
@@ -208,17 +232,22 @@ def analyse_petiole(geometry: PetioleGeometry, mass_kg: float, lever_m: float, g
     m = check_positive("mass_kg", mass_kg, "kg")
     lever = check_positive("lever_m", lever_m, "m")
     g = check_positive("g", g, "m/s^2")
-    lo, hi = (check_finite("load_range[0]", load_range[0]),
-              check_finite("load_range[1]", load_range[1]))
+    lo, hi = (
+        check_finite("load_range[0]", load_range[0]),
+        check_finite("load_range[1]", load_range[1]),
+    )
     if not (lo <= 0.0 and hi >= 1.0):
-        raise ModelError(f"load_range must satisfy load_range[0] <= 0 and load_range[1] >= 1 "
-                         f"(unloaded state and gravity equilibrium), got {load_range}")
+        raise ModelError(
+            f"load_range must satisfy load_range[0] <= 0 and load_range[1] >= 1 "
+            f"(unloaded state and gravity equilibrium), got {load_range}"
+        )
     if not isinstance(n_steps, int | np.integer) or n_steps < 5:
         raise ModelError(f"n_steps must be an integer >= 5, got {n_steps!r}")
 
     xy = geometry.node_xy
-    beam = build_beam(xy, [s.ea_n for s in geometry.sections],
-                      [s.ei_nm2 for s in geometry.sections])
+    beam = build_beam(
+        xy, [s.ea_n for s in geometry.sections], [s.ei_nm2 for s in geometry.sections]
+    )
     n_pet = beam.n_elements
     apex = xy.shape[0] - 1
     model, c_node = add_link(beam, apex, lever, geometry.theta_e0_rad)
@@ -233,14 +262,14 @@ def analyse_petiole(geometry: PetioleGeometry, mass_kg: float, lever_m: float, g
     for branch in (up, down):
         res = solve_static(model, loads, branch, max_increment=0.25)
         if not res.converged:
-            raise ModelError(f"petiole analysis ({geometry.name}, m={m} kg, l={lever} m): "
-                             f"{res.message}")
+            raise ModelError(
+                f"petiole analysis ({geometry.name}, m={m} kg, l={lever} m): {res.message}"
+            )
         rows.extend(res.states)
 
     z_ito = None
     if geometry.has_ito:
-        z_ito = np.array([s.distance_from_neutral_axis_m(ITO_LAYER)[1]
-                          for s in geometry.sections])
+        z_ito = np.array([s.distance_from_neutral_axis_m(ITO_LAYER)[1] for s in geometry.sections])
     table: dict[float, tuple] = {}
     for st in rows:
         p = st.node_xy[apex] - st.node_xy[0]
@@ -254,10 +283,13 @@ def analyse_petiole(geometry: PetioleGeometry, mass_kg: float, lever_m: float, g
     phi = np.array([table[x][0] for x in lam])
     order = np.argsort(phi)
     if np.any(np.diff(phi[order]) <= 0.0) or not (
-            np.all(np.diff(phi) < 0) or np.all(np.diff(phi) > 0)):
-        raise ModelError("phi(lambda) is not strictly monotonic over load_range "
-                         f"{load_range}: the table cannot be inverted to theta_E(phi); "
-                         "narrow load_range")
+        np.all(np.diff(phi) < 0) or np.all(np.diff(phi) > 0)
+    ):
+        raise ModelError(
+            "phi(lambda) is not strictly monotonic over load_range "
+            f"{load_range}: the table cannot be inverted to theta_E(phi); "
+            "narrow load_range"
+        )
     lam, phi = lam[order], phi[order]
     theta = np.array([table[x][1] for x in lam])
     kmax = np.array([table[x][2] for x in lam])
@@ -282,21 +314,33 @@ def analyse_petiole(geometry: PetioleGeometry, mass_kg: float, lever_m: float, g
     kappa_eq.setflags(write=False)
     s_eq.setflags(write=False)
     return PetioleResponse(
-        kt_nm_per_rad=kt, phi0_rad=phi0, theta_e0_rad=theta0, phi_eq_rad=phi_eq,
-        theta_e_eq_rad=theta_eq, phi_table_rad=phi, theta_e_table_rad=theta,
-        load_factor_table=lam, theta_e_poly=tuple(float(c) for c in coeffs),
-        fit_max_error_rad=fit_err, max_curvature_table_per_m=kmax,
+        kt_nm_per_rad=kt,
+        phi0_rad=phi0,
+        theta_e0_rad=theta0,
+        phi_eq_rad=phi_eq,
+        theta_e_eq_rad=theta_eq,
+        phi_table_rad=phi,
+        theta_e_table_rad=theta,
+        load_factor_table=lam,
+        theta_e_poly=tuple(float(c) for c in coeffs),
+        fit_max_error_rad=fit_err,
+        max_curvature_table_per_m=kmax,
         curvature_at_equilibrium_per_m=kappa_eq,
-        s_at_equilibrium_m=s_eq, ito_strain_table=ito_tab, _theta=_Smooth1D(phi, theta))
+        s_at_equilibrium_m=s_eq,
+        ito_strain_table=ito_tab,
+        _theta=_Smooth1D(phi, theta),
+    )
 
 
-def effective_frequency_hz(response: PetioleResponse, mass_kg: float, lever_m: float,
-                           g: float = 9.806) -> float:
+def effective_frequency_hz(
+    response: PetioleResponse, mass_kg: float, lever_m: float, g: float = 9.806
+) -> float:
     """Linearised frequency of Eq. 1 about equilibrium (model_notes section 8):
     K_eff = Kt + m g l |sin theta_E_eq| dtheta_E/dphi(phi_eq), Jt = m l^2."""
     m = check_positive("mass_kg", mass_kg, "kg")
     lever = check_positive("lever_m", lever_m, "m")
     g = check_positive("g", g, "m/s^2")
-    k_eff = response.kt_nm_per_rad + m * g * lever * abs(math.sin(response.theta_e_eq_rad)) \
-        * float(response.dtheta_e_dphi(response.phi_eq_rad))
+    k_eff = response.kt_nm_per_rad + m * g * lever * abs(
+        math.sin(response.theta_e_eq_rad)
+    ) * float(response.dtheta_e_dphi(response.phi_eq_rad))
     return math.sqrt(k_eff / (m * lever * lever)) / (2.0 * math.pi)

@@ -49,11 +49,20 @@ def drop_rows(pair: PairParams, out: Path | None) -> list[Row]:
     if out is not None:
         _drop_figure(t, y_a, y_n, f_a, f_n, out / "drop_tests.png")
     return [
-        Row("Fig. 5A: artificial-leaf drop-test frequency",
-            "model ~4 Hz, measured ~3.5 Hz", f"{f_a:.2f} Hz", "3.5-4.0 Hz",
-            3.5 <= f_a <= 4.0),
-        Row("Fig. 5B: natural-leaf drop-test frequency", "~5 Hz (model and measured)",
-            f"{f_n:.2f} Hz", "5 Hz +- 10 %", 4.5 <= f_n <= 5.5),
+        Row(
+            "Fig. 5A: artificial-leaf drop-test frequency",
+            "model ~4 Hz, measured ~3.5 Hz",
+            f"{f_a:.2f} Hz",
+            "3.5-4.0 Hz",
+            3.5 <= f_a <= 4.0,
+        ),
+        Row(
+            "Fig. 5B: natural-leaf drop-test frequency",
+            "~5 Hz (model and measured)",
+            f"{f_n:.2f} Hz",
+            "5 Hz +- 10 %",
+            4.5 <= f_n <= 5.5,
+        ),
     ]
 
 
@@ -72,18 +81,35 @@ def damage_rows(pair: PairParams) -> list[Row]:
     force = damage.drag_force_n(u, area, rho_kg_m3=rho, cd=cn_max)
     v_u = damage.breaking_shear_force_n(d)
     return [
-        Row("safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)", "111-409",
+        Row(
+            "safety factor m_add/m_l of the petiole (Table 1, tau_U = 0.74 MPa)",
+            "111-409",
             f"{sf:.0f} (d = {d * 1e3:.1f} mm, m_l = {pair.natural.mass_kg * 1e3:.1f} g)",
-            "inside 111-409", 111 <= sf <= 409),
-        Row("the 3 g artificial leaf vs m_add", "50-150 times less",
-            f"{ratio:.0f} times", "inside 50-150", 50 <= ratio <= 150),
-        Row("drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1",
+            "inside 111-409",
+            111 <= sf <= 409,
+        ),
+        Row(
+            "the 3 g artificial leaf vs m_add",
+            "50-150 times less",
+            f"{ratio:.0f} times",
+            "inside 50-150",
+            50 <= ratio <= 150,
+        ),
+        Row(
+            "drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1",
             "0.156 N (~16 g; S = 0.0026 m^2, rho 1.2)",
             f"{drag:.3f} N = {drag_g:.1f} g (S = {area:.4g} m^2, rho {rho:g} of Eq. 2)",
-            "16 g as stated (15.5-16.5 g)", 15.5 <= drag_g < 16.5),
-        Row("the wind alone does not detach the leaf (10 m/s)", "drag << breaking load",
+            "16 g as stated (15.5-16.5 g)",
+            15.5 <= drag_g < 16.5,
+        ),
+        Row(
+            "the wind alone does not detach the leaf (10 m/s)",
+            "drag << breaking load",
             f"{force:.3f} N with the dynamics' max C_N = {cn_max:.2f}: {v_u / force:.1f} x "
-            f"below V_U = {v_u:.2f} N (d = {d * 1e3:.1f} mm)", "force < V_U", force < v_u),
+            f"below V_U = {v_u:.2f} N (d = {d * 1e3:.1f} mm)",
+            "force < V_U",
+            force < v_u,
+        ),
     ]
 
 
@@ -98,18 +124,27 @@ def _max_normal_coefficient(pair: PairParams) -> float:
     return float(np.max(np.abs(cn_array(psi, a.model, a.cn90, kp, a.kv, a.alpha_m_deg))))
 
 
-def sweep_rows(pair: PairParams, t_end_s: float, out: Path | None,
-               workers: int | None) -> list[Row]:
-    results = run_sweep(PAPER_U, PAPER_MU, PAPER_KAPPA, t_end_s=t_end_s, workers=workers,
-                        pair=pair)
+def sweep_rows(
+    pair: PairParams, t_end_s: float, out: Path | None, workers: int | None
+) -> list[Row]:
+    results = run_sweep(
+        PAPER_U, PAPER_MU, PAPER_KAPPA, t_end_s=t_end_s, workers=workers, pair=pair
+    )
     if out is not None:
         _write_csv(results, out / "sweep.csv")
         _flower_figure(results, out / "flower.png")
     rows = []
     for c in check_statements(results):
         allowed = " / ".join(sorted({a for al in c.statement.allowed for a in al}))
-        rows.append(Row(f"Fig. 6: {c.statement.text}", allowed, c.describe_observed(),
-                        "every listed run", c.holds))
+        rows.append(
+            Row(
+                f"Fig. 6: {c.statement.text}",
+                allowed,
+                c.describe_observed(),
+                "every listed run",
+                c.holds,
+            )
+        )
     return rows
 
 
@@ -160,14 +195,25 @@ def _flower_figure(results, path: Path) -> None:
             continue
         i = mk.index((r.mu, r.kappa))
         ring = us.index(r.u_mps)
-        ax.bar(i * width, 1.0, width=width * 0.92, bottom=ring + 0.5,
-               color=OUTCOME_COLOURS.get(r.outcome, "#999999"), edgecolor="white")
+        ax.bar(
+            i * width,
+            1.0,
+            width=width * 0.92,
+            bottom=ring + 0.5,
+            color=OUTCOME_COLOURS.get(r.outcome, "#999999"),
+            edgecolor="white",
+        )
     ax.set_xticks([i * width for i in range(len(mk))])
     ax.set_xticklabels([f"mu={m:g}\nkappa={k:g}" for m, k in mk], fontsize=7)
     ax.set_yticks([i + 1.0 for i in range(len(us))])
     ax.set_yticklabels([f"{u:g} m/s" for u in us], fontsize=7)
-    ax.legend(handles=[Patch(color=OUTCOME_COLOURS[n], label=n) for n in OUTCOME_NAMES],
-              loc="lower center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8)
+    ax.legend(
+        handles=[Patch(color=OUTCOME_COLOURS[n], label=n) for n in OUTCOME_NAMES],
+        loc="lower center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=2,
+        fontsize=8,
+    )
     ax.set_title("Design sweep (paper Fig. 6 layout): outcome per U, mu, kappa")
     fig.tight_layout()
     with atomic_path(path) as tmp:
@@ -177,12 +223,14 @@ def _flower_figure(results, path: Path) -> None:
 
 def conventions(pair: PairParams) -> str:
     w, a = pair.wind, pair.aero
-    return (f"conventions: psi {w.psi_convention}, wind from the {w.wind_from}, "
-            f"CN = {a.model} (CN90 {a.cn90:g}), arm {a.moment_arm}, "
-            f"E_PET {pair.artificial.petiole.get('e_pa', float('nan')) / 1e9:g} GPa, "
-            f"d {pair.natural.petiole.get('d_m', float('nan')) * 1e3:g} mm, "
-            f"lP_N {pair.natural.petiole_chord_m * 1e3:g} mm, "
-            f"arc {pair.natural.petiole.get('orientation', '?')}, start {pair.start}")
+    return (
+        f"conventions: psi {w.psi_convention}, wind from the {w.wind_from}, "
+        f"CN = {a.model} (CN90 {a.cn90:g}), arm {a.moment_arm}, "
+        f"E_PET {pair.artificial.petiole.get('e_pa', float('nan')) / 1e9:g} GPa, "
+        f"d {pair.natural.petiole.get('d_m', float('nan')) * 1e3:g} mm, "
+        f"lP_N {pair.natural.petiole_chord_m * 1e3:g} mm, "
+        f"arc {pair.natural.petiole.get('orientation', '?')}, start {pair.start}"
+    )
 
 
 def print_table(rows: list[Row]) -> None:
@@ -199,9 +247,11 @@ def print_table(rows: list[Row]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="ros2 run leaf_sim reproduce_paper",
-                                 description="Reproduce the checkable claims of Meder et al. "
-                                             "2022 with the default model parameters.")
+    ap = argparse.ArgumentParser(
+        prog="ros2 run leaf_sim reproduce_paper",
+        description="Reproduce the checkable claims of Meder et al. "
+        "2022 with the default model parameters.",
+    )
     ap.add_argument("-o", "--output", default="reproduce_out", help="folder for the figures")
     ap.add_argument("--duration", type=float, default=10.0, help="model time per sweep run [s]")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
@@ -212,8 +262,11 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(args.output)
         out.mkdir(parents=True, exist_ok=True)
         pair = load_pair(args.natural, args.artificial)
-        rows = drop_rows(pair, out) + damage_rows(pair) + sweep_rows(pair, args.duration, out,
-                                                                   args.workers)
+        rows = (
+            drop_rows(pair, out)
+            + damage_rows(pair)
+            + sweep_rows(pair, args.duration, out, args.workers)
+        )
     except (ModelError, OutputError, OSError) as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2

@@ -17,7 +17,7 @@ from leaf_sim.live import Sample
 from leaf_sim.params import PairParams
 from leaf_sim.solver import ContactEventData
 
-JOINTS = ['natural_leaf', 'artificial_leaf']
+JOINTS = ["natural_leaf", "artificial_leaf"]
 
 
 def stamp(t0_ns: int, t_model_s: float) -> TimeMsg:
@@ -29,63 +29,105 @@ def stamp(t0_ns: int, t_model_s: float) -> TimeMsg:
 def _leaf(s: Sample, i: int) -> LeafState:
     fn, psi = s.normal_force_n[i], s.psi[i]
     # Ortiz et al. 2015: the force is normal to the plate, CD = CN sin psi, CL = CN cos psi.
-    return LeafState(phi_rad=s.phi[i], phi_dot_rad_s=s.phi_dot[i], theta_e_rad=s.theta_e[i],
-                     gamma_rad=s.gamma[i], y_c_m=s.y_c[i], psi_rad=psi,
-                     drag_n=abs(fn) * math.sin(abs(psi)), lift_n=fn * math.cos(psi),
-                     torque_aero_nm=s.wind_moment_nm[i])
+    return LeafState(
+        phi_rad=s.phi[i],
+        phi_dot_rad_s=s.phi_dot[i],
+        theta_e_rad=s.theta_e[i],
+        gamma_rad=s.gamma[i],
+        y_c_m=s.y_c[i],
+        psi_rad=psi,
+        drag_n=abs(fn) * math.sin(abs(psi)),
+        lift_n=fn * math.cos(psi),
+        torque_aero_nm=s.wind_moment_nm[i],
+    )
 
 
-def state_msgs(s: Sample, t0_ns: int, frame: str, pair: PairParams,
-               p: dict) -> tuple[JointState, HybridState]:
+def state_msgs(
+    s: Sample, t0_ns: int, frame: str, pair: PairParams, p: dict
+) -> tuple[JointState, HybridState]:
     st = stamp(t0_ns, s.t_s)
     js = JointState(name=JOINTS, position=list(s.phi), velocity=list(s.phi_dot))
     js.header.stamp, js.header.frame_id = st, frame
-    hs = HybridState(t_model_s=s.t_s, natural=_leaf(s, 0), artificial=_leaf(s, 1),
-                     gap_m=s.gap_m, penetration_rad=s.penetration_rad,
-                     contact_force_n=s.contact_force_n, in_contact=s.penetration_rad > 0.0,
-                     wind_speed_mps=s.wind_speed_mps,
-                     wind_direction_rad=(math.nan if pair.wind.direction_rad is None
-                                         else pair.wind.direction_rad),
-                     mu=pair.mu, kappa=pair.kappa,
-                     lamina_gap_min_m=s.lamina_gap_min_m, lamina_gap_mean_m=s.lamina_gap_mean_m,
-                     laminae_in_contact=s.laminae_in_contact,
-                     petioles_in_contact=s.petioles_in_contact, valid=s.valid,
-                     invalid_reason=s.invalid_reason)
+    hs = HybridState(
+        t_model_s=s.t_s,
+        natural=_leaf(s, 0),
+        artificial=_leaf(s, 1),
+        gap_m=s.gap_m,
+        penetration_rad=s.penetration_rad,
+        contact_force_n=s.contact_force_n,
+        in_contact=s.penetration_rad > 0.0,
+        wind_speed_mps=s.wind_speed_mps,
+        wind_direction_rad=(
+            math.nan if pair.wind.direction_rad is None else pair.wind.direction_rad
+        ),
+        mu=pair.mu,
+        kappa=pair.kappa,
+        lamina_gap_min_m=s.lamina_gap_min_m,
+        lamina_gap_mean_m=s.lamina_gap_mean_m,
+        laminae_in_contact=s.laminae_in_contact,
+        petioles_in_contact=s.petioles_in_contact,
+        valid=s.valid,
+        invalid_reason=s.invalid_reason,
+    )
     hs.header.stamp, hs.header.frame_id = st, frame
     return js, hs
 
 
-def event_msg(ev: ContactEventData, t0_ns: int, frame: str, index: int,
-              figures=None, load_ohm: float = math.nan) -> ContactEvent:
+def event_msg(
+    ev: ContactEventData,
+    t0_ns: int,
+    frame: str,
+    index: int,
+    figures=None,
+    load_ohm: float = math.nan,
+) -> ContactEvent:
     """figures: leaf_sim.electrical.EventFigures (predicted charge, energy, peak current), or
     None (NaN)."""
     nan = math.nan
-    kind = ContactEvent.IMPACT if ev.kind == 'impact' else ContactEvent.SEPARATION
-    charge, energy, peak = (nan, nan, nan) if figures is None else (
-        figures.charge_c, figures.energy_j, figures.peak_current_a)
-    msg = ContactEvent(kind=kind,
-                       source=ContactEvent.SOURCE_MODEL, index=index,
-                       relative_velocity_rad_s=ev.rel_velocity_rad_s,
-                       relative_velocity_mps=ev.rel_velocity_mps, charge_c=charge,
-                       peak_value=peak, peak_unit='A' if figures is not None else '',
-                       energy_j=energy, load_ohm=load_ohm if figures is not None else nan,
-                       valid=ev.valid)
+    kind = ContactEvent.IMPACT if ev.kind == "impact" else ContactEvent.SEPARATION
+    charge, energy, peak = (
+        (nan, nan, nan)
+        if figures is None
+        else (figures.charge_c, figures.energy_j, figures.peak_current_a)
+    )
+    msg = ContactEvent(
+        kind=kind,
+        source=ContactEvent.SOURCE_MODEL,
+        index=index,
+        relative_velocity_rad_s=ev.rel_velocity_rad_s,
+        relative_velocity_mps=ev.rel_velocity_mps,
+        charge_c=charge,
+        peak_value=peak,
+        peak_unit="A" if figures is not None else "",
+        energy_j=energy,
+        load_ohm=load_ohm if figures is not None else nan,
+        valid=ev.valid,
+    )
     msg.header.stamp, msg.header.frame_id = stamp(t0_ns, ev.t_s), frame
     return msg
 
 
-ELECTRICAL = (('charge', 'C', 'charge_c'), ('voltage', 'V', 'voltage_v'),
-              ('current', 'A', 'current_a'))
+ELECTRICAL = (
+    ("charge", "C", "charge_c"),
+    ("voltage", "V", "voltage_v"),
+    ("current", "A", "current_a"),
+)
 
 
-def sample_blocks(block, t0_ns: int, frame: str, first_index: int, period_s: float,
-                  source: str = 'model:teng') -> list[SampleBlock]:
+def sample_blocks(
+    block, t0_ns: int, frame: str, first_index: int, period_s: float, source: str = "model:teng"
+) -> list[SampleBlock]:
     """leaf_sim.electrical.Block -> one SampleBlock per quantity (charge, voltage, current)."""
     out = []
     for quantity, unit, attr in ELECTRICAL:
-        msg = SampleBlock(source=source, quantity=quantity, unit=unit,
-                          sample_period_s=float(period_s), first_index=int(first_index),
-                          values=np.asarray(getattr(block, attr), dtype=float))
+        msg = SampleBlock(
+            source=source,
+            quantity=quantity,
+            unit=unit,
+            sample_period_s=float(period_s),
+            first_index=int(first_index),
+            values=np.asarray(getattr(block, attr), dtype=float),
+        )
         msg.header.stamp, msg.header.frame_id = stamp(t0_ns, float(block.t_s[0])), frame
         out.append(msg)
     return out
@@ -93,12 +135,31 @@ def sample_blocks(block, t0_ns: int, frame: str, first_index: int, period_s: flo
 
 # -- many states at once: CDR bytes by filling a template ----------------------------------------
 
-LEAF_FIELDS = ("phi_rad", "phi_dot_rad_s", "theta_e_rad", "gamma_rad", "y_c_m", "psi_rad",
-               "drag_n", "lift_n", "torque_aero_nm")
-HS_FLOATS = ("t_model_s", *(f"natural.{f}" for f in LEAF_FIELDS),
-             *(f"artificial.{f}" for f in LEAF_FIELDS), "gap_m", "penetration_rad",
-             "contact_force_n", "wind_speed_mps", "wind_direction_rad", "mu", "kappa",
-             "lamina_gap_min_m", "lamina_gap_mean_m")
+LEAF_FIELDS = (
+    "phi_rad",
+    "phi_dot_rad_s",
+    "theta_e_rad",
+    "gamma_rad",
+    "y_c_m",
+    "psi_rad",
+    "drag_n",
+    "lift_n",
+    "torque_aero_nm",
+)
+HS_FLOATS = (
+    "t_model_s",
+    *(f"natural.{f}" for f in LEAF_FIELDS),
+    *(f"artificial.{f}" for f in LEAF_FIELDS),
+    "gap_m",
+    "penetration_rad",
+    "contact_force_n",
+    "wind_speed_mps",
+    "wind_direction_rad",
+    "mu",
+    "kappa",
+    "lamina_gap_min_m",
+    "lamina_gap_mean_m",
+)
 HS_BOOLS = ("in_contact", "laminae_in_contact", "petioles_in_contact", "valid")
 JS_FLOATS = ("position.0", "position.1", "velocity.0", "velocity.1")
 _SEC, _NSEC = 0x7A5C3E11, 0x3B6D2F13  # stamp sentinels (distinct 4-byte patterns)
@@ -139,8 +200,9 @@ class _Template:
                 raise ValueError(f"template: field {what} not found exactly once")
             return base.find(pattern)
 
-        self.float_off = np.array([find(struct.pack("<d", _sentinel(k)), p)
-                                   for k, p in enumerate(floats)])
+        self.float_off = np.array(
+            [find(struct.pack("<d", _sentinel(k)), p) for k, p in enumerate(floats)]
+        )
         self.sec_off = find(struct.pack("<i", _SEC), "stamp.sec")
         self.nsec_off = find(struct.pack("<I", _NSEC), "stamp.nanosec")
         self.bool_off = []
@@ -170,15 +232,15 @@ class _Template:
         n, size = stamps_ns.size, self.base.size
         buf = np.tile(self.base, (n, 1))
         sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
-        buf[:, self.sec_off:self.sec_off + 4] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
-        buf[:, self.nsec_off:self.nsec_off + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
+        buf[:, self.sec_off : self.sec_off + 4] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
+        buf[:, self.nsec_off : self.nsec_off + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
         f8 = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8).reshape(n, -1, 8)
         for j, off in enumerate(self.float_off):
-            buf[:, off:off + 8] = f8[:, j, :]
+            buf[:, off : off + 8] = f8[:, j, :]
         for j, off in enumerate(self.bool_off):
             buf[:, off] = bools[:, j]
         raw = buf.tobytes()
-        return [raw[i * size:(i + 1) * size] for i in range(n)]
+        return [raw[i * size : (i + 1) * size] for i in range(n)]
 
 
 class StateSerializer:
@@ -210,8 +272,9 @@ class StateSerializer:
             self._js[frame] = _Template(self._serialize, js, JS_FLOATS, ())
         return self._hs[key], self._js[frame]
 
-    def serialize(self, cols: dict, t0_ns: int, frame: str,
-                  pair: PairParams) -> tuple[list[bytes], list[bytes]]:
+    def serialize(
+        self, cols: dict, t0_ns: int, frame: str, pair: PairParams
+    ) -> tuple[list[bytes], list[bytes]]:
         """(JointState bytes, HybridState bytes), one per row of cols."""
         n = cols["t_s"].size
         stamps = t0_ns + np.rint(cols["t_s"] * 1e9).astype(np.int64)
@@ -220,17 +283,45 @@ class StateSerializer:
         fn, psi = cols["normal_force_n"], cols["psi"]
         # Ortiz et al. 2015: the force is normal to the plate, CD = CN sin psi, CL = CN cos psi.
         drag, lift = np.abs(fn) * np.sin(np.abs(psi)), fn * np.cos(psi)
-        leaf = [np.column_stack([cols["phi"][:, i], cols["phi_dot"][:, i],
-                                 cols["theta_e"][:, i], cols["gamma"][:, i], cols["y_c"][:, i],
-                                 psi[:, i], drag[:, i], lift[:, i],
-                                 cols["wind_moment_nm"][:, i]]) for i in range(2)]
+        leaf = [
+            np.column_stack(
+                [
+                    cols["phi"][:, i],
+                    cols["phi_dot"][:, i],
+                    cols["theta_e"][:, i],
+                    cols["gamma"][:, i],
+                    cols["y_c"][:, i],
+                    psi[:, i],
+                    drag[:, i],
+                    lift[:, i],
+                    cols["wind_moment_nm"][:, i],
+                ]
+            )
+            for i in range(2)
+        ]
         const = np.tile([direction, pair.mu, pair.kappa], (n, 1))
-        floats = np.column_stack([
-            cols["t_s"], leaf[0], leaf[1], cols["gap_m"], cols["penetration_rad"],
-            cols["contact_force_n"], cols["wind_speed_mps"], const,
-            cols["lamina_gap_min_m"], cols["lamina_gap_mean_m"]])
-        bools = np.column_stack([cols["penetration_rad"] > 0.0, cols["laminae_in_contact"],
-                                 cols["petioles_in_contact"], valid]).astype(np.uint8)
+        floats = np.column_stack(
+            [
+                cols["t_s"],
+                leaf[0],
+                leaf[1],
+                cols["gap_m"],
+                cols["penetration_rad"],
+                cols["contact_force_n"],
+                cols["wind_speed_mps"],
+                const,
+                cols["lamina_gap_min_m"],
+                cols["lamina_gap_mean_m"],
+            ]
+        )
+        bools = np.column_stack(
+            [
+                cols["penetration_rad"] > 0.0,
+                cols["laminae_in_contact"],
+                cols["petioles_in_contact"],
+                valid,
+            ]
+        ).astype(np.uint8)
         js_floats = np.column_stack([cols["phi"], cols["phi_dot"]])
         out_hs: list[bytes] = []
         out_js: list[bytes] = []

@@ -110,15 +110,23 @@ def composite(parts: Sequence[Part]) -> Section:
     return Section(parts=parts, y_neutral_m=y_n, ea_n=ea, ei_nm2=ei)
 
 
-def rectangle_part(name: str, width_m: float, thickness_m: float, e_pa: float,
-                   y_bottom_m: float = 0.0) -> Part:
+def rectangle_part(
+    name: str, width_m: float, thickness_m: float, e_pa: float, y_bottom_m: float = 0.0
+) -> Part:
     """A rectangular part (width x thickness) whose bottom face is at y_bottom_m."""
     b = check_positive(f"{name} width_m", width_m, "m")
     t = check_positive(f"{name} thickness_m", thickness_m, "m")
     e = check_positive(f"{name} e_pa", e_pa, "Pa")
     y0 = check_finite(f"{name} y_bottom_m", y_bottom_m, "m")
-    return Part(name=name, e_pa=e, area_m2=b * t, i_own_m4=b * t**3 / 12.0,
-                y_centroid_m=y0 + t / 2.0, y_bottom_m=y0, y_top_m=y0 + t)
+    return Part(
+        name=name,
+        e_pa=e,
+        area_m2=b * t,
+        i_own_m4=b * t**3 / 12.0,
+        y_centroid_m=y0 + t / 2.0,
+        y_bottom_m=y0,
+        y_top_m=y0 + t,
+    )
 
 
 def rectangle(width_m: float, thickness_m: float, e_pa: float, name: str = "bulk") -> Section:
@@ -131,8 +139,8 @@ class SemicircleGeometry:
     """Geometry of a semicircle of diameter d (flat face at y = 0)."""
 
     d_m: float
-    area_m2: float       # pi d^2 / 8
-    y_g_m: float         # centroid from the flat face, 2 d / (3 pi)
+    area_m2: float  # pi d^2 / 8
+    y_g_m: float  # centroid from the flat face, 2 d / (3 pi)
     i_centroid_m4: float  # pi d^4 / 128 - A y_G^2 (Steiner)
     width_at_centroid_m: float  # 2 sqrt(d^2/4 - y_G^2)
 
@@ -144,8 +152,9 @@ def semicircle_geometry(d_m: float) -> SemicircleGeometry:
     y_g = 2.0 * d / (3.0 * math.pi)
     i_c = math.pi * d**4 / 128.0 - area * y_g * y_g
     w = 2.0 * math.sqrt(d * d / 4.0 - y_g * y_g)
-    return SemicircleGeometry(d_m=d, area_m2=area, y_g_m=y_g, i_centroid_m4=i_c,
-                              width_at_centroid_m=w)
+    return SemicircleGeometry(
+        d_m=d, area_m2=area, y_g_m=y_g, i_centroid_m4=i_c, width_at_centroid_m=w
+    )
 
 
 def semicircle(d_m: float, e_pa: float, name: str = "petiole") -> Section:
@@ -153,8 +162,19 @@ def semicircle(d_m: float, e_pa: float, name: str = "petiole") -> Section:
     flat face): EA = E pi d^2/8, EI = E (pi d^4/128 - A y_G^2)."""
     g = semicircle_geometry(d_m)
     e = check_positive("e_pa", e_pa, "Pa")
-    return composite([Part(name=name, e_pa=e, area_m2=g.area_m2, i_own_m4=g.i_centroid_m4,
-                           y_centroid_m=g.y_g_m, y_bottom_m=0.0, y_top_m=g.d_m / 2.0)])
+    return composite(
+        [
+            Part(
+                name=name,
+                e_pa=e,
+                area_m2=g.area_m2,
+                i_own_m4=g.i_centroid_m4,
+                y_centroid_m=g.y_g_m,
+                y_bottom_m=0.0,
+                y_top_m=g.d_m / 2.0,
+            )
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -185,14 +205,21 @@ def layered(width_m: float, layers: Sequence[LayerSpec]) -> Section:
     return composite(parts)
 
 
-def artificial_leaf_layers(e_pet_pa: float = 4.5e9, pet_m: float = 200e-6,
-                           ito_m: float = 100e-9, e_ito_pa: float = 100e9,
-                           silicone_m: float = 500e-6, e_silicone_pa: float = 3.6e6
-                           ) -> tuple[LayerSpec, ...]:
+def artificial_leaf_layers(
+    e_pet_pa: float = 4.5e9,
+    pet_m: float = 200e-6,
+    ito_m: float = 100e-9,
+    e_ito_pa: float = 100e9,
+    silicone_m: float = 500e-6,
+    e_silicone_pa: float = 3.6e6,
+) -> tuple[LayerSpec, ...]:
     """The paper's laminate, bottom to top: PET / ITO / silicone (Shore A 60).
 
     Sources: thicknesses and ITO modulus from the paper; silicone E = 3.6 MPa inferred from
     Shore A 60 by Gent's relation (model_notes section 6).
     """
-    return (LayerSpec("PET", pet_m, e_pet_pa), LayerSpec("ITO", ito_m, e_ito_pa),
-            LayerSpec("silicone", silicone_m, e_silicone_pa))
+    return (
+        LayerSpec("PET", pet_m, e_pet_pa),
+        LayerSpec("ITO", ito_m, e_ito_pa),
+        LayerSpec("silicone", silicone_m, e_silicone_pa),
+    )

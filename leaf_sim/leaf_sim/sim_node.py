@@ -37,42 +37,48 @@ from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
 FAST_BUDGET_S = 0.05  # then the executor serves services, parameters and the wind topic
-WIND_KEYS = ('wind_speed', 'gust_amplitude', 'gust_period', 'wind_direction_deg')
-TURBULENCE_KEYS = {'turbulence_intensity': 'intensity', 'turbulence_length_scale':
-                   'length_scale_m', 'turbulence_spectrum': 'spectrum',
-                   'turbulence_cutoff_hz': 'cutoff_hz', 'seed': 'seed'}
+WIND_KEYS = ("wind_speed", "gust_amplitude", "gust_period", "wind_direction_deg")
+TURBULENCE_KEYS = {
+    "turbulence_intensity": "intensity",
+    "turbulence_length_scale": "length_scale_m",
+    "turbulence_spectrum": "spectrum",
+    "turbulence_cutoff_hz": "cutoff_hz",
+    "seed": "seed",
+}
 
 
 class SimNode(Node):
     def __init__(self) -> None:
-        super().__init__('sim_node')
+        super().__init__("sim_node")
         self.p = declare_params(self, TABLE, validate=_check_model, on_change=self._apply)
         self.pub_js = self.create_publisher(JointState, topics.MODEL_JOINT_STATES, qos.STATE)
         self.pub_state = self.create_publisher(HybridState, topics.MODEL_STATE, qos.STATE)
         self.pub_ev = self.create_publisher(ContactEvent, topics.MODEL_CONTACTS, qos.EVENTS)
-        self.pub_el = self.create_publisher(SampleBlock, topics.MODEL_ELECTRICAL,
-                                            qos.SAMPLES)
+        self.pub_el = self.create_publisher(SampleBlock, topics.MODEL_ELECTRICAL, qos.SAMPLES)
         self.serializer = StateSerializer(serialize_message)
-        self.diag = Diagnostics(self, 'leaf_sim')
+        self.diag = Diagnostics(self, "leaf_sim")
         self._build()
-        self.create_service(Trigger, '~/reset', self._srv_reset)
-        self.create_service(SetWind, '~/set_wind', self._srv_set_wind)
-        self.create_subscription(WindSpeed, self.p['wind_topic'], self._on_wind, qos.WIND)
-        self.create_timer(TICK_S if self.p['realtime'] else FAST_TICK_S, self._tick)
+        self.create_service(Trigger, "~/reset", self._srv_reset)
+        self.create_service(SetWind, "~/set_wind", self._srv_set_wind)
+        self.create_subscription(WindSpeed, self.p["wind_topic"], self._on_wind, qos.WIND)
+        self.create_timer(TICK_S if self.p["realtime"] else FAST_TICK_S, self._tick)
         self.create_timer(1.0, self._diagnose)
         self.get_logger().info(
             f"sim_node: U = {self.p['wind_speed']} m/s, mu = {self.p['mu']}, kappa = "
             f"{self.p['kappa']}, {self.p['rate_hz']} Hz, "
-            f"{'realtime' if self.p['realtime'] else 'as fast as possible'}")
+            f"{'realtime' if self.p['realtime'] else 'as fast as possible'}"
+        )
 
     # -- model -----------------------------------------------------------------------------
     def _build(self) -> None:
         pair = pair_from_parameters(self.p)  # the turbulence is part of the pair's wind
-        self.sim = LiveSim(pair, self.p['rate_hz'])
-        teng = TengParams(self.p['area_m2'], self.p['sigma_c_m2'], self.p['d0_m'],
-                          self.p['load_ohm'])
-        self.teng = PredictedTeng(teng, dt_s=self.p['model_dt_s'],
-                                  window_s=self.p['charge_window_s'])
+        self.sim = LiveSim(pair, self.p["rate_hz"])
+        teng = TengParams(
+            self.p["area_m2"], self.p["sigma_c_m2"], self.p["d0_m"], self.p["load_ohm"]
+        )
+        self.teng = PredictedTeng(
+            teng, dt_s=self.p["model_dt_s"], window_s=self.p["charge_window_s"]
+        )
         self._pending = []  # model events waiting for their charge window to be computed
         self.n_el = 0  # electrical samples published since the start / reset
         self.t0: Time | None = None
@@ -86,18 +92,21 @@ class SimNode(Node):
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): the running model follows the parameters."""
         st = self.sim.stepper
-        if 'mu' in changes:
-            st.set_mu(self.p['mu'])
-        if 'kappa' in changes:
-            st.set_kappa(self.p['kappa'])
+        if "mu" in changes:
+            st.set_mu(self.p["mu"])
+        if "kappa" in changes:
+            st.set_kappa(self.p["kappa"])
         if changes.keys() & set(WIND_KEYS):
-            st.set_wind(speed_mps=self.p['wind_speed'], gust_amplitude=self.p['gust_amplitude'],
-                        gust_period_s=self.p['gust_period'],
-                        direction_rad=_direction(self.p['wind_direction_deg']))
+            st.set_wind(
+                speed_mps=self.p["wind_speed"],
+                gust_amplitude=self.p["gust_amplitude"],
+                gust_period_s=self.p["gust_period"],
+                direction_rad=_direction(self.p["wind_direction_deg"]),
+            )
         if changes.keys() & TURBULENCE_KEYS.keys():
             st.set_turbulence(**{arg: self.p[k] for k, arg in TURBULENCE_KEYS.items()})
-        if 'rate_hz' in changes:
-            self.sim.set_rate(self.p['rate_hz'])
+        if "rate_hz" in changes:
+            self.sim.set_rate(self.p["rate_hz"])
 
     # -- loop ------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -110,29 +119,30 @@ class SimNode(Node):
             if now < self.t0:
                 return
             self._hold = False
-        if self.t0 is None and not self.p['realtime'] and not self._subscribers_ready():
+        if self.t0 is None and not self.p["realtime"] and not self._subscribers_ready():
             return
         if self.t0 is None or now < self.t0:
             if self.t0 is not None:  # clock went back (a looped bag): start over
-                self.get_logger().warn('clock jumped back; resetting the model')
+                self.get_logger().warn("clock jumped back; resetting the model")
                 self._reset_model()
             self.t0 = now
             self.wall_fast0 = time.monotonic()
-        if self.p['realtime']:
+        if self.p["realtime"]:
             target = (now - self.t0).nanoseconds * 1e-9
-            if self.p['duration_s'] > 0:
-                target = min(target, self.p['duration_s'])
+            if self.p["duration_s"] > 0:
+                target = min(target, self.p["duration_s"])
             self._publish_until(target)
         else:
             self._run_fast()
-        if self.p['duration_s'] > 0 and self.sim.t_s >= self.p['duration_s'] - 1e-12:
+        if self.p["duration_s"] > 0 and self.sim.t_s >= self.p["duration_s"] - 1e-12:
             self._flush_events(final=True)
             self.done = True
             self._diagnose()
             self.get_logger().info(
                 f"model time {self.p['duration_s']} s done: {self.n_pub} states, "
-                f"{self.n_events} contact events")
-            if self.p['exit_when_done']:
+                f"{self.n_events} contact events"
+            )
+            if self.p["exit_when_done"]:
                 # an offline run ends within ms of its last messages: let the reliable
                 # subscribers (a recorder, a test) take them before the process goes
                 for pub in (self.pub_ev, self.pub_state, self.pub_js, self.pub_el):
@@ -143,32 +153,34 @@ class SimNode(Node):
         """Offline: steps of fast_chunk_s back to back for up to FAST_BUDGET_S of wall time
         (as fast as the solver and the publishing allow), or paced by max_real_time_factor."""
         wall_end = time.monotonic() + FAST_BUDGET_S
-        cap = self.p['max_real_time_factor']
+        cap = self.p["max_real_time_factor"]
         while not self.done and time.monotonic() < wall_end:
-            target = self.sim.t_s + self.p['fast_chunk_s']
+            target = self.sim.t_s + self.p["fast_chunk_s"]
             if cap > 0:
                 target = min(target, cap * (time.monotonic() - self.wall_fast0))
-            if self.p['duration_s'] > 0:
-                target = min(target, self.p['duration_s'])
+            if self.p["duration_s"] > 0:
+                target = min(target, self.p["duration_s"])
             if target <= self.sim.t_s:
                 break
             self._publish_until(target)
-            if self.sim.stepper.status != 'ok' or (
-                    self.p['duration_s'] > 0
-                    and self.sim.t_s >= self.p['duration_s'] - 1e-12):
+            if self.sim.stepper.status != "ok" or (
+                self.p["duration_s"] > 0 and self.sim.t_s >= self.p["duration_s"] - 1e-12
+            ):
                 break
 
     def _subscribers_ready(self) -> bool:
-        wait = self.p['wait_for_subscribers_s']
+        wait = self.p["wait_for_subscribers_s"]
         if wait <= 0 or time.monotonic() - self.wall0 > wait:
             return True
-        return (self.pub_state.get_subscription_count() > 0
-                and self.pub_ev.get_subscription_count() > 0)
+        return (
+            self.pub_state.get_subscription_count() > 0
+            and self.pub_ev.get_subscription_count() > 0
+        )
 
     def _publish_until(self, t_model: float) -> None:
         cols, events = self.sim.due_columns(t_model)
         t0 = self.t0.nanoseconds
-        frame = self.p['frame_id']
+        frame = self.p["frame_id"]
         if cols:
             # serialised once per batch (StateSerializer): ~1 us a state, not ~50 us
             js_raw, hs_raw = self.serializer.serialize(cols, t0, frame, self.sim.stepper.pair)
@@ -177,37 +189,40 @@ class SimNode(Node):
                 self.pub_state.publish(hs)
             self.n_pub += len(hs_raw)
             # the TENG sees the gap along the laminae (rigid: gap_m), 0 while they touch
-            gap = cols['lamina_gap_mean_m'].copy()
-            gap[cols['laminae_in_contact']] = 0.0
-            block = self.teng.feed(cols['t_s'], gap)
+            gap = cols["lamina_gap_mean_m"].copy()
+            gap[cols["laminae_in_contact"]] = 0.0
+            block = self.teng.feed(cols["t_s"], gap)
             for msg in sample_blocks(block, t0, frame, self.n_el, 1.0 / self.sim.rate_hz):
                 self.pub_el.publish(msg)
             self.n_el += block.t_s.size
         self._pending += events
         self._flush_events()
-        if self.sim.stepper.status != 'ok' and not self.done:
-            self.get_logger().error(f'solver failed: {self.sim.stepper.message}')
+        if self.sim.stepper.status != "ok" and not self.done:
+            self.get_logger().error(f"solver failed: {self.sim.stepper.message}")
             self.done = True
 
     def _flush_events(self, final: bool = False) -> None:
         """Publish the events whose charge window has been computed (all of them when final:
         a window reaching past the run's end gets NaN figures)."""
-        t0, frame = self.t0.nanoseconds, self.p['frame_id']
+        t0, frame = self.t0.nanoseconds, self.p["frame_id"]
         while self._pending and (final or self.teng.ready(self._pending[0].t_s)):
             ev = self._pending.pop(0)
             self.n_events += 1
-            self.pub_ev.publish(event_msg(ev, t0, frame, self.n_events,
-                                          self.teng.event(ev.t_s), self.p['load_ohm']))
+            self.pub_ev.publish(
+                event_msg(
+                    ev, t0, frame, self.n_events, self.teng.event(ev.t_s), self.p["load_ohm"]
+                )
+            )
 
     # -- wind topic, services, diagnostics -------------------------------------------------
     def _on_wind(self, msg: WindSpeed) -> None:
-        if self.p['wind_source'] != 'topic' or self.t0 is None:
+        if self.p["wind_source"] != "topic" or self.t0 is None:
             return
         t_model = (Time.from_msg(msg.header.stamp) - self.t0).nanoseconds * 1e-9
         try:
             self.sim.stepper.feed_wind(max(t_model, self.sim.t_s), msg.speed_mps)
         except ModelError as exc:
-            self.get_logger().warn(f'wind sample ignored: {exc}')
+            self.get_logger().warn(f"wind sample ignored: {exc}")
 
     def _reset_model(self) -> None:
         self.sim.reset()
@@ -223,34 +238,44 @@ class SimNode(Node):
         # the same grid period (the virtual rig's world and model) then have the very same t0,
         # whatever the latency, and no stamp of the new run repeats one of the old run.
         now = self.get_clock().now()
-        grid = round(self.p['reset_grid_s'] * 1e9)
+        grid = round(self.p["reset_grid_s"] * 1e9)
         if grid > 0 and now.nanoseconds:
-            now = Time(nanoseconds=now.nanoseconds + (-now.nanoseconds) % grid,
-                       clock_type=now.clock_type)
+            now = Time(
+                nanoseconds=now.nanoseconds + (-now.nanoseconds) % grid, clock_type=now.clock_type
+            )
             self._hold = True
         self.t0 = now if now.nanoseconds else None
         self.done = False
-        resp.success, resp.message = True, 'model reset to its initial conditions'
+        resp.success, resp.message = True, "model reset to its initial conditions"
         return resp
 
     def _srv_set_wind(self, req, resp):
         """All given fields or none (one parameter set); a NaN field keeps its value."""
-        vals = {'wind_speed': req.speed_mps, 'gust_amplitude': req.gust_amplitude,
-                'gust_period': req.gust_period_s,
-                'wind_direction_deg': math.degrees(req.direction_rad)}
+        vals = {
+            "wind_speed": req.speed_mps,
+            "gust_amplitude": req.gust_amplitude,
+            "gust_period": req.gust_period_s,
+            "wind_direction_deg": math.degrees(req.direction_rad),
+        }
         ok, reason = self.p.set_many({k: float(v) for k, v in vals.items() if not math.isnan(v)})
         resp.success = ok
-        resp.message = 'wind set' if ok else f'nothing changed: {reason}'
+        resp.message = "wind set" if ok else f"nothing changed: {reason}"
         return resp
 
     def _diagnose(self) -> None:
         st = self.sim.stepper
         wall = time.monotonic() - self.wall0
-        self.diag.publish('ok' if st.status == 'ok' else 'error', st.message, {
-            'model_time_s': f'{self.sim.t_s:.3f}', 'states_published': self.n_pub,
-            'contact_events': self.n_events,
-            'real_time_factor': f'{self.sim.t_s / wall:.2f}' if wall > 0 else 'nan',
-            'solver_status': st.status})
+        self.diag.publish(
+            "ok" if st.status == "ok" else "error",
+            st.message,
+            {
+                "model_time_s": f"{self.sim.t_s:.3f}",
+                "states_published": self.n_pub,
+                "contact_events": self.n_events,
+                "real_time_factor": f"{self.sim.t_s / wall:.2f}" if wall > 0 else "nan",
+                "solver_status": st.status,
+            },
+        )
 
 
 def _check_model(values: dict) -> None:
@@ -264,8 +289,8 @@ def _direction(deg: float) -> float | None:
 
 
 def main(args=None) -> None:
-    raise SystemExit(run_node(SimNode, args, name='sim_node', errors=(ModelError,)))
+    raise SystemExit(run_node(SimNode, args, name="sim_node", errors=(ModelError,)))
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     main()

@@ -76,23 +76,27 @@ def _as_series(wind) -> WindSeries | None:
 def _observables(t: np.ndarray, y: np.ndarray, p: np.ndarray, ts, us) -> dict[str, np.ndarray]:
     obs = d.observe_many(t, y, p, ts, us)
     return {
-        "theta_e": obs[:, d.O_TH_N:d.O_TH_A + 1],
-        "gamma": obs[:, d.O_GAM_N:d.O_GAM_A + 1],
-        "y_c": obs[:, d.O_YC_N:d.O_YC_A + 1],
-        "x_c": obs[:, d.O_XC_N:d.O_XC_A + 1],
-        "psi": obs[:, d.O_PSI_N:d.O_PSI_A + 1],
+        "theta_e": obs[:, d.O_TH_N : d.O_TH_A + 1],
+        "gamma": obs[:, d.O_GAM_N : d.O_GAM_A + 1],
+        "y_c": obs[:, d.O_YC_N : d.O_YC_A + 1],
+        "x_c": obs[:, d.O_XC_N : d.O_XC_A + 1],
+        "psi": obs[:, d.O_PSI_N : d.O_PSI_A + 1],
         "gap_m": obs[:, d.O_GAP],
         "contact_force_n": obs[:, d.O_FORCE],
         "wind_speed_mps": obs[:, d.O_WIND],
-        "wind_moment_nm": obs[:, d.O_MW_N:d.O_MW_A + 1],
+        "wind_moment_nm": obs[:, d.O_MW_N : d.O_MW_A + 1],
     }
 
 
 def _events(ev_t, ev_kind, ev_vel, n: int, r_ref: float) -> list[ContactEventData]:
     n = min(n, ev_t.size)
     return [
-        ContactEventData(float(ev_t[i]), "impact" if ev_kind[i] > 0 else "separation",
-                         float(ev_vel[i]), float(ev_vel[i] * r_ref))
+        ContactEventData(
+            float(ev_t[i]),
+            "impact" if ev_kind[i] > 0 else "separation",
+            float(ev_vel[i]),
+            float(ev_vel[i] * r_ref),
+        )
         for i in range(n)
     ]
 
@@ -103,10 +107,18 @@ def _status(code: int) -> tuple[str, str]:
     return "failed", integ.STATUS_MESSAGES[code]
 
 
-def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None = None,
-             atol: float | None = None, max_step: float | None = None,
-             output_dt_s: float | None = None, y0: np.ndarray | None = None,
-             max_steps: int = 5_000_000) -> SimResult:
+def simulate(
+    pair: PairParams,
+    t_end_s: float,
+    *,
+    wind=None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_step: float | None = None,
+    output_dt_s: float | None = None,
+    y0: np.ndarray | None = None,
+    max_steps: int = 5_000_000,
+) -> SimResult:
     """Integrate the pair from its start state to t_end_s; samples every output_dt_s.
 
     wind: None (the pair's wind settings: constant or Eq. 8 gust), a WindSeries or a
@@ -119,8 +131,11 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
     rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
     atol = s.atol if atol is None else check_range("atol", atol, 1e-15, 1e-2)
     max_step = s.max_step_s if max_step is None else check_range("max_step", max_step, 1e-6, 1.0)
-    dt = s.output_dt_s if output_dt_s is None else check_range("output_dt_s", output_dt_s,
-                                                               1e-6, 10.0, "s")
+    dt = (
+        s.output_dt_s
+        if output_dt_s is None
+        else check_range("output_dt_s", output_dt_s, 1e-6, 10.0, "s")
+    )
     series = _as_series(wind)
     p, ts, us, nat, art = assemble.pack(pair, series)
     y = assemble.start_state(pair, p, nat, art) if y0 is None else _check_y0(y0)
@@ -135,8 +150,24 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
     ev_v = np.empty(EVENT_BUFFER)
     rc = np.zeros((5, 4))
     code, t, _, _, n_out, n_ev, n_steps, _, _ = integ.integrate(
-        0.0, y, 1e-4, t_end, t_out, y_out, p, ts, us, rtol, atol, max_step, max_steps,
-        ev_t, ev_k, ev_v, rc)
+        0.0,
+        y,
+        1e-4,
+        t_end,
+        t_out,
+        y_out,
+        p,
+        ts,
+        us,
+        rtol,
+        atol,
+        max_step,
+        max_steps,
+        ev_t,
+        ev_k,
+        ev_v,
+        rc,
+    )
     status, message = _status(code)
     if status != "ok":
         message = f"{message} at t = {t:.6g} s"
@@ -149,17 +180,28 @@ def simulate(pair: PairParams, t_end_s: float, *, wind=None, rtol: float | None 
         t_bad = float(t_out[bad])
         t_ok = float(t_out[bad - 1]) if bad > 0 else -math.inf  # the last sample known valid
         events = [dataclasses.replace(e, valid=e.t_s <= t_ok) for e in events]
-    return SimResult(t_s=t_out, phi=y_out[:, :2].copy(), phi_dot=y_out[:, 2:].copy(),
-                     events=events, status=status, message=message, n_steps=int(n_steps),
-                     valid_until_s=t_bad, invalid_reason=why, **obs)
+    return SimResult(
+        t_s=t_out,
+        phi=y_out[:, :2].copy(),
+        phi_dot=y_out[:, 2:].copy(),
+        events=events,
+        status=status,
+        message=message,
+        n_steps=int(n_steps),
+        valid_until_s=t_bad,
+        invalid_reason=why,
+        **obs,
+    )
 
 
 def _rigid_only(pair: PairParams) -> None:
     """The rigid solver must not silently run a pair asked to be flexible."""
     if pair.lamina_model != "rigid":
-        raise ModelError(f"lamina_model = {pair.lamina_model!r}: this solver is the rigid "
-                         "model; use leaf_sim.flex_solver.simulate_flexible (not yet in "
-                         "sim_node, sweep, drop_test, reproduce_paper)")
+        raise ModelError(
+            f"lamina_model = {pair.lamina_model!r}: this solver is the rigid "
+            "model; use leaf_sim.flex_solver.simulate_flexible (not yet in "
+            "sim_node, sweep, drop_test, reproduce_paper)"
+        )
 
 
 def _check_y0(y0) -> np.ndarray:
@@ -181,8 +223,11 @@ class Stepper:
         self._pair0 = pair
         self._series = _as_series(wind)
         self._y0_override = None if y0 is None else _check_y0(y0)
-        self._ev = (np.empty(EVENT_BUFFER), np.empty(EVENT_BUFFER, dtype=np.int64),
-                    np.empty(EVENT_BUFFER))
+        self._ev = (
+            np.empty(EVENT_BUFFER),
+            np.empty(EVENT_BUFFER, dtype=np.int64),
+            np.empty(EVENT_BUFFER),
+        )
         self._no_t, self._no_y = np.empty(0), np.empty((0, 4))
         self.reset()
 
@@ -200,8 +245,11 @@ class Stepper:
             if not math.isnan(p[d.G_DIRFIX]):
                 assemble.freeze_wind_direction(p, self._y)
         else:
-            y = (assemble.start_state(self._pair, p, nat, art) if self._y0_override is None
-                 else self._y0_override.copy())
+            y = (
+                assemble.start_state(self._pair, p, nat, art)
+                if self._y0_override is None
+                else self._y0_override.copy()
+            )
             assemble.freeze_wind_direction(p, y)
             self._y = y
             self.t = 0.0
@@ -235,8 +283,24 @@ class Stepper:
         s = self._pair.solver
         ev_t, ev_k, ev_v = self._ev  # reused: a live node calls this at ~1 kHz
         code, t, y, h, n_out, n_ev, _, t_last, h_last = integ.integrate(
-            self.t, self._y, self._h, t_end, t_out, y_out, self._p, self._ts, self._us,
-            s.rtol, s.atol, s.max_step_s, 50_000_000, ev_t, ev_k, ev_v, self._rc)
+            self.t,
+            self._y,
+            self._h,
+            t_end,
+            t_out,
+            y_out,
+            self._p,
+            self._ts,
+            self._us,
+            s.rtol,
+            s.atol,
+            s.max_step_s,
+            50_000_000,
+            ev_t,
+            ev_k,
+            ev_v,
+            self._rc,
+        )
         self._y, self.t, self._h = y, t, h
         if h_last > 0:
             self._t_last, self._h_last = t_last, h_last
@@ -274,7 +338,8 @@ class Stepper:
         else:
             raise ModelError(
                 f"state_at({t_s!r}): allowed {self._t_last:.6g}..{self.t:.6g} s (the last step);"
-                " call advance_to first")
+                " call advance_to first"
+            )
         obs = _observables(np.array([t_s]), y[None, :], self._p, self._ts, self._us)
         out = {k: v[0] for k, v in obs.items()}
         out.update(t_s=t_s, phi=y[:2].copy(), phi_dot=y[2:].copy())
@@ -299,8 +364,13 @@ class Stepper:
     def set_kappa(self, kappa: float) -> None:
         self._update({"kappa": check_range("kappa", kappa, 0.05, 20.0)})
 
-    def set_wind(self, speed_mps: float | None = None, gust_amplitude: float | None = None,
-                 gust_period_s: float | None = None, direction_rad: float | None = None) -> None:
+    def set_wind(
+        self,
+        speed_mps: float | None = None,
+        gust_amplitude: float | None = None,
+        gust_period_s: float | None = None,
+        direction_rad: float | None = None,
+    ) -> None:
         """Change the model wind; a measured series, if any, is dropped by setting speed_mps."""
         upd = {}
         if speed_mps is not None:
@@ -314,13 +384,26 @@ class Stepper:
             upd["wind.direction_rad"] = direction_rad
         self._update(upd)
 
-    def set_turbulence(self, intensity: float | None = None, length_scale_m: float | None = None,
-                       spectrum: str | None = None, cutoff_hz: float | None = None,
-                       seed: int | None = None) -> None:
+    def set_turbulence(
+        self,
+        intensity: float | None = None,
+        length_scale_m: float | None = None,
+        spectrum: str | None = None,
+        cutoff_hz: float | None = None,
+        seed: int | None = None,
+    ) -> None:
         """Change the free-stream turbulence (leaf_sim.turbulence) from now on."""
-        upd = {f"wind.turbulence_{k}": v for k, v in (
-            ("intensity", intensity), ("length_scale_m", length_scale_m),
-            ("spectrum", spectrum), ("cutoff_hz", cutoff_hz), ("seed", seed)) if v is not None}
+        upd = {
+            f"wind.turbulence_{k}": v
+            for k, v in (
+                ("intensity", intensity),
+                ("length_scale_m", length_scale_m),
+                ("spectrum", spectrum),
+                ("cutoff_hz", cutoff_hz),
+                ("seed", seed),
+            )
+            if v is not None
+        }
         self._update(upd)
 
     def set_measured_wind(self, t_s, speed_mps) -> None:

@@ -70,11 +70,31 @@ class RunResult:
 CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
 
 
-def _no_run(u_mps: float, mu: float, kappa: float, t_end_s: float, status: str,
-            message: str) -> RunResult:
+def _no_run(
+    u_mps: float, mu: float, kappa: float, t_end_s: float, status: str, message: str
+) -> RunResult:
     nan = float("nan")
-    return RunResult(float(u_mps), float(mu), float(kappa), float(t_end_s), "failed", nan, 0,
-                     nan, nan, nan, nan, nan, nan, False, False, 0.0, "", status, message)
+    return RunResult(
+        float(u_mps),
+        float(mu),
+        float(kappa),
+        float(t_end_s),
+        "failed",
+        nan,
+        0,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        nan,
+        False,
+        False,
+        0.0,
+        "",
+        status,
+        message,
+    )
 
 
 def ito_strain_table(pair: PairParams) -> tuple[np.ndarray, np.ndarray]:
@@ -96,8 +116,7 @@ def ito_strain_table(pair: PairParams) -> tuple[np.ndarray, np.ndarray]:
     width = float(a.area_m2 / a.lamina_length_m)
     laminate = sections.layered(width, sections.artificial_leaf_layers(e_pet_pa=e))
     z_ito = laminate.distance_from_neutral_axis_m(petiole.ITO_LAYER)[1]
-    return (np.asarray(resp.phi_table_rad),
-            np.asarray(resp.max_curvature_table_per_m) * z_ito)
+    return (np.asarray(resp.phi_table_rad), np.asarray(resp.max_curvature_table_per_m) * z_ito)
 
 
 def ito_table(pair: PairParams):
@@ -105,15 +124,21 @@ def ito_table(pair: PairParams):
     return ito_strain_table(pair)
 
 
-def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: float,
-            ito_table=None, settle_s: float = 0.0) -> RunResult:
+def run_one(
+    pair: PairParams,
+    u_mps: float,
+    mu: float,
+    kappa: float,
+    t_end_s: float,
+    ito_table=None,
+    settle_s: float = 0.0,
+) -> RunResult:
     """One sweep point (top-level, picklable). Never raises for a bad point: the row says."""
     from leaf_sim import validity
     from leaf_sim.solver import simulate
 
     try:
-        p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu),
-                          "kappa": float(kappa)})
+        p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu), "kappa": float(kappa)})
         res = simulate(p, t_end_s)
     except ModelError as exc:
         return _no_run(u_mps, mu, kappa, t_end_s, "setup_failed", str(exc))
@@ -125,8 +150,12 @@ def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: fl
     flipped = bool(np.nanmax(res.phi[:, 1]) > DEFAULT_FLIP_ANGLE_RAD)
     if n_valid < 2:  # invalid from the start: no physics to report
         row = _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message)
-        return dataclasses.replace(row, outcome="flip" if flipped else "failed",
-                                   valid_until_s=valid_until, invalid_reason=why)
+        return dataclasses.replace(
+            row,
+            outcome="flip" if flipped else "failed",
+            valid_until_s=valid_until,
+            invalid_reason=why,
+        )
     t, gap, phi_a = res.t_s[:n_valid], res.gap_m[:n_valid], res.phi[:n_valid, 1]
     oc = classify(t, gap, phi_a, settle_s=min(settle_s, 0.5 * float(t[-1] - t[0])))
     outcome = "flip" if flipped else oc.name  # the one statement taken from beyond the tables
@@ -138,15 +167,25 @@ def run_one(pair: PairParams, u_mps: float, mu: float, kappa: float, t_end_s: fl
     if ito_table is not None:
         strain = float(np.max(np.interp(phi_a, *ito_table)))  # valid part: inside the table
     return RunResult(
-        u_mps=float(u_mps), mu=float(mu), kappa=float(kappa), t_end_s=float(t_end_s),
-        outcome=outcome if res.ok else "failed", impact_rate_hz=oc.impact_rate_hz,
-        n_impacts=oc.n_impacts, contact_fraction=oc.contact_fraction,
-        mean_separation_m=oc.mean_separation_m, max_phi_artificial_rad=oc.max_phi_artificial_rad,
+        u_mps=float(u_mps),
+        mu=float(mu),
+        kappa=float(kappa),
+        t_end_s=float(t_end_s),
+        outcome=outcome if res.ok else "failed",
+        impact_rate_hz=oc.impact_rate_hz,
+        n_impacts=oc.n_impacts,
+        contact_fraction=oc.contact_fraction,
+        mean_separation_m=oc.mean_separation_m,
+        max_phi_artificial_rad=oc.max_phi_artificial_rad,
         max_petiole_stress_pa=tau_max,
         safety_factor=v_break / v_max if v_max > 0 else float("inf"),
-        max_ito_strain=strain, ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
-        valid=bad is None, valid_until_s=valid_until, invalid_reason=why,
-        status=res.status, message=res.message,
+        max_ito_strain=strain,
+        ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
+        valid=bad is None,
+        valid_until_s=valid_until,
+        invalid_reason=why,
+        status=res.status,
+        message=res.message,
     )
 
 
@@ -180,10 +219,17 @@ def _validate_values(name: str, values: Sequence[float], lo: float, hi: float) -
     return vals
 
 
-def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = PAPER_MU,
-              kappa_values: Sequence[float] = PAPER_KAPPA, *, t_end_s: float = 10.0,
-              workers: int | None = None, progress: Callable[[int, int], None] | None = None,
-              executor=None, pair: PairParams | None = None) -> list[RunResult]:
+def run_sweep(
+    u_values: Sequence[float] = PAPER_U,
+    mu_values: Sequence[float] = PAPER_MU,
+    kappa_values: Sequence[float] = PAPER_KAPPA,
+    *,
+    t_end_s: float = 10.0,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    executor=None,
+    pair: PairParams | None = None,
+) -> list[RunResult]:
     """All combinations, in grid order (U outer, then mu, then kappa).
 
     executor: anything with submit() returning futures (concurrent.futures, dask Client);
@@ -217,8 +263,7 @@ def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = 
                 results[i] = f.result()
             except Exception as exc:  # noqa: BLE001 - one lost worker must not lose the others
                 u, m, k = grid[i]
-                results[i] = _no_run(u, m, k, t_end_s, "crashed",
-                                     f"{type(exc).__name__}: {exc}")
+                results[i] = _no_run(u, m, k, t_end_s, "crashed", f"{type(exc).__name__}: {exc}")
             done += 1
             if progress is not None:
                 progress(done, len(grid))
@@ -231,6 +276,8 @@ def run_sweep(u_values: Sequence[float] = PAPER_U, mu_values: Sequence[float] = 
 def _as_completed(executor, futures):
     if hasattr(executor, "gather") and hasattr(executor, "scheduler"):  # dask.distributed
         from distributed import as_completed
+
         return as_completed(futures)
     from concurrent.futures import as_completed
+
     return as_completed(futures)

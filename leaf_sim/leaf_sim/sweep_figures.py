@@ -52,8 +52,14 @@ def flower_figure(results: list[RunResult], path: Path) -> None:
         width = 0.45 * sector * u_max / w_max  # neighbouring petals of the widest runs just touch
         pts = petal(ang, r.u_mps, r.mu * width * 0.5, r.kappa * width * 0.5)
         colour = OUTCOME_COLOURS.get(r.outcome, "#999999")
-        ax.fill(pts[:, 0], pts[:, 1], facecolor=colour, edgecolor="k", linewidth=0.4,
-                alpha=0.95 if r.status == "ok" else 0.3)
+        ax.fill(
+            pts[:, 0],
+            pts[:, 1],
+            facecolor=colour,
+            edgecolor="k",
+            linewidth=0.4,
+            alpha=0.95 if r.status == "ok" else 0.3,
+        )
         tx = (r.u_mps + 0.6) * math.cos(ang)
         ty = (r.u_mps + 0.6) * math.sin(ang)
         ax.text(tx, ty, f"{r.u_mps:g}", ha="center", va="center", fontsize=6)
@@ -64,19 +70,37 @@ def flower_figure(results: list[RunResult], path: Path) -> None:
     for (mu, ka), idx in groups.items():
         ang = math.pi / 2 - np.mean(idx) * sector
         rad = u_max + 2.2
-        ax.text(rad * math.cos(ang), rad * math.sin(ang), f"µ={mu:g}\nκ={ka:g}", ha="center",
-                va="center", fontsize=7, color="#333333")
-    handles = [plt.matplotlib.patches.Patch(facecolor=OUTCOME_COLOURS[k], edgecolor="k",
-                                            label=LABELS[k]) for k in OUTCOME_NAMES]
-    ax.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, -0.12), ncol=2,
-              fontsize=8, frameon=False)
+        ax.text(
+            rad * math.cos(ang),
+            rad * math.sin(ang),
+            f"µ={mu:g}\nκ={ka:g}",
+            ha="center",
+            va="center",
+            fontsize=7,
+            color="#333333",
+        )
+    handles = [
+        plt.matplotlib.patches.Patch(facecolor=OUTCOME_COLOURS[k], edgecolor="k", label=LABELS[k])
+        for k in OUTCOME_NAMES
+    ]
+    ax.legend(
+        handles=handles,
+        loc="lower center",
+        bbox_to_anchor=(0.5, -0.12),
+        ncol=2,
+        fontsize=8,
+        frameon=False,
+    )
     lim = u_max + 3.2
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
     ax.axis("off")
-    ax.set_title("Design sweep: petal length = U [m/s], left width = µ, right width = κ,\n"
-                 "colour = outcome class (numbers: U)", fontsize=10)
+    ax.set_title(
+        "Design sweep: petal length = U [m/s], left width = µ, right width = κ,\n"
+        "colour = outcome class (numbers: U)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -102,8 +126,11 @@ def run_figure(pair: PairParams, r: RunResult, path: Path) -> None:
     axs[2].plot(res.t_s, res.wind_speed_mps, color="tab:green")
     axs[2].set_ylabel("U [m/s]")
     axs[2].set_xlabel("t [s]")
-    fig.suptitle(f"U = {r.u_mps:g} m/s, µ = {r.mu:g}, κ = {r.kappa:g}: {LABELS[r.outcome]}"
-                 f" ({r.impact_rate_hz:.2f} impacts/s)", fontsize=10)
+    fig.suptitle(
+        f"U = {r.u_mps:g} m/s, µ = {r.mu:g}, κ = {r.kappa:g}: {LABELS[r.outcome]}"
+        f" ({r.impact_rate_hz:.2f} impacts/s)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

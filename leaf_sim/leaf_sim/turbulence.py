@@ -31,8 +31,9 @@ SPECTRA = ("von_karman", "kaimal")
 F_LO_HZ = 1e-3  # below: a drift slower than any run (< 0.05 % of sigma^2 for L/U < 0.1 s)
 
 
-def spectrum_psd(f_hz, spectrum: str, sigma_mps: float, length_m: float,
-                 mean_speed_mps: float) -> np.ndarray:
+def spectrum_psd(
+    f_hz, spectrum: str, sigma_mps: float, length_m: float, mean_speed_mps: float
+) -> np.ndarray:
     """One-sided PSD S(f) [m^2/s^2/Hz] of the longitudinal velocity fluctuation."""
     f = np.asarray(f_hz, dtype=float)
     tau = length_m / mean_speed_mps  # integral time scale [s]
@@ -61,8 +62,8 @@ class TurbulenceModes:
     omega: np.ndarray
     amplitude: np.ndarray
     phase: np.ndarray
-    sigma_mps: float           # intensity * U, the std of the full spectrum
-    resolved_fraction: float   # integral of S over the band / sigma^2
+    sigma_mps: float  # intensity * U, the std of the full spectrum
+    resolved_fraction: float  # integral of S over the band / sigma^2
 
     @property
     def std_mps(self) -> float:
@@ -74,14 +75,23 @@ class TurbulenceModes:
         return np.cos(np.outer(t, self.omega) + self.phase) @ self.amplitude
 
 
-def modes(intensity: float, length_scale_m: float, mean_speed_mps: float, *,
-          spectrum: str = "von_karman", seed: int = 0, cutoff_hz: float = 50.0,
-          n_modes: int = 64) -> TurbulenceModes:
+def modes(
+    intensity: float,
+    length_scale_m: float,
+    mean_speed_mps: float,
+    *,
+    spectrum: str = "von_karman",
+    seed: int = 0,
+    cutoff_hz: float = 50.0,
+    n_modes: int = 64,
+) -> TurbulenceModes:
     """The seeded modes of u'(t) for turbulence intensity sigma/U at mean speed U."""
-    checks = (("turbulence intensity", intensity, 0.0, 1.0, ""),
-              ("turbulence length scale", length_scale_m, 1e-3, 1e3, "m"),
-              ("turbulence cutoff", cutoff_hz, 0.1, 1e3, "Hz"),
-              ("mean wind speed", mean_speed_mps, 0.0, 60.0, "m/s"))
+    checks = (
+        ("turbulence intensity", intensity, 0.0, 1.0, ""),
+        ("turbulence length scale", length_scale_m, 1e-3, 1e3, "m"),
+        ("turbulence cutoff", cutoff_hz, 0.1, 1e3, "Hz"),
+        ("mean wind speed", mean_speed_mps, 0.0, 60.0, "m/s"),
+    )
     for name, val, lo, hi, unit in checks:
         if not (isinstance(val, (int, float)) and math.isfinite(val) and lo <= val <= hi):
             raise ModelError(f"{name} = {val!r} {unit}: allowed {lo:g}..{hi:g} {unit}")

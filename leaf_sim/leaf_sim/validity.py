@@ -26,18 +26,22 @@ MARGIN_RAD = math.radians(2.0)
 def ranges(pair: PairParams) -> tuple[tuple[float, float], tuple[float, float]]:
     """(lo, hi) valid chord-angle range [rad] of the natural and the artificial petiole: the
     beam table's range plus MARGIN_RAD on each side."""
-    return tuple((float(lo) - MARGIN_RAD, float(hi) + MARGIN_RAD)
-                 for lo, hi in (pair.natural.theta_e.range_rad, pair.artificial.theta_e.range_rad))
+    return tuple(
+        (float(lo) - MARGIN_RAD, float(hi) + MARGIN_RAD)
+        for lo, hi in (pair.natural.theta_e.range_rad, pair.artificial.theta_e.range_rad)
+    )
 
 
 def reason(phi: tuple[float, float] | np.ndarray, rng) -> str:
     """'' if both chord angles lie inside their tables, else why not (one line)."""
     for name, x, (lo, hi) in zip(NAMES, phi, rng):
         if not (math.isfinite(x) and lo <= x <= hi):
-            return (f"phi_{name} = {math.degrees(x):.1f} deg outside the beam table "
-                    f"{math.degrees(lo + MARGIN_RAD):.1f}.."
-                    f"{math.degrees(hi - MARGIN_RAD):.1f} deg "
-                    f"(+- {math.degrees(MARGIN_RAD):g} deg; extrapolated beyond)")
+            return (
+                f"phi_{name} = {math.degrees(x):.1f} deg outside the beam table "
+                f"{math.degrees(lo + MARGIN_RAD):.1f}.."
+                f"{math.degrees(hi - MARGIN_RAD):.1f} deg "
+                f"(+- {math.degrees(MARGIN_RAD):g} deg; extrapolated beyond)"
+            )
     return ""
 
 

@@ -19,8 +19,9 @@ MODE_TURBULENT = 3  # Eq. 8 + sum_k a_k cos(omega_k t + phase_k), clipped at 0
 
 
 @njit(cache=True)
-def wind_speed(t: float, mode: int, u: float, a: float, period: float,
-               ts: np.ndarray, us: np.ndarray) -> float:
+def wind_speed(
+    t: float, mode: int, u: float, a: float, period: float, ts: np.ndarray, us: np.ndarray
+) -> float:
     if mode == MODE_CONSTANT:
         return u
     if mode == MODE_GUST:
@@ -60,8 +61,15 @@ class WindSeries:
         object.__setattr__(self, "speed_mps", u)
 
 
-def speed_at(t, mode: int, u: float, a: float, period: float, series: WindSeries | None = None,
-             tables: tuple[np.ndarray, np.ndarray] | None = None):
+def speed_at(
+    t,
+    mode: int,
+    u: float,
+    a: float,
+    period: float,
+    series: WindSeries | None = None,
+    tables: tuple[np.ndarray, np.ndarray] | None = None,
+):
     """Vectorised U~(t) (the same function the integrator uses); tables = (ts, us) as packed
     (assemble.pack) for the turbulent mode."""
     ts = series.t_s if series is not None else np.zeros(1)

@@ -24,8 +24,9 @@ class Calibration:
     axis_angle_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.mm_per_px is not None and not (math.isfinite(self.mm_per_px)
-                                               and self.mm_per_px > 0):
+        if self.mm_per_px is not None and not (
+            math.isfinite(self.mm_per_px) and self.mm_per_px > 0
+        ):
             raise TrackingError(f"calibration mm_per_px={self.mm_per_px}: must be finite and > 0")
         if self.origin_px is not None and not all(math.isfinite(v) for v in self.origin_px):
             raise TrackingError(f"calibration origin_px={self.origin_px}: must be finite")
@@ -33,9 +34,14 @@ class Calibration:
             raise TrackingError(f"calibration axis_angle={self.axis_angle_rad}: must be finite")
 
     @classmethod
-    def from_stick(cls, p1_px: tuple[float, float], p2_px: tuple[float, float],
-                   length_mm: float, origin_px: tuple[float, float] | None = None,
-                   axis_angle_rad: float = 0.0) -> Calibration:
+    def from_stick(
+        cls,
+        p1_px: tuple[float, float],
+        p2_px: tuple[float, float],
+        length_mm: float,
+        origin_px: tuple[float, float] | None = None,
+        axis_angle_rad: float = 0.0,
+    ) -> Calibration:
         """Scale from two image points a known distance apart (Tracker's calibration stick)."""
         d = math.dist(p1_px, p2_px)
         if not d > 0:
@@ -48,8 +54,9 @@ class Calibration:
     def has_scale(self) -> bool:
         return self.mm_per_px is not None and self.origin_px is not None
 
-    def rotate_up(self, x_px: np.ndarray, y_px: np.ndarray,
-                  origin: tuple[float, float] = (0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    def rotate_up(
+        self, x_px: np.ndarray, y_px: np.ndarray, origin: tuple[float, float] = (0.0, 0.0)
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Image coordinates -> world axes in px units (y up), relative to `origin`."""
         dx = np.asarray(x_px, float) - origin[0]
         dy = -(np.asarray(y_px, float) - origin[1])  # image rows grow downwards

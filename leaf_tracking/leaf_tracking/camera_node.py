@@ -30,16 +30,15 @@ class CameraNode(Node):
     def __init__(self) -> None:
         super().__init__("camera_node")
         self.p = declare_params(self, CAMERA)
-        if not self.p['source']:
+        if not self.p["source"]:
             raise TrackingError("set the parameter source (video file or folder)")
-        self._src = open_source(self.p['source'])
-        self._frames = (self._preload(self.p['preload_mb']) if self.p['preload_mb'] > 0
-                        else None)
+        self._src = open_source(self.p["source"])
+        self._frames = self._preload(self.p["preload_mb"]) if self.p["preload_mb"] > 0 else None
         self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
         self._diag = Diagnostics(self, "camera")
         self._sent, self._late, self._state = 0, 0, "publishing"
         self._n_last, self._t_last = 0, time.monotonic()
-        self.create_timer(self.p['diagnostics_period_s'], self._diagnose)
+        self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._finished_at: float | None = None
         self.create_timer(0.1, self._exit_when_finished)
         self._stop = threading.Event()
@@ -62,8 +61,9 @@ class CameraNode(Node):
                 raise TrackingError(
                     f"{self.p['source']} holds more than preload_mb={limit_mb:g} "
                     f"MB of frames ({len(msgs) + 1} decoded of {len(self._src)}); raise "
-                    "preload_mb or set it to 0 (decode while publishing)")
-            msgs.append(array_to_image(fr.image, Time(), self.p['frame_id']))
+                    "preload_mb or set it to 0 (decode while publishing)"
+                )
+            msgs.append(array_to_image(fr.image, Time(), self.p["frame_id"]))
         return msgs
 
     def _messages(self) -> Iterator[Image]:
@@ -71,13 +71,13 @@ class CameraNode(Node):
             if self._frames is not None:
                 yield from self._frames
             else:
-                for fr in prefetch(self._src):   # decode ahead on the other core
-                    yield array_to_image(fr.image, Time(), self.p['frame_id'])
-            if not self.p['loop']:
+                for fr in prefetch(self._src):  # decode ahead on the other core
+                    yield array_to_image(fr.image, Time(), self.p["frame_id"])
+            if not self.p["loop"]:
                 return
 
     def _run(self) -> None:
-        period = 1.0 / self.p['fps']
+        period = 1.0 / self.p["fps"]
         k, t0_wall, t0_ns = 0, time.monotonic(), self.get_clock().now().nanoseconds
         try:
             with closing(self._messages()) as msgs:
@@ -104,8 +104,7 @@ class CameraNode(Node):
             self._state = f"error: {e}"
             return
         self._state = "source finished"
-        self.get_logger().info(f"{self.p['source']}: finished after {self._sent} frames; "
-                               "exiting")
+        self.get_logger().info(f"{self.p['source']}: finished after {self._sent} frames; exiting")
         self._finished_at = time.monotonic()
 
     def _exit_when_finished(self) -> None:
@@ -117,11 +116,17 @@ class CameraNode(Node):
         now = time.monotonic()
         rate = (self._sent - self._n_last) / max(now - self._t_last, 1e-9)
         self._n_last, self._t_last = self._sent, now
-        level = "error" if self._state.startswith("error") else (
-            "warn" if self._late else "ok")
-        self._diag.publish(level, self._state,
-                           {"frames_sent": self._sent, "rate_hz": f"{rate:.1f}",
-                            "target_fps": self.p['fps'], "frames_late": self._late})
+        level = "error" if self._state.startswith("error") else ("warn" if self._late else "ok")
+        self._diag.publish(
+            level,
+            self._state,
+            {
+                "frames_sent": self._sent,
+                "rate_hz": f"{rate:.1f}",
+                "target_fps": self.p["fps"],
+                "frames_late": self._late,
+            },
+        )
 
 
 def main(args=None) -> None:

@@ -10,7 +10,7 @@ import os
 from collections.abc import MutableMapping
 from pathlib import Path
 
-PROFILE = "fastdds_large_frames.xml"                # UDP on loopback only
+PROFILE = "fastdds_large_frames.xml"  # UDP on loopback only
 PROFILE_SUBNET = "fastdds_large_frames_subnet.xml"  # UDP on every interface
 _VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
@@ -39,8 +39,10 @@ def profile_path(name: str = PROFILE) -> Path | None:
 
 def use_large_frame_profile(env: MutableMapping[str, str] = os.environ) -> Path | None:
     """Point Fast DDS at the profile unless the user chose one; returns the path set."""
-    if env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") not in ("rmw_fastrtps_cpp",
-                                                                 "rmw_fastrtps_dynamic_cpp"):
+    if env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") not in (
+        "rmw_fastrtps_cpp",
+        "rmw_fastrtps_dynamic_cpp",
+    ):
         return None
     if any(env.get(v) for v in _VARS):
         return None

@@ -16,8 +16,13 @@ import numpy as np
 from .errors import TrackingError
 
 
-def detect_blobs(img: np.ndarray, polarity: str, radius_px: float,
-                 min_contrast: float | None = None, k_noise: float = 6.0) -> np.ndarray:
+def detect_blobs(
+    img: np.ndarray,
+    polarity: str,
+    radius_px: float,
+    min_contrast: float | None = None,
+    k_noise: float = 6.0,
+) -> np.ndarray:
     """Blobs of marker size (area pi r^2 / 4 .. 4 pi r^2) darker (or brighter) than their
     surroundings (a closing / opening with a square of side ~4 r) by more than k_noise x the
     response's robust noise and than min_contrast [grey levels] (default: 0.4 x the strongest
@@ -39,7 +44,7 @@ def detect_blobs(img: np.ndarray, polarity: str, radius_px: float,
     thr = med + k_noise * max(noise, 1e-6 * max(float(resp.max()), 1.0))
     # without a known marker contrast: 0.4 x the strongest response
     thr = max(thr, float(min_contrast) if min_contrast is not None else 0.4 * float(resp.max()))
-    a0 = math.pi * radius_px ** 2
+    a0 = math.pi * radius_px**2
     found: list[tuple[float, float, float, float]] = []
     # several levels (as MSER does): a dark gap between two bright strips close together also
     # responds and joins the markers beside it into one large blob at a low level; at a higher
@@ -56,9 +61,9 @@ def detect_blobs(img: np.ndarray, polarity: str, radius_px: float,
                 continue
             cx, cy = float(cents[i, 0]), float(cents[i, 1])
             if any(math.hypot(cx - fx, cy - fy) < radius_px for fx, fy, _a, _p in found):
-                continue   # already found at a lower level
-            win = lab[y:y + h, x:x + w] == i
-            found.append((cx, cy, float(area), float(resp[y:y + h, x:x + w][win].max())))
+                continue  # already found at a lower level
+            win = lab[y : y + h, x : x + w] == i
+            found.append((cx, cy, float(area), float(resp[y : y + h, x : x + w][win].max())))
     if not found:
         return np.zeros((0, 4))
     out = np.array(found)

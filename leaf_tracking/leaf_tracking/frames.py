@@ -29,12 +29,17 @@ def to_gray(frame: np.ndarray, order: str = "bgr") -> np.ndarray:
             raise TrackingError(f"frame shape {frame.shape}: colour frames need 3 or 4 channels")
         if order not in ("bgr", "rgb"):
             raise TrackingError(f"channel order {order!r}: allowed are bgr, rgb")
-        code = {("bgr", 3): cv2.COLOR_BGR2GRAY, ("bgr", 4): cv2.COLOR_BGRA2GRAY,
-                ("rgb", 3): cv2.COLOR_RGB2GRAY, ("rgb", 4): cv2.COLOR_RGBA2GRAY}
+        code = {
+            ("bgr", 3): cv2.COLOR_BGR2GRAY,
+            ("bgr", 4): cv2.COLOR_BGRA2GRAY,
+            ("rgb", 3): cv2.COLOR_RGB2GRAY,
+            ("rgb", 4): cv2.COLOR_RGBA2GRAY,
+        }
         return cv2.cvtColor(np.ascontiguousarray(frame), code[(order, frame.shape[2])])
     if frame.ndim != 2 or frame.shape[0] < 8 or frame.shape[1] < 8:
-        raise TrackingError(f"frame shape {frame.shape}: expected (rows, cols[, channels]) with "
-                            "at least 8x8 px")
+        raise TrackingError(
+            f"frame shape {frame.shape}: expected (rows, cols[, channels]) with at least 8x8 px"
+        )
     return np.ascontiguousarray(frame)
 
 
@@ -56,8 +61,10 @@ class DroppedFrameDetector:
             if self._last_counter is not None:
                 gap = int(counter) - self._last_counter
                 if gap < 1:
-                    raise TrackingError(f"frame counter {counter} after {self._last_counter}: "
-                                        "counters must increase")
+                    raise TrackingError(
+                        f"frame counter {counter} after {self._last_counter}: "
+                        "counters must increase"
+                    )
                 dropped = gap - 1
             self._last_counter = int(counter)
         elif t_s is not None and self.period_s is not None:

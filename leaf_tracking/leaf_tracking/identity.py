@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 
 _PART = re.compile(r"^(.+)_(base|center|tip)$")
-NONE_COST = 9.0      # leaving a lost marker unassigned (a 3-sigma misfit)
-AMBIGUOUS = 2.0      # runner-up closer than this: the markers it changes stay unassigned
-_TOP = 24            # hypotheses kept per lamina
+NONE_COST = 9.0  # leaving a lost marker unassigned (a 3-sigma misfit)
+AMBIGUOUS = 2.0  # runner-up closer than this: the markers it changes stay unassigned
+_TOP = 24  # hypotheses kept per lamina
 
 
 def _wrap(a: float) -> float:
@@ -36,10 +36,10 @@ def _wrap(a: float) -> float:
 
 @dataclass
 class Lamina:
-    members: tuple[int, int, int]          # indices of base, centre, tip
-    d_ref: tuple[float, float, float]      # |bc|, |ct|, |bt| in the reference frame
-    dir_ref: tuple[float, float, float]    # directions b->c, c->t, b->t [rad]
-    bend_ref: float                        # turn from b->c to c->t [rad]
+    members: tuple[int, int, int]  # indices of base, centre, tip
+    d_ref: tuple[float, float, float]  # |bc|, |ct|, |bt| in the reference frame
+    dir_ref: tuple[float, float, float]  # directions b->c, c->t, b->t [rad]
+    bend_ref: float  # turn from b->c to c->t [rad]
 
 
 _PAIRS = ((0, 1), (1, 2), (0, 2))
@@ -48,8 +48,14 @@ _PAIRS = ((0, 1), (1, 2), (0, 2))
 class LeafGeometry:
     """Built from the first frame's measured positions of the valid markers."""
 
-    def __init__(self, names: tuple[str, ...], x: np.ndarray, y: np.ndarray,
-                 valid: np.ndarray, radius: float = 4.0) -> None:
+    def __init__(
+        self,
+        names: tuple[str, ...],
+        x: np.ndarray,
+        y: np.ndarray,
+        valid: np.ndarray,
+        radius: float = 4.0,
+    ) -> None:
         self.n = len(names)
         parts: dict[str, dict[str, int]] = {}
         for i, nm in enumerate(names):
@@ -62,7 +68,7 @@ class LeafGeometry:
                 continue
             mem = (leaf["base"], leaf["center"], leaf["tip"])
             if not all(valid[i] for i in mem):
-                continue   # no reference for this lamina: its markers are treated singly
+                continue  # no reference for this lamina: its markers are treated singly
             p = [(float(x[i]), float(y[i])) for i in mem]
             d = tuple(math.dist(p[a], p[b]) for a, b in _PAIRS)
             if min(d) < 1.0:
@@ -112,8 +118,9 @@ class LeafGeometry:
         cost += np.where(np.isfinite(db), cb, 0.0)
         return cost
 
-    def inconsistent(self, x: np.ndarray, y: np.ndarray, valid: np.ndarray,
-                     new: np.ndarray) -> list[int]:
+    def inconsistent(
+        self, x: np.ndarray, y: np.ndarray, valid: np.ndarray, new: np.ndarray
+    ) -> list[int]:
         """Valid markers that break their lamina's distance gates: a member whose two pairs
         both fail (or, when every pair fails, the newly re-found ones, else all three).
         Pure Python on scalars: it runs every frame and costs ~2 us."""
@@ -134,7 +141,7 @@ class LeafGeometry:
                 continue
             per = [sum(fail[q] for q, pr in enumerate(_PAIRS) if s in pr) for s in range(3)]
             worst = [m[s] for s in range(3) if valid[m[s]] and per[s] >= 2]
-            if not worst:   # two present, their one pair fails: drop the new one, else both
+            if not worst:  # two present, their one pair fails: drop the new one, else both
                 pres = [m[s] for s in range(3) if valid[m[s]]]
                 worst = [i for i in pres if new[i]] or pres
             elif len(worst) == 3:
@@ -143,9 +150,17 @@ class LeafGeometry:
         return bad
 
     # -- joint assignment ---------------------------------------------------------------------
-    def assign(self, lost: np.ndarray, cand: np.ndarray, anchor: np.ndarray,
-               unc: np.ndarray, x: np.ndarray, y: np.ndarray,
-               valid: np.ndarray, allowed: np.ndarray) -> dict[int, int]:
+    def assign(
+        self,
+        lost: np.ndarray,
+        cand: np.ndarray,
+        anchor: np.ndarray,
+        unc: np.ndarray,
+        x: np.ndarray,
+        y: np.ndarray,
+        valid: np.ndarray,
+        allowed: np.ndarray,
+    ) -> dict[int, int]:
         """lost: indices to assign; cand: (N, 2) candidate positions; anchor/unc: where each
         marker was last seen and how far it may have gone [px]; x, y, valid: the markers that
         stay as they are; allowed: (n, N) bool, candidate j may be marker k (contrast, size).
@@ -161,8 +176,9 @@ class LeafGeometry:
             m = la.members
             if not any(i in lost_set for i in m):
                 continue
-            hyps_per_group.append(("lamina", gi, self._lamina_hypotheses(
-                la, lost_set, opts_of, cand, x, y, valid)))
+            hyps_per_group.append(
+                ("lamina", gi, self._lamina_hypotheses(la, lost_set, opts_of, cand, x, y, valid))
+            )
         for k in self.singles:
             if k in lost_set:
                 ok, c = opts_of[k]
@@ -187,9 +203,9 @@ class LeafGeometry:
                 ok, c = opts_of[i]
                 options.append([(int(j), float(cj)) for j, cj in zip(ok, c)] + [(-1, NONE_COST)])
             elif valid[i]:
-                options.append([(-2, 0.0)])     # stays where it is
+                options.append([(-2, 0.0)])  # stays where it is
             else:
-                options.append([(-1, 0.0)])     # lost, not being assigned now
+                options.append([(-1, 0.0)])  # lost, not being assigned now
         combos = list(itertools.product(*options))
         pts = np.full((len(combos), 3, 2), np.nan)
         unary = np.zeros(len(combos))
@@ -211,10 +227,13 @@ class LeafGeometry:
         for h in order:
             if not math.isfinite(cost[h]):
                 break
-            pairs = tuple((la.members[s], j) for s, (j, _c) in enumerate(combos[h])
-                          if la.members[s] in lost_set)
+            pairs = tuple(
+                (la.members[s], j)
+                for s, (j, _c) in enumerate(combos[h])
+                if la.members[s] in lost_set
+            )
             out.append((float(cost[h]), pairs))
-        if not out:   # every combination gated: all of them unassigned
+        if not out:  # every combination gated: all of them unassigned
             out.append((NONE_COST * 3, tuple((i, -1) for i in la.members if i in lost_set)))
         return out
 
@@ -223,7 +242,7 @@ class LeafGeometry:
         laminae on their reference sides."""
         lists = [g[2] for g in groups]
         total = math.prod(len(h) for h in lists)
-        if total > 50_000:   # many singles: keep each group's best few
+        if total > 50_000:  # many singles: keep each group's best few
             lists = [h[:4] for h in lists]
         best = runner = None
         for combo in itertools.product(*lists):
@@ -246,14 +265,16 @@ class LeafGeometry:
         px = np.where(valid, x, np.nan).astype(float)
         py = np.where(valid, y, np.nan).astype(float)
         for k, j in assign.items():
-            px[k], py[k] = (cand[j] if j >= 0 else (np.nan, np.nan))
+            px[k], py[k] = cand[j] if j >= 0 else (np.nan, np.nan)
         for (a, b), s in self._side.items():
             poly = _poly(self.laminae[a], px, py)
             if len(poly) < 2:
                 continue
             for m in self.laminae[b].members:
-                if math.isfinite(px[m]) and s * _signed_distance(poly, (px[m], py[m])) \
-                        < self.min_sep:
+                if (
+                    math.isfinite(px[m])
+                    and s * _signed_distance(poly, (px[m], py[m])) < self.min_sep
+                ):
                     return False
         return True
 

@@ -39,8 +39,10 @@ def parse_image(buf: bytes | memoryview) -> ImageView:
     """Raises TrackingError saying which field does not fit in the buffer."""
     n = len(buf)
     if n < 4 or bytes(buf[:2]) not in (_LITTLE, _BIG):
-        raise TrackingError(f"serialized image: {n} bytes without a CDR encapsulation header "
-                            f"(starts {bytes(buf[:4]).hex() or 'empty'})")
+        raise TrackingError(
+            f"serialized image: {n} bytes without a CDR encapsulation header "
+            f"(starts {bytes(buf[:4]).hex() or 'empty'})"
+        )
     order = "<" if bytes(buf[:2]) == _LITTLE else ">"
     u32 = struct.Struct(order + "I")
     pos = 4
@@ -60,9 +62,10 @@ def parse_image(buf: bytes | memoryview) -> ImageView:
         if size == 0:
             return ""
         if pos + size > n:
-            raise TrackingError(f"serialized image: {field} of {size} bytes does not fit in "
-                                f"{n} bytes")
-        s = bytes(buf[pos:pos + size - 1]).decode("utf-8", "replace")
+            raise TrackingError(
+                f"serialized image: {field} of {size} bytes does not fit in {n} bytes"
+            )
+        s = bytes(buf[pos : pos + size - 1]).decode("utf-8", "replace")
         pos += size
         return s
 
@@ -80,7 +83,9 @@ def parse_image(buf: bytes | memoryview) -> ImageView:
     step = take_u32("step")
     size = take_u32("data")
     if pos + size > n:
-        raise TrackingError(f"serialized image {width}x{height} {encoding}: data of {size} bytes "
-                            f"does not fit in {n} bytes")
+        raise TrackingError(
+            f"serialized image {width}x{height} {encoding}: data of {size} bytes "
+            f"does not fit in {n} bytes"
+        )
     data = np.frombuffer(buf, np.uint8, size, pos)
     return ImageView(sec, nanosec, frame_id, height, width, encoding, is_bigendian, step, data)

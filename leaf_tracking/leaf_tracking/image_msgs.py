@@ -9,10 +9,16 @@ from .errors import TrackingError
 from .image_cdr import ImageView
 
 SUPPORTED = ("mono8", "8UC1", "mono16", "16UC1", "rgb8", "bgr8", "rgba8", "bgra8")
-_LAYOUT = {"mono8": (np.uint8, 1, "bgr"), "8UC1": (np.uint8, 1, "bgr"),
-           "mono16": (np.uint16, 1, "bgr"), "16UC1": (np.uint16, 1, "bgr"),
-           "rgb8": (np.uint8, 3, "rgb"), "bgr8": (np.uint8, 3, "bgr"),
-           "rgba8": (np.uint8, 4, "rgb"), "bgra8": (np.uint8, 4, "bgr")}
+_LAYOUT = {
+    "mono8": (np.uint8, 1, "bgr"),
+    "8UC1": (np.uint8, 1, "bgr"),
+    "mono16": (np.uint16, 1, "bgr"),
+    "16UC1": (np.uint16, 1, "bgr"),
+    "rgb8": (np.uint8, 3, "rgb"),
+    "bgr8": (np.uint8, 3, "bgr"),
+    "rgba8": (np.uint8, 4, "rgb"),
+    "bgra8": (np.uint8, 4, "bgr"),
+}
 
 
 def image_to_array(msg: Image | ImageView) -> tuple[np.ndarray, str]:
@@ -21,14 +27,18 @@ def image_to_array(msg: Image | ImageView) -> tuple[np.ndarray, str]:
     (8-bit, or 16-bit in native byte order)."""
     lay = _LAYOUT.get(msg.encoding)
     if lay is None:
-        raise TrackingError(f"image encoding {msg.encoding!r} is not supported; supported are "
-                            f"{', '.join(SUPPORTED)}")
+        raise TrackingError(
+            f"image encoding {msg.encoding!r} is not supported; supported are "
+            f"{', '.join(SUPPORTED)}"
+        )
     dtype, ch, order = lay
     item = np.dtype(dtype).itemsize
     row = msg.width * ch * item
     if msg.width < 1 or msg.height < 1 or msg.step < row or len(msg.data) < msg.step * msg.height:
-        raise TrackingError(f"image {msg.width}x{msg.height} {msg.encoding}: step {msg.step} and "
-                            f"{len(msg.data)} data bytes do not hold the frame")
+        raise TrackingError(
+            f"image {msg.width}x{msg.height} {msg.encoding}: step {msg.step} and "
+            f"{len(msg.data)} data bytes do not hold the frame"
+        )
     buf = np.frombuffer(msg.data, np.uint8, msg.step * msg.height).reshape(msg.height, msg.step)
     buf = buf[:, :row]
     dt = np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<") if item > 1 else dtype
@@ -47,8 +57,10 @@ def array_to_image(frame: np.ndarray, stamp, frame_id: str) -> Image:
     elif frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8:
         enc, ch = "bgr8", 3
     else:
-        raise TrackingError(f"frame {frame.shape} {frame.dtype}: publishable are 2-D uint8, "
-                            "2-D uint16 and 3-channel uint8 (BGR)")
+        raise TrackingError(
+            f"frame {frame.shape} {frame.dtype}: publishable are 2-D uint8, "
+            "2-D uint16 and 3-channel uint8 (BGR)"
+        )
     frame = np.ascontiguousarray(frame)
     msg = Image()
     msg.header.stamp = stamp

@@ -46,18 +46,24 @@ def point_to_polyline(p: tuple[float, float], pts: list[tuple[float, float]]) ->
 class LeafKinematics:
     def __init__(self, names: tuple[str, ...], calibration: Calibration) -> None:
         self.cal = calibration
-        self._idx = {leaf: tuple(names.index(f"{leaf}_{part}") if f"{leaf}_{part}" in names
-                                 else -1 for part in PARTS) for leaf in LEAVES}
+        self._idx = {
+            leaf: tuple(
+                names.index(f"{leaf}_{part}") if f"{leaf}_{part}" in names else -1
+                for part in PARTS
+            )
+            for leaf in LEAVES
+        }
         self.leaves = tuple(leaf for leaf, ix in self._idx.items() if min(ix) >= 0)
         self._y0: dict[str, float] = {}
         a_tip = f"{LEAVES[1]}_tip"
         self._a_tip = names.index(a_tip) if a_tip in names else -1
 
-    def compute(self, x_px: np.ndarray, y_px: np.ndarray, valid: np.ndarray
-                ) -> tuple[dict[str, LeafPose], float, bool]:
+    def compute(
+        self, x_px: np.ndarray, y_px: np.ndarray, valid: np.ndarray
+    ) -> tuple[dict[str, LeafPose], float, bool]:
         cal = self.cal
-        u, v = cal.rotate_up(x_px, y_px)           # axis-aligned, y up, px
-        xm, ym = cal.to_mm(x_px, y_px)             # NaN without scale/origin
+        u, v = cal.rotate_up(x_px, y_px)  # axis-aligned, y up, px
+        xm, ym = cal.to_mm(x_px, y_px)  # NaN without scale/origin
         poses = {}
         for leaf in LEAVES:
             ix = self._idx[leaf]
@@ -78,8 +84,13 @@ class LeafKinematics:
             poses[leaf] = LeafPose(True, lamina, chord, xc, yc, defl)
         sep, sep_ok = NAN, False
         nat = self._idx[LEAVES[0]]
-        if (cal.has_scale and self._a_tip >= 0 and LEAVES[0] in self.leaves
-                and valid[self._a_tip] and all(valid[i] for i in nat)):
+        if (
+            cal.has_scale
+            and self._a_tip >= 0
+            and LEAVES[0] in self.leaves
+            and valid[self._a_tip]
+            and all(valid[i] for i in nat)
+        ):
             pts = [(float(xm[i]), float(ym[i])) for i in nat]
             sep = point_to_polyline((float(xm[self._a_tip]), float(ym[self._a_tip])), pts) * 1e-3
             sep_ok = True

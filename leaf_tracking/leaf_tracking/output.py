@@ -13,13 +13,24 @@ from leaf_common.atomic import atomic_open
 from .config import LEAVES
 from .session import FrameResult
 
-MARKER_COLUMNS = ("frame", "t_s", "marker", "x_px", "y_px", "valid", "x_mm", "y_mm", "quality",
-                  "dropped_before")
-_LEAF_FIELDS = ("valid", "lamina_angle_rad", "chord_angle_rad", "x_c_m", "y_c_m",
-                "deflection_m")
-LEAF_COLUMNS = (("frame", "t_s", "dropped_before")
-                + tuple(f"{leaf}_{f}" for leaf in LEAVES for f in _LEAF_FIELDS)
-                + ("separation_m", "separation_valid"))
+MARKER_COLUMNS = (
+    "frame",
+    "t_s",
+    "marker",
+    "x_px",
+    "y_px",
+    "valid",
+    "x_mm",
+    "y_mm",
+    "quality",
+    "dropped_before",
+)
+_LEAF_FIELDS = ("valid", "lamina_angle_rad", "chord_angle_rad", "x_c_m", "y_c_m", "deflection_m")
+LEAF_COLUMNS = (
+    ("frame", "t_s", "dropped_before")
+    + tuple(f"{leaf}_{f}" for leaf in LEAVES for f in _LEAF_FIELDS)
+    + ("separation_m", "separation_valid")
+)
 
 
 def _f(v: float, digits: int) -> str:
@@ -34,12 +45,16 @@ class CsvWriter:
         # Each under a temporary name, renamed when complete; a run that stops on an error
         # keeps what it wrote as <name>.partial (never a file that looks complete).
         self._files = ExitStack()
-        self._ft = self._files.enter_context(atomic_open(tracks, "w", keep_partial=True,
-                                                         newline=""))
+        self._ft = self._files.enter_context(
+            atomic_open(tracks, "w", keep_partial=True, newline="")
+        )
         self._t = csv.writer(self._ft)
         self._t.writerow(MARKER_COLUMNS)
-        self._fl = self._files.enter_context(atomic_open(leaves, "w", keep_partial=True,
-                                                         newline="")) if leaves else None
+        self._fl = (
+            self._files.enter_context(atomic_open(leaves, "w", keep_partial=True, newline=""))
+            if leaves
+            else None
+        )
         self._l = csv.writer(self._fl) if self._fl else None
         if self._l:
             self._l.writerow(LEAF_COLUMNS)
@@ -47,15 +62,32 @@ class CsvWriter:
     def write(self, r: FrameResult) -> None:
         t = _f(r.t_s, 6)
         for i, name in enumerate(r.names):
-            self._t.writerow((r.frame_index, t, name, f"{r.x_px[i]:.3f}", f"{r.y_px[i]:.3f}",
-                              int(r.valid[i]), _f(r.x_mm[i], 4), _f(r.y_mm[i], 4),
-                              f"{r.quality[i]:.3f}", r.dropped_before))
+            self._t.writerow(
+                (
+                    r.frame_index,
+                    t,
+                    name,
+                    f"{r.x_px[i]:.3f}",
+                    f"{r.y_px[i]:.3f}",
+                    int(r.valid[i]),
+                    _f(r.x_mm[i], 4),
+                    _f(r.y_mm[i], 4),
+                    f"{r.quality[i]:.3f}",
+                    r.dropped_before,
+                )
+            )
         if self._l:
             row: list[object] = [r.frame_index, t, r.dropped_before]
             for leaf in LEAVES:
                 p = r.leaves[leaf]
-                row += [int(p.valid), _f(p.lamina_angle_rad, 6), _f(p.chord_angle_rad, 6),
-                        _f(p.x_c_m, 7), _f(p.y_c_m, 7), _f(p.deflection_m, 7)]
+                row += [
+                    int(p.valid),
+                    _f(p.lamina_angle_rad, 6),
+                    _f(p.chord_angle_rad, 6),
+                    _f(p.x_c_m, 7),
+                    _f(p.y_c_m, 7),
+                    _f(p.deflection_m, 7),
+                ]
             row += [_f(r.separation_m, 7), int(r.separation_valid)]
             self._l.writerow(row)
 

@@ -6,8 +6,16 @@ import cv2
 import numpy as np
 
 # BGR colours per marker (cycled), chosen to stay distinct on gray frames
-_COLOURS = ((0, 200, 255), (0, 255, 0), (255, 128, 0), (255, 0, 255), (0, 0, 255),
-            (255, 255, 0), (128, 255, 128), (200, 100, 255))
+_COLOURS = (
+    (0, 200, 255),
+    (0, 255, 0),
+    (255, 128, 0),
+    (255, 0, 255),
+    (0, 0, 255),
+    (255, 255, 0),
+    (128, 255, 128),
+    (200, 100, 255),
+)
 
 
 def to_bgr8(gray: np.ndarray) -> np.ndarray:
@@ -19,9 +27,16 @@ def to_bgr8(gray: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(gray, cv2.COLOR_GRAY2BGR)
 
 
-def annotate(gray: np.ndarray, names, x_px, y_px, valid, radius_px: float = 4.0,
-             tracks: dict[str, list[tuple[float, float]]] | None = None,
-             scale: int = 1) -> np.ndarray:
+def annotate(
+    gray: np.ndarray,
+    names,
+    x_px,
+    y_px,
+    valid,
+    radius_px: float = 4.0,
+    tracks: dict[str, list[tuple[float, float]]] | None = None,
+    scale: int = 1,
+) -> np.ndarray:
     """BGR image with each marker circled (solid: valid, cross: invalid/predicted), labelled,
     and optionally its track drawn as a polyline."""
     img = to_bgr8(gray)
@@ -39,9 +54,22 @@ def annotate(gray: np.ndarray, names, x_px, y_px, valid, radius_px: float = 4.0,
         if valid[i]:
             cv2.circle(img, c, r, col, 1, cv2.LINE_AA, sh)
         else:
-            cv2.drawMarker(img, (int(x_px[i] * scale), int(y_px[i] * scale)), col,
-                           cv2.MARKER_TILTED_CROSS, int(3 * radius_px * scale), 1)
-        cv2.putText(img, name, (int(x_px[i] * scale + (radius_px + 5) * scale),
-                                int(y_px[i] * scale - 4)), cv2.FONT_HERSHEY_SIMPLEX,
-                    0.4 + 0.1 * scale, col, 1, cv2.LINE_AA)
+            cv2.drawMarker(
+                img,
+                (int(x_px[i] * scale), int(y_px[i] * scale)),
+                col,
+                cv2.MARKER_TILTED_CROSS,
+                int(3 * radius_px * scale),
+                1,
+            )
+        cv2.putText(
+            img,
+            name,
+            (int(x_px[i] * scale + (radius_px + 5) * scale), int(y_px[i] * scale - 4)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4 + 0.1 * scale,
+            col,
+            1,
+            cv2.LINE_AA,
+        )
     return img

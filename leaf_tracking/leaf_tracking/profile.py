@@ -17,8 +17,8 @@ import math
 import numpy as np
 from scipy.special import erfc
 
-NB = 256                 # table bins over d^2
-S_DEFAULT = 0.9          # edge width when the first frame cannot tell [px]
+NB = 256  # table bins over d^2
+S_DEFAULT = 0.9  # edge width when the first frame cannot tell [px]
 
 
 def edge(d: np.ndarray, radius: float, s: float) -> np.ndarray:
@@ -38,8 +38,9 @@ def tables(radius: float, s: float) -> tuple[np.ndarray, np.ndarray, float]:
     return e, de_dd2, float(d2max)
 
 
-def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
-                sign: float) -> tuple[float, float]:
+def fit_profile(
+    img: np.ndarray, x: float, y: float, radius: float, sign: float
+) -> tuple[float, float]:
     """(R, s) of the marker centred near (x, y): damped Gauss-Newton on (c_x, c_y, A, B, R, s)
     over the disc + rim, starting from the configured radius (which may be off by half);
     falls back to (radius, S_DEFAULT) when the fit does not settle inside sane bounds
@@ -65,8 +66,16 @@ def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
         e = edge(d, p[4], p[5])
         g = np.exp(-((d - p[4]) ** 2) / (2 * p[5] ** 2)) / (math.sqrt(2 * math.pi) * p[5])
         dd = np.maximum(d, 1e-6)
-        jac = np.column_stack([p[2] * g * (X - p[0]) / dd, p[2] * g * (Y - p[1]) / dd, e,
-                               np.ones_like(e), p[2] * g, p[2] * g * (d - p[4]) / p[5]])
+        jac = np.column_stack(
+            [
+                p[2] * g * (X - p[0]) / dd,
+                p[2] * g * (Y - p[1]) / dd,
+                e,
+                np.ones_like(e),
+                p[2] * g,
+                p[2] * g * (d - p[4]) / p[5],
+            ]
+        )
         r = v - (p[3] + p[2] * e)
         try:
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(6), jac.T @ r)
@@ -79,7 +88,11 @@ def fit_profile(img: np.ndarray, x: float, y: float, radius: float,
         p[5] = min(max(abs(p[5]), 0.2), 4.0)
         if np.abs(step[[0, 1, 4, 5]]).max() < 1e-4:
             break
-    if not (0.4 * radius <= p[4] <= 2.5 * radius and 0.3 <= p[5] <= 3.0 and p[2] > 0
-            and math.hypot(p[0] - x, p[1] - y) < radius):
+    if not (
+        0.4 * radius <= p[4] <= 2.5 * radius
+        and 0.3 <= p[5] <= 3.0
+        and p[2] > 0
+        and math.hypot(p[0] - x, p[1] - y) < radius
+    ):
         return radius, S_DEFAULT
     return float(p[4]), float(p[5])

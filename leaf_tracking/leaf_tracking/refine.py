@@ -35,9 +35,27 @@ def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
 
 
 @numba.njit(cache=True, nogil=True)
-def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac,
-                   comp_x, comp_y, excl_x, excl_y, excl_r2, out, want_noise, prof, dprof,
-                   d2max):
+def refine_markers(
+    img,
+    idx,
+    px,
+    py,
+    search,
+    rmask,
+    sign,
+    ref_contrast,
+    thr_frac,
+    comp_x,
+    comp_y,
+    excl_x,
+    excl_y,
+    excl_r2,
+    out,
+    want_noise,
+    prof,
+    dprof,
+    d2max,
+):
     """For each marker k in idx: search the signal peak (3x3 mean of sign*img, minus a small
     penalty growing with the distance to the prediction, so that of two similar blobs the nearer
     wins) within +-search[k] of (px[k], py[k]); take the background as the mean of a ring around
@@ -61,8 +79,11 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
     ler = np.empty(nexcl)
     sec_s = np.empty(8)
     sec_n = np.empty(8)
-    diffs = np.empty(4 * int(math.ceil(np.max(rmask) + 3.5)) ** 2 + 16) if idx.shape[0] else \
-        np.empty(1)
+    diffs = (
+        np.empty(4 * int(math.ceil(np.max(rmask) + 3.5)) ** 2 + 16)
+        if idx.shape[0]
+        else np.empty(1)
+    )
     for n in range(idx.shape[0]):
         k = idx[n]
         out[k, OK] = 0.0
@@ -142,8 +163,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
                 if _excluded(j, i, bj, bi, c_x, c_y, e_x, e_y, e_r):
                     continue
                 v = sg * img[i, j]
-                q = (4 if di < 0 else 0) + (2 if dj < 0 else 0) + (1 if abs(dj) > abs(di)
-                                                                   else 0)
+                q = (4 if di < 0 else 0) + (2 if dj < 0 else 0) + (1 if abs(dj) > abs(di) else 0)
                 sec_s[q] += v
                 sec_n[q] += 1.0
                 nb += 1
@@ -216,9 +236,10 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
             if shift < 1e-4:  # 0.01 px: the thresholded centroid barely depends on the disk
                 break
         if d2max[k] > 0.0 and area > 0:
-            fx, fy = _fit_profile(img, ex, ey, sg, contrast, bg, prof[k], dprof[k], d2max[k],
-                                  c_x, c_y, e_x, e_y, e_r)
-            if (fx - ex) ** 2 + (fy - ey) ** 2 < 2.25:   # a fit that ran away: keep centroid
+            fx, fy = _fit_profile(
+                img, ex, ey, sg, contrast, bg, prof[k], dprof[k], d2max[k], c_x, c_y, e_x, e_y, e_r
+            )
+            if (fx - ex) ** 2 + (fy - ey) ** 2 < 2.25:  # a fit that ran away: keep centroid
                 ex = fx
                 ey = fy
         # reported contrast: mean over the inner disc (0.6 r) at the centre found minus the
@@ -244,7 +265,7 @@ def refine_markers(img, idx, px, py, search, rmask, sign, ref_contrast, thr_frac
 
 
 EMPTY = np.zeros(0, np.float64)
-NO_PROFILE = (np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))   # centroid only
+NO_PROFILE = (np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))  # centroid only
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -313,7 +334,7 @@ def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y,
                 e = tab[t] * (1.0 - f) + tab[t + 1] * f
                 de = dtab[t] * (1.0 - f) + dtab[t + 1] * f
                 r = sg * img[i, j] - (bg + amp * e)
-                j0_ = -2.0 * amp * de * dx   # d model / d cx
+                j0_ = -2.0 * amp * de * dx  # d model / d cx
                 j1_ = -2.0 * amp * de * dy
                 jj = (j0_, j1_, e, 1.0)
                 for p in range(4):

@@ -41,8 +41,9 @@ class TrackingSession:
         self.dropped = DroppedFrameDetector(self.fps)
         self._index = -1
 
-    def process(self, frame: np.ndarray, counter: int | None = None,
-                t_s: float | None = None) -> FrameResult:
+    def process(
+        self, frame: np.ndarray, counter: int | None = None, t_s: float | None = None
+    ) -> FrameResult:
         dropped = self.dropped.update(counter, t_s)
         self._index += 1 + dropped
         if t_s is None:
@@ -50,6 +51,18 @@ class TrackingSession:
         m = self.tracker.step(frame, gap=1 + dropped)
         xm, ym = self.config.calibration.to_mm(m.x_px, m.y_px)
         poses, sep, sep_ok = self.kin.compute(m.x_px, m.y_px, m.valid)
-        return FrameResult(self._index if counter is None else int(counter), float(t_s), dropped,
-                           self.config.names, m.x_px, m.y_px, xm, ym, m.quality, m.valid, poses,
-                           sep, sep_ok)
+        return FrameResult(
+            self._index if counter is None else int(counter),
+            float(t_s),
+            dropped,
+            self.config.names,
+            m.x_px,
+            m.y_px,
+            xm,
+            ym,
+            m.quality,
+            m.valid,
+            poses,
+            sep,
+            sep_ok,
+        )

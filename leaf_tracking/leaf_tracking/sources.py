@@ -45,9 +45,9 @@ def _workers() -> int:
 
 @dataclass
 class SourceFrame:
-    index: int                 # position in the source, from 0
-    counter: int | None        # the camera's frame number where the source has one
-    image: np.ndarray          # as decoded: 2-D mono (8/16 bit) or BGR
+    index: int  # position in the source, from 0
+    counter: int | None  # the camera's frame number where the source has one
+    image: np.ndarray  # as decoded: 2-D mono (8/16 bit) or BGR
 
 
 def ordered_map(fn: Callable, items: Iterable, workers: int, depth: int = 8) -> Iterator:
@@ -113,15 +113,18 @@ class FolderSource:
         self.path = Path(folder)
         files = [p for p in self.path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES]
         if not files:
-            raise TrackingError(f"image folder {self.path}: no files ending in "
-                                f"{', '.join(IMAGE_SUFFIXES)}")
+            raise TrackingError(
+                f"image folder {self.path}: no files ending in {', '.join(IMAGE_SUFFIXES)}"
+            )
         nums = [_DIGITS.search(p.stem) for p in files]
         if all(nums):
             order = sorted(zip((int(m.group(1)) for m in nums), files))
             counters = [c for c, _ in order]
             if len(set(counters)) != len(counters):
-                raise TrackingError(f"image folder {self.path}: two files carry the same frame "
-                                    "number; keep one sequence per folder")
+                raise TrackingError(
+                    f"image folder {self.path}: two files carry the same frame "
+                    "number; keep one sequence per folder"
+                )
             self.files = [f for _, f in order]
             self.counters: list[int | None] = list(counters)
         else:
@@ -130,8 +133,9 @@ class FolderSource:
         self.container_fps = None
         # Decoders (PNG, JPEG, compressed TIFF) run in parallel; plain reads (uncompressed TIFF,
         # BMP, PGM) are mostly Python and file calls, slower in threads (the GIL) than in one.
-        self.workers = workers if workers is not None else (
-            1 if _plain(self.files[0]) else _workers())
+        self.workers = (
+            workers if workers is not None else (1 if _plain(self.files[0]) else _workers())
+        )
 
     def __len__(self) -> int:
         return len(self.files)
@@ -169,8 +173,10 @@ class VideoSource:
                 self.codec_tag = s.codec_context.codec_tag
                 self.width, self.height = s.width, s.height
         except av.FFmpegError as e:
-            raise TrackingError(f"video {self.path}: cannot open it ({e}); export an image "
-                                "folder (TIFF/PNG) or an AVI/MKV instead") from None
+            raise TrackingError(
+                f"video {self.path}: cannot open it ({e}); export an image "
+                "folder (TIFF/PNG) or an AVI/MKV instead"
+            ) from None
 
     def __len__(self) -> int:
         return max(self._n, 0)
@@ -195,8 +201,10 @@ class VideoSource:
                 except StopIteration:
                     return
                 except av.FFmpegError as e:
-                    raise TrackingError(f"video {self.path}: frame {i} cannot be decoded ({e}); "
-                                        f"the frames before it were delivered") from None
+                    raise TrackingError(
+                        f"video {self.path}: frame {i} cannot be decoded ({e}); "
+                        f"the frames before it were delivered"
+                    ) from None
                 yield SourceFrame(i, None, self._array(fr))
                 i += 1
 
@@ -206,8 +214,10 @@ class VideoSource:
         h, w = self.height, self.width
         for i, buf in enumerate(self._packets()):
             if buf.size != w * h:
-                raise TrackingError(f"video {self.path}: frame {i} holds {buf.size} bytes, "
-                                    f"not {w}x{h}; the file is truncated or not raw mono")
+                raise TrackingError(
+                    f"video {self.path}: frame {i} holds {buf.size} bytes, "
+                    f"not {w}x{h}; the file is truncated or not raw mono"
+                )
             yield SourceFrame(i, None, buf.reshape(h, w))
 
     def _packets(self) -> Iterator[np.ndarray]:
@@ -230,13 +240,16 @@ class VideoSource:
     def _jpeg_packets(self, flag: int) -> Iterator[SourceFrame]:
         """MJPG: FFmpeg only demuxes, OpenCV decodes several frames at a time in threads
         (FFmpeg's mjpeg decoder runs one frame at a time: 1280x1024 ~250 fps vs ~550)."""
+
         def decode(buf: np.ndarray) -> np.ndarray | None:
             return cv2.imdecode(buf, flag)
 
         for i, img in enumerate(ordered_map(decode, self._packets(), _workers(), 16)):
             if img is None:
-                raise TrackingError(f"video {self.path}: frame {i} (JPEG) cannot be decoded; "
-                                    "the frames before it were delivered")
+                raise TrackingError(
+                    f"video {self.path}: frame {i} (JPEG) cannot be decoded; "
+                    "the frames before it were delivered"
+                )
             yield SourceFrame(i, None, img)
 
     def _array(self, fr: av.VideoFrame) -> np.ndarray:
@@ -311,8 +324,9 @@ def open_source(path: str | Path, mono: bool = False) -> FolderSource | VideoSou
     raise TrackingError(f"source {p}: neither a video file nor an image folder")
 
 
-def prefetch(frames: Iterator[SourceFrame] | FolderSource | VideoSource,
-             depth: int = 16) -> Iterator[SourceFrame]:
+def prefetch(
+    frames: Iterator[SourceFrame] | FolderSource | VideoSource, depth: int = 16
+) -> Iterator[SourceFrame]:
     """Decode in a background thread while the caller tracks: the decoders (FFmpeg, OpenCV,
     file reads) release the GIL, so on 2 cores decoding and tracking overlap. Errors of the
     decoder are re-raised in the caller; leaving the loop early stops the thread."""

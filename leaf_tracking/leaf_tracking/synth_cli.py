@@ -24,14 +24,21 @@ from .synthetic import leaf_scene, render_markers
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="synth_video", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="synth_video",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("out_dir")
     ap.add_argument("--frames", type=int, default=900)
     ap.add_argument("--fps", type=float, default=900.0, help="true frame rate of the scene")
-    ap.add_argument("--format", choices=("raw", "avi", "tif", "png"), default="avi",
-                    help="raw = uncompressed mono AVI, avi = MJPG video (lossy), tif/png = "
-                    "numbered image folder")
+    ap.add_argument(
+        "--format",
+        choices=("raw", "avi", "tif", "png"),
+        default="avi",
+        help="raw = uncompressed mono AVI, avi = MJPG video (lossy), tif/png = "
+        "numbered image folder",
+    )
     ap.add_argument("--size", default="640x480", help="WIDTHxHEIGHT [px]")
     ap.add_argument("--noise", type=float, default=4.0, help="noise std [grey levels]")
     ap.add_argument("--seed", type=int, default=0)
@@ -41,8 +48,11 @@ def main(argv: list[str] | None = None) -> int:
         if not (160 <= w <= 8192 and 120 <= h <= 8192) or a.frames < 1 or a.fps <= 0:
             raise ValueError
     except ValueError:
-        print(f"synth_video: error: --size {a.size!r} must be WxH within 160x120..8192x8192, "
-              f"--frames >= 1, --fps > 0", file=sys.stderr)
+        print(
+            f"synth_video: error: --size {a.size!r} must be WxH within 160x120..8192x8192, "
+            f"--frames >= 1, --fps > 0",
+            file=sys.stderr,
+        )
         return 2
     out = Path(a.out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -53,8 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.format in ("avi", "raw"):
         # the container says 30 fps, as many high-speed exports do: the true rate is --fps
         fourcc = cv2.VideoWriter_fourcc(*("MJPG" if a.format == "avi" else "Y800"))
-        writer = cv2.VideoWriter(str(out / "leaves.avi"), cv2.CAP_FFMPEG, fourcc, 30, (w, h),
-                                 isColor=False)
+        writer = cv2.VideoWriter(
+            str(out / "leaves.avi"), cv2.CAP_FFMPEG, fourcc, 30, (w, h), isColor=False
+        )
         if not writer.isOpened():
             print(f"synth_video: error: OpenCV cannot write {a.format} AVI here", file=sys.stderr)
             return 2
@@ -66,8 +77,13 @@ def main(argv: list[str] | None = None) -> int:
             tw = csv.writer(f)
             tw.writerow(("frame", "marker", "x_px", "y_px"))
             for k in range(a.frames):
-                t = leaf_scene(k / a.fps, origin_px=origin, length_px=200.0 * scale,
-                               pivot_gap_px=30.0 * scale, min_gap_px=10.0 * scale)
+                t = leaf_scene(
+                    k / a.fps,
+                    origin_px=origin,
+                    length_px=200.0 * scale,
+                    pivot_gap_px=30.0 * scale,
+                    min_gap_px=10.0 * scale,
+                )
                 img = render_markers((h, w), t, 4.0 * scale, "dark", a.noise, 1.0, 1.0, rng)
                 if writer is not None:
                     writer.write(img)
@@ -82,10 +98,16 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if writer is not None:
             writer.release()
-    cfg = {"fps": a.fps, "defaults": {"radius_px": round(4.0 * scale, 2), "polarity": "dark"},
-           "markers": {n: [round(x, 1), round(y, 1)] for n, (x, y) in first.items()},
-           "calibration": {"mm_per_px": round(0.1 / scale, 4),
-                           "origin_px": [origin[0], origin[1]], "axis_angle_deg": 0.0}}
+    cfg = {
+        "fps": a.fps,
+        "defaults": {"radius_px": round(4.0 * scale, 2), "polarity": "dark"},
+        "markers": {n: [round(x, 1), round(y, 1)] for n, (x, y) in first.items()},
+        "calibration": {
+            "mm_per_px": round(0.1 / scale, 4),
+            "origin_px": [origin[0], origin[1]],
+            "axis_angle_deg": 0.0,
+        },
+    }
     (out / "markers.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
     src = out / ("leaves.avi" if writer is not None else "frames")
     print(f"wrote {src}, {out / 'markers.yaml'} and {out / 'truth.csv'} ({a.frames} frames)")

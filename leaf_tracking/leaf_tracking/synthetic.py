@@ -17,11 +17,20 @@ from .errors import TrackingError
 _POLARITIES = ("dark", "bright")
 
 
-def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, float] | None],
-                   radius_px: float = 4.0, polarity: str = "dark", noise_std: float = 0.0,
-                   blur: float = 0.0, brightness: float = 1.0,
-                   rng: np.random.Generator | None = None, *, background: float | None = None,
-                   contrast: float = 140.0, dtype: type = np.uint8) -> np.ndarray:
+def render_markers(
+    shape: tuple[int, int],
+    markers: Mapping[str, tuple[float, float] | None],
+    radius_px: float = 4.0,
+    polarity: str = "dark",
+    noise_std: float = 0.0,
+    blur: float = 0.0,
+    brightness: float = 1.0,
+    rng: np.random.Generator | None = None,
+    *,
+    background: float | None = None,
+    contrast: float = 140.0,
+    dtype: type = np.uint8,
+) -> np.ndarray:
     """Render one grayscale frame of round markers.
 
     shape: (height, width) in px. markers: name -> (x_px, y_px) centre, or None for a marker
@@ -41,7 +50,8 @@ def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, fl
         raise TrackingError(f"radius_px={radius_px}: must be > 0")
     if noise_std < 0 or blur < 0 or brightness < 0:
         raise TrackingError(
-            f"noise_std={noise_std}, blur={blur}, brightness={brightness}: must all be >= 0")
+            f"noise_std={noise_std}, blur={blur}, brightness={brightness}: must all be >= 0"
+        )
     if noise_std > 0 and rng is None:
         raise TrackingError("noise_std > 0 needs rng (a numpy Generator) for reproducible frames")
     if dtype not in (np.uint8, np.uint16):
@@ -65,14 +75,15 @@ def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, fl
         # 8x8 supersampling of the disk edge: area coverage per pixel, symmetric about (x, y),
         # so the rendered blob's centroid is the true centre to < 0.01 px.
         sub = (np.arange(8, dtype=np.float32) - 3.5) / 8.0
-        yy = (np.arange(i0, i1, dtype=np.float32)[:, None, None, None] + sub[None, None, :, None])
-        xx = (np.arange(j0, j1, dtype=np.float32)[None, :, None, None] + sub[None, None, None, :])
-        cover = (((xx - x) ** 2 + (yy - y) ** 2) <= radius_px ** 2).mean(axis=(2, 3))
+        yy = np.arange(i0, i1, dtype=np.float32)[:, None, None, None] + sub[None, None, :, None]
+        xx = np.arange(j0, j1, dtype=np.float32)[None, :, None, None] + sub[None, None, None, :]
+        cover = (((xx - x) ** 2 + (yy - y) ** 2) <= radius_px**2).mean(axis=(2, 3))
         patch = img[i0:i1, j0:j1]
         patch += sign * contrast * cover.astype(np.float32)
     if blur > 0:
-        img = cv2.GaussianBlur(img, (0, 0), sigmaX=blur, sigmaY=blur,
-                               borderType=cv2.BORDER_REPLICATE)
+        img = cv2.GaussianBlur(
+            img, (0, 0), sigmaX=blur, sigmaY=blur, borderType=cv2.BORDER_REPLICATE
+        )
     img *= np.float32(brightness)
     if noise_std > 0:
         img += np.float32(noise_std) * rng.standard_normal((h, w), dtype=np.float32)
@@ -81,9 +92,15 @@ def render_markers(shape: tuple[int, int], markers: Mapping[str, tuple[float, fl
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 
-def leaf_scene(t_s: float, origin_px: tuple[float, float] = (150.0, 240.0),
-               length_px: float = 200.0, pivot_gap_px: float = 30.0, min_gap_px: float = 10.0,
-               freq_hz: float = 6.0, sway_rad: float = 0.15) -> dict[str, tuple[float, float]]:
+def leaf_scene(
+    t_s: float,
+    origin_px: tuple[float, float] = (150.0, 240.0),
+    length_px: float = 200.0,
+    pivot_gap_px: float = 30.0,
+    min_gap_px: float = 10.0,
+    freq_hz: float = 6.0,
+    sway_rad: float = 0.15,
+) -> dict[str, tuple[float, float]]:
     """Marker centres of a flapping leaf pair at time t_s (image coordinates, y down).
 
     The natural lamina hangs from a pivot pivot_gap_px/2 above origin_px, the artificial one
@@ -92,17 +109,22 @@ def leaf_scene(t_s: float, origin_px: tuple[float, float] = (150.0, 240.0),
     tip markers sit at 0.2, 0.6 and 1.0 x length_px from each pivot. Not a mechanical model: a
     ground-truth trajectory for tests and benchmarks."""
     if not 0 <= min_gap_px < pivot_gap_px:
-        raise TrackingError(f"min_gap_px={min_gap_px}: must be in [0, pivot_gap_px="
-                            f"{pivot_gap_px})")
+        raise TrackingError(
+            f"min_gap_px={min_gap_px}: must be in [0, pivot_gap_px={pivot_gap_px})"
+        )
     w = 2 * np.pi * freq_hz * t_s
     phi = np.arcsin((pivot_gap_px - min_gap_px) / (2 * length_px)) * (1 - np.cos(w)) / 2
     psi = sway_rad * np.sin(w + 0.7)
     out = {}
-    for leaf, dy, ang in (("natural", -pivot_gap_px / 2, psi - phi),
-                          ("artificial", pivot_gap_px / 2, psi + phi)):
+    for leaf, dy, ang in (
+        ("natural", -pivot_gap_px / 2, psi - phi),
+        ("artificial", pivot_gap_px / 2, psi + phi),
+    ):
         for part, f in (("base", 0.2), ("center", 0.6), ("tip", 1.0)):
             r = f * length_px
             # ang is measured y-up (counter-clockwise), image rows grow downwards
-            out[f"{leaf}_{part}"] = (float(origin_px[0] + r * np.cos(ang)),
-                                     float(origin_px[1] + dy - r * np.sin(ang)))
+            out[f"{leaf}_{part}"] = (
+                float(origin_px[0] + r * np.cos(ang)),
+                float(origin_px[1] + dy - r * np.sin(ang)),
+            )
     return out

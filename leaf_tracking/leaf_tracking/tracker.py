@@ -51,8 +51,9 @@ class MarkerTracker:
         self._r = np.array([m.radius_px for m in config.markers], float)
         self._sign = np.array([-1.0 if m.polarity == "dark" else 1.0 for m in config.markers])
         self._rmask = 1.5 * self._r + 2.0
-        self._search = (np.full(n, p.search_px) if p.search_px is not None
-                        else np.maximum(2.0 * self._r, 6.0))
+        self._search = (
+            np.full(n, p.search_px) if p.search_px is not None else np.maximum(2.0 * self._r, 6.0)
+        )
         self._x = np.array([m.x_px for m in config.markers], float)
         self._y = np.array([m.y_px for m in config.markers], float)
         self._vx = np.zeros(n)
@@ -62,13 +63,13 @@ class MarkerTracker:
         self._ref_c = np.zeros(n)
         self._ref_a = np.zeros(n)
         self._out = np.zeros((n, rf.N_OUT))
-        self._seen_x = self._x.copy()      # where each marker was last valid
+        self._seen_x = self._x.copy()  # where each marker was last valid
         self._seen_y = self._y.copy()
-        self._since = np.zeros(n)          # frames elapsed since then
+        self._since = np.zeros(n)  # frames elapsed since then
         self._geom: LeafGeometry | None = None
         self.profile_rs = np.column_stack([self._r, np.full(n, S_DEFAULT)])  # R, s per marker
-        self._prof, self._dprof, self._d2max = rf.NO_PROFILE   # until the first frame
-        self._next_joint = 0               # frame of the next joint re-acquisition
+        self._prof, self._dprof, self._d2max = rf.NO_PROFILE  # until the first frame
+        self._next_joint = 0  # frame of the next joint re-acquisition
         self.frames = 0
         self.init_failures: list[str] = []
         self._shape: tuple[int, int] | None = None
@@ -85,9 +86,11 @@ class MarkerTracker:
             res = self._initialise(img)
         else:
             if img.shape != self._shape:
-                raise TrackingError(f"frame {self.frames}: size {img.shape[1]}x{img.shape[0]} "
-                                    f"differs from the first frame's "
-                                    f"{self._shape[1]}x{self._shape[0]}")
+                raise TrackingError(
+                    f"frame {self.frames}: size {img.shape[1]}x{img.shape[0]} "
+                    f"differs from the first frame's "
+                    f"{self._shape[1]}x{self._shape[0]}"
+                )
             res = self._track(img, int(gap))
         self.frames += 1
         return res
@@ -95,27 +98,56 @@ class MarkerTracker:
     # -- internals ----------------------------------------------------------------------------
     def _run(self, img, idx, px, py, search, comp_x, comp_y, excl, want_noise=False):
         ex, ey, er2 = excl
-        rf.refine_markers(img, idx, px, py, search, self._rmask, self._sign, self._ref_c,
-                          self.config.params.threshold_frac, comp_x, comp_y, ex, ey, er2,
-                          self._out, want_noise, self._prof, self._dprof, self._d2max)
+        rf.refine_markers(
+            img,
+            idx,
+            px,
+            py,
+            search,
+            self._rmask,
+            self._sign,
+            self._ref_c,
+            self.config.params.threshold_frac,
+            comp_x,
+            comp_y,
+            ex,
+            ey,
+            er2,
+            self._out,
+            want_noise,
+            self._prof,
+            self._dprof,
+            self._d2max,
+        )
 
     def _snr_ok(self, o: np.ndarray) -> np.ndarray:
-        return o[..., rf.CONTRAST] >= self.config.params.min_snr * np.maximum(o[..., rf.NOISE],
-                                                                             _NOISE_FLOOR)
+        return o[..., rf.CONTRAST] >= self.config.params.min_snr * np.maximum(
+            o[..., rf.NOISE], _NOISE_FLOOR
+        )
 
     def _initialise(self, img: np.ndarray) -> MarkerFrame:
         p = self.config.params
         n = len(self.names)
         idx = np.arange(n)
         search = np.full(n, float(p.init_search_px))
-        self._run(img, idx, self._x, self._y, search, self._x.copy(), self._y.copy(),
-                  (rf.EMPTY, rf.EMPTY, rf.EMPTY), want_noise=True)
+        self._run(
+            img,
+            idx,
+            self._x,
+            self._y,
+            search,
+            self._x.copy(),
+            self._y.copy(),
+            (rf.EMPTY, rf.EMPTY, rf.EMPTY),
+            want_noise=True,
+        )
         o = self._out
         found = (o[:, rf.OK] > 0) & self._snr_ok(o) & self._in_frame(o)
         if not found.any():
             raise TrackingError(
                 f"first frame: no marker found within init_search_px={p.init_search_px} px of "
-                f"its configured position: {'; '.join(self._describe(k) for k in idx)}")
+                f"its configured position: {'; '.join(self._describe(k) for k in idx)}"
+            )
         self.init_failures = [self._describe(k) for k in idx if not found[k]]
         self._ref_c[found] = o[found, rf.CONTRAST]
         self._ref_a[found] = o[found, rf.AREA]
@@ -127,8 +159,16 @@ class MarkerTracker:
         # the first frame's positions from the profile fit too (noise estimate kept)
         ok = np.flatnonzero(found)
         noise = o[:, rf.NOISE].copy()
-        self._run(img, ok, self._x, self._y, np.full(n, 2.0), self._x.copy(), self._y.copy(),
-                  (rf.EMPTY, rf.EMPTY, rf.EMPTY))
+        self._run(
+            img,
+            ok,
+            self._x,
+            self._y,
+            np.full(n, 2.0),
+            self._x.copy(),
+            self._y.copy(),
+            (rf.EMPTY, rf.EMPTY, rf.EMPTY),
+        )
         self._out[:, rf.NOISE] = noise
         self._x[found] = self._out[found, rf.X]
         self._y[found] = self._out[found, rf.Y]
@@ -145,8 +185,9 @@ class MarkerTracker:
         n = len(self.names)
         rs = self.profile_rs
         for k in np.flatnonzero(found):
-            rs[k] = fit_profile(img, float(self._x[k]), float(self._y[k]), float(self._r[k]),
-                                float(self._sign[k]))
+            rs[k] = fit_profile(
+                img, float(self._x[k]), float(self._y[k]), float(self._r[k]), float(self._sign[k])
+            )
         for k in np.flatnonzero(~found):
             same = found & (self._r == self._r[k])
             if same.any():
@@ -175,16 +216,19 @@ class MarkerTracker:
         where = f"{m.name} at ({m.x_px:.1f}, {m.y_px:.1f})"
         c, noise = o[rf.CONTRAST], max(o[rf.NOISE], _NOISE_FLOOR)
         if o[rf.OK] <= 0 or c <= 0:
-            return (f"{where}: nothing {m.polarity}er than its surroundings there; check the "
-                    "position (x = column, y = row, px) and the polarity")
+            return (
+                f"{where}: nothing {m.polarity}er than its surroundings there; check the "
+                "position (x = column, y = row, px) and the polarity"
+            )
         if not self._in_frame(o, self._r[k]):
-            return (f"{where}: its disc (radius_px={m.radius_px:g}) is not wholly inside the "
-                    "frame")
+            return f"{where}: its disc (radius_px={m.radius_px:g}) is not wholly inside the frame"
         if c < p.min_snr * noise:
-            return (f"{where}: {m.polarity} contrast {c:.1f} is only {c / noise:.2f} x the "
-                    f"pixel noise {noise:.1f}, below min_snr={p.min_snr:g}; if the marker is "
-                    "there, lower min_snr (--min-snr, or tracking: {min_snr: ...}); a start on "
-                    "empty background measures ~0.5")
+            return (
+                f"{where}: {m.polarity} contrast {c:.1f} is only {c / noise:.2f} x the "
+                f"pixel noise {noise:.1f}, below min_snr={p.min_snr:g}; if the marker is "
+                "there, lower min_snr (--min-snr, or tracking: {min_snr: ...}); a start on "
+                "empty background measures ~0.5"
+            )
         return f"{where}: {m.polarity} contrast {c:.1f}, noise {noise:.1f}"
 
     def _quality(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -219,8 +263,12 @@ class MarkerTracker:
             q, c_ratio, a_ratio = self._quality(tracked)
             o = self._out[tracked]
             jump = np.hypot(o[:, rf.X] - px[tracked], o[:, rf.Y] - py[tracked])
-            ok = ((o[:, rf.OK] > 0) & (c_ratio >= p.min_contrast) & (a_ratio >= 0.25)
-                  & (jump <= 1.5 * search0[tracked]))
+            ok = (
+                (o[:, rf.OK] > 0)
+                & (c_ratio >= p.min_contrast)
+                & (a_ratio >= 0.25)
+                & (jump <= 1.5 * search0[tracked])
+            )
             valid[tracked] = ok
             quality[tracked] = q
             newx[tracked[ok]] = o[ok, rf.X]
@@ -235,12 +283,13 @@ class MarkerTracker:
                 search = search0.copy()
                 search[recent] = np.minimum(grow, p.max_search_px)
                 self._recover(img, recent, px, py, search, valid, quality, newx, newy)
-            due = ((self._since[lost] > p.reacquire_gap) | (self._lost[lost] >= p.reacquire_after))
+            due = (self._since[lost] > p.reacquire_gap) | (self._lost[lost] >= p.reacquire_after)
             if (due & ~valid[lost]).any() and self.frames >= self._next_joint:
                 # every marker still lost takes part, so that none takes another's blob
                 self._next_joint = self.frames + p.reacquire_every
-                self._reacquire(img, lost[~valid[lost]], px, py, search0, valid, quality,
-                                newx, newy)
+                self._reacquire(
+                    img, lost[~valid[lost]], px, py, search0, valid, quality, newx, newy
+                )
         self._check_geometry(valid, quality, newx, newy, px, py)
         inside = self._in_frame(self._out)
         if not inside[valid].all():
@@ -267,8 +316,12 @@ class MarkerTracker:
         p = self.config.params
         q, c_ratio, a_ratio = self._quality(k)
         o = self._out[k]
-        ok = ((o[:, rf.OK] > 0) & (c_ratio >= p.recover_contrast) & (a_ratio >= 0.4)
-              & self._snr_ok(o))
+        ok = (
+            (o[:, rf.OK] > 0)
+            & (c_ratio >= p.recover_contrast)
+            & (a_ratio >= 0.4)
+            & self._snr_ok(o)
+        )
         valid[k] = ok
         quality[k] = q
         newx[k[ok]] = o[ok, rf.X]
@@ -279,8 +332,17 @@ class MarkerTracker:
         comp_y = np.full(len(px), _FAR)
         comp_x[lost] = px[lost]
         comp_y[lost] = py[lost]
-        self._run(img, lost, px, py, search, comp_x, comp_y,
-                  self._exclusions(valid, newx, newy), want_noise=True)
+        self._run(
+            img,
+            lost,
+            px,
+            py,
+            search,
+            comp_x,
+            comp_y,
+            self._exclusions(valid, newx, newy),
+            want_noise=True,
+        )
         self._accept_recovery(lost, valid, quality, newx, newy)
 
     def _candidates(self, img, ks, valid, newx, newy) -> tuple[np.ndarray, np.ndarray]:
@@ -299,14 +361,27 @@ class MarkerTracker:
             out = np.zeros((m, rf.N_OUT))
             sign = np.full(m, -1.0 if pol == "dark" else 1.0)
             rep = same[0]
-            rf.refine_markers(img, np.arange(m), blobs[:, 0].copy(), blobs[:, 1].copy(),
-                              np.full(m, max(r, 3.0)), np.full(m, 1.5 * r + 2.0), sign,
-                              np.full(m, float(self._ref_c[same].mean())),
-                              self.config.params.threshold_frac, np.full(m, _FAR),
-                              np.full(m, _FAR), ex, ey, er2, out, True,
-                              np.repeat(self._prof[rep:rep + 1], m, axis=0),
-                              np.repeat(self._dprof[rep:rep + 1], m, axis=0),
-                              np.full(m, self._d2max[rep]))
+            rf.refine_markers(
+                img,
+                np.arange(m),
+                blobs[:, 0].copy(),
+                blobs[:, 1].copy(),
+                np.full(m, max(r, 3.0)),
+                np.full(m, 1.5 * r + 2.0),
+                sign,
+                np.full(m, float(self._ref_c[same].mean())),
+                self.config.params.threshold_frac,
+                np.full(m, _FAR),
+                np.full(m, _FAR),
+                ex,
+                ey,
+                er2,
+                out,
+                True,
+                np.repeat(self._prof[rep : rep + 1], m, axis=0),
+                np.repeat(self._dprof[rep : rep + 1], m, axis=0),
+                np.full(m, self._d2max[rep]),
+            )
             for o in out:
                 if o[rf.OK] > 0:
                     pos.append((o[rf.X], o[rf.Y], pol, r))
@@ -316,10 +391,10 @@ class MarkerTracker:
         rows = np.array(rows)
         keep = np.ones(len(rows), bool)
         xy = np.array([(x, y) for x, y, _, _ in pos])
-        for i in range(len(rows)):   # the same blob refined twice (two kinds): keep one
+        for i in range(len(rows)):  # the same blob refined twice (two kinds): keep one
             if keep[i]:
-                dup = np.hypot(xy[i + 1:, 0] - xy[i, 0], xy[i + 1:, 1] - xy[i, 1]) < 1.0
-                keep[i + 1:][dup] = False
+                dup = np.hypot(xy[i + 1 :, 0] - xy[i, 0], xy[i + 1 :, 1] - xy[i, 1]) < 1.0
+                keep[i + 1 :][dup] = False
         self._cand_kind = [pos[i][2:] for i in np.flatnonzero(keep)]
         return xy[keep], rows[keep]
 
@@ -339,8 +414,13 @@ class MarkerTracker:
             a = np.maximum(rows[:, rf.AREA], 1e-9)
             a_ratio = np.minimum(a / self._ref_a[k], self._ref_a[k] / a)
             c_ratio = rows[:, rf.CONTRAST] / self._ref_c[k]
-            allowed[k] = (np.array([ck == kind for ck in self._cand_kind]) & inside & snr_ok
-                          & (c_ratio >= p.recover_contrast) & (a_ratio >= 0.4))
+            allowed[k] = (
+                np.array([ck == kind for ck in self._cand_kind])
+                & inside
+                & snr_ok
+                & (c_ratio >= p.recover_contrast)
+                & (a_ratio >= 0.4)
+            )
         anchor = np.column_stack([self._seen_x, self._seen_y])
         unc = np.minimum(search0 + 3.0 * self._since, 2.0 * p.max_search_px)
         got = self._geom.assign(np.asarray(ks), cand, anchor, unc, newx, newy, valid, allowed)
@@ -363,7 +443,7 @@ class MarkerTracker:
         if not (d < r).any():
             return
         for a_i, a in enumerate(v):
-            for b in v[a_i + 1:]:
+            for b in v[a_i + 1 :]:
                 if not (valid[a] and valid[b]):
                     continue
                 if np.hypot(newx[a] - newx[b], newy[a] - newy[b]) < min(self._r[a], self._r[b]):
@@ -405,7 +485,22 @@ def warm_up(config: TrackerConfig) -> None:
         frozen = np.zeros((64, 64), dtype)
         frozen.setflags(write=False)
         for blank in (np.zeros((64, 64), dtype), frozen):
-            rf.refine_markers(blank, np.zeros(1, np.int64), one * 32, one * 32, one * 6,
-                              one * 8, -one, one * 50, 0.3, one * _FAR, one * _FAR,
-                              rf.EMPTY, rf.EMPTY, rf.EMPTY, np.zeros((1, rf.N_OUT)), True,
-                              *_one_profile())
+            rf.refine_markers(
+                blank,
+                np.zeros(1, np.int64),
+                one * 32,
+                one * 32,
+                one * 6,
+                one * 8,
+                -one,
+                one * 50,
+                0.3,
+                one * _FAR,
+                one * _FAR,
+                rf.EMPTY,
+                rf.EMPTY,
+                rf.EMPTY,
+                np.zeros((1, rf.N_OUT)),
+                True,
+                *_one_profile(),
+            )

@@ -59,14 +59,19 @@ class TrackerNode(Node):
         self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._thread = None
         self._stop = threading.Event()
-        self._finished_at: float | None = None   # source done (monotonic time)
+        self._finished_at: float | None = None  # source done (monotonic time)
         self.create_timer(0.1, self._exit_when_finished)
         if self.p["source"]:
             self._thread = threading.Thread(target=self._read_source, daemon=True)
             self._thread.start()
         else:
-            self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image,
-                                     qos.sensor_input(self.p["image_queue_depth"]), raw=True)
+            self.create_subscription(
+                Image,
+                topics.CAMERA_IMAGE,
+                self._on_image,
+                qos.sensor_input(self.p["image_queue_depth"]),
+                raw=True,
+            )
 
     def on_shutdown(self) -> None:
         """End the source thread before the context goes (a daemon thread killed inside a
@@ -80,16 +85,21 @@ class TrackerNode(Node):
             self._wait_for_file(self.p["config"], self.p["wait_for_config_s"])
             cfg = load_config(self.p["config"])
         else:
-            marks = [parse_marker_arg(m, self.p["radius_px"], self.p["polarity"])
-                     for m in self.p["markers"] if m]
+            marks = [
+                parse_marker_arg(m, self.p["radius_px"], self.p["polarity"])
+                for m in self.p["markers"]
+                if m
+            ]
             cfg = TrackerConfig(tuple(marks))  # raises 'no markers configured' when empty
         fps = self.p["fps"] or cfg.fps
         if not fps:
-            raise TrackingError("the true frame rate is unknown: set the "
-                                "parameter fps (e.g. 900.0) or fps: in the config")
+            raise TrackingError(
+                "the true frame rate is unknown: set the "
+                "parameter fps (e.g. 900.0) or fps: in the config"
+            )
         params = cfg.params
         if self.p["min_snr"] > 0:
-            params = replace(params, min_snr=self.p["min_snr"])   # validated by TrackingParams
+            params = replace(params, min_snr=self.p["min_snr"])  # validated by TrackingParams
         return TrackerConfig(cfg.markers, cfg.calibration, params, fps)
 
     def _wait_for_file(self, path: str, timeout_s: float) -> None:
@@ -121,8 +131,11 @@ class TrackerNode(Node):
         period = 1.0 / self._cfg.fps
         # A file replay can be over before a recorder started alongside has discovered us.
         deadline = time.monotonic() + self.p["wait_for_subscribers_s"]
-        while (self._pub_m.get_subscription_count() == 0 and time.monotonic() < deadline
-               and not self._stop.is_set()):
+        while (
+            self._pub_m.get_subscription_count() == 0
+            and time.monotonic() < deadline
+            and not self._stop.is_set()
+        ):
             time.sleep(0.05)
         t0_wall, t0 = time.monotonic(), self.get_clock().now()
         while True:
@@ -136,8 +149,9 @@ class TrackerNode(Node):
             t0 += Duration(nanoseconds=int(span * period * 1e9))
             with self._lock:
                 self._session = None
-        self.get_logger().info(f"source {self.p['source']} finished after "
-                               f"{self._stats['frames']} frames; exiting")
+        self.get_logger().info(
+            f"source {self.p['source']} finished after {self._stats['frames']} frames; exiting"
+        )
         self._stats["last_error"] = "source finished"
         self._finished_at = time.monotonic()
 
@@ -159,10 +173,11 @@ class TrackerNode(Node):
                 delay = t0_wall + fr.index * period - time.monotonic()
                 if delay > 0 and self._stop.wait(delay):
                     return None
-            stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9)))
+            stamp = t0 + Duration(nanoseconds=int(fr.index * period * 1e9))
             header = Header(stamp=stamp.to_msg(), frame_id=self.p["frame_id"])
-            self._process(fr.image, "bgr", header,
-                          fr.index if fr.counter is None else fr.counter, None)
+            self._process(
+                fr.image, "bgr", header, fr.index if fr.counter is None else fr.counter, None
+            )
         return 0 if first is None else last + 1 - first
 
     def _process(self, frame, order, header, counter, t_s) -> None:
@@ -212,16 +227,29 @@ class TrackerNode(Node):
             level, msg = "error", self._stats["last_error"]
         elif lost or dropped:
             level, msg = "warn", f"lost: {', '.join(lost) or '-'}; dropped frames {dropped}"
-        vals = {"fps": f"{fps:.1f}", "frames": n, "lost_markers": ",".join(lost),
-                "dropped_frames": dropped, "unsupported_frames": self._stats["unsupported"],
-                "errors": self._stats["errors"], "last_error": self._stats["last_error"]}
+        vals = {
+            "fps": f"{fps:.1f}",
+            "frames": n,
+            "lost_markers": ",".join(lost),
+            "dropped_frames": dropped,
+            "unsupported_frames": self._stats["unsupported"],
+            "errors": self._stats["errors"],
+            "last_error": self._stats["last_error"],
+        }
         self._diag.publish(level, msg, vals)
 
 
 def main(args=None) -> None:
     use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
-    raise SystemExit(run_node(TrackerNode, args, name="tracker_node", errors=(TrackingError,),
-                              executor=lambda node: node.p["executor"]))
+    raise SystemExit(
+        run_node(
+            TrackerNode,
+            args,
+            name="tracker_node",
+            errors=(TrackingError,),
+            executor=lambda node: node.p["executor"],
+        )
+    )
 
 
 if __name__ == "__main__":

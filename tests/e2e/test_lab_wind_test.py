@@ -80,15 +80,20 @@ def _wait(pred, timeout: float, what: str, *procs: Proc) -> None:
             return
         for p in procs:
             if p.p.poll() is not None:
-                pytest.fail(f"{p.args[:4]} ended (exit {p.p.returncode}) while waiting for "
-                            f"{what}:\n{p.output()[-6000:]}")
+                pytest.fail(
+                    f"{p.args[:4]} ended (exit {p.p.returncode}) while waiting for "
+                    f"{what}:\n{p.output()[-6000:]}"
+                )
         time.sleep(0.2)
-    pytest.fail(f"timed out after {timeout} s waiting for {what}:\n"
-                + "\n".join(p.output()[-4000:] for p in procs))
+    pytest.fail(
+        f"timed out after {timeout} s waiting for {what}:\n"
+        + "\n".join(p.output()[-4000:] for p in procs)
+    )
 
 
 def _counts(bag: Path) -> dict[str, int]:
     from leaf_bag import metadata as md
+
     try:  # rewritten at every flush while recording
         meta = md.load(bag / "metadata.yaml")
     except Exception:  # noqa: BLE001 - not there yet, or being replaced
@@ -98,26 +103,54 @@ def _counts(bag: Path) -> dict[str, int]:
 
 def test_lab_wind_test_with_stand_ins_and_packaged_leaves_stops_on_group_sigint(tmp_path):
     dom, lock = _take_domain()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(dom),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     port, calibration = _free_port(), tmp_path / "markers.yaml"
     stand_ins_file = tmp_path / "stand_ins.launch.yaml"
     stand_ins_file.write_text(textwrap.dedent(STAND_INS % {"fps": FPS}))
     bag, report = tmp_path / "wt_01", tmp_path / "wt_01_report"
-    stand_ins = Proc([_ros2(), "launch", str(stand_ins_file), f"port:={port}",
-                      f"calibration:={calibration}"], env)
+    stand_ins = Proc(
+        [_ros2(), "launch", str(stand_ins_file), f"port:={port}", f"calibration:={calibration}"],
+        env,
+    )
     lab = None
     try:
         _wait(calibration.exists, 120, "the stand-in camera's tracker config", stand_ins)
         # the README's command (leaf files not given: the packaged ones)
-        lab = Proc([_ros2(), "launch", "leaf_lab", "lab_wind_test.launch.yaml",
-                    "image_topic:=/camera/image_raw", f"tracker_config:={calibration}",
-                    f"electrometer:=TCPIP::127.0.0.1::{port}::SOCKET", "wind_speed:=6.0",
-                    f"camera_fps:={FPS}", f"bag:={bag}", f"report_dir:={report}"], env)
-        wanted = ("/tracking/leaves", "/electrometer/samples", "/model/state",
-                  "/camera/image_raw", "/compare/metrics")  # the last: the comparison runs
-        _wait(lambda: all(_counts(bag).get(t, 0) > 0 for t in wanted), 240,
-              f"{wanted} in the live bag", lab, stand_ins)
+        lab = Proc(
+            [
+                _ros2(),
+                "launch",
+                "leaf_lab",
+                "lab_wind_test.launch.yaml",
+                "image_topic:=/camera/image_raw",
+                f"tracker_config:={calibration}",
+                f"electrometer:=TCPIP::127.0.0.1::{port}::SOCKET",
+                "wind_speed:=6.0",
+                f"camera_fps:={FPS}",
+                f"bag:={bag}",
+                f"report_dir:={report}",
+            ],
+            env,
+        )
+        wanted = (
+            "/tracking/leaves",
+            "/electrometer/samples",
+            "/model/state",
+            "/camera/image_raw",
+            "/compare/metrics",
+        )  # the last: the comparison runs
+        _wait(
+            lambda: all(_counts(bag).get(t, 0) > 0 for t in wanted),
+            240,
+            f"{wanted} in the live bag",
+            lab,
+            stand_ins,
+        )
         time.sleep(3.0)  # a few seconds of comparison
         os.killpg(lab.p.pid, signal.SIGINT)  # a terminal's Ctrl-C: the whole group
         try:
@@ -131,12 +164,15 @@ def test_lab_wind_test_with_stand_ins_and_packaged_leaves_stops_on_group_sigint(
         assert (report / "summary.json").exists(), out[-8000:]
         summary = json.loads((report / "summary.json").read_text())
         # the live comparison saw both sides (a 3 s run is too short for the whole-run metrics)
-        assert summary["samples"]["model"] > 0 and summary["samples"]["measured"] > 0, \
-            summary["samples"]
+        assert summary["samples"]["model"] > 0 and summary["samples"]["measured"] > 0, summary[
+            "samples"
+        ]
         from leaf_bag import BagReader
+
         topics = BagReader(bag).topics  # closed cleanly: complete files
-        assert all(topics[t].message_count > 0 for t in wanted), \
-            {t: topics[t].message_count for t in wanted if t in topics}
+        assert all(topics[t].message_count > 0 for t in wanted), {
+            t: topics[t].message_count for t in wanted if t in topics
+        }
     finally:
         if lab is not None:
             lab.stop(30)

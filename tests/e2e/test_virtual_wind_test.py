@@ -34,26 +34,57 @@ pytestmark = [pytest.mark.e2e, pytest.mark.ros, pytest.mark.slow]
 
 DURATION_S = 12.0  # >= 12 s: six gust cycles, six contacts in the repeated-impact regime
 IMPACT_REGIME = ("mu:=0.6", "kappa:=1.0")
-MARKERS = ("natural_tip", "natural_center", "natural_base", "artificial_tip",
-           "artificial_center", "artificial_base")
+MARKERS = (
+    "natural_tip",
+    "natural_center",
+    "natural_base",
+    "artificial_tip",
+    "artificial_center",
+    "artificial_base",
+)
 # start-up (numba caches, discovery, the camera's reset sequence) + 10 s + orderly stop; on a
 # loaded 2-core machine a run takes 25-35 s, so 180 s only catches a hang
 RUN_TIMEOUT_S = 180.0
 # The topics of the suite (CONTRIBUTING.md) the virtual wind test produces. Not expected:
 # /camera/image_raw (excluded from the bag unless record_images:=true), /scope/samples (no scope
 # in the rig), /clock (only the player), /tracking/debug_image (on request).
-SUITE_TOPICS = ("/model/joint_states", "/model/state", "/model/contacts", "/wind",
-                "/tracking/markers", "/tracking/leaves", "/tracking/joint_states",
-                "/electrometer/samples", "/electrometer/events", "/rig/world/state",
-                "/compare/metrics", "/diagnostics")
+SUITE_TOPICS = (
+    "/model/joint_states",
+    "/model/state",
+    "/model/contacts",
+    "/wind",
+    "/tracking/markers",
+    "/tracking/leaves",
+    "/tracking/joint_states",
+    "/electrometer/samples",
+    "/electrometer/events",
+    "/rig/world/state",
+    "/compare/metrics",
+    "/diagnostics",
+)
 # ... of which these must carry messages in any 10 s run (contact events and /wind may be
 # empty: at 6 m/s, mu = 1 the pair stays in constant contact; the wind is the model's Eq. 8)
-NON_EMPTY = ("/model/joint_states", "/model/state", "/tracking/markers", "/tracking/leaves",
-             "/tracking/joint_states", "/electrometer/samples", "/rig/world/state",
-             "/compare/metrics", "/diagnostics")
+NON_EMPTY = (
+    "/model/joint_states",
+    "/model/state",
+    "/tracking/markers",
+    "/tracking/leaves",
+    "/tracking/joint_states",
+    "/electrometer/samples",
+    "/rig/world/state",
+    "/compare/metrics",
+    "/diagnostics",
+)
 DIAGNOSED = ("/world", "/model", "/tracker_node", "/electrometer_node", "/compare_node")
-SUMMARY_FILES = ("summary.json", "summary.md", "deflection.png", "voltage_separation.png",
-                 "events.png", "impact_rate.png", "charge_per_contact.png")
+SUMMARY_FILES = (
+    "summary.json",
+    "summary.md",
+    "deflection.png",
+    "voltage_separation.png",
+    "events.png",
+    "impact_rate.png",
+    "charge_per_contact.png",
+)
 
 
 def _ros2() -> str:
@@ -72,8 +103,12 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def env():
     dom, lock = _take_domain()
-    e = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-             PYTHONUNBUFFERED="1")
+    e = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(dom),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        PYTHONUNBUFFERED="1",
+    )
     yield e
     lock.close()
 
@@ -83,12 +118,21 @@ def out(tmp_path_factory) -> Path:
     return tmp_path_factory.mktemp("wind")
 
 
-def _launch(env, out: Path, name: str, *args: str,
-            duration: float = DURATION_S) -> tuple[Proc, Path, Path]:
+def _launch(
+    env, out: Path, name: str, *args: str, duration: float = DURATION_S
+) -> tuple[Proc, Path, Path]:
     bag, report = out / name, out / f"{name}_report"
-    cmd = [_ros2(), "launch", "leaf_lab", "virtual_wind_test.launch.yaml",
-           f"duration:={duration}", f"bag:={bag}", f"report_dir:={report}",
-           f"scpi_port:={_free_port()}", *args]
+    cmd = [
+        _ros2(),
+        "launch",
+        "leaf_lab",
+        "virtual_wind_test.launch.yaml",
+        f"duration:={duration}",
+        f"bag:={bag}",
+        f"report_dir:={report}",
+        f"scpi_port:={_free_port()}",
+        *args,
+    ]
     return Proc(cmd, env), bag, report
 
 
@@ -107,8 +151,7 @@ def _run(env, out: Path, name: str, *args: str, duration: float = DURATION_S) ->
     text = proc.output()
     summary = report / "summary.json"
     assert code == 0 and summary.exists(), f"exit {code}; output:\n{text[-6000:]}"
-    return {"bag": bag, "report": report, "log": text,
-            "summary": json.loads(summary.read_text())}
+    return {"bag": bag, "report": report, "log": text, "summary": json.loads(summary.read_text())}
 
 
 @pytest.fixture(scope="module")
@@ -123,13 +166,15 @@ def different(env, out, equal) -> dict:  # after `equal`: the runs never overlap
 
 @pytest.fixture(scope="module")
 def constant(env, out, different) -> dict:
-    return _run(env, out, "constant", "world_like_model:=true", "mu:=1.0", "kappa:=1.0",
-                duration=8.0)
+    return _run(
+        env, out, "constant", "world_like_model:=true", "mu:=1.0", "kappa:=1.0", duration=8.0
+    )
 
 
 def _marker_fractions(bag: Path) -> tuple[dict[str, float], int, int]:
     """({marker: valid fraction of the processed frames}, frames processed, frames dropped)."""
     from leaf_interfaces.msg import TrackedMarkers
+
     frames = _read(bag, "/tracking/markers", TrackedMarkers)
     valid = {n: 0 for n in MARKERS}
     for f in frames:
@@ -141,15 +186,18 @@ def _marker_fractions(bag: Path) -> tuple[dict[str, float], int, int]:
 
 def _bag_counts(bag: Path) -> dict[str, int]:
     import yaml
+
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    return {t["topic_metadata"]["name"]: t["message_count"]
-            for t in meta["topics_with_message_count"]}
+    return {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
 
 
 def _read(bag: Path, topic: str, cls) -> list:
     from rclpy.serialization import deserialize_message
 
     from leaf_bag.reader import BagReader
+
     return [deserialize_message(m.data, cls) for m in BagReader(str(bag)).messages([topic])]
 
 
@@ -168,13 +216,16 @@ def test_bag_holds_every_topic_of_the_suite(equal):
     # a live comparison at 2 Hz over 10 s: at least 10 windows published
     assert counts["/compare/metrics"] >= 10, counts
     from diagnostic_msgs.msg import DiagnosticArray
-    names = {s.name for a in _read(equal["bag"], "/diagnostics", DiagnosticArray)
-             for s in a.status}
+
+    names = {
+        s.name for a in _read(equal["bag"], "/diagnostics", DiagnosticArray) for s in a.status
+    }
     assert set(DIAGNOSED) <= names, names
 
 
 def test_summary_files_and_published_metrics(equal):
     from leaf_interfaces.msg import ComparisonMetrics
+
     for f in SUMMARY_FILES:
         assert (equal["report"] / f).stat().st_size > 0, f
     assert (equal["report"] / "tracker_config.yaml").exists()
@@ -199,12 +250,17 @@ def test_equal_parameters_agree(equal):
     assert run["energy_model_j"] > 0 and run["energy_measured_j"] > 0, run
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 14 target not reached on the live rig: equal world, mu = 0.6 at 6 m/s, quiet machine "
-    "gave event precision 0.29 (loaded runs P 0.79 / R 0.85, charge 0.765 vs 0.593 nC); offline "
-    "on the model's run and the electrometer detector the same comparison gives P = R = 1, "
-    "charge within 2.4 %, score 0.993 (tests/unit/leaf_lab). The rig's electrical chain "
-    "(virtual 6517B timing, measured charge per contact 0.2-0.9 nC) is the open part."))
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "issue 14 target not reached on the live rig: equal world, mu = 0.6 at 6 m/s, quiet "
+        "machine gave event precision 0.29 (loaded runs P 0.79 / R 0.85, charge 0.765 vs "
+        "0.593 nC); offline "
+        "on the model's run and the electrometer detector the same comparison gives P = R = 1, "
+        "charge within 2.4 %, score 0.993 (tests/unit/leaf_lab). The rig's electrical chain "
+        "(virtual 6517B timing, measured charge per contact 0.2-0.9 nC) is the open part."
+    ),
+)
 def test_equal_world_contacts_meet_the_target(equal):
     """The issue's target: the contacts are the same contacts (event precision and recall
     >= 0.95, impact rate within 5 %, charge per contact within 5 %, agreement score >= 0.95)."""
@@ -251,26 +307,54 @@ def test_different_parameters_are_clearly_worse(equal, different):
 
 # The whole-run metrics analyze must reproduce exactly (1e-9 relative), charge and energy
 # included, from the bag alone (the live configuration travels on /compare/config).
-EXACT = ("agreement_score", "rms_yc_natural_m", "rms_yc_artificial_m", "rms_phi_natural_rad",
-         "rms_phi_artificial_rad", "time_offset_s", "impact_rate_model_hz",
-         "impact_rate_electrical_hz", "impact_rate_tracked_hz", "event_precision", "event_recall",
-         "event_f1", "episodes_model", "episodes_measured", "charge_per_contact_model_c",
-         "charge_per_contact_measured_c", "energy_model_j", "energy_measured_j", "power_model_w",
-         "power_measured_w", "load_ohm", "samples_model", "samples_measured")
+EXACT = (
+    "agreement_score",
+    "rms_yc_natural_m",
+    "rms_yc_artificial_m",
+    "rms_phi_natural_rad",
+    "rms_phi_artificial_rad",
+    "time_offset_s",
+    "impact_rate_model_hz",
+    "impact_rate_electrical_hz",
+    "impact_rate_tracked_hz",
+    "event_precision",
+    "event_recall",
+    "event_f1",
+    "episodes_model",
+    "episodes_measured",
+    "charge_per_contact_model_c",
+    "charge_per_contact_measured_c",
+    "energy_model_j",
+    "energy_measured_j",
+    "power_model_w",
+    "power_measured_w",
+    "load_ohm",
+    "samples_model",
+    "samples_measured",
+)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 14 item open: with the contact episodes, 4-6 of ~27 recorded windows differ between "
-    "the live node and analyze in the electrical/event metrics (electrometer events that reached "
-    "the recorder but not the live node in time), so the whole run is not bit-exact"))
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "issue 14 item open: with the contact episodes, 4-6 of ~27 recorded windows differ "
+        "between the live node and analyze in the electrical/event metrics (electrometer "
+        "events that reached "
+        "the recorder but not the live node in time), so the whole run is not bit-exact"
+    ),
+)
 def test_analyze_reproduces_the_live_metrics(equal, out):
     """`analyze BAG` with no options takes the live configuration from the bag (and says so),
     recomputes every recorded window whose samples had all arrived live, bit-identical up to
     1e-9 relative (leaf_lab/analyze.py REL_TOL), and the whole run exactly."""
     dest = out / "equal_analysis"
-    res = subprocess.run([_ros2(), "run", "leaf_lab", "analyze", str(equal["bag"]),
-                          "--out", str(dest)],
-                         env=dict(os.environ), capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [_ros2(), "run", "leaf_lab", "analyze", str(equal["bag"]), "--out", str(dest)],
+        env=dict(os.environ),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr + res.stdout
     assert "the live comparison's, from the bag's /compare/config" in res.stdout, res.stdout
     doc = json.loads((dest / "summary.json").read_text())
@@ -281,10 +365,15 @@ def test_analyze_reproduces_the_live_metrics(equal, out):
     assert lvo["mismatched_fields"] == {} and lvo["equal"], lvo
     # only the electrical metrics may lack data live: an electrometer event published before
     # the live compare_node had discovered the electrometer reaches only the recorder
-    assert set(lvo["inputs_differ"]) <= {"impact_rate_electrical_hz", "event_precision",
-                                         "event_recall", "event_f1",
-                                         "charge_per_contact_measured_c", "energy_measured_j",
-                                         "power_measured_w"}, lvo
+    assert set(lvo["inputs_differ"]) <= {
+        "impact_rate_electrical_hz",
+        "event_precision",
+        "event_recall",
+        "event_f1",
+        "charge_per_contact_measured_c",
+        "energy_measured_j",
+        "power_measured_w",
+    }, lvo
     live, offline = equal["summary"]["whole_run"], doc["whole_run"]
     for key in EXACT:
         a, b = live[key], offline[key]
@@ -297,9 +386,13 @@ def test_analyze_reproduces_the_live_metrics(equal, out):
 # run is compared: the same samples unless DDS drops a few (reliable, depth 2000; measured:
 # none, whole run identical in every run so far). Allowed: 2 % of the samples, 0.02 on the
 # score, 25 % + 2 um on the RMS values.
-REPLAY_TOL = {"agreement_score": (0.02, 0.0), "rms_yc_natural_m": (2e-6, 0.25),
-              "rms_yc_artificial_m": (2e-6, 0.25), "rms_phi_natural_rad": (2e-5, 0.25),
-              "rms_phi_artificial_rad": (2e-5, 0.25)}
+REPLAY_TOL = {
+    "agreement_score": (0.02, 0.0),
+    "rms_yc_natural_m": (2e-6, 0.25),
+    "rms_yc_artificial_m": (2e-6, 0.25),
+    "rms_phi_natural_rad": (2e-5, 0.25),
+    "rms_phi_artificial_rad": (2e-5, 0.25),
+}
 
 
 def _assert_close(live: dict, other: dict, tol: dict) -> None:
@@ -310,13 +403,26 @@ def _assert_close(live: dict, other: dict, tol: dict) -> None:
         assert live[key] == other[key], key
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "open: the replayed run's measured samples differ from the live run's by up to 4 % "
-    "(852 vs 888 on a quiet machine) since the rig's start-up re-arms the world"))
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "open: the replayed run's measured samples differ from the live run's by up to 4 % "
+        "(852 vs 888 on a quiet machine) since the rig's start-up re-arms the world"
+    ),
+)
 def test_replay_reproduces_the_live_metrics(equal, env, out):
     report = out / "equal_replay"
-    proc = Proc([_ros2(), "launch", "leaf_lab", "replay.launch.yaml", f"bag:={equal['bag']}",
-                 f"report_dir:={report}"], env)
+    proc = Proc(
+        [
+            _ros2(),
+            "launch",
+            "leaf_lab",
+            "replay.launch.yaml",
+            f"bag:={equal['bag']}",
+            f"report_dir:={report}",
+        ],
+        env,
+    )
     code = _wait(proc)
     text = proc.output()
     assert code == 0 and (report / "summary.json").exists(), text[-6000:]
@@ -350,12 +456,14 @@ def test_a_killed_node_stops_the_launch_and_the_bag_stays_readable(env, out, con
     text = proc.output()
     assert code == 1, text[-4000:]
     assert "process tracker_node-1 died with exit code -9" in text, text[-4000:]
-    info = subprocess.run([_ros2(), "bag", "info", str(bag)], env=env, capture_output=True,
-                          text=True, timeout=60)
+    info = subprocess.run(
+        [_ros2(), "bag", "info", str(bag)], env=env, capture_output=True, text=True, timeout=60
+    )
     if info.returncode != 0:
         subprocess.run([_ros2(), "bag", "reindex", str(bag)], env=env, check=True, timeout=60)
-        info = subprocess.run([_ros2(), "bag", "info", str(bag)], env=env,
-                              capture_output=True, text=True, timeout=60)
+        info = subprocess.run(
+            [_ros2(), "bag", "info", str(bag)], env=env, capture_output=True, text=True, timeout=60
+        )
     assert info.returncode == 0, info.stderr
     count = re.search(r"Topic: /rig/world/state \| Type: \S+ \| Count: (\d+)", info.stdout)
     assert count and int(count.group(1)) >= 500, info.stdout  # > 1 s of the 500 Hz world

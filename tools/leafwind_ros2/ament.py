@@ -42,8 +42,10 @@ def package_names() -> list[str]:
 def package_prefix(pkg: str) -> Path:
     prefix = resources("packages").get(pkg)
     if prefix is None:
-        raise CliError(f"Package '{pkg}' not found (AMENT_PREFIX_PATH has "
-                       f"{len(prefixes())} entries; did you source ros_ws/setup.bash?)")
+        raise CliError(
+            f"Package '{pkg}' not found (AMENT_PREFIX_PATH has "
+            f"{len(prefixes())} entries; did you source ros_ws/setup.bash?)"
+        )
     return prefix
 
 
@@ -76,11 +78,14 @@ def find_executable(pkg: str, exe: str) -> Path:
     if not matches:
         valid = executables(pkg)
         listing = ", ".join(valid) if valid else "(none)"
-        raise CliError(f"No executable '{exe}' found in package '{pkg}'; "
-                       f"its executables are: {listing}")
+        raise CliError(
+            f"No executable '{exe}' found in package '{pkg}'; its executables are: {listing}"
+        )
     if len(matches) > 1:
-        raise CliError(f"Multiple executables '{exe}' found in package '{pkg}': "
-                       + ", ".join(str(m) for m in matches))
+        raise CliError(
+            f"Multiple executables '{exe}' found in package '{pkg}': "
+            + ", ".join(str(m) for m in matches)
+        )
     return matches[0]
 
 
@@ -94,13 +99,16 @@ def interface_file(type_name: str) -> tuple[str, str, str, Path]:
         pkg, name = parts
         kinds = ["msg", "srv", "action"]
     else:
-        raise CliError(f"Invalid interface type '{type_name}': expected 'pkg/msg/Name', "
-                       "'pkg/srv/Name', 'pkg/action/Name' (or 'pkg/Name')")
+        raise CliError(
+            f"Invalid interface type '{type_name}': expected 'pkg/msg/Name', "
+            "'pkg/srv/Name', 'pkg/action/Name' (or 'pkg/Name')"
+        )
     share = package_share(pkg)
     for kind in kinds:
         if kind not in ("msg", "srv", "action"):
-            raise CliError(f"Invalid interface kind '{kind}' in '{type_name}': "
-                           "allowed are msg, srv, action")
+            raise CliError(
+                f"Invalid interface kind '{kind}' in '{type_name}': allowed are msg, srv, action"
+            )
         path = share / kind / f"{name}.{kind}"
         if path.is_file():
             return pkg, kind, name, path

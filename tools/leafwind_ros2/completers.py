@@ -63,8 +63,9 @@ def _graph(query: Callable[[Any], list[str]]) -> list[str]:
 def nodes(parsed_args: argparse.Namespace, **_: Any) -> list[str]:
     from .verb_node import node_names
 
-    hidden = bool(getattr(parsed_args, "include_hidden_nodes", False)
-                  or getattr(parsed_args, "all", False))
+    hidden = bool(
+        getattr(parsed_args, "include_hidden_nodes", False) or getattr(parsed_args, "all", False)
+    )
     return _graph(lambda g: node_names(g, hidden))
 
 
@@ -72,16 +73,20 @@ def topics(parsed_args: argparse.Namespace, **_: Any) -> list[str]:
     from .graph import is_hidden
 
     hidden = bool(getattr(parsed_args, "include_hidden_topics", False))
-    return _graph(lambda g: [n for n, _ in g.node.get_topic_names_and_types()
-                             if hidden or not is_hidden(n)])
+    return _graph(
+        lambda g: [n for n, _ in g.node.get_topic_names_and_types() if hidden or not is_hidden(n)]
+    )
 
 
 def services(parsed_args: argparse.Namespace, **_: Any) -> list[str]:
     from .graph import is_hidden
 
     hidden = bool(getattr(parsed_args, "include_hidden_services", False))
-    return _graph(lambda g: [n for n, _ in g.node.get_service_names_and_types()
-                             if hidden or not is_hidden(n)])
+    return _graph(
+        lambda g: [
+            n for n, _ in g.node.get_service_names_and_types() if hidden or not is_hidden(n)
+        ]
+    )
 
 
 def parameters(parsed_args: argparse.Namespace, **_: Any) -> list[str]:

@@ -33,17 +33,30 @@ _UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw_dds_common's name for it
 
 def add_spin_time(p: argparse.ArgumentParser, default: float = DEFAULT_SPIN_TIME) -> None:
     """``--spin-time`` / ``--no-daemon`` / ``-s`` of ros2cli's graph verbs."""
-    p.add_argument("--spin-time", type=float, default=default, metavar="SECONDS",
-                   help="Longest wait for discovery in seconds; the command goes on as soon "
-                        f"as what it needs was discovered (default: {default:g})")
-    p.add_argument("--no-daemon", action="store_true",
-                   help="Accepted for compatibility: this command never uses a daemon")
-    p.add_argument("-s", "--use-sim-time", action="store_true",
-                   help="Accepted for compatibility (the command's node keeps wall time)")
+    p.add_argument(
+        "--spin-time",
+        type=float,
+        default=default,
+        metavar="SECONDS",
+        help="Longest wait for discovery in seconds; the command goes on as soon "
+        f"as what it needs was discovered (default: {default:g})",
+    )
+    p.add_argument(
+        "--no-daemon",
+        action="store_true",
+        help="Accepted for compatibility: this command never uses a daemon",
+    )
+    p.add_argument(
+        "-s",
+        "--use-sim-time",
+        action="store_true",
+        help="Accepted for compatibility (the command's node keeps wall time)",
+    )
 
 
-def local_participant_ids(domain_id: int, tables: tuple[str, ...] = ("/proc/net/udp",
-                                                                     "/proc/net/udp6")) -> set:
+def local_participant_ids(
+    domain_id: int, tables: tuple[str, ...] = ("/proc/net/udp", "/proc/net/udp6")
+) -> set:
     """Participant ids of the DDS participants of ``domain_id`` on this machine (all users).
 
     Read from the bound UDP ports, so it counts participants that have not answered discovery
@@ -111,8 +124,11 @@ class GraphNode:
             counts.append((len(pubs), len(subs)))
             if name != "ros_discovery_info":  # rmw's own endpoints belong to no node
                 unknown += sum(e.node_name == _UNKNOWN_NODE for e in (*pubs, *subs))
-        signature = (tuple(sorted(node.get_node_names_and_namespaces())),
-                     tuple((n, tuple(t)) for n, t in topics), tuple(counts))
+        signature = (
+            tuple(sorted(node.get_node_names_and_namespaces())),
+            tuple((n, tuple(t)) for n, t in topics),
+            tuple(counts),
+        )
         return signature, unknown
 
     def wait_for_discovery(self, bound: float) -> bool:
@@ -133,14 +149,21 @@ class GraphNode:
                 last_sig, last_change = sig, now
             expected = len(local_participant_ids(domain))
             seen = self.discovered_participants()
-            if now - start >= MIN_SPIN_S and seen >= expected and not unknown and \
-                    now - last_change >= QUIET_S:
+            if (
+                now - start >= MIN_SPIN_S
+                and seen >= expected
+                and not unknown
+                and now - last_change >= QUIET_S
+            ):
                 return True
             if now - start >= bound:
                 break
-        print(f"WARNING: discovery was still incomplete after {bound:g} s ({seen} of "
-              f"{expected} participants on this machine seen, {unknown} endpoints of unknown "
-              "nodes); the output may miss entries (raise --spin-time)", file=sys.stderr)
+        print(
+            f"WARNING: discovery was still incomplete after {bound:g} s ({seen} of "
+            f"{expected} participants on this machine seen, {unknown} endpoints of unknown "
+            "nodes); the output may miss entries (raise --spin-time)",
+            file=sys.stderr,
+        )
         return False
 
     def topic_types(self, topic: str) -> list[str]:
@@ -154,12 +177,17 @@ class GraphNode:
             return bool(found)
 
         if not self.spin_until(known, timeout):
-            raise CliError("Could not determine the type for the passed topic "
-                           f"'{topic}': no publisher or subscription seen within {timeout:g} s "
-                           "(give the type explicitly or raise --spin-time)", prefix=False)
+            raise CliError(
+                "Could not determine the type for the passed topic "
+                f"'{topic}': no publisher or subscription seen within {timeout:g} s "
+                "(give the type explicitly or raise --spin-time)",
+                prefix=False,
+            )
         if len(found) > 1:
-            raise CliError(f"Topic '{topic}' has more than one type ({', '.join(found)}); "
-                           "give the type explicitly")
+            raise CliError(
+                f"Topic '{topic}' has more than one type ({', '.join(found)}); "
+                "give the type explicitly"
+            )
         return found[0]
 
 
@@ -173,8 +201,9 @@ def resolve_topic(node: Any, topic: str) -> str:
 
 
 @contextmanager
-def graph_node(spin_time: float = 0.0, node_name: str | None = None,
-               discover: bool = False) -> Iterator[GraphNode]:
+def graph_node(
+    spin_time: float = 0.0, node_name: str | None = None, discover: bool = False
+) -> Iterator[GraphNode]:
     """An initialised context + hidden node (or ``node_name``).
 
     ``discover``: wait for discovery to complete, at most ``spin_time`` s; otherwise spin a
@@ -191,8 +220,9 @@ def graph_node(spin_time: float = 0.0, node_name: str | None = None,
     rclpy.init(args=[], context=ctx, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = executor = None
     try:
-        node = Node(node_name or f"_ros2cli_{os.getpid()}", context=ctx,
-                    start_parameter_services=False)
+        node = Node(
+            node_name or f"_ros2cli_{os.getpid()}", context=ctx, start_parameter_services=False
+        )
         executor = SingleThreadedExecutor(context=ctx)
         executor.add_node(node)
         graph = GraphNode(node, executor)

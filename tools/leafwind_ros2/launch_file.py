@@ -28,10 +28,23 @@ _COMMON = {"if", "unless"}
 _KEYS = {
     "arg": {"name", "default", "description"},
     "let": {"name", "value"},
-    "node": {"pkg", "exec", "name", "namespace", "param", "remap", "args", "ros_args", "output",
-             "respawn", "respawn_delay", "on_exit", "env", "exec_name"},
-    "executable": {"cmd", "name", "cwd", "output", "env", "respawn", "respawn_delay",
-                   "on_exit"},
+    "node": {
+        "pkg",
+        "exec",
+        "name",
+        "namespace",
+        "param",
+        "remap",
+        "args",
+        "ros_args",
+        "output",
+        "respawn",
+        "respawn_delay",
+        "on_exit",
+        "env",
+        "exec_name",
+    },
+    "executable": {"cmd", "name", "cwd", "output", "env", "respawn", "respawn_delay", "on_exit"},
     "group": {"scoped", "forwarding", "children"},
     "push-ros-namespace": {"namespace"},
     "set_env": {"name", "value"},
@@ -80,28 +93,37 @@ def find_launch_file(pkg: str, name: str) -> Path:
     share = ament.package_share(pkg)
     hits = sorted(p for p in share.rglob(name) if p.is_file())
     if not hits:
-        raise CliError(f"File '{name}' was not found in the share directory of package "
-                       f"'{pkg}' ({share})")
+        raise CliError(
+            f"File '{name}' was not found in the share directory of package '{pkg}' ({share})"
+        )
     if len(hits) > 1:
-        raise CliError(f"Multiple files named '{name}' in package '{pkg}': "
-                       + ", ".join(map(str, hits)))
+        raise CliError(
+            f"Multiple files named '{name}' in package '{pkg}': " + ", ".join(map(str, hits))
+        )
     return hits[0]
 
 
 def read_entities(path: Path) -> list[dict]:
     if path.suffix not in (".yaml", ".yml"):
-        raise CliError(f"Launch file '{path}' is not YAML: this ros2 launch reads only YAML "
-                       "launch files (*.launch.yaml / *.yaml), not Python or XML")
+        raise CliError(
+            f"Launch file '{path}' is not YAML: this ros2 launch reads only YAML "
+            "launch files (*.launch.yaml / *.yaml), not Python or XML"
+        )
     try:
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
         raise CliError(f"Cannot read launch file '{path}': {exc}") from None
     except yaml.YAMLError as exc:
         raise CliError(f"Launch file '{path}' is not valid YAML: {exc}") from None
-    if not isinstance(data, dict) or set(data) != {"launch"} or \
-            not isinstance(data["launch"], list):
-        raise CliError(f"Launch file '{path}' must have one top-level key 'launch' holding a "
-                       "list of entities (arg, node, executable, ...)")
+    if (
+        not isinstance(data, dict)
+        or set(data) != {"launch"}
+        or not isinstance(data["launch"], list)
+    ):
+        raise CliError(
+            f"Launch file '{path}' must have one top-level key 'launch' holding a "
+            "list of entities (arg, node, executable, ...)"
+        )
     return data["launch"]
 
 
@@ -111,8 +133,13 @@ def declared_args(path: Path) -> list[ArgDecl]:
     for ent in read_entities(path):
         tag, body = _entity(ent, path)
         if tag == "arg":
-            out.append(ArgDecl(str(body.get("name")), _opt_str(body.get("default")),
-                               str(body.get("description", ""))))
+            out.append(
+                ArgDecl(
+                    str(body.get("name")),
+                    _opt_str(body.get("default")),
+                    str(body.get("description", "")),
+                )
+            )
     return out
 
 
@@ -155,9 +182,11 @@ def split_cmdline(text: str, ctx: Context) -> list[str]:
         try:
             tokens = shlex.split(part)
         except ValueError as exc:
-            raise CliError(f"Cannot split '{text}' into arguments at the text '{part}': {exc} "
-                           "(the real launch splits the text between substitutions on its "
-                           "own: quote inside it, or quote the whole value in YAML)") from None
+            raise CliError(
+                f"Cannot split '{text}' into arguments at the text '{part}': {exc} "
+                "(the real launch splits the text between substitutions on its "
+                "own: quote inside it, or quote the whole value in YAML)"
+            ) from None
         if not tokens:  # only spaces: they separate the arguments around them
             if arg is not None:
                 args.append("".join(arg))
@@ -191,21 +220,26 @@ def _scalar_text(value: Any) -> str:
 
 def _entity(ent: Any, path: Path) -> tuple[str, Any]:
     if not isinstance(ent, dict) or len(ent) != 1:
-        raise CliError(f"In '{path}': every item of 'launch' must be a mapping with one key "
-                       f"(arg, node, ...), got {ent!r}")
+        raise CliError(
+            f"In '{path}': every item of 'launch' must be a mapping with one key "
+            f"(arg, node, ...), got {ent!r}"
+        )
     tag, body = next(iter(ent.items()))
     tag = _ALIASES.get(tag, tag)
     if tag not in _KEYS:
-        raise CliError(f"In '{path}': unknown launch entity '{tag}'; supported: "
-                       + ", ".join(sorted(_KEYS)))
+        raise CliError(
+            f"In '{path}': unknown launch entity '{tag}'; supported: " + ", ".join(sorted(_KEYS))
+        )
     if tag == "group" and isinstance(body, list):
         body = {"children": body}
     if not isinstance(body, dict):
         raise CliError(f"In '{path}': '{tag}' must be a mapping of attributes, got {body!r}")
     unknown = set(body) - _KEYS[tag] - _COMMON
     if unknown:
-        raise CliError(f"In '{path}': unexpected key(s) {sorted(unknown)} in '{tag}'; "
-                       f"allowed: {', '.join(sorted(_KEYS[tag] | _COMMON))}")
+        raise CliError(
+            f"In '{path}': unexpected key(s) {sorted(unknown)} in '{tag}'; "
+            f"allowed: {', '.join(sorted(_KEYS[tag] | _COMMON))}"
+        )
     return tag, body
 
 
@@ -239,8 +273,9 @@ class _Loader:
     def _condition(self, body: dict, ctx: Context, tag: str) -> bool:
         if "if" in body and not to_bool(self._text(body, "if", ctx, tag), f"{tag}.if"):
             return False
-        return not ("unless" in body and to_bool(self._text(body, "unless", ctx, tag),
-                                                  f"{tag}.unless"))
+        return not (
+            "unless" in body and to_bool(self._text(body, "unless", ctx, tag), f"{tag}.unless")
+        )
 
     def _arg(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
         name = self._text(body, "name", ctx, "arg")
@@ -251,16 +286,18 @@ class _Loader:
         if "default" in body and body["default"] is not None:
             ctx.variables[name] = self._text(body, "default", ctx, "arg")
             return
-        raise CliError(f"Required launch argument '{name}' (description: '{description}') "
-                       f"was not provided: pass {name}:=<value>")
+        raise CliError(
+            f"Required launch argument '{name}' (description: '{description}') "
+            f"was not provided: pass {name}:=<value>"
+        )
 
     def _let(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
-        ctx.variables[self._text(body, "name", ctx, "let")] = self._text(body, "value", ctx,
-                                                                         "let")
+        ctx.variables[self._text(body, "name", ctx, "let")] = self._text(body, "value", ctx, "let")
 
     def _set_env(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
-        self.env[self._text(body, "name", ctx, "set_env")] = self._text(body, "value", ctx,
-                                                                        "set_env")
+        self.env[self._text(body, "name", ctx, "set_env")] = self._text(
+            body, "value", ctx, "set_env"
+        )
 
     def _group(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
         children = body.get("children")
@@ -280,18 +317,21 @@ class _Loader:
         inner = ctx.child(path.resolve())
         for item in body.get("arg") or []:
             if not isinstance(item, dict) or set(item) - {"name", "value"} or "name" not in item:
-                raise CliError(f"In '{ctx.path}': include 'arg' items are {{name, value}}, "
-                               f"got {item!r}")
+                raise CliError(
+                    f"In '{ctx.path}': include 'arg' items are {{name, value}}, got {item!r}"
+                )
             inner.variables[evaluate(str(item["name"]), ctx)] = self._text(
-                item, "value", ctx, "include.arg")
+                item, "value", ctx, "include.arg"
+            )
         self.entities(read_entities(path), inner, namespace)
 
     def _env_of(self, body: dict, ctx: Context, tag: str) -> dict[str, str]:
         env = dict(self.env)
         for item in body.get("env") or []:
             if not isinstance(item, dict) or set(item) != {"name", "value"}:
-                raise CliError(f"In '{ctx.path}': '{tag}.env' items are {{name, value}}, "
-                               f"got {item!r}")
+                raise CliError(
+                    f"In '{ctx.path}': '{tag}.env' items are {{name, value}}, got {item!r}"
+                )
             env[evaluate(str(item["name"]), ctx)] = self._text(item, "value", ctx, tag)
         return env
 
@@ -303,13 +343,20 @@ class _Loader:
         try:
             respawn_delay = float(delay)
         except ValueError:
-            raise CliError(f"In '{ctx.path}': {tag}.respawn_delay='{delay}' is not a number "
-                           "of seconds") from None
-        self.desc.processes.append(ProcessSpec(
-            label=label, cmd=cmd, env=self._env_of(body, ctx, tag),
-            cwd=self._text(body, "cwd", ctx, tag, None),
-            respawn=to_bool(self._text(body, "respawn", ctx, tag, "false"), f"{tag}.respawn"),
-            respawn_delay=respawn_delay, shutdown_on_exit=on_exit == "shutdown"))
+            raise CliError(
+                f"In '{ctx.path}': {tag}.respawn_delay='{delay}' is not a number of seconds"
+            ) from None
+        self.desc.processes.append(
+            ProcessSpec(
+                label=label,
+                cmd=cmd,
+                env=self._env_of(body, ctx, tag),
+                cwd=self._text(body, "cwd", ctx, tag, None),
+                respawn=to_bool(self._text(body, "respawn", ctx, tag, "false"), f"{tag}.respawn"),
+                respawn_delay=respawn_delay,
+                shutdown_on_exit=on_exit == "shutdown",
+            )
+        )
 
     def _executable(self, body: dict, ctx: Context, namespace: str, top: bool) -> None:
         if body.get("cmd") is None:
@@ -327,8 +374,7 @@ class _Loader:
         remaps = []
         for item in body.get("remap") or []:
             if not isinstance(item, dict) or set(item) != {"from", "to"}:
-                raise CliError(f"In '{ctx.path}': node.remap items are {{from, to}}, "
-                               f"got {item!r}")
+                raise CliError(f"In '{ctx.path}': node.remap items are {{from, to}}, got {item!r}")
             remaps.append((evaluate(str(item["from"]), ctx), evaluate(str(item["to"]), ctx)))
         ns = self._text(body, "namespace", ctx, "node", "")
         ns = ns if ns.startswith("/") else _join_ns(namespace, ns)
@@ -359,8 +405,9 @@ class _Loader:
         self._common(body, ctx, "node", self._text(body, "exec_name", ctx, "node", exe), cmd)
 
     def _params_file(self, key: str, params: dict) -> str:
-        with tempfile.NamedTemporaryFile("w", prefix="launch_params_", suffix=".yaml",
-                                         delete=False) as fh:
+        with tempfile.NamedTemporaryFile(
+            "w", prefix="launch_params_", suffix=".yaml", delete=False
+        ) as fh:
             yaml.safe_dump({key: {"ros__parameters": params}}, fh, default_flow_style=False)
         self.desc.temp_files.append(fh.name)
         return fh.name
@@ -375,8 +422,10 @@ class _Loader:
             if isinstance(item, dict) and set(item) == {"from"}:
                 params_file = self._text(item, "from", ctx, "param")
                 if not Path(params_file).is_file():
-                    raise CliError(f"In '{ctx.path}': parameter file '{params_file}' "
-                                   "(param 'from') does not exist")
+                    raise CliError(
+                        f"In '{ctx.path}': parameter file '{params_file}' "
+                        "(param 'from') does not exist"
+                    )
                 out.append(("file", params_file))
                 continue
             if not out or out[-1][0] != "values":
@@ -390,14 +439,17 @@ class _Loader:
             into[name] = _param_value(item["value"], ctx, name)
         elif isinstance(item, dict) and set(item) == {"name", "param"}:
             if not isinstance(item["param"], list):
-                raise CliError(f"In '{ctx.path}': node.param must be a list, got "
-                               f"{item['param']!r}")
+                raise CliError(
+                    f"In '{ctx.path}': node.param must be a list, got {item['param']!r}"
+                )
             inner = into.setdefault(evaluate(str(item["name"]), ctx), {})
             for sub in item["param"]:
                 self._param_into(sub, ctx, inner)
         else:
-            raise CliError(f"In '{ctx.path}': a node param is {{name, value}}, "
-                           f"{{name, param: [...]}} or {{from: file}}, got {item!r}")
+            raise CliError(
+                f"In '{ctx.path}': a node param is {{name, value}}, "
+                f"{{name, param: [...]}} or {{from: file}}, got {item!r}"
+            )
 
 
 _SCALARS = (bool, int, float, str)
@@ -408,8 +460,11 @@ def _param_value(value: Any, ctx: Context, name: str) -> Any:
     YAML (``''`` for an empty text), numbers and booleans stay as they are; lists must be
     non-empty and of one type."""
     if isinstance(value, list):
-        if value and not any(isinstance(v, str) for v in value) and \
-                {type(v) for v in value} == {int, float}:
+        if (
+            value
+            and not any(isinstance(v, str) for v in value)
+            and {type(v) for v in value} == {int, float}
+        ):
             value = [float(v) for v in value]  # as launch_ros: ints among floats are floats
         return _uniform([_param_value(v, ctx, name) for v in value], name)
     if isinstance(value, str):
@@ -419,21 +474,29 @@ def _param_value(value: Any, ctx: Context, name: str) -> Any:
         try:
             value = yaml.safe_load(text)
         except yaml.YAMLError:
-            raise CliError(f"parameter '{name}': cannot read '{text}' as YAML; quote it to "
-                           "make it a string") from None
+            raise CliError(
+                f"parameter '{name}': cannot read '{text}' as YAML; quote it to make it a string"
+            ) from None
         if isinstance(value, list):
             return _uniform(value, name)
     if type(value) not in _SCALARS:
-        raise CliError(f"parameter '{name}': allowed value types are bool, int, float, str "
-                       f"and lists of one of them; got {type(value).__name__} {value!r}")
+        raise CliError(
+            f"parameter '{name}': allowed value types are bool, int, float, str "
+            f"and lists of one of them; got {type(value).__name__} {value!r}"
+        )
     return value
 
 
 def _uniform(items: list, name: str) -> list:
-    if not items or type(items[0]) not in _SCALARS or \
-            any(type(i) is not type(items[0]) for i in items):
-        raise CliError(f"parameter '{name}': expected a non-empty list with items of one "
-                       f"type (bool, int, float or str), got {items!r}")
+    if (
+        not items
+        or type(items[0]) not in _SCALARS
+        or any(type(i) is not type(items[0]) for i in items)
+    ):
+        raise CliError(
+            f"parameter '{name}': expected a non-empty list with items of one "
+            f"type (bool, int, float or str), got {items!r}"
+        )
     return items
 
 

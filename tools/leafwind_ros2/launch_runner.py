@@ -48,9 +48,14 @@ class _Running:
 
 
 class Supervisor:
-    def __init__(self, specs: list[ProcessSpec], out: IO[str] | None = None,
-                 sigterm_timeout: float = 5.0, sigkill_timeout: float = 5.0,
-                 noninteractive: bool = False) -> None:
+    def __init__(
+        self,
+        specs: list[ProcessSpec],
+        out: IO[str] | None = None,
+        sigterm_timeout: float = 5.0,
+        sigkill_timeout: float = 5.0,
+        noninteractive: bool = False,
+    ) -> None:
         self.specs = specs
         self.out = out or sys.stdout
         self.sigterm_timeout = sigterm_timeout
@@ -86,8 +91,14 @@ class Supervisor:
         env.setdefault("PYTHONUNBUFFERED", "1")  # line-by-line output of Python nodes
         env.update(spec.env)
         try:
-            proc = subprocess.Popen(spec.cmd, env=env, cwd=spec.cwd, stdin=subprocess.DEVNULL,
-                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(
+                spec.cmd,
+                env=env,
+                cwd=spec.cwd,
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+            )
         except OSError as exc:  # e.g. an executable cmd that does not exist
             self.failed.append((name, -1))
             self.log("ERROR", "launch", f"cannot start '{shlex.join(spec.cmd)}': {exc}")
@@ -132,16 +143,20 @@ class Supervisor:
             signum = self._signals.pop(0)
             if signum == signal.SIGINT:
                 if self._sigint_seen:
-                    self.log("WARNING", "launch",
-                             "user interrupted with ctrl-c (SIGINT) again, ignoring...")
+                    self.log(
+                        "WARNING",
+                        "launch",
+                        "user interrupted with ctrl-c (SIGINT) again, ignoring...",
+                    )
                     continue
                 self._sigint_seen = True
                 self.log("WARNING", "launch", "user interrupted with ctrl-c (SIGINT)")
                 # The terminal sent SIGINT to the whole group: the children have it already.
                 self._begin_shutdown(send_sigint=self.noninteractive)
             else:
-                self.log("WARNING", "launch",
-                         f"received {signal.Signals(signum).name}, shutting down")
+                self.log(
+                    "WARNING", "launch", f"received {signal.Signals(signum).name}, shutting down"
+                )
                 self._begin_shutdown(send_sigint=True)
 
     def _begin_shutdown(self, send_sigint: bool) -> None:
@@ -168,17 +183,23 @@ class Supervisor:
         if self._shutdown_at is None:
             return
         elapsed = time.monotonic() - self._shutdown_at
-        steps = ((1, self.sigterm_timeout, "SIGINT", signal.SIGTERM),
-                 (2, self.sigterm_timeout + self.sigkill_timeout, "SIGTERM", signal.SIGKILL))
+        steps = (
+            (1, self.sigterm_timeout, "SIGINT", signal.SIGTERM),
+            (2, self.sigterm_timeout + self.sigkill_timeout, "SIGTERM", signal.SIGKILL),
+        )
         for step, at, before, sig in steps:
             if self._escalated < step and elapsed >= at:
                 self._escalated = step
                 for r in self._running:
                     if r.proc is not None and not r.done and r.proc.poll() is None:
                         wait = self.sigterm_timeout if step == 1 else self.sigkill_timeout
-                        self.log("ERROR", r.name, f"process[{r.name}] failed to terminate "
-                                                  f"'{wait:g}' seconds after receiving "
-                                                  f"'{before}', escalating to '{sig.name}'")
+                        self.log(
+                            "ERROR",
+                            r.name,
+                            f"process[{r.name}] failed to terminate "
+                            f"'{wait:g}' seconds after receiving "
+                            f"'{before}', escalating to '{sig.name}'",
+                        )
                 self._signal_all(sig, "WARNING")
 
     def _reap(self) -> None:
@@ -200,17 +221,25 @@ class Supervisor:
                 self.log("INFO", r.name, f"process has finished cleanly [pid {r.proc.pid}]")
             else:
                 self.failed.append((r.name, rc))
-                self.log("ERROR", r.name, f"process has died [pid {r.proc.pid}, exit code {rc}, "
-                                          f"cmd '{shlex.join(r.spec.cmd)}'].")
+                self.log(
+                    "ERROR",
+                    r.name,
+                    f"process has died [pid {r.proc.pid}, exit code {rc}, "
+                    f"cmd '{shlex.join(r.spec.cmd)}'].",
+                )
             if r.spec.shutdown_on_exit:
                 r.done = True
                 if self._shutdown_at is None:
                     how = "exited cleanly" if rc == 0 else f"died with exit code {rc}"
-                    self.log("INFO" if rc == 0 else "ERROR", "launch",
-                             f"process {r.name} {how} (on_exit: shutdown); stopping the others")
+                    self.log(
+                        "INFO" if rc == 0 else "ERROR",
+                        "launch",
+                        f"process {r.name} {how} (on_exit: shutdown); stopping the others",
+                    )
                     self._begin_shutdown(send_sigint=True)
             elif r.spec.respawn and self._shutdown_at is None:
-                self._running[i] = _Running(r.spec, r.name, None, None,
-                                            respawn_at=now + r.spec.respawn_delay)
+                self._running[i] = _Running(
+                    r.spec, r.name, None, None, respawn_at=now + r.spec.respawn_delay
+                )
             else:
                 r.done = True

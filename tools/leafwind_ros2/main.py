@@ -21,15 +21,24 @@ from . import (
 )
 from .errors import CliError
 
-VERBS = (verb_bag, verb_interface, verb_launch, verb_node, verb_param, verb_pkg, verb_run,
-         verb_service, verb_topic)
+VERBS = (
+    verb_bag,
+    verb_interface,
+    verb_launch,
+    verb_node,
+    verb_param,
+    verb_pkg,
+    verb_run,
+    verb_service,
+    verb_topic,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ros2",
         description="ros2 is an extensible command-line tool for ROS 2. (Leafwind's own "
-                    "implementation for wheel-only installs; see docs/ros2cli.md)",
+        "implementation for wheel-only installs; see docs/ros2cli.md)",
     )
     sub = parser.add_subparsers(dest="command", metavar="Commands", required=True)
     for verb in VERBS:

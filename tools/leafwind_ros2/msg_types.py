@@ -26,10 +26,14 @@ import yaml
 from .errors import CliError
 
 _INT_RANGES = {
-    "int8": (-(2**7), 2**7 - 1), "uint8": (0, 2**8 - 1),
-    "int16": (-(2**15), 2**15 - 1), "uint16": (0, 2**16 - 1),
-    "int32": (-(2**31), 2**31 - 1), "uint32": (0, 2**32 - 1),
-    "int64": (-(2**63), 2**63 - 1), "uint64": (0, 2**64 - 1),
+    "int8": (-(2**7), 2**7 - 1),
+    "uint8": (0, 2**8 - 1),
+    "int16": (-(2**15), 2**15 - 1),
+    "uint16": (0, 2**16 - 1),
+    "int32": (-(2**31), 2**31 - 1),
+    "uint32": (0, 2**32 - 1),
+    "int64": (-(2**63), 2**63 - 1),
+    "uint64": (0, 2**64 - 1),
 }
 _FLOAT32_MAX = 3.4028234663852886e38
 # rosidl (IDL) names -> the names of .msg files, for messages users read.
@@ -53,8 +57,9 @@ def get_class(type_name: str, kind: str = "msg") -> type:
     try:
         module = importlib.import_module(f"{pkg}.{kind}")
     except ImportError as exc:
-        raise CliError(f"Unknown type '{type_name}': package '{pkg}' has no Python "
-                       f"{kind} module ({exc})") from None
+        raise CliError(
+            f"Unknown type '{type_name}': package '{pkg}' has no Python {kind} module ({exc})"
+        ) from None
     try:
         return getattr(module, name)
     except AttributeError:
@@ -107,8 +112,11 @@ class _Refused(Exception):
 
 
 def _refuse(where: str, field_type: Any, value: Any, reason: str) -> CliError:
-    return CliError(f"Failed to populate field: {reason} (field '{where}' is "
-                    f"{type_name_of(field_type)}, got {value!r})", prefix=False)
+    return CliError(
+        f"Failed to populate field: {reason} (field '{where}' is "
+        f"{type_name_of(field_type)}, got {value!r})",
+        prefix=False,
+    )
 
 
 def _to_float(field_type: Any, value: Any) -> float:
@@ -118,8 +126,7 @@ def _to_float(field_type: Any, value: Any) -> float:
         result = float(value)  # '1.5' and '.nan' as text are numbers, as for the real tool
     except (ValueError, OverflowError) as exc:
         raise _Refused(str(exc)) from None
-    if field_type.typename == "float" and math.isfinite(result) and \
-            abs(result) > _FLOAT32_MAX:
+    if field_type.typename == "float" and math.isfinite(result) and abs(result) > _FLOAT32_MAX:
         raise _Refused(f"out of range: float32 holds at most {_FLOAT32_MAX:g} in magnitude")
     return result
 
@@ -187,24 +194,36 @@ class _Filler:
     def fill(self, msg: Any, values: Any, path: str) -> Any:
         if not isinstance(values, dict):
             what = f"field '{path.rstrip('.')}'" if path else "the message"
-            raise CliError(f"Failed to populate field: value {values!r} for {what} "
-                           f"({message_type_name(msg)}) must be a YAML mapping, not "
-                           f"{type(values).__name__}", prefix=False)
+            raise CliError(
+                f"Failed to populate field: value {values!r} for {what} "
+                f"({message_type_name(msg)}) must be a YAML mapping, not "
+                f"{type(values).__name__}",
+                prefix=False,
+            )
         fields = dict(_fields(msg))
         for key, value in values.items():
             where = f"{path}{key}"
             if key not in fields:
-                raise CliError(f"Failed to populate field: '{type(msg).__name__}' object has no "
-                               f"attribute '{key}' (field '{where}'; the fields of "
-                               f"{message_type_name(msg)} are: {', '.join(fields) or 'none'})",
-                               prefix=False)
+                raise CliError(
+                    f"Failed to populate field: '{type(msg).__name__}' object has no "
+                    f"attribute '{key}' (field '{where}'; the fields of "
+                    f"{message_type_name(msg)} are: {', '.join(fields) or 'none'})",
+                    prefix=False,
+                )
             converted = self.convert(fields[key], getattr(msg, key), value, where, msg, key)
             if converted is not _STAMP:
                 setattr(msg, key, converted)
         return msg
 
-    def convert(self, field_type: Any, current: Any, value: Any, where: str,
-                parent: Any = None, key: str = "") -> Any:
+    def convert(
+        self,
+        field_type: Any,
+        current: Any,
+        value: Any,
+        where: str,
+        parent: Any = None,
+        key: str = "",
+    ) -> Any:
         kind = type(field_type).__name__
         if kind == "NamespacedType":
             type_name = "/".join(field_type.namespaced_name())
@@ -231,11 +250,19 @@ class _Filler:
         if not isinstance(value, (list, tuple)):
             raise _refuse(where, field_type, value, "expected a YAML list like [1, 2]")
         if kind == "Array" and len(value) != field_type.size:
-            raise _refuse(where, field_type, value,
-                          f"expected exactly {field_type.size} elements, got {len(value)}")
+            raise _refuse(
+                where,
+                field_type,
+                value,
+                f"expected exactly {field_type.size} elements, got {len(value)}",
+            )
         if kind == "BoundedSequence" and len(value) > field_type.maximum_size:
-            raise _refuse(where, field_type, value, f"expected at most "
-                          f"{field_type.maximum_size} elements, got {len(value)}")
+            raise _refuse(
+                where,
+                field_type,
+                value,
+                f"expected at most {field_type.maximum_size} elements, got {len(value)}",
+            )
         inner = field_type.value_type
         if type(inner).__name__ == "NamespacedType":
             cls = getattr(importlib.import_module(".".join(inner.namespaces)), inner.name)

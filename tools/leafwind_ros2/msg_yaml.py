@@ -62,8 +62,14 @@ def _abbreviate(value: Any, field_type: Any) -> str:
     return "unknown"
 
 
-def convert_value(value: Any, *, field_type: Any = None, truncate_length: int | None = None,
-                  no_arr: bool = False, no_str: bool = False) -> Any:
+def convert_value(
+    value: Any,
+    *,
+    field_type: Any = None,
+    truncate_length: int | None = None,
+    no_arr: bool = False,
+    no_str: bool = False,
+) -> Any:
     """One field value -> plain YAML-able data (the rules of rosidl_runtime_py)."""
     kw = dict(truncate_length=truncate_length, no_arr=no_arr, no_str=no_str)
     if isinstance(value, bytes):
@@ -92,31 +98,44 @@ def convert_value(value: Any, *, field_type: Any = None, truncate_length: int | 
     return message_to_ordereddict(value, **kw)
 
 
-def message_to_ordereddict(msg: Any, *, truncate_length: int | None = None,
-                           no_arr: bool = False, no_str: bool = False) -> OrderedDict:
+def message_to_ordereddict(
+    msg: Any, *, truncate_length: int | None = None, no_arr: bool = False, no_str: bool = False
+) -> OrderedDict:
     out: OrderedDict = OrderedDict()
     # __slots__ keeps the order of the .msg file; slot names carry a leading underscore.
     for slot, field_type in zip(msg.__slots__, msg.SLOT_TYPES):
-        out[slot[1:]] = convert_value(getattr(msg, slot, None), field_type=field_type,
-                                      truncate_length=truncate_length, no_arr=no_arr,
-                                      no_str=no_str)
+        out[slot[1:]] = convert_value(
+            getattr(msg, slot, None),
+            field_type=field_type,
+            truncate_length=truncate_length,
+            no_arr=no_arr,
+            no_str=no_str,
+        )
     return out
 
 
-def to_yaml(value: Any, *, truncate_length: int | None = None, no_arr: bool = False,
-            no_str: bool = False, flow_style: bool = False) -> str:
+def to_yaml(
+    value: Any,
+    *,
+    truncate_length: int | None = None,
+    no_arr: bool = False,
+    no_str: bool = False,
+    flow_style: bool = False,
+) -> str:
     """A message (or a field selected from one) as YAML text, ending in a newline."""
     data = convert_value(value, truncate_length=truncate_length, no_arr=no_arr, no_str=no_str)
-    text = yaml.dump(data, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize,
-                     default_flow_style=flow_style)
+    text = yaml.dump(
+        data, Dumper=_Dumper, allow_unicode=True, width=sys.maxsize, default_flow_style=flow_style
+    )
     # A bare scalar (``--field data``) is dumped as a document ending in "...": keep the value.
     if text.endswith("\n...\n"):
         text = text[: -len("...\n")]
     return text
 
 
-def _csv_value(value: Any, field_type: Any, truncate_length: int | None, no_arr: bool,
-               no_str: bool) -> str:
+def _csv_value(
+    value: Any, field_type: Any, truncate_length: int | None, no_arr: bool, no_str: bool
+) -> str:
     if isinstance(value, (list, tuple, array.array, numpy.ndarray)):
         if no_arr and field_type is not None:
             return _abbreviate(value, field_type)
@@ -130,19 +149,25 @@ def _csv_value(value: Any, field_type: Any, truncate_length: int | None, no_arr:
     if isinstance(value, (bool, bytes, float, int, str, numpy.number)):
         if isinstance(value, str) and no_str:
             return f"<string length: <{len(value)}>>"
-        if isinstance(value, (bytes, str)) and truncate_length is not None and \
-                len(value) > truncate_length:
+        if (
+            isinstance(value, (bytes, str))
+            and truncate_length is not None
+            and len(value) > truncate_length
+        ):
             value = value[:truncate_length] + (b"..." if isinstance(value, bytes) else "...")
         return str(value)
     return to_csv(value, truncate_length=truncate_length, no_arr=no_arr, no_str=no_str)
 
 
-def to_csv(msg: Any, *, truncate_length: int | None = None, no_arr: bool = False,
-           no_str: bool = False) -> str:
+def to_csv(
+    msg: Any, *, truncate_length: int | None = None, no_arr: bool = False, no_str: bool = False
+) -> str:
     """One message as ``ros2 topic echo --csv`` prints it (rosidl_runtime_py.message_to_csv):
     every leaf field in .msg order, comma-separated, values as ``str()`` gives them (``True``,
     ``0.1``, ``b'x'``), arrays flattened in place and cut after ``truncate_length`` with
     ``...``; no quoting, so a comma inside a string is not escaped (as in the real tool)."""
     fields = zip(msg.get_fields_and_field_types().keys(), msg.SLOT_TYPES)
-    return ",".join(_csv_value(getattr(msg, name), ftype, truncate_length, no_arr, no_str)
-                    for name, ftype in fields)
+    return ",".join(
+        _csv_value(getattr(msg, name), ftype, truncate_length, no_arr, no_str)
+        for name, ftype in fields
+    )

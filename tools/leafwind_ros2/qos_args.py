@@ -5,22 +5,41 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-PROFILES = ("sensor_data", "system_default", "services_default", "parameters",
-            "parameter_events", "default")
+PROFILES = (
+    "sensor_data",
+    "system_default",
+    "services_default",
+    "parameters",
+    "parameter_events",
+    "default",
+)
 
 
 def add_qos_arguments(p: argparse.ArgumentParser, default_profile: str) -> None:
-    p.add_argument("--qos-profile", choices=PROFILES, default=None,
-                   help=f"Quality of service preset profile (default: {default_profile})")
-    p.add_argument("--qos-depth", type=int, metavar="N",
-                   help="Queue size setting (overrides the depth of --qos-profile)")
+    p.add_argument(
+        "--qos-profile",
+        choices=PROFILES,
+        default=None,
+        help=f"Quality of service preset profile (default: {default_profile})",
+    )
+    p.add_argument(
+        "--qos-depth",
+        type=int,
+        metavar="N",
+        help="Queue size setting (overrides the depth of --qos-profile)",
+    )
     p.add_argument("--qos-history", choices=("system_default", "keep_last", "keep_all"))
-    p.add_argument("--qos-reliability", choices=("system_default", "reliable", "best_effort"),
-                   help="default: compatible with the running publishers")
-    p.add_argument("--qos-durability", choices=("system_default", "transient_local", "volatile"),
-                   help="default: compatible with the running publishers")
-    p.add_argument("--qos-liveliness", choices=("system_default", "automatic",
-                                                 "manual_by_topic"))
+    p.add_argument(
+        "--qos-reliability",
+        choices=("system_default", "reliable", "best_effort"),
+        help="default: compatible with the running publishers",
+    )
+    p.add_argument(
+        "--qos-durability",
+        choices=("system_default", "transient_local", "volatile"),
+        help="default: compatible with the running publishers",
+    )
+    p.add_argument("--qos-liveliness", choices=("system_default", "automatic", "manual_by_topic"))
     p.add_argument("--qos-liveliness-lease-duration-seconds", type=float, metavar="S")
 
 
@@ -38,9 +57,17 @@ def _profile(name: str) -> Any:
 
 
 def has_overrides(args: argparse.Namespace) -> bool:
-    return any(getattr(args, name, None) is not None for name in (
-        "qos_depth", "qos_history", "qos_reliability", "qos_durability", "qos_liveliness",
-        "qos_liveliness_lease_duration_seconds"))
+    return any(
+        getattr(args, name, None) is not None
+        for name in (
+            "qos_depth",
+            "qos_history",
+            "qos_reliability",
+            "qos_durability",
+            "qos_liveliness",
+            "qos_liveliness_lease_duration_seconds",
+        )
+    )
 
 
 def choose_qos(args: argparse.Namespace, default_profile: str, publishers: list | None) -> Any:
@@ -57,26 +84,39 @@ def choose_qos(args: argparse.Namespace, default_profile: str, publishers: list 
     )
 
     base = _profile(args.qos_profile or default_profile)
-    prof = QoSProfile(history=base.history, depth=base.depth, reliability=base.reliability,
-                      durability=base.durability, liveliness=base.liveliness)
+    prof = QoSProfile(
+        history=base.history,
+        depth=base.depth,
+        reliability=base.reliability,
+        durability=base.durability,
+        liveliness=base.liveliness,
+    )
     if not has_overrides(args):
         if publishers:
-            reliable = [p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
-                        for p in publishers]
-            durable = [p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                       for p in publishers]
+            reliable = [
+                p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers
+            ]
+            durable = [
+                p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers
+            ]
             if any(reliable) and not all(reliable):
-                print("Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. "
-                      "Falling back to QoSReliabilityPolicy.BEST_EFFORT as it will connect to "
-                      "all publishers")
+                print(
+                    "Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. "
+                    "Falling back to QoSReliabilityPolicy.BEST_EFFORT as it will connect to "
+                    "all publishers"
+                )
             if any(durable) and not all(durable):
-                print("Some, but not all, publishers are offering "
-                      "QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back to "
-                      "QoSDurabilityPolicy.VOLATILE as it will connect to all publishers")
-            prof.reliability = (ReliabilityPolicy.RELIABLE if all(reliable)
-                                else ReliabilityPolicy.BEST_EFFORT)
-            prof.durability = (DurabilityPolicy.TRANSIENT_LOCAL if all(durable)
-                               else DurabilityPolicy.VOLATILE)
+                print(
+                    "Some, but not all, publishers are offering "
+                    "QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back to "
+                    "QoSDurabilityPolicy.VOLATILE as it will connect to all publishers"
+                )
+            prof.reliability = (
+                ReliabilityPolicy.RELIABLE if all(reliable) else ReliabilityPolicy.BEST_EFFORT
+            )
+            prof.durability = (
+                DurabilityPolicy.TRANSIENT_LOCAL if all(durable) else DurabilityPolicy.VOLATILE
+            )
         return prof
     if args.qos_history:
         prof.history = HistoryPolicy.get_from_short_key(args.qos_history)

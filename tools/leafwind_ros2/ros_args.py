@@ -13,10 +13,13 @@ from .errors import CliError
 
 # Flags of the rcl argument grammar that take one value (rcl/arguments.h).
 _WITH_VALUE = {
-    "-p": "param", "--param": "param",
-    "-r": "remap", "--remap": "remap",
+    "-p": "param",
+    "--param": "param",
+    "-r": "remap",
+    "--remap": "remap",
     "--params-file": "params_file",
-    "-e": "enclave", "--enclave": "enclave",
+    "-e": "enclave",
+    "--enclave": "enclave",
     "--log-level": "log_level",
     "--log-config-file": "log_config_file",
     "--log-file-name": "log_file_name",
@@ -90,9 +93,13 @@ def split_ros_args(argv: list[str], check_files: bool = True) -> RosArgs:
     return out
 
 
-def build_ros_args(params: list[tuple[str, str]] = (), remaps: list[tuple[str, str]] = (),
-                   params_files: list[str] = (), node_name: str | None = None,
-                   namespace: str | None = None) -> list[str]:
+def build_ros_args(
+    params: list[tuple[str, str]] = (),
+    remaps: list[tuple[str, str]] = (),
+    params_files: list[str] = (),
+    node_name: str | None = None,
+    namespace: str | None = None,
+) -> list[str]:
     """The ``--ros-args`` section for a node started by launch (empty if nothing to pass)."""
     out: list[str] = []
     if node_name:

@@ -15,8 +15,17 @@ from pathlib import Path
 from . import ament
 from .errors import CliError
 
-SUPPORTED = ("var", "env", "optenv", "find-pkg-share", "find-pkg-prefix", "dirname",
-             "filename", "eval", "anon")
+SUPPORTED = (
+    "var",
+    "env",
+    "optenv",
+    "find-pkg-share",
+    "find-pkg-prefix",
+    "dirname",
+    "filename",
+    "eval",
+    "anon",
+)
 
 
 @dataclass
@@ -35,8 +44,7 @@ class Context:
     anon: dict[str, str] = field(default_factory=dict)
 
     def child(self, path: Path | None = None) -> Context:
-        return Context(dict(self.variables), path or self.path, dict(self.descriptions),
-                       self.anon)
+        return Context(dict(self.variables), path or self.path, dict(self.descriptions), self.anon)
 
 
 def parse(text: str) -> list[str | Subst]:
@@ -78,8 +86,7 @@ def _parse_subst(text: str, start: int) -> tuple[Subst, int]:
         while pos < len(text) and text[pos] == " ":
             pos += 1
         if pos >= len(text):
-            raise CliError(f"Unterminated substitution '$({name} ...' in '{text}' "
-                           "(missing ')')")
+            raise CliError(f"Unterminated substitution '$({name} ...' in '{text}' (missing ')')")
         if text[pos] == ")":
             return Subst(name, args), pos + 1
         if text[pos] == "'":
@@ -106,10 +113,25 @@ def _parse_subst(text: str, start: int) -> tuple[Subst, int]:
         args.append(arg)
 
 
-_EVAL_BUILTINS = {name: getattr(__builtins__, name, None) if not isinstance(__builtins__, dict)
-                  else __builtins__[name]
-                  for name in ("float", "int", "str", "bool", "abs", "min", "max", "round",
-                               "len", "True", "False", "None")}
+_EVAL_BUILTINS = {
+    name: getattr(__builtins__, name, None)
+    if not isinstance(__builtins__, dict)
+    else __builtins__[name]
+    for name in (
+        "float",
+        "int",
+        "str",
+        "bool",
+        "abs",
+        "min",
+        "max",
+        "round",
+        "len",
+        "True",
+        "False",
+        "None",
+    )
+}
 
 
 def evaluate(text: str, ctx: Context) -> str:
@@ -133,16 +155,20 @@ def _apply(sub: Subst, ctx: Context, where: str) -> str:
     def need(lo: int, hi: int) -> None:
         if not lo <= len(args) <= hi:
             count = str(lo) if lo == hi else f"{lo} to {hi}"
-            raise CliError(f"Substitution '$({n} ...)' in '{where}' takes {count} argument(s), "
-                           f"got {len(args)}: {args}")
+            raise CliError(
+                f"Substitution '$({n} ...)' in '{where}' takes {count} argument(s), "
+                f"got {len(args)}: {args}"
+            )
 
     if n == "var":
         need(1, 1)
         if args[0] not in ctx.variables:
             known = ", ".join(sorted(ctx.variables)) or "none"
-            raise CliError(f"Launch argument '{args[0]}' used in '{where}' has no value: "
-                           f"declare it with 'arg:' (with a default) or pass "
-                           f"{args[0]}:=<value>; arguments with a value: {known}")
+            raise CliError(
+                f"Launch argument '{args[0]}' used in '{where}' has no value: "
+                f"declare it with 'arg:' (with a default) or pass "
+                f"{args[0]}:=<value>; arguments with a value: {known}"
+            )
         return ctx.variables[args[0]]
     if n in ("env", "optenv"):
         need(1, 2)
@@ -152,12 +178,17 @@ def _apply(sub: Subst, ctx: Context, where: str) -> str:
             return args[1]
         if n == "optenv":
             return ""
-        raise CliError(f"Environment variable '{args[0]}' used in '{where}' is not set "
-                       "(give a default: $(env NAME default))")
+        raise CliError(
+            f"Environment variable '{args[0]}' used in '{where}' is not set "
+            "(give a default: $(env NAME default))"
+        )
     if n in ("find-pkg-share", "find-pkg-prefix"):
         need(1, 1)
-        return str(ament.package_share(args[0]) if n == "find-pkg-share"
-                   else ament.package_prefix(args[0]))
+        return str(
+            ament.package_share(args[0])
+            if n == "find-pkg-share"
+            else ament.package_prefix(args[0])
+        )
     if n in ("dirname", "filename"):
         need(0, 0)
         if ctx.path is None:
@@ -175,8 +206,9 @@ def _apply(sub: Subst, ctx: Context, where: str) -> str:
             return str(eval(args[0], {"__builtins__": _EVAL_BUILTINS}, scope))  # noqa: S307
         except Exception as exc:
             raise CliError(f"$(eval '{args[0]}') in '{where}' failed: {exc}") from None
-    raise CliError(f"Unknown substitution '$({n} ...)' in '{where}'; supported: "
-                   + ", ".join(SUPPORTED))
+    raise CliError(
+        f"Unknown substitution '$({n} ...)' in '{where}'; supported: " + ", ".join(SUPPORTED)
+    )
 
 
 def to_bool(text: str, where: str) -> bool:

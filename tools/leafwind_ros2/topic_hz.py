@@ -16,12 +16,25 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     p = verbs.add_parser("hz", help="Print the average publishing rate to screen")
     p.add_argument("topic_name", help="Name of the ROS topic to listen to (e.g. '/chatter')")
     p.add_argument("message_type", nargs="?", help="Type of the ROS message (optional)")
-    p.add_argument("-w", "--window", type=_positive, default=10000,
-                   help="Window size, in # of messages, for calculating rate (default: 10000)")
-    p.add_argument("--wall-time", action="store_true",
-                   help="Calculates rate using wall time (the node clock otherwise)")
-    p.add_argument("--max-reports", type=_positive, default=None, metavar="N",
-                   help="Exit after N reports (not in the real ros2; for scripts and tests)")
+    p.add_argument(
+        "-w",
+        "--window",
+        type=_positive,
+        default=10000,
+        help="Window size, in # of messages, for calculating rate (default: 10000)",
+    )
+    p.add_argument(
+        "--wall-time",
+        action="store_true",
+        help="Calculates rate using wall time (the node clock otherwise)",
+    )
+    p.add_argument(
+        "--max-reports",
+        type=_positive,
+        default=None,
+        metavar="N",
+        help="Exit after N reports (not in the real ros2; for scripts and tests)",
+    )
     add_qos_arguments(p, "sensor_data")
     spin_time(p, 5.0)
     p.set_defaults(func=main)
@@ -48,8 +61,10 @@ def rate_stats(intervals: list[float]) -> tuple[float, float, float, float, int]
 
 def format_stats(stats: tuple[float, float, float, float, int]) -> str:
     rate, lo, hi, std, window = stats
-    return (f"average rate: {rate:.3f}\n\tmin: {lo:.3f}s max: {hi:.3f}s "
-            f"std dev: {std:.5f}s window: {window}")
+    return (
+        f"average rate: {rate:.3f}\n\tmin: {lo:.3f}s max: {hi:.3f}s "
+        f"std dev: {std:.5f}s window: {window}"
+    )
 
 
 def main(args: argparse.Namespace) -> int:

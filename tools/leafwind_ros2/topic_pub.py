@@ -18,27 +18,64 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("topic_name", help="Name of the ROS topic to publish to (e.g. '/chatter')")
     p.add_argument("message_type", help="Type of the ROS message (e.g. 'std_msgs/String')")
     source = p.add_mutually_exclusive_group()
-    source.add_argument("values", nargs="?", default="{}",
-                        help="Values to fill the message with in YAML format (e.g. 'data: "
-                             "Hello'); 'now' for a Time field and 'auto' for a Header stamp "
-                             "the current time")
+    source.add_argument(
+        "values",
+        nargs="?",
+        default="{}",
+        help="Values to fill the message with in YAML format (e.g. 'data: "
+        "Hello'); 'now' for a Time field and 'auto' for a Header stamp "
+        "the current time",
+    )
     source.add_argument("--stdin", action="store_true", help="Read values from standard input")
-    p.add_argument("-r", "--rate", type=_positive_float, default=1.0, metavar="N",
-                   help="Publishing rate in Hz (default: 1)")
-    p.add_argument("-p", "--print", type=int, default=1, metavar="N",
-                   help="Only print every N-th published message (default: 1, 0: never)")
+    p.add_argument(
+        "-r",
+        "--rate",
+        type=_positive_float,
+        default=1.0,
+        metavar="N",
+        help="Publishing rate in Hz (default: 1)",
+    )
+    p.add_argument(
+        "-p",
+        "--print",
+        type=int,
+        default=1,
+        metavar="N",
+        help="Only print every N-th published message (default: 1, 0: never)",
+    )
     group = p.add_mutually_exclusive_group()
     group.add_argument("-1", "--once", action="store_true", help="Publish one message and exit")
-    group.add_argument("-t", "--times", type=_non_negative_int, default=0, metavar="N",
-                       help="Publish this number of times and then exit")
-    p.add_argument("-w", "--wait-matching-subscriptions", type=_non_negative_int, default=None,
-                   metavar="N",
-                   help="Wait until finding N matching subscriptions (default: 1 with --once "
-                        "or --times, 0 otherwise)")
-    p.add_argument("--max-wait-time-secs", type=_positive_float, default=None, metavar="SECONDS",
-                   help="Give up waiting for matching subscriptions after this time")
-    p.add_argument("--keep-alive", type=_positive_float, default=0.1, metavar="SECONDS",
-                   help="Keep publishing node alive for this time after the last message")
+    group.add_argument(
+        "-t",
+        "--times",
+        type=_non_negative_int,
+        default=0,
+        metavar="N",
+        help="Publish this number of times and then exit",
+    )
+    p.add_argument(
+        "-w",
+        "--wait-matching-subscriptions",
+        type=_non_negative_int,
+        default=None,
+        metavar="N",
+        help="Wait until finding N matching subscriptions (default: 1 with --once "
+        "or --times, 0 otherwise)",
+    )
+    p.add_argument(
+        "--max-wait-time-secs",
+        type=_positive_float,
+        default=None,
+        metavar="SECONDS",
+        help="Give up waiting for matching subscriptions after this time",
+    )
+    p.add_argument(
+        "--keep-alive",
+        type=_positive_float,
+        default=0.1,
+        metavar="SECONDS",
+        help="Keep publishing node alive for this time after the last message",
+    )
     p.add_argument("-n", "--node-name", help="Name of the created publishing node")
     add_qos_arguments(p, "default")
     p.set_defaults(func=main)
@@ -69,8 +106,11 @@ def build_message(cls: type, text: str) -> tuple[Any, list]:
     discovery (the real command refuses it too, but only after waiting for subscribers)."""
     values = parse_yaml_values(text, "message")
     if not isinstance(values, dict):
-        raise CliError(f"The message values must be a YAML mapping like '{{data: 1}}', got "
-                       f"{type(values).__name__}: {text!r}", prefix=False)
+        raise CliError(
+            f"The message values must be a YAML mapping like '{{data: 1}}', got "
+            f"{type(values).__name__}: {text!r}",
+            prefix=False,
+        )
     msg = cls()
     return msg, set_fields(msg, values, expand_stamps=True)
 
@@ -84,8 +124,11 @@ def main(args: argparse.Namespace) -> int:
     if wait_for is None:
         wait_for = 1 if times else 0
     if wait_for == 0 and args.max_wait_time_secs is not None:
-        raise CliError("--max-wait-time-secs only applies with --wait-matching-subscriptions, "
-                       "--once or --times", prefix=False)
+        raise CliError(
+            "--max-wait-time-secs only applies with --wait-matching-subscriptions, "
+            "--once or --times",
+            prefix=False,
+        )
     with graph_node(0.0, node_name=args.node_name) as g:
         topic = resolve_topic(g.node, args.topic_name)
         pub = g.node.create_publisher(cls, topic, choose_qos(args, "default", None))
@@ -93,9 +136,12 @@ def main(args: argparse.Namespace) -> int:
             print(f"Waiting for at least {wait_for} matching subscription(s)...", flush=True)
             limit = args.max_wait_time_secs if args.max_wait_time_secs is not None else 1e9
             if not g.spin_until(lambda: pub.get_subscription_count() >= wait_for, limit):
-                raise CliError(f"Timed out waiting for subscribers: expected {wait_for} "
-                               f"matching subscription(s) on '{topic}' within {limit:g} s, got "
-                               f"{pub.get_subscription_count()}", prefix=False)
+                raise CliError(
+                    f"Timed out waiting for subscribers: expected {wait_for} "
+                    f"matching subscription(s) on '{topic}' within {limit:g} s, got "
+                    f"{pub.get_subscription_count()}",
+                    prefix=False,
+                )
         print("publisher: beginning loop", flush=True)
         count = 0
         next_at = time.monotonic()

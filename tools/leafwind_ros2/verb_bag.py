@@ -25,8 +25,11 @@ def bag_cli_available() -> bool:
 
 def main(args: argparse.Namespace) -> int:
     if not bag_cli_available():
-        print("ros2 bag is not available yet: the recorder/player (leaf_bag.cli) is not "
-              "installed in this checkout", file=sys.stderr)
+        print(
+            "ros2 bag is not available yet: the recorder/player (leaf_bag.cli) is not "
+            "installed in this checkout",
+            file=sys.stderr,
+        )
         return 1
     rc = importlib.import_module(BAG_CLI).main(list(args.argv))
     return int(rc or 0)

@@ -14,11 +14,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lst = verbs.add_parser("list", help="List all interface types available")
     lst.add_argument("-m", "--only-msgs", action="store_true", help="Print out only the messages")
     lst.add_argument("-s", "--only-srvs", action="store_true", help="Print out only the services")
-    lst.add_argument("-a", "--only-actions", action="store_true",
-                     help="Print out only the actions")
+    lst.add_argument(
+        "-a", "--only-actions", action="store_true", help="Print out only the actions"
+    )
     lst.set_defaults(func=_list)
-    pkg = verbs.add_parser("package", help="Output a list of available interface types within "
-                                           "one package")
+    pkg = verbs.add_parser(
+        "package", help="Output a list of available interface types within one package"
+    )
     _kinds(pkg)
     pkg.add_argument("package_name", help="Name of the ROS package (e.g. 'example_interfaces')")
     pkg.set_defaults(func=_package)
@@ -28,8 +30,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     show = verbs.add_parser("show", help="Output the interface definition")
     show.add_argument("type", help="Full interface type (e.g. 'std_msgs/msg/String')")
     group = show.add_mutually_exclusive_group()
-    group.add_argument("--all-comments", action="store_true",
-                       help="Show all comments, including for nested interface definitions")
+    group.add_argument(
+        "--all-comments",
+        action="store_true",
+        help="Show all comments, including for nested interface definitions",
+    )
     group.add_argument("--no-comments", action="store_true", help="Show no comments or whitespace")
     show.set_defaults(func=_show)
 
@@ -41,8 +46,15 @@ def _kinds(p: argparse.ArgumentParser) -> None:
 
 
 def _selected(args: argparse.Namespace) -> list[str]:
-    chosen = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
-                                ("action", args.only_actions)) if flag]
+    chosen = [
+        k
+        for k, flag in (
+            ("msg", args.only_msgs),
+            ("srv", args.only_srvs),
+            ("action", args.only_actions),
+        )
+        if flag
+    ]
     return chosen or ["msg", "srv", "action"]
 
 
@@ -73,8 +85,15 @@ def _packages(args: argparse.Namespace) -> int:
 
 def _list(args: argparse.Namespace) -> int:
     found = ament.interfaces()
-    wanted = [k for k, flag in (("msg", args.only_msgs), ("srv", args.only_srvs),
-                                ("action", args.only_actions)) if flag] or list(found)
+    wanted = [
+        k
+        for k, flag in (
+            ("msg", args.only_msgs),
+            ("srv", args.only_srvs),
+            ("action", args.only_actions),
+        )
+        if flag
+    ] or list(found)
     titles = {"msg": "Messages", "srv": "Services", "action": "Actions"}
     for kind in wanted:
         print(f"{titles[kind]}:")

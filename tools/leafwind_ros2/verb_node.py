@@ -15,14 +15,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     verbs = p.add_subparsers(dest="node_verb", metavar="Commands", required=True)
     lst = verbs.add_parser("list", help="Output a list of available nodes")
     lst.add_argument("-a", "--all", action="store_true", help="Display all nodes even hidden ones")
-    lst.add_argument("-c", "--count-nodes", action="store_true",
-                     help="Only display the number of nodes discovered")
+    lst.add_argument(
+        "-c",
+        "--count-nodes",
+        action="store_true",
+        help="Only display the number of nodes discovered",
+    )
     add_spin_time(lst)
     lst.set_defaults(func=_list)
     info = verbs.add_parser("info", help="Output information about a node")
     info.add_argument("node_name", help="Node name to request information")
-    info.add_argument("--include-hidden", action="store_true",
-                      help="Display hidden topics, services, and actions as well")
+    info.add_argument(
+        "--include-hidden",
+        action="store_true",
+        help="Display hidden topics, services, and actions as well",
+    )
     add_spin_time(info)
     info.set_defaults(func=_info)
 
@@ -34,8 +41,11 @@ def fully_qualified(name: str, namespace: str) -> str:
 def node_names(g: Any, include_hidden: bool) -> list[str]:
     """Full names of the discovered nodes; a node is hidden when its base name starts with '_'
     (as ros2node decides: a hidden namespace does not hide it)."""
-    return [fully_qualified(n, ns) for n, ns in g.node.get_node_names_and_namespaces()
-            if include_hidden or (n and not n.startswith("_"))]
+    return [
+        fully_qualified(n, ns)
+        for n, ns in g.node.get_node_names_and_namespaces()
+        if include_hidden or (n and not n.startswith("_"))
+    ]
 
 
 def _list(args: argparse.Namespace) -> int:
@@ -45,8 +55,11 @@ def _list(args: argparse.Namespace) -> int:
         print(len(names))
     elif names:
         if len(set(names)) < len(names):
-            print("WARNING: Be aware that there are nodes in the graph that share an exact "
-                  "name, which can have unintended side effects.", file=sys.stderr)
+            print(
+                "WARNING: Be aware that there are nodes in the graph that share an exact "
+                "name, which can have unintended side effects.",
+                file=sys.stderr,
+            )
         print("\n".join(names))
     return 0
 
@@ -83,8 +96,9 @@ def node_info_text(g: Any, full_name: str, include_hidden: bool) -> str:
     )
     out = [full_name + "\n"]
     for title, query in queries:
-        entries = [(n, list(t)) for n, t in query(name, namespace)
-                   if include_hidden or not is_hidden(n)]
+        entries = [
+            (n, list(t)) for n, t in query(name, namespace) if include_hidden or not is_hidden(n)
+        ]
         out.append(format_section(title, entries))
     return "".join(out)
 
@@ -97,9 +111,11 @@ def _info(args: argparse.Namespace) -> int:
             # ros2node compares the name as given; '/x' and 'x' are the same node here.
             raise CliError(f"Unable to find node '{args.node_name}'", prefix=False)
         if names.count(full) > 1:
-            print(f"There are {names.count(full)} nodes in the graph with the exact name "
-                  f'"{full}". You are seeing information about only one of them.',
-                  file=sys.stderr)
+            print(
+                f"There are {names.count(full)} nodes in the graph with the exact name "
+                f'"{full}". You are seeing information about only one of them.',
+                file=sys.stderr,
+            )
         text = node_info_text(g, full, args.include_hidden)
     print(text, end="")
     return 0

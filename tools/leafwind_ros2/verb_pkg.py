@@ -16,15 +16,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lst.set_defaults(func=_list)
     exe = verbs.add_parser("executables", help="Output a list of package specific executables")
     exe.add_argument("package_name", nargs="?", help="Name of the ROS package")
-    exe.add_argument("--full-path", action="store_true",
-                     help="Output the full path of executables")
+    exe.add_argument(
+        "--full-path", action="store_true", help="Output the full path of executables"
+    )
     exe.set_defaults(func=_executables)
     pre = verbs.add_parser("prefix", help="Output the prefix path of a package")
     pre.add_argument("package_name", help="Name of the ROS package")
     pre.add_argument("--share", action="store_true", help="Show share directory for the package")
     pre.set_defaults(func=_prefix)
-    xml = verbs.add_parser("xml", help="Output the XML of the package manifest or a specific "
-                                       "tag")
+    xml = verbs.add_parser("xml", help="Output the XML of the package manifest or a specific tag")
     xml.add_argument("package_name", help="The package name")
     xml.add_argument("-t", "--tag", help="The XML tag to output (e.g. 'version')")
     xml.set_defaults(func=_xml)
@@ -48,8 +48,11 @@ def _executables(args: argparse.Namespace) -> int:
 
 
 def _prefix(args: argparse.Namespace) -> int:
-    print(ament.package_share(args.package_name) if args.share
-          else ament.package_prefix(args.package_name))
+    print(
+        ament.package_share(args.package_name)
+        if args.share
+        else ament.package_prefix(args.package_name)
+    )
     return 0
 
 

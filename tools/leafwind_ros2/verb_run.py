@@ -11,15 +11,22 @@ from .ros_args import split_ros_args
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="Run a package specific executable",
-                       description="Run a package specific executable")
-    p.add_argument("--prefix", metavar="PREFIX",
-                   help="Prefix command, which should go before the executable "
-                        "(e.g. 'gdb -ex run --args'); split like a shell would")
+    p = sub.add_parser(
+        "run",
+        help="Run a package specific executable",
+        description="Run a package specific executable",
+    )
+    p.add_argument(
+        "--prefix",
+        metavar="PREFIX",
+        help="Prefix command, which should go before the executable "
+        "(e.g. 'gdb -ex run --args'); split like a shell would",
+    )
     p.add_argument("package_name", help="Name of the ROS package")
     p.add_argument("executable_name", help="Name of the executable")
-    p.add_argument("argv", nargs=argparse.REMAINDER,
-                   help="Pass arbitrary arguments to the executable")
+    p.add_argument(
+        "argv", nargs=argparse.REMAINDER, help="Pass arbitrary arguments to the executable"
+    )
     p.set_defaults(func=main)
 
 

@@ -12,24 +12,35 @@ from .graph import add_spin_time, graph_node, is_hidden, resolve_topic
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("topic", help="Various topic related sub-commands")
-    p.add_argument("--include-hidden-topics", action="store_true",
-                   help="Consider hidden topics as well")
+    p.add_argument(
+        "--include-hidden-topics", action="store_true", help="Consider hidden topics as well"
+    )
     verbs = p.add_subparsers(dest="topic_verb", metavar="Commands", required=True)
     lst = verbs.add_parser("list", help="Output a list of available topics")
-    lst.add_argument("-t", "--show-types", action="store_true",
-                     help="Additionally show the topic type")
-    lst.add_argument("-c", "--count-topics", action="store_true",
-                     help="Only display the number of topics discovered")
+    lst.add_argument(
+        "-t", "--show-types", action="store_true", help="Additionally show the topic type"
+    )
+    lst.add_argument(
+        "-c",
+        "--count-topics",
+        action="store_true",
+        help="Only display the number of topics discovered",
+    )
     _hidden(lst)
-    lst.add_argument("-v", "--verbose", action="store_true",
-                     help="List full details about each topic")
+    lst.add_argument(
+        "-v", "--verbose", action="store_true", help="List full details about each topic"
+    )
     add_spin_time(lst)
     lst.set_defaults(func=_list)
     info = verbs.add_parser("info", help="Print information about a topic")
     info.add_argument("topic_name", help="Name of the ROS topic to get info (e.g. '/chatter')")
-    info.add_argument("-v", "--verbose", action="store_true",
-                      help="Prints detailed information like the node name, node namespace, "
-                           "topic type, GUID and QoS Profile of the publishers and subscribers")
+    info.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="Prints detailed information like the node name, node namespace, "
+        "topic type, GUID and QoS Profile of the publishers and subscribers",
+    )
     add_spin_time(info)
     info.set_defaults(func=_info)
     typ = verbs.add_parser("type", help="Print a topic's type")
@@ -38,10 +49,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_spin_time(typ)
     typ.set_defaults(func=_type)
     find = verbs.add_parser("find", help="Output a list of available topics of a given type")
-    find.add_argument("topic_type",
-                      help="Name of the ROS topic type to filter for (e.g. 'std_msgs/msg/String')")
-    find.add_argument("-c", "--count-topics", action="store_true",
-                      help="Only display the number of topics discovered")
+    find.add_argument(
+        "topic_type", help="Name of the ROS topic type to filter for (e.g. 'std_msgs/msg/String')"
+    )
+    find.add_argument(
+        "-c",
+        "--count-topics",
+        action="store_true",
+        help="Only display the number of topics discovered",
+    )
     _hidden(find)
     add_spin_time(find)
     find.set_defaults(func=_find)
@@ -52,13 +68,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _hidden(p: argparse.ArgumentParser) -> None:
     # Also accepted after the verb, as ros2topic does (argparse.SUPPRESS keeps the command's).
-    p.add_argument("--include-hidden-topics", action="store_true", default=argparse.SUPPRESS,
-                   help="Consider hidden topics as well")
+    p.add_argument(
+        "--include-hidden-topics",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="Consider hidden topics as well",
+    )
 
 
 def _topics(args: argparse.Namespace, g: Any) -> list[tuple[str, list[str]]]:
-    return [(n, t) for n, t in g.node.get_topic_names_and_types()
-            if args.include_hidden_topics or not is_hidden(n)]
+    return [
+        (n, t)
+        for n, t in g.node.get_topic_names_and_types()
+        if args.include_hidden_topics or not is_hidden(n)
+    ]
 
 
 def format_verbose_list(info: list[tuple[str, list[str], int, int]]) -> str:

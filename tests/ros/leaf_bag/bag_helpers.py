@@ -15,6 +15,7 @@ def exe(name: str) -> str:
     path = LIB / name
     if not path.exists():
         import pytest
+
         pytest.skip(f"{path} not built; run ./leafwind setup")
     return str(path)
 
@@ -35,6 +36,7 @@ def wait_for(pred: Callable[[], bool], timeout: float, what: str, spin=None) -> 
 def call_trigger(node, name: str, srv_type=None, request=None, timeout: float = 10.0):
     """Call a service, spinning the fixture node's own executor until the answer arrives."""
     from std_srvs.srv import Trigger
+
     srv_type = srv_type or Trigger
     client = node.create_client(srv_type, name)
     try:

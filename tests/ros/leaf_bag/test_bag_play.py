@@ -17,6 +17,7 @@ def _rosbags_wind_bag(path, n=40, spacing_ns=20_000_000):
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     from leaf_bag import msgdef
+
     store = get_typestore(Stores.ROS2_JAZZY)
     text = msgdef._definition_file("leaf_interfaces/msg/WindSpeed").read_text()
     store.register(get_types_from_msg(text, "leaf_interfaces/msg/WindSpeed"))
@@ -27,8 +28,11 @@ def _rosbags_wind_bag(path, n=40, spacing_ns=20_000_000):
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         conn = w.add_connection("/wind", "leaf_interfaces/msg/WindSpeed", typestore=store)
         for i in range(n):
-            m = wind(header=header(stamp=stamp(sec=i, nanosec=0), frame_id="fan"),
-                     speed_mps=float(i), direction_rad=0.0)
+            m = wind(
+                header=header(stamp=stamp(sec=i, nanosec=0), frame_id="fan"),
+                speed_mps=float(i),
+                direction_rad=0.0,
+            )
             w.write(conn, t0 + i * spacing_ns, bytes(store.serialize_cdr(m, m.__msgtype__)))
     return t0
 
@@ -39,12 +43,20 @@ def start_when_matched(node, topics: list[str], player_node: str, ready=None) ->
     Reliable volatile publishers do not resend to late subscribers (rosbag2 behaves the same),
     so the test waits for discovery instead of guessing a delay.
     """
-    wait_for(lambda: all(node.count_publishers(t) > 0 for t in topics), 20,
-             f"publishers of {topics}", lambda t: node.spin_until(lambda: False, t))
+    wait_for(
+        lambda: all(node.count_publishers(t) > 0 for t in topics),
+        20,
+        f"publishers of {topics}",
+        lambda t: node.spin_until(lambda: False, t),
+    )
     node.spin_until(lambda: False, 0.3)  # the other direction of discovery
     if ready is not None:
-        wait_for(ready, 20, "the paused player's first output",
-                 lambda t: node.spin_until(lambda: False, t))
+        wait_for(
+            ready,
+            20,
+            "the paused player's first output",
+            lambda t: node.spin_until(lambda: False, t),
+        )
     assert call_trigger(node, f"/{player_node}/resume").success
 
 
@@ -63,8 +75,7 @@ class Listener:
         self.received.append((info["source_timestamp"], data))
 
 
-def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_process,
-                                                          tmp_path):
+def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_process, tmp_path):
     from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
 
@@ -74,8 +85,9 @@ def test_rosbags_bag_plays_in_order_with_spacing_and_clock(rclpy_node, start_pro
     t0 = _rosbags_wind_bag(tmp_path / "rb")
     wind = Listener(node, "/wind", WindSpeed)
     clocks = Listener(node, "/clock", Clock)
-    player = start_process([exe("player"), str(tmp_path / "rb"), "--clock", "100", "-p",
-                            "--node-name", "clockplay"])
+    player = start_process(
+        [exe("player"), str(tmp_path / "rb"), "--clock", "100", "-p", "--node-name", "clockplay"]
+    )
     # /clock flows while paused: resume once it arrives here (the first value is then t0)
     start_when_matched(node, ["/wind", "/clock"], "clockplay", lambda: bool(clocks.received))
     node.spin_until(lambda: len(wind.received) >= 40, 30)
@@ -102,27 +114,33 @@ def test_bare_plain_mcap_plays(rclpy_node, start_process, tmp_path):
     from std_msgs.msg import String
 
     from leaf_bag import msgdef
+
     path = tmp_path / "plain.mcap"
     with open(path, "wb") as fh:
         w = Writer(fh)
         w.start(profile="ros2", library="plain")
-        sid = w.register_schema("std_msgs/msg/String", "ros2msg",
-                                msgdef.message_definition("std_msgs/msg/String").encode())
+        sid = w.register_schema(
+            "std_msgs/msg/String",
+            "ros2msg",
+            msgdef.message_definition("std_msgs/msg/String").encode(),
+        )
         cid = w.register_channel("/chatter", "cdr", sid)
         for i in range(10):
-            w.add_message(cid, 1_000_000 + i * 10_000_000,
-                          serialize_message(String(data=f"p{i}")), 0)
+            w.add_message(
+                cid, 1_000_000 + i * 10_000_000, serialize_message(String(data=f"p{i}")), 0
+            )
         w.finish()
     listener = Listener(rclpy_node, "/chatter", String)
-    player = start_process([exe("player"), str(path), "-p", "-r", "2",
-                            "--node-name", "plainplay"])
+    player = start_process([exe("player"), str(path), "-p", "-r", "2", "--node-name", "plainplay"])
     start_when_matched(rclpy_node, ["/chatter"], "plainplay")
     rclpy_node.spin_until(lambda: len(listener.received) >= 10, 30)
     assert player.stop(timeout=20) == 0, player.output()
     # compared decoded: DDS pads the serialized payload to 4 bytes on the wire
     from rclpy.serialization import deserialize_message
-    assert [deserialize_message(d, String).data for _, d in listener.received] == \
-        [f"p{i}" for i in range(10)]
+
+    assert [deserialize_message(d, String).data for _, d in listener.received] == [
+        f"p{i}" for i in range(10)
+    ]
 
 
 def test_pause_resume_set_rate_services(rclpy_node, start_process, tmp_path):
@@ -132,8 +150,7 @@ def test_pause_resume_set_rate_services(rclpy_node, start_process, tmp_path):
     node = rclpy_node
     _rosbags_wind_bag(tmp_path / "rb", n=30, spacing_ns=100_000_000)  # 3 s of bag
     wind = Listener(node, "/wind", WindSpeed)
-    player = start_process([exe("player"), str(tmp_path / "rb"), "-p",
-                            "--node-name", "bagplay"])
+    player = start_process([exe("player"), str(tmp_path / "rb"), "-p", "--node-name", "bagplay"])
     assert call_trigger(node, "/bagplay/pause").success  # service is up: the player runs
     node.spin_until(lambda: False, 1.0)
     assert wind.received == []  # started paused
@@ -151,13 +168,19 @@ def test_pause_resume_set_rate_services(rclpy_node, start_process, tmp_path):
     assert player.p.returncode == 0, player.output()
 
 
-@pytest.mark.parametrize("name", ["talker", "wbag", "cdr_test",
-                                  "bag_with_topics_and_service_events"])
+@pytest.mark.parametrize(
+    "name", ["talker", "wbag", "cdr_test", "bag_with_topics_and_service_events"]
+)
 def test_rosbag2_testdata_plays(name, ros_env):
     if not TESTDATA.is_dir():
         pytest.skip(f"rosbag2 fixtures not found at {TESTDATA}")
-    proc = subprocess.run([exe("player"), str(TESTDATA / name), "-r", "10"], env=ros_env,
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [exe("player"), str(TESTDATA / name), "-r", "10"],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out
     assert "lateness mean" in out
@@ -175,9 +198,24 @@ def test_remap_offset_duration_and_loop(rclpy_node, start_process, tmp_path):
     node = rclpy_node
     _rosbags_wind_bag(tmp_path / "rb", n=40, spacing_ns=20_000_000)
     wind = Listener(node, "/gust", WindSpeed)
-    player = start_process([exe("player"), str(tmp_path / "rb"), "--remap", "/wind:=/gust",
-                            "--start-offset", "0.2", "--playback-duration", "0.3", "-r", "2",
-                            "--loop", "-p", "--node-name", "loopplay"])
+    player = start_process(
+        [
+            exe("player"),
+            str(tmp_path / "rb"),
+            "--remap",
+            "/wind:=/gust",
+            "--start-offset",
+            "0.2",
+            "--playback-duration",
+            "0.3",
+            "-r",
+            "2",
+            "--loop",
+            "-p",
+            "--node-name",
+            "loopplay",
+        ]
+    )
     start_when_matched(node, ["/gust"], "loopplay")
     node.spin_until(lambda: len(wind.received) >= 45, 30)  # three passes
     assert player.stop(timeout=20) == 0, player.output()
@@ -208,8 +246,9 @@ class PublishLog:
         self.times.append(self.clock.now())
 
 
-@pytest.mark.parametrize("rate, delay, spacing_s", [(1.0, 0.0, 0.020), (2.0, 0.5, 0.010),
-                                                     (0.5, 0.0, 0.040)])
+@pytest.mark.parametrize(
+    "rate, delay, spacing_s", [(1.0, 0.0, 0.020), (2.0, 0.5, 0.010), (0.5, 0.0, 0.040)]
+)
 def test_player_schedule_with_an_injected_clock(tmp_path, rate, delay, spacing_s):
     """The schedule itself, not a wall-clock measurement: with a clock that only advances
     when the player sleeps, message k goes out exactly (log_time_k - log_time_0) / rate after
@@ -224,8 +263,9 @@ def test_player_schedule_with_an_injected_clock(tmp_path, rate, delay, spacing_s
     clock = FakeWallClock()
     rclpy.init()
     try:
-        opts = PlayOptions(bag_path=str(tmp_path / "rb"), rate=rate, delay=delay,
-                           node_name="schedule_probe")
+        opts = PlayOptions(
+            bag_path=str(tmp_path / "rb"), rate=rate, delay=delay, node_name="schedule_probe"
+        )
         player = Player(opts, BagReader(opts.bag_path), now=clock.now, sleep=clock.sleep)
         log = PublishLog(clock)
         player._pubs = {"/wind": log}  # the schedule, without DDS in between

@@ -23,8 +23,19 @@ def test_record_discover_split_pause_and_decode(rclpy_node, start_process, tmp_p
         node.spin_until(lambda: False, t)
 
     out = tmp_path / "wind_test_01"
-    rec = start_process([exe("recorder"), "-a", "-o", str(out), "--exclude-topics", "/rosout",
-                         "/parameter_events", "--node-name", "bagrec"])
+    rec = start_process(
+        [
+            exe("recorder"),
+            "-a",
+            "-o",
+            str(out),
+            "--exclude-topics",
+            "/rosout",
+            "/parameter_events",
+            "--node-name",
+            "bagrec",
+        ]
+    )
     wait_for(lambda: "bagrec" in node.get_node_names(), 20, "the recorder node", spin)
     chatter = node.create_publisher(String, "/chatter", 10)
     wait_for(lambda: chatter.get_subscription_count() > 0, 15, "recorder on /chatter", spin)
@@ -56,17 +67,20 @@ def test_record_discover_split_pause_and_decode(rclpy_node, start_process, tmp_p
     expected = list(range(0, 100))
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
+
     with AnyReader([out], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         got = {"/chatter": [], "/wind": []}
         for conn, _, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             got[conn.topic].append(msg)
     assert [m.data for m in got["/chatter"]] == [f"msg {i}" for i in expected]
-    assert [(m.speed_mps, m.direction_rad, m.header.frame_id) for m in got["/wind"]] == \
-        [(0.5 * i, -0.01 * i, "fan") for i in expected]
+    assert [(m.speed_mps, m.direction_rad, m.header.frame_id) for m in got["/wind"]] == [
+        (0.5 * i, -0.01 * i, "fan") for i in expected
+    ]
 
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
+
     files = sorted(out.glob("*.mcap"))
     assert [f.name for f in files] == ["wind_test_01_0.mcap", "wind_test_01_1.mcap"]
     speeds = []
@@ -81,6 +95,7 @@ def test_record_discover_split_pause_and_decode(rclpy_node, start_process, tmp_p
     assert speeds == [0.5 * i for i in expected]
 
     from leaf_bag import metadata as md
+
     meta = md.load(out / "metadata.yaml")
     assert meta.message_count == 200 and len(meta.files) == 2
     losses = json.loads(meta.custom_data["leaf_lab.loss"])
@@ -95,11 +110,26 @@ def test_loss_reported_exactly_when_the_queue_overflows(rclpy_node, start_proces
 
     node = rclpy_node
     out = tmp_path / "lossy"
-    rec = start_process([exe("recorder"), "--topics", "/burst", "-o", str(out),
-                         "--queue-depth", "2", "--node-name", "lossrec"])
+    rec = start_process(
+        [
+            exe("recorder"),
+            "--topics",
+            "/burst",
+            "-o",
+            str(out),
+            "--queue-depth",
+            "2",
+            "--node-name",
+            "lossrec",
+        ]
+    )
     pub = node.create_publisher(String, "/burst", 1000)
-    wait_for(lambda: pub.get_subscription_count() > 0, 20, "recorder on /burst",
-             lambda t: node.spin_until(lambda: False, t))
+    wait_for(
+        lambda: pub.get_subscription_count() > 0,
+        20,
+        "recorder on /burst",
+        lambda t: node.spin_until(lambda: False, t),
+    )
     node.spin_until(lambda: False, 0.5)
     n = 20000
     for i in range(n):  # as fast as rclpy publishes: far more than a depth of 2 absorbs
@@ -110,9 +140,14 @@ def test_loss_reported_exactly_when_the_queue_overflows(rclpy_node, start_proces
     def last_recorded() -> bytes:  # the live bag is readable: chunks are flushed every 0.5 s
         msgs = list(BagReader(out).messages())
         return msgs[-1].data if msgs else b""
+
     # reliable delivery of the tail may wait for the middleware's next heartbeat (~3 s)
-    wait_for(lambda: b"last" in last_recorded(), 20, "the last message in the live bag",
-             lambda t: node.spin_until(lambda: False, t))
+    wait_for(
+        lambda: b"last" in last_recorded(),
+        20,
+        "the last message in the live bag",
+        lambda t: node.spin_until(lambda: False, t),
+    )
     assert rec.stop() == 0, rec.output()
     reader = BagReader(out)
     recorded = reader.topics["/burst"].message_count
@@ -131,12 +166,26 @@ def test_use_sim_time_log_time_from_clock(rclpy_node, start_process, tmp_path):
 
     node = rclpy_node
     out = tmp_path / "sim"
-    rec = start_process([exe("recorder"), "--topics", "/chatter", "-o", str(out),
-                         "--use-sim-time", "--node-name", "simrec"])
+    rec = start_process(
+        [
+            exe("recorder"),
+            "--topics",
+            "/chatter",
+            "-o",
+            str(out),
+            "--use-sim-time",
+            "--node-name",
+            "simrec",
+        ]
+    )
     clock = node.create_publisher(Clock, "/clock", 10)
     chatter = node.create_publisher(String, "/chatter", 10)
-    wait_for(lambda: chatter.get_subscription_count() > 0 and clock.get_subscription_count() > 0,
-             20, "recorder on /chatter and /clock", lambda t: node.spin_until(lambda: False, t))
+    wait_for(
+        lambda: chatter.get_subscription_count() > 0 and clock.get_subscription_count() > 0,
+        20,
+        "recorder on /chatter and /clock",
+        lambda t: node.spin_until(lambda: False, t),
+    )
     chatter.publish(String(data="before any clock"))  # not written, as rosbag2
     node.spin_until(lambda: False, 0.3)
     for k in range(5):
@@ -148,6 +197,7 @@ def test_use_sim_time_log_time_from_clock(rclpy_node, start_process, tmp_path):
         node.spin_until(lambda: False, 0.3)
     assert rec.stop() == 0, rec.output()
     from leaf_bag import BagReader
+
     msgs = list(BagReader(out).messages())
     assert [m.log_time_ns for m in msgs] == [(1000 + k) * 1_000_000_000 for k in range(5)]
     assert BagReader(out).metadata.custom_data["leaf_lab.before_first_clock"] == "1"

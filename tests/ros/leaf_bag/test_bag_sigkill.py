@@ -20,11 +20,16 @@ def test_sigkill_loses_at_most_the_last_second(rclpy_node, start_process, tmp_pa
 
     node = rclpy_node
     out = tmp_path / "killed"
-    rec = start_process([exe("recorder"), "--topics", "/fast", "-o", str(out),
-                         "--node-name", "killrec"])
+    rec = start_process(
+        [exe("recorder"), "--topics", "/fast", "-o", str(out), "--node-name", "killrec"]
+    )
     pub = node.create_publisher(String, "/fast", 1000)
-    wait_for(lambda: pub.get_subscription_count() > 0, 20, "recorder on /fast",
-             lambda t: node.spin_until(lambda: False, t))
+    wait_for(
+        lambda: pub.get_subscription_count() > 0,
+        20,
+        "recorder on /fast",
+        lambda t: node.spin_until(lambda: False, t),
+    )
     sent: list[float] = []  # wall time of each publish; message i carries "i"
     period = 1e-3
     t0 = time.monotonic()
@@ -48,6 +53,7 @@ def test_sigkill_loses_at_most_the_last_second(rclpy_node, start_process, tmp_pa
     old = [k for k, t in enumerate(sent) if t < killed - 1.0]
     assert len(old) > 1500  # ~2 s of 1 kHz (the rate is not asserted, only the coverage)
     from leaf_bag import metadata as md
+
     left = md.load(out / "metadata.yaml")  # what rosbag2 would trust
     (topic,) = [t for t in left.topics if t.name == "/fast"]
     assert topic.message_count >= len(old) and left.message_count >= len(old)
@@ -55,6 +61,7 @@ def test_sigkill_loses_at_most_the_last_second(rclpy_node, start_process, tmp_pa
     assert left.starting_time_ns + left.duration_ns >= (killed_wall - 1.0) * 1e9
 
     from leaf_bag.cli import main
+
     capsys.readouterr()
     assert main(["info", str(out)]) == 0
     shown = capsys.readouterr()
@@ -62,13 +69,16 @@ def test_sigkill_loses_at_most_the_last_second(rclpy_node, start_process, tmp_pa
     assert main(["reindex", str(out)]) == 0
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
+
     with AnyReader([out], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        by_rosbags = [int(reader.deserialize(raw, c.msgtype).data)
-                      for c, _, raw in reader.messages()]
+        by_rosbags = [
+            int(reader.deserialize(raw, c.msgtype).data) for c, _, raw in reader.messages()
+        ]
     assert set(old) <= set(by_rosbags)
     assert topic.message_count <= len(by_rosbags)  # the metadata claimed nothing not there
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
+
     (f,) = out.glob("*.mcap")
     with open(f, "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory()])

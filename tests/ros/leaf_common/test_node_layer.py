@@ -17,18 +17,31 @@ pytestmark = pytest.mark.ros
 
 
 def _run(args, env, timeout=30):
-    return subprocess.run([str(HEARTBEAT), "--ros-args", *args], env=env, capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [str(HEARTBEAT), "--ros-args", *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
-@pytest.mark.parametrize("args, line", [
-    (["-p", "rate_hz:=500.0"], "leaf_sim_heartbeat: rate_hz=500.0 is outside 0.1..100"),
-    (["-p", "rate_hz:=fast"], "leaf_sim_heartbeat: rate_hz='fast' is a string; expected a "
-                              "number in 0.1..100"),
-    (["-p", "rate_hz:=1000"], "leaf_sim_heartbeat: rate_hz=1000.0 is outside 0.1..100"),
-    (["-p", "rate:=5.0"], "leaf_sim_heartbeat: unknown parameter 'rate' for "
-                          "leaf_sim_heartbeat; did you mean rate_hz?"),
-])
+@pytest.mark.parametrize(
+    "args, line",
+    [
+        (["-p", "rate_hz:=500.0"], "leaf_sim_heartbeat: rate_hz=500.0 is outside 0.1..100"),
+        (
+            ["-p", "rate_hz:=fast"],
+            "leaf_sim_heartbeat: rate_hz='fast' is a string; expected a number in 0.1..100",
+        ),
+        (["-p", "rate_hz:=1000"], "leaf_sim_heartbeat: rate_hz=1000.0 is outside 0.1..100"),
+        (
+            ["-p", "rate:=5.0"],
+            "leaf_sim_heartbeat: unknown parameter 'rate' for "
+            "leaf_sim_heartbeat; did you mean rate_hz?",
+        ),
+    ],
+)
 def test_bad_start_up_value_is_one_line_and_exit_2(ros_env, args, line):
     res = _run(args, ros_env)
     assert res.returncode == 2, res.stderr
@@ -38,16 +51,19 @@ def test_bad_start_up_value_is_one_line_and_exit_2(ros_env, args, line):
 
 def test_unknown_key_in_a_params_file_is_named(ros_env, tmp_path):
     f = tmp_path / "p.yaml"
-    f.write_text(textwrap.dedent("""\
+    f.write_text(
+        textwrap.dedent("""\
         leaf_sim_heartbeat:
           ros__parameters:
             rate_hz: 4.0
             rate_hzz: 5.0
-        """))
+        """)
+    )
     res = _run(["--params-file", str(f)], ros_env)
     assert res.returncode == 2
-    assert res.stderr.strip().endswith("unknown parameter 'rate_hzz' for leaf_sim_heartbeat; "
-                                       "did you mean rate_hz?")
+    assert res.stderr.strip().endswith(
+        "unknown parameter 'rate_hzz' for leaf_sim_heartbeat; did you mean rate_hz?"
+    )
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -71,7 +87,8 @@ def test_second_signal_during_shutdown_lets_it_finish(ros_env, tmp_path):
     # cut it short.
     script = tmp_path / "slow.py"
     out = tmp_path / "written.txt"
-    script.write_text(textwrap.dedent(f"""\
+    script.write_text(
+        textwrap.dedent(f"""\
         import sys, time
         from rclpy.node import Node
         from leaf_common.node.main import run_node
@@ -86,9 +103,15 @@ def test_second_signal_during_shutdown_lets_it_finish(ros_env, tmp_path):
                 open({str(out)!r}, "w").write("complete")
 
         sys.exit(run_node(Slow, name="slow"))
-        """))
-    p = subprocess.Popen([str(ROOT / ".venv" / "bin" / "python"), str(script)], env=ros_env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        """)
+    )
+    p = subprocess.Popen(
+        [str(ROOT / ".venv" / "bin" / "python"), str(script)],
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert p.stdout.readline().strip() == "up"
         p.send_signal(signal.SIGINT)
@@ -110,11 +133,14 @@ def test_run_time_values_take_the_same_path(rclpy_context):
     from leaf_common.node.params import declare_params
     from leaf_common.node.spec import Param, ParamError, ParamTable
 
-    table = ParamTable("probe", {
-        "wind_speed": Param(6.0, "U [m/s]", 0.0, 30.0, dynamic=True),
-        "gust_amplitude": Param(0.2, "a [-]", 0.0, 1.0, dynamic=True),
-        "seed": Param(0, "seed", 0, 100),
-    })
+    table = ParamTable(
+        "probe",
+        {
+            "wind_speed": Param(6.0, "U [m/s]", 0.0, 30.0, dynamic=True),
+            "gust_amplitude": Param(0.2, "a [-]", 0.0, 1.0, dynamic=True),
+            "seed": Param(0, "seed", 0, 100),
+        },
+    )
     applied = []
 
     def validate(v):
@@ -123,10 +149,17 @@ def test_run_time_values_take_the_same_path(rclpy_context):
         return None
 
     with pytest.raises(ParamError, match=r"^wind_speed=50.0 is outside 0..30$"):
-        declare_params(Node("bad", context=rclpy_context,
-                            parameter_overrides=[Parameter("wind_speed", value=50.0)]), table)
-    node = Node("probe", context=rclpy_context,
-                parameter_overrides=[Parameter("wind_speed", value=7)])
+        declare_params(
+            Node(
+                "bad",
+                context=rclpy_context,
+                parameter_overrides=[Parameter("wind_speed", value=50.0)],
+            ),
+            table,
+        )
+    node = Node(
+        "probe", context=rclpy_context, parameter_overrides=[Parameter("wind_speed", value=7)]
+    )
     p = declare_params(node, table, validate=validate, on_change=applied.append)
     assert p["wind_speed"] == 7.0 and isinstance(node.get_parameter("wind_speed").value, float)
     d = node.describe_parameter("wind_speed")

@@ -37,24 +37,74 @@ def _inputs(tmp: Path) -> dict[str, str]:
 
 NODES = [  # (node name in the graph, command, signal)
     ("sim_node", [exe("leaf_sim", "sim_node")], signal.SIGINT),
-    ("tracker_node", [exe("leaf_tracking", "tracker_node"), "--ros-args", "-p",
-                      "markers:=['a=20,30']", "-p", "fps:=100.0"], signal.SIGTERM),
-    ("camera_node", [exe("leaf_tracking", "camera_node"), "--ros-args", "-p",
-                     "source:={frames}", "-p", "fps:=10.0", "-p", "loop:=true"], signal.SIGINT),
-    ("electrometer_node", [exe("leaf_electrometer", "electrometer_node"), "--ros-args", "-p",
-                           "resource:=file:{csv}"], signal.SIGTERM),
-    ("scope_node", [exe("leaf_electrometer", "scope_node"), "--ros-args", "-p",
-                    "resource:=file:{csv}", "-p", "points:=1000"], signal.SIGINT),
-    ("virtual_electrometer", [exe("leaf_electrometer", "virtual_electrometer"), "--ros-args",
-                              "-p", "port:=0", "-p", "gap_source:=flap:freq_hz=5"],
-     signal.SIGTERM),
-    ("compare_node", [exe("leaf_lab", "compare_node"), "--ros-args", "-p",
-                      "output_dir:={out}"], signal.SIGINT),
+    (
+        "tracker_node",
+        [
+            exe("leaf_tracking", "tracker_node"),
+            "--ros-args",
+            "-p",
+            "markers:=['a=20,30']",
+            "-p",
+            "fps:=100.0",
+        ],
+        signal.SIGTERM,
+    ),
+    (
+        "camera_node",
+        [
+            exe("leaf_tracking", "camera_node"),
+            "--ros-args",
+            "-p",
+            "source:={frames}",
+            "-p",
+            "fps:=10.0",
+            "-p",
+            "loop:=true",
+        ],
+        signal.SIGINT,
+    ),
+    (
+        "electrometer_node",
+        [
+            exe("leaf_electrometer", "electrometer_node"),
+            "--ros-args",
+            "-p",
+            "resource:=file:{csv}",
+        ],
+        signal.SIGTERM,
+    ),
+    (
+        "scope_node",
+        [
+            exe("leaf_electrometer", "scope_node"),
+            "--ros-args",
+            "-p",
+            "resource:=file:{csv}",
+            "-p",
+            "points:=1000",
+        ],
+        signal.SIGINT,
+    ),
+    (
+        "virtual_electrometer",
+        [
+            exe("leaf_electrometer", "virtual_electrometer"),
+            "--ros-args",
+            "-p",
+            "port:=0",
+            "-p",
+            "gap_source:=flap:freq_hz=5",
+        ],
+        signal.SIGTERM,
+    ),
+    (
+        "compare_node",
+        [exe("leaf_lab", "compare_node"), "--ros-args", "-p", "output_dir:={out}"],
+        signal.SIGINT,
+    ),
     ("virtual_camera", [exe("leaf_lab", "virtual_camera")], signal.SIGTERM),
-    ("live_view", [exe("leaf_lab", "live_view"), "--ros-args", "-p", "port:=0"],
-     signal.SIGINT),
-    ("rosbag2_recorder", [exe("leaf_bag", "recorder"), "-a", "-o", "{out}_bag"],
-     signal.SIGTERM),
+    ("live_view", [exe("leaf_lab", "live_view"), "--ros-args", "-p", "port:=0"], signal.SIGINT),
+    ("rosbag2_recorder", [exe("leaf_bag", "recorder"), "-a", "-o", "{out}_bag"], signal.SIGTERM),
 ]
 
 
@@ -62,8 +112,9 @@ NODES = [  # (node name in the graph, command, signal)
 def test_node_stops_cleanly(rclpy_node, start_process, tmp_path, name, cmd, sig):
     paths = _inputs(tmp_path)
     proc = start_process([c.format(**paths) for c in cmd])
-    up = rclpy_node.spin_until(lambda: name in rclpy_node.get_node_names()
-                               or proc.p.poll() is not None, timeout=60)
+    up = rclpy_node.spin_until(
+        lambda: name in rclpy_node.get_node_names() or proc.p.poll() is not None, timeout=60
+    )
     assert up and proc.p.poll() is None, proc.output()
     time.sleep(0.5)  # spinning, timers and threads running
     os.kill(proc.p.pid, sig)

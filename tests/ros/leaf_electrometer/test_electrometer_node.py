@@ -31,14 +31,13 @@ def free_port() -> int:
 def gap_file(tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray]:
     """2 s of irregular flapping (5-7 Hz, varying opening), looped by the instrument."""
     t = np.arange(0, PERIOD_S + 1e-9, 0.0005)  # last row = PERIOD_S: the loop period
-    f = 6.0 + 0.8 * np.sin(2 * np.pi * t / PERIOD_S)          # periodic in the loop
+    f = 6.0 + 0.8 * np.sin(2 * np.pi * t / PERIOD_S)  # periodic in the loop
     phase = 2 * np.pi * np.cumsum(f) * 0.0005
     phase *= np.round(phase[-1] / (2 * np.pi)) * 2 * np.pi / phase[-1]  # whole cycles per loop
     amp = 5e-3 * (1 + 0.2 * np.sin(2 * np.pi * t / PERIOD_S))
     gap = amp * np.maximum(0.0, np.sin(phase) - 0.3) / 0.7
     path = tmp_path / "gap.csv"
-    np.savetxt(path, np.column_stack([t, gap]), delimiter=",", header="time_s,gap_m",
-               comments="")
+    np.savetxt(path, np.column_stack([t, gap]), delimiter=",", header="time_s,gap_m", comments="")
     return path, t, gap
 
 
@@ -51,8 +50,9 @@ class Probe:
         self.blocks, self.events, self.truth, self.diag = [], [], [], []
         node.create_subscription(SampleBlock, "/electrometer/samples", self.blocks.append, 50)
         node.create_subscription(ContactEvent, "/electrometer/events", self.events.append, 100)
-        node.create_subscription(ContactEvent, "/virtual_electrometer/truth",
-                                 self.truth.append, 100)
+        node.create_subscription(
+            ContactEvent, "/virtual_electrometer/truth", self.truth.append, 100
+        )
         node.create_subscription(DiagnosticArray, "/diagnostics", self._diag, 50)
 
     def _diag(self, msg) -> None:
@@ -67,11 +67,32 @@ def stamp(msg) -> float:
 
 def start_pair(start_process, tmp_path, port, points=500):
     path, _, _ = gap_file(tmp_path)
-    virt = start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}",
-                          "-p", f"gap_source:=file:{path}", "-p", "seed:=3"])
-    node = start_process([str(BIN / "electrometer_node"), "--ros-args", "-p",
-                          f"resource:=TCPIP::127.0.0.1::{port}::SOCKET", "-p", "function:=charge",
-                          "-p", f"buffer_points:={points}", "-p", "timeout_s:=1.0"])
+    virt = start_process(
+        [
+            str(BIN / "virtual_electrometer"),
+            "--ros-args",
+            "-p",
+            f"port:={port}",
+            "-p",
+            f"gap_source:=file:{path}",
+            "-p",
+            "seed:=3",
+        ]
+    )
+    node = start_process(
+        [
+            str(BIN / "electrometer_node"),
+            "--ros-args",
+            "-p",
+            f"resource:=TCPIP::127.0.0.1::{port}::SOCKET",
+            "-p",
+            "function:=charge",
+            "-p",
+            f"buffer_points:={points}",
+            "-p",
+            "timeout_s:=1.0",
+        ]
+    )
     return virt, node
 
 
@@ -103,22 +124,39 @@ def measurable(probe):
     runs = [(stamp(b), stamp(b) + (len(b.values) - 1) * b.sample_period_s) for b in probe.blocks]
     margin = WINDOW_S + 0.004
     span = (min(t_truth) + 0.02, min(runs[-1][0], max(t_truth) - 0.02))
-    expected = [tr for tr in probe.truth if span[0] < stamp(tr) < span[1] and any(
-        a + margin < stamp(tr) < b - margin for a, b in runs)]
+    expected = [
+        tr
+        for tr in probe.truth
+        if span[0] < stamp(tr) < span[1]
+        and any(a + margin < stamp(tr) < b - margin for a, b in runs)
+    ]
     return expected, span
 
-def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start_process,
-                                                                tmp_path):
+
+def test_blocks_and_events_match_the_virtual_instruments_truth(
+    rclpy_node, start_process, tmp_path
+):
     port = free_port()
     probe = Probe(rclpy_node)  # subscribed before anything is published
     virt, node = start_pair(start_process, tmp_path, port)
     # wait for enough measurable events, not a fixed number of blocks: on a loaded machine the
     # re-arm gaps grow and fewer truth events fall inside the runs
-    ok = rclpy_node.spin_until(lambda: len(probe.blocks) >= 6 and len(probe.events) >= 30
-                               and len(probe.truth) >= 45 and len(measurable(probe)[0]) >= 25,
-                               timeout=90.0)
-    assert ok, (len(probe.blocks), len(probe.events), len(measurable(probe)[0]),
-                node.output()[-2000:], virt.output()[-2000:])
+    ok = rclpy_node.spin_until(
+        lambda: (
+            len(probe.blocks) >= 6
+            and len(probe.events) >= 30
+            and len(probe.truth) >= 45
+            and len(measurable(probe)[0]) >= 25
+        ),
+        timeout=90.0,
+    )
+    assert ok, (
+        len(probe.blocks),
+        len(probe.events),
+        len(measurable(probe)[0]),
+        node.output()[-2000:],
+        virt.output()[-2000:],
+    )
 
     # sample blocks: one message per buffer run, charge in C, uniform 2 ms, counted indices
     base = probe.blocks[0].first_index  # 0 unless DDS matched after the first block
@@ -187,7 +225,8 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(rclpy_node, start
     assert all(b.sample_period_s == pytest.approx(0.002, rel=2e-4) for b in probe.blocks)
     assert {len(b.values) for b in probe.blocks} == {500}
     assert np.diff([b.first_index for b in probe.blocks]).tolist() == [500] * (
-        len(probe.blocks) - 1)
+        len(probe.blocks) - 1
+    )
 
 
 def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
@@ -201,27 +240,46 @@ def test_link_drop_and_recovery(rclpy_node, start_process, tmp_path):
         lambda: any(d["connected"] == "False" for d in probe.diag[-2:]), timeout=20.0
     ), node.output()[-3000:]
     time.sleep(1.0)
-    start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}",
-                   "-p", "gap_source:=flap:freq_hz=5", "-p", "seed:=4"])
-    assert rclpy_node.spin_until(lambda: len(probe.blocks) >= n_before + 3 and any(
-        d["reconnects"] != "0" for d in probe.diag), timeout=60.0), node.output()[-3000:]
+    start_process(
+        [
+            str(BIN / "virtual_electrometer"),
+            "--ros-args",
+            "-p",
+            f"port:={port}",
+            "-p",
+            "gap_source:=flap:freq_hz=5",
+            "-p",
+            "seed:=4",
+        ]
+    )
+    assert rclpy_node.spin_until(
+        lambda: (
+            len(probe.blocks) >= n_before + 3 and any(d["reconnects"] != "0" for d in probe.diag)
+        ),
+        timeout=60.0,
+    ), node.output()[-3000:]
     # the outage is booked with the first run read after the reconnect
-    rclpy_node.spin_until(lambda: probe.diag[-1]["connected"] == "True" and float(
-        probe.diag[-1]["outage_total_s"]) > 1.0, timeout=15.0)
+    rclpy_node.spin_until(
+        lambda: (
+            probe.diag[-1]["connected"] == "True" and float(probe.diag[-1]["outage_total_s"]) > 1.0
+        ),
+        timeout=15.0,
+    )
     d = probe.diag[-1]
     assert int(d["reconnects"]) >= 1
     assert float(d["link_gap_s"]) > 0.0
-    assert float(d["outage_total_s"]) > 1.0      # at least the second we waited
+    assert float(d["outage_total_s"]) > 1.0  # at least the second we waited
     # every run read is published once, in order, before and after the drop: the run cut by
     # the drop was never read back, so it has no index (its samples died in the instrument)
     idx = [b.first_index for b in probe.blocks]
     assert np.diff(idx).tolist() == [100] * (len(idx) - 1), idx
-    assert node.p.poll() is None                 # the node kept running
+    assert node.p.poll() is None  # the node kept running
 
 
 def test_bad_parameter_is_refused_with_a_reason(start_process):
-    proc = start_process([str(BIN / "electrometer_node"), "--ros-args", "-p",
-                          "function:=temperature"])
+    proc = start_process(
+        [str(BIN / "electrometer_node"), "--ros-args", "-p", "function:=temperature"]
+    )
     proc.p.wait(timeout=30)
     assert proc.p.returncode != 0
     assert "function='temperature' is not allowed" in proc.output()

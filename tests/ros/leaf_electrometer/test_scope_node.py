@@ -17,13 +17,33 @@ def test_scope_blocks_and_events(rclpy_node, start_process):
     rclpy_node.create_subscription(ContactEvent, "/scope/events", events.append, 50)
     rclpy_node.create_subscription(ContactEvent, "/virtual_electrometer/truth", truth.append, 50)
     port, scope_port = free_port(), free_port()
-    start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}",
-                   "-p", f"scope_port:={scope_port}", "-p", "gap_source:=flap:freq_hz=5"])
-    node = start_process([str(BIN / "scope_node"), "--ros-args", "-p",
-                          f"resource:=TCPIP::127.0.0.1::{scope_port}::SOCKET", "-p",
-                          "points:=20000", "-p", "timebase_s_per_div:=0.03"])
-    assert rclpy_node.spin_until(lambda: len(blocks) >= 3 and len(events) >= 4,
-                                 timeout=60.0), node.output()[-2000:]
+    start_process(
+        [
+            str(BIN / "virtual_electrometer"),
+            "--ros-args",
+            "-p",
+            f"port:={port}",
+            "-p",
+            f"scope_port:={scope_port}",
+            "-p",
+            "gap_source:=flap:freq_hz=5",
+        ]
+    )
+    node = start_process(
+        [
+            str(BIN / "scope_node"),
+            "--ros-args",
+            "-p",
+            f"resource:=TCPIP::127.0.0.1::{scope_port}::SOCKET",
+            "-p",
+            "points:=20000",
+            "-p",
+            "timebase_s_per_div:=0.03",
+        ]
+    )
+    assert rclpy_node.spin_until(lambda: len(blocks) >= 3 and len(events) >= 4, timeout=60.0), (
+        node.output()[-2000:]
+    )
     for k, b in enumerate(blocks):
         assert b.first_index == blocks[0].first_index + 20000 * k
         assert (b.quantity, b.unit, len(b.values)) == ("voltage", "V", 20000)

@@ -20,8 +20,7 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
     rclpy_node.create_subscription(ContactEvent, "/virtual_electrometer/truth", truth.append, 50)
     pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 1000)
     port = free_port()
-    virt = start_process([str(BIN / "virtual_electrometer"), "--ros-args",
-                          "-p", f"port:={port}"])
+    virt = start_process([str(BIN / "virtual_electrometer"), "--ros-args", "-p", f"port:={port}"])
     sent = []  # (wall time, in_contact) of what we published
 
     t0 = time.time()
@@ -46,8 +45,11 @@ def test_gap_from_the_world_state_topic(rclpy_node, start_process):
     assert all(a != b for a, b in zip(kinds, kinds[1:]))  # impact, separation, impact, ...
     for tr in truth:
         assert any(a - 0.02 < stamp(tr) < b + 0.02 for a, b in changes), (
-            stamp(tr) % 100, [(round(a % 100, 4), round(b % 100, 4)) for a, b in changes],
-            [(round(stamp(x) % 100, 4), x.kind) for x in truth], round(sent[0][0] % 100, 3))
+            stamp(tr) % 100,
+            [(round(a % 100, 4), round(b % 100, 4)) for a, b in changes],
+            [(round(stamp(x) % 100, 4), x.kind) for x in truth],
+            round(sent[0][0] % 100, 3),
+        )
         # Q(t+w)-Q(t-w): 0.87 nC for this motion (1.4 mm opening 10 ms after the crossing);
         # less when our timer stalled and the instrument interpolated over the missing states
         assert 0.5e-9 < abs(tr.charge_c) < 0.9e-9

@@ -16,8 +16,9 @@ def test_analyze_bag_without_live_metrics(tmp_path, capsys):
     write_bag(diff, _messages(f_meas=3.0))  # the measured artificial leaf flaps at 3 Hz
     scores = {}
     for bag in (same, diff):
-        assert main([str(bag), "--window-s", "2", "--rate-hz", "2",
-                     "--contact-gap-m", "0.0002"]) == 0
+        assert (
+            main([str(bag), "--window-s", "2", "--rate-hz", "2", "--contact-gap-m", "0.0002"]) == 0
+        )
         doc = json.loads((tmp_path / f"{bag.name}_analysis" / "summary.json").read_text())
         assert doc["live_vs_offline"]["recorded_windows"] == 0
         assert doc["windows"]["count"] >= 5  # 5 s of data, 2 s windows every 0.5 s

@@ -14,12 +14,15 @@ pytestmark = pytest.mark.ros
 EXE = "ros_ws/install/leaf_lab/lib/leaf_lab/live_view"
 
 
-@pytest.mark.parametrize("offer, chosen", [
-    # the Foxglove app offers both; foxglove-sdk's server alone would refuse the second case
-    # (HTTP 400): older Foxglove builds and Lichtblick offer only foxglove.websocket.v1
-    (["foxglove.websocket.v1", "foxglove.sdk.v1"], "foxglove.sdk.v1"),
-    (["foxglove.websocket.v1"], "foxglove.websocket.v1"),
-])
+@pytest.mark.parametrize(
+    "offer, chosen",
+    [
+        # the Foxglove app offers both; foxglove-sdk's server alone would refuse the second case
+        # (HTTP 400): older Foxglove builds and Lichtblick offer only foxglove.websocket.v1
+        (["foxglove.websocket.v1", "foxglove.sdk.v1"], "foxglove.sdk.v1"),
+        (["foxglove.websocket.v1"], "foxglove.websocket.v1"),
+    ],
+)
 def test_live_view_advertises_and_relays(rclpy_node, start_process, offer, chosen):
     from rclpy.serialization import deserialize_message, serialize_message
     from websockets.sync.client import connect
@@ -43,7 +46,8 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process, offer, chose
         assert ws.subprotocol == chosen
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not {"/compare/metrics", "/model/state"} <= set(
-                channels):
+            channels
+        ):
             metrics.publish(msg)
             state.publish(HybridState())
             rclpy_node.spin_until(lambda: False, 0.05)
@@ -62,8 +66,9 @@ def test_live_view_advertises_and_relays(rclpy_node, start_process, offer, chose
         assert ch["schema"] == message_definition("leaf_interfaces/msg/ComparisonMetrics")
         assert channels["/model/state"]["schemaName"] == "leaf_interfaces/msg/HybridState"
 
-        ws.send(json.dumps({"op": "subscribe",
-                            "subscriptions": [{"id": 7, "channelId": ch["id"]}]}))
+        ws.send(
+            json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": ch["id"]}]})
+        )
         payload = None
         deadline = time.monotonic() + 20
         while payload is None and time.monotonic() < deadline:

@@ -44,8 +44,10 @@ def _messages(f_meas: float):
     for k, t in enumerate(np.arange(0, 5, 1 / 200)):
         m = TrackedLeaves(frame_index=k, separation_valid=True)
         _stamp(m, T0 + t)
-        for pose, f, amp, y0, lever in ((m.artificial, f_meas, 0.01, -0.02, 0.06),
-                                        (m.natural, 5.0, 0.008, -0.03, 0.07)):
+        for pose, f, amp, y0, lever in (
+            (m.artificial, f_meas, 0.01, -0.02, 0.06),
+            (m.natural, 5.0, 0.008, -0.03, 0.07),
+        ):
             pose.valid = True
             pose.y_c_m = y0 + amp * math.cos(2 * math.pi * f * t) + rng.normal(0, 1e-4)
             pose.lamina_angle_rad = math.asin(pose.y_c_m / lever)
@@ -59,10 +61,12 @@ def _messages(f_meas: float):
     return [(topic, msg) for _, topic, msg in out]
 
 
-TYPES = {"/model/state": "leaf_interfaces/msg/HybridState",
-         "/model/contacts": "leaf_interfaces/msg/ContactEvent",
-         "/tracking/leaves": "leaf_interfaces/msg/TrackedLeaves",
-         "/compare/metrics": "leaf_interfaces/msg/ComparisonMetrics"}
+TYPES = {
+    "/model/state": "leaf_interfaces/msg/HybridState",
+    "/model/contacts": "leaf_interfaces/msg/ContactEvent",
+    "/tracking/leaves": "leaf_interfaces/msg/TrackedLeaves",
+    "/compare/metrics": "leaf_interfaces/msg/ComparisonMetrics",
+}
 
 
 def write_bag(path, msgs):
@@ -76,8 +80,11 @@ def write_bag(path, msgs):
         for topic in sorted({t for t, _ in msgs}):
             w.add_topic(TopicInfo(name=topic, type=TYPES[topic]))
         for topic, m in msgs:
-            w.write(topic, serialize_message(m),
-                    m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+            w.write(
+                topic,
+                serialize_message(m),
+                m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+            )
 
 
 def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_process, tmp_path):
@@ -90,27 +97,45 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     from leaf_lab.compare.window import LIVE_ONLY_FIELDS, MESSAGE_FIELDS, compute_window
 
     out_dir = tmp_path / "summary"
-    proc = start_process([EXE, "--ros-args", "-p", "window_s:=2.0", "-p", "rate_hz:=10.0",
-                          "-p", "contact_gap_m:=0.0002", "-p", f"output_dir:={out_dir}"])
+    proc = start_process(
+        [
+            EXE,
+            "--ros-args",
+            "-p",
+            "window_s:=2.0",
+            "-p",
+            "rate_hz:=10.0",
+            "-p",
+            "contact_gap_m:=0.0002",
+            "-p",
+            f"output_dir:={out_dir}",
+        ]
+    )
     qos = QoSProfile(depth=6000)
-    pubs = {"/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
-            "/model/contacts": rclpy_node.create_publisher(ContactEvent, "/model/contacts", qos),
-            "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves",
-                                                            qos)}
+    pubs = {
+        "/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
+        "/model/contacts": rclpy_node.create_publisher(ContactEvent, "/model/contacts", qos),
+        "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves", qos),
+    }
     got: list = []
     rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
     assert rclpy_node.spin_until(
-        lambda: all(p.get_subscription_count() for p in pubs.values()) and
-        rclpy_node.count_publishers("/compare/metrics") > 0, 30.0), proc.output()
+        lambda: (
+            all(p.get_subscription_count() for p in pubs.values())
+            and rclpy_node.count_publishers("/compare/metrics") > 0
+        ),
+        30.0,
+    ), proc.output()
 
     msgs = _messages(f_meas=4.0)
     for i in range(0, len(msgs), 100):  # paced so that no reliable queue overflows
-        for topic, m in msgs[i:i + 100]:
+        for topic, m in msgs[i : i + 100]:
             pubs[topic].publish(m)
         rclpy_node.spin_until(lambda: False, 0.05)
     last = T0 + 5 - 1 / 200 - 0.2  # newest tracking stamp minus settle_s
     assert rclpy_node.spin_until(
-        lambda: got and ingest.stamp_s(got[-1].header) >= last - 1e-6, 30.0), proc.output()
+        lambda: got and ingest.stamp_s(got[-1].header) >= last - 1e-6, 30.0
+    ), proc.output()
     # the summary (JSON, Markdown, five figures) takes 10-20 s at a load average of 20
     assert proc.stop(timeout=90.0) == 0
     out = proc.output()
@@ -128,9 +153,11 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     cfg = CompareConfig(window_s=2.0, rate_hz=10.0, contact_gap_m=0.0002)
     data = CompareData()
     for topic, m in msgs:
-        {"/model/state": lambda m: ingest.add_model_state(data, m),
-         "/model/contacts": lambda m: ingest.add_model_contact(data, m),
-         "/tracking/leaves": lambda m: ingest.add_tracked_leaves(data, m, cfg)}[topic](m)
+        {
+            "/model/state": lambda m: ingest.add_model_state(data, m),
+            "/model/contacts": lambda m: ingest.add_model_contact(data, m),
+            "/tracking/leaves": lambda m: ingest.add_tracked_leaves(data, m, cfg),
+        }[topic](m)
     checked = 0
     for live in got:
         off = compute_window(data, ingest.stamp_s(live.header), cfg)
@@ -141,8 +168,7 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
                 continue  # when the live node computed the window, not what it computed
             a, b = getattr(live, name), getattr(off, name)
             if isinstance(b, float):
-                assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, abs=1e-12), \
-                    name
+                assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, abs=1e-12), name
             else:
                 assert a == b, name
         checked += 1
@@ -153,16 +179,23 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     write_bag(bag, msgs + [("/compare/metrics", m) for m in got])
     from leaf_lab.analyze import main as analyze_main
 
-    assert analyze_main([str(bag), "--out", str(tmp_path / "offline"),
-                         "--contact-gap-m", "0.0002"]) == 0
+    assert (
+        analyze_main([str(bag), "--out", str(tmp_path / "offline"), "--contact-gap-m", "0.0002"])
+        == 0
+    )
     lv = json.loads((tmp_path / "offline" / "summary.json").read_text())["live_vs_offline"]
     assert lv["equal"] and lv["compared"] == checked, lv
 
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["windows"]["count"] == len(got)
     assert summary["whole_run"]["agreement_score"] > 0.9
-    for name in ("summary.md", "deflection.png", "voltage_separation.png", "events.png",
-                 "impact_rate.png"):
+    for name in (
+        "summary.md",
+        "deflection.png",
+        "voltage_separation.png",
+        "events.png",
+        "impact_rate.png",
+    ):
         assert (out_dir / name).stat().st_size > 1000, name
 
 
@@ -173,10 +206,13 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
     proc = start_process([EXE, "--ros-args", "-r", "__node:=compare_probe"])
     cli = rclpy_node.create_client(SetParameters, "/compare_probe/set_parameters")
     assert rclpy_node.spin_until(cli.service_is_ready, 30.0), proc.output()
-    req = SetParameters.Request(parameters=[
-        Parameter("offset_mode", value="guess").to_parameter_msg(),
-        Parameter("freq_min_hz", value=60.0).to_parameter_msg(),
-        Parameter("window_s", value=8.0).to_parameter_msg()])
+    req = SetParameters.Request(
+        parameters=[
+            Parameter("offset_mode", value="guess").to_parameter_msg(),
+            Parameter("freq_min_hz", value=60.0).to_parameter_msg(),
+            Parameter("window_s", value=8.0).to_parameter_msg(),
+        ]
+    )
     # A request sent just after discovery can lose its response (the server's reply writer not
     # yet matched with our reader; a known DDS race): ask again, up to three times.
     for _ in range(3):
@@ -186,7 +222,8 @@ def test_compare_node_rejects_bad_parameters(rclpy_node, start_process):
     assert fut.done(), proc.output()
     res = fut.result().results
     assert not res[0].successful and (
-        res[0].reason == "offset_mode='guess' is not allowed; one of fixed, estimate")
+        res[0].reason == "offset_mode='guess' is not allowed; one of fixed, estimate"
+    )
     assert not res[1].successful and "freq_min_hz=60.0 must be below" in res[1].reason
     assert res[2].successful
     time.sleep(0)  # nothing to wait for: the fixture stops the node
@@ -200,18 +237,33 @@ def test_compare_node_under_use_sim_time(rclpy_node, start_process):
 
     from leaf_interfaces.msg import ComparisonMetrics, HybridState, TrackedLeaves
 
-    proc = start_process([EXE, "--ros-args", "-p", "use_sim_time:=true", "-p", "window_s:=1.0",
-                          "-p", "rate_hz:=5.0"])
+    proc = start_process(
+        [
+            EXE,
+            "--ros-args",
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            "window_s:=1.0",
+            "-p",
+            "rate_hz:=5.0",
+        ]
+    )
     qos = QoSProfile(depth=6000)
-    pubs = {"/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
-            "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves",
-                                                            qos)}
+    pubs = {
+        "/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
+        "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves", qos),
+    }
     clock = rclpy_node.create_publisher(Clock, "/clock", 10)
     got: list = []
     rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
     assert rclpy_node.spin_until(
-        lambda: all(p.get_subscription_count() for p in pubs.values()) and
-        clock.get_subscription_count() > 0, 30.0), proc.output()
+        lambda: (
+            all(p.get_subscription_count() for p in pubs.values())
+            and clock.get_subscription_count() > 0
+        ),
+        30.0,
+    ), proc.output()
     msgs = [(topic, m) for topic, m in _messages(4.0) if topic in pubs]
     for topic, m in msgs[:1500]:
         pubs[topic].publish(m)

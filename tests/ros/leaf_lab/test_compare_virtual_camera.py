@@ -20,16 +20,38 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
     from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
 
     cal_file = tmp_path / "camera.yaml"
-    proc = start_process([EXE, "--ros-args", "-p", "fps:=50.0", "-p", "noise_std:=0.0",
-                          "-p", "width:=320", "-p", "height:=240", "-p", "mm_per_px:=0.5",
-                          "-p", "origin_u_px:=20.0", "-p", "origin_v_px:=80.0",
-                          "-p", f"calibration_file:={cal_file}"])
+    proc = start_process(
+        [
+            EXE,
+            "--ros-args",
+            "-p",
+            "fps:=50.0",
+            "-p",
+            "noise_std:=0.0",
+            "-p",
+            "width:=320",
+            "-p",
+            "height:=240",
+            "-p",
+            "mm_per_px:=0.5",
+            "-p",
+            "origin_u_px:=20.0",
+            "-p",
+            "origin_v_px:=80.0",
+            "-p",
+            f"calibration_file:={cal_file}",
+        ]
+    )
     pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 100)
     frames: list = []
     rclpy_node.create_subscription(Image, "/camera/image_raw", frames.append, 100)
-    assert rclpy_node.spin_until(lambda: pub.get_subscription_count() > 0 and
-                                 rclpy_node.count_publishers("/camera/image_raw") > 0, 30.0), \
-        proc.output()
+    assert rclpy_node.spin_until(
+        lambda: (
+            pub.get_subscription_count() > 0
+            and rclpy_node.count_publishers("/camera/image_raw") > 0
+        ),
+        30.0,
+    ), proc.output()
     states = []
     for k in range(100):  # 0.5 s of world at 200 Hz -> 25 frames at 50 fps
         t = 10.0 + k * 0.005
@@ -43,15 +65,22 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
     assert rclpy_node.spin_until(lambda: len(frames) >= 25, 20.0), (len(frames), proc.output())
     assert len(frames) == 25
     f = frames[3]
-    assert (f.encoding, f.width, f.height, f.step, len(f.data)) == ("mono8", 320, 240, 320,
-                                                                    320 * 240)
+    assert (f.encoding, f.width, f.height, f.step, len(f.data)) == (
+        "mono8",
+        320,
+        240,
+        320,
+        320 * 240,
+    )
     stamps = [x.header.stamp.sec + 1e-9 * x.header.stamp.nanosec for x in frames]
     assert np.allclose(np.diff(stamps), 0.02, atol=1e-6)  # world-time fps, stamps = state times
     st = next(s for s in states if s.header.stamp == f.header.stamp)
     img = np.frombuffer(bytes(f.data), np.uint8).reshape(240, 320)
     r = CameraRenderer(Calibration(0.5, 20.0, 80.0), RenderSettings(width=320, height=240))
-    angles = {"natural": (-0.4, -0.5),
-              "artificial": (st.artificial.phi_rad, st.artificial.theta_e_rad)}
+    angles = {
+        "natural": (-0.4, -0.5),
+        "artificial": (st.artificial.phi_rad, st.artificial.theta_e_rad),
+    }
     for name in ("artificial_tip", "natural_center"):
         u, v = r.markers_px(angles)[name]
         assert img[int(round(v)), int(round(u))] > 180, name  # a marker is at that pixel
@@ -61,7 +90,8 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
 
 
 def test_start_sequence_resets_world_and_starts_on_the_configured_state(
-        rclpy_node, start_process, tmp_path):
+    rclpy_node, start_process, tmp_path
+):
     """reset -> tracker config from s0 -> wait for the tracker's subscription -> reset -> frames
     from s0 on, so the tracker's initial marker pixels match its first frame."""
     from sensor_msgs.msg import Image
@@ -85,11 +115,24 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     rclpy_node.create_service(Trigger, "/fakeworld/reset", reset)
     pub = rclpy_node.create_publisher(HybridState, "/rig/world/state", 100)
     cal_file = tmp_path / "tracker.yaml"
-    proc = start_process([EXE, "--ros-args", "-p", "fps:=100.0", "-p", "noise_std:=0.0",
-                          "-p", "reset_services:=[/fakeworld/reset]",
-                          "-p", f"start_when_subscribed_by:={rclpy_node.get_name()}",
-                          "-p", f"start_after_subscribers:=[{rclpy_node.get_name()}@/lab/extra]",
-                          "-p", f"calibration_file:={cal_file}"])
+    proc = start_process(
+        [
+            EXE,
+            "--ros-args",
+            "-p",
+            "fps:=100.0",
+            "-p",
+            "noise_std:=0.0",
+            "-p",
+            "reset_services:=[/fakeworld/reset]",
+            "-p",
+            f"start_when_subscribed_by:={rclpy_node.get_name()}",
+            "-p",
+            f"start_after_subscribers:=[{rclpy_node.get_name()}@/lab/extra]",
+            "-p",
+            f"calibration_file:={cal_file}",
+        ]
+    )
     stamp = {"t": 100.0}
     sent: dict[int, float] = {}  # stamp ns -> t_model of the state
 
@@ -123,6 +166,7 @@ def test_start_sequence_resets_world_and_starts_on_the_configured_state(
     rclpy_node.spin_until(lambda: step() or bool(frames), 1.5)
     assert not frames and world["resets"] == 1
     from std_msgs.msg import String
+
     rclpy_node.create_subscription(String, "/lab/extra", lambda _m: None, 10)
     assert rclpy_node.spin_until(lambda: step() or len(frames) >= 3, 40.0), proc.output()
     assert world["resets"] == 2

@@ -46,19 +46,29 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
     assert s.valid and s.invalid_reason == ""
 
 
-@pytest.mark.parametrize("arg, line", [
-    ("wind_speed:=50.0", "sim_node: wind_speed=50.0 is outside 0..30"),
-    ("mu:=100", "sim_node: mu=100.0 is outside 0.05..5"),  # an integer: a range refusal
-    ("wind_from:=side", "sim_node: wind_from='side' is not allowed; one of tip, stem"),
-    ("mu:=heavy", "sim_node: mu='heavy' is a string; expected a number in 0.05..5"),
-    ("wind_sped:=4.0", "sim_node: unknown parameter 'wind_sped' for sim_node; "
-                       "did you mean wind_speed?"),
-])
+@pytest.mark.parametrize(
+    "arg, line",
+    [
+        ("wind_speed:=50.0", "sim_node: wind_speed=50.0 is outside 0..30"),
+        ("mu:=100", "sim_node: mu=100.0 is outside 0.05..5"),  # an integer: a range refusal
+        ("wind_from:=side", "sim_node: wind_from='side' is not allowed; one of tip, stem"),
+        ("mu:=heavy", "sim_node: mu='heavy' is a string; expected a number in 0.05..5"),
+        (
+            "wind_sped:=4.0",
+            "sim_node: unknown parameter 'wind_sped' for sim_node; did you mean wind_speed?",
+        ),
+    ],
+)
 def test_bad_start_up_parameter_is_one_line_and_exit_2(ros_env, arg, line):
     import subprocess
 
-    res = subprocess.run([str(EXE), "--ros-args", "-p", arg], env=ros_env, capture_output=True,
-                         text=True, timeout=60)
+    res = subprocess.run(
+        [str(EXE), "--ros-args", "-p", arg],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert res.returncode == 2, res.stdout + res.stderr
     assert res.stderr.strip() == line
     assert "Traceback" not in res.stdout + res.stderr
@@ -70,16 +80,30 @@ def test_integer_for_a_float_parameter_and_atomic_set_wind(rclpy_node, start_pro
 
     hs = []
     _collect(rclpy_node, HybridState, "/model/state", hs)
-    proc = start_process([str(EXE), "--ros-args", "-p", "wind_speed:=6", "-p", "rate_hz:=50",
-                          "-p", "gust_amplitude:=0.0"])
+    proc = start_process(
+        [
+            str(EXE),
+            "--ros-args",
+            "-p",
+            "wind_speed:=6",
+            "-p",
+            "rate_hz:=50",
+            "-p",
+            "gust_amplitude:=0.0",
+        ]
+    )
     assert rclpy_node.spin_until(lambda: len(hs) > 5, timeout=30), proc.output()
     assert hs[-1].wind_speed_mps == pytest.approx(6.0, abs=1e-12)
     cli = rclpy_node.create_client(SetWind, "/sim_node/set_wind")
     assert cli.wait_for_service(timeout_sec=20)
 
     def call(**fields):
-        req = SetWind.Request(speed_mps=math.nan, gust_amplitude=math.nan,
-                              gust_period_s=math.nan, direction_rad=math.nan)
+        req = SetWind.Request(
+            speed_mps=math.nan,
+            gust_amplitude=math.nan,
+            gust_period_s=math.nan,
+            direction_rad=math.nan,
+        )
         for k, v in fields.items():
             setattr(req, k, v)
         fut = cli.call_async(req)
@@ -90,16 +114,18 @@ def test_integer_for_a_float_parameter_and_atomic_set_wind(rclpy_node, start_pro
     res = call(speed_mps=9.0, gust_amplitude=5.0)
     assert not res.success
     # at run time rclpy's descriptor check (the table's range) answers first, in its words
-    assert res.message == ("nothing changed: Parameter gust_amplitude out of range "
-                           "Min: 0.0, Max: 1.0, value: 5.0")
+    assert res.message == (
+        "nothing changed: Parameter gust_amplitude out of range Min: 0.0, Max: 1.0, value: 5.0"
+    )
     n = len(hs)
     assert rclpy_node.spin_until(lambda: len(hs) > n + 10, timeout=10)
     assert hs[-1].wind_speed_mps == pytest.approx(6.0, abs=1e-12)
     # omitted (NaN) fields keep their values; given ones apply
     res = call(speed_mps=9.0)
     assert res.success, res.message
-    assert rclpy_node.spin_until(
-        lambda: abs(hs[-1].wind_speed_mps - 9.0) < 1e-12, timeout=10), hs[-1].wind_speed_mps
+    assert rclpy_node.spin_until(lambda: abs(hs[-1].wind_speed_mps - 9.0) < 1e-12, timeout=10), hs[
+        -1
+    ].wind_speed_mps
     assert _get(rclpy_node, "gust_amplitude") == 0.0
 
 
@@ -115,10 +141,26 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
     _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
     # Let discovery finish before the fast run starts publishing.
-    proc = start_process([str(EXE), "--ros-args", "-p", "mu:=0.6", "-p", "wind_speed:=5.0",
-                          "-p", "realtime:=false", "-p", "duration_s:=6.0",
-                          "-p", "rate_hz:=100.0", "-p", "fast_chunk_s:=0.02",
-                          "-p", "wait_for_subscribers_s:=30.0"])
+    proc = start_process(
+        [
+            str(EXE),
+            "--ros-args",
+            "-p",
+            "mu:=0.6",
+            "-p",
+            "wind_speed:=5.0",
+            "-p",
+            "realtime:=false",
+            "-p",
+            "duration_s:=6.0",
+            "-p",
+            "rate_hz:=100.0",
+            "-p",
+            "fast_chunk_s:=0.02",
+            "-p",
+            "wait_for_subscribers_s:=30.0",
+        ]
+    )
     assert rclpy_node.spin_until(lambda: proc.p.poll() is not None, timeout=60), proc.output()
     rclpy_node.spin_until(lambda: len(events) >= len(ref.events), timeout=2)
     assert proc.p.returncode == 0, proc.output()
@@ -186,8 +228,9 @@ def test_use_sim_time_follows_clock(rclpy_node, start_process):
     hs = []
     _collect(rclpy_node, HybridState, "/model/state", hs)
     clock_pub = rclpy_node.create_publisher(Clock, "/clock", 10)
-    proc = start_process([str(EXE), "--ros-args", "-p", "use_sim_time:=true",
-                          "-p", "rate_hz:=100.0"])
+    proc = start_process(
+        [str(EXE), "--ros-args", "-p", "use_sim_time:=true", "-p", "rate_hz:=100.0"]
+    )
     # no /clock yet: nothing may be published
     rclpy_node.spin_until(lambda: False, timeout=3.0)
     assert not hs, proc.output()

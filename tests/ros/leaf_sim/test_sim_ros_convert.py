@@ -66,13 +66,21 @@ def test_sample_blocks_and_event_figures():
     t = np.arange(10) * 2e-3
     block = teng.feed(t, np.full(10, 3e-3))
     msgs = sample_blocks(block, 0, "f", 40, 2e-3)
-    assert [(m.quantity, m.unit) for m in msgs] == [("charge", "C"), ("voltage", "V"),
-                                                    ("current", "A")]
+    assert [(m.quantity, m.unit) for m in msgs] == [
+        ("charge", "C"),
+        ("voltage", "V"),
+        ("current", "A"),
+    ]
     assert all(m.first_index == 40 and m.sample_period_s == 2e-3 for m in msgs)
     np.testing.assert_allclose(msgs[0].values, block.charge_c)
     ev = ContactEventData(0.5, "impact", 1.0, 0.06, valid=False)
     m = event_msg(ev, 0, "f", 3, EventFigures(8e-10, 2e-9, 1e-6), 1e7)
     assert m.kind == ContactEvent.IMPACT and not m.valid
     assert (m.charge_c, m.energy_j, m.peak_value, m.peak_unit, m.load_ohm) == (
-        8e-10, 2e-9, 1e-6, "A", 1e7)
+        8e-10,
+        2e-9,
+        1e-6,
+        "A",
+        1e7,
+    )
     assert math.isnan(event_msg(ev, 0, "f", 4).charge_c)

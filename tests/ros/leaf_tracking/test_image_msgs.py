@@ -15,13 +15,19 @@ def test_round_trip_and_padding():
     assert m.encoding == "mono16" and m.step == 20
     back, order = image_to_array(m)
     assert back.dtype == np.uint16 and np.array_equal(back, g)
-    padded = np.zeros((12, 16), np.uint8)     # 10 px rows padded to 16 bytes
+    padded = np.zeros((12, 16), np.uint8)  # 10 px rows padded to 16 bytes
     padded[:, :10] = np.arange(120, dtype=np.uint8).reshape(12, 10)
     m = Image(height=12, width=10, encoding="mono8", step=16, data=padded.tobytes())
     back, _ = image_to_array(m)
     assert np.array_equal(back, padded[:, :10])
-    big = Image(height=12, width=10, encoding="mono16", step=20, is_bigendian=1,
-                data=g.astype(">u2").tobytes())
+    big = Image(
+        height=12,
+        width=10,
+        encoding="mono16",
+        step=20,
+        is_bigendian=1,
+        data=g.astype(">u2").tobytes(),
+    )
     assert np.array_equal(image_to_array(big)[0], g)
     rgb = Image(height=2, width=2, encoding="rgb8", step=6, data=bytes(range(12)))
     arr, order = image_to_array(rgb)
@@ -53,15 +59,30 @@ def test_parse_image_matches_rclpy_serialization(frame_id):
             pix = rng.integers(0, 60000 if dtype == np.uint16 else 255, (5, 7, ch)).astype(dtype)
             row = pix[0].nbytes
             rows = np.zeros((5, row + 3), np.uint8)  # 3 padding bytes per row
-            rows[:, :row] = pix.astype(pix.dtype.newbyteorder(">") if big else pix.dtype
-                                       ).view(np.uint8).reshape(5, row)
-            msg = Image(height=5, width=7, encoding=enc, is_bigendian=big, step=row + 3,
-                        data=rows.tobytes())
+            rows[:, :row] = (
+                pix.astype(pix.dtype.newbyteorder(">") if big else pix.dtype)
+                .view(np.uint8)
+                .reshape(5, row)
+            )
+            msg = Image(
+                height=5,
+                width=7,
+                encoding=enc,
+                is_bigendian=big,
+                step=row + 3,
+                data=rows.tobytes(),
+            )
             msg.header.frame_id = frame_id
             msg.header.stamp.sec, msg.header.stamp.nanosec = 1_700_000_123, 987_654_321
             v = parse_image(serialize_message(msg))
-            assert (v.frame_id, v.encoding, v.height, v.width, v.step, v.is_bigendian) == \
-                (frame_id, enc, 5, 7, row + 3, big)
+            assert (v.frame_id, v.encoding, v.height, v.width, v.step, v.is_bigendian) == (
+                frame_id,
+                enc,
+                5,
+                7,
+                row + 3,
+                big,
+            )
             assert (v.sec, v.nanosec) == (1_700_000_123, 987_654_321)
             assert v.data.tobytes() == bytes(msg.data)
             arr, order = image_to_array(v)

@@ -22,41 +22,64 @@ pytestmark = pytest.mark.ros
 
 # the messages built anew, field by field (what tracker_node published before the refill)
 def markers_msg(r: FrameResult, header) -> TrackedMarkers:
-    msg = TrackedMarkers(header=header, frame_index=int(r.frame_index),
-                         dropped_before=int(r.dropped_before))
-    msg.markers = [Marker(name=n, x_px=float(r.x_px[i]), y_px=float(r.y_px[i]),
-                          x_mm=float(r.x_mm[i]), y_mm=float(r.y_mm[i]),
-                          quality=float(r.quality[i]), valid=bool(r.valid[i]))
-                   for i, n in enumerate(r.names)]
+    msg = TrackedMarkers(
+        header=header, frame_index=int(r.frame_index), dropped_before=int(r.dropped_before)
+    )
+    msg.markers = [
+        Marker(
+            name=n,
+            x_px=float(r.x_px[i]),
+            y_px=float(r.y_px[i]),
+            x_mm=float(r.x_mm[i]),
+            y_mm=float(r.y_mm[i]),
+            quality=float(r.quality[i]),
+            valid=bool(r.valid[i]),
+        )
+        for i, n in enumerate(r.names)
+    ]
     return msg
 
 
 def _pose(p) -> LeafPose:
-    return LeafPose(valid=p.valid, lamina_angle_rad=p.lamina_angle_rad,
-                    chord_angle_rad=p.chord_angle_rad, x_c_m=p.x_c_m, y_c_m=p.y_c_m,
-                    deflection_m=p.deflection_m)
+    return LeafPose(
+        valid=p.valid,
+        lamina_angle_rad=p.lamina_angle_rad,
+        chord_angle_rad=p.chord_angle_rad,
+        x_c_m=p.x_c_m,
+        y_c_m=p.y_c_m,
+        deflection_m=p.deflection_m,
+    )
 
 
 def leaves_msg(r: FrameResult, header) -> TrackedLeaves:
-    return TrackedLeaves(header=header, frame_index=int(r.frame_index),
-                         natural=_pose(r.leaves["natural"]),
-                         artificial=_pose(r.leaves["artificial"]),
-                         separation_m=float(r.separation_m),
-                         separation_valid=bool(r.separation_valid))
+    return TrackedLeaves(
+        header=header,
+        frame_index=int(r.frame_index),
+        natural=_pose(r.leaves["natural"]),
+        artificial=_pose(r.leaves["artificial"]),
+        separation_m=float(r.separation_m),
+        separation_valid=bool(r.separation_valid),
+    )
 
 
 def joint_msg(r: FrameResult, header) -> JointState:
     """position = lamina angle [rad] (NaN while a leaf is invalid), as sim_node's JointState."""
-    return JointState(header=header, name=list(rc.JOINTS),
-                      position=[float(r.leaves["natural"].lamina_angle_rad),
-                                float(r.leaves["artificial"].lamina_angle_rad)])
+    return JointState(
+        header=header,
+        name=list(rc.JOINTS),
+        position=[
+            float(r.leaves["natural"].lamina_angle_rad),
+            float(r.leaves["artificial"].lamina_angle_rad),
+        ],
+    )
 
 
 def same(a, b) -> bool:
     """Equal values, field by field and recursively; NaN equals NaN (an invalid leaf)."""
     if hasattr(a, "get_fields_and_field_types"):
-        return type(a) is type(b) and all(same(getattr(a, f), getattr(b, f))
-                                          for f in a.get_fields_and_field_types())
+        return type(a) is type(b) and all(
+            same(getattr(a, f), getattr(b, f)) for f in a.get_fields_and_field_types()
+        )
     if isinstance(a, (list, tuple)) or hasattr(a, "tolist"):
         a, b = list(a), list(b)
         return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
@@ -68,22 +91,28 @@ def same(a, b) -> bool:
 def test_refilled_messages_equal_fresh_ones():
     truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(4)]
     names = tuple(truths[0])
-    cfg = TrackerConfig(tuple(MarkerSpec(n, *truths[0][n]) for n in names),
-                        Calibration(mm_per_px=0.1, origin_px=(60.0, 120.0)), fps=900.0)
+    cfg = TrackerConfig(
+        tuple(MarkerSpec(n, *truths[0][n]) for n in names),
+        Calibration(mm_per_px=0.1, origin_px=(60.0, 120.0)),
+        fps=900.0,
+    )
     session = TrackingSession(cfg)
     msgs = rc.ResultMessages(cfg.names)
     rng = np.random.default_rng(0)
     for k, t in enumerate(truths):
         if k == 2:
-            t = {n: (x, y) for n, (x, y) in t.items() if n != "natural_tip"}   # one lost
+            t = {n: (x, y) for n, (x, y) in t.items() if n != "natural_tip"}  # one lost
         r = session.process(render_markers((240, 320), t, 4.0, "dark", 3.0, 1.0, 1.0, rng))
         h = Header(frame_id="cam")
         h.stamp.sec, h.stamp.nanosec = 10 + k, 1000 * k
-        for fresh, refilled in ((markers_msg(r, h), msgs.fill_markers(r, h)),
-                                (leaves_msg(r, h), msgs.fill_leaves(r, h)),
-                                (joint_msg(r, h), msgs.fill_joints(r, h))):
+        for fresh, refilled in (
+            (markers_msg(r, h), msgs.fill_markers(r, h)),
+            (leaves_msg(r, h), msgs.fill_leaves(r, h)),
+            (joint_msg(r, h), msgs.fill_joints(r, h)),
+        ):
             # field by field after a round trip through CDR: the serialized bytes themselves
             # may differ in the alignment padding, which the serializer does not clear
-            got, want = (deserialize_message(serialize_message(m), type(fresh))
-                         for m in (refilled, fresh))
+            got, want = (
+                deserialize_message(serialize_message(m), type(fresh)) for m in (refilled, fresh)
+            )
             assert same(got, want), (k, got, want)

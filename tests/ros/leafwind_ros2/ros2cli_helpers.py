@@ -25,10 +25,12 @@ def ros2() -> str:
     return str(SHIM)
 
 
-def run(args: list[str], env: dict[str, str],
-        timeout: float = 60.0) -> subprocess.CompletedProcess:
-    return subprocess.run([ros2(), *args], env=env, capture_output=True, text=True,
-                          timeout=timeout)
+def run(
+    args: list[str], env: dict[str, str], timeout: float = 60.0
+) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [ros2(), *args], env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def wait_for_output(proc, pattern: str, count: int = 1, timeout: float = 30.0) -> list[str]:
@@ -39,8 +41,10 @@ def wait_for_output(proc, pattern: str, count: int = 1, timeout: float = 30.0) -
         if len(found) >= count:
             return found
         if time.monotonic() > deadline or proc.p.poll() is not None:
-            raise AssertionError(f"{count} x {pattern!r} not seen within {timeout} s "
-                                 f"(exit code {proc.p.poll()}); output:\n{proc.output()}")
+            raise AssertionError(
+                f"{count} x {pattern!r} not seen within {timeout} s "
+                f"(exit code {proc.p.poll()}); output:\n{proc.output()}"
+            )
         time.sleep(0.1)
 
 

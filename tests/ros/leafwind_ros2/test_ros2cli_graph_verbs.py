@@ -14,12 +14,35 @@ def test_graph_lists_are_complete(start_process, ros_env):
     # Under load the old fixed 2 s spin missed nodes in 2-3 of 10 runs; the verbs now wait
     # until every participant bound on this machine has been discovered (bounded).
     for i in range(N_NODES):
-        start_process([ros2(), "run", "leaf_sim", "heartbeat", "--ros-args",
-                       "-r", f"__node:=hb{i}", "-p", "rate_hz:=2.0"])
+        start_process(
+            [
+                ros2(),
+                "run",
+                "leaf_sim",
+                "heartbeat",
+                "--ros-args",
+                "-r",
+                f"__node:=hb{i}",
+                "-p",
+                "rate_hz:=2.0",
+            ]
+        )
     want = {f"/hb{i}" for i in range(N_NODES)}
     # the nodes must have started before a list can be complete; echo waits for the last one
-    res = run(["topic", "echo", "--once", f"/hb{N_NODES - 1}/heartbeat", "--spin-time", "60",
-               "--timeout", "60"], ros_env, timeout=90)
+    res = run(
+        [
+            "topic",
+            "echo",
+            "--once",
+            f"/hb{N_NODES - 1}/heartbeat",
+            "--spin-time",
+            "60",
+            "--timeout",
+            "60",
+        ],
+        ros_env,
+        timeout=90,
+    )
     assert res.returncode == 0, res.stderr
     for _ in range(2):
         res = run(["node", "list"], ros_env)
@@ -37,8 +60,19 @@ def test_graph_lists_are_complete(start_process, ros_env):
 
 
 def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
-    start_process([ros2(), "run", "leaf_sim", "heartbeat", "--ros-args", "-r", "__node:=hb",
-                   "-p", "rate_hz:=5.0"])
+    start_process(
+        [
+            ros2(),
+            "run",
+            "leaf_sim",
+            "heartbeat",
+            "--ros-args",
+            "-r",
+            "__node:=hb",
+            "-p",
+            "rate_hz:=5.0",
+        ]
+    )
     # the node must be up first (node info, as ros2node's, does not wait for a name)
     res = run(["param", "get", "/hb", "rate_hz", "--timeout", "60"], ros_env, timeout=90)
     assert res.stdout == "Double value is: 5.0\n", res.stderr
@@ -46,8 +80,10 @@ def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
     assert res.returncode == 0, res.stderr
     assert res.stdout.startswith("/hb\n  Subscribers:\n\n  Publishers:\n"), res.stdout
     assert "    /hb/heartbeat: leaf_interfaces/msg/Heartbeat\n" in res.stdout
-    assert "  Service Servers:\n    /hb/describe_parameters: " \
-           "rcl_interfaces/srv/DescribeParameters\n" in res.stdout
+    assert (
+        "  Service Servers:\n    /hb/describe_parameters: "
+        "rcl_interfaces/srv/DescribeParameters\n" in res.stdout
+    )
     assert res.stdout.endswith("  Action Servers:\n\n  Action Clients:\n\n")
 
     res = run(["param", "list", "/hb", "--param-type"], ros_env)
@@ -68,14 +104,29 @@ def test_node_info_and_param_verbs(start_process, ros_env, tmp_path):
     assert res.stdout == "/hb/heartbeat\n"
 
 
-@pytest.mark.parametrize(("args", "reason"), [
-    (["topic", "pub", "--once", "/y", "std_msgs/msg/Float64", "{data: abc}"],
-     "could not convert string to float: 'abc'"),
-    (["service", "call", "/sim_node/set_wind", "leaf_interfaces/srv/SetWind",
-      "{speed_mps: fast}"], "could not convert string to float: 'fast'"),
-    (["topic", "pub", "-r", "5", "/y", "std_msgs/msg/Header", "{stamp: {sec: 1.5}}"],
-     "expected an integer"),
-])
+@pytest.mark.parametrize(
+    ("args", "reason"),
+    [
+        (
+            ["topic", "pub", "--once", "/y", "std_msgs/msg/Float64", "{data: abc}"],
+            "could not convert string to float: 'abc'",
+        ),
+        (
+            [
+                "service",
+                "call",
+                "/sim_node/set_wind",
+                "leaf_interfaces/srv/SetWind",
+                "{speed_mps: fast}",
+            ],
+            "could not convert string to float: 'fast'",
+        ),
+        (
+            ["topic", "pub", "-r", "5", "/y", "std_msgs/msg/Header", "{stamp: {sec: 1.5}}"],
+            "expected an integer",
+        ),
+    ],
+)
 def test_wrong_values_are_refused_before_anything_is_sent(ros_env, args, reason):
     # used to publish 1.5e-323 with exit 0, or abort with an assertion (exit 134)
     res = run(args, ros_env, timeout=60)

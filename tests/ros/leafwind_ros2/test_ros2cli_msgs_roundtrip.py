@@ -51,8 +51,14 @@ def fill(msg, k: int = 0):
 
 def test_every_message_type_is_listed():
     # Guards the enumeration itself: the types DESIGN.md names must be found.
-    for name in ("HybridState", "ContactEvent", "TrackedMarkers", "SampleBlock",
-                 "ComparisonMetrics", "Heartbeat"):
+    for name in (
+        "HybridState",
+        "ContactEvent",
+        "TrackedMarkers",
+        "SampleBlock",
+        "ComparisonMetrics",
+        "Heartbeat",
+    ):
         assert name in MSGS
 
 

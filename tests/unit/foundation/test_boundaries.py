@@ -30,21 +30,43 @@ BOTTOM = {"leaf_interfaces": set(), "leaf_common": {"leaf_interfaces"}}
 TOP = "leaf_lab"
 
 # ROS packages imported by name (their package.xml key is the same name).
-ROS = {"rclpy", "std_msgs", "sensor_msgs", "diagnostic_msgs", "rcl_interfaces",
-       "builtin_interfaces", "rosgraph_msgs", "std_srvs", "leaf_interfaces",
-       "ament_index_python"}
+ROS = {
+    "rclpy",
+    "std_msgs",
+    "sensor_msgs",
+    "diagnostic_msgs",
+    "rcl_interfaces",
+    "builtin_interfaces",
+    "rosgraph_msgs",
+    "std_srvs",
+    "leaf_interfaces",
+    "ament_index_python",
+}
 MESSAGES = ROS - {"rclpy", "ament_index_python"}
 # Third-party module -> package.xml key (rosdep's python3-* names; the PyPI wheels are pinned
 # in requirements.txt).
 THIRD_PARTY = {
-    "numpy": "python3-numpy", "scipy": "python3-scipy", "numba": "python3-numba",
-    "yaml": "python3-yaml", "matplotlib": "python3-matplotlib", "cv2": "python3-opencv",
-    "av": "python3-av", "tifffile": "python3-tifffile", "pyvisa": "python3-pyvisa",
-    "mcap": "python3-mcap", "mcap_ros2": "python3-mcap-ros2-support",
-    "lz4": "python3-lz4", "zstandard": "python3-zstandard", "tqdm": "python3-tqdm",
-    "distributed": "python3-distributed", "dask": "python3-dask",
-    "foxglove": "python3-foxglove-sdk", "websockets": "python3-websockets",
-    "psutil": "python3-psutil", "PIL": "python3-pil", "rosbags": "python3-rosbags",
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "numba": "python3-numba",
+    "yaml": "python3-yaml",
+    "matplotlib": "python3-matplotlib",
+    "cv2": "python3-opencv",
+    "av": "python3-av",
+    "tifffile": "python3-tifffile",
+    "pyvisa": "python3-pyvisa",
+    "mcap": "python3-mcap",
+    "mcap_ros2": "python3-mcap-ros2-support",
+    "lz4": "python3-lz4",
+    "zstandard": "python3-zstandard",
+    "tqdm": "python3-tqdm",
+    "distributed": "python3-distributed",
+    "dask": "python3-dask",
+    "foxglove": "python3-foxglove-sdk",
+    "websockets": "python3-websockets",
+    "psutil": "python3-psutil",
+    "PIL": "python3-pil",
+    "rosbags": "python3-rosbags",
 }
 # Declared although no module imports it, with the reason.
 RUNTIME_ONLY = {
@@ -52,11 +74,15 @@ RUNTIME_ONLY = {
 }
 # The node side: modules that may import rclpy or message types.
 NODE_SIDE = [
-    "*_node.py",              # the nodes
-    "leaf_common/node/*",     # the node layer
-    "*/ros_convert.py", "*/node_msgs.py", "*/image_msgs.py", "*/bag_ros.py",  # msg <-> core
-    "*/live_view.py",         # the Foxglove relay node
-    "*/analyze.py", "*/drop_cli.py",  # CLIs deserializing bag messages (rclpy.serialization)
+    "*_node.py",  # the nodes
+    "leaf_common/node/*",  # the node layer
+    "*/ros_convert.py",
+    "*/node_msgs.py",
+    "*/image_msgs.py",
+    "*/bag_ros.py",  # msg <-> core
+    "*/live_view.py",  # the Foxglove relay node
+    "*/analyze.py",
+    "*/drop_cli.py",  # CLIs deserializing bag messages (rclpy.serialization)
 ]
 
 
@@ -105,8 +131,10 @@ def declared(pkg: str) -> set[str]:
 
 def package_graph(imports: dict[str, dict[Path, set[str]]]) -> dict[str, set[str]]:
     known = set(PACKAGES) | {"leaf_interfaces"}
-    return {pkg: {m for mods in files.values() for m in mods if m in known} - {pkg}
-            for pkg, files in imports.items()}
+    return {
+        pkg: {m for mods in files.values() for m in mods if m in known} - {pkg}
+        for pkg, files in imports.items()
+    }
 
 
 def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -119,7 +147,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         stack.append(n)
         for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                return stack[stack.index(m):] + [m]
+                return stack[stack.index(m) :] + [m]
             if m not in state and (c := visit(m)):
                 return c
         stack.pop()
@@ -134,8 +162,9 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 def is_node_side(path: Path) -> bool:
     rel = path.as_posix()
-    return any(fnmatch.fnmatch(rel, "*/" + pat) or fnmatch.fnmatch(path.name, pat)
-               for pat in NODE_SIDE)
+    return any(
+        fnmatch.fnmatch(rel, "*/" + pat) or fnmatch.fnmatch(path.name, pat) for pat in NODE_SIDE
+    )
 
 
 IMPORTS = {pkg: module_imports(pkg) for pkg in PACKAGES}
@@ -150,17 +179,23 @@ def test_every_import_is_declared_in_package_xml(pkg):
             key = dependency_key(m)
             if key and key != pkg and key not in have:
                 missing.setdefault(key, f.relative_to(ROOT).as_posix())
-    assert not missing, (f"{pkg}/package.xml lacks " + ", ".join(
-        f"<exec_depend>{k}</exec_depend> (imported by {where})" for k, where in
-        sorted(missing.items())))
+    assert not missing, f"{pkg}/package.xml lacks " + ", ".join(
+        f"<exec_depend>{k}</exec_depend> (imported by {where})"
+        for k, where in sorted(missing.items())
+    )
 
 
 @pytest.mark.parametrize("pkg", sorted(PACKAGES))
 def test_nothing_declared_that_is_not_imported(pkg):
     used = {dependency_key(m) for mods in IMPORTS[pkg].values() for m in mods} - {None}
     used |= launch_packages(pkg)
-    phantom = {d for d in declared(pkg) if (d.startswith(("python3-", "leaf_")))
-               and d not in used and d not in RUNTIME_ONLY.get(pkg, set())}
+    phantom = {
+        d
+        for d in declared(pkg)
+        if (d.startswith(("python3-", "leaf_")))
+        and d not in used
+        and d not in RUNTIME_ONLY.get(pkg, set())
+    }
     assert not phantom, f"{pkg}/package.xml declares {sorted(phantom)} but nothing imports it"
 
 
@@ -168,8 +203,9 @@ def test_no_import_cycle_between_packages():
     graph = package_graph(IMPORTS)
     assert find_cycle(graph) is None, f"import cycle: {' -> '.join(find_cycle(graph))}"
     for pkg, allowed in BOTTOM.items():
-        assert graph.get(pkg, set()) <= allowed, f"{pkg} is at the bottom but imports " \
-            f"{sorted(graph[pkg] - allowed)}"
+        assert graph.get(pkg, set()) <= allowed, (
+            f"{pkg} is at the bottom but imports {sorted(graph[pkg] - allowed)}"
+        )
     users = [p for p, deps in graph.items() if TOP in deps]
     assert not users, f"{TOP} is on top, yet {users} import it"
 
@@ -187,7 +223,9 @@ def test_the_cycle_check_finds_a_cycle():
 
 @pytest.mark.parametrize("pkg", sorted(PACKAGES))
 def test_core_modules_do_not_import_rclpy_or_messages(pkg):
-    bad = {f.relative_to(ROOT).as_posix(): sorted(mods & ({"rclpy"} | MESSAGES))
-           for f, mods in IMPORTS[pkg].items()
-           if mods & ({"rclpy"} | MESSAGES) and not is_node_side(f)}
+    bad = {
+        f.relative_to(ROOT).as_posix(): sorted(mods & ({"rclpy"} | MESSAGES))
+        for f, mods in IMPORTS[pkg].items()
+        if mods & ({"rclpy"} | MESSAGES) and not is_node_side(f)
+    }
     assert not bad, f"core modules importing rclpy or message types: {bad}"

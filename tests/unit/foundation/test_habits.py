@@ -17,8 +17,11 @@ def test_license_file_is_the_apache_2_text_the_packages_name():
 
 
 def test_ci_runs_ruff_and_the_readme_test_command():
-    lines = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text().splitlines()
-             if ln.strip() and not ln.startswith("#")]
-    ruff = [i for i, ln in enumerate(lines) if ln.endswith("/bin/ruff\" check .")]
+    lines = [
+        ln.strip()
+        for ln in (ROOT / ".ci" / "run").read_text().splitlines()
+        if ln.strip() and not ln.startswith("#")
+    ]
+    ruff = [i for i, ln in enumerate(lines) if ln.endswith('/bin/ruff" check .')]
     test = [i for i, ln in enumerate(lines) if ln == "./leafwind test"]
     assert ruff and test and ruff[0] < test[0], lines

@@ -18,11 +18,16 @@ def test_generated_tables_match_the_code():
 def test_every_node_module_has_a_table():
     documented = {exe.split()[-1] for exe, _ in node_docs.tables()}
     pkgs = [ROOT / p / p for p in ("leaf_sim", "leaf_tracking", "leaf_electrometer")] + [
-        ROOT / "ros_ws" / "src" / p / p for p in ("leaf_lab", "leaf_bag", "leaf_common")]
+        ROOT / "ros_ws" / "src" / p / p for p in ("leaf_lab", "leaf_bag", "leaf_common")
+    ]
     modules = {f.stem for d in pkgs for f in d.rglob("*_node.py")}
     # module -> executable where they differ; recorder/player take the ros2 bag flags
-    exe = {"virtual_electrometer_node": "virtual_electrometer",
-           "virtual_camera_node": "virtual_camera"}
+    exe = {
+        "virtual_electrometer_node": "virtual_electrometer",
+        "virtual_camera_node": "virtual_camera",
+    }
     missing = {m for m in modules if exe.get(m, m) not in documented} - {
-        "recorder_node", "player_node"}
+        "recorder_node",
+        "player_node",
+    }
     assert not missing, missing

@@ -52,10 +52,13 @@ def test_interfaces_package_is_rosidl():
     pkg.validate()
     assert "rosidl_interface_packages" in [g.name for g in pkg.member_of_groups]
     cmake = (d / "CMakeLists.txt").read_text()
-    listed = {line.strip().strip('"') for line in cmake.splitlines()
-              if line.strip().startswith('"')}
-    on_disk = {f"{p.parent.name}/{p.name}" for p in list((d / "msg").glob("*.msg")) +
-               list((d / "srv").glob("*.srv"))}
+    listed = {
+        line.strip().strip('"') for line in cmake.splitlines() if line.strip().startswith('"')
+    }
+    on_disk = {
+        f"{p.parent.name}/{p.name}"
+        for p in list((d / "msg").glob("*.msg")) + list((d / "srv").glob("*.srv"))
+    }
     assert listed == on_disk, "every .msg/.srv file is generated, and only those"
 
 
@@ -66,6 +69,9 @@ def test_every_measurement_message_has_a_header():
     for f in d.glob("*.msg"):
         if f.stem in embedded:
             continue
-        fields = [ln.split()[:2] for ln in f.read_text().splitlines()
-                  if ln.strip() and not ln.lstrip().startswith("#")]
+        fields = [
+            ln.split()[:2]
+            for ln in f.read_text().splitlines()
+            if ln.strip() and not ln.lstrip().startswith("#")
+        ]
         assert ["std_msgs/Header", "header"] in fields, f"{f.name} lacks std_msgs/Header header"

@@ -20,6 +20,7 @@ def testdata() -> Path:
 @pytest.fixture(scope="session")
 def typestore():
     from rosbags.typesys import Stores, get_typestore
+
     return get_typestore(Stores.ROS2_JAZZY)
 
 
@@ -30,4 +31,5 @@ def string_cdr(typestore):
 
     def make(text: str) -> bytes:
         return bytes(typestore.serialize_cdr(cls(data=text), "std_msgs/msg/String"))
+
     return make

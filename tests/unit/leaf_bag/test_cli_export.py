@@ -13,14 +13,17 @@ from leaf_bag.export import export_csv
 from leaf_bag.options import TopicFilter
 
 
-@pytest.mark.parametrize("args,message", [
-    (["record", "-o", "x"], "give one of -a/--all"),
-    (["record", "-a", "--compression-mode", "file"], "--compression-mode file"),
-    (["record", "-a", "-b", "100"], "below the MCAP minimum"),
-    (["record", "-a", "--custom-data", "novalue"], "expected KEY=VALUE"),
-    (["play", "bag", "-r", "0"], "--rate 0.0: must be > 0"),
-    (["play", "bag", "--remap", "a:b"], "expected OLD:=NEW"),
-])
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["record", "-o", "x"], "give one of -a/--all"),
+        (["record", "-a", "--compression-mode", "file"], "--compression-mode file"),
+        (["record", "-a", "-b", "100"], "below the MCAP minimum"),
+        (["record", "-a", "--custom-data", "novalue"], "expected KEY=VALUE"),
+        (["play", "bag", "-r", "0"], "--rate 0.0: must be > 0"),
+        (["play", "bag", "--remap", "a:b"], "expected OLD:=NEW"),
+    ],
+)
 def test_bad_options_fail_before_ros(args, message, capsys):
     assert main(args) == 1
     assert message in capsys.readouterr().err
@@ -52,29 +55,36 @@ def test_export_flatten_expand_json(tmp_path, typestore):
     header = typestore.types["std_msgs/msg/Header"]
     time_cls = typestore.types["builtin_interfaces/msg/Time"]
     import numpy as np
+
     with BagWriter(tmp_path / "b") as bag:
         bag.add_topic(TopicInfo("/model/joint_states", "sensor_msgs/msg/JointState"))
         for i in range(3):
-            msg = js(header=header(stamp=time_cls(sec=i, nanosec=5), frame_id=""),
-                     name=["natural_leaf", "artificial_leaf"],
-                     position=np.array([0.1 * i, -0.2 * i]), velocity=np.array([1.0, 2.0]),
-                     effort=np.array([], dtype=np.float64))
-            bag.write("/model/joint_states",
-                      bytes(typestore.serialize_cdr(msg, "sensor_msgs/msg/JointState")), 10 + i)
-    (flat,) = export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "f",
-                         progress=False)
+            msg = js(
+                header=header(stamp=time_cls(sec=i, nanosec=5), frame_id=""),
+                name=["natural_leaf", "artificial_leaf"],
+                position=np.array([0.1 * i, -0.2 * i]),
+                velocity=np.array([1.0, 2.0]),
+                effort=np.array([], dtype=np.float64),
+            )
+            bag.write(
+                "/model/joint_states",
+                bytes(typestore.serialize_cdr(msg, "sensor_msgs/msg/JointState")),
+                10 + i,
+            )
+    (flat,) = export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "f", progress=False)
     rows = list(csv.DictReader(open(flat)))
     assert len(rows) == 3 and rows[2]["position[1]"] == repr(-0.4)
     assert rows[2]["name[0]"] == "natural_leaf" and rows[1]["header.stamp.sec"] == "1"
     assert rows[0]["log_time_ns"] == "10"
-    (exp,) = export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "e", "expand",
-                        progress=False)
+    (exp,) = export_csv(
+        tmp_path / "b", ["/model/joint_states"], tmp_path / "e", "expand", progress=False
+    )
     rows = list(csv.DictReader(open(exp)))
-    assert len(rows) == 6 and [r["name"] for r in rows[:2]] == ["natural_leaf",
-                                                                "artificial_leaf"]
+    assert len(rows) == 6 and [r["name"] for r in rows[:2]] == ["natural_leaf", "artificial_leaf"]
     assert rows[5]["position"] == repr(-0.4) and rows[5]["index"] == "1"
-    (js_file,) = export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "j", "json",
-                            progress=False)
+    (js_file,) = export_csv(
+        tmp_path / "b", ["/model/joint_states"], tmp_path / "j", "json", progress=False
+    )
     assert list(csv.DictReader(open(js_file)))[1]["velocity"] == "[1.0, 2.0]"
     with pytest.raises(BagError, match="already exists"):
         export_csv(tmp_path / "b", ["/model/joint_states"], tmp_path / "f", progress=False)
@@ -84,6 +94,7 @@ def test_export_flatten_expand_json(tmp_path, typestore):
 
 def test_bag_export_command(tmp_path, string_cdr, capsys):
     from leaf_bag.export_cli import main as export_main
+
     with BagWriter(tmp_path / "b") as bag:
         bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String"))
         bag.write("/chatter", string_cdr("hello, wind"), 7)
@@ -95,18 +106,21 @@ def test_bag_export_command(tmp_path, string_cdr, capsys):
     assert "chatter.csv: already exists" in capsys.readouterr().err
 
 
-def test_export_is_atomic_and_an_unwritable_output_is_one_line(tmp_path, string_cdr, capsys,
-                                                               monkeypatch):
+def test_export_is_atomic_and_an_unwritable_output_is_one_line(
+    tmp_path, string_cdr, capsys, monkeypatch
+):
     from leaf_bag import export
     from leaf_bag.export_cli import main as export_main
+
     with BagWriter(tmp_path / "b") as bag:
         bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String"))
         for i in range(3):
             bag.write("/chatter", string_cdr(f"m{i}"), 7 + i)
     assert export_main([str(tmp_path / "b"), "-o", "/proc/forbidden", "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("bag_export: error: cannot create output "
-                                                   "folder /proc/forbidden"), err
+    assert err.count("\n") == 1 and err.startswith(
+        "bag_export: error: cannot create output folder /proc/forbidden"
+    ), err
     # interrupted while writing rows: no CSV is left that looks complete
     calls = []
     real = export.flatten
@@ -116,6 +130,7 @@ def test_export_is_atomic_and_an_unwritable_output_is_one_line(tmp_path, string_
         if len(calls) > 4:  # in the writing pass (the first pass collects the columns)
             raise KeyboardInterrupt
         return real(msg, prefix, arrays)
+
     monkeypatch.setattr(export, "flatten", failing)
     with pytest.raises(KeyboardInterrupt):
         export_csv(tmp_path / "b", ["/chatter"], tmp_path / "cut", progress=False)

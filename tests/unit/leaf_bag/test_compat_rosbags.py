@@ -13,6 +13,7 @@ from leaf_bag import BagReader, BagWriter, TopicInfo, msgdef
 
 def _wind_type(typestore):
     from rosbags.typesys import get_types_from_msg
+
     text = (msgdef._definition_file("leaf_interfaces/msg/WindSpeed")).read_text()
     typestore.register(get_types_from_msg(text, "leaf_interfaces/msg/WindSpeed"))
     return typestore.types["leaf_interfaces/msg/WindSpeed"]
@@ -27,8 +28,11 @@ def _our_bag(tmp_path: Path, typestore):
         bag.add_topic(TopicInfo("/wind", "leaf_interfaces/msg/WindSpeed"))
         bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String"))
         for i in range(20):
-            w = wind(header=header(stamp=stamp(sec=i, nanosec=0), frame_id="fan"),
-                     speed_mps=2.5 + i, direction_rad=0.1 * i)
+            w = wind(
+                header=header(stamp=stamp(sec=i, nanosec=0), frame_id="fan"),
+                speed_mps=2.5 + i,
+                direction_rad=0.1 * i,
+            )
             bag.write("/wind", bytes(typestore.serialize_cdr(w, w.__msgtype__)), 1000 + i)
             s = string(data=f"hello {i}")
             bag.write("/chatter", bytes(typestore.serialize_cdr(s, s.__msgtype__)), 1000 + i)
@@ -38,6 +42,7 @@ def _our_bag(tmp_path: Path, typestore):
 def test_rosbags_anyreader_reads_our_bag(tmp_path, typestore):
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
+
     bag = _our_bag(tmp_path, typestore)
     fresh = get_typestore(Stores.ROS2_JAZZY)  # types come from the bag's own schemas
     with AnyReader([bag], default_typestore=fresh) as reader:
@@ -64,6 +69,7 @@ def test_mcap_ros2_decodes_our_bag(tmp_path, typestore):
 
 def test_we_read_a_rosbags_written_bag(tmp_path, typestore):
     from rosbags.rosbag2 import StoragePlugin, Writer
+
     wind = _wind_type(typestore)
     header = typestore.types["std_msgs/msg/Header"]
     stamp = typestore.types["builtin_interfaces/msg/Time"]
@@ -71,8 +77,11 @@ def test_we_read_a_rosbags_written_bag(tmp_path, typestore):
     with Writer(tmp_path / "rb", version=9, storage_plugin=StoragePlugin.MCAP) as w:
         conn = w.add_connection("/wind", "leaf_interfaces/msg/WindSpeed", typestore=typestore)
         for i in range(5):
-            m = wind(header=header(stamp=stamp(sec=i, nanosec=0), frame_id=""),
-                     speed_mps=float(i), direction_rad=0.0)
+            m = wind(
+                header=header(stamp=stamp(sec=i, nanosec=0), frame_id=""),
+                speed_mps=float(i),
+                direction_rad=0.0,
+            )
             w.write(conn, 10_000 + i * 1000, bytes(typestore.serialize_cdr(m, m.__msgtype__)))
     del text
     reader = BagReader(tmp_path / "rb")
@@ -83,6 +92,7 @@ def test_we_read_a_rosbags_written_bag(tmp_path, typestore):
 
 def test_we_read_a_plain_mcap_file(tmp_path, string_cdr):
     from mcap.writer import Writer
+
     path = tmp_path / "plain.mcap"
     with open(path, "wb") as fh:
         w = Writer(fh)

@@ -21,8 +21,13 @@ def utc(monkeypatch):
 
 
 def test_sizes_like_rosbag2():
-    assert [format_size(n) for n in (0, 1023, 1024, 45568, 3 * 1024**3)] == \
-        ["0 B", "1023 B", "1.0 KiB", "44.5 KiB", "3.0 GiB"]
+    assert [format_size(n) for n in (0, 1023, 1024, 45568, 3 * 1024**3)] == [
+        "0 B",
+        "1023 B",
+        "1.0 KiB",
+        "44.5 KiB",
+        "3.0 GiB",
+    ]
 
 
 def test_exact_layout(tmp_path, string_cdr, utc, monkeypatch):
@@ -32,29 +37,35 @@ def test_exact_layout(tmp_path, string_cdr, utc, monkeypatch):
         bag.add_topic(TopicInfo("/my_chatter", "std_msgs/msg/String"))
         t0 = 1543456938_600000000
         for i in range(27):
-            bag.write("/chatter" if i % 3 == 0 else "/my_chatter", string_cdr("x" * 40),
-                      t0 + i * 8501000000 // 26)
+            bag.write(
+                "/chatter" if i % 3 == 0 else "/my_chatter",
+                string_cdr("x" * 40),
+                t0 + i * 8501000000 // 26,
+            )
     files = sorted(p.name for p in (tmp_path / "mybag").glob("*.mcap"))
     size = sum(p.stat().st_size for p in (tmp_path / "mybag").iterdir())
     from leaf_bag.info import format_size as fs
-    expected = "\n".join([
-        "",
-        "Files:             " + files[0],
-        *["                   " + f for f in files[1:]],
-        f"Bag size:          {fs(size)}",
-        "Storage id:        mcap",
-        "ROS Distro:        jazzy",
-        "Duration:          8.501000000s",
-        "Start:             Nov 29 2018 02:02:18.600000000 (1543456938.600000000)",
-        "End:               Nov 29 2018 02:02:27.101000000 (1543456947.101000000)",
-        "Messages:          27",
-        "Topic information: Topic: /chatter | Type: std_msgs/msg/String | Count: 9 | "
-        "Serialization Format: cdr",
-        "                   Topic: /my_chatter | Type: std_msgs/msg/String | Count: 18 | "
-        "Serialization Format: cdr",
-        "Service:           0",
-        "Service information: ",
-    ])
+
+    expected = "\n".join(
+        [
+            "",
+            "Files:             " + files[0],
+            *["                   " + f for f in files[1:]],
+            f"Bag size:          {fs(size)}",
+            "Storage id:        mcap",
+            "ROS Distro:        jazzy",
+            "Duration:          8.501000000s",
+            "Start:             Nov 29 2018 02:02:18.600000000 (1543456938.600000000)",
+            "End:               Nov 29 2018 02:02:27.101000000 (1543456947.101000000)",
+            "Messages:          27",
+            "Topic information: Topic: /chatter | Type: std_msgs/msg/String | Count: 9 | "
+            "Serialization Format: cdr",
+            "                   Topic: /my_chatter | Type: std_msgs/msg/String | Count: 18 | "
+            "Serialization Format: cdr",
+            "Service:           0",
+            "Service information: ",
+        ]
+    )
     assert len(files) > 1
     assert info(str(tmp_path / "mybag")) == expected
     assert info(str(tmp_path / "mybag"), topic_names_only=True) == "/chatter\n/my_chatter"

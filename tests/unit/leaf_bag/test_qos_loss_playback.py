@@ -11,16 +11,22 @@ from leaf_bag.errors import BagError
 from leaf_bag.loss import TopicLoss, from_custom_data, to_custom_data
 from leaf_bag.playback import LatenessStats, PlaybackClock
 
-V8 = ("- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: "
-      "9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n"
-      "  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: "
-      "854775807\n  avoid_ros_namespace_conventions: false")
+V8 = (
+    "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: "
+    "9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n"
+    "  liveliness: 1\n  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: "
+    "854775807\n  avoid_ros_namespace_conventions: false"
+)
 
 
 def test_integer_enums_of_old_bags():
     (p,) = qos.parse_profiles(V8)
-    assert (p["history"], p["reliability"], p["durability"], p["liveliness"]) == \
-        ("unknown", "reliable", "volatile", "automatic")
+    assert (p["history"], p["reliability"], p["durability"], p["liveliness"]) == (
+        "unknown",
+        "reliable",
+        "volatile",
+        "automatic",
+    )
     assert p["deadline"] == qos.INFINITE
     assert qos.parse_profiles(qos.dump_profiles([p])) == [p]
     with pytest.raises(BagError, match="reliability=7"):
@@ -33,16 +39,28 @@ def test_adapt_request_reliable_only_if_all_are():
     assert qos.adapt_request([rel, rel], 100)["reliability"] == "reliable"
     assert qos.adapt_request([rel, rel], 100)["durability"] == "transient_local"
     mixed = qos.adapt_request([rel, be], 100)
-    assert (mixed["reliability"], mixed["durability"], mixed["depth"]) == \
-        ("best_effort", "volatile", 100)
+    assert (mixed["reliability"], mixed["durability"], mixed["depth"]) == (
+        "best_effort",
+        "volatile",
+        100,
+    )
 
 
 def test_adapt_offer_uses_recorded_profile_when_all_equal():
-    tl = qos.normalize({"history": "unknown", "depth": 0, "reliability": "reliable",
-                        "durability": "transient_local"})
+    tl = qos.normalize(
+        {
+            "history": "unknown",
+            "depth": 0,
+            "reliability": "reliable",
+            "durability": "transient_local",
+        }
+    )
     out = qos.adapt_offer([tl, dict(tl, depth=3)])
-    assert (out["history"], out["depth"], out["durability"]) == ("keep_last", 10,
-                                                                 "transient_local")
+    assert (out["history"], out["depth"], out["durability"]) == (
+        "keep_last",
+        10,
+        "transient_local",
+    )
     be = dict(tl, reliability="best_effort")
     assert qos.adapt_offer([tl, be]) == qos.default_profile()
     assert qos.adapt_offer([]) == qos.default_profile()
@@ -69,7 +87,8 @@ def test_sequence_gaps_two_publishers_interleaved():
     assert t.sequence_gaps == 2 and t.received == 11
     text = to_custom_data({"/x": t})
     assert from_custom_data({"leaf_lab.loss": text}) == {
-        "/x": {"received": 11, "sequence_gaps": 2, "middleware_lost": 0}}
+        "/x": {"received": 11, "sequence_gaps": 2, "middleware_lost": 0}
+    }
 
 
 def test_no_sequence_numbers_counts_nothing():

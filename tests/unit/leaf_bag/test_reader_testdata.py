@@ -43,8 +43,7 @@ def test_rosbag2_bags_read_with_true_counts(testdata, name):
 def test_bare_mcap_file(testdata):
     reader = BagReader(testdata / "talker" / "talker.mcap")
     assert reader.metadata.message_count == 20
-    assert {t.name for t in reader.metadata.topics} == {"/topic", "/rosout",
-                                                        "/parameter_events"}
+    assert {t.name for t in reader.metadata.topics} == {"/topic", "/rosout", "/parameter_events"}
 
 
 def test_directory_without_metadata_says_reindex(testdata, tmp_path):

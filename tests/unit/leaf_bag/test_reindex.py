@@ -15,8 +15,7 @@ from leaf_bag.reindex import reindex
 
 def _killed_bag(path, string_cdr, compression="none", n=300, flushed=200):
     """A bag as a SIGKILL leaves it: `flushed` messages flushed, the rest in an open chunk."""
-    bag = BagWriter(path, compression=compression, chunk_size=64 * 1024,
-                    flush_interval_s=1000.0)
+    bag = BagWriter(path, compression=compression, chunk_size=64 * 1024, flush_interval_s=1000.0)
     bag.add_topic(TopicInfo("/c", "std_msgs/msg/String"))
     for i in range(n):
         bag.write("/c", string_cdr(f"m{i}"), 1_000 + i)

@@ -9,19 +9,38 @@ from mcap.reader import make_reader
 from leaf_bag import BagError, BagReader, BagWriter, TopicInfo
 from leaf_bag import metadata as md
 
-QOS = [{"history": "unknown", "depth": 0, "reliability": "reliable", "durability": "volatile",
-        "deadline": {"sec": 9223372036, "nsec": 854775807}, "lifespan": {"sec": 0, "nsec": 0},
-        "liveliness": "automatic", "liveliness_lease_duration": {"sec": 0, "nsec": 0},
-        "avoid_ros_namespace_conventions": False}]
+QOS = [
+    {
+        "history": "unknown",
+        "depth": 0,
+        "reliability": "reliable",
+        "durability": "volatile",
+        "deadline": {"sec": 9223372036, "nsec": 854775807},
+        "lifespan": {"sec": 0, "nsec": 0},
+        "liveliness": "automatic",
+        "liveliness_lease_duration": {"sec": 0, "nsec": 0},
+        "avoid_ros_namespace_conventions": False,
+    }
+]
 
 
 def _write(path, string_cdr, n=100, **kw):
     with BagWriter(path, **kw) as bag:
-        bag.add_topic(TopicInfo("/chatter", "std_msgs/msg/String", offered_qos_profiles=QOS,
-                                type_description_hash="RIHS01_" + "ab" * 32))
+        bag.add_topic(
+            TopicInfo(
+                "/chatter",
+                "std_msgs/msg/String",
+                offered_qos_profiles=QOS,
+                type_description_hash="RIHS01_" + "ab" * 32,
+            )
+        )
         for i in range(n):
-            bag.write("/chatter", string_cdr(f"m{i}"), 1_000_000_000 + i * 10_000_000,
-                      999_000_000 + i * 10_000_000)
+            bag.write(
+                "/chatter",
+                string_cdr(f"m{i}"),
+                1_000_000_000 + i * 10_000_000,
+                999_000_000 + i * 10_000_000,
+            )
     return path
 
 
@@ -62,8 +81,9 @@ def test_metadata_written_at_open(tmp_path, string_cdr):
 
 
 def test_split_by_size_files_open_alone_and_replay_in_order(tmp_path, string_cdr):
-    bag = _write(tmp_path / "s", string_cdr, n=400, max_bag_size=4096, chunk_size=1024,
-                 fsync=False)  # layout, not durability, is tested here
+    bag = _write(
+        tmp_path / "s", string_cdr, n=400, max_bag_size=4096, chunk_size=1024, fsync=False
+    )  # layout, not durability, is tested here
     files = sorted(bag.glob("*.mcap"), key=lambda p: int(p.stem.rsplit("_", 1)[1]))
     assert len(files) >= 3
     seen = []
@@ -106,8 +126,7 @@ def test_chunk_compression_round_trip(tmp_path, string_cdr, compression):
     with open(bag / f"{compression}_0.mcap", "rb") as fh:
         idx = make_reader(fh).get_summary().chunk_indexes
         assert {c.compression for c in idx} == {compression}
-    assert [m.data for m in BagReader(bag).messages()] == [string_cdr(f"m{i}")
-                                                           for i in range(50)]
+    assert [m.data for m in BagReader(bag).messages()] == [string_cdr(f"m{i}") for i in range(50)]
 
 
 def test_refuses_existing_output_and_bad_options(tmp_path, string_cdr):

@@ -38,6 +38,7 @@ def test_complete_or_absent(tmp_path):
 
 def test_check_output_dir_leaves_no_trace(tmp_path):
     from leaf_common.atomic import check_output_dir
+
     check_output_dir(tmp_path / "a" / "b")
     assert not (tmp_path / "a").exists()
     with pytest.raises(OutputError, match="cannot create output folder /proc/forbidden"):
@@ -65,11 +66,14 @@ def test_writers_that_take_a_name(tmp_path):
     assert not (tmp_path / "none.png").exists() and not _leftovers(tmp_path)
 
 
-@pytest.mark.parametrize("make", [
-    lambda: output_dir("/proc/forbidden"),
-    lambda: atomic_open("/nonexistent/x.csv").__enter__(),
-    lambda: write_text("/proc/forbidden.txt", "x"),
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: output_dir("/proc/forbidden"),
+        lambda: atomic_open("/nonexistent/x.csv").__enter__(),
+        lambda: write_text("/proc/forbidden.txt", "x"),
+    ],
+)
 def test_unwritable_outputs_are_one_clear_error(make):
     with pytest.raises(OutputError, match=r"^cannot (create output folder|write) /"):
         make()

@@ -17,19 +17,35 @@ def _one_line_exit_2(code, capsys, prog, path):
 
 def test_sweep_refuses_an_unwritable_folder_before_running(capsys):
     from leaf_sim.sweep_cli import main
-    code = main(["--u", "6", "--mu", "1", "--kappa", "1", "--duration", "0.1",
-                 "-o", "/proc/forbidden", "--no-progress"])
+
+    code = main(
+        [
+            "--u",
+            "6",
+            "--mu",
+            "1",
+            "--kappa",
+            "1",
+            "--duration",
+            "0.1",
+            "-o",
+            "/proc/forbidden",
+            "--no-progress",
+        ]
+    )
     _one_line_exit_2(code, capsys, "sweep", "/proc/forbidden")
 
 
 def test_drop_test_unwritable_folder(capsys):
     from leaf_sim.drop_cli import main
+
     code = main(["--leaf", "artificial", "--duration", "0.1", "-o", "/proc/forbidden"])
     _one_line_exit_2(code, capsys, "drop_test", "/proc/forbidden")
 
 
 def test_track_unwritable_csv_keeps_nothing(tmp_path, capsys):
     from leaf_tracking.track_cli import main
+
     frames = tmp_path / "frames"
     frames.mkdir()
     rng = np.random.default_rng(1)
@@ -37,11 +53,34 @@ def test_track_unwritable_csv_keeps_nothing(tmp_path, capsys):
         img = (200 + rng.normal(0, 2, (60, 80))).astype(np.uint8)
         cv2.circle(img, (20 + k, 30), 4, 30, -1)
         cv2.imwrite(str(frames / f"f_{k:04d}.png"), img)
-    code = main([str(frames), "--fps", "900", "--marker", "natural_tip=20,30", "--quiet",
-                 "-o", "/nonexistent/x.csv"])
+    code = main(
+        [
+            str(frames),
+            "--fps",
+            "900",
+            "--marker",
+            "natural_tip=20,30",
+            "--quiet",
+            "-o",
+            "/nonexistent/x.csv",
+        ]
+    )
     _one_line_exit_2(code, capsys, "track", "/nonexistent/x.csv")
     out = tmp_path / "t.csv"
-    assert main([str(frames), "--fps", "900", "--marker", "natural_tip=20,30", "--quiet",
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                str(frames),
+                "--fps",
+                "900",
+                "--marker",
+                "natural_tip=20,30",
+                "--quiet",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert out.exists() and (tmp_path / "t_leaves.csv").exists()
     assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name or p.suffix == ".partial"]

@@ -21,11 +21,19 @@ from leaf_common.teng import TengCircuit, TengParams
 def test_a_bounce_is_one_episode():
     """The model's rebound as seen in the virtual rig: impact, separation 2.6 ms later, a
     re-contact 13 ms after the impact, release 0.5 s later -> one episode with one bounce."""
-    trans = [(1.2732, IMPACT), (1.2758, SEPARATION), (1.2864, IMPACT), (1.7901, SEPARATION),
-             (3.2732, IMPACT), (3.7901, SEPARATION)]
+    trans = [
+        (1.2732, IMPACT),
+        (1.2758, SEPARATION),
+        (1.2864, IMPACT),
+        (1.7901, SEPARATION),
+        (3.2732, IMPACT),
+        (3.7901, SEPARATION),
+    ]
     eps = episodes(trans, 0.03)
     assert [(e.onset_s, e.release_s, e.bounces) for e in eps] == [
-        (1.2732, 1.7901, 1), (3.2732, 3.7901, 0)]
+        (1.2732, 1.7901, 1),
+        (3.2732, 3.7901, 0),
+    ]
     assert eps[0].dwell_s == pytest.approx(0.5169)
     # without merging, the bounce is a contact of its own
     assert len(episodes(trans, 0.0)) == 3
@@ -77,7 +85,7 @@ def test_the_tengs_spikes_and_the_gap_give_the_same_episodes():
     k = 1
     while k < len(i):
         if abs(i[k]) > thr:
-            j = k + np.argmax(np.abs(i[k:k + 200]))
+            j = k + np.argmax(np.abs(i[k : k + 200]))
             trans.append((t[j], IMPACT if i[j] < 0 else SEPARATION))
             k = j + 200
         k += 1

@@ -28,43 +28,72 @@ from dataclasses import dataclass, field
 
 IDN_6517B = "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,4123456,A13/700x"
 UNITS = {"VOLT": "VDC", "CURR": "ADC", "CHAR": "COUL", "RES": "OHM"}
-LONG = {"SENSE": "SENS", "FUNCTION": "FUNC", "SYSTEM": "SYST", "TRACE": "TRAC",
-        "TRIGGER": "TRIG", "FORMAT": "FORM", "ELEMENTS": "ELEM", "POINTS": "POIN",
-        "ACTUAL": "ACT", "CONTROL": "CONT", "SOURCE": "SOUR", "TIMER": "TIM", "COUNT": "COUN",
-        "INITIATE": "INIT", "ABORT": "ABOR", "FETCH": "FETC", "CLEAR": "CLE",
-        "CHARGE": "CHAR", "CURRENT": "CURR", "VOLTAGE": "VOLT", "RANGE": "RANG",
-        "ERROR": "ERR", "TSTAMP": "TST", "RELATIVE": "REL", "RESET": "RES", "DISCHARGE": "ADIS",
-        "AUTO": "AUTO", "UPPER": "UPP", "DATA": "DATA", "FEED": "FEED", "ZCHECK": "ZCH",
-        "ZCORRECT": "ZCOR", "ACQUIRE": "ACQ", "READ": "READ", "DELAY": "DEL"}
+LONG = {
+    "SENSE": "SENS",
+    "FUNCTION": "FUNC",
+    "SYSTEM": "SYST",
+    "TRACE": "TRAC",
+    "TRIGGER": "TRIG",
+    "FORMAT": "FORM",
+    "ELEMENTS": "ELEM",
+    "POINTS": "POIN",
+    "ACTUAL": "ACT",
+    "CONTROL": "CONT",
+    "SOURCE": "SOUR",
+    "TIMER": "TIM",
+    "COUNT": "COUN",
+    "INITIATE": "INIT",
+    "ABORT": "ABOR",
+    "FETCH": "FETC",
+    "CLEAR": "CLE",
+    "CHARGE": "CHAR",
+    "CURRENT": "CURR",
+    "VOLTAGE": "VOLT",
+    "RANGE": "RANG",
+    "ERROR": "ERR",
+    "TSTAMP": "TST",
+    "RELATIVE": "REL",
+    "RESET": "RES",
+    "DISCHARGE": "ADIS",
+    "AUTO": "AUTO",
+    "UPPER": "UPP",
+    "DATA": "DATA",
+    "FEED": "FEED",
+    "ZCHECK": "ZCH",
+    "ZCORRECT": "ZCOR",
+    "ACQUIRE": "ACQ",
+    "READ": "READ",
+    "DELAY": "DEL",
+}
 
 
 def _norm(header: str) -> str:
     parts = [p for p in header.upper().strip(":").split(":") if p]
     out = [LONG.get(p, p) for p in parts]
     if out and out[0] == "SENS":
-        out = out[1:]          # [:SENSe] is optional
+        out = out[1:]  # [:SENSe] is optional
     return ":".join(p for p in out if p != "UPP")
 
 
 @dataclass
 class Config:
     idn: str = IDN_6517B
-    drift: float = 60e-6             # instrument clock runs this much fast [s/s]
-    offset_s: float = 1234.5         # instrument time at host monotonic 0 ... plus start
+    drift: float = 60e-6  # instrument clock runs this much fast [s/s]
+    offset_s: float = 1234.5  # instrument time at host monotonic 0 ... plus start
     noise_c: float = 2e-12
-    step_c: float = 0.9e-9           # charge moved per contact
-    rise_s: float = 0.004            # raised-cosine rise of each step
+    step_c: float = 0.9e-9  # charge moved per contact
+    rise_s: float = 0.004  # raised-cosine rise of each step
     rate_hz: float = 6.0
-    truncate_every: int = 0          # cut every n-th reading of a :TRAC:DATA? reply short
-    jitter_s: float = 0.0            # each reply is sent after uniform(0, jitter_s)
-    stall_p: float = 0.0             # ... and with this probability after 20 ms more
-    pause_s: float = 0.0             # the next reply only after this long (then 0 again)
+    truncate_every: int = 0  # cut every n-th reading of a :TRAC:DATA? reply short
+    jitter_s: float = 0.0  # each reply is sent after uniform(0, jitter_s)
+    stall_p: float = 0.0  # ... and with this probability after 20 ms more
+    pause_s: float = 0.0  # the next reply only after this long (then 0 again)
     seed: int = 7
 
 
 @dataclass
 class State:
-    zch: bool = True                 # zero check is on at power-up
+    zch: bool = True  # zero check is on at power-up
     func: str = "VOLT"
     elements: tuple = ("READ", "STAT", "UNIT", "TST", "RNUM")
     trig_source: str = "IMM"
@@ -83,12 +112,12 @@ class Instrument:
         self.lock = threading.RLock()
         self.rng = random.Random(cfg.seed)
         self.tst_zero = 0.0
-        self.arm: tuple[float, float, int] | None = None   # (tau first, period, count)
-        self.taken = 0                   # readings of the current arm stored so far
+        self.arm: tuple[float, float, int] | None = None  # (tau first, period, count)
+        self.taken = 0  # readings of the current arm stored so far
         self.ring: list[str | None] = []
         self.ring_pos = 0
         self.rnum = 0
-        self.truth: list[tuple[float, float]] = []          # (value, host monotonic)
+        self.truth: list[tuple[float, float]] = []  # (value, host monotonic)
         # contact times on the instrument clock: ~rate_hz, jittered, alternating sign
         r = random.Random(cfg.seed + 1)
         t, sign, self.steps = 0.3, -1.0, []
@@ -107,19 +136,24 @@ class Instrument:
 
     def charge(self, tau: float) -> float:
         t = tau - self.cfg.offset_s
-        k = bisect.bisect_right(self.step_t, t)   # steps begun by t (signs alternate -, +)
+        k = bisect.bisect_right(self.step_t, t)  # steps begun by t (signs alternate -, +)
         if k == 0:
             return 0.0
         tk, sign = self.steps[k - 1]
-        before = -self.cfg.step_c if (k - 1) % 2 else 0.0   # level before step k-1
+        before = -self.cfg.step_c if (k - 1) % 2 else 0.0  # level before step k-1
         x = min((t - tk) / self.cfg.rise_s, 1.0)
         return before + sign * self.cfg.step_c * (0.5 - 0.5 * math.cos(math.pi * x))
 
     def contacts(self) -> list[tuple[float, float, float]]:
         """(host monotonic of the step's start, host of its end, signed charge)."""
-        return [(self.host_of(tk + self.cfg.offset_s),
-                 self.host_of(tk + self.cfg.offset_s + self.cfg.rise_s), sign * self.cfg.step_c)
-                for tk, sign in self.steps]
+        return [
+            (
+                self.host_of(tk + self.cfg.offset_s),
+                self.host_of(tk + self.cfg.offset_s + self.cfg.rise_s),
+                sign * self.cfg.step_c,
+            )
+            for tk, sign in self.steps
+        ]
 
     def reading(self, tau: float, number: int) -> str:
         if self.s.zch:
@@ -129,8 +163,11 @@ class Instrument:
             status = "N"
             self.truth.append((float(f"{value:+.6E}"), self.host_of(tau)))
         el = self.s.elements
-        out = f"{value:+.6E}" + (status if "STAT" in el else "") + (
-            UNITS[self.s.func] if "UNIT" in el else "")
+        out = (
+            f"{value:+.6E}"
+            + (status if "STAT" in el else "")
+            + (UNITS[self.s.func] if "UNIT" in el else "")
+        )
         fields = [out]
         if "TST" in el:
             fields.append(f"{tau - self.tst_zero:+016.3f}secs")
@@ -167,8 +204,9 @@ class Instrument:
         items = [x for x in self.ring if x is not None]
         cut = self.cfg.truncate_every
         if cut:
-            items = [x if (k + 1) % cut else x.split(",")[0] + ",+0000"
-                     for k, x in enumerate(items)]
+            items = [
+                x if (k + 1) % cut else x.split(",")[0] + ",+0000" for k, x in enumerate(items)
+            ]
         return ",".join(items)
 
     # --- SCPI -----------------------------------------------------------------------------
@@ -214,9 +252,23 @@ class Instrument:
                 return "1" if s.zch else "0"
             s.zch = arg.upper() in ("ON", "1")
             return None
-        if key in ("SYST:ZCOR", "SYST:ZCOR:ACQ", "CHAR:ADIS", "CHAR:NPLC", "CHAR:RANG",
-                   "CHAR:RANG:AUTO", "CURR:NPLC", "CURR:RANG", "CURR:RANG:AUTO", "VOLT:NPLC",
-                   "VOLT:RANG", "VOLT:RANG:AUTO", "TRIG:DEL", "TRAC:FEED", "FORM:DATA"):
+        if key in (
+            "SYST:ZCOR",
+            "SYST:ZCOR:ACQ",
+            "CHAR:ADIS",
+            "CHAR:NPLC",
+            "CHAR:RANG",
+            "CHAR:RANG:AUTO",
+            "CURR:NPLC",
+            "CURR:RANG",
+            "CURR:RANG:AUTO",
+            "VOLT:NPLC",
+            "VOLT:RANG",
+            "VOLT:RANG:AUTO",
+            "TRIG:DEL",
+            "TRAC:FEED",
+            "FORM:DATA",
+        ):
             if key.endswith("RANG") and not q and float(arg) > 2.1e-6 and "CHAR" in key:
                 raise ValueError(arg)
             return None if not q else "0"
@@ -261,8 +313,9 @@ class Instrument:
             return None
         if key == "TRAC:FEED:CONT":
             v = arg.upper()
-            s.feed_cont = next((m for m in ("NEXT", "NEV", "ALW", "PRET") if v.startswith(m)),
-                               None)
+            s.feed_cont = next(
+                (m for m in ("NEXT", "NEV", "ALW", "PRET") if v.startswith(m)), None
+            )
             if s.feed_cont is None:
                 raise ValueError(arg)
             if s.feed_cont == "ALW":

@@ -32,8 +32,11 @@ def test_events_match_the_instruments_truth(make_rig):
         acq.stop()
     assert len(blocks) >= 4
     assert [b.first_index for b in blocks] == [500 * k for k in range(len(blocks))]
-    truth = [t for t in rig.truth if blocks[0].t0_s - wall0 + 0.02 < t.time_s
-             < blocks[-1].t0_s - wall0 + 0.98]
+    truth = [
+        t
+        for t in rig.truth
+        if blocks[0].t0_s - wall0 + 0.02 < t.time_s < blocks[-1].t0_s - wall0 + 0.98
+    ]
     assert len(truth) >= 25
     matched = with_charge = 0
     for e in events:
@@ -48,7 +51,10 @@ def test_events_match_the_instruments_truth(make_rig):
             # Q(t+w)-Q(t-w) on both sides; noise 2 pC per reading: 5 % is ~20 sigma of noise,
             # the rest is the +-1 sample (2 ms) offset between the two windows
             assert e.charge_c == pytest.approx(tr.charge_c, rel=0.05), (
-                e.time_s - wall0, tr.time_s, [(b.t0_s - wall0, b.values.size) for b in blocks])
+                e.time_s - wall0,
+                tr.time_s,
+                [(b.t0_s - wall0, b.values.size) for b in blocks],
+            )
     assert matched >= 0.9 * len(truth)
     assert with_charge >= 0.85 * len(truth)
     assert acq.stats.malformed == 0 and acq.stats.reconnects == 0
@@ -66,11 +72,13 @@ def test_malformed_reading_is_skipped_counted_and_the_rest_kept(make_rig):
                 parts[3 * 7] = "+1.2E-1#?garbage"  # reading 7 of the first run
                 return ",".join(parts)
             return reply
+
         return wrapped
 
     rig = make_rig(handler_wrap=corrupt)
-    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
-                                        buffer_mode="runs")).start()
+    acq = Acquisition(
+        AcquisitionConfig(resource=rig.resource, points=100, buffer_mode="runs")
+    ).start()
     try:
         blocks, _ = collect(acq, lambda b, e: len(b) >= 2)
     finally:
@@ -105,11 +113,13 @@ def test_a_reading_cut_short_is_no_value_no_shift_no_false_impact(make_rig, mode
                 if n < 600 and n % 200 in cut:
                     parts[i + 1], parts[i + 2] = "+0000", ""
             return ",".join(p for p in parts if p)
+
         return wrapped
 
     rig = make_rig(handler_wrap=truncate)
-    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=200,
-                                        buffer_mode=mode)).start()
+    acq = Acquisition(
+        AcquisitionConfig(resource=rig.resource, points=200, buffer_mode=mode)
+    ).start()
     try:
         blocks, events = collect(acq, lambda b, e: len(b) >= 4)
     finally:
@@ -135,12 +145,18 @@ def test_a_reading_cut_short_is_no_value_no_shift_no_false_impact(make_rig, mode
 
 def test_link_drop_and_recovery_mid_run(make_rig):
     rig = make_rig()
-    acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
-                                        visa=__import__("leaf_electrometer.transport", fromlist=[
-                                            "VisaOptions"]).VisaOptions(timeout_s=0.5))).start()
+    acq = Acquisition(
+        AcquisitionConfig(
+            resource=rig.resource,
+            points=100,
+            visa=__import__("leaf_electrometer.transport", fromlist=["VisaOptions"]).VisaOptions(
+                timeout_s=0.5
+            ),
+        )
+    ).start()
     try:
         before, _ = collect(acq, lambda b, e: len(b) >= 2)
-        assert rig.server.drop_clients() >= 1       # the cable is pulled mid-run
+        assert rig.server.drop_clients() >= 1  # the cable is pulled mid-run
         after, _ = collect(acq, lambda b, e: acq.stats.reconnects >= 1 and len(b) >= 2)
     finally:
         acq.stop()
@@ -149,7 +165,7 @@ def test_link_drop_and_recovery_mid_run(make_rig):
     assert acq.stats.connected
     indices = [b.first_index for b in before + after]
     assert indices == sorted(indices) and len(set(indices)) == len(indices)  # nothing twice
-    assert indices[:2] == [0, 100]                    # nothing read before the drop is lost
+    assert indices[:2] == [0, 100]  # nothing read before the drop is lost
 
 
 def test_readings_to_block_places_by_number():
@@ -180,8 +196,10 @@ class RefusingInstrument:
 
 
 def test_refused_configuration_is_fatal_naming_the_command():
-    acq = Acquisition(AcquisitionConfig(resource="GPIB0::27::INSTR", range_value=5e-9),
-                      transport_factory=RefusingInstrument).start()
+    acq = Acquisition(
+        AcquisitionConfig(resource="GPIB0::27::INSTR", range_value=5e-9),
+        transport_factory=RefusingInstrument,
+    ).start()
     acq._thread.join(timeout=10.0)
     assert not acq.running
     assert acq.stats.last_error.startswith("fatal:")
@@ -197,8 +215,11 @@ def _said(acq):
 
 def test_another_instrument_is_refused_naming_what_answered(make_rig):
     def model_2000(handler):
-        return lambda line: ("KEITHLEY INSTRUMENTS INC.,MODEL 2000,1234567,A02"
-                             if line.strip() == "*IDN?" else handler(line))
+        return lambda line: (
+            "KEITHLEY INSTRUMENTS INC.,MODEL 2000,1234567,A02"
+            if line.strip() == "*IDN?"
+            else handler(line)
+        )
 
     rig = make_rig(handler_wrap=model_2000)
     acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
@@ -206,8 +227,9 @@ def test_another_instrument_is_refused_naming_what_answered(make_rig):
     assert not acq.running and acq.blocks.empty()
     assert acq.stats.last_error.startswith("fatal:") and "MODEL 2000" in acq.stats.last_error
     assert any(lv == "error" and "not a Keithley 6517B" in t for lv, t in _said(acq))
-    ok = Acquisition(AcquisitionConfig(resource=rig.resource, points=100,
-                                       allow_other_model=True)).start()
+    ok = Acquisition(
+        AcquisitionConfig(resource=rig.resource, points=100, allow_other_model=True)
+    ).start()
     try:
         blocks, _ = collect(ok, lambda b, e: len(b) >= 1)
     finally:
@@ -222,7 +244,7 @@ def test_zero_check_left_on_raises_warn_and_says_so(make_rig):
     acq = Acquisition(AcquisitionConfig(resource=rig.resource, points=100)).start()
     try:
         collect(acq, lambda b, e: len(b) >= 1)
-        rig.instrument.s.zch = True          # someone presses ZCHK on the front panel
+        rig.instrument.s.zch = True  # someone presses ZCHK on the front panel
         blocks, _ = collect(acq, lambda b, e: acq.stats.zero_check_on and len(b) >= 2)
     finally:
         acq.stop()

@@ -74,14 +74,22 @@ def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
     load of 20-30 their own replies are late by 1-2 ms for stretches, which no host-side
     estimate can see (the old anchor was 2.5-10 ms late here, all of the time)."""
     a = np.abs(err)
-    per_block = [round(float(np.median(stamp_errors([b], truth))) * 1e3, 2)
-                 for b in blocks or [] if stamp_errors([b], truth).size]
+    per_block = [
+        round(float(np.median(stamp_errors([b], truth))) * 1e3, 2)
+        for b in blocks or []
+        if stamp_errors([b], truth).size
+    ]
     # The issue's target is every stamp within 1 ms; on this 2-core machine the clock map gets
     # a 95th percentile of 1.0-1.3 ms in some runs (quiet machine, a hog thread), so what is
     # asserted is what is met: p95 < 2 ms, none beyond 3 ms (the old max-of-offsets anchor:
     # p95 3.7 ms, up to 18 ms). The 1 ms target stays open (docs/electrometer.md).
     assert np.percentile(a, 95) < 2e-3 and a.max() < 3e-3, (
-        np.min(err), np.max(err), np.median(err), np.percentile(a, 95), per_block)
+        np.min(err),
+        np.max(err),
+        np.median(err),
+        np.percentile(a, 95),
+        per_block,
+    )
 
 
 @pytest.fixture
@@ -105,8 +113,7 @@ def test_stamps_within_1ms_of_the_strict_emulator_while_a_thread_hogs_the_cpu(st
     # its clock runs 60 ppm fast and 1234 s ahead: offset and drift must both be measured
     emu = strict(jitter_s=0.002)
     with Hog():
-        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 16, points=250,
-                                buffer_mode=mode)
+        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 16, points=250, buffer_mode=mode)
     truth = emu.truth()
     err = stamp_errors(blocks, truth)
     assert len(blocks) >= 16 and err.size > 0.8 * 250 * len(blocks)
@@ -127,8 +134,7 @@ def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu
     # (every block's median, p95 1.3 ms) while the strict emulator meets 1 ms; the old anchor
     # was 2.5-10 ms late. The bound below is what is met; the 1 ms one stays open (docs).
     a = np.abs(err)
-    assert np.percentile(a, 95) < 2e-3 and a.max() < 3e-3, (np.median(err),
-                                                              np.percentile(a, 95))
+    assert np.percentile(a, 95) < 2e-3 and a.max() < 3e-3, (np.median(err), np.percentile(a, 95))
 
 
 def test_continuous_sampling_has_no_gaps_between_blocks(strict):
@@ -139,7 +145,7 @@ def test_continuous_sampling_has_no_gaps_between_blocks(strict):
     assert len(blocks) >= 15 and acq.stats.unmeasured == 0
     t0 = np.array([b.t0_s for b in blocks])
     expected = np.array([b.period_s * b.values.size for b in blocks[:-1]])
-    assert np.abs(np.diff(t0) - expected).max() < 1e-3        # no time between blocks
+    assert np.abs(np.diff(t0) - expected).max() < 1e-3  # no time between blocks
     assert acq.stats.sampled_s >= 0.99 * (blocks[-1].t0_s + 100 * blocks[-1].period_s - t0[0])
     assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
 
@@ -155,15 +161,15 @@ def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
             emu.set("pause_s", 1.2)  # ring = 2 x 100 readings x 2 ms = 0.4 s
             state["paused"] = True
         return len(blocks) >= 14
-    acq, blocks, _, said = run(emu.resource, until, points=100,
-                               visa=VisaOptions(timeout_s=3.0))
+
+    acq, blocks, _, said = run(emu.resource, until, points=100, visa=VisaOptions(timeout_s=3.0))
     truth = emu.truth()
     lost = [b for b in blocks if b.flags is not None]
     assert lost and acq.stats.unmeasured >= 300
     for b in lost:
         assert np.isnan(b.values[b.flags == FLAG_INTERPOLATED]).all()
     err = stamp_errors(blocks, truth)
-    assert np.max(np.abs(err)) < 1e-3                       # the readings kept their places
+    assert np.max(np.abs(err)) < 1e-3  # the readings kept their places
     assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
     assert any(lv == "warn" and "never arrived" in t for lv, t in said)
 
@@ -177,8 +183,8 @@ def test_link_drop_is_said_on_the_console_and_recovered(strict):
             emu.drop()
             state["dropped"] = True
         return len(blocks) >= 6
-    acq, blocks, _, said = run(emu.resource, until, points=100,
-                               visa=VisaOptions(timeout_s=0.5))
+
+    acq, blocks, _, said = run(emu.resource, until, points=100, visa=VisaOptions(timeout_s=0.5))
     assert acq.stats.reconnects >= 1 and acq.stats.connected
     idx = [b.first_index for b in blocks]
     assert idx == sorted(idx) and len(set(idx)) == len(idx)
@@ -192,23 +198,26 @@ def test_a_port_with_nothing_listening_is_said_and_retried():
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]       # closed again: nothing listens there
+        port = s.getsockname()[1]  # closed again: nothing listens there
     acq = Acquisition(AcquisitionConfig(resource=f"TCPIP::127.0.0.1::{port}::SOCKET"))
     acq.start()
     time.sleep(0.8)
     acq.stop()
     said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
-    assert not acq.stats.last_error.startswith("fatal:")   # it may be switched on later
-    assert any(lv == "warn" and "cannot connect" in t and "refused" in t.lower()
-               for lv, t in said), said
+    assert not acq.stats.last_error.startswith("fatal:")  # it may be switched on later
+    assert any(
+        lv == "warn" and "cannot connect" in t and "refused" in t.lower() for lv, t in said
+    ), said
 
 
-@pytest.mark.parametrize("resource", ["TCPIP::127.0.0.1::notaport::SOCKET", "GPIB0:27:INSTR",
-                                      "TCPIP::127.0.0.1::70000::SOCKET"])
+@pytest.mark.parametrize(
+    "resource",
+    ["TCPIP::127.0.0.1::notaport::SOCKET", "GPIB0:27:INSTR", "TCPIP::127.0.0.1::70000::SOCKET"],
+)
 def test_a_malformed_resource_string_is_fatal_with_one_line(resource):
     acq = Acquisition(AcquisitionConfig(resource=resource)).start()
     acq._thread.join(timeout=10.0)
-    assert not acq.running                                  # not retried forever
+    assert not acq.running  # not retried forever
     said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
     assert acq.stats.last_error.startswith("fatal:") and resource in acq.stats.last_error
     assert len(said) == 1 and said[0][0] == "error" and "\n" not in said[0][1]

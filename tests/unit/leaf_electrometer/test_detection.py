@@ -46,10 +46,10 @@ def spike_signal(rng, fs, duration_s):
         x += lobe
         truth.append((te, kind))
         charges.append(amp * width * np.sqrt(2 * np.pi))
-        te += rng.uniform(0.05, 0.1)   # 10..20 events/s = 5..10 contact cycles/s
+        te += rng.uniform(0.05, 0.1)  # 10..20 events/s = 5..10 contact cycles/s
         kind = "separation" if kind == "impact" else "impact"
-    noise = rng.normal(0, 50e-9, t.size)                       # 50 nA white
-    hum = 30e-9 * np.sin(2 * np.pi * 50 * t + 0.3)              # mains pickup
+    noise = rng.normal(0, 50e-9, t.size)  # 50 nA white
+    hum = 30e-9 * np.sin(2 * np.pi * 50 * t + 0.3)  # mains pickup
     drift = 200e-9 * t / duration_s + 50e-9 * np.sin(2 * np.pi * 0.2 * t)
     return t, x + noise + hum + drift, truth, np.array(charges)
 
@@ -63,7 +63,7 @@ def test_current_spikes_precision_recall(seed):
     det = EventDetector("current", 1 / fs, window_s=0.01, dead_time_s=0.005)
     events = []
     for k in range(0, x.size, 4096):  # blocks of an odd size, events straddle boundaries
-        events += det.process(x[k:k + 4096], k / fs)
+        events += det.process(x[k : k + 4096], k / fs)
     precision, recall = match([(e.time_s, e.kind) for e in events], truth)
     assert precision >= 0.95 and recall >= 0.95, (precision, recall, len(events), len(truth))
     # charge per event vs the lobe integral. White noise sigma_n over the 2w = 20 ms window of
@@ -90,7 +90,7 @@ def test_blocks_do_not_change_the_result():
     det = EventDetector("current", 1 / fs)
     parts = det.process(x[:1000], 0.0)  # the start level comes from the first 0.1 s in both
     for k in range(1000, x.size, 333):
-        parts += det.process(x[k:k + 333], k / fs)
+        parts += det.process(x[k : k + 333], k / fs)
     assert len(whole) > 30
     assert [(e.index, e.kind) for e in parts] == [(e.index, e.kind) for e in whole]
     assert [e.charge_c for e in parts] == pytest.approx([e.charge_c for e in whole], rel=1e-6)
@@ -119,7 +119,7 @@ def test_charge_steps_precision_recall(seed):
     det = EventDetector("charge", ts[1] - ts[0])
     events = []
     for k in range(0, qs.size, 250):
-        events += det.process(qs[k:k + 250], ts[k])
+        events += det.process(qs[k : k + 250], ts[k])
     precision, recall = match([(e.time_s, e.kind) for e in events], truth)
     assert precision >= 0.95 and recall >= 0.95, (precision, recall)
     for e in events:
@@ -137,12 +137,15 @@ def test_flagged_samples_do_not_make_events():
     assert EventDetector("charge", 0.002).process(x, 0.0) == []
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"quantity": "resistance"}, "quantity='resistance'"),
-    ({"sample_period_s": 0.0}, "sample_period_s=0.0 is outside"),
-    ({"impact_polarity": 0}, "impact_polarity=0 must be -1 or +1"),
-    ({"threshold_sigma": 1.0}, "threshold_sigma=1.0 is outside 2..100"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"quantity": "resistance"}, "quantity='resistance'"),
+        ({"sample_period_s": 0.0}, "sample_period_s=0.0 is outside"),
+        ({"impact_polarity": 0}, "impact_polarity=0 must be -1 or +1"),
+        ({"threshold_sigma": 1.0}, "threshold_sigma=1.0 is outside 2..100"),
+    ],
+)
 def test_bad_arguments(kwargs, words):
     args = {"quantity": "current", "sample_period_s": 1e-3, **kwargs}
     q, dt = args.pop("quantity"), args.pop("sample_period_s")
@@ -218,7 +221,7 @@ def test_default_window_gives_emulated_steps_within_1_percent():
     det = EventDetector("charge", 0.002)
     events = []
     for k in range(0, ts.size, 500):
-        events += det.process(q[k:k + 500] + rng.normal(0.0, 2e-12, ts[k:k + 500].size), ts[k])
+        events += det.process(q[k : k + 500] + rng.normal(0.0, 2e-12, ts[k : k + 500].size), ts[k])
     charges = np.array([abs(e.charge_c) for e in events if np.isfinite(e.charge_c)])
     assert len(charges) >= len(steps) - 2
     assert np.all(np.abs(charges / 0.9e-9 - 1.0) < 0.01)

@@ -22,11 +22,14 @@ def test_csv_with_header_and_tsv(tmp_path):
     assert v.tolist() == [-1e-9, 3e-9, 4e-9]
 
 
-@pytest.mark.parametrize("text, words", [
-    ("0,1\n0.1,x\n", ":2: expected 'time, value' numbers, got '0.1,x'"),
-    ("0,1\n0.1,2\n0.1,3\n", "time must increase; row 3 has t=0.1 after t=0.1"),
-    ("time,value\n", "holds no (time, value) rows"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("0,1\n0.1,x\n", ":2: expected 'time, value' numbers, got '0.1,x'"),
+        ("0,1\n0.1,2\n0.1,3\n", "time must increase; row 3 has t=0.1 after t=0.1"),
+        ("time,value\n", "holds no (time, value) rows"),
+    ],
+)
 def test_bad_files(tmp_path, text, words):
     p = tmp_path / "bad.csv"
     p.write_text(text)
@@ -61,8 +64,9 @@ def test_acquisition_from_a_file_detects_the_recorded_events(tmp_path):
     q += np.random.default_rng(5).normal(0, 3e-12, t.size)
     p = tmp_path / "charge.csv"
     np.savetxt(p, np.column_stack([t, q]), delimiter=",", header="t,Q", comments="")
-    acq = Acquisition(AcquisitionConfig(resource=f"file:{p}", function="charge", points=100,
-                                        realtime=False)).start()
+    acq = Acquisition(
+        AcquisitionConfig(resource=f"file:{p}", function="charge", points=100, realtime=False)
+    ).start()
     deadline = time.monotonic() + 20
     while acq.running and time.monotonic() < deadline:
         time.sleep(0.02)

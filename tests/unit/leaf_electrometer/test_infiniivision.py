@@ -40,10 +40,13 @@ def test_byte_little_endian_and_holes():
     assert convert(np.array([1, 2], "<u2").tobytes(), pre_w, big_endian=False).tolist() == [1, 2]
 
 
-@pytest.mark.parametrize("text, words", [
-    ("1,0,4", "must have 10 fields, got 3"),
-    ("1,0,x,1,1,1,1,1,1,1", "not a number"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("1,0,4", "must have 10 fields, got 3"),
+        ("1,0,x,1,1,1,1,1,1,1", "not a number"),
+    ],
+)
 def test_bad_preamble(text, words):
     with pytest.raises(InstrumentError, match=words):
         Preamble.parse(text)
@@ -65,10 +68,18 @@ def test_bad_blocks():
 
 def test_protocol_configure_digitize_read():
     payload = np.array([32768, 40000, 20000, 32768], ">u2").tobytes()
-    pairs = [(":WAV:FORM WORD", None), (":WAV:BYT MSBF", None), (":WAV:UNS 1", None),
-             (":WAV:POIN:MODE RAW", None), (":WAV:POIN 100", None), (":TIM:REF LEFT", None),
-             (":DIG CHAN1,CHAN2", None), (":WAV:SOUR CHAN1", None), (":WAV:PRE?", PRE),
-             (":WAV:DATA?", block(payload))]
+    pairs = [
+        (":WAV:FORM WORD", None),
+        (":WAV:BYT MSBF", None),
+        (":WAV:UNS 1", None),
+        (":WAV:POIN:MODE RAW", None),
+        (":WAV:POIN 100", None),
+        (":TIM:REF LEFT", None),
+        (":DIG CHAN1,CHAN2", None),
+        (":WAV:SOUR CHAN1", None),
+        (":WAV:PRE?", PRE),
+        (":WAV:DATA?", block(payload)),
+    ]
     with ProtocolAdapter(pairs) as ad:
         s = InfiniiVision7000(ad)
         s.configure("WORD", 100, "RAW")
@@ -78,8 +89,11 @@ def test_protocol_configure_digitize_read():
 
 
 def test_point_count_mismatch_is_an_error():
-    pairs = [(":WAV:SOUR CHAN1", None), (":WAV:PRE?", PRE),
-             (":WAV:DATA?", block(np.zeros(3, ">u2").tobytes()))]
+    pairs = [
+        (":WAV:SOUR CHAN1", None),
+        (":WAV:PRE?", PRE),
+        (":WAV:DATA?", block(np.zeros(3, ">u2").tobytes())),
+    ]
     with ProtocolAdapter(pairs) as ad:
         with pytest.raises(InstrumentError, match="announced 4 points, the block holds 3"):
             InfiniiVision7000(ad).read_waveform("CHAN1")
@@ -98,9 +112,14 @@ def test_scope_loop_against_the_virtual_scope():
     thread = SignalThread(signal).start()
     wall0 = time.time() - signal.now()
     with ScpiServer(scope.handle, port=0) as srv:
-        acq = ScopeAcquisition(ScopeConfig(
-            resource=f"TCPIP::127.0.0.1::{srv.port}::SOCKET", points=50_000,
-            timebase_s_per_div=0.04, visa=VisaOptions(timeout_s=5.0))).start()
+        acq = ScopeAcquisition(
+            ScopeConfig(
+                resource=f"TCPIP::127.0.0.1::{srv.port}::SOCKET",
+                points=50_000,
+                timebase_s_per_div=0.04,
+                visa=VisaOptions(timeout_s=5.0),
+            )
+        ).start()
         blocks, events = [], []
         deadline = time.monotonic() + 30
         while len(blocks) < 3 and time.monotonic() < deadline:

@@ -7,11 +7,17 @@ from leaf_electrometer.keithley6517b import Keithley6517B
 from leaf_electrometer.protocol import DeadTransport, ProtocolAdapter
 
 CONFIGURE_CHARGE = [
-    ("*CLS", None), (":SYST:ZCH ON", None), (":SENS:FUNC 'CHAR'", None),
-    (":SENS:CHAR:RANG 2e-09", None), (":SENS:CHAR:NPLC 0.01", None),
-    (":SENS:CHAR:ADIS OFF", None), (":FORM:DATA ASC", None),
-    (":FORM:ELEM READ,STAT,UNIT,TST,RNUM", None), (":SYST:TST:REL:RES", None),
-    (":SYST:ZCH OFF", None), (":SYST:ERR?", '0,"No error"'),
+    ("*CLS", None),
+    (":SYST:ZCH ON", None),
+    (":SENS:FUNC 'CHAR'", None),
+    (":SENS:CHAR:RANG 2e-09", None),
+    (":SENS:CHAR:NPLC 0.01", None),
+    (":SENS:CHAR:ADIS OFF", None),
+    (":FORM:DATA ASC", None),
+    (":FORM:ELEM READ,STAT,UNIT,TST,RNUM", None),
+    (":SYST:TST:REL:RES", None),
+    (":SYST:ZCH OFF", None),
+    (":SYST:ERR?", '0,"No error"'),
 ]
 
 
@@ -21,11 +27,20 @@ def test_configure_charge_fixed_range():
 
 
 def test_configure_voltage_autorange_with_zero_correct():
-    pairs = [("*CLS", None), (":SYST:ZCH ON", None), (":SENS:FUNC 'VOLT'", None),
-             (":SENS:VOLT:RANG:AUTO ON", None), (":SENS:VOLT:NPLC 1", None),
-             (":SYST:ZCOR:ACQ", None), (":SYST:ZCOR ON", None), (":FORM:DATA ASC", None),
-             (":FORM:ELEM READ", None), (":SYST:TST:REL:RES", None), (":SYST:ZCH OFF", None),
-             (":SYST:ERR?", '0,"No error"')]
+    pairs = [
+        ("*CLS", None),
+        (":SYST:ZCH ON", None),
+        (":SENS:FUNC 'VOLT'", None),
+        (":SENS:VOLT:RANG:AUTO ON", None),
+        (":SENS:VOLT:NPLC 1", None),
+        (":SYST:ZCOR:ACQ", None),
+        (":SYST:ZCOR ON", None),
+        (":FORM:DATA ASC", None),
+        (":FORM:ELEM READ", None),
+        (":SYST:TST:REL:RES", None),
+        (":SYST:ZCH OFF", None),
+        (":SYST:ERR?", '0,"No error"'),
+    ]
     with ProtocolAdapter(pairs) as ad:
         Keithley6517B(ad).configure("voltage", nplc=1, elements=["READ"], zero_correct=True)
 
@@ -40,11 +55,15 @@ def test_a_refusal_names_the_command():
         if cmd.startswith(":SENS:CHAR:RANG"):
             replay.append((":SYST:ERR?", '-222,"Parameter data out of range"'))
         replay.append((":SYST:ERR?", ok))
-    pairs = CONFIGURE_CHARGE[:-1] + [(":SYST:ERR?", '-222,"Parameter data out of range"'),
-                                     (":SYST:ERR?", ok)] + replay
+    pairs = (
+        CONFIGURE_CHARGE[:-1]
+        + [(":SYST:ERR?", '-222,"Parameter data out of range"'), (":SYST:ERR?", ok)]
+        + replay
+    )
     with ProtocolAdapter(pairs) as ad:
-        with pytest.raises(InstrumentError,
-                           match="':SENS:CHAR:RANG 2e-09' -> -222 Parameter data out of range"):
+        with pytest.raises(
+            InstrumentError, match="':SENS:CHAR:RANG 2e-09' -> -222 Parameter data out of range"
+        ):
             Keithley6517B(ad).configure("charge", range_value=2e-9, nplc=0.01)
 
 
@@ -60,10 +79,14 @@ def test_identity_other_than_6517b_is_refused_unless_allowed():
 
 
 def test_queries_and_charge_reading():
-    pairs = [("*IDN?", "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,1,A13"),
-             (":SENS:FUNC?", '"CHAR"'), (":SENS:FUNC?", '"VOLT:DC"'),
-             (":SYST:ZCH?", "1"), (":SENS:CHAR:NPLC?", "0.01"),
-             (":READ?", "+8.876000E-10NCOUL,+0000001.250secs,+00007RDNG#")]
+    pairs = [
+        ("*IDN?", "KEITHLEY INSTRUMENTS INC.,MODEL 6517B,1,A13"),
+        (":SENS:FUNC?", '"CHAR"'),
+        (":SENS:FUNC?", '"VOLT:DC"'),
+        (":SYST:ZCH?", "1"),
+        (":SENS:CHAR:NPLC?", "0.01"),
+        (":READ?", "+8.876000E-10NCOUL,+0000001.250secs,+00007RDNG#"),
+    ]
     with ProtocolAdapter(pairs) as ad:
         k = Keithley6517B(ad)
         assert k.id.startswith("KEITHLEY")
@@ -76,12 +99,23 @@ def test_queries_and_charge_reading():
 
 
 def test_buffer_run():
-    pairs = [(":ABOR", None), (":TRAC:CLE", None), (":TRAC:POIN 3", None),
-             (":TRAC:FEED SENS", None), (":TRAC:FEED:CONT NEXT", None),
-             (":TRIG:SOUR TIM", None), (":TRIG:TIM 0.002", None), (":TRIG:COUN 3", None),
-             (":INIT", None), (":TRAC:POIN:ACT?", "3"),
-             (":TRAC:DATA?", "+1.0E-10NCOUL,+0.000secs,+00000RDNG#,+9.9E37OCOUL,+0.002secs,"
-                             "+00001RDNG#,+2.0E-10NCOUL,+0.004secs,+00002RDNG#")]
+    pairs = [
+        (":ABOR", None),
+        (":TRAC:CLE", None),
+        (":TRAC:POIN 3", None),
+        (":TRAC:FEED SENS", None),
+        (":TRAC:FEED:CONT NEXT", None),
+        (":TRIG:SOUR TIM", None),
+        (":TRIG:TIM 0.002", None),
+        (":TRIG:COUN 3", None),
+        (":INIT", None),
+        (":TRAC:POIN:ACT?", "3"),
+        (
+            ":TRAC:DATA?",
+            "+1.0E-10NCOUL,+0.000secs,+00000RDNG#,+9.9E37OCOUL,+0.002secs,"
+            "+00001RDNG#,+2.0E-10NCOUL,+0.004secs,+00002RDNG#",
+        ),
+    ]
     with ProtocolAdapter(pairs) as ad:
         k = Keithley6517B(ad)
         k.start_buffer(3, 0.002)
@@ -91,14 +125,17 @@ def test_buffer_run():
         assert [r.flag for r in readings] == [0, 1, 0]
 
 
-@pytest.mark.parametrize("attr, value, words", [
-    ("charge_range", 5e-6, "charge_range=5e-06 is outside the allowed range 0..2.1e-06"),
-    ("voltage_nplc", 0.001, "voltage_nplc=0.001 is outside the allowed range 0.01..10"),
-    ("buffer_points", 60000, "buffer_points=60000 is outside the allowed range 1..50000"),
-    ("function", "temperature", "function='temperature' is not allowed"),
-    ("zero_check", "yes", "zero_check='yes' must be True or False"),
-    ("elements", ["TST"], "must contain READ"),
-])
+@pytest.mark.parametrize(
+    "attr, value, words",
+    [
+        ("charge_range", 5e-6, "charge_range=5e-06 is outside the allowed range 0..2.1e-06"),
+        ("voltage_nplc", 0.001, "voltage_nplc=0.001 is outside the allowed range 0.01..10"),
+        ("buffer_points", 60000, "buffer_points=60000 is outside the allowed range 1..50000"),
+        ("function", "temperature", "function='temperature' is not allowed"),
+        ("zero_check", "yes", "zero_check='yes' must be True or False"),
+        ("elements", ["TST"], "must contain READ"),
+    ],
+)
 def test_validators_reject_with_reason_and_send_nothing(attr, value, words):
     with ProtocolAdapter([]) as ad:
         k = Keithley6517B(ad)

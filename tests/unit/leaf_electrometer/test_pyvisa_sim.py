@@ -16,13 +16,13 @@ def test_gpib_resource_through_pyvisa_sim():
     k = Keithley6517B("GPIB0::27::INSTR", VisaOptions(backend=f"{SIM}@sim", timeout_s=1.0))
     try:
         assert k.id.startswith("KEITHLEY INSTRUMENTS INC.,MODEL 6517B")
-        assert k.function == "voltage"          # '"VOLT:DC"' at power-up
+        assert k.function == "voltage"  # '"VOLT:DC"' at power-up
         k.function = "charge"
         assert k.function == "charge"
         k.charge_nplc = 0.1
         assert k.charge_nplc == pytest.approx(0.1)
         k.check_errors()
-        k.write(":SENS:BOGUS 1")                 # unknown to the (simulated) instrument
+        k.write(":SENS:BOGUS 1")  # unknown to the (simulated) instrument
         with pytest.raises(InstrumentError, match="-222"):
             k.check_errors()
         r = k.read()

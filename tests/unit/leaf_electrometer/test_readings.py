@@ -19,18 +19,21 @@ from leaf_electrometer.readings import (
 )
 
 
-@pytest.mark.parametrize("text, value, status, unit", [
-    ("+1.234567E-09NCOUL", 1.234567e-09, "N", "COUL"),   # PyMeasure returns None for this
-    ("-2.000000E-06NADC", -2e-06, "N", "ADC"),
-    ("+1.234567E+00NVDC", 1.234567, "N", "VDC"),
-    ("+1.000000E+06NOHM", 1e6, "N", "OHM"),
-    ("+1.000000E+06OHM", 1e6, "N", "OHM"),              # unit without status letter
-    ("+5.0E-01RVDC", 0.5, "R", "VDC"),
-    ("+0.000000E+00UCOUL", 0.0, "U", "COUL"),
-    ("-3.5E-12", -3.5e-12, "N", ""),                     # bare float (:FORM:ELEM READ)
-    ("12.5", 12.5, "N", ""),
-    ("+1.5E-09N", 1.5e-9, "N", ""),                      # status without unit
-])
+@pytest.mark.parametrize(
+    "text, value, status, unit",
+    [
+        ("+1.234567E-09NCOUL", 1.234567e-09, "N", "COUL"),  # PyMeasure returns None for this
+        ("-2.000000E-06NADC", -2e-06, "N", "ADC"),
+        ("+1.234567E+00NVDC", 1.234567, "N", "VDC"),
+        ("+1.000000E+06NOHM", 1e6, "N", "OHM"),
+        ("+1.000000E+06OHM", 1e6, "N", "OHM"),  # unit without status letter
+        ("+5.0E-01RVDC", 0.5, "R", "VDC"),
+        ("+0.000000E+00UCOUL", 0.0, "U", "COUL"),
+        ("-3.5E-12", -3.5e-12, "N", ""),  # bare float (:FORM:ELEM READ)
+        ("12.5", 12.5, "N", ""),
+        ("+1.5E-09N", 1.5e-9, "N", ""),  # status without unit
+    ],
+)
 def test_reading_values(text, value, status, unit):
     r = parse_reading(text)
     assert r.value == pytest.approx(value, rel=1e-12)
@@ -53,14 +56,17 @@ def test_real_time_clock_timestamp():
     assert r.number == 1945
 
 
-@pytest.mark.parametrize("text, flag", [
-    ("+9.910000E+37ZCOUL", FLAG_ZERO_CHECK),
-    ("+9.91E37", FLAG_ZERO_CHECK),                       # bare: recognised by the number
-    ("+9.900000E+37OVDC", FLAG_OVERFLOW),
-    ("+9.9E37", FLAG_OVERFLOW),
-    ("-9.9E37", FLAG_OVERFLOW),
-    ("+1.0E+00LVDC", FLAG_OVERFLOW),                     # out of limits
-])
+@pytest.mark.parametrize(
+    "text, flag",
+    [
+        ("+9.910000E+37ZCOUL", FLAG_ZERO_CHECK),
+        ("+9.91E37", FLAG_ZERO_CHECK),  # bare: recognised by the number
+        ("+9.900000E+37OVDC", FLAG_OVERFLOW),
+        ("+9.9E37", FLAG_OVERFLOW),
+        ("-9.9E37", FLAG_OVERFLOW),
+        ("+1.0E+00LVDC", FLAG_OVERFLOW),  # out of limits
+    ],
+)
 def test_flags_not_numbers(text, flag):
     r = parse_reading(text)
     assert r.flag == flag
@@ -75,8 +81,9 @@ def test_buffer_of_many_readings():
     assert [r.value for r in readings] == pytest.approx([k * 1e-10 for k in range(5)])
 
 
-@pytest.mark.parametrize("garbage", ["", "hello", "+1.2E-09XCOUL", "1.2.3", "+1.0E-9NCOULX",
-                                     "NaN", "+00001RDNG"])
+@pytest.mark.parametrize(
+    "garbage", ["", "hello", "+1.2E-09XCOUL", "1.2.3", "+1.0E-9NCOULX", "NaN", "+00001RDNG"]
+)
 def test_garbage_raises_naming_the_text(garbage):
     with pytest.raises(InstrumentError) as info:
         parse_readings(garbage)
@@ -85,12 +92,14 @@ def test_garbage_raises_naming_the_text(garbage):
 
 
 def test_lenient_mode_skips_and_counts_without_losing_the_rest():
-    text = ("+1.0E-10NCOUL,+0000000.000secs,+00000RDNG#,"
-            "+2.0E-1?garbled,+0000000.002secs,+00001RDNG#,"
-            "+3.0E-10NCOUL,+0000000.004secs,+00002RDNG#")
+    text = (
+        "+1.0E-10NCOUL,+0000000.000secs,+00000RDNG#,"
+        "+2.0E-1?garbled,+0000000.002secs,+00001RDNG#,"
+        "+3.0E-10NCOUL,+0000000.004secs,+00002RDNG#"
+    )
     readings, bad = parse_readings(text, strict=False)
     assert bad == 1
-    assert [r.number for r in readings] == [0, 2]         # orphans of the bad one are dropped
+    assert [r.number for r in readings] == [0, 2]  # orphans of the bad one are dropped
     assert readings[1].value == pytest.approx(3e-10)
     with pytest.raises(InstrumentError, match="garbled"):
         parse_readings(text, strict=True)
@@ -124,14 +133,17 @@ def test_a_reading_cut_short_is_malformed_and_shifts_nothing():
     assert np.delete(values, 4) == pytest.approx(np.delete(np.arange(10) + 1.0, 4))
 
 
-@pytest.mark.parametrize("broken", [
-    "+1.000000E+00NCOUL,+0000000.000secs",            # reading number missing
-    "+1.000000E+00COUL,+0000000.000secs,+00000RDNG#",  # status letter missing
-    "+1.000000E+00N,+0000000.000secs,+00000RDNG#",     # unit missing
-    "+1.0000,+0000000.000secs,+00000RDNG#",            # value cut short
-    "+1.000000E+00NCOUL,+00000RDNG#",                  # timestamp missing
-    "+1.000000E+00NCOUL,+0000000.000secs,+000",        # reading number cut short
-])
+@pytest.mark.parametrize(
+    "broken",
+    [
+        "+1.000000E+00NCOUL,+0000000.000secs",  # reading number missing
+        "+1.000000E+00COUL,+0000000.000secs,+00000RDNG#",  # status letter missing
+        "+1.000000E+00N,+0000000.000secs,+00000RDNG#",  # unit missing
+        "+1.0000,+0000000.000secs,+00000RDNG#",  # value cut short
+        "+1.000000E+00NCOUL,+00000RDNG#",  # timestamp missing
+        "+1.000000E+00NCOUL,+0000000.000secs,+000",  # reading number cut short
+    ],
+)
 def test_every_configured_element_must_be_there(broken):
     layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
     good = "+2.000000E+00NCOUL,+0000000.002secs,+00001RDNG#"

@@ -27,11 +27,14 @@ def test_power_up_zero_check_and_error_queue(make_rig):
         assert "6517B" in k.id
         r = k.read()
         assert r.flag == FLAG_ZERO_CHECK and r.status == "Z" and math.isnan(r.value)
-        k.write(":SENS:FROB 1")                 # unknown header
-        k.write(":SENS:CHAR:NPLC 50")           # out of range
-        k.write(":SENS:FUNC 'TEMP'")            # illegal value
-        with pytest.raises(InstrumentError, match="-113 Undefined header; -222 Parameter data "
-                                                  "out of range; -224 Illegal parameter value"):
+        k.write(":SENS:FROB 1")  # unknown header
+        k.write(":SENS:CHAR:NPLC 50")  # out of range
+        k.write(":SENS:FUNC 'TEMP'")  # illegal value
+        with pytest.raises(
+            InstrumentError,
+            match="-113 Undefined header; -222 Parameter data "
+            "out of range; -224 Illegal parameter value",
+        ):
             k.check_errors()
         k.check_errors()  # the queue was drained
     finally:

@@ -13,7 +13,7 @@ import sys
 import textwrap
 import time
 
-FAKE_ROS2 = textwrap.dedent('''\
+FAKE_ROS2 = textwrap.dedent("""\
     #!{python}
     import json, os, signal, sys, time
     args = sys.argv[1:]
@@ -34,7 +34,7 @@ FAKE_ROS2 = textwrap.dedent('''\
     open(kw["bag"] + ".started", "w").write("1")
     time.sleep(120)
     sys.exit(3)
-''')
+""")
 
 
 def test_ctrl_c_stops_the_launch_and_prints_what_was_written(tmp_path):
@@ -45,9 +45,23 @@ def test_ctrl_c_stops_the_launch_and_prints_what_was_written(tmp_path):
     fake.chmod(0o755)
     env = dict(os.environ, PATH=f"{bindir}{os.pathsep}{os.environ['PATH']}")
     out = tmp_path / "runs"
-    demo = subprocess.Popen([sys.executable, "-m", "leaf_lab.demo", "--duration", "60",
-                             "--out", str(out), "--name", "t"], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    demo = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "leaf_lab.demo",
+            "--duration",
+            "60",
+            "--out",
+            str(out),
+            "--name",
+            "t",
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while not (out / "t.started").exists():
         assert time.monotonic() < deadline and demo.poll() is None, demo.communicate()

@@ -64,8 +64,17 @@ def test_layout_panels_and_paths_exist():
     assert used == set(TYPES)
 
 
-@pytest.mark.parametrize("needle", ["theta_e_rad", "lamina_angle_rad", "tracking/leaves.natural"
-                                    ".y_c_m", "model/state.natural.y_c_m", "in_contact",
-                                    "electrometer/events.charge_c", "model/contacts.charge_c"])
+@pytest.mark.parametrize(
+    "needle",
+    [
+        "theta_e_rad",
+        "lamina_angle_rad",
+        "tracking/leaves.natural.y_c_m",
+        "model/state.natural.y_c_m",
+        "in_contact",
+        "electrometer/events.charge_c",
+        "model/contacts.charge_c",
+    ],
+)
 def test_layout_shows_the_wind_test_quantities(needle):
     assert needle in LAYOUT.read_text()

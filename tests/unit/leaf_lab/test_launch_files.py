@@ -18,7 +18,7 @@ OPTIONAL = {"live_view"}  # a viewer going away must not end a wind test
 
 def _nodes(entities):
     for ent in entities:
-        (tag, body), = ent.items()
+        ((tag, body),) = ent.items()
         if tag == "node":
             yield body
         elif tag == "group":
@@ -37,10 +37,12 @@ def test_shipped_launch_file_settings(path):
             assert node.get("on_exit") == "shutdown", where
     # top-level launch configurations, as ExecuteLocal evaluates them when stopping
     args = {e["arg"]["name"]: e["arg"].get("default") for e in entities if "arg" in e}
-    assert float(args["sigterm_timeout"]) >= 20 and float(args["sigkill_timeout"]) >= 5, \
-        path.name
+    assert float(args["sigterm_timeout"]) >= 20 and float(args["sigkill_timeout"]) >= 5, path.name
 
 
 def test_all_three_are_checked():
-    assert [p.name for p in FILES] == ["lab_wind_test.launch.yaml", "replay.launch.yaml",
-                                       "virtual_wind_test.launch.yaml"]
+    assert [p.name for p in FILES] == [
+        "lab_wind_test.launch.yaml",
+        "replay.launch.yaml",
+        "virtual_wind_test.launch.yaml",
+    ]

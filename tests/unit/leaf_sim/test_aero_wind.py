@@ -27,10 +27,12 @@ def test_kpkv_small_angle_slope_is_kp_and_blend_is_continuous():
     assert cn_array([small], "kpkv", kp=kp)[0] / small == pytest.approx(kp, rel=1e-3)
     # continuity across the blend: the largest step between neighbours shrinks with the grid
     # (a jump would not); unblended, the mismatch at 40 deg is ~0.74
-    coarse = np.max(np.abs(np.diff(cn_array(np.radians(np.linspace(30, 60, 301)), "kpkv",
-                                            cn90=1.17, kp=kp))))
-    fine = np.max(np.abs(np.diff(cn_array(np.radians(np.linspace(30, 60, 3001)), "kpkv",
-                                          cn90=1.17, kp=kp))))
+    coarse = np.max(
+        np.abs(np.diff(cn_array(np.radians(np.linspace(30, 60, 301)), "kpkv", cn90=1.17, kp=kp)))
+    )
+    fine = np.max(
+        np.abs(np.diff(cn_array(np.radians(np.linspace(30, 60, 3001)), "kpkv", cn90=1.17, kp=kp)))
+    )
     assert coarse < 0.05
     assert fine < coarse / 5
 
@@ -56,12 +58,15 @@ def test_series_interpolates_and_holds_ends():
     assert np.allclose(u, [2.0, 3.0, 3.5, 3.0])
 
 
-@pytest.mark.parametrize("t,u,fragment", [
-    ([0.0, 1.0], [1.0, float("nan")], "not finite"),
-    ([0.0, 0.0], [1.0, 1.0], "strictly increasing"),
-    ([0.0, 1.0], [1.0, -2.0], "out of range"),
-    ([0.0, 1.0], [1.0], "equal length"),
-])
+@pytest.mark.parametrize(
+    "t,u,fragment",
+    [
+        ([0.0, 1.0], [1.0, float("nan")], "not finite"),
+        ([0.0, 0.0], [1.0, 1.0], "strictly increasing"),
+        ([0.0, 1.0], [1.0, -2.0], "out of range"),
+        ([0.0, 1.0], [1.0], "equal length"),
+    ],
+)
 def test_bad_series(t, u, fragment):
     with pytest.raises(ModelError, match=fragment):
         WindSeries(np.array(t), np.array(u))

@@ -32,8 +32,9 @@ def test_tangent_is_derivative_of_internal_force():
     for j in range(u.size):
         e = np.zeros_like(u)
         e[j] = h
-        k_fd[:, j] = (internal_forces(model, u + e, False)[0]
-                      - internal_forces(model, u - e, False)[0]) / (2 * h)
+        k_fd[:, j] = (
+            internal_forces(model, u + e, False)[0] - internal_forces(model, u - e, False)[0]
+        ) / (2 * h)
     # central differences with h = 1e-7 on O(1e7) entries: error ~1e-6 relative
     assert np.abs(k - k_fd).max() <= 1e-6 * np.abs(k).max()
 
@@ -135,8 +136,9 @@ def test_stiff_link_transmits_force_and_moment():
 
 def test_nonconvergence_is_a_status():
     model = cantilever(20)
-    res = solve_static(model, tip_load(model, fy=-10.0), [0.5, 1.0], max_iterations=2,
-                       min_increment=0.3)
+    res = solve_static(
+        model, tip_load(model, fy=-10.0), [0.5, 1.0], max_iterations=2, min_increment=0.3
+    )
     assert not res.converged
     assert "did not converge" in res.message and "lambda" in res.message
     assert len(res.states) < 2

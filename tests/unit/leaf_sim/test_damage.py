@@ -26,12 +26,18 @@ def test_first_moment_against_quadrature():
     r, yg = d / 2, 2 * d / (3 * math.pi)
     # Eq. 6 of the paper as a plain integral over the part beyond the centroidal axis,
     # y = r sin t to remove the square-root singularity
-    q = quad(lambda t: (r * math.sin(t) - yg) * 2 * r * math.cos(t) * r * math.cos(t),
-             math.asin(yg / r), math.pi / 2, epsabs=0.0, epsrel=1e-13)[0]
+    q = quad(
+        lambda t: (r * math.sin(t) - yg) * 2 * r * math.cos(t) * r * math.cos(t),
+        math.asin(yg / r),
+        math.pi / 2,
+        epsabs=0.0,
+        epsrel=1e-13,
+    )[0]
     assert first_moment_above_neutral_axis_m3(d) == pytest.approx(q, rel=1e-10)
     # the part on the flat side has the same |Q| (first moment about the centroid is zero)
-    q_flat = quad(lambda y: (yg - y) * 2 * math.sqrt(r * r - y * y), 0.0, yg,
-                  epsabs=0.0, epsrel=1e-13)[0]
+    q_flat = quad(
+        lambda y: (yg - y) * 2 * math.sqrt(r * r - y * y), 0.0, yg, epsabs=0.0, epsrel=1e-13
+    )[0]
     assert q_flat == pytest.approx(q, rel=1e-10)
 
 
@@ -52,8 +58,9 @@ TABLE1 = [(2.0e-3, 85), (2.5e-3, 132), (3.0e-3, 190), (3.5e-3, 259), (4.0e-3, 33
 def test_breaking_added_mass_table(d, grams):
     assert breaking_added_mass_kg(d) * 1e3 == pytest.approx(grams, abs=0.5)
     # consistency: the breaking force produces exactly tau_U
-    assert jourawski_shear_stress_pa(breaking_shear_force_n(d), d) == pytest.approx(0.74e6,
-                                                                                     rel=1e-12)
+    assert jourawski_shear_stress_pa(breaking_shear_force_n(d), d) == pytest.approx(
+        0.74e6, rel=1e-12
+    )
 
 
 def test_drag_check_of_the_paper():
@@ -113,26 +120,31 @@ def test_ito_strain_from_curvature():
     assert ito_strain_from_curvature(-220.0, 1e-4) == pytest.approx(0.022, rel=1e-12)
 
 
-@pytest.mark.parametrize("call, name", [
-    (lambda: jourawski_shear_stress_pa(-1.0, 3e-3), "shear_force_n"),
-    (lambda: jourawski_shear_stress_pa(1.0, 0.0), "d_m"),
-    (lambda: breaking_shear_force_n(3e-3, tau_u_pa=float("nan")), "tau_u_pa"),
-    (lambda: breaking_added_mass_kg(3e-3, g=0.0), "g"),
-    (lambda: safety_factor(0.2, 0.0), "m_leaf_kg"),
-    (lambda: safety_factor(-0.2, 1e-3), "m_add_kg"),
-    (lambda: drag_force_n(float("nan"), 0.0026), "wind_speed_m_s"),
-    (lambda: drag_force_n(10.0, -1.0), "area_m2"),
-    (lambda: drag_force_n(10.0, 0.0026, rho_kg_m3=0.0), "rho_kg_m3"),
-    (lambda: drag_force_n(10.0, 0.0026, cd=-1.0), "cd"),
-    (lambda: max_wind_speed_m_s(-1.0, 0.0026), "capacity_n"),
-    (lambda: ito_strain_from_curvature(float("inf"), 1e-4), "curvature_per_m"),
-    (lambda: ito_strain_from_curvature(1.0, 0.0), "z_ito_m"),
-    (lambda: damage_report(3e-3, -1.0, 3e-3, 5.0, 0.0026), "leaf_mass_kg"),
-    (lambda: damage_report(3e-3, 1e-3, -3e-3, 5.0, 0.0026), "device_mass_kg"),
-    (lambda: damage_report(3e-3, 1e-3, 3e-3, 5.0, 0.0026, ito_strain=[]), "ito_strain"),
-    (lambda: damage_report(3e-3, 1e-3, 3e-3, 5.0, 0.0026, ito_strain=float("nan")),
-     "ito_strain"),
-])
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: jourawski_shear_stress_pa(-1.0, 3e-3), "shear_force_n"),
+        (lambda: jourawski_shear_stress_pa(1.0, 0.0), "d_m"),
+        (lambda: breaking_shear_force_n(3e-3, tau_u_pa=float("nan")), "tau_u_pa"),
+        (lambda: breaking_added_mass_kg(3e-3, g=0.0), "g"),
+        (lambda: safety_factor(0.2, 0.0), "m_leaf_kg"),
+        (lambda: safety_factor(-0.2, 1e-3), "m_add_kg"),
+        (lambda: drag_force_n(float("nan"), 0.0026), "wind_speed_m_s"),
+        (lambda: drag_force_n(10.0, -1.0), "area_m2"),
+        (lambda: drag_force_n(10.0, 0.0026, rho_kg_m3=0.0), "rho_kg_m3"),
+        (lambda: drag_force_n(10.0, 0.0026, cd=-1.0), "cd"),
+        (lambda: max_wind_speed_m_s(-1.0, 0.0026), "capacity_n"),
+        (lambda: ito_strain_from_curvature(float("inf"), 1e-4), "curvature_per_m"),
+        (lambda: ito_strain_from_curvature(1.0, 0.0), "z_ito_m"),
+        (lambda: damage_report(3e-3, -1.0, 3e-3, 5.0, 0.0026), "leaf_mass_kg"),
+        (lambda: damage_report(3e-3, 1e-3, -3e-3, 5.0, 0.0026), "device_mass_kg"),
+        (lambda: damage_report(3e-3, 1e-3, 3e-3, 5.0, 0.0026, ito_strain=[]), "ito_strain"),
+        (
+            lambda: damage_report(3e-3, 1e-3, 3e-3, 5.0, 0.0026, ito_strain=float("nan")),
+            "ito_strain",
+        ),
+    ],
+)
 def test_bad_inputs_name_the_argument(call, name):
     with pytest.raises(ModelError, match=name):
         call()

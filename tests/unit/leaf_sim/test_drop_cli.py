@@ -15,8 +15,11 @@ from leaf_sim.params import load_pair
 @pytest.mark.parametrize("which", ["artificial", "natural"])
 def test_fitted_file_reproduces_the_generating_leaf(tmp_path, which):
     _, leaf = load_leaf(which, None)
-    true = dataclasses.replace(leaf, kt_nm_per_rad=leaf.kt_nm_per_rad * 1.2,
-                               damping_nms_per_rad=leaf.damping_nms_per_rad * 0.8)
+    true = dataclasses.replace(
+        leaf,
+        kt_nm_per_rad=leaf.kt_nm_per_rad * 1.2,
+        damping_nms_per_rad=leaf.damping_nms_per_rad * 0.8,
+    )
     t = np.arange(0.0, 2.0, 1 / 900)  # 900 fps camera, 2 s after release
     x = identify.simulate_drop(true, t, quantity="y_c")
     rng = np.random.default_rng(7)
@@ -29,8 +32,10 @@ def test_fitted_file_reproduces_the_generating_leaf(tmp_path, which):
     out = tmp_path / "out"
     assert main(["--leaf", which, "--data", str(data), "-o", str(out)]) == 0
     fitted = out / f"{which}_fitted.yaml"
-    pair = load_pair(natural_yaml=fitted if which == "natural" else None,
-                     artificial_yaml=fitted if which == "artificial" else None)
+    pair = load_pair(
+        natural_yaml=fitted if which == "natural" else None,
+        artificial_yaml=fitted if which == "artificial" else None,
+    )
     got = getattr(pair, which)
     assert got.kt_nm_per_rad == pytest.approx(true.kt_nm_per_rad, rel=0.03)
     assert got.damping_nms_per_rad == pytest.approx(true.damping_nms_per_rad, rel=0.03)

@@ -15,17 +15,25 @@ from leaf_sim.solver import simulate
 
 def _free_pair(pair: PairParams, **kw) -> PairParams:
     nat, art = effective_leaves(pair)
-    return dataclasses.replace(pair, natural=nat, artificial=art, start="unloaded",
-                               wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
-                               contact=ContactParams(enabled=False), **kw)
+    return dataclasses.replace(
+        pair,
+        natural=nat,
+        artificial=art,
+        start="unloaded",
+        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
+        contact=ContactParams(enabled=False),
+        **kw,
+    )
 
 
 def test_energy_is_conserved_without_damping_wind_and_contact():
     base = load_pair()
     pair = _free_pair(base)
     pair = dataclasses.replace(
-        pair, natural=dataclasses.replace(pair.natural, damping_nms_per_rad=0.0),
-        artificial=dataclasses.replace(pair.artificial, damping_nms_per_rad=0.0))
+        pair,
+        natural=dataclasses.replace(pair.natural, damping_nms_per_rad=0.0),
+        artificial=dataclasses.replace(pair.artificial, damping_nms_per_rad=0.0),
+    )
     res = simulate(pair, 5.0, rtol=1e-9, atol=1e-11)
     assert res.ok
     g = pair.gravity_mps2
@@ -34,11 +42,15 @@ def test_energy_is_conserved_without_damping_wind_and_contact():
         # gravity potential of Eq. 1: V_g(phi) = m g l int_phi0^phi cos thE(s) ds (fine grid)
         grid = np.linspace(phi.min() - 0.01, phi.max() + 0.01, 40001)
         integrand = np.cos(leaf.theta_e(grid))
-        cum = np.concatenate([[0.0], np.cumsum(0.5 * (integrand[1:] + integrand[:-1])
-                                               * np.diff(grid))])
+        cum = np.concatenate(
+            [[0.0], np.cumsum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(grid))]
+        )
         vg = leaf.mass_kg * g * leaf.lever_m * np.interp(phi, grid, cum)
-        energy = (0.5 * leaf.jt_kgm2 * dphi**2
-                  + 0.5 * leaf.kt_nm_per_rad * (phi - leaf.theta_e.phi0_rad) ** 2 + vg)
+        energy = (
+            0.5 * leaf.jt_kgm2 * dphi**2
+            + 0.5 * leaf.kt_nm_per_rad * (phi - leaf.theta_e.phi0_rad) ** 2
+            + vg
+        )
         kinetic_max = np.max(0.5 * leaf.jt_kgm2 * dphi**2)
         assert kinetic_max > 0
         # rtol 1e-9 per step over ~20 cycles: drift well below 1e-6 of the exchanged energy;
@@ -49,9 +61,12 @@ def test_energy_is_conserved_without_damping_wind_and_contact():
 def test_linear_damped_oscillator_matches_closed_form():
     # g = 0 and a linear thetaE: Jt phi'' + R phi' + Kt (phi - phi0) = 0 exactly
     base = load_pair()
-    leaf = dataclasses.replace(base.artificial, theta_e=ThetaE(0.0, (0.0, 1.7, 0.0, 0.0),
-                                                                (-2.0, 2.0)),
-                               damping_nms_per_rad=3e-5, kt_nm_per_rad=2e-3)
+    leaf = dataclasses.replace(
+        base.artificial,
+        theta_e=ThetaE(0.0, (0.0, 1.7, 0.0, 0.0), (-2.0, 2.0)),
+        damping_nms_per_rad=3e-5,
+        kt_nm_per_rad=2e-3,
+    )
     pair = _free_pair(dataclasses.replace(base, artificial=leaf), gravity_mps2=0.0)
     phi_start = 0.3
     phi0_n = pair.natural.theta_e.phi0_rad
@@ -61,9 +76,11 @@ def test_linear_damped_oscillator_matches_closed_form():
     zeta = r / (2 * math.sqrt(k * jt))
     wd = wn * math.sqrt(1 - zeta**2)
     t = res.t_s
-    exact = phi_start * np.exp(-zeta * wn * t) * (np.cos(wd * t)
-                                                  + zeta / math.sqrt(1 - zeta**2)
-                                                  * np.sin(wd * t))
+    exact = (
+        phi_start
+        * np.exp(-zeta * wn * t)
+        * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t))
+    )
     # default rtol 1e-6 on a 0.3 rad swing over ~19 cycles, dense output between steps:
     # global error of order 1e-6 x cycles; 2e-5 rad bound
     assert np.max(np.abs(res.phi[:, 1] - exact)) < 2e-5

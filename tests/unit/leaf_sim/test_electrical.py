@@ -23,8 +23,9 @@ def test_matches_the_circuit_run_directly_on_the_fine_gap():
     fs, dt = 500.0, 20e-6
     t = np.arange(0.0, 2.0, 1 / fs)
     teng = PredictedTeng(P, dt_s=dt)
-    q = np.concatenate([teng.feed(t[i:i + 37], flap(t[i:i + 37])).charge_c
-                        for i in range(0, t.size, 37)])  # odd batches, as node ticks give
+    q = np.concatenate(
+        [teng.feed(t[i : i + 37], flap(t[i : i + 37])).charge_c for i in range(0, t.size, 37)]
+    )  # odd batches, as node ticks give
     t_fine = np.arange(0.0, t[-1] + dt / 2, dt)
     q_ref, _, _ = TengCircuit(P, dt).step(np.interp(t_fine, t, flap(t)))
     np.testing.assert_allclose(q, np.interp(t, t_fine, q_ref), rtol=0, atol=1e-15)

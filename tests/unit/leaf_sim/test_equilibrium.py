@@ -12,14 +12,19 @@ from leaf_sim.wind import MODE_CONSTANT
 
 # issue 16: fsolve found no rest for ~12 % of d 2.0-4.0 mm, lP 5/8 mm, mu 0.6/1/1.4, among them
 # d = 3.7 mm with mu 0.6 / 1.0 and d = 2.5 mm with mu 1.0 (lP 5 mm); a coarse cut of that grid
-GRID = [(dd, lp, mu) for dd in (2.0, 2.5, 3.0, 3.7, 4.0) for lp in (5e-3, 8e-3)
-        for mu in (0.6, 1.0, 1.4)]
+GRID = [
+    (dd, lp, mu)
+    for dd in (2.0, 2.5, 3.0, 3.7, 4.0)
+    for lp in (5e-3, 8e-3)
+    for mu in (0.6, 1.0, 1.4)
+]
 
 
 @pytest.mark.parametrize("d_mm,lp_m,mu", GRID)
 def test_rest_position_is_found_and_is_a_rest(d_mm, lp_m, mu):
-    pair = load_pair(overrides={"natural.petiole.d_m": d_mm * 1e-3,
-                                "natural.petiole_chord_m": lp_m, "mu": mu})
+    pair = load_pair(
+        overrides={"natural.petiole.d_m": d_mm * 1e-3, "natural.petiole_chord_m": lp_m, "mu": mu}
+    )
     p, ts, us, nat, art = assemble.pack(pair)
     y = assemble.start_state(pair, p, nat, art)
     # judged by the equations of motion themselves (with the max(0, .) contact), not by the

@@ -97,9 +97,14 @@ def test_rigid_model_takes_the_distributed_inertia():
     dist = with_distributed_inertia(art)
     t = np.arange(0.0, 3.0, 1e-3)
     f_point = natural_frequency_hz(t, simulate_drop(art, t, quantity="phi"))
-    f_dist = natural_frequency_hz(t, simulate_drop(
-        dataclasses.replace(dist, damping_nms_per_rad=art.damping_nms_per_rad), t,
-        quantity="phi"))
+    f_dist = natural_frequency_hz(
+        t,
+        simulate_drop(
+            dataclasses.replace(dist, damping_nms_per_rad=art.damping_nms_per_rad),
+            t,
+            quantity="phi",
+        ),
+    )
     ratio = math.sqrt(art.jt_kgm2 / dist.jt_kgm2)
     assert 0.85 < ratio < 0.87  # issue 16: J_P ~ 1.33 m l^2
     assert f_dist / f_point == pytest.approx(ratio, rel=0.01)

@@ -30,8 +30,9 @@ def _stiff_pair(u):
         lam["damping_ratio"] = 0.0
         # lever = the blade's mass centroid (A: 50.04 mm, not the YAML's 50.0), so that the
         # Eq. 2 centre, the Eq. 3-4 point and gravity's arm are the same point in both models
-        leaf = dataclasses.replace(leaf, lamina=lam, stiffness_source="table",
-                                   lever_m=blade(leaf).centroid_m())
+        leaf = dataclasses.replace(
+            leaf, lamina=lam, stiffness_source="table", lever_m=blade(leaf).centroid_m()
+        )
         leaves[name] = leaf
     return dataclasses.replace(pair, **leaves)
 
@@ -49,8 +50,13 @@ def _rigid_twin(pair):
 def test_stiff_flexible_model_is_the_rigid_model_at_6_mps():
     pair = _stiff_pair(6.0)
     rig = simulate(_rigid_twin(pair), 1.5)
-    flex = simulate_flexible(dataclasses.replace(pair, lamina_model="flexible"), 1.5,
-                             wind_load="centre", contact_inertia="leaf", lamina_contact=False)
+    flex = simulate_flexible(
+        dataclasses.replace(pair, lamina_model="flexible"),
+        1.5,
+        wind_load="centre",
+        contact_inertia="leaf",
+        lamina_contact=False,
+    )
     assert rig.ok and flex.ok, (rig.message, flex.message)
     dphi = np.max(np.abs(flex.phi - rig.phi))
     assert np.ptp(rig.phi[:, 1]) > 0.05  # the run moves (not a trivial rest)

@@ -22,8 +22,9 @@ def _noisy(x, seed):
 def test_recovers_kt_and_r_within_3_percent(which, quantity):
     truth = effective_leaves(load_pair())[which]
     data = _noisy(simulate_drop(truth, T, quantity=quantity), seed=which + 1)
-    start = dataclasses.replace(truth, kt_nm_per_rad=truth.kt_nm_per_rad * 1.6,
-                                damping_nms_per_rad=None)
+    start = dataclasses.replace(
+        truth, kt_nm_per_rad=truth.kt_nm_per_rad * 1.6, damping_nms_per_rad=None
+    )
     fit = fit_drop(T, data, start, quantity=quantity)
     assert fit.success
     # issue 3: "recovers Kt and R from model-generated drop data with 1 % noise within 3 %"
@@ -51,8 +52,15 @@ def test_fit_petiole_modulus():
     truth = effective_leaves(pair)[1]
     data = _noisy(simulate_drop(truth, T, quantity="y_c"), seed=7)
     model = petiole_stiffness_model(truth, "e_pa")
-    fit = fit_drop(T, data, dataclasses.replace(truth, damping_nms_per_rad=None),
-                   quantity="y_c", stiffness_model=model, extra_name="e_pa", extra_guess=3.0e9)
+    fit = fit_drop(
+        T,
+        data,
+        dataclasses.replace(truth, damping_nms_per_rad=None),
+        quantity="y_c",
+        stiffness_model=model,
+        extra_name="e_pa",
+        extra_guess=3.0e9,
+    )
     assert fit.extra_value == pytest.approx(4.2e9, rel=0.03)
     assert fit.kt_nm_per_rad == pytest.approx(truth.kt_nm_per_rad, rel=0.03)
 
@@ -63,9 +71,16 @@ def test_fit_natural_diameter_and_tracker_offset():
     truth = effective_leaves(pair)[0]
     data = _noisy(simulate_drop(truth, T, quantity="y_c"), seed=11) + 0.012
     model = petiole_stiffness_model(truth, "d_m")
-    fit = fit_drop(T, data, dataclasses.replace(truth, damping_nms_per_rad=None),
-                   quantity="y_c", stiffness_model=model, extra_name="d_m", extra_guess=3.0e-3,
-                   fit_offset=True)
+    fit = fit_drop(
+        T,
+        data,
+        dataclasses.replace(truth, damping_nms_per_rad=None),
+        quantity="y_c",
+        stiffness_model=model,
+        extra_name="d_m",
+        extra_guess=3.0e-3,
+        fit_offset=True,
+    )
     assert fit.extra_value == pytest.approx(3.3e-3, rel=0.03)
     assert fit.offset == pytest.approx(0.012, abs=1e-4)  # 1 % of the ~10 mm swing
 

@@ -27,7 +27,11 @@ def test_fig6_statements_at_least_four_of_five(paper_grid):
 def test_sweep_rows_are_in_grid_order_and_complete(paper_grid):
     assert len(paper_grid) == 45
     assert [(r.u_mps, r.mu, r.kappa) for r in paper_grid[:4]] == [
-        (4.0, 0.6, 0.6), (4.0, 0.6, 1.0), (4.0, 0.6, 1.4), (4.0, 1.0, 0.6)]
+        (4.0, 0.6, 0.6),
+        (4.0, 0.6, 1.0),
+        (4.0, 0.6, 1.4),
+        (4.0, 1.0, 0.6),
+    ]
     for r in paper_grid:
         assert r.status == "ok"
         assert set(r.to_row()) == set(CSV_FIELDS)
@@ -49,8 +53,14 @@ def test_outcome_ordering_is_physical(paper_grid):
 def test_executor_and_progress_and_determinism():
     calls = []
     with ThreadPoolExecutor(max_workers=2) as ex:
-        a = run_sweep([5.0], [0.6], [1.0, 1.4], t_end_s=3.0, executor=ex,
-                      progress=lambda d, n: calls.append((d, n)))
+        a = run_sweep(
+            [5.0],
+            [0.6],
+            [1.0, 1.4],
+            t_end_s=3.0,
+            executor=ex,
+            progress=lambda d, n: calls.append((d, n)),
+        )
     b = run_sweep([5.0], [0.6], [1.0, 1.4], t_end_s=3.0, workers=1)
     assert calls[-1] == (2, 2) and len(calls) == 2
     assert [r.to_row() for r in a] == [r.to_row() for r in b]

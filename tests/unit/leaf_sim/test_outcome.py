@@ -61,12 +61,15 @@ def test_names_and_colours():
     assert len(set(OUTCOME_COLOURS.values())) == 4
 
 
-@pytest.mark.parametrize("kwargs,fragment", [
-    ({"t_s": [0.0], "gap_m": [0.0]}, "length"),
-    ({"t_s": [0.0, 0.0, 1.0], "gap_m": [0.0, 0.0, 0.0]}, "increasing"),
-    ({"t_s": [0.0, 1.0], "gap_m": [0.0, 0.0], "contact_gap_m": -1.0}, "contact_gap_m"),
-    ({"t_s": [0.0, 1.0], "gap_m": [np.nan, np.nan]}, "finite gap"),
-])
+@pytest.mark.parametrize(
+    "kwargs,fragment",
+    [
+        ({"t_s": [0.0], "gap_m": [0.0]}, "length"),
+        ({"t_s": [0.0, 0.0, 1.0], "gap_m": [0.0, 0.0, 0.0]}, "increasing"),
+        ({"t_s": [0.0, 1.0], "gap_m": [0.0, 0.0], "contact_gap_m": -1.0}, "contact_gap_m"),
+        ({"t_s": [0.0, 1.0], "gap_m": [np.nan, np.nan]}, "finite gap"),
+    ],
+)
 def test_bad_input(kwargs, fragment):
     with pytest.raises(ModelError, match=fragment):
         classify(phi_artificial_rad=None, **kwargs)

@@ -26,8 +26,13 @@ def _walk(d: dict, path: str) -> None:
         if isinstance(v, dict) and "value" in v:
             # issue 16 adds found / inferred / fitted (lamina data, drop-test fits)
             assert "unit" in v and v.get("source") in (
-                "paper", "notes-inferred", "calibrated", "found", "inferred", "fitted"), \
-                f"{path}{k}"
+                "paper",
+                "notes-inferred",
+                "calibrated",
+                "found",
+                "inferred",
+                "fitted",
+            ), f"{path}{k}"
         elif isinstance(v, dict):
             _walk(v, f"{path}{k}.")
 
@@ -47,14 +52,17 @@ def test_petiole_stiffness_matches_notes_table():
     assert slope == pytest.approx(1.71, rel=0.05)
 
 
-@pytest.mark.parametrize("key,value,fragment", [
-    ("artificial.mass_kg", -1e-3, "artificial.mass_kg"),
-    ("natural.lever_m", 0.0, "natural.lever_m"),
-    ("wind.speed_mps", float("nan"), "wind.speed_mps"),
-    ("artificial.petiole.e_pa", 50e9, "artificial.petiole.e_pa"),
-    ("mu", 0.0, "mu"),
-    ("wind.psi_convention", "sideways", "wind.psi_convention"),
-])
+@pytest.mark.parametrize(
+    "key,value,fragment",
+    [
+        ("artificial.mass_kg", -1e-3, "artificial.mass_kg"),
+        ("natural.lever_m", 0.0, "natural.lever_m"),
+        ("wind.speed_mps", float("nan"), "wind.speed_mps"),
+        ("artificial.petiole.e_pa", 50e9, "artificial.petiole.e_pa"),
+        ("mu", 0.0, "mu"),
+        ("wind.psi_convention", "sideways", "wind.psi_convention"),
+    ],
+)
 def test_bad_values_name_parameter_value_and_range(key, value, fragment):
     with pytest.raises(ModelError) as exc:
         load_pair(overrides={key: value})

@@ -38,8 +38,9 @@ ELASTICA_A = [  # E, phi_eq, thE_eq, dthE/dphi, Kt, f_eff
 
 @pytest.mark.parametrize("e_pa, phi_eq, th_eq, slope, kt, f_eff", ELASTICA_A)
 def test_artificial_against_elastica(e_pa, phi_eq, th_eq, slope, kt, f_eff):
-    r = analyse_petiole(artificial_petiole(e_pa=e_pa), M_A, L_A, load_range=(-1.0, 2.0),
-                        n_steps=31)
+    r = analyse_petiole(
+        artificial_petiole(e_pa=e_pa), M_A, L_A, load_range=(-1.0, 2.0), n_steps=31
+    )
     assert math.degrees(r.phi_eq_rad) == pytest.approx(phi_eq, abs=0.15)
     assert math.degrees(r.theta_e_eq_rad) == pytest.approx(th_eq, abs=0.15)
     assert r.dtheta_e_dphi(r.phi_eq_rad) == pytest.approx(slope, rel=0.015)
@@ -50,14 +51,23 @@ def test_artificial_against_elastica(e_pa, phi_eq, th_eq, slope, kt, f_eff):
 
 # notes section 8 natural table (d, lP, Kt); the notes' numbers match the symmetric arc. Kt is
 # printed to 2-3 digits: 3 % tolerance.
-ELASTICA_N = [(3.0e-3, 5e-3, 3.7e-3), (3.0e-3, 8e-3, 2.1e-3), (3.5e-3, 8e-3, 4.05e-3),
-              (3.5e-3, 5e-3, 6.8e-3)]
+ELASTICA_N = [
+    (3.0e-3, 5e-3, 3.7e-3),
+    (3.0e-3, 8e-3, 2.1e-3),
+    (3.5e-3, 8e-3, 4.05e-3),
+    (3.5e-3, 5e-3, 6.8e-3),
+]
 
 
 @pytest.mark.parametrize("d, lp, kt", ELASTICA_N)
 def test_natural_against_elastica(d, lp, kt):
-    sym = analyse_petiole(natural_petiole(d_m=d, chord_m=lp, orientation="symmetric"),
-                          M_N, L_N, load_range=(0.0, 1.0), n_steps=5)
+    sym = analyse_petiole(
+        natural_petiole(d_m=d, chord_m=lp, orientation="symmetric"),
+        M_N,
+        L_N,
+        load_range=(0.0, 1.0),
+        n_steps=5,
+    )
     assert sym.kt_nm_per_rad == pytest.approx(kt, rel=0.03)
 
 
@@ -74,14 +84,19 @@ def test_natural_vertical_to_horizontal_default():
 def test_natural_mesh_convergence():
     # the arc is a polygon of straight elements: O(h^2) error; 20 elements (the default) are
     # within 3e-4 of 80 (measured), 1e-3 asserted
-    kts = [analyse_petiole(natural_petiole(n_elements=n), M_N, L_N, load_range=(0.0, 1.0),
-                           n_steps=5).kt_nm_per_rad for n in (20, 80)]
+    kts = [
+        analyse_petiole(
+            natural_petiole(n_elements=n), M_N, L_N, load_range=(0.0, 1.0), n_steps=5
+        ).kt_nm_per_rad
+        for n in (20, 80)
+    ]
     assert kts[0] == pytest.approx(kts[1], rel=1e-3)
 
 
 def test_natural_default_frequency():
-    r = analyse_petiole(natural_petiole(orientation="symmetric"), M_N, L_N,
-                        load_range=(-0.5, 1.5), n_steps=21)
+    r = analyse_petiole(
+        natural_petiole(orientation="symmetric"), M_N, L_N, load_range=(-0.5, 1.5), n_steps=21
+    )
     # notes: 4.96 Hz for d = 3 mm, lP = 5 mm (3 digits -> 1 %); notes 10: 4.6-4.9 Hz overall
     assert effective_frequency_hz(r, M_N, L_N, G) == pytest.approx(4.96, rel=0.01)
 
@@ -100,7 +115,8 @@ def test_natural_geometry():
         half = math.pi / 4 / 30  # a chord deviates from the tangent by half its angle
         assert math.atan2(last[1], last[0]) == pytest.approx(geo.theta_e0_rad + half, abs=1e-12)
         assert math.atan2(first[1], first[0]) == pytest.approx(
-            geo.theta_e0_rad + math.pi / 2 - half, abs=1e-12)
+            geo.theta_e0_rad + math.pi / 2 - half, abs=1e-12
+        )
 
 
 def test_small_load_limit_matches_linear_beam():
@@ -115,32 +131,38 @@ def test_small_load_limit_matches_linear_beam():
     # linear limit, nonlinearity ~ theta ~ 1e-4; cubic elements exact for nodal loads -> 1e-3
     assert r.kt_nm_per_rad == pytest.approx(kt, rel=1e-3)
     assert r.dtheta_e_dphi(r.phi_eq_rad) == pytest.approx(
-        (lp / 2 + lever) / (lp / 3 + lever / 2), rel=1e-3)
+        (lp / 2 + lever) / (lp / 3 + lever / 2), rel=1e-3
+    )
 
 
 def test_statics_at_the_base(art45):
     # equilibrium of the whole leaf: base moment = m g x_C, so kappa(0) = -m g x_C / EI_base.
     # x_C from the solved configuration of the same model (P and C nodes)
     geo = artificial_petiole(e_pa=4.5e9)
-    beam = build_beam(geo.node_xy, [s.ea_n for s in geo.sections],
-                      [s.ei_nm2 for s in geo.sections])
+    beam = build_beam(
+        geo.node_xy, [s.ea_n for s in geo.sections], [s.ei_nm2 for s in geo.sections]
+    )
     model, c = add_link(beam, 6, L_A, 0.0)
     loads = np.zeros((model.n_nodes, 3))
     loads[c, 1] = -M_A * G
     st = solve_static(model, loads, [1.0]).states[-1]
     ei_base = geo.sections[0].ei_nm2
     # dead load, statically determinate: exact up to the Newton tolerance -> 1e-8
-    assert st.curvature_per_m[0, 0] == pytest.approx(-M_A * G * st.node_xy[c, 0] / ei_base,
-                                                     rel=1e-8)
+    assert st.curvature_per_m[0, 0] == pytest.approx(
+        -M_A * G * st.node_xy[c, 0] / ei_base, rel=1e-8
+    )
     # the response reports the same state; apex angle and lever geometry agree with x_C
     p = st.node_xy[6]
     assert math.atan2(p[1], p[0]) == pytest.approx(art45.phi_eq_rad, abs=1e-9)
-    assert st.node_xy[c, 0] - p[0] == pytest.approx(L_A * math.cos(art45.theta_e_eq_rad),
-                                                    rel=1e-5)  # link bends ~1e-6
-    assert art45.curvature_at_equilibrium_per_m[0] == pytest.approx(st.curvature_per_m[0, 0],
-                                                                    rel=1e-8)
+    assert st.node_xy[c, 0] - p[0] == pytest.approx(
+        L_A * math.cos(art45.theta_e_eq_rad), rel=1e-5
+    )  # link bends ~1e-6
+    assert art45.curvature_at_equilibrium_per_m[0] == pytest.approx(
+        st.curvature_per_m[0, 0], rel=1e-8
+    )
     assert art45.max_curvature(art45.phi_eq_rad) == pytest.approx(
-        np.abs(art45.curvature_at_equilibrium_per_m).max(), rel=1e-12)
+        np.abs(art45.curvature_at_equilibrium_per_m).max(), rel=1e-12
+    )
     s = art45.s_at_equilibrium_m
     assert s[0] == 0.0 and s[-1] == pytest.approx(0.010) and np.all(np.diff(s) >= 0)
     assert s.size == art45.curvature_at_equilibrium_per_m.size == 12
@@ -179,19 +201,25 @@ def test_ito_strain():
     z = geo.sections[0].distance_from_neutral_axis_m("ITO")[1]
     # strain = kappa z at the fibre: the ITO's z is the same in every element (equal widths of
     # all layers), so it is max|kappa| z exactly
-    assert r.ito_strain(r.phi_eq_rad) == pytest.approx(r.max_curvature(r.phi_eq_rad) * z,
-                                                       rel=1e-12)
+    assert r.ito_strain(r.phi_eq_rad) == pytest.approx(
+        r.max_curvature(r.phi_eq_rad) * z, rel=1e-12
+    )
     assert 0.0 < r.ito_strain(r.phi_eq_rad) < 0.022
     pet_only = analyse_petiole(artificial_petiole(), M_A, L_A, load_range=(0.0, 1.0), n_steps=5)
     with pytest.raises(ModelError, match="ITO"):
         pet_only.ito_strain(0.0)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(mass_kg=-1e-3), "mass_kg"), (dict(lever_m=0.0), "lever_m"),
-    (dict(g=float("nan")), "g"), (dict(load_range=(0.5, 3.0)), "load_range"),
-    (dict(n_steps=2), "n_steps"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(mass_kg=-1e-3), "mass_kg"),
+        (dict(lever_m=0.0), "lever_m"),
+        (dict(g=float("nan")), "g"),
+        (dict(load_range=(0.5, 3.0)), "load_range"),
+        (dict(n_steps=2), "n_steps"),
+    ],
+)
 def test_analyse_bad_input(kwargs, name):
     args = dict(geometry=artificial_petiole(), mass_kg=M_A, lever_m=L_A) | kwargs
     with pytest.raises(ModelError, match=name):

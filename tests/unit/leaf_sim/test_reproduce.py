@@ -54,13 +54,15 @@ def test_drag_rows_come_from_the_model_inputs():
     from leaf_sim.params import load_pair
 
     base = {r.claim: r for r in reproduce.damage_rows(load_pair())}
-    big = {r.claim: r for r in reproduce.damage_rows(
-        load_pair(overrides={"natural.area_m2": 0.0052}))}
+    big = {
+        r.claim: r for r in reproduce.damage_rows(load_pair(overrides={"natural.area_m2": 0.0052}))
+    }
     name = "drag at 10 m/s on the natural lamina, 0.5 rho C_D S U^2 with C_D = 1"
     assert base[name].ok and base[name].model.startswith("0.159 N")
     assert not big[name].ok and big[name].model.startswith("0.317 N")  # twice the area
-    thin = {r.claim: r for r in reproduce.damage_rows(
-        load_pair(overrides={"aero.rho_kg_m3": 0.61}))}
+    thin = {
+        r.claim: r for r in reproduce.damage_rows(load_pair(overrides={"aero.rho_kg_m3": 0.61}))
+    }
     assert not thin[name].ok  # half the air density: 8 g, not the paper's 16 g
     held = "the wind alone does not detach the leaf (10 m/s)"
     assert base[held].ok and "max C_N = 1.45" in base[held].model

@@ -36,8 +36,13 @@ def test_semicircle_against_quadrature():
 
     def integral(f):
         # y = r sin t removes the square-root singularity of the width at y = r
-        return quad(lambda t: f(r * math.sin(t)) * width(r * math.sin(t)) * r * math.cos(t),
-                    0.0, math.pi / 2, epsabs=0.0, epsrel=1e-13)[0]
+        return quad(
+            lambda t: f(r * math.sin(t)) * width(r * math.sin(t)) * r * math.cos(t),
+            0.0,
+            math.pi / 2,
+            epsabs=0.0,
+            epsrel=1e-13,
+        )[0]
 
     area = integral(lambda y: 1.0)
     y_g = integral(lambda y: y) / area
@@ -80,8 +85,9 @@ def test_artificial_laminate_matches_notes():
     # model_notes section 6 [INFERRED]: silicone adds ~8.6 % to the PET's EI (that is
     # EI_sil / EI_PET; as a share of the total it is 7.9 %) and shifts the neutral axis by
     # < 1 um (PET + silicone only); the notes give 2 digits -> +-0.1 %-pt
-    pet_sil = layered(4e-3, [LayerSpec("PET", 200e-6, 4.5e9),
-                             LayerSpec("silicone", 500e-6, 3.6e6)])
+    pet_sil = layered(
+        4e-3, [LayerSpec("PET", 200e-6, 4.5e9), LayerSpec("silicone", 500e-6, 3.6e6)]
+    )
     ratio = pet_sil.ei_share("silicone") / pet_sil.ei_share("PET")
     assert 100 * ratio == pytest.approx(8.6, abs=0.1)
     assert abs(pet_sil.y_neutral_m - 100e-6) < 1e-6
@@ -93,11 +99,14 @@ def test_artificial_laminate_matches_notes():
     assert z_far - z_c == pytest.approx(50e-9, rel=1e-6)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(width_m=-1e-3, thickness_m=2e-4, e_pa=4.5e9), "width_m"),
-    (dict(width_m=4e-3, thickness_m=0.0, e_pa=4.5e9), "thickness_m"),
-    (dict(width_m=4e-3, thickness_m=2e-4, e_pa=float("nan")), "e_pa"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(width_m=-1e-3, thickness_m=2e-4, e_pa=4.5e9), "width_m"),
+        (dict(width_m=4e-3, thickness_m=0.0, e_pa=4.5e9), "thickness_m"),
+        (dict(width_m=4e-3, thickness_m=2e-4, e_pa=float("nan")), "e_pa"),
+    ],
+)
 def test_rectangle_bad_input(kwargs, name):
     with pytest.raises(ModelError, match=name):
         rectangle(**kwargs)

@@ -48,7 +48,8 @@ def test_contact_events_alternate_and_sit_at_zero_gap():
         # impact: penetration grows (delta' > 0); separation: it shrinks
         assert (e.rel_velocity_rad_s > 0) == (e.kind == "impact")
         assert e.rel_velocity_mps == pytest.approx(
-            e.rel_velocity_rad_s * (pair.artificial.lever_m + pair.artificial.petiole_chord_m))
+            e.rel_velocity_rad_s * (pair.artificial.lever_m + pair.artificial.petiole_chord_m)
+        )
         # gap changes sign at the event: within one output sample (1 ms) of it
         i = np.searchsorted(res.t_s, e.t_s)
         g0, g1 = res.gap_m[i - 1], res.gap_m[i]
@@ -99,8 +100,9 @@ def test_state_at_inside_last_step_and_errors():
     st = Stepper(load_pair())
     st.advance_to(0.5)
     s = st.state_at(0.5)
-    assert set(("phi", "phi_dot", "theta_e", "gap_m", "contact_force_n",
-                "wind_speed_mps")) <= set(s)
+    assert set(("phi", "phi_dot", "theta_e", "gap_m", "contact_force_n", "wind_speed_mps")) <= set(
+        s
+    )
     with pytest.raises(ModelError, match="advance_to"):
         st.state_at(0.1)
     with pytest.raises(ModelError, match=">= t"):

@@ -13,14 +13,43 @@ from leaf_sim.sweep_cli import main
 
 def test_small_grid_csv_and_flower(tmp_path):
     out = tmp_path / "sw"
-    code = main(["--u", "5", "8", "--mu", "0.6", "1.0", "--kappa", "1.0", "--duration", "4",
-                 "-o", str(out), "--workers", "2", "--no-progress", "--plot-runs", "5,0.6,1"])
+    code = main(
+        [
+            "--u",
+            "5",
+            "8",
+            "--mu",
+            "0.6",
+            "1.0",
+            "--kappa",
+            "1.0",
+            "--duration",
+            "4",
+            "-o",
+            str(out),
+            "--workers",
+            "2",
+            "--no-progress",
+            "--plot-runs",
+            "5,0.6,1",
+        ]
+    )
     assert code == 0
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert [(float(r["u_mps"]), float(r["mu"]), float(r["kappa"])) for r in rows] == [
-        (5.0, 0.6, 1.0), (5.0, 1.0, 1.0), (8.0, 0.6, 1.0), (8.0, 1.0, 1.0)]
-    for col in ("outcome", "impact_rate_hz", "mean_separation_m", "max_petiole_stress_pa",
-                "safety_factor", "max_ito_strain"):
+        (5.0, 0.6, 1.0),
+        (5.0, 1.0, 1.0),
+        (8.0, 0.6, 1.0),
+        (8.0, 1.0, 1.0),
+    ]
+    for col in (
+        "outcome",
+        "impact_rate_hz",
+        "mean_separation_m",
+        "max_petiole_stress_pa",
+        "safety_factor",
+        "max_ito_strain",
+    ):
         assert col in rows[0]
     pair = load_pair()
     for r in rows:
@@ -48,13 +77,20 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path):
 def test_dask_scheduler_gives_the_local_results(tmp_path):
     from distributed import LocalCluster
 
-    args = ["--u", "5", "6", "--mu", "0.6", "--kappa", "1.0", "--duration", "3",
-            "--no-progress"]
+    args = ["--u", "5", "6", "--mu", "0.6", "--kappa", "1.0", "--duration", "3", "--no-progress"]
     assert main(args + ["-o", str(tmp_path / "local"), "--workers", "1"]) == 0
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, scheduler_port=0) as cluster:
-        assert main(args + ["-o", str(tmp_path / "dask"), "--scheduler",
-                            cluster.scheduler_address]) == 0
+    with LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_port=0,
+    ) as cluster:
+        assert (
+            main(args + ["-o", str(tmp_path / "dask"), "--scheduler", cluster.scheduler_address])
+            == 0
+        )
     local = (tmp_path / "local" / "sweep.csv").read_text()
     remote = (tmp_path / "dask" / "sweep.csv").read_text()
     assert local == remote  # same code, same inputs: identical rows
@@ -64,9 +100,32 @@ def test_turbulence_options_reach_the_runs_and_rows_carry_validity(tmp_path):
     rows = {}
     for ti in ("0", "0.15"):
         out = tmp_path / f"t{ti}"
-        assert main(["--u", "5", "--mu", "0.6", "--kappa", "1.0", "--duration", "3",
-                     "--turbulence-intensity", ti, "--seed", "3", "--turbulence-spectrum",
-                     "kaimal", "-o", str(out), "--workers", "1", "--no-progress"]) == 0
+        assert (
+            main(
+                [
+                    "--u",
+                    "5",
+                    "--mu",
+                    "0.6",
+                    "--kappa",
+                    "1.0",
+                    "--duration",
+                    "3",
+                    "--turbulence-intensity",
+                    ti,
+                    "--seed",
+                    "3",
+                    "--turbulence-spectrum",
+                    "kaimal",
+                    "-o",
+                    str(out),
+                    "--workers",
+                    "1",
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
         rows[ti] = next(csv.DictReader((out / "sweep.csv").open()))
     assert rows["0"]["max_petiole_stress_pa"] != rows["0.15"]["max_petiole_stress_pa"]
     for r in rows.values():
@@ -75,7 +134,11 @@ def test_turbulence_options_reach_the_runs_and_rows_carry_validity(tmp_path):
 
 
 def test_bad_turbulence_is_one_line(tmp_path, capsys):
-    assert main(["--u", "5", "--turbulence-intensity", "2", "-o", str(tmp_path / "x"),
-                 "--no-progress"]) == 2
+    assert (
+        main(
+            ["--u", "5", "--turbulence-intensity", "2", "-o", str(tmp_path / "x"), "--no-progress"]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "wind.turbulence_intensity" in err and "Traceback" not in err

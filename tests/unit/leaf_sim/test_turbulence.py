@@ -64,8 +64,12 @@ def test_kaimal_is_selectable_and_integrates_to_sigma():
 
 
 def test_integrator_wind_is_eq8_plus_the_modes_and_seeded():
-    over = {"wind.speed_mps": U, "wind.turbulence_intensity": TI,
-            "wind.turbulence_length_scale_m": L, "wind.turbulence_seed": 3}
+    over = {
+        "wind.speed_mps": U,
+        "wind.turbulence_intensity": TI,
+        "wind.turbulence_length_scale_m": L,
+        "wind.turbulence_seed": 3,
+    }
     a = simulate(load_pair(overrides=over), 1.0)
     b = simulate(load_pair(overrides=over), 1.0)
     c = simulate(load_pair(overrides={**over, "wind.turbulence_seed": 4}), 1.0)
@@ -73,16 +77,22 @@ def test_integrator_wind_is_eq8_plus_the_modes_and_seeded():
     np.testing.assert_array_equal(a.phi, b.phi)
     assert not np.array_equal(a.wind_speed_mps, c.wind_speed_mps)
     w = load_pair().wind
-    m = turbulence.modes(TI, L, U, seed=3, cutoff_hz=w.turbulence_cutoff_hz,
-                         n_modes=w.turbulence_modes)
+    m = turbulence.modes(
+        TI, L, U, seed=3, cutoff_hz=w.turbulence_cutoff_hz, n_modes=w.turbulence_modes
+    )
     eq8 = U * (1 + w.gust_amplitude * np.sin(2 * np.pi * a.t_s / w.gust_period_s))
     np.testing.assert_allclose(a.wind_speed_mps, np.maximum(eq8 + m(a.t_s), 0.0), atol=1e-9)
     assert a.ok and np.std(a.wind_speed_mps - eq8) > 0.2 * TI * U
 
 
-@pytest.mark.parametrize("kw,match", [({"intensity": 1.5}, "intensity"),
-                                      ({"spectrum": "dryden"}, "spectrum"),
-                                      ({"length_scale_m": 0.0}, "length scale")])
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        ({"intensity": 1.5}, "intensity"),
+        ({"spectrum": "dryden"}, "spectrum"),
+        ({"length_scale_m": 0.0}, "length scale"),
+    ],
+)
 def test_bad_turbulence_is_refused(kw, match):
     args = {"intensity": TI, "length_scale_m": L, **kw}
     spectrum = args.pop("spectrum", "von_karman")

@@ -13,8 +13,13 @@ from leaf_sim.solver import Stepper, simulate
 @pytest.mark.parametrize("side", ["tip", "stem"])
 def test_initial_angle_of_attack_is_psi0(convention, side):
     # paper: psi0_N = 6 deg, psi0_A = 12 deg between each leaf and the flow at the start
-    pair = load_pair(overrides={"wind.psi_convention": convention, "wind.wind_from": side,
-                                "wind.speed_mps": 6.0})
+    pair = load_pair(
+        overrides={
+            "wind.psi_convention": convention,
+            "wind.wind_from": side,
+            "wind.speed_mps": 6.0,
+        }
+    )
     s = Stepper(pair).state_at(0.0)
     assert np.degrees(s["psi"]) == pytest.approx([6.0, 12.0], abs=1e-9)
     assert np.all(s["wind_moment_nm"] > 0)  # air on the lower faces: lifts both leaves
@@ -32,8 +37,13 @@ def test_leaf_frame_psi_depends_only_on_phi_dot():
 
 
 def test_explicit_shared_direction():
-    pair = load_pair(overrides={"wind.psi_convention": "fixed", "wind.speed_mps": 6.0,
-                                "wind.direction_rad": math.pi})  # air moving in -x
+    pair = load_pair(
+        overrides={
+            "wind.psi_convention": "fixed",
+            "wind.speed_mps": 6.0,
+            "wind.direction_rad": math.pi,
+        }
+    )  # air moving in -x
     s = Stepper(pair, y0=np.array([0.6, 0.0, 0.0, 0.0])).state_at(0.0)
     # at rest, air along -x meets a lamina at angle thE from the tip side: psi = +thE (folded),
     # for both leaves; the natural leaf's tip is down here (thE < 0), so the air is on its upper
@@ -50,8 +60,7 @@ def test_exact_moment_arm_adds_the_petiole_chord():
     for j, leaf in enumerate((pair.natural, pair.artificial)):
         phi, th = a.phi[0, j], a.theta_e[0, j]
         ratio = (leaf.lever_m + leaf.petiole_chord_m * math.cos(phi - th)) / leaf.lever_m
-        assert b.wind_moment_nm[0, j] / a.wind_moment_nm[0, j] == pytest.approx(ratio,
-                                                                                 rel=1e-12)
+        assert b.wind_moment_nm[0, j] / a.wind_moment_nm[0, j] == pytest.approx(ratio, rel=1e-12)
 
 
 @pytest.mark.parametrize("model", ["sine", "kpkv"])
@@ -65,7 +74,8 @@ def test_wind_moment_at_rest_is_eq2(model):
     for j, leaf in enumerate((pair.natural, pair.artificial)):
         width = leaf.area_m2 / leaf.lamina_length_m
         kp = helmbold_kp(width**2 / leaf.area_m2)
-        c = cn_array([leaf.psi0_rad], model, cn90=a.cn90, kp=kp, kv=a.kv,
-                     alpha_m_deg=a.alpha_m_deg)[0]
+        c = cn_array(
+            [leaf.psi0_rad], model, cn90=a.cn90, kp=kp, kv=a.kv, alpha_m_deg=a.alpha_m_deg
+        )[0]
         expected = 0.5 * a.rho_kg_m3 * leaf.area_m2 * leaf.lever_m * 6.0**2 * c
         assert s["wind_moment_nm"][j] == pytest.approx(expected, rel=1e-12)

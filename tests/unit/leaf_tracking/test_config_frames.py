@@ -8,16 +8,22 @@ from leaf_tracking.errors import TrackingError
 from leaf_tracking.frames import DroppedFrameDetector, to_gray
 from leaf_tracking.synthetic import render_markers
 
-GOOD = {"fps": 900, "defaults": {"radius_px": 5, "polarity": "bright"},
-        "markers": {"natural_tip": [10, 20], "natural_center": {"x": 30, "y": 40,
-                                                                 "polarity": "dark"}},
-        "calibration": {"stick": {"p1": [0, 0], "p2": [0, 100], "length_mm": 50},
-                        "origin_px": [5, 6], "axis_angle_deg": 90},
-        "tracking": {"min_contrast": 0.5}}
+GOOD = {
+    "fps": 900,
+    "defaults": {"radius_px": 5, "polarity": "bright"},
+    "markers": {"natural_tip": [10, 20], "natural_center": {"x": 30, "y": 40, "polarity": "dark"}},
+    "calibration": {
+        "stick": {"p1": [0, 0], "p2": [0, 100], "length_mm": 50},
+        "origin_px": [5, 6],
+        "axis_angle_deg": 90,
+    },
+    "tracking": {"min_contrast": 0.5},
+}
 
 
 def test_config_round_trip(tmp_path):
     import yaml
+
     p = tmp_path / "m.yaml"
     p.write_text(yaml.safe_dump(GOOD, sort_keys=False))
     cfg = load_config(p)
@@ -29,15 +35,18 @@ def test_config_round_trip(tmp_path):
     assert cfg.params.min_contrast == 0.5
 
 
-@pytest.mark.parametrize("patch, match", [
-    ({"markers": {"natural_tip": [1]}}, r"natural_tip=\[1\]: expected \[x, y\]"),
-    ({"markers": {"a": {"x": 1, "y": 2, "polarity": "grey"}}}, "polarity='grey'"),
-    ({"markers": {"a": {"x": 1, "y": 2, "radius_px": 0.2}}}, "radius_px=0.2 is outside"),
-    ({"colour": 1}, r"unknown keys \['colour'\]"),
-    ({"tracking": {"min_contrast": 3}}, "min_contrast=3 is outside"),
-    ({"calibration": {"mm_per_px": 0.1, "stick": {}}}, "either mm_per_px or stick"),
-    ({"fps": -1}, "fps=-1"),
-])
+@pytest.mark.parametrize(
+    "patch, match",
+    [
+        ({"markers": {"natural_tip": [1]}}, r"natural_tip=\[1\]: expected \[x, y\]"),
+        ({"markers": {"a": {"x": 1, "y": 2, "polarity": "grey"}}}, "polarity='grey'"),
+        ({"markers": {"a": {"x": 1, "y": 2, "radius_px": 0.2}}}, "radius_px=0.2 is outside"),
+        ({"colour": 1}, r"unknown keys \['colour'\]"),
+        ({"tracking": {"min_contrast": 3}}, "min_contrast=3 is outside"),
+        ({"calibration": {"mm_per_px": 0.1, "stick": {}}}, "either mm_per_px or stick"),
+        ({"fps": -1}, "fps=-1"),
+    ],
+)
 def test_config_errors_say_what(patch, match):
     with pytest.raises(TrackingError, match=match):
         config_from_dict({**GOOD, **patch})
@@ -45,8 +54,13 @@ def test_config_errors_say_what(patch, match):
 
 def test_marker_arg_and_missing_file(tmp_path):
     m = parse_marker_arg("natural_tip=412.5,180", 3.0, "bright")
-    assert (m.name, m.x_px, m.y_px, m.radius_px, m.polarity) == ("natural_tip", 412.5, 180.0,
-                                                                  3.0, "bright")
+    assert (m.name, m.x_px, m.y_px, m.radius_px, m.polarity) == (
+        "natural_tip",
+        412.5,
+        180.0,
+        3.0,
+        "bright",
+    )
     with pytest.raises(TrackingError, match="expected NAME=X,Y"):
         parse_marker_arg("natural_tip:1,2")
     with pytest.raises(TrackingError, match="cannot read"):
@@ -57,9 +71,9 @@ def test_to_gray_keeps_depth_and_converts_colour():
     g16 = np.arange(64 * 64, dtype=np.uint16).reshape(64, 64)
     assert to_gray(g16).dtype == np.uint16
     bgr = np.zeros((16, 16, 3), np.uint8)
-    bgr[..., 2] = 255                          # pure red in BGR
-    assert to_gray(bgr, "bgr")[0, 0] == 76     # 0.299 * 255
-    assert to_gray(bgr, "rgb")[0, 0] == 29     # read as blue: 0.114 * 255
+    bgr[..., 2] = 255  # pure red in BGR
+    assert to_gray(bgr, "bgr")[0, 0] == 76  # 0.299 * 255
+    assert to_gray(bgr, "rgb")[0, 0] == 29  # read as blue: 0.114 * 255
     with pytest.raises(TrackingError, match="3 or 4 channels"):
         to_gray(np.zeros((16, 16, 2), np.uint8))
 
@@ -78,8 +92,16 @@ def test_render_markers_centroid_is_the_truth():
     """The ground truth itself: the background-subtracted centroid of a rendered blob equals the
     requested centre within 0.01 px (supersampled edge, symmetric blur)."""
     for x, y, blur in ((50.3, 40.71, 0.0), (50.5, 40.25, 1.2)):
-        img = render_markers((100, 100), {"m": (x, y)}, 4.0, "bright", blur=blur,
-                             background=0.0, contrast=200.0, dtype=np.uint16).astype(float)
+        img = render_markers(
+            (100, 100),
+            {"m": (x, y)},
+            4.0,
+            "bright",
+            blur=blur,
+            background=0.0,
+            contrast=200.0,
+            dtype=np.uint16,
+        ).astype(float)
         yy, xx = np.mgrid[:100, :100]
         assert (img * xx).sum() / img.sum() == pytest.approx(x, abs=0.01)
         assert (img * yy).sum() / img.sum() == pytest.approx(y, abs=0.01)
@@ -106,5 +128,5 @@ def test_prefetch_keeps_order_reraises_and_stops_early():
             pass
     it = prefetch(frames(10_000), depth=4)
     next(it)
-    it.close()   # leaving the loop early
+    it.close()  # leaving the loop early
     assert not any(t.name == "frame-prefetch" for t in threading.enumerate())

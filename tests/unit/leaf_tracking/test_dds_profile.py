@@ -23,10 +23,12 @@ def test_set_only_when_nobody_chose():
     assert use_large_frame_profile(env) == profile_path()
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile_path())
     env = {}
-    assert use_large_frame_profile(env) is not None   # Fast DDS is the default RMW
-    for env in ({"FASTRTPS_DEFAULT_PROFILES_FILE": "/lab/mine.xml"},
-                {"FASTDDS_DEFAULT_PROFILES_FILE": "/lab/mine.xml"},
-                {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}):
+    assert use_large_frame_profile(env) is not None  # Fast DDS is the default RMW
+    for env in (
+        {"FASTRTPS_DEFAULT_PROFILES_FILE": "/lab/mine.xml"},
+        {"FASTDDS_DEFAULT_PROFILES_FILE": "/lab/mine.xml"},
+        {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
+    ):
         before = dict(env)
         assert use_large_frame_profile(env) is None and env == before
 

@@ -10,8 +10,14 @@ from leaf_tracking.calibration import Calibration
 from leaf_tracking.errors import TrackingError
 from leaf_tracking.kinematics import LeafKinematics, point_to_polyline
 
-NAMES = ("natural_tip", "natural_center", "natural_base",
-         "artificial_tip", "artificial_center", "artificial_base")
+NAMES = (
+    "natural_tip",
+    "natural_center",
+    "natural_base",
+    "artificial_tip",
+    "artificial_center",
+    "artificial_base",
+)
 
 
 def test_scale_origin_axis():
@@ -44,16 +50,21 @@ def _frame(pts):
 
 
 def test_leaf_quantities_and_separation():
-    cal = Calibration(0.1, (100.0, 300.0), 0.0)   # 0.1 mm/px, O at (100, 300)
+    cal = Calibration(0.1, (100.0, 300.0), 0.0)  # 0.1 mm/px, O at (100, 300)
     kin = LeafKinematics(NAMES, cal)
-    pts = {"natural_base": (120, 280), "natural_center": (200, 260), "natural_tip": (300, 250),
-           "artificial_base": (120, 300), "artificial_center": (200, 310),
-           "artificial_tip": (300, 262)}
+    pts = {
+        "natural_base": (120, 280),
+        "natural_center": (200, 260),
+        "natural_tip": (300, 250),
+        "artificial_base": (120, 300),
+        "artificial_center": (200, 310),
+        "artificial_tip": (300, 262),
+    }
     x, y = _frame(pts)
     poses, sep, ok = kin.compute(x, y, np.ones(6, bool))
     n = poses["natural"]
     assert n.valid
-    assert n.lamina_angle_rad == pytest.approx(math.atan2(30, 180), abs=1e-9)   # y up
+    assert n.lamina_angle_rad == pytest.approx(math.atan2(30, 180), abs=1e-9)  # y up
     assert n.x_c_m == pytest.approx(100 * 0.1e-3) and n.y_c_m == pytest.approx(40 * 0.1e-3)
     assert n.chord_angle_rad == pytest.approx(math.atan2(40, 100), abs=1e-9)
     assert n.deflection_m == 0.0

@@ -44,7 +44,7 @@ def test_fields_after_every_alignment(frame_id, encoding):
     assert (v.frame_id, v.encoding, v.height, v.width, v.step) == (frame_id, encoding, 3, 7, 14)
     assert (v.sec, v.nanosec, v.is_bigendian) == (-5, 999_999_999, 0)
     assert v.data.dtype == np.uint8 and v.data.tobytes() == data
-    assert not v.data.flags.writeable   # a view into the buffer, not a copy
+    assert not v.data.flags.writeable  # a view into the buffer, not a copy
 
 
 def test_big_endian_encapsulation():

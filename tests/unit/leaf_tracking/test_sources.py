@@ -20,8 +20,9 @@ def frames8(n=6, h=48, w=64):
 
 def write_cv2(path, fourcc, frames, colour=False):
     h, w = frames[0].shape[:2]
-    wr = cv2.VideoWriter(str(path), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30, (w, h),
-                         isColor=colour)
+    wr = cv2.VideoWriter(
+        str(path), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*fourcc), 30, (w, h), isColor=colour
+    )
     assert wr.isOpened()
     for f in frames:
         wr.write(f)
@@ -104,13 +105,16 @@ def test_not_a_video_and_no_video_stream(tmp_path):
         VideoSource(tmp_path / "missing.avi")
 
 
-@pytest.mark.parametrize("ext,params,dtype", [
-    ("tif", [cv2.IMWRITE_TIFF_COMPRESSION, 1], np.uint8),   # tifffile
-    ("tif", [cv2.IMWRITE_TIFF_COMPRESSION, 1], np.uint16),
-    ("tif", [], np.uint8),                                   # LZW: OpenCV
-    ("png", [], np.uint16),                                  # OpenCV in a pool
-    ("pgm", [], np.uint8),
-])
+@pytest.mark.parametrize(
+    "ext,params,dtype",
+    [
+        ("tif", [cv2.IMWRITE_TIFF_COMPRESSION, 1], np.uint8),  # tifffile
+        ("tif", [cv2.IMWRITE_TIFF_COMPRESSION, 1], np.uint16),
+        ("tif", [], np.uint8),  # LZW: OpenCV
+        ("png", [], np.uint16),  # OpenCV in a pool
+        ("pgm", [], np.uint8),
+    ],
+)
 def test_folders_give_every_file_exactly_in_numeric_order(tmp_path, ext, params, dtype):
     rng = np.random.default_rng(5)
     hi = 256 if dtype == np.uint8 else 4096

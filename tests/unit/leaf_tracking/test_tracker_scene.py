@@ -20,9 +20,10 @@ NAMES = names()
 
 def tracker(video, params=None, offset=(0.8, -0.6), radius=4.6):
     t0 = video.truth(0)
-    cfg = TrackerConfig(tuple(MarkerSpec(n, t0[n][0] + offset[0], t0[n][1] + offset[1],
-                                         radius) for n in NAMES),
-                        params=params or TrackingParams())
+    cfg = TrackerConfig(
+        tuple(MarkerSpec(n, t0[n][0] + offset[0], t0[n][1] + offset[1], radius) for n in NAMES),
+        params=params or TrackingParams(),
+    )
     return MarkerTracker(cfg)
 
 
@@ -47,7 +48,7 @@ def test_gap_leaves_no_valid_sample_on_another_marker(gap, start):
     tracker); afterwards no marker is valid on another's blob, and all are back within 10
     frames (this scene always shows all six)."""
     v = LeafVideo(noise=6.0, contrast=55.0, seed=gap + start)
-    tr = tracker(v, TrackingParams(min_snr=1.0))   # (so that this fails on identity alone)
+    tr = tracker(v, TrackingParams(min_snr=1.0))  # (so that this fails on identity alone)
     frames = [k for k in range(start + gap + 20) if not start <= k < start + gap]
     prev, wrong, back = None, 0, None
     for k in frames:
@@ -67,13 +68,19 @@ def test_gap_in_the_projects_synthetic_recording():
     shape = (480, 640)
     truths = {k: leaf_scene(k / 900.0) for k in range(200)}
     names_ = tuple(truths[0])
-    tr = MarkerTracker(TrackerConfig(tuple(MarkerSpec(n, round(truths[0][n][0], 1),
-                                                      round(truths[0][n][1], 1))
-                                           for n in names_)))
+    tr = MarkerTracker(
+        TrackerConfig(
+            tuple(
+                MarkerSpec(n, round(truths[0][n][0], 1), round(truths[0][n][1], 1)) for n in names_
+            )
+        )
+    )
     prev, wrong = None, 0
     for k in [k for k in range(200) if not 23 <= k <= 82]:
-        r = tr.step(render_markers(shape, truths[k], 4.0, "dark", 4.0, 1.0, 1.0, rng),
-                    gap=1 if prev is None else k - prev)
+        r = tr.step(
+            render_markers(shape, truths[k], 4.0, "dark", 4.0, 1.0, 1.0, rng),
+            gap=1 if prev is None else k - prev,
+        )
         prev = k
         ref = np.array([truths[k][n] for n in names_])
         e = np.hypot(r.x_px - ref[:, 0], r.y_px - ref[:, 1])
@@ -101,11 +108,14 @@ def test_first_frame_refuses_empty_background_and_says_why():
     # 45 px below the artificial lamina (empty background), and just above the natural strip
     # (5.5 px half-width) midway between two markers: a dark spot beside a bright strip
     (bx, by), (cx, cy) = t0["natural_base"], t0["natural_center"]
-    spots = {"empty": (t0["artificial_center"][0], t0["artificial_center"][1] + 45.0),
-             "beside": ((bx + cx) / 2, (by + cy) / 2 - 10.0)}
+    spots = {
+        "empty": (t0["artificial_center"][0], t0["artificial_center"][1] + 45.0),
+        "beside": ((bx + cx) / 2, (by + cy) / 2 - 10.0),
+    }
     for what, (x, y) in spots.items():
-        cfg = TrackerConfig((MarkerSpec("natural_center", x, y, 4.6),),
-                            params=TrackingParams(init_search_px=4.0))
+        cfg = TrackerConfig(
+            (MarkerSpec("natural_center", x, y, 4.6),), params=TrackingParams(init_search_px=4.0)
+        )
         with pytest.raises(TrackingError) as e:
             MarkerTracker(cfg).step(v.frame(0))
         msg = str(e.value)

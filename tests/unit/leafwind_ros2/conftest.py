@@ -18,7 +18,7 @@ def fake_prefix(tmp_path, monkeypatch):
     lib.mkdir(parents=True)
     for name in ("run_me", "other"):
         exe = lib / name
-        exe.write_text("#!/bin/sh\necho \"$0 $@\"\n")
+        exe.write_text('#!/bin/sh\necho "$0 $@"\n')
         exe.chmod(0o755)
     (lib / "data.txt").write_text("not executable")
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(prefix) + os.pathsep + str(tmp_path / "empty"))

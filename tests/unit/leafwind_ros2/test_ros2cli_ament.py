@@ -55,7 +55,8 @@ def test_bag_dispatches_to_the_recorder_cli(tmp_path, monkeypatch, capsys):
     from leafwind_ros2 import verb_bag
 
     (tmp_path / "fake_bag_cli.py").write_text(
-        "def main(argv):\n    print('got', argv)\n    return 3\n")
+        "def main(argv):\n    print('got', argv)\n    return 3\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setattr(verb_bag, "BAG_CLI", "fake_bag_cli")
     assert main(["bag", "play", "-r", "2", "my_bag"]) == 3
@@ -65,8 +66,24 @@ def test_bag_dispatches_to_the_recorder_cli(tmp_path, monkeypatch, capsys):
 def test_run_parser_keeps_everything_after_the_executable():
     from leafwind_ros2.main import build_parser
 
-    args = build_parser().parse_args(["run", "--prefix", "gdb -ex run --args", "alpha", "run_me",
-                                      "-h", "--prefix", "x", "--ros-args", "-p", "a:=1"])
+    args = build_parser().parse_args(
+        [
+            "run",
+            "--prefix",
+            "gdb -ex run --args",
+            "alpha",
+            "run_me",
+            "-h",
+            "--prefix",
+            "x",
+            "--ros-args",
+            "-p",
+            "a:=1",
+        ]
+    )
     assert (args.prefix, args.package_name, args.executable_name) == (
-        "gdb -ex run --args", "alpha", "run_me")
+        "gdb -ex run --args",
+        "alpha",
+        "run_me",
+    )
     assert args.argv == ["-h", "--prefix", "x", "--ros-args", "-p", "a:=1"]

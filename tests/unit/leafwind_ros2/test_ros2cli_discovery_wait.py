@@ -44,8 +44,10 @@ class ScriptedGraph:
     def get_publishers_info_by_topic(self, name, no_mangle=False):
         if name == "ros_discovery_info":
             return [Endpoint(UNKNOWN) for _ in self._answered()]
-        return [Endpoint(f"hb{i}" if self.clock.t >= self.named_at[i] else UNKNOWN)
-                for i in self._answered()]
+        return [
+            Endpoint(f"hb{i}" if self.clock.t >= self.named_at[i] else UNKNOWN)
+            for i in self._answered()
+        ]
 
     def get_subscriptions_info_by_topic(self, name, no_mangle=False):
         return []
@@ -99,5 +101,7 @@ def test_the_bound_ends_the_wait_with_a_warning(clock, monkeypatch, capsys):
     assert not done and nodes == 1
     assert 3.0 <= t < 3.2
     err = capsys.readouterr().err
-    assert err.startswith("WARNING: discovery was still incomplete after 3 s (1 of 2 "
-                          "participants on this machine seen")
+    assert err.startswith(
+        "WARNING: discovery was still incomplete after 3 s (1 of 2 "
+        "participants on this machine seen"
+    )

@@ -55,44 +55,78 @@ def test_defaults_overrides_and_command_lines(fake_prefix, tmp_path):
     assert a.label == "run_me"
     # launch_ros's order: args, --ros-args, name, namespace, parameters in their order (the
     # name/value ones in a file keyed by the node's full name), remappings
-    assert a.cmd[:9] == [str(lib / "run_me"), "--label", "T1", "-x y", "--ros-args", "-r",
-                         "__node:=hb_a", "-r", "__ns:=/rig"]
+    assert a.cmd[:9] == [
+        str(lib / "run_me"),
+        "--label",
+        "T1",
+        "-x y",
+        "--ros-args",
+        "-r",
+        "__node:=hb_a",
+        "-r",
+        "__ns:=/rig",
+    ]
     assert a.cmd[9] == "--params-file" and a.cmd[11:] == [
-        "--params-file", f"{tmp_path}/params.yaml", "-r", "/heartbeat:=/rig/beat"]
+        "--params-file",
+        f"{tmp_path}/params.yaml",
+        "-r",
+        "/heartbeat:=/rig/beat",
+    ]
     written = yaml.safe_load(Path(a.cmd[10]).read_text())
-    assert written == {"/rig/hb_a": {"ros__parameters": {
-        "rate_hz": 7.5, "gains": [1.0, 2.5], "flag": True, "limits": {"max": 3}}}}
+    assert written == {
+        "/rig/hb_a": {
+            "ros__parameters": {
+                "rate_hz": 7.5,
+                "gains": [1.0, 2.5],
+                "flag": True,
+                "limits": {"max": 3},
+            }
+        }
+    }
     assert desc.temp_files == [a.cmd[10]]
     desc.remove_temp_files()
     assert not Path(a.cmd[10]).exists()
     assert (b.label, b.cmd, b.respawn, b.respawn_delay) == (
-        "second", [str(lib / "other"), "--ros-args"], True, 0.5)
+        "second",
+        [str(lib / "other"), "--ros-args"],
+        True,
+        0.5,
+    )
     assert (say.label, say.cmd, say.shutdown_on_exit) == ("say", ["echo", "T1"], True)
 
 
-@pytest.mark.parametrize("cmd, expected", [
-    ("echo $(var ns) started", ["echo", "rig", "started"]),
-    ("echo x$(var ns)/y 'a b' c", ["echo", "xrig/y", "a b", "c"]),
-    ("$(var ns)$(var ns) 'q'", ["rigrig", "q"]),
-    ("echo $(var two)", ["echo", "a b"]),  # a substitution's value is never split
-])
+@pytest.mark.parametrize(
+    "cmd, expected",
+    [
+        ("echo $(var ns) started", ["echo", "rig", "started"]),
+        ("echo x$(var ns)/y 'a b' c", ["echo", "xrig/y", "a b", "c"]),
+        ("$(var ns)$(var ns) 'q'", ["rigrig", "q"]),
+        ("echo $(var two)", ["echo", "a b"]),  # a substitution's value is never split
+    ],
+)
 def test_command_lines_split_as_the_real_launch(tmp_path, cmd, expected):
-    path = write(tmp_path, f"""\
+    path = write(
+        tmp_path,
+        f"""\
         launch:
         - arg: {{name: ns, default: rig}}
         - let: {{name: two, value: a b}}
         - executable: {{cmd: "{cmd}"}}
-        """)
+        """,
+    )
     assert launch_file.load(path, {}).processes[0].cmd == expected
 
 
 def test_a_quote_around_a_substitution_fails_as_in_the_real_launch(tmp_path):
     # docs/ros2cli.md used to show this; the real launch says "No closing quotation"
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         launch:
         - arg: {name: ns, default: rig}
         - executable: {cmd: "echo '$(var ns) started'"}
-        """)
+        """,
+    )
     with pytest.raises(CliError, match="No closing quotation"):
         launch_file.load(path, {})
 
@@ -101,7 +135,9 @@ def test_parameter_order_decides_as_in_the_real_launch(fake_prefix, tmp_path):
     """Files and name/value parameters in their order: a later `from:` file wins over an
     earlier value (the real launch passes both as --params-file, and rcl keeps the last)."""
     (tmp_path / "p.yaml").write_text("/**:\n  ros__parameters: {rate_hz: 9.0}\n")
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         launch:
         - node:
             pkg: alpha
@@ -111,7 +147,8 @@ def test_parameter_order_decides_as_in_the_real_launch(fake_prefix, tmp_path):
             - {name: label, value: ""}
             - {from: $(dirname)/p.yaml}
             - {name: late, value: "[a, b]"}
-        """)
+        """,
+    )
     desc = launch_file.load(path, {})
     cmd = desc.processes[0].cmd
     files = [cmd[i + 1] for i, a in enumerate(cmd) if a == "--params-file"]
@@ -124,11 +161,14 @@ def test_parameter_order_decides_as_in_the_real_launch(fake_prefix, tmp_path):
 
 
 def test_stop_timeouts_from_launch_configurations(tmp_path):
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         launch:
         - arg: {name: sigterm_timeout, default: "30"}
         - executable: {cmd: "true"}
-        """)
+        """,
+    )
     desc = launch_file.load(path, {})
     assert (desc.sigterm_timeout, desc.sigkill_timeout) == (30.0, 5.0)
     assert launch_file.load(path, {"sigkill_timeout": "2.5"}).sigkill_timeout == 2.5
@@ -141,12 +181,16 @@ def test_missing_required_argument_is_a_clear_error(fake_prefix, tmp_path):
     (tmp_path / "params.yaml").write_text("")
     with pytest.raises(CliError) as info:
         launch_file.load(path, {})
-    assert str(info.value) == (f"In '{path}', arg: Required launch argument 'tag' (description: "
-                               "'no description given') was not provided: pass tag:=<value>")
+    assert str(info.value) == (
+        f"In '{path}', arg: Required launch argument 'tag' (description: "
+        "'no description given') was not provided: pass tag:=<value>"
+    )
 
 
 def test_group_namespace_scope_and_conditions(fake_prefix, tmp_path):
-    path = write(tmp_path, """\
+    path = write(
+        tmp_path,
+        """\
         launch:
         - arg: {name: use_b, default: "false"}
         - let: {name: who, value: outer}
@@ -156,7 +200,8 @@ def test_group_namespace_scope_and_conditions(fake_prefix, tmp_path):
             - node: {pkg: alpha, exec: run_me, name: $(var who)}
             - node: {pkg: alpha, exec: other, if: $(var use_b)}
         - node: {pkg: alpha, exec: run_me, name: $(var who), unless: $(var use_b)}
-        """)
+        """,
+    )
     first, last = launch_file.load(path, {}).processes
     assert first.cmd[1:] == ["--ros-args", "-r", "__node:=inner", "-r", "__ns:=/left"]
     assert last.cmd[1:] == ["--ros-args", "-r", "__node:=outer"]
@@ -164,34 +209,50 @@ def test_group_namespace_scope_and_conditions(fake_prefix, tmp_path):
 
 
 def test_include_passes_arguments(fake_prefix, tmp_path):
-    write(tmp_path, """\
+    write(
+        tmp_path,
+        """\
         launch:
         - arg: {name: who}
         - node: {pkg: alpha, exec: run_me, name: $(var who)}
-        """, "child.launch.yaml")
-    path = write(tmp_path, """\
+        """,
+        "child.launch.yaml",
+    )
+    path = write(
+        tmp_path,
+        """\
         launch:
         - include:
             file: $(dirname)/child.launch.yaml
             arg: [{name: who, value: from_parent}]
-        """)
+        """,
+    )
     (proc,) = launch_file.load(path, {}).processes
     assert proc.cmd[-1] == "__node:=from_parent"
 
 
-@pytest.mark.parametrize("text, fragment", [
-    ("launch:\n- node: {pkg: alpha, exec: run_me, nmae: x}\n",
-     "unexpected key(s) ['nmae'] in 'node'"),
-    ("launch:\n- nodes: {pkg: alpha}\n", "unknown launch entity 'nodes'"),
-    ("launch:\n- node: {pkg: alpha, exec: nope}\n", "its executables are: other, run_me"),
-    ("launch:\n- node: {exec: run_me}\n", "'node' needs 'pkg'"),
-    ("nodes: []\n", "one top-level key 'launch'"),
-    ("launch:\n- node: {pkg: alpha, exec: run_me, respawn: maybe}\n",
-     "'node.respawn' = 'maybe' is not a boolean"),
-    ("launch:\n- node: {pkg: alpha, exec: run_me, param: [{name: x}]}\n",
-     "a node param is {name, value}"),
-    ("launch: [\n", "not valid YAML"),
-])
+@pytest.mark.parametrize(
+    "text, fragment",
+    [
+        (
+            "launch:\n- node: {pkg: alpha, exec: run_me, nmae: x}\n",
+            "unexpected key(s) ['nmae'] in 'node'",
+        ),
+        ("launch:\n- nodes: {pkg: alpha}\n", "unknown launch entity 'nodes'"),
+        ("launch:\n- node: {pkg: alpha, exec: nope}\n", "its executables are: other, run_me"),
+        ("launch:\n- node: {exec: run_me}\n", "'node' needs 'pkg'"),
+        ("nodes: []\n", "one top-level key 'launch'"),
+        (
+            "launch:\n- node: {pkg: alpha, exec: run_me, respawn: maybe}\n",
+            "'node.respawn' = 'maybe' is not a boolean",
+        ),
+        (
+            "launch:\n- node: {pkg: alpha, exec: run_me, param: [{name: x}]}\n",
+            "a node param is {name, value}",
+        ),
+        ("launch: [\n", "not valid YAML"),
+    ],
+)
 def test_bad_files_are_named(fake_prefix, tmp_path, text, fragment):
     path = write(tmp_path, text)
     with pytest.raises(CliError) as info:
@@ -218,7 +279,8 @@ def test_launch_arguments_and_show_args(fake_prefix, tmp_path, capsys):
         "Arguments (pass arguments as '<name>:=<value>'):\n\n"
         "    'rate':\n        heartbeat rate [Hz]\n        (default: '4.0')\n\n"
         "    'ns':\n        no description given\n        (default: 'rig')\n\n"
-        "    'tag':\n        no description given")
+        "    'tag':\n        no description given"
+    )
     # PKG FILE form: found in share/<pkg>/**.
     (fake_prefix / "share" / "alpha" / "launch" / "two.launch.yaml").write_text(TWO_NODES)
     assert main(["launch", "-p", "alpha", "two.launch.yaml", "tag:=Z"]) == 0

@@ -45,38 +45,43 @@ def test_the_two_values_of_the_issue_are_refused():
     # `{data: abc}` on Float64 used to publish 1.5e-323; `{speed_mps: fast}` aborted (134).
     assert refusal(Float64, "{data: abc}") == (
         "Failed to populate field: could not convert string to float: 'abc' "
-        "(field 'data' is float64, got 'abc')")
+        "(field 'data' is float64, got 'abc')"
+    )
     with pytest.raises(CliError) as info:
         build_request(SetWind, "{speed_mps: fast}")
     assert str(info.value).startswith(
         "Failed to populate field: could not convert string to float: 'fast' "
-        "(field 'speed_mps' is float64")
+        "(field 'speed_mps' is float64"
+    )
 
 
 def test_lossless_conversions_the_real_tool_makes_are_kept():
-    assert fill(Float64, "{data: 1}")[0].data == 1.0            # int for a float
+    assert fill(Float64, "{data: 1}")[0].data == 1.0  # int for a float
     assert type(fill(Float64, "{data: 1}")[0].data) is float
-    assert fill(Float64, "{data: '2.5'}")[0].data == 2.5        # float('2.5')
-    assert np.isnan(fill(Float64, "{data: .nan}")[0].data)      # the README's SetWind call
-    assert fill(UInt8, "{data: '7'}")[0].data == 7              # int('7')
-    assert fill(UInt8, "{data: 7.0}")[0].data == 7              # integral float
-    assert fill(String, "{data: 5}")[0].data == "5"             # str(5)
+    assert fill(Float64, "{data: '2.5'}")[0].data == 2.5  # float('2.5')
+    assert np.isnan(fill(Float64, "{data: .nan}")[0].data)  # the README's SetWind call
+    assert fill(UInt8, "{data: '7'}")[0].data == 7  # int('7')
+    assert fill(UInt8, "{data: 7.0}")[0].data == 7  # integral float
+    assert fill(String, "{data: 5}")[0].data == "5"  # str(5)
     assert fill(Byte, "{data: 255}")[0].data == b"\xff"
 
 
-@pytest.mark.parametrize(("cls", "text", "reason"), [
-    (UInt8, "{data: 300}", "out of range: uint8 holds 0 .. 255"),
-    (UInt8, "{data: -1}", "out of range: uint8 holds 0 .. 255"),
-    (UInt8, "{data: 1.5}", "expected an integer (a fraction would be cut off)"),
-    (UInt8, "{data: fast}", "invalid literal for int() with base 10: 'fast'"),
-    (UInt8, "{data: true}", "expected an integer"),
-    (Float32, "{data: 1.0e+39}", "out of range: float32 holds at most"),
-    (Float64, "{data: [1, 2]}", "expected a number"),
-    (Float64, "{data: true}", "expected a number"),
-    (String, "{data: [a]}", "expected a string"),
-    (String, "{data: null}", "expected a string"),
-    (Byte, "{data: 256}", "expected one byte"),
-])
+@pytest.mark.parametrize(
+    ("cls", "text", "reason"),
+    [
+        (UInt8, "{data: 300}", "out of range: uint8 holds 0 .. 255"),
+        (UInt8, "{data: -1}", "out of range: uint8 holds 0 .. 255"),
+        (UInt8, "{data: 1.5}", "expected an integer (a fraction would be cut off)"),
+        (UInt8, "{data: fast}", "invalid literal for int() with base 10: 'fast'"),
+        (UInt8, "{data: true}", "expected an integer"),
+        (Float32, "{data: 1.0e+39}", "out of range: float32 holds at most"),
+        (Float64, "{data: [1, 2]}", "expected a number"),
+        (Float64, "{data: true}", "expected a number"),
+        (String, "{data: [a]}", "expected a string"),
+        (String, "{data: null}", "expected a string"),
+        (Byte, "{data: 256}", "expected one byte"),
+    ],
+)
 def test_wrong_scalars_are_refused_with_the_field_and_value(cls, text, reason):
     message = refusal(cls, text)
     assert reason in message
@@ -94,13 +99,15 @@ def test_bool_field_refuses_text_that_bool_would_turn_true():
 def test_nested_paths_and_unknown_fields_are_named():
     assert refusal(Header, "{stamp: {sec: x}}") == (
         "Failed to populate field: invalid literal for int() with base 10: 'x' "
-        "(field 'stamp.sec' is int32, got 'x')")
+        "(field 'stamp.sec' is int32, got 'x')"
+    )
     message = refusal(Header, "{stmp: 1}")
     assert message.startswith("Failed to populate field: 'Header' object has no attribute 'stmp'")
     assert "the fields of std_msgs/msg/Header are: stamp, frame_id" in message
     assert "must be a YAML mapping, not int" in refusal(Header, "{stamp: 5}")
     assert "field 'markers[1].scale.x' is float64, got 'big'" in refusal(
-        MarkerArray, "{markers: [{id: 1}, {scale: {x: big}}]}")
+        MarkerArray, "{markers: [{id: 1}, {scale: {x: big}}]}"
+    )
 
 
 def test_arrays_keep_the_container_and_check_length_and_elements():
@@ -144,6 +151,16 @@ def test_pub_values_must_be_a_mapping_and_valid_yaml():
 
 def test_type_names_are_spelled_as_in_msg_files():
     names = [type_name_of(t) for t in CameraInfo.SLOT_TYPES]
-    assert names == ["std_msgs/msg/Header", "uint32", "uint32", "string", "float64[]",
-                     "float64[9]", "float64[9]", "float64[12]", "uint32", "uint32",
-                     "sensor_msgs/msg/RegionOfInterest"]
+    assert names == [
+        "std_msgs/msg/Header",
+        "uint32",
+        "uint32",
+        "string",
+        "float64[]",
+        "float64[9]",
+        "float64[9]",
+        "float64[12]",
+        "uint32",
+        "uint32",
+        "sensor_msgs/msg/RegionOfInterest",
+    ]

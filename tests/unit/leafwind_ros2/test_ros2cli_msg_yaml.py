@@ -14,8 +14,17 @@ def test_nested_message_with_array_of_messages():
     msg.header.stamp.sec = 5
     msg.header.stamp.nanosec = 250
     msg.header.frame_id = "cam0"
-    msg.markers = [Marker(name="natural_tip", x_px=10.5, y_px=0.1, x_mm=float("nan"),
-                          y_mm=-1e-06, quality=0.25, valid=True)]
+    msg.markers = [
+        Marker(
+            name="natural_tip",
+            x_px=10.5,
+            y_px=0.1,
+            x_mm=float("nan"),
+            y_mm=-1e-06,
+            quality=0.25,
+            valid=True,
+        )
+    ]
     assert to_yaml(msg) == (
         "header:\n"
         "  stamp:\n"
@@ -31,30 +40,32 @@ def test_nested_message_with_array_of_messages():
         "  x_mm: .nan\n"
         "  y_mm: -1.0e-06\n"
         "  quality: 0.25\n"
-        "  valid: true\n")
+        "  valid: true\n"
+    )
 
 
 def test_uint8_arrays_print_as_ints_and_strings_are_quoted_when_needed():
     img = Image(height=1, width=3, encoding="mono8", step=3, data=bytes([0, 7, 255]))
     assert to_yaml(img).endswith(
-        "height: 1\nwidth: 3\nencoding: mono8\nis_bigendian: 0\nstep: 3\n"
-        "data:\n- 0\n- 7\n- 255\n")
+        "height: 1\nwidth: 3\nencoding: mono8\nis_bigendian: 0\nstep: 3\ndata:\n- 0\n- 7\n- 255\n"
+    )
     assert to_yaml(String(data="yes")) == "data: 'yes'\n"  # would read back as a bool
     assert to_yaml(String(data="a: b")) == "data: 'a: b'\n"
     assert to_yaml(String(data="")) == "data: ''\n"
     # byte[] holds bytes objects: printed as characters, like rosidl_runtime_py does.
-    assert to_yaml(ByteMultiArray(data=[b"A", b"\x01"])).endswith(
-        "data:\n- A\n- \"\\x01\"\n")
+    assert to_yaml(ByteMultiArray(data=[b"A", b"\x01"])).endswith('data:\n- A\n- "\\x01"\n')
 
 
 def test_float_sequences_fixed_arrays_and_empty_lists():
-    js = JointState(name=["natural_leaf", "artificial_leaf"], position=[0.1, 1e17],
-                    velocity=[-2.0, 3.0])
+    js = JointState(
+        name=["natural_leaf", "artificial_leaf"], position=[0.1, 1e17], velocity=[-2.0, 3.0]
+    )
     assert to_yaml(js).endswith(
         "name:\n- natural_leaf\n- artificial_leaf\n"
         "position:\n- 0.1\n- 1.0e+17\n"
         "velocity:\n- -2.0\n- 3.0\n"
-        "effort: []\n")
+        "effort: []\n"
+    )
     info = CameraInfo()
     info.k = np.arange(9, dtype=float)  # double[9]: a numpy array in rclpy
     text = to_yaml(info)
@@ -88,6 +99,7 @@ def test_field_selection():
 
     from leafwind_ros2.errors import CliError
 
-    with pytest.raises(CliError, match="header has no field 'stmp'; valid fields there: "
-                                       "stamp, frame_id"):
+    with pytest.raises(
+        CliError, match="header has no field 'stmp'; valid fields there: stamp, frame_id"
+    ):
         select_field(hb, "header.stmp")

@@ -9,5 +9,12 @@ from leaf_bag.metadata import BagMetadata, FileInfo, TopicInfo
 from leaf_bag.reader import BagMessage, BagReader
 from leaf_bag.writer import BagWriter
 
-__all__ = ["BagError", "BagMetadata", "BagMessage", "BagReader", "BagWriter", "FileInfo",
-           "TopicInfo"]
+__all__ = [
+    "BagError",
+    "BagMetadata",
+    "BagMessage",
+    "BagReader",
+    "BagWriter",
+    "FileInfo",
+    "TopicInfo",
+]

@@ -24,13 +24,24 @@ from leaf_bag.errors import BagError
 from leaf_common.node.params import declare_params
 from leaf_common.node.spec import Param, ParamTable
 
-_POLICIES = {"history": HistoryPolicy, "reliability": ReliabilityPolicy,
-             "durability": DurabilityPolicy, "liveliness": LivelinessPolicy}
+_POLICIES = {
+    "history": HistoryPolicy,
+    "reliability": ReliabilityPolicy,
+    "durability": DurabilityPolicy,
+    "liveliness": LivelinessPolicy,
+}
 _NAMES = {  # rclpy enum member name -> rosbag2 short key
-    "SYSTEM_DEFAULT": "system_default", "KEEP_LAST": "keep_last", "KEEP_ALL": "keep_all",
-    "UNKNOWN": "unknown", "RELIABLE": "reliable", "BEST_EFFORT": "best_effort",
-    "BEST_AVAILABLE": "best_available", "TRANSIENT_LOCAL": "transient_local",
-    "VOLATILE": "volatile", "AUTOMATIC": "automatic", "MANUAL_BY_TOPIC": "manual_by_topic",
+    "SYSTEM_DEFAULT": "system_default",
+    "KEEP_LAST": "keep_last",
+    "KEEP_ALL": "keep_all",
+    "UNKNOWN": "unknown",
+    "RELIABLE": "reliable",
+    "BEST_EFFORT": "best_effort",
+    "BEST_AVAILABLE": "best_available",
+    "TRANSIENT_LOCAL": "transient_local",
+    "VOLATILE": "volatile",
+    "AUTOMATIC": "automatic",
+    "MANUAL_BY_TOPIC": "manual_by_topic",
 }
 
 
@@ -46,8 +57,10 @@ def message_class(type_name: str) -> Any:
         module = importlib.import_module(f"{pkg}.{kind}")
         return getattr(module, name)
     except (ImportError, AttributeError):
-        raise BagError(f"message type {type_name!r} is not installed (no Python module "
-                       f"{pkg}.{kind} with {name})") from None
+        raise BagError(
+            f"message type {type_name!r} is not installed (no Python module "
+            f"{pkg}.{kind} with {name})"
+        ) from None
 
 
 def profile_to_dict(profile: QoSProfile) -> dict[str, Any]:
@@ -89,9 +102,17 @@ def declare_options(node: Node, opts: Options, verb: str, skip: tuple[str, ...] 
     default is the parsed command-line value, so ``--ros-args -p name:=value`` overrides it
     and a misspelt ``-p`` key is refused; returns the result."""
     fields = dataclasses.asdict(opts)
-    table = ParamTable(node.get_name(), {
-        key: Param(default, f"ros2 bag {verb} option {key}",
-                   kind="str[]" if isinstance(default, list) and not default else "")
-        for key, default in fields.items() if key not in skip})
+    table = ParamTable(
+        node.get_name(),
+        {
+            key: Param(
+                default,
+                f"ros2 bag {verb} option {key}",
+                kind="str[]" if isinstance(default, list) and not default else "",
+            )
+            for key, default in fields.items()
+            if key not in skip
+        },
+    )
     params = declare_params(node, table)
     return type(opts)(**{k: (v if k in skip else params[k]) for k, v in fields.items()})

@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if ns.verb == "info":
             from leaf_bag.info import info_and_warnings
+
             text, warnings = info_and_warnings(ns.bag_path, topic_names_only=ns.topic_name)
             print(text)
             for w in warnings:
@@ -52,14 +53,17 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if ns.verb == "reindex":
             from leaf_bag.reindex import reindex
+
             print(reindex(ns.bag_path).text())
             return 0
         if ns.verb == "record":
             opts = options.record_options(ns)
             from leaf_bag.recorder_node import run_recorder
+
             return run_recorder(opts, ros_args)
         opts = options.play_options(ns)
         from leaf_bag.player_node import run_player
+
         return run_player(opts, ros_args)
     except BagError as exc:
         print(f"ros2 bag {ns.verb}: error: {exc}", file=sys.stderr)

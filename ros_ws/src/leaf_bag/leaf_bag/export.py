@@ -93,8 +93,13 @@ def _csv_name(topic: str) -> str:
     return topic.strip("/").replace("/", "__") + ".csv"
 
 
-def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os.PathLike,
-               arrays: str = "flatten", progress: bool = True) -> list[Path]:
+def export_csv(
+    bag_path: str | os.PathLike,
+    topics: list[str],
+    out_dir: str | os.PathLike,
+    arrays: str = "flatten",
+    progress: bool = True,
+) -> list[Path]:
     """Write ``<out_dir>/<topic>.csv`` for each topic; returns the files written.
 
     BagError when a topic is absent, has no ``ros2msg`` schema, or a CSV file already exists.
@@ -113,14 +118,16 @@ def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os
         if topic is None:
             raise BagError(f"{bag_path}: no topic {name!r} (topics: {sorted(reader.topics)})")
         if topic.schema_encoding != "ros2msg":
-            raise BagError(f"{bag_path}: topic {name} has no ros2msg schema (encoding "
-                           f"{topic.schema_encoding!r}); cannot decode it")
-        schema = Schema(id=i, name=topic.type, encoding="ros2msg",
-                        data=topic.schema_text.encode())
+            raise BagError(
+                f"{bag_path}: topic {name} has no ros2msg schema (encoding "
+                f"{topic.schema_encoding!r}); cannot decode it"
+            )
+        schema = Schema(id=i, name=topic.type, encoding="ros2msg", data=topic.schema_text.encode())
         decoders[name] = factory.decoder_for(topic.serialization_format, schema)
         if decoders[name] is None:
-            raise BagError(f"{bag_path}: topic {name}: no decoder for "
-                           f"{topic.serialization_format!r}")
+            raise BagError(
+                f"{bag_path}: topic {name}: no decoder for {topic.serialization_format!r}"
+            )
         target = out / _csv_name(name)
         if target.exists():
             raise BagError(f"{target}: already exists (nothing is overwritten)")
@@ -147,8 +154,9 @@ def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os
         try:
             for name in selected:
                 fh = files.enter_context(atomic_open(out / _csv_name(name), "x", newline=""))
-                writers[name] = csv.DictWriter(fh, fieldnames=list(columns[name]) or
-                                               ["log_time_ns", "publish_time_ns"])
+                writers[name] = csv.DictWriter(
+                    fh, fieldnames=list(columns[name]) or ["log_time_ns", "publish_time_ns"]
+                )
                 writers[name].writeheader()
             for topic, row in rows():
                 writers[topic].writerow(row)
@@ -159,4 +167,5 @@ def export_csv(bag_path: str | os.PathLike, topics: list[str], out_dir: str | os
 
 def _progress(total: int, enabled: bool):
     from tqdm import tqdm
+
     return tqdm(total=total, unit="msg", desc="export", disable=not enabled)

@@ -19,8 +19,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("bag", help="bag directory or .mcap file")
     p.add_argument("--topics", nargs="+", default=[], help="topics (default: all with data)")
     p.add_argument("-o", "--output", required=True, help="output directory for <topic>.csv")
-    p.add_argument("--arrays", choices=ARRAY_MODES, default="flatten",
-                   help="arrays as name[i] columns, one row per element, or a JSON cell")
+    p.add_argument(
+        "--arrays",
+        choices=ARRAY_MODES,
+        default="flatten",
+        help="arrays as name[i] columns, one row per element, or a JSON cell",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     ns = p.parse_args(sys.argv[1:] if argv is None else argv)
     try:

@@ -27,8 +27,10 @@ def _seconds(ns: int) -> str:
 def format_time_point(ns: int) -> str:
     """``Nov 28 2018 18:02:18.600000000 (1543456938.600000000)`` in local time."""
     tm = time.localtime(ns // 1_000_000_000)
-    return (f"{time.strftime('%b %e %Y', tm)} {time.strftime('%H:%M:%S', tm)}"
-            f".{ns % 1_000_000_000:09d} ({_seconds(ns)})")
+    return (
+        f"{time.strftime('%b %e %Y', tm)} {time.strftime('%H:%M:%S', tm)}"
+        f".{ns % 1_000_000_000:09d} ({_seconds(ns)})"
+    )
 
 
 def _lines(label: str, items: list[str]) -> list[str]:
@@ -51,14 +53,21 @@ def format_info(meta: BagMetadata, bag_size: int) -> str:
     out.append(f"Start:             {format_time_point(start)}")
     out.append(f"End:               {format_time_point(start + meta.duration_ns)}")
     out.append(f"Messages:          {sum(t.message_count for t in topics)}")
-    out += _lines("Topic information: ", [
-        f"Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | "
-        f"Serialization Format: {t.serialization_format}" for t in topics])
+    out += _lines(
+        "Topic information: ",
+        [
+            f"Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | "
+            f"Serialization Format: {t.serialization_format}"
+            for t in topics
+        ],
+    )
     out.append(f"Service:           {len(services)}")
     service_lines = [
-        f"Service: {t.name[:-len(SERVICE_EVENT_SUFFIX)]} | Type: "
+        f"Service: {t.name[: -len(SERVICE_EVENT_SUFFIX)]} | Type: "
         f"{t.type.removesuffix('_Event')} | Event Count: {t.message_count} | "
-        f"Serialization Format: {t.serialization_format}" for t in services]
+        f"Serialization Format: {t.serialization_format}"
+        for t in services
+    ]
     label = "Service information: "
     if service_lines:
         out.append(label + service_lines[0])
@@ -79,6 +88,7 @@ def info_and_warnings(path: str, topic_names_only: bool = False) -> tuple[str, l
     reader = BagReader(path)
     warnings = list(reader.problems)
     if topic_names_only:
-        return "\n".join(t.name for t in reader.metadata.topics
-                          if not t.name.endswith(SERVICE_EVENT_SUFFIX)), warnings
+        return "\n".join(
+            t.name for t in reader.metadata.topics if not t.name.endswith(SERVICE_EVENT_SUFFIX)
+        ), warnings
     return format_info(reader.metadata, reader.size_bytes), warnings

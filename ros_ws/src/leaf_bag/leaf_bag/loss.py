@@ -56,8 +56,11 @@ class TopicLoss:
         self._streams.clear()
 
     def as_dict(self) -> dict[str, int]:
-        return {"received": self.received, "sequence_gaps": self.sequence_gaps,
-                "middleware_lost": self.middleware_lost}
+        return {
+            "received": self.received,
+            "sequence_gaps": self.sequence_gaps,
+            "middleware_lost": self.middleware_lost,
+        }
 
 
 def to_custom_data(losses: dict[str, TopicLoss]) -> str:

@@ -37,13 +37,18 @@ class TopicInfo:
     schema_text: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        return {"topic_metadata": {
-            "name": self.name, "type": self.type,
-            "serialization_format": self.serialization_format,
-            "offered_qos_profiles": [{k: p[k] for k in qos.KEYS}
-                                     for p in self.offered_qos_profiles],
-            "type_description_hash": self.type_description_hash,
-        }, "message_count": self.message_count}
+        return {
+            "topic_metadata": {
+                "name": self.name,
+                "type": self.type,
+                "serialization_format": self.serialization_format,
+                "offered_qos_profiles": [
+                    {k: p[k] for k in qos.KEYS} for p in self.offered_qos_profiles
+                ],
+                "type_description_hash": self.type_description_hash,
+            },
+            "message_count": self.message_count,
+        }
 
 
 @dataclass
@@ -54,10 +59,12 @@ class FileInfo:
     message_count: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return {"path": self.path,
-                "starting_time": {"nanoseconds_since_epoch": self.starting_time_ns},
-                "duration": {"nanoseconds": self.duration_ns},
-                "message_count": self.message_count}
+        return {
+            "path": self.path,
+            "starting_time": {"nanoseconds_since_epoch": self.starting_time_ns},
+            "duration": {"nanoseconds": self.duration_ns},
+            "message_count": self.message_count,
+        }
 
 
 @dataclass
@@ -109,26 +116,36 @@ class BagMetadata:
             topics = []
             for i, entry in enumerate(data.get("topics_with_message_count") or []):
                 tm = entry["topic_metadata"]
-                topics.append(TopicInfo(
-                    name=tm["name"], type=tm["type"],
-                    serialization_format=tm.get("serialization_format", "cdr"),
-                    offered_qos_profiles=qos.parse_profiles(
-                        tm.get("offered_qos_profiles"),
-                        f"{where}: topic #{i} {tm['name']} offered_qos_profiles"),
-                    type_description_hash=tm.get("type_description_hash") or "",
-                    message_count=int(entry.get("message_count", 0))))
-            files = [FileInfo(path=f["path"],
-                              starting_time_ns=int(f["starting_time"]["nanoseconds_since_epoch"]),
-                              duration_ns=int(f["duration"]["nanoseconds"]),
-                              message_count=int(f.get("message_count", 0)))
-                     for f in data.get("files") or []]
+                topics.append(
+                    TopicInfo(
+                        name=tm["name"],
+                        type=tm["type"],
+                        serialization_format=tm.get("serialization_format", "cdr"),
+                        offered_qos_profiles=qos.parse_profiles(
+                            tm.get("offered_qos_profiles"),
+                            f"{where}: topic #{i} {tm['name']} offered_qos_profiles",
+                        ),
+                        type_description_hash=tm.get("type_description_hash") or "",
+                        message_count=int(entry.get("message_count", 0)),
+                    )
+                )
+            files = [
+                FileInfo(
+                    path=f["path"],
+                    starting_time_ns=int(f["starting_time"]["nanoseconds_since_epoch"]),
+                    duration_ns=int(f["duration"]["nanoseconds"]),
+                    message_count=int(f.get("message_count", 0)),
+                )
+                for f in data.get("files") or []
+            ]
             custom = data.get("custom_data") or {}
             return cls(
                 version=int(data.get("version", 1)),
                 storage_identifier=str(data.get("storage_identifier", "")),
                 duration_ns=int(data.get("duration", {}).get("nanoseconds", 0)),
-                starting_time_ns=int(data.get("starting_time", {}).get(
-                    "nanoseconds_since_epoch", NO_START)),
+                starting_time_ns=int(
+                    data.get("starting_time", {}).get("nanoseconds_since_epoch", NO_START)
+                ),
                 message_count=int(data.get("message_count", 0)),
                 topics=topics,
                 compression_format=str(data.get("compression_format") or ""),
@@ -136,12 +153,14 @@ class BagMetadata:
                 relative_file_paths=[str(p) for p in data.get("relative_file_paths") or []],
                 files=files,
                 custom_data={str(k): str(v) for k, v in custom.items()},
-                ros_distro=str(data.get("ros_distro") or ""))
+                ros_distro=str(data.get("ros_distro") or ""),
+            )
         except (KeyError, TypeError, AttributeError, ValueError) as exc:
             if isinstance(exc, BagError):
                 raise
-            raise BagError(f"{where}: malformed bag metadata ({type(exc).__name__}: {exc})") \
-                from None
+            raise BagError(
+                f"{where}: malformed bag metadata ({type(exc).__name__}: {exc})"
+            ) from None
 
     @classmethod
     def from_yaml(cls, text: str, where: str) -> BagMetadata:

@@ -61,57 +61,115 @@ class PlayOptions:
 
 
 def add_record_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("topics_positional", nargs="*", metavar="topics",
-                   help="topics to record (deprecated in rosbag2, use --topics)")
-    p.add_argument("-a", "--all", "--all-topics", dest="all_topics", action="store_true",
-                   help="record all topics (hidden topics excluded)")
+    p.add_argument(
+        "topics_positional",
+        nargs="*",
+        metavar="topics",
+        help="topics to record (deprecated in rosbag2, use --topics)",
+    )
+    p.add_argument(
+        "-a",
+        "--all",
+        "--all-topics",
+        dest="all_topics",
+        action="store_true",
+        help="record all topics (hidden topics excluded)",
+    )
     p.add_argument("--topics", nargs="+", default=[], help="topics to record")
     p.add_argument("-e", "--regex", default="", help="record topics matching this regex")
     p.add_argument("--exclude-regex", "-x", default="", help="exclude topics matching this")
     p.add_argument("--exclude-topics", nargs="+", default=[], help="topics not to record")
     p.add_argument("--include-hidden-topics", action="store_true")
-    p.add_argument("--include-unpublished-topics", action="store_true",
-                   help="also subscribe to topics that have no publisher yet (as rosbag2: "
-                        "their QoS is then the default, re-adapted when publishers appear)")
-    p.add_argument("-o", "--output", default="",
-                   help="bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); must not exist")
+    p.add_argument(
+        "--include-unpublished-topics",
+        action="store_true",
+        help="also subscribe to topics that have no publisher yet (as rosbag2: "
+        "their QoS is then the default, re-adapted when publishers appear)",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        default="",
+        help="bag directory (default rosbag2_YYYY_MM_DD-HH_MM_SS); must not exist",
+    )
     p.add_argument("-s", "--storage", default="mcap", choices=["mcap"])
-    p.add_argument("-b", "--max-bag-size", type=int, default=0,
-                   help="split at this size in bytes (0 = never; min 1024)")
-    p.add_argument("-d", "--max-bag-duration", type=float, default=0.0,
-                   help="split after this many seconds (0 = never)")
-    p.add_argument("--storage-preset-profile", default="",
-                   choices=["", "none", "fastwrite", "zstd_fast", "zstd_small"])
-    p.add_argument("--storage-config-file", default="",
-                   help="YAML with rosbag2 mcap keys: compression (None|Lz4|Zstd), chunkSize")
-    p.add_argument("--chunk-compression", default="", choices=["", "none", "lz4", "zstd"],
-                   help="MCAP chunk compression (leaf_lab flag; same as a preset)")
+    p.add_argument(
+        "-b",
+        "--max-bag-size",
+        type=int,
+        default=0,
+        help="split at this size in bytes (0 = never; min 1024)",
+    )
+    p.add_argument(
+        "-d",
+        "--max-bag-duration",
+        type=float,
+        default=0.0,
+        help="split after this many seconds (0 = never)",
+    )
+    p.add_argument(
+        "--storage-preset-profile",
+        default="",
+        choices=["", "none", "fastwrite", "zstd_fast", "zstd_small"],
+    )
+    p.add_argument(
+        "--storage-config-file",
+        default="",
+        help="YAML with rosbag2 mcap keys: compression (None|Lz4|Zstd), chunkSize",
+    )
+    p.add_argument(
+        "--chunk-compression",
+        default="",
+        choices=["", "none", "lz4", "zstd"],
+        help="MCAP chunk compression (leaf_lab flag; same as a preset)",
+    )
     p.add_argument("--compression-mode", default="none", choices=["none", "file", "message"])
     p.add_argument("--compression-format", default="", choices=["", "zstd", "lz4"])
-    p.add_argument("-p", "--polling-interval", type=int, default=100,
-                   help="topic discovery period [ms]")
+    p.add_argument(
+        "-p", "--polling-interval", type=int, default=100, help="topic discovery period [ms]"
+    )
     p.add_argument("--start-paused", action="store_true")
-    p.add_argument("--use-sim-time", action="store_true",
-                   help="log_time from /clock; nothing is written before the first /clock")
+    p.add_argument(
+        "--use-sim-time",
+        action="store_true",
+        help="log_time from /clock; nothing is written before the first /clock",
+    )
     p.add_argument("--node-name", default="rosbag2_recorder")
     p.add_argument("--custom-data", nargs="+", default=[], metavar="KEY=VALUE")
-    p.add_argument("--max-cache-size", type=int, default=0,
-                   help="accepted for compatibility; the MCAP chunk is the cache")
-    p.add_argument("--disable-keyboard-controls", action="store_true",
-                   help="accepted for compatibility (there are no keyboard controls)")
-    p.add_argument("--queue-depth", type=int, default=1000,
-                   help="subscription queue depth (leaf_lab; rosbag2 uses its QoS depth)")
-    p.add_argument("--flush-interval", type=float, default=0.5,
-                   help="seconds between chunk flushes (<= 1 s loses at most 1 s on a kill)")
+    p.add_argument(
+        "--max-cache-size",
+        type=int,
+        default=0,
+        help="accepted for compatibility; the MCAP chunk is the cache",
+    )
+    p.add_argument(
+        "--disable-keyboard-controls",
+        action="store_true",
+        help="accepted for compatibility (there are no keyboard controls)",
+    )
+    p.add_argument(
+        "--queue-depth",
+        type=int,
+        default=1000,
+        help="subscription queue depth (leaf_lab; rosbag2 uses its QoS depth)",
+    )
+    p.add_argument(
+        "--flush-interval",
+        type=float,
+        default=0.5,
+        help="seconds between chunk flushes (<= 1 s loses at most 1 s on a kill)",
+    )
 
 
 def record_options(ns: argparse.Namespace) -> RecordOptions:
     compression = "none"
     chunk_size = 768 * 1024
     if ns.compression_mode != "none":
-        raise BagError(f"--compression-mode {ns.compression_mode}: rosbag2 file/message "
-                       "compression is not supported for MCAP here; use chunk compression "
-                       "(--storage-preset-profile zstd_fast or --chunk-compression zstd|lz4)")
+        raise BagError(
+            f"--compression-mode {ns.compression_mode}: rosbag2 file/message "
+            "compression is not supported for MCAP here; use chunk compression "
+            "(--storage-preset-profile zstd_fast or --chunk-compression zstd|lz4)"
+        )
     if ns.storage_preset_profile in ("zstd_fast", "zstd_small"):
         compression = "zstd"
         chunk_size = 4 * 1024 * 1024 if ns.storage_preset_profile == "zstd_small" else chunk_size
@@ -132,22 +190,37 @@ def record_options(ns: argparse.Namespace) -> RecordOptions:
     if not 0 < ns.flush_interval <= 1.0:
         raise BagError(f"--flush-interval {ns.flush_interval}: must be in (0, 1] s")
     if ns.polling_interval <= 0 or ns.queue_depth <= 0:
-        raise BagError(f"--polling-interval {ns.polling_interval} and --queue-depth "
-                       f"{ns.queue_depth} must be > 0")
+        raise BagError(
+            f"--polling-interval {ns.polling_interval} and --queue-depth "
+            f"{ns.queue_depth} must be > 0"
+        )
     output = ns.output or time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S")
     if Path(output).exists():
-        raise BagError(f"{output}: output bag directory already exists (nothing is "
-                       "overwritten); choose another -o")
+        raise BagError(
+            f"{output}: output bag directory already exists (nothing is "
+            "overwritten); choose another -o"
+        )
     return RecordOptions(
-        output=output, all_topics=ns.all_topics, topics=topics, regex=ns.regex,
-        exclude_regex=ns.exclude_regex, exclude_topics=list(ns.exclude_topics),
+        output=output,
+        all_topics=ns.all_topics,
+        topics=topics,
+        regex=ns.regex,
+        exclude_regex=ns.exclude_regex,
+        exclude_topics=list(ns.exclude_topics),
         include_hidden_topics=ns.include_hidden_topics,
-        include_unpublished_topics=ns.include_unpublished_topics, compression=compression,
-        chunk_size=chunk_size, max_bag_size=ns.max_bag_size,
-        max_bag_duration=ns.max_bag_duration, polling_interval_ms=ns.polling_interval,
-        start_paused=ns.start_paused, use_sim_time=ns.use_sim_time, node_name=ns.node_name,
-        custom_data=list(ns.custom_data), queue_depth=ns.queue_depth,
-        flush_interval_s=ns.flush_interval)
+        include_unpublished_topics=ns.include_unpublished_topics,
+        compression=compression,
+        chunk_size=chunk_size,
+        max_bag_size=ns.max_bag_size,
+        max_bag_duration=ns.max_bag_duration,
+        polling_interval_ms=ns.polling_interval,
+        start_paused=ns.start_paused,
+        use_sim_time=ns.use_sim_time,
+        node_name=ns.node_name,
+        custom_data=list(ns.custom_data),
+        queue_depth=ns.queue_depth,
+        flush_interval_s=ns.flush_interval,
+    )
 
 
 def _storage_config(path: Path) -> dict:
@@ -161,8 +234,9 @@ def _storage_config(path: Path) -> dict:
     if "compression" in data:
         value = str(data["compression"]).lower()
         if value not in ("none", "lz4", "zstd"):
-            raise BagError(f"{path}: compression={data['compression']!r} is not one of "
-                           "None, Lz4, Zstd")
+            raise BagError(
+                f"{path}: compression={data['compression']!r} is not one of None, Lz4, Zstd"
+            )
         out["compression"] = value
     if "chunkSize" in data:
         out["chunk_size"] = int(data["chunkSize"])
@@ -175,24 +249,47 @@ def add_play_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-r", "--rate", type=float, default=1.0)
     p.add_argument("-l", "--loop", action="store_true")
     p.add_argument("--start-offset", type=float, default=0.0, help="seconds into the bag")
-    p.add_argument("-d", "--delay", type=float, default=0.0,
-                   help="seconds to wait before playing (before each loop)")
-    p.add_argument("--playback-duration", type=float, default=-1.0,
-                   help="seconds of bag time to play (-1 = all)")
+    p.add_argument(
+        "-d",
+        "--delay",
+        type=float,
+        default=0.0,
+        help="seconds to wait before playing (before each loop)",
+    )
+    p.add_argument(
+        "--playback-duration",
+        type=float,
+        default=-1.0,
+        help="seconds of bag time to play (-1 = all)",
+    )
     p.add_argument("--topics", nargs="+", default=[])
     p.add_argument("--exclude-topics", nargs="+", default=[])
     p.add_argument("-e", "--regex", default="")
     p.add_argument("-x", "--exclude-regex", default="")
     p.add_argument("-m", "--remap", nargs="+", default=[], metavar="OLD:=NEW")
-    p.add_argument("--clock", nargs="?", type=float, const=40.0, default=0.0,
-                       metavar="HZ", help="publish /clock (default 40 Hz)")
+    p.add_argument(
+        "--clock",
+        nargs="?",
+        type=float,
+        const=40.0,
+        default=0.0,
+        metavar="HZ",
+        help="publish /clock (default 40 Hz)",
+    )
     p.add_argument("-p", "--start-paused", action="store_true")
     p.add_argument("--node-name", default="rosbag2_player")
     p.add_argument("--qos-profile-overrides-path", default="")
-    p.add_argument("--read-ahead-queue-size", type=int, default=1000,
-                   help="accepted for compatibility (reading is streamed)")
-    p.add_argument("--disable-keyboard-controls", action="store_true",
-                   help="accepted for compatibility (there are no keyboard controls)")
+    p.add_argument(
+        "--read-ahead-queue-size",
+        type=int,
+        default=1000,
+        help="accepted for compatibility (reading is streamed)",
+    )
+    p.add_argument(
+        "--disable-keyboard-controls",
+        action="store_true",
+        help="accepted for compatibility (there are no keyboard controls)",
+    )
 
 
 def play_options(ns: argparse.Namespace) -> PlayOptions:
@@ -206,11 +303,22 @@ def play_options(ns: argparse.Namespace) -> PlayOptions:
         if ":=" not in r:
             raise BagError(f"--remap {r!r}: expected OLD:=NEW")
     return PlayOptions(
-        bag_path=ns.bag_path, rate=ns.rate, loop=ns.loop, start_offset=ns.start_offset,
-        delay=ns.delay, playback_duration=ns.playback_duration, topics=list(ns.topics),
-        exclude_topics=list(ns.exclude_topics), regex=ns.regex, exclude_regex=ns.exclude_regex,
-        remap=list(ns.remap), clock_hz=ns.clock, start_paused=ns.start_paused,
-        node_name=ns.node_name, qos_profile_overrides_path=ns.qos_profile_overrides_path)
+        bag_path=ns.bag_path,
+        rate=ns.rate,
+        loop=ns.loop,
+        start_offset=ns.start_offset,
+        delay=ns.delay,
+        playback_duration=ns.playback_duration,
+        topics=list(ns.topics),
+        exclude_topics=list(ns.exclude_topics),
+        regex=ns.regex,
+        exclude_regex=ns.exclude_regex,
+        remap=list(ns.remap),
+        clock_hz=ns.clock,
+        start_paused=ns.start_paused,
+        node_name=ns.node_name,
+        qos_profile_overrides_path=ns.qos_profile_overrides_path,
+    )
 
 
 def is_hidden(topic: str) -> bool:
@@ -221,9 +329,15 @@ def is_hidden(topic: str) -> bool:
 class TopicFilter:
     """rosbag2's topic selection: explicit names, -a, -e regex, then the exclusions."""
 
-    def __init__(self, all_topics: bool = True, topics: list[str] | None = None,
-                 regex: str = "", exclude_regex: str = "",
-                 exclude_topics: list[str] | None = None, include_hidden: bool = False) -> None:
+    def __init__(
+        self,
+        all_topics: bool = True,
+        topics: list[str] | None = None,
+        regex: str = "",
+        exclude_regex: str = "",
+        exclude_topics: list[str] | None = None,
+        include_hidden: bool = False,
+    ) -> None:
         try:
             self._regex = re.compile(regex) if regex else None
             self._exclude = re.compile(exclude_regex) if exclude_regex else None

@@ -16,9 +16,13 @@ from leaf_bag.errors import BagError
 
 
 class PlaybackClock:
-    def __init__(self, rate: float = 1.0, paused: bool = False,
-                 now: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] | None = None) -> None:
+    def __init__(
+        self,
+        rate: float = 1.0,
+        paused: bool = False,
+        now: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] | None = None,
+    ) -> None:
         """``now`` and ``sleep`` are the wall clock (injected by tests: a fake clock whose
         sleep advances it makes the schedule exact and independent of the machine)."""
         if not rate > 0:
@@ -112,10 +116,16 @@ class LatenessStats:
         if not self.count:
             return {"count": 0, "mean_ms": 0.0, "p99_ms": 0.0, "max_ms": 0.0}
         s = sorted(self.samples)
-        return {"count": self.count, "mean_ms": self.total_ms / self.count,
-                "p99_ms": s[min(len(s) - 1, int(0.99 * len(s)))], "max_ms": self.max_ms}
+        return {
+            "count": self.count,
+            "mean_ms": self.total_ms / self.count,
+            "p99_ms": s[min(len(s) - 1, int(0.99 * len(s)))],
+            "max_ms": self.max_ms,
+        }
 
     def text(self) -> str:
         d = self.summary()
-        return (f"{d['count']} messages published; lateness mean {d['mean_ms']:.2f} ms, "
-                f"p99 {d['p99_ms']:.2f} ms, max {d['max_ms']:.2f} ms")
+        return (
+            f"{d['count']} messages published; lateness mean {d['mean_ms']:.2f} ms, "
+            f"p99 {d['p99_ms']:.2f} ms, max {d['max_ms']:.2f} ms"
+        )

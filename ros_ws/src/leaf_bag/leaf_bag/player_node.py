@@ -48,9 +48,13 @@ def _overrides(path: str) -> dict[str, dict]:
 
 
 class Player(Node):
-    def __init__(self, opts: PlayOptions, reader: BagReader,
-                 now: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] | None = None) -> None:
+    def __init__(
+        self,
+        opts: PlayOptions,
+        reader: BagReader,
+        now: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] | None = None,
+    ) -> None:
         """``now``/``sleep``: the wall clock of the schedule (tests inject a fake one)."""
         super().__init__(opts.node_name)
         opts = bag_ros.declare_options(self, opts, "play", skip=("node_name", "bag_path"))
@@ -60,8 +64,14 @@ class Player(Node):
         self.lateness = LatenessStats()
         self.done = threading.Event()
         remaps = dict(r.split(":=", 1) for r in opts.remap)
-        keep = TopicFilter(not (opts.topics or opts.regex), opts.topics, opts.regex,
-                           opts.exclude_regex, opts.exclude_topics, include_hidden=True)
+        keep = TopicFilter(
+            not (opts.topics or opts.regex),
+            opts.topics,
+            opts.regex,
+            opts.exclude_regex,
+            opts.exclude_topics,
+            include_hidden=True,
+        )
         overrides = _overrides(opts.qos_profile_overrides_path)
         self._pubs = {}
         for t in reader.metadata.topics:
@@ -72,17 +82,21 @@ class Player(Node):
             try:
                 cls = bag_ros.message_class(t.type)
             except BagError as exc:
-                self.get_logger().warning(f"Skipping topic {t.name} ({t.message_count} "
-                                          f"messages): {exc}")
+                self.get_logger().warning(
+                    f"Skipping topic {t.name} ({t.message_count} messages): {exc}"
+                )
                 continue
             profile = overrides.get(t.name) or qos.adapt_offer(t.offered_qos_profiles)
             self._pubs[t.name] = self.create_publisher(
-                cls, remaps.get(t.name, t.name), bag_ros.dict_to_profile(profile))
+                cls, remaps.get(t.name, t.name), bag_ros.dict_to_profile(profile)
+            )
         self._clock_pub = None
         if opts.clock_hz:
             self._clock_pub = self.create_publisher(
-                Clock, suite_topics.CLOCK,
-                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+                Clock,
+                suite_topics.CLOCK,
+                QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
+            )
         self.create_service(Trigger, "~/pause", self._pause)
         self.create_service(Trigger, "~/resume", self._resume)
         self.create_service(SetRate, "~/set_rate", self._set_rate)
@@ -177,8 +191,10 @@ class Player(Node):
                 stream = self.reader.messages(topics=topics, start_ns=start, end_ns=end)
                 first = next(stream, None)
                 if first is None:
-                    self.get_logger().warning(f"{self.opts.bag_path}: no messages to play in "
-                                              "the selected topics and time range")
+                    self.get_logger().warning(
+                        f"{self.opts.bag_path}: no messages to play in "
+                        "the selected topics and time range"
+                    )
                     return
                 self.playback.start(start)
                 for msg in itertools.chain([first] if first else [], stream):
@@ -200,13 +216,18 @@ def run_player(opts: PlayOptions, ros_args: list[str] | None = None) -> int:
     reader = BagReader(opts.bag_path)  # bad bags fail before ROS starts
     for problem in reader.problems:
         print(f"[WARN] {problem}", file=sys.stderr)
-    return run_node(lambda: Player(opts, reader).start(), ["player", *(ros_args or [])],
-                    name="player", reraise=(BagError,))
+    return run_node(
+        lambda: Player(opts, reader).start(),
+        ["player", *(ros_args or [])],
+        name="player",
+        reraise=(BagError,),
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
     """``ros2 run leaf_lab player [flags of ros2 bag play] [--ros-args ...]``."""
     from leaf_bag.cli import main as cli_main
+
     # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
     args = list(sys.argv[1:] if argv is None else argv[1:])
     sys.exit(cli_main(["play", *args]))

@@ -15,16 +15,41 @@ from leaf_bag.errors import BagError
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # rmw's RMW_DURATION_INFINITE
 _ENUMS = {  # rmw_qos_*_policy_e values -> rosbag2's short keys (rosbag2_storage/qos.cpp)
     "history": {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"},
-    "reliability": {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown",
-                    4: "best_available"},
-    "durability": {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown",
-                   4: "best_available"},
-    "liveliness": {0: "system_default", 1: "automatic", 2: "manual_by_node",
-                   3: "manual_by_topic", 4: "unknown", 5: "best_available"},
+    "reliability": {
+        0: "system_default",
+        1: "reliable",
+        2: "best_effort",
+        3: "unknown",
+        4: "best_available",
+    },
+    "durability": {
+        0: "system_default",
+        1: "transient_local",
+        2: "volatile",
+        3: "unknown",
+        4: "best_available",
+    },
+    "liveliness": {
+        0: "system_default",
+        1: "automatic",
+        2: "manual_by_node",
+        3: "manual_by_topic",
+        4: "unknown",
+        5: "best_available",
+    },
 }
 _DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
-KEYS = ("history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
-        "liveliness_lease_duration", "avoid_ros_namespace_conventions")
+KEYS = (
+    "history",
+    "depth",
+    "reliability",
+    "durability",
+    "deadline",
+    "lifespan",
+    "liveliness",
+    "liveliness_lease_duration",
+    "avoid_ros_namespace_conventions",
+)
 
 
 def duration(ns: int) -> dict[str, int]:
@@ -41,10 +66,17 @@ def duration_ns(value: dict[str, int]) -> int:
 
 def default_profile() -> dict[str, Any]:
     """rclcpp's default publisher profile: keep_last 10, reliable, volatile."""
-    return {"history": "keep_last", "depth": 10, "reliability": "reliable",
-            "durability": "volatile", "deadline": duration(0), "lifespan": duration(0),
-            "liveliness": "system_default", "liveliness_lease_duration": duration(0),
-            "avoid_ros_namespace_conventions": False}
+    return {
+        "history": "keep_last",
+        "depth": 10,
+        "reliability": "reliable",
+        "durability": "volatile",
+        "deadline": duration(0),
+        "lifespan": duration(0),
+        "liveliness": "system_default",
+        "liveliness_lease_duration": duration(0),
+        "avoid_ros_namespace_conventions": False,
+    }
 
 
 def normalize(profile: dict[str, Any], where: str = "QoS profile") -> dict[str, Any]:
@@ -60,8 +92,7 @@ def normalize(profile: dict[str, Any], where: str = "QoS profile") -> dict[str, 
                     raise BagError(f"{where}: {key}={value} is not one of {sorted(names)}")
                 value = names[value]
             elif value not in names.values():
-                raise BagError(f"{where}: {key}={value!r} is not one of "
-                               f"{sorted(names.values())}")
+                raise BagError(f"{where}: {key}={value!r} is not one of {sorted(names.values())}")
         elif key in _DURATIONS:
             value = {"sec": int(value.get("sec", 0)), "nsec": int(value.get("nsec", 0))}
         elif key == "depth":
@@ -90,8 +121,9 @@ def dump_profiles(profiles: list[dict[str, Any]]) -> str:
     """The YAML string rosbag2 puts in the MCAP channel metadata (v9 string enums)."""
     if not profiles:
         return ""
-    text = yaml.safe_dump([{k: p[k] for k in KEYS} for p in profiles], sort_keys=False,
-                          default_flow_style=False)
+    text = yaml.safe_dump(
+        [{k: p[k] for k in KEYS} for p in profiles], sort_keys=False, default_flow_style=False
+    )
     return text.rstrip("\n")
 
 
@@ -104,8 +136,10 @@ def adapt_offer(profiles: list[dict[str, Any]]) -> dict[str, Any]:
     if not profiles:
         return default_profile()
     first = {k: v for k, v in profiles[0].items() if k not in ("history", "depth")}
-    if any({k: v for k, v in p.items() if k not in ("history", "depth")} != first
-           for p in profiles[1:]):
+    if any(
+        {k: v for k, v in p.items() if k not in ("history", "depth")} != first
+        for p in profiles[1:]
+    ):
         return default_profile()
     out = dict(profiles[0])
     out["history"] = "keep_last"
@@ -139,9 +173,11 @@ def incompatible(request: dict[str, Any], offered: list[dict[str, Any]]) -> list
     a volatile one a volatile subscription (the two policies rosbag2 adapts)."""
     why = []
     if request["reliability"] == "reliable" and any(
-            p["reliability"] == "best_effort" for p in offered):
+        p["reliability"] == "best_effort" for p in offered
+    ):
         why.append("reliability")
     if request["durability"] == "transient_local" and any(
-            p["durability"] == "volatile" for p in offered):
+        p["durability"] == "volatile" for p in offered
+    ):
         why.append("durability")
     return why

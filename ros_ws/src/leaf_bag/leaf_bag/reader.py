@@ -57,15 +57,33 @@ def _open_file(path: Path) -> _File:
             start = stats.message_start_time if stats and stats.message_count else 0
             end = stats.message_end_time if stats and stats.message_count else 0
             metas = list(reader.iter_metadata())
-        return _File(path, True, None, dict(summary.channels), dict(summary.schemas), counts,
-                     start, end, metas)
+        return _File(
+            path,
+            True,
+            None,
+            dict(summary.channels),
+            dict(summary.schemas),
+            counts,
+            start,
+            end,
+            metas,
+        )
     result = scan.scan(path)
     counts: dict[int, int] = {}
     for m in result.messages:
         counts[m.channel_id] = counts.get(m.channel_id, 0) + 1
     times = [m.log_time for m in result.messages]
-    return _File(path, False, result, result.channels, result.schemas, counts,
-                 min(times, default=0), max(times, default=0), result.metadata)
+    return _File(
+        path,
+        False,
+        result,
+        result.channels,
+        result.schemas,
+        counts,
+        min(times, default=0),
+        max(times, default=0),
+        result.metadata,
+    )
 
 
 class BagReader:
@@ -79,17 +97,23 @@ class BagReader:
             meta_file = self.path / md.METADATA_FILE
             if not meta_file.exists():
                 found = sorted(p.name for p in self.path.glob("*.mcap"))
-                raise BagError(f"{self.path}: no metadata.yaml in this bag directory (MCAP "
-                               f"files: {found or 'none'}); rebuild it with "
-                               f"`ros2 bag reindex {self.path}`")
+                raise BagError(
+                    f"{self.path}: no metadata.yaml in this bag directory (MCAP "
+                    f"files: {found or 'none'}); rebuild it with "
+                    f"`ros2 bag reindex {self.path}`"
+                )
             yaml_meta = md.load(meta_file)
             if yaml_meta.storage_identifier not in ("mcap", ""):
-                raise BagError(f"{meta_file}: storage_identifier "
-                               f"{yaml_meta.storage_identifier!r} is not supported (mcap only)")
+                raise BagError(
+                    f"{meta_file}: storage_identifier "
+                    f"{yaml_meta.storage_identifier!r} is not supported (mcap only)"
+                )
             if yaml_meta.compression_mode.upper() in ("FILE", "MESSAGE"):
-                raise BagError(f"{meta_file}: compression_mode "
-                               f"{yaml_meta.compression_mode!r} is not supported; decompress "
-                               "the files first")
+                raise BagError(
+                    f"{meta_file}: compression_mode "
+                    f"{yaml_meta.compression_mode!r} is not supported; decompress "
+                    "the files first"
+                )
             names = yaml_meta.relative_file_paths or [f.path for f in yaml_meta.files]
             if not names:
                 raise BagError(f"{meta_file}: lists no files (relative_file_paths is empty)")
@@ -107,7 +131,8 @@ class BagReader:
                     f"{f.path}: truncated or without index ({s.problem or 'no footer'}); read "
                     f"{len(s.messages)} messages by scanning, {s.dropped_bytes} bytes "
                     f"unreadable; repair it with `ros2 bag reindex {where}` (other readers "
-                    "need the index)")
+                    "need the index)"
+                )
         self.metadata = self._build_metadata(yaml_meta)
         self.topics: dict[str, TopicInfo] = {t.name: t for t in self.metadata.topics}
 
@@ -119,19 +144,23 @@ class BagReader:
         ordered: list[TopicInfo] = list(meta.topics)
         files: list[FileInfo] = []
         for f in self._files:
-            info = FileInfo(path=os.path.relpath(f.path, self.path) if self.path.is_dir()
-                            else f.path.name)
+            info = FileInfo(
+                path=os.path.relpath(f.path, self.path) if self.path.is_dir() else f.path.name
+            )
             for cid, channel in f.channels.items():
                 topic = by_name.get(channel.topic)
                 schema = f.schemas.get(channel.schema_id)
                 if topic is None:
                     topic = TopicInfo(
-                        name=channel.topic, type=schema.name if schema else "",
+                        name=channel.topic,
+                        type=schema.name if schema else "",
                         serialization_format=channel.message_encoding,
                         offered_qos_profiles=qos.parse_profiles(
                             channel.metadata.get("offered_qos_profiles"),
-                            f"{f.path}: channel {channel.topic} offered_qos_profiles"),
-                        type_description_hash=channel.metadata.get("topic_type_hash", ""))
+                            f"{f.path}: channel {channel.topic} offered_qos_profiles",
+                        ),
+                        type_description_hash=channel.metadata.get("topic_type_hash", ""),
+                    )
                     by_name[channel.topic] = topic
                     ordered.append(topic)
                 if schema is not None and not topic.schema_text:
@@ -160,8 +189,10 @@ class BagReader:
             for rec in reversed(f.metadata_records):
                 if rec.name == "rosbag2" and "serialized_metadata" in rec.metadata:
                     try:
-                        return BagMetadata.from_yaml(rec.metadata["serialized_metadata"],
-                                                     f"{f.path}: rosbag2 metadata record")
+                        return BagMetadata.from_yaml(
+                            rec.metadata["serialized_metadata"],
+                            f"{f.path}: rosbag2 metadata record",
+                        )
                     except BagError as exc:
                         self.problems.append(str(exc))
         return None
@@ -177,8 +208,12 @@ class BagReader:
             return sum(p.stat().st_size for p in self.path.iterdir() if p.is_file())
         return self.path.stat().st_size
 
-    def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                 end_ns: int | None = None) -> Iterator[BagMessage]:
+    def messages(
+        self,
+        topics: Iterable[str] | None = None,
+        start_ns: int | None = None,
+        end_ns: int | None = None,
+    ) -> Iterator[BagMessage]:
         """Messages in log-time order over all files; ``end_ns`` is exclusive."""
         wanted = set(topics) if topics is not None else None
         streams = [self._file_messages(f, wanted, start_ns, end_ns) for f in self._files]
@@ -187,14 +222,16 @@ class BagReader:
             return
         yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
 
-    def _file_messages(self, f: _File, wanted: set[str] | None, start_ns: int | None,
-                       end_ns: int | None) -> Iterator[BagMessage]:
+    def _file_messages(
+        self, f: _File, wanted: set[str] | None, start_ns: int | None, end_ns: int | None
+    ) -> Iterator[BagMessage]:
         if f.complete:
             with open(f.path, "rb") as fh:
                 reader = SeekingReader(fh)
                 topics = None if wanted is None else sorted(wanted)
-                for _, channel, m in reader.iter_messages(topics=topics, start_time=start_ns,
-                                                          end_time=end_ns):
+                for _, channel, m in reader.iter_messages(
+                    topics=topics, start_time=start_ns, end_time=end_ns
+                ):
                     yield BagMessage(channel.topic, m.data, m.log_time, m.publish_time)
             return
         # A damaged file is read in file order; sort so that playback stays in time order.

@@ -42,19 +42,34 @@ class _Sub:
 
 class Recorder(Node):
     def __init__(self, opts: RecordOptions, context=None) -> None:
-        super().__init__(opts.node_name, context=context, parameter_overrides=[
-            Parameter("use_sim_time", value=opts.use_sim_time)])
-        self.opts = bag_ros.declare_options(self, opts, "record", skip=("use_sim_time",
-                                                                            "node_name"))
+        super().__init__(
+            opts.node_name,
+            context=context,
+            parameter_overrides=[Parameter("use_sim_time", value=opts.use_sim_time)],
+        )
+        self.opts = bag_ros.declare_options(
+            self, opts, "record", skip=("use_sim_time", "node_name")
+        )
         o = self.opts
-        self._filter = TopicFilter(o.all_topics, o.topics, o.regex, o.exclude_regex,
-                                   o.exclude_topics, o.include_hidden_topics)
+        self._filter = TopicFilter(
+            o.all_topics,
+            o.topics,
+            o.regex,
+            o.exclude_regex,
+            o.exclude_topics,
+            o.include_hidden_topics,
+        )
         self._sim_time = bool(self.get_parameter("use_sim_time").value)
         custom = dict(kv.split("=", 1) for kv in o.custom_data)
-        self.writer = BagWriter(o.output, compression=o.compression, chunk_size=o.chunk_size,
-                                max_bag_size=o.max_bag_size,
-                                max_bag_duration_s=o.max_bag_duration,
-                                flush_interval_s=o.flush_interval_s, custom_data=custom)
+        self.writer = BagWriter(
+            o.output,
+            compression=o.compression,
+            chunk_size=o.chunk_size,
+            max_bag_size=o.max_bag_size,
+            max_bag_duration_s=o.max_bag_duration,
+            flush_interval_s=o.flush_interval_s,
+            custom_data=custom,
+        )
         self.paused = o.start_paused
         self.losses: dict[str, loss.TopicLoss] = {}
         self._subs: dict[str, _Sub] = {}
@@ -65,8 +80,11 @@ class Recorder(Node):
         self.before_clock = 0
         self._gaps_since_log: dict[str, int] = {}
         self._last_gap_log = 0.0
-        for name, cb in (("pause", self._pause), ("resume", self._resume),
-                         ("split_bagfile", self._split)):
+        for name, cb in (
+            ("pause", self._pause),
+            ("resume", self._resume),
+            ("split_bagfile", self._split),
+        ):
             self.create_service(Trigger, f"~/{name}", cb)
         # Steady-clock timers: under use_sim_time, ROS-time timers stop when /clock does, and
         # discovery and the flush guarantee must not.
@@ -79,7 +97,6 @@ class Recorder(Node):
         except Exception:
             self.writer.close()  # never leave a half-open bag behind
             raise
-
 
     def _discover(self) -> None:
         """One discovery poll: subscribe to new published topics, re-adapt where needed."""
@@ -109,8 +126,12 @@ class Recorder(Node):
         offered = [bag_ros.profile_to_dict(i.qos_profile) for i in infos]
         hashes = {str(i.topic_type_hash) for i in infos} - {""}
         hashes = {h for h in hashes if h.startswith("RIHS01_")}  # unset hashes print otherwise
-        topic = TopicInfo(name=name, type=type_name, offered_qos_profiles=offered,
-                          type_description_hash=hashes.pop() if len(hashes) == 1 else "")
+        topic = TopicInfo(
+            name=name,
+            type=type_name,
+            offered_qos_profiles=offered,
+            type_description_hash=hashes.pop() if len(hashes) == 1 else "",
+        )
         try:
             topic.schema_text = msgdef.message_definition(type_name)
             topic.schema_encoding = msgdef.ENCODING
@@ -124,13 +145,22 @@ class Recorder(Node):
     def _create(self, name: str, cls: type, offered: list[dict]) -> _Sub:
         request = qos.adapt_request(offered, self.opts.queue_depth)
         entry = _Sub(name, request)
-        events = SubscriptionEventCallbacks(message_lost=partial(self._lost, name),
-                                            incompatible_qos=partial(self._incompatible, name))
+        events = SubscriptionEventCallbacks(
+            message_lost=partial(self._lost, name),
+            incompatible_qos=partial(self._incompatible, name),
+        )
         entry.sub = self.create_subscription(
-            cls, name, partial(self._on_message, entry), bag_ros.dict_to_profile(request),
-            raw=True, event_callbacks=events)
-        self.get_logger().info(f"Subscribed to topic '{name}' ({cls.__name__}, "
-                               f"{request['reliability']}, {request['durability']})")
+            cls,
+            name,
+            partial(self._on_message, entry),
+            bag_ros.dict_to_profile(request),
+            raw=True,
+            event_callbacks=events,
+        )
+        self.get_logger().info(
+            f"Subscribed to topic '{name}' ({cls.__name__}, "
+            f"{request['reliability']}, {request['durability']})"
+        )
         return entry
 
     def _readapt(self, name: str, infos: list) -> None:
@@ -143,8 +173,10 @@ class Recorder(Node):
         why = qos.incompatible(entry.request, offered)
         if not why:
             return
-        self.get_logger().info(f"{name}: a new publisher needs another {' and '.join(why)}; "
-                               "re-subscribing with QoS adapted to all publishers")
+        self.get_logger().info(
+            f"{name}: a new publisher needs another {' and '.join(why)}; "
+            "re-subscribing with QoS adapted to all publishers"
+        )
         self.writer.add_offered_profiles(name, offered)
         new = self._create(name, entry.sub.msg_type, offered)
         self._subs[name] = new
@@ -211,8 +243,9 @@ class Recorder(Node):
             log_time = info["received_timestamp"]
         self.writer.write(topic, data, log_time, info["source_timestamp"])
         # counted once written: the counts logged at close are the counts in the bag
-        gap = self.losses[topic].observe(info["publication_sequence_number"],
-                                         self._pub_counts[topic])
+        gap = self.losses[topic].observe(
+            info["publication_sequence_number"], self._pub_counts[topic]
+        )
         if gap:
             self._log_gap(topic, gap)
 
@@ -231,9 +264,11 @@ class Recorder(Node):
     def _incompatible(self, topic: str, event) -> None:
         # as rosbag2: a publisher that appeared later with QoS our subscription cannot match
         policy = qos_policy_name_from_kind(event.last_policy_kind)
-        self.get_logger().warning(f"{topic}: a publisher offers QoS incompatible with the "
-                                  f"recording subscription ({policy}); its messages are not "
-                                  "recorded")
+        self.get_logger().warning(
+            f"{topic}: a publisher offers QoS incompatible with the "
+            f"recording subscription ({policy}); its messages are not "
+            "recorded"
+        )
 
     def _pause(self, request, response):
         self.paused, response.success, response.message = True, True, "paused"
@@ -273,20 +308,26 @@ class Recorder(Node):
             self.update_custom_data()
             meta = self.writer.close()
         except Exception as exc:  # noqa: BLE001 - the close path must report, not raise
-            log.error(f"Closing {self.opts.output} failed: {type(exc).__name__}: {exc}; "
-                      f"`ros2 bag reindex {self.opts.output}` recovers what was flushed")
+            log.error(
+                f"Closing {self.opts.output} failed: {type(exc).__name__}: {exc}; "
+                f"`ros2 bag reindex {self.opts.output}` recovers what was flushed"
+            )
             return False
         stored = {t.name: t.message_count for t in meta.topics}
         for name, t in sorted(self.losses.items()):
-            text = (f"{name}: {stored.get(name, 0)} recorded, {t.sequence_gaps} missing by "
-                    f"sequence, {t.middleware_lost} reported lost by the middleware")
+            text = (
+                f"{name}: {stored.get(name, 0)} recorded, {t.sequence_gaps} missing by "
+                f"sequence, {t.middleware_lost} reported lost by the middleware"
+            )
             # one call site per severity: rclpy refuses a call site that changes severity
             if t.sequence_gaps or t.middleware_lost:
                 log.warning(text)
             else:
                 log.info(text)
-        log.info(f"Closed {self.opts.output}: {meta.message_count} messages in "
-                 f"{len(meta.files)} file(s)")
+        log.info(
+            f"Closed {self.opts.output}: {meta.message_count} messages in "
+            f"{len(meta.files)} file(s)"
+        )
         return True
 
 
@@ -294,13 +335,18 @@ def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
     """Record until SIGINT/SIGTERM (leaf_common's run_node: the signal only ends the spin, so no
     message is counted and not written); the bag is always closed, a second signal waits for
     it. Returns the exit code; a BagError goes to the caller (``ros2 bag record: error:``)."""
-    return run_node(lambda: Recorder(opts), ["recorder", *(ros_args or [])], name="recorder",
-                    reraise=(BagError,))
+    return run_node(
+        lambda: Recorder(opts),
+        ["recorder", *(ros_args or [])],
+        name="recorder",
+        reraise=(BagError,),
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
     """``ros2 run leaf_lab recorder [flags of ros2 bag record] [--ros-args ...]``."""
     from leaf_bag.cli import main as cli_main
+
     # Not rclpy's remove_ros_args: it would also swallow the OLD:=NEW values of --remap.
     args = list(sys.argv[1:] if argv is None else argv[1:])
     sys.exit(cli_main(["record", *args]))

@@ -45,10 +45,12 @@ class ReindexReport:
         lines = [f"Reindexed {self.directory}:"]
         for f in self.files:
             if f.repaired:
-                lines.append(f"  {f.name}: repaired, kept {f.messages_kept} messages "
-                             f"({f.salvaged_from_partial_chunk} from a cut chunk), dropped "
-                             f"{f.bytes_dropped} unreadable bytes after log time "
-                             f"{f.last_log_time_ns} ns; {f.problem}")
+                lines.append(
+                    f"  {f.name}: repaired, kept {f.messages_kept} messages "
+                    f"({f.salvaged_from_partial_chunk} from a cut chunk), dropped "
+                    f"{f.bytes_dropped} unreadable bytes after log time "
+                    f"{f.last_log_time_ns} ns; {f.problem}"
+                )
             else:
                 lines.append(f"  {f.name}: complete, {f.messages_kept} messages")
         for b in self.backups:
@@ -82,16 +84,24 @@ def repair_file(path: Path, result: scan.FileScan, backup: Path) -> None:
     with open(tmp, "wb") as fh:
         writer = McapWriter(fh, compression=compression)
         header = result.header
-        writer.start(profile=header.profile if header else "ros2",
-                     library=header.library if header else LIBRARY)
-        schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
-                      for sid, s in result.schemas.items()}
-        channel_ids = {cid: writer.register_channel(c.topic, c.message_encoding,
-                                                    schema_ids.get(c.schema_id, 0), c.metadata)
-                       for cid, c in result.channels.items()}
+        writer.start(
+            profile=header.profile if header else "ros2",
+            library=header.library if header else LIBRARY,
+        )
+        schema_ids = {
+            sid: writer.register_schema(s.name, s.encoding, s.data)
+            for sid, s in result.schemas.items()
+        }
+        channel_ids = {
+            cid: writer.register_channel(
+                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), c.metadata
+            )
+            for cid, c in result.channels.items()
+        }
         for m in result.messages:
-            writer.add_message(channel_ids[m.channel_id], m.log_time, m.data, m.publish_time,
-                               m.sequence)
+            writer.add_message(
+                channel_ids[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence
+            )
         for rec in result.metadata:
             writer.add_metadata(rec.name, rec.metadata)
         for a in result.attachments:
@@ -120,11 +130,17 @@ def reindex(directory: str | os.PathLike) -> ReindexReport:
         backup = _free_name(path.with_name(path.name + ".damaged"))
         repair_file(path, result, backup)
         report.backups.append(backup)
-        report.files.append(FileReport(
-            path.name, True, len(result.messages), result.dropped_bytes,
-            result.salvaged_from_partial_chunk,
-            max((m.log_time for m in result.messages), default=0),
-            result.problem or "no footer"))
+        report.files.append(
+            FileReport(
+                path.name,
+                True,
+                len(result.messages),
+                result.dropped_bytes,
+                result.salvaged_from_partial_chunk,
+                max((m.log_time for m in result.messages), default=0),
+                result.problem or "no footer",
+            )
+        )
     old_meta = None
     meta_file = directory / md.METADATA_FILE
     if meta_file.exists():
@@ -138,8 +154,7 @@ def reindex(directory: str | os.PathLike) -> ReindexReport:
     # Write a provisional file list so BagReader reads exactly these files.
     provisional = md.BagMetadata(relative_file_paths=[p.name for p in files])
     if old_meta is not None:
-        provisional.custom_data, provisional.ros_distro = old_meta.custom_data, \
-            old_meta.ros_distro
+        provisional.custom_data, provisional.ros_distro = old_meta.custom_data, old_meta.ros_distro
         provisional.topics = old_meta.topics
         provisional.compression_format = old_meta.compression_format
     md.save(provisional, directory)

@@ -79,8 +79,7 @@ def check_magic(path: Path) -> int:
     with open(path, "rb") as fh:
         head = fh.read(len(MAGIC))
     if head != MAGIC:
-        raise BagError(f"{path}: not an MCAP file (starts with {head[:8]!r}, "
-                       f"expected {MAGIC!r})")
+        raise BagError(f"{path}: not an MCAP file (starts with {head[:8]!r}, expected {MAGIC!r})")
     return size
 
 
@@ -116,19 +115,30 @@ def scan(path: Path) -> FileScan:
                 break
             except (McapError, struct.error, ValueError, EOFError, MemoryError) as exc:
                 if result.good_bytes == result.size:
-                    result.problem = ("file ends after a complete record without summary and "
-                                      "footer (the writer did not close it)")
+                    result.problem = (
+                        "file ends after a complete record without summary and "
+                        "footer (the writer did not close it)"
+                    )
                 else:
-                    result.problem = (f"file ends inside a record at byte {result.good_bytes} "
-                                      f"of {result.size} ({type(exc).__name__}: {exc})")
+                    result.problem = (
+                        f"file ends inside a record at byte {result.good_bytes} "
+                        f"of {result.size} ({type(exc).__name__}: {exc})"
+                    )
                 break
             if isinstance(record, Chunk):
                 try:
                     inner = breakup_chunk(record, validate_crc=True)
-                except (McapError, ValueError, struct.error, zstandard.ZstdError,
-                        RuntimeError) as exc:
-                    result.problem = (f"chunk at byte {result.good_bytes} is damaged "
-                                      f"({type(exc).__name__}: {exc})")
+                except (
+                    McapError,
+                    ValueError,
+                    struct.error,
+                    zstandard.ZstdError,
+                    RuntimeError,
+                ) as exc:
+                    result.problem = (
+                        f"chunk at byte {result.good_bytes} is damaged "
+                        f"({type(exc).__name__}: {exc})"
+                    )
                     break
                 result.chunk_compression = result.chunk_compression or record.compression
                 for rec in inner:
@@ -169,7 +179,7 @@ def _salvage_partial_chunk(result: FileScan, tail: bytes) -> None:
             return
         pos = 9 + 8 + 8 + 8 + 4  # opcode, length, start/end time, uncompressed size, crc
         (name_len,) = struct.unpack_from("<I", tail, pos)
-        compression = tail[pos + 4:pos + 4 + name_len].decode()
+        compression = tail[pos + 4 : pos + 4 + name_len].decode()
         pos += 4 + name_len + 8  # records length
         data = tail[pos:]
         if compression == "zstd":

@@ -31,8 +31,11 @@ from leaf_bag.errors import BagError
 from leaf_bag.metadata import BagMetadata, FileInfo, TopicInfo
 
 LIBRARY = f"leaf_lab-0.1.0 mcap-python/{getattr(mcap, '__version__', '?')}"
-COMPRESSIONS = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4,
-                "zstd": CompressionType.ZSTD}
+COMPRESSIONS = {
+    "none": CompressionType.NONE,
+    "lz4": CompressionType.LZ4,
+    "zstd": CompressionType.ZSTD,
+}
 MIN_SPLIT_SIZE = 1024  # rosbag2_storage_mcap's get_minimum_split_file_size
 # Bytes a message adds to the file beyond its data: the record (opcode, length, channel id,
 # sequence, log and publish time: 31) and its entry in the chunk's message index (16).
@@ -48,27 +51,43 @@ class BagWriter:
     ...     bag.write("/wind", cdr_bytes, log_time_ns=t, publish_time_ns=t)
     """
 
-    def __init__(self, path: str | os.PathLike, *, compression: str = "none",
-                 chunk_size: int = 768 * 1024, max_bag_size: int = 0,
-                 max_bag_duration_s: float = 0.0, flush_interval_s: float = 0.5,
-                 fsync: bool = True, custom_data: dict[str, str] | None = None,
-                 ros_distro: str | None = None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        *,
+        compression: str = "none",
+        chunk_size: int = 768 * 1024,
+        max_bag_size: int = 0,
+        max_bag_duration_s: float = 0.0,
+        flush_interval_s: float = 0.5,
+        fsync: bool = True,
+        custom_data: dict[str, str] | None = None,
+        ros_distro: str | None = None,
+    ) -> None:
         self.path = Path(path)
         if compression not in COMPRESSIONS:
-            raise BagError(f"{self.path}: compression {compression!r} is not one of "
-                           f"{sorted(COMPRESSIONS)}")
+            raise BagError(
+                f"{self.path}: compression {compression!r} is not one of {sorted(COMPRESSIONS)}"
+            )
         if max_bag_size and max_bag_size < MIN_SPLIT_SIZE:
-            raise BagError(f"{self.path}: max_bag_size={max_bag_size} B is below the MCAP "
-                           f"minimum of {MIN_SPLIT_SIZE} B (0 disables splitting)")
+            raise BagError(
+                f"{self.path}: max_bag_size={max_bag_size} B is below the MCAP "
+                f"minimum of {MIN_SPLIT_SIZE} B (0 disables splitting)"
+            )
         if max_bag_duration_s < 0 or max_bag_size < 0:
-            raise BagError(f"{self.path}: max_bag_size={max_bag_size} and max_bag_duration_s="
-                           f"{max_bag_duration_s} must be >= 0")
+            raise BagError(
+                f"{self.path}: max_bag_size={max_bag_size} and max_bag_duration_s="
+                f"{max_bag_duration_s} must be >= 0"
+            )
         if chunk_size <= 0 or flush_interval_s <= 0:
-            raise BagError(f"{self.path}: chunk_size={chunk_size} and flush_interval_s="
-                           f"{flush_interval_s} must be > 0")
+            raise BagError(
+                f"{self.path}: chunk_size={chunk_size} and flush_interval_s="
+                f"{flush_interval_s} must be > 0"
+            )
         if self.path.exists():
-            raise BagError(f"{self.path}: output already exists; choose another name "
-                           "(nothing is overwritten)")
+            raise BagError(
+                f"{self.path}: output already exists; choose another name (nothing is overwritten)"
+            )
         self._compression = compression
         self._chunk_size = chunk_size
         self._max_size = max_bag_size
@@ -85,8 +104,10 @@ class BagWriter:
         self._closed = False
         self._syncer = _Syncer()
         self.meta = BagMetadata(
-            storage_identifier="mcap", custom_data=dict(custom_data or {}),
-            ros_distro=ros_distro if ros_distro is not None else os.environ.get("ROS_DISTRO", ""))
+            storage_identifier="mcap",
+            custom_data=dict(custom_data or {}),
+            ros_distro=ros_distro if ros_distro is not None else os.environ.get("ROS_DISTRO", ""),
+        )
         if compression != "none":
             # rosbag2 reports chunk compression through the storage preset, not these fields.
             self.meta.custom_data.setdefault("mcap_chunk_compression", compression)
@@ -107,8 +128,10 @@ class BagWriter:
             old = self._topics.get(topic.name)
             if old is not None:
                 if old.type != topic.type:
-                    raise BagError(f"{self.path}: topic {topic.name} is already recorded as "
-                                   f"{old.type}, not {topic.type}")
+                    raise BagError(
+                        f"{self.path}: topic {topic.name} is already recorded as "
+                        f"{old.type}, not {topic.type}"
+                    )
                 return
             if not topic.schema_text and not topic.schema_encoding:
                 try:
@@ -125,23 +148,29 @@ class BagWriter:
     def topics(self) -> dict[str, TopicInfo]:
         return dict(self._topics)
 
-    def write(self, topic: str, data: bytes, log_time_ns: int,
-              publish_time_ns: int | None = None) -> None:
+    def write(
+        self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None
+    ) -> None:
         """Append one serialized message; splits and flushes as configured."""
         # This runs for every recorded message: kept to plain attribute and dict accesses.
         with self._lock:
             info = self._topics.get(topic)
             if info is None or self._closed:
                 self._check_open()
-                raise BagError(f"{self.path}: topic {topic!r} was not added before writing "
-                               f"(known: {sorted(self._topics)})")
+                raise BagError(
+                    f"{self.path}: topic {topic!r} was not added before writing "
+                    f"(known: {sorted(self._topics)})"
+                )
             file = self._file
-            if self._splits and file.message_count and self._should_split(log_time_ns,
-                                                                          len(data)):
+            if self._splits and file.message_count and self._should_split(log_time_ns, len(data)):
                 self._split()
                 file = self._file
-            self._add(self._channel_ids[topic], log_time_ns, data,
-                      log_time_ns if publish_time_ns is None else publish_time_ns)
+            self._add(
+                self._channel_ids[topic],
+                log_time_ns,
+                data,
+                log_time_ns if publish_time_ns is None else publish_time_ns,
+            )
             if self._max_size:
                 # The file's size: what is written (tell, a syscall, so only when splitting by
                 # size) plus an estimate of what the chunk being built will add.
@@ -229,8 +258,9 @@ class BagWriter:
     def _open_file(self) -> None:
         name = f"{self.path.name}_{len(self.meta.files)}.mcap"
         self._fh = open(self.path / name, "xb")
-        self._mcap = McapWriter(self._fh, chunk_size=self._chunk_size,
-                                compression=COMPRESSIONS[self._compression])
+        self._mcap = McapWriter(
+            self._fh, chunk_size=self._chunk_size, compression=COMPRESSIONS[self._compression]
+        )
         self._mcap.start(profile="ros2", library=LIBRARY)
         self._add = _FastMessages.for_writer(self._mcap) or self._mcap.add_message
         self._file = FileInfo(path=name)
@@ -254,18 +284,23 @@ class BagWriter:
             schema_id = self._schema_ids.get(topic.type, 0)
             if not schema_id:
                 schema_id = self._mcap.register_schema(
-                    topic.type, topic.schema_encoding, topic.schema_text.encode("utf-8"))
+                    topic.type, topic.schema_encoding, topic.schema_text.encode("utf-8")
+                )
                 self._schema_ids[topic.type] = schema_id
         self._channel_ids[topic.name] = self._mcap.register_channel(
-            topic.name, topic.serialization_format, schema_id,
-            {"offered_qos_profiles": qos.dump_profiles(topic.offered_qos_profiles),
-             "topic_type_hash": topic.type_description_hash})
+            topic.name,
+            topic.serialization_format,
+            schema_id,
+            {
+                "offered_qos_profiles": qos.dump_profiles(topic.offered_qos_profiles),
+                "topic_type_hash": topic.type_description_hash,
+            },
+        )
 
     def _should_split(self, log_time_ns: int, size: int) -> bool:
         if self._max_size and self._file_bytes + self._pending + size >= self._max_size:
             return True
-        return bool(self._max_duration_ns
-                    and log_time_ns - self._tmin > self._max_duration_ns)
+        return bool(self._max_duration_ns and log_time_ns - self._tmin > self._max_duration_ns)
 
     def _resync(self) -> None:
         self._file_bytes, self._pending = self._fh.tell(), 0
@@ -320,9 +355,16 @@ class _FastIndex(MessageIndex):
     def write(self, stream) -> None:
         records = self.records
         n = len(records)
-        stream.write(struct.pack(f"<BQHI{2 * n}Q", Opcode.MESSAGE_INDEX, 6 + 16 * n,
-                                 self.channel_id, 16 * n,
-                                 *[v for record in records for v in record]))
+        stream.write(
+            struct.pack(
+                f"<BQHI{2 * n}Q",
+                Opcode.MESSAGE_INDEX,
+                6 + 16 * n,
+                self.channel_id,
+                16 * n,
+                *[v for record in records for v in record],
+            )
+        )
 
 
 class _FastMessages:
@@ -350,16 +392,19 @@ class _FastMessages:
     def for_writer(cls, writer: McapWriter):
         try:
             fast = cls(writer)
-            if not (isinstance(fast._buffer, io.BytesIO)
-                    and hasattr(fast._chunk, "message_indices")
-                    and hasattr(fast._stats, "channel_message_counts")):
+            if not (
+                isinstance(fast._buffer, io.BytesIO)
+                and hasattr(fast._chunk, "message_indices")
+                and hasattr(fast._stats, "channel_message_counts")
+            ):
                 return None
         except AttributeError:
             return None
         return fast.add_message
 
-    def add_message(self, channel_id: int, log_time: int, data: bytes,
-                    publish_time: int, sequence: int = 0) -> None:
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
         stats, chunk = self._stats, self._chunk
         if stats.message_count == 0:
             stats.message_start_time = log_time
@@ -377,8 +422,9 @@ class _FastMessages:
             chunk.message_end_time = log_time
         index = chunk.message_indices.get(channel_id)
         if not index:
-            index = chunk.message_indices[channel_id] = _FastIndex(channel_id=channel_id,
-                                                                   records=[])
+            index = chunk.message_indices[channel_id] = _FastIndex(
+                channel_id=channel_id, records=[]
+            )
         buffer = self._buffer
         if buffer.closed:
             buffer = self._rebind()
@@ -386,8 +432,9 @@ class _FastMessages:
         index.records.append((log_time, offset))
         chunk.num_messages += 1
         size = len(data)
-        buffer.write(self._pack(_OP_MESSAGE, 22 + size, channel_id, sequence, log_time,
-                                publish_time))
+        buffer.write(
+            self._pack(_OP_MESSAGE, 22 + size, channel_id, sequence, log_time, publish_time)
+        )
         buffer.write(data)
         if offset + 31 + size > self._chunk_size:
             self._finalize()

@@ -53,7 +53,7 @@ def _emit(value: Any, indent: int, lines: list[str]) -> None:
             if isinstance(item, dict | list) and item:
                 sub: list[str] = []
                 _emit(item, indent + 2, sub)
-                first = sub[0][indent + 2:]
+                first = sub[0][indent + 2 :]
                 lines.append(f"{pad}- {first}")
                 lines.extend(sub[1:])
             elif isinstance(item, list | dict):

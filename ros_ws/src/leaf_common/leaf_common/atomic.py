@@ -77,8 +77,9 @@ def partial_name(path: Path) -> Path:
 
 
 @contextmanager
-def atomic_path(path: str | os.PathLike, fsync: bool = True,
-                keep_partial: bool = False) -> Iterator[Path]:
+def atomic_path(
+    path: str | os.PathLike, fsync: bool = True, keep_partial: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path to write ``path`` by name; renamed to ``path`` when the block
     ends without an exception. Otherwise the temporary file is removed, or with
     ``keep_partial`` kept as ``<path>.partial`` (what was written up to the failure)."""
@@ -112,8 +113,13 @@ def atomic_path(path: str | os.PathLike, fsync: bool = True,
 
 
 @contextmanager
-def atomic_open(path: str | os.PathLike, mode: str = "w", fsync: bool = True,
-                keep_partial: bool = False, **kwargs: Any) -> Iterator[IO]:
+def atomic_open(
+    path: str | os.PathLike,
+    mode: str = "w",
+    fsync: bool = True,
+    keep_partial: bool = False,
+    **kwargs: Any,
+) -> Iterator[IO]:
     """``open(path, mode)`` on a temporary name, renamed to ``path`` once closed without an
     exception (``keep_partial``: see ``atomic_path``). ``mode`` is "w", "wb", "x" or "xb"
     ("x": OutputError if ``path`` exists)."""
@@ -149,6 +155,7 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
 def cli_errors(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
     """Decorate a tool's ``main``: an OutputError becomes one line on stderr and exit code 2
     (``prog: error: cannot write ...``), never a traceback."""
+
     def wrap(main: Callable[..., int]) -> Callable[..., int]:
         @functools.wraps(main)
         def run(*args: Any, **kwargs: Any) -> int:
@@ -157,5 +164,7 @@ def cli_errors(prog: str) -> Callable[[Callable[..., int]], Callable[..., int]]:
             except OutputError as exc:
                 print(f"{prog}: error: {exc}", file=sys.stderr)
                 return EXIT_OUTPUT
+
         return run
+
     return wrap

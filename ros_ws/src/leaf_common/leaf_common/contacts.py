@@ -56,8 +56,9 @@ class Episode:
         return self.release_s - self.onset_s
 
 
-def gap_transitions(t: np.ndarray, gap: np.ndarray, contact_gap_m: float,
-                    hysteresis_m: float) -> list[tuple[float, str]]:
+def gap_transitions(
+    t: np.ndarray, gap: np.ndarray, contact_gap_m: float, hysteresis_m: float
+) -> list[tuple[float, str]]:
     """(time, kind) of the gap entering contact and leaving it.
 
     The hysteresis decides *that* a transition happened: contact once the gap is at or below
@@ -70,8 +71,9 @@ def gap_transitions(t: np.ndarray, gap: np.ndarray, contact_gap_m: float,
     skipped. The state is unknown until the gap is clearly on one side, so a series that starts
     in contact has no onset (and one that starts apart no release)."""
     if contact_gap_m < 0 or hysteresis_m < 0:
-        raise CommonError(f"contact_gap_m={contact_gap_m}, hysteresis_m={hysteresis_m}: "
-                          "both must be >= 0")
+        raise CommonError(
+            f"contact_gap_m={contact_gap_m}, hysteresis_m={hysteresis_m}: both must be >= 0"
+        )
     t = np.asarray(t, float)
     gap = np.asarray(gap, float)
     ok = np.isfinite(gap) & np.isfinite(t)
@@ -99,8 +101,9 @@ def _crossing(t: np.ndarray, gap: np.ndarray, j: int, level: float) -> float:
     return float(t[j] + frac * (t[j + 1] - t[j]))
 
 
-def episodes(transitions: list[tuple[float, str]], merge_gap_s: float = MERGE_GAP_S
-             ) -> list[Episode]:
+def episodes(
+    transitions: list[tuple[float, str]], merge_gap_s: float = MERGE_GAP_S
+) -> list[Episode]:
     """Contact episodes from time-ordered (time, kind) transitions of one source.
 
     Rules (the same for every source):
@@ -180,8 +183,9 @@ def match_times(a: np.ndarray, b: np.ndarray, tolerance_s: float) -> list[tuple[
         dist = np.abs(a[ia][:, None] - b[ib][None, :])
         big = 1.0 + tolerance_s * (len(ia) + len(ib))
         rows, cols = linear_sum_assignment(np.where(dist <= tolerance_s, dist, big))
-        pairs += [(int(ia[r]), int(ib[c])) for r, c in zip(rows, cols)
-                  if dist[r, c] <= tolerance_s]
+        pairs += [
+            (int(ia[r]), int(ib[c])) for r, c in zip(rows, cols) if dist[r, c] <= tolerance_s
+        ]
     return sorted(pairs)
 
 
@@ -205,8 +209,9 @@ def _median_offset(a: np.ndarray, b: np.ndarray, search_s: float) -> float:
     return float(np.median([b[j] - a[i] for i, j in pairs]))
 
 
-def match_episodes(model: list[Episode], measured: list[Episode], tolerance_s: float,
-                   offset_search_s: float = 0.0) -> EpisodeMatch:
+def match_episodes(
+    model: list[Episode], measured: list[Episode], tolerance_s: float, offset_search_s: float = 0.0
+) -> EpisodeMatch:
     """Onsets matched to onsets and releases to releases, one to one within tolerance_s.
 
     With offset_search_s > 0, a first matching within that wider range gives the measured
@@ -218,9 +223,14 @@ def match_episodes(model: list[Episode], measured: list[Episode], tolerance_s: f
     so = np.array([e.onset_s for e in measured], float)
     sr = np.array([e.release_s for e in measured], float)
     if not (tolerance_s > 0 and offset_search_s >= 0):
-        raise CommonError(f"tolerance_s={tolerance_s} must be > 0, offset_search_s="
-                          f"{offset_search_s} >= 0")
+        raise CommonError(
+            f"tolerance_s={tolerance_s} must be > 0, offset_search_s={offset_search_s} >= 0"
+        )
     off_o = _median_offset(mo, so, offset_search_s) if offset_search_s > 0 else 0.0
     off_r = _median_offset(mr, sr, offset_search_s) if offset_search_s > 0 else 0.0
-    return EpisodeMatch(match_times(mo, so - off_o, tolerance_s),
-                        match_times(mr, sr - off_r, tolerance_s), off_o, off_r)
+    return EpisodeMatch(
+        match_times(mo, so - off_o, tolerance_s),
+        match_times(mr, sr - off_r, tolerance_s),
+        off_o,
+        off_r,
+    )

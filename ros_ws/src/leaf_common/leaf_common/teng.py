@@ -31,6 +31,7 @@ EPS0 = 8.8541878128e-12  # vacuum permittivity [F/m] (CODATA 2018)
 try:  # numba makes the recursion ~100x faster; the pure-Python loop is the same arithmetic
     from numba import njit
 except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
+
     def njit(*args, **kwargs):
         return (lambda f: f) if not args or not callable(args[0]) else args[0]
 
@@ -43,8 +44,12 @@ class TengParams:
     load_ohm: float = 10e6
 
     def __post_init__(self) -> None:
-        for name, lo, hi in (("area_m2", 1e-8, 1.0), ("sigma_c_m2", 1e-9, 1e-2),
-                             ("d0_m", 1e-8, 1e-2), ("load_ohm", 1.0, 1e15)):
+        for name, lo, hi in (
+            ("area_m2", 1e-8, 1.0),
+            ("sigma_c_m2", 1e-9, 1e-2),
+            ("d0_m", 1e-8, 1e-2),
+            ("load_ohm", 1.0, 1e15),
+        ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
                 raise CommonError(f"TENG {name}={v!r} is outside {lo:g}..{hi:g}")
@@ -88,8 +93,9 @@ class TengCircuit:
         q = np.empty_like(gap)
         i = np.empty_like(gap)
         p = self.params
-        self.q = _integrate(gap, self.dt_s, self.q, p.area_m2, p.sigma_c_m2, p.d0_m, p.load_ohm,
-                            q, i)
+        self.q = _integrate(
+            gap, self.dt_s, self.q, p.area_m2, p.sigma_c_m2, p.d0_m, p.load_ohm, q, i
+        )
         return q, i, i * p.load_ohm
 
 
@@ -100,6 +106,7 @@ def contact_crossings(t: np.ndarray, gap_m: np.ndarray) -> list[tuple[float, str
     for n in np.flatnonzero(closed[1:] != closed[:-1]):
         g0, g1 = gap_m[n], gap_m[n + 1]
         frac = 0.0 if g0 == g1 else float(np.clip(g0 / (g0 - g1), 0.0, 1.0))
-        out.append((float(t[n] + frac * (t[n + 1] - t[n])),
-                    "impact" if closed[n + 1] else "separation"))
+        out.append(
+            (float(t[n] + frac * (t[n + 1] - t[n])), "impact" if closed[n + 1] else "separation")
+        )
     return out

@@ -34,8 +34,15 @@ from leaf_lab.compare.window import (
 )
 
 MODEL_ELECTRICAL = "/model/electrical"  # leaf_sim sim_node's predicted TENG output
-TOPICS = (T.MODEL_STATE, T.MODEL_CONTACTS, T.TRACKING_LEAVES, T.ELECTROMETER_EVENTS,
-          T.ELECTROMETER_SAMPLES, T.COMPARE_METRICS, MODEL_ELECTRICAL)
+TOPICS = (
+    T.MODEL_STATE,
+    T.MODEL_CONTACTS,
+    T.TRACKING_LEAVES,
+    T.ELECTROMETER_EVENTS,
+    T.ELECTROMETER_SAMPLES,
+    T.COMPARE_METRICS,
+    MODEL_ELECTRICAL,
+)
 CONFIG_TOPIC = "/compare/config"
 # Stated tolerance of the live/offline equality: windows whose sample counts agree are the same
 # computation on the same floats; only summation order could differ, so 1e-9 relative.
@@ -46,15 +53,23 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="analyze", description=__doc__.split("\n")[0])
     p.add_argument("bag", help="rosbag2 directory or .mcap file")
     p.add_argument("--out", help="summary folder (default: <bag>_analysis beside the bag)")
-    p.add_argument("--electrical-quantity", default=None,
-                   help="SampleBlock quantity of the electrometer samples (default: the live "
-                        "node's, else voltage)")
+    p.add_argument(
+        "--electrical-quantity",
+        default=None,
+        help="SampleBlock quantity of the electrometer samples (default: the live "
+        "node's, else voltage)",
+    )
     d = CompareConfig()
     for name in field_names():
         kind = str if name in CHOICES else float
         help_ = BOUNDS[name][2] if name in BOUNDS else f"one of {', '.join(CHOICES[name])}"
-        p.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
-                       help=f"{help_} (default {getattr(d, name)})")
+        p.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=kind,
+            default=None,
+            help=f"{help_} (default {getattr(d, name)})",
+        )
     return p
 
 
@@ -87,8 +102,9 @@ def recorded_config(path: str) -> dict | None:
         try:
             doc = json.loads(deserialize_message(bm.data, String).data)
         except (ValueError, TypeError) as e:
-            raise CompareError(f"bag {path}: {CONFIG_TOPIC} is not the comparison's JSON "
-                               f"configuration: {e}") from e
+            raise CompareError(
+                f"bag {path}: {CONFIG_TOPIC} is not the comparison's JSON configuration: {e}"
+            ) from e
     return doc
 
 
@@ -117,18 +133,22 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
     reader = _reader(path)
     present = [t for t in TOPICS if t in reader.topics]
     if T.MODEL_STATE not in present or T.TRACKING_LEAVES not in present:
-        raise CompareError(f"bag {path} lacks /model/state or /tracking/leaves (has: "
-                           f"{', '.join(sorted(reader.topics)) or 'no topics'}); nothing to "
-                           "compare")
+        raise CompareError(
+            f"bag {path} lacks /model/state or /tracking/leaves (has: "
+            f"{', '.join(sorted(reader.topics)) or 'no topics'}); nothing to "
+            "compare"
+        )
     classes = {t: _cls(reader.topics[t].type) for t in present}
     data, recorded = CompareData(), []
-    add = {T.MODEL_STATE: lambda m: ingest.add_model_state(data, m),
-           T.MODEL_CONTACTS: lambda m: ingest.add_model_contact(data, m),
-           T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
-           T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
-           T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
-           T.COMPARE_METRICS: recorded.append,
-           MODEL_ELECTRICAL: lambda m: ingest.add_model_electrical(data, m)}
+    add = {
+        T.MODEL_STATE: lambda m: ingest.add_model_state(data, m),
+        T.MODEL_CONTACTS: lambda m: ingest.add_model_contact(data, m),
+        T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
+        T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
+        T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
+        T.COMPARE_METRICS: recorded.append,
+        MODEL_ELECTRICAL: lambda m: ingest.add_model_electrical(data, m),
+    }
     for bm in reader.messages(present):
         add[bm.topic](deserialize_message(bm.data, classes[bm.topic]))
     return data, recorded, reader.problems
@@ -146,24 +166,33 @@ def _nan(v) -> bool:
     return isinstance(v, float) and math.isnan(v)
 
 
-def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "voltage",
-            config_notes: list[str] | None = None, from_recorded_config: bool = False) -> dict:
+def analyze(
+    bag: str,
+    cfg: CompareConfig,
+    out: str | Path,
+    quantity: str = "voltage",
+    config_notes: list[str] | None = None,
+    from_recorded_config: bool = False,
+) -> dict:
     data, recorded, problems = read_bag(bag, cfg, quantity)
     windows, mismatched, compared, skipped = [], {}, 0, 0
     inputs_differ: dict[str, int] = {}
     if recorded and not from_recorded_config:
         # an older bag without /compare/config: at least the live node's window and tolerance
         # travel in its messages
-        cfg = cfg.replace(window_s=recorded[-1].window_s,
-                          event_tolerance_s=recorded[-1].event_match_tolerance_s)
+        cfg = cfg.replace(
+            window_s=recorded[-1].window_s, event_tolerance_s=recorded[-1].event_match_tolerance_s
+        )
     ctx = context(data, cfg, quantity)
     if recorded:
         for live in recorded:
             t_end = ingest.stamp_s(live.header)
             w = compute_window(data, t_end, cfg, ctx=ctx)
             windows.append(w)
-            if (w.samples_model, w.samples_measured) != (live.samples_model,
-                                                         live.samples_measured):
+            if (w.samples_model, w.samples_measured) != (
+                live.samples_model,
+                live.samples_measured,
+            ):
                 skipped += 1  # the live node had not (yet) received all of that window
                 continue
             compared += 1
@@ -186,14 +215,23 @@ def analyze(bag: str, cfg: CompareConfig, out: str | Path, quantity: str = "volt
         while math.isfinite(end) and t <= end + 1e-12:
             windows.append(compute_window(data, ingest.round_to_stamp(t), cfg, ctx=ctx))
             t += 1.0 / cfg.rate_hz
-    extra = {"bag": str(bag), "bag_problems": problems, "config_source": config_notes or [],
-             "live_vs_offline": {
-                 "recorded_windows": len(recorded), "compared": compared,
-                 "skipped_sample_count_differs": skipped, "relative_tolerance": REL_TOL,
-                 "mismatched_fields": mismatched, "inputs_differ": inputs_differ,
-                 "equal": bool(recorded) and not mismatched}}
-    paths = write_summary(out, data, cfg, windows, label=f"analyze {bag}", quantity=quantity,
-                          extra=extra)
+    extra = {
+        "bag": str(bag),
+        "bag_problems": problems,
+        "config_source": config_notes or [],
+        "live_vs_offline": {
+            "recorded_windows": len(recorded),
+            "compared": compared,
+            "skipped_sample_count_differs": skipped,
+            "relative_tolerance": REL_TOL,
+            "mismatched_fields": mismatched,
+            "inputs_differ": inputs_differ,
+            "equal": bool(recorded) and not mismatched,
+        },
+    }
+    paths = write_summary(
+        out, data, cfg, windows, label=f"analyze {bag}", quantity=quantity, extra=extra
+    )
     doc = json.loads(paths["json"].read_text())
     return {"paths": paths, "doc": doc, "run": whole_run(data, cfg, ctx)}
 
@@ -216,13 +254,22 @@ def main(argv: list[str] | None = None) -> int:
     run, lv = res["run"], res["doc"]["live_vs_offline"]
     print(f"analyze: summary in {res['paths']['markdown'].parent}")
     if run:
-        print("  " + "  ".join(f"{k}={getattr(run, k):.4g}" if isinstance(getattr(run, k), float)
-                               else f"{k}={getattr(run, k)}" for k in HEADLINE))
+        print(
+            "  "
+            + "  ".join(
+                f"{k}={getattr(run, k):.4g}"
+                if isinstance(getattr(run, k), float)
+                else f"{k}={getattr(run, k)}"
+                for k in HEADLINE
+            )
+        )
     if lv["recorded_windows"]:
-        print(f"  live vs offline: {lv['compared']} windows compared "
-              f"({lv['skipped_sample_count_differs']} skipped), "
-              f"{'equal' if lv['equal'] else 'MISMATCH ' + str(lv['mismatched_fields'])} "
-              f"within {REL_TOL:g} relative")
+        print(
+            f"  live vs offline: {lv['compared']} windows compared "
+            f"({lv['skipped_sample_count_differs']} skipped), "
+            f"{'equal' if lv['equal'] else 'MISMATCH ' + str(lv['mismatched_fields'])} "
+            f"within {REL_TOL:g} relative"
+        )
     return 0
 
 

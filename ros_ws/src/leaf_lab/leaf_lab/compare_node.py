@@ -68,14 +68,19 @@ def parameter_table() -> ParamTable:
             lo, hi, desc = BOUNDS[name]
             params[name] = Param(float(getattr(default, name)), desc, lo, hi, dynamic=True)
         else:
-            params[name] = Param(getattr(default, name), DESCRIPTIONS[name],
-                                 choices=CHOICES[name], dynamic=True)
-    params["output_dir"] = Param("", "folder for summary.json/.md and figures when the node "
-                                 "stops ('' = none)", dynamic=True)
+            params[name] = Param(
+                getattr(default, name), DESCRIPTIONS[name], choices=CHOICES[name], dynamic=True
+            )
+    params["output_dir"] = Param(
+        "", "folder for summary.json/.md and figures when the node stops ('' = none)", dynamic=True
+    )
     params["label"] = Param("live comparison", "title of the summary", dynamic=True)
-    params["electrical_quantity"] = Param("voltage", "SampleBlock quantity plotted against "
-                                          "the separation", choices=("voltage", "current",
-                                                                     "charge"), dynamic=True)
+    params["electrical_quantity"] = Param(
+        "voltage",
+        "SampleBlock quantity plotted against the separation",
+        choices=("voltage", "current", "charge"),
+        dynamic=True,
+    )
     return ParamTable("compare_node", params)
 
 
@@ -102,8 +107,9 @@ def metrics_to_msg(m: WindowMetrics) -> ComparisonMetrics:
 class CompareNode(Node):
     def __init__(self) -> None:
         super().__init__("compare_node")
-        self.p = declare_params(self, parameter_table(), validate=_check_config,
-                                on_change=self._apply)
+        self.p = declare_params(
+            self, parameter_table(), validate=_check_config, on_change=self._apply
+        )
         self.cfg = _config(self.p.values)
         # load the TENG kernel (numba) and matplotlib now: on a loaded machine doing it while
         # the summary is written at the stop took long enough for the launcher to kill the node
@@ -114,18 +120,33 @@ class CompareNode(Node):
         self.windows: list[WindowMetrics] = []
         self._last_end = -math.inf
         d = self.data
-        self.create_subscription(HybridState, topics.MODEL_STATE,
-                                 lambda m: ingest.add_model_state(d, m), QOS)
-        self.create_subscription(ContactEvent, topics.MODEL_CONTACTS,
-                                 lambda m: ingest.add_model_contact(d, m), QOS)
-        self.create_subscription(TrackedLeaves, topics.TRACKING_LEAVES,
-                                 lambda m: ingest.add_tracked_leaves(d, m, self.cfg), QOS)
-        self.create_subscription(ContactEvent, topics.ELECTROMETER_EVENTS,
-                                 lambda m: ingest.add_electrical_event(d, m), QOS)
-        self.create_subscription(SampleBlock, MODEL_ELECTRICAL,
-                                 lambda m: ingest.add_model_electrical(d, m), QOS)
-        self.create_subscription(SampleBlock, topics.ELECTROMETER_SAMPLES, lambda m: ingest.
-                                 add_sample_block(d, m, self.p["electrical_quantity"]), QOS)
+        self.create_subscription(
+            HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m), QOS
+        )
+        self.create_subscription(
+            ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m), QOS
+        )
+        self.create_subscription(
+            TrackedLeaves,
+            topics.TRACKING_LEAVES,
+            lambda m: ingest.add_tracked_leaves(d, m, self.cfg),
+            QOS,
+        )
+        self.create_subscription(
+            ContactEvent,
+            topics.ELECTROMETER_EVENTS,
+            lambda m: ingest.add_electrical_event(d, m),
+            QOS,
+        )
+        self.create_subscription(
+            SampleBlock, MODEL_ELECTRICAL, lambda m: ingest.add_model_electrical(d, m), QOS
+        )
+        self.create_subscription(
+            SampleBlock,
+            topics.ELECTROMETER_SAMPLES,
+            lambda m: ingest.add_sample_block(d, m, self.p["electrical_quantity"]),
+            QOS,
+        )
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
         self._publish_config()
@@ -143,8 +164,7 @@ class CompareNode(Node):
         self._publish_config()
 
     def _publish_config(self) -> None:
-        self._config_pub.publish(String(data=config_json(self.cfg,
-                                                         self.p["electrical_quantity"])))
+        self._config_pub.publish(String(data=config_json(self.cfg, self.p["electrical_quantity"])))
 
     def _tick(self) -> None:
         # rounded to a stamp so that analyze, reading it back, computes the very same window
@@ -152,30 +172,49 @@ class CompareNode(Node):
         if not math.isfinite(t_end) or t_end <= self._last_end:
             return  # no new data since the last window (paused bag, stopped sim)
         self._last_end = t_end
-        m = compute_window(self.data, t_end, self.cfg,
-                           ctx=context(self.data, self.cfg, self.p["electrical_quantity"]))
+        m = compute_window(
+            self.data,
+            t_end,
+            self.cfg,
+            ctx=context(self.data, self.cfg, self.p["electrical_quantity"]),
+        )
         m.lag_s = self.data.measured.span()[1] - t_end
         self.windows.append(m)
         msg = metrics_to_msg(m)
         self._pub.publish(msg)
-        self._diag.publish("ok", "comparing", {k: getattr(m, k) for k in (
-            "agreement_score", "samples_model", "samples_measured", "outcome_source")},
-            stamp=msg.header.stamp)
+        self._diag.publish(
+            "ok",
+            "comparing",
+            {
+                k: getattr(m, k)
+                for k in ("agreement_score", "samples_model", "samples_measured", "outcome_source")
+            },
+            stamp=msg.header.stamp,
+        )
 
     def write_summary(self) -> dict | None:
         out = self.p["output_dir"]
         if not out:
             return None
-        return write_summary(out, self.data, self.cfg, self.windows, self.p["label"],
-                             quantity=self.p["electrical_quantity"])
+        return write_summary(
+            out,
+            self.data,
+            self.cfg,
+            self.windows,
+            self.p["label"],
+            quantity=self.p["electrical_quantity"],
+        )
 
     def on_shutdown(self) -> None:
         # The summary is written on every stop (a second signal waits for it): it is what the
         # lab keeps from a live run.
         paths = self.write_summary()
         if paths:
-            print(f"compare_node: summary written to {paths['markdown'].parent} "
-                  f"({len(self.windows)} windows)", flush=True)
+            print(
+                f"compare_node: summary written to {paths['markdown'].parent} "
+                f"({len(self.windows)} windows)",
+                flush=True,
+            )
 
 
 def main(args=None) -> None:

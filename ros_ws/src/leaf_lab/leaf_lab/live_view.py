@@ -25,23 +25,47 @@ from leaf_common.node.spec import Param, ParamTable
 from leaf_lab.ws_subprotocols import SUBPROTOCOLS, SubprotocolFront
 
 # The suite's topics (CONTRIBUTING.md). /rosout and parameter events are left out on purpose.
-SUITE_TOPICS = [topics.MODEL_JOINT_STATES, topics.MODEL_STATE, topics.MODEL_CONTACTS,
-                topics.WIND, topics.CAMERA_IMAGE, topics.TRACKING_MARKERS,
-                topics.TRACKING_LEAVES, topics.TRACKING_JOINT_STATES,
-                topics.TRACKING_DEBUG_IMAGE, topics.ELECTROMETER_SAMPLES,
-                topics.ELECTROMETER_EVENTS, topics.SCOPE_SAMPLES, topics.RIG_WORLD_STATE,
-                topics.COMPARE_METRICS, topics.DIAGNOSTICS, topics.CLOCK]
+SUITE_TOPICS = [
+    topics.MODEL_JOINT_STATES,
+    topics.MODEL_STATE,
+    topics.MODEL_CONTACTS,
+    topics.WIND,
+    topics.CAMERA_IMAGE,
+    topics.TRACKING_MARKERS,
+    topics.TRACKING_LEAVES,
+    topics.TRACKING_JOINT_STATES,
+    topics.TRACKING_DEBUG_IMAGE,
+    topics.ELECTROMETER_SAMPLES,
+    topics.ELECTROMETER_EVENTS,
+    topics.SCOPE_SAMPLES,
+    topics.RIG_WORLD_STATE,
+    topics.COMPARE_METRICS,
+    topics.DIAGNOSTICS,
+    topics.CLOCK,
+]
 # Best effort matches reliable and best-effort publishers alike; a viewer may drop, not block.
 RELAY_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
-TABLE = ParamTable("live_view", {
-    "host": Param("127.0.0.1", "interface the WebSocket server binds to (loopback by default)"),
-    "port": Param(8765, "WebSocket port (0 = any free port)", 0, 65535),
-    "topics": Param(SUITE_TOPICS, "topics relayed when they appear in the graph",
-                    dynamic=True),
-    "image_max_hz": Param(10.0, "largest relay rate of sensor_msgs/Image topics [Hz] (900 fps "
-                          "frames would saturate the link)", 0.1, 1000.0, dynamic=True),
-})
+TABLE = ParamTable(
+    "live_view",
+    {
+        "host": Param(
+            "127.0.0.1", "interface the WebSocket server binds to (loopback by default)"
+        ),
+        "port": Param(8765, "WebSocket port (0 = any free port)", 0, 65535),
+        "topics": Param(
+            SUITE_TOPICS, "topics relayed when they appear in the graph", dynamic=True
+        ),
+        "image_max_hz": Param(
+            10.0,
+            "largest relay rate of sensor_msgs/Image topics [Hz] (900 fps "
+            "frames would saturate the link)",
+            0.1,
+            1000.0,
+            dynamic=True,
+        ),
+    },
+)
 
 
 def _check_topics(values: dict) -> str | None:
@@ -68,8 +92,10 @@ class LiveView(Node):
             self.server.stop()
             raise CommonError(f"cannot serve on {host}:{port}: {e.strerror or e}") from None
         self.front.start()
-        self.get_logger().info(f"Foxglove WebSocket on ws://{host}:{self.front.port} "
-                               f"(subprotocols {', '.join(SUBPROTOCOLS)})")
+        self.get_logger().info(
+            f"Foxglove WebSocket on ws://{host}:{self.front.port} "
+            f"(subprotocols {', '.join(SUBPROTOCOLS)})"
+        )
         print(f"live_view: ws://{host}:{self.front.port}", flush=True)
         self.channels: dict[str, foxglove.Channel] = {}
         self._last_image: dict[str, float] = {}
@@ -83,8 +109,9 @@ class LiveView(Node):
                 continue
             type_name = types[0]
             try:
-                schema = foxglove.Schema(name=type_name, encoding="ros2msg",
-                                         data=message_definition(type_name).encode())
+                schema = foxglove.Schema(
+                    name=type_name, encoding="ros2msg", data=message_definition(type_name).encode()
+                )
                 cls = message_class(type_name)
             except (BagError, ImportError, AttributeError, ValueError) as e:
                 self.get_logger().warning(f"not relaying {topic} ({type_name}): {e}")
@@ -93,8 +120,9 @@ class LiveView(Node):
             ch = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
             self.channels[topic] = ch
             image = type_name == "sensor_msgs/msg/Image"
-            self.create_subscription(cls, topic, self._relay(topic, ch, image), RELAY_QOS,
-                                     raw=True)
+            self.create_subscription(
+                cls, topic, self._relay(topic, ch, image), RELAY_QOS, raw=True
+            )
             self.get_logger().info(f"relaying {topic} [{type_name}]")
 
     def _relay(self, topic: str, ch, image: bool):
@@ -105,6 +133,7 @@ class LiveView(Node):
                     return
                 self._last_image[topic] = now
             ch.log(data, log_time=self.get_clock().now().nanoseconds)
+
         return cb
 
     def on_shutdown(self) -> None:

@@ -22,8 +22,12 @@ SUBPROTOCOLS = (UPSTREAM, "foxglove.websocket.v1")  # preferred first
 
 
 def offered(headers) -> list[str]:
-    return [p.strip() for h in headers.get_all("Sec-WebSocket-Protocol") for p in h.split(",")
-            if p.strip()]
+    return [
+        p.strip()
+        for h in headers.get_all("Sec-WebSocket-Protocol")
+        for p in h.split(",")
+        if p.strip()
+    ]
 
 
 class SubprotocolFront:
@@ -32,12 +36,20 @@ class SubprotocolFront:
 
     def __init__(self, host: str, port: int, upstream_url: str) -> None:
         self._upstream = upstream_url
-        self._server = serve(self._handle, host, port, subprotocols=list(SUBPROTOCOLS),
-                             process_request=self._check_request, compression=None,
-                             max_size=None, server_header=None)
+        self._server = serve(
+            self._handle,
+            host,
+            port,
+            subprotocols=list(SUBPROTOCOLS),
+            process_request=self._check_request,
+            compression=None,
+            max_size=None,
+            server_header=None,
+        )
         self.port = self._server.socket.getsockname()[1]
-        self._thread = threading.Thread(target=self._server.serve_forever,
-                                        name="foxglove-front", daemon=True)
+        self._thread = threading.Thread(
+            target=self._server.serve_forever, name="foxglove-front", daemon=True
+        )
 
     def start(self) -> SubprotocolFront:
         self._thread.start()
@@ -50,14 +62,20 @@ class SubprotocolFront:
     @staticmethod
     def _check_request(connection: ServerConnection, request):
         if not set(offered(request.headers)) & set(SUBPROTOCOLS):
-            return connection.respond(http.HTTPStatus.BAD_REQUEST,
-                                      f"expected subprotocol {' or '.join(SUBPROTOCOLS)}\n")
+            return connection.respond(
+                http.HTTPStatus.BAD_REQUEST, f"expected subprotocol {' or '.join(SUBPROTOCOLS)}\n"
+            )
         return None
 
     def _handle(self, client: ServerConnection) -> None:
         try:
-            upstream = connect(self._upstream, subprotocols=[UPSTREAM], compression=None,
-                               max_size=None, open_timeout=10)
+            upstream = connect(
+                self._upstream,
+                subprotocols=[UPSTREAM],
+                compression=None,
+                max_size=None,
+                open_timeout=10,
+            )
         except (OSError, InvalidHandshake, TimeoutError):
             client.close(1011, "live_view: the Foxglove server is not available")
             return

@@ -6,18 +6,21 @@ import pytest
 
 from leaf_common.node.spec import Param, ParamError, ParamTable
 
-TABLE = ParamTable("sim_node", {
-    "wind_speed": Param(6.0, "mean wind speed U [m/s]", 0.0, 30.0, dynamic=True),
-    "mu": Param(1.0, "mass factor [-]", 0.05, 5.0, dynamic=True),
-    "seed": Param(0, "random seed", 0, 2**31 - 1),
-    "wind_from": Param("tip", "side the wind arrives from", choices=("tip", "stem")),
-    "resource": Param("GPIB0::27::INSTR", "VISA resource", choices=("GPIB*", "file:*")),
-    "polarity": Param(-1, "sign at impact", choices=(-1, 1)),
-    "direction_deg": Param(math.nan, "direction [deg]", -180.0, 180.0, nan_ok=True),
-    "realtime": Param(True, "lock to the clock"),
-    "markers": Param([], "NAME=X,Y", kind="str[]"),
-    "gains": Param([1.0, 2.0], "gains [-]", 0.0, 10.0),
-})
+TABLE = ParamTable(
+    "sim_node",
+    {
+        "wind_speed": Param(6.0, "mean wind speed U [m/s]", 0.0, 30.0, dynamic=True),
+        "mu": Param(1.0, "mass factor [-]", 0.05, 5.0, dynamic=True),
+        "seed": Param(0, "random seed", 0, 2**31 - 1),
+        "wind_from": Param("tip", "side the wind arrives from", choices=("tip", "stem")),
+        "resource": Param("GPIB0::27::INSTR", "VISA resource", choices=("GPIB*", "file:*")),
+        "polarity": Param(-1, "sign at impact", choices=(-1, 1)),
+        "direction_deg": Param(math.nan, "direction [deg]", -180.0, 180.0, nan_ok=True),
+        "realtime": Param(True, "lock to the clock"),
+        "markers": Param([], "NAME=X,Y", kind="str[]"),
+        "gains": Param([1.0, 2.0], "gains [-]", 0.0, 10.0),
+    },
+)
 
 
 def test_integer_for_a_float_parameter_is_accepted_as_float():
@@ -38,13 +41,17 @@ def test_out_of_range_names_parameter_value_and_bound():
 
 def test_wrong_type_names_the_expected_type():
     assert TABLE.check("wind_speed", "fast") == (
-        "wind_speed='fast' is a string; expected a number in 0..30")
+        "wind_speed='fast' is a string; expected a number in 0..30"
+    )
     assert TABLE.check("seed", 1.5) == (
-        "seed=1.5 is a number; expected an integer in 0..2147483647")
+        "seed=1.5 is a number; expected an integer in 0..2147483647"
+    )
     assert TABLE.check("realtime", 1) == (
-        "realtime=1 is an integer; expected a boolean (true/false)")
+        "realtime=1 is an integer; expected a boolean (true/false)"
+    )
     assert TABLE.check("markers", "a=1,2") == (
-        "markers='a=1,2' is a string; expected a list of strings")
+        "markers='a=1,2' is a string; expected a list of strings"
+    )
     assert TABLE.check("polarity", True).startswith("polarity=True is a boolean")
 
 
@@ -53,7 +60,8 @@ def test_choices_prefixes_and_nan():
     assert TABLE.check("wind_from", "side") == "wind_from='side' is not allowed; one of tip, stem"
     assert TABLE.check("resource", "file:/x.csv") is None
     assert TABLE.check("resource", "COM3") == (
-        "resource='COM3' is not allowed; one of GPIB*, file:*")
+        "resource='COM3' is not allowed; one of GPIB*, file:*"
+    )
     assert TABLE.check("polarity", 1) is None
     assert TABLE.check("polarity", 0) == "polarity=0 is not allowed; one of -1, 1"
     assert TABLE.check("direction_deg", math.nan) is None
@@ -65,13 +73,15 @@ def test_read_only_while_running():
     assert TABLE.check("seed", 3, running=False) is None
     assert TABLE.check("seed", 3, running=True) == (
         "seed is read at start-up and cannot change while sim_node runs (asked 3); "
-        "restart it with -p seed:=...")
+        "restart it with -p seed:=..."
+    )
     assert TABLE.check("wind_speed", 3.0, running=True) is None
 
 
 def test_unknown_keys_are_named_with_the_nearest_known_one():
     assert TABLE.unknown(["wind_sped", "use_sim_time", "qos_overrides./x.publisher.depth"]) == [
-        "unknown parameter 'wind_sped' for sim_node; did you mean wind_speed?"]
+        "unknown parameter 'wind_sped' for sim_node; did you mean wind_speed?"
+    ]
     assert TABLE.unknown(["zzz"]) == ["unknown parameter 'zzz' for sim_node"]
 
 

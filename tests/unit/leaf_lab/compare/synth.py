@@ -12,8 +12,21 @@ def leaf_motion(t, f_hz, zeta, amp, y0, phase=0.0):
     return y0 + amp * np.exp(-zeta * wn * t) * np.cos(2 * np.pi * f_hz * t + phase)
 
 
-def fill(data: CompareData, which: str, t, *, f_a=4.0, f_n=5.0, zeta_a=0.02, zeta_n=0.03,
-         impact_hz=6.0, gap_amp=3e-3, lag=0.0, noise=0.0, rng=None):
+def fill(
+    data: CompareData,
+    which: str,
+    t,
+    *,
+    f_a=4.0,
+    f_n=5.0,
+    zeta_a=0.02,
+    zeta_n=0.03,
+    impact_hz=6.0,
+    gap_amp=3e-3,
+    lag=0.0,
+    noise=0.0,
+    rng=None,
+):
     """Add rows to data.model or data.measured: y_c of both leaves (damped cosines), lamina angles
     following y_c, a gap that touches 0 once per 1/impact_hz, and phi_a. `lag` delays the
     signal: value(t) = clean(t - lag)."""

@@ -18,8 +18,11 @@ T0 = 1000.0  # stamps far from 0
 
 
 def _rig(mu: float, t_end: float = 8.0) -> CompareData:
-    res = simulate(load_pair().replace({"wind.speed_mps": 6.0, "mu": mu, "kappa": 1.0}), t_end,
-                   output_dt_s=2e-3)
+    res = simulate(
+        load_pair().replace({"wind.speed_mps": 6.0, "mu": mu, "kappa": 1.0}),
+        t_end,
+        output_dt_s=2e-3,
+    )
     teng_gap = np.maximum(res.gap_m, 0.0)  # 0 in contact, as the virtual 6517B is driven
     # the instrument: the TENG at 20 us, V averaged over each 2 ms reading (500 Hz), 5 mV noise
     dt, n = 20e-6, 100
@@ -32,7 +35,7 @@ def _rig(mu: float, t_end: float = 8.0) -> CompareData:
     det = EventDetector("voltage", n * dt, load_ohm=10e6)
     events = []
     for k in range(0, len(volts), 250):  # blocks of 0.5 s, as the driver publishes them
-        events += det.process(volts[k:k + 250], T0 + t_read[k])
+        events += det.process(volts[k : k + 250], T0 + t_read[k])
     data = CompareData()
     data.run_start_s = T0
     for k in range(len(res.t_s)):
@@ -40,12 +43,14 @@ def _rig(mu: float, t_end: float = 8.0) -> CompareData:
         data.model.append(T0 + res.t_s[k], *row, res.gap_m[k], res.phi[k, 1], teng_gap[k])
         data.measured.append(T0 + res.t_s[k], *row, res.gap_m[k], res.phi[k, 1], res.gap_m[k])
     for e in res.events:
-        data.model_events.append(T0 + e.t_s, 0 if e.kind == "impact" else 1, np.nan, np.nan,
-                                 np.nan)
+        data.model_events.append(
+            T0 + e.t_s, 0 if e.kind == "impact" else 1, np.nan, np.nan, np.nan
+        )
     data.model_event_messages = len(res.events)
     for e in events:
-        data.electrical_events.append(e.time_s, 0 if e.kind == "impact" else 1, e.charge_c,
-                                      e.energy_j, e.load_ohm)
+        data.electrical_events.append(
+            e.time_s, 0 if e.kind == "impact" else 1, e.charge_c, e.energy_j, e.load_ohm
+        )
     data.electrical_event_messages = len(events)
     data.voltage.extend(T0 + t_read, volts, np.full(len(volts), n * dt))
     return data
@@ -62,7 +67,8 @@ def test_repeated_impacts_are_the_same_contacts_with_the_same_charge():
     assert run.event_precision == 1.0 and run.event_recall == 1.0
     assert run.impact_rate_electrical_hz == pytest.approx(run.impact_rate_model_hz, rel=0.05)
     assert run.charge_per_contact_measured_c == pytest.approx(
-        run.charge_per_contact_model_c, rel=0.05)
+        run.charge_per_contact_model_c, rel=0.05
+    )
     assert 0.4e-9 < run.charge_per_contact_model_c < 0.8e-9
     assert run.energy_measured_j == pytest.approx(run.energy_model_j, rel=0.3)
     assert run.agreement_score >= 0.95

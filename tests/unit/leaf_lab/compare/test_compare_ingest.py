@@ -21,9 +21,13 @@ def pose(theta, chord, x_c, y_c, valid=True):
 
 
 def leaves(t, valid_n=True):
-    return NS(header=header(t), natural=pose(-0.5, -0.45, 0.06, -0.03, valid_n),
-              artificial=pose(-0.3, -0.35, 0.055, -0.02), separation_m=0.004,
-              separation_valid=True)
+    return NS(
+        header=header(t),
+        natural=pose(-0.5, -0.45, 0.06, -0.03, valid_n),
+        artificial=pose(-0.3, -0.35, 0.055, -0.02),
+        separation_m=0.004,
+        separation_valid=True,
+    )
 
 
 def test_measured_gap_follows_the_model_definition_or_the_separation():
@@ -46,24 +50,38 @@ def test_stamps_round_trip_exactly_and_blocks_expand():
     t = 1797118486.407556608
     assert ingest.stamp_s(header(ingest.round_to_stamp(t))) == ingest.round_to_stamp(t)
     data = CompareData()
-    block = NS(header=header(2.0), quantity="voltage", sample_period_s=0.001,
-               values=[1.0, 2.0, 3.0])
+    block = NS(
+        header=header(2.0), quantity="voltage", sample_period_s=0.001, values=[1.0, 2.0, 3.0]
+    )
     ingest.add_sample_block(data, block)
-    ingest.add_sample_block(data, NS(header=header(3.0), quantity="current",
-                                     sample_period_s=0.001, values=[9.0]))
+    ingest.add_sample_block(
+        data, NS(header=header(3.0), quantity="current", sample_period_s=0.001, values=[9.0])
+    )
     v = data.voltage.all()
     assert np.allclose(v["t"], [2.0, 2.001, 2.002]) and list(v["v"]) == [1.0, 2.0, 3.0]
 
 
 def _state(t, t_model, gap=1e-3, in_contact=False):
     leaf = NS(theta_e_rad=-0.3, y_c_m=-0.02, phi_rad=-0.2)
-    return NS(header=header(t), t_model_s=t_model, natural=leaf, artificial=leaf, gap_m=gap,
-              in_contact=in_contact)
+    return NS(
+        header=header(t),
+        t_model_s=t_model,
+        natural=leaf,
+        artificial=leaf,
+        gap_m=gap,
+        in_contact=in_contact,
+    )
 
 
 def _event(t, kind, valid=True):
-    return NS(header=header(t), kind=kind, charge_c=math.nan, energy_j=math.nan,
-              load_ohm=math.nan, valid=valid)
+    return NS(
+        header=header(t),
+        kind=kind,
+        charge_c=math.nan,
+        energy_j=math.nan,
+        load_ohm=math.nan,
+        valid=valid,
+    )
 
 
 def test_a_model_reset_starts_a_new_run():
@@ -75,8 +93,7 @@ def test_a_model_reset_starts_a_new_run():
     ingest.add_model_contact(data, _event(100.25, ingest.IMPACT))
     assert data.run_start_s == pytest.approx(100.0)
     for k in range(3):  # reset: model time restarts at stamp 101
-        ingest.add_model_state(data, _state(101.0 + 0.1 * k, 0.1 * k, gap=-1e-5,
-                                            in_contact=True))
+        ingest.add_model_state(data, _state(101.0 + 0.1 * k, 0.1 * k, gap=-1e-5, in_contact=True))
     ingest.add_model_contact(data, _event(100.9, ingest.IMPACT))  # late, from before the reset
     ingest.add_model_contact(data, _event(101.05, ingest.SEPARATION, valid=False))
     ingest.add_model_contact(data, _event(101.15, ingest.SEPARATION))

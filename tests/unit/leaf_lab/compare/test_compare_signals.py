@@ -17,8 +17,9 @@ DT = 0.002
 def test_dominant_frequency(f):
     t = np.arange(0, 4, DT)
     # Tolerance 0.02 Hz: 4 s Hann window, 8x padding, parabolic peak interpolation.
-    assert signals.dominant_frequency(np.sin(2 * np.pi * f * t) + 0.3 * t, DT, 0.5, 40) == \
-        pytest.approx(f, abs=0.02)
+    assert signals.dominant_frequency(
+        np.sin(2 * np.pi * f * t) + 0.3 * t, DT, 0.5, 40
+    ) == pytest.approx(f, abs=0.02)
 
 
 @pytest.mark.parametrize("zeta", [0.01, 0.05, 0.12])
@@ -33,8 +34,9 @@ def test_peak_outside_the_band_gives_no_frequency():
     t = np.arange(0, 8, DT)
     gust = np.sin(2 * np.pi * 0.5 * t)  # the Eq. 8 gust, below f_min = 1 Hz
     assert np.isnan(signals.dominant_frequency(gust, DT, 1.0, 40))
-    assert signals.dominant_frequency(gust + 0.3 * np.sin(2 * np.pi * 4 * t), DT, 1.0, 40) == \
-        pytest.approx(4.0, abs=0.02)
+    assert signals.dominant_frequency(
+        gust + 0.3 * np.sin(2 * np.pi * 4 * t), DT, 1.0, 40
+    ) == pytest.approx(4.0, abs=0.02)
 
 
 def test_damping_of_steady_oscillation_is_zero_and_flat_is_nan():
@@ -69,18 +71,22 @@ def test_window_outcome_is_leaf_sims_classifier():
     kw = dict(contact_gap_m=1e-3, flip_angle_rad=np.pi / 2)
     phi = np.full_like(t, -0.3)
     gap = np.maximum(0, 3e-3 * np.sin(2 * np.pi * 5 * t))
-    cases = [(np.zeros_like(t), phi, "constant_contact"),
-             (np.full_like(t, 5e-3), phi, "separated"),
-             (gap, phi, "multiple_impacts"),
-             (gap, np.linspace(-0.3, 2.0, len(t)), "flip")]
+    cases = [
+        (np.zeros_like(t), phi, "constant_contact"),
+        (np.full_like(t, 5e-3), phi, "separated"),
+        (gap, phi, "multiple_impacts"),
+        (gap, np.linspace(-0.3, 2.0, len(t)), "flip"),
+    ]
     for g, p, name in cases:
         assert classify_window(t, g, p, **kw) == (name, "leaf_sim")
         assert classify(t, g, p, **kw).name == name
     t2 = np.concatenate([t[:10], t[9:]])  # stamp 9 repeated
     g2 = np.concatenate([gap[:10], gap[9:]])
     g2[50] = np.nan
-    assert classify_window(t2, g2, np.full_like(t2, -0.3), **kw) == ("multiple_impacts",
-                                                                      "leaf_sim")
+    assert classify_window(t2, g2, np.full_like(t2, -0.3), **kw) == (
+        "multiple_impacts",
+        "leaf_sim",
+    )
     assert classify_window(t[:1], gap[:1], phi[:1], **kw) == ("", "none")
 
 

@@ -27,6 +27,7 @@ def _data():
 
 def test_numbers_are_written_before_the_figures(tmp_path, monkeypatch):
     """A stop that kills the writer while it plots still leaves summary.json and summary.md."""
+
     def die(*args, **kwargs):
         raise KeyboardInterrupt  # stands for a SIGKILL in the middle of plotting
 
@@ -37,8 +38,13 @@ def test_numbers_are_written_before_the_figures(tmp_path, monkeypatch):
     assert doc["whole_run"]["episodes_measured"] == 2
     assert doc["whole_run"]["charge_per_contact_measured_c"] == pytest.approx(0.6e-9)
     assert doc["time_zero_s"] == 0.0
-    assert set(doc["figures"]) == {"deflection", "voltage_separation", "events", "impact_rate",
-                                   "charge_per_contact"}
+    assert set(doc["figures"]) == {
+        "deflection",
+        "voltage_separation",
+        "events",
+        "impact_rate",
+        "charge_per_contact",
+    }
     md = (tmp_path / "summary.md").read_text()
     assert "| charge per contact |" in md and "0.6 nC" in md
     assert not list(tmp_path.glob("*.png"))
@@ -53,11 +59,18 @@ def test_figures_are_written(tmp_path):
 def test_analyze_takes_the_recorded_configuration_options_override():
     from leaf_lab.analyze import config_from
 
-    rec = dict(CompareConfig(offset_mode="estimate", window_s=3.0).__dict__,
-               electrical_quantity="current", field_of_a_newer_version=1)
+    rec = dict(
+        CompareConfig(offset_mode="estimate", window_s=3.0).__dict__,
+        electrical_quantity="current",
+        field_of_a_newer_version=1,
+    )
     cfg, quantity, notes = config_from(rec, {"window_s": None, "merge_gap_s": 0.05})
     assert (cfg.offset_mode, cfg.window_s, cfg.merge_gap_s, quantity) == (
-        "estimate", 3.0, 0.05, "current")
+        "estimate",
+        3.0,
+        0.05,
+        "current",
+    )
     assert "/compare/config" in notes[0] and "merge_gap_s" in notes[1]
     cfg, quantity, notes = config_from(None, {})
     assert cfg == CompareConfig() and quantity == "voltage" and "defaults" in notes[0]
@@ -72,7 +85,7 @@ def test_the_teng_prediction_is_the_same_in_chunks_and_at_once():
     live, offline = CompareData(), CompareData()
     fill(offline, "model", T + 1.797e9)
     for lo in range(0, len(T), 137):  # ticks
-        fill(live, "model", T[lo:lo + 137] + 1.797e9)
+        fill(live, "model", T[lo : lo + 137] + 1.797e9)
         teng_prediction(live, cfg)
     a, b = teng_prediction(live, cfg), teng_prediction(offline, cfg)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.p, b.p)

@@ -8,8 +8,8 @@ from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.window import MESSAGE_FIELDS, compute_window, window_end
 
-T_MODEL = np.arange(0, 6, 1 / 500)   # 500 Hz model
-T_MEAS = np.arange(0, 6, 1 / 300)    # 300 fps camera (not a multiple: interpolation is exercised)
+T_MODEL = np.arange(0, 6, 1 / 500)  # 500 Hz model
+T_MEAS = np.arange(0, 6, 1 / 300)  # 300 fps camera (not a multiple: interpolation is exercised)
 CFG = CompareConfig(window_s=4.0, contact_gap_m=0.2e-3, hysteresis_m=0.3e-3)
 
 
@@ -114,5 +114,4 @@ def test_electrical_events_become_the_match_source():
     assert m.episodes_model == 3 and m.episodes_measured == 4
     assert m.impact_rate_electrical_hz == pytest.approx(4 / 1.5)
     assert m.charge_per_contact_measured_c == pytest.approx(0.5e-9)
-    assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == \
-        "tracked"
+    assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == "tracked"

@@ -27,9 +27,9 @@ def centroid(img, u, v, r, bright=True):
     x = img.astype(float) if bright else 255.0 - img.astype(float)
     n = int(r + 3)
     u0, v0 = int(round(u)) - n, int(round(v)) - n
-    patch = x[v0:v0 + 2 * n + 1, u0:u0 + 2 * n + 1]
+    patch = x[v0 : v0 + 2 * n + 1, u0 : u0 + 2 * n + 1]
     wgt = np.clip(patch - 155.0, 0, None)
-    yy, xx = np.mgrid[v0:v0 + 2 * n + 1, u0:u0 + 2 * n + 1]
+    yy, xx = np.mgrid[v0 : v0 + 2 * n + 1, u0 : u0 + 2 * n + 1]
     return (wgt * xx).sum() / wgt.sum(), (wgt * yy).sum() / wgt.sum()
 
 
@@ -92,8 +92,12 @@ def test_calibration_document_is_a_tracker_config():
     # and the tracker maps the marker pixels back to the world points of the geometry [mm]
     x_mm, y_mm = cfg.calibration.to_mm(m.x_px, m.y_px)
     assert (float(x_mm), float(y_mm)) == pytest.approx(
-        tuple(1e3 * c for c in leaf_points(*ANGLES["artificial"],
-                                           DEFAULT_GEOMETRY["artificial"])["tip"]), abs=1e-3)
+        tuple(
+            1e3 * c
+            for c in leaf_points(*ANGLES["artificial"], DEFAULT_GEOMETRY["artificial"])["tip"]
+        ),
+        abs=1e-3,
+    )
 
 
 def test_bad_settings_are_rejected():

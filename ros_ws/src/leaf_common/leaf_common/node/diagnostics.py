@@ -18,8 +18,12 @@ from leaf_common import topics
 from leaf_common.errors import CommonError
 from leaf_common.node import qos
 
-LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN,
-          "error": DiagnosticStatus.ERROR, "stale": DiagnosticStatus.STALE}
+LEVELS = {
+    "ok": DiagnosticStatus.OK,
+    "warn": DiagnosticStatus.WARN,
+    "error": DiagnosticStatus.ERROR,
+    "stale": DiagnosticStatus.STALE,
+}
 
 
 def level_of(level: str | int | bytes) -> bytes:
@@ -30,15 +34,22 @@ def level_of(level: str | int | bytes) -> bytes:
     try:
         return LEVELS[level]
     except KeyError:
-        raise CommonError(f"diagnostic level {level!r} is not one of "
-                          f"{', '.join(LEVELS)}") from None
+        raise CommonError(
+            f"diagnostic level {level!r} is not one of {', '.join(LEVELS)}"
+        ) from None
 
 
-def status(name: str, level: str | int | bytes, message: str,
-           values: Mapping[str, Any] | None = None, hardware_id: str = "") -> DiagnosticStatus:
+def status(
+    name: str,
+    level: str | int | bytes,
+    message: str,
+    values: Mapping[str, Any] | None = None,
+    hardware_id: str = "",
+) -> DiagnosticStatus:
     """A DiagnosticStatus; floats are written with 6 significant digits."""
-    st = DiagnosticStatus(level=level_of(level), name=name, message=str(message),
-                          hardware_id=hardware_id)
+    st = DiagnosticStatus(
+        level=level_of(level), name=name, message=str(message), hardware_id=hardware_id
+    )
     st.values = [KeyValue(key=str(k), value=_text(v)) for k, v in (values or {}).items()]
     return st
 
@@ -57,11 +68,21 @@ class Diagnostics:
         self.hardware_id = hardware_id
         self._pub = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
 
-    def publish(self, level: str | int | bytes, message: str,
-                values: Mapping[str, Any] | None = None, stamp=None,
-                hardware_id: str | None = None) -> DiagnosticStatus:
-        st = status(self._node.get_fully_qualified_name(), level, message, values,
-                    self.hardware_id if hardware_id is None else hardware_id)
+    def publish(
+        self,
+        level: str | int | bytes,
+        message: str,
+        values: Mapping[str, Any] | None = None,
+        stamp=None,
+        hardware_id: str | None = None,
+    ) -> DiagnosticStatus:
+        st = status(
+            self._node.get_fully_qualified_name(),
+            level,
+            message,
+            values,
+            self.hardware_id if hardware_id is None else hardware_id,
+        )
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = stamp if stamp is not None else self._node.get_clock().now().to_msg()
         self._pub.publish(arr)

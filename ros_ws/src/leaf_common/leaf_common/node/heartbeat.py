@@ -34,8 +34,9 @@ class HeartbeatNode(Node):
     def __init__(self, package: str) -> None:
         super().__init__(f"{package}_heartbeat")
         self.package = package
-        self.p = declare_params(self, ParamTable(self.get_name(), PARAMS),
-                                on_change=self._restart_timer)
+        self.p = declare_params(
+            self, ParamTable(self.get_name(), PARAMS), on_change=self._restart_timer
+        )
         self._pub = self.create_publisher(Heartbeat, "~/heartbeat", qos.STATUS)
         self._diag = Diagnostics(self, package)
         self._t0 = time.monotonic()
@@ -61,8 +62,7 @@ class HeartbeatNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     package = package_of(sys.argv[0])
-    raise SystemExit(run_node(lambda: HeartbeatNode(package), args,
-                              name=f"{package}_heartbeat"))
+    raise SystemExit(run_node(lambda: HeartbeatNode(package), args, name=f"{package}_heartbeat"))
 
 
 if __name__ == "__main__":

@@ -57,8 +57,12 @@ class _Stop:
         if self.phase == "running":
             self.requested = True
             return
-        print(f"{self.name}: {signal.Signals(signum).name} during shutdown: finishing what "
-              "must be written first", file=sys.stderr, flush=True)
+        print(
+            f"{self.name}: {signal.Signals(signum).name} during shutdown: finishing what "
+            "must be written first",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def restore(self) -> None:
         for sig, handler in self.previous.items():
@@ -70,16 +74,22 @@ def make_executor(kind: str, context):
         # rclpy 7.1 (Jazzy): EventsExecutor.spin() neither runs timers nor returns on a
         # signal, so it is driven by spin_once like the others.
         from rclpy.experimental.events_executor import EventsExecutor
+
         return EventsExecutor(context=context)
     if kind == "single_threaded":
         return SingleThreadedExecutor(context=context)
     raise CommonError(f"executor={kind!r} is not one of events, single_threaded")
 
 
-def run_node(factory: Callable[[], Node], args: list[str] | None = None, *, name: str,
-             errors: tuple[type[BaseException], ...] = (),
-             executor: str | Callable[[Node], str] = "single_threaded",
-             reraise: tuple[type[BaseException], ...] = ()) -> int:
+def run_node(
+    factory: Callable[[], Node],
+    args: list[str] | None = None,
+    *,
+    name: str,
+    errors: tuple[type[BaseException], ...] = (),
+    executor: str | Callable[[Node], str] = "single_threaded",
+    reraise: tuple[type[BaseException], ...] = (),
+) -> int:
     """Build the node with ``factory()``, spin until a signal or SystemExit, shut it down;
     returns the exit code (0 stopped, 2 refused input, 1 bug). ``executor`` may be a function
     of the node (a parameter chooses it)."""
@@ -141,6 +151,8 @@ def _shutdown(name: str, node: Node | None, ex, errors) -> int:
 
 def main_of(factory: Callable[[], Node], name: str, **kw) -> Callable[..., None]:
     """A console_scripts ``main(args=None)`` for ``factory`` (exits with run_node's code)."""
+
     def main(args: list[str] | None = None) -> None:
         raise SystemExit(run_node(factory, args, name=name, **kw))
+
     return main

@@ -41,15 +41,17 @@ OnChange = Callable[[dict[str, Any]], None]
 def descriptor(name: str, table: ParamTable) -> ParameterDescriptor:
     """The ParameterDescriptor of one table entry (what ``ros2 param describe`` prints)."""
     p = table[name]
-    d = ParameterDescriptor(name=name, description=p.description, read_only=not p.dynamic,
-                            dynamic_typing=True)  # types are checked by ParamTable.check
+    d = ParameterDescriptor(
+        name=name, description=p.description, read_only=not p.dynamic, dynamic_typing=True
+    )  # types are checked by ParamTable.check
     constraints = []
     if p.lo is not None and not p.nan_ok and p.kind in ("int", "float"):
         if p.kind == "int":
             d.integer_range = [IntegerRange(from_value=int(p.lo), to_value=int(p.hi), step=1)]
         else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(p.lo),
-                                                         to_value=float(p.hi))]
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(p.lo), to_value=float(p.hi))
+            ]
     elif p.bound_text():
         constraints.append(p.bound_text())
     if p.choices and p.lo is not None:
@@ -84,12 +86,17 @@ class NodeParams:
         if not changes:
             return True, ""
         result = self._node.set_parameters_atomically(
-            [Parameter(k, value=v) for k, v in changes.items()])
+            [Parameter(k, value=v) for k, v in changes.items()]
+        )
         return bool(result.successful), result.reason
 
 
-def declare_params(node: Node, table: ParamTable, validate: Validate | None = None,
-                   on_change: OnChange | None = None) -> NodeParams:
+def declare_params(
+    node: Node,
+    table: ParamTable,
+    validate: Validate | None = None,
+    on_change: OnChange | None = None,
+) -> NodeParams:
     """Declare ``table`` on ``node`` (see the module docstring); ParamError when refused."""
     if table.node_name != node.get_name():  # remapped (-r __node:=...): messages say so
         table = ParamTable(node.get_name(), table.params)
@@ -148,8 +155,9 @@ def declare_params(node: Node, table: ParamTable, validate: Validate | None = No
     node.add_pre_set_parameters_callback(pre_set)
     node.add_on_set_parameters_callback(on_set)
     node.add_post_set_parameters_callback(post_set)
-    node.declare_parameters("", [(n, v, descriptor(n, table)) for n, v in values.items()],
-                            ignore_override=True)
+    node.declare_parameters(
+        "", [(n, v, descriptor(n, table)) for n, v in values.items()], ignore_override=True
+    )
     state["running"] = True
     return params
 

@@ -42,6 +42,9 @@ DEBUG_IMAGE = QoSProfile(depth=2)
 def sensor_input(depth: int) -> QoSProfile:
     """Best-effort, volatile subscription of a camera / driver stream (sensor-data QoS) with
     a queue of ``depth`` messages that absorbs scheduling hiccups."""
-    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
-                      reliability=qos_profile_sensor_data.reliability,
-                      durability=DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        depth=depth,
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=qos_profile_sensor_data.reliability,
+        durability=DurabilityPolicy.VOLATILE,
+    )

@@ -89,8 +89,12 @@ def _num(x: float) -> str:
 
 
 _PLURALS = {"bool": "booleans", "int": "integers", "float": "numbers", "str": "strings"}
-_TYPE_WORDS = {"bool": "a boolean (true/false)", "int": "an integer", "float": "a number",
-               "str": "a string"}
+_TYPE_WORDS = {
+    "bool": "a boolean (true/false)",
+    "int": "an integer",
+    "float": "a number",
+    "str": "a string",
+}
 
 
 def _type_word(value: Any) -> str:
@@ -124,8 +128,10 @@ class ParamTable:
         return iter(self.params)
 
     def defaults(self) -> dict[str, Any]:
-        return {n: (list(p.default) if isinstance(p.default, tuple) else p.default)
-                for n, p in self.params.items()}
+        return {
+            n: (list(p.default) if isinstance(p.default, tuple) else p.default)
+            for n, p in self.params.items()
+        }
 
     def coerce(self, name: str, value: Any) -> Any:
         """An integer given for a float parameter becomes a float (``-p wind_speed:=6``);
@@ -135,8 +141,11 @@ class ParamTable:
             return value
         if p.kind == "float" and isinstance(value, int) and not isinstance(value, bool):
             return float(value)
-        if (p.kind == "float[]" and isinstance(value, list | tuple)
-                and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+        if (
+            p.kind == "float[]"
+            and isinstance(value, list | tuple)
+            and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        ):
             return [float(v) for v in value]
         if isinstance(value, tuple):
             return list(value)
@@ -148,13 +157,16 @@ class ParamTable:
         if p is None:
             return None
         if running and not p.dynamic:
-            return (f"{name} is read at start-up and cannot change while {self.node_name} "
-                    f"runs (asked {value!r}); restart it with -p {name}:=...")
+            return (
+                f"{name} is read at start-up and cannot change while {self.node_name} "
+                f"runs (asked {value!r}); restart it with -p {name}:=..."
+            )
         base = p.kind.rstrip("[]")
         if p.kind.endswith("[]"):
             if not isinstance(value, list | tuple):
-                return (f"{name}={value!r} is {_type_word(value)}; expected a list of "
-                        f"{_PLURALS[base]}")
+                return (
+                    f"{name}={value!r} is {_type_word(value)}; expected a list of {_PLURALS[base]}"
+                )
             items = list(value)
         else:
             items = [value]
@@ -166,15 +178,18 @@ class ParamTable:
 
     def _check_scalar(self, name: str, p: Param, base: str, v: Any, whole: Any) -> str | None:
         shown = f"{name}={whole!r}"
-        ok_type = {"bool": isinstance(v, bool),
-                   "int": isinstance(v, int) and not isinstance(v, bool),
-                   "float": isinstance(v, float),
-                   "str": isinstance(v, str)}[base]
+        ok_type = {
+            "bool": isinstance(v, bool),
+            "int": isinstance(v, int) and not isinstance(v, bool),
+            "float": isinstance(v, float),
+            "str": isinstance(v, str),
+        }[base]
         if not ok_type:
             expected = _TYPE_WORDS[base]
             bound = p.bound_text()
             return f"{shown} is {_type_word(v)}; expected {expected}" + (
-                f" in {bound}" if bound and p.lo is not None else "")
+                f" in {bound}" if bound and p.lo is not None else ""
+            )
         if base == "float" and math.isnan(v):
             if p.nan_ok:
                 return None

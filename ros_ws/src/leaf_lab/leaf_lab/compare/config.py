@@ -13,55 +13,104 @@ from leaf_lab.compare.errors import CompareError
 BOUNDS: dict[str, tuple[float, float, str]] = {
     "window_s": (0.5, 600.0, "length of the sliding window [s]"),
     "rate_hz": (0.05, 50.0, "rate at which metrics are published [Hz]"),
-    "time_offset_s": (-60.0, 60.0, "offset added to measurement stamps to bring them to "
-                                   "model time (base value; 'estimate' adds the "
-                                   "cross-correlation lag) [s]"),
-    "max_lag_s": (0.001, 5.0, "largest lag searched by the cross-correlation [s]; keep below half "
-                              "an oscillation period, beyond that the lag is ambiguous"),
-    "settle_s": (0.0, 10.0, "a window ends this long before the newest sample of the slower "
-                            "stream, so that late messages are in it [s]"),
-    "event_tolerance_s": (0.0005, 1.0, "largest time difference of a matched model/measured "
-                                       "onset (or release) pair, after each source's median "
-                                       "delay is removed [s]"),
-    "episode_gap_m": (0.0, 0.05, "gap at or below which a gap-based contact episode (tracked, "
-                                 "or the model's gap when it sends no events) has begun; it "
-                                 "ends once the gap exceeds episode_gap_m + hysteresis_m, dated "
-                                 "at the episode_gap_m crossing [m]"),
-    "offset_search_s": (0.0, 5.0, "range of the first matching that estimates each measured "
-                                  "source's median onset and release delay (0 = no delay "
-                                  "estimate) [s]"),
-    "merge_gap_s": (0.0, 1.0, "a release followed by a re-contact within this time is a "
-                              "bounce of one contact episode (all sources, leaf_common."
-                              "contacts) [s]"),
-    "charge_window_s": (0.0, 1.0, "half window w of the predicted charge per contact: the "
-                                  "electrometer detector's window_s; 0 = the detector's default "
-                                  "for electrical_quantity (leaf_electrometer.detection."
-                                  "DEFAULT_WINDOW_S) [s]"),
+    "time_offset_s": (
+        -60.0,
+        60.0,
+        "offset added to measurement stamps to bring them to "
+        "model time (base value; 'estimate' adds the "
+        "cross-correlation lag) [s]",
+    ),
+    "max_lag_s": (
+        0.001,
+        5.0,
+        "largest lag searched by the cross-correlation [s]; keep below half "
+        "an oscillation period, beyond that the lag is ambiguous",
+    ),
+    "settle_s": (
+        0.0,
+        10.0,
+        "a window ends this long before the newest sample of the slower "
+        "stream, so that late messages are in it [s]",
+    ),
+    "event_tolerance_s": (
+        0.0005,
+        1.0,
+        "largest time difference of a matched model/measured "
+        "onset (or release) pair, after each source's median "
+        "delay is removed [s]",
+    ),
+    "episode_gap_m": (
+        0.0,
+        0.05,
+        "gap at or below which a gap-based contact episode (tracked, "
+        "or the model's gap when it sends no events) has begun; it "
+        "ends once the gap exceeds episode_gap_m + hysteresis_m, dated "
+        "at the episode_gap_m crossing [m]",
+    ),
+    "offset_search_s": (
+        0.0,
+        5.0,
+        "range of the first matching that estimates each measured "
+        "source's median onset and release delay (0 = no delay "
+        "estimate) [s]",
+    ),
+    "merge_gap_s": (
+        0.0,
+        1.0,
+        "a release followed by a re-contact within this time is a "
+        "bounce of one contact episode (all sources, leaf_common."
+        "contacts) [s]",
+    ),
+    "charge_window_s": (
+        0.0,
+        1.0,
+        "half window w of the predicted charge per contact: the "
+        "electrometer detector's window_s; 0 = the detector's default "
+        "for electrical_quantity (leaf_electrometer.detection."
+        "DEFAULT_WINDOW_S) [s]",
+    ),
     "teng_area_m2": (1e-8, 1.0, "TENG contact area S of the predicted charge [m^2]"),
-    "teng_sigma_c_m2": (1e-9, 1e-2, "TENG tribo-charge density sigma of the prediction "
-                                    "[C/m^2]"),
+    "teng_sigma_c_m2": (1e-9, 1e-2, "TENG tribo-charge density sigma of the prediction [C/m^2]"),
     "teng_d0_m": (1e-8, 1e-2, "TENG effective dielectric thickness d0 of the prediction [m]"),
-    "load_ohm": (1.0, 1e15, "load of the predicted energy and power (the electrometer events' "
-                            "load_ohm is used when they state one) [Ohm]"),
+    "load_ohm": (
+        1.0,
+        1e15,
+        "load of the predicted energy and power (the electrometer events' "
+        "load_ohm is used when they state one) [Ohm]",
+    ),
     "contact_gap_m": (0.0, 0.05, "gap at or below which the leaves count as in contact [m]"),
     "hysteresis_m": (0.0, 0.05, "gap above contact_gap_m needed to count as apart again [m]"),
-    "flip_angle_rad": (0.0, math.pi, "artificial-leaf angle phi beyond which it has flipped "
-                                     "[rad]"),
-    "freq_min_hz": (0.01, 100.0, "lowest frequency of the dominant-frequency search [Hz]; "
-                                 "above the 0.5 Hz gust of Eq. 8 so that the leaf's own "
-                                 "oscillation is found, not the forcing"),
+    "flip_angle_rad": (
+        0.0,
+        math.pi,
+        "artificial-leaf angle phi beyond which it has flipped [rad]",
+    ),
+    "freq_min_hz": (
+        0.01,
+        100.0,
+        "lowest frequency of the dominant-frequency search [Hz]; "
+        "above the 0.5 Hz gust of Eq. 8 so that the leaf's own "
+        "oscillation is found, not the forcing",
+    ),
     "freq_max_hz": (0.1, 500.0, "highest frequency of the dominant-frequency search [Hz]"),
     "resample_hz": (10.0, 5000.0, "uniform grid on which model and measurement are compared [Hz]"),
     "lever_natural_m": (0.001, 0.5, "natural leaf P->C distance l, to get the measured phi [m]"),
     "lever_artificial_m": (0.001, 0.5, "artificial leaf P->C distance l, for measured phi [m]"),
-    "gap_ref_m": (0.001, 1.0, "r_ref of the model's gap (gamma_A - gamma_N) * r_ref: |O C_A| "
-                              "of the unloaded artificial leaf, lP_A + l_A [m]"),
+    "gap_ref_m": (
+        0.001,
+        1.0,
+        "r_ref of the model's gap (gamma_A - gamma_N) * r_ref: |O C_A| "
+        "of the unloaded artificial leaf, lP_A + l_A [m]",
+    ),
     "score_angle_scale_rad": (1e-4, 3.0, "angle RMS error at which its score term is 0.5 [rad]"),
     "score_yc_scale_m": (1e-6, 0.5, "y_c RMS error at which its score term is 0.5 [m]"),
     "score_freq_rel": (1e-3, 10.0, "relative frequency error at which its term is 0.5 [-]"),
     "score_rate_scale_hz": (1e-3, 100.0, "impact-rate difference at which its term is 0.5 [Hz]"),
-    "score_charge_rel": (1e-3, 10.0, "relative charge-per-contact error at which its term is "
-                                     "0.5 [-]"),
+    "score_charge_rel": (
+        1e-3,
+        10.0,
+        "relative charge-per-contact error at which its term is 0.5 [-]",
+    ),
 }
 CHOICES: dict[str, tuple[str, ...]] = {
     "offset_mode": ("fixed", "estimate"),
@@ -71,15 +120,15 @@ CHOICES: dict[str, tuple[str, ...]] = {
 }
 DESCRIPTIONS: dict[str, str] = {
     "charge_estimator": "predicted charge per contact from the TENG's Q(t): detector = the "
-                        "electrometer detector's estimator for electrical_quantity (voltage, "
-                        "current: integral over +-w minus the side baseline; charge: the "
-                        "step), step = Q(onset - w) - Q(onset + w)",
+    "electrometer detector's estimator for electrical_quantity (voltage, "
+    "current: integral over +-w minus the side baseline; charge: the "
+    "step), step = Q(onset - w) - Q(onset + w)",
     "offset_mode": "fixed: use time_offset_s; estimate: add the per-window cross-correlation lag",
     "match_source": "measured impacts matched against the model's: electrical events, tracked "
-                    "separation, or auto (electrical once any electrical event arrived)",
+    "separation, or auto (electrical once any electrical event arrived)",
     "gap_source": "measured gap compared with the model's: pose = the model's own definition "
-                  "(gamma_A - gamma_N) * gap_ref_m from the tracked chord angles; separation = "
-                  "the tracker's tip-to-lamina distance (a different quantity)",
+    "(gamma_A - gamma_N) * gap_ref_m from the tracked chord angles; separation = "
+    "the tracker's tip-to-lamina distance (a different quantity)",
 }
 
 
@@ -132,8 +181,9 @@ class CompareConfig:
             if v not in allowed:
                 raise CompareError(f"{name}={v!r} is not one of {', '.join(allowed)}")
         if self.freq_min_hz >= self.freq_max_hz:
-            raise CompareError(f"freq_min_hz={self.freq_min_hz} must be below "
-                               f"freq_max_hz={self.freq_max_hz}")
+            raise CompareError(
+                f"freq_min_hz={self.freq_min_hz} must be below freq_max_hz={self.freq_max_hz}"
+            )
 
     def replace(self, **changes: object) -> CompareConfig:
         """A validated copy with some fields changed (raises CompareError naming the field)."""

@@ -18,12 +18,14 @@ EVENT_COLUMNS = ("kind", "charge", "energy", "load")
 class CompareData:
     # model: lamina angles theta_E, centre heights y_c, gap, artificial phi, and the gap the
     # TENG sees (0 in contact, else max(gap, 0): what the virtual electrometer is driven by)
-    model: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("gap", "phi_a",
-                                                                         "teng_gap")))
+    model: Series = field(
+        default_factory=lambda: Series(LEAF_COLUMNS + ("gap", "phi_a", "teng_gap"))
+    )
     # measured: tracked lamina angles, y_c, the gap compared with the model's (see
     # CompareConfig.gap_source), artificial phi derived from the pose, the tracker's separation
-    measured: Series = field(default_factory=lambda: Series(LEAF_COLUMNS + ("sep", "phi_a",
-                                                                            "sep_raw")))
+    measured: Series = field(
+        default_factory=lambda: Series(LEAF_COLUMNS + ("sep", "phi_a", "sep_raw"))
+    )
     # contact events (kind: 0 impact, 1 separation; charge/energy NaN where not given)
     model_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))
     electrical_events: Series = field(default_factory=lambda: Series(EVENT_COLUMNS))

@@ -55,14 +55,14 @@ class SourceEpisodes:
 def _from_events(rows: dict[str, np.ndarray], merge_gap_s: float) -> SourceEpisodes:
     trans = [(float(t), KINDS[int(k)]) for t, k in zip(rows["t"], rows["kind"])]
     eps = episodes(trans, merge_gap_s)
-    charge = np.array([abs(rows["charge"][e.onset_index]) if e.onset_index >= 0 else NAN
-                       for e in eps], float)
+    charge = np.array(
+        [abs(rows["charge"][e.onset_index]) if e.onset_index >= 0 else NAN for e in eps], float
+    )
     return SourceEpisodes(eps, charge)
 
 
 def _from_gap(t: np.ndarray, gap: np.ndarray, cfg: CompareConfig) -> SourceEpisodes:
-    eps = episodes(gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m),
-                   cfg.merge_gap_s)
+    eps = episodes(gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m), cfg.merge_gap_s)
     return SourceEpisodes(eps, np.full(len(eps), NAN))
 
 
@@ -103,8 +103,13 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
     key = (cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
     c = data.teng_cache
     n0 = c["n"] if c else 0
-    if not (c and c["key"] == key and n0 <= len(t) and t[n0 - 1] == c["t_last"]
-            and g[n0 - 1] == c["g_last"]):
+    if not (
+        c
+        and c["key"] == key
+        and n0 <= len(t)
+        and t[n0 - 1] == c["t_last"]
+        and g[n0 - 1] == c["g_last"]
+    ):
         # new run, other parameters, or rows inserted before the cached end: from the start.
         # The step is the model's sample period rounded to 10 us (stamps of ~1.8e9 s carry
         # 0.2 us of float jitter), so the live chunks and analyze's single pass agree
@@ -114,19 +119,25 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         params = TengParams(*key)
         circuit = TengCircuit(params, dt / SUBSTEPS)
         q_first, _, _ = circuit.step(g[:1])
-        c = data.teng_cache = {"key": key, "circuit": circuit, "q": [q_first[-1:]], "n": 1,
-                               "t_last": t[0], "g_last": g[0]}
+        c = data.teng_cache = {
+            "key": key,
+            "circuit": circuit,
+            "q": [q_first[-1:]],
+            "n": 1,
+            "t_last": t[0],
+            "g_last": g[0],
+        }
         n0 = 1
     if len(t) > n0:
         # SUBSTEPS per model interval, the gap interpolated linearly (leaf_sim.electrical and
         # the virtual 6517B do the same at 20 us): holding the gap over a whole 2 ms sample
         # makes the current spikier and the energy ~20 % larger. Anchored on the model's
         # samples, so the result does not depend on how the run is cut into chunks.
-        g0, g1 = g[n0 - 1:-1], g[n0:]
+        g0, g1 = g[n0 - 1 : -1], g[n0:]
         frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
         gf = (g0[:, None] + (g1 - g0)[:, None] * frac[None, :]).ravel()
         qf, _, _ = c["circuit"].step(gf)
-        c["q"].append(qf[SUBSTEPS - 1::SUBSTEPS])
+        c["q"].append(qf[SUBSTEPS - 1 :: SUBSTEPS])
         c["n"], c["t_last"], c["g_last"] = len(t), t[-1], g[-1]
     q = np.concatenate(c["q"])
     # Q read at the model's stamps; power (dQ/dt)^2 R of each sample period, as the 6517B's
@@ -168,8 +179,9 @@ def charge_reading(cfg: CompareConfig, quantity: str) -> tuple[float, str]:
     return w, estimator
 
 
-def model_episodes(data: CompareData, cfg: CompareConfig,
-                   teng: TengPrediction | None, quantity: str = "voltage") -> SourceEpisodes:
+def model_episodes(
+    data: CompareData, cfg: CompareConfig, teng: TengPrediction | None, quantity: str = "voltage"
+) -> SourceEpisodes:
     """From the model's contact events, or (when it publishes none) from its gap. Charge per
     onset: the TENG prediction read by charge_estimator (with "step", the event's own charge_c
     where the model sends one: leaf_sim.electrical computes that step)."""
@@ -222,8 +234,14 @@ def _near(x: np.ndarray, lo: float, hi: float, tol: float) -> np.ndarray:
     return np.isfinite(x) & (x >= lo - tol) & (x <= hi + tol)
 
 
-def compare_contacts(model: SourceEpisodes, measured: SourceEpisodes, offset_s: float,
-                     lo: float, hi: float, cfg: CompareConfig) -> ContactMetrics:
+def compare_contacts(
+    model: SourceEpisodes,
+    measured: SourceEpisodes,
+    offset_s: float,
+    lo: float,
+    hi: float,
+    cfg: CompareConfig,
+) -> ContactMetrics:
     """Match the episodes of [lo, hi] (model time; measured shifted by offset_s into it).
 
     Onsets and releases are the events: precision = matched measured events / measured events,
@@ -248,9 +266,11 @@ def compare_contacts(model: SourceEpisodes, measured: SourceEpisodes, offset_s: 
     n_model = int(in_mo.sum() + in_mr.sum())
     n_meas = int(in_so.sum() + in_sr.sum())
     hit_m = sum(1 for i, _ in m.onset_pairs if in_mo[i]) + sum(
-        1 for i, _ in m.release_pairs if in_mr[i])
+        1 for i, _ in m.release_pairs if in_mr[i]
+    )
     hit_s = sum(1 for _, j in m.onset_pairs if in_so[j]) + sum(
-        1 for _, j in m.release_pairs if in_sr[j])
+        1 for _, j in m.release_pairs if in_sr[j]
+    )
     out.precision = hit_s / n_meas if n_meas else NAN
     out.recall = hit_m / n_model if n_model else NAN
     out.episodes_model = int(in_mo.sum())
@@ -258,8 +278,7 @@ def compare_contacts(model: SourceEpisodes, measured: SourceEpisodes, offset_s: 
     qm = model.onset_charge_c[keep_m][in_mo]
     qs = measured.onset_charge_c[keep_s][in_so]
     out.charge_model_c = float(np.mean(qm[np.isfinite(qm)])) if np.isfinite(qm).any() else NAN
-    out.charge_measured_c = (float(np.mean(qs[np.isfinite(qs)])) if np.isfinite(qs).any()
-                             else NAN)
+    out.charge_measured_c = float(np.mean(qs[np.isfinite(qs)])) if np.isfinite(qs).any() else NAN
     out.charge_pairs = len(m.onset_pairs)
     return out
 
@@ -275,8 +294,9 @@ def energy_model(teng: TengPrediction | None, lo: float, hi: float) -> float:
     return float(np.sum(teng.p[sel]) * dt)
 
 
-def energy_measured(data: CompareData, quantity: str, load_ohm: float, lo: float,
-                    hi: float) -> float:
+def energy_measured(
+    data: CompareData, quantity: str, load_ohm: float, lo: float, hi: float
+) -> float:
     """Measured energy into the load over [lo, hi] from the electrometer samples: sum of
     V^2/R dt (voltage) or I^2 R dt (current); NaN for charge readings or without samples."""
     if quantity not in ("voltage", "current") or not hi > lo:

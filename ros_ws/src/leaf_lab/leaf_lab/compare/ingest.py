@@ -41,8 +41,7 @@ def add_model_state(data: CompareData, msg) -> None:
     are another run's and are dropped, and the run's start (stamp - t_model_s) is kept as the
     report's time zero."""
     t = stamp_s(msg.header)
-    if (not math.isfinite(data.run_start_s)
-            or msg.t_model_s < data.last_t_model_s - RESET_DROP_S):
+    if not math.isfinite(data.run_start_s) or msg.t_model_s < data.last_t_model_s - RESET_DROP_S:
         data.run_start_s = round_to_stamp(t - msg.t_model_s)
         data.model.drop_before(data.run_start_s)
         data.model_events.drop_before(data.run_start_s)
@@ -50,9 +49,16 @@ def add_model_state(data: CompareData, msg) -> None:
     data.last_t_model_s = msg.t_model_s
     gap = msg.gap_m
     teng_gap = 0.0 if msg.in_contact else max(gap, 0.0)
-    data.model.append(t, msg.natural.theta_e_rad, msg.artificial.theta_e_rad,
-                      msg.natural.y_c_m, msg.artificial.y_c_m, gap, msg.artificial.phi_rad,
-                      teng_gap)
+    data.model.append(
+        t,
+        msg.natural.theta_e_rad,
+        msg.artificial.theta_e_rad,
+        msg.natural.y_c_m,
+        msg.artificial.y_c_m,
+        gap,
+        msg.artificial.phi_rad,
+        teng_gap,
+    )
 
 
 def _event_row(msg) -> tuple[float, float, float, float]:
@@ -79,8 +85,11 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
     sep = msg.separation_m if msg.separation_valid else nan
     if cfg.gap_source == "pose":
         # the model's gap definition (leaf_sim assemble: (gamma_A - gamma_N) * r_ref)
-        gap = (a.chord_angle_rad - n.chord_angle_rad) * cfg.gap_ref_m if (
-            a.valid and n.valid) else nan
+        gap = (
+            (a.chord_angle_rad - n.chord_angle_rad) * cfg.gap_ref_m
+            if (a.valid and n.valid)
+            else nan
+        )
     else:
         gap = sep
     data.measured.append(
@@ -91,7 +100,8 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
         a.y_c_m if a.valid else nan,
         gap,
         measured_phi(a, cfg.lever_artificial_m) if a.valid else nan,
-        sep)
+        sep,
+    )
 
 
 def add_electrical_event(data: CompareData, msg) -> None:

@@ -10,9 +10,15 @@ from leaf_sim.outcome import OUTCOME_NAMES, classify
 OUTCOMES = OUTCOME_NAMES
 
 
-def classify_window(t_s: np.ndarray, gap_m: np.ndarray, phi_artificial_rad: np.ndarray, *,
-                    contact_gap_m: float, flip_angle_rad: float,
-                    release_gap_m: float | None = None) -> tuple[str, str]:
+def classify_window(
+    t_s: np.ndarray,
+    gap_m: np.ndarray,
+    phi_artificial_rad: np.ndarray,
+    *,
+    contact_gap_m: float,
+    flip_angle_rad: float,
+    release_gap_m: float | None = None,
+) -> tuple[str, str]:
     """(outcome name or "" without data, source "leaf_sim" | "none").
 
     release_gap_m (contact_gap_m + the comparison's hysteresis) is passed to leaf_sim so that
@@ -25,6 +31,12 @@ def classify_window(t_s: np.ndarray, gap_m: np.ndarray, phi_artificial_rad: np.n
     t, gap, phi = t[keep], gap[keep], phi[keep]
     if len(t) < 2:
         return "", "none"
-    out = classify(t, gap, phi, contact_gap_m=contact_gap_m, flip_angle_rad=flip_angle_rad,
-                   release_gap_m=release_gap_m)
+    out = classify(
+        t,
+        gap,
+        phi,
+        contact_gap_m=contact_gap_m,
+        flip_angle_rad=flip_angle_rad,
+        release_gap_m=release_gap_m,
+    )
     return str(out.name), "leaf_sim"

@@ -24,8 +24,15 @@ if TYPE_CHECKING:  # pragma: no cover
     from leaf_lab.compare.config import CompareConfig
     from leaf_lab.compare.window import WindowMetrics
 
-WEIGHTS = {"angle": 0.2, "deflection": 0.2, "frequency": 0.2, "impacts": 0.1, "events": 0.1,
-           "charge": 0.1, "outcome": 0.1}
+WEIGHTS = {
+    "angle": 0.2,
+    "deflection": 0.2,
+    "frequency": 0.2,
+    "impacts": 0.1,
+    "events": 0.1,
+    "charge": 0.1,
+    "outcome": 0.1,
+}
 
 
 def _term(err: float, scale: float) -> float:
@@ -40,25 +47,38 @@ def _mean(xs: list[float]) -> float:
 def agreement_score(m: WindowMetrics, cfg: CompareConfig) -> tuple[float, dict[str, float]]:
     """(score, terms) of one window, as defined in the module docstring."""
     terms: dict[str, float] = {}
-    terms["angle"] = _mean([_term(e, cfg.score_angle_scale_rad)
-                            for e in (m.rms_phi_natural_rad, m.rms_phi_artificial_rad)])
-    terms["deflection"] = _mean([_term(e, cfg.score_yc_scale_m)
-                                 for e in (m.rms_yc_natural_m, m.rms_yc_artificial_m)])
+    terms["angle"] = _mean(
+        [
+            _term(e, cfg.score_angle_scale_rad)
+            for e in (m.rms_phi_natural_rad, m.rms_phi_artificial_rad)
+        ]
+    )
+    terms["deflection"] = _mean(
+        [_term(e, cfg.score_yc_scale_m) for e in (m.rms_yc_natural_m, m.rms_yc_artificial_m)]
+    )
     freq = []
-    for fm, fo in ((m.freq_natural_measured_hz, m.freq_natural_model_hz),
-                   (m.freq_artificial_measured_hz, m.freq_artificial_model_hz)):
+    for fm, fo in (
+        (m.freq_natural_measured_hz, m.freq_natural_model_hz),
+        (m.freq_artificial_measured_hz, m.freq_artificial_model_hz),
+    ):
         if math.isfinite(fm) and math.isfinite(fo) and fo > 0:
             freq.append(_term(fm - fo, cfg.score_freq_rel * fo))
     terms["frequency"] = _mean(freq)
-    measured_rate = (m.impact_rate_electrical_hz if m.match_source == "electrical"
-                     else m.impact_rate_tracked_hz)
-    terms["impacts"] = (_term(measured_rate - m.impact_rate_model_hz, cfg.score_rate_scale_hz)
-                        if math.isfinite(measured_rate) and math.isfinite(m.impact_rate_model_hz)
-                        else math.nan)
+    measured_rate = (
+        m.impact_rate_electrical_hz if m.match_source == "electrical" else m.impact_rate_tracked_hz
+    )
+    terms["impacts"] = (
+        _term(measured_rate - m.impact_rate_model_hz, cfg.score_rate_scale_hz)
+        if math.isfinite(measured_rate) and math.isfinite(m.impact_rate_model_hz)
+        else math.nan
+    )
     terms["events"] = m.event_f1  # NaN without events on either side (see window.py)
     qm, qs = m.charge_per_contact_model_c, m.charge_per_contact_measured_c
-    terms["charge"] = (_term((qs - qm) / qm, cfg.score_charge_rel)
-                       if math.isfinite(qm) and math.isfinite(qs) and qm > 0 else math.nan)
+    terms["charge"] = (
+        _term((qs - qm) / qm, cfg.score_charge_rel)
+        if math.isfinite(qm) and math.isfinite(qs) and qm > 0
+        else math.nan
+    )
     if m.outcome_model and m.outcome_measured:
         terms["outcome"] = 1.0 if m.outcome_model == m.outcome_measured else 0.0
     else:

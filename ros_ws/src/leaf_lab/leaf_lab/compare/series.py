@@ -29,14 +29,16 @@ class Series:
         if len(values) != len(self.names):
             raise CompareError(
                 f"Series.append got {len(values)} values, expected {len(self.names)} "
-                f"({', '.join(self.names)})")
+                f"({', '.join(self.names)})"
+            )
         self._pending.append((float(t), *map(float, values)))
 
     def extend(self, t: np.ndarray, *columns: np.ndarray) -> None:
         """Append a block of rows (e.g. one SampleBlock)."""
         if len(columns) != len(self.names):
-            raise CompareError(f"Series.extend got {len(columns)} columns, "
-                               f"expected {len(self.names)}")
+            raise CompareError(
+                f"Series.extend got {len(columns)} columns, expected {len(self.names)}"
+            )
         block = np.column_stack([np.asarray(t, float)] + [np.asarray(c, float) for c in columns])
         self._blocks.append(block)
 
@@ -48,7 +50,7 @@ class Series:
             last = self._data[-1, 0] if len(self._data) else -np.inf
             data = np.vstack(parts)
             self._pending, self._blocks = [], []
-            new_t = data[len(self._data):, 0]
+            new_t = data[len(self._data) :, 0]
             # Only sort when needed: stamps normally arrive in order.
             if len(new_t) and (new_t[0] < last or np.any(np.diff(new_t) < 0)):
                 data = data[np.argsort(data[:, 0], kind="stable")]
@@ -83,4 +85,4 @@ class Series:
         """Forget the rows stamped before t0 (a restarted run: its earlier samples are another
         run's)."""
         data = self._compact()
-        self._data = data[int(np.searchsorted(data[:, 0], t0, side="left")):]
+        self._data = data[int(np.searchsorted(data[:, 0], t0, side="left")) :]

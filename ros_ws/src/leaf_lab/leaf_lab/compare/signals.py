@@ -13,8 +13,9 @@ MIN_SAMPLES = 16
 LEAKAGE_FRACTION = 0.05
 
 
-def resample(t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt: float) -> tuple[
-        np.ndarray, np.ndarray]:
+def resample(
+    t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Linear interpolation of the finite samples of x(t) on a uniform grid in [t0, t1]."""
     if dt <= 0:
         raise CompareError(f"resample step dt={dt} s must be > 0")
@@ -29,8 +30,9 @@ def resample(t: np.ndarray, x: np.ndarray, t0: float, t1: float, dt: float) -> t
     return grid, np.interp(grid, t, x)
 
 
-def cross_correlation_lag(model: np.ndarray, measured: np.ndarray, dt: float, max_lag_s: float,
-                          min_corr: float = 0.3) -> tuple[float, float]:
+def cross_correlation_lag(
+    model: np.ndarray, measured: np.ndarray, dt: float, max_lag_s: float, min_corr: float = 0.3
+) -> tuple[float, float]:
     """Lag L [s] such that measured(t) ~ model(t - L) (positive: measured lags), and its
     normalised correlation. Both series are on the same uniform grid. NaN when the best
     correlation is below ``min_corr`` (no trustworthy lag) or the series are flat."""
@@ -87,7 +89,7 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
     i = band[int(np.argmax(spec[band]))]
     if i in (band[0], band[-1]):
         return np.nan
-    outside = np.concatenate([spec[1:band[0]], spec[band[-1] + 1:]])
+    outside = np.concatenate([spec[1 : band[0]], spec[band[-1] + 1 :]])
     # Hann side lobes are -31 dB (2.8 %): an in-band "peak" below 5 % of an out-of-band one is
     # leakage of that one, not an oscillation of its own.
     if len(outside) and spec[i] < LEAKAGE_FRACTION * outside.max():
@@ -98,8 +100,7 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
     return float(freqs[i] + frac * (freqs[1] - freqs[0]))
 
 
-def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: float = 0.02
-                  ) -> float:
+def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: float = 0.02) -> float:
     """Damping ratio from the logarithmic decrement of the half-cycle amplitudes of x.
 
     Half-cycle amplitude = |extremum_k - extremum_{k-1}| (peak to adjacent trough), so a constant

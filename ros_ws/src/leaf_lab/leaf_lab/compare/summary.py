@@ -27,24 +27,54 @@ from leaf_lab.compare.window import (
     context,
 )
 
-HEADLINE = ("agreement_score", "rms_yc_artificial_m", "rms_yc_natural_m", "rms_phi_artificial_rad",
-            "rms_phi_natural_rad", "freq_artificial_model_hz", "freq_artificial_measured_hz",
-            "freq_natural_model_hz", "freq_natural_measured_hz", "impact_rate_model_hz",
-            "impact_rate_tracked_hz", "impact_rate_electrical_hz", "event_precision",
-            "event_recall", "phase_lag_s", "outcome_model", "outcome_measured")
+HEADLINE = (
+    "agreement_score",
+    "rms_yc_artificial_m",
+    "rms_yc_natural_m",
+    "rms_phi_artificial_rad",
+    "rms_phi_natural_rad",
+    "freq_artificial_model_hz",
+    "freq_artificial_measured_hz",
+    "freq_natural_model_hz",
+    "freq_natural_measured_hz",
+    "impact_rate_model_hz",
+    "impact_rate_tracked_hz",
+    "impact_rate_electrical_hz",
+    "event_precision",
+    "event_recall",
+    "phase_lag_s",
+    "outcome_model",
+    "outcome_measured",
+)
 
 
 # The demo's headline and the first table of summary.md: contacts, charge, energy, score.
-CONTACT_HEADLINE = ("impact_rate_model_hz", "impact_rate_electrical_hz", "impact_rate_tracked_hz",
-                    "episodes_model", "episodes_measured", "event_precision", "event_recall",
-                    "event_f1", "charge_per_contact_model_c", "charge_per_contact_measured_c",
-                    "energy_model_j", "energy_measured_j", "power_model_w", "power_measured_w",
-                    "load_ohm", "agreement_score", "outcome_model", "outcome_measured")
+CONTACT_HEADLINE = (
+    "impact_rate_model_hz",
+    "impact_rate_electrical_hz",
+    "impact_rate_tracked_hz",
+    "episodes_model",
+    "episodes_measured",
+    "event_precision",
+    "event_recall",
+    "event_f1",
+    "charge_per_contact_model_c",
+    "charge_per_contact_measured_c",
+    "energy_model_j",
+    "energy_measured_j",
+    "power_model_w",
+    "power_measured_w",
+    "load_ohm",
+    "agreement_score",
+    "outcome_model",
+    "outcome_measured",
+)
 RATE_BIN_S = 2.0  # bins of the impact-rate figure [s]
 
 
-def whole_run(data: CompareData, cfg: CompareConfig,
-              ctx: Context | None = None) -> WindowMetrics | None:
+def whole_run(
+    data: CompareData, cfg: CompareConfig, ctx: Context | None = None
+) -> WindowMetrics | None:
     """The comparison over everything recorded (one window from the first to the last sample)."""
     s0, s1 = data.measured.span()
     m0, m1 = data.model.span()
@@ -76,8 +106,13 @@ def _stats(windows: list[WindowMetrics]) -> dict[str, dict[str, float]]:
         v = np.array([float(x) for x in vals])
         v = v[np.isfinite(v)]
         if len(v):
-            out[name] = {"mean": float(v.mean()), "median": float(np.median(v)),
-                         "min": float(v.min()), "max": float(v.max()), "n": int(len(v))}
+            out[name] = {
+                "mean": float(v.mean()),
+                "median": float(np.median(v)),
+                "min": float(v.min()),
+                "max": float(v.max()),
+                "n": int(len(v)),
+            }
     return out
 
 
@@ -89,10 +124,16 @@ def time_zero(data: CompareData) -> float:
     return m0 if math.isfinite(m0) else 0.0
 
 
-def write_summary(out_dir: str | Path, data: CompareData, cfg: CompareConfig,
-                  windows: list[WindowMetrics], label: str = "comparison",
-                  quantity: str = "voltage", extra: dict | None = None,
-                  figures: bool = True) -> dict[str, Path]:
+def write_summary(
+    out_dir: str | Path,
+    data: CompareData,
+    cfg: CompareConfig,
+    windows: list[WindowMetrics],
+    label: str = "comparison",
+    quantity: str = "voltage",
+    extra: dict | None = None,
+    figures: bool = True,
+) -> dict[str, Path]:
     """Write summary.json and summary.md, then (figures=True) the figures into out_dir; returns
     the paths. `extra` is merged into summary.json (e.g. analyze's live_vs_offline)."""
     out = Path(out_dir)
@@ -116,15 +157,21 @@ def write_summary(out_dir: str | Path, data: CompareData, cfg: CompareConfig,
         "whole_run": run.as_dict() if run else None,
         "windows": {"count": len(windows), "stats": _stats(windows)},
         "window_metrics": [w.as_dict() for w in windows],
-        "samples": {"model": len(data.model), "measured": len(data.measured),
-                    "model_events": len(data.model_events),
-                    "electrical_events": len(data.electrical_events),
-                    "voltage": len(data.voltage),
-                    # share of the tracked frames with a valid pose of each leaf
-                    "tracked_fraction": _tracked_fraction(data)},
-        "episodes": {"model": len(ctx.model.episodes), "tracked": len(ctx.tracked.episodes),
-                     "electrical": len(ctx.electrical.episodes),
-                     "merge_gap_s": cfg.merge_gap_s},
+        "samples": {
+            "model": len(data.model),
+            "measured": len(data.measured),
+            "model_events": len(data.model_events),
+            "electrical_events": len(data.electrical_events),
+            "voltage": len(data.voltage),
+            # share of the tracked frames with a valid pose of each leaf
+            "tracked_fraction": _tracked_fraction(data),
+        },
+        "episodes": {
+            "model": len(ctx.model.episodes),
+            "tracked": len(ctx.tracked.episodes),
+            "electrical": len(ctx.electrical.episodes),
+            "merge_gap_s": cfg.merge_gap_s,
+        },
         "figures": {k: v.name for k, v in fig_paths.items()},
     }
     doc.update(extra or {})
@@ -138,8 +185,10 @@ def write_summary(out_dir: str | Path, data: CompareData, cfg: CompareConfig,
 def _tracked_fraction(data: CompareData) -> dict[str, float]:
     mea = data.measured.all()
     n = len(mea["t"])
-    return {leaf: float(np.isfinite(mea[col]).sum() / n) if n else math.nan
-            for leaf, col in (("natural", "yc_n"), ("artificial", "yc_a"))}
+    return {
+        leaf: float(np.isfinite(mea[col]).sum() / n) if n else math.nan
+        for leaf, col in (("natural", "yc_n"), ("artificial", "yc_a"))
+    }
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -154,8 +203,16 @@ def _fmt(v) -> str:
     return str(v) if v != "" else "–"
 
 
-SI = {"_c": ("nC", 1e9), "_j": ("µJ", 1e6), "_w": ("µW", 1e6), "_hz": ("Hz", 1.0),
-      "_ohm": ("MΩ", 1e-6), "_m": ("mm", 1e3), "_rad": ("mrad", 1e3), "_s": ("ms", 1e3)}
+SI = {
+    "_c": ("nC", 1e9),
+    "_j": ("µJ", 1e6),
+    "_w": ("µW", 1e6),
+    "_hz": ("Hz", 1.0),
+    "_ohm": ("MΩ", 1e-6),
+    "_m": ("mm", 1e3),
+    "_rad": ("mrad", 1e3),
+    "_s": ("ms", 1e3),
+}
 
 
 def fmt_unit(name: str, v) -> str:
@@ -173,57 +230,87 @@ def fmt_unit(name: str, v) -> str:
 def _markdown(label, run, windows, doc, fig_paths) -> str:
     lines = [f"# Model vs measurement: {label}", ""]
     s = doc["samples"]
-    lines += [f"Samples: model {s['model']}, measured {s['measured']}, model events "
-              f"{s['model_events']}, electrical events {s['electrical_events']}; "
-              f"{len(windows)} sliding windows. Time zero: the wind test's start "
-              f"(model stamp {doc['time_zero_s']:.3f} s); measurement shifted by "
-              f"{doc['time_offset_s'] * 1e3:+.2f} ms.", ""]
+    lines += [
+        f"Samples: model {s['model']}, measured {s['measured']}, model events "
+        f"{s['model_events']}, electrical events {s['electrical_events']}; "
+        f"{len(windows)} sliding windows. Time zero: the wind test's start "
+        f"(model stamp {doc['time_zero_s']:.3f} s); measurement shifted by "
+        f"{doc['time_offset_s'] * 1e3:+.2f} ms.",
+        "",
+    ]
     if run:
-        lines += ["## Contacts, charge and energy (whole run)", "",
-                  "| | model | measured |", "|---|---|---|"]
+        lines += [
+            "## Contacts, charge and energy (whole run)",
+            "",
+            "| | model | measured |",
+            "|---|---|---|",
+        ]
         src = run.match_source
-        meas_rate = (run.impact_rate_electrical_hz if src == "electrical"
-                     else run.impact_rate_tracked_hz)
+        meas_rate = (
+            run.impact_rate_electrical_hz if src == "electrical" else run.impact_rate_tracked_hz
+        )
         for name, a, b in (
-                ("impacts / s", run.impact_rate_model_hz, meas_rate),
-                ("contact episodes", run.episodes_model, run.episodes_measured),
-                ("charge per contact", run.charge_per_contact_model_c,
-                 run.charge_per_contact_measured_c),
-                ("energy into the load", run.energy_model_j, run.energy_measured_j),
-                ("mean power", run.power_model_w, run.power_measured_w),
-                ("outcome class", run.outcome_model, run.outcome_measured)):
-            unit = {"charge per contact": "_c", "energy into the load": "_j",
-                    "mean power": "_w", "impacts / s": "_hz"}.get(name, "")
+            ("impacts / s", run.impact_rate_model_hz, meas_rate),
+            ("contact episodes", run.episodes_model, run.episodes_measured),
+            (
+                "charge per contact",
+                run.charge_per_contact_model_c,
+                run.charge_per_contact_measured_c,
+            ),
+            ("energy into the load", run.energy_model_j, run.energy_measured_j),
+            ("mean power", run.power_model_w, run.power_measured_w),
+            ("outcome class", run.outcome_model, run.outcome_measured),
+        ):
+            unit = {
+                "charge per contact": "_c",
+                "energy into the load": "_j",
+                "mean power": "_w",
+                "impacts / s": "_hz",
+            }.get(name, "")
             lines.append(f"| {name} | {fmt_unit(unit, a)} | {fmt_unit(unit, b)} |")
-        lines += ["", f"Measured = {src} (tracked impacts/s: "
-                      f"{fmt_unit('_hz', run.impact_rate_tracked_hz)}); load "
-                      f"{fmt_unit('_ohm', run.load_ohm)}; event precision "
-                      f"{_fmt(run.event_precision)}, recall {_fmt(run.event_recall)}, F1 "
-                      f"{_fmt(run.event_f1)} (tolerance {run.event_match_tolerance_s * 1e3:g} "
-                      f"ms, bounces merged below {doc['episodes']['merge_gap_s'] * 1e3:g} ms; "
-                      f"source delay removed: onsets "
-                      f"{fmt_unit('_s', run.event_onset_offset_s)}, releases "
-                      f"{fmt_unit('_s', run.event_release_offset_s)}); agreement score "
-                      f"{_fmt(run.agreement_score)}.", ""]
-    lines += ["## All metrics", "",
-              "| metric | whole run | windows median | windows min | windows max |",
-              "|---|---|---|---|---|"]
+        lines += [
+            "",
+            f"Measured = {src} (tracked impacts/s: "
+            f"{fmt_unit('_hz', run.impact_rate_tracked_hz)}); load "
+            f"{fmt_unit('_ohm', run.load_ohm)}; event precision "
+            f"{_fmt(run.event_precision)}, recall {_fmt(run.event_recall)}, F1 "
+            f"{_fmt(run.event_f1)} (tolerance {run.event_match_tolerance_s * 1e3:g} "
+            f"ms, bounces merged below {doc['episodes']['merge_gap_s'] * 1e3:g} ms; "
+            f"source delay removed: onsets "
+            f"{fmt_unit('_s', run.event_onset_offset_s)}, releases "
+            f"{fmt_unit('_s', run.event_release_offset_s)}); agreement score "
+            f"{_fmt(run.agreement_score)}.",
+            "",
+        ]
+    lines += [
+        "## All metrics",
+        "",
+        "| metric | whole run | windows median | windows min | windows max |",
+        "|---|---|---|---|---|",
+    ]
     stats = doc["windows"]["stats"]
     for name in HEADLINE + tuple(k for k in CONTACT_HEADLINE if k not in HEADLINE):
         st = stats.get(name, {})
-        lines.append(f"| {name} | {_fmt(getattr(run, name)) if run else '–'} | "
-                     f"{_fmt(st.get('median', math.nan))} | {_fmt(st.get('min', math.nan))} | "
-                     f"{_fmt(st.get('max', math.nan))} |")
+        lines.append(
+            f"| {name} | {_fmt(getattr(run, name)) if run else '–'} | "
+            f"{_fmt(st.get('median', math.nan))} | {_fmt(st.get('min', math.nan))} | "
+            f"{_fmt(st.get('max', math.nan))} |"
+        )
     if run:
-        lines += ["", "Score terms (whole run): " + ", ".join(
-            f"{k} {_fmt(v)}" for k, v in run.score_terms.items()),
-            f"Outcome classifier: {run.outcome_source}; event match source: {run.match_source}."]
+        lines += [
+            "",
+            "Score terms (whole run): "
+            + ", ".join(f"{k} {_fmt(v)}" for k, v in run.score_terms.items()),
+            f"Outcome classifier: {run.outcome_source}; event match source: {run.match_source}.",
+        ]
     lines += [""]
-    titles = {"deflection": "Model vs measured deflection (cf. paper Fig. 5)",
-              "voltage_separation": "Voltage and tracked separation (cf. Fig. 4C)",
-              "events": "Contact episodes: model, tracked, electrical",
-              "charge_per_contact": "Charge per contact, predicted vs measured",
-              "impact_rate": "Impact rate over time"}
+    titles = {
+        "deflection": "Model vs measured deflection (cf. paper Fig. 5)",
+        "voltage_separation": "Voltage and tracked separation (cf. Fig. 4C)",
+        "events": "Contact episodes: model, tracked, electrical",
+        "charge_per_contact": "Charge per contact, predicted vs measured",
+        "impact_rate": "Impact rate over time",
+    }
     for key, path in fig_paths.items():
         lines += [f"## {titles[key]}", "", f"![{key}]({path.name})", ""]
     return "\n".join(lines)
@@ -247,8 +334,10 @@ def _figure_plan(data: CompareData, ctx: Context, windows) -> list[str]:
         plan.append("voltage_separation")
     if has_mod or has_mea or len(data.electrical_events):
         plan += ["events", "impact_rate"]
-    if (np.isfinite(ctx.model.onset_charge_c).any()
-            or np.isfinite(ctx.electrical.onset_charge_c).any()):
+    if (
+        np.isfinite(ctx.model.onset_charge_c).any()
+        or np.isfinite(ctx.electrical.onset_charge_c).any()
+    ):
         plan.append("charge_per_contact")
     return plan
 
@@ -256,8 +345,16 @@ def _figure_plan(data: CompareData, ctx: Context, windows) -> list[str]:
 COLORS = {"model": "tab:orange", "tracked": "k", "electrical": "tab:red"}
 
 
-def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, ctx: Context,
-             windows, off: float, t0: float) -> dict[str, Path]:
+def _figures(
+    out: Path,
+    plan: list[str],
+    data: CompareData,
+    cfg: CompareConfig,
+    ctx: Context,
+    windows,
+    off: float,
+    t0: float,
+) -> dict[str, Path]:
     import matplotlib
 
     matplotlib.use("Agg")  # no display in the lab PC's service session
@@ -265,16 +362,14 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
 
     paths: dict[str, Path] = {}
     mod, mea = data.model.all(), data.measured.all()
-    xlabel = (f"time since the wind test started [s] (measurement shifted by "
-              f"{off * 1e3:+.1f} ms)")
+    xlabel = f"time since the wind test started [s] (measurement shifted by {off * 1e3:+.1f} ms)"
     tm, ts = mod["t"] - t0, mea["t"] + off - t0  # one time axis
     keep_m = tm >= 0  # no samples from before the run (model reset)
     if "deflection" in plan:
         fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         for ax, col, leaf in zip(axes, ("yc_a", "yc_n"), ("artificial", "natural")):
             ax.plot(ts, 1e3 * mea[col], "k.", ms=1.5, label="measured (tracked)")
-            ax.plot(tm[keep_m], 1e3 * mod[col][keep_m], color="tab:orange", lw=1.2,
-                    label="model")
+            ax.plot(tm[keep_m], 1e3 * mod[col][keep_m], color="tab:orange", lw=1.2, label="model")
             ax.set_ylabel(f"y_C {leaf} [mm]")
             ax.legend(loc="upper right", fontsize=8)
         axes[-1].set_xlabel(xlabel)
@@ -294,8 +389,10 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
             ax2.set_ylabel(f"electrometer ({data.voltage.names[0]}) [V]", color="tab:red")
         ax.set_title("Voltage and separation of the laminae")
         paths["voltage_separation"] = _save(fig, out / "voltage_separation.png")
-    rows = [("model" if data.model_event_messages else "model (gap)", "model", ctx.model,
-             -t0), ("tracked", "tracked", ctx.tracked, off - t0)]
+    rows = [
+        ("model" if data.model_event_messages else "model (gap)", "model", ctx.model, -t0),
+        ("tracked", "tracked", ctx.tracked, off - t0),
+    ]
     if data.electrical_event_messages:
         rows.append(("electrical", "electrical", ctx.electrical, off - t0))
     t_end = max([x[-1] for x in (tm, ts) if len(x)] or [1.0])
@@ -314,17 +411,25 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
                     spans.append((a, b - a))
                     shown += 1
             ax.broken_barh(spans, (k - 0.3, 0.6), color=COLORS[color_key], alpha=0.35)
-            ax.plot(on[np.isfinite(on) & (on >= 0)], np.full(np.count_nonzero(
-                np.isfinite(on) & (on >= 0)), k), "|", color=COLORS[color_key], ms=14,
-                label=f"{name}: {shown} episodes (| = onset)")
+            ax.plot(
+                on[np.isfinite(on) & (on >= 0)],
+                np.full(np.count_nonzero(np.isfinite(on) & (on >= 0)), k),
+                "|",
+                color=COLORS[color_key],
+                ms=14,
+                label=f"{name}: {shown} episodes (| = onset)",
+            )
         ax.set_yticks(range(len(rows)), [r[0] for r in rows])
         ax.set_ylim(-0.6, len(rows) - 0.4)
         ax.set_xlim(0, t_end)
         ax.set_xlabel(xlabel)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.45), ncol=len(rows), fontsize=7)
-        ax.set_title(f"Contact episodes (bar: onset to release; bounces < "
-                     f"{cfg.merge_gap_s * 1e3:g} ms merged; match tolerance "
-                     f"{cfg.event_tolerance_s * 1e3:g} ms)", fontsize=9)
+        ax.set_title(
+            f"Contact episodes (bar: onset to release; bounces < "
+            f"{cfg.merge_gap_s * 1e3:g} ms merged; match tolerance "
+            f"{cfg.event_tolerance_s * 1e3:g} ms)",
+            fontsize=9,
+        )
         paths["events"] = _save(fig, out / "events.png")
     if "impact_rate" in plan:
         edges = np.arange(0.0, t_end + RATE_BIN_S, RATE_BIN_S)
@@ -332,8 +437,14 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
         for name, color_key, src, shift in rows:
             on = src.onsets + shift
             counts, _ = np.histogram(on[np.isfinite(on)], edges)
-            ax.step(edges[:-1], counts / RATE_BIN_S, where="post", color=COLORS[color_key],
-                    label=name, lw=1.5)
+            ax.step(
+                edges[:-1],
+                counts / RATE_BIN_S,
+                where="post",
+                color=COLORS[color_key],
+                label=name,
+                lw=1.5,
+            )
         ax.set_ylabel("impacts / s")
         ax.set_xlabel(xlabel)
         ax.set_title(f"Impact rate (episode onsets per {RATE_BIN_S:g} s bin)")
@@ -342,21 +453,28 @@ def _figures(out: Path, plan: list[str], data: CompareData, cfg: CompareConfig, 
     if "charge_per_contact" in plan:
         fig, ax = plt.subplots(figsize=(8, 3.2))
         for name, src, shift, marker, color in (
-                ("predicted (model)", ctx.model, -t0, "o", COLORS["model"]),
-                ("measured (electrometer)", ctx.electrical, off - t0, "x", COLORS["electrical"])):
+            ("predicted (model)", ctx.model, -t0, "o", COLORS["model"]),
+            ("measured (electrometer)", ctx.electrical, off - t0, "x", COLORS["electrical"]),
+        ):
             on, q = src.onsets + shift, src.onset_charge_c
             ok = np.isfinite(on) & np.isfinite(q) & (on >= 0)
             if ok.any():
-                ax.plot(on[ok], 1e9 * q[ok], marker, color=color, ms=6, mfc="none",
-                        label=f"{name}: mean {1e9 * np.mean(q[ok]):.3g} nC")
+                ax.plot(
+                    on[ok],
+                    1e9 * q[ok],
+                    marker,
+                    color=color,
+                    ms=6,
+                    mfc="none",
+                    label=f"{name}: mean {1e9 * np.mean(q[ok]):.3g} nC",
+                )
         ax.set_ylabel("charge per contact [nC]")
         ax.set_xlabel(xlabel)
         ax.set_ylim(bottom=0)
         from leaf_lab.compare.episodes import charge_reading
 
         w, how = charge_reading(cfg, ctx.quantity)
-        ax.set_title(f"Charge per contact ({how} estimate over ±{w * 1e3:g} ms around the "
-                     "onset)")
+        ax.set_title(f"Charge per contact ({how} estimate over ±{w * 1e3:g} ms around the onset)")
         ax.legend(fontsize=8)
         paths["charge_per_contact"] = _save(fig, out / "charge_per_contact.png")
     return paths

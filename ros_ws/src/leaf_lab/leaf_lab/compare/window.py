@@ -73,13 +73,21 @@ class WindowMetrics:
         return dataclasses.asdict(self)
 
 
-EXTRA_FIELDS = ("t_end_s", "lag_correlation", "match_source", "outcome_source", "score_terms",
-                "event_onset_offset_s", "event_release_offset_s")
+EXTRA_FIELDS = (
+    "t_end_s",
+    "lag_correlation",
+    "match_source",
+    "outcome_source",
+    "score_terms",
+    "event_onset_offset_s",
+    "event_release_offset_s",
+)
 # Fields that depend on when the live node computed the window, not on the samples.
 LIVE_ONLY_FIELDS = ("lag_s",)
 # The fields that map 1:1 onto leaf_interfaces/ComparisonMetrics.
-MESSAGE_FIELDS = tuple(f.name for f in dataclasses.fields(WindowMetrics)
-                       if f.name not in EXTRA_FIELDS)
+MESSAGE_FIELDS = tuple(
+    f.name for f in dataclasses.fields(WindowMetrics) if f.name not in EXTRA_FIELDS
+)
 
 
 def _rms(x: np.ndarray) -> float:
@@ -133,17 +141,26 @@ class Context:
 
 def context(data: CompareData, cfg: CompareConfig, quantity: str = "voltage") -> Context:
     teng = ep.teng_prediction(data, cfg)
-    return Context(teng, ep.model_episodes(data, cfg, teng, quantity),
-                   ep.tracked_episodes(data, cfg),
-                   ep.electrical_episodes(data, cfg), quantity)
+    return Context(
+        teng,
+        ep.model_episodes(data, cfg, teng, quantity),
+        ep.tracked_episodes(data, cfg),
+        ep.electrical_episodes(data, cfg),
+        quantity,
+    )
 
 
 def cfg_quantity(ctx: Context | None) -> str:
     return ctx.quantity if ctx is not None else "voltage"
 
 
-def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
-                   window_s: float | None = None, ctx: Context | None = None) -> WindowMetrics:
+def compute_window(
+    data: CompareData,
+    t_end: float,
+    cfg: CompareConfig,
+    window_s: float | None = None,
+    ctx: Context | None = None,
+) -> WindowMetrics:
     """Metrics of the window (t_end - window_s, t_end] of measurement time. ctx: the shared
     episodes (built from `data` when not given)."""
     w = cfg.window_s if window_s is None else window_s
@@ -185,10 +202,12 @@ def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
     if len(mod["t"]) >= 2 and len(mea["t"]):
         inside = (mea["t"] >= mod["t"][0]) & (mea["t"] <= mod["t"][-1])
         tm = mea["t"][inside]
-        for col, name, is_angle in (("theta_n", "rms_phi_natural_rad", True),
-                                    ("theta_a", "rms_phi_artificial_rad", True),
-                                    ("yc_n", "rms_yc_natural_m", False),
-                                    ("yc_a", "rms_yc_artificial_m", False)):
+        for col, name, is_angle in (
+            ("theta_n", "rms_phi_natural_rad", True),
+            ("theta_a", "rms_phi_artificial_rad", True),
+            ("yc_n", "rms_yc_natural_m", False),
+            ("yc_a", "rms_yc_artificial_m", False),
+        ):
             ok = np.isfinite(mod[col])
             if np.count_nonzero(ok) < 2:
                 continue
@@ -237,25 +256,38 @@ def compute_window(data: CompareData, t_end: float, cfg: CompareConfig,
             elif math.isfinite(p) or math.isfinite(r):
                 out.event_f1 = 0.0  # events on one side only: none of them matched
             out.episodes_model, out.episodes_measured = c.episodes_model, c.episodes_measured
-            out.event_onset_offset_s, out.event_release_offset_s = (c.onset_offset_s,
-                                                                    c.release_offset_s)
+            out.event_onset_offset_s, out.event_release_offset_s = (
+                c.onset_offset_s,
+                c.release_offset_s,
+            )
             out.charge_per_contact_model_c = c.charge_model_c
             if src == "electrical":
                 out.charge_per_contact_measured_c = c.charge_measured_c
             out.energy_model_j = ep.energy_model(teng, lo, hi)
             out.power_model_w = out.energy_model_j / (hi - lo)
-            out.energy_measured_j = ep.energy_measured(data, cfg_quantity(ctx), cfg.load_ohm,
-                                                       lo - offset, hi - offset)
+            out.energy_measured_j = ep.energy_measured(
+                data, cfg_quantity(ctx), cfg.load_ohm, lo - offset, hi - offset
+            )
             out.power_measured_w = out.energy_measured_j / (hi - lo)
 
     # Outcome class of both sides by the same criteria.
     release = cfg.contact_gap_m + cfg.hysteresis_m
     out.outcome_model, out.outcome_source = classify_window(
-        mod["t"], mod["gap"], mod["phi_a"], contact_gap_m=cfg.contact_gap_m,
-        flip_angle_rad=cfg.flip_angle_rad, release_gap_m=release)
+        mod["t"],
+        mod["gap"],
+        mod["phi_a"],
+        contact_gap_m=cfg.contact_gap_m,
+        flip_angle_rad=cfg.flip_angle_rad,
+        release_gap_m=release,
+    )
     out.outcome_measured, _ = classify_window(
-        mea["t"], mea["sep"], mea["phi_a"], contact_gap_m=cfg.contact_gap_m,
-        flip_angle_rad=cfg.flip_angle_rad, release_gap_m=release)
+        mea["t"],
+        mea["sep"],
+        mea["phi_a"],
+        contact_gap_m=cfg.contact_gap_m,
+        flip_angle_rad=cfg.flip_angle_rad,
+        release_gap_m=release,
+    )
 
     out.agreement_score, out.score_terms = agreement_score(out, cfg)
     return out

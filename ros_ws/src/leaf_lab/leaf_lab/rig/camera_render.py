@@ -32,14 +32,18 @@ class LeafGeometry:
             if not (0 < v < 1.0):
                 raise RigError(f"leaf geometry {name}={v} m must be in (0, 1) m")
         if self.lever_m >= self.lamina_length_m:
-            raise RigError(f"lever_m={self.lever_m} must be shorter than "
-                               f"lamina_length_m={self.lamina_length_m} (C lies on the lamina)")
+            raise RigError(
+                f"lever_m={self.lever_m} must be shorter than "
+                f"lamina_length_m={self.lamina_length_m} (C lies on the lamina)"
+            )
 
 
 # leaf_sim defaults (brief / model_notes §0, §6): artificial lP 10 mm, l 50 mm, lamina 105 mm;
 # natural lP 5 mm, l 65 mm, lamina 130 mm.
-DEFAULT_GEOMETRY = {"artificial": LeafGeometry(0.010, 0.050, 0.105),
-                    "natural": LeafGeometry(0.005, 0.065, 0.130)}
+DEFAULT_GEOMETRY = {
+    "artificial": LeafGeometry(0.010, 0.050, 0.105),
+    "natural": LeafGeometry(0.005, 0.065, 0.130),
+}
 
 
 @dataclass(frozen=True)
@@ -65,14 +69,17 @@ def leaf_points(phi_rad: float, theta_e_rad: float, g: LeafGeometry) -> dict[str
     """World positions [m] of O, base (P), center (C) and tip of one leaf."""
     px, py = g.petiole_chord_m * math.cos(phi_rad), g.petiole_chord_m * math.sin(phi_rad)
     c, s = math.cos(theta_e_rad), math.sin(theta_e_rad)
-    return {"origin": (0.0, 0.0), "base": (px, py),
-            "center": (px + g.lever_m * c, py + g.lever_m * s),
-            "tip": (px + g.lamina_length_m * c, py + g.lamina_length_m * s)}
+    return {
+        "origin": (0.0, 0.0),
+        "base": (px, py),
+        "center": (px + g.lever_m * c, py + g.lever_m * s),
+        "tip": (px + g.lamina_length_m * c, py + g.lamina_length_m * s),
+    }
 
 
-def marker_world(angles: dict[str, tuple[float, float]],
-                 geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY
-                 ) -> dict[str, tuple[float, float]]:
+def marker_world(
+    angles: dict[str, tuple[float, float]], geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY
+) -> dict[str, tuple[float, float]]:
     """{marker name: (x_m, y_m)} from {leaf: (phi, theta_e)}."""
     out = {}
     for leaf in LEAVES:
@@ -82,8 +89,9 @@ def marker_world(angles: dict[str, tuple[float, float]],
     return out
 
 
-def reach_view(geometry: dict[str, LeafGeometry], width: int, height: int,
-               margin_m: float = 0.004) -> Calibration:
+def reach_view(
+    geometry: dict[str, LeafGeometry], width: int, height: int, margin_m: float = 0.004
+) -> Calibration:
     """The view that holds every marker wherever the leaves can go: each point of a leaf lies
     within its reach lP + L_lamina of the joint O. The artificial leaf can flip over (up and
     behind O, seen at >= 8 m/s and at mu = 0.6), the natural one hangs from O and is pushed along
@@ -129,15 +137,20 @@ NOISE_BANK = 8  # pre-drawn noise frames: per-frame normal noise on a full image
 
 
 class CameraRenderer:
-    def __init__(self, calib: Calibration, settings: RenderSettings,
-                 geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY) -> None:
+    def __init__(
+        self,
+        calib: Calibration,
+        settings: RenderSettings,
+        geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY,
+    ) -> None:
         self.calib, self.s, self.geometry = calib, settings, geometry
         self.rng = np.random.default_rng(settings.seed)
         h, w = settings.height, settings.width
         self._noise = None
         if settings.noise_std > 0:
             self._noise = self.rng.normal(0, settings.noise_std, (NOISE_BANK, h, w)).astype(
-                np.float32)
+                np.float32
+            )
 
     def markers_px(self, angles: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
         return {k: self.calib.to_px(*v) for k, v in marker_world(angles, self.geometry).items()}
@@ -186,21 +199,30 @@ def _disk(img: np.ndarray, u: float, v: float, r: float, value: float) -> None:
     patch += cov * (value - patch)
 
 
-def calibration_document(calib: Calibration, settings: RenderSettings,
-                         markers_px: dict[str, tuple[float, float]],
-                         fps: float | None = None, search_px: float | None = None) -> dict:
+def calibration_document(
+    calib: Calibration,
+    settings: RenderSettings,
+    markers_px: dict[str, tuple[float, float]],
+    fps: float | None = None,
+    search_px: float | None = None,
+) -> dict:
     """The tracker's marker configuration (leaf_tracking.config YAML: fps, defaults, markers,
     calibration) describing this camera: same scale and origin, initial marker pixels; with
     search_px, the tracker's search box half-size (tracking.search_px)."""
     doc: dict = {}
     if fps is not None:
         doc["fps"] = float(fps)
-    doc["defaults"] = {"radius_px": float(settings.marker_radius_px),
-                       "polarity": settings.polarity}
-    doc["markers"] = {k: [round(float(u), 3), round(float(v), 3)]
-                      for k, (u, v) in markers_px.items()}
-    doc["calibration"] = {"mm_per_px": float(calib.mm_per_px),
-                          "origin_px": [float(calib.origin_u_px), float(calib.origin_v_px)]}
+    doc["defaults"] = {
+        "radius_px": float(settings.marker_radius_px),
+        "polarity": settings.polarity,
+    }
+    doc["markers"] = {
+        k: [round(float(u), 3), round(float(v), 3)] for k, (u, v) in markers_px.items()
+    }
+    doc["calibration"] = {
+        "mm_per_px": float(calib.mm_per_px),
+        "origin_px": [float(calib.origin_u_px), float(calib.origin_v_px)],
+    }
     if search_px:
         doc["tracking"] = {"search_px": float(search_px)}
     return doc

@@ -19,7 +19,12 @@ FRESH_S = 0.05
 REARM_S = 2.0
 
 IDLE, AWAIT_S0, AWAIT_SUBSCRIBER, AWAIT_RESTART, RUN = (
-    "idle", "await_s0", "await_subscriber", "await_restart", "run")
+    "idle",
+    "await_s0",
+    "await_subscriber",
+    "await_restart",
+    "run",
+)
 
 
 class StartSequence:

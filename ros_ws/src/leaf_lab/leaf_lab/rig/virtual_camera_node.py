@@ -40,8 +40,13 @@ FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
     # 0 = from the leaves' reach (camera_render.reach_view): every marker stays in the frame
     # wherever the leaves go, a flipping artificial leaf included (docs/rig.md)
-    "mm_per_px": (0.0, 0.0, 10.0, "calibration scale [mm/px]; 0 = the view from the leaves' "
-                  "reach (origin_u_px/origin_v_px then ignored)"),
+    "mm_per_px": (
+        0.0,
+        0.0,
+        10.0,
+        "calibration scale [mm/px]; 0 = the view from the leaves' "
+        "reach (origin_u_px/origin_v_px then ignored)",
+    ),
     "origin_u_px": (30.0, -10000.0, 10000.0, "column of the petiole joint O [px]"),
     "origin_v_px": (130.0, -10000.0, 10000.0, "row of the petiole joint O [px] (y up)"),
     "marker_radius_px": (4.0, 1.0, 50.0, "marker radius [px]"),
@@ -52,43 +57,75 @@ FLOATS = {  # name: (default, low, high, description)
     # a constant-velocity prediction misses by 9 px, by 28 px after one dropped frame; the
     # tracker's default box (2 radii = 8 px, made for 900 fps) then loses them, and lost
     # markers re-acquired together can swap (docs/rig.md)
-    "tracker_search_px": (40.0, 0.0, 500.0, "search box half-size written into the tracker "
-                          "config (tracking.search_px) [px]; 0 = the tracker's default"),
-    "reset_grid_s": (0.0, 0.0, 60.0, "with reset_services: call them just after a multiple of "
-                     "this period of the clock, for sims whose reset_grid_s is the same (their "
-                     "model time then restarts at that multiple: one t0); 0 = call at once [s]"),
+    "tracker_search_px": (
+        40.0,
+        0.0,
+        500.0,
+        "search box half-size written into the tracker "
+        "config (tracking.search_px) [px]; 0 = the tracker's default",
+    ),
+    "reset_grid_s": (
+        0.0,
+        0.0,
+        60.0,
+        "with reset_services: call them just after a multiple of "
+        "this period of the clock, for sims whose reset_grid_s is the same (their "
+        "model time then restarts at that multiple: one t0); 0 = call at once [s]",
+    ),
 }
 for _leaf in ("natural", "artificial"):
-    for _f, _d in (("petiole_chord_m", "lP, joint O to petiole end P"),
-                   ("lever_m", "l, P to lamina centre C"),
-                   ("lamina_length_m", "P to lamina tip")):
-        FLOATS[f"{_leaf}_{_f}"] = (getattr(DEFAULT_GEOMETRY[_leaf], _f), 0.001, 0.999,
-                                   f"{_leaf} leaf {_d} [m]")
+    for _f, _d in (
+        ("petiole_chord_m", "lP, joint O to petiole end P"),
+        ("lever_m", "l, P to lamina centre C"),
+        ("lamina_length_m", "P to lamina tip"),
+    ):
+        FLOATS[f"{_leaf}_{_f}"] = (
+            getattr(DEFAULT_GEOMETRY[_leaf], _f),
+            0.001,
+            0.999,
+            f"{_leaf} leaf {_d} [m]",
+        )
 # square: the reach box is (R_A + R_N) wide and high; 560 x 560 has the pixels of 640 x 480
-INTS = {"width": (560, 16, 8192, "image width [px]"),
-        "height": (560, 16, 8192, "image height [px]"),
-        "seed": (0, 0, 2**31 - 1, "random seed of noise, flicker and occlusion")}
-STRINGS = {"polarity": ("bright", "bright markers on a dark scene or 'dark' on bright"),
-           "calibration_file": ("", "tracker config YAML (leaf_tracking format: calibration + "
-                                    "initial marker pixels) written on the first frame ('' = "
-                                    "only logged)"),
-           "frame_id": ("virtual_camera", "header.frame_id of the frames"),
-           "start_when_subscribed_by": ("tracker_node", "with reset_services: node whose "
-                                        "subscription to /camera/image_raw starts the run")}
-AFTER_HELP = ("with reset_services: NODE@/topic entries that must also be subscribed before the "
-              "run starts, e.g. [compare_node@/model/state] (a comparison or a recorder that "
-              "subscribes late misses the start); [] = only start_when_subscribed_by")
-RESET_HELP = ("std_srvs/Trigger services reset at start-up, e.g. [/world/reset, /model/reset] "
-              "(leaf_lab/rig/start_sequence.py); [] = publish from the first state on")
+INTS = {
+    "width": (560, 16, 8192, "image width [px]"),
+    "height": (560, 16, 8192, "image height [px]"),
+    "seed": (0, 0, 2**31 - 1, "random seed of noise, flicker and occlusion"),
+}
+STRINGS = {
+    "polarity": ("bright", "bright markers on a dark scene or 'dark' on bright"),
+    "calibration_file": (
+        "",
+        "tracker config YAML (leaf_tracking format: calibration + "
+        "initial marker pixels) written on the first frame ('' = "
+        "only logged)",
+    ),
+    "frame_id": ("virtual_camera", "header.frame_id of the frames"),
+    "start_when_subscribed_by": (
+        "tracker_node",
+        "with reset_services: node whose subscription to /camera/image_raw starts the run",
+    ),
+}
+AFTER_HELP = (
+    "with reset_services: NODE@/topic entries that must also be subscribed before the "
+    "run starts, e.g. [compare_node@/model/state] (a comparison or a recorder that "
+    "subscribes late misses the start); [] = only start_when_subscribed_by"
+)
+RESET_HELP = (
+    "std_srvs/Trigger services reset at start-up, e.g. [/world/reset, /model/reset] "
+    "(leaf_lab/rig/start_sequence.py); [] = publish from the first state on"
+)
 
 # Everything but the start-up sequence may change while running: the renderer is rebuilt.
-PARAMS = {name: Param(float(d), desc, lo, hi, dynamic=True)
-          for name, (d, lo, hi, desc) in FLOATS.items()}
-PARAMS.update({name: Param(d, desc, lo, hi, dynamic=True)
-               for name, (d, lo, hi, desc) in INTS.items()})
+PARAMS = {
+    name: Param(float(d), desc, lo, hi, dynamic=True) for name, (d, lo, hi, desc) in FLOATS.items()
+}
+PARAMS.update(
+    {name: Param(d, desc, lo, hi, dynamic=True) for name, (d, lo, hi, desc) in INTS.items()}
+)
 PARAMS.update({name: Param(d, desc, dynamic=True) for name, (d, desc) in STRINGS.items()})
-PARAMS["polarity"] = Param("bright", STRINGS["polarity"][1], choices=("bright", "dark"),
-                           dynamic=True)
+PARAMS["polarity"] = Param(
+    "bright", STRINGS["polarity"][1], choices=("bright", "dark"), dynamic=True
+)
 PARAMS["reset_services"] = Param([], RESET_HELP, kind="str[]")
 PARAMS["start_after_subscribers"] = Param([], AFTER_HELP, kind="str[]")
 TABLE = ParamTable("virtual_camera", PARAMS)
@@ -103,15 +140,26 @@ def renderer_from(v: dict) -> CameraRenderer:
     for e in _entries(v["start_after_subscribers"]):
         node, _, topic = e.partition("@")
         if not node or not topic.startswith("/"):
-            raise RigError(f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
-                               "e.g. compare_node@/model/state")
-    geometry = {leaf: LeafGeometry(v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"],
-                                   v[f"{leaf}_lamina_length_m"])
-                for leaf in ("natural", "artificial")}
-    settings = RenderSettings(width=v["width"], height=v["height"],
-                              marker_radius_px=v["marker_radius_px"], polarity=v["polarity"],
-                              noise_std=v["noise_std"], flicker=v["flicker"],
-                              occlusion_prob=v["occlusion_prob"], seed=v["seed"])
+            raise RigError(
+                f"start_after_subscribers entry {e!r}: expected NODE@/topic, "
+                "e.g. compare_node@/model/state"
+            )
+    geometry = {
+        leaf: LeafGeometry(
+            v[f"{leaf}_petiole_chord_m"], v[f"{leaf}_lever_m"], v[f"{leaf}_lamina_length_m"]
+        )
+        for leaf in ("natural", "artificial")
+    }
+    settings = RenderSettings(
+        width=v["width"],
+        height=v["height"],
+        marker_radius_px=v["marker_radius_px"],
+        polarity=v["polarity"],
+        noise_std=v["noise_std"],
+        flicker=v["flicker"],
+        occlusion_prob=v["occlusion_prob"],
+        seed=v["seed"],
+    )
     if v["mm_per_px"] > 0:
         calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
     else:
@@ -138,8 +186,9 @@ class VirtualCamera(Node):
         self._calibration_written = False
         self.frames = 0
         self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
-        self.create_subscription(HybridState, topics.RIG_WORLD_STATE, self._on_state,
-                                 qos.FOLLOW_INPUT)
+        self.create_subscription(
+            HybridState, topics.RIG_WORLD_STATE, self._on_state, qos.FOLLOW_INPUT
+        )
 
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): a new renderer, a new calibration next frame."""
@@ -156,10 +205,13 @@ class VirtualCamera(Node):
         period = round(1e9 / self.p["fps"])
         # next frame one period later; after a pause or a world reset start again from t
         self._next_t = t + period if t - self._next_t > period else self._next_t + period
-        angles = {"natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
-                  "artificial": (msg.artificial.phi_rad, msg.artificial.theta_e_rad)}
+        angles = {
+            "natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
+            "artificial": (msg.artificial.phi_rad, msg.artificial.theta_e_rad),
+        }
         if self.sequence.phase in (IDLE, AWAIT_SUBSCRIBER) and not all(
-                c.service_is_ready() for c in self._reset_clients):
+            c.service_is_ready() for c in self._reset_clients
+        ):
             return  # wait until every reset service is discovered
         reset, write, publish = self.sequence.on_state(msg.t_model_s, self._subscribed)
         if reset:
@@ -173,8 +225,14 @@ class VirtualCamera(Node):
 
     def _publish(self, header, angles) -> None:
         frame, _ = self.renderer.render(angles)
-        img = Image(header=header, height=frame.shape[0], width=frame.shape[1],
-                    encoding="mono8", is_bigendian=0, step=frame.shape[1])
+        img = Image(
+            header=header,
+            height=frame.shape[0],
+            width=frame.shape[1],
+            encoding="mono8",
+            is_bigendian=0,
+            step=frame.shape[1],
+        )
         img.header.frame_id = self.p["frame_id"]
         img.data = frame.tobytes()
         self._pub.publish(img)
@@ -190,14 +248,19 @@ class VirtualCamera(Node):
                 self.get_logger().warn(
                     f"marker {name} at ({u:.0f}, {v:.0f}) px is outside the "
                     f"{s.width}x{s.height} frame: widen the view (mm_per_px, origin_u_px, "
-                    "origin_v_px, width, height)")
+                    "origin_v_px, width, height)"
+                )
 
     def _subscribed(self) -> bool:
         who = self.p["start_when_subscribed_by"]
         wanted = [(who, topics.CAMERA_IMAGE)] + [tuple(e.split("@", 1)) for e in self._after]
-        return all(any(not node or info.node_name == node
-                       for info in self.get_subscriptions_info_by_topic(topic))
-                   for node, topic in wanted)
+        return all(
+            any(
+                not node or info.node_name == node
+                for info in self.get_subscriptions_info_by_topic(topic)
+            )
+            for node, topic in wanted
+        )
 
     def _reset_world(self) -> None:
         grid = self.p["reset_grid_s"]
@@ -227,14 +290,15 @@ class VirtualCamera(Node):
             self._ignore_before_ns = now + (-now) % g
         for cli in self._reset_clients:
             cli.call_async(Trigger.Request())
-        self.get_logger().info(f"start-up: reset {[c.srv_name for c in self._reset_clients]} "
-                               f"({self.sequence.phase})")
+        self.get_logger().info(
+            f"start-up: reset {[c.srv_name for c in self._reset_clients]} ({self.sequence.phase})"
+        )
 
     def _write_calibration(self, angles) -> None:
         r = self.renderer
-        doc = calibration_document(r.calib, r.s, r.markers_px(angles),
-                                   self.p["fps"],
-                                   self.p["tracker_search_px"])
+        doc = calibration_document(
+            r.calib, r.s, r.markers_px(angles), self.p["fps"], self.p["tracker_search_px"]
+        )
         text = yaml.safe_dump(doc, sort_keys=False)
         path = self.p["calibration_file"]
         if path:
@@ -247,7 +311,8 @@ class VirtualCamera(Node):
             self.get_logger().info(f"calibration written to {path}")
         self.get_logger().info(
             f"camera {r.s.width}x{r.s.height} mono8; leaves {r.geometry}; tracker config "
-            f"(leaf_tracking YAML):\n{text}")
+            f"(leaf_tracking YAML):\n{text}"
+        )
         self._calibration_written = True
 
 
