@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import machine  # bench/machine.py: states the CPU and the load before the run
+
 ROOT = Path(__file__).resolve().parent.parent
 RECORDER = ROOT / "ros_ws" / "install" / "leaf_bag" / "lib" / "leaf_bag" / "recorder"
 
@@ -224,6 +226,7 @@ def main() -> None:
     if ns.bare:
         bare(*ns.bare)
         return
+    machine.announce()
     env = _env(int(os.environ.get("BENCH_DOMAIN", 150 + os.getpid() % 50)))
     work = Path(tempfile.mkdtemp(prefix="bench_bags_"))
     try:

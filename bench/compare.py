@@ -22,6 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import machine  # bench/machine.py: states the CPU and the load before the run
 import psutil
 
 NAN = float("nan")
@@ -136,4 +137,5 @@ def main() -> int:
 
 
 if __name__ == "__main__":
+    machine.announce()
     sys.exit(main())

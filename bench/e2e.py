@@ -36,6 +36,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 import psutil
 
@@ -257,4 +258,5 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
 
 
 if __name__ == "__main__":
+    machine.announce()
     sys.exit(main())

@@ -21,6 +21,7 @@ from __future__ import annotations
 import statistics
 import time
 
+import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 import pyvisa
 from pyvisa.util import from_ieee_block
@@ -155,4 +156,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    machine.announce()
     main()

@@ -20,6 +20,7 @@ import os
 import sys
 import time
 
+import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -216,4 +217,5 @@ def main() -> int:
 
 
 if __name__ == "__main__":
+    machine.announce()
     sys.exit(main())

@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import cv2
+import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 import psutil
 
@@ -320,4 +321,5 @@ def main() -> int:
 
 
 if __name__ == "__main__":
+    machine.announce()
     sys.exit(main())

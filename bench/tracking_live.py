@@ -34,6 +34,7 @@ import threading
 import time
 from pathlib import Path
 
+import machine  # bench/machine.py: states the CPU and the load before the run
 import psutil
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -340,4 +341,5 @@ def main() -> int:
 
 
 if __name__ == "__main__":
+    machine.announce()
     sys.exit(main())
