@@ -237,3 +237,25 @@ def graph_node(
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+
+
+def print_types(entries: list[tuple[str, list[str]]], name: str) -> int:
+    """``topic type`` / ``service type``: one type a line; an unknown name prints nothing, exit 1
+    (as ros2topic and ros2service do)."""
+    types = dict(entries)
+    if name not in types:
+        return 1
+    for type_name in types[name]:
+        print(type_name)
+    return 0
+
+
+def print_found(entries: list[tuple[str, list[str]]], type_name: str, count: bool) -> int:
+    """``topic find`` / ``service find``: the names offering ``type_name``, or their count."""
+    found = [n for n, t in entries if type_name in t]
+    if count:
+        print(len(found))
+    else:
+        for name in found:
+            print(name)
+    return 0

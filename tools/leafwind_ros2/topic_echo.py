@@ -10,6 +10,7 @@ from typing import Any
 
 import yaml
 
+from .arg_types import int_at_least, positive_float
 from .errors import CliError
 from .graph import graph_node, resolve_topic
 from .msg_types import get_class, normalize_type
@@ -42,7 +43,7 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     p.add_argument(
         "-l",
         "--truncate-length",
-        type=_non_negative,
+        type=int_at_least(0),
         default=128,
         help="The length to truncate arrays, bytes, and string to (default: 128)",
     )
@@ -73,7 +74,7 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     p.add_argument("--once", action="store_true", help="Print the first message received and exit")
     p.add_argument(
         "--timeout",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="N",
         help="Stop after N seconds (with --once: if no message came by then); "
@@ -87,26 +88,6 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     )
     spin_time(p, DISCOVERY_TIMEOUT)
     p.set_defaults(func=main)
-
-
-def _non_negative(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is negative; use a length >= 0")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be > 0")
-    return value
 
 
 def compile_filter(expr: str | None) -> Callable[[Any], bool] | None:

@@ -7,6 +7,7 @@ import math
 import time
 from typing import Any
 
+from .arg_types import int_at_least
 from .graph import graph_node, resolve_topic
 from .msg_types import get_class, normalize_type
 from .qos_args import add_qos_arguments, choose_qos
@@ -19,7 +20,7 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     p.add_argument(
         "-w",
         "--window",
-        type=_positive,
+        type=int_at_least(1),
         default=10000,
         help="Window size, in # of messages, for calculating rate (default: 10000)",
     )
@@ -30,7 +31,7 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     )
     p.add_argument(
         "--max-reports",
-        type=_positive,
+        type=int_at_least(1),
         default=None,
         metavar="N",
         help="Exit after N reports (not in the real ros2; for scripts and tests)",
@@ -38,16 +39,6 @@ def add_parser(verbs: argparse._SubParsersAction, spin_time: Any) -> None:
     add_qos_arguments(p, "sensor_data")
     spin_time(p, 5.0)
     p.set_defaults(func=main)
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be >= 1")
-    return value
 
 
 def rate_stats(intervals: list[float]) -> tuple[float, float, float, float, int]:

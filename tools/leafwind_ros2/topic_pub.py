@@ -7,6 +7,7 @@ import sys
 import time
 from typing import Any
 
+from .arg_types import int_at_least, positive_float
 from .errors import CliError
 from .graph import graph_node, resolve_topic
 from .msg_types import get_class, normalize_type, parse_yaml_values, set_fields
@@ -30,7 +31,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-r",
         "--rate",
-        type=_positive_float,
+        type=positive_float,
         default=1.0,
         metavar="N",
         help="Publishing rate in Hz (default: 1)",
@@ -48,7 +49,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     group.add_argument(
         "-t",
         "--times",
-        type=_non_negative_int,
+        type=int_at_least(0),
         default=0,
         metavar="N",
         help="Publish this number of times and then exit",
@@ -56,7 +57,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-w",
         "--wait-matching-subscriptions",
-        type=_non_negative_int,
+        type=int_at_least(0),
         default=None,
         metavar="N",
         help="Wait until finding N matching subscriptions (default: 1 with --once "
@@ -64,14 +65,14 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--max-wait-time-secs",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="SECONDS",
         help="Give up waiting for matching subscriptions after this time",
     )
     p.add_argument(
         "--keep-alive",
-        type=_positive_float,
+        type=positive_float,
         default=0.1,
         metavar="SECONDS",
         help="Keep publishing node alive for this time after the last message",
@@ -79,26 +80,6 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("-n", "--node-name", help="Name of the created publishing node")
     add_qos_arguments(p, "default")
     p.set_defaults(func=main)
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be > 0")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
-    return value
 
 
 def build_message(cls: type, text: str) -> tuple[Any, list]:

@@ -8,7 +8,7 @@ import time
 from typing import Any
 
 from .errors import CliError
-from .graph import add_spin_time, graph_node, is_hidden
+from .graph import add_spin_time, graph_node, is_hidden, print_found, print_types
 from .msg_types import get_class, normalize_type, parse_yaml_values, set_fields
 
 
@@ -110,23 +110,14 @@ def _list(args: argparse.Namespace) -> int:
 
 def _type(args: argparse.Namespace) -> int:
     with graph_node(args.spin_time, discover=True) as g:
-        services = dict(_services(args, g))
-    if args.service_name not in services:
-        return 1  # ros2service prints nothing and exits with 1
-    for type_name in services[args.service_name]:
-        print(type_name)
-    return 0
+        entries = _services(args, g)
+    return print_types(entries, args.service_name)
 
 
 def _find(args: argparse.Namespace) -> int:
     with graph_node(args.spin_time, discover=True) as g:
-        found = [n for n, t in _services(args, g) if args.service_type in t]
-    if args.count_services:
-        print(len(found))
-    else:
-        for name in found:
-            print(name)
-    return 0
+        entries = _services(args, g)
+    return print_found(entries, args.service_type, args.count_services)
 
 
 def build_request(srv: Any, text: str) -> Any:

@@ -7,7 +7,7 @@ from typing import Any
 
 from . import topic_echo, topic_hz, topic_pub
 from .errors import CliError
-from .graph import add_spin_time, graph_node, is_hidden, resolve_topic
+from .graph import add_spin_time, graph_node, is_hidden, print_found, print_types, resolve_topic
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -115,23 +115,14 @@ def _list(args: argparse.Namespace) -> int:
 
 def _type(args: argparse.Namespace) -> int:
     with graph_node(args.spin_time, discover=True) as g:
-        topics = dict(_topics(args, g))
-    if args.topic_name not in topics:
-        return 1  # ros2topic prints nothing and exits with 1
-    for type_name in topics[args.topic_name]:
-        print(type_name)
-    return 0
+        entries = _topics(args, g)
+    return print_types(entries, args.topic_name)
 
 
 def _find(args: argparse.Namespace) -> int:
     with graph_node(args.spin_time, discover=True) as g:
-        found = [n for n, t in _topics(args, g) if args.topic_type in t]
-    if args.count_topics:
-        print(len(found))
-    else:
-        for name in found:
-            print(name)
-    return 0
+        entries = _topics(args, g)
+    return print_found(entries, args.topic_type, args.count_topics)
 
 
 def _info(args: argparse.Namespace) -> int:
