@@ -14,8 +14,9 @@ import numpy as np
 
 from leaf_sim import validity
 from leaf_sim.errors import ModelError
+from leaf_sim.flex_live import make_stepper
 from leaf_sim.params import PairParams
-from leaf_sim.solver import ContactEventData, Stepper
+from leaf_sim.solver import ContactEventData
 from leaf_sim.wind import WindSeries
 
 
@@ -43,6 +44,8 @@ class Sample:
     petioles_in_contact: bool = False
     valid: bool = True  # inside the model's validity (leaf_sim.validity); else invalid_reason
     invalid_reason: str = ""
+    # flexible: (2, points, 2) base..tip of each lamina in the joint frame [m]; rigid: None
+    lamina_shape: np.ndarray | None = None
 
 
 class LiveSim:
@@ -51,7 +54,8 @@ class LiveSim:
     def __init__(self, pair: PairParams, rate_hz: float, wind: WindSeries | None = None) -> None:
         if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 10000.0):
             raise ModelError(f"rate_hz = {rate_hz!r}: allowed 1..10000 Hz")
-        self.stepper = Stepper(pair, wind=wind)
+        self.stepper = make_stepper(pair, wind=wind)
+        self.flexible = pair.lamina_model == "flexible"
         self.rate_hz = float(rate_hz)
         self._k = -1  # last grid index published
         self._invalid_reason = ""  # sticky until reset: set at the first invalid state
@@ -94,6 +98,7 @@ class LiveSim:
                     petioles_in_contact=bool(cols["petioles_in_contact"][i]),
                     valid=bool(cols["valid"][i]),
                     invalid_reason="" if cols["valid"][i] else cols["invalid_reason"],
+                    lamina_shape=cols["lamina_shape"][i] if "lamina_shape" in cols else None,
                 )
             )
         return out, events
@@ -144,6 +149,9 @@ class LiveSim:
             valid=valid,
             invalid_reason=self._invalid_reason,
         )
+        if self.flexible:  # gaps along the laminae; pen / gap_m are the petioles' (Eq. 3-4)
+            for k in FLEX_FIELDS:
+                cols[k] = arrays[k]
         # an event counts only up to the last state known valid (a wrong value is never valid)
         events = [dataclasses.replace(e, valid=e.t_s <= self._t_valid) for e in events]
         return cols, events
@@ -158,6 +166,13 @@ PAIR_FIELDS = (
     "psi",
     "wind_moment_nm",
     "normal_force_n",
+)
+FLEX_FIELDS = (
+    "lamina_gap_min_m",
+    "lamina_gap_mean_m",
+    "laminae_in_contact",
+    "petioles_in_contact",
+    "lamina_shape",
 )
 SCALAR_FIELDS = (
     "gap_m",

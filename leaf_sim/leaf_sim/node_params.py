@@ -9,7 +9,8 @@ import math
 from typing import Any
 
 from leaf_common.node.spec import Param, ParamTable
-from leaf_sim.params import PairParams, load_pair
+from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
+from leaf_sim.params import LAMINA_MODELS, PairParams, load_pair
 
 PARAMS: dict[str, Param] = {
     "natural_params_file": Param("", "YAML of the natural leaf (empty: packaged N. oleander)"),
@@ -38,6 +39,18 @@ PARAMS: dict[str, Param] = {
         180.0,
         nan_ok=True,
         dynamic=True,
+    ),
+    "lamina": Param(
+        "rigid",
+        "lamina model: rigid (Eq. 1-4) or flexible (bending laminae, contact along them; "
+        "docs/model.md)",
+        choices=LAMINA_MODELS,
+    ),
+    "lamina_segments": Param(
+        3,
+        "lamina:=flexible: bending hinges per lamina (pieces = hinges + 1) [-]",
+        MIN_SEGMENTS,
+        MAX_SEGMENTS,
     ),
     "psi0_natural_deg": Param(
         6.0, "initial angle between natural leaf and flow [deg]", -90.0, 90.0
@@ -163,6 +176,8 @@ def pair_from_parameters(p: dict[str, Any]) -> PairParams:
         "wind.turbulence_spectrum": p["turbulence_spectrum"],
         "wind.turbulence_cutoff_hz": float(p["turbulence_cutoff_hz"]),
         "wind.turbulence_seed": int(p["seed"]),
+        "lamina_model": p["lamina"],
+        "lamina_segments": int(p["lamina_segments"]),
     }
     if not math.isnan(p["wind_direction_deg"]):
         overrides["wind.direction_rad"] = math.radians(p["wind_direction_deg"])

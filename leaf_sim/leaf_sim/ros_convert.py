@@ -39,6 +39,8 @@ def _leaf(s: Sample, i: int) -> LeafState:
         drag_n=abs(fn) * math.sin(abs(psi)),
         lift_n=fn * math.cos(psi),
         torque_aero_nm=s.wind_moment_nm[i],
+        lamina_x_m=[] if s.lamina_shape is None else s.lamina_shape[i, :, 0].tolist(),
+        lamina_y_m=[] if s.lamina_shape is None else s.lamina_shape[i, :, 1].tolist(),
     )
 
 
@@ -102,9 +104,19 @@ def event_msg(
         energy_j=energy,
         load_ohm=load_ohm if figures is not None else nan,
         valid=ev.valid,
+        location=LOCATIONS.get(getattr(ev, "location", "unknown"), ContactEvent.LOCATION_UNKNOWN),
+        position_along_m=float(getattr(ev, "position_along_m", nan)),
     )
     msg.header.stamp, msg.header.frame_id = stamp(t0_ns, ev.t_s), frame
     return msg
+
+
+# the flexible model's event locations (leaf_sim.flex_live.LocatedEvent.location)
+LOCATIONS = {
+    "petiole": ContactEvent.LOCATION_PETIOLE,
+    "lamina": ContactEvent.LOCATION_LAMINA,
+    "tip": ContactEvent.LOCATION_TIP,
+}
 
 
 ELECTRICAL = (
@@ -162,6 +174,18 @@ HS_FLOATS = (
 )
 HS_BOOLS = ("in_contact", "laminae_in_contact", "petioles_in_contact", "valid")
 JS_FLOATS = ("position.0", "position.1", "velocity.0", "velocity.1")
+
+
+def shape_paths(n_points: int) -> tuple[str, ...]:
+    """The flexible laminae's shape fields (after HS_FLOATS), n_points per lamina."""
+    return tuple(
+        f"{leaf}.lamina_{axis}_m.{k}"
+        for leaf in ("natural", "artificial")
+        for axis in ("x", "y")
+        for k in range(n_points)
+    )
+
+
 _SEC, _NSEC = 0x7A5C3E11, 0x3B6D2F13  # stamp sentinels (distinct 4-byte patterns)
 
 
@@ -258,14 +282,20 @@ class StateSerializer:
         self._hs: dict[tuple[str, str], _Template] = {}
         self._js: dict[str, _Template] = {}
 
-    def _templates(self, frame: str, reason: str) -> tuple[_Template, _Template]:
-        key = (frame, reason)
+    def _templates(
+        self, frame: str, reason: str, n_points: int = 0
+    ) -> tuple[_Template, _Template]:
+        key = (frame, reason, n_points)
         if key not in self._hs:
             if len(self._hs) > 8:
                 self._hs.clear()
             msg = HybridState()
             msg.header.frame_id, msg.invalid_reason = frame, reason
-            self._hs[key] = _Template(self._serialize, msg, HS_FLOATS, HS_BOOLS)
+            for leaf in (msg.natural, msg.artificial):  # fixed length: the template's layout
+                leaf.lamina_x_m = [0.0] * n_points
+                leaf.lamina_y_m = [0.0] * n_points
+            floats = HS_FLOATS + shape_paths(n_points)
+            self._hs[key] = _Template(self._serialize, msg, floats, HS_BOOLS)
         if frame not in self._js:
             js = JointState(name=JOINTS, position=[0.0, 0.0], velocity=[0.0, 0.0])
             js.header.frame_id = frame
@@ -314,6 +344,10 @@ class StateSerializer:
                 cols["lamina_gap_mean_m"],
             ]
         )
+        shape = cols.get("lamina_shape")  # flexible: (N, 2, points, 2), in shape_paths order
+        n_points = 0 if shape is None else shape.shape[2]
+        if n_points:
+            floats = np.column_stack([floats, shape.transpose(0, 1, 3, 2).reshape(n, -1)])
         bools = np.column_stack(
             [
                 cols["penetration_rad"] > 0.0,
@@ -331,7 +365,7 @@ class StateSerializer:
         for sl, reason in ((slice(0, k), ""), (slice(k, n), str(cols.get("invalid_reason", "")))):
             if sl.start == sl.stop:
                 continue
-            hs_t, js_t = self._templates(frame, reason)
+            hs_t, js_t = self._templates(frame, reason, n_points)
             out_hs += hs_t.fill(stamps[sl], floats[sl], bools[sl])
             out_js += js_t.fill(stamps[sl], js_floats[sl], bools[sl, :0])
         return out_js, out_hs

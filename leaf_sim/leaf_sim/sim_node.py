@@ -65,7 +65,7 @@ class SimNode(Node):
         self.create_timer(1.0, self._diagnose)
         self.get_logger().info(
             f"sim_node: U = {self.p['wind_speed']} m/s, mu = {self.p['mu']}, kappa = "
-            f"{self.p['kappa']}, {self.p['rate_hz']} Hz, "
+            f"{self.p['kappa']}, {self.p['lamina']} laminae, {self.p['rate_hz']} Hz, "
             f"{'realtime' if self.p['realtime'] else 'as fast as possible'}"
         )
 
@@ -188,9 +188,12 @@ class SimNode(Node):
                 self.pub_js.publish(js)
                 self.pub_state.publish(hs)
             self.n_pub += len(hs_raw)
-            # the TENG sees the gap along the laminae (rigid: gap_m), 0 while they touch
+            # the TENG sees the gap between the laminae: rigid gap_m, 0 while they touch;
+            # flexible the blade-area-weighted mean of max(gap, 0) along the laminae (a part
+            # in contact counts 0, the rest keeps its gap)
             gap = cols["lamina_gap_mean_m"].copy()
-            gap[cols["laminae_in_contact"]] = 0.0
+            if not self.sim.flexible:
+                gap[cols["laminae_in_contact"]] = 0.0
             block = self.teng.feed(cols["t_s"], gap)
             for msg in sample_blocks(block, t0, frame, self.n_el, 1.0 / self.sim.rate_hz):
                 self.pub_el.publish(msg)

@@ -4,6 +4,7 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
@@ -250,3 +251,62 @@ def test_use_sim_time_follows_clock(rclpy_node, start_process):
     # model time advances with the clock: stamp - t_model is the same start time throughout
     assert abs((stamp - last.t_model_s) - (t_first - first.t_model_s)) < 1e-6
     assert last.t_model_s >= 0.5
+
+
+FLEX = ["-p", "lamina:=flexible", "-p", "mu:=0.6", "-p", "wind_speed:=8.0"]
+
+
+def test_flexible_offline_run_publishes_laminae_and_located_events(rclpy_node, start_process):
+    from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock
+
+    events, states, blocks = [], [], []
+    _collect(rclpy_node, ContactEvent, "/model/contacts", events)
+    _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
+    args = ["-p", "realtime:=false", "-p", "duration_s:=1.0", "-p", "rate_hz:=100.0"]
+    args += ["-p", "wait_for_subscribers_s:=30.0"]
+    proc = start_process([str(EXE), "--ros-args", *FLEX, *args])
+    assert rclpy_node.spin_until(lambda: proc.p.poll() is not None, timeout=120), proc.output()
+    rclpy_node.spin_until(lambda: len(states) >= 101, timeout=5)
+    assert proc.p.returncode == 0, proc.output()
+    assert len(states) == 101
+    s = states[-1]
+    assert len(s.natural.lamina_x_m) == len(s.artificial.lamina_y_m) == 5  # 3 hinges
+    # the published points are the bent lamina: base to tip along them = its length
+    arc = np.hypot(np.diff(s.artificial.lamina_x_m), np.diff(s.artificial.lamina_y_m)).sum()
+    assert arc == pytest.approx(0.105, rel=1e-9)  # the prototype's 105 mm blade
+    assert all(x.lamina_gap_min_m <= x.lamina_gap_mean_m for x in states)
+    assert any(x.laminae_in_contact for x in states) and not all(
+        x.laminae_in_contact for x in states
+    )
+    assert any(x.lamina_gap_mean_m != x.gap_m for x in states)  # not the rigid fill
+    where = {e.location for e in events}
+    assert ContactEvent.LOCATION_TIP in where, where
+    tips = [e for e in events if e.location == ContactEvent.LOCATION_TIP]
+    assert all(0.05 < e.position_along_m <= 0.11 for e in tips), tips
+    # predicted charge on every impact whose +-10 ms window lies inside the 1 s run
+    t0 = states[0].header.stamp.sec + states[0].header.stamp.nanosec * 1e-9
+    inside = [
+        e
+        for e in events
+        if e.kind == ContactEvent.IMPACT
+        and e.header.stamp.sec + e.header.stamp.nanosec * 1e-9 - t0 < 0.99
+    ]
+    assert inside and all(math.isfinite(e.charge_c) for e in inside)
+    charge = [b for b in blocks if b.quantity == "charge"]
+    assert sum(len(b.values) for b in charge) == 101
+    # the TENG follows the gap along the laminae: the charge is not constant over the run
+    q = np.concatenate([b.values for b in charge])
+    assert np.ptp(q) > 0
+
+
+def test_flexible_live_run_publishes_shapes(rclpy_node, start_process):
+    from leaf_interfaces.msg import HybridState
+
+    states = []
+    _collect(rclpy_node, HybridState, "/model/state", states)
+    proc = start_process([str(EXE), "--ros-args", *FLEX, "-p", "rate_hz:=50.0"])
+    assert rclpy_node.spin_until(lambda: len(states) > 10, timeout=120), proc.output()
+    assert len(states[-1].artificial.lamina_x_m) == 5
+    assert states[-1].petioles_in_contact in (True, False)
+    assert proc.p.poll() is None, proc.output()  # still running: realtime, forever

@@ -55,6 +55,49 @@ def test_serialised_batch_equals_the_built_messages(frame):
         _same(deserialize_message(raw_js, JointState), js)
 
 
+def test_serialised_flexible_batch_carries_the_lamina_shapes():
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from leaf_interfaces.msg import HybridState
+    from leaf_sim.live import LiveSim
+    from leaf_sim.params import load_pair
+    from leaf_sim.ros_convert import StateSerializer, state_msgs
+
+    over = {"lamina_model": "flexible", "lamina_segments": 4, "mu": 0.6, "wind.speed_mps": 8.0}
+    pair = load_pair(overrides=over)
+    sim = LiveSim(pair, 200.0)
+    cols, _ = sim.due_columns(0.3)
+    samples, _ = LiveSim(pair, 200.0).due(0.3)
+    ser = StateSerializer(serialize_message)
+    _, hs_raw = ser.serialize(cols, 0, "leaf_pair", pair)
+    for raw, s in zip(hs_raw, samples):
+        got = deserialize_message(raw, HybridState)
+        _same(got, state_msgs(s, 0, "leaf_pair", pair, {})[1])
+        assert len(got.artificial.lamina_x_m) == len(got.natural.lamina_y_m) == 6
+    np.testing.assert_array_equal(
+        deserialize_message(hs_raw[-1], HybridState).artificial.lamina_y_m,
+        cols["lamina_shape"][-1, 1, :, 1],
+    )
+    # a rigid batch after a flexible one (another template): empty shapes again
+    rigid = load_pair()
+    cols_r, _ = LiveSim(rigid, 200.0).due_columns(0.02)
+    _, raw_r = ser.serialize(cols_r, 0, "leaf_pair", rigid)
+    assert list(deserialize_message(raw_r[0], HybridState).natural.lamina_x_m) == []
+
+
+def test_event_location_of_a_flexible_event():
+    from leaf_interfaces.msg import ContactEvent
+    from leaf_sim.flex_live import LocatedEvent
+    from leaf_sim.ros_convert import event_msg
+    from leaf_sim.solver import ContactEventData
+
+    ev = LocatedEvent(0.5, "impact", math.nan, math.nan, location="tip", position_along_m=0.105)
+    m = event_msg(ev, 0, "f", 1)
+    assert m.location == ContactEvent.LOCATION_TIP and m.position_along_m == 0.105
+    m = event_msg(ContactEventData(0.5, "impact", 1.0, 0.06), 0, "f", 1)  # rigid: unknown
+    assert m.location == ContactEvent.LOCATION_UNKNOWN and math.isnan(m.position_along_m)
+
+
 def test_sample_blocks_and_event_figures():
     from leaf_common.teng import TengParams
     from leaf_interfaces.msg import ContactEvent
