@@ -27,6 +27,7 @@ from leaf_common.contacts import (
     match_episodes,
 )
 from leaf_common.teng import TengCircuit, TengParams
+from leaf_lab.compare import incremental
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 
@@ -61,8 +62,15 @@ def _from_events(rows: dict[str, np.ndarray], merge_gap_s: float) -> SourceEpiso
     return SourceEpisodes(eps, charge)
 
 
-def _from_gap(t: np.ndarray, gap: np.ndarray, cfg: CompareConfig) -> SourceEpisodes:
-    eps = episodes(gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m), cfg.merge_gap_s)
+def _from_gap(
+    t: np.ndarray, gap: np.ndarray, cfg: CompareConfig, cache: dict | None = None
+) -> SourceEpisodes:
+    """cache: per series, to extend the transitions by the new rows only (live ticks)."""
+    if cache is None:
+        trans = gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m)
+    else:
+        trans = incremental.transitions(cache, t, gap, cfg.episode_gap_m, cfg.hysteresis_m)
+    eps = episodes(trans, cfg.merge_gap_s)
     return SourceEpisodes(eps, np.full(len(eps), NAN))
 
 
@@ -189,7 +197,7 @@ def model_episodes(
         src = _from_events(data.model_events.all(), cfg.merge_gap_s)
     else:
         mod = data.model.all()
-        src = _from_gap(mod["t"], mod["gap"], cfg)
+        src = _from_gap(mod["t"], mod["gap"], cfg, data.model.derived.setdefault("gap", {}))
     if teng is not None:
         w, estimator = charge_reading(cfg, quantity)
         for k, e in enumerate(src.episodes):
@@ -206,7 +214,7 @@ def model_episodes(
 
 def tracked_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:
     mea = data.measured.all()
-    return _from_gap(mea["t"], mea["sep"], cfg)
+    return _from_gap(mea["t"], mea["sep"], cfg, data.measured.derived.setdefault("sep", {}))
 
 
 def electrical_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:

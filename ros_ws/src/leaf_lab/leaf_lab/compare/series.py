@@ -1,7 +1,8 @@
 """Growable, time-sorted columns of float64 samples (the comparison's sample store).
 
-Rows arrive one message at a time (900 fps tracking, 500 Hz model); numpy arrays are rebuilt only
-when a window is asked for, by appending the pending rows once (amortised O(new rows)).
+Rows arrive one message at a time (900 fps tracking, 500 Hz model); numpy arrays are updated
+only when a window is asked for, by writing the pending rows once into a buffer with spare
+capacity (doubled when full), so that a tick costs O(new rows), not a copy of the whole run.
 """
 
 from __future__ import annotations
@@ -9,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from leaf_lab.compare.errors import CompareError
+
+_MIN_CAPACITY = 1024  # rows
 
 
 class Series:
@@ -20,10 +23,17 @@ class Series:
         self.names = tuple(names)
         self._pending: list[tuple[float, ...]] = []
         self._blocks: list[np.ndarray] = []
-        self._data = np.empty((0, 1 + len(self.names)))
+        # rows self._lo:self._hi of self._buf are the data; the rest is spare capacity. Rows
+        # once written never change in place (a view handed out stays valid): a sort or a
+        # growth writes a new buffer.
+        self._buf = np.empty((0, 1 + len(self.names)))
+        self._lo = self._hi = 0
+        # results callers derive from the rows and extend as rows arrive (compare/incremental.py);
+        # each entry checks itself that the rows it was built from are unchanged
+        self.derived: dict[str, dict] = {}
 
     def __len__(self) -> int:
-        return len(self._data) + len(self._pending) + sum(len(b) for b in self._blocks)
+        return self._hi - self._lo + len(self._pending) + sum(len(b) for b in self._blocks)
 
     def append(self, t: float, *values: float) -> None:
         if len(values) != len(self.names):
@@ -44,18 +54,31 @@ class Series:
 
     def _compact(self) -> np.ndarray:
         if self._pending or self._blocks:
-            parts = [self._data] + self._blocks
+            parts = list(self._blocks)
             if self._pending:
                 parts.append(np.asarray(self._pending, float).reshape(-1, 1 + len(self.names)))
-            last = self._data[-1, 0] if len(self._data) else -np.inf
-            data = np.vstack(parts)
             self._pending, self._blocks = [], []
-            new_t = data[len(self._data) :, 0]
+            new = parts[0] if len(parts) == 1 else np.vstack(parts)
+            old = self._buf[self._lo : self._hi]
+            last = old[-1, 0] if len(old) else -np.inf
+            new_t = new[:, 0]
             # Only sort when needed: stamps normally arrive in order.
             if len(new_t) and (new_t[0] < last or np.any(np.diff(new_t) < 0)):
-                data = data[np.argsort(data[:, 0], kind="stable")]
-            self._data = data
-        return self._data
+                data = np.vstack([old, new])
+                self._set(data[np.argsort(data[:, 0], kind="stable")])
+            elif self._hi + len(new) <= len(self._buf):
+                self._buf[self._hi : self._hi + len(new)] = new
+                self._hi += len(new)
+            else:
+                self._set(np.vstack([old, new]))
+        return self._buf[self._lo : self._hi]
+
+    def _set(self, data: np.ndarray) -> None:
+        """A new buffer holding `data` with as much spare capacity again."""
+        n = len(data)
+        buf = np.empty((max(2 * n, _MIN_CAPACITY), data.shape[1]))
+        buf[:n] = data
+        self._buf, self._lo, self._hi = buf, 0, n
 
     def all(self) -> dict[str, np.ndarray]:
         data = self._compact()
@@ -85,4 +108,4 @@ class Series:
         """Forget the rows stamped before t0 (a restarted run: its earlier samples are another
         run's)."""
         data = self._compact()
-        self._data = data[int(np.searchsorted(data[:, 0], t0, side="left")) :]
+        self._lo += int(np.searchsorted(data[:, 0], t0, side="left"))

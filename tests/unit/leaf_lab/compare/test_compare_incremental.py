@@ -1,0 +1,66 @@
+"""The live tick's incremental pieces give exactly what one pass over the whole run gives:
+contact transitions extended by the new rows (compare/incremental.py) and the Series buffer
+(compare/series.py), on a noisy gap with invalid samples, cut into chunks anywhere."""
+
+import numpy as np
+import pytest
+
+from leaf_common.contacts import gap_transitions
+from leaf_lab.compare import incremental
+from leaf_lab.compare.series import Series
+
+C, H = 0.2e-3, 0.3e-3
+
+
+def noisy_gap(n=6000, seed=3):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 500.0
+    gap = np.maximum(0.0, 3e-3 * np.sin(2 * np.pi * 1.3 * t)) + rng.normal(0, 2e-4, n)
+    gap[rng.random(n) < 0.05] = np.nan  # invalid frames
+    gap[2000:2003] = np.nan
+    return t, gap
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_transitions_in_chunks_equal_one_pass(seed):
+    t, gap = noisy_gap(seed=seed)
+    ref = gap_transitions(t, gap, C, H)
+    assert len(ref) > 20
+    cuts = np.sort(np.random.default_rng(seed).choice(np.arange(1, len(t)), 60, replace=False))
+    cache: dict = {}
+    for n in [*cuts, len(t)]:
+        got = incremental.transitions(cache, t[:n], gap[:n], C, H)
+        assert got == gap_transitions(t[:n], gap[:n], C, H)  # bit-identical, every cut
+    assert got == ref
+
+
+def test_changed_rows_start_again():
+    t, gap = noisy_gap()
+    cache: dict = {}
+    incremental.transitions(cache, t[:3000], gap[:3000], C, H)
+    # the run restarted (earlier rows dropped): the cache no longer fits and is rebuilt
+    assert incremental.transitions(cache, t[1000:], gap[1000:], C, H) == gap_transitions(
+        t[1000:], gap[1000:], C, H
+    )
+    # other thresholds
+    assert incremental.transitions(cache, t, gap, C, 2 * H) == gap_transitions(t, gap, C, 2 * H)
+
+
+def test_series_in_place_growth_equals_the_rows_and_keeps_old_views():
+    s = Series(("a",))
+    rows = np.random.default_rng(0).normal(size=5000)
+    views = []
+    for i, v in enumerate(rows):
+        s.append(i * 0.01, v)
+        if i % 97 == 0:
+            views.append((i, s.all()["a"]))
+    assert np.array_equal(s.all()["a"], rows) and len(s) == 5000
+    for i, v in views:  # handed-out views never change under later appends
+        assert np.array_equal(v, rows[: i + 1])
+    s.extend(np.array([10.0, 60.0]), np.array([1.0, 2.0]))  # 10.0 is out of order: sorted
+    t = s.all()["t"]
+    assert np.all(np.diff(t) >= 0) and len(t) == 5002
+    s.drop_before(30.0)
+    assert s.span() == (30.0, 60.0) and len(s) == 5002 - 3000 - 1
+    s.append(61.0, 3.0)
+    assert s.span() == (30.0, 61.0)
