@@ -119,6 +119,15 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     }
     got: list = []
     rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    diag: list = []
+    rclpy_node.create_subscription(
+        DiagnosticArray,
+        "/diagnostics",
+        lambda m: diag.extend(s for s in m.status if "compare_node" in s.name),
+        100,
+    )
     assert rclpy_node.spin_until(
         lambda: (
             all(p.get_subscription_count() for p in pubs.values())
@@ -188,6 +197,16 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
 
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["windows"]["count"] == len(got)
+    # the node's own lag: every published window, node clock minus window end (these messages
+    # carry stamps of long ago: far behind, and said so)
+    live = summary["live"]
+    assert live["windows"] == len(got) and live["behind_s"]["p50"] > live["behind_warn_s"]
+    assert 0 < live["compute_s"]["p50"] < live["compute_s"]["max"] + 1e-12
+    assert "after the window end" in out, out
+    assert diag, "no /diagnostics from compare_node"
+    vals = {kv.key: kv.value for kv in diag[-1].values}
+    assert float(vals["behind_s"]) > 1.0 and "behind the measurement" in diag[-1].message
+    assert float(vals["compute_ms"]) > 0
     assert summary["whole_run"]["agreement_score"] > 0.9
     for name in (
         "summary.md",

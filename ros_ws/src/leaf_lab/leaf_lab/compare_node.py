@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import numpy as np
 from rclpy.node import Node
@@ -51,6 +52,8 @@ QOS = qos.DEEP_INPUT
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONFIG_TOPIC = "/compare/config"
 MODEL_ELECTRICAL = "/model/electrical"  # leaf_sim sim_node's predicted TENG output
+# a window published more than this long after its end (node clock) is reported as behind
+BEHIND_WARN_S = 1.0
 
 
 def config_json(cfg: CompareConfig, quantity: str) -> str:
@@ -119,6 +122,9 @@ class CompareNode(Node):
         self.data = CompareData()
         self.windows: list[WindowMetrics] = []
         self._last_end = -math.inf
+        # per published window: node clock minus window end [s], and the tick's compute time [s]
+        self.behind_s: list[float] = []
+        self.compute_s: list[float] = []
         d = self.data
         self.create_subscription(
             HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m), QOS
@@ -172,6 +178,7 @@ class CompareNode(Node):
         if not math.isfinite(t_end) or t_end <= self._last_end:
             return  # no new data since the last window (paused bag, stopped sim)
         self._last_end = t_end
+        c0 = time.perf_counter()
         m = compute_window(
             self.data,
             t_end,
@@ -182,15 +189,40 @@ class CompareNode(Node):
         self.windows.append(m)
         msg = metrics_to_msg(m)
         self._pub.publish(msg)
-        self._diag.publish(
-            "ok",
-            "comparing",
-            {
-                k: getattr(m, k)
-                for k in ("agreement_score", "samples_model", "samples_measured", "outcome_source")
-            },
-            stamp=msg.header.stamp,
-        )
+        # how far the comparison runs behind the measurement: stamps are acquisition times on
+        # the node's clock (the system clock live, /clock in a replay)
+        behind = self.get_clock().now().nanoseconds * 1e-9 - t_end
+        self.behind_s.append(behind)
+        self.compute_s.append(time.perf_counter() - c0)
+        values = {
+            k: getattr(m, k)
+            for k in ("agreement_score", "samples_model", "samples_measured", "outcome_source")
+        }
+        values.update(behind_s=f"{behind:.3f}", compute_ms=f"{1e3 * self.compute_s[-1]:.1f}")
+        level, text = "ok", "comparing"
+        if behind > BEHIND_WARN_S:
+            level, text = "warn", f"comparing {behind:.1f} s behind the measurement"
+        self._diag.publish(level, text, values, stamp=msg.header.stamp)
+
+    def live_figures(self) -> dict:
+        """The live node's own timing over the run, for the summary (summary.json "live")."""
+
+        def stats(x: list[float]) -> dict:
+            if not x:
+                return {"p50": None, "p95": None, "max": None}
+            a = np.asarray(x)
+            return {
+                "p50": float(np.median(a)),
+                "p95": float(np.percentile(a, 95)),
+                "max": float(a.max()),
+            }
+
+        return {
+            "windows": len(self.behind_s),
+            "behind_s": stats(self.behind_s),
+            "compute_s": stats(self.compute_s),
+            "behind_warn_s": BEHIND_WARN_S,
+        }
 
     def write_summary(self) -> dict | None:
         out = self.p["output_dir"]
@@ -203,6 +235,7 @@ class CompareNode(Node):
             self.windows,
             self.p["label"],
             quantity=self.p["electrical_quantity"],
+            extra={"live": self.live_figures()},
         )
 
     def on_shutdown(self) -> None:
@@ -210,9 +243,16 @@ class CompareNode(Node):
         # lab keeps from a live run.
         paths = self.write_summary()
         if paths:
+            live = self.live_figures()["behind_s"]
+            behind = (
+                f", published {live['p50']:.2f} s (p50) / {live['p95']:.2f} s (p95) after the "
+                "window end"
+                if live["p50"] is not None
+                else ""
+            )
             print(
                 f"compare_node: summary written to {paths['markdown'].parent} "
-                f"({len(self.windows)} windows)",
+                f"({len(self.windows)} windows{behind})",
                 flush=True,
             )
 
