@@ -27,7 +27,7 @@ from leaf_electrometer.node_msgs import stamp
 from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_scope import VirtualScope
-from leaf_electrometer.virtual_signal import SignalThread, VirtualSignal
+from leaf_electrometer.virtual_signal import SignalThread, StampBase, VirtualSignal
 from leaf_interfaces.msg import ContactEvent, HybridState
 
 PARAMS = {
@@ -39,12 +39,12 @@ PARAMS = {
     ),
     "gap_topic": Param(topics.RIG_WORLD_STATE, "HybridState topic read when gap_source is topic"),
     "topic_latency_s": Param(
-        0.1,
-        "topic gap source: how late a state may arrive and still be "
-        "used at its stamp (buffered readings complete this much later) "
-        "[s]",
+        1.0,
+        "topic gap source: how long buffered readings wait for late world states "
+        "(beyond it the last gap is held; the driver takes 2 s without readings as a lost "
+        "link) [s]",
         0.0,
-        2.0,
+        1.8,
     ),
     "area_m2": Param(5e-4, "TENG contact area S [m^2]", 1e-8, 1.0),
     "sigma_c_m2": Param(1.8e-6, "tribo-charge density sigma [C/m^2]", 1e-9, 1e-2),
@@ -94,10 +94,12 @@ class VirtualElectrometerNode(Node):
             dt_s=p["model_dt_s"],
             window_s=p["truth_window_s"],
             on_truth=self._truth_q.put,
-            settle_s=p["topic_latency_s"] if self._live else 0.0,
+            max_wait_s=p["topic_latency_s"],
         )
         # instrument time 0 expressed in wall time, for the truth stamps
         self._wall0 = time.time() - self.signal.now()
+        self._stamps = StampBase(self._wall0)
+        self._late_max_s = 0.0  # largest (arrival - stamp) of a state in the last second
         self.instrument = Virtual6517B(
             self.signal,
             line_hz=p["line_hz"],
@@ -120,16 +122,16 @@ class VirtualElectrometerNode(Node):
         self._truth = self.create_publisher(ContactEvent, "~/truth", qos.EVENTS)
         self._diag = Diagnostics(self, f"127.0.0.1:{self.server.port}")
         self._n = 0
+        self._late_said = 0
         self.create_timer(0.02, self._publish_truth)
         self.create_timer(1.0, self._diagnostics)
 
     def _on_state(self, msg: HybridState) -> None:
         gap = 0.0 if msg.in_contact else max(msg.gap_m, 0.0)
         t_arrival = self.signal.now()
-        t_stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - self._wall0
-        # a live world stamps its states with wall time: use that (DDS delivers in bursts on a
-        # busy machine); a replay or sim-time stamp far from now falls back to arrival time
-        self._live.push(t_stamp if abs(t_stamp - t_arrival) < 1.0 else t_arrival, gap)
+        t = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
+        self._late_max_s = max(self._late_max_s, t_arrival - t)
+        self.signal.feed(t, gap)
 
     def _publish_truth(self) -> None:
         while not self._truth_q.empty():
@@ -158,8 +160,22 @@ class VirtualElectrometerNode(Node):
                 "port": self.server.port,
                 "truth_events": self._n,
                 "gap_samples_received": self._live.received if self._live else -1,
+                # a starved process takes the world's states late: readings wait for them up
+                # to topic_latency_s; beyond, the gap is held (held_s) and states arriving for
+                # time already computed are lost (late_states)
+                "state_latency_max_s": round(self._late_max_s, 4),
+                "held_s": round(self.signal.held_s, 4),
+                "late_states": self.signal.late_samples,
             },
         )
+        if self.signal.late_samples > self._late_said:
+            self.get_logger().warn(
+                f"{self.signal.late_samples} world state(s) arrived after their time had been "
+                f"computed (latest {self._late_max_s:.2f} s late; topic_latency_s = "
+                f"{self.signal.max_wait_s:g} s): the contacts near them are off"
+            )
+            self._late_said = self.signal.late_samples
+        self._late_max_s = 0.0
 
     def on_shutdown(self) -> None:
         self.thread.stop()

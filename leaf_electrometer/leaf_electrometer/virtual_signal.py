@@ -4,6 +4,15 @@ A ring buffer keeps the last ``history_s`` of (Q, I, V) at ``dt_s`` so that read
 over their NPLC integration window and timer-triggered buffers can be filled after the fact.
 Truth events (gap closing/opening, with the charge step Q(t+w) - Q(t-w), the same definition the
 detector uses) are reported through ``on_truth`` once their window has passed.
+
+A live gap source (states of the world sim, stamped with the world's own time) arrives late and
+in bursts on a busy machine. The signal is never computed beyond the newest state it has (the
+source's ``horizon``) unless a reading forces it: readings are final only up to
+``final_until()`` = min(now - settle_s, horizon), at most ``max_wait_s`` behind now (beyond that
+the world is taken as stopped and its last gap is held, counted in ``held_s``). Computing past
+the horizon would freeze the last gap for the time the states are late, and the states that
+then arrive for that time could no longer change it: on the loaded virtual rig this moved
+contacts by up to 2 s and made the charge per contact anything from 0.07 to 0.9 nC.
 """
 
 from __future__ import annotations
@@ -43,6 +52,7 @@ class VirtualSignal:
         on_truth: Callable[[TruthEvent], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
         settle_s: float = 0.0,
+        max_wait_s: float = 1.0,
     ) -> None:
         self.gap = gap
         self.params = params or TengParams()
@@ -63,17 +73,44 @@ class VirtualSignal:
         self.t_start = clock()
         # a live gap arrives late (DDS latency, bursts): the background advance stays this far
         # behind now so that late samples still land on their own time
-        self.settle_s = settle_s
+        self.min_settle_s = settle_s
+        self.max_wait_s = max(max_wait_s, settle_s)
+        self.held_s = 0.0  # signal time computed beyond the live source's newest sample
+        self.late_samples = 0  # live samples that arrived for time already computed
 
     def now(self) -> float:
         """Instrument time [s since start]."""
         return self._clock() - self.t_start
 
+    def final_until(self) -> float:
+        """Instrument time up to which readings are final: now - settle_s, and for a live
+        source no later than its newest sample (but at most max_wait_s behind now, so that a
+        stopped world does not stop the instrument)."""
+        now = self.now()
+        t = now - self.min_settle_s
+        horizon = getattr(self.gap, "horizon", None)
+        if horizon is not None:
+            t = max(min(t, horizon()), now - self.max_wait_s)
+        return t
+
+    @property
+    def settle_s(self) -> float:
+        """How far behind now readings are final (virtual_6517b fills its buffer up to
+        now - settle_s): settle_s itself, or longer while the live source's states are late."""
+        return self.now() - self.final_until()
+
+    def feed(self, t_s: float, gap_m: float) -> None:
+        """A sample of the live source (LiveGap) at instrument time t_s; counted as late when
+        that time has already been computed (it can no longer change the signal)."""
+        if t_s < self.n * self.dt:
+            self.late_samples += 1
+        self.gap.push(t_s, gap_m)
+
     def advance(self, t_s: float | None = None) -> None:
         """Compute every sample up to time ``t_s`` (default: now - settle_s)."""
+        horizon = getattr(self.gap, "horizon", None)
         if t_s is None:
-            t_end = self.now() - self.settle_s
-            horizon = getattr(self.gap, "horizon", None)
+            t_end = self.now() - self.min_settle_s
             if horizon is not None:  # a live source: wait for its samples (readings force)
                 t_end = min(t_end, horizon())
         else:
@@ -81,6 +118,10 @@ class VirtualSignal:
         if not math.isfinite(t_end):
             return  # a live source with no sample yet
         with self._lock:
+            if horizon is not None:
+                h = horizon()
+                t_held = t_end - max(h, self.n * self.dt) if math.isfinite(h) else 0.0
+                self.held_s += max(t_held, 0.0)
             n_end = int(t_end / self.dt)
             while self.n < n_end:
                 m = min(n_end - self.n, self.n_ring // 4)
@@ -125,12 +166,42 @@ class VirtualSignal:
     def mean(self, row: int, t_from: float, t_to: float) -> float:
         """Mean of Q (row 0), I (1) or V (2) over [t_from, t_to] (an integrating ADC)."""
         with self._lock:
-            if t_to > self.n * self.dt:
-                self.advance(t_to)
-            k1 = min(int(t_to / self.dt), self.n - 1)
+            k_to = int(t_to / self.dt)
+            if k_to >= self.n:
+                # up to and including sample k_to, so that a reading forced here averages the
+                # same samples as one taken after the background advance passed it
+                self.advance((k_to + 1.5) * self.dt)
+            k1 = min(k_to, self.n - 1)
             k0 = max(min(int(t_from / self.dt), k1), self.n - self.n_ring + 1, 0)
             pos = np.arange(k0, k1 + 1) % self.n_ring
             return float(self.ring[row, pos].mean())
+
+
+class StampBase:
+    """Instrument time of a live state from its header stamp, never from its arrival.
+
+    A live world stamps its states with wall time: t = stamp - wall0 (wall0 = wall time of
+    instrument time 0), however late the state arrives (the arrival time of a state delivered
+    in a burst by a starved process says nothing about when it happened). A world on another
+    clock (a bag replayed with its old stamps, sim time) is more than ``foreign_s`` from wall
+    time: its stamps are moved by the constant (arrival - stamp) of its first state, so that the
+    spacing of the states is kept; a jump of its stamps back (a looped bag) re-anchors it.
+    """
+
+    def __init__(self, wall0: float, foreign_s: float = 60.0) -> None:
+        self.wall0 = wall0
+        self.foreign_s = foreign_s
+        self.shift: float | None = None  # added to the stamp; 0 for a wall-clock world
+        self._last = -math.inf
+
+    def __call__(self, stamp_s: float, arrival_s: float) -> float:
+        """Instrument time of a state stamped stamp_s [wall s] that arrived at arrival_s
+        [instrument s]."""
+        t = stamp_s - self.wall0
+        if self.shift is None or (self.shift != 0.0 and stamp_s < self._last - 1.0):
+            self.shift = 0.0 if abs(t - arrival_s) < self.foreign_s else arrival_s - t
+        self._last = stamp_s
+        return t + self.shift
 
 
 class SignalThread:

@@ -46,3 +46,19 @@ def test_all_three_are_checked():
         "replay.launch.yaml",
         "virtual_wind_test.launch.yaml",
     ]
+
+
+def test_the_world_publishes_nothing_on_the_models_topics():
+    """The world sim of the virtual rig is a second sim_node: each of its /model/* outputs is
+    remapped, so /model/electrical carries the model's prediction only (before, the world's
+    TENG blocks interleaved with the model's on it: 1590 of 4224 blocks in a rig run)."""
+    path = LAUNCH / "virtual_wind_test.launch.yaml"
+    model_topics = ("/model/state", "/model/joint_states", "/model/contacts", "/model/electrical")
+    worlds = [
+        n for n in _nodes(yaml.safe_load(path.read_text())["launch"]) if n["name"] == "world"
+    ]
+    assert len(worlds) == 2
+    for node in worlds:
+        remapped = {r["from"]: r["to"] for r in node["remap"]}
+        for topic in model_topics:
+            assert remapped.get(topic, topic).startswith("/rig/world/"), (topic, remapped)

@@ -48,6 +48,9 @@ launch:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
     - {from: /model/contacts, to: /rig/world/contacts}
+    # the world's TENG output is not the model's prediction: on /model/electrical the two
+    # sims' blocks interleaved (compare_node read a charge series jumping between them)
+    - {from: /model/electrical, to: /rig/world/electrical}
 - node:
     pkg: leaf_sim
     exec: sim_node
@@ -68,6 +71,9 @@ launch:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
     - {from: /model/contacts, to: /rig/world/contacts}
+    # the world's TENG output is not the model's prediction: on /model/electrical the two
+    # sims' blocks interleaved (compare_node read a charge series jumping between them)
+    - {from: /model/electrical, to: /rig/world/electrical}
 
 # The model under test.
 - node:
