@@ -57,6 +57,18 @@ TRACKER = ParamTable(
             1,
             10000,
         ),
+        "pacing": Param(
+            True,
+            "live intake: when frames come faster than they are tracked, skip them "
+            "evenly (never long runs) instead of falling behind (leaf_tracking/pacing.py)",
+        ),
+        "pacing_headroom": Param(
+            0.8,
+            "pacing: track at most this fraction of the rate the measured cost per frame "
+            "allows (the rest drains a backlog) [-]",
+            0.05,
+            1.0,
+        ),
         "executor": Param(
             "events",
             "rclpy executor: events (rclpy.experimental EventsExecutor, "

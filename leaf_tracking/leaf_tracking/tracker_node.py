@@ -33,6 +33,7 @@ from .frames import to_gray
 from .image_cdr import parse_image
 from .image_msgs import array_to_image, image_to_array
 from .node_params import TRACKER
+from .pacing import FramePacer
 from .preview import annotate
 from .session import TrackingSession
 from .sources import open_source, prefetch
@@ -49,6 +50,9 @@ class TrackerNode(Node):
         warm_up(self._cfg)  # before subscribing: the first frames must not wait for it
         self._stats = {"frames": 0, "unsupported": 0, "errors": 0, "last_error": ""}
         self._t_last, self._n_last = time.monotonic(), 0
+        # live intake only: frames that come faster than they are tracked are skipped evenly
+        self._pacer = FramePacer(self.p["pacing_headroom"]) if self.p["pacing"] else None
+        self._wall_s = time.perf_counter  # the cost clock (a test injects a slow tracker)
         self._pub_m = self.create_publisher(TrackedMarkers, topics.TRACKING_MARKERS, qos.STATE)
         self._pub_l = self.create_publisher(TrackedLeaves, topics.TRACKING_LEAVES, qos.STATE)
         self._pub_j = self.create_publisher(JointState, topics.TRACKING_JOINT_STATES, qos.STATE)
@@ -119,8 +123,15 @@ class TrackerNode(Node):
         except TrackingError as e:
             self._fail(e, unsupported=True)
             return
+        t_s = img.sec + 1e-9 * img.nanosec
+        pacer = self._pacer
+        if pacer is not None and not pacer.offer(t_s):
+            return  # skipped: counted by the pacer, and as dropped by the session's stamps
         header = Header(stamp=Time(sec=img.sec, nanosec=img.nanosec), frame_id=img.frame_id)
-        self._process(frame, order, header, None, img.sec + 1e-9 * img.nanosec)
+        t0 = self._wall_s()
+        self._process(frame, order, header, None, t_s)
+        if pacer is not None:
+            pacer.tracked(self._wall_s() - t0)
 
     def _read_source(self) -> None:
         try:
@@ -222,16 +233,27 @@ class TrackerNode(Node):
         r, s = self._last_result, self._session
         lost = [nm for i, nm in enumerate(r.names) if not r.valid[i]] if r else []
         dropped = s.dropped.total if s else 0
+        pacer = self._pacer
+        skipped = pacer.skipped if pacer else 0
         level, msg = "ok", f"tracking at {fps:.0f} fps"
         if self._stats["unsupported"] or self._stats["errors"]:
             level, msg = "error", self._stats["last_error"]
         elif lost or dropped:
             level, msg = "warn", f"lost: {', '.join(lost) or '-'}; dropped frames {dropped}"
+            if skipped:
+                msg += (
+                    f" ({skipped} skipped evenly to keep up: tracking {pacer.keep:.0%} of the "
+                    f"frames, longest run {pacer.longest_run})"
+                )
         vals = {
             "fps": f"{fps:.1f}",
             "frames": n,
             "lost_markers": ",".join(lost),
             "dropped_frames": dropped,
+            # of the dropped frames, those skipped here because they came faster than tracked
+            "skipped_frames": skipped,
+            "longest_skip_run": pacer.longest_run if pacer else 0,
+            "keep_ratio": f"{pacer.keep:.3f}" if pacer else "1.000",
             "unsupported_frames": self._stats["unsupported"],
             "errors": self._stats["errors"],
             "last_error": self._stats["last_error"],
