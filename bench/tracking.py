@@ -14,7 +14,11 @@ Measures, on one core (cv2.setNumThreads(1); the numba kernel is single-threaded
 6. accuracy on the independent renderer's noisier scenes (tests/leaf_video_scene.py: markers on
    bright bending leaf strips, paint discs with a soft rim, defocus, shot + read noise, flicker)
    at contrast/noise 3 and 2.5 (noise 15), with the profile fit and, as the baseline in the same
-   run, the thresholded centroid alone (the tracker before the fit).
+   run, the thresholded centroid alone (the tracker before the fit);
+7. the cost of rendering one frame with the project's one marker renderer
+   (leaf_tracking.synthetic.FrameRenderer, issue 13): the virtual camera's default 560x560 frame
+   (noise bank, flicker) with rigid and with bent 6-point laminae, and a 640x480 synth_video
+   frame (fresh noise, blur 1), each against the frame period of the camera at 250 fps.
 The machine is shared with other jobs, so every rate is given twice: from the thread's CPU time
 (time.thread_time: the single-core throughput, insensitive to other processes) and from wall
 time (best of 3 repetitions). Tracker and baseline are measured interleaved, rep by rep, and
@@ -22,16 +26,19 @@ ratio_cc is the median of the per-rep CPU-time ratios. The BENCH line uses the C
 Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... (raw AVI) decode_mjpg_fps=...
 e2e_raw_1280_x=... e2e_mjpg_640_x=... (x real time) ratio_cc=... rms_px=...
 rms_scene_snr3_px=... rms_scene_snr2_5_px=... rms_scene_snr3_centroid_px=...
+render_camera_us=... render_camera_bent_us=... render_synth_us=... (CPU time per frame)
 """
 
 from __future__ import annotations
 
+import array
 import os
 import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import cv2
 import machine  # bench/machine.py: states the CPU and the load before the run
@@ -175,6 +182,68 @@ def scene_accuracy(noise, contrast, fit=True, n=300):
     return float(np.sqrt((e**2).mean())), float(np.percentile(e, 99)), valid / (n * len(nm))
 
 
+def render_cost(n=300, reps=5):
+    """CPU-time us per frame (median of reps): the virtual camera's default frame (560x560,
+    bright markers, noise bank, flicker; rigid, then both laminae bent as 6-point chains) and a
+    synth_video frame (640x480, fresh noise 4, blur 1)."""
+    from leaf_lab.rig.camera_render import (
+        DEFAULT_GEOMETRY,
+        CameraRenderer,
+        LeafPose,
+        RenderSettings,
+        reach_view,
+    )
+
+    cam = CameraRenderer(reach_view(DEFAULT_GEOMETRY, 560, 560), RenderSettings(560, 560))
+
+    def states(bent):
+        """PERIOD world states per leaf as the node gets them (LeafState-like, array('d'))."""
+        out = []
+        for k in range(PERIOD):
+            st = {}
+            for leaf, phi, th in (("natural", -0.45, -0.52), ("artificial", -0.2, -0.31)):
+                th += 0.1 * np.sin(0.05 * k)
+                xs, ys = [], []
+                if bent:
+                    g = DEFAULT_GEOMETRY[leaf]
+                    a = th + 0.3 * np.linspace(0.0, 1.0, 5) ** 2  # angles of 5 pieces
+                    seg = g.lamina_length_m / 5
+                    x0, y0 = g.petiole_chord_m * np.cos(phi), g.petiole_chord_m * np.sin(phi)
+                    xs = x0 + seg * np.concatenate(([0.0], np.cumsum(np.cos(a))))
+                    ys = y0 + seg * np.concatenate(([0.0], np.cumsum(np.sin(a))))
+                st[leaf] = SimpleNamespace(
+                    phi_rad=phi,
+                    theta_e_rad=th,
+                    lamina_x_m=array.array("d", xs),
+                    lamina_y_m=array.array("d", ys),
+                )
+            out.append(st)
+        return out
+
+    rigid, bent = states(False), states(True)
+
+    def camera(st):  # what virtual_camera does per frame: LeafPose.of + render
+        return cam.render({leaf: LeafPose.of(s, leaf) for leaf, s in st.items()})
+
+    rng = np.random.default_rng(0)
+    truths = [leaf_scene(k / 900.0) for k in range(PERIOD)]
+    jobs = {
+        "camera": lambda k: camera(rigid[k % PERIOD]),
+        "camera_bent": lambda k: camera(bent[k % PERIOD]),
+        "synth": lambda k: render_markers(
+            (480, 640), truths[k % PERIOD], 4.0, "dark", 4.0, 1.0, 1.0, rng
+        ),
+    }
+    runs = {name: [] for name in jobs}
+    for _ in range(reps):  # interleaved: the machine's load changes from rep to rep
+        for name, job in jobs.items():
+            c0 = time.thread_time()
+            for k in range(n):
+                job(k)
+            runs[name].append((time.thread_time() - c0) / n * 1e6)
+    return {name: statistics.median(r) for name, r in runs.items()}
+
+
 def write_video(path: Path, frames, fourcc: str, n: int) -> None:
     h, w = frames[0].shape
     wr = cv2.VideoWriter(
@@ -308,6 +377,17 @@ def main() -> int:
                 f"  {label:>14}  {'profile fit' if fit else 'centroid only':16s}  | "
                 f"{rms_s:7.3f} {p99_s:8.3f} {v_s:6.1%}"
             )
+    cost = render_cost()
+    print("rendering one frame (leaf_tracking.synthetic.FrameRenderer), CPU time:")
+    for name, what in (
+        ("camera", "virtual camera 560x560, rigid laminae"),
+        ("camera_bent", "virtual camera 560x560, bent laminae"),
+        ("synth", "synth_video 640x480, noise 4, blur 1"),
+    ):
+        print(
+            f"  {what:38s} {cost[name]:7.0f} us = {cost[name] / 4000:.2f} x the frame period "
+            "at 250 fps"
+        )
     rms = max(t640r[2], t1280r[2], rms_long)
     print(
         f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
@@ -315,7 +395,9 @@ def main() -> int:
         f"e2e_raw_1280_x={e2e_raw[1]:.2f} e2e_mjpg_640_x={e2e_mjpg[1]:.2f} "
         f"ratio_cc={ratio640:.1f} rms_px={rms:.3f} rms_scene_snr3_px={scene[('3', True)]:.3f} "
         f"rms_scene_snr2_5_px={scene[('2.5', True)]:.3f} "
-        f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f}"
+        f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f} "
+        f"render_camera_us={cost['camera']:.0f} render_camera_bent_us={cost['camera_bent']:.0f} "
+        f"render_synth_us={cost['synth']:.0f}"
     )
     return 0
 

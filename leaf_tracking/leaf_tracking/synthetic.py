@@ -7,7 +7,9 @@ x = j, y = i, as in OpenCV's moments.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -15,6 +17,145 @@ import numpy as np
 from .errors import TrackingError
 
 _POLARITIES = ("dark", "bright")
+_SUBROWS = 8  # sub-rows per pixel row of a disk's coverage (exact along each sub-row)
+_SUB = (np.arange(_SUBROWS) - (_SUBROWS - 1) / 2.0) / _SUBROWS
+_SHIFT = 4  # cv2 sub-pixel drawing of strokes: coordinates in 1/16 px
+
+
+def disk_coverage(xy: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Coverage of disks centred at xy[k] = (x, y): (row0 [k], col0 [k], cov [k, n, n]), cov the
+    fraction of each pixel's area inside the disk, exact along 8 sub-rows per pixel row (a
+    chord's overlap with each pixel column), so it is symmetric about the centre and the blob's
+    centroid is the centre to < 0.01 px for radii >= 4 px (the pixel grid itself leaves a few
+    1/1000 px: tests/unit/leaf_tracking/test_synthetic.py). All disks at once: numpy's
+    per-call cost, not the arithmetic, is what a per-disk loop pays."""
+    r = float(radius_px)
+    n = math.ceil(2.0 * r + 1.0) + 1
+    x, y = xy[:, 0], xy[:, 1]
+    i0 = np.floor(y - r + 0.5).astype(np.int64)
+    j0 = np.floor(x - r + 0.5).astype(np.int64)
+    steps = np.arange(n, dtype=np.float64)
+    dy = (i0 - y)[:, None, None] + steps[None, :, None] + _SUB[None, None, :]  # (k, n, sub)
+    half = np.sqrt(np.maximum(r * r - dy * dy, 0.0))[..., None]  # (k, n, sub, 1)
+    edge = ((j0 - x)[:, None] + steps[None, :] - 0.5)[:, None, None, :]  # (k, 1, 1, n)
+    inside = np.minimum(half, edge + 1.0) - np.maximum(-half, edge)
+    cov = np.maximum(inside, 0.0).mean(axis=2).astype(np.float32)
+    return i0, j0, cov
+
+
+@dataclass(frozen=True)
+class Stroke:
+    """A polyline painted under the markers (a leaf): points [px] (k, 2) as (x, y), line
+    thickness [px] and grey level."""
+
+    points_px: np.ndarray
+    thickness_px: int
+    level: float
+
+
+class FrameRenderer:
+    """The one renderer of marker frames (synth_video, the tracker tests and benchmarks, the
+    virtual rig's camera): a flat background, optional strokes (leaves) under the markers,
+    anti-aliased disks painted at sub-pixel centres, then blur, illumination (flicker) and
+    Gaussian noise, converted to uint8 or uint16 (the same numbers x 256) in one pass.
+
+    shape (height, width) [px]; background and marker_level grey levels (0..255 scale);
+    radius_px the disks' radius; noise_std the std of additive noise [grey levels]: drawn afresh
+    per frame from rng (noise_bank=0) or picked per frame from noise_bank frames drawn once
+    (a fresh full-frame normal draw costs more than everything else: the live camera's choice);
+    blur: Gaussian sigma [px] (0 = none). Noise needs rng, for reproducible frames."""
+
+    def __init__(
+        self,
+        shape: tuple[int, int],
+        background: float,
+        marker_level: float,
+        radius_px: float = 4.0,
+        *,
+        noise_std: float = 0.0,
+        noise_bank: int = 0,
+        blur: float = 0.0,
+        rng: np.random.Generator | None = None,
+        dtype: type = np.uint8,
+    ) -> None:
+        if len(shape) != 2 or shape[0] < 1 or shape[1] < 1:
+            raise TrackingError(f"shape={shape!r}: expected (height, width) with both >= 1")
+        if not radius_px > 0:
+            raise TrackingError(f"radius_px={radius_px}: must be > 0")
+        if not (noise_std >= 0 and blur >= 0 and noise_bank >= 0):
+            raise TrackingError(
+                f"noise_std={noise_std}, blur={blur}, noise_bank={noise_bank}: must be >= 0"
+            )
+        if noise_std > 0 and rng is None:
+            raise TrackingError(
+                "noise_std > 0 needs rng (a numpy Generator) for reproducible frames"
+            )
+        if dtype not in (np.uint8, np.uint16):
+            raise TrackingError(f"dtype={dtype!r}: allowed are numpy.uint8 and numpy.uint16")
+        self.shape = (int(shape[0]), int(shape[1]))
+        self.background, self.marker_level = float(background), float(marker_level)
+        self.radius_px, self.noise_std, self.blur = float(radius_px), float(noise_std), blur
+        self.rng, self.dtype = rng, dtype
+        self._scene = np.empty(self.shape, np.float32)
+        self._bank = None
+        self._fresh = None
+        if noise_std > 0 and noise_bank > 0:
+            self._bank = rng.normal(0, noise_std, (noise_bank, *self.shape)).astype(np.float32)
+        elif noise_std > 0:
+            self._fresh = np.empty(self.shape, np.float32)
+
+    def _paint(self, img: np.ndarray, i0s, j0s, covs) -> None:
+        """Blend the marker level over what is there (paint over a leaf), clipped to the frame."""
+        h, w = self.shape
+        n = covs.shape[1]
+        level = np.float32(self.marker_level)
+        for i0, j0, c in zip(i0s.tolist(), j0s.tolist(), covs):
+            a, b = max(i0, 0), min(i0 + n, h)
+            cl, cr = max(j0, 0), min(j0 + n, w)
+            if a >= b or cl >= cr:
+                continue  # outside the frame
+            patch = img[a:b, cl:cr]
+            patch += c[a - i0 : b - i0, cl - j0 : cr - j0] * (level - patch)
+
+    def render(
+        self,
+        markers: Mapping[str, tuple[float, float] | None],
+        strokes: Sequence[Stroke] = (),
+        brightness: float = 1.0,
+    ) -> np.ndarray:
+        """One frame: markers name -> (x_px, y_px) centre, or None for a hidden marker (pixel
+        (row i, column j) has its centre at x = j, y = i); brightness: illumination factor."""
+        if not brightness >= 0:
+            raise TrackingError(f"brightness={brightness}: must be >= 0")
+        img = self._scene
+        img.fill(self.background)
+        for s in strokes:
+            pts = np.rint(np.asarray(s.points_px, np.float64) * (1 << _SHIFT)).astype(np.int32)
+            # on a float image cv2 draws LINE_AA as 8-connected: the leaves are not measured
+            cv2.polylines(img, [pts], False, s.level, s.thickness_px, cv2.LINE_AA, _SHIFT)
+        shown = [(n, p) for n, p in markers.items() if p is not None]
+        if shown:
+            xy = np.array([p for _, p in shown], np.float64).reshape(-1, 2)
+            bad = ~np.isfinite(xy).all(axis=1)
+            if bad.any():
+                n, p = shown[int(np.argmax(bad))]
+                raise TrackingError(f"marker {n!r}: position {tuple(p)} is not finite")
+            self._paint(img, *disk_coverage(xy, self.radius_px))
+        if self.blur > 0:
+            img = cv2.GaussianBlur(
+                img, (0, 0), sigmaX=self.blur, sigmaY=self.blur, borderType=cv2.BORDER_REPLICATE
+            )
+        scale = 256.0 if self.dtype == np.uint16 else 1.0
+        depth = cv2.CV_16U if self.dtype == np.uint16 else cv2.CV_8U
+        if self._bank is not None:
+            noise, k = self._bank[int(self.rng.integers(len(self._bank)))], scale
+        elif self._fresh is not None:
+            noise = self.rng.standard_normal(out=self._fresh, dtype=np.float32)
+            k = scale * self.noise_std
+        else:
+            noise, k = img, 0.0
+        # brightness x scene + noise, rounded and saturated to the output type in one pass
+        return cv2.addWeighted(img, scale * brightness, noise, k, 0.0, dtype=depth)
 
 
 def render_markers(
@@ -31,7 +172,7 @@ def render_markers(
     contrast: float = 140.0,
     dtype: type = np.uint8,
 ) -> np.ndarray:
-    """Render one grayscale frame of round markers.
+    """Render one grayscale frame of round markers (FrameRenderer, fresh noise).
 
     shape: (height, width) in px. markers: name -> (x_px, y_px) centre, or None for a marker
     that is hidden (occluded) in this frame. radius_px: disk radius. polarity: "dark" markers on
@@ -42,54 +183,18 @@ def render_markers(
     (default 200 for dark markers, 50 for bright). contrast: |marker - background| [grey
     levels]. dtype: np.uint8 or np.uint16 (16-bit frames use the same numbers x 256).
     """
-    if len(shape) != 2 or shape[0] < 1 or shape[1] < 1:
-        raise TrackingError(f"shape={shape!r}: expected (height, width) with both >= 1")
     if polarity not in _POLARITIES:
         raise TrackingError(f"polarity={polarity!r}: allowed are {_POLARITIES}")
-    if not radius_px > 0:
-        raise TrackingError(f"radius_px={radius_px}: must be > 0")
     if noise_std < 0 or blur < 0 or brightness < 0:
         raise TrackingError(
             f"noise_std={noise_std}, blur={blur}, brightness={brightness}: must all be >= 0"
         )
-    if noise_std > 0 and rng is None:
-        raise TrackingError("noise_std > 0 needs rng (a numpy Generator) for reproducible frames")
-    if dtype not in (np.uint8, np.uint16):
-        raise TrackingError(f"dtype={dtype!r}: allowed are numpy.uint8 and numpy.uint16")
-    h, w = int(shape[0]), int(shape[1])
     bg = (200.0 if polarity == "dark" else 50.0) if background is None else float(background)
-    sign = -1.0 if polarity == "dark" else 1.0
-    img = np.full((h, w), bg, np.float32)
-    # Only a patch around each marker is rendered: full-frame supersampling would cost ~100x.
-    half = int(np.ceil(radius_px + 4.0 * blur + 3.0))
-    for name, pos in markers.items():
-        if pos is None:
-            continue
-        x, y = float(pos[0]), float(pos[1])
-        if not (np.isfinite(x) and np.isfinite(y)):
-            raise TrackingError(f"marker {name!r}: position ({x}, {y}) is not finite")
-        j0, j1 = max(int(np.floor(x)) - half, 0), min(int(np.floor(x)) + half + 2, w)
-        i0, i1 = max(int(np.floor(y)) - half, 0), min(int(np.floor(y)) + half + 2, h)
-        if j0 >= j1 or i0 >= i1:
-            continue
-        # 8x8 supersampling of the disk edge: area coverage per pixel, symmetric about (x, y),
-        # so the rendered blob's centroid is the true centre to < 0.01 px.
-        sub = (np.arange(8, dtype=np.float32) - 3.5) / 8.0
-        yy = np.arange(i0, i1, dtype=np.float32)[:, None, None, None] + sub[None, None, :, None]
-        xx = np.arange(j0, j1, dtype=np.float32)[None, :, None, None] + sub[None, None, None, :]
-        cover = (((xx - x) ** 2 + (yy - y) ** 2) <= radius_px**2).mean(axis=(2, 3))
-        patch = img[i0:i1, j0:j1]
-        patch += sign * contrast * cover.astype(np.float32)
-    if blur > 0:
-        img = cv2.GaussianBlur(
-            img, (0, 0), sigmaX=blur, sigmaY=blur, borderType=cv2.BORDER_REPLICATE
-        )
-    img *= np.float32(brightness)
-    if noise_std > 0:
-        img += np.float32(noise_std) * rng.standard_normal((h, w), dtype=np.float32)
-    if dtype == np.uint16:
-        return np.clip(img * 256.0, 0, 65535).astype(np.uint16)
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    level = bg + (-contrast if polarity == "dark" else contrast)
+    r = FrameRenderer(
+        shape, bg, level, radius_px, noise_std=noise_std, blur=blur, rng=rng, dtype=dtype
+    )
+    return r.render(markers, brightness=brightness)
 
 
 def leaf_scene(

@@ -1,8 +1,14 @@
-"""Side-view rendering of the two leaves and their six markers (the virtual camera's core).
+"""Side view of the two leaves and their six markers (the virtual camera's geometry); the
+pixels are drawn by leaf_tracking.synthetic.FrameRenderer, the project's one marker renderer.
 
 Geometry (world frame: origin = petiole joint O, x along the leaves, y up, metres), per leaf:
 P = O + lP (cos phi, sin phi), C = P + l (cos theta_E, sin theta_E),
 tip = P + L_lamina (cos theta_E, sin theta_E); the base marker sits on P.
+A flexible lamina (LeafPose.lamina_x_m/_y_m: its points P ... tip in this frame, from the model)
+is drawn as that polyline; its markers sit on it at their arc length: base at the first point,
+tip at the last, centre at the fraction l / L_lamina of the polyline's length (paint stays where
+it was put on the blade; the fraction keeps it there when the model's lamina is not exactly this
+geometry's length).
 Both petioles start at the same O (the artificial leaf is clamped on the natural petiole).
 Pixels: u = origin_u + x / (mm_per_px * 1e-3), v = origin_v - y / (mm_per_px * 1e-3) (rows down).
 """
@@ -11,11 +17,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import NamedTuple
 
-import cv2
 import numpy as np
 
 from leaf_lab.rig.errors import RigError
+from leaf_tracking.synthetic import FrameRenderer, Stroke
 
 LEAVES = ("natural", "artificial")
 MARKERS = tuple(f"{leaf}_{part}" for leaf in LEAVES for part in ("tip", "center", "base"))
@@ -65,8 +72,83 @@ class Calibration:
         return (u_px - self.origin_u_px) * s, (self.origin_v_px - v_px) * s
 
 
-def leaf_points(phi_rad: float, theta_e_rad: float, g: LeafGeometry) -> dict[str, tuple]:
-    """World positions [m] of O, base (P), center (C) and tip of one leaf."""
+class LeafPose(NamedTuple):
+    """What the camera sees of one leaf: the model's angles and, for a flexible lamina, its
+    points P ... tip in the joint frame [m] (empty = rigid)."""
+
+    phi_rad: float
+    theta_e_rad: float
+    lamina_x_m: tuple | np.ndarray = ()
+    lamina_y_m: tuple | np.ndarray = ()
+
+    @classmethod
+    def of(cls, state, leaf: str = "leaf") -> LeafPose:
+        """From a leaf_interfaces/LeafState (or anything with its four fields); RigError (one
+        line) if its lamina shape is unusable."""
+        pose = cls(state.phi_rad, state.theta_e_rad, state.lamina_x_m, state.lamina_y_m)
+        pts = lamina_polyline(pose, leaf)
+        if pts is None:
+            return pose
+        xs, ys = zip(*pts)
+        return pose._replace(lamina_x_m=xs, lamina_y_m=ys)
+
+
+def _pose(p) -> LeafPose:
+    return p if isinstance(p, LeafPose) else LeafPose(*p)
+
+
+def lamina_polyline(pose: LeafPose, leaf: str = "leaf") -> list[tuple[float, float]] | None:
+    """The points [m] of a flexible lamina, None for a rigid one; RigError if the shape is
+    unusable (one line: which leaf, what is wrong). Plain floats: a model's chain has a handful
+    of points, where numpy's per-call cost is all the cost."""
+    xs, ys = pose.lamina_x_m, pose.lamina_y_m
+    if len(xs) == 0 and len(ys) == 0:
+        return None
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise RigError(
+            f"{leaf} lamina shape: {len(xs)} x and {len(ys)} y points; expected the "
+            "same number, >= 2 (base ... tip), or none for a rigid lamina"
+        )
+    pts = [(float(x), float(y)) for x, y in zip(xs, ys)]
+    if not all(math.isfinite(x) and math.isfinite(y) for x, y in pts):
+        raise RigError(f"{leaf} lamina shape has non-finite points: {pts}")
+    return pts
+
+
+def point_at_arc(pts: list[tuple[float, float]], s: float) -> tuple[float, float]:
+    """The point at arc length s [m] along a polyline (clamped to its ends)."""
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        d = math.hypot(x1 - x0, y1 - y0)
+        if s <= d:
+            f = max(s, 0.0) / d if d > 0 else 0.0
+            return x0 + f * (x1 - x0), y0 + f * (y1 - y0)
+        s -= d
+    return pts[-1]
+
+
+def _on_lamina(pts: list[tuple[float, float]], g: LeafGeometry) -> dict[str, tuple]:
+    length = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+    return {
+        "origin": (0.0, 0.0),
+        "base": pts[0],
+        "center": point_at_arc(pts, length * g.lever_m / g.lamina_length_m),
+        "tip": pts[-1],
+    }
+
+
+def leaf_points(
+    phi_rad: float,
+    theta_e_rad: float,
+    g: LeafGeometry,
+    lamina_x_m=(),
+    lamina_y_m=(),
+    leaf: str = "leaf",
+) -> dict[str, tuple]:
+    """World positions [m] of O, base (P), center (C) and tip of one leaf; with a flexible
+    lamina's points (lamina_x_m, lamina_y_m) on its polyline (module docstring)."""
+    pts = lamina_polyline(LeafPose(phi_rad, theta_e_rad, lamina_x_m, lamina_y_m), leaf)
+    if pts is not None:
+        return _on_lamina(pts, g)
     px, py = g.petiole_chord_m * math.cos(phi_rad), g.petiole_chord_m * math.sin(phi_rad)
     c, s = math.cos(theta_e_rad), math.sin(theta_e_rad)
     return {
@@ -78,12 +160,13 @@ def leaf_points(phi_rad: float, theta_e_rad: float, g: LeafGeometry) -> dict[str
 
 
 def marker_world(
-    angles: dict[str, tuple[float, float]], geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY
+    angles: dict[str, tuple | LeafPose], geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY
 ) -> dict[str, tuple[float, float]]:
-    """{marker name: (x_m, y_m)} from {leaf: (phi, theta_e)}."""
+    """{marker name: (x_m, y_m)} from {leaf: (phi, theta_e) or LeafPose}."""
     out = {}
     for leaf in LEAVES:
-        pts = leaf_points(*angles[leaf], geometry[leaf])
+        p = _pose(angles[leaf])
+        pts = leaf_points(p.phi_rad, p.theta_e_rad, geometry[leaf], *p[2:], leaf=leaf)
         for part in ("tip", "center", "base"):
             out[f"{leaf}_{part}"] = pts[part]
     return out
@@ -134,9 +217,12 @@ class RenderSettings:
 # grey levels of the scene (bright polarity; dark polarity inverts them)
 BACKGROUND, LEAF, MARKER = 50.0, 80.0, 230.0
 NOISE_BANK = 8  # pre-drawn noise frames: per-frame normal noise on a full image is the hot spot
+PETIOLE_PX, LAMINA_PX = 2, 3  # stroke thickness of the leaves
 
 
 class CameraRenderer:
+    """Leaf poses -> mono8 frames through the calibration (FrameRenderer draws the pixels)."""
+
     def __init__(
         self,
         calib: Calibration,
@@ -145,58 +231,57 @@ class CameraRenderer:
     ) -> None:
         self.calib, self.s, self.geometry = calib, settings, geometry
         self.rng = np.random.default_rng(settings.seed)
-        h, w = settings.height, settings.width
-        self._noise = None
-        if settings.noise_std > 0:
-            self._noise = self.rng.normal(0, settings.noise_std, (NOISE_BANK, h, w)).astype(
-                np.float32
-            )
+        levels = (BACKGROUND, LEAF, MARKER)
+        if settings.polarity == "dark":
+            levels = tuple(255.0 - v for v in levels)
+        self._leaf_level = levels[1]
+        self._frame = FrameRenderer(
+            (settings.height, settings.width),
+            levels[0],
+            levels[2],
+            settings.marker_radius_px,
+            noise_std=settings.noise_std,
+            noise_bank=NOISE_BANK,
+            rng=self.rng,
+        )
 
-    def markers_px(self, angles: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
-        return {k: self.calib.to_px(*v) for k, v in marker_world(angles, self.geometry).items()}
+    def markers_px(self, angles: dict[str, tuple | LeafPose]) -> dict[str, tuple[float, float]]:
+        return self._scene_px(angles)[0]
 
-    def render(self, angles: dict[str, tuple[float, float]]) -> tuple[np.ndarray, list[str]]:
-        """(mono8 frame, names of the markers hidden in it) for {leaf: (phi, theta_e)}."""
-        s = self.s
-        img = np.full((s.height, s.width), BACKGROUND, np.float32)
-        shift = 4  # cv2 sub-pixel drawing: coordinates in 1/16 px
+    def _scene_px(self, angles) -> tuple[dict[str, tuple[float, float]], list[Stroke]]:
+        """Marker pixels and the leaves' strokes (petiole O-P, lamina P ... tip) of one frame."""
+        to_px, markers, strokes = self.calib.to_px, {}, []
         for leaf in LEAVES:
-            pts = leaf_points(*angles[leaf], self.geometry[leaf])
-            o, p, tip = (self.calib.to_px(*pts[k]) for k in ("origin", "base", "tip"))
-            for a, b, thick in ((o, p, 2), (p, tip, 3)):
-                cv2.line(img, _fix(a, shift), _fix(b, shift), LEAF, thick, cv2.LINE_AA, shift)
+            pose = _pose(angles[leaf])
+            lamina = lamina_polyline(pose, leaf)
+            g = self.geometry[leaf]
+            if lamina is None:
+                pts = leaf_points(pose.phi_rad, pose.theta_e_rad, g)
+            else:
+                pts = _on_lamina(lamina, g)
+            for part in ("tip", "center", "base"):
+                markers[f"{leaf}_{part}"] = to_px(*pts[part])
+            if lamina is None:
+                line = [markers[f"{leaf}_base"], markers[f"{leaf}_tip"]]
+            else:
+                line = [to_px(x, y) for x, y in lamina]
+            strokes.append(Stroke((to_px(0.0, 0.0), line[0]), PETIOLE_PX, self._leaf_level))
+            strokes.append(Stroke(line, LAMINA_PX, self._leaf_level))
+        return markers, strokes
+
+    def render(self, angles: dict[str, tuple | LeafPose]) -> tuple[np.ndarray, list[str]]:
+        """(mono8 frame, names of the markers hidden in it) for {leaf: (phi, theta_e) or
+        LeafPose}; RigError for an unusable lamina shape."""
+        s = self.s
+        markers, strokes = self._scene_px(angles)
         hidden: list[str] = []
         if s.occlusion_prob > 0 and self.rng.random() < s.occlusion_prob:
             hidden.append(MARKERS[int(self.rng.integers(len(MARKERS)))])
-        for name, (u, v) in self.markers_px(angles).items():
-            if name not in hidden:
-                _disk(img, u, v, s.marker_radius_px, MARKER)
+            markers[hidden[0]] = None
+        brightness = 1.0
         if s.flicker > 0:
-            img *= 1.0 + self.rng.uniform(-s.flicker, s.flicker)
-        if self._noise is not None:
-            img += self._noise[int(self.rng.integers(NOISE_BANK))]
-        if s.polarity == "dark":
-            img = 255.0 - img
-        return np.clip(img, 0, 255).astype(np.uint8), hidden
-
-
-def _fix(p: tuple[float, float], shift: int) -> tuple[int, int]:
-    return int(round(p[0] * (1 << shift))), int(round(p[1] * (1 << shift)))
-
-
-def _disk(img: np.ndarray, u: float, v: float, r: float, value: float) -> None:
-    """Anti-aliased disk centred at (u, v) (pixel centres at integer coordinates): coverage
-    clip(r + 0.5 - distance, 0, 1) is symmetric about the centre, so the marker's intensity
-    centroid is where the geometry puts it, to well below 0.1 px."""
-    h, w = img.shape
-    u0, u1 = max(0, int(math.floor(u - r - 1))), min(w, int(math.ceil(u + r + 2)))
-    v0, v1 = max(0, int(math.floor(v - r - 1))), min(h, int(math.ceil(v + r + 2)))
-    if u0 >= u1 or v0 >= v1:
-        return  # outside the frame
-    yy, xx = np.mgrid[v0:v1, u0:u1]
-    cov = np.clip(r + 0.5 - np.hypot(xx - u, yy - v), 0.0, 1.0).astype(np.float32)
-    patch = img[v0:v1, u0:u1]
-    patch += cov * (value - patch)
+            brightness += self.rng.uniform(-s.flicker, s.flicker)
+        return self._frame.render(markers, strokes, brightness), hidden
 
 
 def calibration_document(

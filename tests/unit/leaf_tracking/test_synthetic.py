@@ -1,0 +1,65 @@
+"""leaf_tracking.synthetic's FrameRenderer, the project's one marker renderer (issue 13): disk
+coverage, painting over strokes, frame edges, noise bank vs fresh noise."""
+
+import math
+
+import numpy as np
+import pytest
+
+from leaf_tracking.errors import TrackingError
+from leaf_tracking.synthetic import FrameRenderer, Stroke, disk_coverage
+
+
+@pytest.mark.parametrize("r, tol_px", [(2.5, 0.012), (4.0, 0.008), (7.3, 0.005)])
+def test_disk_coverage_is_the_disk_area_centred_on_the_centre(r, tol_px):
+    """Area within 0.5 %, centroid within tol_px of the centre at 100 random sub-pixel centres.
+    Tolerances: even exact pixel areas leave a centroid off by a few 1/1000 px (the pixel grid;
+    measured 0.006 / 0.003 / 0.002 px in x, where the chords are exact)."""
+    xy = np.random.default_rng(1).uniform(10.0, 30.0, (100, 2))
+    i0, j0, cov = disk_coverage(xy, r)
+    n = cov.shape[1]
+    yy, xx = np.mgrid[:n, :n]
+    for k, (x, y) in enumerate(xy):
+        c = cov[k].astype(float)
+        assert c.sum() == pytest.approx(math.pi * r * r, rel=5e-3)
+        assert (c * (xx + j0[k])).sum() / c.sum() == pytest.approx(x, abs=tol_px)
+        assert (c * (yy + i0[k])).sum() / c.sum() == pytest.approx(y, abs=tol_px)
+        assert c.max() <= 1.0 + 1e-6 and c.min() >= 0.0
+
+
+def test_markers_paint_over_strokes_and_clip_at_the_frame_edge():
+    r = FrameRenderer((60, 80), background=50.0, marker_level=230.0, radius_px=4.0)
+    leaf = Stroke(((0.0, 30.0), (79.0, 30.0)), 3, 80.0)
+    img = r.render({"on_leaf": (40.0, 30.0), "corner": (-2.0, 1.0), "gone": (-30, 5)}, [leaf])
+    assert img[30, 40] == 230  # paint, not paint + leaf
+    assert img[30, 20] == 80 and img[10, 40] == 50
+    assert img[1, 0] == 230 and img[1, 2] < 230  # the visible part of a disk cut by the edge
+
+
+def test_noise_bank_is_reproducible_and_has_its_std():
+    def frames(seed, bank):
+        rng = np.random.default_rng(seed)
+        r = FrameRenderer((120, 160), 100.0, 20.0, noise_std=3.0, noise_bank=bank, rng=rng)
+        return [r.render({}).astype(float) for _ in range(4)]
+
+    for bank in (0, 4):
+        a, b = frames(1, bank), frames(1, bank)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+        assert np.std(a[0]) == pytest.approx(3.0, rel=0.05)  # rounding adds 1/12 grey^2
+        assert not all(np.array_equal(a[0], x) for x in a[1:])
+
+
+def test_brightness_blur_and_uint16():
+    r = FrameRenderer((40, 40), 100.0, 200.0, blur=1.0, dtype=np.uint16)
+    img = r.render({"m": (20.0, 20.0)}, brightness=0.5)
+    assert img.dtype == np.uint16 and img[0, 0] == 50 * 256
+    assert 50 * 256 < img[20, 20] < 100 * 256  # blurred: the centre below the full level
+
+
+def test_bad_arguments_name_the_value():
+    with pytest.raises(TrackingError, match="noise_std > 0 needs rng"):
+        FrameRenderer((10, 10), 0.0, 1.0, noise_std=1.0)
+    with pytest.raises(TrackingError, match="marker 'm'"):
+        FrameRenderer((10, 10), 0.0, 1.0).render({"m": (float("nan"), 1.0)})
+    with pytest.raises(TrackingError, match="shape="):
+        FrameRenderer((0, 10), 0.0, 1.0)
