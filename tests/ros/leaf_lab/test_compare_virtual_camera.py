@@ -1,5 +1,6 @@
 """virtual_camera on a private domain: world states in, mono8 frames at the world's fps out,
-stamped with the state time, markers where the geometry says, calibration YAML written."""
+stamped with the state time, markers where the geometry says (on the bent lamina when the state
+carries one), calibration YAML written."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
     from sensor_msgs.msg import Image
 
     from leaf_interfaces.msg import HybridState
-    from leaf_lab.rig.camera_render import Calibration, CameraRenderer, RenderSettings
+    from leaf_lab.rig.camera_render import Calibration, CameraRenderer, LeafPose, RenderSettings
 
     cal_file = tmp_path / "camera.yaml"
     proc = start_process(
@@ -59,6 +60,16 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
         m.header.stamp.sec, m.header.stamp.nanosec = divmod(round(t * 1e9), 1_000_000_000)
         m.artificial.phi_rad, m.artificial.theta_e_rad = -0.2, -0.3 + 0.2 * math.sin(6 * t)
         m.natural.phi_rad, m.natural.theta_e_rad = -0.4, -0.5
+        if k >= 50:  # a flexible natural lamina from P, bent down along its 130 mm
+            px, py = 0.005 * math.cos(-0.4), 0.005 * math.sin(-0.4)
+            a = -0.5 - 0.4 * np.linspace(0.0, 1.0, 6) ** 2
+            seg = 0.130 / 5
+            m.natural.lamina_x_m = (
+                px + seg * np.concatenate(([0], np.cumsum(np.cos(a[:5]))))
+            ).tolist()
+            m.natural.lamina_y_m = (
+                py + seg * np.concatenate(([0], np.cumsum(np.sin(a[:5]))))
+            ).tolist()
         states.append(m)
         pub.publish(m)
         rclpy_node.spin_until(lambda: False, 0.005)
@@ -84,6 +95,13 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
     for name in ("artificial_tip", "natural_center"):
         u, v = r.markers_px(angles)[name]
         assert img[int(round(v)), int(round(u))] > 180, name  # a marker is at that pixel
+    bent = next(s for s in states if s.header.stamp == frames[20].header.stamp)
+    img = np.frombuffer(bytes(frames[20].data), np.uint8).reshape(240, 320)
+    poses = {leaf: LeafPose.of(getattr(bent, leaf), leaf) for leaf in ("natural", "artificial")}
+    u, v = r.markers_px(poses)["natural_tip"]
+    assert img[int(round(v)), int(round(u))] > 180  # the marker is on the bent lamina's tip
+    u, v = r.markers_px({**poses, "natural": (-0.4, -0.5)})["natural_tip"]
+    assert img[int(round(v)), int(round(u))] < 120  # not where a rigid lamina would have it
     doc = yaml.safe_load(cal_file.read_text())
     assert doc["calibration"] == {"mm_per_px": 0.5, "origin_px": [20.0, 80.0]}
     assert len(doc["markers"]) == 6 and doc["fps"] == 50.0

@@ -26,9 +26,11 @@ from leaf_common.node.spec import Param, ParamTable
 from leaf_interfaces.msg import HybridState
 from leaf_lab.rig.camera_render import (
     DEFAULT_GEOMETRY,
+    LEAVES,
     Calibration,
     CameraRenderer,
     LeafGeometry,
+    LeafPose,
     RenderSettings,
     calibration_document,
     reach_view,
@@ -205,10 +207,11 @@ class VirtualCamera(Node):
         period = round(1e9 / self.p["fps"])
         # next frame one period later; after a pause or a world reset start again from t
         self._next_t = t + period if t - self._next_t > period else self._next_t + period
-        angles = {
-            "natural": (msg.natural.phi_rad, msg.natural.theta_e_rad),
-            "artificial": (msg.artificial.phi_rad, msg.artificial.theta_e_rad),
-        }
+        try:  # the leaves as the camera sees them: angles, and a flexible lamina's shape
+            angles = {leaf: LeafPose.of(getattr(msg, leaf), leaf) for leaf in LEAVES}
+        except RigError as e:
+            self.get_logger().warning(f"frame skipped: {e}", throttle_duration_sec=5.0)
+            return
         if self.sequence.phase in (IDLE, AWAIT_SUBSCRIBER) and not all(
             c.service_is_ready() for c in self._reset_clients
         ):
