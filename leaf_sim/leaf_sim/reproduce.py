@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass
@@ -16,14 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from leaf_common.atomic import OutputError, atomic_open, atomic_path
+from leaf_common.atomic import OutputError, atomic_open, atomic_path, write_text
 from leaf_sim import damage
 from leaf_sim.assemble import effective_leaves
 from leaf_sim.errors import ModelError
+from leaf_sim.experiment import ExperimentFigures, experiment_pair, measure, run_experiment
 from leaf_sim.identify import natural_frequency_hz, simulate_drop
 from leaf_sim.outcome import OUTCOME_COLOURS, OUTCOME_NAMES
 from leaf_sim.paper_claims import check_statements
-from leaf_sim.params import PairParams, load_pair
+from leaf_sim.params import LAMINA_MODELS, PairParams, load_pair
 from leaf_sim.sweep import PAPER_KAPPA, PAPER_MU, PAPER_U, run_sweep
 
 
@@ -133,12 +135,18 @@ def sweep_rows(
     if out is not None:
         _write_csv(results, out / "sweep.csv")
         _flower_figure(results, out / "flower.png")
+    return fig6_rows(results, pair.lamina_model)
+
+
+def fig6_rows(results, lamina: str = "rigid") -> list[Row]:
+    """One row per Fig. 6 statement; the flexible model's rows say so in the claim."""
+    tag = "Fig. 6" if lamina == "rigid" else "Fig. 6 (flexible laminae)"
     rows = []
     for c in check_statements(results):
         allowed = " / ".join(sorted({a for al in c.statement.allowed for a in al}))
         rows.append(
             Row(
-                f"Fig. 6: {c.statement.text}",
+                f"{tag}: {c.statement.text}",
                 allowed,
                 c.describe_observed(),
                 "every listed run",
@@ -146,6 +154,92 @@ def sweep_rows(
             )
         )
     return rows
+
+
+EXPERIMENT_RATE_HZ = (5.0, 7.0)  # paper, Fig. 4B/C: contact-separation at about 5-7 Hz
+EXPERIMENT_CHARGE_C = (0.5e-9, 0.9e-9)  # paper, Fig. 4B: charge per contact, up to 0.9 nC
+PETIOLE_SHARE = 0.9  # "the petioles stay in contact": at least 90 % of the time
+
+
+def experiment_rows(fig: ExperimentFigures) -> list[Row]:
+    """The experiment's rows (Fig. 4B/C) from the flexible model's run at U = 4 m/s,
+    mu = kappa = 1 (leaf_sim.experiment): each can fail, each says what the model gave."""
+    where = f"{fig.duration_s:g} s run"
+    if not math.isfinite(fig.valid_until_s) or fig.valid_until_s < fig.duration_s - 1e-9:
+        where += f", valid to {fig.valid_until_s:.3g} s ({fig.invalid_reason or fig.status})"
+    lo, hi = EXPERIMENT_RATE_HZ
+    rate = fig.impact_rate_hz
+    clapping = fig.lamina_impacts >= 2  # repeated contact and separation
+    q, qlo, qhi = fig.charge_per_contact_c, *EXPERIMENT_CHARGE_C
+    point = "U = 4 m/s, mu = kappa = 1, flexible laminae"
+    return [
+        Row(
+            f"Fig. 4B/C: repeated lamina contact-separation at 5-7 Hz ({point})",
+            "about 5-7 Hz",
+            f"{rate:.2f} Hz ({fig.lamina_impacts} lamina impacts; laminae in contact "
+            f"{fig.lamina_contact_fraction:.0%} of the time; {where})",
+            "5-7 Hz",
+            clapping and lo <= rate <= hi,
+        ),
+        Row(
+            f"Fig. 4B/C: the petioles stay in contact meanwhile ({point})",
+            "petioles in contact while the laminae clap",
+            f"petioles in contact {fig.petiole_contact_fraction:.0%} of the time, "
+            f"{fig.lamina_impacts} lamina impacts",
+            f">= {PETIOLE_SHARE:.0%} and >= 2 lamina impacts",
+            clapping and fig.petiole_contact_fraction >= PETIOLE_SHARE,
+        ),
+        Row(
+            f"Fig. 4B: charge per lamina contact ({point}, the rig's TENG)",
+            "0.5-0.9 nC",
+            (
+                f"{q * 1e9:.3f} nC (median |Q| of {len(fig.charges_c)} lamina impacts)"
+                if math.isfinite(q)
+                else "no lamina impact: no charge per contact"
+            ),
+            "0.5-0.9 nC",
+            math.isfinite(q) and qlo <= q <= qhi,
+        ),
+    ]
+
+
+def fig6_compare(pair: PairParams, t_end_s: float, out: Path, workers: int | None) -> int:
+    """Fig. 6's statements scored on the rigid and on the flexible model, side by side."""
+    both = {}
+    for lamina in ("rigid", "flexible"):
+        results = run_sweep(
+            PAPER_U,
+            PAPER_MU,
+            PAPER_KAPPA,
+            t_end_s=t_end_s,
+            workers=workers,
+            pair=dataclasses.replace(pair, lamina_model=lamina),
+        )
+        _write_csv(results, out / f"sweep_{lamina}.csv")
+        both[lamina] = check_statements(results)
+    lines = [
+        f"Fig. 6 statements, {t_end_s:g} s per run, rigid vs flexible laminae "
+        f"({pair.lamina_segments} hinges); flexible: classes from the smallest gap along the "
+        "laminae",
+        "",
+        "| statement | rigid | flexible | changes |",
+        "|---|---|---|---|",
+    ]
+    for r, f in zip(both["rigid"], both["flexible"]):
+        v = {c: "holds" if c.holds else "does not hold" for c in (r, f)}
+        changed = [
+            f"({u:g}, {m:g}, {k:g}): {a} -> {b}"
+            for (u, m, k), a, b in zip(r.statement.points, r.observed, f.observed)
+            if a != b
+        ]
+        lines.append(
+            f"| {r.statement.text} | {v[r]} | {v[f]} | {'; '.join(changed) or 'no run'} |"
+        )
+    text = "\n".join(lines) + "\n"
+    write_text(out / "fig6_compare.md", text)
+    print(text, end="")
+    print(f"sweeps in {out.resolve()}")
+    return 0
 
 
 def _write_csv(results, path: Path) -> None:
@@ -257,15 +351,54 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: cores)")
     ap.add_argument("--natural", default=None, help="natural leaf parameter YAML")
     ap.add_argument("--artificial", default=None, help="artificial leaf parameter YAML")
+    ap.add_argument(
+        "--lamina",
+        choices=LAMINA_MODELS,
+        default="rigid",
+        help="lamina model of the Fig. 6 sweep: rigid (Eq. 1-4, default) or flexible",
+    )
+    ap.add_argument(
+        "--lamina-segments",
+        type=int,
+        default=None,
+        metavar="N",
+        help="hinges per flexible lamina (Fig. 6 with --lamina flexible, and the experiment "
+        "rows; default: model_defaults.yaml, 3)",
+    )
+    ap.add_argument(
+        "--experiment-duration",
+        type=float,
+        default=4.0,
+        help="model time of the flexible run at U = 4 m/s, mu = kappa = 1 (Fig. 4B/C) [s]",
+    )
+    ap.add_argument(
+        "--fig6-compare",
+        action="store_true",
+        help="only Fig. 6: the statements with the rigid and the flexible model side by side "
+        "(both sweeps; writes fig6_compare.md, sweep_rigid.csv, sweep_flexible.csv)",
+    )
     args = ap.parse_args(argv)
     try:
         out = Path(args.output)
         out.mkdir(parents=True, exist_ok=True)
-        pair = load_pair(args.natural, args.artificial)
+        over = {} if args.lamina_segments is None else {"lamina_segments": args.lamina_segments}
+        pair = load_pair(args.natural, args.artificial, over)
+        if not 0.5 < args.experiment_duration <= 600:
+            raise ModelError(
+                f"--experiment-duration {args.experiment_duration!r}: allowed 0.5..600 s"
+            )
+        if args.fig6_compare:
+            return fig6_compare(pair, args.duration, out, args.workers)
+        rigid = dataclasses.replace(pair, lamina_model="rigid")
+        sweep_pair = dataclasses.replace(pair, lamina_model=args.lamina)
+        exp_pair = experiment_pair(pair)
         rows = (
-            drop_rows(pair, out)
-            + damage_rows(pair)
-            + sweep_rows(pair, args.duration, out, args.workers)
+            drop_rows(rigid, out)
+            + damage_rows(rigid)
+            + sweep_rows(sweep_pair, args.duration, out, args.workers)
+            + experiment_rows(
+                measure(run_experiment(exp_pair, args.experiment_duration), exp_pair)
+            )
         )
     except (ModelError, OutputError, OSError) as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)

@@ -41,6 +41,13 @@ class RunResult:
     load (the paper's m_add/m_device when there is no wind); max_ito_strain of the artificial
     petiole's ITO layer (curvature of the dynamics' petiole at phi_A times the ITO fibre
     distance of the laminate, max over time), ito_cracks if > 0.022.
+
+    lamina: the model of the run, rigid (Eq. 1-4) or flexible (leaf_sim.flex_solver). With
+    flexible laminae the outcome, impacts, contact fraction and separation are those of the
+    *laminae* (their smallest gap along them, lamina_gap_min_m: where the TENG faces touch),
+    petiole_contact_fraction the time share the petioles touch (rigid: NaN), and the petiole
+    stress / safety factor are not computed (NaN: Eq. 5's lumped y_c'' is not the bent
+    laminae's); the ITO strain is the petiole's, the same petiole model in both.
     """
 
     u_mps: float
@@ -62,6 +69,8 @@ class RunResult:
     invalid_reason: str
     status: str
     message: str
+    lamina: str = "rigid"
+    petiole_contact_fraction: float = float("nan")
 
     def to_row(self) -> dict:
         return asdict(self)
@@ -71,7 +80,13 @@ CSV_FIELDS = tuple(RunResult.__dataclass_fields__)
 
 
 def _no_run(
-    u_mps: float, mu: float, kappa: float, t_end_s: float, status: str, message: str
+    u_mps: float,
+    mu: float,
+    kappa: float,
+    t_end_s: float,
+    status: str,
+    message: str,
+    lamina: str = "rigid",
 ) -> RunResult:
     nan = float("nan")
     return RunResult(
@@ -94,6 +109,7 @@ def _no_run(
         "",
         status,
         message,
+        lamina,
     )
 
 
@@ -135,34 +151,46 @@ def run_one(
 ) -> RunResult:
     """One sweep point (top-level, picklable). Never raises for a bad point: the row says."""
     from leaf_sim import validity
-    from leaf_sim.solver import simulate
 
+    lamina = pair.lamina_model
     try:
         p = pair.replace({"wind.speed_mps": float(u_mps), "mu": float(mu), "kappa": float(kappa)})
-        res = simulate(p, t_end_s)
+        res = simulate_run(p, t_end_s)
     except ModelError as exc:
-        return _no_run(u_mps, mu, kappa, t_end_s, "setup_failed", str(exc))
+        return _no_run(u_mps, mu, kappa, t_end_s, "setup_failed", str(exc), lamina)
     if len(res.t_s) < 2:
-        return _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message)
+        return _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message, lamina)
     bad, why = validity.first_invalid(res.phi, validity.ranges(p))
     n_valid = res.t_s.size if bad is None else bad
     valid_until = float(res.t_s[-1]) if bad is None else float(res.t_s[bad])
     flipped = bool(np.nanmax(res.phi[:, 1]) > DEFAULT_FLIP_ANGLE_RAD)
     if n_valid < 2:  # invalid from the start: no physics to report
-        row = _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message)
+        row = _no_run(u_mps, mu, kappa, t_end_s, res.status, res.message, lamina)
         return dataclasses.replace(
             row,
             outcome="flip" if flipped else "failed",
             valid_until_s=valid_until,
             invalid_reason=why,
         )
-    t, gap, phi_a = res.t_s[:n_valid], res.gap_m[:n_valid], res.phi[:n_valid, 1]
-    oc = classify(t, gap, phi_a, settle_s=min(settle_s, 0.5 * float(t[-1] - t[0])))
+    flexible = lamina == "flexible"
+    # the laminae's contact: rigid Eq. 3-4's gap; flexible the smallest gap along the laminae
+    gap_all = res.lamina_gap_min_m if flexible else res.gap_m
+    t, gap, phi_a = res.t_s[:n_valid], gap_all[:n_valid], res.phi[:n_valid, 1]
+    settle = min(settle_s, 0.5 * float(t[-1] - t[0]))
+    oc = classify(t, gap, phi_a, settle_s=settle)
     outcome = "flip" if flipped else oc.name  # the one statement taken from beyond the tables
     d = float(p.natural.petiole.get("d_m", 3e-3))
-    v_max = float(np.max(_added_shear_n(p, res)[:n_valid]))
-    tau_max = damage.jourawski_shear_stress_pa(v_max, d)
     v_break = damage.breaking_shear_force_n(d, TAU_ULTIMATE_PA)
+    if flexible:
+        tau_max = safety = float("nan")
+        keep = t >= t[0] + settle
+        w = np.gradient(t)[keep]
+        pet = float(np.sum(w * res.petioles_in_contact[:n_valid][keep]) / np.sum(w))
+    else:
+        v_max = float(np.max(_added_shear_n(p, res)[:n_valid]))
+        tau_max = damage.jourawski_shear_stress_pa(v_max, d)
+        safety = v_break / v_max if v_max > 0 else float("inf")
+        pet = float("nan")
     strain = float("nan")
     if ito_table is not None:
         strain = float(np.max(np.interp(phi_a, *ito_table)))  # valid part: inside the table
@@ -178,7 +206,7 @@ def run_one(
         mean_separation_m=oc.mean_separation_m,
         max_phi_artificial_rad=oc.max_phi_artificial_rad,
         max_petiole_stress_pa=tau_max,
-        safety_factor=v_break / v_max if v_max > 0 else float("inf"),
+        safety_factor=safety,
         max_ito_strain=strain,
         ito_cracks=bool(strain > ITO_ULTIMATE_STRAIN),
         valid=bad is None,
@@ -186,7 +214,20 @@ def run_one(
         invalid_reason=why,
         status=res.status,
         message=res.message,
+        lamina=lamina,
+        petiole_contact_fraction=pet,
     )
+
+
+def simulate_run(pair: PairParams, t_end_s: float):
+    """The run of pair.lamina_model: solver.simulate (rigid) or flex_solver.simulate_flexible."""
+    if pair.lamina_model == "flexible":
+        from leaf_sim.flex_solver import simulate_flexible
+
+        return simulate_flexible(pair, t_end_s)
+    from leaf_sim.solver import simulate
+
+    return simulate(pair, t_end_s)
 
 
 def _added_shear_n(pair: PairParams, res) -> np.ndarray:

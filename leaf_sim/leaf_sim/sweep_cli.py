@@ -14,6 +14,8 @@ from pathlib import Path
 
 from leaf_common.atomic import atomic_open, atomic_path, check_output_dir, cli_errors, output_dir
 from leaf_sim.errors import ModelError
+from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
+from leaf_sim.params import LAMINA_MODELS
 from leaf_sim.sweep import CSV_FIELDS, PAPER_KAPPA, PAPER_MU, PAPER_U, RunResult, run_sweep
 
 
@@ -95,8 +97,30 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="turbulence seed (default 0; every run gets the same realisation)",
     )
+    ap.add_argument(
+        "--lamina",
+        choices=LAMINA_MODELS,
+        default="rigid",
+        help="lamina model: rigid (Eq. 1-4, default) or flexible (bending laminae)",
+    )
+    ap.add_argument(
+        "--lamina-segments",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"--lamina flexible: hinges per lamina, {MIN_SEGMENTS}..{MAX_SEGMENTS} "
+        "(default: model_defaults.yaml, 3)",
+    )
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     return ap
+
+
+def lamina_overrides(args) -> dict:
+    """The pair overrides of --lamina / --lamina-segments (checked by load_pair)."""
+    over = {"lamina_model": args.lamina}
+    if args.lamina_segments is not None:
+        over["lamina_segments"] = args.lamina_segments
+    return over
 
 
 def turbulence_overrides(args) -> dict:
@@ -142,7 +166,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from leaf_sim.params import load_pair
 
-        pair = load_pair(args.natural, args.artificial, turbulence_overrides(args))
+        over = {**turbulence_overrides(args), **lamina_overrides(args)}
+        pair = load_pair(args.natural, args.artificial, over)
         runs = len(args.u) * len(args.mu) * len(args.kappa)
         bar = None
         if not args.no_progress:

@@ -108,19 +108,21 @@ def flower_figure(results: list[RunResult], path: Path) -> None:
 
 def run_figure(pair: PairParams, r: RunResult, path: Path) -> None:
     """Angles, gap and wind of one sweep run, impacts marked."""
-    from leaf_sim.solver import simulate
+    from leaf_sim.sweep import simulate_run
 
     plt = _plt()
     p = pair.replace({"mu": r.mu, "kappa": r.kappa, "wind.speed_mps": r.u_mps})
-    res = simulate(p, r.t_end_s)
+    res = simulate_run(p, r.t_end_s)
+    # the gap the row was classified on: flexible laminae the smallest along them
+    gap = res.lamina_gap_min_m if p.lamina_model == "flexible" else res.gap_m
     fig, axs = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     axs[0].plot(res.t_s, np.degrees(res.phi[:, 0]), label="natural φN")
     axs[0].plot(res.t_s, np.degrees(res.phi[:, 1]), label="artificial φA")
     axs[0].set_ylabel("φ [deg]")
     axs[0].legend(fontsize=8)
-    axs[1].plot(res.t_s, res.gap_m * 1e3, color="k")
+    axs[1].plot(res.t_s, gap * 1e3, color="k")
     for ev in res.events:
-        if ev.kind == "impact":
+        if ev.kind == "impact" and getattr(ev, "location", "lamina") != "petiole":
             axs[1].axvline(ev.t_s, color=OUTCOME_COLOURS["multiple_impacts"], lw=0.6)
     axs[1].set_ylabel("gap [mm]")
     axs[2].plot(res.t_s, res.wind_speed_mps, color="tab:green")

@@ -63,7 +63,7 @@ def test_executor_and_progress_and_determinism():
         )
     b = run_sweep([5.0], [0.6], [1.0, 1.4], t_end_s=3.0, workers=1)
     assert calls[-1] == (2, 2) and len(calls) == 2
-    assert [r.to_row() for r in a] == [r.to_row() for r in b]
+    assert [repr(r) for r in a] == [repr(r) for r in b]  # repr: NaN fields compare equal
 
 
 def test_bad_grid_values():

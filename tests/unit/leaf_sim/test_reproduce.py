@@ -5,7 +5,7 @@ import re
 import leaf_sim.reproduce as reproduce
 from leaf_sim.reproduce import main
 
-# The claims and their verdicts as the default model reproduces them today (README: 9/10).
+# The claims and their verdicts as the default model reproduces them today.
 # A change of model, tolerance or claim list must change this table on purpose; new rows
 # (flexible laminae, drag) are added here with their verdicts.
 CLAIMS = {
@@ -20,6 +20,14 @@ CLAIMS = {
     "Fig. 6: mu = 1, kappa = 1: constant contact or flip (every U)": "REPRODUCED",
     "Fig. 6: mu = 0.6, kappa = 1: multiple impacts at U = 5, 6, 8": "NOT REPRODUCED",
     "Fig. 6: mu = 0.6, kappa = 0.6: impacts at U = 5, flip at U = 6 and 8": "REPRODUCED",
+    # the experiment (Fig. 4B/C) on the flexible model: its laminae stay in contact at 4 m/s
+    # (docs/model.md "Reproducing the paper"): not reached today
+    "Fig. 4B/C: repeated lamina contact-separation at 5-7 Hz "
+    "(U = 4 m/s, mu = kappa = 1, flexible laminae)": "NOT REPRODUCED",
+    "Fig. 4B/C: the petioles stay in contact meanwhile "
+    "(U = 4 m/s, mu = kappa = 1, flexible laminae)": "NOT REPRODUCED",
+    "Fig. 4B: charge per lamina contact "
+    "(U = 4 m/s, mu = kappa = 1, flexible laminae, the rig's TENG)": "NOT REPRODUCED",
 }
 
 
@@ -66,3 +74,10 @@ def test_drag_rows_come_from_the_model_inputs():
     assert not thin[name].ok  # half the air density: 8 g, not the paper's 16 g
     held = "the wind alone does not detach the leaf (10 m/s)"
     assert base[held].ok and "max C_N = 1.45" in base[held].model
+
+
+def test_bad_lamina_options_are_one_line(tmp_path, capsys):
+    assert main(["-o", str(tmp_path), "--lamina-segments", "40"]) == 2
+    assert main(["-o", str(tmp_path), "--experiment-duration", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "lamina_segments = 40" in err[0] and "0.5..600" in err[1], err

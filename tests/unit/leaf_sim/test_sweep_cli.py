@@ -142,3 +142,42 @@ def test_bad_turbulence_is_one_line(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert "wind.turbulence_intensity" in err and "Traceback" not in err
+
+
+def test_flexible_laminae_rows(tmp_path):
+    """--lamina flexible runs flex_solver: the row says so and is classified on the laminae's
+    gap along them (the same run through flex_solver directly gives the same figures)."""
+    from leaf_sim import validity
+    from leaf_sim.flex_solver import simulate_flexible
+    from leaf_sim.outcome import classify
+
+    out = tmp_path / "fx"
+    args = ["--u", "8", "--mu", "0.6", "--kappa", "1", "--duration", "0.6", "--workers", "1"]
+    args += ["--lamina", "flexible", "--lamina-segments", "3", "--no-progress", "-o", str(out)]
+    args += ["--plot-runs", "8,0.6,1"]
+    assert main(args) == 0
+    (row,) = list(csv.DictReader((out / "sweep.csv").open()))
+    assert row["lamina"] == "flexible" and row["status"] == "ok"
+    pair = load_pair(overrides={"lamina_model": "flexible", "mu": 0.6, "wind.speed_mps": 8.0})
+    ref = simulate_flexible(pair, 0.6)
+    # this run swings over (beam tables left): the figures come from its valid part
+    bad, _ = validity.first_invalid(ref.phi, validity.ranges(pair))
+    assert bad is not None and row["valid"] == "False"
+    oc = classify(ref.t_s[:bad], ref.lamina_gap_min_m[:bad], ref.phi[:bad, 1])
+    assert oc.contact_fraction > 0  # the laminae touched (the petioles stay apart)
+    assert float(row["contact_fraction"]) == pytest.approx(oc.contact_fraction, abs=1e-9)
+    assert int(row["n_impacts"]) == oc.n_impacts
+    assert float(row["petiole_contact_fraction"]) == pytest.approx(
+        ref.petioles_in_contact[:bad].mean(), abs=0.02
+    )
+    assert row["safety_factor"] == "nan"  # not computed for bent laminae (docstring)
+    assert (out / "run_U8_mu0.6_kappa1.png").stat().st_size > 1000
+    rigid = run_one(load_pair(), 8.0, 0.6, 1.0, 0.6)
+    assert rigid.lamina == "rigid" and rigid.petiole_contact_fraction != rigid.contact_fraction
+
+
+def test_bad_lamina_segments_is_one_line(tmp_path, capsys):
+    code = main(["--lamina", "flexible", "--lamina-segments", "1", "-o", str(tmp_path / "x")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "lamina_segments = 1" in err[0], err

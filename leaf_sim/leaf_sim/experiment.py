@@ -1,0 +1,115 @@
+"""The paper's own wind-tunnel experiment (Fig. 4B/C, Supporting Video 2) run on the flexible
+model and measured the way reproduce_paper scores it.
+
+The prototype (mu = kappa = 1) at ~4 m/s: repeated contact-separation of the laminae at about
+5-7 Hz while the petioles stay in contact, up to 0.9 nC per contact. run_experiment() runs the
+flexible model (leaf_sim.flex_solver) with the pair's own parameters at that point; measure()
+derives, from that run only:
+
+* the laminae's impact rate: leaf_sim.outcome.classify on the smallest gap along the laminae
+  (the criteria of the Fig. 6 classes: contact <= 0.5 mm, release > 1 mm), after settle_s;
+* the share of that time the petioles touch (the flexible model's Eq. 3-4 petiole contact);
+* the predicted charge per lamina contact: the one TENG core (leaf_sim.electrical, the rig's
+  TENG parameters, leaf_common.teng defaults) driven by the blade-area-weighted gap along the
+  laminae, as sim_node publishes it; per lamina/tip impact event Q(t + w) - Q(t - w).
+
+Only the part of the run inside the model's validity (leaf_sim.validity) counts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from leaf_common.teng import TengParams
+from leaf_sim import validity
+from leaf_sim.electrical import PredictedTeng
+from leaf_sim.outcome import classify
+from leaf_sim.params import PairParams
+
+U_MPS, MU, KAPPA = 4.0, 1.0, 1.0  # the tested prototype in the tunnel (paper, Fig. 4B/C)
+SETTLE_S = 0.5  # the start transient from the static rest is not part of the statistics
+CHARGE_WINDOW_S = 0.01  # sim_node's charge_window_s default (the virtual 6517B's)
+
+_CACHE: dict[tuple[str, float], object] = {}
+
+
+@dataclass(frozen=True)
+class ExperimentFigures:
+    duration_s: float  # model time run
+    valid_until_s: float  # end of the valid part the figures come from
+    invalid_reason: str
+    status: str
+    lamina_impacts: int
+    impact_rate_hz: float
+    lamina_contact_fraction: float
+    petiole_contact_fraction: float
+    charges_c: tuple[float, ...]  # per lamina impact event with a full charge window
+
+    @property
+    def charge_per_contact_c(self) -> float:
+        """Median |Q| over the lamina impacts (NaN: none)."""
+        return float(np.median(np.abs(self.charges_c))) if self.charges_c else math.nan
+
+
+def experiment_pair(pair: PairParams, segments: int | None = None) -> PairParams:
+    over = {"wind.speed_mps": U_MPS, "mu": MU, "kappa": KAPPA, "lamina_model": "flexible"}
+    if segments is not None:
+        over["lamina_segments"] = segments
+    return pair.replace(over)
+
+
+def run_experiment(pair: PairParams, duration_s: float):
+    """simulate_flexible at the experiment's point (cached per parameters and duration: the
+    tests and the CLI ask for the same run)."""
+    from leaf_sim.flex_solver import simulate_flexible
+
+    key = (repr(pair), float(duration_s))
+    if key not in _CACHE:
+        _CACHE.clear()
+        _CACHE[key] = simulate_flexible(pair, duration_s)
+    return _CACHE[key]
+
+
+def measure(
+    res, pair: PairParams, teng: TengParams | None = None, settle_s: float = SETTLE_S
+) -> ExperimentFigures:
+    """res: a flex_solver.FlexResult (or anything with its fields)."""
+    t = np.asarray(res.t_s, dtype=float)
+    nan = math.nan
+    bad, why = validity.first_invalid(res.phi, validity.ranges(pair))
+    n = t.size if bad is None else int(bad)
+    empty = ExperimentFigures(
+        float(t[-1]) if t.size else 0.0, nan, why, res.status, 0, nan, nan, nan, ()
+    )
+    if n < 2 or t[n - 1] - t[0] <= settle_s:
+        return empty
+    t_valid = float(t[n - 1])
+    oc = classify(t[:n], res.lamina_gap_min_m[:n], res.phi[:n, 1], settle_s=settle_s)
+    keep = t[:n] >= t[0] + settle_s
+    w = np.gradient(t[:n])[keep]
+    pet = float(np.sum(w * np.asarray(res.petioles_in_contact[:n])[keep]) / np.sum(w))
+    model = PredictedTeng(
+        teng or TengParams(), window_s=CHARGE_WINDOW_S, history_s=float(t[-1] - t[0]) + 1.0
+    )
+    model.feed(t[:n], res.lamina_gap_mean_m[:n])
+    charges = []
+    for ev in res.events:
+        inside = t[0] + settle_s <= ev.t_s and ev.t_s + CHARGE_WINDOW_S <= t_valid
+        if ev.kind == "impact" and ev.location in ("lamina", "tip") and inside:
+            q = model.event(ev.t_s).charge_c
+            if math.isfinite(q):
+                charges.append(q)
+    return ExperimentFigures(
+        float(t[-1]),
+        t_valid,
+        why,
+        res.status,
+        oc.n_impacts,
+        oc.impact_rate_hz,
+        oc.contact_fraction,
+        pet,
+        tuple(charges),
+    )
