@@ -6,15 +6,21 @@ A frame is rendered whenever the world's time has advanced by 1/fps since the la
 that world state, and stamped with the state's stamp (so frames follow world time at any sim
 speed). On the first state it writes the calibration + initial marker pixels to
 `calibration_file` (YAML) and logs them, to configure the tracker identically.
+
+Cost (docs/rig.md): world states arrive raw and only those that become frames are deserialized
+(the stamp is read from the CDR bytes); a frame is rendered only when something subscribes to
+the images, and published as CDR bytes (rig/image_out.py), not as an Image message.
 """
 
 from __future__ import annotations
 
 import math
+import struct
 from pathlib import Path
 
 import yaml
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
@@ -36,6 +42,7 @@ from leaf_lab.rig.camera_render import (
     reach_view,
 )
 from leaf_lab.rig.errors import RigError
+from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 
 FLOATS = {  # name: (default, low, high, description)
@@ -131,6 +138,7 @@ PARAMS["polarity"] = Param(
 PARAMS["reset_services"] = Param([], RESET_HELP, kind="str[]")
 PARAMS["start_after_subscribers"] = Param([], AFTER_HELP, kind="str[]")
 TABLE = ParamTable("virtual_camera", PARAMS)
+_STAMP = struct.Struct("<iI")
 
 
 def _entries(values: list[str]) -> list[str]:
@@ -187,15 +195,33 @@ class VirtualCamera(Node):
         self._next_t = -math.inf
         self._calibration_written = False
         self.frames = 0
+        self.unwatched = 0  # frames due while nothing subscribed to the images (not rendered)
+        self._image = self._serializer()
         self._pub = self.create_publisher(Image, topics.CAMERA_IMAGE, qos.IMAGE_PUBLISH)
         self.create_subscription(
-            HybridState, topics.RIG_WORLD_STATE, self._on_state, qos.FOLLOW_INPUT
+            HybridState, topics.RIG_WORLD_STATE, self._on_raw_state, qos.FOLLOW_INPUT, raw=True
         )
+
+    def _serializer(self) -> ImageSerializer:
+        s = self.renderer.s
+        return ImageSerializer(s.width, s.height, self.p["frame_id"])
 
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): a new renderer, a new calibration next frame."""
         self.renderer = renderer_from(self.p.values)
+        self._image = self._serializer()
         self._calibration_written = False
+
+    def _on_raw_state(self, raw: bytes) -> None:
+        # 500 Hz of states for 100 frames/s: the stamp decides, from the bytes (XCDR1: the
+        # 4-byte encapsulation, then header.stamp sec int32, nanosec uint32), whether this one
+        # is needed at all; only those are turned into messages
+        if len(raw) >= 12 and raw[1] == 1:  # little endian, as rmw_fastrtps writes it
+            sec, nanosec = _STAMP.unpack_from(raw, 4)
+            t = sec * 1_000_000_000 + nanosec
+            if t < self._ignore_before_ns or t < self._next_t:
+                return
+        self._on_state(deserialize_message(raw, HybridState))
 
     def _on_state(self, msg: HybridState) -> None:
         # integer nanoseconds: a frame period never drifts by float round-off
@@ -227,20 +253,13 @@ class VirtualCamera(Node):
         self._publish(msg.header, angles)
 
     def _publish(self, header, angles) -> None:
-        frame, _ = self.renderer.render(angles)
-        img = Image(
-            header=header,
-            height=frame.shape[0],
-            width=frame.shape[1],
-            encoding="mono8",
-            is_bigendian=0,
-            step=frame.shape[1],
-        )
-        img.header.frame_id = self.p["frame_id"]
-        img.data = frame.tobytes()
-        self._pub.publish(img)
-        self.frames += 1
         self._warn_outside(angles)
+        if self._pub.get_subscription_count() == 0:
+            self.unwatched += 1  # nobody would receive it: not drawn
+            return
+        frame, _ = self.renderer.render(angles)
+        self._pub.publish(self._image.serialize(header.stamp.sec, header.stamp.nanosec, frame))
+        self.frames += 1
 
     def _warn_outside(self, angles) -> None:
         """Log once per marker that leaves the frame (the tracker cannot follow it there)."""
