@@ -87,6 +87,10 @@ class LeafGeometry:
                     if all(abs(v) > 1.0 for v in d) and len({math.copysign(1, v) for v in d}) == 1:
                         self._side[(a, b)] = math.copysign(1.0, d[0])
         self.min_sep = 0.5 * radius
+        # the distance gates as arrays: the tracker checks them every frame in a kernel
+        # (frame_kernels.lamina_breaks)
+        self.members = np.array([la.members for la in self.laminae], np.int64).reshape(-1, 3)
+        self.d_ref = np.array([la.d_ref for la in self.laminae], float).reshape(-1, 3)
 
     # -- scoring ------------------------------------------------------------------------------
     def lamina_cost(self, la: Lamina, pts: np.ndarray) -> np.ndarray:
@@ -117,37 +121,6 @@ class LeafGeometry:
         cb = np.where(db > 0.5, np.inf, (db / 0.12) ** 2)
         cost += np.where(np.isfinite(db), cb, 0.0)
         return cost
-
-    def inconsistent(
-        self, x: np.ndarray, y: np.ndarray, valid: np.ndarray, new: np.ndarray
-    ) -> list[int]:
-        """Valid markers that break their lamina's distance gates: a member whose two pairs
-        both fail (or, when every pair fails, the newly re-found ones, else all three).
-        Pure Python on scalars: it runs every frame and costs ~2 us."""
-        bad: list[int] = []
-        for la in self.laminae:
-            m = la.members
-            if sum(bool(valid[i]) for i in m) < 2:
-                continue
-            fail = []
-            for q, (a, b) in enumerate(_PAIRS):
-                ia, ib = m[a], m[b]
-                if not (valid[ia] and valid[ib]):
-                    fail.append(False)
-                    continue
-                d = math.hypot(x[ib] - x[ia], y[ib] - y[ia])
-                fail.append(abs(d - la.d_ref[q]) > 0.25 * la.d_ref[q] + 3.0)
-            if not any(fail):
-                continue
-            per = [sum(fail[q] for q, pr in enumerate(_PAIRS) if s in pr) for s in range(3)]
-            worst = [m[s] for s in range(3) if valid[m[s]] and per[s] >= 2]
-            if not worst:  # two present, their one pair fails: drop the new one, else both
-                pres = [m[s] for s in range(3) if valid[m[s]]]
-                worst = [i for i in pres if new[i]] or pres
-            elif len(worst) == 3:
-                worst = [i for i in worst if new[i]] or worst
-            bad += worst
-        return bad
 
     # -- joint assignment ---------------------------------------------------------------------
     def assign(

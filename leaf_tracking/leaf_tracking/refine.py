@@ -79,6 +79,8 @@ def refine_markers(
     ler = np.empty(nexcl)
     sec_s = np.empty(8)
     sec_n = np.empty(8)
+    gn_m = np.empty((4, 4))  # the profile fit's normal equations
+    gn_b = np.empty(4)
     diffs = (
         np.empty(4 * int(math.ceil(np.max(rmask) + 3.5)) ** 2 + 16)
         if idx.shape[0]
@@ -237,7 +239,22 @@ def refine_markers(
                 break
         if d2max[k] > 0.0 and area > 0:
             fx, fy = _fit_profile(
-                img, ex, ey, sg, contrast, bg, prof[k], dprof[k], d2max[k], c_x, c_y, e_x, e_y, e_r
+                img,
+                ex,
+                ey,
+                sg,
+                contrast,
+                bg,
+                prof[k],
+                dprof[k],
+                d2max[k],
+                c_x,
+                c_y,
+                e_x,
+                e_y,
+                e_r,
+                gn_m,
+                gn_b,
             )
             if (fx - ex) ** 2 + (fy - ey) ** 2 < 2.25:  # a fit that ran away: keep centroid
                 ex = fx
@@ -297,23 +314,21 @@ def _solve4(m, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y, e_r):
+def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y, e_r, m, b):
     """Gauss-Newton on (cx, cy, A, B) of sg*img = B + A E(d^2) over the pixels within d2max
     (tables over d^2, linear interpolation: no erfc/exp per pixel). 2 iterations from the
-    centroid are enough (it starts < 0.5 px off; a third moved the RMS by < 0.005 px)."""
+    centroid are enough (it starts < 0.5 px off; a third moved the RMS by < 0.005 px).
+    m (4x4), b (4): the caller's workspace (no allocation per marker)."""
     h, w = img.shape
     nb = tab.shape[0] - 1
     inv = nb / d2max
     rr = math.sqrt(d2max)
-    m = np.empty((4, 4))
-    b = np.empty(4)
     ocx = cx
     ocy = cy
     for _it in range(2):
-        for p in range(4):
-            b[p] = 0.0
-            for q in range(4):
-                m[p, q] = 0.0
+        # upper triangle of J^T J (J = [gx, gy, e, 1]) and J^T r
+        sxx = sxy = sxe = sx1 = syy = sye = sy1 = see = se1 = s11 = 0.0
+        bx = by = be = b1 = 0.0
         i0 = max(int(math.floor(cy - rr)), 0)
         i1 = min(int(math.ceil(cy + rr)), h - 1)
         j0 = max(int(math.floor(cx - rr)), 0)
@@ -334,19 +349,30 @@ def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y,
                 e = tab[t] * (1.0 - f) + tab[t + 1] * f
                 de = dtab[t] * (1.0 - f) + dtab[t + 1] * f
                 r = sg * img[i, j] - (bg + amp * e)
-                j0_ = -2.0 * amp * de * dx  # d model / d cx
-                j1_ = -2.0 * amp * de * dy
-                jj = (j0_, j1_, e, 1.0)
-                for p in range(4):
-                    b[p] += jj[p] * r
-                    for q in range(p, 4):
-                        m[p, q] += jj[p] * jj[q]
+                gx = -2.0 * amp * de * dx  # d model / d cx
+                gy = -2.0 * amp * de * dy
+                sxx += gx * gx
+                sxy += gx * gy
+                sxe += gx * e
+                sx1 += gx
+                syy += gy * gy
+                sye += gy * e
+                sy1 += gy
+                see += e * e
+                se1 += e
+                s11 += 1.0
+                bx += gx * r
+                by += gy * r
+                be += e * r
+                b1 += r
                 npx += 1
         if npx < 12:
             return ocx, ocy
-        for p in range(4):
-            for q in range(p):
-                m[p, q] = m[q, p]
+        m[0, 0], m[0, 1], m[0, 2], m[0, 3] = sxx, sxy, sxe, sx1
+        m[1, 0], m[1, 1], m[1, 2], m[1, 3] = sxy, syy, sye, sy1
+        m[2, 0], m[2, 1], m[2, 2], m[2, 3] = sxe, sye, see, se1
+        m[3, 0], m[3, 1], m[3, 2], m[3, 3] = sx1, sy1, se1, s11
+        b[0], b[1], b[2], b[3] = bx, by, be, b1
         if not _solve4(m, b):
             return ocx, ocy
         cx += b[0]

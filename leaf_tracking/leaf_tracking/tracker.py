@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import frame_kernels as fk
 from . import refine as rf
 from .config import TrackerConfig
 from .detect import detect_blobs
@@ -28,6 +29,7 @@ from .profile import NB, S_DEFAULT, fit_profile, tables
 
 _FAR = 1e9  # coordinate of an inactive Voronoi competitor
 _NOISE_FLOOR = 0.5  # grey levels: a noise-free synthetic frame still needs some contrast
+_NO_LAMINAE = (np.zeros((0, 3), np.int64), np.zeros((0, 3)))
 
 
 @dataclass
@@ -73,6 +75,10 @@ class MarkerTracker:
         self.frames = 0
         self.init_failures: list[str] = []
         self._shape: tuple[int, int] | None = None
+        # per-frame workspaces of the bookkeeping kernels (frame_kernels.py)
+        self._px, self._py, self._search0 = np.zeros(n), np.zeros(n), np.zeros(n)
+        self._tracked = np.zeros(n, np.int64)
+        self._bad = np.zeros(n, bool)
 
     # -- public -------------------------------------------------------------------------------
     def step(self, frame: np.ndarray, gap: int = 1) -> MarkerFrame:
@@ -242,41 +248,51 @@ class MarkerTracker:
     def _track(self, img: np.ndarray, gap: int) -> MarkerFrame:
         p = self.config.params
         n = len(self.names)
-        self._since += gap
-        if gap > p.reacquire_gap:
-            # the motion in the gap is unknown: no marker keeps its identity by continuity
-            self._valid[:] = False
-            self._vx[:] = 0.0
-            self._vy[:] = 0.0
-        px = self._x + gap * self._vx
-        py = self._y + gap * self._vy
-        search0 = np.minimum(self._search + 2.0 * (gap - 1), p.max_search_px)
-        valid = np.zeros(n, bool)
-        quality = np.zeros(n)
-        newx = px.copy()
-        newy = py.copy()
-        tracked = np.flatnonzero(self._valid)
-        lost = np.flatnonzero(~self._valid)
+        px, py, search0 = self._px, self._py, self._search0
+        nt = fk.begin_frame(
+            gap,
+            int(p.reacquire_gap),
+            float(p.max_search_px),
+            self._search,
+            self._x,
+            self._y,
+            self._vx,
+            self._vy,
+            self._valid,
+            self._since,
+            px,
+            py,
+            search0,
+            self._tracked,
+        )
+        tracked = self._tracked[:nt]
+        # fresh arrays: the caller keeps the result
+        valid = np.empty(n, bool)
+        quality = np.empty(n)
+        newx = np.empty(n)
+        newy = np.empty(n)
         # phase 1: markers valid in the previous frame, pixels split by nearest prediction
-        if tracked.size:
+        if nt:
             self._run(img, tracked, px, py, search0, px, py, (rf.EMPTY, rf.EMPTY, rf.EMPTY))
-            q, c_ratio, a_ratio = self._quality(tracked)
-            o = self._out[tracked]
-            jump = np.hypot(o[:, rf.X] - px[tracked], o[:, rf.Y] - py[tracked])
-            ok = (
-                (o[:, rf.OK] > 0)
-                & (c_ratio >= p.min_contrast)
-                & (a_ratio >= 0.25)
-                & (jump <= 1.5 * search0[tracked])
-            )
-            valid[tracked] = ok
-            quality[tracked] = q
-            newx[tracked[ok]] = o[ok, rf.X]
-            newy[tracked[ok]] = o[ok, rf.Y]
+        fk.accept_tracked(
+            tracked,
+            self._out,
+            px,
+            py,
+            search0,
+            self._ref_c,
+            self._ref_a,
+            float(p.min_contrast),
+            valid,
+            quality,
+            newx,
+            newy,
+        )
         # phase 2: lost markers seen recently, in a box growing with the time lost, outside
         # found markers; markers unseen for more than reacquire_gap frames (a long gap, or lost
         # long) only by the joint full-frame assignment
-        if lost.size:
+        if nt < n:
+            lost = np.flatnonzero(~self._valid)
             recent = lost[self._since[lost] <= p.reacquire_gap]
             if recent.size:
                 grow = search0[recent] + 2.0 * self._lost[recent]
@@ -290,23 +306,34 @@ class MarkerTracker:
                 self._reacquire(
                     img, lost[~valid[lost]], px, py, search0, valid, quality, newx, newy
                 )
-        self._check_geometry(valid, quality, newx, newy, px, py)
-        inside = self._in_frame(self._out)
-        if not inside[valid].all():
-            out = valid & ~inside
-            valid[out] = False
-            newx[out], newy[out] = px[out], py[out]
-        self._resolve_collisions(valid, newx, newy, gap)
-        self._update(valid, newx, newy, gap)
+        g = self._geom
+        fk.finish_frame(
+            gap,
+            g.members if g is not None else _NO_LAMINAE[0],
+            g.d_ref if g is not None else _NO_LAMINAE[1],
+            self._r,
+            self._shape[0],
+            self._shape[1],
+            self._out,
+            px,
+            py,
+            valid,
+            newx,
+            newy,
+            self._valid,
+            self._x,
+            self._y,
+            self._vx,
+            self._vy,
+            self._lost,
+            self._seen_x,
+            self._seen_y,
+            self._since,
+            self._ref_c,
+            self._ref_a,
+            self._bad,
+        )
         return MarkerFrame(newx, newy, valid, quality)
-
-    def _check_geometry(self, valid, quality, newx, newy, px, py) -> None:
-        if self._geom is None or not self._geom.laminae:
-            return
-        bad = self._geom.inconsistent(newx, newy, valid, valid & ~self._valid)
-        for k in bad:
-            valid[k] = False
-            newx[k], newy[k] = px[k], py[k]
 
     def _exclusions(self, valid, newx, newy):
         v = np.flatnonzero(valid)
@@ -433,42 +460,6 @@ class MarkerTracker:
             quality[k] = q[0]
             newx[k], newy[k] = cand[j]
 
-    def _resolve_collisions(self, valid, newx, newy, gap) -> None:
-        v = np.flatnonzero(valid)
-        # one vectorised test first: usually no two markers are that close, and the pairwise
-        # loop below cost ~40 us per frame in Python
-        d = np.hypot(newx[v, None] - newx[None, v], newy[v, None] - newy[None, v])
-        r = np.minimum(self._r[v, None], self._r[None, v])
-        np.fill_diagonal(d, np.inf)
-        if not (d < r).any():
-            return
-        for a_i, a in enumerate(v):
-            for b in v[a_i + 1 :]:
-                if not (valid[a] and valid[b]):
-                    continue
-                if np.hypot(newx[a] - newx[b], newy[a] - newy[b]) < min(self._r[a], self._r[b]):
-                    weaker = a if self._out[a, rf.CONTRAST] < self._out[b, rf.CONTRAST] else b
-                    valid[weaker] = False
-                    newx[weaker] = self._x[weaker] + gap * self._vx[weaker]
-                    newy[weaker] = self._y[weaker] + gap * self._vy[weaker]
-
-    def _update(self, valid, newx, newy, gap) -> None:
-        both = valid & self._valid
-        # velocity in px per frame; a lost marker coasts with a decaying velocity
-        self._vx = np.where(both, (newx - self._x) / gap, np.where(valid, 0.0, 0.9 * self._vx))
-        self._vy = np.where(both, (newy - self._y) / gap, np.where(valid, 0.0, 0.9 * self._vy))
-        self._x = newx.copy()
-        self._y = newy.copy()
-        self._lost = np.where(valid, 0, self._lost + 1)
-        self._seen_x = np.where(valid, newx, self._seen_x)
-        self._seen_y = np.where(valid, newy, self._seen_y)
-        self._since[valid] = 0.0
-        good = valid & (self._out[:, rf.OK] > 0)
-        # slow reference update follows illumination drift, not frame-to-frame flicker
-        self._ref_c[good] += 0.02 * (self._out[good, rf.CONTRAST] - self._ref_c[good])
-        self._ref_a[good] += 0.02 * (self._out[good, rf.AREA] - self._ref_a[good])
-        self._valid = valid.copy()
-
 
 def _one_profile() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     e, de, d2max = tables(4.0, S_DEFAULT)
@@ -476,11 +467,13 @@ def _one_profile() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def warm_up(config: TrackerConfig) -> None:
-    """Load (or compile) the numba kernel for the frame types the package meets (8 and 16 bit,
-    writable and read-only: views on a received message's buffer), so that no node pays it on
-    its first camera frames: 0.3-2 s there (tens of s on a loaded machine) made a node miss
-    that long of motion and then re-acquire markers that had moved by tens of pixels."""
+    """Load (or compile) the numba kernels: refine_markers for the frame types the package
+    meets (8 and 16 bit, writable and read-only: views on a received message's buffer), and the
+    bookkeeping kernels (frame_kernels.py), so that no node pays it on its first camera frames:
+    0.3-2 s there (tens of s on a loaded machine) made a node miss that long of motion and then
+    re-acquire markers that had moved by tens of pixels."""
     one = np.ones(1)
+    _warm_bookkeeping()
     for dtype in (np.uint8, np.uint16):
         frozen = np.zeros((64, 64), dtype)
         frozen.setflags(write=False)
@@ -504,3 +497,18 @@ def warm_up(config: TrackerConfig) -> None:
                 True,
                 *_one_profile(),
             )
+
+
+def _warm_bookkeeping() -> None:
+    """One call of each bookkeeping kernel with the argument types MarkerTracker passes."""
+    z = np.zeros(1)
+    no = np.zeros(1, bool)
+    idx = np.zeros(1, np.int64)
+    out = np.zeros((1, rf.N_OUT))
+    fk.begin_frame(1, 20, 80.0, z + 8, z, z, z, z, no, z, z, z, z, idx)
+    fk.accept_tracked(idx, out, z, z, z + 8, z + 1, z + 1, 0.4, no, z, z, z)
+    members, d_ref = _NO_LAMINAE
+    fk.finish_frame(
+        1, members, d_ref, z + 4, 64, 64, out, z, z, no, z, z, no, z, z, z, z, idx, z, z, z,
+        z + 1, z + 1, no,
+    )  # fmt: skip
