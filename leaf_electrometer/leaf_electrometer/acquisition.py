@@ -373,6 +373,7 @@ class Acquisition:
             self._stop.wait(0.004)
             t_before = self.clock()
             r = inst.triggered_reading()
+            self.clock_map.quantum_s = r.timestamp_res_s
             # the print rounds the timestamp: the reading may be up to half a digit later
             self.clock_map.add(
                 r.timestamp_s + 0.5 * r.timestamp_res_s,  # type: ignore[operator]
@@ -403,12 +404,11 @@ class Acquisition:
                         if exc.link_lost:
                             raise
                         r = None  # a malformed probe reply: the ring read still counts it
-                    if r is not None and r.timestamp_s is not None:
-                        self.clock_map.add(
-                            r.timestamp_s + c.period + 0.5 * r.timestamp_res_s,
-                            t_probe,
-                            anchor=False,
-                        )
+                    nxt = None if r is None or r.number is None else c.tau_of(r.number - c.n0 + 1)
+                    if nxt is not None:
+                        # on the stamps' own scale (the run's fitted timestamps): the print
+                        # phase the stamps share is in these bounds, not in the anchors'
+                        self.clock_map.add(nxt, t_probe, anchor=False)
                 if self._stop.wait(PROBE_S):
                     return
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
@@ -432,9 +432,13 @@ class Acquisition:
                         # buffer timestamps count from the buffer's first reading, not from
                         # the timestamp reset: only the :INIT itself anchors them
                         self.clock_map.reset()
-                    self.clock_map.add(tau_first, t_init)
-            if c.newest_tau is not None:
-                self.clock_map.add(c.newest_tau + c.period + 5e-4, t_before, anchor=False)
+                        self.clock_map.quantum_s = 0.0  # the stamps' scale is the anchor's
+                        self.clock_map.add(tau_first, t_init)
+                    else:
+                        self.clock_map.add_floor(tau_first, t_init)
+            nxt = c.tau_of(c.newest + 1) if c.newest >= 0 else None
+            if nxt is not None:
+                self.clock_map.add(nxt, t_before, anchor=False)
             if fresh:
                 last_fresh = time.monotonic()
             elif time.monotonic() - last_fresh > quiet_s:
@@ -547,7 +551,8 @@ class Acquisition:
             else:
                 tst0 = float(tst[0] - (nums[0] - base) * dt)
             tst_last = float(tst.max())
-        t0 = self._anchor(t_init, tst0, tst_last)
+        res = max((r.timestamp_res_s for r in timed), default=0.0)
+        t0 = self._anchor(t_init, tst0, tst_last, res)
         period = self._period_host(period)
         now = self.clock()
         st = self.stats
@@ -589,7 +594,13 @@ class Acquisition:
         st.events += len(events)
         self.blocks.put((block, events))
 
-    def _anchor(self, t_before: float, tst_first: float | None, tst_last: float | None) -> float:
+    def _anchor(
+        self,
+        t_before: float,
+        tst_first: float | None,
+        tst_last: float | None,
+        res: float = 0.0,
+    ) -> float:
         """Host time of the first reading of a run.
 
         ``t_before`` is the host time read just before the :INIT that triggered that reading:
@@ -597,14 +608,20 @@ class Acquisition:
         timestamps that run on across runs (relative to the timestamp reset) the bounds of all
         runs feed one ClockMap (upper envelope with drift); per-run timestamps (first = 0)
         leave only this run's bound.
+
+        A timer period that is a whole number of print digits rounds every timestamp of a run
+        alike, so the line through them (``tst_first``) is off the instrument's time by up to
+        half a digit, a different amount every run: as a bound it gets that half digit added
+        (else the run rounded most the other way sets the offset, and every other run is
+        stamped late by up to a digit), and the run's own ``:INIT`` bound is the floor.
         """
         if tst_first is None or tst_last is None:
             return t_before
         if self._tst_last is not None and tst_first <= self._tst_last:
             self.clock_map.reset()  # timestamps restarted (reset, reconnect) or are per-run
         self._tst_last = tst_last
-        self.clock_map.add(tst_first, t_before)
-        return self.clock_map.host(tst_first)
+        self.clock_map.add(tst_first + 0.5 * res, t_before)
+        return max(t_before, self.clock_map.host(tst_first))
 
     def _period_host(self, period_inst: float) -> float:
         return period_inst * (1.0 + self.clock_map.drift) if len(self.clock_map) else period_inst

@@ -13,6 +13,16 @@ the write: one late "after" on a loaded machine moved every stamp 2-10 ms late f
 Upper bounds (a reply received after the reading existed) are not used for the offset: on a
 loaded host the receiving side waits for the scheduler or the GIL (5 ms on CPython with a busy
 thread) nearly every time, while the sending side runs at once.
+
+Two time scales: the anchors' (``:READ?`` readings, each printed with its own rounding, given
+half a digit so that they stay bounds) and the stamps' (the fitted timestamps of a running
+ring). With a timer period that is a whole number of print digits every timestamp of a run is
+rounded by the same amount, up to half a digit, which no line through them can see: anchors
+alone left every stamp of a run off by that (the steady -0.9 ms on the virtual 6517B, with the
+anchors' slack). Bounds on the stamps' own scale (``anchor=False``: ``:FETC?`` probes and ring
+reads; ``add_floor``: the ring's ``:INIT``) carry that rounding; the line resting on them is
+the offset, held within half a digit of the anchors so that an instrument whose buffer shows
+readings late (which would make those bounds too high) moves the stamps at most that far.
 """
 
 from __future__ import annotations
@@ -28,13 +38,21 @@ class ClockMap:
 
     ``add(tau, host_before, anchor=True)``: a reading with instrument time ``tau`` was taken no
     earlier than ``host_before`` -- a command that triggers a reading on arrival (``:INIT``,
-    ``:READ?``). ``anchor=False``: a bound that holds only up to a constant (the newest reading
-    in a reply read while the instrument samples on its own: it may become visible a little
-    late); those give the drift, never the offset.
+    ``:READ?``). ``anchor=False``: a bound on the stamps' scale that holds only up to the
+    instrument's lag in showing a reading (the successor of the newest reading in a reply read
+    while the instrument samples on its own); those give the drift and, within half a
+    ``quantum_s`` of the anchors, the offset. ``add_floor``: a bound on the stamps' scale that
+    holds outright (the ring's ``:INIT``).
     """
 
-    def __init__(self, window_s: float = 600.0, max_points: int = 8192) -> None:
+    def __init__(
+        self, window_s: float = 600.0, max_points: int = 8192, quantum_s: float = 0.0
+    ) -> None:
         self.window_s = window_s
+        # print resolution of the stamp scale's timestamps: its phase against the anchors'
+        # scale is known only to within half of it either way (0: the same scale)
+        self.quantum_s = quantum_s
+        self._floors: deque[tuple[float, float]] = deque(maxlen=64)
         self._anchors: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._slope: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._fit: tuple[float, float, float] | None = None  # (tau_ref, offset, drift)
@@ -43,6 +61,7 @@ class ClockMap:
         """The instrument's time base restarted (timestamp reset, reconnect)."""
         self._anchors.clear()
         self._slope.clear()
+        self._floors.clear()
         self._fit = None
 
     def __len__(self) -> int:
@@ -65,6 +84,12 @@ class ClockMap:
             pts.popleft()
         self._fit = None
 
+    def add_floor(self, tau: float, host_before: float) -> None:
+        """A bound that holds on the *stamp* scale without any constant: the ``:INIT`` of a
+        running ring, whose first reading's (fitted) timestamp is the scale the stamps use."""
+        self._floors.append((float(tau), float(host_before) - float(tau)))
+        self._fit = None
+
     def host(self, tau: float) -> float:
         tau_ref, offset, drift = self._get()
         return tau + offset + drift * (tau - tau_ref)
@@ -83,10 +108,36 @@ class ClockMap:
                 drift = _envelope_slope(self._anchors)
             drift = drift or 0.0
             tau_ref = self._anchors[-1][0]
-            # the offset is the largest anchor bound (after the drift): the others were late
-            offset = max(y - drift * (t - tau_ref) for t, y in self._anchors)
+            # the anchors' envelope (after the drift): the largest bound, the others were late
+            anchored = _lift(self._anchors, drift, tau_ref)
+            offset = anchored
+            if self._slope:
+                # Stamp-scale bounds: the line resting on them (the hull edge over their span's
+                # middle), calibrated once against the anchors where both exist. The anchors
+                # (:READ?, each its own print phase, + half a digit) pin the true scale to
+                # within their slack; the stamps of a run share one print phase (a timer
+                # period that is a whole number of print digits rounds every timestamp
+                # alike), up to half a digit either way of it -- which only these bounds see.
+                # So the line is taken as it is when it lies within half a digit of the
+                # anchors (it is the tighter estimate), else clipped to that band, so that a
+                # constant lag of the instrument's buffer cannot move the stamps further.
+                line = _lift(self._slope, drift, tau_ref)
+                t_cal = self._anchors[-1][0]
+                shift = drift * (t_cal - tau_ref)
+                lo = anchored + shift - 0.5 * self.quantum_s
+                hi = anchored + shift + 0.5 * self.quantum_s
+                if self._floors:
+                    lo = max(lo, _lift(self._floors, drift, tau_ref) + shift)
+                    hi = max(hi, lo)
+                at_cal = line + shift
+                offset = line + (min(max(at_cal, lo), hi) - at_cal)
             self._fit = (tau_ref, offset, drift)
         return self._fit
+
+
+def _lift(points, drift: float, tau_ref: float) -> float:
+    """The largest bound, carried to ``tau_ref`` along the drift."""
+    return max(y - drift * (t - tau_ref) for t, y in points)
 
 
 def _envelope_slope(points) -> float | None:

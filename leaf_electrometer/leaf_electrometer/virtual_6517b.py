@@ -211,9 +211,12 @@ class Virtual6517B:
         return ",".join(out)
 
     def _take(self) -> str:
-        f = self.s.func
-        time.sleep(self.s.nplc[f] / self.line_hz)  # the A/D integrates for NPLC line cycles
-        t = self.signal.now()
+        # triggered on arrival; the A/D integrates for NPLC line cycles and the reading is
+        # stamped at the end of that, as every buffered reading is. The time comes from the
+        # instrument's own timing, not from when this thread wakes up again: a sleep that
+        # overshoots (a loaded host) must not move the stamp off the reading
+        t = self.signal.now() + self.s.nplc[self.s.func] / self.line_hz
+        time.sleep(max(0.0, t - self.signal.now()))
         value = self._integrate(t)
         self.rnum += 1
         return self._format(value, t, self.rnum)
@@ -275,7 +278,9 @@ class Virtual6517B:
     def _init(self, arg: str) -> None:
         if self.s.trig_source not in ("IMM", "TIM"):
             raise ScpiError(-221, "Settings conflict")  # only timer/immediate are emulated
-        self.arm = (self.signal.now(), self.s.trig_count)
+        # the first timer trigger is the :INIT's arrival; like every reading it is stamped at
+        # the end of its integration (and is in the buffer from then on)
+        self.arm = (self.signal.now() + self.s.nplc[self.s.func] / self.line_hz, self.s.trig_count)
         self.taken = 0
 
     def _abor(self, arg: str) -> None:

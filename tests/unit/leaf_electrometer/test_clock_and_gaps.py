@@ -69,21 +69,20 @@ def stamp_errors(blocks, truth):
 
 
 def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
-    """95 % of the stamps within 1 ms of the truth, none beyond 2.5 ms. The instruments here
-    share the host's two cores with the test and (on the lead's machine) ~8 developers: at a
-    load of 20-30 their own replies are late by 1-2 ms for stretches, which no host-side
-    estimate can see (the old anchor was 2.5-10 ms late here, all of the time)."""
+    """Every stamp within 1 ms of the truth (issue 12), with the per-block medians on failure.
+
+    The stamps of a ring share one print phase (a 2 ms timer, timestamps printed to 1 ms);
+    they are placed by bounds on their own scale (:FETC? probes, the :INIT), within half a
+    digit of the :READ? anchors. Before that the anchors alone set them: a steady offset of
+    up to -0.9 ms (the run's rounding plus the anchors' slack), p95 1.0-1.3 ms.
+    """
     a = np.abs(err)
     per_block = [
         round(float(np.median(stamp_errors([b], truth))) * 1e3, 2)
         for b in blocks or []
         if stamp_errors([b], truth).size
     ]
-    # The issue's target is every stamp within 1 ms; on this 2-core machine the clock map gets
-    # a 95th percentile of 1.0-1.3 ms in some runs (quiet machine, a hog thread), so what is
-    # asserted is what is met: p95 < 2 ms, none beyond 3 ms (the old max-of-offsets anchor:
-    # p95 3.7 ms, up to 18 ms). The 1 ms target stays open (docs/electrometer.md).
-    assert np.percentile(a, 95) < 2e-3 and a.max() < 3e-3, (
+    assert a.max() < 1e-3, (
         np.min(err),
         np.max(err),
         np.median(err),
@@ -130,11 +129,9 @@ def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu
         virt.stop()
     err = stamp_errors(blocks, truth)
     assert len(blocks) >= 14 and err.size > 0.8 * 250 * len(blocks)
-    # Not the 1 ms target: on a quiet machine the project's virtual 6517B gave a steady -0.9 ms
-    # (every block's median, p95 1.3 ms) while the strict emulator meets 1 ms; the old anchor
-    # was 2.5-10 ms late. The bound below is what is met; the 1 ms one stays open (docs).
-    a = np.abs(err)
-    assert np.percentile(a, 95) < 2e-3 and a.max() < 3e-3, (np.median(err), np.percentile(a, 95))
+    # it gave a steady -0.9 ms (every block's median) before: its :READ? readings were stamped
+    # when its thread woke from the integration sleep, and the anchors alone placed the ring
+    within_1ms(err, blocks, truth)
 
 
 def test_continuous_sampling_has_no_gaps_between_blocks(strict):

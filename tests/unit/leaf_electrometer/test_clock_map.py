@@ -38,3 +38,45 @@ def test_no_drift_is_invented_from_a_short_history():
     for tau in np.arange(0.0, 2.0, 0.01):
         cm.add(tau, 100.0 - np.random.default_rng(int(tau * 100)).uniform(0, 2e-3), anchor=False)
     assert cm.drift == 0.0 and cm.host(1.0) == pytest.approx(101.0)
+
+
+def test_stamps_sharing_one_print_phase_are_placed_by_their_own_bounds():
+    # A 2 ms timer and timestamps printed to 1 ms: every stamp of a run is rounded by the same
+    # amount (here -0.46 ms), which no line through them can see. The :READ? anchors (each
+    # its own phase, + half a digit) pin the instrument's clock, not the run's rounding; the
+    # anchors alone left every stamp 0.5-0.9 ms early. Probes on the run's own scale (the
+    # newest reading's successor was not yet taken when the probe left) see it.
+    rng = np.random.default_rng(8)
+    offset, drift, period, res = 1000.0, -60e-6, 0.002, 1e-3
+
+    def host_of(tau):
+        return tau + offset + drift * tau
+
+    cm = ClockMap(quantum_s=res)
+    for tau in np.sort(rng.uniform(0.0, 0.1, 24)):  # sends 0.05 ms + a loaded host late
+        slack = 5e-5 + rng.exponential(2e-4) + rng.uniform(0, 3e-3) * (rng.random() < 0.3)
+        cm.add(round(tau, 3) + 0.5 * res, host_of(tau) - slack)
+    tau0 = 0.1234567  # the ring's first reading; every printed stamp is 0.46 ms early
+    stamp = lambda k: round(tau0, 3) + k * period  # noqa: E731 - the run's own (fitted) scale
+    cm.add_floor(stamp(0), host_of(tau0) - 8e-4)  # its :INIT, sent 0.8 ms late
+    sends = np.arange(host_of(tau0) + 0.01, host_of(tau0) + 6.0, 0.005)
+    for h in sends + rng.uniform(0.0, 4e-3, sends.size):  # probes every 5-9 ms
+        arrival = h + 5e-5 + rng.exponential(1e-4) + 5e-3 * (rng.random() < 0.3)
+        tau_arr = (arrival - offset) / (1.0 + drift)
+        k = int(np.floor((tau_arr - tau0) / period))  # the newest reading taken
+        cm.add(stamp(k + 1), h, anchor=False)
+    ks = np.arange(0, 3000, 7)
+    err = np.array([cm.host(stamp(k)) - host_of(tau0 + k * period) for k in ks])
+    # what is left is the anchors' own slack (0.2 ms here): the run's rounding (-0.46 ms) plus
+    # that slack lies beyond half a digit of the anchors, so the band holds it there
+    assert np.abs(err).max() < 0.3e-3, (err.min(), err.max())
+
+
+def test_a_lagging_buffer_cannot_move_the_stamps_beyond_half_a_digit_of_the_anchors():
+    # probes that are 3 ms "too tight" (an instrument that shows readings late would do
+    # that): the anchors bound the stamps' scale to half a digit either way
+    cm = ClockMap(quantum_s=1e-3)
+    cm.add(0.0005, 100.0)
+    for tau in np.arange(0.1, 3.0, 0.01):
+        cm.add(tau, 100.003 + tau, anchor=False)
+    assert cm.host(1.0) == pytest.approx(101.0, abs=1e-9)  # anchor 99.9995 + half a digit

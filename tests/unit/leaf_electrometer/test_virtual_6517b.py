@@ -108,3 +108,40 @@ def test_unknown_query_times_out_as_a_lost_link(make_rig):
         assert info.value.link_lost
     finally:
         k.close()
+
+
+def test_a_triggered_reading_is_stamped_by_the_instruments_timing_not_by_a_late_wake_up(
+    monkeypatch,
+):
+    # :READ? integrates for NPLC line cycles from its arrival; a sleep that overshoots (a
+    # loaded host: here by 3 ms) once moved the stamp with it, and made every clock anchor
+    # loose by that much: stamps early by the overshoot
+    import leaf_electrometer.virtual_6517b as v6517b
+    from leaf_electrometer.gap_sources import flapping_gap
+    from leaf_electrometer.virtual_signal import VirtualSignal
+
+    now = {"t": 100.0}
+    signal = VirtualSignal(flapping_gap(), clock=lambda: now["t"], history_s=1.0)
+    now["t"] += 0.01  # the instrument's zero reads the signal's first 10 ms
+    inst = v6517b.Virtual6517B(signal, line_hz=50.0)
+
+    def sleep(s):
+        now["t"] += s + 0.003
+
+    monkeypatch.setattr(v6517b.time, "sleep", sleep)
+    for cmd in (":SYST:ZCH OFF", ":SENS:FUNC 'CHAR'", ":SENS:CHAR:NPLC 1", ":SYST:TST:REL:RES"):
+        inst.handle(cmd)
+    now["t"] = 100.2502  # arrival; 1 NPLC at 50 Hz = 20 ms
+    stamp = inst.handle(":READ?").split(",")[1]
+    assert stamp == "+0000000.260secs", stamp  # 0.2502 - 0.01 (the reset) + 0.02
+    # a timer run: the first reading ends its integration 20 ms after the :INIT arrives
+    for cmd in (":TRAC:CLE", ":TRAC:POIN 10", ":TRAC:FEED:CONT NEXT", ":TRIG:SOUR TIM"):
+        inst.handle(cmd)
+    inst.handle(":TRIG:TIM 0.05")
+    inst.handle(":TRIG:COUN 3")
+    t_init = now["t"]
+    inst.handle(":INIT")
+    now["t"] = t_init + 0.5
+    stamps = [part for part in inst.handle(":TRAC:DATA?").split(",") if part.endswith("secs")]
+    first = float(stamps[0][:-4])
+    assert first == pytest.approx(t_init - 100.01 + 0.02, abs=6e-4)
