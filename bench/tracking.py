@@ -309,7 +309,7 @@ def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: flo
     return n / dt, n / dt / 900.0, float(np.sqrt((err**2).mean()))
 
 
-def machine() -> str:
+def machine_line() -> str:
     """CPU, cores and load: rates from two sessions compare only with these stated."""
     import llvmlite.binding as llvm
 
@@ -353,7 +353,7 @@ def kernel_cache() -> str:
 def main() -> int:
     cv2.setNumThreads(1)
     proc = psutil.Process(os.getpid())
-    print(machine())
+    print(machine_line())
     f640, t640, names = scene_frames((480, 640), (150.0, 240.0), 200.0, 1)
     f1280, t1280, _ = scene_frames((1024, 1280), (300.0, 512.0), 500.0, 2)
     run_tracker(f640, t640, names, 50)  # numba kernels loaded/compiled outside the timing
@@ -432,7 +432,7 @@ def main() -> int:
             "at 250 fps"
         )
     rms = max(t640r[2], t1280r[2], rms_long)
-    print(machine().replace("machine:", "machine at the end:"))
+    print(machine_line().replace("machine:", "machine at the end:"))
     print(
         f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
         f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "
