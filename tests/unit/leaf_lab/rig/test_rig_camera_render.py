@@ -145,8 +145,8 @@ def test_bent_laminae_are_tracked_with_the_markers_on_the_shape():
     the centre markers end 26 and 16 px off the straight lamina); the tracker core, configured
     from the camera's own calibration document, follows every marker within 0.5 px of the arc
     truth (tolerance: the camera's 0.5 px of the rigid case; measured ~0.1 px)."""
-    tracker = pytest.importorskip("leaf_tracking.tracker")
-    config = pytest.importorskip("leaf_tracking.config")
+    from leaf_tracking import config, tracker  # leaf_lab depends on it: no skip
+
     r = CameraRenderer(VIEW, RenderSettings(width=560, height=560, seed=3))
     frames, truths = [], []
     for k in range(40):
