@@ -7,6 +7,7 @@ metadata files, so we write the same text rosbag2 writes for the same content.
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 from typing import Any
 
 import yaml
@@ -19,7 +20,14 @@ def _scalar(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, int | float):
         return repr(value)
-    text = str(value)
+    return _string(str(value))
+
+
+# The recorder rewrites metadata.yaml at every flush with the same topic strings (QoS profiles
+# are long YAML texts themselves): parsing each again with safe_load was ~40 % of the recorder's
+# CPU in the virtual rig (py-spy, issue 15). Strings map to the same text every time.
+@lru_cache(maxsize=4096)
+def _string(text: str) -> str:
     if text == "":
         return '""'
     try:
