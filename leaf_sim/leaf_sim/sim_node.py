@@ -184,8 +184,13 @@ class SimNode(Node):
         if cols:
             # serialised once per batch (StateSerializer): ~1 us a state, not ~50 us
             js_raw, hs_raw = self.serializer.serialize(cols, t0, frame, self.sim.stepper.pair)
-            for js, hs in zip(js_raw, hs_raw):
-                self.pub_js.publish(js)
+            # a publish costs ~50 us of rclpy + middleware, half of this node's CPU at 500 Hz:
+            # joint states nobody listens to (the rig's world: for a live view only) are not
+            # sent (issue 15)
+            if self.pub_js.get_subscription_count() > 0:
+                for js in js_raw:
+                    self.pub_js.publish(js)
+            for hs in hs_raw:
                 self.pub_state.publish(hs)
             self.n_pub += len(hs_raw)
             # the TENG sees the gap between the laminae: rigid gap_m, 0 while they touch;

@@ -149,7 +149,9 @@ launch:
     - {name: label, value: "virtual wind test, U = $(var wind_speed) m/s"}
 # --include-unpublished-topics: subscribe also to topics known so far only from a
 # subscriber, so that each is recorded from its first message (a best-effort
-# publisher joining later is re-adapted to).
+# publisher joining later is re-adapted to). The world's joint states are for a live view
+# only (its /rig/world/state is recorded): unrecorded, the world does not publish them, which
+# halves its publishing cost (docs/rig.md, issue 15).
 - node:
     pkg: leaf_bag
     exec: recorder
@@ -157,7 +159,7 @@ launch:
     output: screen
     on_exit: shutdown
     if: "$(var record_images)"
-    args: "-a --include-unpublished-topics -o $(var bag) --compression-format zstd"
+    args: "-a --include-unpublished-topics -o $(var bag) --compression-format zstd --exclude-regex /rig/world/joint_states"
 - node:
     pkg: leaf_bag
     exec: recorder
@@ -165,7 +167,7 @@ launch:
     output: screen
     on_exit: shutdown
     unless: "$(var record_images)"
-    args: "-a --include-unpublished-topics -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image"
+    args: "-a --include-unpublished-topics -o $(var bag) --exclude-regex /camera/.*|/tracking/debug_image|/rig/world/joint_states"
 - node:
     pkg: leaf_lab
     exec: live_view
