@@ -54,6 +54,10 @@ CONFIG_TOPIC = "/compare/config"
 MODEL_ELECTRICAL = "/model/electrical"  # leaf_sim sim_node's predicted TENG output
 # a window published more than this long after its end (node clock) is reported as behind
 BEHIND_WARN_S = 1.0
+# at most this share of the node's time goes to windows: a tick that took c seconds is followed
+# by none for c * (1 / share - 1), so the inputs are still taken when a window costs more than
+# the rate allows (a loaded machine, a long window) and the node does not fall behind them
+TICK_SHARE = 0.5
 
 
 def config_json(cfg: CompareConfig, quantity: str) -> str:
@@ -125,6 +129,8 @@ class CompareNode(Node):
         # per published window: node clock minus window end [s], and the tick's compute time [s]
         self.behind_s: list[float] = []
         self.compute_s: list[float] = []
+        self.skipped_ticks = 0  # ticks left out to keep TICK_SHARE
+        self._next_tick = -math.inf  # perf_counter time before which a tick is left out
         d = self.data
         self.create_subscription(
             HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m), QOS
@@ -177,8 +183,11 @@ class CompareNode(Node):
         t_end = ingest.round_to_stamp(window_end(self.data, self.cfg))
         if not math.isfinite(t_end) or t_end <= self._last_end:
             return  # no new data since the last window (paused bag, stopped sim)
-        self._last_end = t_end
         c0 = time.perf_counter()
+        if c0 < self._next_tick:
+            self.skipped_ticks += 1
+            return
+        self._last_end = t_end
         m = compute_window(
             self.data,
             t_end,
@@ -194,11 +203,16 @@ class CompareNode(Node):
         behind = self.get_clock().now().nanoseconds * 1e-9 - t_end
         self.behind_s.append(behind)
         self.compute_s.append(time.perf_counter() - c0)
+        self._next_tick = c0 + self.compute_s[-1] / TICK_SHARE
         values = {
             k: getattr(m, k)
             for k in ("agreement_score", "samples_model", "samples_measured", "outcome_source")
         }
-        values.update(behind_s=f"{behind:.3f}", compute_ms=f"{1e3 * self.compute_s[-1]:.1f}")
+        values.update(
+            behind_s=f"{behind:.3f}",
+            compute_ms=f"{1e3 * self.compute_s[-1]:.1f}",
+            skipped_ticks=self.skipped_ticks,
+        )
         level, text = "ok", "comparing"
         if behind > BEHIND_WARN_S:
             level, text = "warn", f"comparing {behind:.1f} s behind the measurement"
@@ -222,6 +236,8 @@ class CompareNode(Node):
             "behind_s": stats(self.behind_s),
             "compute_s": stats(self.compute_s),
             "behind_warn_s": BEHIND_WARN_S,
+            "skipped_ticks": self.skipped_ticks,
+            "tick_share": TICK_SHARE,
         }
 
     def write_summary(self) -> dict | None:
