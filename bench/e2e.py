@@ -18,7 +18,7 @@ electrometer + driver, compare_node, recorder) and measures, on the steady part 
 * CPU: psutil over the launch's process tree, summed (100 % = one core; the machine has
   psutil.cpu_count() cores).
 
-    python bench/e2e.py [--duration 30] [--camera-fps 100]
+    python bench/e2e.py [--duration 30] [--camera-fps 100] [--no-parts]
 Last line: BENCH e2e latency_p95_ms=... cpu_percent=... tracked_fps=... ...
 """
 
@@ -36,6 +36,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import e2e_parts  # bench/e2e_parts.py: old vs new per-message paths, in this process
 import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 import psutil
@@ -90,7 +91,19 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--rate-hz", type=float, default=20.0, help="compare_node rate (default 20)")
     ap.add_argument("--settle-s", type=float, default=0.02, help="compare_node settle_s")
+    ap.add_argument(
+        "--startup-timeout",
+        type=float,
+        default=STARTUP_TIMEOUT_S,
+        help=f"seconds to wait for the first metric (default {STARTUP_TIMEOUT_S:g})",
+    )
+    ap.add_argument(
+        "--no-parts",
+        action="store_true",
+        help="skip the in-process old-vs-new ratios of bench/e2e_parts.py",
+    )
     a = ap.parse_args(argv)
+    a.parts = {} if a.no_parts else e2e_parts.run()
     ros2 = shutil.which("ros2")
     if ros2 is None:
         print("bench e2e: no ros2 on PATH; source ros_ws/setup.bash", file=sys.stderr)
@@ -149,6 +162,7 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     tracked: list[tuple[int, int]] = []  # (stamp ns, receive ns)
     metrics: list[tuple[int, int]] = []
     diag: dict[str, str] = {}
+    cdiag: dict[str, str] = {}
 
     def stamp(h) -> int:
         return h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
@@ -170,14 +184,16 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         for s in m.status:
             if s.name == "/tracker_node":
                 diag.update({kv.key: kv.value for kv in s.values})
+            elif s.name == "/compare_node":
+                cdiag.update({kv.key: kv.value for kv in s.values})
 
     node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, 100)
-    deadline = time.monotonic() + STARTUP_TIMEOUT_S
+    deadline = time.monotonic() + a.startup_timeout
     while not metrics and time.monotonic() < deadline and launch.poll() is None:
         ex.spin_once(timeout_sec=0.1)
     if not metrics:
         print(
-            f"bench e2e: no /compare/metrics within {STARTUP_TIMEOUT_S:g} s; log "
+            f"bench e2e: no /compare/metrics within {a.startup_timeout:g} s; log "
             f"{out / 'launch.log'}",
             file=sys.stderr,
         )
@@ -225,12 +241,14 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         return 1
     lm, lt = np.array(lat_metric), np.array(lat_meas)
     print(
-        f"rig: world/model 500 Hz, camera {a.camera_fps:g} fps requested, 640x480; compare "
+        f"rig: world/model 500 Hz, camera {a.camera_fps:g} fps requested, 560x560; compare "
         f"rate {a.rate_hz:g} Hz, settle {a.settle_s:g} s; {t1 - t0:.1f} s measured"
     )
     print(
         f"tracked {fps:.0f} fps achieved (tracker diagnostics: fps {diag.get('fps')}, dropped "
-        f"frames {diag.get('dropped_frames')} of {diag.get('frames')} tracked)"
+        f"frames {diag.get('dropped_frames')} of {diag.get('frames')} tracked, of them "
+        f"{diag.get('skipped_frames')} skipped evenly by the tracker's pacing, longest run "
+        f"{diag.get('longest_skip_run')}, keep ratio {diag.get('keep_ratio')})"
     )
     print(
         f"measurement latency (stamp -> /tracking/leaves here): p50 {np.median(lt):.1f} ms, "
@@ -247,12 +265,19 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         f"machine load average {os.getloadavg()[0]:.1f}"
     )
     print("  per process: " + ", ".join(f"{n} {c:.0f} %" for c, n in sorted(per, reverse=True)))
+    print(
+        f"compare_node (its /diagnostics): {cdiag.get('behind_s')} s behind the measurement, "
+        f"{cdiag.get('compute_ms')} ms per window"
+    )
     print(f"run folder {out}")
+    cpus = " ".join(f"cpu_{n}={c:.0f}" for c, n in sorted(per, reverse=True) if n != "ros2")
+    ratios = " ".join(f"{k}_ratio={v:.1f}" for k, v in a.parts.items())
     print(
         f"BENCH e2e latency_p95_ms={np.percentile(lm, 95):.1f} cpu_percent={cpu:.0f} "
         f"latency_p50_ms={np.median(lm):.1f} tracking_latency_p95_ms="
         f"{np.percentile(lt, 95):.1f} tracked_fps={fps:.0f} camera_fps={a.camera_fps:g} "
-        f"model_hz=500"
+        f"model_hz=500 dropped_frames={diag.get('dropped_frames')} "
+        f"longest_skip_run={diag.get('longest_skip_run')} {cpus} {ratios}".rstrip()
     )
     return 0
 
