@@ -205,7 +205,7 @@ def experiment_rows(fig: ExperimentFigures) -> list[Row]:
 
 def fig6_compare(pair: PairParams, t_end_s: float, out: Path, workers: int | None) -> int:
     """Fig. 6's statements scored on the rigid and on the flexible model, side by side."""
-    both = {}
+    both, runs = {}, {}
     for lamina in ("rigid", "flexible"):
         results = run_sweep(
             PAPER_U,
@@ -217,18 +217,43 @@ def fig6_compare(pair: PairParams, t_end_s: float, out: Path, workers: int | Non
         )
         _write_csv(results, out / f"sweep_{lamina}.csv")
         both[lamina] = check_statements(results)
+        runs[lamina] = {(r.u_mps, r.mu, r.kappa): r for r in results}
+
+    def note(lamina, key) -> str:
+        r = runs[lamina][key]
+        if r.status != "ok":
+            return f" ({r.status} at {r.valid_until_s:.3g} s)"
+        return "" if r.valid else f" (valid to {r.valid_until_s:.3g} s)"
+
+    n_valid = {k: sum(r.valid and r.status == "ok" for r in v.values()) for k, v in runs.items()}
     lines = [
         f"Fig. 6 statements, {t_end_s:g} s per run, rigid vs flexible laminae "
         f"({pair.lamina_segments} hinges); flexible: classes from the smallest gap along the "
-        "laminae",
+        "laminae. Runs inside the model's validity for the whole run: rigid "
+        f"{n_valid['rigid']}/{len(runs['rigid'])}, flexible {n_valid['flexible']}/"
+        f"{len(runs['flexible'])} (the others are classified on their valid part; a flip from "
+        "beyond it).",
         "",
-        "| statement | rigid | flexible | changes |",
+        "| statement | rigid | flexible | runs whose class changes (U, mu, kappa) |",
         "|---|---|---|---|",
     ]
+
+    def verdict(lamina, c) -> str:
+        text = "holds" if c.holds else "does not hold"
+        left = [runs[lamina][p] for p in c.statement.points]
+        left = [x.valid_until_s for x in left if not (x.valid and x.status == "ok")]
+        if left:
+            text += (
+                f" ({len(left)}/{len(c.statement.points)} runs left the validity at "
+                f"{min(left):.2g}-{max(left):.2g} s)"
+            )
+        return text
+
     for r, f in zip(both["rigid"], both["flexible"]):
-        v = {c: "holds" if c.holds else "does not hold" for c in (r, f)}
+        v = {r: verdict("rigid", r), f: verdict("flexible", f)}
         changed = [
-            f"({u:g}, {m:g}, {k:g}): {a} -> {b}"
+            f"({u:g}, {m:g}, {k:g}): {a}{note('rigid', (u, m, k))} -> "
+            f"{b}{note('flexible', (u, m, k))}"
             for (u, m, k), a, b in zip(r.statement.points, r.observed, f.observed)
             if a != b
         ]

@@ -81,3 +81,41 @@ def test_bad_lamina_options_are_one_line(tmp_path, capsys):
     assert main(["-o", str(tmp_path), "--experiment-duration", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and "lamina_segments = 40" in err[0] and "0.5..600" in err[1], err
+
+
+def test_fig6_compare_reports_changes_and_validity(tmp_path, capsys, monkeypatch):
+    import dataclasses
+
+    from leaf_sim.sweep import PAPER_KAPPA, PAPER_MU, PAPER_U, _no_run
+
+    def fake_sweep(us, mus, kas, *, t_end_s, workers, pair):
+        out = []
+        for u in us:
+            for m in mus:
+                for k in kas:
+                    r = _no_run(u, m, k, t_end_s, "ok", "ok", pair.lamina_model)
+                    outcome = "constant_contact" if u == 4 else "flip"
+                    if (u, m, k) in ((5, 0.6, 1), (6, 0.6, 1), (8, 0.6, 1), (5, 0.6, 0.6)):
+                        outcome = "multiple_impacts"
+                    if pair.lamina_model == "flexible" and (u, m, k) == (4, 1.0, 1.0):
+                        outcome = "multiple_impacts"  # the one change, valid to 2.5 s
+                        r = dataclasses.replace(r, valid_until_s=2.5)
+                    else:
+                        r = dataclasses.replace(r, valid=True, valid_until_s=t_end_s)
+                    out.append(dataclasses.replace(r, outcome=outcome))
+        return out
+
+    monkeypatch.setattr(reproduce, "run_sweep", fake_sweep)
+    assert main(["-o", str(tmp_path), "--fig6-compare", "--duration", "3"]) == 0
+    text = (tmp_path / "fig6_compare.md").read_text()
+    assert text == capsys.readouterr().out.split("sweeps in")[0]
+    assert "rigid 45/45, flexible 44/45" in text
+    rows = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line.startswith("| ")}
+    u4 = rows["U = 4 m/s: constant contact for every mu, kappa"]
+    assert "| holds | does not hold (1/9 runs left the validity at 2.5-2.5 s) |" in u4
+    assert "(4, 1, 1): constant_contact -> multiple_impacts (valid to 2.5 s)" in u4
+    mu1 = rows["mu = 1, kappa = 1: constant contact or flip (every U)"]
+    assert "| holds | does not hold (1/5 runs left the validity at 2.5-2.5 s) |" in mu1
+    assert len(PAPER_U) * len(PAPER_MU) * len(PAPER_KAPPA) == 45
+    for name in ("sweep_rigid.csv", "sweep_flexible.csv"):
+        assert (tmp_path / name).read_text().count("\n") == 46
