@@ -53,6 +53,8 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
         ("wind_speed:=50.0", "sim_node: wind_speed=50.0 is outside 0..30"),
         ("mu:=100", "sim_node: mu=100.0 is outside 0.05..5"),  # an integer: a range refusal
         ("wind_from:=side", "sim_node: wind_from='side' is not allowed; one of tip, stem"),
+        ("lamina:=bendy", "sim_node: lamina='bendy' is not allowed; one of rigid, flexible"),
+        ("lamina_segments:=1", "sim_node: lamina_segments=1 is outside 2..12"),
         ("mu:=heavy", "sim_node: mu='heavy' is a string; expected a number in 0.05..5"),
         (
             "wind_sped:=4.0",
