@@ -65,6 +65,16 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="do not fit a constant offset of the record (tracker origin = joint O)",
     )
+    ap.add_argument(
+        "--lamina",
+        choices=("rigid", "flexible"),
+        default="rigid",
+        help="model drop with a rigid (Eq. 1, default) or flexible lamina (leaf_sim.flex_drop; "
+        "without --data only: the fit is Eq. 1's)",
+    )
+    ap.add_argument(
+        "--lamina-segments", type=int, default=3, help="--lamina flexible: hinges (2..12)"
+    )
     ap.add_argument("-o", "--output", default="drop_test_out", help="output folder")
     return ap
 
@@ -232,11 +242,32 @@ def main(argv: list[str] | None = None) -> int:
     try:
         pair, leaf = load_leaf(args.leaf, args.params)
         g = pair.gravity_mps2
+        flexible = args.lamina == "flexible"
+        if flexible:
+            from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
+
+            if not MIN_SEGMENTS <= args.lamina_segments <= MAX_SEGMENTS:
+                raise ModelError(
+                    f"--lamina-segments {args.lamina_segments}: allowed "
+                    f"{MIN_SEGMENTS}..{MAX_SEGMENTS}"
+                )
+            if args.data is not None:
+                raise ModelError(
+                    "--lamina flexible with --data: the fit identifies Eq. 1 (rigid lamina); "
+                    "run the flexible model drop without --data"
+                )
         if args.data is None:
             if not 0.05 <= args.duration <= 60:
                 raise ModelError(f"--duration {args.duration}: allowed 0.05..60 s")
             t = np.arange(0.0, args.duration, 1e-3)
-            x = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity)
+            if flexible:
+                from leaf_sim.flex_drop import simulate_drop_flexible
+
+                x = simulate_drop_flexible(
+                    leaf, t, g=g, quantity=args.quantity, segments=args.lamina_segments
+                )
+            else:
+                x = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity)
             output_dir(out)
             f = identify.natural_frequency_hz(t, x)
             figure(
@@ -246,10 +277,10 @@ def main(argv: list[str] | None = None) -> int:
                 None,
                 args.quantity,
                 out / "drop_test.png",
-                f"{args.leaf} leaf drop (model): {f:.2f} Hz",
+                f"{args.leaf} leaf drop (model, {args.lamina} lamina): {f:.2f} Hz",
             )
             print(
-                f"{args.leaf} leaf, model drop: frequency {f:.3f} Hz, Kt = "
+                f"{args.leaf} leaf, model drop ({args.lamina} lamina): frequency {f:.3f} Hz, Kt = "
                 f"{leaf.kt_nm_per_rad:.4g} N m/rad, "
                 f"R = {leaf.damping_nms_per_rad:.4g} N m s/rad"
             )

@@ -43,23 +43,34 @@ class Row:
 
 
 def drop_rows(pair: PairParams, out: Path | None) -> list[Row]:
+    """Fig. 5's drop tests with pair.lamina_model (flexible: leaf_sim.flex_drop)."""
     nat, art = effective_leaves(pair)
     t = np.arange(0.0, 3.0, 1 / 900)
-    y_a = simulate_drop(art, t, quantity="y_c", g=pair.gravity_mps2)
-    y_n = simulate_drop(nat, t, quantity="y_c", g=pair.gravity_mps2)
+    g = pair.gravity_mps2
+    if pair.lamina_model == "flexible":
+        from leaf_sim.flex_drop import simulate_drop_flexible
+
+        n = pair.lamina_segments
+        y_a = simulate_drop_flexible(art, t, quantity="y_c", g=g, segments=n)
+        y_n = simulate_drop_flexible(nat, t, quantity="y_c", g=g, segments=n)
+        tag = "Fig. 5 (flexible laminae)"
+    else:
+        y_a = simulate_drop(art, t, quantity="y_c", g=g)
+        y_n = simulate_drop(nat, t, quantity="y_c", g=g)
+        tag = "Fig. 5"
     f_a, f_n = natural_frequency_hz(t, y_a), natural_frequency_hz(t, y_n)
     if out is not None:
         _drop_figure(t, y_a, y_n, f_a, f_n, out / "drop_tests.png")
     return [
         Row(
-            "Fig. 5A: artificial-leaf drop-test frequency",
+            f"{tag}A: artificial-leaf drop-test frequency",
             "model ~4 Hz, measured ~3.5 Hz",
             f"{f_a:.2f} Hz",
             "3.5-4.0 Hz",
             3.5 <= f_a <= 4.0,
         ),
         Row(
-            "Fig. 5B: natural-leaf drop-test frequency",
+            f"{tag}B: natural-leaf drop-test frequency",
             "~5 Hz (model and measured)",
             f"{f_n:.2f} Hz",
             "5 Hz +- 10 %",
@@ -380,7 +391,8 @@ def main(argv: list[str] | None = None) -> int:
         "--lamina",
         choices=LAMINA_MODELS,
         default="rigid",
-        help="lamina model of the Fig. 6 sweep: rigid (Eq. 1-4, default) or flexible",
+        help="lamina model of the drop tests and the Fig. 6 sweep: rigid (Eq. 1-4, default) "
+        "or flexible",
     )
     ap.add_argument(
         "--lamina-segments",
@@ -418,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
         sweep_pair = dataclasses.replace(pair, lamina_model=args.lamina)
         exp_pair = experiment_pair(pair)
         rows = (
-            drop_rows(rigid, out)
+            drop_rows(sweep_pair, out)
             + damage_rows(rigid)
             + sweep_rows(sweep_pair, args.duration, out, args.workers)
             + experiment_rows(
