@@ -9,9 +9,16 @@
 3. the paper's 45-run sweep (10 s each) on all cores;
 4. offline sim_node (realtime:=false, defaults: 500 states/s of model time published, the TENG
    prediction at 20 us) in this process: model time per wall second and per CPU second of the
-   process (the fair figure on a shared machine), against the solver alone (its ceiling).
+   process (the fair figure on a shared machine), against the solver alone (its ceiling);
+5. the flexible-lamina model (leaf_sim.flex_solver, lamina_segments 3, strip wind, contact
+   along the laminae) on a 10 s run at U = 6 m/s, mu = 0.6: real-time factor per process CPU
+   second (one core) and per wall second of simulate_flexible (Rosenbrock-W, numba), against
+   scipy.integrate.solve_ivp(method='Radau', rtol=1e-6, atol=1e-9) driving the same compiled
+   right-hand side from the same start state (the integrator-only ratio; a plain-Python RHS
+   would only make the ratio larger), with max |delta phi| on the 1 ms output grid.
 
-Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=...
+``--only flexible`` runs item 5 alone (its keys only).
+Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=... flex_rtf_cpu=...
 """
 
 from __future__ import annotations
@@ -113,7 +120,58 @@ def offline_sim_node(duration_s: float = 60.0) -> dict:
     }
 
 
+def flexible_bench(t_end: float = 10.0) -> dict:
+    """Item 5: the flexible model against Radau on the same equations (see the docstring)."""
+    from leaf_sim import flex_solver as fs
+    from leaf_sim import flexible as fx
+
+    pair = load_pair(overrides={"lamina_model": "flexible", "wind.speed_mps": 6.0, "mu": 0.6})
+    fs.simulate_flexible(pair, 0.01)  # load the numba cache / compile once, not timed
+    cpu, wall, res = [], [], None
+    for _ in range(3):  # min of 3: load on a shared machine
+        c0, w0 = time.process_time(), time.perf_counter()
+        res = fs.simulate_flexible(pair, t_end)
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    m = fs.build(pair)
+    y0 = fs.start_state(pair, m)
+    fs.freeze_wind_direction(m, y0)
+
+    def f(t, y):
+        return fx.rhs(t, y, m.p, m.ch, m.fp, m.ts, m.us)
+
+    c0, w0 = time.process_time(), time.perf_counter()
+    ref = solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9, t_eval=res.t_s)
+    ref_cpu, ref_wall = time.process_time() - c0, time.perf_counter() - w0
+    if not ref.success:
+        raise RuntimeError(f"reference Radau failed: {ref.message}")
+    n1 = m.n + 1
+    dphi = float(np.max(np.abs(ref.y[[0, n1]].T - res.phi)))
+    out = {
+        "flex_rtf_cpu": t_end / min(cpu),
+        "flex_rtf_wall": t_end / min(wall),
+        "flex_speedup": ref_cpu / min(cpu),
+        "flex_max_dphi_rad": dphi,
+    }
+    print(
+        f"flexible model U=6 m/s mu=0.6, {t_end:g} s, lamina_segments {m.n} ({m.ny} states): "
+        f"process CPU {min(cpu) * 1e3:.0f} ms (wall {min(wall) * 1e3:.0f} ms), real-time "
+        f"factor {out['flex_rtf_cpu']:.0f} per CPU second ({out['flex_rtf_wall']:.0f} wall), "
+        f"{res.n_steps} steps, {len(res.events)} contact events, status {res.status}"
+    )
+    print(
+        f"reference solve_ivp Radau rtol=1e-6 atol=1e-9, same compiled RHS: CPU {ref_cpu:.2f} s "
+        f"(wall {ref_wall:.2f} s), {ref.nfev} RHS calls; speedup {out['flex_speedup']:.1f}x "
+        f"(CPU); max |dphi| = {dphi:.2e} rad"
+    )
+    return out
+
+
 def main() -> int:
+    if sys.argv[1:] == ["--only", "flexible"]:
+        fl = flexible_bench()
+        print("BENCH model " + " ".join(f"{k}={v:.3g}" for k, v in fl.items()))
+        return 0
     t_end = 10.0
     pair = load_pair(overrides={"wind.speed_mps": 6.0})
     simulate(pair, 0.01)  # load the numba cache / compile once, not timed
@@ -208,10 +266,12 @@ def main() -> int:
         f"the solver alone {node['solver_rtf_cpu']:.0f} (CPU): node/solver "
         f"{node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}"
     )
+    fl = flexible_bench()
     print(
         f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
         f"max_dphi_rad={dphi:.1e} node_rtf_cpu={node['node_rtf_cpu']:.0f} "
-        f"node_rtf_wall={node['node_rtf_wall']:.0f}"
+        f"node_rtf_wall={node['node_rtf_wall']:.0f} "
+        + " ".join(f"{k}={v:.3g}" for k, v in fl.items())
     )
     return 0
 

@@ -1,11 +1,17 @@
-"""Dormand-Prince 5(4) with dense output and located contact events for the flexible model.
+"""The flexible model's integrator: Rosenbrock-W ROS34PW2 (leaf_sim.rosw) in one compiled
+loop, with dense output and located contact events.
 
-The same method as leaf_sim.integrator (one compiled loop, Hairer's dense output), on a state
-of any size, with events where a contact flag of leaf_sim.flexible.contact_flags changes (the
-petiole contact, or any station along the laminae), located by bisection on the dense output.
-Why explicit again: the fastest modes are the upper bending modes of the chain (~50-300 Hz at
-3-4 hinges) and the station contacts (~100-200 Hz); DP5 is stable to h ~ 2-5 ms there, above
-what accuracy asks for anyway.
+Why implicit (unlike the rigid model's Dormand-Prince): the stiff petiole penalty on the light
+root piece of each lamina chain has an eigenvalue of ~ -1e4 +- 6e3i 1/s (at rest in contact; the
+next fastest ~ -1e3), which held Dormand-Prince 5(4) to h ~ 0.3 ms by stability alone (27 000
+steps per 10 s at U = 6 m/s). The L-stable W-method takes the steps that accuracy asks for.
+
+Jacobian: forward differences of evaluate() (ny + 1 calls), kept over steps (a W-method keeps
+its order with an approximate Jacobian) and refreshed where the contact set changes, after a
+rejected step with a Jacobian older than the step, and every JAC_MAX_AGE accepted steps.
+Dense output: cubic Hermite on (y, f) at both ends of a step (third order, as the method).
+Events: where a contact flag of leaf_sim.flexible.contact_flags changes (the petiole contact,
+or any station along the laminae), located by bisection on the dense output.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
+from leaf_sim import rosw as rw
 from leaf_sim.flexible import (
     F_N,
     FLAG_LAMINA,
@@ -25,43 +32,15 @@ from leaf_sim.flexible import (
     evaluate,
 )
 from leaf_sim.integrator import (
-    A21,
-    A31,
-    A32,
-    A41,
-    A42,
-    A43,
-    A51,
-    A52,
-    A53,
-    A54,
-    A61,
-    A62,
-    A63,
-    A64,
-    A65,
-    B1,
-    B3,
-    B4,
-    B5,
-    B6,
-    D1,
-    D3,
-    D4,
-    D5,
-    D6,
-    D7,
-    E1,
-    E3,
-    E4,
-    E5,
-    E6,
-    E7,
     STATUS_EVENT_OVERFLOW,
     STATUS_MAX_STEPS,
     STATUS_NOT_FINITE,
     STATUS_OK,
     STATUS_STEP_TOO_SMALL,
+)
+
+JAC_MAX_AGE = (
+    12  # accepted steps one Jacobian serves at most (8-20: the same cost; 50+: more steps)
 )
 
 LOC_PETIOLE = 1
@@ -71,10 +50,28 @@ LOC_TIP = 3
 
 @njit(cache=True)
 def dense_eval(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray) -> None:
-    th = (t - told) / h
-    th1 = 1.0 - th
-    for i in range(out.size):
-        out[i] = rc[0, i] + th * (rc[1, i] + th1 * (rc[2, i] + th * (rc[3, i] + th1 * rc[4, i])))
+    rw.hermite(rc, told, h, t, out)
+
+
+@njit(cache=True)
+def _f(t, y, p, ch, fp, ts, us, dy, W, H, bv, xv, out) -> None:
+    evaluate(t, y, p, ch, fp, ts, us, dy, W, H, bv, xv, out)
+
+
+@njit(cache=True)
+def _jacobian(t, y, f0, p, ch, fp, ts, us, J, yp, fpert, W, H, bv, xv, out) -> None:
+    """J = df/dy by forward differences (ny calls of evaluate)."""
+    ny = y.size
+    for k in range(ny):
+        yp[k] = y[k]
+    for k in range(ny):
+        e = 1.5e-8 * max(abs(y[k]), 1e-2)
+        yp[k] = y[k] + e
+        evaluate(t, yp, p, ch, fp, ts, us, fpert, W, H, bv, xv, out)
+        yp[k] = y[k]
+        inv = 1.0 / e
+        for i in range(ny):
+            J[i, k] = (fpert[i] - f0[i]) * inv
 
 
 @njit(cache=True)
@@ -99,6 +96,7 @@ def integrate(
 ):
     """Integrate from t0 to t_end; y_out rows for t_out in (t0, t_end]; events into ev rows
     (t, kind +1 impact / -1 separation, location, station index, flags after).
+    rc (>= 4 rows) receives the dense output of the last accepted step (y0, y1, f0, f1).
 
     Returns (status, t, y, h_next, n_out, n_events, n_steps, t_last_step, h_last_step)."""
     ny = y0.size
@@ -106,22 +104,25 @@ def integrate(
     y = y0.copy()
     t = t0
     h = min(h0, max_step)
-    k1 = np.empty(ny)
-    k2 = np.empty(ny)
-    k3 = np.empty(ny)
-    k4 = np.empty(ny)
-    k5 = np.empty(ny)
-    k6 = np.empty(ny)
-    k7 = np.empty(ny)
+    f0 = np.empty(ny)
+    f1 = np.empty(ny)
+    fs = np.empty(ny)
+    u1 = np.empty(ny)
+    u2 = np.empty(ny)
+    u3 = np.empty(ny)
+    u4 = np.empty(ny)
     yt = np.empty(ny)
     yn = np.empty(ny)
     ytmp = np.empty(ny)
+    J = np.empty((ny, ny))
+    A = np.empty((ny, ny))
+    piv = np.empty(ny, dtype=np.int64)
     W = np.empty((2, n1 + 1, N_WF))
     H = np.empty((n1, n1))
     bv = np.empty(n1)
     xv = np.empty(n1)
     out = np.empty(N_EVAL_OUT)
-    evaluate(t, y, p, ch, fp, ts, us, k1, W, H, bv, xv, out)
+    _f(t, y, p, ch, fp, ts, us, f0, W, H, bv, xv, out)
     n_out = 0
     while n_out < t_out.size and t_out[n_out] <= t0:
         y_out[n_out, :] = y
@@ -134,6 +135,11 @@ def integrate(
     f_old, d_old = contact_flags(y, p, ch, fp, W)
     if t_end <= t0:
         return status, t, y, h, n_out, n_ev, n_steps, t_last, h_last
+    jac_age = -1  # -1: no Jacobian yet
+    n_rej = 0  # rejections in a row
+    h_lu = -1.0  # the step the factors in A are for (-1: none valid)
+    h_acc = 0.0  # the last accepted step and its error (Gustafsson's predictive controller)
+    err_acc = 1.0
     while t < t_end:
         if n_steps >= max_steps:
             status = STATUS_MAX_STEPS
@@ -141,35 +147,57 @@ def integrate(
         if h < 1e-12:
             status = STATUS_STEP_TOO_SMALL
             break
+        if jac_age < 0 or jac_age >= JAC_MAX_AGE:
+            _jacobian(t, y, f0, p, ch, fp, ts, us, J, ytmp, fs, W, H, bv, xv, out)
+            jac_age = 0
+            h_lu = -1.0
         last = False
         h_free = h
         if t + h >= t_end:
             h = t_end - t
             last = True
+        if h != h_lu:
+            dg = 1.0 / (h * rw.GAMMA)
+            for i in range(ny):
+                for k in range(ny):
+                    A[i, k] = -J[i, k]
+                A[i, i] += dg
+            if not rw.lu_factor(A, piv, ny):
+                h_lu = -1.0
+                h *= 0.5
+                continue
+            h_lu = h
+        ih = 1.0 / h
+        # stage 1
         for i in range(ny):
-            yt[i] = y[i] + h * A21 * k1[i]
-        evaluate(t + h / 5, yt, p, ch, fp, ts, us, k2, W, H, bv, xv, out)
+            u1[i] = f0[i]
+        rw.lu_solve(A, piv, u1, ny)
+        # stage 2
         for i in range(ny):
-            yt[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i])
-        evaluate(t + 0.3 * h, yt, p, ch, fp, ts, us, k3, W, H, bv, xv, out)
+            yt[i] = y[i] + rw.A21 * u1[i]
+        _f(t + rw.T2 * h, yt, p, ch, fp, ts, us, fs, W, H, bv, xv, out)
         for i in range(ny):
-            yt[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        evaluate(t + 0.8 * h, yt, p, ch, fp, ts, us, k4, W, H, bv, xv, out)
+            u2[i] = fs[i] + ih * rw.C21 * u1[i]
+        rw.lu_solve(A, piv, u2, ny)
+        # stage 3
         for i in range(ny):
-            yt[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        evaluate(t + 8 / 9 * h, yt, p, ch, fp, ts, us, k5, W, H, bv, xv, out)
+            yt[i] = y[i] + rw.A31 * u1[i] + rw.A32 * u2[i]
+        _f(t + rw.T3 * h, yt, p, ch, fp, ts, us, fs, W, H, bv, xv, out)
         for i in range(ny):
-            yt[i] = y[i] + h * (
-                A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]
-            )
-        evaluate(t + h, yt, p, ch, fp, ts, us, k6, W, H, bv, xv, out)
+            u3[i] = fs[i] + ih * (rw.C31 * u1[i] + rw.C32 * u2[i])
+        rw.lu_solve(A, piv, u3, ny)
+        # stage 4
         for i in range(ny):
-            yn[i] = y[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i])
-        evaluate(t + h, yn, p, ch, fp, ts, us, k7, W, H, bv, xv, out)
+            yt[i] = y[i] + rw.A41 * u1[i] + rw.A42 * u2[i] + rw.A43 * u3[i]
+        _f(t + rw.T4 * h, yt, p, ch, fp, ts, us, fs, W, H, bv, xv, out)
+        for i in range(ny):
+            u4[i] = fs[i] + ih * (rw.C41 * u1[i] + rw.C42 * u2[i] + rw.C43 * u3[i])
+        rw.lu_solve(A, piv, u4, ny)
         err = 0.0
         finite = True
         for i in range(ny):
-            e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+            yn[i] = y[i] + rw.M1 * u1[i] + rw.M2 * u2[i] + rw.M3 * u3[i] + rw.M4 * u4[i]
+            e = rw.E1 * u1[i] + rw.E2 * u2[i] + rw.E3 * u3[i] + rw.E4 * u4[i]
             sc = atol + rtol * max(abs(y[i]), abs(yn[i]))
             err += (e / sc) ** 2
             if not math.isfinite(yn[i]):
@@ -180,21 +208,22 @@ def integrate(
                 status = STATUS_NOT_FINITE
                 break
             h *= 0.1
+            if jac_age > 0:
+                jac_age = JAC_MAX_AGE
             continue
         if err > 1.0:
-            h *= max(0.2, 0.9 * err**-0.2)
+            h *= max(0.2, 0.9 * err ** (-1.0 / (rw.ORDER_EMBEDDED + 1)))
+            n_rej += 1
+            if n_rej >= 2 and jac_age > 0:
+                jac_age = JAC_MAX_AGE  # a stale Jacobian may be why: refresh it
             continue
-        for i in range(ny):
-            ydiff = yn[i] - y[i]
-            bspl = h * k1[i] - ydiff
-            rc[0, i] = y[i]
-            rc[1, i] = ydiff
-            rc[2, i] = bspl
-            rc[3, i] = ydiff - h * k7[i] - bspl
-            rc[4, i] = h * (
-                D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]
-            )
         t_new = t_end if last else t + h
+        _f(t_new, yn, p, ch, fp, ts, us, f1, W, H, bv, xv, out)
+        for i in range(ny):
+            rc[0, i] = y[i]
+            rc[1, i] = yn[i]
+            rc[2, i] = f0[i]
+            rc[3, i] = f1[i]
         f_new, d_new = contact_flags(yn, p, ch, fp, W)
         for bit in (FLAG_PETIOLE, FLAG_LAMINA):
             if (f_old & bit) == (f_new & bit):
@@ -225,6 +254,10 @@ def integrate(
             else:
                 status = STATUS_EVENT_OVERFLOW
             n_ev += 1
+        if f_new != f_old:
+            jac_age = JAC_MAX_AGE  # the penalty switched: the Jacobian changed
+        else:
+            jac_age += 1
         f_old, d_old = f_new, d_new
         while n_out < t_out.size and t_out[n_out] <= t_new:
             dense_eval(rc, t, h, t_out[n_out], ytmp)
@@ -235,8 +268,20 @@ def integrate(
         t = t_new
         for i in range(ny):
             y[i] = yn[i]
-            k1[i] = k7[i]
+            f0[i] = f1[i]
         n_steps += 1
-        fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
+        # step control as in Hairer & Wanner's RODAS: no growth right after a rejection,
+        # Gustafsson's predictive factor, and the step kept (factors reused) for a gain < 1.2
+        fac_max = 1.0 if n_rej > 0 else 5.0
+        e = max(err, 1e-10)
+        fac = 0.9 * e ** (-1.0 / 3.0)
+        if h_acc > 0.0:
+            fac = min(fac, 0.9 * (h / h_acc) * (err_acc / (e * e)) ** (1.0 / 3.0))
+        fac = min(fac_max, max(0.2, fac))
+        h_acc = h
+        err_acc = max(1e-2, err)
+        n_rej = 0
+        if 1.0 <= fac <= 1.2 and not last:
+            fac = 1.0
         h = min((h_free if last else h) * fac, max_step)
     return status, t, y, h, n_out, n_ev, n_steps, t_last, h_last

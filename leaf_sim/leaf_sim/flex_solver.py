@@ -292,20 +292,9 @@ def observe(m: FlexModel, t: np.ndarray, y: np.ndarray) -> dict:
     gpet = np.empty(N)
     fl = np.empty(N, dtype=np.int64)
     wind = np.empty(N)
-    W = np.empty((2, n1 + 1, fx.N_WF))
-    pts = np.empty((2, m.n + 2, 2))
-    y4 = np.zeros(4)
-    rref = m.p[d.G_RREF]
-    for i in range(N):
-        fx.shapes(y[i], m.p, m.ch, m.fp, pts)
-        shape[i] = pts
-        fx.station_gaps(y[i], m.p, m.ch, m.fp, W, gaps[i])
-        fl[i] = fx.contact_flags(y[i], m.p, m.ch, m.fp, W)[0]
-        y4[0], y4[1] = y[i, 0], y[i, n1]
-        gpet[i] = -d.penetration(y4, m.p) * rref
-        wind[i] = d.wind_speed(
-            float(t[i]), int(m.p[d.G_WMODE]), m.p[d.G_U], m.p[d.G_A], m.p[d.G_T], m.ts, m.us
-        )
+    t = np.ascontiguousarray(t, dtype=float)
+    y = np.ascontiguousarray(y, dtype=float)
+    fx.observe_all(t, y, m.p, m.ch, m.fp, m.ts, m.us, shape, gaps, gpet, fl, wind)
     w = m.station_w
     pos = np.maximum(gaps, 0.0)
     return dict(

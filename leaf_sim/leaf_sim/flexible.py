@@ -59,6 +59,7 @@ from leaf_sim.dynamics import (
     G_KV,
     G_PSIMODE,
     G_RHO,
+    G_RREF,
     G_T,
     G_U,
     G_WMODE,
@@ -73,6 +74,7 @@ from leaf_sim.dynamics import (
     L_S,
     LEAF_BLOCK,
     PSI_LEAF,
+    penetration,
     theta_e,
 )
 from leaf_sim.wind import wind_speed
@@ -88,8 +90,8 @@ N_STF = 8
 WLOAD_STRIP = 0
 WLOAD_CENTRE = 1
 # workspace W[leaf, row, field] (rows 0..n pieces, row n+1 the tip)
-W_A, W_JX, W_JY, W_VX, W_VY, W_OM, W_FX, W_FY, W_M, W_TAU = range(10)
-N_WF = 10
+W_A, W_JX, W_JY, W_VX, W_VY, W_OM, W_FX, W_FY, W_M, W_TAU, W_CA, W_SA = range(12)
+N_WF = 12
 
 # contact flags
 FLAG_PETIOLE = 1
@@ -134,6 +136,8 @@ def _kinematics(j: int, y: np.ndarray, p: np.ndarray, ch: np.ndarray, n: int, W:
         s = ch[j, k, C_SEG]
         ca = math.cos(a)
         sa = math.sin(a)
+        W[j, k, W_CA] = ca
+        W[j, k, W_SA] = sa
         jx += s * ca
         jy += s * sa
         vx -= om * s * sa
@@ -143,15 +147,16 @@ def _kinematics(j: int, y: np.ndarray, p: np.ndarray, ch: np.ndarray, n: int, W:
     W[j, n1, W_VX] = vx
     W[j, n1, W_VY] = vy
     W[j, n1, W_A] = a
+    W[j, n1, W_CA] = math.cos(a)
+    W[j, n1, W_SA] = math.sin(a)
     return th, dth, phi, w0
 
 
 @njit(cache=True)
 def _point(j: int, k: int, off: float, W: np.ndarray):
     """(x, y, vx, vy) of the point at distance off along piece k of leaf j."""
-    a = W[j, k, W_A]
-    ca = math.cos(a)
-    sa = math.sin(a)
+    ca = W[j, k, W_CA]
+    sa = W[j, k, W_SA]
     om = W[j, k, W_OM]
     return (
         W[j, k, W_JX] + off * ca,
@@ -163,21 +168,28 @@ def _point(j: int, k: int, off: float, W: np.ndarray):
 
 @njit(cache=True)
 def _apply(j: int, k: int, off: float, fx: float, fy: float, W: np.ndarray) -> None:
-    a = W[j, k, W_A]
     W[j, k, W_FX] += fx
     W[j, k, W_FY] += fy
-    W[j, k, W_M] += off * (math.cos(a) * fy - math.sin(a) * fx)
+    W[j, k, W_M] += off * (W[j, k, W_CA] * fy - W[j, k, W_SA] * fx)
 
 
 @njit(cache=True)
 def _aero(
-    u: float, beta: float, vx: float, vy: float, a: float, area: float, p: np.ndarray, o: int
+    ux: float,
+    uy: float,
+    vx: float,
+    vy: float,
+    ca: float,
+    sa: float,
+    area: float,
+    p: np.ndarray,
+    o: int,
+    want_psi: bool,
 ):
-    """(normal force along n = (-sin a, cos a), psi folded) of a plate at angle a."""
-    ca = math.cos(a)
-    sa = math.sin(a)
-    rx = u * math.cos(beta) - vx
-    ry = u * math.sin(beta) - vy
+    """(normal force along n = (-sin a, cos a), psi folded or 0 if not wanted) of a plate at
+    angle a (ca, sa = cos a, sin a) in the free stream (ux, uy)."""
+    rx = ux - vx
+    ry = uy - vy
     vt = rx * ca + ry * sa
     vn = -rx * sa + ry * ca
     vr = math.sqrt(vt * vt + vn * vn)
@@ -185,7 +197,8 @@ def _aero(
         f = p[G_CN90] * vn * vr
     else:
         f = vr * vr * cn(math.atan2(vn, vt), 1, p[G_CN90], p[o + L_KP], p[G_KV], p[G_ALPHA_M])
-    return 0.5 * p[G_RHO] * area * f, fold_psi(math.atan2(vn, vt))
+    psi = fold_psi(math.atan2(vn, vt)) if want_psi else 0.0
+    return 0.5 * p[G_RHO] * area * f, psi
 
 
 @njit(cache=True)
@@ -235,74 +248,35 @@ def evaluate(
     n = int(fp[F_N])
     n1 = n + 1
     u = wind_speed(t, int(p[G_WMODE]), p[G_U], p[G_A], p[G_T], ts, us)
-    g = p[G_G]
-    ths = np.empty(2)
-    dths = np.empty(2)
-    phis = np.empty(2)
-    w0s = np.empty(2)
-    q0 = np.zeros(2)  # generalised force directly on phi (petiole, contact extras)
-    mw = np.zeros(2)
-    psis = np.zeros(2)
-    for j in range(2):
-        o = j * LEAF_BLOCK
-        th, dth, phi, w0 = _kinematics(j, y, p, ch, n, W)
-        ths[j], dths[j], phis[j], w0s[j] = th, dth, phi, w0
-        if p[G_PSIMODE] == PSI_LEAF:
-            beta = th + p[o + L_BETA_REL]
-        else:
-            beta = p[o + L_BETA_FIX]
-        px = W[j, 0, W_JX]
-        py = W[j, 0, W_JY]
-        for k in range(n1):
-            a = W[j, k, W_A]
-            c = ch[j, k, C_COM]
-            # gravity at the piece centroid
-            m = ch[j, k, C_MASS]
-            _apply(j, k, c, 0.0, -m * g, W)
-            if u != 0.0 and int(fp[F_WLOAD]) == WLOAD_STRIP:
-                x, yy, vx, vy = _point(j, k, c, W)
-                fn, psi = _aero(u, beta, vx, vy, a, ch[j, k, C_AREA], p, o)
-                fx = -fn * math.sin(a)
-                fy = fn * math.cos(a)
-                _apply(j, k, c, fx, fy, W)
-                mw[j] += (x - px) * fy - (yy - py) * fx
-                if k == n1 // 2:
-                    psis[j] = psi
-                if p[G_ARM] != 0.0:
-                    q0[j] += px * fy - py * fx
-        if u != 0.0 and int(fp[F_WLOAD]) == WLOAD_CENTRE:
-            k = int(fp[F_CPIECE_N + 2 * j])
-            off = fp[F_COFF_N + 2 * j]
-            x, yy, vx, vy = _point(j, k, off, W)
-            a = W[j, k, W_A]
-            fn, psi = _aero(u, beta, vx, vy, a, p[o + L_S], p, o)
-            fx = -fn * math.sin(a)
-            fy = fn * math.cos(a)
-            _apply(j, k, off, fx, fy, W)
-            mw[j] += (x - px) * fy - (yy - py) * fx
-            psis[j] = psi
-            if p[G_ARM] != 0.0:
-                q0[j] += px * fy - py * fx
-        q0[j] += -p[o + L_R] * w0 - p[o + L_KT] * (phi - p[o + L_PHI0])
+    th0, dth0, phi0, w00 = _kinematics(0, y, p, ch, n, W)
+    th1, dth1, phi1, w01 = _kinematics(1, y, p, ch, n, W)
+    # generalised force directly on phi (petiole spring and damper, contact), wind moment, psi
+    q00, mw0, psi0 = _loads(0, th0, phi0, w00, u, p, ch, fp, W)
+    q01, mw1, psi1 = _loads(1, th1, phi1, w01, u, p, ch, fp, W)
     # (i) Eq. 3-4 on the rigid reference: the rigid model's contact, on phi only
     mc = 0.0
     flags = 0
     if p[G_CONTACT] != 0.0:
-        gam = np.empty(2)
-        dgam = np.empty(2)
-        for j in range(2):
-            o = j * LEAF_BLOCK
-            sp, cp = math.sin(phis[j]), math.cos(phis[j])
-            st, ct = math.sin(ths[j]), math.cos(ths[j])
-            r = centre_sc(sp, cp, st, ct, dths[j], p[o + L_L], p[o + L_LP])
-            gam[j], dgam[j] = r[2], r[3]
-        delta = wrap_angle(gam[0] - gam[1])
-        ddelta = dgam[0] * w0s[0] - dgam[1] * w0s[1]
+        o = LEAF_BLOCK
+        r0 = centre_sc(
+            math.sin(phi0), math.cos(phi0), W[0, 0, W_SA], W[0, 0, W_CA], dth0, p[L_L], p[L_LP]
+        )
+        r1 = centre_sc(
+            math.sin(phi1),
+            math.cos(phi1),
+            W[1, 0, W_SA],
+            W[1, 0, W_CA],
+            dth1,
+            p[o + L_L],
+            p[o + L_LP],
+        )
+        delta = wrap_angle(r0[2] - r1[2])
+        ddelta = r0[3] * w00 - r1[3] * w01
         if touching(delta):
             flags |= 1
         mc = contact_moment(delta, ddelta, p[G_KC], p[G_CC])
-        q0[0] -= mc * dgam[0]
-        q0[1] += mc * dgam[1]
+        q00 -= mc * r0[3]
+        q01 += mc * r1[3]
     # (ii) stations along the laminae
     msum = 0.0
     if p[G_CONTACT] != 0.0 and fp[F_LCONTACT] != 0.0:
@@ -326,61 +300,122 @@ def evaluate(
                 _apply(1, ka, oa, fx, fy, W)
                 fx, fy = ms * yn / r2n, -ms * xn / r2n  # -Mc grad(gamma_N)
                 _apply(0, kn, on, fx, fy, W)
-    # generalised forces, mass matrix, solve, per leaf
-    for j in range(2):
-        base = j * n1
-        vb = 2 * n1 + j * n1
-        fsx = 0.0
-        fsy = 0.0
-        for k in range(n1 - 1, -1, -1):
-            a = W[j, k, W_A]
-            s = ch[j, k, C_SEG]
-            bv[k] = W[j, k, W_M] + s * (math.cos(a) * fsy - math.sin(a) * fsx)
-            fsx += W[j, k, W_FX]
-            fsy += W[j, k, W_FY]
-        bv[0] += q0[j]
-        for h in range(1, n1):
-            qd = y[vb + h] - y[vb + h - 1]
-            tq = -ch[j, h, C_KH] * y[base + h] - ch[j, h, C_CH] * qd
-            bv[h] += tq
-            bv[h - 1] -= tq
-        after = 0.0
-        for k in range(n1 - 1, -1, -1):
-            W[j, k, W_TAU] = after  # mass beyond piece k
-            after += ch[j, k, C_MASS]
-        for i in range(n1):
-            si = ch[j, i, C_SEG]
-            mi = ch[j, i, C_MASS]
-            ci = ch[j, i, C_COM]
-            H[i, i] = ch[j, i, C_INER] + mi * ci * ci + si * si * W[j, i, W_TAU]
-            ai = W[j, i, W_A]
-            for k in range(i + 1, n1):
-                gk = ch[j, k, C_MASS] * ch[j, k, C_COM] + ch[j, k, C_SEG] * W[j, k, W_TAU]
-                hik = si * gk
-                dk = ai - W[j, k, W_A]
-                H[i, k] = hik * math.cos(dk)
-                H[k, i] = H[i, k]
-                sd = hik * math.sin(dk)
-                bv[i] -= sd * y[vb + k] * y[vb + k]
-                bv[k] += sd * y[vb + i] * y[vb + i]
-        if solve:
-            _cholesky_solve(H, bv, n1, xv)
-        else:
-            for k in range(n1):
-                xv[k] = bv[k]
-        dy[base] = y[vb]
-        for k in range(1, n1):
-            dy[base + k] = y[vb + k] - y[vb + k - 1]
-        for k in range(n1):
-            dy[vb + k] = xv[k]
+    _accelerations(0, q00, y, ch, n1, W, H, bv, xv, dy, solve)
+    _accelerations(1, q01, y, ch, n1, W, H, bv, xv, dy, solve)
     out[0] = u
     out[1] = mc
     out[2] = msum
     out[3] = flags
-    out[4] = psis[0]
-    out[5] = psis[1]
-    out[6] = mw[0]
-    out[7] = mw[1]
+    out[4] = psi0
+    out[5] = psi1
+    out[6] = mw0
+    out[7] = mw1
+
+
+@njit(cache=True)
+def _loads(j, th, phi, w0, u, p, ch, fp, W):
+    """Gravity and wind on the pieces of leaf j (into W); returns (generalised force on phi
+    from the petiole spring/damper and the lP wind term, wind moment about P, psi)."""
+    n1 = int(fp[F_N]) + 1
+    o = j * LEAF_BLOCK
+    g = p[G_G]
+    q0 = 0.0
+    mw = 0.0
+    psi_out = 0.0
+    if p[G_PSIMODE] == PSI_LEAF:
+        beta = th + p[o + L_BETA_REL]
+    else:
+        beta = p[o + L_BETA_FIX]
+    ux = u * math.cos(beta)
+    uy = u * math.sin(beta)
+    px = W[j, 0, W_JX]
+    py = W[j, 0, W_JY]
+    strip = int(fp[F_WLOAD]) == WLOAD_STRIP
+    for k in range(n1):
+        c = ch[j, k, C_COM]
+        _apply(j, k, c, 0.0, -ch[j, k, C_MASS] * g, W)  # gravity at the piece centroid
+        if u != 0.0 and strip:
+            x, yy, vx, vy = _point(j, k, c, W)
+            ca = W[j, k, W_CA]
+            sa = W[j, k, W_SA]
+            mid = k == n1 // 2
+            fn, psi = _aero(ux, uy, vx, vy, ca, sa, ch[j, k, C_AREA], p, o, mid)
+            fx = -fn * sa
+            fy = fn * ca
+            _apply(j, k, c, fx, fy, W)
+            mw += (x - px) * fy - (yy - py) * fx
+            if mid:
+                psi_out = psi
+            if p[G_ARM] != 0.0:
+                q0 += px * fy - py * fx
+    if u != 0.0 and not strip:
+        k = int(fp[F_CPIECE_N + 2 * j])
+        off = fp[F_COFF_N + 2 * j]
+        x, yy, vx, vy = _point(j, k, off, W)
+        ca = W[j, k, W_CA]
+        sa = W[j, k, W_SA]
+        fn, psi = _aero(ux, uy, vx, vy, ca, sa, p[o + L_S], p, o, True)
+        fx = -fn * sa
+        fy = fn * ca
+        _apply(j, k, off, fx, fy, W)
+        mw += (x - px) * fy - (yy - py) * fx
+        psi_out = psi
+        if p[G_ARM] != 0.0:
+            q0 += px * fy - py * fx
+    q0 += -p[o + L_R] * w0 - p[o + L_KT] * (phi - p[o + L_PHI0])
+    return q0, mw, psi_out
+
+
+@njit(cache=True)
+def _accelerations(j, q0, y, ch, n1, W, H, bv, xv, dy, solve) -> None:
+    """Generalised forces, mass matrix and (solve) the piece accelerations of leaf j into dy."""
+    base = j * n1
+    vb = 2 * n1 + j * n1
+    fsx = 0.0
+    fsy = 0.0
+    for k in range(n1 - 1, -1, -1):
+        s = ch[j, k, C_SEG]
+        bv[k] = W[j, k, W_M] + s * (W[j, k, W_CA] * fsy - W[j, k, W_SA] * fsx)
+        fsx += W[j, k, W_FX]
+        fsy += W[j, k, W_FY]
+    bv[0] += q0
+    for h in range(1, n1):
+        qd = y[vb + h] - y[vb + h - 1]
+        tq = -ch[j, h, C_KH] * y[base + h] - ch[j, h, C_CH] * qd
+        bv[h] += tq
+        bv[h - 1] -= tq
+    after = 0.0
+    for k in range(n1 - 1, -1, -1):
+        W[j, k, W_TAU] = after  # mass beyond piece k
+        after += ch[j, k, C_MASS]
+    for i in range(n1):
+        si = ch[j, i, C_SEG]
+        mi = ch[j, i, C_MASS]
+        ci = ch[j, i, C_COM]
+        H[i, i] = ch[j, i, C_INER] + mi * ci * ci + si * si * W[j, i, W_TAU]
+        cai = W[j, i, W_CA]
+        sai = W[j, i, W_SA]
+        for k in range(i + 1, n1):
+            gk = ch[j, k, C_MASS] * ch[j, k, C_COM] + ch[j, k, C_SEG] * W[j, k, W_TAU]
+            hik = si * gk
+            cak = W[j, k, W_CA]
+            sak = W[j, k, W_SA]
+            # cos / sin of a_i - a_k from the cached ones
+            H[i, k] = hik * (cai * cak + sai * sak)
+            H[k, i] = H[i, k]
+            sd = hik * (sai * cak - cai * sak)
+            bv[i] -= sd * y[vb + k] * y[vb + k]
+            bv[k] += sd * y[vb + i] * y[vb + i]
+    if solve:
+        _cholesky_solve(H, bv, n1, xv)
+    else:
+        for k in range(n1):
+            xv[k] = bv[k]
+    dy[base] = y[vb]
+    for k in range(1, n1):
+        dy[base + k] = y[vb + k] - y[vb + k - 1]
+    for k in range(n1):
+        dy[vb + k] = xv[k]
 
 
 N_EVAL_OUT = 8
@@ -482,3 +517,34 @@ def shapes(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, pts: np
         for i in range(n + 2):
             pts[j, i, 0] = W[j, i, W_JX]
             pts[j, i, 1] = W[j, i, W_JY]
+
+
+@njit(cache=True)
+def observe_all(
+    t: np.ndarray,
+    y: np.ndarray,
+    p: np.ndarray,
+    ch: np.ndarray,
+    fp: np.ndarray,
+    ts: np.ndarray,
+    us: np.ndarray,
+    shape: np.ndarray,
+    gaps: np.ndarray,
+    gap_petiole: np.ndarray,
+    flags: np.ndarray,
+    wind: np.ndarray,
+) -> None:
+    """Per sample: the chain points, the station gaps, the Eq. 3-4 gap of the rigid references
+    ((gamma_A - gamma_N) r_ref), the contact flags and the wind speed (one compiled loop)."""
+    n = int(fp[F_N])
+    n1 = n + 1
+    W = np.empty((2, n + 2, N_WF))
+    y4 = np.zeros(4)
+    for i in range(t.size):
+        shapes(y[i], p, ch, fp, shape[i])
+        station_gaps(y[i], p, ch, fp, W, gaps[i])
+        flags[i] = contact_flags(y[i], p, ch, fp, W)[0]
+        y4[0] = y[i, 0]
+        y4[1] = y[i, n1]
+        gap_petiole[i] = -penetration(y4, p) * p[G_RREF]
+        wind[i] = wind_speed(t[i], int(p[G_WMODE]), p[G_U], p[G_A], p[G_T], ts, us)

@@ -5,9 +5,9 @@ petiole contact Eq. 3-4 with its damping designed on the whole leaf (contact_ine
 and the rigid model given the flexible lamina's distributed inertia J_P and mass centroid
 (inertia_kgm2, lever_m): the flexible equations then differ only by the bending of the
 laminae, which EI x 1e4 makes 1e-4 of the nominal (measured: max |dphi| 2.6e-4 rad at
-EI x 1e3, 8.9e-5 at 3e3, 8.0e-5 at 1e4, set by the start state). Tolerance 1e-4 rad (the issue's).
-Shortened to 1.5 s of model time (the issue asks 10 s; too slow for a unit test with the
-stiff chain's ~10 kHz modes on an explicit integrator -- see docs/model.md).
+EI x 1e3, 8.9e-5 at 3e3, 8.0e-5 at 1e4 over 1.5 s, set by the start state; over 10 s at EI x 1e4
+8.0e-5 at t = 0 and 1.7e-5 after). Tolerance 1e-4 rad over the issue's 10 s run (the stiff
+chain's ~10 kHz modes are no cost to the flexible model's implicit integrator).
 """
 
 import dataclasses
@@ -18,6 +18,8 @@ from leaf_sim.flex_solver import simulate_flexible
 from leaf_sim.laminate import blade, with_distributed_inertia
 from leaf_sim.params import load_pair
 from leaf_sim.solver import simulate
+
+T_END_S = 10.0
 
 
 def _stiff_pair(u):
@@ -49,10 +51,10 @@ def _rigid_twin(pair):
 
 def test_stiff_flexible_model_is_the_rigid_model_at_6_mps():
     pair = _stiff_pair(6.0)
-    rig = simulate(_rigid_twin(pair), 1.5)
+    rig = simulate(_rigid_twin(pair), T_END_S)
     flex = simulate_flexible(
         dataclasses.replace(pair, lamina_model="flexible"),
-        1.5,
+        T_END_S,
         wind_load="centre",
         contact_inertia="leaf",
         lamina_contact=False,
