@@ -11,7 +11,8 @@ its order with an approximate Jacobian) and refreshed where the contact set chan
 rejected step with a Jacobian older than the step, and every JAC_MAX_AGE accepted steps.
 Dense output: cubic Hermite on (y, f) at both ends of a step (third order, as the method).
 Events: where a contact flag of leaf_sim.flexible.contact_flags changes (the petiole contact,
-or any station along the laminae), located by bisection on the dense output.
+or any station along the laminae), located by bisection on the dense output; the events and
+the samples inside a step are leaf_sim.stepping's, shared with the rigid integrator.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from leaf_sim import rosw as rw
+from leaf_sim import stepping as sp
 from leaf_sim.flexible import (
     F_N,
     FLAG_LAMINA,
@@ -31,7 +33,7 @@ from leaf_sim.flexible import (
     contact_flags,
     evaluate,
 )
-from leaf_sim.integrator import (
+from leaf_sim.stepping import (
     STATUS_EVENT_OVERFLOW,
     STATUS_MAX_STEPS,
     STATUS_NOT_FINITE,
@@ -50,7 +52,7 @@ LOC_TIP = 3
 
 @njit(cache=True)
 def dense_eval(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray) -> None:
-    rw.hermite(rc, told, h, t, out)
+    sp.dense(sp.DENSE_HERMITE, rc, told, h, t, out)
 
 
 @njit(cache=True)
@@ -228,17 +230,10 @@ def integrate(
         for bit in (FLAG_PETIOLE, FLAG_LAMINA):
             if (f_old & bit) == (f_new & bit):
                 continue
-            a, b = t, t_new
-            for _ in range(50):
-                mid = 0.5 * (a + b)
-                dense_eval(rc, t, h, mid, ytmp)
-                fm, _ = contact_flags(ytmp, p, ch, fp, W)
-                if (fm & bit) == (f_old & bit):
-                    a = mid
-                else:
-                    b = mid
+            b = sp.locate(
+                sp.KIND_FLEXIBLE, sp.DENSE_HERMITE, rc, t, h, t_new, bit, f_old, p, ch, fp, W, ytmp
+            )
             if n_ev < ev.shape[0]:
-                dense_eval(rc, t, h, b, ytmp)
                 fb, db = contact_flags(ytmp, p, ch, fp, W)
                 impact = (f_new & bit) != 0
                 ev[n_ev, 0] = b
@@ -259,10 +254,7 @@ def integrate(
         else:
             jac_age += 1
         f_old, d_old = f_new, d_new
-        while n_out < t_out.size and t_out[n_out] <= t_new:
-            dense_eval(rc, t, h, t_out[n_out], ytmp)
-            y_out[n_out, :] = ytmp
-            n_out += 1
+        n_out = sp.sample(sp.DENSE_HERMITE, rc, t, h, t_new, t_out, y_out, n_out, ytmp)
         t_last = t
         h_last = h
         t = t_new

@@ -22,7 +22,7 @@ from leaf_sim import flexible as fx
 from leaf_sim.contact import contact_damping
 from leaf_sim.errors import ModelError
 from leaf_sim.laminate import Chain, blade, discretise, with_distributed_inertia
-from leaf_sim.params import LeafParams, PairParams, check_range
+from leaf_sim.params import LeafParams, PairParams
 from leaf_sim.wind import MODE_CONSTANT, WindSeries
 
 EVENT_BUFFER = 20000
@@ -342,17 +342,10 @@ def simulate_flexible(
     max_steps: int = 20_000_000,
 ) -> FlexResult:
     """Integrate the flexible pair from its start state; samples every output_dt_s."""
-    from leaf_sim.solver import _as_series, _status
+    from leaf_sim.solver import _as_series, _status, run_settings
 
-    t_end = check_range("t_end_s", t_end_s, 0.0, 1e6, "s")
-    s = pair.solver
-    rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
-    atol = s.atol if atol is None else check_range("atol", atol, 1e-15, 1e-2)
-    max_step = s.max_step_s if max_step is None else check_range("max_step", max_step, 1e-6, 1.0)
-    dt = (
-        s.output_dt_s
-        if output_dt_s is None
-        else check_range("output_dt_s", output_dt_s, 1e-6, 10.0, "s")
+    t_end, rtol, atol, max_step, t_out = run_settings(
+        pair, t_end_s, rtol, atol, max_step, output_dt_s
     )
     m = build(pair, _as_series(wind), wind_load, lamina_contact, contact_inertia)
     if y0 is None:
@@ -362,10 +355,6 @@ def simulate_flexible(
         if y.size != m.ny or not np.all(np.isfinite(y)):
             raise ModelError(f"y0: need {m.ny} finite values (positions, then rates)")
     freeze_wind_direction(m, y)
-    n_s = int(math.floor(t_end / dt + 1e-9)) + 1
-    t_out = np.arange(n_s) * dt
-    if t_out[-1] < t_end - 1e-12:
-        t_out = np.append(t_out, t_end)
     y_out = np.full((t_out.size, m.ny), np.nan)
     ev = np.zeros((EVENT_BUFFER, 5))
     rc = np.zeros((5, m.ny))

@@ -6,7 +6,9 @@ stable up to h ~ 6 ms at that rate, far above the 1-2 ms steps that accuracy and
 switching need anyway, so no Jacobian is needed. One compiled loop, no Python per step.
 
 Dense output: Hairer's 4th-order continuous extension of DOPRI5. Events: a sign change of the
-penetration delta over an accepted step is located by bisection on the dense output.
+penetration delta over an accepted step is located by bisection on the dense output. What
+follows an accepted step (events, samples) is leaf_sim.stepping's, shared with the flexible
+model's integrator.
 
 numba's cache of this module holds the inlined right-hand side (dynamics, wind) but is keyed
 on this file only: a change there needs a change here (or an emptied __pycache__) to recompile.
@@ -20,22 +22,16 @@ import math
 import numpy as np
 from numba import njit
 
-from leaf_sim.contact import touching
-from leaf_sim.dynamics import N_OBS, O_DDELTA, evaluate, penetration
-
-STATUS_OK = 0
-STATUS_STEP_TOO_SMALL = 1
-STATUS_NOT_FINITE = 2
-STATUS_MAX_STEPS = 3
-STATUS_EVENT_OVERFLOW = 4  # non-fatal: integration finished, some events were not stored
-
-STATUS_MESSAGES = {
-    STATUS_OK: "ok",
-    STATUS_STEP_TOO_SMALL: "step size fell below 1e-12 s (the model is too stiff or singular)",
-    STATUS_NOT_FINITE: "the state became NaN/inf (diverging motion or invalid parameters)",
-    STATUS_MAX_STEPS: "maximum number of steps reached before t_end",
-    STATUS_EVENT_OVERFLOW: "ok, but more contact events than the event buffer holds",
-}
+from leaf_sim import stepping as sp
+from leaf_sim.dynamics import N_OBS, O_DDELTA, evaluate
+from leaf_sim.stepping import (  # noqa: F401  (re-exported: the status codes' old home)
+    STATUS_EVENT_OVERFLOW,
+    STATUS_MAX_STEPS,
+    STATUS_MESSAGES,
+    STATUS_NOT_FINITE,
+    STATUS_OK,
+    STATUS_STEP_TOO_SMALL,
+)
 
 EVENT_IMPACT = 1
 EVENT_SEPARATION = -1
@@ -54,10 +50,7 @@ D5, D6, D7 = 701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29
 
 @njit(cache=True)
 def dense_eval(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray) -> None:
-    th = (t - told) / h
-    th1 = 1.0 - th
-    for i in range(4):
-        out[i] = rc[0, i] + th * (rc[1, i] + th1 * (rc[2, i] + th * (rc[3, i] + th1 * rc[4, i])))
+    sp.dense(sp.DENSE_DP5, rc, told, h, t, out)
 
 
 @njit(cache=True)
@@ -109,7 +102,10 @@ def integrate(
     status = STATUS_OK
     t_last = t
     h_last = 0.0
-    delta_old = penetration(y, p)
+    no_ch = np.zeros((1, 1, 1))  # the flexible model's tables: unused by the rigid kind
+    no_fp = np.zeros(1)
+    no_w = np.zeros((1, 1, 1))
+    f_old, _ = sp.model_flags(sp.KIND_RIGID, y, p, no_ch, no_fp, no_w)
     if t_end <= t0:
         return status, t, y, h, n_out, n_ev, n_steps, t_last, h_last
     while t < t_end:
@@ -174,31 +170,21 @@ def integrate(
                 D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]
             )
         t_new = t_end if last else t + h
-        delta_new = penetration(yn, p)
-        if touching(delta_old) != touching(delta_new):
-            # bisection on the dense output for delta = 0
-            a, b = t, t_new
-            for _ in range(50):
-                mid = 0.5 * (a + b)
-                dense_eval(rc, t, h, mid, ytmp)
-                if touching(penetration(ytmp, p)) == touching(delta_old):
-                    a = mid
-                else:
-                    b = mid
+        f_new, _ = sp.model_flags(sp.KIND_RIGID, yn, p, no_ch, no_fp, no_w)
+        if f_new != f_old:
+            b = sp.locate(
+                sp.KIND_RIGID, sp.DENSE_DP5, rc, t, h, t_new, 1, f_old, p, no_ch, no_fp, no_w, ytmp
+            )
             if n_ev < ev_t.size:
-                dense_eval(rc, t, h, b, ytmp)
                 evaluate(b, ytmp, p, ts, us, k2, obs)
                 ev_t[n_ev] = b
-                ev_kind[n_ev] = EVENT_IMPACT if touching(delta_new) else EVENT_SEPARATION
+                ev_kind[n_ev] = EVENT_IMPACT if f_new else EVENT_SEPARATION
                 ev_vel[n_ev] = obs[O_DDELTA]
             else:
                 status = STATUS_EVENT_OVERFLOW
             n_ev += 1
-        delta_old = delta_new
-        while n_out < t_out.size and t_out[n_out] <= t_new:
-            dense_eval(rc, t, h, t_out[n_out], ytmp)
-            y_out[n_out, :] = ytmp
-            n_out += 1
+        f_old = f_new
+        n_out = sp.sample(sp.DENSE_DP5, rc, t, h, t_new, t_out, y_out, n_out, ytmp)
         t_last = t
         h_last = h
         t = t_new

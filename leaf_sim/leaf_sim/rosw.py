@@ -110,18 +110,3 @@ def lu_solve(a: np.ndarray, piv: np.ndarray, b: np.ndarray, n: int) -> None:
         for j in range(i + 1, n):
             s -= a[i, j] * b[j]
         b[i] = s / a[i, i]
-
-
-@njit(cache=True)
-def hermite(rc: np.ndarray, told: float, h: float, t: float, out: np.ndarray) -> None:
-    """Cubic Hermite dense output from rc = (y0, y1, f0, f1) over [told, told + h] (third
-    order, as the method)."""
-    s = (t - told) / h
-    s2 = s * s
-    s3 = s2 * s
-    h00 = 2 * s3 - 3 * s2 + 1
-    h10 = s3 - 2 * s2 + s
-    h01 = -2 * s3 + 3 * s2
-    h11 = s3 - s2
-    for i in range(out.size):
-        out[i] = h00 * rc[0, i] + h01 * rc[1, i] + h * (h10 * rc[2, i] + h11 * rc[3, i])

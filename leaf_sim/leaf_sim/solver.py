@@ -107,6 +107,26 @@ def _status(code: int) -> tuple[str, str]:
     return "failed", integ.STATUS_MESSAGES[code]
 
 
+def run_settings(pair: PairParams, t_end_s, rtol, atol, max_step, output_dt_s):
+    """(t_end, rtol, atol, max_step, output times) of a one-shot run, rigid or flexible: the
+    pair's solver settings unless given, each checked against its range."""
+    t_end = check_range("t_end_s", t_end_s, 0.0, 1e6, "s")
+    s = pair.solver
+    rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
+    atol = s.atol if atol is None else check_range("atol", atol, 1e-15, 1e-2)
+    max_step = s.max_step_s if max_step is None else check_range("max_step", max_step, 1e-6, 1.0)
+    dt = (
+        s.output_dt_s
+        if output_dt_s is None
+        else check_range("output_dt_s", output_dt_s, 1e-6, 10.0, "s")
+    )
+    n = int(math.floor(t_end / dt + 1e-9)) + 1
+    t_out = np.arange(n) * dt
+    if t_out[-1] < t_end - 1e-12:
+        t_out = np.append(t_out, t_end)
+    return t_end, rtol, atol, max_step, t_out
+
+
 def simulate(
     pair: PairParams,
     t_end_s: float,
@@ -126,24 +146,13 @@ def simulate(
     [phi_N, phi_A, phi'_N, phi'_A].
     """
     _rigid_only(pair)
-    t_end = check_range("t_end_s", t_end_s, 0.0, 1e6, "s")
-    s = pair.solver
-    rtol = s.rtol if rtol is None else check_range("rtol", rtol, 1e-12, 1e-2)
-    atol = s.atol if atol is None else check_range("atol", atol, 1e-15, 1e-2)
-    max_step = s.max_step_s if max_step is None else check_range("max_step", max_step, 1e-6, 1.0)
-    dt = (
-        s.output_dt_s
-        if output_dt_s is None
-        else check_range("output_dt_s", output_dt_s, 1e-6, 10.0, "s")
+    t_end, rtol, atol, max_step, t_out = run_settings(
+        pair, t_end_s, rtol, atol, max_step, output_dt_s
     )
     series = _as_series(wind)
     p, ts, us, nat, art = assemble.pack(pair, series)
     y = assemble.start_state(pair, p, nat, art) if y0 is None else _check_y0(y0)
     assemble.freeze_wind_direction(p, y)
-    n = int(math.floor(t_end / dt + 1e-9)) + 1
-    t_out = np.arange(n) * dt
-    if t_out[-1] < t_end - 1e-12:
-        t_out = np.append(t_out, t_end)
     y_out = np.full((t_out.size, 4), np.nan)
     ev_t = np.empty(EVENT_BUFFER)
     ev_k = np.empty(EVENT_BUFFER, dtype=np.int64)
