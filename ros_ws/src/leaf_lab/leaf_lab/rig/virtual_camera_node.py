@@ -44,6 +44,7 @@ from leaf_lab.rig.camera_render import (
 from leaf_lab.rig.errors import RigError
 from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
+from leaf_tracking.dds_profile import use_large_frame_profile
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
@@ -339,6 +340,10 @@ class VirtualCamera(Node):
 
 
 def main(args=None) -> None:
+    # the image nodes' Fast DDS profile (16 MB shared-memory segment), as leaf_tracking's
+    # camera_node: with Fast DDS's 512 kB a 300 kB frame is the only one in flight, and the
+    # publishing side paid for that (~30 % of this node's samples in Publisher.publish)
+    use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
     raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(RigError,)))
 
 
