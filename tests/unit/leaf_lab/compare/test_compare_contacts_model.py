@@ -99,3 +99,80 @@ def test_the_prediction_is_leaf_sims_own_teng_output():
     block = PredictedTeng(P()).feed(mod["t"] - T0, mod["gap"])
     ours = teng_prediction(data, CompareConfig())
     assert np.allclose(ours.q, block.charge_c, rtol=0, atol=0.02 * np.ptp(block.charge_c))
+
+
+def _ns_header(t_s, frame):
+    from types import SimpleNamespace as NS
+
+    ns = round(t_s * 1e9)
+    return NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)
+
+
+def _blocks(t_s, charge, frame, n=10):
+    from types import SimpleNamespace as NS
+
+    return [
+        NS(
+            header=_ns_header(t_s[k], frame),
+            quantity="charge",
+            sample_period_s=2e-3,
+            values=charge[k : k + n],
+        )
+        for k in range(0, len(t_s), n)
+    ]
+
+
+def test_the_prediction_is_the_models_own_electrical_output_not_another_sims():
+    """/model/electrical (leaf_sim.electrical's Q(t)) is the prediction when the model sends it,
+    and only the model's: the virtual rig's world sim published its blocks there too (its own
+    reset, another t0), which made the predicted energy ~400x too large. Here a "world" whose
+    run is 0.3 s later interleaves its blocks with the model's, the first before any state."""
+    from types import SimpleNamespace as NS
+
+    from leaf_common.teng import TengParams as P
+    from leaf_lab.compare import ingest
+    from leaf_sim.electrical import PredictedTeng
+
+    ref = _rig(0.6)
+    own = whole_run(ref, CompareConfig())  # the comparison's own TENG on the model's gap
+    mod = ref.model.all()
+    tm = mod["t"] - T0
+    model_q = PredictedTeng(P()).feed(tm, mod["teng_gap"]).charge_c
+    world_q = PredictedTeng(P()).feed(tm, np.roll(mod["teng_gap"], 150)).charge_c
+    data = CompareData()
+    for name in ("measured", "model_events", "electrical_events", "voltage"):
+        setattr(data, name, getattr(ref, name))
+    data.model_event_messages = ref.model_event_messages
+    data.electrical_event_messages = ref.electrical_event_messages
+    n = 10
+    for k, (mb, wb) in enumerate(
+        zip(
+            _blocks(mod["t"], model_q, "leaf_pair", n),
+            _blocks(mod["t"] + 0.3, world_q, "world", n),
+        )
+    ):
+        ingest.add_model_electrical(data, wb)
+        ingest.add_model_electrical(data, mb)
+        for j in range(k * n, min((k + 1) * n, len(tm))):
+            nat = NS(theta_e_rad=mod["theta_n"][j], y_c_m=mod["yc_n"][j])
+            art = NS(theta_e_rad=mod["theta_a"][j], y_c_m=mod["yc_a"][j], phi_rad=mod["phi_a"][j])
+            state = NS(
+                header=_ns_header(mod["t"][j], "leaf_pair"),
+                t_model_s=tm[j],
+                natural=nat,
+                artificial=art,
+                gap_m=mod["gap"][j],
+                in_contact=bool(mod["gap"][j] <= 0),
+            )
+            ingest.add_model_state(data, state)
+    from leaf_lab.compare.episodes import teng_prediction
+
+    pred = teng_prediction(data, CompareConfig())
+    assert np.array_equal(pred.q, model_q)
+    assert data.foreign_electrical_blocks == len(range(0, len(tm), n))
+    run = whole_run(data, CompareConfig())
+    assert run.energy_model_j == pytest.approx(own.energy_model_j, rel=0.05)
+    assert run.charge_per_contact_model_c == pytest.approx(
+        own.charge_per_contact_model_c, rel=0.05
+    )
+    assert run.event_recall == own.event_recall == 1.0

@@ -39,5 +39,10 @@ class CompareData:
     # model samples and events from before it are dropped, the report's time axis starts here
     run_start_s: float = float("nan")
     last_t_model_s: float = float("-inf")
+    # header.frame_id of the model's states: /model/electrical blocks of another frame are
+    # another sim's (the virtual rig's world published there before its remap) and are dropped
+    model_frame: str | None = None
+    electrical_pending: list = field(default_factory=list)  # blocks before the first state
+    foreign_electrical_blocks: int = 0
     # the fallback TENG prediction, extended incrementally (compare/episodes.py teng_prediction)
     teng_cache: dict | None = None

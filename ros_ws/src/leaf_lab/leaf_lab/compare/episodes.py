@@ -32,7 +32,6 @@ from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 
 NAN = float("nan")
-USE_MODEL_ELECTRICAL = False
 SUBSTEPS = 20  # TENG steps per model sample in the fallback prediction (100 us at 500 Hz)
 KINDS = (IMPACT, SEPARATION)
 
@@ -88,12 +87,10 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
     run (NaN-free samples only). Power into the load: (dQ/dt)^2 R per step."""
     mc = data.model_charge.all()
     ok = np.isfinite(mc["q"])
-    # USE_MODEL_ELECTRICAL off: in two rig runs the dQ/dt of the /model/electrical charge blocks
-    # gave energies 400x and 1e10x the electrometer's (block joins; not understood yet), while
-    # the charge per contact agreed with this TENG to 3e-10. Until that is understood the
-    # prediction is this module's own TENG on the model's gap (checked against
-    # leaf_sim.electrical's Q in tests/unit/leaf_lab/compare/test_compare_contacts_model.py).
-    if USE_MODEL_ELECTRICAL and np.count_nonzero(ok) >= 3:
+    # The rig's energies from these blocks were once 400x too high: the world sim published its
+    # own TENG blocks on /model/electrical too (not remapped), so Q(t) jumped between two runs;
+    # ingest now keeps only the blocks in the model states' frame.
+    if np.count_nonzero(ok) >= 3:
         t, q = mc["t"][ok], mc["q"][ok]
         # one sample per stamp: the blocks' stamps (header + i * period) repeat where blocks
         # overlap (seen: 3287 of 13310 in a rig run), and dQ over dt = 0 made the energy 1e15x

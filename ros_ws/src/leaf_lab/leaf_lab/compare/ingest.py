@@ -47,6 +47,11 @@ def add_model_state(data: CompareData, msg) -> None:
         data.model_events.drop_before(data.run_start_s)
         data.model_charge.drop_before(data.run_start_s)
     data.last_t_model_s = msg.t_model_s
+    if data.model_frame is None:
+        data.model_frame = getattr(msg.header, "frame_id", "")
+        pending, data.electrical_pending = data.electrical_pending, []
+        for block in pending:
+            add_model_electrical(data, block)
     gap = msg.gap_m
     teng_gap = 0.0 if msg.in_contact else max(gap, 0.0)
     data.model.append(
@@ -113,8 +118,16 @@ def add_electrical_event(data: CompareData, msg) -> None:
 
 def add_model_electrical(data: CompareData, msg) -> None:
     """leaf_interfaces/SampleBlock on /model/electrical: the model's predicted TENG output; the
-    charge blocks are kept (the predicted charge per contact and energy are read from them)."""
+    charge blocks are kept (the predicted charge per contact and energy are read from them).
+    Only blocks in the frame of the model's states: another sim publishing there (the virtual
+    rig's world did, before its remap) would interleave a second Q(t) with the model's."""
     if msg.quantity != "charge" or not len(msg.values):
+        return
+    if data.model_frame is None:
+        data.electrical_pending.append(msg)  # decided by the first model state
+        return
+    if getattr(msg.header, "frame_id", "") != data.model_frame:
+        data.foreign_electrical_blocks += 1
         return
     q = np.asarray(msg.values, float)
     t = stamp_s(msg.header) + msg.sample_period_s * np.arange(len(q))
