@@ -1,9 +1,12 @@
 """virtual_electrometer: a 6517B SCPI server on 127.0.0.1:<port> whose signal is a TENG driven by
-a gap: /rig/world/state (HybridState.gap_m, 0 while in_contact) by default, or a function
+a gap: the world sim's 'gap' SampleBlocks on /rig/world/electrical (the gap its own TENG sees), or
+before the first of them /rig/world/state (HybridState.gap_m, 0 while in_contact), or a function
 (``gap_source:=flap:freq_hz=5,amp_m=5e-3,cut=0.3``) or a CSV file (``gap_source:=file:gap.csv``).
 
 Publishes the model's truth on ~/truth (ContactEvent, stamps = wall time of the gap crossing,
-charge_c = Q(t+w) - Q(t-w) of the load circuit) and /diagnostics.
+charge_c = Q(t+w) - Q(t-w) of the load circuit) and /diagnostics. Every gap sample is placed at
+its stamp (virtual_signal.StampBase), never at its arrival, and buffered readings wait for it
+(``topic_latency_s``).
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_scope import VirtualScope
 from leaf_electrometer.virtual_signal import SignalThread, StampBase, VirtualSignal
-from leaf_interfaces.msg import ContactEvent, HybridState
+from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock
 
 PARAMS = {
     "port": Param(5025, "TCP port on 127.0.0.1 (0 = any free port, printed at start)", 0, 65535),
@@ -38,11 +41,16 @@ PARAMS = {
         choices=("topic", "flap:*", "file:*"),
     ),
     "gap_topic": Param(topics.RIG_WORLD_STATE, "HybridState topic read when gap_source is topic"),
+    "gap_block_topic": Param(
+        "/rig/world/electrical",
+        "SampleBlock topic whose quantity 'gap' blocks (sim_node) drive the TENG when gap_source "
+        "is topic; once one arrives gap_topic is no longer read ('' = gap_topic only)",
+    ),
     "topic_latency_s": Param(
         1.0,
-        "topic gap source: how long buffered readings wait for late world states "
-        "(beyond it the last gap is held; the driver takes 2 s without readings as a lost "
-        "link) [s]",
+        "topic gap source: buffered readings become final this long after they are taken, so "
+        "world samples up to this late are used at their stamps (later: the last gap held; "
+        "the driver takes 2 s without readings as a lost link) [s]",
         0.0,
         1.8,
     ),
@@ -83,9 +91,18 @@ class VirtualElectrometerNode(Node):
             self._live = LiveGap()
             gap = self._live
             # deep queue: a state lost in a burst would move a contact to the previous sample
-            self.create_subscription(HybridState, p["gap_topic"], self._on_state, qos.DEEP_INPUT)
+            self._state_sub = self.create_subscription(
+                HybridState, p["gap_topic"], self._on_state, qos.DEEP_INPUT
+            )
+            if p["gap_block_topic"]:
+                # the same gap as blocks, 50/s instead of 500 states/s: a starved process
+                # keeps up with these (with the states it fell 4-11 s behind on the loaded rig)
+                self.create_subscription(
+                    SampleBlock, p["gap_block_topic"], self._on_gap_block, qos.DEEP_INPUT
+                )
         else:
             self._live = None
+            self._state_sub = None
             gap = parse_gap_spec(p["gap_source"])
         teng = TengParams(p["area_m2"], p["sigma_c_m2"], p["d0_m"], p["load_ohm"])
         self.signal = VirtualSignal(
@@ -94,7 +111,7 @@ class VirtualElectrometerNode(Node):
             dt_s=p["model_dt_s"],
             window_s=p["truth_window_s"],
             on_truth=self._truth_q.put,
-            max_wait_s=p["topic_latency_s"],
+            settle_s=p["topic_latency_s"] if self._live else 0.0,
         )
         # instrument time 0 expressed in wall time, for the truth stamps
         self._wall0 = time.time() - self.signal.now()
@@ -126,7 +143,24 @@ class VirtualElectrometerNode(Node):
         self.create_timer(0.02, self._publish_truth)
         self.create_timer(1.0, self._diagnostics)
 
+    def _on_gap_block(self, msg: SampleBlock) -> None:
+        if msg.quantity != "gap" or not len(msg.values):
+            return
+        if self._state_sub is not None:  # the blocks are the source from now on
+            self.destroy_subscription(self._state_sub)
+            self._state_sub = None
+            self.get_logger().info(f"gap from the 'gap' blocks on {msg.header.frame_id!r}")
+        t_arrival = self.signal.now()
+        t0 = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
+        dt = msg.sample_period_s
+        for k, gap in enumerate(msg.values):
+            t = t0 + k * dt
+            self.signal.feed(t, max(float(gap), 0.0))
+        self._late_max_s = max(self._late_max_s, t_arrival - t)
+
     def _on_state(self, msg: HybridState) -> None:
+        if self._state_sub is None:
+            return  # a state already taken before the switch to the blocks
         gap = 0.0 if msg.in_contact else max(msg.gap_m, 0.0)
         t_arrival = self.signal.now()
         t = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
@@ -172,7 +206,7 @@ class VirtualElectrometerNode(Node):
             self.get_logger().warn(
                 f"{self.signal.late_samples} world state(s) arrived after their time had been "
                 f"computed (latest {self._late_max_s:.2f} s late; topic_latency_s = "
-                f"{self.signal.max_wait_s:g} s): the contacts near them are off"
+                f"{self.signal.settle_s:g} s): the contacts near them are off"
             )
             self._late_said = self.signal.late_samples
         self._late_max_s = 0.0

@@ -5,14 +5,15 @@ over their NPLC integration window and timer-triggered buffers can be filled aft
 Truth events (gap closing/opening, with the charge step Q(t+w) - Q(t-w), the same definition the
 detector uses) are reported through ``on_truth`` once their window has passed.
 
-A live gap source (states of the world sim, stamped with the world's own time) arrives late and
-in bursts on a busy machine. The signal is never computed beyond the newest state it has (the
-source's ``horizon``) unless a reading forces it: readings are final only up to
-``final_until()`` = min(now - settle_s, horizon), at most ``max_wait_s`` behind now (beyond that
-the world is taken as stopped and its last gap is held, counted in ``held_s``). Computing past
-the horizon would freeze the last gap for the time the states are late, and the states that
-then arrive for that time could no longer change it: on the loaded virtual rig this moved
-contacts by up to 2 s and made the charge per contact anything from 0.07 to 0.9 nC.
+A live gap source (samples of the world sim, stamped with the world's own time) arrives late and
+in bursts on a busy machine. Its samples are placed at their stamps, the signal is never
+computed beyond the newest one unless a reading forces it, and readings become final a constant
+``settle_s`` after they are taken (``final_until()`` = now - settle_s): a sample later than that
+is too late (its gap is held meanwhile, counted in ``held_s`` and ``late_samples``). The delay
+must be constant: the driver's clock map takes the newest visible reading as just taken (up to
+a constant), and a delay that followed the samples' lateness tilted its drift fit by 8 % on the
+rig. Taking arrival times, as before, moved contacts by up to 2 s and made the charge per
+contact anything from 0.07 to 0.9 nC on the loaded rig.
 """
 
 from __future__ import annotations
@@ -52,7 +53,6 @@ class VirtualSignal:
         on_truth: Callable[[TruthEvent], None] | None = None,
         clock: Callable[[], float] = time.monotonic,
         settle_s: float = 0.0,
-        max_wait_s: float = 1.0,
     ) -> None:
         self.gap = gap
         self.params = params or TengParams()
@@ -73,8 +73,7 @@ class VirtualSignal:
         self.t_start = clock()
         # a live gap arrives late (DDS latency, bursts): the background advance stays this far
         # behind now so that late samples still land on their own time
-        self.min_settle_s = settle_s
-        self.max_wait_s = max(max_wait_s, settle_s)
+        self.settle_s = settle_s
         self.held_s = 0.0  # signal time computed beyond the live source's newest sample
         self.late_samples = 0  # live samples that arrived for time already computed
 
@@ -83,21 +82,9 @@ class VirtualSignal:
         return self._clock() - self.t_start
 
     def final_until(self) -> float:
-        """Instrument time up to which readings are final: now - settle_s, and for a live
-        source no later than its newest sample (but at most max_wait_s behind now, so that a
-        stopped world does not stop the instrument)."""
-        now = self.now()
-        t = now - self.min_settle_s
-        horizon = getattr(self.gap, "horizon", None)
-        if horizon is not None:
-            t = max(min(t, horizon()), now - self.max_wait_s)
-        return t
-
-    @property
-    def settle_s(self) -> float:
-        """How far behind now readings are final (virtual_6517b fills its buffer up to
-        now - settle_s): settle_s itself, or longer while the live source's states are late."""
-        return self.now() - self.final_until()
+        """Instrument time up to which readings are final: now - settle_s (a constant delay,
+        whatever the live source's lateness)."""
+        return self.now() - self.settle_s
 
     def feed(self, t_s: float, gap_m: float) -> None:
         """A sample of the live source (LiveGap) at instrument time t_s; counted as late when
@@ -110,7 +97,7 @@ class VirtualSignal:
         """Compute every sample up to time ``t_s`` (default: now - settle_s)."""
         horizon = getattr(self.gap, "horizon", None)
         if t_s is None:
-            t_end = self.now() - self.min_settle_s
+            t_end = self.now() - self.settle_s
             if horizon is not None:  # a live source: wait for its samples (readings force)
                 t_end = min(t_end, horizon())
         else:

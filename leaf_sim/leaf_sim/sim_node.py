@@ -2,7 +2,8 @@
 
 Publishes /model/joint_states (sensor_msgs/JointState), /model/state (HybridState),
 /model/contacts (ContactEvent, with the predicted charge/energy), /model/electrical
-(SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical) and
+(SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical, and the
+gap that drives it, quantity "gap") and
 /diagnostics. `realtime:=true` locks model time to the node
 clock (sim time under use_sim_time); `realtime:=false` runs `duration_s` of model time as fast
 as possible and exits.
@@ -32,7 +33,7 @@ from leaf_sim.electrical import PredictedTeng
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
-from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks
+from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks, stamp
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
@@ -202,6 +203,20 @@ class SimNode(Node):
             block = self.teng.feed(cols["t_s"], gap)
             for msg in sample_blocks(block, t0, frame, self.n_el, 1.0 / self.sim.rate_hz):
                 self.pub_el.publish(msg)
+            # the gap itself (quantity "gap", m): what the rig's virtual 6517B integrates its
+            # TENG from, as one block per tick rather than from 500 states/s (a starved
+            # virtual_electrometer took them seconds late: leaf_electrometer docs)
+            gap_msg = SampleBlock(
+                source="model:teng",
+                quantity="gap",
+                unit="m",
+                sample_period_s=1.0 / self.sim.rate_hz,
+                first_index=self.n_el,
+                values=gap,
+            )
+            gap_msg.header.stamp = stamp(t0, float(cols["t_s"][0]))
+            gap_msg.header.frame_id = frame
+            self.pub_el.publish(gap_msg)
             self.n_el += block.t_s.size
         self._pending += events
         self._flush_events()

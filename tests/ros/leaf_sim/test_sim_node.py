@@ -178,7 +178,9 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     assert all(e.valid and e.load_ohm == 10e6 and e.energy_j > 0 for e in impacts)
     assert all(-0.9e-9 <= e.charge_c < 0 for e in impacts), [e.charge_c for e in impacts]
     quantities = {(b.quantity, b.unit) for b in blocks}
-    assert quantities == {("charge", "C"), ("voltage", "V"), ("current", "A")}
+    # ... and the gap that drives it (the rig's virtual 6517B integrates its TENG from it)
+    assert quantities == {("charge", "C"), ("voltage", "V"), ("current", "A"), ("gap", "m")}
+    assert all(v >= 0 for b in blocks if b.quantity == "gap" for v in b.values)
     assert all(b.sample_period_s == pytest.approx(0.01) for b in blocks)
 
 

@@ -32,13 +32,13 @@ class FakeClock:
         return self.t
 
 
-def _run(delay_of, max_wait_s: float = 1.0):
-    """(truth events, ring readings (t, V)) of an instrument whose world state stamped t
-    arrives at delay_of(t) after t."""
+def _run(delay_of, settle_s: float = 1.0):
+    """(truth events, ring readings {t: V}, signal, {t: when first visible}) of an instrument
+    whose world state stamped t arrives at delay_of(t) after t."""
     clock = FakeClock()
     truth = []
     live = LiveGap()
-    sig = VirtualSignal(live, on_truth=truth.append, clock=clock, max_wait_s=max_wait_s)
+    sig = VirtualSignal(live, on_truth=truth.append, clock=clock, settle_s=settle_s)
     inst = Virtual6517B(sig, noise={"VOLT": 0.0})
     for cmd in (
         ":SYST:ZCH OFF",
@@ -60,6 +60,7 @@ def _run(delay_of, max_wait_s: float = 1.0):
     arrive = stamps + np.array([delay_of(t) for t in stamps])
     base = StampBase(wall0=0.0)
     readings: dict[float, float] = {}
+    seen: dict[float, float] = {}
     k = 0
     for now in np.arange(0.5, T_END + 2.0, 0.01):  # the node's 10 ms signal thread
         clock.t = float(now)
@@ -73,7 +74,8 @@ def _run(delay_of, max_wait_s: float = 1.0):
             items = [i for i in reply.split(",") if i]
             for value, tst in zip(items[::2], items[1::2]):  # READ,TST
                 readings[float(tst.removesuffix("secs"))] = float(value)
-    return truth, readings, sig
+                seen.setdefault(float(tst.removesuffix("secs")), float(now))
+    return truth, readings, sig, seen
 
 
 def _starved(t: float, stall_s: float = 0.2) -> float:
@@ -83,8 +85,8 @@ def _starved(t: float, stall_s: float = 0.2) -> float:
 
 
 def test_late_states_keep_every_contact_at_its_stamp_with_its_charge():
-    on_time, ring_on_time, sig_on_time = _run(lambda t: 0.0)
-    late, ring_late, sig = _run(_starved)  # up to 0.9 s late, topic_latency_s 1 s
+    on_time, ring_on_time, sig_on_time, seen_on_time = _run(lambda t: 0.0)
+    late, ring_late, sig, seen_late = _run(_starved)  # up to 0.9 s late, settle 1 s
     t = np.arange(0.0, T_END, STATE_DT)
     world = [tc for tc, _ in contact_crossings(t, WORLD(t)) if 1.5 < tc < T_END - 0.5]
     for events in (on_time, late):
@@ -103,17 +105,24 @@ def test_late_states_keep_every_contact_at_its_stamp_with_its_charge():
     b = np.array([ring_late[c] for c in common])
     assert np.allclose(a, b, rtol=1e-9, atol=1e-12)
     assert sig.late_samples == 0
+    # ... and become visible a constant delay after they are taken (the driver's clock map
+    # takes the newest visible reading as just taken, up to a constant): within the 0.25 s
+    # between two ring reads, however late the states
+    for seen in (seen_on_time, seen_late):
+        lag = np.array([seen[c] - c for c in common])
+        assert np.ptp(lag) <= 0.25 + 0.011, (lag.min(), lag.max())
+        assert 1.0 <= lag.min() < 1.02
     # later than topic_latency_s: said (held signal, states lost), not hidden
-    _, _, sig = _run(lambda t: _starved(t, stall_s=0.8))
+    _, _, sig, _ = _run(lambda t: _starved(t, stall_s=0.8))
     assert sig.held_s > sig_on_time.held_s + 0.1 and sig.late_samples > 0
 
 
 def test_a_stopped_world_does_not_stop_the_instrument():
-    """After the world's last state the readings go on (the last gap held) once
-    topic_latency_s has passed: the driver would take a silent ring for a lost link."""
+    """After the world's last state the readings go on (the last gap held) topic_latency_s
+    behind now: the driver would take a silent ring for a lost link."""
     clock = FakeClock()
     live = LiveGap()
-    sig = VirtualSignal(live, clock=clock, max_wait_s=0.5)
+    sig = VirtualSignal(live, clock=clock, settle_s=0.5)
     for t in np.arange(0.0, 1.0, STATE_DT):
         live.push(float(t), 1e-3)
     clock.t = 3.0
