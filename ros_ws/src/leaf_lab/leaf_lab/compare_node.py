@@ -47,7 +47,12 @@ from leaf_lab.compare.window import (
 )
 
 # Deep queues: tracking arrives at up to ~900 fps and a window must not lose samples.
-QOS = qos.DEEP_INPUT
+# 60 s of the 500 Hz model: a starved compare_node (seen 4+ s behind on the loaded rig, where
+# the 2 s of qos.DEEP_INPUT lost 79 % of the model states) catches up instead of losing samples,
+# so its windows and whole run are computed from what the recorder has (analyze's input)
+QOS = QoSProfile(depth=30000)
+DRAIN_S = 15.0  # at the stop, the queued messages are taken before the summary, for up to this
+DRAIN_QUIET_S = 0.3  # ... until nothing more arrived for this long
 # /compare/config: latched, so that a recorder (or analyze's reader) that comes later gets it
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CONFIG_TOPIC = "/compare/config"
@@ -132,38 +137,40 @@ class CompareNode(Node):
         self.skipped_ticks = 0  # ticks left out to keep TICK_SHARE
         self._next_tick = -math.inf  # perf_counter time before which a tick is left out
         d = self.data
-        self.create_subscription(
-            HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m), QOS
-        )
-        self.create_subscription(
-            ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m), QOS
-        )
-        self.create_subscription(
-            TrackedLeaves,
-            topics.TRACKING_LEAVES,
-            lambda m: ingest.add_tracked_leaves(d, m, self.cfg),
-            QOS,
-        )
-        self.create_subscription(
-            ContactEvent,
-            topics.ELECTROMETER_EVENTS,
-            lambda m: ingest.add_electrical_event(d, m),
-            QOS,
-        )
-        self.create_subscription(
-            SampleBlock, MODEL_ELECTRICAL, lambda m: ingest.add_model_electrical(d, m), QOS
-        )
-        self.create_subscription(
-            SampleBlock,
-            topics.ELECTROMETER_SAMPLES,
-            lambda m: ingest.add_sample_block(d, m, self.p["electrical_quantity"]),
-            QOS,
-        )
+        self.received = 0  # messages taken (the stop's drain watches it)
+        for cls, topic, take in (
+            (HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m)),
+            (ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m)),
+            (
+                TrackedLeaves,
+                topics.TRACKING_LEAVES,
+                lambda m: ingest.add_tracked_leaves(d, m, self.cfg),
+            ),
+            (
+                ContactEvent,
+                topics.ELECTROMETER_EVENTS,
+                lambda m: ingest.add_electrical_event(d, m),
+            ),
+            (SampleBlock, MODEL_ELECTRICAL, lambda m: ingest.add_model_electrical(d, m)),
+            (
+                SampleBlock,
+                topics.ELECTROMETER_SAMPLES,
+                lambda m: ingest.add_sample_block(d, m, self.p["electrical_quantity"]),
+            ),
+        ):
+            self.create_subscription(cls, topic, self._counted(take), QOS)
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
         self._publish_config()
         self._diag = Diagnostics(self, "leaf_lab")
         self._timer = self.create_timer(1.0 / self.cfg.rate_hz, self._tick)
+
+    def _counted(self, take):
+        def callback(msg) -> None:
+            self.received += 1
+            take(msg)
+
+        return callback
 
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): the comparison and its timer follow."""
@@ -254,9 +261,32 @@ class CompareNode(Node):
             extra={"live": self.live_figures()},
         )
 
+    def _drain(self) -> int:
+        """Take what is still queued (a node behind its inputs holds seconds of them when the
+        stop comes), so that the whole run is computed from every message it was sent."""
+        ex = self.executor
+        if ex is None:
+            return 0
+        self._timer.cancel()  # no window is computed while draining
+        n0 = last = self.received
+        t_end = time.monotonic() + DRAIN_S
+        quiet_since = time.monotonic()
+        while time.monotonic() < t_end and time.monotonic() - quiet_since < DRAIN_QUIET_S:
+            ex.spin_once(timeout_sec=0.05)
+            if self.received != last:
+                quiet_since, last = time.monotonic(), self.received
+        return self.received - n0
+
     def on_shutdown(self) -> None:
         # The summary is written on every stop (a second signal waits for it): it is what the
         # lab keeps from a live run.
+        try:
+            drained = self._drain()
+        except Exception as exc:  # noqa: BLE001 - the summary matters more than the rest
+            print(f"compare_node: queued messages not taken at the stop: {exc}", flush=True)
+            drained = 0
+        if drained:
+            print(f"compare_node: {drained} queued message(s) taken at the stop", flush=True)
         paths = self.write_summary()
         if paths:
             live = self.live_figures()["behind_s"]

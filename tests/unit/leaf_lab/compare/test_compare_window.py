@@ -115,3 +115,28 @@ def test_electrical_events_become_the_match_source():
     assert m.impact_rate_electrical_hz == pytest.approx(4 / 1.5)
     assert m.charge_per_contact_measured_c == pytest.approx(0.5e-9)
     assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == "tracked"
+
+
+def test_window_end_waits_for_the_electrometers_events():
+    """The electrometer node publishes a block's events right after the block, and its
+    detector holds a spike until the baseline after it has arrived: a live window must not end
+    after what the newest block vouches for (live windows lacked events analyze then had),
+    unless the electrometer has stopped."""
+    from types import SimpleNamespace as NS
+
+    from leaf_lab.compare import ingest
+    from leaf_lab.compare.window import ELECTROMETER_STALE_S, EVENT_LOOKAHEAD_S
+
+    data = pair()
+    free = window_end(data, CFG)
+    t_block = T_MEAS[-1] - 1.0
+    ns = round(t_block * 1e9)
+    hdr = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
+    block = NS(header=hdr, quantity="current", sample_period_s=0.002, values=[0.0] * 5)
+    ingest.add_sample_block(data, block, "voltage")  # another quantity still dates the events
+    assert window_end(data, CFG) == pytest.approx(t_block - EVENT_LOOKAHEAD_S - CFG.settle_s)
+    stale = pair()
+    ns = round((T_MEAS[-1] - ELECTROMETER_STALE_S - 1.0) * 1e9)
+    block.header = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
+    ingest.add_sample_block(stale, block, "voltage")
+    assert window_end(stale, CFG) == free

@@ -33,6 +33,10 @@ class CompareData:
     model_charge: Series = field(default_factory=lambda: Series(("q",)))
     # electrometer samples of `electrical_quantity`, with their sample period
     voltage: Series = field(default_factory=lambda: Series(("v", "dt")))
+    # stamp of the first sample of the newest electrometer SampleBlock (any quantity): the
+    # electrometer node publishes a block's events right after the block, so every event
+    # before this stamp (less the detector's look-ahead) has been published
+    electrometer_block_s: float = float("-inf")
     model_event_messages: int = 0  # 0: derive the model's contacts from its gap instead
     electrical_event_messages: int = 0
     # stamp at which the model's current run began (its latest reset: t_model_s restarted);

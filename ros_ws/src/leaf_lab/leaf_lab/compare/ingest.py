@@ -139,7 +139,10 @@ def add_model_electrical(data: CompareData, msg) -> None:
 
 
 def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
-    """leaf_interfaces/SampleBlock of the given quantity (others are ignored)."""
+    """leaf_interfaces/SampleBlock of the given quantity (others are ignored; every block
+    dates how far the electrometer's events are complete, CompareData.electrometer_block_s)."""
+    if len(msg.values):
+        data.electrometer_block_s = max(data.electrometer_block_s, stamp_s(msg.header))
     if msg.quantity != quantity or not len(msg.values):
         return
     v = np.asarray(msg.values, float)

@@ -113,14 +113,29 @@ def _covered(t: np.ndarray, t0: float, t1: float) -> float:
     return float(min(t1, t[-1]) - max(t0, t[0]))
 
 
+# The electrometer's events lag its samples: the detector holds a spike until its baseline
+# segments (3 x its window, <= 75 ms) have arrived; events before the newest block's start less
+# this are complete (compare/data.py electrometer_block_s)
+EVENT_LOOKAHEAD_S = 0.1
+# an electrometer whose newest block is this far behind the other streams has stopped (a lost
+# link): the windows no longer wait for it
+ELECTROMETER_STALE_S = 5.0
+
+
 def window_end(data: CompareData, cfg: CompareConfig) -> float:
     """Newest window end the data allow: the older of the two streams' newest stamps (in
-    measurement time), minus settle_s. NaN before both streams have data."""
+    measurement time), and, while an electrometer publishes, no later than its events are
+    complete, minus settle_s. NaN before both streams have data. Live, a window computed
+    before an input had arrived would differ from analyze's recomputation of it."""
     m0, m1 = data.model.span()
     s0, s1 = data.measured.span()
     if not (math.isfinite(m1) and math.isfinite(s1)):
         return NAN
-    end = min(m1 - cfg.time_offset_s, s1) - cfg.settle_s
+    end = min(m1 - cfg.time_offset_s, s1)
+    e1 = data.electrometer_block_s - EVENT_LOOKAHEAD_S
+    if math.isfinite(e1) and e1 > end - ELECTROMETER_STALE_S:
+        end = min(end, e1)
+    end -= cfg.settle_s
     # a window that ends before both streams have begun holds nothing of one of them (seen
     # when one subscription's queue was taken before the other's on a loaded machine)
     return end if end > max(m0 - cfg.time_offset_s, s0) else NAN
