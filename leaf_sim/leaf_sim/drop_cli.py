@@ -69,11 +69,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--lamina",
         choices=("rigid", "flexible"),
         default="rigid",
-        help="model drop with a rigid (Eq. 1, default) or flexible lamina (leaf_sim.flex_drop; "
-        "without --data only: the fit is Eq. 1's)",
+        help="model drop with a rigid (Eq. 1, default) or flexible lamina (leaf_sim.flex_drop); "
+        "with --data (a tracker tracks.csv or a bag with /tracking/markers) 'flexible' fits the "
+        "lamina's EI and damping ratio with the petiole's Kt and R (leaf_sim.lamina_fit)",
     )
     ap.add_argument(
         "--lamina-segments", type=int, default=3, help="--lamina flexible: hinges (2..12)"
+    )
+    ap.add_argument(
+        "--inertia",
+        choices=("distributed", "point", "leaf"),
+        default=None,
+        help="rigid-lamina drop: the lamina's distributed inertia J_P = int mu x^2 dx (~1.33 m "
+        "l^2, issue 16; the default with --data), Eq. 1's point mass m l^2, or the leaf's own "
+        "(its YAML's inertia_kgm2, else m l^2: the default of a model-only drop, as sim_node "
+        "runs it); the flexible lamina always has J_P",
     )
     ap.add_argument("-o", "--output", default="drop_test_out", help="output folder")
     return ap
@@ -151,8 +161,31 @@ def _read_bag(path: Path, which: str, quantity: str) -> tuple[np.ndarray, np.nda
     return np.array(t), np.array(x)
 
 
+def _theta_e_entry(theta_e) -> dict:
+    return {
+        "phi0_rad": {"value": float(theta_e.phi0_rad), "unit": "rad", "source": "fitted"},
+        "coeffs": {
+            "value": [float(c) for c in theta_e.coeffs],
+            "unit": "rad, -, 1/rad, 1/rad^2",
+            "source": "fitted",
+            "note": "thetaE = sum c_k (phi - phi0)^k",
+        },
+        "range_rad": {
+            "value": [float(c) for c in theta_e.range_rad],
+            "unit": "rad",
+            "source": "fitted",
+        },
+    }
+
+
 def write_params(
-    leaf_yaml_in: str | None, which: str, fit, out: Path, source: str, theta_e
+    leaf_yaml_in: str | None,
+    which: str,
+    fit,
+    out: Path,
+    source: str,
+    theta_e,
+    inertia_kgm2: float | None = None,
 ) -> Path:
     """The leaf's YAML with the identified Kt (table stiffness) and R, sources noted."""
     from importlib.resources import files
@@ -174,20 +207,14 @@ def write_params(
         "note": f"{note}; 1-sigma {fit.damping_std:.3g}",
     }
     # the thetaE(phi) the fit used (from the NMSA), so the file reproduces the fitted motion
-    data["theta_e"] = {
-        "phi0_rad": {"value": float(theta_e.phi0_rad), "unit": "rad", "source": "fitted"},
-        "coeffs": {
-            "value": [float(c) for c in theta_e.coeffs],
-            "unit": "rad, -, 1/rad, 1/rad^2",
-            "source": "fitted",
-            "note": "thetaE = sum c_k (phi - phi0)^k",
-        },
-        "range_rad": {
-            "value": [float(c) for c in theta_e.range_rad],
-            "unit": "rad",
-            "source": "fitted",
-        },
-    }
+    data["theta_e"] = _theta_e_entry(theta_e)
+    if inertia_kgm2 is not None:  # the fitted Kt, R belong to this inertia
+        data["inertia_kgm2"] = {
+            "value": float(inertia_kgm2),
+            "unit": "kg m^2",
+            "source": "inferred",
+            "note": "the lamina's distributed inertia J_P about P (laminate), used by the fit",
+        }
     data["stiffness_source"] = {
         "value": "table",
         "unit": "-",
@@ -233,6 +260,108 @@ def figure(t, measured, model_default, model_fit, quantity: str, path: Path, tit
     plt.close(fig)
 
 
+def _lamina_fit_main(args, leaf, g: float, out: Path) -> int:
+    """--lamina flexible --data: the lamina fit from the base/centre/tip markers."""
+    from leaf_sim import lamina_fit as lf
+
+    p = Path(args.data)
+    if p.is_dir() or p.suffix == ".mcap":
+        t, mk = lf.read_marker_bag(p, args.leaf)
+    else:
+        t, mk = lf.read_marker_csv(p, args.leaf)
+    t0 = t[0] if args.t_start is None else args.t_start
+    keep = t >= t0
+    t, mk = t[keep] - t0, mk[keep]
+    fit = lf.fit_lamina_drop(t, mk, leaf, g=g, segments=args.lamina_segments)
+    output_dir(out)
+    path = write_lamina_params(args.params, args.leaf, fit, out, p.name, leaf.theta_e)
+    best = lf.drop_markers(
+        lf._with(leaf, np.array([fit.values[k] for k in lf.FIT_NAMES])),
+        t,
+        g=g,
+        segments=fit.segments,
+    )
+    start = lf.drop_markers(leaf, t, g=g, segments=fit.segments)
+    figure(
+        t,
+        mk[:, 2, 1],
+        start[:, 2, 1],
+        best[:, 2, 1],
+        "y_c",
+        out / "drop_test.png",
+        f"{args.leaf} lamina tip: fitted EI {fit.values['ei_nm2']:.3g} N m^2 "
+        f"({fit.segments} hinges)",
+    )
+    units = {
+        "ei_nm2": "N m^2",
+        "damping_ratio": "-",
+        "kt_nm_per_rad": "N m/rad",
+        "damping_nms_per_rad": "N m s/rad",
+    }
+    print(
+        f"{args.leaf} leaf lamina drop fit ({t.size} frames, {t[-1]:.2f} s, {fit.segments} hinges)"
+    )
+    for k in lf.FIT_NAMES:
+        flag = "" if fit.identified[k] else "  (not identified: 1-sigma > 50 %; not written)"
+        print(f"  {k:20s} {fit.values[k]:.5g} +- {fit.std[k]:.2g} {units[k]}{flag}")
+    print(f"  marker residual RMS {fit.residual_rms_m * 1e3:.3g} mm")
+    print(f"parameters: {path}  (sim_node: -p {args.leaf}_params_file:={path})")
+    print(f"figure:     {out / 'drop_test.png'} (tip height)")
+    if not fit.success:
+        print(f"drop_test: the fit did not converge: {fit.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def write_lamina_params(
+    leaf_yaml_in: str | None, which: str, fit, out: Path, source: str, theta_e
+):
+    """The leaf's YAML with the lamina's fitted EI and damping ratio and the petiole's Kt and R
+    of the flexible drop (each marked fitted, with its source and 1-sigma)."""
+    from importlib.resources import files
+
+    name = "natural_oleander.yaml" if which == "natural" else "artificial_prototype.yaml"
+    src = Path(leaf_yaml_in) if leaf_yaml_in else files("leaf_sim") / "data" / name
+    data = yaml.safe_load(Path(src).read_text())
+    note = (
+        f"fitted by drop_test --lamina flexible from {source} (flexible drop, "
+        f"{fit.segments} hinges, distributed inertia)"
+    )
+
+    def entry(key, unit):
+        return {
+            "value": float(fit.values[key]),
+            "unit": unit,
+            "source": "fitted",
+            "note": f"{note}; 1-sigma {fit.std[key]:.3g}",
+        }
+
+    lam = data.setdefault("lamina", {})
+    if fit.identified["ei_nm2"]:
+        lam.pop("layers", None)  # the fitted EI replaces the stack's
+        lam["ei_nm2"] = entry("ei_nm2", "N m^2")
+    if fit.identified["damping_ratio"]:
+        lam["damping_ratio"] = entry("damping_ratio", "1")
+    if fit.identified["kt_nm_per_rad"]:
+        data["kt_nm_per_rad"] = entry("kt_nm_per_rad", "N m/rad")
+        data["stiffness_source"] = {
+            "value": "table",
+            "unit": "-",
+            "source": "fitted",
+            "note": "Kt identified from the flexible drop test",
+        }
+        data["theta_e"] = _theta_e_entry(theta_e)  # the thetaE(phi) the fit used
+    if fit.identified["damping_nms_per_rad"]:
+        data["damping_nms_per_rad"] = entry("damping_nms_per_rad", "N m s/rad")
+    path = out / f"{which}_fitted.yaml"
+    write_text(
+        path,
+        f"# {which} leaf parameters identified by drop_test --lamina flexible\n"
+        + yaml.safe_dump(data, sort_keys=False),
+    )
+    return path
+
+
 @cli_errors("drop_test")
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
@@ -242,6 +371,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         pair, leaf = load_leaf(args.leaf, args.params)
         g = pair.gravity_mps2
+        if args.inertia is None:
+            args.inertia = "leaf" if args.data is None else "distributed"
+        if args.lamina == "rigid" and args.inertia == "distributed":
+            from leaf_sim.laminate import with_distributed_inertia
+
+            leaf = with_distributed_inertia(leaf)
+        elif args.lamina == "rigid" and args.inertia == "point":
+            leaf = dataclasses.replace(leaf, inertia_kgm2=None)
         flexible = args.lamina == "flexible"
         if flexible:
             from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
@@ -252,10 +389,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"{MIN_SEGMENTS}..{MAX_SEGMENTS}"
                 )
             if args.data is not None:
-                raise ModelError(
-                    "--lamina flexible with --data: the fit identifies Eq. 1 (rigid lamina); "
-                    "run the flexible model drop without --data"
-                )
+                return _lamina_fit_main(args, leaf, g, out)
         if args.data is None:
             if not 0.05 <= args.duration <= 60:
                 raise ModelError(f"--duration {args.duration}: allowed 0.05..60 s")
@@ -317,7 +451,13 @@ def main(argv: list[str] | None = None) -> int:
     x_fit = identify.simulate_drop(fitted_leaf, t, g=g, quantity=args.quantity) + fit.offset
     x_def = identify.simulate_drop(leaf, t, g=g, quantity=args.quantity) + fit.offset
     yaml_path = write_params(
-        args.params, args.leaf, fit, out, Path(args.data).name, fitted_leaf.theta_e
+        args.params,
+        args.leaf,
+        fit,
+        out,
+        Path(args.data).name,
+        fitted_leaf.theta_e,
+        leaf.inertia_kgm2,
     )
     figure(
         t,
@@ -331,6 +471,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     unit = "m" if args.quantity == "y_c" else "rad"
     print(f"{args.leaf} leaf drop test ({t.size} samples, {t[-1]:.2f} s)")
+    print(f"  inertia          {leaf.jt_kgm2:.4g} kg m^2 ({args.inertia})")
     print(f"  frequency        {fit.frequency_hz:.4f} Hz")
     print(f"  log decrement    {fit.log_decrement:.4f} (damping ratio {fit.damping_ratio:.4f})")
     print(f"  Kt               {fit.kt_nm_per_rad:.5g} +- {fit.kt_std:.2g} N m/rad")

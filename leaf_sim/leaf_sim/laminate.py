@@ -218,8 +218,18 @@ def blade(leaf) -> Blade:
     )
 
 
+def distributed_inertia_kgm2(leaf) -> float:
+    """J_P = int mu x^2 dx of the leaf's blade (lamina length, width, tip, mass); no EI needed."""
+    lam = leaf.lamina
+    width = float(lam.get("width_m", leaf.area_m2 / leaf.lamina_length_m))
+    b = Blade(
+        leaf.lamina_length_m, width, float(lam.get("tip_length_m", 0.0)), leaf.mass_kg, math.nan
+    )
+    return b.inertia_about_base()
+
+
 def with_distributed_inertia(leaf):
     """The leaf with Jt = J_P of its blade's mass distribution instead of Eq. 1's m l^2."""
     import dataclasses
 
-    return dataclasses.replace(leaf, inertia_kgm2=blade(leaf).inertia_about_base())
+    return dataclasses.replace(leaf, inertia_kgm2=distributed_inertia_kgm2(leaf))

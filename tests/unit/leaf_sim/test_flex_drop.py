@@ -44,4 +44,5 @@ def test_drop_test_cli_flexible(tmp_path, capsys):
     assert main(["--lamina", "flexible", "--data", "x.csv", "-o", str(tmp_path)]) == 2
     assert main(["--lamina", "flexible", "--lamina-segments", "1", "-o", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and "rigid lamina" in err[0] and "2..12" in err[1], err
+    # --data with --lamina flexible is the lamina fit (test_lamina_fit.py): a missing file
+    assert len(err) == 2 and "no such file" in err[0] and "2..12" in err[1], err
