@@ -80,6 +80,19 @@ class Stats:
     unmeasured: int = 0  # slots published without a reading (lost, overwritten)
     sampled_s: float = 0.0  # time covered by published slots with a reading
     span_s: float = 0.0  # time covered by published blocks and the gaps between
+    last_end: float | None = None  # host time just after the last published block
+
+    def add_span(self, t0: float, points: int, missing: int, period: float) -> None:
+        """Count a published block and the unsampled time before it (re-arm, reconnect)."""
+        gap = 0.0 if self.last_end is None else max(0.0, t0 - self.last_end)
+        self.span_s += gap + points * period
+        self.sampled_s += (points - missing) * period
+        self.unmeasured += missing
+        self.last_end = t0 + points * period
+
+    def sampled_fraction(self) -> float:
+        return self.sampled_s / self.span_s if self.span_s > 0 else 0.0
+
     identity: str = ""
     recent: deque = field(default_factory=lambda: deque(maxlen=64))  # (wall time, readings)
 
@@ -485,9 +498,7 @@ class Acquisition:
         st.zero_check += n_zero
         st.overflow += over
         st.readings += n_ok + over + n_zero
-        st.unmeasured += lost
-        st.sampled_s += (points - lost) * period
-        st.span_s += points * period
+        st.add_span(t0, points, lost, period)
         now = self.clock()
         st.recent.append((now, points - lost))
         if st.outage_since is not None:
@@ -573,6 +584,7 @@ class Acquisition:
                 f"{self._next_index}: their slots are NaN (flagged)",
             )
         st.zero_check += n_zero
+        st.add_span(t0, points, int(np.sum(flags == FLAG_INTERPOLATED)), period)
         st.recent.append((now, len(readings)))
         if st.outage_since is not None:
             st.link_gap_s = t_init - st.outage_since

@@ -80,6 +80,8 @@ def acquisition_status(acq) -> tuple[str, str, dict]:
         "outage_s": round(outage, 3),
         "outage_total_s": round(st.outage_total_s, 3),
         "events": st.events,
+        "unmeasured": st.unmeasured,
+        "sampled_fraction": round(st.sampled_fraction(), 4),
         "last_error": st.last_error,
     }
     return level, message, values
