@@ -81,7 +81,12 @@ def _tree(pid: int) -> list[psutil.Process]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=30.0, help="seconds of wind (default 30)")
+    ap.add_argument(
+        "--duration",
+        type=float,
+        default=30.0,
+        help="seconds to measure (default 30); the world runs longer",
+    )
     ap.add_argument(
         "--camera-fps",
         type=float,
@@ -123,7 +128,10 @@ def main(argv: list[str] | None = None) -> int:
         "leaf_lab",
         "virtual_wind_test.launch.yaml",
         "world_like_model:=true",
-        f"duration:={float(a.duration)}",
+        # the world's wind lasts past a slow start-up (on a loaded machine the camera's reset
+        # came a minute late and the world's run was over before the first metric); the bench
+        # stops the launch itself after measuring
+        f"duration:={float(a.duration + a.startup_timeout)}",
         f"camera_fps:={float(a.camera_fps)}",
         f"bag:={out / 'bag'}",
         f"report_dir:={out / 'report'}",
