@@ -135,6 +135,11 @@ launch:
     param:
     - {name: resource, value: "TCPIP::127.0.0.1::$(var scpi_port)::SOCKET"}
     - {name: function, value: "$(var function)"}
+    # each reading integrates over its whole 2 ms sample period (0.12 NPLC at the virtual
+    # instrument's 60 Hz line), a boxcar before the sampling: at 0.01 NPLC the 0.17 ms aperture
+    # caught the ~1 ms contact spike at one phase of the 2 ms grid, the same for every contact
+    # of the periodic gust, and the charge per contact came out -8 ... +13 % by that phase
+    - {name: nplc, value: 0.12}
 
 # Model vs measurement, and everything into the bag.
 - node:

@@ -176,3 +176,34 @@ def test_the_prediction_is_the_models_own_electrical_output_not_another_sims():
         own.charge_per_contact_model_c, rel=0.05
     )
     assert run.event_recall == own.event_recall == 1.0
+
+
+def test_short_readings_alias_the_charge_per_contact_by_their_phase():
+    """Why the virtual rig reads with an aperture of the whole sample period (launch: nplc
+    0.12 at 2 ms): a 0.17 ms reading every 2 ms samples the ~1 ms spike of a contact at one
+    phase, and the periodic gust puts every contact at the same phase, so the detector's charge
+    per contact is off by that phase; integrating over the whole period it is not."""
+    res = simulate(
+        load_pair().replace({"wind.speed_mps": 6.0, "mu": 0.6, "kappa": 1.0}),
+        4.0,
+        output_dt_s=2e-3,
+    )
+    dt, n = 20e-6, 100
+    tf = np.arange(0.0, res.t_s[-1], dt)
+    g = np.maximum(res.gap_m, 0.0)
+    gf = np.where(np.interp(tf, res.t_s, res.gap_m) <= 0, 0.0, np.interp(tf, res.t_s, g))
+    _, _, v = TengCircuit(TengParams(), dt).step(gf)
+
+    def charge(aperture: int, phase: int) -> float:
+        starts = np.arange(phase, len(v) - n, n)
+        volts = np.array([v[s + n - aperture : s + n].mean() for s in starts])
+        det = EventDetector("voltage", n * dt, load_ohm=10e6)
+        events = det.process(volts, float(tf[starts[0] + n - 1]))
+        q = [abs(e.charge_c) for e in events if e.kind == "impact" and abs(e.charge_c) > 1e-10]
+        return float(np.mean(q))
+
+    phases = range(0, n, 20)
+    short = [charge(9, p) for p in phases]  # 0.01 NPLC at 60 Hz: 0.17 ms of each 2 ms
+    whole = [charge(n, p) for p in phases]
+    assert np.ptp(short) / np.mean(short) > 0.15
+    assert np.ptp(whole) / np.mean(whole) < 0.03
