@@ -140,6 +140,7 @@ def flexible_bench(t_end: float = 10.0) -> dict:
     def f(t, y):
         return fx.rhs(t, y, m.p, m.ch, m.fp, m.ts, m.us)
 
+    f(0.0, y0)  # load (or compile) the RHS kernel before the clock starts
     c0, w0 = time.process_time(), time.perf_counter()
     ref = solve_ivp(f, (0.0, t_end), y0, method="Radau", rtol=1e-6, atol=1e-9, t_eval=res.t_s)
     ref_cpu, ref_wall = time.process_time() - c0, time.perf_counter() - w0
