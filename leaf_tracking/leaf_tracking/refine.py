@@ -34,6 +34,34 @@ def _excluded(j, i, rx, ry, comp_x, comp_y, excl_x, excl_y, excl_r2):
     return False
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _contested(rx, ry, cx, cy, rad, comp_x, comp_y, excl_x, excl_y, excl_r2):
+    """Whether _excluded(j, i, rx, ry, ...) can be true for any pixel within rad of (cx, cy):
+    a competitor farther than 2 (|c - r| + rad) from the reference, or an exclusion disk
+    farther than rad + its radius from (cx, cy), claims none of them (1 px margin). Usually
+    none can, and the per-pixel test (most of the profile fit's time) is skipped."""
+    reach = math.hypot(cx - rx, cy - ry) + rad + 1.0
+    for c in range(comp_x.shape[0]):
+        if math.hypot(comp_x[c] - rx, comp_y[c] - ry) <= 2.0 * reach:
+            return True
+    for e in range(excl_x.shape[0]):
+        if math.hypot(excl_x[e] - cx, excl_y[e] - cy) <= rad + 1.0 + math.sqrt(excl_r2[e]):
+            return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _span(c, dy, r2, lo, hi):
+    """Columns lo..hi of a row at dy from a disc of squared radius r2 centred at column c that
+    may lie inside it (a superset by up to a pixel: callers keep their exact test). Looping over
+    the disc's bounding square visited 1.3-16x the pixels used (the inner-contrast disc)."""
+    rest = r2 - dy * dy
+    if rest < 0.0:
+        return lo, lo - 1
+    half = math.sqrt(rest)
+    return max(int(math.floor(c - half)), lo), min(int(math.ceil(c + half)), hi)
+
+
 @numba.njit(cache=True, nogil=True)
 def refine_markers(
     img,
@@ -122,9 +150,10 @@ def refine_markers(
         bj = -1
         # markers are >= 2 px wide: a 2-px stride still lands on the blob, the centroid refines
         stride = 2 if rm >= 5.0 else 1
+        chk = _contested(cx, cy, cx, cy, 1.415 * s + 1.0, c_x, c_y, e_x, e_y, e_r)
         for i in range(y0, y1 + 1, stride):
             for j in range(x0, x1 + 1, stride):
-                if _excluded(j, i, cx, cy, c_x, c_y, e_x, e_y, e_r):
+                if chk and _excluded(j, i, cx, cy, c_x, c_y, e_x, e_y, e_r):
                     continue
                 acc = 0.0
                 for di in range(-1, 2):
@@ -155,14 +184,26 @@ def refine_markers(
             sec_n[q] = 0.0
         nd = 0
         nb = 0
+        chk = _contested(bj, bi, bj, bi, r_out, c_x, c_y, e_x, e_y, e_r)
         for i in range(max(bi - ri, 0), min(bi + ri + 1, h)):
-            for j in range(max(bj - ri, 0), min(bj + ri + 1, w)):
+            di = i - bi
+            ja, jb = _span(bj, di, r_out2, max(bj - ri, 0), min(bj + ri, w - 1))
+            # the inner disc's chord (|dj| <= skip) holds no ring pixel
+            rest = r_in2 - di * di
+            skip = int(math.sqrt(rest)) - 1 if rest >= 1.0 else -1
+            if skip >= 0:
+                n_left = max(min(jb, bj - skip - 1) - ja + 1, 0)
+                right0 = max(ja, bj + skip + 1)
+            else:
+                n_left = max(jb - ja + 1, 0)
+                right0 = jb + 1
+            for u in range(n_left + max(jb - right0 + 1, 0)):
+                j = ja + u if u < n_left else right0 + u - n_left
                 dj = j - bj
-                di = i - bi
                 d2 = dj * dj + di * di
                 if d2 <= r_in2 or d2 > r_out2:
                     continue
-                if _excluded(j, i, bj, bi, c_x, c_y, e_x, e_y, e_r):
+                if chk and _excluded(j, i, bj, bi, c_x, c_y, e_x, e_y, e_r):
                     continue
                 v = sg * img[i, j]
                 q = (4 if di < 0 else 0) + (2 if dj < 0 else 0) + (1 if abs(dj) > abs(di) else 0)
@@ -215,14 +256,16 @@ def refine_markers(
             area = 0.0
             ci = int(round(ey))
             cj = int(round(ex))
+            chk = _contested(ex, ey, ex, ey, rm, c_x, c_y, e_x, e_y, e_r)
             for i in range(max(ci - ri, 0), min(ci + ri + 1, h)):
-                for j in range(max(cj - ri, 0), min(cj + ri + 1, w)):
+                ja, jb = _span(ex, i - ey, r_in2, max(cj - ri, 0), min(cj + ri, w - 1))
+                for j in range(ja, jb + 1):
                     if (j - ex) ** 2 + (i - ey) ** 2 > r_in2:
                         continue
                     wv = sg * img[i, j] - t
                     if wv <= 0.0:
                         continue
-                    if _excluded(j, i, ex, ey, c_x, c_y, e_x, e_y, e_r):
+                    if chk and _excluded(j, i, ex, ey, c_x, c_y, e_x, e_y, e_r):
                         continue
                     m00 += wv
                     m10 += wv * j
@@ -267,7 +310,8 @@ def refine_markers(
         si = 0.0
         ni = 0
         for i in range(max(int(ey) - ri, 0), min(int(ey) + ri + 2, h)):
-            for j in range(max(int(ex) - ri, 0), min(int(ex) + ri + 2, w)):
+            ja, jb = _span(ex, i - ey, rc2, max(int(ex) - ri, 0), min(int(ex) + ri + 1, w - 1))
+            for j in range(ja, jb + 1):
                 if (j - ex) ** 2 + (i - ey) ** 2 <= rc2:
                     si += sg * img[i, j]
                     ni += 1
@@ -316,8 +360,8 @@ def _solve4(m, b):
 @numba.njit(cache=True, nogil=True)
 def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y, e_r, m, b):
     """Gauss-Newton on (cx, cy, A, B) of sg*img = B + A E(d^2) over the pixels within d2max
-    (tables over d^2, linear interpolation: no erfc/exp per pixel). 2 iterations from the
-    centroid are enough (it starts < 0.5 px off; a third moved the RMS by < 0.005 px).
+    (tables over d^2, linear interpolation: no erfc/exp per pixel). At most 2 iterations from
+    the centroid (it starts < 0.5 px off; a third moved the RMS by < 0.005 px).
     m (4x4), b (4): the caller's workspace (no allocation per marker)."""
     h, w = img.shape
     nb = tab.shape[0] - 1
@@ -334,14 +378,16 @@ def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y,
         j0 = max(int(math.floor(cx - rr)), 0)
         j1 = min(int(math.ceil(cx + rr)), w - 1)
         npx = 0
+        chk = _contested(ocx, ocy, cx, cy, rr, c_x, c_y, e_x, e_y, e_r)
         for i in range(i0, i1 + 1):
             dy = i - cy
-            for j in range(j0, j1 + 1):
+            ja, jb = _span(cx, dy, d2max, j0, j1)
+            for j in range(ja, jb + 1):
                 dx = j - cx
                 d2 = dx * dx + dy * dy
                 if d2 >= d2max:
                     continue
-                if _excluded(j, i, ocx, ocy, c_x, c_y, e_x, e_y, e_r):
+                if chk and _excluded(j, i, ocx, ocy, c_x, c_y, e_x, e_y, e_r):
                     continue
                 u = d2 * inv
                 t = int(u)
@@ -381,6 +427,10 @@ def _fit_profile(img, cx, cy, sg, amp, bg, tab, dtab, d2max, c_x, c_y, e_x, e_y,
         bg += b[3]
         if amp <= 0.0:
             return ocx, ocy
-        if b[0] * b[0] + b[1] * b[1] < 1e-6:
+        # after a step under 0.05 px the next one moves the centre by ~0.001 px (Gauss-Newton
+        # converges quadratically here): the second iteration only where the centroid was off
+        # (low contrast/noise). RMS unchanged to 1e-5 px on bench/tracking.py's four scenes;
+        # half the fit's cost on clean frames.
+        if b[0] * b[0] + b[1] * b[1] < 2.5e-3:
             break
     return cx, cy
