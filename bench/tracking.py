@@ -309,30 +309,13 @@ def end_to_end(frames, truth, names, tmp: Path, fourcc: str, n: int, radius: flo
     return n / dt, n / dt / 900.0, float(np.sqrt((err**2).mean()))
 
 
-def machine_line() -> str:
-    """CPU, cores and load: rates from two sessions compare only with these stated."""
-    import llvmlite.binding as llvm
-
-    model = "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    feats = llvm.get_host_cpu_features()
-    simd = "avx512f" if feats.get("avx512f") else "avx2" if feats.get("avx2") else "sse"
-    return (
-        f"machine: {model}, {os.cpu_count()} cores, LLVM cpu {llvm.get_host_cpu_name()} "
-        f"({simd}), load average {os.getloadavg()[0]:.1f}"
-    )
-
-
 def kernel_cache() -> str:
     """Whether the numba kernels came from the on-disk cache (a miss: compiled in this run,
     e.g. after a source change or on another CPU) and how many signatures each has (more than
-    one per frame type would mean a recompilation per call site)."""
+    one per frame type would mean a recompilation per call site), and the CPU LLVM compiled
+    them for (numba's cache is per CPU model and features)."""
+    import llvmlite.binding as llvm
+
     from leaf_tracking import frame_kernels, refine
 
     parts = []
@@ -347,13 +330,12 @@ def kernel_cache() -> str:
             f"{name} {len(f.signatures)} sig, {sum(st.cache_hits.values())} cached / "
             f"{sum(st.cache_misses.values())} compiled"
         )
-    return "numba kernels: " + "; ".join(parts)
+    return f"numba kernels (LLVM cpu {llvm.get_host_cpu_name()}): " + "; ".join(parts)
 
 
 def main() -> int:
     cv2.setNumThreads(1)
     proc = psutil.Process(os.getpid())
-    print(machine_line())
     f640, t640, names = scene_frames((480, 640), (150.0, 240.0), 200.0, 1)
     f1280, t1280, _ = scene_frames((1024, 1280), (300.0, 512.0), 500.0, 2)
     run_tracker(f640, t640, names, 50)  # numba kernels loaded/compiled outside the timing
@@ -432,7 +414,7 @@ def main() -> int:
             "at 250 fps"
         )
     rms = max(t640r[2], t1280r[2], rms_long)
-    print(machine_line().replace("machine:", "machine at the end:"))
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
     print(
         f"BENCH tracking fps_640={t640r[0]:.0f} fps_1280={t1280r[0]:.0f} "
         f"decode_fps={dec['raw_avi']:.0f} decode_mjpg_fps={dec['mjpg_avi']:.0f} "

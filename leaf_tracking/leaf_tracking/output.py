@@ -61,21 +61,26 @@ class CsvWriter:
 
     def write(self, r: FrameResult) -> None:
         t = _f(r.t_s, 6)
-        for i, name in enumerate(r.names):
-            self._t.writerow(
-                (
-                    r.frame_index,
-                    t,
-                    name,
-                    f"{r.x_px[i]:.3f}",
-                    f"{r.y_px[i]:.3f}",
-                    int(r.valid[i]),
-                    _f(r.x_mm[i], 4),
-                    _f(r.y_mm[i], 4),
-                    f"{r.quality[i]:.3f}",
-                    r.dropped_before,
-                )
+        # Python floats, not numpy scalars: formatting a numpy scalar costs ~3x a float's, and
+        # this loop was ~40 % of `track`'s time on a raw 1280x1024 recording
+        xs, ys, qs = r.x_px.tolist(), r.y_px.tolist(), r.quality.tolist()
+        xmm, ymm, valid = r.x_mm.tolist(), r.y_mm.tolist(), r.valid.tolist()
+        frame, dropped = r.frame_index, r.dropped_before
+        self._t.writerows(
+            (
+                frame,
+                t,
+                name,
+                f"{xs[i]:.3f}",
+                f"{ys[i]:.3f}",
+                int(valid[i]),
+                _f(xmm[i], 4),
+                _f(ymm[i], 4),
+                f"{qs[i]:.3f}",
+                dropped,
             )
+            for i, name in enumerate(r.names)
+        )
         if self._l:
             row: list[object] = [r.frame_index, t, r.dropped_before]
             for leaf in LEAVES:
