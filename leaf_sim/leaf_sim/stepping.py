@@ -7,6 +7,11 @@ after an accepted step -- which contact flags changed, where (bisection on the s
 output), and the samples inside the step -- is this module's, for both. The model is chosen by
 a kind switch rather than a function argument: numba does not cache a kernel that takes another
 kernel as an argument, and the flexible kernels take minutes to compile on a loaded machine.
+
+numba's on-disk cache of a kernel is keyed on its own file only: this module inlines
+leaf_sim.flexible.contact_flags and leaf_sim.dynamics.penetration, as flex_integrator inlines
+flexible.evaluate and integrator inlines dynamics.evaluate -- after a change there, touch this
+file and the integrators (or empty __pycache__) so that they recompile.
 """
 
 from __future__ import annotations
