@@ -65,6 +65,12 @@ def test_lamina_fit_recovers_ei_and_petiole_from_a_finer_noisier_drop(tmp_path, 
     zeta = y["lamina"].get("damping_ratio", {}).get("value")
     assert zeta is not None and 0.5 <= zeta / 0.08 <= 1.5  # biased by the hinge count
     assert (out / "drop_test.png").exists()
+    # the file is a leaf YAML the model loads (ranges checked), with the fitted lamina
+    from leaf_sim.laminate import lamina_ei
+    from leaf_sim.params import load_pair
+
+    got = load_pair(natural_yaml=out / "natural_fitted.yaml").natural
+    assert lamina_ei(got) == ei["value"] and got.kt_nm_per_rad == y["kt_nm_per_rad"]["value"]
 
 
 def test_a_csv_without_markers_is_one_clear_line(tmp_path, capsys):
