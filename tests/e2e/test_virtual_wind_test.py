@@ -250,26 +250,33 @@ def test_equal_parameters_agree(equal):
     assert run["energy_model_j"] > 0 and run["energy_measured_j"] > 0, run
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "issue 14 target not reached on the live rig: equal world, mu = 0.6 at 6 m/s, quiet "
-        "machine gave event precision 0.29 (loaded runs P 0.79 / R 0.85, charge 0.765 vs "
-        "0.593 nC); offline "
-        "on the model's run and the electrometer detector the same comparison gives P = R = 1, "
-        "charge within 2.4 %, score 0.993 (tests/unit/leaf_lab). The rig's electrical chain "
-        "(virtual 6517B timing, measured charge per contact 0.2-0.9 nC) is the open part."
-    ),
-)
 def test_equal_world_contacts_meet_the_target(equal):
     """The issue's target: the contacts are the same contacts (event precision and recall
-    >= 0.95, impact rate within 5 %, charge per contact within 5 %, agreement score >= 0.95)."""
+    >= 0.95, impact rate within 5 %, charge per contact within 5 %). Measured after the rig's
+    electrical chain was fixed (docs/compare.md): P = R = 1.0, rates within 0.3 %, charge
+    +2.4 / +2.5 % in two runs (load 4-9 and 3-8); +7 % before the whole-period aperture."""
     run = equal["summary"]["whole_run"]
     assert run["event_precision"] >= 0.95 and run["event_recall"] >= 0.95, run
     rate_m, rate_e = run["impact_rate_model_hz"], run["impact_rate_electrical_hz"]
     assert abs(rate_e - rate_m) <= 0.05 * rate_m, (rate_m, rate_e)
     q_m, q_e = run["charge_per_contact_model_c"], run["charge_per_contact_measured_c"]
     assert abs(q_e - q_m) <= 0.05 * q_m, (q_m, q_e)
+    e_m, e_e = run["energy_model_j"], run["energy_measured_j"]
+    assert abs(e_e - e_m) <= 0.1 * e_m, (e_m, e_e)
+
+
+@pytest.mark.xfail(
+    strict=False,
+    reason=(
+        "issue 14 target reached only when the tracking is: the contact terms are 1.0/1.0/0.94 "
+        "(test above), but on the loaded machine the tracker's deflection/angle terms vary "
+        "(score 0.987 with RMS y_c 0.33 mm, 0.945 with 0.47 mm, 0.759 with 4.6 mm in three "
+        "runs; docs/compare.md)"
+    ),
+)
+def test_equal_world_agreement_score_meets_the_target(equal):
+    """The issue's target for the whole comparison: agreement score >= 0.95."""
+    run = equal["summary"]["whole_run"]
     assert run["agreement_score"] >= 0.95, run
 
 
@@ -337,10 +344,10 @@ EXACT = (
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "issue 14 item open: with the contact episodes, 4-6 of ~27 recorded windows differ "
-        "between the live node and analyze in the electrical/event metrics (electrometer "
-        "events that reached "
-        "the recorder but not the live node in time), so the whole run is not bit-exact"
+        "passed in 3 of 3 e2e runs after issue 14's fixes (load 3-17: every window and the "
+        "whole run within 1e-9); fails when the recorder loses messages under load, so that the "
+        "bag holds less than the live node took (rig run at load 28: /model/state 1135 missing "
+        "by sequence, 27 of 27 windows equal, whole run not; docs/compare.md)"
     ),
 )
 def test_analyze_reproduces_the_live_metrics(equal, out):
@@ -406,8 +413,9 @@ def _assert_close(live: dict, other: dict, tol: dict) -> None:
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "open: the replayed run's measured samples differ from the live run's by up to 4 % "
-        "(852 vs 888 on a quiet machine) since the rig's start-up re-arms the world"
+        "passed in 3 of 3 e2e runs after issue 14's fixes (the live node no longer loses "
+        "samples: 30 000-deep queue, drained at the stop); before, 852 vs 888 measured samples; "
+        "kept until it is shown on a loaded machine that DDS and the recorder lose nothing"
     ),
 )
 def test_replay_reproduces_the_live_metrics(equal, env, out):
