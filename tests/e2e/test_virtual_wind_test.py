@@ -254,7 +254,7 @@ def test_equal_world_contacts_meet_the_target(equal):
     """The issue's target: the contacts are the same contacts (event precision and recall
     >= 0.95, impact rate within 5 %, charge per contact within 5 %). Measured after the rig's
     electrical chain was fixed (docs/compare.md): P = R = 1.0, rates within 0.3 %, charge
-    +2.4 / +2.5 % in two runs (load 4-9 and 3-8); +7 % before the whole-period aperture."""
+    +2.4 / +2.5 / +3.4 % in three runs (load 3-9); +7 % before the whole-period aperture."""
     run = equal["summary"]["whole_run"]
     assert run["event_precision"] >= 0.95 and run["event_recall"] >= 0.95, run
     rate_m, rate_e = run["impact_rate_model_hz"], run["impact_rate_electrical_hz"]
@@ -270,8 +270,8 @@ def test_equal_world_contacts_meet_the_target(equal):
     reason=(
         "issue 14 target reached only when the tracking is: the contact terms are 1.0/1.0/0.94 "
         "(test above), but on the loaded machine the tracker's deflection/angle terms vary "
-        "(score 0.987 with RMS y_c 0.33 mm, 0.945 with 0.47 mm, 0.759 with 4.6 mm in three "
-        "runs; docs/compare.md)"
+        "(score 0.987 with RMS y_c 0.33 mm, 0.945 with 0.47 mm, 0.884 with 1.7 mm, 0.759 with "
+        "4.6 mm in four runs; docs/compare.md)"
     ),
 )
 def test_equal_world_agreement_score_meets_the_target(equal):
@@ -344,7 +344,7 @@ EXACT = (
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "passed in 3 of 3 e2e runs after issue 14's fixes (load 3-17: every window and the "
+        "passed in 4 of 4 e2e runs after issue 14's fixes (load 3-17: every window and the "
         "whole run within 1e-9); fails when the recorder loses messages under load, so that the "
         "bag holds less than the live node took (rig run at load 28: /model/state 1135 missing "
         "by sequence, 27 of 27 windows equal, whole run not; docs/compare.md)"
@@ -413,7 +413,7 @@ def _assert_close(live: dict, other: dict, tol: dict) -> None:
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "passed in 3 of 3 e2e runs after issue 14's fixes (the live node no longer loses "
+        "passed in 4 of 4 e2e runs after issue 14's fixes (the live node no longer loses "
         "samples: 30 000-deep queue, drained at the stop); before, 852 vs 888 measured samples; "
         "kept until it is shown on a loaded machine that DDS and the recorder lose nothing"
     ),
