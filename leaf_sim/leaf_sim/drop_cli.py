@@ -260,13 +260,38 @@ def figure(t, measured, model_default, model_fit, quantity: str, path: Path, tit
     plt.close(fig)
 
 
+def _read_marker_bag(path: str | Path, leaf_name: str) -> tuple[np.ndarray, np.ndarray]:
+    """As lamina_fit.read_marker_csv, from a bag's /tracking/markers (TrackedMarkers)."""
+    from rclpy.serialization import deserialize_message
+
+    from leaf_bag.reader import BagReader
+    from leaf_interfaces.msg import TrackedMarkers
+    from leaf_sim.lamina_fit import MARKERS
+
+    names = {f"{leaf_name}_{m}": i for i, m in enumerate(MARKERS)}
+    ts, rows = [], []
+    for m in BagReader(Path(path)).messages(topics=["/tracking/markers"]):
+        msg = deserialize_message(m.data, TrackedMarkers)
+        cell = np.full((3, 2), np.nan)
+        for mk in msg.markers:
+            i = names.get(mk.name)
+            if i is not None and mk.valid and math.isfinite(mk.x_mm) and math.isfinite(mk.y_mm):
+                cell[i] = (mk.x_mm * 1e-3, mk.y_mm * 1e-3)
+        ts.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        rows.append(cell)
+    if not ts:
+        raise ModelError(f"{path}: no /tracking/markers messages")
+    order = np.argsort(ts)
+    return np.asarray(ts)[order], np.stack(rows)[order]
+
+
 def _lamina_fit_main(args, leaf, g: float, out: Path) -> int:
     """--lamina flexible --data: the lamina fit from the base/centre/tip markers."""
     from leaf_sim import lamina_fit as lf
 
     p = Path(args.data)
     if p.is_dir() or p.suffix == ".mcap":
-        t, mk = lf.read_marker_bag(p, args.leaf)
+        t, mk = _read_marker_bag(p, args.leaf)
     else:
         t, mk = lf.read_marker_csv(p, args.leaf)
     t0 = t[0] if args.t_start is None else args.t_start

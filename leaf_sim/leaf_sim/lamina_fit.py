@@ -208,27 +208,3 @@ def read_marker_csv(path: str | Path, leaf_name: str) -> tuple[np.ndarray, np.nd
         raise ModelError(f"--data {path}: no rows of markers {sorted(names)}")
     ts = np.array(sorted(rows))
     return ts, np.stack([rows[t] for t in ts])
-
-
-def read_marker_bag(path: str | Path, leaf_name: str) -> tuple[np.ndarray, np.ndarray]:
-    """As read_marker_csv from a bag's /tracking/markers (leaf_interfaces/TrackedMarkers)."""
-    from rclpy.serialization import deserialize_message
-
-    from leaf_bag.reader import BagReader
-    from leaf_interfaces.msg import TrackedMarkers
-
-    names = {f"{leaf_name}_{m}": i for i, m in enumerate(MARKERS)}
-    ts, rows = [], []
-    for m in BagReader(Path(path)).messages(topics=["/tracking/markers"]):
-        msg = deserialize_message(m.data, TrackedMarkers)
-        cell = np.full((3, 2), np.nan)
-        for mk in msg.markers:
-            i = names.get(mk.name)
-            if i is not None and mk.valid and math.isfinite(mk.x_mm) and math.isfinite(mk.y_mm):
-                cell[i] = (mk.x_mm * 1e-3, mk.y_mm * 1e-3)
-        ts.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-        rows.append(cell)
-    if not ts:
-        raise ModelError(f"{path}: no /tracking/markers messages")
-    order = np.argsort(ts)
-    return np.asarray(ts)[order], np.stack(rows)[order]

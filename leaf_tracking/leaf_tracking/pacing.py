@@ -9,7 +9,9 @@ frames' own stamps) and the cost of tracking one frame (wall time, so a busy mac
 
     keep = min(1, headroom * period / cost)
 
-and a frame is tracked when an accumulator that every frame adds `keep` to reaches 1
+where the cost is the median of the last few tracked frames (a first call, a re-acquisition
+after a gap or one preemption is an outlier that must not stop the tracking of the frames after
+it), and a frame is tracked when an accumulator that every frame adds `keep` to reaches 1
 (Bresenham's rule): at a keep ratio r the skipped frames come in runs of at most ceil(1/r) - 1,
 spread evenly, and the newest frames are the ones tracked instead of a backlog. headroom < 1
 leaves the spare capacity that drains a queue built up in a stall. No rclpy, no clock: the node
@@ -19,19 +21,24 @@ passes the stamps and the measured costs, so the rule is tested in simulated tim
 from __future__ import annotations
 
 import math
+import statistics
+from collections import deque
 
 from .errors import TrackingError
 
 
 class FramePacer:
-    def __init__(self, headroom: float = 0.8, smoothing: float = 0.1) -> None:
+    def __init__(
+        self, headroom: float = 0.8, smoothing: float = 0.1, cost_window: int = 15
+    ) -> None:
         if not 0.0 < headroom <= 1.0:
             raise TrackingError(f"pacer headroom={headroom}: must be in (0, 1]")
         if not 0.0 < smoothing <= 1.0:
             raise TrackingError(f"pacer smoothing={smoothing}: must be in (0, 1]")
         self.headroom, self.smoothing = headroom, smoothing
         self.period_s = math.nan  # smoothed stamp difference of consecutive frames
-        self.cost_s = math.nan  # smoothed wall time of tracking one frame
+        self.cost_s = math.nan  # median wall time of tracking one frame, last cost_window frames
+        self._costs: deque[float] = deque(maxlen=cost_window)
         self.keep = 1.0
         self._acc = 0.0
         self._last_t: float | None = None
@@ -50,7 +57,8 @@ class FramePacer:
             self.period_s = self._smooth(self.period_s, t_s - self._last_t)
         if self._last_t is None or t_s > self._last_t:
             self._last_t = t_s
-        if math.isfinite(self.period_s) and math.isfinite(self.cost_s) and self.cost_s > 0:
+        # Until three frames are timed a median cannot outvote one slow first frame: track all.
+        if len(self._costs) >= 3 and math.isfinite(self.period_s) and self.cost_s > 0:
             self.keep = min(1.0, self.headroom * self.period_s / self.cost_s)
         else:
             self.keep = 1.0
@@ -67,4 +75,5 @@ class FramePacer:
     def tracked(self, cost_s: float) -> None:
         """The frame offer() kept took cost_s [s] of wall time to track and publish."""
         if math.isfinite(cost_s) and cost_s >= 0:
-            self.cost_s = self._smooth(self.cost_s, cost_s)
+            self._costs.append(cost_s)
+            self.cost_s = statistics.median(self._costs)

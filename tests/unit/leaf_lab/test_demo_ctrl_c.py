@@ -61,6 +61,10 @@ def test_ctrl_c_stops_the_launch_and_prints_what_was_written(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A terminal's foreground job has SIGINT at its default; a runner that started this test
+        # in the background (`cmd &` without job control) passes SIGINT ignored, and Python keeps
+        # an ignored SIGINT ignored, so the demo would never see the Ctrl-C this test sends.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60
     while not (out / "t.started").exists():

@@ -91,3 +91,19 @@ def test_a_fast_tracker_keeps_every_frame():
 def test_bad_settings_are_refused(kw):
     with pytest.raises(TrackingError, match="must be in"):
         FramePacer(**kw)
+
+
+def test_one_slow_first_frame_does_not_stop_the_frames_after_it():
+    """A first call (kernels loading) or a re-acquisition can cost 50x a normal frame; with the
+    cost taken as the median of the last frames, the frames after it are all tracked again
+    within a few frames instead of being skipped in long runs while an average decays."""
+    pacer = FramePacer(headroom=0.8)
+    period, normal, first = 0.01, 0.002, 0.5
+    kept = []
+    for i in range(200):
+        k = pacer.offer(i * period)
+        kept.append(k)
+        if k:
+            pacer.tracked(first if i == 0 else normal)
+    assert all(kept[5:]), [i for i, k in enumerate(kept) if not k]
+    assert pacer.longest_run <= 1
