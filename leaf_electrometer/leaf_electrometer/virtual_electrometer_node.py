@@ -30,7 +30,7 @@ from leaf_electrometer.node_msgs import stamp
 from leaf_electrometer.scpi_server import ScpiServer
 from leaf_electrometer.virtual_6517b import Virtual6517B
 from leaf_electrometer.virtual_scope import VirtualScope
-from leaf_electrometer.virtual_signal import SignalThread, StampBase, VirtualSignal
+from leaf_electrometer.virtual_signal import RunWatch, SignalThread, StampBase, VirtualSignal
 from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock
 
 PARAMS = {
@@ -117,6 +117,7 @@ class VirtualElectrometerNode(Node):
         self._wall0 = time.time() - self.signal.now()
         self._stamps = StampBase(self._wall0)
         self._late_max_s = 0.0  # largest (arrival - stamp) of a state in the last second
+        self._runs = RunWatch()  # a reset of the world sim: a new run, not a contact
         self.instrument = Virtual6517B(
             self.signal,
             line_hz=p["line_hz"],
@@ -152,6 +153,8 @@ class VirtualElectrometerNode(Node):
             self.get_logger().info(f"gap from the 'gap' blocks on {msg.header.frame_id!r}")
         t_arrival = self.signal.now()
         t0 = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
+        if self._runs.block(msg.first_index):
+            self._restart(t0)
         dt = msg.sample_period_s
         for k, gap in enumerate(msg.values):
             t = t0 + k * dt
@@ -164,8 +167,18 @@ class VirtualElectrometerNode(Node):
         gap = 0.0 if msg.in_contact else max(msg.gap_m, 0.0)
         t_arrival = self.signal.now()
         t = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
+        if self._runs.state(msg.t_model_s):
+            self._restart(t)
         self._late_max_s = max(self._late_max_s, t_arrival - t)
         self.signal.feed(t, gap)
+
+    def _restart(self, t_s: float) -> None:
+        """The world was reset (a new run): its jump back to the start state is no contact."""
+        self.signal.restart(t_s)
+        self.get_logger().info(
+            f"world reset at instrument time {t_s:.3f} s: the TENG starts the new run settled "
+            "at its first gap (the jump is no contact)"
+        )
 
     def _publish_truth(self) -> None:
         while not self._truth_q.empty():
@@ -200,6 +213,7 @@ class VirtualElectrometerNode(Node):
                 "state_latency_max_s": round(self._late_max_s, 4),
                 "held_s": round(self.signal.held_s, 4),
                 "late_states": self.signal.late_samples,
+                "world_resets": self.signal.restarts,
             },
         )
         if self.signal.late_samples > self._late_said:

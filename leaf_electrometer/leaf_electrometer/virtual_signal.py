@@ -76,6 +76,8 @@ class VirtualSignal:
         self.settle_s = settle_s
         self.held_s = 0.0  # signal time computed beyond the live source's newest sample
         self.late_samples = 0  # live samples that arrived for time already computed
+        self._restarts: list[float] = []  # instrument times where the source began a new run
+        self.restarts = 0
 
     def now(self) -> float:
         """Instrument time [s since start]."""
@@ -92,6 +94,41 @@ class VirtualSignal:
         if t_s < self.n * self.dt:
             self.late_samples += 1
         self.gap.push(t_s, gap_m)
+
+    def restart(self, t_s: float) -> None:
+        """The live source begins a new run at instrument time t_s: the world sim was reset, its
+        leaves put back at their start state. That jump is not a motion of the laminae: the
+        old run's last gap is held up to t_s (not interpolated into the new run) and the circuit
+        starts the new run settled at its first gap (Q = Q_sc), as a pair set up at rest before
+        a wind test is, so the jump makes no current and no truth event. Before this, a reset
+        with the laminae apart put them in contact in one step: a full impact spike at the
+        reset, an electrical contact episode the model (which starts in contact) does not
+        have -- the equal world's 7th episode (issue 14)."""
+        with self._lock:
+            push, horizon = getattr(self.gap, "push", None), getattr(self.gap, "horizon", None)
+            if push is not None and horizon is not None:
+                h = horizon()
+                if math.isfinite(h) and h < t_s - self.dt:
+                    push(t_s - 0.5 * self.dt, float(np.asarray(self.gap(np.array([h])))[0]))
+            self._restarts.append(t_s)
+            self._restarts.sort()
+            self.restarts += 1
+
+    def _settle_if_restarted(self) -> int | None:
+        """Re-settle the circuit at a restart that the computation has reached; returns the
+        sample index of the next restart ahead (None: none)."""
+        while self._restarts:
+            k = int(math.ceil(self._restarts[0] / self.dt - 1e-9))
+            if k > self.n:
+                return k
+            self._restarts.pop(0)
+            self.circuit.q = math.nan  # TengCircuit starts in equilibrium with its next gap
+            self._last_gap = None  # the jump is no crossing
+            # a truth window reaching across the restart would measure the jump
+            self._pending = [
+                (t, kind) for t, kind in self._pending if t + self.window < k * self.dt
+            ]
+        return None
 
     def advance(self, t_s: float | None = None) -> None:
         """Compute every sample up to time ``t_s`` (default: now - settle_s)."""
@@ -112,6 +149,9 @@ class VirtualSignal:
             n_end = int(t_end / self.dt)
             while self.n < n_end:
                 m = min(n_end - self.n, self.n_ring // 4)
+                nxt = self._settle_if_restarted()
+                if nxt is not None:
+                    m = min(m, nxt - self.n)
                 idx = self.n + np.arange(m)
                 t = idx * self.dt
                 g = np.asarray(self.gap(t), dtype=float)
@@ -189,6 +229,26 @@ class StampBase:
             self.shift = 0.0 if abs(t - arrival_s) < self.foreign_s else arrival_s - t
         self._last = stamp_s
         return t + self.shift
+
+
+class RunWatch:
+    """Tells a reset of the world sim from its messages: its gap blocks count their samples
+    from the reset (``first_index`` back to 0) and its states carry the model time since it
+    (``t_model_s`` back); a lost block (an index jumping forward) is no reset."""
+
+    def __init__(self) -> None:
+        self._index = -1
+        self._t_model = -math.inf
+
+    def block(self, first_index: int) -> bool:
+        new_run = first_index < self._index
+        self._index = first_index
+        return new_run
+
+    def state(self, t_model_s: float) -> bool:
+        new_run = t_model_s < self._t_model - 0.01
+        self._t_model = t_model_s
+        return new_run
 
 
 class SignalThread:
