@@ -112,3 +112,66 @@ def test_config_rejects_bad_values_with_the_bound():
         CompareConfig(freq_min_hz=20.0, freq_max_hz=10.0)
     with pytest.raises(CompareError, match="unknown"):
         CompareConfig().replace(nope=1)
+
+
+def _correlations_brute(a, b, kmax):
+    """The normalised overlap correlation lag by lag, with numpy's direct np.correlate."""
+    n = len(a)
+    full = np.correlate(b, a, mode="full")  # full[n - 1 + k] = sum_j b[j + k] a[j]
+    out = []
+    for k in range(-kmax, kmax + 1):
+        x, y = (a[: n - k], b[k:]) if k >= 0 else (a[-k:], b[: n + k])
+        out.append(full[n - 1 + k] / np.sqrt(np.dot(x, x) * np.dot(y, y)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("n, kmax", [(2001, 50), (333, 166), (64, 7)])
+def test_lag_correlations_equal_the_direct_sums(n, kmax):
+    # a signal shape unlike the leaves': a chirp with a step and noise, odd lengths, the widest
+    # lag range allowed (n // 2)
+    rng = np.random.default_rng(n)
+    t = np.arange(n) * DT
+    a = np.sin(2 * np.pi * (2 + 3 * t) * t) + (t > t[n // 3]) + 0.2 * rng.normal(size=n)
+    b = np.roll(a, 9) + 0.3 * rng.normal(size=n)
+    a, b = a - a.mean(), b - b.mean()
+    got = signals._lag_correlations(a, b, kmax)
+    np.testing.assert_allclose(got, _correlations_brute(a, b, kmax), rtol=0, atol=1e-12)
+
+
+def _frequency_reference(x, dt, f_min, f_max):
+    """dominant_frequency as first written: np.polyfit detrend, the full spectrum's outside."""
+    n = len(x)
+    tt = np.arange(n)
+    y = x - np.polyval(np.polyfit(tt, x, 1), tt)
+    nfft = 8 * (1 << int(np.ceil(np.log2(n))))
+    spec = np.abs(np.fft.rfft(y * np.hanning(n), nfft))
+    freqs = np.fft.rfftfreq(nfft, dt)
+    band = np.flatnonzero((freqs >= f_min) & (freqs <= f_max))
+    i = band[int(np.argmax(spec[band]))]
+    if i in (band[0], band[-1]):
+        return np.nan
+    outside = np.concatenate([spec[1 : band[0]], spec[band[-1] + 1 :]])
+    if spec[i] < signals.LEAKAGE_FRACTION * outside.max():
+        return np.nan
+    la, lb, lc = (np.log(spec[k] + 1e-300) for k in (i - 1, i, i + 1))
+    den = la - 2 * lb + lc
+    return freqs[i] + (0.5 * (la - lc) / den if den < 0 else 0.0) * (freqs[1] - freqs[0])
+
+
+def test_frequency_and_damping_equal_the_polyfit_forms():
+    rng = np.random.default_rng(3)
+    for n in (1999, 2000, 517):
+        t = np.arange(n) * DT
+        # steep drift, two tones, noise: the detrend matters and the peak is not on a bin
+        x = 0.4 * t + np.sin(2 * np.pi * 6.37 * t) + 0.4 * np.sin(2 * np.pi * 17.1 * t)
+        x = x + 0.05 * rng.normal(size=n)
+        got = signals.dominant_frequency(x, DT, 1.0, 40.0)
+        assert got == pytest.approx(_frequency_reference(x, DT, 1.0, 40.0), rel=1e-12)
+    t = np.arange(0, 4, DT)
+    x = leaf_motion(t, 5.5, 0.07, 0.01, -0.02) + 1e-3 * t
+    tm = np.sort(rng.uniform(0, 4, 9))
+    amp = np.exp(-0.9 * tm) * (1 + 0.1 * rng.normal(size=9))
+    assert signals._slope(tm, np.log(amp)) == pytest.approx(
+        np.polyfit(tm, np.log(amp), 1)[0], rel=1e-12
+    )
+    assert signals.damping_ratio(x, DT, 5.5) == pytest.approx(0.07, rel=0.1)

@@ -127,7 +127,7 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         c = data.teng_cache = {
             "key": key,
             "circuit": circuit,
-            "q": [q_first[-1:]],
+            "q": q_first[-1:].copy(),
             "n": 1,
             "t_last": t[0],
             "g_last": g[0],
@@ -142,9 +142,10 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
         gf = (g0[:, None] + (g1 - g0)[:, None] * frac[None, :]).ravel()
         qf, _, _ = c["circuit"].step(gf)
-        c["q"].append(qf[SUBSTEPS - 1 :: SUBSTEPS])
+        # one array, not a list of per-tick chunks joined at every tick (O(ticks) at each)
+        c["q"] = np.concatenate([c["q"], qf[SUBSTEPS - 1 :: SUBSTEPS]])
         c["n"], c["t_last"], c["g_last"] = len(t), t[-1], g[-1]
-    q = np.concatenate(c["q"])
+    q = c["q"]
     # Q read at the model's stamps; power (dQ/dt)^2 R of each sample period, as the 6517B's
     # readings average over theirs
     i = np.concatenate([[0.0], np.diff(q) / np.maximum(np.diff(t), 1e-12)])

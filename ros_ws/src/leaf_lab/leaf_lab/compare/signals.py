@@ -3,6 +3,8 @@ leaf_common.contacts)."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.signal import find_peaks
 
@@ -30,6 +32,32 @@ def resample(
     return grid, np.interp(grid, t, x)
 
 
+def _lag_correlations(a: np.ndarray, b: np.ndarray, kmax: int) -> np.ndarray:
+    """Normalised correlation of b[j] with a[j - k] over their overlap, for k = -kmax..kmax.
+
+    All lags from one FFT product (the window's 101 lags were 101 dot-product pairs: the
+    largest Python cost of a window) and the overlap energies from cumulative sums; the same
+    quantity as the lag-by-lag sums to rounding (tests/unit/leaf_lab/compare/
+    test_compare_signals.py checks it against numpy's direct correlation)."""
+    n = len(a)
+    nfft = 1 << int(np.ceil(np.log2(n + kmax)))  # no wrap-around for |k| <= kmax
+    cc = np.fft.irfft(np.conj(np.fft.rfft(a, nfft)) * np.fft.rfft(b, nfft), nfft)
+    k = np.arange(-kmax, kmax + 1)
+    dots = cc[k % nfft]  # sum_j b[j] a[j - k]
+    ea = np.concatenate([[0.0], np.cumsum(a * a)])  # ea[m] = sum of a[:m]**2
+    eb = np.concatenate([[0.0], np.cumsum(b * b)])
+    # k >= 0: a[: n - k] with b[k:];  k < 0: a[-k:] with b[: n + k]
+    kp = np.maximum(k, 0)
+    km = np.maximum(-k, 0)
+    energy_a = ea[n - kp] - ea[km]
+    energy_b = eb[n - km] - eb[kp]
+    den = np.sqrt(np.maximum(energy_a, 0.0) * np.maximum(energy_b, 0.0))
+    out = np.zeros(len(k))
+    ok = den > 0
+    out[ok] = dots[ok] / den[ok]
+    return out
+
+
 def cross_correlation_lag(
     model: np.ndarray, measured: np.ndarray, dt: float, max_lag_s: float, min_corr: float = 0.3
 ) -> tuple[float, float]:
@@ -45,15 +73,8 @@ def cross_correlation_lag(
         return np.nan, np.nan
     kmax = min(int(round(max_lag_s / dt)), n // 2)
     lags = np.arange(-kmax, kmax + 1)
-    corr = np.empty(len(lags))
-    for i, k in enumerate(lags):
-        # b[j] against a[j - k] over the overlap; normalised so that the overlap length cancels.
-        if k >= 0:
-            x, y = a[: n - k], b[k:]
-        else:
-            x, y = a[-k:], b[: n + k]
-        den = np.sqrt(np.dot(x, x) * np.dot(y, y))
-        corr[i] = np.dot(x, y) / den if den > 0 else 0.0
+    # normalised so that the overlap length cancels
+    corr = _lag_correlations(a, b, kmax)
     i = int(np.argmax(corr))
     best = corr[i]
     if best < min_corr:
@@ -67,6 +88,25 @@ def cross_correlation_lag(
     return float((lags[i] + frac) * dt), float(best)
 
 
+def _slope(t: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y(t): the closed form of np.polyfit(t, y, 1)[0] (same solution,
+    without lstsq's ~150 us of overhead per call)."""
+    tc = t - t.mean()
+    return float(np.dot(tc, y - y.mean()) / np.dot(tc, tc))
+
+
+@lru_cache(maxsize=32)
+def _spectrum_plan(n: int, dt: float, f_min: float, f_max: float):
+    """What a spectrum of n samples reuses (window lengths repeat from tick to tick): the Hann
+    window, the padded length, the frequencies and the band's bins."""
+    nfft = 8 * (1 << int(np.ceil(np.log2(n))))
+    freqs = np.fft.rfftfreq(nfft, dt)
+    band = np.flatnonzero((freqs >= f_min) & (freqs <= f_max))
+    hann = np.hanning(n)
+    hann.flags.writeable = False
+    return hann, nfft, freqs, band
+
+
 def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> float:
     """Frequency [Hz] of the largest spectral peak of x in [f_min, f_max] (Hann window, 8x zero
     padding, parabolic interpolation on the log magnitude). NaN if x is too short or flat, or if
@@ -76,23 +116,24 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
     if len(x) < MIN_SAMPLES:
         return np.nan
     n = len(x)
-    tt = np.arange(n)
-    y = x - np.polyval(np.polyfit(tt, x, 1), tt)  # a drift is not an oscillation
+    tt = np.arange(n, dtype=float)
+    # a drift is not an oscillation: the least-squares line (np.polyfit's) removed
+    xm = x.mean()
+    y = (x - xm) - _slope(tt, x) * (tt - tt.mean())
     if np.std(y) < 1e-12 * max(1.0, np.max(np.abs(x))):
         return np.nan
-    nfft = 8 * (1 << int(np.ceil(np.log2(n))))
-    spec = np.abs(np.fft.rfft(y * np.hanning(n), nfft))
-    freqs = np.fft.rfftfreq(nfft, dt)
-    band = np.flatnonzero((freqs >= f_min) & (freqs <= f_max))
+    hann, nfft, freqs, band = _spectrum_plan(n, float(dt), float(f_min), float(f_max))
+    spec = np.abs(np.fft.rfft(y * hann, nfft))
     if len(band) < 3:
         return np.nan
     i = band[int(np.argmax(spec[band]))]
     if i in (band[0], band[-1]):
         return np.nan
-    outside = np.concatenate([spec[1 : band[0]], spec[band[-1] + 1 :]])
+    below, above = spec[1 : band[0]], spec[band[-1] + 1 :]
+    outside = max(below.max() if len(below) else -np.inf, above.max() if len(above) else -np.inf)
     # Hann side lobes are -31 dB (2.8 %): an in-band "peak" below 5 % of an out-of-band one is
     # leakage of that one, not an oscillation of its own.
-    if len(outside) and spec[i] < LEAKAGE_FRACTION * outside.max():
+    if np.isfinite(outside) and spec[i] < LEAKAGE_FRACTION * outside:
         return np.nan
     la, lb, lc = (np.log(spec[k] + 1e-300) for k in (i - 1, i, i + 1))
     den = la - 2 * lb + lc
@@ -124,6 +165,6 @@ def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: floa
     keep = amp > 0
     if np.count_nonzero(keep) < 3:
         return np.nan
-    sigma = -np.polyfit(tmid[keep], np.log(amp[keep]), 1)[0]
+    sigma = -_slope(tmid[keep], np.log(amp[keep]))
     wd = 2 * np.pi * f_hz
     return float(sigma / np.sqrt(wd * wd + sigma * sigma))
