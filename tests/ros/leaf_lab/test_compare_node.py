@@ -66,6 +66,7 @@ TYPES = {
     "/model/contacts": "leaf_interfaces/msg/ContactEvent",
     "/tracking/leaves": "leaf_interfaces/msg/TrackedLeaves",
     "/compare/metrics": "leaf_interfaces/msg/ComparisonMetrics",
+    "/compare/intake": "std_msgs/msg/String",
 }
 
 
@@ -79,12 +80,11 @@ def write_bag(path, msgs):
     with BagWriter(path) as w:
         for topic in sorted({t for t, _ in msgs}):
             w.add_topic(TopicInfo(name=topic, type=TYPES[topic]))
+        log_ns = 0
         for topic, m in msgs:
-            w.write(
-                topic,
-                serialize_message(m),
-                m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
-            )
+            if hasattr(m, "header"):  # else (std_msgs/String) the previous message's time
+                log_ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+            w.write(topic, serialize_message(m), log_ns)
 
 
 def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_process, tmp_path):
@@ -197,6 +197,29 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
 
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["windows"]["count"] == len(got)
+    # what the node took of its inputs: every message sent, none lost (raw /model/state too)
+    inputs = summary["live"]["inputs"]
+    sent = {t: sum(1 for x, _ in msgs if x == t) for t in pubs}
+    for topic, n in sent.items():
+        assert inputs[topic] == dict(received=n, sequence_gaps=0, middleware_lost=0, unreadable=0)
+    assert summary["live"]["lost_inputs"] == 0
+    # analyze puts those counts beside the bag's: a bag of 40 model states fewer than the live
+    # node took is said, in words (the final /compare/intake as the recorder would keep it)
+    from std_msgs.msg import String
+
+    doc = String(data=json.dumps({"final": True, "inputs": inputs}))
+    short = [x for k, x in enumerate(msgs) if not (x[0] == "/model/state" and 100 <= k < 140)]
+    lost = len(msgs) - len(short)
+    bag2 = tmp_path / "short_bag"
+    write_bag(bag2, short + [("/compare/intake", doc)])
+    assert (
+        analyze_main([str(bag2), "--out", str(tmp_path / "short"), "--contact-gap-m", "2e-4"]) == 0
+    )
+    lv2 = json.loads((tmp_path / "short" / "summary.json").read_text())["live_vs_offline"]
+    assert lv2["inputs"]["/model/state"]["bag_messages"] == sent["/model/state"] - lost, lv2
+    assert lv2["inputs_notes"] == [
+        f"/model/state: the bag holds {lost} message(s) fewer than the live node took"
+    ], lv2
     # the node's own lag: every published window, node clock minus window end (these messages
     # carry stamps of long ago: far behind, and said so)
     live = summary["live"]

@@ -24,6 +24,7 @@ from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
+from leaf_lab.compare.intake import INTAKE_TOPIC, compare_with_bag
 from leaf_lab.compare.summary import HEADLINE, whole_run, write_summary
 from leaf_lab.compare.window import (
     LIVE_ONLY_FIELDS,
@@ -42,6 +43,7 @@ TOPICS = (
     T.ELECTROMETER_SAMPLES,
     T.COMPARE_METRICS,
     MODEL_ELECTRICAL,
+    INTAKE_TOPIC,
 )
 CONFIG_TOPIC = "/compare/config"
 # Stated tolerance of the live/offline equality: windows whose sample counts agree are the same
@@ -127,8 +129,12 @@ def config_from(recorded: dict | None, options: dict) -> tuple[CompareConfig, st
 
 
 def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
-    """(CompareData, recorded ComparisonMetrics list) from the bag."""
+    """(CompareData, recorded ComparisonMetrics list, the bag's problems, what the bag says
+    about the inputs: its message counts, the recorder's losses, the live node's last
+    /compare/intake) from the bag."""
     from rclpy.serialization import deserialize_message
+
+    from leaf_bag.loss import from_custom_data
 
     reader = _reader(path)
     present = [t for t in TOPICS if t in reader.topics]
@@ -138,20 +144,43 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
             f"{', '.join(sorted(reader.topics)) or 'no topics'}); nothing to "
             "compare"
         )
-    classes = {t: _cls(reader.topics[t].type) for t in present}
-    data, recorded = CompareData(), []
+    classes = {t: _cls(reader.topics[t].type) for t in present if t != T.MODEL_STATE}
+    data, recorded, intake = CompareData(), [], []
     add = {
-        T.MODEL_STATE: lambda m: ingest.add_model_state(data, m),
         T.MODEL_CONTACTS: lambda m: ingest.add_model_contact(data, m),
         T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
         T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
         T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
         T.COMPARE_METRICS: recorded.append,
         MODEL_ELECTRICAL: lambda m: ingest.add_model_electrical(data, m),
+        INTAKE_TOPIC: intake.append,
     }
+    unreadable = 0
     for bm in reader.messages(present):
+        if bm.topic == T.MODEL_STATE:
+            # the live node's raw intake, the same bytes -> the same floats (raw_state.py)
+            try:
+                ingest.add_model_raw(data, bm.data)
+            except CompareError:
+                unreadable += 1
+            continue
         add[bm.topic](deserialize_message(bm.data, classes[bm.topic]))
-    return data, recorded, reader.problems
+    live = None
+    if intake:
+        try:
+            live = json.loads(intake[-1].data)
+        except ValueError:
+            live = None
+    inputs = {
+        "bag_counts": {t: reader.topics[t].message_count for t in present},
+        "recorder_loss": from_custom_data(reader.metadata.custom_data),
+        "live": live,
+        "unreadable_model_states": unreadable,
+    }
+    problems = list(reader.problems)
+    if unreadable:
+        problems.append(f"{unreadable} /model/state message(s) are not a readable HybridState")
+    return data, recorded, problems, inputs
 
 
 def _close(a, b) -> bool:
@@ -174,8 +203,11 @@ def analyze(
     config_notes: list[str] | None = None,
     from_recorded_config: bool = False,
 ) -> dict:
-    data, recorded, problems = read_bag(bag, cfg, quantity)
+    data, recorded, problems, inputs = read_bag(bag, cfg, quantity)
     windows, mismatched, compared, skipped = [], {}, 0, 0
+    # of the skipped windows: the bag held more samples than the live node had (it lost or had
+    # not yet received them), or fewer (the recorder lost them)
+    bag_more = bag_fewer = 0
     inputs_differ: dict[str, int] = {}
     if recorded and not from_recorded_config:
         # an older bag without /compare/config: at least the live node's window and tolerance
@@ -194,6 +226,11 @@ def analyze(
                 live.samples_measured,
             ):
                 skipped += 1  # the live node had not (yet) received all of that window
+                more = (w.samples_model - live.samples_model) + (
+                    w.samples_measured - live.samples_measured
+                )
+                bag_more += more > 0
+                bag_fewer += more < 0
                 continue
             compared += 1
             for name in MESSAGE_FIELDS:
@@ -215,6 +252,21 @@ def analyze(
         while math.isfinite(end) and t <= end + 1e-12:
             windows.append(compute_window(data, ingest.round_to_stamp(t), cfg, ctx=ctx))
             t += 1.0 / cfg.rate_hz
+    rows, notes = compare_with_bag(
+        inputs["live"],
+        {t: n for t, n in inputs["bag_counts"].items() if t not in (T.COMPARE_METRICS,)},
+        inputs["recorder_loss"],
+    )
+    if bag_more:
+        notes.append(
+            f"{bag_more} recorded window(s) skipped: the bag holds samples in them the live "
+            "node did not have"
+        )
+    if bag_fewer:
+        notes.append(
+            f"{bag_fewer} recorded window(s) skipped: the live node had samples in them the "
+            "bag lacks"
+        )
     extra = {
         "bag": str(bag),
         "bag_problems": problems,
@@ -227,6 +279,12 @@ def analyze(
             "mismatched_fields": mismatched,
             "inputs_differ": inputs_differ,
             "equal": bool(recorded) and not mismatched,
+            "skipped_bag_has_more": bag_more,
+            "skipped_bag_has_fewer": bag_fewer,
+            # what the live node took of each input beside what the bag holds, and every
+            # difference in words: a whole run analyze cannot reproduce is explained here
+            "inputs": rows,
+            "inputs_notes": notes,
         },
     }
     paths = write_summary(
@@ -270,6 +328,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{'equal' if lv['equal'] else 'MISMATCH ' + str(lv['mismatched_fields'])} "
             f"within {REL_TOL:g} relative"
         )
+    for note in lv["inputs_notes"]:
+        print(f"  inputs: {note}")
     return 0
 
 

@@ -15,6 +15,7 @@ import math
 import time
 
 import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import String
@@ -37,6 +38,7 @@ from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, DESCRIPTIONS, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
+from leaf_lab.compare.intake import INTAKE_TOPIC, Intake
 from leaf_lab.compare.summary import preload_plotting, write_summary
 from leaf_lab.compare.window import (
     MESSAGE_FIELDS,
@@ -138,39 +140,70 @@ class CompareNode(Node):
         self._next_tick = -math.inf  # perf_counter time before which a tick is left out
         d = self.data
         self.received = 0  # messages taken (the stop's drain watches it)
-        for cls, topic, take in (
-            (HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_state(d, m)),
-            (ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m)),
+        subs = (
+            # /model/state (500 Hz) raw: its fields read from the CDR bytes (compare/raw_state.py)
+            (HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_raw(d, m), True),
+            (ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m), False),
             (
                 TrackedLeaves,
                 topics.TRACKING_LEAVES,
                 lambda m: ingest.add_tracked_leaves(d, m, self.cfg),
+                False,
             ),
             (
                 ContactEvent,
                 topics.ELECTROMETER_EVENTS,
                 lambda m: ingest.add_electrical_event(d, m),
+                False,
             ),
-            (SampleBlock, MODEL_ELECTRICAL, lambda m: ingest.add_model_electrical(d, m)),
+            (SampleBlock, MODEL_ELECTRICAL, lambda m: ingest.add_model_electrical(d, m), False),
             (
                 SampleBlock,
                 topics.ELECTROMETER_SAMPLES,
                 lambda m: ingest.add_sample_block(d, m, self.p["electrical_quantity"]),
+                False,
             ),
-        ):
-            self.create_subscription(cls, topic, self._counted(take), QOS)
+        )
+        self.intake = Intake([topic for _, topic, _, _ in subs])
+        self._gaps_logged = 0.0  # monotonic time of the last loss warning
+        for cls, topic, take, raw in subs:
+            events = SubscriptionEventCallbacks(
+                message_lost=lambda e, t=topic: self.intake.middleware_lost(t, e.total_count)
+            )
+            self.create_subscription(
+                cls, topic, self._counted(topic, take), QOS, raw=raw, event_callbacks=events
+            )
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
+        self._intake_pub = self.create_publisher(String, INTAKE_TOPIC, LATCHED)
         self._publish_config()
         self._diag = Diagnostics(self, "leaf_lab")
         self._timer = self.create_timer(1.0 / self.cfg.rate_hz, self._tick)
 
-    def _counted(self, take):
-        def callback(msg) -> None:
+    def _counted(self, topic: str, take):
+        intake = self.intake
+
+        def callback(msg, info) -> None:
             self.received += 1
-            take(msg)
+            if intake.observe(topic, info):
+                self._warn_lost()
+            try:
+                take(msg)
+            except CompareError as e:  # bytes that are not a HybridState: counted, said once
+                intake.bad[topic] += 1
+                if intake.bad[topic] == 1:
+                    self.get_logger().warning(f"{topic}: message not taken: {e}")
 
         return callback
+
+    def _warn_lost(self) -> None:
+        now = time.monotonic()
+        if now - self._gaps_logged >= 5.0:  # own throttle, as the recorder's
+            self._gaps_logged = now
+            self.get_logger().warning(
+                f"{self.intake.lost()} input message(s) lost so far (sequence gaps / "
+                "middleware); the whole run and analyze's recomputation may differ"
+            )
 
     def _apply(self, changes: dict) -> None:
         """After a set was accepted (post-set): the comparison and its timer follow."""
@@ -185,7 +218,13 @@ class CompareNode(Node):
     def _publish_config(self) -> None:
         self._config_pub.publish(String(data=config_json(self.cfg, self.p["electrical_quantity"])))
 
+    def _publish_intake(self, final: bool = False) -> None:
+        for topic in self.intake.topics:  # TopicLoss tells streams apart by their count
+            self.intake.publishers[topic] = max(1, self.count_publishers(topic))
+        self._intake_pub.publish(String(data=self.intake.to_json(final)))
+
     def _tick(self) -> None:
+        self._publish_intake()
         # rounded to a stamp so that analyze, reading it back, computes the very same window
         t_end = ingest.round_to_stamp(window_end(self.data, self.cfg))
         if not math.isfinite(t_end) or t_end <= self._last_end:
@@ -219,6 +258,7 @@ class CompareNode(Node):
             behind_s=f"{behind:.3f}",
             compute_ms=f"{1e3 * self.compute_s[-1]:.1f}",
             skipped_ticks=self.skipped_ticks,
+            lost_inputs=self.intake.lost(),
         )
         level, text = "ok", "comparing"
         if behind > BEHIND_WARN_S:
@@ -245,6 +285,10 @@ class CompareNode(Node):
             "behind_warn_s": BEHIND_WARN_S,
             "skipped_ticks": self.skipped_ticks,
             "tick_share": TICK_SHARE,
+            # per input topic: messages taken, lost by sequence gaps / middleware, unreadable
+            "inputs": self.intake.as_dict(),
+            "lost_inputs": self.intake.lost(),
+            "model_invalid_states": self.data.model_invalid_states,
         }
 
     def write_summary(self) -> dict | None:
@@ -277,6 +321,13 @@ class CompareNode(Node):
                 quiet_since, last = time.monotonic(), self.received
         return self.received - n0
 
+    def _lost_by_topic(self) -> dict[str, int]:
+        return {
+            t: v.sequence_gaps + v.middleware_lost
+            for t, v in self.intake.topics.items()
+            if v.sequence_gaps + v.middleware_lost
+        }
+
     def on_shutdown(self) -> None:
         # The summary is written on every stop (a second signal waits for it): it is what the
         # lab keeps from a live run.
@@ -287,6 +338,17 @@ class CompareNode(Node):
             drained = 0
         if drained:
             print(f"compare_node: {drained} queued message(s) taken at the stop", flush=True)
+        try:  # the final counts, for a recorder still running (analyze reads them)
+            self._publish_intake(final=True)
+        except Exception as exc:  # noqa: BLE001 - the summary matters more than the rest
+            print(f"compare_node: final /compare/intake not published: {exc}", flush=True)
+        if self.intake.lost():
+            print(
+                f"compare_node: {self.intake.lost()} input message(s) lost live "
+                f"({', '.join(f'{t} {v}' for t, v in self._lost_by_topic().items())}): "
+                "summary.json live.inputs",
+                flush=True,
+            )
         paths = self.write_summary()
         if paths:
             live = self.live_figures()["behind_s"]

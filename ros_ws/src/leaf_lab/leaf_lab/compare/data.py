@@ -48,5 +48,6 @@ class CompareData:
     model_frame: str | None = None
     electrical_pending: list = field(default_factory=list)  # blocks before the first state
     foreign_electrical_blocks: int = 0
+    model_invalid_states: int = 0  # HybridState.valid false (outside the model's range)
     # the fallback TENG prediction, extended incrementally (compare/episodes.py teng_prediction)
     teng_cache: dict | None = None

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from leaf_lab.compare import raw_state
 from leaf_lab.compare.config import CompareConfig
 from leaf_lab.compare.data import CompareData
 
@@ -36,32 +37,45 @@ def measured_phi(pose, lever_m: float) -> float:
 
 
 def add_model_state(data: CompareData, msg) -> None:
-    """leaf_interfaces/HybridState. A state whose t_model_s went back (the model was reset: the
-    virtual rig resets it twice at start-up) starts a new run: earlier model samples and events
-    are another run's and are dropped, and the run's start (stamp - t_model_s) is kept as the
-    report's time zero."""
-    t = stamp_s(msg.header)
-    if not math.isfinite(data.run_start_s) or msg.t_model_s < data.last_t_model_s - RESET_DROP_S:
-        data.run_start_s = round_to_stamp(t - msg.t_model_s)
+    """leaf_interfaces/HybridState (a deserialized message); see add_model_fields."""
+    add_model_fields(data, raw_state.fields_of(msg))
+
+
+def add_model_raw(data: CompareData, raw: bytes) -> None:
+    """A HybridState as CDR bytes (compare_node's raw subscription, analyze's bag): the same
+    fields as add_model_state without building the message (compare/raw_state.py)."""
+    add_model_fields(data, raw_state.read_hybrid_state(raw))
+
+
+def add_model_fields(data: CompareData, s: raw_state.StateFields) -> None:
+    """One model state. A state whose t_model_s went back (the model was reset: the virtual
+    rig resets it twice at start-up) starts a new run: earlier model samples and events are
+    another run's and are dropped, and the run's start (stamp - t_model_s) is kept as the
+    report's time zero. States the model marks invalid are counted (summary.json inputs)."""
+    t = s.stamp_ns / 1e9  # as stamp_s: from integer nanoseconds
+    if not math.isfinite(data.run_start_s) or s.t_model_s < data.last_t_model_s - RESET_DROP_S:
+        data.run_start_s = round_to_stamp(t - s.t_model_s)
         data.model.drop_before(data.run_start_s)
         data.model_events.drop_before(data.run_start_s)
         data.model_charge.drop_before(data.run_start_s)
-    data.last_t_model_s = msg.t_model_s
+    data.last_t_model_s = s.t_model_s
     if data.model_frame is None:
-        data.model_frame = getattr(msg.header, "frame_id", "")
+        data.model_frame = s.frame_id
         pending, data.electrical_pending = data.electrical_pending, []
         for block in pending:
             add_model_electrical(data, block)
-    gap = msg.gap_m
-    teng_gap = 0.0 if msg.in_contact else max(gap, 0.0)
+    if not s.valid:
+        data.model_invalid_states += 1
+    gap = s.gap_m
+    teng_gap = 0.0 if s.in_contact else max(gap, 0.0)
     data.model.append(
         t,
-        msg.natural.theta_e_rad,
-        msg.artificial.theta_e_rad,
-        msg.natural.y_c_m,
-        msg.artificial.y_c_m,
+        s.natural_theta_e_rad,
+        s.artificial_theta_e_rad,
+        s.natural_y_c_m,
+        s.artificial_y_c_m,
         gap,
-        msg.artificial.phi_rad,
+        s.artificial_phi_rad,
         teng_gap,
     )
 
