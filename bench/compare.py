@@ -6,6 +6,9 @@ U = 6 m/s in the repeated-impact regime (mu = 0.6, kappa = 1). Prints the whole-
 metrics and the CPU of the rig (psutil over the launch's process tree, 100 % = one core).
 
     python bench/compare.py --duration 12
+    python bench/compare.py --parts-only    # compare_node's tick and intake ratios only
+Before the rig runs it prints compare_node's per-tick and per-message costs, old way against new
+way in this process (bench/compare_parts.py).
 Last line: BENCH compare score_equal=... score_different=... event_f1_equal=... ...
 """
 
@@ -22,6 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import compare_parts  # bench/compare_parts.py: the tick and the intake, old vs new
 import machine  # bench/machine.py: states the CPU and the load before the run
 import psutil
 
@@ -91,8 +95,15 @@ def main() -> int:
     ap.add_argument("--mu", type=float, default=0.6)
     ap.add_argument("--kappa", type=float, default=1.0)
     ap.add_argument("--wind-speed", type=float, default=6.0)
-    ap.add_argument("--out", default=tempfile.mkdtemp(prefix="bench_compare_"))
+    ap.add_argument("--out", default=None, help="folder for the bags (default: a new temp dir)")
+    ap.add_argument("--parts-only", action="store_true", help="the ratios only, no rig runs")
     a = ap.parse_args()
+    parts = compare_parts.run()
+    ratios = f"tick_ratio={parts['compare_tick']:.1f} intake_ratio={parts['model_intake']:.1f}"
+    if a.parts_only:
+        print(f"BENCH compare {ratios}")
+        return 0
+    a.out = a.out or tempfile.mkdtemp(prefix="bench_compare_")
     env = dict(
         os.environ,
         ROS_DOMAIN_ID=str(150 + os.getpid() % 50),
@@ -131,7 +142,7 @@ def main() -> int:
         f"score_different={g(d, 'agreement_score'):.3f} "
         f"event_f1_equal={g(e, 'event_f1'):.3f} event_f1_different={g(d, 'event_f1'):.3f} "
         f"charge_ratio_equal={ratio:.3f} "
-        f"cpu_percent={res['equal'][1]:.0f} duration_s={a.duration:g} mu={a.mu:g}"
+        f"cpu_percent={res['equal'][1]:.0f} duration_s={a.duration:g} mu={a.mu:g} {ratios}"
     )
     return 0
 

@@ -5,9 +5,9 @@
   message does before the middleware) vs rig/image_out.py's CDR bytes from a template;
 * camera intake: every 500 Hz world state deserialized vs the stamp read from the bytes and only
   the states that become 100 fps frames deserialized;
-* compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks): the contact
-  transitions recomputed over the whole run per tick vs extended by the new rows
-  (compare/incremental.py); everything else of the tick is the same code in both.
+* compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks): the old
+  estimators and the contact transitions recomputed over the whole run per tick vs the new
+  estimators and the transitions extended by the new rows (bench/compare_parts.py).
 """
 
 from __future__ import annotations
@@ -75,39 +75,11 @@ def camera_intake() -> tuple[float, float]:
 
 
 def compare_tick(run_s: float = 30.0) -> tuple[float, float]:
-    from leaf_lab.compare.config import CompareConfig
-    from leaf_lab.compare.data import CompareData
-    from leaf_lab.compare.window import compute_window, context, window_end
+    """compare_node's tick, old estimators and whole-run transitions vs new (CPU time):
+    bench/compare_parts.py, where the comparison's own bench keeps it."""
+    from compare_parts import compare_tick as tick
 
-    cfg = CompareConfig()
-    rng = np.random.default_rng(1)
-
-    def fill(data, t0, t1):
-        for series, rate, noise in ((data.model, 500, 0.0), (data.measured, 100, 5e-5)):
-            t = np.arange(np.ceil(t0 * rate), np.ceil(t1 * rate)) / rate
-            y = -0.02 + 0.01 * np.cos(2 * np.pi * 0.5 * t)
-            gap = np.maximum(0.0, 3e-3 * np.sin(2 * np.pi * 0.5 * t))  # a contact per 2 s
-            gap = gap + rng.normal(0, noise, len(t))
-            ang = y / 0.06
-            for row in zip(t, ang, ang, y, y, gap, ang, np.maximum(gap, 0.0)):
-                series.append(*row)
-
-    def ticks(clear: bool) -> float:
-        data, spent, n = CompareData(), 0.0, 0
-        for k in range(int(run_s * 20)):
-            fill(data, k / 20, (k + 1) / 20)
-            if clear:  # the old tick: transitions over the whole run
-                data.model.derived.clear()
-                data.measured.derived.clear()
-            t0 = time.perf_counter()
-            end = window_end(data, cfg)
-            if np.isfinite(end):
-                compute_window(data, end, cfg, ctx=context(data, cfg))
-            if k >= int(run_s * 20) - 40:  # the last 2 s of ticks
-                spent, n = spent + time.perf_counter() - t0, n + 1
-        return spent / n
-
-    return ticks(True), ticks(False)
+    return tick(run_s)
 
 
 def run() -> dict[str, float]:
