@@ -79,12 +79,12 @@ def accept_tracked(
 
 
 @numba.njit(cache=True, nogil=True)
-def lamina_breaks(members, d_ref, x, y, valid, new, bad):
-    """bad[k] = True for valid markers that break their lamina's distance gates
-    (|d - d_ref| > 25 % + 3 px): a member whose two pairs both fail; when a single pair fails
-    between two present members, the newly found one (else both); when every pair fails, the
-    newly found ones (else all three). members: (L, 3) base, centre, tip; d_ref: (L, 3) the
-    reference distances of the pairs (b, c), (c, t), (b, t)."""
+def lamina_breaks(members, d_lo, d_hi, x, y, valid, new, bad):
+    """bad[k] = True for valid markers that break their lamina's distance gates (d outside
+    [d_lo, d_hi]: the shapes a lamina can take, identity.py): a member whose two pairs both
+    fail; when a single pair fails between two present members, the newly found one (else
+    both); when every pair fails, the newly found ones (else all three). members: (L, 3) base,
+    centre, tip; d_lo, d_hi: (L, 3) the gates of the pairs (b, c), (c, t), (b, t)."""
     fail = np.zeros(3, np.bool_)
     for la in range(members.shape[0]):
         m0, m1, m2 = members[la, 0], members[la, 1], members[la, 2]
@@ -98,7 +98,7 @@ def lamina_breaks(members, d_ref, x, y, valid, new, bad):
             fail[q] = False
             if valid[a] and valid[b]:
                 d = math.hypot(x[b] - x[a], y[b] - y[a])
-                fail[q] = abs(d - d_ref[la, q]) > 0.25 * d_ref[la, q] + 3.0
+                fail[q] = d < d_lo[la, q] or d > d_hi[la, q]
                 any_fail = any_fail or fail[q]
         if not any_fail:
             continue
@@ -127,7 +127,8 @@ def lamina_breaks(members, d_ref, x, y, valid, new, bad):
 def finish_frame(
     gap,
     members,
-    d_ref,
+    d_lo,
+    d_hi,
     radius,
     height,
     width,
@@ -149,6 +150,9 @@ def finish_frame(
     ref_c,
     ref_a,
     bad,
+    last_x,
+    last_y,
+    last_since,
 ):
     """The frame's last checks, in this order: lamina distance gates (markers newly valid in
     this frame are the suspects), the disc wholly inside the frame (centre >= radius + 1 px from
@@ -156,7 +160,8 @@ def finish_frame(
     radius (the weaker contrast is invalidated); a marker invalidated here is reported at its
     prediction. Then the state update: velocity from two valid frames (a lost marker coasts
     with a decaying velocity), lost counters, last seen, references followed by 2 % per frame
-    (illumination drift, not flicker). was_valid (the previous frame's flags) becomes valid."""
+    (illumination drift, not flicker). was_valid (the previous frame's flags) becomes valid.
+    last_x, last_y (L, 3), last_since (L): each lamina as last seen whole, frames since."""
     n = x.shape[0]
     for k in range(n):
         bad[k] = False
@@ -164,7 +169,7 @@ def finish_frame(
         new = np.empty(n, np.bool_)
         for k in range(n):
             new[k] = valid[k] and not was_valid[k]
-        lamina_breaks(members, d_ref, newx, newy, valid, new, bad)
+        lamina_breaks(members, d_lo, d_hi, newx, newy, valid, new, bad)
     for k in range(n):
         if not valid[k]:
             continue
@@ -207,3 +212,14 @@ def finish_frame(
         x[k] = newx[k]
         y[k] = newy[k]
         was_valid[k] = valid[k]
+    for la in range(members.shape[0]):
+        whole = True
+        for j in range(3):
+            whole = whole and valid[members[la, j]]
+        if whole:
+            for j in range(3):
+                last_x[la, j] = newx[members[la, j]]
+                last_y[la, j] = newy[members[la, j]]
+            last_since[la] = 0.0
+        else:
+            last_since[la] += gap

@@ -1,18 +1,31 @@
 """Marker identity held by the leaves' geometry.
 
 Base, centre and tip of one lamina (markers named `<leaf>_base`, `<leaf>_center`, `<leaf>_tip`)
-keep their distances, their order along the lamina, its direction and its bend within
-tolerances of the first frame; two laminae stay on their own side of each other. After a gap
-the lost markers are assigned to candidate blobs jointly: every combination of candidates for
-each lamina is scored (geometry + distance from where each marker was last seen), laminae are
-combined without sharing a blob, and the cheapest combination wins. A marker whose assignment
-the runner-up combination changes at nearly the same cost is left unassigned (invalid) rather
-than put on a blob that may be another marker's.
+keep the shapes a lamina can take; two laminae stay on their own side of each other. After a
+gap the lost markers are assigned to candidate blobs jointly: every combination of candidates
+for each lamina is scored (geometry + distance from where each marker was last seen), laminae
+are combined without sharing a blob, and the cheapest combination wins. A marker whose
+assignment the runner-up combination changes at nearly the same cost is left unassigned
+(invalid) rather than put on a blob that may be another marker's.
 
-Tolerances (why these numbers): distances +-(8 % + 1.5 px) per unit of cost, gated at 25 % +
-3 px -- a flexing lamina's chord shortens by a few per cent, a swapped marker changes a distance
-by its whole spacing; direction 0.3 rad per unit, gated at 0.9 rad (the laminae sway +-0.15..0.3
-rad); bend 0.12 rad per unit (a flexible lamina bends with the stroke), gated at 0.5 rad.
+What a lamina can do (hard gates, the same in every frame): it does not stretch -- a chord is
+at most its arc length (+8 % + 3 px: measurement, paint) -- and it bends, which shortens the
+chords: the arc length base -> centre -> tip is conserved, not the chords (a flexible lamina at
+8 m/s shortens its base -> centre chord to 0.45 of its arc and turns by 1.47 rad between its
+chords; issue 16). So: chord base -> centre and centre -> tip in [CHORD_MIN x arc - 3 px,
+1.08 x arc + 3 px], base -> tip no longer than the path, the turn between the chords
+|bend| <= BEND_MAX (past ~115 deg the blade would fold back onto itself), and the centre on the
+tip's side of the base (projection on base -> tip > 0). The arcs come from the first frame
+(its chords, corrected for its bend as a circular arc).
+
+What a lamina did (costs, relative to the last frame in which its three markers were valid,
+widening with the frames since): distances +-(8 % + 1.5 px) per unit of cost, direction
+0.3 rad per unit (gated at 0.9 rad), bend 0.12 rad per unit, all x (1 + frames since / 10):
+right after a short gap a swapped marker costs its whole spacing; after a long one (the leaf
+may have swung over, ~1.2 rad at mu = 0.6) only the gates and the anchors hold. Before this,
+the references were the first frame's (distances gated at 25 % + 3 px, direction at 0.9 rad,
+bend at 0.5 rad): a lamina that had swung by > 0.9 rad since the first frame could not be
+re-acquired, and its markers were then put on the neighbour's blobs (two bases 16 px apart).
 """
 
 from __future__ import annotations
@@ -28,6 +41,10 @@ _PART = re.compile(r"^(.+)_(base|center|tip)$")
 NONE_COST = 9.0  # leaving a lost marker unassigned (a 3-sigma misfit)
 AMBIGUOUS = 2.0  # runner-up closer than this: the markers it changes stay unassigned
 _TOP = 24  # hypotheses kept per lamina
+STRETCH, STRETCH_PX = 0.08, 3.0  # a chord exceeds its arc by at most this (measurement)
+CHORD_MIN = 0.3  # a chord base->centre / centre->tip is at least this x its arc (bent)
+BEND_MAX = 2.0  # rad, turn between the chords base->centre and centre->tip
+WIDEN = 10.0  # frames since the lamina was last seen whole per unit of widening
 
 
 def _wrap(a: float) -> float:
@@ -40,6 +57,33 @@ class Lamina:
     d_ref: tuple[float, float, float]  # |bc|, |ct|, |bt| in the reference frame
     dir_ref: tuple[float, float, float]  # directions b->c, c->t, b->t [rad]
     bend_ref: float  # turn from b->c to c->t [rad]
+    arc: tuple[float, float]  # arc lengths base->centre, centre->tip [px]
+    lo: tuple[float, float, float]  # gates of |bc|, |ct|, |bt| [px]
+    hi: tuple[float, float, float]
+
+
+def _arc(chord: float, bend: float) -> float:
+    """Arc length of a circular arc with this chord whose half turns by `bend` against the
+    other half's chord (each half of a circular arc turns by the same angle inside)."""
+    h = 0.5 * abs(bend)
+    return chord * h / math.sin(h) if h > 1e-6 else chord
+
+
+def lamina_bounds(d: tuple[float, float, float], bend: float):
+    """(arcs, lo, hi) of a lamina whose reference chords are d = (|bc|, |ct|, |bt|) at this
+    bend (module docstring)."""
+    a1, a2 = _arc(d[0], bend), _arc(d[1], bend)
+    hi = tuple((1 + STRETCH) * a + STRETCH_PX for a in (a1, a2, a1 + a2))
+    lo1, lo2 = CHORD_MIN * a1 - STRETCH_PX, CHORD_MIN * a2 - STRETCH_PX
+    # the shortest base->tip: the shortest chords at the largest bend, or one folded onto the
+    # other (BEND_MAX > pi/2 makes the short end the minimum)
+    c = math.cos(BEND_MAX)
+    bt = min(
+        math.sqrt(max(u * u + v * v + 2 * u * v * c, 0.0))
+        for u in (CHORD_MIN * a1, (1 + STRETCH) * a1)
+        for v in (CHORD_MIN * a2, (1 + STRETCH) * a2)
+    )
+    return (a1, a2), (max(lo1, 0.0), max(lo2, 0.0), max(bt - STRETCH_PX, 0.0)), hi
 
 
 _PAIRS = ((0, 1), (1, 2), (0, 2))
@@ -74,7 +118,8 @@ class LeafGeometry:
             if min(d) < 1.0:
                 continue
             dirs = tuple(math.atan2(p[b][1] - p[a][1], p[b][0] - p[a][0]) for a, b in _PAIRS)
-            self.laminae.append(Lamina(mem, d, dirs, _wrap(dirs[1] - dirs[0])))
+            bend = _wrap(dirs[1] - dirs[0])
+            self.laminae.append(Lamina(mem, d, dirs, bend, *lamina_bounds(d, bend)))
         grouped = {i for la in self.laminae for i in la.members}
         self.singles = [i for i in range(self.n) if i not in grouped]
         # side of each other lamina relative to lamina A's polyline; its markers must stay
@@ -90,36 +135,67 @@ class LeafGeometry:
         # the distance gates as arrays: the tracker checks them every frame in a kernel
         # (frame_kernels.lamina_breaks)
         self.members = np.array([la.members for la in self.laminae], np.int64).reshape(-1, 3)
-        self.d_ref = np.array([la.d_ref for la in self.laminae], float).reshape(-1, 3)
+        self.d_lo = np.array([la.lo for la in self.laminae], float).reshape(-1, 3)
+        self.d_hi = np.array([la.hi for la in self.laminae], float).reshape(-1, 3)
+        # each lamina as last seen whole (its three markers valid) and the frames since then;
+        # the tracker's finish_frame kernel keeps them up to date
+        nl = len(self.laminae)
+        self.last_x = np.array([[x[m] for m in la.members] for la in self.laminae], float)
+        self.last_y = np.array([[y[m] for m in la.members] for la in self.laminae], float)
+        self.last_x, self.last_y = self.last_x.reshape(nl, 3), self.last_y.reshape(nl, 3)
+        self.last_since = np.zeros(nl)
 
     # -- scoring ------------------------------------------------------------------------------
-    def lamina_cost(self, la: Lamina, pts: np.ndarray) -> np.ndarray:
+    def _last_shape(self, gi: int):
+        """Distances, directions and bend of lamina gi as last seen whole; the widening."""
+        la = self.laminae[gi]
+        lx, ly = self.last_x[gi], self.last_y[gi]
+        d, dirs = [], []
+        for a, b in _PAIRS:
+            d.append(math.hypot(lx[b] - lx[a], ly[b] - ly[a]))
+            dirs.append(math.atan2(ly[b] - ly[a], lx[b] - lx[a]))
+        if min(d) < 1.0:  # not seen whole since the reference: the reference
+            d, dirs = list(la.d_ref), list(la.dir_ref)
+        return d, dirs, _wrap(dirs[1] - dirs[0]), 1.0 + float(self.last_since[gi]) / WIDEN
+
+    def lamina_cost(self, la: Lamina, pts: np.ndarray, gi: int | None = None) -> np.ndarray:
         """pts: (H, 3, 2) positions of base, centre, tip for H hypotheses (NaN = absent).
-        Geometry cost per hypothesis; inf where a gate fails."""
+        Geometry cost per hypothesis; inf where a gate fails (module docstring). gi: the
+        lamina's index (its last-seen shape is the reference of the costs)."""
+        if gi is None:
+            gi = self.laminae.index(la)
+        d_last, dir_last, bend_last, widen = self._last_shape(gi)
         cost = np.zeros(pts.shape[0])
-        vec = {}
+        vec, dist = {}, {}
         for q, (a, b) in enumerate(_PAIRS):
             dx = pts[:, b, 0] - pts[:, a, 0]
             dy = pts[:, b, 1] - pts[:, a, 1]
             d = np.hypot(dx, dy)
-            vec[q] = np.arctan2(dy, dx)
+            vec[q], dist[q] = np.arctan2(dy, dx), d
             ok = np.isfinite(d)
-            dev = np.abs(d - la.d_ref[q])
-            c = (dev / (0.08 * la.d_ref[q] + 1.5)) ** 2
-            c[dev > 0.25 * la.d_ref[q] + 3.0] = np.inf
+            c = ((d - d_last[q]) / ((0.08 * la.d_ref[q] + 1.5) * widen)) ** 2
+            c[(d < la.lo[q]) | (d > la.hi[q])] = np.inf
             cost += np.where(ok, c, 0.0)
+        # base -> tip no longer than the path through the centre (it may be, by the noise)
+        path = dist[0] + dist[1]
+        cost[dist[2] > path + STRETCH_PX] = np.inf
         # direction: base->tip if both there, else whichever pair is
         done = np.zeros(pts.shape[0], bool)
         for q in (2, 0, 1):
-            dv = np.abs((vec[q] - la.dir_ref[q] + np.pi) % (2 * np.pi) - np.pi)
+            dv = np.abs((vec[q] - dir_last[q] + np.pi) % (2 * np.pi) - np.pi)
             use = np.isfinite(dv) & ~done
-            c = np.where(dv > 0.9, np.inf, (dv / 0.3) ** 2)
+            c = np.where(dv > 0.9 * widen, np.inf, (dv / (0.3 * widen)) ** 2)
             cost = np.where(use, cost + c, cost)
             done |= use
         bend = (vec[1] - vec[0] + np.pi) % (2 * np.pi) - np.pi
-        db = np.abs(bend - la.bend_ref)
-        cb = np.where(db > 0.5, np.inf, (db / 0.12) ** 2)
+        db = np.abs((bend - bend_last + np.pi) % (2 * np.pi) - np.pi)
+        cb = np.where(np.abs(bend) > BEND_MAX, np.inf, (db / (0.12 * widen)) ** 2)
         cost += np.where(np.isfinite(db), cb, 0.0)
+        # the centre on the tip's side of the base
+        along = (pts[:, 1, 0] - pts[:, 0, 0]) * (pts[:, 2, 0] - pts[:, 0, 0]) + (
+            pts[:, 1, 1] - pts[:, 0, 1]
+        ) * (pts[:, 2, 1] - pts[:, 0, 1])
+        cost[along < 0] = np.inf
         return cost
 
     # -- joint assignment ---------------------------------------------------------------------
@@ -150,7 +226,11 @@ class LeafGeometry:
             if not any(i in lost_set for i in m):
                 continue
             hyps_per_group.append(
-                ("lamina", gi, self._lamina_hypotheses(la, lost_set, opts_of, cand, x, y, valid))
+                (
+                    "lamina",
+                    gi,
+                    self._lamina_hypotheses(gi, la, lost_set, opts_of, cand, x, y, valid),
+                )
             )
         for k in self.singles:
             if k in lost_set:
@@ -169,46 +249,58 @@ class LeafGeometry:
                     result[k] = -1
         return {k: result.get(k, -1) for k in lost_set}
 
-    def _lamina_hypotheses(self, la, lost_set, opts_of, cand, x, y, valid):
-        options = []
+    def _lamina_hypotheses(self, gi, la, lost_set, opts_of, cand, x, y, valid):
+        """Every combination of options for the lamina's three markers (vectorised: with 24
+        candidates and three markers lost these are 25^3 combinations, a Python loop over
+        them cost ~30 ms), its cost, the _TOP cheapest as (cost, ((marker, candidate), ...))."""
+        opt_j, opt_c = [], []
         for i in la.members:
             if i in lost_set:
                 ok, c = opts_of[i]
-                options.append([(int(j), float(cj)) for j, cj in zip(ok, c)] + [(-1, NONE_COST)])
+                opt_j.append(np.append(np.asarray(ok, np.int64), -1))
+                opt_c.append(np.append(np.asarray(c, float), NONE_COST))
             elif valid[i]:
-                options.append([(-2, 0.0)])  # stays where it is
+                opt_j.append(np.array([-2]))  # stays where it is
+                opt_c.append(np.zeros(1))
             else:
-                options.append([(-1, 0.0)])  # lost, not being assigned now
-        combos = list(itertools.product(*options))
-        pts = np.full((len(combos), 3, 2), np.nan)
-        unary = np.zeros(len(combos))
-        dup = np.zeros(len(combos), bool)
-        for h, combo in enumerate(combos):
-            used = [j for j, _ in combo if j >= 0]
-            dup[h] = len(used) != len(set(used))
-            for s, (j, c) in enumerate(combo):
-                unary[h] += c
-                if j >= 0:
-                    pts[h, s] = cand[j]
-                elif j == -2:
-                    i = la.members[s]
-                    pts[h, s] = (x[i], y[i])
-        cost = unary + self.lamina_cost(la, pts)
+                opt_j.append(np.array([-1]))  # lost, not being assigned now
+                opt_c.append(np.zeros(1))
+        grid = np.meshgrid(*[np.arange(len(j)) for j in opt_j], indexing="ij")
+        J = np.stack([opt_j[s][g.ravel()] for s, g in enumerate(grid)], axis=1)
+        unary = sum(opt_c[s][g.ravel()] for s, g in enumerate(grid))
+        pts = np.full((len(J), 3, 2), np.nan)
+        for s, i in enumerate(la.members):
+            js = J[:, s]
+            on = js >= 0
+            pts[on, s] = cand[js[on]]
+            pts[js == -2, s] = (x[i], y[i])
+        dup = np.zeros(len(J), bool)
+        for a, b in _PAIRS:
+            dup |= (J[:, a] >= 0) & (J[:, a] == J[:, b])
+        cost = unary + self.lamina_cost(la, pts, gi)
         cost[dup] = np.inf
         order = np.argsort(cost)[:_TOP]
         out = []
+        lost_slots = [s for s, i in enumerate(la.members) if i in lost_set]
         for h in order:
             if not math.isfinite(cost[h]):
                 break
-            pairs = tuple(
-                (la.members[s], j)
-                for s, (j, _c) in enumerate(combos[h])
-                if la.members[s] in lost_set
-            )
+            pairs = tuple((la.members[s], int(J[h, s])) for s in lost_slots)
             out.append((float(cost[h]), pairs))
         if not out:  # every combination gated: all of them unassigned
             out.append((NONE_COST * 3, tuple((i, -1) for i in la.members if i in lost_set)))
         return out
+
+    def mate_reach(self, k: int, x, y, valid):
+        """(x, y, reach) of each valid lamina-mate of marker k: k lies within `reach` px of it
+        (its lamina's longest chord between them, identity gates)."""
+        for la in self.laminae:
+            if k in la.members:
+                s = la.members.index(k)
+                for t, m in enumerate(la.members):
+                    if t != s and valid[m]:
+                        q = _PAIRS.index(tuple(sorted((s, t))))
+                        yield float(x[m]), float(y[m]), la.hi[q]
 
     def _combine(self, groups, cand, x, y, valid):
         """Cheapest and runner-up combination of one hypothesis per group, no blob shared,

@@ -2,18 +2,19 @@
 around it, a thresholded sub-pixel centroid (refine.py), a quality score per marker, loss and
 recovery without identity swaps, full-frame re-acquisition of markers lost for long.
 
-Identity is protected by these rules: (1) a pixel nearer to another marker's prediction than to
-this marker's belongs to the other marker; (2) a lost marker searches only outside disks around
-the markers already found in the frame; (3) two valid markers closer than a radius cannot both be
-valid (the weaker is invalidated); (4) base, centre and tip of a lamina keep their first-frame
-geometry (identity.py): a marker breaking it is invalid, and after a gap of more than
-reacquire_gap frames, or once markers have been lost for reacquire_after frames, the lost ones
-are assigned to full-frame candidates jointly under that geometry; (5) a marker whose disc
-leaves the frame is invalid.
+Identity is protected by these rules: (1) a pixel nearer to another tracked marker's
+prediction than to this marker's belongs to the other marker; (2) a lost marker searches only
+outside disks around the markers already found in the frame; (3) two valid markers closer than
+a radius cannot both be valid (the weaker is invalidated); (4) base, centre and tip of a lamina
+keep a shape the lamina can take (identity.py): a marker breaking it is invalid, and after a
+gap of more than reacquire_gap frames, or once markers have been lost for reacquire_after
+frames, the lost ones are assigned to full-frame candidates jointly under that geometry and
+the lamina's last-seen shape; (5) a marker whose disc leaves the frame is invalid.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ from .profile import NB, S_DEFAULT, fit_profile, tables
 
 _FAR = 1e9  # coordinate of an inactive Voronoi competitor
 _NOISE_FLOOR = 0.5  # grey levels: a noise-free synthetic frame still needs some contrast
-_NO_LAMINAE = (np.zeros((0, 3), np.int64), np.zeros((0, 3)))
+_NO_LAMINAE = (np.zeros((0, 3), np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
 
 
 @dataclass
@@ -44,6 +45,10 @@ class MarkerFrame:
 
 class MarkerTracker:
     """Stateful tracker: call step(frame) once per frame, in order."""
+
+    # full-frame detection only where the lost markers can be (_search_region); False = the
+    # whole frame, as before (bench/tracking.py compares the two in one process)
+    detect_in_region = True
 
     def __init__(self, config: TrackerConfig) -> None:
         self.config = config
@@ -272,8 +277,15 @@ class MarkerTracker:
         newx = np.empty(n)
         newy = np.empty(n)
         # phase 1: markers valid in the previous frame, pixels split by nearest prediction
+        # among them: a lost marker's coasting prediction is no evidence of where it is, and
+        # as a competitor it handed a tracked marker's own blob to it (the flexible lamina at
+        # 8 m/s: the natural centre then jumped onto the artificial one's blob)
         if nt:
-            self._run(img, tracked, px, py, search0, px, py, (rf.EMPTY, rf.EMPTY, rf.EMPTY))
+            cx = np.full(n, _FAR)
+            cy = np.full(n, _FAR)
+            cx[tracked] = px[tracked]
+            cy[tracked] = py[tracked]
+            self._run(img, tracked, px, py, search0, cx, cy, (rf.EMPTY, rf.EMPTY, rf.EMPTY))
         fk.accept_tracked(
             tracked,
             self._out,
@@ -307,10 +319,15 @@ class MarkerTracker:
                     img, lost[~valid[lost]], px, py, search0, valid, quality, newx, newy
                 )
         g = self._geom
+        members, d_lo, d_hi, last_since = (
+            (g.members, g.d_lo, g.d_hi, g.last_since) if g is not None else _NO_LAMINAE
+        )
+        last_x, last_y = (g.last_x, g.last_y) if g is not None else (d_lo, d_lo)
         fk.finish_frame(
             gap,
-            g.members if g is not None else _NO_LAMINAE[0],
-            g.d_ref if g is not None else _NO_LAMINAE[1],
+            members,
+            d_lo,
+            d_hi,
             self._r,
             self._shape[0],
             self._shape[1],
@@ -332,6 +349,9 @@ class MarkerTracker:
             self._ref_c,
             self._ref_a,
             self._bad,
+            last_x,
+            last_y,
+            last_since,
         )
         return MarkerFrame(newx, newy, valid, quality)
 
@@ -372,16 +392,58 @@ class MarkerTracker:
         )
         self._accept_recovery(lost, valid, quality, newx, newy)
 
-    def _candidates(self, img, ks, valid, newx, newy) -> tuple[np.ndarray, np.ndarray]:
-        """Full-frame candidates for markers ks, refined by the kernel outside the valid
-        markers: (N, 2) positions and (N, N_OUT) kernel rows; kinds by polarity and radius."""
+    def _search_region(self, ks, anchor, unc, valid, newx, newy):
+        """(x0, y0, x1, y1) [px, inclusive-exclusive] holding every place where the markers ks
+        can be: within 3 unc of where each was last seen (the assignment takes no candidate
+        beyond) and within its lamina's longest chord of each valid lamina-mate (the gates
+        refuse anything beyond); the whole frame if no marker narrows it."""
+        h, w = self._shape
+        bx0, by0, bx1, by1 = float(w), float(h), 0.0, 0.0
+        for k in ks:
+            reach = 3.0 * unc[k]
+            x0, x1 = anchor[k, 0] - reach, anchor[k, 0] + reach
+            y0, y1 = anchor[k, 1] - reach, anchor[k, 1] + reach
+            if self._geom is not None:
+                for mx, my, d in self._geom.mate_reach(int(k), newx, newy, valid):
+                    x0, x1 = max(x0, mx - d), min(x1, mx + d)
+                    y0, y1 = max(y0, my - d), min(y1, my + d)
+            bx0, by0, bx1, by1 = min(bx0, x0), min(by0, y0), max(bx1, x1), max(by1, y1)
+        box = (bx0, by0, bx1, by1)
+        x0, y0 = max(int(box[0]), 0), max(int(box[1]), 0)
+        x1, y1 = min(int(math.ceil(box[2])) + 1, w), min(int(math.ceil(box[3])) + 1, h)
+        return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else (0, 0, 0, 0)
+
+    def _detect(self, img, region, pol, r, floor):
+        """detect_blobs in the region (+ a margin of the top-hat's element, so that the
+        response inside is the whole frame's), in frame coordinates."""
+        h, w = self._shape
+        x0, y0, x1, y1 = region
+        if not self.detect_in_region or (x1 - x0) * (y1 - y0) > 0.6 * h * w:
+            return detect_blobs(img, pol, r, min_contrast=floor)
+        if x1 <= x0:
+            return np.zeros((0, 4))
+        m = 2 * int(math.ceil(2.0 * r)) + 4
+        cx0, cy0, cx1, cy1 = max(x0 - m, 0), max(y0 - m, 0), min(x1 + m, w), min(y1 + m, h)
+        blobs = detect_blobs(img[cy0:cy1, cx0:cx1], pol, r, min_contrast=floor)
+        blobs[:, 0] += cx0
+        blobs[:, 1] += cy0
+        inside = (blobs[:, 0] >= x0) & (blobs[:, 0] < x1) & (blobs[:, 1] >= y0)
+        return blobs[inside & (blobs[:, 1] < y1)]
+
+    def _candidates(
+        self, img, ks, valid, newx, newy, region=None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Candidates for markers ks in the region (None: the whole frame), refined by the
+        kernel outside the valid markers: (N, 2) positions and (N, N_OUT) kernel rows; kinds
+        by polarity and radius."""
         ex, ey, er2 = self._exclusions(valid, newx, newy)
         pos, rows = [], []
         kinds = {(self.config.markers[k].polarity, self._r[k]) for k in ks}
+        h, w = self._shape
         for pol, r in kinds:
             same = [k for k in ks if (self.config.markers[k].polarity, self._r[k]) == (pol, r)]
             floor = 0.5 * self.config.params.recover_contrast * float(self._ref_c[same].min())
-            blobs = detect_blobs(img, pol, r, min_contrast=floor)[:24]
+            blobs = self._detect(img, region or (0, 0, w, h), pol, r, floor)[:24]
             if not len(blobs):
                 continue
             m = len(blobs)
@@ -429,7 +491,10 @@ class MarkerTracker:
         """Full-frame detection; the lost markers ks are assigned to the candidates jointly
         under the leaves' geometry (identity.py)."""
         p = self.config.params
-        cand, rows = self._candidates(img, ks, valid, newx, newy)
+        anchor = np.column_stack([self._seen_x, self._seen_y])
+        unc = np.minimum(search0 + 3.0 * self._since, 2.0 * p.max_search_px)
+        region = self._search_region(ks, anchor, unc, valid, newx, newy)
+        cand, rows = self._candidates(img, ks, valid, newx, newy, region)
         if not len(cand):
             return
         n = len(self.names)
@@ -448,8 +513,6 @@ class MarkerTracker:
                 & (c_ratio >= p.recover_contrast)
                 & (a_ratio >= 0.4)
             )
-        anchor = np.column_stack([self._seen_x, self._seen_y])
-        unc = np.minimum(search0 + 3.0 * self._since, 2.0 * p.max_search_px)
         got = self._geom.assign(np.asarray(ks), cand, anchor, unc, newx, newy, valid, allowed)
         for k, j in got.items():
             if j < 0:
@@ -507,8 +570,8 @@ def _warm_bookkeeping() -> None:
     out = np.zeros((1, rf.N_OUT))
     fk.begin_frame(1, 20, 80.0, z + 8, z, z, z, z, no, z, z, z, z, idx)
     fk.accept_tracked(idx, out, z, z, z + 8, z + 1, z + 1, 0.4, no, z, z, z)
-    members, d_ref = _NO_LAMINAE
+    members, d_lo, d_hi, since = _NO_LAMINAE
     fk.finish_frame(
-        1, members, d_ref, z + 4, 64, 64, out, z, z, no, z, z, no, z, z, z, z, idx, z, z, z,
-        z + 1, z + 1, no,
+        1, members, d_lo, d_hi, z + 4, 64, 64, out, z, z, no, z, z, no, z, z, z, z, idx, z, z,
+        z, z + 1, z + 1, no, d_lo, d_lo, since,
     )  # fmt: skip
