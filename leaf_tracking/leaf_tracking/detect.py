@@ -48,22 +48,31 @@ def detect_blobs(
     found: list[tuple[float, float, float, float]] = []
     # several levels (as MSER does): a dark gap between two bright strips close together also
     # responds and joins the markers beside it into one large blob at a low level; at a higher
-    # one the markers stand alone
+    # one the markers stand alone. A higher level is looked at only inside the components that
+    # may hold more than one marker (too large, elongated, or larger than 1.5 markers): the
+    # others only shrink there. One labelling of the frame instead of four (each 4-9 ms for a
+    # 560x560 frame on the loaded 2-core machine: OpenCV's threads wait for a core).
     top = float(resp.max())
-    for level in (thr, 1.5 * thr, 2.2 * thr, 3.2 * thr):
-        if level >= top:
-            break
-        mask = cv2.compare(resp, level, cv2.CMP_GT)
+    levels = [v for v in (thr, 1.5 * thr, 2.2 * thr, 3.2 * thr) if v < top]
+    work = [(0, 0, 0, resp, None)] if levels else []
+    while work:
+        li, ox, oy, r_win, keep = work.pop()
+        mask = cv2.compare(r_win, levels[li], cv2.CMP_GT)
+        if keep is not None:
+            mask[~keep] = 0
         n, lab, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         for i in range(1, n):
             x, y, w, h, area = (int(v) for v in stats[i, :5])
-            if not (a0 / 4 <= area <= 4 * a0) or max(w, h) > 2.5 * min(w, h) + 1:
+            elongated = max(w, h) > 2.5 * min(w, h) + 1
+            win = lab[y : y + h, x : x + w] == i
+            if li + 1 < len(levels) and (elongated or area > 1.5 * a0):
+                work.append((li + 1, ox + x, oy + y, r_win[y : y + h, x : x + w], win))
+            if not (a0 / 4 <= area <= 4 * a0) or elongated:
                 continue
-            cx, cy = float(cents[i, 0]), float(cents[i, 1])
+            cx, cy = float(cents[i, 0]) + ox, float(cents[i, 1]) + oy
             if any(math.hypot(cx - fx, cy - fy) < radius_px for fx, fy, _a, _p in found):
                 continue  # already found at a lower level
-            win = lab[y : y + h, x : x + w] == i
-            found.append((cx, cy, float(area), float(resp[y : y + h, x : x + w][win].max())))
+            found.append((cx, cy, float(area), float(r_win[y : y + h, x : x + w][win].max())))
     if not found:
         return np.zeros((0, 4))
     out = np.array(found)
