@@ -37,6 +37,7 @@ setup(
             "damage_check = leaf_sim.damage_cli:main",
             "drop_test = leaf_sim.drop_cli:main",
             "reproduce_paper = leaf_sim.reproduce:main",
+            "experiment_scan = leaf_sim.experiment_scan_cli:main",
         ],
     },
 )
