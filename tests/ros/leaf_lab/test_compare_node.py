@@ -201,7 +201,11 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     inputs = summary["live"]["inputs"]
     sent = {t: sum(1 for x, _ in msgs if x == t) for t in pubs}
     for topic, n in sent.items():
-        assert inputs[topic] == dict(received=n, sequence_gaps=0, middleware_lost=0, unreadable=0)
+        got_in = {k: inputs[topic][k] for k in ("received", "sequence_gaps", "middleware_lost")}
+        assert got_in == dict(received=n, sequence_gaps=0, middleware_lost=0), (topic, inputs)
+        stamps = [ingest.stamp_s(m.header) for x, m in msgs if x == topic]
+        span = (inputs[topic]["first_stamp_ns"], inputs[topic]["newest_stamp_ns"])
+        assert span == (round(min(stamps) * 1e9), round(max(stamps) * 1e9)), (topic, span)
     assert summary["live"]["lost_inputs"] == 0
     # analyze puts those counts beside the bag's: a bag of 40 model states fewer than the live
     # node took is said, in words (the final /compare/intake as the recorder would keep it)
@@ -218,7 +222,8 @@ def test_compare_node_metrics_summary_and_offline_equality(rclpy_node, start_pro
     lv2 = json.loads((tmp_path / "short" / "summary.json").read_text())["live_vs_offline"]
     assert lv2["inputs"]["/model/state"]["bag_messages"] == sent["/model/state"] - lost, lv2
     assert lv2["inputs_notes"] == [
-        f"/model/state: the bag holds {lost} message(s) fewer than the live node took"
+        f"/model/state: within the stamps the live node took, the bag holds {lost} message(s) "
+        "fewer than it took"
     ], lv2
     # the node's own lag: every published window, node clock minus window end (these messages
     # carry stamps of long ago: far behind, and said so)

@@ -24,7 +24,7 @@ from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.compare.intake import INTAKE_TOPIC, compare_with_bag
+from leaf_lab.compare.intake import INTAKE_TOPIC, cdr_stamp_ns, compare_with_bag
 from leaf_lab.compare.summary import HEADLINE, whole_run, write_summary
 from leaf_lab.compare.window import (
     LIVE_ONLY_FIELDS,
@@ -156,7 +156,10 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
         INTAKE_TOPIC: intake.append,
     }
     unreadable = 0
+    stamps: dict[str, list[int]] = {t: [] for t in present if t not in (INTAKE_TOPIC,)}
     for bm in reader.messages(present):
+        if bm.topic in stamps:
+            stamps[bm.topic].append(cdr_stamp_ns(bm.data) or 0)
         if bm.topic == T.MODEL_STATE:
             # the live node's raw intake, the same bytes -> the same floats (raw_state.py)
             try:
@@ -172,7 +175,7 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
         except ValueError:
             live = None
     inputs = {
-        "bag_counts": {t: reader.topics[t].message_count for t in present},
+        "bag_stamps": stamps,
         "recorder_loss": from_custom_data(reader.metadata.custom_data),
         "live": live,
         "unreadable_model_states": unreadable,
@@ -254,7 +257,7 @@ def analyze(
             t += 1.0 / cfg.rate_hz
     rows, notes = compare_with_bag(
         inputs["live"],
-        {t: n for t, n in inputs["bag_counts"].items() if t not in (T.COMPARE_METRICS,)},
+        inputs["bag_stamps"],
         inputs["recorder_loss"],
     )
     if bag_more:

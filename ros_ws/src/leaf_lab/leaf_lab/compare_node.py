@@ -38,7 +38,7 @@ from leaf_lab.compare import ingest
 from leaf_lab.compare.config import BOUNDS, CHOICES, DESCRIPTIONS, CompareConfig, field_names
 from leaf_lab.compare.data import CompareData
 from leaf_lab.compare.errors import CompareError
-from leaf_lab.compare.intake import INTAKE_TOPIC, Intake
+from leaf_lab.compare.intake import INTAKE_TOPIC, Intake, cdr_stamp_ns
 from leaf_lab.compare.summary import preload_plotting, write_summary
 from leaf_lab.compare.window import (
     MESSAGE_FIELDS,
@@ -185,7 +185,11 @@ class CompareNode(Node):
 
         def callback(msg, info) -> None:
             self.received += 1
-            if intake.observe(topic, info):
+            if isinstance(msg, bytes):  # the raw /model/state
+                stamp = cdr_stamp_ns(msg)
+            else:
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if intake.observe(topic, info, stamp):
                 self._warn_lost()
             try:
                 take(msg)

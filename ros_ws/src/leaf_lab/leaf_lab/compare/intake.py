@@ -12,10 +12,23 @@ analyze cannot reproduce is explained by the inputs that differed, never silentl
 from __future__ import annotations
 
 import json
+import struct
+
+import numpy as np
 
 from leaf_bag.loss import TopicLoss
 
 INTAKE_TOPIC = "/compare/intake"
+_STAMP = struct.Struct("<iI")  # header.stamp right after the 4-byte CDR encapsulation
+
+
+def cdr_stamp_ns(raw: bytes) -> int | None:
+    """header.stamp [ns] of a serialized message whose first field is a std_msgs/Header (every
+    input of the comparison); None for bytes too short to hold one."""
+    if len(raw) < 12:
+        return None
+    sec, nanosec = _STAMP.unpack_from(raw, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 class Intake:
@@ -25,9 +38,20 @@ class Intake:
         self.topics = {t: TopicLoss() for t in topics}
         self.publishers = {t: 1 for t in topics}  # refreshed by the node (graph queries)
         self.bad = {t: 0 for t in topics}  # messages that could not be read (raw intake)
+        # oldest and newest header stamp taken [ns]: analyze counts the bag's messages before,
+        # within and after this span (a subscription that matched late misses the first ones)
+        self.span: dict[str, list[int]] = {}
 
-    def observe(self, topic: str, info: dict | None) -> int:
+    def observe(self, topic: str, info: dict | None, stamp_ns: int | None = None) -> int:
         """One message taken; returns the sequence gap it reveals (0 if none)."""
+        if stamp_ns is not None:
+            span = self.span.get(topic)
+            if span is None:
+                self.span[topic] = [stamp_ns, stamp_ns]
+            elif stamp_ns < span[0]:
+                span[0] = stamp_ns
+            elif stamp_ns > span[1]:
+                span[1] = stamp_ns
         seq = info.get("publication_sequence_number", 0) if info else 0
         return self.topics[topic].observe(int(seq or 0), self.publishers[topic])
 
@@ -38,58 +62,87 @@ class Intake:
         return sum(t.sequence_gaps + t.middleware_lost for t in self.topics.values())
 
     def as_dict(self) -> dict[str, dict[str, int]]:
-        return {
-            name: dict(t.as_dict(), unreadable=self.bad[name])
-            for name, t in sorted(self.topics.items())
-        }
+        out = {}
+        for name, t in sorted(self.topics.items()):
+            first, newest = self.span.get(name, (None, None))
+            out[name] = dict(
+                t.as_dict(),
+                unreadable=self.bad[name],
+                first_stamp_ns=first,
+                newest_stamp_ns=newest,
+            )
+        return out
 
     def to_json(self, final: bool) -> str:
         return json.dumps({"final": final, "inputs": self.as_dict()}, sort_keys=True)
 
 
 def compare_with_bag(
-    live: dict | None, bag_counts: dict[str, int], recorder_loss: dict[str, dict]
+    live: dict | None, bag_stamps: dict[str, np.ndarray], recorder_loss: dict[str, dict]
 ) -> tuple[dict, list[str]]:
     """(per topic: the live node's counts beside the bag's, sentences naming each difference).
 
-    live: the last /compare/intake document of the bag (None: the bag has none). A message the
-    recorder has and the live node did not (or the reverse) means analyze computed from other
-    inputs than the live node: said here instead of a silently different whole run."""
+    live: the last /compare/intake document of the bag (None: the bag has none); bag_stamps:
+    the header stamps [ns] of the bag's messages per topic. The bag's messages are counted
+    before, within and after the span of stamps the live node took: a message the recorder has
+    and the live node did not (or the reverse) means analyze computed from other inputs than
+    the live node, said here instead of a silently different result."""
     rows: dict[str, dict] = {}
     notes: list[str] = []
     if live is None:
         return rows, ["the bag has no /compare/intake: what the live node took is unknown"]
-    if not live.get("final"):
+    final = bool(live.get("final"))
+    if not final:
         notes.append(
             "the bag's last /compare/intake is from before the live node's stop (the recorder "
-            "stopped first): its counts miss the messages of the run's last moments"
+            "stopped first): messages stamped after its newest count are not compared"
         )
     for topic, got in sorted(live.get("inputs", {}).items()):
         rec = recorder_loss.get(topic, {})
+        stamps = np.asarray(bag_stamps.get(topic, ()), dtype=np.int64)
+        first, newest = got.get("first_stamp_ns"), got.get("newest_stamp_ns")
+        received = got.get("received", 0)
+        if first is None:
+            before, within, after = 0, 0, len(stamps)
+        else:
+            before = int(np.count_nonzero(stamps < first))
+            after = int(np.count_nonzero(stamps > newest))
+            within = len(stamps) - before - after
         row = {
-            "live_received": got.get("received", 0),
+            "live_received": received,
             "live_lost": got.get("sequence_gaps", 0) + got.get("middleware_lost", 0),
             "live_unreadable": got.get("unreadable", 0),
-            "bag_messages": bag_counts.get(topic, 0),
+            "bag_messages": len(stamps),
+            "bag_before_live": before,
+            "bag_within_live": within,
+            "bag_after_live": after,
             "recorder_lost": rec.get("sequence_gaps", 0) + rec.get("middleware_lost", 0),
         }
         rows[topic] = row
         if row["live_lost"]:
             notes.append(
                 f"{topic}: the live node lost {row['live_lost']} message(s) (sequence gaps, "
-                "middleware); the bag may hold samples it did not have"
+                "middleware)"
             )
         if row["recorder_lost"]:
-            notes.append(
-                f"{topic}: the recorder lost {row['recorder_lost']} message(s); the live node "
-                "may have had samples the bag lacks"
-            )
+            notes.append(f"{topic}: the recorder lost {row['recorder_lost']} message(s)")
         if row["live_unreadable"]:
             notes.append(f"{topic}: {row['live_unreadable']} message(s) unreadable live")
-        diff = row["bag_messages"] - row["live_received"]
-        if diff and live.get("final"):
-            more = "more" if diff > 0 else "fewer"
+        if before:
             notes.append(
-                f"{topic}: the bag holds {abs(diff)} message(s) {more} than the live node took"
+                f"{topic}: the bag holds {before} message(s) stamped before the first the live "
+                "node took (its subscription had not yet matched): the windows over that time "
+                "and the whole run were computed live without them"
+            )
+        if within != received and first is not None:
+            diff = within - received
+            notes.append(
+                f"{topic}: within the stamps the live node took, the bag holds {abs(diff)} "
+                + ("message(s) it did not take" if diff > 0 else "message(s) fewer than it took")
+            )
+        if after and final:
+            notes.append(
+                f"{topic}: the bag holds {after} message(s) stamped after the newest the live "
+                "node took"
             )
     return rows, notes
