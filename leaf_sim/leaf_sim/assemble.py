@@ -18,9 +18,17 @@ from leaf_sim.wind import MODE_CONSTANT, MODE_GUST, MODE_SERIES, MODE_TURBULENT,
 
 
 def effective_leaves(pair: PairParams) -> tuple[LeafParams, LeafParams]:
-    """(natural, artificial) with mu applied to m_A and kappa to Kt_A (Eq. 7)."""
+    """(natural, artificial) with mu applied to m_A and kappa to Kt_A (Eq. 7); the flexible
+    model's leaves with their flexible_calibration first (leaf_sim.flex_calibration)."""
     import dataclasses
 
+    if pair.lamina_model == "flexible":
+        from leaf_sim.flex_calibration import calibrated
+
+        g = pair.gravity_mps2
+        pair = dataclasses.replace(
+            pair, natural=calibrated(pair.natural, g), artificial=calibrated(pair.artificial, g)
+        )
     a = pair.artificial
     r_a = damping_r(pair, a)  # R stays that of the prototype: the sweep changes m and Kt only
     art = dataclasses.replace(

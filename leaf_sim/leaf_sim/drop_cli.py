@@ -56,9 +56,24 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--fit",
         choices=("kt", "e_pa", "d_m"),
-        default="kt",
+        default=None,
         help="fit Kt (default), or the petiole modulus E or diameter d through the "
-        "beam solver (always with R)",
+        "beam solver (always with R); with --calibrate the default is e_pa for the artificial "
+        "leaf (its PET film: petiole and the lamina's PET layer) and d_m for the natural one",
+    )
+    ap.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="with --lamina flexible: fit the flexible model's petiole (--fit) and R to the "
+        "Fig. 5 drop -- the record given with --data (a y_C record, as for the rigid fit), else "
+        "the rigid model's drop with the packaged parameters (the project's Fig. 5 "
+        "reproduction) -- and write them as the YAML's flexible_calibration section",
+    )
+    ap.add_argument(
+        "--uncalibrated",
+        action="store_true",
+        help="--lamina flexible: ignore the YAML's flexible_calibration (the rigid model's "
+        "petiole values)",
     )
     ap.add_argument(
         "--no-offset",
@@ -361,6 +376,8 @@ def write_lamina_params(
             "note": f"{note}; 1-sigma {fit.std[key]:.3g}",
         }
 
+    # the lamina fit's Kt and R are the flexible model's own values now
+    data.pop("flexible_calibration", None)
     lam = data.setdefault("lamina", {})
     if fit.identified["ei_nm2"]:
         lam.pop("layers", None)  # the fitted EI replaces the stack's
@@ -387,6 +404,101 @@ def write_lamina_params(
     return path
 
 
+CALIBRATION_UNITS = {"e_pa": "Pa", "d_m": "m", "kt_nm_per_rad": "N m/rad"}
+
+
+def _calibrate_main(args, leaf, g: float, out: Path) -> int:
+    """--lamina flexible --calibrate: the flexible model's petiole fitted to the Fig. 5 drop."""
+    from leaf_sim import flex_calibration as fc
+    from leaf_sim import identify
+    from leaf_sim.flex_drop import simulate_drop_flexible
+
+    which = {"kt": "kt_nm_per_rad", None: None}.get(args.fit, args.fit)
+    if which is None:
+        which = "d_m" if "d_m" in leaf.petiole else "e_pa"
+    base = dataclasses.replace(leaf, flexible_calibration={})
+    if args.data is None:
+        # the project's Fig. 5 reproduction: the rigid model's drop (packaged parameters,
+        # Eq. 1's point mass, as reproduce_paper's rigid rows), 900 fps as the tracker
+        t = np.arange(0.0, 3.0, 1 / 900)
+        x = identify.simulate_drop(base, t, g=g, quantity="y_c")
+        record = "the rigid model's Fig. 5 drop (packaged parameters, 3 s)"
+    else:
+        t, x = read_record(args.data, args.leaf, "y_c", args.time_column, args.column)
+        t0 = t[0] if args.t_start is None else args.t_start
+        keep = t >= t0
+        t, x = t[keep] - t0, x[keep]
+        record = Path(args.data).name
+    n = args.lamina_segments
+    fit = fc.fit_flexible_drop(t, x, base, which=which, g=g, segments=n)
+    cal = {which: fit.extra_value, "damping_nms_per_rad": fit.damping_nms_per_rad}
+    fitted = fc.calibrated(base, g, cal)
+    y_fit = simulate_drop_flexible(fitted, t, g=g, quantity="y_c", segments=n)
+    y_old = simulate_drop_flexible(base, t, g=g, quantity="y_c", segments=n)
+    f_fit = identify.natural_frequency_hz(t, y_fit)
+    f_old = identify.natural_frequency_hz(t, y_old)
+    command = (
+        f"ros2 run leaf_sim drop_test --leaf {args.leaf} --lamina flexible --calibrate"
+        + (f" --lamina-segments {n}" if n != 3 else "")
+        + (f" --data {record}" if args.data is not None else "")
+    )
+    source = f"{fc.SOURCE}, {command}"
+    units = dict(CALIBRATION_UNITS, damping_nms_per_rad="N m s/rad")
+    sens = {
+        which: f"{fit.extra_std:.3g} {units[which]} per 1 % of the record's frequency",
+        "damping_nms_per_rad": f"{fit.damping_std:.3g} N m s/rad per 1 % of its log decrement",
+    }
+    section = {
+        k: {
+            "value": float(v),
+            "unit": units[k],
+            "source": source,
+            "note": f"matches the frequency and log decrement of {record}; {n} hinges; "
+            f"flexible drop {f_fit:.3f} Hz (record {fit.frequency_hz:.3f} Hz, uncalibrated "
+            f"{f_old:.3f} Hz); sensitivity {sens[k]}",
+        }
+        for k, v in cal.items()
+    }
+    output_dir(out)
+    from importlib.resources import files
+
+    name = "natural_oleander.yaml" if args.leaf == "natural" else "artificial_prototype.yaml"
+    src = Path(args.params) if args.params else files("leaf_sim") / "data" / name
+    data = yaml.safe_load(Path(src).read_text())
+    data["flexible_calibration"] = section
+    path = out / f"{args.leaf}_fitted.yaml"
+    write_text(
+        path,
+        f"# {args.leaf} leaf parameters with the flexible model's calibration ({command})\n"
+        + yaml.safe_dump(data, sort_keys=False),
+    )
+    figure(
+        t,
+        x,
+        y_old,
+        y_fit,
+        "y_c",
+        out / "drop_test.png",
+        f"{args.leaf} leaf, flexible model calibrated on {record}: {f_fit:.2f} Hz",
+    )
+    print(f"{args.leaf} leaf: flexible-model calibration on {record} ({n} hinges)")
+    print(f"  record frequency      {fit.frequency_hz:.4f} Hz")
+    print(f"  flexible, uncalibrated {f_old:.4f} Hz")
+    print(f"  flexible, calibrated   {f_fit:.4f} Hz")
+    print(f"  log decrement         record {fit.log_decrement:.4f}")
+    print(f"  {which:21s} {fit.extra_value:.5g} {units[which]} ({sens[which]})")
+    print(f"  Kt (from it)          {fitted.kt_nm_per_rad:.5g} N m/rad")
+    print(f"  R                     {fit.damping_nms_per_rad:.5g} N m s/rad")
+    print(f"  waveform RMS (means removed) {fit.residual_rms * 1e3:.3g} mm")
+    print("flexible_calibration section (the leaf YAML):")
+    print(yaml.safe_dump({"flexible_calibration": section}, sort_keys=False), end="")
+    print(f"parameters: {path}")
+    if not fit.success:
+        print(f"drop_test: the fit did not converge: {fit.message}", file=sys.stderr)
+        return 1
+    return 0
+
+
 @cli_errors("drop_test")
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
@@ -405,7 +517,10 @@ def main(argv: list[str] | None = None) -> int:
         elif args.lamina == "rigid" and args.inertia == "point":
             leaf = dataclasses.replace(leaf, inertia_kgm2=None)
         flexible = args.lamina == "flexible"
+        if args.calibrate and not flexible:
+            raise ModelError("--calibrate calibrates the flexible model: add --lamina flexible")
         if flexible:
+            from leaf_sim.flex_calibration import calibrated
             from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS
 
             if not MIN_SEGMENTS <= args.lamina_segments <= MAX_SEGMENTS:
@@ -413,6 +528,12 @@ def main(argv: list[str] | None = None) -> int:
                     f"--lamina-segments {args.lamina_segments}: allowed "
                     f"{MIN_SEGMENTS}..{MAX_SEGMENTS}"
                 )
+            if args.calibrate:
+                return _calibrate_main(args, leaf, g, out)
+            if args.uncalibrated:
+                leaf = dataclasses.replace(leaf, flexible_calibration={})
+            else:
+                leaf = calibrated(leaf, g)
             if args.data is not None:
                 return _lamina_fit_main(args, leaf, g, out)
         if args.data is None:
@@ -449,7 +570,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = t[0] if args.t_start is None else args.t_start
         keep = t >= t0
         t, x = t[keep] - t0, x[keep]
-        extra = None if args.fit == "kt" else args.fit
+        extra = None if args.fit in (None, "kt") else args.fit
         model = identify.petiole_stiffness_model(leaf, extra, g) if extra else None
         guess = None if extra is None else float(leaf.petiole[extra])
         fit = identify.fit_drop(

@@ -106,7 +106,11 @@ def _with(leaf: LeafParams, x: np.ndarray) -> LeafParams:
     lam["ei_nm2"] = float(x[0])
     lam["damping_ratio"] = float(x[1])
     return dataclasses.replace(
-        leaf, lamina=lam, kt_nm_per_rad=float(x[2]), damping_nms_per_rad=float(x[3])
+        leaf,
+        lamina=lam,
+        kt_nm_per_rad=float(x[2]),
+        damping_nms_per_rad=float(x[3]),
+        flexible_calibration={},  # exactly these values: no calibrated petiole over them
     )
 
 
@@ -121,8 +125,11 @@ def fit_lamina_drop(
 ) -> LaminaFit:
     """Fit EI, the lamina damping ratio, Kt and R to tracked markers (N, 3, 2) [m] (NaN where a
     marker was not tracked). leaf supplies geometry, mass, thetaE and the start guesses."""
+    from leaf_sim.flex_calibration import calibrated
     from leaf_sim.laminate import lamina_ei
 
+    # start from the flexible model's own petiole; the fitted Kt, R replace it (not re-applied)
+    leaf = calibrated(leaf, g)
     t = np.asarray(t_s, dtype=float).reshape(-1)
     mk = np.asarray(markers, dtype=float)
     if t.size < 50 or mk.shape != (t.size, 3, 2):

@@ -72,6 +72,9 @@ class LeafParams:
     stiffness_source: str = "table"
     lamina: dict = field(default_factory=dict)  # bending data of the flexible model
     inertia_kgm2: float | None = None  # None: Eq. 1's point mass m l^2
+    # the flexible model's own petiole values (leaf_sim.flex_calibration); the rigid model
+    # never reads them
+    flexible_calibration: dict = field(default_factory=dict)
 
     @property
     def jt_kgm2(self) -> float:
@@ -210,6 +213,9 @@ def _leaf_from_dict(d: dict, where: str) -> LeafParams:
         damping = _value(d.get("damping_nms_per_rad"))
         lamina = {k: _number_or_text(_value(v)) for k, v in (d.get("lamina") or {}).items()}
         inertia = _value(d.get("inertia_kgm2"))
+        flex_cal = {
+            k: _number_or_text(_value(v)) for k, v in (d.get("flexible_calibration") or {}).items()
+        }
         return LeafParams(
             name=str(d.get("name", Path(where).stem)),
             mass_kg=float(_value(d["mass_kg"])),
@@ -226,6 +232,7 @@ def _leaf_from_dict(d: dict, where: str) -> LeafParams:
             stiffness_source=str(_value(d.get("stiffness_source", "table"))),
             lamina=lamina,
             inertia_kgm2=None if inertia is None else float(inertia),
+            flexible_calibration=flex_cal,
         )
     except KeyError as exc:
         raise ModelError(f"parameter file {where}: missing key {exc.args[0]!r}") from exc
@@ -297,7 +304,27 @@ def _apply_overrides(pair: PairParams, overrides: dict[str, Any]) -> PairParams:
         if direct and f"{leaf}.stiffness_source" not in overrides:
             # a Kt/thetaE given by hand must not be overwritten by the beam solver
             pair = _set_path(pair, [leaf, "stiffness_source"], "table", leaf)
+        pair = _override_wins(pair, leaf, overrides)
     return pair
+
+
+_STIFFNESS_KEYS = ("kt_nm_per_rad", "theta_e", "petiole", "stiffness_source")
+
+
+def _override_wins(pair: PairParams, leaf: str, overrides: dict[str, Any]) -> PairParams:
+    """A petiole stiffness or damping given as an override replaces the flexible model's
+    calibrated one (leaf_sim.flex_calibration) too: what the user sets is what runs."""
+    obj = getattr(pair, leaf)
+    cal = dict(obj.flexible_calibration)
+    if not cal or any(k.startswith(f"{leaf}.flexible_calibration") for k in overrides):
+        return pair
+    if any(k.startswith(tuple(f"{leaf}.{s}" for s in _STIFFNESS_KEYS)) for k in overrides):
+        for key in ("e_pa", "d_m", "kt_nm_per_rad"):
+            cal.pop(key, None)
+    damping = (f"{leaf}.damping_nms_per_rad", f"{leaf}.damping_ratio")
+    if any(k.startswith(damping) for k in overrides):
+        cal.pop("damping_nms_per_rad", None)
+    return dataclasses.replace(pair, **{leaf: dataclasses.replace(obj, flexible_calibration=cal)})
 
 
 def _set_path(obj: Any, parts: list[str], val: Any, key: str) -> Any:
@@ -387,6 +414,10 @@ def validate_leaf(leaf: LeafParams, prefix: str) -> None:
             check_range(f"{prefix}.lamina.{key}", leaf.lamina[key], lo, hi, unit)
     if "d_m" in leaf.petiole:
         check_range(f"{prefix}.petiole.d_m", leaf.petiole["d_m"], 2e-4, 2e-2, "m")
+    if leaf.flexible_calibration:
+        from leaf_sim.flex_calibration import validate
+
+        validate(leaf.flexible_calibration, prefix)
 
 
 def validate_pair(pair: PairParams) -> PairParams:

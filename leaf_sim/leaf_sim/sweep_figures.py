@@ -129,7 +129,7 @@ def run_figure(pair: PairParams, r: RunResult, path: Path) -> None:
     axs[2].set_ylabel("U [m/s]")
     axs[2].set_xlabel("t [s]")
     fig.suptitle(
-        f"U = {r.u_mps:g} m/s, µ = {r.mu:g}, κ = {r.kappa:g}: {LABELS[r.outcome]}"
+        f"U = {r.u_mps:g} m/s, µ = {r.mu:g}, κ = {r.kappa:g}: {LABELS.get(r.outcome, r.outcome)}"
         f" ({r.impact_rate_hz:.2f} impacts/s)",
         fontsize=10,
     )

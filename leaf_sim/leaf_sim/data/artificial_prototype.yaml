@@ -30,3 +30,23 @@ lamina:
     source: inferred
     note: "stack bottom first: 200 um PET, 50-100 nm ITO, 500 um silicone (paper); E_PET 3.75 GPa as the petiole (calibrated, same film), density 1.39 g/cm3 (Mylar datasheet, found); ITO 100 GPa (paper, Cairns 2001), 7.14 g/cm3 (inferred); silicone Shore A 60: E 3.6 MPa (Gent, inferred), SG 1.2 (found). EI = 8.5e-5 N m2 (laminate_ei)"
   damping_ratio: {value: 0.05, unit: "1", source: notes-inferred, note: "first bending mode; PET/silicone laminate, not measured (drop_test --fit-lamina identifies it)"}
+# The flexible model's own petiole (lamina_model: flexible only; the rigid model never reads
+# this): fitted so that the flexible drop (lamina bending, distributed inertia) matches the
+# frequency and log decrement of the Fig. 5 drop (docs/model.md, leaf_sim.flex_calibration).
+flexible_calibration:
+  e_pa:
+    value: 12020600000.0
+    unit: Pa
+    source: 'fitted: Fig. 5 drop test, flexible model, ros2 run leaf_sim drop_test --leaf artificial
+      --lamina flexible --calibrate'
+    note: matches the frequency and log decrement of the rigid model's Fig. 5 drop (packaged parameters,
+      3 s); 3 hinges; flexible drop 3.522 Hz (record 3.522 Hz, uncalibrated 2.722 Hz); sensitivity 3.61e+08
+      Pa per 1 % of the record's frequency
+  damping_nms_per_rad:
+    value: 6.30895e-05
+    unit: N m s/rad
+    source: 'fitted: Fig. 5 drop test, flexible model, ros2 run leaf_sim drop_test --leaf artificial
+      --lamina flexible --calibrate'
+    note: matches the frequency and log decrement of the rigid model's Fig. 5 drop (packaged parameters,
+      3 s); 3 hinges; flexible drop 3.522 Hz (record 3.522 Hz, uncalibrated 2.722 Hz); sensitivity 6.79e-07
+      N m s/rad per 1 % of its log decrement

@@ -30,3 +30,23 @@ lamina:
   tip_length_m: {value: 0.0, unit: m, source: paper, note: "the paper's rectangle S = 0.13 x 0.02 m"}
   ei_nm2: {value: 2.5e-4, unit: N m^2, source: inferred, note: "no thickness or modulus in the paper; carried by the midrib (issue 16: order 2.5e-4, first mode ~5.5 Hz); blade-only 0.3-0.5 mm at 50-300 MPa would sag wL3/EI 3-88. Identify it from a drop test: drop_test --fit-lamina"}
   damping_ratio: {value: 0.10, unit: "1", source: notes-inferred, note: "as the petiole's zeta_N (notes sect. 8)"}
+# The flexible model's own petiole (lamina_model: flexible only; the rigid model never reads
+# this): fitted so that the flexible drop (lamina bending, distributed inertia) matches the
+# frequency and log decrement of the Fig. 5 drop (docs/model.md, leaf_sim.flex_calibration).
+flexible_calibration:
+  d_m:
+    value: 0.00429795
+    unit: m
+    source: 'fitted: Fig. 5 drop test, flexible model, ros2 run leaf_sim drop_test --leaf natural --lamina
+      flexible --calibrate'
+    note: matches the frequency and log decrement of the rigid model's Fig. 5 drop (packaged parameters,
+      3 s); 3 hinges; flexible drop 4.641 Hz (record 4.641 Hz, uncalibrated 3.445 Hz); sensitivity 6.62e-05
+      m per 1 % of the record's frequency
+  damping_nms_per_rad:
+    value: 0.000189111
+    unit: N m s/rad
+    source: 'fitted: Fig. 5 drop test, flexible model, ros2 run leaf_sim drop_test --leaf natural --lamina
+      flexible --calibrate'
+    note: matches the frequency and log decrement of the rigid model's Fig. 5 drop (packaged parameters,
+      3 s); 3 hinges; flexible drop 4.641 Hz (record 4.641 Hz, uncalibrated 3.445 Hz); sensitivity 3.44e-06
+      N m s/rad per 1 % of its log decrement

@@ -257,7 +257,9 @@ def test_use_sim_time_follows_clock(rclpy_node, start_process):
     assert last.t_model_s >= 0.5
 
 
-FLEX = ["-p", "lamina:=flexible", "-p", "mu:=0.6", "-p", "wind_speed:=8.0"]
+# tip impacts within the first second, the solver through the whole second with the flexible
+# model's calibrated petioles (kappa 1 stops in the solver at 0.36 s: docs/model.md)
+FLEX = ["-p", "lamina:=flexible", "-p", "mu:=0.6", "-p", "kappa:=0.6", "-p", "wind_speed:=8.0"]
 
 
 def test_flexible_offline_run_publishes_laminae_and_located_events(rclpy_node, start_process):

@@ -17,7 +17,8 @@ T = np.arange(0.0, 1.5, 1e-3)
 
 @pytest.fixture(scope="module")
 def art():
-    return effective_leaves(load_pair())[1]
+    # the packaged petiole as the rigid model has it (its flexible_calibration dropped)
+    return dataclasses.replace(effective_leaves(load_pair())[1], flexible_calibration={})
 
 
 def test_a_stiff_lamina_drops_as_the_rigid_leaf_with_its_distributed_inertia(art):
@@ -46,3 +47,21 @@ def test_drop_test_cli_flexible(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     # --data with --lamina flexible is the lamina fit (test_lamina_fit.py): a missing file
     assert len(err) == 2 and "no such file" in err[0] and "2..12" in err[1], err
+
+
+def test_the_flexible_calibration_brings_the_drops_into_fig5_and_leaves_rigid_alone():
+    from leaf_sim.reproduce import drop_rows
+
+    pair = load_pair()
+    flex = drop_rows(dataclasses.replace(pair, lamina_model="flexible"), None)
+    assert [r.ok for r in flex] == [True, True], [r.model for r in flex]
+    # the rigid rows are those of the YAMLs without the section (Eq. 1 never reads it)
+    bare = dataclasses.replace(
+        pair,
+        natural=dataclasses.replace(pair.natural, flexible_calibration={}),
+        artificial=dataclasses.replace(pair.artificial, flexible_calibration={}),
+    )
+    assert [r.model for r in drop_rows(pair, None)] == [r.model for r in drop_rows(bare, None)]
+    # and without it the flexible drops are far outside (2.72 / 3.45 Hz)
+    low = drop_rows(dataclasses.replace(bare, lamina_model="flexible"), None)
+    assert not any(r.ok for r in low), [r.model for r in low]

@@ -13,8 +13,17 @@ from leaf_sim.live import LiveSim
 from leaf_sim.params import load_pair
 
 # a design whose flexible laminae clap at their tips within the first second (a 4 s run:
-# 23 tip impacts, petioles apart 99 % of the time; flex_solver, not this module, says so)
-CLAP = {"lamina_model": "flexible", "mu": 0.6, "kappa": 1.0, "wind.speed_mps": 8.0}
+# 23 tip impacts, petioles apart 99 % of the time; flex_solver, not this module, says so), with
+# the packaged petioles, not the flexible model's calibrated ones (with those this run stops in
+# the solver at 0.36 s: docs/model.md)
+CLAP = {
+    "lamina_model": "flexible",
+    "mu": 0.6,
+    "kappa": 1.0,
+    "wind.speed_mps": 8.0,
+    "natural.flexible_calibration": {},
+    "artificial.flexible_calibration": {},
+}
 
 
 @pytest.fixture(scope="module")
@@ -76,3 +85,21 @@ def test_live_changes_keep_the_state(pair):
 def test_rigid_pair_is_refused():
     with pytest.raises(ModelError, match="lamina_model = 'rigid'"):
         FlexStepper(load_pair())
+
+
+def test_flexible_events_carry_the_relative_normal_velocity(pair):
+    """The approach rate at the contact point, computed by the integrator at the located event
+    (it was NaN): > 0 at impacts, < 0 at separations (the rigid model's sign), and equal to
+    the rate at which that station's own gap closed just before the impact."""
+    res = simulate_flexible(pair, 1.0, output_dt_s=1e-4)
+    lam = [e for e in res.events if e.location != "petiole"]
+    imp = [e for e in lam if e.kind == "impact"]
+    assert len(imp) >= 2 and all(e.rel_velocity_mps > 0 for e in imp), imp
+    assert all(e.rel_velocity_mps < 0 for e in lam if e.kind == "separation")
+    for e in res.events:
+        assert math.isfinite(e.rel_velocity_rad_s) and math.isfinite(e.rel_velocity_mps)
+    for e in imp[:3]:
+        st = int(np.argmin(np.abs(res.model.station_s_a - e.position_along_m)))
+        k = int(np.searchsorted(res.t_s, e.t_s)) - 1
+        g, t = res.station_gap_m[k - 1 : k + 1, st], res.t_s[k - 1 : k + 1]
+        assert e.rel_velocity_mps == pytest.approx(-(g[1] - g[0]) / (t[1] - t[0]), rel=0.1)

@@ -32,8 +32,13 @@ def _stiff_pair(u):
         lam["damping_ratio"] = 0.0
         # lever = the blade's mass centroid (A: 50.04 mm, not the YAML's 50.0), so that the
         # Eq. 2 centre, the Eq. 3-4 point and gravity's arm are the same point in both models
+        # the same petiole in both models: the flexible model's calibrated one is not this test's
         leaf = dataclasses.replace(
-            leaf, lamina=lam, stiffness_source="table", lever_m=blade(leaf).centroid_m()
+            leaf,
+            lamina=lam,
+            stiffness_source="table",
+            lever_m=blade(leaf).centroid_m(),
+            flexible_calibration={},
         )
         leaves[name] = leaf
     return dataclasses.replace(pair, **leaves)

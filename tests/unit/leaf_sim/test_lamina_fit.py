@@ -10,6 +10,7 @@ means a different modal damping at another hinge count); the 1-sigma from the Ja
 """
 
 import csv
+import dataclasses
 
 import numpy as np
 import yaml
@@ -37,6 +38,9 @@ def _write_tracks(path, t, mk, rng):
 
 def test_lamina_fit_recovers_ei_and_petiole_from_a_finer_noisier_drop(tmp_path, capsys):
     _, leaf = drop_cli.load_leaf("natural", None)
+    # the packaged (rigid model's) petiole, as the tolerances below were measured on it; the
+    # CLI is told so with --uncalibrated (its default start: the flexible calibration)
+    leaf = dataclasses.replace(leaf, flexible_calibration={})
     truth = lf._with(
         leaf,
         np.array([TRUE_EI, 0.08, 1.2 * leaf.kt_nm_per_rad, 0.8 * leaf.damping_nms_per_rad]),
@@ -50,7 +54,8 @@ def test_lamina_fit_recovers_ei_and_petiole_from_a_finer_noisier_drop(tmp_path, 
     _write_tracks(data, t, mk, rng)
     out = tmp_path / "out"
     code = drop_cli.main(
-        ["--leaf", "natural", "--lamina", "flexible", "--data", str(data), "-o", str(out)]
+        ["--leaf", "natural", "--lamina", "flexible", "--uncalibrated", "--data", str(data)]
+        + ["-o", str(out)]
     )
     printed = capsys.readouterr().out
     assert code == 0, printed

@@ -25,13 +25,11 @@ def _walk(d: dict, path: str) -> None:
     for k, v in d.items():
         if isinstance(v, dict) and "value" in v:
             # issue 16 adds found / inferred / fitted (lamina data, drop-test fits)
-            assert "unit" in v and v.get("source") in (
-                "paper",
-                "notes-inferred",
-                "calibrated",
-                "found",
-                "inferred",
-                "fitted",
+            src = v.get("source")
+            assert "unit" in v and (
+                src in ("paper", "notes-inferred", "calibrated", "found", "inferred", "fitted")
+                # the flexible model's calibration names the fit and its command
+                or src.startswith("fitted: Fig. 5 drop test, flexible model, ros2 run leaf_sim ")
             ), f"{path}{k}"
         elif isinstance(v, dict):
             _walk(v, f"{path}{k}.")

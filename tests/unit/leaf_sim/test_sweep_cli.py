@@ -1,6 +1,7 @@
 """`sweep` CLI: CSV rows and classes equal the core's; the flower PNG opens."""
 
 import csv
+from importlib import resources
 
 import pytest
 from PIL import Image
@@ -147,18 +148,35 @@ def test_bad_turbulence_is_one_line(tmp_path, capsys):
 def test_flexible_laminae_rows(tmp_path):
     """--lamina flexible runs flex_solver: the row says so and is classified on the laminae's
     gap along them (the same run through flex_solver directly gives the same figures)."""
+    import yaml
+
     from leaf_sim import validity
     from leaf_sim.flex_solver import simulate_flexible
     from leaf_sim.outcome import classify
 
+    # the packaged petioles, not the flexible model's calibrated ones: with those the laminae
+    # of this run only meet after it left the model's validity (docs/model.md)
+    files = {}
+    for leaf, name in (("natural", "natural_oleander"), ("artificial", "artificial_prototype")):
+        data = yaml.safe_load(
+            resources.files("leaf_sim").joinpath("data", f"{name}.yaml").read_text()
+        )
+        data.pop("flexible_calibration")
+        files[leaf] = tmp_path / f"{leaf}.yaml"
+        files[leaf].write_text(yaml.safe_dump(data))
     out = tmp_path / "fx"
     args = ["--u", "8", "--mu", "0.6", "--kappa", "1", "--duration", "0.6", "--workers", "1"]
     args += ["--lamina", "flexible", "--lamina-segments", "3", "--no-progress", "-o", str(out)]
     args += ["--plot-runs", "8,0.6,1"]
+    args += ["--natural", str(files["natural"]), "--artificial", str(files["artificial"])]
     assert main(args) == 0
     (row,) = list(csv.DictReader((out / "sweep.csv").open()))
     assert row["lamina"] == "flexible" and row["status"] == "ok"
-    pair = load_pair(overrides={"lamina_model": "flexible", "mu": 0.6, "wind.speed_mps": 8.0})
+    pair = load_pair(
+        files["natural"],
+        files["artificial"],
+        overrides={"lamina_model": "flexible", "mu": 0.6, "wind.speed_mps": 8.0},
+    )
     ref = simulate_flexible(pair, 0.6)
     # this run swings over (beam tables left): the figures come from its valid part
     bad, _ = validity.first_invalid(ref.phi, validity.ranges(pair))
