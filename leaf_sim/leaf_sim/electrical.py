@@ -154,6 +154,18 @@ class PredictedTeng:
         """Whether the window after t_event_s has been computed."""
         return self._t_last is not None and t_event_s + self.window_s <= self._t_last + 1e-12
 
+    def peak_current_a(self, a: float, b: float) -> float:
+        """The peak |current| (fine step) over [a, b]; NaN outside what is computed/stored."""
+        if not self._chunks or b < a:
+            return math.nan
+        if a < self._chunks[0][0][0] - 1e-12 or b > self._chunks[-1][0][-1] + 1e-12:
+            return math.nan
+        win = self._window(a, b)
+        if win is None:
+            return math.nan
+        sel = (win[0] >= a) & (win[0] <= b)
+        return float(win[3][sel].max()) if sel.any() else math.nan
+
     def event(self, t_event_s: float) -> EventFigures:
         """Charge, energy and peak current of the event at t_event_s; NaN where the window
         reaches before the first state or beyond what has been computed (or out of history)."""

@@ -47,11 +47,27 @@ class ExperimentFigures:
     lamina_contact_fraction: float
     petiole_contact_fraction: float
     charges_c: tuple[float, ...]  # per lamina impact event with a full charge window
+    # per the same events: the peak |current| of the contact cycle (from the window before the
+    # impact to the window after the laminae's next separation: the separation spike is the
+    # larger one, paper Fig. 4C), the TENG's fine step [A]
+    peak_currents_a: tuple[float, ...] = ()
+    load_ohm: float = math.nan  # the TENG's load: peak voltage = peak current x load
 
     @property
     def charge_per_contact_c(self) -> float:
         """Median |Q| over the lamina impacts (NaN: none)."""
         return float(np.median(np.abs(self.charges_c))) if self.charges_c else math.nan
+
+    @property
+    def peak_current_a(self) -> float:
+        """Median over the lamina impacts of each one's peak |current| (NaN: none)."""
+        return float(np.median(self.peak_currents_a)) if self.peak_currents_a else math.nan
+
+    @property
+    def max_voltage_v(self) -> float:
+        """The largest peak |voltage| across the load over the lamina impacts (Fig. 4B's
+        voltage "reaching over 20 V"; NaN: none)."""
+        return max(self.peak_currents_a) * self.load_ohm if self.peak_currents_a else math.nan
 
 
 def experiment_pair(pair: PairParams, segments: int | None = None) -> PairParams:
@@ -91,17 +107,20 @@ def measure(
     keep = t[:n] >= t[0] + settle_s
     w = np.gradient(t[:n])[keep]
     pet = float(np.sum(w * np.asarray(res.petioles_in_contact[:n])[keep]) / np.sum(w))
-    model = PredictedTeng(
-        teng or TengParams(), window_s=CHARGE_WINDOW_S, history_s=float(t[-1] - t[0]) + 1.0
-    )
+    teng = teng or TengParams()
+    model = PredictedTeng(teng, window_s=CHARGE_WINDOW_S, history_s=float(t[-1] - t[0]) + 1.0)
     model.feed(t[:n], res.lamina_gap_mean_m[:n])
-    charges = []
-    for ev in res.events:
+    charges, peaks = [], []
+    lam = [ev for ev in res.events if ev.location in ("lamina", "tip")]
+    for k, ev in enumerate(lam):
         inside = t[0] + settle_s <= ev.t_s and ev.t_s + CHARGE_WINDOW_S <= t_valid
-        if ev.kind == "impact" and ev.location in ("lamina", "tip") and inside:
+        if ev.kind == "impact" and inside:
             q = model.event(ev.t_s).charge_c
             if math.isfinite(q):
                 charges.append(q)
+                sep = next((e.t_s for e in lam[k + 1 :] if e.kind == "separation"), t_valid)
+                end = min(sep + CHARGE_WINDOW_S, t_valid)
+                peaks.append(model.peak_current_a(ev.t_s - CHARGE_WINDOW_S, end))
     return ExperimentFigures(
         float(t[-1]),
         t_valid,
@@ -112,4 +131,6 @@ def measure(
         oc.contact_fraction,
         pet,
         tuple(charges),
+        tuple(peaks),
+        float(teng.load_ohm),
     )

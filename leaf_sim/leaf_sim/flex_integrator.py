@@ -24,12 +24,22 @@ from numba import njit
 
 from leaf_sim import rosw as rw
 from leaf_sim import stepping as sp
+from leaf_sim.contact import centre_sc
+from leaf_sim.dynamics import G_RREF, L_L, L_LP, LEAF_BLOCK
 from leaf_sim.flexible import (
     F_N,
+    F_ST0,
     FLAG_LAMINA,
     FLAG_PETIOLE,
     N_EVAL_OUT,
+    N_STF,
     N_WF,
+    ST_OA,
+    ST_ON,
+    ST_PA,
+    ST_PN,
+    _kinematics,
+    _point,
     contact_flags,
     evaluate,
 )
@@ -48,6 +58,41 @@ JAC_MAX_AGE = (
 LOC_PETIOLE = 1
 LOC_LAMINA = 2
 LOC_TIP = 3
+EVENT_COLUMNS = 7  # t, kind, location, station, flags after, approach rate rad/s and m/s
+
+
+@njit(cache=True)
+def approach_rate(y: np.ndarray, p: np.ndarray, ch: np.ndarray, fp: np.ndarray, W, st: int):
+    """(d(gamma_N - gamma_A)/dt [rad/s], the same times |r_A| [m/s]) at a contact point: the
+    relative normal velocity of the two laminae there, > 0 approaching (the rigid model's
+    rel_velocity sign). st >= 0: station st along the laminae (|r_A| its distance from O);
+    st < 0: the petiole contact (Eq. 3-4 centres of the rigid references, r_ref as the rigid
+    model's gap)."""
+    n = int(fp[F_N])
+    if st < 0:
+        rate = np.empty(2)
+        for j in range(2):
+            th, dth, phi, w0 = _kinematics(j, y, p, ch, n, W)
+            o = j * LEAF_BLOCK
+            r = centre_sc(
+                math.sin(phi),
+                math.cos(phi),
+                math.sin(th),
+                math.cos(th),
+                dth,
+                p[o + L_L],
+                p[o + L_LP],
+            )
+            rate[j] = r[3] * w0
+        d = rate[0] - rate[1]
+        return d, d * p[G_RREF]
+    for j in range(2):
+        _kinematics(j, y, p, ch, n, W)
+    b = F_ST0 + st * N_STF
+    xn, yn, vxn, vyn = _point(0, int(fp[b + ST_PN]), fp[b + ST_ON], W)
+    xa, ya, vxa, vya = _point(1, int(fp[b + ST_PA]), fp[b + ST_OA], W)
+    d = (xn * vyn - yn * vxn) / (xn * xn + yn * yn) - (xa * vya - ya * vxa) / (xa * xa + ya * ya)
+    return d, d * math.sqrt(xa * xa + ya * ya)
 
 
 @njit(cache=True)
@@ -97,10 +142,13 @@ def integrate(
     rc: np.ndarray,
 ):
     """Integrate from t0 to t_end; y_out rows for t_out in (t0, t_end]; events into ev rows
-    (t, kind +1 impact / -1 separation, location, station index, flags after).
+    (EVENT_COLUMNS: t, kind +1 impact / -1 separation, location, station index, flags after,
+    approach rate at the contact point in rad/s and m/s).
     rc (>= 4 rows) receives the dense output of the last accepted step (y0, y1, f0, f1).
 
     Returns (status, t, y, h_next, n_out, n_events, n_steps, t_last_step, h_last_step)."""
+    if ev.shape[1] < EVENT_COLUMNS:
+        raise ValueError("integrate: the event buffer needs EVENT_COLUMNS columns")
     ny = y0.size
     n1 = int(fp[F_N]) + 1
     y = y0.copy()
@@ -241,11 +289,16 @@ def integrate(
                 if bit == FLAG_PETIOLE:
                     ev[n_ev, 2] = LOC_PETIOLE
                     ev[n_ev, 3] = -1.0
+                    st = -1
                 else:
                     st = db if impact else d_old
                     ev[n_ev, 2] = LOC_TIP if st == int(fp[3]) - 1 else LOC_LAMINA
                     ev[n_ev, 3] = st
                 ev[n_ev, 4] = fb
+                if bit == FLAG_PETIOLE or st >= 0:
+                    ev[n_ev, 5], ev[n_ev, 6] = approach_rate(ytmp, p, ch, fp, W, st)
+                else:
+                    ev[n_ev, 5] = ev[n_ev, 6] = np.nan
             else:
                 status = STATUS_EVENT_OVERFLOW
             n_ev += 1

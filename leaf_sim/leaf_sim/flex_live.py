@@ -46,7 +46,7 @@ class FlexStepper(Stepper):
         self._pair0 = pair
         self._series = _as_series(wind)
         self._y0_override = None if y0 is None else np.asarray(y0, dtype=float).copy()
-        self._ev = np.zeros((fs.EVENT_BUFFER, 5))
+        self._ev = np.zeros((fs.EVENT_BUFFER, fi.EVENT_COLUMNS))
         self.reset()
 
     def _rebuild(self, keep_state: bool) -> None:
@@ -123,8 +123,8 @@ class FlexStepper(Stepper):
                 LocatedEvent(
                     float(row[0]),
                     "impact" if row[1] > 0 else "separation",
-                    math.nan,  # the integrator does not record the rates at the event
-                    math.nan,
+                    float(row[5]),  # relative normal velocity at the contact point
+                    float(row[6]),
                     location=LOCATION_NAMES.get(loc, "unknown"),
                     position_along_m=along,
                 )

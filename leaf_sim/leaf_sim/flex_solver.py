@@ -207,7 +207,7 @@ def _settle(pair: PairParams, m: FlexModel, x0: np.ndarray) -> np.ndarray:
     zero = np.zeros(1)
     y = np.zeros(m.ny)
     y[: 2 * n1] = x0
-    ev = np.zeros((EVENT_BUFFER, 5))
+    ev = np.zeros((EVENT_BUFFER, fi.EVENT_COLUMNS))
     rc = np.zeros((5, m.ny))
     for _ in range(6):  # up to 12 s of model time, 2 s at a time, until at rest
         y = fi.integrate(
@@ -245,6 +245,10 @@ class FlexEvent:
     kind: str  # impact | separation
     location: str  # petiole | lamina | tip
     position_along_m: float  # arc position on the artificial lamina (nan: petiole)
+    # relative normal velocity at the contact point, > 0 approaching: d(gamma_N - gamma_A)/dt
+    # and that times the point's distance from O (the rigid model's rel_velocity_*)
+    rel_velocity_rad_s: float = math.nan
+    rel_velocity_mps: float = math.nan
 
 
 @dataclass
@@ -320,7 +324,12 @@ def _events(m: FlexModel, ev: np.ndarray, n: int) -> list[FlexEvent]:
         pos = float(m.station_s_a[st]) if loc != fi.LOC_PETIOLE and st >= 0 else math.nan
         out.append(
             FlexEvent(
-                float(ev[i, 0]), "impact" if ev[i, 1] > 0 else "separation", LOCATIONS[loc], pos
+                float(ev[i, 0]),
+                "impact" if ev[i, 1] > 0 else "separation",
+                LOCATIONS[loc],
+                pos,
+                float(ev[i, 5]),
+                float(ev[i, 6]),
             )
         )
     return out
@@ -356,7 +365,7 @@ def simulate_flexible(
             raise ModelError(f"y0: need {m.ny} finite values (positions, then rates)")
     freeze_wind_direction(m, y)
     y_out = np.full((t_out.size, m.ny), np.nan)
-    ev = np.zeros((EVENT_BUFFER, 5))
+    ev = np.zeros((EVENT_BUFFER, fi.EVENT_COLUMNS))
     rc = np.zeros((5, m.ny))
     code, t, _, _, n_out, n_ev, n_steps, _, _ = fi.integrate(
         0.0,

@@ -170,6 +170,8 @@ def fig6_rows(results, lamina: str = "rigid") -> list[Row]:
 EXPERIMENT_RATE_HZ = (5.0, 7.0)  # paper, Fig. 4B/C: contact-separation at about 5-7 Hz
 EXPERIMENT_CHARGE_C = (0.5e-9, 0.9e-9)  # paper, Fig. 4B: charge per contact, up to 0.9 nC
 PETIOLE_SHARE = 0.9  # "the petioles stay in contact": at least 90 % of the time
+EXPERIMENT_VOLTAGE_V = 20.0  # paper, Fig. 4B: voltage above 20 V
+EXPERIMENT_CURRENT_A = (1e-6, 2e-6)  # paper, Fig. 4B: current spikes of 1-2 uA per contact
 
 
 def experiment_rows(fig: ExperimentFigures) -> list[Row]:
@@ -211,7 +213,35 @@ def experiment_rows(fig: ExperimentFigures) -> list[Row]:
             "0.5-0.9 nC",
             math.isfinite(q) and qlo <= q <= qhi,
         ),
+        Row(
+            f"Fig. 4B: voltage per lamina contact ({point}, the rig's TENG into "
+            f"{_ohm(fig.load_ohm)})",
+            "reaching over 20 V",
+            _per_contact(fig, fig.max_voltage_v, 1.0, "V", "largest", "peak |V| = |I| x load"),
+            f"largest > {EXPERIMENT_VOLTAGE_V:g} V",
+            math.isfinite(fig.max_voltage_v) and fig.max_voltage_v > EXPERIMENT_VOLTAGE_V,
+        ),
+        Row(
+            f"Fig. 4B: current spike per lamina contact ({point}, the rig's TENG into "
+            f"{_ohm(fig.load_ohm)})",
+            "1-2 uA spikes",
+            _per_contact(fig, fig.peak_current_a, 1e6, "uA", "median", "peak |I|"),
+            "median 1-2 uA",
+            math.isfinite(fig.peak_current_a)
+            and EXPERIMENT_CURRENT_A[0] <= fig.peak_current_a <= EXPERIMENT_CURRENT_A[1],
+        ),
     ]
+
+
+def _ohm(r: float) -> str:
+    return f"{r / 1e6:g} MOhm" if math.isfinite(r) else "its load"
+
+
+def _per_contact(fig: ExperimentFigures, value: float, scale: float, unit: str, how, what):
+    if not math.isfinite(value):
+        return f"no lamina impact: no {what} per contact"
+    n = len(fig.peak_currents_a)
+    return f"{value * scale:.3g} {unit} ({how} {what} over {n} lamina impacts)"
 
 
 def fig6_compare(pair: PairParams, t_end_s: float, out: Path, workers: int | None) -> int:

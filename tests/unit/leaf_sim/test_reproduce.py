@@ -28,6 +28,10 @@ CLAIMS = {
     "(U = 4 m/s, mu = kappa = 1, flexible laminae)": "NOT REPRODUCED",
     "Fig. 4B: charge per lamina contact "
     "(U = 4 m/s, mu = kappa = 1, flexible laminae, the rig's TENG)": "NOT REPRODUCED",
+    "Fig. 4B: voltage per lamina contact "
+    "(U = 4 m/s, mu = kappa = 1, flexible laminae, the rig's TENG into 10 MOhm)": "NOT REPRODUCED",
+    "Fig. 4B: current spike per lamina contact "
+    "(U = 4 m/s, mu = kappa = 1, flexible laminae, the rig's TENG into 10 MOhm)": "NOT REPRODUCED",
 }
 
 

@@ -22,10 +22,15 @@ def _tip(t, kind):
     return LocatedEvent(float(t), kind, math.nan, math.nan, location="tip", position_along_m=0.1)
 
 
-def _clap(freq_hz, petioles=True, amp_m=2e-3, t_end=3.0):
-    """Laminae closing and opening at freq_hz (gap 2 mm sin), petioles touching or not."""
+CLAP_M = (12e-3, 15e-3, 45e-3)  # opening amplitude per cycle, in turn
+
+
+def _clap(freq_hz, petioles=True, amp_m=CLAP_M, t_end=3.0):
+    """Laminae closing and opening at freq_hz (gap A_k cos, half of each cycle in contact; the
+    amplitude A_k of cycle k from amp_m in turn), petioles touching or not."""
     t = np.arange(0.0, t_end + 1e-9, 1e-3)
-    gap = amp_m * np.sin(2 * math.pi * freq_hz * t + 0.5 * math.pi)
+    amp = np.atleast_1d(amp_m)[np.floor(t * freq_hz).astype(int) % np.size(amp_m)]
+    gap = amp * np.cos(2 * math.pi * freq_hz * t)
     k = np.arange(1, int(t_end * freq_hz) + 1)
     closing = (k - 0.75) / freq_hz  # gap = A cos(2 pi f t) falls through 0
     opening = (k - 0.25) / freq_hz
@@ -43,19 +48,27 @@ def _clap(freq_hz, petioles=True, amp_m=2e-3, t_end=3.0):
 
 def test_a_clapping_run_reproduces_every_row(pair):
     rows = experiment_rows(measure(_clap(6.0), pair))
-    assert [r.verdict for r in rows] == ["REPRODUCED"] * 3, [r.model for r in rows]
+    assert [r.verdict for r in rows] == ["REPRODUCED"] * 5, [r.model for r in rows]
     assert rows[0].model.startswith("6.0")
+    # separating from 45 mm at ~1.7 m/s: the largest spike ~25 V into 10 MOhm; the median
+    # cycle (15 mm) ~1.5 uA -- computed by the one TENG core, not looked up
+    assert "V (largest" in rows[3].model and "uA (median" in rows[4].model
 
 
 @pytest.mark.parametrize(
     "run, failing",
     [
-        (_clap(3.0), {0}),  # too slow
+        # too slow (the same speeds: amplitudes x 1.5): only the rate fails
+        (_clap(4.0, amp_m=tuple(1.5 * a for a in CLAP_M)), {0}),
         (_clap(6.0, petioles=False), {1}),  # the petioles apart
+        # every cycle 2 mm: 0.3 m/s at separation, spikes ~0.4 uA, 5 V: too small, charge ok
+        (_clap(6.0, amp_m=2e-3), {3, 4}),
+        # every cycle 45 mm: all spikes ~2.5 uA, above the 1-2 uA of the paper's spikes
+        (_clap(6.0, amp_m=45e-3), {4}),
         # never 1 mm apart: no impact by the Fig. 6 criteria, though each touch still moves
         # ~0.6 nC (the TENG saturates at gaps >> d0 = 50 um): rows are independent
-        (_clap(6.0, amp_m=0.3e-3), {0, 1}),
-        (_clap(6.0, amp_m=0.02e-3), {0, 1, 2}),  # 20 um: too little charge as well
+        (_clap(6.0, amp_m=0.3e-3), {0, 1, 3, 4}),
+        (_clap(6.0, amp_m=0.02e-3), {0, 1, 2, 3, 4}),  # 20 um: too little charge as well
     ],
 )
 def test_rows_fail_where_the_run_differs(pair, run, failing):
