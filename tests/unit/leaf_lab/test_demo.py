@@ -49,3 +49,23 @@ def test_headline_table_names_the_weak_terms():
     assert "0.648 nC" in text and "0.64 nC" in text and "10 MOhm" in text
     assert "energy into the load" in text and "n/a" in text  # no measured energy
     assert "terms below 0.9: angle 0.30" in text
+
+
+def test_lamina_reaches_the_launch(monkeypatch, tmp_path, capsys):
+    """--lamina flexible: the model sim's lamina (the world's too with --world-like-model: its
+    own YAMLs have no lamina data) on the launch command line."""
+    cmds = []
+
+    class FakeLaunch:
+        def __init__(self, cmd, **_):
+            cmds.append(cmd)
+
+    monkeypatch.setattr(demo.subprocess, "Popen", FakeLaunch)
+    monkeypatch.setattr(demo, "_wait", lambda *a, **k: 0)
+    monkeypatch.setattr(demo, "_summarise", lambda *a: 0)
+    monkeypatch.setattr(demo, "_ros2", lambda: "ros2")
+    assert demo.main(["--lamina", "flexible", "--out", str(tmp_path)]) == 0
+    assert demo.main(["--lamina", "flexible", "--world-like-model", "--out", str(tmp_path)]) == 0
+    assert "lamina:=flexible" in cmds[0] and "world_lamina:=rigid" in cmds[0]
+    assert "world_lamina:=flexible" in cmds[1]
+    assert "flexible laminae" in capsys.readouterr().out

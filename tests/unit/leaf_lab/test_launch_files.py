@@ -62,3 +62,49 @@ def test_the_world_publishes_nothing_on_the_models_topics():
         remapped = {r["from"]: r["to"] for r in node["remap"]}
         for topic in model_topics:
             assert remapped.get(topic, topic).startswith("/rig/world/"), (topic, remapped)
+
+
+def _sim_node_params(path, cli):
+    """{node name: parameters} of the sim_node processes the project's launcher
+    (tools/leafwind_ros2) makes of the file with these arguments."""
+    from leafwind_ros2 import launch_file
+
+    desc = launch_file.load(path, cli)
+    try:
+        out = {}
+        for proc in desc.processes:
+            if not proc.cmd[0].endswith("sim_node"):
+                continue
+            name = next(a.split(":=", 1)[1] for a in proc.cmd if a.startswith("__node:="))
+            params = {}
+            for i, a in enumerate(proc.cmd):
+                if a == "--params-file":
+                    for v in yaml.safe_load(Path(proc.cmd[i + 1]).read_text()).values():
+                        params.update(v["ros__parameters"])
+            out[name] = params
+        return out
+    finally:
+        desc.remove_temp_files()
+
+
+def test_lamina_arguments_reach_the_model_and_the_world():
+    virtual = LAUNCH / "virtual_wind_test.launch.yaml"
+    got = _sim_node_params(virtual, {})
+    assert {n: (p["lamina"], p["lamina_segments"]) for n, p in got.items()} == {
+        "model": ("rigid", 3),
+        "world": ("rigid", 3),
+    }
+    got = _sim_node_params(virtual, {"lamina": "flexible", "lamina_segments": "5"})
+    assert (got["model"]["lamina"], got["model"]["lamina_segments"]) == ("flexible", 5)
+    # the world's own YAMLs have no lamina data: it stays rigid unless told
+    assert (got["world"]["lamina"], got["world"]["lamina_segments"]) == ("rigid", 5)
+    got = _sim_node_params(
+        virtual,
+        {"lamina": "flexible", "world_lamina": "flexible", "world_lamina_segments": "4"}
+        | {"world_like_model": "true"},
+    )
+    assert got["model"]["lamina"] == got["world"]["lamina"] == "flexible"
+    assert (got["model"]["lamina_segments"], got["world"]["lamina_segments"]) == (3, 4)
+    lab = LAUNCH / "lab_wind_test.launch.yaml"
+    got = _sim_node_params(lab, {"tracker_config": "m.yaml", "lamina": "flexible"})
+    assert got["model"]["lamina"] == "flexible" and got["model"]["lamina_segments"] == 3

@@ -15,6 +15,8 @@ launch:
 - arg: {name: kappa, default: "1.0", description: "artificial-petiole stiffness factor of the model"}
 - arg: {name: natural_params, default: "", description: "natural-leaf YAML of the model ('' = packaged N. oleander)"}
 - arg: {name: artificial_params, default: "", description: "artificial-leaf YAML of the model ('' = packaged prototype)"}
+- arg: {name: lamina, default: "rigid", description: "lamina model of the model: rigid (Eq. 1-4) or flexible (bending laminae; docs/model.md)"}
+- arg: {name: lamina_segments, default: "3", description: "lamina:=flexible: bending hinges per lamina (2..12)"}
 - arg: {name: image_topic, default: "/camera/image_raw", description: "the camera driver's sensor_msgs/Image topic"}
 - arg: {name: tracker_config, description: "marker configuration YAML (docs/tracking.md)"}
 - arg: {name: camera_fps, default: "900.0", description: "the camera's true frame rate [Hz]"}
@@ -38,6 +40,8 @@ launch:
     - {name: natural_params_file, value: "$(var natural_params)"}
     - {name: artificial_params_file, value: "$(var artificial_params)"}
     - {name: wind_source, value: "$(var wind_topic_source)"}
+    - {name: lamina, value: "$(var lamina)"}
+    - {name: lamina_segments, value: "$(eval 'int($(var lamina_segments))')"}
 - node:
     pkg: leaf_tracking
     exec: tracker_node

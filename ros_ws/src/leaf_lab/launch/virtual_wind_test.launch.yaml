@@ -15,6 +15,10 @@ launch:
 - arg: {name: duration, default: "0.0", description: "seconds of wind after start-up; 0 = until Ctrl-C"}
 - arg: {name: mu, default: "1.0", description: "artificial-leaf mass factor (model and world)"}
 - arg: {name: kappa, default: "1.0", description: "artificial-petiole stiffness factor (model and world)"}
+- arg: {name: lamina, default: "rigid", description: "lamina model of the model sim: rigid (Eq. 1-4) or flexible (bending laminae; docs/model.md)"}
+- arg: {name: lamina_segments, default: "3", description: "lamina:=flexible: bending hinges per lamina (2..12)"}
+- arg: {name: world_lamina, default: "rigid", description: "lamina model of the world sim: rigid or flexible (flexible needs lamina data in the world's YAMLs: world_like_model:=true has them, config/world_*.yaml do not)"}
+- arg: {name: world_lamina_segments, default: "$(var lamina_segments)", description: "world_lamina:=flexible: hinges per lamina (default: the model's)"}
 - arg: {name: bag, default: "wind_test", description: "output bag directory (must not exist)"}
 - arg: {name: report_dir, default: "wind_test_report", description: "folder of the comparison summary"}
 - arg: {name: world_like_model, default: "false", description: "true: the world uses the model's leaf parameters"}
@@ -44,6 +48,8 @@ launch:
     - {name: duration_s, value: "$(eval 'float($(var duration))')"}
     - {name: reset_grid_s, value: 0.5}
     - {name: frame_id, value: world}
+    - {name: lamina, value: "$(var world_lamina)"}
+    - {name: lamina_segments, value: "$(eval 'int($(var world_lamina_segments))')"}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
@@ -67,6 +73,8 @@ launch:
     - {name: natural_params_file, value: "$(var world_natural)"}
     - {name: artificial_params_file, value: "$(var world_artificial)"}
     - {name: frame_id, value: world}
+    - {name: lamina, value: "$(var world_lamina)"}
+    - {name: lamina_segments, value: "$(eval 'int($(var world_lamina_segments))')"}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
@@ -87,6 +95,8 @@ launch:
     - {name: mu, value: "$(eval 'float($(var mu))')"}
     - {name: kappa, value: "$(eval 'float($(var kappa))')"}
     - {name: reset_grid_s, value: 0.5}
+    - {name: lamina, value: "$(var lamina)"}
+    - {name: lamina_segments, value: "$(eval 'int($(var lamina_segments))')"}
 
 # Camera side: render the world, track it with the lab's tracker.
 - node:

@@ -45,6 +45,13 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--kappa", type=float, default=1.0, help="artificial-petiole stiffness factor (default 1)"
     )
+    ap.add_argument(
+        "--lamina",
+        choices=("rigid", "flexible"),
+        default="rigid",
+        help="lamina model of the model sim (and of the world with --world-like-model): rigid "
+        "(Eq. 1-4, default) or flexible (bending laminae; docs/model.md)",
+    )
     ap.add_argument("--out", default="runs", help="folder for bags and reports (default runs/)")
     ap.add_argument("--name", default=None, help="test name (default wind_test_<time>)")
     ap.add_argument(
@@ -108,10 +115,12 @@ def main(argv: list[str] | None = None) -> int:
         f"report_dir:={report}",
         f"world_like_model:={'true' if args.world_like_model else 'false'}",
         f"live_view:={'true' if args.live_view else 'false'}",
+        f"lamina:={args.lamina}",
+        f"world_lamina:={args.lamina if args.world_like_model else 'rigid'}",
     ]
     print(
         f'virtual wind test "{name}": U = {args.wind_speed:g} m/s, mu = {args.mu:g}, '
-        f"kappa = {args.kappa:g} ({_regime(args)}), world "
+        f"kappa = {args.kappa:g}, {args.lamina} laminae ({_regime(args)}), world "
         f"{'= the model' if args.world_like_model else 'with its own leaves'}, "
         f"{args.duration:g} s (+{STARTUP_S:g} s start-up); Ctrl-C stops the rig",
         flush=True,
@@ -140,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _regime(args) -> str:
     """What the configuration is known to do at 6 m/s (docs/rig.md); elsewhere: not stated."""
+    if getattr(args, "lamina", "rigid") != "rigid":
+        return "flexible laminae: see the report for the regime"
     if args.wind_speed == 6.0 and args.kappa == 1.0 and args.mu == 0.6:
         return "the paper's recommended design: repeated contact-separation"
     if args.wind_speed == 6.0 and args.kappa == 1.0 and args.mu == 1.0:
