@@ -17,7 +17,7 @@
    right-hand side from the same start state (the integrator-only ratio; a plain-Python RHS
    would only make the ratio larger), with max |delta phi| on the 1 ms output grid.
 
-``--only flexible`` runs item 5 alone (its keys only).
+``--only flexible`` runs item 5 alone, ``--only offline`` item 4 alone (their keys only).
 Last line: BENCH model rtf=... sweep45_s=... speedup=... max_dphi_rad=... flex_rtf_cpu=...
 """
 
@@ -168,10 +168,28 @@ def flexible_bench(t_end: float = 10.0) -> dict:
     return out
 
 
+def _print_offline(node: dict) -> None:
+    print(
+        f"offline sim_node (rigid), 60 s of model time, {node['states']} states published: "
+        f"real-time factor {node['node_rtf_wall']:.0f} (wall), {node['node_rtf_cpu']:.0f} "
+        f"(process CPU; issue 16: >= 100); the solver alone {node['solver_rtf_cpu']:.0f} (CPU): "
+        f"node/solver {node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}"
+    )
+
+
 def main() -> int:
     if sys.argv[1:] == ["--only", "flexible"]:
         fl = flexible_bench()
         print("BENCH model " + " ".join(f"{k}={v:.3g}" for k, v in fl.items()))
+        return 0
+    if sys.argv[1:] == ["--only", "offline"]:
+        node = offline_sim_node(60.0)
+        _print_offline(node)
+        print(
+            f"BENCH model node_rtf_cpu={node['node_rtf_cpu']:.0f} "
+            f"node_rtf_wall={node['node_rtf_wall']:.0f} "
+            f"solver_rtf_cpu={node['solver_rtf_cpu']:.0f}"
+        )
         return 0
     t_end = 10.0
     pair = load_pair(overrides={"wind.speed_mps": 6.0})
@@ -261,12 +279,7 @@ def main() -> int:
         counts[r.outcome] = counts.get(r.outcome, 0) + 1
     print(f"45-run sweep (10 s each) on {cores} cores: {sweep_s:.2f} s; outcomes {counts}")
     node = offline_sim_node(60.0)
-    print(
-        f"offline sim_node, 60 s of model time, {node['states']} states published: real-time "
-        f"factor {node['node_rtf_wall']:.0f} (wall), {node['node_rtf_cpu']:.0f} (process CPU); "
-        f"the solver alone {node['solver_rtf_cpu']:.0f} (CPU): node/solver "
-        f"{node['node_rtf_cpu'] / node['solver_rtf_cpu']:.2f}"
-    )
+    _print_offline(node)
     fl = flexible_bench()
     print(
         f"BENCH model rtf={rtf:.0f} sweep45_s={sweep_s:.2f} speedup={speedup:.1f} "
