@@ -147,8 +147,17 @@ def test_default_midrib_lamina_lies_on_the_natural_one(base):
 
 def test_softer_natural_lamina_leaves_the_beam_table_with_the_wind_from_the_tip(base):
     """EI_N 1e-4: the tip-facing natural lamina bends and its petiole is pushed below its
-    beam table (aeroelastic, docs/model.md): the run is invalid, not a clapping result."""
-    r = es.run_point(base, _point(1e-4, 0.0))
+    beam table (aeroelastic, docs/model.md): the run is invalid, not a clapping result. With the
+    packaged petioles; the flexible model's calibrated ones (natural d 4.30 mm, stiffer; the
+    leaf YAMLs' flexible_calibration) keep this 4 s run valid."""
+    import dataclasses
+
+    bare = dataclasses.replace(
+        base,
+        natural=dataclasses.replace(base.natural, flexible_calibration={}),
+        artificial=dataclasses.replace(base.artificial, flexible_calibration={}),
+    )
+    r = es.run_point(bare, _point(1e-4, 0.0))
     assert r.status == "ok" and not r.valid
     assert r.valid_until_s < 1.0
     assert r.phi_natural_min_deg < 19.0
