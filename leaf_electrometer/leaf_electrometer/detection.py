@@ -11,6 +11,13 @@ charge (the step in Q, or the integral of I = V/R or I), peak value, energy into
 
 The baseline time constant is short (50 ms) because its lag behind a drifting offset, times
 the window, is a bias in the charge per event: 30 nA of lag over 20 ms is already 0.6 nC.
+
+Current and voltage without a ``window_s``: the event's own extent (``extent_charge``). The
+level is the signal's median on the event's contact side (after an impact, before a
+separation: while the laminae touch no current flows, so that is the instrument's zero; the
+other side carries the TENG's 1/x tail, which the running baseline follows), and the charge is
+the integral of the signal minus that level from where it leaves that level (within noise) to
+where it is back, bounded by the neighbouring events and ``EXTENT_MAX_S`` on each side.
 """
 
 from __future__ import annotations
@@ -30,6 +37,20 @@ QUANTITY_UNIT = {"current": "A", "voltage": "V", "charge": "C"}
 # 4 ms raised-cosine steps are within 0.1 % at either (scan in docs/electrometer.md). Current /
 # voltage: the side baselines (2 windows each side) must not reach the next event: 15 ms.
 DEFAULT_WINDOW_S = {"charge": 0.025, "current": 0.015, "voltage": 0.015}
+# The event's own extent (current/voltage without window_s), measured offline on the virtual
+# instrument's TENG, spikes of 1-10 ms, overlapping events and the model's gust contacts
+# (docs/electrometer.md "The charge window"):
+EXTENT_CONTACT_S = 0.016  # contact side: the extent covers this (a rebound's re-contact, 10-13
+#                            ms after the model's impacts), the level starts beyond it
+EXTENT_LEVEL_S = 0.04  # the level: the median over this long (2-2.4 mains cycles)
+EXTENT_GUARD_S = 0.004  # ... or from this near a peak when a neighbour is closer
+EXTENT_MAX_S = 0.04  # the extent's reach beyond that on each side
+EXTENT_SMOOTH_S = 0.006  # "back at the level": the mean over this is within one noise sigma
+# a same-kind event peaking this soon after one, none of the other kind between: a bounce of it
+# (its re-contact), inside the first one's extent. The whole wait after a peak (bounce, contact
+# side, level or reach, running mean) stays below the 0.1 s that compare_node allows an event
+# (leaf_lab compare/window.py EVENT_LOOKAHEAD_S)
+BOUNCE_S = 0.02
 
 
 @dataclass
@@ -48,7 +69,21 @@ class Event:
 
 @njit(cache=True, nogil=True)
 def _scan(
-    y, state, k_sigma, a_base, a_noise, hold, dead, fq, fe, cq, ce, ev_idx, ev_sign, ev_peak
+    y,
+    state,
+    k_sigma,
+    a_base,
+    a_noise,
+    hold,
+    dead,
+    fq,
+    fe,
+    cq,
+    ce,
+    ev_idx,
+    ev_sign,
+    ev_peak,
+    ev_noise,
 ):
     # state: baseline, noise(mean |dev|), in_event, sign, peak, peak_idx, below, last_end, n0,
     # and the running integrals of charge (fq * d) and energy (fe * d^2)
@@ -99,6 +134,7 @@ def _scan(
                         ev_idx[ne] = pidx
                         ev_sign[ne] = sign
                         ev_peak[ne] = sign * peak
+                        ev_noise[ne] = noise  # frozen since the event began
                         ne += 1
                     inev = 0.0
                     last_end = n
@@ -108,6 +144,75 @@ def _scan(
     state[5], state[6], state[7], state[8] = pidx, below, last_end, n0 + y.shape[0]
     state[9], state[10] = acc_q, acc_e
     return ne
+
+
+def extent_charge(
+    y: np.ndarray,
+    peak: int,
+    sign: float,
+    contact_after: bool,
+    sigma: float,
+    dt: float,
+    lo_bound: int = 0,
+    hi_bound: int | None = None,
+    through: int | None = None,
+) -> tuple[float, float, int, int]:
+    """(integral of y - level [y s], integral of (y - level)^2 [y^2 s], first, last index) of
+    the spike of sign ``sign`` peaking at ``y[peak]`` (and its bounces up to ``y[through]``).
+
+    The level is the median of y on the contact side (after the peak when ``contact_after``,
+    else before), EXTENT_LEVEL_S long, starting EXTENT_CONTACT_S off the peak (or the last
+    bounce). The extent covers the contact side up to EXTENT_CONTACT_S (a rebound's re-contact
+    moves charge there too) and runs on outwards while the mean of sign * (y - level) over
+    EXTENT_SMOOTH_S stays above ``sigma`` / sqrt(its samples): back within noise ends it. It
+    reaches at most EXTENT_MAX_S beyond that, and never past the middle to a neighbouring event's
+    peak (``lo_bound``, ``hi_bound``). NaN samples are unmeasured and count as the level. NaN
+    when neither side has 3 finite samples for the level."""
+    n = y.size
+    hi_bound = n - 1 if hi_bound is None else min(hi_bound, n - 1)
+    through = peak if through is None else max(through, peak)
+    off = max(1, int(round(EXTENT_CONTACT_S / dt)))
+    span = max(3, int(round(EXTENT_LEVEL_S / dt)))
+    reach = max(2, int(round(EXTENT_MAX_S / dt)))
+    smooth = max(3, int(round(EXTENT_SMOOTH_S / dt)))
+    guard = max(1, int(round(EXTENT_GUARD_S / dt)))
+    level = math.nan
+    # nearer the peak when a neighbour is close (overlapping events), then the other side
+    sides = []
+    for g in (off, guard):
+        after = (through + g, min(through + g + span, hi_bound - guard + 1))
+        before = (max(peak - g - span, lo_bound + guard), peak - g + 1)
+        sides.append(after if contact_after else before)
+        sides.append(before if contact_after else after)
+    for a, b in (sides[0], sides[2], sides[1], sides[3]):
+        seg = y[max(a, 0) : max(b, 0)]
+        seg = seg[np.isfinite(seg)]
+        if seg.size >= 3:
+            level = float(np.median(seg))
+            break
+    if not math.isfinite(level):
+        return math.nan, math.nan, peak, peak
+    first = max((lo_bound + peak) // 2 + 1 if lo_bound > 0 else 0, 0)
+    last = min((through + hi_bound) // 2 if hi_bound < n - 1 else n - 1, n - 1)
+    r0 = min(through + (off if contact_after else 0), last)
+    l0 = max(peak - (0 if contact_after else off), first)
+    first, last = max(first, l0 - reach), min(last, r0 + reach)
+    # centred running mean of sign * (y - level) over [first, last]; the extent ends at the
+    # first sample (outwards) where it is back within noise
+    h = smooth // 2
+    z0, z1 = max(first - h, 0), min(last + h + 1, n)
+    c = np.concatenate([[0.0], np.cumsum(sign * np.nan_to_num(y[z0:z1] - level, nan=0.0))])
+    k = np.arange(first, last + 1)
+    a, b = np.maximum(k - h, z0) - z0, np.minimum(k + h + 1, z1) - z0
+    inside = (c[b] - c[a]) / (b - a) > sigma / math.sqrt(smooth)
+    # the contact side ends where its coverage does (walking on there would only add noise
+    # that happens to lie above the level: a bias)
+    right = inside[r0 - first + 1 :] if not contact_after else inside[:0]
+    hi = r0 + (int(np.argmin(right)) if right.size and not right.all() else right.size)
+    left = inside[: l0 - first][::-1] if contact_after else inside[:0]
+    lo = l0 - (int(np.argmin(left)) if left.size and not left.all() else left.size)
+    d = np.nan_to_num(y[lo : hi + 1] - level, nan=0.0)
+    return float(d.sum() * dt), float((d * d).sum() * dt), lo, hi
 
 
 class EventDetector:
@@ -142,13 +247,27 @@ class EventDetector:
         self.quantity, self.dt = quantity, sample_period_s
         self.unit = QUANTITY_UNIT[quantity]
         self.k, self.polarity, self.load = threshold_sigma, impact_polarity, load_ohm
+        # current/voltage without a window: each event's own extent (extent_charge)
+        self.extent = window_s is None and quantity != "charge"
         if window_s is None:
-            window_s = DEFAULT_WINDOW_S[quantity]
+            window_s = EXTENT_MAX_S if self.extent else DEFAULT_WINDOW_S[quantity]
         self.window_s = float(window_s)
         self.win = max(1, int(round(window_s / sample_period_s)))
         self.lag = max(1, int(round(diff_s / sample_period_s))) if quantity == "charge" else 0
         # a spike's charge is corrected by the mean level in a window-long segment on each side
         self.side = 0 if quantity == "charge" else 2 * self.win
+        if self.extent:
+            # the history an extent can need on each side: its reach plus the running mean, or
+            # the contact-side level segment
+            def samples(x_s: float, least: int) -> int:
+                return max(least, int(round(x_s / sample_period_s)))
+
+            self.bounce = samples(BOUNCE_S, 1)
+            self.win = samples(EXTENT_CONTACT_S, 1) + max(
+                samples(EXTENT_LEVEL_S, 3),
+                samples(EXTENT_MAX_S, 2) + samples(EXTENT_SMOOTH_S, 3),
+            )
+            self.side = self.bounce + 1
         self.dead = int(round(dead_time_s / sample_period_s))
         self.hold = max(1, int(round(hold_s / sample_period_s)))
         self.a_base = min(1.0, sample_period_s / baseline_tau_s)
@@ -171,8 +290,10 @@ class EventDetector:
         self._n_bad = 0.0
         self._h0 = 0
         self._prev_raw = np.empty(0)  # last `lag` raw samples (charge difference)
+        self._hist_y = np.empty(0)  # raw current/voltage (the extent's integrand)
+        self._prev_peak = -(10**12)  # index of the last emitted event's peak
         self._segments: list[tuple[int, float]] = []  # (first index, t0) of each block
-        self._pending: list[tuple[int, float, float]] = []
+        self._pending: list[tuple[int, float, float, float]] = []  # peak, sign, value, noise
         self.count = 0
 
     def _time_of(self, idx: int) -> float:
@@ -215,7 +336,7 @@ class EventDetector:
             self._started = True
         cq, ce = np.empty_like(y), np.empty_like(y)
         cap = x.size // 2 + 4
-        idx, sgn, pk = np.empty(cap, np.int64), np.empty(cap), np.empty(cap)
+        idx, sgn, pk, nz = np.empty(cap, np.int64), np.empty(cap), np.empty(cap), np.empty(cap)
         self._state[8] = first
         fq, fe = {
             "charge": (0.0, 0.0),
@@ -237,10 +358,11 @@ class EventDetector:
             idx,
             sgn,
             pk,
+            nz,
         )
         self._n += x.size
         for j in range(ne):  # pending first, so that trimming the history keeps their windows
-            self._pending.append((int(idx[j]), float(sgn[j]), float(pk[j])))
+            self._pending.append((int(idx[j]), float(sgn[j]), float(pk[j]), float(nz[j])))
         if self.quantity == "charge":
             self._append_hist(first, q, np.full(x.size, np.nan), x)
         else:
@@ -264,6 +386,8 @@ class EventDetector:
         self._hist_q = np.concatenate([self._hist_q[old:], q_cum[new:]])
         self._hist_e = np.concatenate([self._hist_e[old:], e_cum[new:]])
         self._hist_n = np.concatenate([self._hist_n[old:], n_cum[new:]])
+        if self.extent and raw is not None:
+            self._hist_y = np.concatenate([self._hist_y[old:], raw[new:]])
         self._h0 = need
         while len(self._segments) > 1 and self._segments[1][0] <= self._h0:
             self._segments.pop(0)
@@ -283,10 +407,12 @@ class EventDetector:
         return float(arr[min(max(idx - self._h0, 0), arr.size - 1)])
 
     def _emit(self) -> list[Event]:
+        if self.extent:
+            return self._emit_extent()
         out, keep = [], []
-        for pidx, sign, peak in self._pending:
+        for pidx, sign, peak, noise in self._pending:
             if pidx + self.win + self.side >= self._n:
-                keep.append((pidx, sign, peak))
+                keep.append((pidx, sign, peak, noise))
                 continue
             centre = pidx - self.lag // 2 if self.quantity == "charge" else pidx
             lo, hi = centre - self.win, centre + self.win
@@ -328,6 +454,81 @@ class EventDetector:
             )
             self.count += 1
         self._pending = keep
+        return out
+
+    def _emit_extent(self) -> list[Event]:
+        out = []
+        while self._pending:
+            pidx, sign, peak, noise = self._pending[0]
+            # its bounces: the same kind peaking within BOUNCE_S, none of the other kind between
+            cluster = 1
+            while (
+                cluster < len(self._pending)
+                and self._pending[cluster][1] == sign
+                and self._pending[cluster][0] - pidx <= self.bounce
+            ):
+                cluster += 1
+            through = self._pending[cluster - 1][0]
+            horizon = pidx + self.win + self.side
+            if horizon >= self._n:
+                break  # its extent and contact-side level may still be arriving
+            # a neighbour bounds the extent only when it peaks within the horizon, so that the
+            # result does not depend on how the stream is cut into blocks: a running event
+            # there is waited for (its peak may still move)
+            nxt = self._pending[cluster][0] if len(self._pending) > cluster else None
+            running = self._state[2] and self._state[5] <= horizon
+            if nxt is None and running and self._n <= horizon + self.win:
+                break  # (not for ever: an event that does not end, e.g. an offset step)
+            if nxt is not None and nxt > horizon:
+                nxt = None
+            h0 = self._h0
+            impact = int(sign) == self.polarity
+            dq, de, lo, hi = extent_charge(
+                self._hist_y,
+                pidx - h0,
+                sign,
+                impact,  # impact: the laminae touch after it; separation: before
+                1.2533 * noise,  # the noise level when the event began
+                self.dt,
+                max(self._prev_peak - h0, 0),
+                None if nxt is None else nxt - h0,
+                through - h0,
+            )
+            lo, hi = lo + h0, hi + h0
+            # the history is only ever trimmed below what an extent can need, so an extent that
+            # reaches its first sample reached the start of the stream
+            clipped = lo <= h0
+            unmeasured = self._level(self._hist_n, hi) - self._level(self._hist_n, lo - 1)
+            gap = self._gap_within(max(pidx - self.win, h0), horizon)
+            charge, energy = {
+                "current": (dq, self.load * de),
+                "voltage": (dq / self.load, de / self.load),
+            }[self.quantity]
+            if clipped or gap or not math.isfinite(charge):
+                # before the stream began, across a re-arm/reconnect gap, or no level: the
+                # event is real, but how much charge moved then is unknown
+                charge = energy = math.nan
+            measured = not gap and unmeasured == 0 and math.isfinite(charge)
+            kind = "impact" if impact else "separation"
+            for k in range(cluster):
+                # a bounce is its own event (its time), its charge is in the first one's
+                idx, _, value, _ = self._pending.pop(0)
+                first = k == 0
+                out.append(
+                    Event(
+                        self._time_of(idx),
+                        kind,
+                        idx,
+                        charge if first else 0.0,
+                        value,
+                        self.unit,
+                        energy if first else 0.0,
+                        self.load,
+                        measured,
+                    )
+                )
+                self.count += 1
+            self._prev_peak = through
         return out
 
 

@@ -67,7 +67,7 @@ PARAMS = {
     "window_s": Param(
         0.0,
         "half window for charge/energy per event [s]; 0 = the function's "
-        "default (charge 0.025, current/voltage 0.015)",
+        "default (charge 0.025; current/voltage: each event's own extent)",
         0.0,
         1.0,
     ),

@@ -225,3 +225,127 @@ def test_default_window_gives_emulated_steps_within_1_percent():
     charges = np.array([abs(e.charge_c) for e in events if np.isfinite(e.charge_c)])
     assert len(charges) >= len(steps) - 2
     assert np.all(np.abs(charges / 0.9e-9 - 1.0) < 0.01)
+
+
+def _teng_readings(freq, quantity, seed, amp_m=5e-3, cut=0.3):
+    """The virtual instrument's TENG read every 2 ms with the whole-period aperture (the rig's
+    nplc 0.12), 0.5 nA (5 mV into 10 MOhm) noise; the plateau steps as the reference."""
+    from leaf_electrometer.gap_sources import flapping_gap
+
+    dt, n = 2e-5, 100
+    t = np.arange(0.0, 6.0, dt)
+    gap = flapping_gap(freq_hz=freq, amp_m=amp_m, cut=cut)(t)
+    q, i, v = TengCircuit(TengParams(), dt).step(gap)
+    crossings = [c for c in contact_crossings(t, gap) if 0.4 < c[0] < 5.7]
+    tcs, ref = _plateau_steps(t, q, crossings)
+    x, sigma = (i, 0.5e-9) if quantity == "current" else (v, 5e-3)
+    m = len(x) // n * n
+    rng = np.random.default_rng(seed)
+    y = x[:m].reshape(-1, n).mean(1) + rng.normal(0.0, sigma, m // n)
+    return t[:m:n] + n * dt, y, tcs, ref
+
+
+def _relative_errors(events, tcs, ref, tol):
+    rel = []
+    for e in events:
+        j = int(np.argmin(np.abs(tcs - e.time_s)))
+        if j in ref and abs(tcs[j] - e.time_s) < tol:
+            rel.append(e.charge_c / ref[j] - 1.0)
+    return np.array(rel)
+
+
+def _detect(quantity, ts, y, block=250, **kwargs):
+    det = EventDetector(quantity, ts[1] - ts[0], load_ohm=10e6, **kwargs)
+    events = []
+    for k in range(0, len(y), block):
+        events += det.process(y[k : k + block], ts[k])
+    return events
+
+
+@pytest.mark.parametrize(
+    "freq, quantity, amp_m, cut",
+    [(5.0, "voltage", 5e-3, 0.3), (7.0, "current", 5e-3, 0.3), (5.0, "voltage", 2e-3, 0.5)],
+)
+def test_default_extent_gives_the_teng_charge_within_1_percent(freq, quantity, amp_m, cut):
+    # issue 12: with a fixed window, current/voltage were 1.3-1.5 % low at 5 Hz at best (the
+    # running baseline follows the TENG's 1/x tail, the side baselines lie in it); the event's
+    # own extent against its contact-side level: -0.4 / -0.3 / -0.1 %
+    ts, y, tcs, ref = _teng_readings(freq, quantity, seed=3, amp_m=amp_m, cut=cut)
+    rel = _relative_errors(_detect(quantity, ts, y), tcs, ref, 0.006)
+    assert len(rel) >= 0.95 * len(ref)
+    assert abs(np.mean(rel)) < 0.01, np.mean(rel)
+    assert np.all(np.abs(rel) < 0.05), rel
+
+
+def _current_pulses(shape, width_s, spacing_s, seed, noise_a=0.5e-9):
+    """Alternating 0.72-1.08 nC charge transfers as current pulses (raised-cosine charge rise
+    or a fast rise with an exponential current decay), read like the TENG above, with an offset;
+    shapes the detector's defaults were not measured on. Returns (t, y, centre times, charges)."""
+    rng = np.random.default_rng(seed)
+    dt, n = 2e-5, 100
+    t = np.arange(0.0, 8.0, dt)
+    q = np.zeros_like(t)
+    steps, tk, sign = [], 0.3, -1.0
+    while tk < 7.7:
+        amp = sign * 0.9e-9 * rng.uniform(0.8, 1.2)
+        if shape == "cos":
+            x = np.clip((t - tk) / width_s, 0.0, 1.0)
+            q += amp * (0.5 - 0.5 * np.cos(np.pi * x))
+            steps.append((tk + width_s / 2, amp))
+        else:
+            q += amp * (1.0 - np.exp(-np.clip(t - tk, 0.0, None) / width_s))
+            steps.append((tk, amp))
+        tk += rng.uniform(*spacing_s)
+        sign = -sign
+    i = np.gradient(q, dt)
+    m = len(i) // n * n
+    y = i[:m].reshape(-1, n).mean(1) + rng.normal(0.0, noise_a, m // n) + 0.3e-9
+    return t[:m:n] + n * dt, y, np.array([s[0] for s in steps]), np.array([s[1] for s in steps])
+
+
+@pytest.mark.parametrize(
+    "shape, width_s, spacing_s",
+    [
+        ("cos", 1e-3, (0.07, 0.17)),
+        ("cos", 10e-3, (0.07, 0.17)),
+        ("exp", 3e-3, (0.07, 0.17)),
+        ("cos", 4e-3, (0.02, 0.03)),  # overlapping: the next event within a fixed window
+    ],
+)
+def test_default_extent_on_other_pulse_shapes_and_overlapping_events(shape, width_s, spacing_s):
+    # measured (offline scan): mean +0.1 % / +0.1 % / -0.2 % / +0.1 %, every event within 2.7 %;
+    # the fixed 15 ms window on the overlapping events: +65 %
+    ts, y, centres, charges = _current_pulses(shape, width_s, spacing_s, seed=7)
+    events = _detect("current", ts, y)
+    ref = dict(enumerate(charges))
+    rel = _relative_errors(events, centres, ref, 0.012 if width_s > 5e-3 else 0.008)
+    assert len(rel) >= 0.95 * len(charges)
+    assert abs(np.mean(rel)) < 0.01, np.mean(rel)
+    assert np.all(np.abs(rel) < 0.05), rel
+
+
+def test_a_bounce_is_inside_its_contacts_charge():
+    """The model's gust contacts rebound and re-contact 10-13 ms after the impact; on some
+    phases of the 2 ms sampling the re-contact is a second impact event. Its charge is in the
+    first one's (the contact side's first 16 ms), so that the contact's charge does not depend
+    on the sampling phase and nothing is counted twice."""
+    rng = np.random.default_rng(5)
+    dt, n = 2e-5, 100
+    t = np.arange(0.0, 3.0, dt)
+    q = 0.9e-9 * np.ones_like(t)
+    for tk in (0.5, 1.5, 2.5):  # contact: -0.8 nC in 1 ms, a rebound +0.1, re-contact -0.1
+        q -= 0.8e-9 * np.clip((t - tk) / 1e-3, 0, 1)
+        q += 0.1e-9 * np.clip((t - tk - 3e-3) / 1e-3, 0, 1)
+        q -= 0.2e-9 * np.clip((t - tk - 12e-3) / 1e-3, 0, 1)
+        q += 0.9e-9 * np.clip((t - tk - 0.4) / 5e-3, 0, 1)
+    i = np.gradient(q, dt)
+    y = i.reshape(-1, n).mean(1) + rng.normal(0.0, 0.5e-9, len(t) // n)
+    events = _detect("current", t[::n] + n * dt, y)
+    impacts = [e for e in events if e.kind == "impact"]
+    firsts = [e for e in impacts if abs(e.time_s % 1.0 - 0.5) < 0.005]
+    assert len(firsts) == 3
+    for e in firsts:
+        assert e.charge_c == pytest.approx(-0.9e-9, rel=0.02)
+    for e in impacts:
+        if e not in firsts:  # a re-contact seen as its own event: no charge of its own
+            assert e.charge_c == 0.0 and e.time_s % 1.0 - 0.5 < 0.02

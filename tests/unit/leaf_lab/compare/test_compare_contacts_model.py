@@ -69,12 +69,15 @@ def test_repeated_impacts_are_the_same_contacts_with_the_same_charge():
     assert run.charge_per_contact_measured_c == pytest.approx(
         run.charge_per_contact_model_c, rel=0.05
     )
-    assert 0.4e-9 < run.charge_per_contact_model_c < 0.8e-9
+    # at most S sigma (0.9 nC, from the widest opening to contact)
+    assert 0.4e-9 < run.charge_per_contact_model_c < 0.9e-9
     assert run.energy_measured_j == pytest.approx(run.energy_model_j, rel=0.3)
     assert run.agreement_score >= 0.95
-    # the physical charge step is larger than the detector's reading of the same contact
+    # the detector's reading of a contact (its own extent, leaf_electrometer.detection) takes
+    # more of the charge than the step over the fixed +-15 ms window did (the slow approach's
+    # current before it)
     step = whole_run(data, CompareConfig(charge_estimator="step"))
-    assert step.charge_per_contact_model_c > run.charge_per_contact_model_c
+    assert step.charge_per_contact_model_c < run.charge_per_contact_model_c
     # without merging bounces the model has two impacts per contact (the old 0.33/0.17)
     raw = whole_run(data, CompareConfig(merge_gap_s=0.0))
     assert raw.episodes_model == 8 and raw.event_recall < 0.6

@@ -66,8 +66,8 @@ BOUNDS: dict[str, tuple[float, float, str]] = {
         1.0,
         "half window w of the predicted charge per contact: the "
         "electrometer detector's window_s; 0 = the detector's default "
-        "for electrical_quantity (leaf_electrometer.detection."
-        "DEFAULT_WINDOW_S) [s]",
+        "for electrical_quantity (charge: leaf_electrometer.detection."
+        "DEFAULT_WINDOW_S; current/voltage: each contact's own extent) [s]",
     ),
     "teng_area_m2": (1e-8, 1.0, "TENG contact area S of the predicted charge [m^2]"),
     "teng_sigma_c_m2": (1e-9, 1e-2, "TENG tribo-charge density sigma of the prediction [C/m^2]"),

@@ -160,7 +160,11 @@ def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -
     applied to the prediction: the integral of I over t +- w minus a linear baseline, the mean
     current over the 2w-long segments on both sides (detection.py _emit). The current before a
     contact (the gap closing) and after it is part of that baseline, so this is smaller than the
-    step (0.55 vs 0.65 nC per contact at mu = 0.6, 6 m/s)."""
+    step (0.55 vs 0.65 nC per contact at mu = 0.6, 6 m/s).
+    "extent": the detector's default for current/voltage (detection.extent_charge, the event's
+    own extent against its contact-side level) on the prediction's current, noise-free."""
+    if estimator == "extent":
+        return _extent_prediction(teng, t)
     if estimator == "step":
         q0, q1 = np.interp([t - w, t + w], teng.t, teng.q)
         return float(abs(q0 - q1))
@@ -170,6 +174,22 @@ def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -
     inside = q0 - q1
     pre, post = qa - q0, q1 - qb
     return float(abs(inside - 0.5 * (pre + post) * (2 * w) / side))
+
+
+def _extent_prediction(teng: TengPrediction, t: float) -> float:
+    from leaf_electrometer.detection import extent_charge
+
+    # the current of each model sample period (as a whole-period reading averages it)
+    i = np.diff(teng.q) / np.maximum(np.diff(teng.t), 1e-12)
+    ti = teng.t[1:]
+    near = np.flatnonzero(np.abs(ti - t) <= 0.005)
+    if not near.size:
+        return NAN
+    peak = int(near[np.argmax(np.abs(i[near]))])
+    dt = float(np.median(np.diff(teng.t)))
+    # an onset: Q falls (the current's sign at the peak), the laminae touch after it
+    dq, _, _, _ = extent_charge(i, peak, float(np.sign(i[peak])), True, 0.0, dt)
+    return float(abs(dq))
 
 
 def charge_reading(cfg: CompareConfig, quantity: str) -> tuple[float, str]:
@@ -182,6 +202,8 @@ def charge_reading(cfg: CompareConfig, quantity: str) -> tuple[float, str]:
     estimator = cfg.charge_estimator
     if estimator == "detector" and quantity == "charge":
         estimator = "step"
+    elif estimator == "detector" and not cfg.charge_window_s:
+        estimator = "extent"  # the detector's default for current/voltage: no fixed window
     return w, estimator
 
 
@@ -203,7 +225,7 @@ def model_episodes(
                 continue
             if estimator == "step" and math.isfinite(src.onset_charge_c[k]):
                 continue  # the model's own event charge is the step Q(t + w) - Q(t - w)
-            reach = 3 * w if estimator == "detector" else w
+            reach = {"detector": 3 * w, "extent": 0.1}.get(estimator, w)
             if e.onset_s - reach < teng.t[0] or e.onset_s + reach > teng.t[-1]:
                 continue  # the window reaches outside the modelled stretch
             src.onset_charge_c[k] = predicted_charge(teng, e.onset_s, w, estimator)
