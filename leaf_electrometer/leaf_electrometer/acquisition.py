@@ -147,6 +147,7 @@ def readings_to_block(
 
 
 PROBE_S = 0.005  # :FETC? clock probes between ring reads [s]
+HOLD_S = 2.0  # the first blocks of a ring wait for this much history of clock probes [s]
 
 
 class _Ring:
@@ -386,7 +387,14 @@ class Acquisition:
             self._stop.wait(0.004)
             t_before = self.clock()
             r = inst.triggered_reading()
+            t_after = self.clock()
             self.clock_map.quantum_s = r.timestamp_res_s
+            # ... and it was taken by the time its reply was in: a ceiling (loose on a busy
+            # host, where the reply waits for the GIL, but never wrong)
+            self.clock_map.add_ceiling(
+                r.timestamp_s - 0.5 * r.timestamp_res_s,  # type: ignore[operator]
+                t_after,
+            )
             # the print rounds the timestamp: the reading may be up to half a digit later
             self.clock_map.add(
                 r.timestamp_s + 0.5 * r.timestamp_res_s,  # type: ignore[operator]
@@ -394,6 +402,17 @@ class Acquisition:
             )
 
     def _continuous(self, inst: Keithley6517B) -> None:
+        held: list = []
+        try:
+            self._continuous_run(inst, held)
+        finally:
+            # blocks read before a fault (or a stop) are published, stamped as well as the
+            # bounds taken so far allow
+            for start, values, flags, lost in held:
+                c = self._ring
+                self._emit(values, flags, lost, c.tau_of(start), c.period, self.cfg.points)
+
+    def _continuous_run(self, inst: Keithley6517B, held: list) -> None:
         cfg = self.cfg
         points, dt = cfg.points, cfg.interval_s
         ring = min(BUFFER_MAX, max(2 * points, 64))
@@ -401,7 +420,7 @@ class Acquisition:
         inst.prepare_continuous(ring, dt)
         t_init = self.clock()
         inst.initiate()
-        c = _Ring(points, ring, dt)
+        c = self._ring = _Ring(points, ring, dt)
         poll_s = max(0.05, min(points, ring // 2) * dt * 0.5)
         next_poll = time.monotonic() + poll_s
         last_fresh, quiet_s = time.monotonic(), max(2.0, 4.0 * poll_s + 20.0 * dt)
@@ -417,11 +436,14 @@ class Acquisition:
                         if exc.link_lost:
                             raise
                         r = None  # a malformed probe reply: the ring read still counts it
-                    nxt = None if r is None or r.number is None else c.tau_of(r.number - c.n0 + 1)
-                    if nxt is not None:
+                    t_reply = self.clock()
+                    newest = None if r is None or r.number is None else r.number - c.n0
+                    if newest is not None and newest >= 0:
                         # on the stamps' own scale (the run's fitted timestamps): the print
                         # phase the stamps share is in these bounds, not in the anchors'
-                        self.clock_map.add(nxt, t_probe, anchor=False)
+                        self.clock_map.add(c.tau_of(newest + 1), t_probe, anchor=False)
+                        # ... and the newest reading existed when its reply was in
+                        self.clock_map.add_upper(c.tau_of(newest), t_reply)
                 if self._stop.wait(PROBE_S):
                     return
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
@@ -429,6 +451,7 @@ class Acquisition:
             next_poll = max(next_poll + poll_s, time.monotonic() + 0.25 * poll_s)
             t_before = self.clock()
             readings, malformed = inst.buffer_data()
+            t_reply = self.clock()
             self.stats.malformed += malformed
             if malformed:
                 self._say(
@@ -436,6 +459,7 @@ class Acquisition:
                     f"{malformed} malformed reading(s) in a ring read: left out "
                     "(read again on the next poll while still in the ring)",
                 )
+            newest_before = c.newest
             fresh = c.ingest(readings)
             if c.first is not None and not c.anchored and c.newest > 50:
                 c.anchored = True
@@ -449,9 +473,13 @@ class Acquisition:
                         self.clock_map.add(tau_first, t_init)
                     else:
                         self.clock_map.add_floor(tau_first, t_init)
-            nxt = c.tau_of(c.newest + 1) if c.newest >= 0 else None
-            if nxt is not None:
-                self.clock_map.add(nxt, t_before, anchor=False)
+            if c.newest > newest_before and c.first is not None:
+                self.clock_map.add_upper(c.tau_of(c.newest), t_reply)
+                if not malformed:
+                    # the newest reading's successor was not in the reply; with a malformed
+                    # reading in it the newest may be the one cut short (it was taken before
+                    # the read, so its successor as the bound would be too tight)
+                    self.clock_map.add(c.tau_of(c.newest + 1), t_before, anchor=False)
             if fresh:
                 last_fresh = time.monotonic()
             elif time.monotonic() - last_fresh > quiet_s:
@@ -460,7 +488,12 @@ class Acquisition:
                     f"the instrument stored no new reading for {quiet_s:g} s", link_lost=True
                 )
             self._check_zero(inst)
-            for start, values, flags, lost in c.blocks():
+            held.extend(c.blocks())
+            # the first blocks wait for HOLD_S of clock bounds after the run's start: bounds
+            # taken in the start-up (connect, imports, the node's first callbacks) alone can
+            # be loose by ms, and a block is stamped once; later ones pass at once
+            while held and self.clock_map.probe_span_s() >= HOLD_S:
+                start, values, flags, lost = held.pop(0)
                 self._emit(values, flags, lost, c.tau_of(start), c.period, points)
 
     def _tst_last_anchor(self) -> float:
@@ -505,7 +538,8 @@ class Acquisition:
             st.link_gap_s = t0 - st.outage_since
             st.outage_total_s += max(st.link_gap_s, 0.0)
             st.outage_since = None
-        self._last_good = now
+        # the outage starts after the last reading published (a held block goes out late)
+        self._last_good = st.last_end
         block = SampleBlockData(
             t0,
             period,

@@ -29,7 +29,15 @@ from __future__ import annotations
 
 from collections import deque
 
+import numpy as np
+
 MIN_SPAN_S = 4.0  # below this the drift is not measurable against the latency noise
+# a quartz timebase's frequency error, the drift's uncertainty until it is measured [s/s]
+DRIFT_MAX = 1e-4
+# slack of the best bounds the drift line rests on, at most (a loaded host: 0.13-0.29 ms
+# measured; a burst of load 0.7 ms): the line over an edge of length L is off by at most
+# twice this over L, so it replaces the prior only once L > 2 * VERTEX_SLACK_S / DRIFT_MAX [s]
+VERTEX_SLACK_S = 0.5e-3
 BUCKET_S = 0.1  # drift bounds are thinned to the largest per bucket of instrument time
 
 
@@ -55,6 +63,8 @@ class ClockMap:
         self._floors: deque[tuple[float, float]] = deque(maxlen=64)
         self._anchors: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._slope: deque[tuple[float, float]] = deque(maxlen=max_points)
+        self._uppers: deque[tuple[float, float]] = deque(maxlen=max_points)
+        self._ceilings: deque[tuple[float, float]] = deque(maxlen=max_points)
         self._fit: tuple[float, float, float] | None = None  # (tau_ref, offset, drift)
 
     def reset(self) -> None:
@@ -62,7 +72,13 @@ class ClockMap:
         self._anchors.clear()
         self._slope.clear()
         self._floors.clear()
+        self._uppers.clear()
+        self._ceilings.clear()
         self._fit = None
+
+    def probe_span_s(self) -> float:
+        """Instrument time spanned by the stamp-scale bounds (0 without any)."""
+        return self._slope[-1][0] - self._slope[0][0] if len(self._slope) > 1 else 0.0
 
     def __len__(self) -> int:
         return len(self._anchors)
@@ -84,6 +100,29 @@ class ClockMap:
             pts.popleft()
         self._fit = None
 
+    def add_ceiling(self, tau: float, host_after: float) -> None:
+        """A reading on the anchors' scale taken no earlier than instrument time ``tau`` (its
+        printed timestamp less half a digit) was in by ``host_after`` (its reply read): an
+        upper bound on that scale."""
+        self._ceilings.append((float(tau), float(host_after) - float(tau)))
+        self._fit = None
+
+    def add_upper(self, tau: float, host_after: float) -> None:
+        """A reading on the stamps' scale with instrument time ``tau`` existed by ``host_after``
+        (the host time read once its reply was in): an upper bound. A busy host only loosens
+        it (the receiving side waits for the GIL); only the smallest per 0.1 s is kept."""
+        y = float(host_after) - float(tau)
+        key = int(tau // BUCKET_S)
+        if self._uppers and int(self._uppers[-1][0] // BUCKET_S) == key:
+            if y < self._uppers[-1][1]:
+                self._uppers[-1] = (float(tau), y)
+                self._fit = None
+            return
+        self._uppers.append((float(tau), y))
+        while len(self._uppers) > 8 and self._uppers[0][0] < tau - self.window_s:
+            self._uppers.popleft()
+        self._fit = None
+
     def add_floor(self, tau: float, host_before: float) -> None:
         """A bound that holds on the *stamp* scale without any constant: the ``:INIT`` of a
         running ring, whose first reading's (fitted) timestamp is the scale the stamps use."""
@@ -91,61 +130,95 @@ class ClockMap:
         self._fit = None
 
     def host(self, tau: float) -> float:
-        tau_ref, offset, drift = self._get()
-        return tau + offset + drift * (tau - tau_ref)
+        """Host time of instrument time ``tau``: the largest lower bound carried to ``tau``
+        along the drift, held within the stamps' floors and the replies' ceiling."""
+        drift, spread, anchors, slope, floors, uppers, ceilings = self._get()
+        tau = float(tau)
+        y = _lift(anchors, tau, drift, spread)
+        if slope is not None:
+            # Stamp-scale bounds: the line resting on them. The anchors (:READ?, each its own
+            # print phase, + half a digit) pin the true scale; the stamps of a run share one
+            # print phase (a timer period that is a whole number of print digits rounds every
+            # timestamp alike), up to half a digit either way of it -- which only these
+            # bounds see. The anchors' lower bounds are the stamps' floor (half a digit
+            # below; the ring's :INIT too), their replies' arrival the ceiling (half a digit
+            # above; the :FETC? replies too). The anchors' lower bounds are no ceiling: a
+            # burst of load while they were taken makes them all late, and holding the
+            # probes' line within half a digit of them moved every later stamp early by
+            # that (5-6 ms with anchors 3-13 ms late).
+            half = 0.5 * self.quantum_s
+            lo = y - half
+            if floors is not None:
+                lo = max(lo, _lift(floors, tau, drift, spread))
+            hi = np.inf
+            if ceilings is not None:
+                hi = -_lift(ceilings, tau, -drift, spread) + half
+            if uppers is not None:
+                hi = min(hi, -_lift(uppers, tau, -drift, spread))
+            line = _lift(slope, tau, drift, spread)
+            if line > hi:
+                # probes above a ceiling: the instrument shows its readings late (the virtual
+                # one on a topic: by topic_latency_s), so they are no bounds; the anchors are
+                y = min(y + half, hi)
+            else:
+                y = line
+            y = max(y, lo)
+        return tau + y
 
     @property
     def drift(self) -> float:
         """Fitted d(host - instrument)/d(instrument) [s/s] (0 until measurable)."""
-        return self._get()[2] if self._anchors else 0.0
+        return self._get()[0] if self._anchors else 0.0
 
-    def _get(self) -> tuple[float, float, float]:
+    def _get(self):
         if not self._anchors:
             raise ValueError("ClockMap has no anchor yet")
         if self._fit is None:
-            drift = _envelope_slope(self._slope)
-            if drift is None:
-                drift = _envelope_slope(self._anchors)
-            drift = drift or 0.0
-            tau_ref = self._anchors[-1][0]
-            # the anchors' envelope (after the drift): the largest bound, the others were late
-            anchored = _lift(self._anchors, drift, tau_ref)
-            offset = anchored
-            if self._slope:
-                # Stamp-scale bounds: the line resting on them (the hull edge over their span's
-                # middle), calibrated once against the anchors where both exist. The anchors
-                # (:READ?, each its own print phase, + half a digit) pin the true scale to
-                # within their slack; the stamps of a run share one print phase (a timer
-                # period that is a whole number of print digits rounds every timestamp
-                # alike), up to half a digit either way of it -- which only these bounds see.
-                # So the line is taken as it is when it lies within half a digit of the
-                # anchors (it is the tighter estimate), else clipped to that band, so that a
-                # constant lag of the instrument's buffer cannot move the stamps further.
-                line = _lift(self._slope, drift, tau_ref)
-                t_cal = self._anchors[-1][0]
-                shift = drift * (t_cal - tau_ref)
-                lo = anchored + shift - 0.5 * self.quantum_s
-                hi = anchored + shift + 0.5 * self.quantum_s
-                if self._floors:
-                    lo = max(lo, _lift(self._floors, drift, tau_ref) + shift)
-                    hi = max(hi, lo)
-                at_cal = line + shift
-                offset = line + (min(max(at_cal, lo), hi) - at_cal)
-            self._fit = (tau_ref, offset, drift)
+            fit = _envelope_slope(self._slope)
+            if fit is None:
+                fit = _envelope_slope(self._anchors)
+            # A bound carried along the drift to where it is used keeps its worth only as far
+            # as the drift is known. Until it is measured, each bound is lowered by the
+            # crystal's possible drift (DRIFT_MAX) times its distance (a cone), so that the
+            # bounds near the stamp count and a far one brings in at most that. The line
+            # resting on the hull's edge of length L is off by at most twice the slack of its
+            # ends over L: it replaces the prior once that is smaller (L >= 10 s). The first
+            # fit after 4 s (edges of 1-3 s, bounds 0.7 ms loose in a burst of load) was off
+            # by up to 420 ppm and moved stamps 1.2 ms early.
+            drift, spread = 0.0, DRIFT_MAX
+            if fit is not None and 2.0 * VERTEX_SLACK_S / fit[1] < DRIFT_MAX:
+                drift, spread = fit[0], 0.0
+
+            def arr(points):
+                return np.array(points, dtype=float).reshape(-1, 2) if points else None
+
+            self._fit = (
+                drift,
+                spread,
+                arr(self._anchors),
+                arr(self._slope),
+                arr(self._floors),
+                # ceilings as negated floors: min(u + ...) = -max(-u - ...)
+                None if not self._uppers else arr(self._uppers) * (1.0, -1.0),
+                None if not self._ceilings else arr(self._ceilings) * (1.0, -1.0),
+            )
         return self._fit
 
 
-def _lift(points, drift: float, tau_ref: float) -> float:
-    """The largest bound, carried to ``tau_ref`` along the drift."""
-    return max(y - drift * (t - tau_ref) for t, y in points)
+def _lift(points: np.ndarray, tau: float, drift: float, spread: float) -> float:
+    """The largest bound carried to ``tau`` along the drift, each lowered by the drift's
+    uncertainty times its distance (valid for any drift within ``spread`` of ``drift``)."""
+    dt = tau - points[:, 0]
+    return float(np.max(points[:, 1] + drift * dt - spread * np.abs(dt)))
 
 
-def _envelope_slope(points) -> float | None:
+def _envelope_slope(points) -> tuple[float, float] | None:
     """Slope of the upper envelope of (tau, bound) bounds, by linear programming (Moon, Skelly
     & Towsley 1999): the line lying on or above every bound with the least total gap to them.
     Every bound is valid (a busy host only lowers one), so the line rests on the best ones and
     late ones cannot tilt it; it is the edge of the upper convex hull over the span's middle.
-    None when the span is too short to tell drift from the bounds' slack."""
+    Returns (slope, length of that edge); None when the span is too short to tell drift from
+    the bounds' slack."""
     if len(points) < 4:
         return None
     pts = sorted(points)
@@ -163,7 +236,7 @@ def _envelope_slope(points) -> float | None:
     mid = 0.5 * (pts[0][0] + pts[-1][0])
     for (t0, y0), (t1, y1) in zip(hull, hull[1:]):
         if t0 <= mid <= t1 and t1 > t0:
-            return float((y1 - y0) / (t1 - t0))
+            return float((y1 - y0) / (t1 - t0)), float(t1 - t0)
     return None
 
 

@@ -157,7 +157,12 @@ def test_link_drop_and_recovery_mid_run(make_rig):
     try:
         before, _ = collect(acq, lambda b, e: len(b) >= 2)
         assert rig.server.drop_clients() >= 1  # the cable is pulled mid-run
-        after, _ = collect(acq, lambda b, e: acq.stats.reconnects >= 1 and len(b) >= 2)
+        # blocks held at the drop come first (the first blocks of a ring wait for its clock
+        # bounds), then those read after the reconnect (which end the outage)
+        after, _ = collect(
+            acq,
+            lambda b, e: acq.stats.reconnects >= 1 and acq.stats.outage_since is None and b,
+        )
     finally:
         acq.stop()
     assert acq.stats.reconnects >= 1
@@ -245,7 +250,8 @@ def test_zero_check_left_on_raises_warn_and_says_so(make_rig):
     try:
         collect(acq, lambda b, e: len(b) >= 1)
         rig.instrument.s.zch = True  # someone presses ZCHK on the front panel
-        blocks, _ = collect(acq, lambda b, e: acq.stats.zero_check_on and len(b) >= 2)
+        # (blocks queued before it may still come first: the first ones of a ring are held)
+        blocks, _ = collect(acq, lambda b, e: acq.stats.zero_check_on and acq.stats.zero_check)
     finally:
         acq.stop()
     assert acq.stats.zero_check_on and acq.stats.zero_check > 0

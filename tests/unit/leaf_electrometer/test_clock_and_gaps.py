@@ -69,15 +69,15 @@ def stamp_errors(blocks, truth):
 
 
 def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
-    """Stamps against the truth (issue 12: within 1 ms), with the per-block medians on failure.
+    """Every stamp within 1 ms of the truth (issue 12), with the per-block medians on failure.
 
     The stamps of a ring share one print phase (a 2 ms timer, timestamps printed to 1 ms);
-    they are placed by bounds on their own scale (:FETC? probes, the :INIT), within half a
-    digit of the :READ? anchors. Before that the anchors alone set them: a steady offset of
-    up to -0.9 ms (the run's rounding plus the anchors' slack), p95 1.0-1.3 ms. Loaded
-    machine (load 6-17), a hog thread: largest error 0.28-0.52 ms in 9 of 10 runs; one run
-    (a burst of load while the first probes were taken) reached 1.36 ms (p95 1.28 ms). What is
-    asserted is what held in every run: median within 0.75 ms, none beyond 1.5 ms.
+    they are placed by bounds on their own scale (:FETC? probes, the :INIT), floored half a
+    digit below the :READ? anchors. Before: the anchors alone set them (a steady offset of up
+    to -0.9 ms, p95 1.0-1.3 ms); then the probes' line was held within half a digit of the
+    anchors, so a burst of load while the anchors were taken moved every stamp early by
+    their slack (1.36 ms in one of 10 loaded runs; 5-6 ms with late sends injected), and the
+    drift fitted from 4 s on moved blocks by up to 1.2 ms.
     """
     a = np.abs(err)
     per_block = [
@@ -85,7 +85,7 @@ def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
         for b in blocks or []
         if stamp_errors([b], truth).size
     ]
-    assert np.median(a) < 0.75e-3 and a.max() < 1.5e-3, (
+    assert a.max() < 1e-3, (
         np.min(err),
         np.max(err),
         np.median(err),
@@ -179,10 +179,11 @@ def test_link_drop_is_said_on_the_console_and_recovered(strict):
     state = {"dropped": False}
 
     def until(blocks):
-        if len(blocks) == 2 and not state["dropped"]:
+        if len(blocks) >= 2 and not state["dropped"]:
             emu.drop()
-            state["dropped"] = True
-        return len(blocks) >= 6
+            state["dropped"] = time.monotonic()
+        # blocks held at the drop come out first; wait for two read after the reconnect
+        return state["dropped"] and sum(b.t0_s > state["dropped"] for b in blocks) >= 2
 
     acq, blocks, _, said = run(emu.resource, until, points=100, visa=VisaOptions(timeout_s=0.5))
     assert acq.stats.reconnects >= 1 and acq.stats.connected

@@ -1,5 +1,8 @@
 """ClockMap on synthetic bounds: a drifting instrument clock seen through a busy host."""
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -73,10 +76,62 @@ def test_stamps_sharing_one_print_phase_are_placed_by_their_own_bounds():
 
 
 def test_a_lagging_buffer_cannot_move_the_stamps_beyond_half_a_digit_of_the_anchors():
-    # probes that are 3 ms "too tight" (an instrument that shows readings late would do
-    # that): the anchors bound the stamps' scale to half a digit either way
+    # probes that are 3 ms "too tight" (an instrument that shows readings late would do that;
+    # the virtual one on a topic does, by topic_latency_s): they lie above the anchors'
+    # ceiling (their replies came 0.2 ms after the send), so the anchors place the stamps
     cm = ClockMap(quantum_s=1e-3)
     cm.add(0.0005, 100.0)
+    cm.add_ceiling(-0.0005, 100.0002)
     for tau in np.arange(0.1, 3.0, 0.01):
         cm.add(tau, 100.003 + tau, anchor=False)
-    assert cm.host(1.0) == pytest.approx(101.0, abs=1e-9)  # anchor 99.9995 + half a digit
+        cm.add_upper(tau - 0.002, 100.0012 + tau - 0.002)  # the :FETC? replies
+    # anchor 99.9995 + half a digit, less the unmeasured drift's cone over 1 s (0.1 ms)
+    assert cm.host(1.0) == pytest.approx(101.0 - 1e-4, abs=1e-6)
+
+
+def test_anchors_taken_in_a_burst_of_load_do_not_pull_the_stamps_early():
+    # Issue 12: a burst of load while the :READ? anchors were taken (every send 3-13 ms
+    # late) moved every later stamp 5-6 ms early: the probes' line was held within half a
+    # digit of those anchors, as if they were a ceiling. They are lower bounds: a floor only.
+    rng = np.random.default_rng(3)
+    offset = 500.0
+    cm = ClockMap(quantum_s=1e-3)
+    for tau in np.sort(rng.uniform(0.0, 0.1, 24)):
+        cm.add(round(tau, 3) + 5e-4, tau + offset - rng.uniform(3e-3, 13e-3))
+    for tau in np.arange(0.2, 3.0, 0.005):  # the load is gone: probes 0.05-0.3 ms late
+        cm.add(tau, tau + offset - rng.uniform(5e-5, 3e-4), anchor=False)
+        cm.add_upper(tau - 0.002, tau - 0.002 + offset + rng.uniform(5e-3, 6e-3))  # GIL wait
+    for tau in (0.5, 1.5, 2.9):
+        assert abs(cm.host(tau) - (tau + offset)) < 0.1e-3, cm.host(tau) - (tau + offset)
+
+
+@pytest.mark.parametrize("case", ["virtual_burst_2s", "strict_late_sends_1p5s"])
+def test_bounds_recorded_on_a_loaded_machine_place_every_block_within_half_a_ms(case):
+    # The bounds the driver took against the virtual 6517B / the strict emulator in child
+    # processes, a thread hogging the GIL, machine load 8-10 (2 cores), in the order they came,
+    # with each block's publication (data/clock_bounds_loaded.json; truth: the line through
+    # the instrument's own host times of every reading). virtual_burst_2s: two more
+    # CPU-bound processes for the first 2 s; the drift fitted at 4 s from them moved a block
+    # 1.2 ms early. strict_late_sends_1p5s: every send 0-4 ms late (+ a GIL wait) for the
+    # first 1.5 s, anchors included: the anchors held as a ceiling moved every stamp 5-6 ms
+    # early. The first block is left out there: only late bounds existed when it went out.
+    data = json.loads((Path(__file__).parent / "data" / "clock_bounds_loaded.json").read_text())
+    d = data[case]
+    c1, c0, tau_truth = d["truth_line"]
+    cm = ClockMap(quantum_s=1e-3)
+    errors = []
+    for kind, tau, y in d["events"]:
+        if kind == "a":
+            cm.add(tau, tau + y)
+        elif kind == "s":
+            cm.add(tau, tau + y, anchor=False)
+        elif kind == "f":
+            cm.add_floor(tau, tau + y)
+        elif kind == "u":
+            cm.add_upper(tau, tau + y)
+        else:  # a block of 250 readings (y: its period) published now
+            for t in (tau, tau + 249 * y):
+                stamp = cm.host(tau) + (t - tau) * (1.0 + cm.drift)
+                errors.append(stamp - (t + c0 + c1 * (t - tau_truth)))
+    errors = np.abs(errors)[2 if case.startswith("strict_late") else 0 :]
+    assert errors.max() < 0.5e-3, np.round(errors * 1e3, 2)
