@@ -13,11 +13,14 @@ derives, from that run only:
   TENG parameters, leaf_common.teng defaults) driven by the blade-area-weighted gap along the
   laminae, as sim_node publishes it; per lamina/tip impact event Q(t + w) - Q(t - w).
 
-Only the part of the run inside the model's validity (leaf_sim.validity) counts.
+Only the part of the run inside the model's validity (leaf_sim.validity) counts: the beam
+tables of the petioles as the flexible model runs them (with the leaf YAMLs'
+flexible_calibration applied, model_pair).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -70,6 +73,19 @@ class ExperimentFigures:
         return max(self.peak_currents_a) * self.load_ohm if self.peak_currents_a else math.nan
 
 
+def model_pair(pair: PairParams) -> PairParams:
+    """The pair with the leaves as the flexible model simulates them: each leaf's
+    flexible_calibration applied (leaf_sim.flex_calibration: its petiole's Kt, beam table and
+    laminate film). Validity and the reported EI come from these, not from the YAML's rigid
+    values (a stiffer calibrated petiole has a narrower beam table)."""
+    from leaf_sim.flex_calibration import calibrated
+
+    g = pair.gravity_mps2
+    return dataclasses.replace(
+        pair, natural=calibrated(pair.natural, g), artificial=calibrated(pair.artificial, g)
+    )
+
+
 def experiment_pair(pair: PairParams, segments: int | None = None) -> PairParams:
     over = {"wind.speed_mps": U_MPS, "mu": MU, "kappa": KAPPA, "lamina_model": "flexible"}
     if segments is not None:
@@ -95,7 +111,7 @@ def measure(
     """res: a flex_solver.FlexResult (or anything with its fields)."""
     t = np.asarray(res.t_s, dtype=float)
     nan = math.nan
-    bad, why = validity.first_invalid(res.phi, validity.ranges(pair))
+    bad, why = validity.first_invalid(res.phi, validity.ranges(model_pair(pair)))
     n = t.size if bad is None else int(bad)
     empty = ExperimentFigures(
         float(t[-1]) if t.size else 0.0, nan, why, res.status, 0, nan, nan, nan, ()

@@ -43,7 +43,7 @@ from leaf_common.teng import TengParams
 from leaf_sim import validity
 from leaf_sim.electrical import PredictedTeng
 from leaf_sim.errors import ModelError
-from leaf_sim.experiment import CHARGE_WINDOW_S, KAPPA, MU
+from leaf_sim.experiment import CHARGE_WINDOW_S, KAPPA, MU, model_pair
 from leaf_sim.laminate import MAX_SEGMENTS, MIN_SEGMENTS, blade
 from leaf_sim.outcome import DEFAULT_CONTACT_GAP_M
 from leaf_sim.params import PairParams
@@ -172,6 +172,16 @@ class ScanRow:
 CSV_FIELDS = tuple(f.name for f in dataclasses.fields(ScanRow))
 
 
+def without_calibration(pair: PairParams) -> PairParams:
+    """The pair with the leaf YAMLs' flexible_calibration dropped: the flexible model on the
+    rigid model's (packaged) petioles and laminate."""
+    return dataclasses.replace(
+        pair,
+        natural=dataclasses.replace(pair.natural, flexible_calibration={}),
+        artificial=dataclasses.replace(pair.artificial, flexible_calibration={}),
+    )
+
+
 def meets_rate(rate_hz: float) -> bool:
     return EXPERIMENT_RATE_HZ[0] <= rate_hz <= EXPERIMENT_RATE_HZ[1]
 
@@ -269,7 +279,7 @@ def measure_run(
     include_invalid (a diagnostic: what the run does beyond the beam tables, not physics)."""
     nan = math.nan
     t = np.asarray(res.t_s, dtype=float)
-    bad, why = validity.first_invalid(res.phi, validity.ranges(pair))
+    bad, why = validity.first_invalid(res.phi, validity.ranges(model_pair(pair)))
     n = t.size if bad is None or include_invalid else int(bad)
     fig = dict(
         rate_hz=nan,
@@ -387,7 +397,7 @@ def _outside(res, pair: PairParams, settle_s: float = SETTLE_S) -> tuple[float, 
     if keep.sum() < 2:
         return math.nan, math.nan
     out = np.zeros(int(keep.sum()), dtype=bool)
-    for j, (lo, hi) in enumerate(validity.ranges(pair)):
+    for j, (lo, hi) in enumerate(validity.ranges(model_pair(pair))):
         out |= ~((phi[keep, j] >= lo) & (phi[keep, j] <= hi))
     w = np.gradient(t[keep])
     return float(np.sum(w * out) / np.sum(w)), float(np.degrees(np.nanmin(phi[keep, 0])))
@@ -420,8 +430,9 @@ def run_point(base: PairParams, point: ScanPoint) -> ScanRow:
     )
     try:
         pair = base.replace(point.overrides())
-        ids["ei_artificial"] = lamina_ei(pair.artificial)
-        f1, sag = _natural_figures(pair)
+        eff = model_pair(pair)
+        ids["ei_artificial"] = lamina_ei(eff.artificial)
+        f1, sag = _natural_figures(eff)
         res = simulate_flexible(pair, point.duration_s)
     except ModelError as exc:
         return _no_run(ids, "setup_failed", str(exc), time.process_time() - c0)

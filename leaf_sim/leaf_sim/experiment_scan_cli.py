@@ -74,6 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--workers", type=int, default=1, help="processes (default 1: the machine is shared)"
     )
+    ap.add_argument(
+        "--packaged-petioles",
+        action="store_true",
+        help="drop the leaf YAMLs' flexible_calibration: the flexible model on the rigid "
+        "model's petioles and laminate (default: the calibration, as sim_node runs it)",
+    )
     ap.add_argument("--natural", default=None, help="natural leaf parameter YAML")
     ap.add_argument("--artificial", default=None, help="artificial leaf parameter YAML")
     ap.add_argument("-o", "--output", default="experiment_scan_out", help="output folder")
@@ -192,6 +198,8 @@ def _run(args) -> list:
     from leaf_sim.params import load_pair
 
     base = load_pair(args.natural, args.artificial)
+    if args.packaged_petioles:
+        base = es.without_calibration(base)
     points = es.plan(
         args.ei_natural,
         args.turbulence,

@@ -19,7 +19,7 @@ def base():
     return load_pair()
 
 
-def _run(t_end=6.0, tip_hz=6.0, petioles=True, phi_n=0.6):
+def _run(t_end=6.0, tip_hz=6.0, petioles=True, phi_n=0.78):
     """Three stations: the two inner ones stay down, the tip opens 0..3 mm at tip_hz."""
     t = np.arange(0.0, t_end + 1e-9, 1e-3)
     tip = 1.5e-3 * (1.0 - np.cos(2 * math.pi * tip_hz * t))
@@ -172,3 +172,21 @@ def test_turbulence_makes_the_laminae_clap_with_the_wind_from_the_stem(base):
     assert calm.episodes == 0
     assert gusty.episodes >= 2 and gusty.rate_hz > calm.rate_hz
     assert gusty.petiole_contact_fraction > 0.9
+
+
+def test_validity_uses_the_calibrated_petioles_beam_tables(base):
+    """The flexible model runs the leaf YAMLs' flexible_calibration (a stiffer natural petiole:
+    a narrower beam table); a chord angle inside the packaged table but outside the calibrated
+    one is not valid -- in the scan and in reproduce_paper's experiment rows."""
+    from leaf_sim.experiment import experiment_pair, measure, model_pair
+
+    pair = experiment_pair(base)
+    cal_lo = es.validity.ranges(model_pair(pair))[0][0]
+    pkg_lo = es.validity.ranges(es.without_calibration(pair))[0][0]
+    assert pkg_lo < cal_lo  # the packaged YAMLs carry a calibration that narrows the table
+    run = _run(phi_n=0.5 * (pkg_lo + cal_lo))
+    run.events = []
+    assert not es.measure_run(run, pair)["valid"]
+    assert es.measure_run(run, es.without_calibration(pair))["valid"]
+    assert "outside the beam table" in measure(run, pair).invalid_reason
+    assert measure(run, es.without_calibration(pair)).invalid_reason == ""

@@ -37,7 +37,7 @@ def _clap(freq_hz, petioles=True, amp_m=CLAP_M, t_end=3.0):
     events = [_tip(x, "impact") for x in closing] + [_tip(x, "separation") for x in opening]
     return SimpleNamespace(
         t_s=t,
-        phi=np.tile([0.6, -0.3], (t.size, 1)),  # inside the beam tables
+        phi=np.tile([0.78, -0.3], (t.size, 1)),  # inside the (calibrated) beam tables
         lamina_gap_min_m=gap,
         lamina_gap_mean_m=np.maximum(gap, 0.0),
         petioles_in_contact=np.full(t.size, petioles),
