@@ -47,7 +47,7 @@ class RunResult:
     *laminae* (their smallest gap along them, lamina_gap_min_m: where the TENG faces touch),
     petiole_contact_fraction the time share the petioles touch (rigid: NaN), and the petiole
     stress / safety factor are not computed (NaN: Eq. 5's lumped y_c'' is not the bent
-    laminae's); the ITO strain is the petiole's, the same petiole model in both.
+    laminae's); the ITO strain is the petiole's, the same petiole model as the dynamics'.
     """
 
     u_mps: float
@@ -121,11 +121,15 @@ def ito_strain_table(pair: PairParams) -> tuple[np.ndarray, np.ndarray]:
     laminate's bending stiffness: the drop test calibrated it); the laminate (PET/ITO/silicone)
     only gives the ITO fibre's distance from its neutral axis. The curvature at a given phi does
     not depend on the lamina's mass (the load only scales along the table), so one table
-    serves every mu.
+    serves every mu. The flexible model's petiole is its calibrated one (flexible_calibration).
     """
     from leaf_sim import petiole, sections
 
     a = pair.artificial
+    if pair.lamina_model == "flexible":
+        from leaf_sim.flex_calibration import calibrated
+
+        a = calibrated(a, pair.gravity_mps2)
     e = float(a.petiole.get("e_pa", 4.5e9))
     geom = petiole.artificial_petiole(e_pa=e)
     resp = petiole.analyse_petiole(geom, a.mass_kg, a.lever_m, g=pair.gravity_mps2)

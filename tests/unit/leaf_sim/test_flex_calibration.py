@@ -102,3 +102,16 @@ def test_the_fit_matches_frequency_and_decrement(monkeypatch):
     assert fit.damping_nms_per_rad == pytest.approx(6e-5, rel=1e-2)
     # sensitivity: Kt ~ f^2, so 1 % in frequency is ~2 % in Kt
     assert fit.extra_std / fit.extra_value == pytest.approx(0.02, rel=0.1)
+
+
+def test_the_ito_strain_of_a_flexible_run_uses_its_calibrated_petiole():
+    from leaf_sim.sweep import ito_strain_table
+
+    pair = load_pair()
+    e = pair.artificial.flexible_calibration["e_pa"]
+    flex = ito_strain_table(dataclasses.replace(pair, lamina_model="flexible"))
+    art = dataclasses.replace(pair.artificial, petiole={**pair.artificial.petiole, "e_pa": e})
+    same = ito_strain_table(dataclasses.replace(pair, artificial=art))  # 12 GPa: beyond PET
+    rigid = ito_strain_table(pair)
+    assert np.array_equal(flex[0], same[0]) and np.array_equal(flex[1], same[1])
+    assert not np.array_equal(flex[1], rigid[1])
