@@ -59,23 +59,28 @@ def _value(v) -> str:
     return repr(v) if isinstance(v, str) else f"{v:g}" if isinstance(v, float) else str(v)
 
 
+def _rows(params) -> list[str]:
+    out = [
+        "| parameter | default | allowed | while running | description |",
+        "|---|---|---|---|---|",
+    ]
+    for name, p in params.items():
+        allowed = (p.bound_text() or p.kind).replace("|", "\\|")
+        desc = p.description.replace("|", "\\|")
+        out.append(
+            f"| `{name}` | `{_value(p.default)}` | {allowed} | "
+            f"{'yes' if p.dynamic else 'restart'} | {desc} |"
+        )
+    return out
+
+
 def markdown() -> str:
-    out = [BEGIN, ""]
+    from leaf_common.node.spec import LAYER
+
+    out = [BEGIN, "", "### Every node (the node layer's parameters)", ""]
+    out += _rows(LAYER) + [""]
     for exe, table in tables():
-        out += [
-            f"### `ros2 run {exe}`",
-            "",
-            "| parameter | default | allowed | while running | description |",
-            "|---|---|---|---|---|",
-        ]
-        for name, p in table.params.items():
-            allowed = (p.bound_text() or p.kind).replace("|", "\\|")
-            desc = p.description.replace("|", "\\|")
-            out.append(
-                f"| `{name}` | `{_value(p.default)}` | {allowed} | "
-                f"{'yes' if p.dynamic else 'restart'} | {desc} |"
-            )
-        out.append("")
+        out += [f"### `ros2 run {exe}`", ""] + _rows(table.own()) + [""]
     out.append(END)
     return "\n".join(out)
 

@@ -69,12 +69,6 @@ TRACKER = ParamTable(
             0.05,
             1.0,
         ),
-        "executor": Param(
-            "events",
-            "rclpy executor: events (rclpy.experimental EventsExecutor, "
-            "less overhead per frame) or single_threaded",
-            choices=("events", "single_threaded"),
-        ),
         "joint_states_every_n": Param(
             1,
             "publish /tracking/joint_states for every n-th frame "

@@ -269,7 +269,6 @@ def main(args=None) -> None:
             args,
             name="tracker_node",
             errors=(TrackingError,),
-            executor=lambda node: node.p["executor"],
         )
     )
 

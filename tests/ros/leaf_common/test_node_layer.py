@@ -36,6 +36,10 @@ def _run(args, env, timeout=30):
         ),
         (["-p", "rate_hz:=1000"], "leaf_sim_heartbeat: rate_hz=1000.0 is outside 0.1..100"),
         (
+            ["-p", "executor:=fast"],
+            "leaf_sim_heartbeat: executor='fast' is not allowed; one of events, single_threaded",
+        ),
+        (
             ["-p", "rate:=5.0"],
             "leaf_sim_heartbeat: unknown parameter 'rate' for "
             "leaf_sim_heartbeat; did you mean rate_hz?",
@@ -183,3 +187,108 @@ def test_run_time_values_take_the_same_path(rclpy_context):
     ok, _ = p.set_many({"wind_speed": 10.0, "gust_amplitude": 0.5})
     assert ok and applied[-1] == {"wind_speed": 10.0, "gust_amplitude": 0.5}
     node.destroy_node()
+
+
+def test_the_executor_is_the_nodes_parameter_default_events(rclpy_context):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from leaf_common.node.main import executor_kind, make_executor
+    from leaf_common.node.params import declare_params
+    from leaf_common.node.spec import ParamTable
+
+    node = Node("probe_default", context=rclpy_context)
+    declare_params(node, ParamTable("probe_default", {}))
+    assert executor_kind(node, None) == "events"
+    assert executor_kind(node, "single_threaded") == "single_threaded"  # run_node's argument
+    chosen = Node(
+        "probe_chosen",
+        context=rclpy_context,
+        parameter_overrides=[Parameter("executor", value="single_threaded")],
+    )
+    declare_params(chosen, ParamTable("probe_chosen", {}))
+    assert executor_kind(chosen, None) == "single_threaded"
+    assert chosen.describe_parameter("executor").read_only
+    ex = make_executor("events", rclpy_context)
+    assert type(ex).__name__ == "EventsExecutor"
+    ex.shutdown(timeout_sec=1.0)
+    ex = make_executor("single_threaded", rclpy_context)
+    assert isinstance(ex, SingleThreadedExecutor)
+    ex.shutdown(timeout_sec=1.0)
+    for n in (node, chosen):
+        n.destroy_node()
+
+
+@pytest.mark.parametrize("kind", ["events", "single_threaded"])
+def test_both_executors_serve_timers_and_parameter_services(rclpy_node, start_process, kind):
+    from rcl_interfaces.msg import Parameter as ParamMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    from leaf_interfaces.msg import Heartbeat
+
+    got = []
+    rclpy_node.create_subscription(Heartbeat, "/leaf_sim_heartbeat/heartbeat", got.append, 10)
+    proc = start_process([str(HEARTBEAT), "--ros-args", "-p", f"executor:={kind}"])
+    assert rclpy_node.spin_until(lambda: len(got) >= 2, timeout=30), proc.output()
+    cli = rclpy_node.create_client(SetParameters, "/leaf_sim_heartbeat/set_parameters")
+    assert cli.wait_for_service(timeout_sec=20.0)
+    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=5.0)
+    fut = cli.call_async(SetParameters.Request(parameters=[ParamMsg(name="rate_hz", value=value)]))
+    assert rclpy_node.spin_until(fut.done, timeout=20), proc.output()
+    assert fut.result().results[0].successful
+    n = len(got)  # the timer re-created by the change beats on
+    assert rclpy_node.spin_until(lambda: len(got) >= n + 3, timeout=30), proc.output()
+    os.kill(proc.p.pid, signal.SIGINT)
+    assert proc.p.wait(15) == 0, proc.output()
+    assert "Traceback" not in proc.output()
+
+
+@pytest.mark.parametrize(
+    "raise_, code, line",
+    [
+        ("SystemExit(0)", 0, ""),  # an offline run that is done
+        ("CommonError('source gone')", 2, "ender: source gone"),  # the subsystem's error
+    ],
+)
+def test_a_callback_ends_the_node_under_the_events_executor(ros_env, tmp_path, raise_, code, line):
+    # The EventsExecutor logs an exception out of a callback as FATAL with the raising lines;
+    # the node layer takes it instead and ends the node as single_threaded does.
+    script = tmp_path / "ender.py"
+    script.write_text(
+        textwrap.dedent(f"""\
+        import sys
+        from rclpy.node import Node
+        from leaf_common.errors import CommonError
+        from leaf_common.node.main import run_node
+
+        class Ender(Node):
+            def __init__(self):
+                super().__init__("ender")
+                self.n = 0
+                self.create_timer(0.01, self.tick)
+
+            def tick(self):
+                self.n += 1
+                if self.n == 5:
+                    raise {raise_}
+                if self.n > 5:
+                    print("a callback ran after the end", flush=True)
+
+            def on_shutdown(self):
+                print("shutdown after", self.n, flush=True)
+
+        sys.exit(run_node(Ender, name="ender"))
+        """)
+    )
+    res = subprocess.run(
+        [str(ROOT / ".venv" / "bin" / "python"), str(script)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert res.returncode == code, res.stdout + res.stderr
+    assert res.stdout.strip() == "shutdown after 5"
+    assert res.stderr.strip() == line

@@ -97,21 +97,31 @@ def dict_to_profile(d: dict[str, Any]) -> QoSProfile:
 Options = TypeVar("Options")
 
 
-def declare_options(node: Node, opts: Options, verb: str, skip: tuple[str, ...] = ()) -> Options:
+def declare_options(
+    node: Node,
+    opts: Options,
+    verb: str,
+    skip: tuple[str, ...] = (),
+    extra: dict[str, Param] | None = None,
+) -> Options:
     """Declare every field of ``opts`` as a read-only parameter (leaf_common's table) whose
     default is the parsed command-line value, so ``--ros-args -p name:=value`` overrides it
-    and a misspelt ``-p`` key is refused; returns the result."""
+    and a misspelt ``-p`` key is refused; ``extra``: the node's other parameters. Returns
+    the result."""
     fields = dataclasses.asdict(opts)
     table = ParamTable(
         node.get_name(),
         {
-            key: Param(
-                default,
-                f"ros2 bag {verb} option {key}",
-                kind="str[]" if isinstance(default, list) and not default else "",
-            )
-            for key, default in fields.items()
-            if key not in skip
+            **{
+                key: Param(
+                    default,
+                    f"ros2 bag {verb} option {key}",
+                    kind="str[]" if isinstance(default, list) and not default else "",
+                )
+                for key, default in fields.items()
+                if key not in skip
+            },
+            **(extra or {}),
         },
     )
     params = declare_params(node, table)

@@ -27,8 +27,18 @@ from leaf_bag.metadata import TopicInfo
 from leaf_bag.options import RecordOptions, TopicFilter
 from leaf_bag.writer import BagWriter
 from leaf_common.node.main import run_node
+from leaf_common.node.spec import executor_param
 
 _DRAIN = 256  # messages taken per callback at most
+# rclpy 7.1's EventsExecutor fails on a callback that takes the message info (SystemError:
+# null argument to internal routine, leaf_common/node/spin.py), and every recorded message
+# needs its reception/source times and sequence number: this node runs single_threaded
+# (_on_message takes what is queued itself, so the executor's round trip is paid per burst)
+_EXECUTOR = {
+    "executor": executor_param(
+        "single_threaded", why="the recorder's callbacks take the message info"
+    )
+}
 
 
 class _Sub:
@@ -48,7 +58,7 @@ class Recorder(Node):
             parameter_overrides=[Parameter("use_sim_time", value=opts.use_sim_time)],
         )
         self.opts = bag_ros.declare_options(
-            self, opts, "record", skip=("use_sim_time", "node_name")
+            self, opts, "record", skip=("use_sim_time", "node_name"), extra=_EXECUTOR
         )
         o = self.opts
         self._filter = TopicFilter(

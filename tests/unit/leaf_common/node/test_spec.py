@@ -95,3 +95,19 @@ def test_bad_table_entries_are_refused():
 def test_bound_text_in_descriptions():
     assert TABLE["direction_deg"].bound_text() == "-180..180 or NaN"
     assert TABLE["wind_from"].bound_text() == "one of tip, stem"
+
+
+def test_every_table_has_the_layers_executor_and_a_node_may_override_it():
+    from leaf_common.node.spec import LAYER, executor_param
+
+    assert TABLE["executor"] is LAYER["executor"] and TABLE["executor"].default == "events"
+    assert "executor" not in TABLE.own() and "wind_speed" in TABLE.own()
+    assert TABLE.check("executor", "fast") == (
+        "executor='fast' is not allowed; one of events, single_threaded"
+    )
+    kept = ParamTable("n", {"executor": executor_param("single_threaded", why="a reason")})
+    assert kept["executor"].default == "single_threaded" and "executor" in kept.own()
+    assert kept["executor"].description.endswith("; here single_threaded only: a reason")
+    assert kept.check("executor", "events") == (
+        "executor='events' is not allowed; one of single_threaded"
+    )

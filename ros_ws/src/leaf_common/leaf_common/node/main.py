@@ -13,6 +13,9 @@
   so may ``on_shutdown`` (a file that could not be closed completely: 1);
 - exceptions listed in ``reraise`` are raised again after the shutdown, for a caller that
   reports them in its own words (``ros2 bag record: error: ...``).
+- the node runs the executor of its ``executor`` parameter (every node has it; default
+  events, rclpy's EventsExecutor: leaf_common/node/spin.py says what it does and does not),
+  unless ``run_node(executor=...)`` names one.
 
 A signal during construction (a node waiting for a file or compiling kernels) stops it too.
 """
@@ -25,14 +28,16 @@ import traceback
 from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from leaf_common.errors import CommonError
+from leaf_common.node.spin import Turn, executor_kind, make_executor
+
+__all__ = ["executor_kind", "main_of", "make_executor", "run_node"]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
-SPIN_PERIOD_S = 0.1  # how soon a signal is acted on while the executor waits
 
 
 class _Stop:
@@ -69,41 +74,30 @@ class _Stop:
             signal.signal(sig, handler)
 
 
-def make_executor(kind: str, context):
-    if kind == "events":
-        # rclpy 7.1 (Jazzy): EventsExecutor.spin() neither runs timers nor returns on a
-        # signal, so it is driven by spin_once like the others.
-        from rclpy.experimental.events_executor import EventsExecutor
-
-        return EventsExecutor(context=context)
-    if kind == "single_threaded":
-        return SingleThreadedExecutor(context=context)
-    raise CommonError(f"executor={kind!r} is not one of events, single_threaded")
-
-
 def run_node(
     factory: Callable[[], Node],
     args: list[str] | None = None,
     *,
     name: str,
     errors: tuple[type[BaseException], ...] = (),
-    executor: str | Callable[[Node], str] = "single_threaded",
+    executor: str | Callable[[Node], str] | None = None,
     reraise: tuple[type[BaseException], ...] = (),
 ) -> int:
     """Build the node with ``factory()``, spin until a signal or SystemExit, shut it down;
-    returns the exit code (0 stopped, 2 refused input, 1 bug). ``executor`` may be a function
-    of the node (a parameter chooses it)."""
+    returns the exit code (0 stopped, 2 refused input, 1 bug). The executor is the node's
+    ``executor`` parameter (``executor_kind``); ``executor`` overrides it (a name or a
+    function of the node)."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _Stop(name)
-    node, ex, code, pending = None, None, 0, None
+    node, ex, turn, code, pending = None, None, None, 0, None
     try:
         node = factory()
-        kind = executor(node) if callable(executor) else executor
-        ex = make_executor(kind, node.context)
+        ex = make_executor(executor_kind(node, executor), node.context)
         ex.add_node(node)
+        turn = Turn(ex, node)
         stop.phase = "running"
         while not stop.requested and node.context.ok():
-            ex.spin_once(timeout_sec=SPIN_PERIOD_S)
+            turn()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except reraise as exc:
@@ -120,6 +114,8 @@ def run_node(
         code = 1
     finally:
         stop.phase = "stopping"
+        if turn is not None:
+            turn.stop_guarding()
         code = _shutdown(name, node, ex, errors) or code
         stop.restore()
     if pending is not None:

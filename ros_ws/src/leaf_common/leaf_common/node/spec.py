@@ -22,6 +22,8 @@ from leaf_common.errors import CommonError
 ALWAYS_KNOWN = ("use_sim_time",)
 KNOWN_PREFIXES = ("qos_overrides.",)
 
+EXECUTORS = ("events", "single_threaded")
+
 _KINDS = ("bool", "int", "float", "str", "bool[]", "int[]", "float[]", "str[]")
 
 
@@ -111,12 +113,38 @@ def _type_word(value: Any) -> str:
     return "not set" if value is None else type(value).__name__
 
 
+def executor_param(default: str = "events", why: str = "") -> Param:
+    """The node layer's ``executor`` parameter (``run_node`` reads it). Every table has it
+    (``LAYER``); a node that cannot run the EventsExecutor declares its own with
+    ``executor_param("single_threaded", why=...)``: then single_threaded is the only choice
+    and the reason shows in ``ros2 param describe`` and docs/nodes.md."""
+    text = (
+        "rclpy executor: events (rclpy.experimental EventsExecutor: ~4x less CPU per "
+        "message) or single_threaded (rclpy's default, the fallback)"
+    )
+    if why:
+        return Param(default, f"{text}; here {default} only: {why}", choices=(default,))
+    return Param(default, text, choices=EXECUTORS)
+
+
+# Parameters of the node layer itself: part of every ParamTable unless the node's own table
+# gives the entry (docs/nodes.md lists them once).
+LAYER = {"executor": executor_param()}
+
+
 class ParamTable:
-    """The parameters of one node, in declaration order."""
+    """The parameters of one node, in declaration order, then the layer's (``LAYER``) that
+    the node does not give itself."""
 
     def __init__(self, node_name: str, params: Mapping[str, Param]) -> None:
         self.node_name = node_name
         self.params = dict(params)
+        for name, p in LAYER.items():
+            self.params.setdefault(name, p)
+
+    def own(self) -> dict[str, Param]:
+        """The node's parameters without the layer's defaults (a node's override included)."""
+        return {n: p for n, p in self.params.items() if LAYER.get(n) is not p}
 
     def __contains__(self, name: str) -> bool:
         return name in self.params
