@@ -292,3 +292,36 @@ def test_a_callback_ends_the_node_under_the_events_executor(ros_env, tmp_path, r
     assert res.returncode == code, res.stdout + res.stderr
     assert res.stdout.strip() == "shutdown after 5"
     assert res.stderr.strip() == line
+
+
+def test_a_subscription_taking_the_message_info_is_refused_under_events(ros_env, tmp_path):
+    # rclpy 7.1's EventsExecutor would hand such a callback the message alone
+    script = tmp_path / "info.py"
+    script.write_text(
+        textwrap.dedent("""\
+        import sys
+        from rclpy.node import Node
+        from std_msgs.msg import String
+        from leaf_common.node.main import run_node
+
+        class Info(Node):
+            def __init__(self):
+                super().__init__("info")
+                self.create_subscription(String, "chatter", lambda msg, info: None, 10)
+
+        sys.exit(run_node(Info, name="info"))
+        """)
+    )
+    res = subprocess.run(
+        [str(ROOT / ".venv" / "bin" / "python"), str(script)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert res.stderr.strip() == (
+        "info: executor=events cannot serve the subscription to /chatter: its callback takes "
+        "the message info, which rclpy 7.1's EventsExecutor does not pass; run the node with "
+        "-p executor:=single_threaded"
+    )

@@ -25,7 +25,7 @@ from leaf_common.node import qos
 from leaf_common.node.diagnostics import Diagnostics
 from leaf_common.node.main import run_node
 from leaf_common.node.params import declare_params
-from leaf_common.node.spec import Param, ParamTable
+from leaf_common.node.spec import Param, ParamTable, executor_param
 from leaf_common.teng import TengCircuit, TengParams
 from leaf_interfaces.msg import (
     ComparisonMetrics,
@@ -94,6 +94,11 @@ def parameter_table() -> ParamTable:
         "SampleBlock quantity plotted against the separation",
         choices=("voltage", "current", "charge"),
         dynamic=True,
+    )
+    # rclpy 7.1's EventsExecutor drops the message info its intake callbacks take (loss and
+    # stamp accounting): leaf_common/node/spin.py
+    params["executor"] = executor_param(
+        "single_threaded", why="its intake callbacks take the message info"
     )
     return ParamTable("compare_node", params)
 

@@ -9,9 +9,10 @@ timers nor returns on a signal), services incl. the parameter services (``ros2 p
 service clients, QoS event callbacks, subscriptions created and destroyed while it runs,
 signals (ours, between turns). What it does not:
 
-* a subscription callback taking the message info (``def cb(msg, info)``) fails in the
-  executor with ``SystemError: null argument to internal routine`` (the recorder's: it stays
-  single_threaded);
+* a subscription callback taking the message info (``def cb(msg, info)``): the executor
+  hands it the message alone (``SystemError: null argument to internal routine``). The
+  recorder and compare_node need the info and declare single_threaded; any other node
+  that has such a subscription under events ends with one line saying so;
 * guard conditions: ``RuntimeError: Guard conditions not supported``;
 * callback groups are ignored (it runs one callback at a time, as single_threaded);
 * an exception out of a callback is logged by the executor as FATAL plus a WARN with the
@@ -88,8 +89,17 @@ class Turn:
         # every turn: entities created since the last one (a topic found, a re-created timer)
         for timer, entities in ((True, self.node.timers), (False, self.node.subscriptions)):
             for entity in entities:
-                if getattr(entity.callback, "_leaf_turn", None) is not self:
-                    entity.callback = self._guarded(entity.callback, timer)
+                if getattr(entity.callback, "_leaf_turn", None) is self:
+                    continue
+                if not timer and _takes_message_info(entity):
+                    # the executor would hand it the message alone (SystemError): say so
+                    raise CommonError(
+                        f"executor=events cannot serve the subscription to "
+                        f"{entity.topic_name}: its callback takes the message info, which "
+                        "rclpy 7.1's EventsExecutor does not pass; run the node with "
+                        "-p executor:=single_threaded"
+                    )
+                entity.callback = self._guarded(entity.callback, timer)
 
     def _guarded(self, cb: Callable, timer: bool) -> Callable:
         def call(*args):
@@ -114,6 +124,11 @@ class Turn:
             return call_timer
         call._leaf_turn = self  # type: ignore[attr-defined]
         return call
+
+
+def _takes_message_info(sub) -> bool:
+    kind = getattr(sub, "_callback_type", None)  # rclpy's, from the callback's signature
+    return getattr(kind, "name", "") == "WithMessageInfo"
 
 
 def _takes_an_argument(cb: Callable) -> bool:
