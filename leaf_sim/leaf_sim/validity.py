@@ -25,10 +25,17 @@ MARGIN_RAD = math.radians(2.0)
 
 def ranges(pair: PairParams) -> tuple[tuple[float, float], tuple[float, float]]:
     """(lo, hi) valid chord-angle range [rad] of the natural and the artificial petiole: the
-    beam table's range plus MARGIN_RAD on each side."""
+    beam table's range plus MARGIN_RAD on each side. The flexible model's are those of its
+    calibrated petioles (leaf_sim.flex_calibration), whose tables differ (a stiffer petiole
+    sags less: the calibrated natural one spans 35-55 deg, the packaged one 19-70 deg)."""
+    leaves = (pair.natural, pair.artificial)
+    if pair.lamina_model == "flexible":
+        from leaf_sim.flex_calibration import calibrated
+
+        leaves = tuple(calibrated(leaf, pair.gravity_mps2) for leaf in leaves)
     return tuple(
         (float(lo) - MARGIN_RAD, float(hi) + MARGIN_RAD)
-        for lo, hi in (pair.natural.theta_e.range_rad, pair.artificial.theta_e.range_rad)
+        for lo, hi in (leaf.theta_e.range_rad for leaf in leaves)
     )
 
 

@@ -115,3 +115,17 @@ def test_the_ito_strain_of_a_flexible_run_uses_its_calibrated_petiole():
     rigid = ito_strain_table(pair)
     assert np.array_equal(flex[0], same[0]) and np.array_equal(flex[1], same[1])
     assert not np.array_equal(flex[1], rigid[1])
+
+
+def test_a_flexible_run_is_valid_within_its_calibrated_petioles_tables():
+    from leaf_sim import validity
+
+    pair = load_pair()
+    flex = validity.ranges(dataclasses.replace(pair, lamina_model="flexible"))
+    m = validity.MARGIN_RAD
+    for got, leaf in zip(flex, (pair.natural, pair.artificial)):
+        lo, hi = fc.calibrated(leaf).theta_e.range_rad
+        assert got == (lo - m, hi + m)
+    # the calibrated natural petiole sags less: a narrower table than the packaged one
+    rigid = validity.ranges(pair)
+    assert rigid[0][0] < flex[0][0] and flex[0][1] < rigid[0][1]
