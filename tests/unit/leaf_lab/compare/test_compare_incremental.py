@@ -64,3 +64,45 @@ def test_series_in_place_growth_equals_the_rows_and_keeps_old_views():
     assert s.span() == (30.0, 60.0) and len(s) == 5002 - 3000 - 1
     s.append(61.0, 3.0)
     assert s.span() == (30.0, 61.0)
+
+
+@pytest.mark.parametrize("blocks", [False, True])
+def test_kept_charges_per_contact_equal_one_pass(blocks):
+    """The predicted charge per contact, kept once final (compare/episodes.py CHARGE_FINAL_S),
+    equals one pass over the whole run at every tick: from the TENG on the model's gap and
+    from the model's own charge blocks, with model events."""
+    from leaf_lab.compare import episodes as ep
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.data import CompareData
+
+    cfg = CompareConfig()
+    t = 100.0 + np.arange(6000) / 500.0
+    gap = np.maximum(0.0, 3e-3 * np.sin(2 * np.pi * 0.9 * t))
+    onsets = t[1:][(gap[1:] == 0) & (gap[:-1] > 0)]
+    q = 1e-9 * np.cos(2 * np.pi * 0.9 * t) ** 3  # any Q(t) with structure at the contacts
+
+    def fill(data, n):
+        for i in range(len(data.model), n):
+            data.model.append(t[i], 0, 0, 0, 0, gap[i], 0, np.nan if i % 97 == 5 else gap[i])
+            if blocks:
+                data.model_charge.append(t[i], q[i])
+        for o in onsets[(onsets <= t[n - 1]) & (onsets > data.model_events.span()[1])]:
+            data.model_events.append(o, 0, np.nan, np.nan, np.nan)
+            data.model_events.append(o + 0.2, 1, np.nan, np.nan, np.nan)
+        data.model_event_messages = len(data.model_events)
+
+    live = CompareData()
+    for n in range(500, 6001, 250):
+        fill(live, n)
+        teng_live = ep.teng_prediction(live, cfg)
+        got = ep.model_episodes(live, cfg, teng_live).onset_charge_c
+        once = CompareData()
+        fill(once, n)
+        teng_once = ep.teng_prediction(once, cfg)
+        ref = ep.model_episodes(once, cfg, teng_once).onset_charge_c
+        np.testing.assert_array_equal(got, ref)
+        for name in ("t", "q", "p"):  # the TENG extended tick by tick: the one pass's floats
+            np.testing.assert_array_equal(getattr(teng_live, name), getattr(teng_once, name))
+        lo, hi = t[n // 3], t[n - 1]
+        assert ep.energy_model(teng_live, lo, hi) == ep.energy_model(teng_once, lo, hi)
+    assert np.isfinite(got).sum() >= 8 and len(live.charge_cache["values"]) >= 7

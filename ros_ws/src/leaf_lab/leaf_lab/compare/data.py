@@ -51,3 +51,5 @@ class CompareData:
     model_invalid_states: int = 0  # HybridState.valid false (outside the model's range)
     # the fallback TENG prediction, extended incrementally (compare/episodes.py teng_prediction)
     teng_cache: dict | None = None
+    # final predicted charges per contact onset (compare/episodes.py model_episodes)
+    charge_cache: dict = field(default_factory=dict)

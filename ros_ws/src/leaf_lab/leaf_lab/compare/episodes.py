@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -33,6 +34,10 @@ from leaf_lab.compare.data import CompareData
 
 NAN = float("nan")
 SUBSTEPS = 20  # TENG steps per model sample in the fallback prediction (100 us at 500 Hz)
+# a predicted charge per contact whose reach ends this long before the newest Q(t) sample is
+# final (the Q(t) samples around it no longer change: the TENG is extended, the model's blocks
+# arrive in order) and is kept instead of being recomputed at every tick of the whole run
+CHARGE_FINAL_S = 1.0
 KINDS = (IMPACT, SEPARATION)
 
 
@@ -43,11 +48,12 @@ class SourceEpisodes:
     episodes: list[Episode]
     onset_charge_c: np.ndarray  # |charge| moved at the onset (NaN unknown)
 
-    @property
+    # built once per SourceEpisodes (read by every window of a tick, every window of analyze)
+    @cached_property
     def onsets(self) -> np.ndarray:
         return np.array([e.onset_s for e in self.episodes], float)
 
-    @property
+    @cached_property
     def releases(self) -> np.ndarray:
         return np.array([e.release_s for e in self.episodes], float)
 
@@ -79,6 +85,7 @@ class TengPrediction:
     q: np.ndarray  # transferred charge [C]
     p: np.ndarray  # power into the load I^2 R [W], held over the step after each sample
     load_ohm: float
+    source: tuple = ()  # what Q(t) was computed from (the model's blocks, or the TENG's key)
 
 
 def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
@@ -98,58 +105,90 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         t, q = t[keep], q[keep]
         if len(t) >= 3:
             i = np.concatenate([[0.0], np.diff(q) / np.diff(t)])
-            return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
+            return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm, ("blocks",))
     mod = data.model.all()
+    key = (cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
+    c = data.teng_cache
+    raw_t = mod["t"]
+    if not (
+        c
+        and c["key"] == key
+        and 0 < c["rows"] <= len(raw_t)
+        and raw_t[0] == c["raw_first"]
+        and raw_t[c["rows"] - 1] == c["raw_last"]
+    ):
+        # new run, other parameters, or rows inserted before the cached end (a re-sorted
+        # series): from the start
+        c = _teng_start(mod, key)
+        if c is None:
+            return None
+        data.teng_cache = c
+    if len(raw_t) > c["rows"]:
+        _teng_extend(c, mod)
+    if len(c["t"]) < 3:
+        return None
+    return TengPrediction(c["t"], c["q"], c["p"], cfg.load_ohm, ("teng", *key))
+
+
+def _teng_start(mod: dict, key: tuple) -> dict | None:
+    """A new TENG prediction: the circuit and its first sample."""
     t, g = mod["t"], mod["teng_gap"]
     ok = np.isfinite(g)
     t, g = t[ok], g[ok]
     if len(t) < 3:
         return None
-    key = (cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
-    c = data.teng_cache
-    n0 = c["n"] if c else 0
-    if not (
-        c
-        and c["key"] == key
-        and n0 <= len(t)
-        and t[n0 - 1] == c["t_last"]
-        and g[n0 - 1] == c["g_last"]
-    ):
-        # new run, other parameters, or rows inserted before the cached end: from the start.
-        # The step is the model's sample period rounded to 10 us (stamps of ~1.8e9 s carry
-        # 0.2 us of float jitter), so the live chunks and analyze's single pass agree
-        dt = round(float(np.median(np.diff(t))), 5)
-        if not 1e-5 <= dt <= 1e-2:
-            return None
-        params = TengParams(*key)
-        circuit = TengCircuit(params, dt / SUBSTEPS)
-        q_first, _, _ = circuit.step(g[:1])
-        c = data.teng_cache = {
-            "key": key,
-            "circuit": circuit,
-            "q": q_first[-1:].copy(),
-            "n": 1,
-            "t_last": t[0],
-            "g_last": g[0],
-        }
-        n0 = 1
-    if len(t) > n0:
-        # SUBSTEPS per model interval, the gap interpolated linearly (leaf_sim.electrical and
-        # the virtual 6517B do the same at 20 us): holding the gap over a whole 2 ms sample
-        # makes the current spikier and the energy ~20 % larger. Anchored on the model's
-        # samples, so the result does not depend on how the run is cut into chunks.
-        g0, g1 = g[n0 - 1 : -1], g[n0:]
-        frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
-        gf = (g0[:, None] + (g1 - g0)[:, None] * frac[None, :]).ravel()
-        qf, _, _ = c["circuit"].step(gf)
-        # one array, not a list of per-tick chunks joined at every tick (O(ticks) at each)
-        c["q"] = np.concatenate([c["q"], qf[SUBSTEPS - 1 :: SUBSTEPS]])
-        c["n"], c["t_last"], c["g_last"] = len(t), t[-1], g[-1]
-    q = c["q"]
+    # The step is the model's sample period rounded to 10 us (stamps of ~1.8e9 s carry 0.2 us
+    # of float jitter), so the live chunks and analyze's single pass agree
+    dt = round(float(np.median(np.diff(t))), 5)
+    if not 1e-5 <= dt <= 1e-2:
+        return None
+    circuit = TengCircuit(TengParams(*key), dt / SUBSTEPS)
+    q_first, _, _ = circuit.step(g[:1])
+    first = int(np.flatnonzero(ok)[0])
+    return {
+        "key": key,
+        "circuit": circuit,
+        # the NaN-free samples so far, their Q and power; rows = raw rows taken
+        "t": t[:1].copy(),
+        "g": g[:1].copy(),
+        "q": q_first[-1:].copy(),
+        "p": np.zeros(1),
+        "rows": first + 1,
+        "raw_first": mod["t"][0],
+        "raw_last": mod["t"][first],
+    }
+
+
+def _teng_extend(c: dict, mod: dict) -> None:
+    """Extend the prediction by the raw rows after c["rows"] (their NaN-free samples): the
+    same arithmetic per sample as one pass over the whole run, O(new rows) per tick."""
+    r0, n = c["rows"], len(mod["t"])
+    t_new, g_new = mod["t"][r0:], mod["teng_gap"][r0:]
+    ok = np.isfinite(g_new)
+    t_new, g_new = t_new[ok], g_new[ok]
+    c["rows"], c["raw_last"] = n, mod["t"][n - 1]
+    if not len(t_new):
+        return
+    # SUBSTEPS per model interval, the gap interpolated linearly (leaf_sim.electrical and the
+    # virtual 6517B do the same at 20 us): holding the gap over a whole 2 ms sample makes the
+    # current spikier and the energy ~20 % larger. Anchored on the model's samples, so the
+    # result does not depend on how the run is cut into chunks.
+    g0 = np.concatenate([c["g"][-1:], g_new[:-1]])
+    frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
+    gf = (g0[:, None] + (g_new - g0)[:, None] * frac[None, :]).ravel()
+    qf, _, _ = c["circuit"].step(gf)
+    q_new = qf[SUBSTEPS - 1 :: SUBSTEPS]
     # Q read at the model's stamps; power (dQ/dt)^2 R of each sample period, as the 6517B's
     # readings average over theirs
-    i = np.concatenate([[0.0], np.diff(q) / np.maximum(np.diff(t), 1e-12)])
-    return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm)
+    dq = np.diff(np.concatenate([c["q"][-1:], q_new]))
+    dt = np.diff(np.concatenate([c["t"][-1:], t_new]))
+    i = dq / np.maximum(dt, 1e-12)
+    load = c["key"][3]
+    # one array each, not a list of per-tick chunks joined at every tick
+    c["t"] = np.concatenate([c["t"], t_new])
+    c["g"] = np.concatenate([c["g"], g_new])
+    c["q"] = np.concatenate([c["q"], q_new])
+    c["p"] = np.concatenate([c["p"], i * i * load])
 
 
 def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -> float:
@@ -220,15 +259,29 @@ def model_episodes(
         src = _from_gap(mod["t"], mod["gap"], cfg, data.model.derived.setdefault("gap", {}))
     if teng is not None:
         w, estimator = charge_reading(cfg, quantity)
+        reach = {"detector": 3 * w, "extent": 0.1}.get(estimator, w)
+        # final values by onset, valid while Q(t) has the same start and source (np.interp at
+        # four points reads only the samples around them: a kept value is the one a single
+        # pass over the whole run gives, as analyze's)
+        key = (w, estimator, teng.t[0], teng.load_ohm, teng.source)
+        cache = data.charge_cache
+        if cache.get("key") != key:
+            cache.clear()
+            cache.update(key=key, values={})
+        values, final_before = cache["values"], teng.t[-1] - CHARGE_FINAL_S
         for k, e in enumerate(src.episodes):
             if not math.isfinite(e.onset_s):
                 continue
             if estimator == "step" and math.isfinite(src.onset_charge_c[k]):
                 continue  # the model's own event charge is the step Q(t + w) - Q(t - w)
-            reach = {"detector": 3 * w, "extent": 0.1}.get(estimator, w)
             if e.onset_s - reach < teng.t[0] or e.onset_s + reach > teng.t[-1]:
                 continue  # the window reaches outside the modelled stretch
-            src.onset_charge_c[k] = predicted_charge(teng, e.onset_s, w, estimator)
+            q = values.get(e.onset_s)
+            if q is None:
+                q = predicted_charge(teng, e.onset_s, w, estimator)
+                if e.onset_s + reach < final_before:
+                    values[e.onset_s] = q
+            src.onset_charge_c[k] = q
     return src
 
 
@@ -315,11 +368,12 @@ def energy_model(teng: TengPrediction | None, lo: float, hi: float) -> float:
     """Predicted energy into the load over [lo, hi] (sum of I^2 R dt over the model steps)."""
     if teng is None or not hi > lo:
         return NAN
-    sel = (teng.t >= lo) & (teng.t < hi)
-    if np.count_nonzero(sel) < 2:
+    # teng.t is increasing: the rows lo <= t < hi by bisection, not a mask over the whole run
+    i0, i1 = np.searchsorted(teng.t, [lo, hi], side="left")
+    if i1 - i0 < 2:
         return NAN
     dt = float(np.median(np.diff(teng.t)))
-    return float(np.sum(teng.p[sel]) * dt)
+    return float(np.sum(teng.p[i0:i1]) * dt)
 
 
 def energy_measured(
