@@ -85,7 +85,9 @@ def test_kept_charges_per_contact_equal_one_pass(blocks):
         for i in range(len(data.model), n):
             data.model.append(t[i], 0, 0, 0, 0, gap[i], 0, np.nan if i % 97 == 5 else gap[i])
             if blocks:
-                data.model_charge.append(t[i], q[i])
+                data.model_charge.append(t[i], np.nan if i % 89 == 3 else q[i])
+                if i % 53 == 0:  # overlapping blocks repeat a stamp
+                    data.model_charge.append(t[i], q[i] + 1e-12)
         for o in onsets[(onsets <= t[n - 1]) & (onsets > data.model_events.span()[1])]:
             data.model_events.append(o, 0, np.nan, np.nan, np.nan)
             data.model_events.append(o + 0.2, 1, np.nan, np.nan, np.nan)
@@ -105,4 +107,79 @@ def test_kept_charges_per_contact_equal_one_pass(blocks):
             np.testing.assert_array_equal(getattr(teng_live, name), getattr(teng_once, name))
         lo, hi = t[n // 3], t[n - 1]
         assert ep.energy_model(teng_live, lo, hi) == ep.energy_model(teng_once, lo, hi)
+        # independently: the whole-run median step numpy gives, and the blocks' Q(t) and power
+        # as the one-pass formulas of before (finite samples, the first of a repeated stamp)
+        assert teng_live.dt_median == np.median(np.diff(teng_live.t))
+        if blocks:
+            mc = live.model_charge.all()
+            ok = np.isfinite(mc["q"])
+            tt, qq = mc["t"][ok], mc["q"][ok]
+            keep = np.concatenate([[True], np.diff(tt) > 0])
+            tt, qq = tt[keep], qq[keep]
+            cur = np.concatenate([[0.0], np.diff(qq) / np.diff(tt)])
+            np.testing.assert_array_equal(teng_live.t, tt)
+            np.testing.assert_array_equal(teng_live.p, cur * cur * cfg.load_ohm)
     assert np.isfinite(got).sum() >= 8 and len(live.charge_cache["values"]) >= 7
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_episodes_in_chunks_equal_one_pass(seed):
+    """episodes_of on a growing transition list equals leaf_common's one pass at every length:
+    random kinds (missed impacts and separations), steps around the merge gap (bounces)."""
+    from leaf_common.contacts import episodes
+
+    rng = np.random.default_rng(seed)
+    merge = 0.03
+    steps = rng.choice([0.005, 0.02, 0.029, 0.031, 0.05, 0.3], size=400)
+    times = 50.0 + np.cumsum(steps)
+    kinds = rng.choice(["impact", "separation"], size=400, p=[0.5, 0.5])
+    # mostly alternating, as real sources are, with some repeats
+    kinds[::2] = np.where(rng.random(200) < 0.85, "impact", kinds[::2])
+    kinds[1::2] = np.where(rng.random(200) < 0.85, "separation", kinds[1::2])
+    trans = [(float(t), str(k)) for t, k in zip(times, kinds)]
+    cache: dict = {}
+    cuts = 0
+    for n in range(1, len(trans) + 1, int(rng.integers(1, 9))):
+        got = incremental.episodes_of(cache, trans[:n], merge, 0)
+        assert got == episodes(trans[:n], merge), n
+        cuts += cache["k"] > 0
+    assert cuts > 10  # the cut was used, not only full passes
+    # another generation (the transitions were rebuilt): from the start, still equal
+    other = trans[:100] + [(trans[100][0], "impact")] + trans[101:200]
+    assert incremental.episodes_of(cache, other, merge, 1) == episodes(other, merge)
+
+
+def test_event_episodes_follow_late_and_dropped_rows():
+    """Episodes from event rows (model / electrical) through the live caches equal one pass,
+    also after an event sorted in before the cached end and after a reset's drop."""
+    from leaf_lab.compare import episodes as ep
+    from leaf_lab.compare.series import Series
+
+    s = Series(("kind", "charge", "energy", "load"))
+    rng = np.random.default_rng(8)
+    t = 10.0
+    for k in range(300):
+        t += float(rng.choice([0.01, 0.04, 0.2]))
+        s.append(t, k % 2, 1e-9 * k, np.nan, np.nan)
+        if k % 7 == 0 or k in (150, 151):
+            if k == 150:
+                s.append(t - 1.0, 0, 5e-9, np.nan, np.nan)  # late: sorted in before the end
+            if k == 200:
+                s.drop_before(12.0)
+            got = ep._from_events(s.all(), 0.03, s.derived)
+            ref = ep._from_events(s.all(), 0.03)
+            assert got.episodes == ref.episodes, k
+            np.testing.assert_array_equal(got.onset_charge_c, ref.onset_charge_c)
+
+
+def test_step_median_equals_numpy():
+    from leaf_lab.compare.episodes import _StepMedian
+
+    rng = np.random.default_rng(2)
+    m = _StepMedian()
+    steps = []
+    for n in (1, 2, 3, 10, 11, 400):
+        chunk = 0.002 + 2.4e-7 * rng.integers(-2, 3, n)  # few distinct values, as real stamps
+        m.add(chunk)
+        steps.extend(chunk.tolist())
+        assert m.median() == np.median(steps), len(steps)

@@ -58,9 +58,38 @@ class SourceEpisodes:
         return np.array([e.release_s for e in self.episodes], float)
 
 
-def _from_events(rows: dict[str, np.ndarray], merge_gap_s: float) -> SourceEpisodes:
-    trans = [(float(t), KINDS[int(k)]) for t, k in zip(rows["t"], rows["kind"])]
-    eps = episodes(trans, merge_gap_s)
+def _event_transitions(rows: dict[str, np.ndarray], cache: dict) -> tuple[list, int]:
+    """(time, kind) of every event row, extended by the new rows while the rows before them
+    are unchanged; with the generation of that list (a new one when it was rebuilt)."""
+    t_all, kinds = rows["t"], rows["kind"]
+    n, n0 = len(t_all), cache.get("n", 0)
+    if not (
+        0 < n0 <= n
+        and t_all[n0 - 1] == cache["t_last"]
+        # a late row sorted in before the cached end shifts the rows (rebuilt)
+        and int(np.searchsorted(t_all, cache["t_last"], side="right")) == cache["n_le"]
+    ):
+        cache.update(trans=[], n=0, gen=cache.get("gen", 0) + 1)
+        n0 = 0
+    trans = cache["trans"] + [(float(t), KINDS[int(k)]) for t, k in zip(t_all[n0:], kinds[n0:])]
+    if n:
+        last = t_all[n - 1]
+        n_le = int(np.searchsorted(t_all, last, side="right"))
+        cache.update(trans=trans, n=n, t_last=last, n_le=n_le)
+    return trans, cache["gen"]
+
+
+def _from_events(
+    rows: dict[str, np.ndarray], merge_gap_s: float, cache: dict | None = None
+) -> SourceEpisodes:
+    """cache: per event series (its `derived`), to extend transitions and episodes by the new
+    events only (live ticks; compare/incremental.py episodes_of)."""
+    if cache is None:
+        trans = [(float(t), KINDS[int(k)]) for t, k in zip(rows["t"], rows["kind"])]
+        eps = episodes(trans, merge_gap_s)
+    else:
+        trans, gen = _event_transitions(rows, cache.setdefault("transitions", {}))
+        eps = incremental.episodes_of(cache.setdefault("episodes", {}), trans, merge_gap_s, gen)
     charge = np.array(
         [abs(rows["charge"][e.onset_index]) if e.onset_index >= 0 else NAN for e in eps], float
     )
@@ -70,12 +99,16 @@ def _from_events(rows: dict[str, np.ndarray], merge_gap_s: float) -> SourceEpiso
 def _from_gap(
     t: np.ndarray, gap: np.ndarray, cfg: CompareConfig, cache: dict | None = None
 ) -> SourceEpisodes:
-    """cache: per series, to extend the transitions by the new rows only (live ticks)."""
+    """cache: per series, to extend the transitions and episodes by the new rows only (live
+    ticks)."""
     if cache is None:
         trans = gap_transitions(t, gap, cfg.episode_gap_m, cfg.hysteresis_m)
+        eps = episodes(trans, cfg.merge_gap_s)
     else:
         trans = incremental.transitions(cache, t, gap, cfg.episode_gap_m, cfg.hysteresis_m)
-    eps = episodes(trans, cfg.merge_gap_s)
+        eps = incremental.episodes_of(
+            cache.setdefault("episodes", {}), trans, cfg.merge_gap_s, cache.get("gen", 0)
+        )
     return SourceEpisodes(eps, np.full(len(eps), NAN))
 
 
@@ -86,26 +119,104 @@ class TengPrediction:
     p: np.ndarray  # power into the load I^2 R [W], held over the step after each sample
     load_ohm: float
     source: tuple = ()  # what Q(t) was computed from (the model's blocks, or the TENG's key)
+    # np.median(np.diff(t)), kept from the counts of the step values as t grows (NaN: compute)
+    dt_median: float = NAN
+
+
+class _StepMedian:
+    """np.median of a growing array of steps, exactly, from the counts of its values: the
+    stamps' steps take a handful of distinct values (0.002 s with its float jitter), so the
+    median of the whole run costs O(distinct values) per tick instead of O(run)."""
+
+    def __init__(self) -> None:
+        self.counts: dict[float, int] = {}
+        self.n = 0
+
+    def add(self, steps: np.ndarray) -> None:
+        values, counts = np.unique(steps, return_counts=True)
+        for v, c in zip(values.tolist(), counts.tolist()):
+            self.counts[v] = self.counts.get(v, 0) + c
+        self.n += len(steps)
+
+    def median(self) -> float:
+        if not self.n or len(self.counts) > 1000 or any(math.isnan(v) for v in self.counts):
+            # none, steps of every size (no gain over np.median), or NaN steps (np.median
+            # gives NaN): left to np.median
+            return NAN
+        lo, hi = (self.n - 1) // 2, self.n // 2  # the middle element(s) in sorted order
+        seen, a = 0, None
+        for v in sorted(self.counts):
+            seen += self.counts[v]
+            if a is None and seen > lo:
+                a = v
+            if seen > hi:
+                return a if lo == hi else float(np.mean([a, v]))
+        return NAN
+
+
+def _blocks_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
+    """Q(t) from the model's /model/electrical charge blocks, extended by the new rows (the
+    same samples and arithmetic as one pass: finite values, one sample per stamp)."""
+    mc = data.model_charge.all()
+    raw_t, raw_q = mc["t"], mc["q"]
+    c = data.model_charge.derived.get("prediction")
+    if not (
+        c
+        and c["load"] == cfg.load_ohm
+        and 0 < c["rows"] <= len(raw_t)
+        and raw_t[0] == c["raw_first"]
+        and raw_t[c["rows"] - 1] == c["raw_last"]
+    ):
+        if not len(raw_t):
+            return None
+        c = data.model_charge.derived["prediction"] = {
+            "load": cfg.load_ohm,
+            "rows": 0,
+            "raw_first": raw_t[0],
+            "finite": 0,
+            "t": np.empty(0),
+            "q": np.empty(0),
+            "p": np.empty(0),
+            "steps": _StepMedian(),
+        }
+    r0 = c["rows"]
+    if len(raw_t) > r0:
+        t_new, q_new = raw_t[r0:], raw_q[r0:]
+        ok = np.isfinite(q_new)
+        t_new, q_new = t_new[ok], q_new[ok]
+        c["finite"] += len(t_new)
+        c["rows"], c["raw_last"] = len(raw_t), raw_t[-1]
+        # one sample per stamp: the blocks' stamps (header + i * period) repeat where blocks
+        # overlap (seen: 3287 of 13310 in a rig run), and dQ over dt = 0 made the energy 1e15x
+        prev_t = c["t"][-1:]
+        keep = np.diff(np.concatenate([prev_t, t_new]), prepend=-np.inf)[len(prev_t) :] > 0
+        t_new, q_new = t_new[keep], q_new[keep]
+        if len(t_new):
+            dt = np.diff(np.concatenate([prev_t, t_new]))
+            dq = np.diff(np.concatenate([c["q"][-1:], q_new]))
+            i = dq / dt
+            if not len(prev_t):
+                i = np.concatenate([[0.0], i])  # the first sample: no current before it
+            c["steps"].add(dt)
+            c["t"] = np.concatenate([c["t"], t_new])
+            c["q"] = np.concatenate([c["q"], q_new])
+            c["p"] = np.concatenate([c["p"], i * i * cfg.load_ohm])
+    if c["finite"] < 3 or len(c["t"]) < 3:
+        return None
+    return TengPrediction(c["t"], c["q"], c["p"], cfg.load_ohm, ("blocks",), c["steps"].median())
 
 
 def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
     """The model's predicted Q(t): its own /model/electrical charge where it publishes one
     (leaf_sim.electrical, the same TENG), else the TENG driven by the model's gap over the whole
-    run (NaN-free samples only). Power into the load: (dQ/dt)^2 R per step."""
-    mc = data.model_charge.all()
-    ok = np.isfinite(mc["q"])
+    run (NaN-free samples only). Power into the load: (dQ/dt)^2 R per step. Both are extended
+    by the new rows at each live tick (bit-identical to analyze's single pass)."""
     # The rig's energies from these blocks were once 400x too high: the world sim published its
     # own TENG blocks on /model/electrical too (not remapped), so Q(t) jumped between two runs;
     # ingest now keeps only the blocks in the model states' frame.
-    if np.count_nonzero(ok) >= 3:
-        t, q = mc["t"][ok], mc["q"][ok]
-        # one sample per stamp: the blocks' stamps (header + i * period) repeat where blocks
-        # overlap (seen: 3287 of 13310 in a rig run), and dQ over dt = 0 made the energy 1e15x
-        keep = np.concatenate([[True], np.diff(t) > 0])
-        t, q = t[keep], q[keep]
-        if len(t) >= 3:
-            i = np.concatenate([[0.0], np.diff(q) / np.diff(t)])
-            return TengPrediction(t, q, i * i * cfg.load_ohm, cfg.load_ohm, ("blocks",))
+    blocks = _blocks_prediction(data, cfg)
+    if blocks is not None:
+        return blocks
     mod = data.model.all()
     key = (cfg.teng_area_m2, cfg.teng_sigma_c_m2, cfg.teng_d0_m, cfg.load_ohm)
     c = data.teng_cache
@@ -127,7 +238,9 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         _teng_extend(c, mod)
     if len(c["t"]) < 3:
         return None
-    return TengPrediction(c["t"], c["q"], c["p"], cfg.load_ohm, ("teng", *key))
+    return TengPrediction(
+        c["t"], c["q"], c["p"], cfg.load_ohm, ("teng", *key), c["steps"].median()
+    )
 
 
 def _teng_start(mod: dict, key: tuple) -> dict | None:
@@ -153,6 +266,7 @@ def _teng_start(mod: dict, key: tuple) -> dict | None:
         "g": g[:1].copy(),
         "q": q_first[-1:].copy(),
         "p": np.zeros(1),
+        "steps": _StepMedian(),
         "rows": first + 1,
         "raw_first": mod["t"][0],
         "raw_last": mod["t"][first],
@@ -182,6 +296,7 @@ def _teng_extend(c: dict, mod: dict) -> None:
     # readings average over theirs
     dq = np.diff(np.concatenate([c["q"][-1:], q_new]))
     dt = np.diff(np.concatenate([c["t"][-1:], t_new]))
+    c["steps"].add(dt)
     i = dq / np.maximum(dt, 1e-12)
     load = c["key"][3]
     # one array each, not a list of per-tick chunks joined at every tick
@@ -253,7 +368,7 @@ def model_episodes(
     onset: the TENG prediction read by charge_estimator (with "step", the event's own charge_c
     where the model sends one: leaf_sim.electrical computes that step)."""
     if data.model_event_messages:
-        src = _from_events(data.model_events.all(), cfg.merge_gap_s)
+        src = _from_events(data.model_events.all(), cfg.merge_gap_s, data.model_events.derived)
     else:
         mod = data.model.all()
         src = _from_gap(mod["t"], mod["gap"], cfg, data.model.derived.setdefault("gap", {}))
@@ -291,7 +406,9 @@ def tracked_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:
 
 
 def electrical_episodes(data: CompareData, cfg: CompareConfig) -> SourceEpisodes:
-    return _from_events(data.electrical_events.all(), cfg.merge_gap_s)
+    return _from_events(
+        data.electrical_events.all(), cfg.merge_gap_s, data.electrical_events.derived
+    )
 
 
 @dataclass
@@ -372,7 +489,9 @@ def energy_model(teng: TengPrediction | None, lo: float, hi: float) -> float:
     i0, i1 = np.searchsorted(teng.t, [lo, hi], side="left")
     if i1 - i0 < 2:
         return NAN
-    dt = float(np.median(np.diff(teng.t)))
+    dt = teng.dt_median
+    if not math.isfinite(dt):
+        dt = float(np.median(np.diff(teng.t)))
     return float(np.sum(teng.p[i0:i1]) * dt)
 
 

@@ -12,9 +12,11 @@ over the whole series gives (same samples, same arithmetic): tests/unit/leaf_lab
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from leaf_common.contacts import gap_transitions
+from leaf_common.contacts import Episode, episodes, gap_transitions
 
 
 def transitions(
@@ -34,8 +36,10 @@ def transitions(
         and t[cache["n"] - 1] == cache["t_last"]
     ):
         # first call, other thresholds, or the rows before the cached end changed (a restarted
-        # run, a row inserted out of order): from the start
+        # run, a row inserted out of order): from the start (a new generation: what was built
+        # on the old transitions, episodes_of's cut, no longer holds)
         j0, done = 0, []
+        cache["gen"] = cache.get("gen", 0) + 1
     else:
         done = cache["trans"]
     new = gap_transitions(t[j0:], gap[j0:], contact_gap_m, hysteresis_m)
@@ -58,3 +62,52 @@ def transitions(
             trans=out,
         )
     return list(out)
+
+
+def episodes_of(
+    cache: dict, trans: list[tuple[float, str]], merge_gap_s: float, stamp: object
+) -> list[Episode]:
+    """leaf_common.contacts.episodes(trans, merge_gap_s) of a growing transition list, reusing
+    `cache` (a dict per source, empty at first). `stamp` identifies the list's prefix: equal
+    stamps promise that the transitions before the cached cut are unchanged (the caller's
+    generation of its transitions).
+
+    The cut: the transition after a closed episode (release seen) that this pass kept. Only
+    the transition right after a release can re-open its episode (a bounce less than
+    merge_gap_s later pops it); an episode that survived it is final, the rule's state there is
+    "apart" with nothing before looked at again, so episodes() over the transitions from the
+    cut on, indices shifted, gives the rest: the very list of one pass
+    (tests/unit/leaf_lab/compare/test_compare_incremental.py checks it on random transition
+    sequences)."""
+    k = cache.get("k", 0)
+    if not (
+        cache.get("key") == (merge_gap_s, stamp)
+        and k <= len(trans)
+        and (k == 0 or trans[k - 1] == cache["before_cut"])
+    ):
+        cache.clear()
+        cache.update(key=(merge_gap_s, stamp), k=0, final=[], before_cut=None)
+        k = 0
+    tail = episodes(trans[k:], merge_gap_s)
+    if k:
+        tail = [
+            Episode(
+                e.onset_s,
+                e.release_s,
+                e.bounces,
+                e.onset_index + k if e.onset_index >= 0 else -1,
+                e.release_index + k if e.release_index >= 0 else -1,
+            )
+            for e in tail
+        ]
+    out = cache["final"] + tail
+    # the latest cut in the tail
+    cut, n_final = -1, 0
+    for j, e in enumerate(tail):
+        r = e.release_index
+        if r >= 0 and math.isfinite(e.release_s) and r + 1 < len(trans):
+            cut, n_final = r + 1, j + 1
+    if cut > 0:
+        cache["final"] = cache["final"] + tail[:n_final]
+        cache["k"], cache["before_cut"] = cut, trans[cut - 1]
+    return out
