@@ -99,7 +99,11 @@ def main() -> int:
     ap.add_argument("--parts-only", action="store_true", help="the ratios only, no rig runs")
     a = ap.parse_args()
     parts = compare_parts.run()
-    ratios = f"tick_ratio={parts['compare_tick']:.1f} intake_ratio={parts['model_intake']:.1f}"
+    ratios = (
+        f"tick_ratio={parts['compare_tick']:.1f} "
+        f"tick_ratio_300s={parts['compare_tick_300s']:.1f} "
+        f"intake_ratio={parts['model_intake']:.1f}"
+    )
     if a.parts_only:
         print(f"BENCH compare {ratios}")
         return 0

@@ -1,12 +1,15 @@
 """compare_node's per-tick and per-message costs, old way against new way in one process (no ROS
 graph): bench/compare.py prints these before its rig runs, bench/e2e_parts.py the tick.
 
-* compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks). Old: the
-  estimators as they were (a 101-lag correlation loop of dot products, np.polyfit detrends and
-  fits, the Hann window and frequency grid rebuilt per spectrum) and the contact transitions
-  recomputed over the whole run; new: the estimators of compare/signals.py (all lags from one
-  FFT product, closed-form fits, cached spectrum plans) and compare/incremental.py. The same
-  window code otherwise; the metrics of both are checked equal before timing.
+* compare tick, 30 s and 300 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks).
+  Old: the estimators as they were (a 101-lag correlation loop of dot products, np.polyfit
+  detrends and fits, the Hann window and frequency grid rebuilt per spectrum) and the contact
+  transitions recomputed over the whole run; new: the estimators of compare/signals.py (all
+  lags from one FFT product, closed-form fits, cached spectrum plans) and compare/incremental.py
+  (transitions and episodes extended, the TENG's Q(t) and the kept charges per contact:
+  compare/episodes.py). The same window code otherwise (the TENG's incremental Q(t) too:
+  its old form is not kept, so the ratio leaves that gain out); the metrics of both are
+  checked equal at every timed tick.
 * model-state intake: rclpy's deserialization of each /model/state + ingest (old) against the
   fields read from the CDR bytes (compare/raw_state.py), per message, on the states leaf_sim
   publishes (rigid) and a flexible state (lamina shapes of 6 points).
@@ -174,14 +177,19 @@ def compare_tick(run_s: float = 30.0) -> tuple[float, float]:
             compute_window(data, end, cfg, ctx=context(data, cfg))  # the run so far, new way
             continue
         for old in (k % 2 == 0, k % 2 == 1):
-            if old:  # the old tick: the old estimators, transitions over the whole run
-                kept = data.model.derived, data.measured.derived
-                data.model.derived, data.measured.derived = {}, {}
+            if old:  # the old tick: the old estimators, episodes and charges over the run
+                series = (data.model, data.measured, data.model_events, data.electrical_events)
+                kept = [s.derived for s in series], data.charge_cache
+                for s in series:
+                    s.derived = {}
+                data.charge_cache = {}
                 with old_estimators():
                     t0 = time.process_time()
                     m_old = compute_window(data, end, cfg, ctx=context(data, cfg))
                     times[True].append(time.process_time() - t0)
-                data.model.derived, data.measured.derived = kept
+                for s, d in zip(series, kept[0]):
+                    s.derived = d
+                data.charge_cache = kept[1]
             else:
                 t0 = time.process_time()
                 m_new = compute_window(data, end, cfg, ctx=context(data, cfg))
@@ -226,6 +234,8 @@ def run() -> dict[str, float]:
     out = {}
     for key, fn, unit in (
         ("compare_tick", compare_tick, "per tick, 30 s into a run"),
+        # the parts that grow with the run (episodes, TENG, charges): 300 s in
+        ("compare_tick_300s", lambda: compare_tick(300.0), "per tick, 300 s into a run"),
         ("model_intake", model_intake, "per /model/state"),
     ):
         old, new = fn()
