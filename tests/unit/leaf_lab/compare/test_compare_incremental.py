@@ -183,3 +183,30 @@ def test_step_median_equals_numpy():
         m.add(chunk)
         steps.extend(chunk.tolist())
         assert m.median() == np.median(steps), len(steps)
+
+
+def test_extent_charge_of_a_slice_equals_the_whole_run():
+    """The predicted extent charge read from the samples around each contact is the one
+    extent_charge gives on the whole run's current (its first form), contacts near the ends
+    of the run included."""
+    from leaf_electrometer.detection import extent_charge
+    from leaf_lab.compare import episodes as ep
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.data import CompareData
+
+    data, cfg = CompareData(), CompareConfig()
+    t = 7.0 + np.arange(4000) / 500.0
+    gap = np.maximum(0.0, 3e-3 * np.sin(2 * np.pi * 1.1 * t))
+    for i in range(len(t)):
+        data.model.append(t[i], 0, 0, 0, 0, gap[i], 0, gap[i])
+    teng = ep.teng_prediction(data, cfg)
+    cur = np.diff(teng.q) / np.maximum(np.diff(teng.t), 1e-12)
+    dt = float(np.median(np.diff(teng.t)))
+    onsets = t[1:][(gap[1:] == 0) & (gap[:-1] > 0)]
+    assert len(onsets) >= 8
+    for o in [*onsets, t[3], t[-4]]:
+        near = np.flatnonzero(np.abs(teng.t[1:] - o) <= 0.005)
+        peak = int(near[np.argmax(np.abs(cur[near]))])
+        ref = abs(extent_charge(cur, peak, float(np.sign(cur[peak])), True, 0.0, dt)[0])
+        got = ep._extent_prediction(teng, float(o))
+        assert got == ref or (np.isnan(got) and np.isnan(ref)), o

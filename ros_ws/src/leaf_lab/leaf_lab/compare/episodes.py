@@ -333,14 +333,22 @@ def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -
 def _extent_prediction(teng: TengPrediction, t: float) -> float:
     from leaf_electrometer.detection import extent_charge
 
+    # the whole-run median step (kept by the prediction as the run grows)
+    dt = teng.dt_median if math.isfinite(teng.dt_median) else float(np.median(np.diff(teng.t)))
+    # Only the samples around t: extent_charge reads at most EXTENT_CONTACT_S + EXTENT_LEVEL_S
+    # (+ its guard and smoothing) beyond the peak, itself within 5 ms of t; a slice of 0.25 s
+    # (or 150 steps) on each side holds every sample it reads, so the result is the one over
+    # the whole run's current (was: the current of the whole run computed for every contact).
+    half = max(0.25, 150 * dt)
+    j0, j1 = np.searchsorted(teng.t, [t - half, t + half])
+    tq, qq = teng.t[j0 : j1 + 1], teng.q[j0 : j1 + 1]
     # the current of each model sample period (as a whole-period reading averages it)
-    i = np.diff(teng.q) / np.maximum(np.diff(teng.t), 1e-12)
-    ti = teng.t[1:]
+    i = np.diff(qq) / np.maximum(np.diff(tq), 1e-12)
+    ti = tq[1:]
     near = np.flatnonzero(np.abs(ti - t) <= 0.005)
     if not near.size:
         return NAN
     peak = int(near[np.argmax(np.abs(i[near]))])
-    dt = float(np.median(np.diff(teng.t)))
     # an onset: Q falls (the current's sign at the peak), the laminae touch after it
     dq, _, _, _ = extent_charge(i, peak, float(np.sign(i[peak])), True, 0.0, dt)
     return float(abs(dq))
