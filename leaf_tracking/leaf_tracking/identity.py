@@ -19,13 +19,18 @@ tip's side of the base (projection on base -> tip > 0). The arcs come from the f
 (its chords, corrected for its bend as a circular arc).
 
 What a lamina did (costs, relative to the last frame in which its three markers were valid,
-widening with the frames since): distances +-(8 % + 1.5 px) per unit of cost, direction
-0.3 rad per unit (gated at 0.9 rad), bend 0.12 rad per unit, all x (1 + frames since / 10):
-right after a short gap a swapped marker costs its whole spacing; after a long one (the leaf
-may have swung over, ~1.2 rad at mu = 0.6) only the gates and the anchors hold. Before this,
-the references were the first frame's (distances gated at 25 % + 3 px, direction at 0.9 rad,
-bend at 0.5 rad): a lamina that had swung by > 0.9 rad since the first frame could not be
-re-acquired, and its markers were then put on the neighbour's blobs (two bases 16 px apart).
+widening with the time since): distances +-(8 % + 1.5 px) per unit of cost, direction
+0.3 rad per unit (gated at 0.9 rad), bend 0.12 rad per unit, all x (1 + time since / 0.1 s;
+frames since / 10 without a frame rate), at most x 3: right after a short gap a swapped marker
+costs its whole spacing; after a longer one the lamina may have swung by up to 2.7 rad (the
+artificial lamina swings by ~1.25 rad at mu = 0.6), never reversed (base and tip swapped: a
+change of pi; the natural lamina's centre is halfway, so only this and the anchors tell);
+once widened to the cap (0.2 s unseen) the direction is not used at all (a stale direction
+refused the lamina's true shape after it had swung over and favoured wrong partial ones) and
+the anchors alone keep the lamina's orientation.
+Before this, the references were the first frame's (distances gated at 25 % + 3 px, direction
+at 0.9 rad, bend at 0.5 rad): a lamina that had swung by > 0.9 rad since the first frame could
+not be re-acquired, and its markers were then put on the neighbour's blobs (two bases 16 px apart).
 """
 
 from __future__ import annotations
@@ -44,7 +49,9 @@ _TOP = 24  # hypotheses kept per lamina
 STRETCH, STRETCH_PX = 0.08, 3.0  # a chord exceeds its arc by at most this (measurement)
 CHORD_MIN = 0.3  # a chord base->centre / centre->tip is at least this x its arc (bent)
 BEND_MAX = 2.0  # rad, turn between the chords base->centre and centre->tip
-WIDEN = 10.0  # frames since the lamina was last seen whole per unit of widening
+WIDEN_S = 0.1  # s since the lamina was last seen whole per unit of widening ...
+WIDEN_FRAMES = 10.0  # ... or frames, when the frame rate is not known
+WIDEN_MAX = 3.0  # at most: a direction change > 2.7 rad (a reversed lamina) stays refused
 
 
 def _wrap(a: float) -> float:
@@ -99,6 +106,7 @@ class LeafGeometry:
         y: np.ndarray,
         valid: np.ndarray,
         radius: float = 4.0,
+        fps: float | None = None,
     ) -> None:
         self.n = len(names)
         parts: dict[str, dict[str, int]] = {}
@@ -129,9 +137,15 @@ class LeafGeometry:
             for b, lb in enumerate(self.laminae):
                 if a != b:
                     d = [_signed_distance(_poly(la, x, y), (x[m], y[m])) for m in lb.members]
-                    if all(abs(v) > 1.0 for v in d) and len({math.copysign(1, v) for v in d}) == 1:
+                    d = [v for v in d if math.isfinite(v)]
+                    if (
+                        d
+                        and all(abs(v) > 1.0 for v in d)
+                        and len({math.copysign(1, v) for v in d}) == 1
+                    ):
                         self._side[(a, b)] = math.copysign(1.0, d[0])
         self.min_sep = 0.5 * radius
+        self.widen_frames = WIDEN_S * fps if fps else WIDEN_FRAMES
         # the distance gates as arrays: the tracker checks them every frame in a kernel
         # (frame_kernels.lamina_breaks)
         self.members = np.array([la.members for la in self.laminae], np.int64).reshape(-1, 3)
@@ -156,7 +170,8 @@ class LeafGeometry:
             dirs.append(math.atan2(ly[b] - ly[a], lx[b] - lx[a]))
         if min(d) < 1.0:  # not seen whole since the reference: the reference
             d, dirs = list(la.d_ref), list(la.dir_ref)
-        return d, dirs, _wrap(dirs[1] - dirs[0]), 1.0 + float(self.last_since[gi]) / WIDEN
+        widen = min(1.0 + float(self.last_since[gi]) / self.widen_frames, WIDEN_MAX)
+        return d, dirs, _wrap(dirs[1] - dirs[0]), widen
 
     def lamina_cost(self, la: Lamina, pts: np.ndarray, gi: int | None = None) -> np.ndarray:
         """pts: (H, 3, 2) positions of base, centre, tip for H hypotheses (NaN = absent).
@@ -179,8 +194,9 @@ class LeafGeometry:
         # base -> tip no longer than the path through the centre (it may be, by the noise)
         path = dist[0] + dist[1]
         cost[dist[2] > path + STRETCH_PX] = np.inf
-        # direction: base->tip if both there, else whichever pair is
-        done = np.zeros(pts.shape[0], bool)
+        # direction: base->tip if both there, else whichever pair is; not once the last-seen
+        # shape is stale (widened to the cap): the lamina may have swung over since
+        done = np.zeros(pts.shape[0], bool) | (widen >= WIDEN_MAX)
         for q in (2, 0, 1):
             dv = np.abs((vec[q] - dir_last[q] + np.pi) % (2 * np.pi) - np.pi)
             use = np.isfinite(dv) & ~done
@@ -215,11 +231,13 @@ class LeafGeometry:
         stay as they are; allowed: (n, N) bool, candidate j may be marker k (contrast, size).
         Returns {marker: candidate index or -1}."""
         lost_set = {int(k) for k in lost}
+        dist = {
+            k: np.hypot(cand[:, 0] - anchor[k, 0], cand[:, 1] - anchor[k, 1]) for k in lost_set
+        }
         opts_of = {}
         for k in lost_set:
-            d = np.hypot(cand[:, 0] - anchor[k, 0], cand[:, 1] - anchor[k, 1])
-            ok = np.flatnonzero(allowed[k] & (d <= 3.0 * unc[k]))
-            opts_of[k] = (ok, (d[ok] / unc[k]) ** 2)
+            ok = np.flatnonzero(allowed[k] & (dist[k] <= 3.0 * unc[k]))
+            opts_of[k] = (ok, (dist[k][ok] / unc[k]) ** 2)
         hyps_per_group = []
         for gi, la in enumerate(self.laminae):
             m = la.members
@@ -291,6 +309,24 @@ class LeafGeometry:
             out.append((NONE_COST * 3, tuple((i, -1) for i in la.members if i in lost_set)))
         return out
 
+    def refuse_recovered(self, ks, x, y, valid) -> list[int]:
+        """Markers ks were just re-found one by one (each in its own box): those of a lamina
+        whose shape with them is not one it can take from its last-seen one (a gate of
+        lamina_cost; e.g. base and centre re-found on each other's blobs, which the distance
+        gates cannot see) -> their indices, to be invalidated."""
+        ks = {int(k) for k in ks if valid[k]}
+        out = []
+        for gi, la in enumerate(self.laminae):
+            mine = [k for k in la.members if k in ks]
+            if not mine:
+                continue
+            pts = np.array([[(x[m], y[m]) if valid[m] else (np.nan, np.nan) for m in la.members]])
+            if sum(bool(valid[m]) for m in la.members) >= 2 and not math.isfinite(
+                self.lamina_cost(la, pts, gi)[0]
+            ):
+                out.extend(mine)
+        return out
+
     def mate_reach(self, k: int, x, y, valid):
         """(x, y, reach) of each valid lamina-mate of marker k: k lies within `reach` px of it
         (its lamina's longest chord between them, identity gates)."""
@@ -336,10 +372,10 @@ class LeafGeometry:
             if len(poly) < 2:
                 continue
             for m in self.laminae[b].members:
-                if (
-                    math.isfinite(px[m])
-                    and s * _signed_distance(poly, (px[m], py[m])) < self.min_sep
-                ):
+                if not math.isfinite(px[m]):
+                    continue
+                d = _signed_distance(poly, (px[m], py[m]))
+                if math.isfinite(d) and s * d < self.min_sep:
                     return False
         return True
 
@@ -349,10 +385,15 @@ def _poly(la: Lamina, x, y) -> list[tuple[float, float]]:
 
 
 def _signed_distance(poly: list[tuple[float, float]], p: tuple[float, float]) -> float:
-    """Signed distance of p from the polyline (its end segments extended as lines): the
-    nearest segment's; positive on the left of its direction (image coordinates)."""
+    """Signed distance of p from the polyline: the nearest segment's, positive on the left of
+    its direction (image coordinates); NaN where p lies beyond either end of the polyline
+    (its projection off the first or last segment). Only there are the sides physical: the
+    two bases sit together at the petiole joint, and a leaf swinging round the other's end
+    passes it there; beyond the ends (extended as lines before) the sign turned with the
+    other lamina's direction (the flexible laminae at 8 m/s: their correct re-assignment was
+    refused as "crossed", and the bases were assigned swapped)."""
     best = math.inf
-    out = 0.0
+    out = math.nan
     n = len(poly)
     for i in range(n - 1):
         (ax, ay), (bx, by) = poly[i], poly[i + 1]
@@ -361,10 +402,9 @@ def _signed_distance(poly: list[tuple[float, float]], p: tuple[float, float]) ->
         if L2 <= 0:
             continue
         t = ((p[0] - ax) * ux + (p[1] - ay) * uy) / L2
-        if i > 0:
-            t = max(t, 0.0)
-        if i < n - 2:
-            t = min(t, 1.0)
+        if (i == 0 and t < 0) or (i == n - 2 and t > 1):
+            continue  # beyond an end
+        t = min(max(t, 0.0), 1.0)
         qx, qy = ax + t * ux, ay + t * uy
         d = math.hypot(p[0] - qx, p[1] - qy)
         if d < best:

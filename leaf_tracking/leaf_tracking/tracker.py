@@ -186,7 +186,9 @@ class MarkerTracker:
         self._valid = found.copy()
         self._lost[~found] = 1
         self._seen_x, self._seen_y = self._x.copy(), self._y.copy()
-        self._geom = LeafGeometry(self.names, self._x, self._y, found, float(self._r.min()))
+        self._geom = LeafGeometry(
+            self.names, self._x, self._y, found, float(self._r.min()), self.config.fps
+        )
         q = np.where(found, 1.0, 0.0)
         return MarkerFrame(self._x.copy(), self._y.copy(), found.copy(), q)
 
@@ -391,6 +393,10 @@ class MarkerTracker:
             want_noise=True,
         )
         self._accept_recovery(lost, valid, quality, newx, newy)
+        if self._geom is not None:
+            for k in self._geom.refuse_recovered(lost, newx, newy, valid):
+                valid[k] = False
+                newx[k], newy[k] = px[k], py[k]
 
     def _search_region(self, ks, anchor, unc, valid, newx, newy):
         """(x0, y0, x1, y1) [px, inclusive-exclusive] holding every place where the markers ks
