@@ -18,7 +18,10 @@ Measures, on one core (cv2.setNumThreads(1); the numba kernel is single-threaded
 7. the cost of rendering one frame with the project's one marker renderer
    (leaf_tracking.synthetic.FrameRenderer, issue 13): the virtual camera's default 560x560 frame
    (noise bank, flicker) with rigid and with bent 6-point laminae, and a 640x480 synth_video
-   frame (fresh noise, blur 1), each against the frame period of the camera at 250 fps.
+   frame (fresh noise, blur 1), each against the frame period of the camera at 250 fps;
+8. the re-acquisition cost (bench/tracking_reacquire.py): CPU ms per frame with a marker lost
+   and for the first frame after a 40-frame burst, on the virtual rig's frames, old vs new in
+   this process (issue 15).
 The machine is shared with other jobs, so every rate is given twice: from the thread's CPU time
 (time.thread_time: the single-core throughput, insensitive to other processes) and from wall
 time (best of 3 repetitions). Tracker and baseline are measured interleaved, rep by rep, and
@@ -27,6 +30,7 @@ Last line: BENCH tracking fps_640=... fps_1280=... decode_fps=... (raw AVI) deco
 e2e_raw_1280_x=... e2e_mjpg_640_x=... (x real time) ratio_cc=... rms_px=...
 rms_scene_snr3_px=... rms_scene_snr2_5_px=... rms_scene_snr3_centroid_px=...
 render_camera_us=... render_camera_bent_us=... render_synth_us=... (CPU time per frame)
+lost_ms_old=... lost_ms_new=... lost_ratio=... normal_ms=... burst_ms_old=... burst_ms_new=...
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ import cv2
 import machine  # bench/machine.py: states the CPU and the load before the run
 import numpy as np
 import psutil
+import tracking_reacquire  # bench/tracking_reacquire.py
 
 from leaf_tracking import track_cli
 from leaf_tracking.config import MarkerSpec, TrackerConfig
@@ -413,6 +418,7 @@ def main() -> int:
             f"  {what:38s} {cost[name]:7.0f} us = {cost[name] / 4000:.2f} x the frame period "
             "at 250 fps"
         )
+    reacquire = tracking_reacquire.report(tracking_reacquire.reacquire_cost())
     rms = max(t640r[2], t1280r[2], rms_long)
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
     print(
@@ -423,7 +429,7 @@ def main() -> int:
         f"rms_scene_snr2_5_px={scene[('2.5', True)]:.3f} "
         f"rms_scene_snr3_centroid_px={scene[('3', False)]:.3f} "
         f"render_camera_us={cost['camera']:.0f} render_camera_bent_us={cost['camera_bent']:.0f} "
-        f"render_synth_us={cost['synth']:.0f}"
+        f"render_synth_us={cost['synth']:.0f} {reacquire}"
     )
     return 0
 
