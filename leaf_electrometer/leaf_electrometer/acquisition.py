@@ -81,6 +81,10 @@ class Stats:
     sampled_s: float = 0.0  # time covered by published slots with a reading
     span_s: float = 0.0  # time covered by published blocks and the gaps between
     last_end: float | None = None  # host time just after the last published block
+    # published blocks whose stamps later clock bounds prove early by more than 1 ms, and the
+    # largest such amount (the stamps are lower bounds: a later, larger one is a proof)
+    stamps_early: int = 0
+    stamp_early_max_s: float = 0.0
 
     def add_span(self, t0: float, points: int, missing: int, period: float) -> None:
         """Count a published block and the unsampled time before it (re-arm, reconnect)."""
@@ -148,6 +152,7 @@ def readings_to_block(
 
 PROBE_S = 0.005  # :FETC? clock probes between ring reads [s]
 HOLD_S = 2.0  # the first blocks of a ring wait for this much history of clock probes [s]
+STAMP_TOL_S = 1e-3  # stamps proven early by more than this are said (issue 12: 1 ms) [s]
 
 
 class _Ring:
@@ -256,6 +261,7 @@ class Acquisition:
         self._last_good: float | None = None
         self._ever_connected = False
         self.clock_map = ClockMap()  # instrument time -> host time
+        self._stamped: deque = deque(maxlen=16)  # (tau0, t0, index) of recent blocks
         self._tst_last: float | None = None
         self.detector: EventDetector | None = None
         if config.function in ("charge", "current", "voltage"):
@@ -286,6 +292,14 @@ class Acquisition:
             self._run_file()
             return
         backoff = 0.25
+        if self.cfg.buffer_mode == "runs":
+            self._say(
+                "warn",
+                "buffer_mode=runs: fill-and-stop runs leave the instrument idle between runs "
+                "(tens of ms per run, counted in sampled_fraction) and the stamps are not "
+                "within 1 ms (each run's own timestamp rounding; up to 1.7 ms measured); "
+                "use buffer_mode=continuous unless the instrument refuses it",
+            )
         while not self._stop.is_set():
             inst = None
             try:
@@ -348,6 +362,7 @@ class Acquisition:
         if self.detector is not None:
             self.detector.reset()  # a re-zeroed instrument is not the same stream
         self.clock_map.reset()  # configure reset the instrument's timestamps
+        self._stamped.clear()
         self._tst_last = None
         self.stats.connected = True
         return inst
@@ -496,6 +511,27 @@ class Acquisition:
                 start, values, flags, lost = held.pop(0)
                 self._emit(values, flags, lost, c.tau_of(start), c.period, points)
 
+    def _check_stamps(self) -> None:
+        """Re-place the recent blocks with the bounds taken since they were published: a block
+        placed later than published by > STAMP_TOL_S was published that much early (its
+        bounds were loose: a busy host while they were taken). Said once per block."""
+        st = self.stats
+        keep = []
+        for tau0, t0, index in self._stamped:
+            early = self.clock_map.host(tau0) - t0
+            if early > STAMP_TOL_S:
+                st.stamps_early += 1
+                st.stamp_early_max_s = max(st.stamp_early_max_s, early)
+                self._say(
+                    "warn",
+                    f"the stamps of the block at index {index} were {early * 1e3:.1f} ms early "
+                    "(the clock bounds at its publication were loose: a busy host); later "
+                    "bounds place it, the published stamps stand",
+                )
+            else:
+                keep.append((tau0, t0, index))
+        self._stamped = deque(keep, maxlen=self._stamped.maxlen)
+
     def _tst_last_anchor(self) -> float:
         return max(t for t, _ in self.clock_map._anchors)
 
@@ -513,6 +549,8 @@ class Acquisition:
             return
         t0 = self.clock_map.host(tau0)
         period = period_inst * (1.0 + self.clock_map.drift)
+        self._check_stamps()
+        self._stamped.append((tau0, t0, self._next_index))
         n_ok = int(np.sum(np.isfinite(values)))
         over = int(np.sum(flags == FLAG_OVERFLOW))
         n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))

@@ -57,7 +57,9 @@ def acquisition_status(acq) -> tuple[str, str, dict]:
     connected, rate, malformed/overflow counts, reconnects, gap."""
     st = acq.stats
     level = "ok" if st.connected else "error"
-    if st.connected and (st.malformed or st.overflow or st.zero_check or st.zero_check_on):
+    if st.connected and (
+        st.malformed or st.overflow or st.zero_check or st.zero_check_on or st.stamps_early
+    ):
         level = "warn"
     outage = 0.0 if st.outage_since is None else acq.clock() - st.outage_since
     message = "connected" if st.connected else f"disconnected: {st.last_error}"
@@ -82,6 +84,8 @@ def acquisition_status(acq) -> tuple[str, str, dict]:
         "events": st.events,
         "unmeasured": st.unmeasured,
         "sampled_fraction": round(st.sampled_fraction(), 4),
+        "stamps_early": st.stamps_early,
+        "stamp_early_max_ms": round(st.stamp_early_max_s * 1e3, 2),
         "last_error": st.last_error,
     }
     return level, message, values

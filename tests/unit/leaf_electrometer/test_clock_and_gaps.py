@@ -80,6 +80,7 @@ def within_1ms(err: np.ndarray, blocks=None, truth=None) -> None:
     drift fitted from 4 s on moved blocks by up to 1.2 ms.
     """
     a = np.abs(err)
+    print(f"stamps: largest error {a.max() * 1e3:.2f} ms, median {np.median(err) * 1e3:+.2f} ms")
     per_block = [
         round(float(np.median(stamp_errors([b], truth))) * 1e3, 2)
         for b in blocks or []
@@ -140,14 +141,26 @@ def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu
 def test_continuous_sampling_has_no_gaps_between_blocks(strict):
     # fill-and-stop runs left the instrument idle between runs (median 28-69 ms per 1 s run);
     # the ring is read while it fills, so consecutive blocks are consecutive readings
+    # -- under a thread hogging the GIL; the instrument's own record of every reading it took
+    # says how much of the time the published blocks really sampled (not the driver's count).
+    # Issue 12: gaps <= 1 % of the time. (With 100-reading blocks, a ring of 0.4 s, 2 % of the
+    # readings were overwritten in one run at load 15: the driver's thread, behind the hog,
+    # missed the ring for > 0.4 s. 250 here, a 1 s ring; the node's default is 500, 2 s.)
+    n = 250
     emu = strict()
-    acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 15, points=100)
-    assert len(blocks) >= 15 and acq.stats.unmeasured == 0
+    with Hog():
+        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 8, points=n)
+    truth = emu.truth()
+    assert len(blocks) >= 8 and acq.stats.unmeasured <= 0.01 * n * len(blocks)
+    published = {float(f"{v:+.6E}") for b in blocks for v in b.values}
+    t_end = blocks[-1].t0_s + n * blocks[-1].period_s
+    taken = [v for v, t in truth.items() if blocks[0].t0_s - 1e-3 <= t < t_end - 1e-3]
+    assert sum(v in published for v in taken) >= 0.99 * len(taken)
     t0 = np.array([b.t0_s for b in blocks])
     expected = np.array([b.period_s * b.values.size for b in blocks[:-1]])
     assert np.abs(np.diff(t0) - expected).max() < 1e-3  # no time between blocks
-    assert acq.stats.sampled_s >= 0.99 * (blocks[-1].t0_s + 100 * blocks[-1].period_s - t0[0])
-    assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
+    assert acq.stats.sampled_fraction() >= 0.99
+    assert [b.first_index for b in blocks] == [n * k for k in range(len(blocks))]
 
 
 def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
@@ -235,3 +248,45 @@ def test_runs_mode_counts_its_re_arm_gaps_as_unsampled_time(strict):
     assert acq.stats.span_s == pytest.approx(span, abs=1e-6)
     assert acq.stats.sampled_fraction() == pytest.approx(covered / span, abs=1e-6)
     assert acq.stats.sampled_fraction() < 0.99  # runs of 0.2 s lose tens of ms each
+
+
+def test_stamps_proven_early_by_later_bounds_are_said(strict, monkeypatch):
+    # a busy host for the first 3.5 s, longer than the 2 s the first blocks wait: every send is
+    # late by 3-6 ms, so the first blocks go out early by about that; the tighter bounds taken
+    # after the burst prove it, and it is said (console, diagnostics), not passed as accurate
+    from leaf_electrometer.keithley6517b import Keithley6517B
+    from leaf_electrometer.node_msgs import acquisition_status
+
+    t_first = []
+    for name in ("latest", "triggered_reading", "buffer_data", "initiate"):
+        method = getattr(Keithley6517B, name)
+
+        def late(self, *a, _m=method, **k):
+            t_first.append(t_first[0] if t_first else time.monotonic())
+            if time.monotonic() - t_first[0] < 3.5:
+                time.sleep(0.003 + 0.003 * np.random.default_rng(len(t_first)).random())
+            return _m(self, *a, **k)
+
+        monkeypatch.setattr(Keithley6517B, name, late)
+    emu = strict()
+    acq, blocks, _, said = run(emu.resource, lambda b: len(b) >= 14, points=250)
+    truth = emu.truth()
+    first = np.abs(stamp_errors(blocks[:1], truth)).max()
+    assert first > 2e-3  # the burst did make the first block early
+    assert acq.stats.stamps_early >= 1 and acq.stats.stamp_early_max_s > 1e-3
+    assert acq.stats.stamp_early_max_s <= first + 0.2e-3  # a proof: never more than it was
+    assert any(lv == "warn" and "ms early" in t and "index 0" in t for lv, t in said), said
+    level, _, values = acquisition_status(acq)
+    assert level == "warn" and values["stamps_early"] >= 1
+    # and the blocks after the burst are within 1 ms again
+    assert np.abs(stamp_errors(blocks[-6:], truth)).max() < 1e-3
+
+
+def test_runs_mode_says_at_start_that_its_stamps_are_not_within_1ms():
+    acq = Acquisition(
+        AcquisitionConfig(resource="TCPIP::127.0.0.1::1::SOCKET", buffer_mode="runs")
+    ).start()
+    time.sleep(0.3)
+    acq.stop()
+    said = [acq.messages.get_nowait() for _ in range(acq.messages.qsize())]
+    assert said and said[0][0] == "warn" and "not within 1 ms" in said[0][1], said
