@@ -130,8 +130,10 @@ class LeafGeometry:
             self.laminae.append(Lamina(mem, d, dirs, bend, *lamina_bounds(d, bend)))
         grouped = {i for la in self.laminae for i in la.members}
         self.singles = [i for i in range(self.n) if i not in grouped]
-        # side of each other lamina relative to lamina A's polyline; its markers must stay
-        # on that side by at least half a marker radius (laminae touch, never cross)
+        # side of each other lamina relative to lamina A's polyline; its markers must stay on
+        # that side, or on it: no more than half a marker radius across (laminae touch, never
+        # cross; laminae in contact put the markers on each other's line, and wanting them half
+        # a radius clear kept a re-found base invalid, the flexible prototype at 4 m/s)
         self._side: dict[tuple[int, int], float] = {}
         for a, la in enumerate(self.laminae):
             for b, lb in enumerate(self.laminae):
@@ -144,7 +146,7 @@ class LeafGeometry:
                         and len({math.copysign(1, v) for v in d}) == 1
                     ):
                         self._side[(a, b)] = math.copysign(1.0, d[0])
-        self.min_sep = 0.5 * radius
+        self.min_sep = 0.5 * radius  # how far across the other lamina a marker may seem
         self.widen_frames = WIDEN_S * fps if fps else WIDEN_FRAMES
         # the distance gates as arrays: the tracker checks them every frame in a kernel
         # (frame_kernels.lamina_breaks)
@@ -375,7 +377,7 @@ class LeafGeometry:
                 if not math.isfinite(px[m]):
                     continue
                 d = _signed_distance(poly, (px[m], py[m]))
-                if math.isfinite(d) and s * d < self.min_sep:
+                if math.isfinite(d) and s * d < -self.min_sep:
                     return False
         return True
 

@@ -100,3 +100,41 @@ def test_no_marker_valid_on_a_wrong_blob(bent):
         valid += int(r.valid.sum())
     assert valid > 0.7 * 6 * len(poses)  # (most of it is tracked: the test is not vacuous)
     assert wrong == 0, f"{wrong} valid samples more than {WRONG_PX} px from their own marker"
+
+
+def test_the_flexible_prototype_after_random_bursts():
+    """The tested prototype (4 m/s, mu = kappa = 1, flexible laminae in contact at the joint):
+    after bursts of 5-60 missing frames every marker is valid again and none on a wrong blob.
+    Before, the laminae's side rule wanted the other lamina's markers half a radius clear of
+    the polyline, which laminae in contact are not: a re-found base stayed invalid (48.7 %)."""
+    from test_tracker_drops import _bursts
+
+    pair = load_pair().replace({"wind.speed_mps": 4.0, "mu": 1.0, "kappa": 1.0})
+    r = simulate_flexible(pair, 2.5, output_dt_s=1.0 / FPS)
+    assert r.ok, r.message
+    s = RenderSettings(width=560, height=560, seed=4)
+    cal = reach_view(DEFAULT_GEOMETRY, s.width, s.height)
+    cam = CameraRenderer(cal, s)
+    poses = [
+        {
+            leaf: LeafPose(r.phi[k, i], 0.0, r.shape[k, i, :, 0], r.shape[k, i, :, 1])
+            for i, leaf in enumerate(("natural", "artificial"))
+        }
+        for k in range(r.t_s.size)
+    ]
+    cfg = config_from_dict(calibration_document(cal, s, cam.markers_px(poses[0]), FPS, 40.0))
+    order = [MARKERS.index(n) for n in cfg.names]
+    tr = MarkerTracker(cfg)
+    kept = _bursts(len(poses), np.random.default_rng(0))
+    prev, all_valid, wrong, gaps = None, 0, 0, []
+    for k in kept:
+        gaps.append(1 if prev is None else int(k - prev))
+        res = tr.step(cam.render(poses[k])[0], gap=gaps[-1])
+        prev = k
+        truth = np.array([cam.markers_px(poses[k])[n] for n in MARKERS])[order]
+        err = np.hypot(res.x_px - truth[:, 0], res.y_px - truth[:, 1])
+        wrong += int(((err > WRONG_PX) & res.valid).sum())
+        all_valid += int(res.valid.all())
+    assert max(gaps) > 20  # a burst beyond reacquire_gap
+    assert wrong == 0
+    assert all_valid / len(kept) >= 0.99, f"all valid in {100 * all_valid / len(kept):.1f} %"
