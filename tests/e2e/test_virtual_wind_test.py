@@ -250,19 +250,13 @@ def test_equal_parameters_agree(equal):
     assert run["energy_model_j"] > 0 and run["energy_measured_j"] > 0, run
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "issue 14 target met in 5 of 6 e2e runs (P = R = 1.0, rate within 0.3 %, charge +2.4 to "
-        "+3.4 %); in one quiet run the electrometer side had one contact episode more than the "
-        "model (7 vs 6: rate 0.583 vs 0.500 /s), cause not yet found"
-    ),
-)
 def test_equal_world_contacts_meet_the_target(equal):
     """The issue's target: the contacts are the same contacts (event precision and recall
-    >= 0.95, impact rate within 5 %, charge per contact within 5 %). Measured after the rig's
-    electrical chain was fixed (docs/compare.md): P = R = 1.0, rates within 0.3 %, charge
-    +2.4 / +2.5 / +3.4 % in three runs (load 3-9); +7 % before the whole-period aperture."""
+    >= 0.95, impact rate within 5 %, charge per contact within 5 %). Met in 5 of 6 runs before
+    the world's reset stopped making an electrical contact (the 6th: 7 electrical episodes
+    against 6, an impact spike at the reset: leaf_electrometer virtual_signal.restart); after it
+    and the detector's own-extent charge (two runs, load 10-14): P = R = 1.0, 0.5002 vs 0.5001
+    impacts/s, 0.867 vs 0.869 / 0.865 nC (+0.2 / -0.1 %), energy -0.3 / -0.9 %."""
     run = equal["summary"]["whole_run"]
     assert run["event_precision"] >= 0.95 and run["event_recall"] >= 0.95, run
     rate_m, rate_e = run["impact_rate_model_hz"], run["impact_rate_electrical_hz"]
