@@ -175,12 +175,23 @@ def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
             state["paused"] = True
         return len(blocks) >= 14
 
-    acq, blocks, _, said = run(emu.resource, until, points=100, visa=VisaOptions(timeout_s=3.0))
+    acq, blocks, events, said = run(
+        emu.resource, until, points=100, visa=VisaOptions(timeout_s=3.0)
+    )
     truth = emu.truth()
     lost = [b for b in blocks if b.flags is not None]
     assert lost and acq.stats.unmeasured >= 300
     for b in lost:
         assert np.isnan(b.values[b.flags == FLAG_INTERPOLATED]).all()
+    # contacts in the lost stretch are unmeasured, not missed and not measured: no event near
+    # it is valid (its window, with the side baselines, reaches into the NaN slots)
+    t_lost = np.concatenate(
+        [b.t0_s + b.period_s * np.flatnonzero(b.flags == FLAG_INTERPOLATED) for b in lost]
+    )
+    inside = [c for c in emu.contacts() if t_lost.min() <= c[0] <= t_lost.max()]
+    assert len(inside) >= 3
+    valid = [e.time_s for e in events if e.measured]
+    assert valid and not any(t_lost.min() - 0.01 < t < t_lost.max() + 0.01 for t in valid)
     err = stamp_errors(blocks, truth)
     assert np.max(np.abs(err)) < 1e-3  # the readings kept their places
     assert [b.first_index for b in blocks] == [100 * k for k in range(len(blocks))]
