@@ -53,6 +53,7 @@ from leaf_lab.compare.window import (
 # the 2 s of qos.DEEP_INPUT lost 79 % of the model states) catches up instead of losing samples,
 # so its windows and whole run are computed from what the recorder has (analyze's input)
 QOS = QoSProfile(depth=30000)
+DRAIN_PER_CALLBACK = 256  # queued messages of a subscription taken per callback at most
 DRAIN_S = 15.0  # at the stop, the queued messages are taken before the summary, for up to this
 DRAIN_QUIET_S = 0.3  # ... until nothing more arrived for this long
 # /compare/config: latched, so that a recorder (or analyze's reader) that comes later gets it
@@ -170,12 +171,13 @@ class CompareNode(Node):
             ),
         )
         self.intake = Intake([topic for _, topic, _, _ in subs])
+        self._subs: dict = {}
         self._gaps_logged = 0.0  # monotonic time of the last loss warning
         for cls, topic, take, raw in subs:
             events = SubscriptionEventCallbacks(
                 message_lost=lambda e, t=topic: self.intake.middleware_lost(t, e.total_count)
             )
-            self.create_subscription(
+            self._subs[topic] = self.create_subscription(
                 cls, topic, self._counted(topic, take), QOS, raw=raw, event_callbacks=events
             )
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
@@ -188,7 +190,7 @@ class CompareNode(Node):
     def _counted(self, topic: str, take):
         intake = self.intake
 
-        def callback(msg, info) -> None:
+        def one(msg, info) -> None:
             self.received += 1
             if isinstance(msg, bytes):  # the raw /model/state
                 stamp = cdr_stamp_ns(msg)
@@ -202,6 +204,23 @@ class CompareNode(Node):
                 intake.bad[topic] += 1
                 if intake.bad[topic] == 1:
                     self.get_logger().warning(f"{topic}: message not taken: {e}")
+
+        def callback(msg, info) -> None:
+            one(msg, info)
+            # Take what is already queued on this subscription here (as the recorder does): a
+            # round trip through the executor per message (wait set, task) cost more than
+            # taking one, and a node seconds behind lost model states on the publishing side;
+            # bounded so that the timer and the other subscriptions still get their turn.
+            sub = self._subs.get(topic)
+            if sub is None:
+                return
+            handle, cls, raw = sub.handle, sub.msg_type, sub.raw
+            with handle:
+                for _ in range(DRAIN_PER_CALLBACK):
+                    taken = handle.take_message(cls, raw)
+                    if taken is None:
+                        return
+                    one(taken[0], taken[1])
 
         return callback
 
