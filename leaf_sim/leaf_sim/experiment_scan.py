@@ -534,6 +534,7 @@ class Cell:
     rate_hz: float  # mean over the valid runs (NaN: none valid)
     rate_hz_all: float  # mean over all runs, invalid parts included (diagnostic)
     petiole_contact_fraction: float
+    lamina_contact_fraction: float
     charge_nc: float
     outside_fraction: float
     meeting: int  # runs meeting all three targets
@@ -559,6 +560,7 @@ def map_cells(rows: Sequence[ScanRow]) -> list[Cell]:
                 _mean(r.rate_hz for r in ok),
                 _mean(r.rate_hz_all for r in rs),
                 _mean(r.petiole_contact_fraction for r in ok),
+                _mean(r.lamina_contact_fraction for r in ok),
                 _mean(r.charge_nc for r in ok),
                 _mean(r.outside_fraction for r in rs),
                 sum(r.meets_target for r in rs),

@@ -118,7 +118,8 @@ def write_csv(rows, path: Path) -> None:
 
 def map_figure(rows, path: Path) -> None:
     """Three heat maps over EI_N x turbulence: rate (valid part), rate including the part
-    beyond the beam tables (diagnostic), charge per contact; target cells outlined."""
+    beyond the beam tables (diagnostic), laminae in contact (with the petioles' share and the
+    charge per contact); cells with a run meeting the target outlined."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,7 +136,7 @@ def map_figure(rows, path: Path) -> None:
     eis = sorted({c.ei_natural for c in cells})
     tis = sorted({c.turbulence for c in cells})
     shape = (len(tis), len(eis))
-    grids = {k: np.full(shape, np.nan) for k in ("rate", "all", "charge", "pet", "out")}
+    grids = {k: np.full(shape, np.nan) for k in ("rate", "all", "charge", "pet", "out", "lam")}
     valid = np.zeros(shape, dtype=int)
     runs = np.zeros(shape, dtype=int)
     meet = np.zeros(shape, dtype=int)
@@ -145,6 +146,7 @@ def map_figure(rows, path: Path) -> None:
         grids["all"][i, j] = c.rate_hz_all
         grids["charge"][i, j] = c.charge_nc
         grids["pet"][i, j] = c.petiole_contact_fraction
+        grids["lam"][i, j] = c.lamina_contact_fraction
         grids["out"][i, j] = c.outside_fraction
         valid[i, j], runs[i, j], meet[i, j] = c.valid_runs, c.runs, c.meeting
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.2), constrained_layout=True)
@@ -156,7 +158,12 @@ def map_figure(rows, path: Path) -> None:
             "viridis",
             (0, 8),
         ),
-        ("charge", "charge per contact [nC], valid part", "magma", (0, 1.0)),
+        (
+            "lam",
+            "laminae in contact [share of time], valid part\n(pet: petioles; Q: nC/contact)",
+            "cividis",
+            (0, 1.0),
+        ),
     )
     for ax, (key, title, cmap, (lo, hi)) in zip(axes, panels):
         data = np.ma.masked_invalid(grids[key])
@@ -174,13 +181,19 @@ def map_figure(rows, path: Path) -> None:
                         f"{v:.1f}\npet {pet:.0%}" if math.isfinite(v) else "invalid"
                     ) + f"\n{valid[i, j]}/{runs[i, j]} ok"
                 else:
-                    txt = f"{v:.2f}" if math.isfinite(v) else "–"
-                ax.text(j, i, txt, ha="center", va="center", fontsize=7, color="w")
+                    q = grids["charge"][i, j]
+                    txt = (
+                        f"{v:.0%}\npet {grids['pet'][i, j]:.0%}" if math.isfinite(v) else "invalid"
+                    ) + (f"\nQ {q:.2f}" if math.isfinite(q) else "")
+                light = key == "lam" and math.isfinite(v) and v > 0.6  # yellow cells
+                ax.text(
+                    j, i, txt, ha="center", va="center", fontsize=7, color="k" if light else "w"
+                )
                 if meet[i, j]:
                     ax.add_patch(
                         plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2.5)
                     )
-        ax.set_xticks(range(len(eis)), [f"{e:.0e}" for e in eis], rotation=45)
+        ax.set_xticks(range(len(eis)), [f"{e:.2g}" for e in eis], rotation=45)
         ax.set_yticks(range(len(tis)), [f"{t:g}" for t in tis])
         ax.set_xlabel("natural-lamina EI [N m²] (default 2.5e-4)")
         ax.set_ylabel("turbulence intensity")
