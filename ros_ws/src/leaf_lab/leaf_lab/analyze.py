@@ -259,6 +259,13 @@ def analyze(
         inputs["live"],
         inputs["bag_stamps"],
         inputs["recorder_loss"],
+        # the model's messages before its latest reset are dropped live and here alike
+        {
+            t: round(data.run_start_s * 1e9)
+            for t in (T.MODEL_STATE, T.MODEL_CONTACTS, MODEL_ELECTRICAL)
+        }
+        if math.isfinite(data.run_start_s)
+        else None,
     )
     if bag_more:
         notes.append(

@@ -79,6 +79,11 @@ def test_analyze_names_every_input_that_differs():
         "/tracking/leaves: within the stamps the live node took, the bag holds 3 message(s) "
         "fewer than it took",
     ], notes
+    # messages both sides drop (the model's before its latest reset) are not a difference
+    _, notes = compare_with_bag(live, bag, recorder, {"/electrometer/events": 500})
+    assert "holds 3 message(s) stamped before the first" in notes[0], notes
+    _, notes = compare_with_bag(live, bag, recorder, {"/electrometer/events": 900})
+    assert not any("/electrometer/events" in n for n in notes), notes
     # equal inputs: nothing to say
     same = {"/tracking/leaves": _live(500, first=0, newest=499)}
     rows, notes = compare_with_bag(

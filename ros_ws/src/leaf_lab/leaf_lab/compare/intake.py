@@ -78,7 +78,10 @@ class Intake:
 
 
 def compare_with_bag(
-    live: dict | None, bag_stamps: dict[str, np.ndarray], recorder_loss: dict[str, dict]
+    live: dict | None,
+    bag_stamps: dict[str, np.ndarray],
+    recorder_loss: dict[str, dict],
+    run_start_ns: dict[str, int] | None = None,
 ) -> tuple[dict, list[str]]:
     """(per topic: the live node's counts beside the bag's, sentences naming each difference).
 
@@ -86,7 +89,9 @@ def compare_with_bag(
     the header stamps [ns] of the bag's messages per topic. The bag's messages are counted
     before, within and after the span of stamps the live node took: a message the recorder has
     and the live node did not (or the reverse) means analyze computed from other inputs than
-    the live node, said here instead of a silently different result."""
+    the live node, said here instead of a silently different result. run_start_ns: per topic,
+    a stamp before which both sides drop the messages (the model's topics before its latest
+    reset): the bag's messages before it are not counted as missed live."""
     rows: dict[str, dict] = {}
     notes: list[str] = []
     if live is None:
@@ -108,6 +113,8 @@ def compare_with_bag(
             before = int(np.count_nonzero(stamps < first))
             after = int(np.count_nonzero(stamps > newest))
             within = len(stamps) - before - after
+            if run_start_ns and topic in run_start_ns:  # dropped by both: not a difference
+                before -= int(np.count_nonzero(stamps < min(first, run_start_ns[topic])))
         row = {
             "live_received": received,
             "live_lost": got.get("sequence_gaps", 0) + got.get("middleware_lost", 0),
