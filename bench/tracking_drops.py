@@ -36,6 +36,7 @@ from leaf_lab.rig.camera_render import (
 from leaf_sim.params import load_pair
 from leaf_sim.solver import simulate
 from leaf_tracking.config import config_from_dict
+from leaf_tracking.pacing import FramePacer
 from leaf_tracking.tracker import MarkerTracker
 
 WORLD = Path(__file__).resolve().parents[1] / "ros_ws/src/leaf_lab/config"
@@ -67,12 +68,15 @@ def rig_frames(name, seconds=12.0):
 
 
 def pacing(n, keep):
-    acc, out = 1.0 - keep, []
+    """The frames tracker_node's pacer (leaf_tracking.pacing) keeps at keep ratio `keep`: a
+    tracking cost of period / keep with no headroom (the first three frames, before a cost is
+    known, are all kept)."""
+    pacer, period = FramePacer(headroom=1.0), 1.0 / FPS
+    out = []
     for k in range(n):
-        acc += keep
-        if acc >= 1 - 1e-12:
-            acc -= 1
+        if pacer.offer(k * period):
             out.append(k)
+            pacer.tracked(period / keep)
     return out
 
 

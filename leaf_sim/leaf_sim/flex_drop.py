@@ -13,21 +13,64 @@ import dataclasses
 import numpy as np
 
 from leaf_sim.errors import ModelError
-from leaf_sim.params import ContactParams, LeafParams, PairParams, WindParams
+from leaf_sim.params import LeafParams
 
 QUANTITIES = ("phi", "y_c")
 
 
-def point_at_arc(shape: np.ndarray, s_m: float) -> np.ndarray:
-    """(N, 2) positions of the point at arc length s_m from the base along (N, P, 2) polylines."""
+def points_at(shape: np.ndarray, arcs: tuple[float, ...]) -> np.ndarray:
+    """(N, len(arcs), 2): the points at the given arc lengths from the base along (N, P, 2)
+    polylines."""
     seg = np.linalg.norm(np.diff(shape, axis=1), axis=2)  # (N, P-1)
     cum = np.concatenate([np.zeros((shape.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
-    out = np.empty((shape.shape[0], 2))
-    for i in range(shape.shape[0]):
-        k = int(np.clip(np.searchsorted(cum[i], s_m) - 1, 0, seg.shape[1] - 1))
-        f = (s_m - cum[i, k]) / seg[i, k]
-        out[i] = shape[i, k] + f * (shape[i, k + 1] - shape[i, k])
+    out = np.empty((shape.shape[0], len(arcs), 2))
+    rows = np.arange(shape.shape[0])
+    for j, s in enumerate(arcs):
+        k = np.clip((cum < s).sum(axis=1) - 1, 0, seg.shape[1] - 1)
+        f = (s - cum[rows, k]) / seg[rows, k]
+        out[:, j] = shape[rows, k] + f[:, None] * (shape[rows, k + 1] - shape[rows, k])
     return out
+
+
+def point_at_arc(shape: np.ndarray, s_m: float) -> np.ndarray:
+    """(N, 2) positions of the point at arc length s_m from the base along (N, P, 2) polylines."""
+    return points_at(shape, (s_m,))[:, 0]
+
+
+def run_drop(
+    leaf: LeafParams,
+    t_end_s: float,
+    dt_s: float,
+    *,
+    g: float,
+    segments: int,
+    phi_start_rad: float | None,
+    rtol: float,
+):
+    """The flexible drop itself (leaf_sim.flex_solver's result): the leaf alone, released at
+    rest from phi_start (default: its rest angle) with straight laminae, output every
+    min(dt_s, 1 ms)."""
+    from leaf_sim.flex_solver import simulate_flexible
+    from leaf_sim.identify import drop_pair
+
+    pair = dataclasses.replace(
+        drop_pair(leaf, g), lamina_model="flexible", lamina_segments=int(segments)
+    )
+    n1 = int(segments) + 1
+    y0 = np.zeros(4 * n1)
+    y0[0] = y0[n1] = leaf.theta_e.phi0_rad if phi_start_rad is None else float(phi_start_rad)
+    res = simulate_flexible(
+        pair,
+        float(t_end_s),
+        y0=y0,
+        output_dt_s=min(float(dt_s), 1e-3),
+        rtol=rtol,
+        atol=1e-10,
+        lamina_contact=False,
+    )
+    if not res.ok:
+        raise ModelError(f"flexible drop simulation failed: {res.message}")
+    return res
 
 
 def simulate_drop_flexible(
@@ -40,38 +83,20 @@ def simulate_drop_flexible(
     segments: int = 3,
 ) -> np.ndarray:
     """phi or y_c of the flexible leaf at the times t_s (released at t = 0)."""
-    from leaf_sim.flex_solver import simulate_flexible
-
     if quantity not in QUANTITIES:
         raise ModelError(f"quantity = {quantity!r}; allowed {list(QUANTITIES)}")
     t = np.asarray(t_s, dtype=float)
     if t.size < 2 or np.any(np.diff(t) <= 0) or t[0] < 0:
         raise ModelError("simulate_drop_flexible: t_s must be >= 0 and increasing")
-    pair = PairParams(
-        natural=leaf,
-        artificial=leaf,
-        gravity_mps2=g,
-        start="unloaded",
-        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
-        contact=ContactParams(enabled=False),
-    )
-    pair = dataclasses.replace(pair, lamina_model="flexible", lamina_segments=int(segments))
-    phi_s = leaf.theta_e.phi0_rad if phi_start_rad is None else float(phi_start_rad)
-    n1 = segments + 1
-    y0 = np.zeros(4 * n1)
-    y0[0] = y0[n1] = phi_s  # straight laminae at rest
-    dt = float(np.min(np.diff(t)))
-    res = simulate_flexible(
-        pair,
-        float(t[-1]),
-        y0=y0,
-        output_dt_s=min(dt, 1e-3),
+    res = run_drop(
+        leaf,
+        t[-1],
+        np.min(np.diff(t)),
+        g=g,
+        segments=segments,
+        phi_start_rad=phi_start_rad,
         rtol=1e-8,
-        atol=1e-10,
-        lamina_contact=False,
     )
-    if not res.ok:
-        raise ModelError(f"flexible drop simulation failed: {res.message}")
     if quantity == "phi":
         col = res.phi[:, 0]
     else:

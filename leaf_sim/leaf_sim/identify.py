@@ -138,6 +138,18 @@ def log_decrement(t_s, x) -> tuple[float, float]:
     return float(delta), float(delta / math.sqrt(4 * math.pi**2 + delta**2))
 
 
+def drop_pair(leaf: LeafParams, g: float) -> PairParams:
+    """The drop test's set-up: the leaf alone (on both sides, contact off), no wind, no load."""
+    return PairParams(
+        natural=leaf,
+        artificial=leaf,
+        gravity_mps2=g,
+        start="unloaded",
+        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
+        contact=ContactParams(enabled=False),
+    )
+
+
 def simulate_drop(
     leaf: LeafParams,
     t_s,
@@ -154,14 +166,7 @@ def simulate_drop(
     t = np.asarray(t_s, dtype=float)
     if leaf.damping_nms_per_rad is None:
         raise ModelError("simulate_drop: leaf.damping_nms_per_rad must be set")
-    pair = PairParams(
-        natural=leaf,
-        artificial=leaf,
-        gravity_mps2=g,
-        start="unloaded",
-        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
-        contact=ContactParams(enabled=False),
-    )
+    pair = drop_pair(leaf, g)
     phi_s = leaf.theta_e.phi0_rad if phi_start_rad is None else float(phi_start_rad)
     dt = float(np.min(np.diff(t))) if t.size > 1 else 1e-3
     res = simulate(

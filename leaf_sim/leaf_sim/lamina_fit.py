@@ -24,7 +24,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from leaf_sim.errors import ModelError
-from leaf_sim.params import ContactParams, LeafParams, PairParams, WindParams
+from leaf_sim.flex_drop import points_at, run_drop
+from leaf_sim.params import LeafParams
 
 MARKERS = ("base", "center", "tip")
 UNIDENTIFIABLE = 0.5  # relative 1-sigma above which a fitted value is not reported as found
@@ -43,19 +44,6 @@ class LaminaFit:
     message: str
 
 
-def _points_at(shape: np.ndarray, arcs: tuple[float, ...]) -> np.ndarray:
-    """(N, len(arcs), 2): the points at the given arc lengths along (N, P, 2) polylines."""
-    seg = np.linalg.norm(np.diff(shape, axis=1), axis=2)
-    cum = np.concatenate([np.zeros((shape.shape[0], 1)), np.cumsum(seg, axis=1)], axis=1)
-    out = np.empty((shape.shape[0], len(arcs), 2))
-    rows = np.arange(shape.shape[0])
-    for j, s in enumerate(arcs):
-        k = np.clip((cum < s).sum(axis=1) - 1, 0, seg.shape[1] - 1)
-        f = (s - cum[rows, k]) / seg[rows, k]
-        out[:, j] = shape[rows, k] + f[:, None] * (shape[rows, k + 1] - shape[rows, k])
-    return out
-
-
 def drop_markers(
     leaf: LeafParams,
     t_s,
@@ -65,33 +53,17 @@ def drop_markers(
     phi_start_rad: float | None = None,
 ) -> np.ndarray:
     """(N, 3, 2) base, centre and tip positions [m] of the leaf's flexible drop at t_s."""
-    from leaf_sim.flex_solver import simulate_flexible
-
     t = np.asarray(t_s, dtype=float)
-    pair = PairParams(
-        natural=leaf,
-        artificial=leaf,
-        gravity_mps2=g,
-        start="unloaded",
-        wind=WindParams(speed_mps=0.0, gust_amplitude=0.0),
-        contact=ContactParams(enabled=False),
-    )
-    pair = dataclasses.replace(pair, lamina_model="flexible", lamina_segments=int(segments))
-    n1 = int(segments) + 1
-    y0 = np.zeros(4 * n1)
-    y0[0] = y0[n1] = leaf.theta_e.phi0_rad if phi_start_rad is None else float(phi_start_rad)
-    res = simulate_flexible(
-        pair,
-        float(t[-1]),
-        y0=y0,
-        output_dt_s=min(float(np.min(np.diff(t))), 1e-3),
+    res = run_drop(
+        leaf,
+        t[-1],
+        np.min(np.diff(t)),
+        g=g,
+        segments=segments,
+        phi_start_rad=phi_start_rad,
         rtol=1e-7,
-        atol=1e-10,
-        lamina_contact=False,
     )
-    if not res.ok:
-        raise ModelError(f"flexible drop simulation failed: {res.message}")
-    pts = _points_at(res.shape[:, 0], (0.0, leaf.lever_m, leaf.lamina_length_m))
+    pts = points_at(res.shape[:, 0], (0.0, leaf.lever_m, leaf.lamina_length_m))
     return np.stack(
         [
             np.stack([np.interp(t, res.t_s, pts[:, j, c]) for c in (0, 1)], axis=1)
