@@ -131,10 +131,12 @@ class ElectrometerNode(Node):
                 log.error(text)
         while not self._acq.blocks.empty():
             block, events = self._acq.blocks.get_nowait()
-            self._samples.publish(block_msg(block))
+            # the events these samples complete go first, and the block says how many were
+            # sent: a subscriber that took the block before them knows they are still coming
             for ev in events:
                 self._events.publish(event_msg(ev, self._n_events))
                 self._n_events += 1
+            self._samples.publish(block_msg(block, self._n_events))
 
     def _diagnostics(self) -> None:
         self._diag.publish(*acquisition_status(self._acq))

@@ -19,13 +19,14 @@ def stamp(t: float) -> Time:
     return Time(sec=int(sec), nanosec=min(int((t - sec) * 1e9), 999_999_999))
 
 
-def block_msg(block: SampleBlockData) -> SampleBlock:
+def block_msg(block: SampleBlockData, events_published: int = 0) -> SampleBlock:
     msg = SampleBlock(
         source=block.source,
         quantity=block.quantity,
         unit=block.unit,
         sample_period_s=float(block.period_s),
         first_index=int(block.first_index),
+        events_published=int(events_published),
     )
     msg.header.stamp = stamp(block.t0_s)
     msg.values = block.values.tolist()

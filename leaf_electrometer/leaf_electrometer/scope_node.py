@@ -79,10 +79,10 @@ class ScopeNode(Node):
     def _drain(self) -> None:
         while not self._acq.blocks.empty():
             block, events = self._acq.blocks.get_nowait()
-            self._samples.publish(block_msg(block))
-            for ev in events:
+            for ev in events:  # first, and counted in the block (as electrometer_node)
                 self._events.publish(event_msg(ev, self._n))
                 self._n += 1
+            self._samples.publish(block_msg(block, self._n))
 
     def _diagnostics(self) -> None:
         self._diag.publish(*acquisition_status(self._acq))

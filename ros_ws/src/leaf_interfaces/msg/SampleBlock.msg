@@ -14,3 +14,6 @@ float64 sample_period_s      # [s]
 uint64 first_index           # index of values[0] in the stream since start
 float64[] values             # in unit; NaN where flags != FLAG_OK
 uint8[] flags                # empty when every sample is FLAG_OK, else one per value
+uint32 events_published      # contact events this publisher had sent on its events topic when it
+                             # sent this block (the ones these samples complete come first); a
+                             # subscriber holding fewer has not yet got them all. 0: no detection
