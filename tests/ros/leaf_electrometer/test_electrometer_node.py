@@ -215,14 +215,15 @@ def test_blocks_and_events_match_the_virtual_instruments_truth(
     assert len(in_span) <= len([tr for tr in probe.truth if span[0] < stamp(tr) < span[1]]) + 1
     assert np.diff([e.index for e in probe.events]).tolist() == [1] * (len(probe.events) - 1)
     # every block counts the events sent before it, so a subscriber knows it holds all that the
-    # samples so far complete: an event stamped well before a block (more than the detector's
-    # hold-back) was sent before it, its index below the block's count
+    # samples so far complete: an event stamped more than the detector's hold-back before the
+    # block's last sample was sent before it (index below the block's count), one after it not
     counts = [b.events_published for b in probe.blocks]
     assert counts == sorted(counts) and counts[-1] > 0
     for b in probe.blocks:
-        early = [e.index for e in probe.events if stamp(e) < stamp(b) - 0.1]
+        end = stamp(b) + b.sample_period_s * len(b.values)
+        early = [e.index for e in probe.events if stamp(e) < end - 0.1]
         assert all(i < b.events_published for i in early), (b.events_published, early[-3:])
-        later = [e.index for e in probe.events if stamp(e) > stamp(b) + 0.002 * len(b.values)]
+        later = [e.index for e in probe.events if stamp(e) > end]
         assert all(i >= b.events_published for i in later), (b.events_published, later[:3])
 
     rclpy_node.spin_until(lambda: len(probe.diag) >= 2, timeout=10.0)
