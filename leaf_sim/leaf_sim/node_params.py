@@ -67,6 +67,21 @@ PARAMS: dict[str, Param] = {
     "rate_hz": Param(
         500.0, "published states per second of model time [Hz]", 1.0, 10000.0, dynamic=True
     ),
+    "joint_states_rate_hz": Param(
+        50.0,
+        "/model/joint_states (display only: RViz, robot_state_publisher) at about this rate: "
+        "every round(rate_hz / this)-th state; 0 = none; sent only while subscribed [Hz]",
+        0.0,
+        10000.0,
+        dynamic=True,
+    ),
+    "electrical_block_s": Param(
+        0.05,
+        "/model/electrical: one SampleBlock per quantity once the ticks' samples span at "
+        "least this (whole ticks: 60 ms at 50 Hz ticks); 0 = one per tick [s]",
+        0.0,
+        1.0,
+    ),
     "realtime": Param(
         True,
         "lock model time to the node clock (honours use_sim_time); false = "

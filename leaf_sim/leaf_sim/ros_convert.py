@@ -303,9 +303,10 @@ class StateSerializer:
         return self._hs[key], self._js[frame]
 
     def serialize(
-        self, cols: dict, t0_ns: int, frame: str, pair: PairParams
+        self, cols: dict, t0_ns: int, frame: str, pair: PairParams, js_rows=None
     ) -> tuple[list[bytes], list[bytes]]:
-        """(JointState bytes, HybridState bytes), one per row of cols."""
+        """(JointState bytes, HybridState bytes): a HybridState per row of cols, a JointState
+        per row of js_rows (row indices, increasing; None = every row)."""
         n = cols["t_s"].size
         stamps = t0_ns + np.rint(cols["t_s"] * 1e9).astype(np.int64)
         valid = np.asarray(cols["valid"], dtype=bool)
@@ -356,16 +357,19 @@ class StateSerializer:
                 valid,
             ]
         ).astype(np.uint8)
-        js_floats = np.column_stack([cols["phi"], cols["phi_dot"]])
         out_hs: list[bytes] = []
-        out_js: list[bytes] = []
         # the rows before the run left its validity (a prefix) have no reason, the rest the
         # sticky one
         k = int(np.argmin(valid)) if not valid.all() else n
         for sl, reason in ((slice(0, k), ""), (slice(k, n), str(cols.get("invalid_reason", "")))):
             if sl.start == sl.stop:
                 continue
-            hs_t, js_t = self._templates(frame, reason, n_points)
+            hs_t, _ = self._templates(frame, reason, n_points)
             out_hs += hs_t.fill(stamps[sl], floats[sl], bools[sl])
-            out_js += js_t.fill(stamps[sl], js_floats[sl], bools[sl, :0])
-        return out_js, out_hs
+        rows = slice(None) if js_rows is None else np.asarray(js_rows, dtype=np.int64)
+        js_stamps = stamps[rows]
+        if not js_stamps.size:
+            return [], out_hs
+        js_floats = np.column_stack([cols["phi"][rows], cols["phi_dot"][rows]])
+        _, js_t = self._templates(frame, "", n_points)
+        return js_t.fill(js_stamps, js_floats, np.zeros((js_stamps.size, 0), np.uint8)), out_hs

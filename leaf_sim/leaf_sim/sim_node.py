@@ -1,9 +1,10 @@
 """sim_node: the hybrid leaf-pair model live on ROS 2.
 
-Publishes /model/joint_states (sensor_msgs/JointState), /model/state (HybridState),
+Publishes /model/state (HybridState, every rate_hz grid sample), /model/joint_states
+(sensor_msgs/JointState, for display: at joint_states_rate_hz, while something subscribes),
 /model/contacts (ContactEvent, with the predicted charge/energy), /model/electrical
 (SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical, and the
-gap that drives it, quantity "gap") and
+gap that drives it, quantity "gap"; one block per quantity per electrical_block_s) and
 /diagnostics. `realtime:=true` locks model time to the node
 clock (sim time under use_sim_time); `realtime:=false` runs `duration_s` of model time as fast
 as possible and exits.
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
@@ -29,11 +31,12 @@ from leaf_common.node.params import declare_params
 from leaf_common.teng import TengParams
 from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock, WindSpeed
 from leaf_interfaces.srv import SetWind
-from leaf_sim.electrical import PredictedTeng
+from leaf_sim.electrical import Block, PredictedTeng
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
 from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks, stamp
+from leaf_sim.sample_buffer import SampleBuffer
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
@@ -82,6 +85,9 @@ class SimNode(Node):
         )
         self._pending = []  # model events waiting for their charge window to be computed
         self.n_el = 0  # electrical samples published since the start / reset
+        # electrical rows of several ticks, published as one block per electrical_block_s
+        self._el = SampleBuffer(self.p["electrical_block_s"])
+        self._js_k = 0  # states since the start / reset: every js_every-th gets a joint state
         self.t0: Time | None = None
         self._hold = False
         self.n_pub = 0
@@ -107,6 +113,7 @@ class SimNode(Node):
         if changes.keys() & TURBULENCE_KEYS.keys():
             st.set_turbulence(**{arg: self.p[k] for k, arg in TURBULENCE_KEYS.items()})
         if "rate_hz" in changes:
+            self._publish_electrical(force=True)  # a block has one sample period
             self.sim.set_rate(self.p["rate_hz"])
 
     # -- loop ------------------------------------------------------------------------------
@@ -136,6 +143,7 @@ class SimNode(Node):
         else:
             self._run_fast()
         if self.p["duration_s"] > 0 and self.sim.t_s >= self.p["duration_s"] - 1e-12:
+            self._publish_electrical(force=True)
             self._flush_events(final=True)
             self.done = True
             self._diagnose()
@@ -183,14 +191,13 @@ class SimNode(Node):
         t0 = self.t0.nanoseconds
         frame = self.p["frame_id"]
         if cols:
+            js_rows = self._joint_state_rows(cols["t_s"].size)
             # serialised once per batch (StateSerializer): ~1 us a state, not ~50 us
-            js_raw, hs_raw = self.serializer.serialize(cols, t0, frame, self.sim.stepper.pair)
-            # a publish costs ~50 us of rclpy + middleware, half of this node's CPU at 500 Hz:
-            # joint states nobody listens to (the rig's world: for a live view only) are not
-            # sent (issue 15)
-            if self.pub_js.get_subscription_count() > 0:
-                for js in js_raw:
-                    self.pub_js.publish(js)
+            js_raw, hs_raw = self.serializer.serialize(
+                cols, t0, frame, self.sim.stepper.pair, js_rows
+            )
+            for js in js_raw:
+                self.pub_js.publish(js)
             for hs in hs_raw:
                 self.pub_state.publish(hs)
             self.n_pub += len(hs_raw)
@@ -201,28 +208,68 @@ class SimNode(Node):
             if not self.sim.flexible:
                 gap[cols["laminae_in_contact"]] = 0.0
             block = self.teng.feed(cols["t_s"], gap)
-            for msg in sample_blocks(block, t0, frame, self.n_el, 1.0 / self.sim.rate_hz):
-                self.pub_el.publish(msg)
-            # the gap itself (quantity "gap", m): what the rig's virtual 6517B integrates its
-            # TENG from, as one block per tick rather than from 500 states/s (a starved
-            # virtual_electrometer took them seconds late: leaf_electrometer docs)
-            gap_msg = SampleBlock(
-                source="model:teng",
-                quantity="gap",
-                unit="m",
-                sample_period_s=1.0 / self.sim.rate_hz,
-                first_index=self.n_el,
-                values=gap,
+            self._el.add(
+                block.t_s,
+                {
+                    "charge_c": block.charge_c,
+                    "current_a": block.current_a,
+                    "voltage_v": block.voltage_v,
+                    "gap": gap,
+                },
             )
-            gap_msg.header.stamp = stamp(t0, float(cols["t_s"][0]))
-            gap_msg.header.frame_id = frame
-            self.pub_el.publish(gap_msg)
-            self.n_el += block.t_s.size
+            self._publish_electrical()
         self._pending += events
         self._flush_events()
         if self.sim.stepper.status != "ok" and not self.done:
+            self._publish_electrical(force=True)
             self.get_logger().error(f"solver failed: {self.sim.stepper.message}")
             self.done = True
+
+    def _joint_state_rows(self, n: int) -> np.ndarray | None:
+        """The rows of this batch that get a joint state (display only: RViz,
+        robot_state_publisher): every round(rate_hz / joint_states_rate_hz)-th state since the
+        start / reset; none while nobody subscribes (the rig's world) or with rate 0. A publish
+        costs ~50 us of rclpy + middleware, and each one recorded ~250 us (issue 15)."""
+        k0, self._js_k = self._js_k, self._js_k + n
+        rate = self.p["joint_states_rate_hz"]
+        if rate <= 0 or self.pub_js.get_subscription_count() == 0:
+            return np.zeros(0, dtype=np.int64)
+        every = max(1, round(self.sim.rate_hz / rate))
+        first = (-k0) % every
+        return np.arange(first, n, every)
+
+    def _publish_electrical(self, force: bool = False) -> None:
+        """The TENG's rows (charge, voltage, current) and the gap that drives it as one block
+        per quantity once they span electrical_block_s (every tick with 0; all held with
+        force): the same samples and stamps as one block per tick, in fewer messages."""
+        period = 1.0 / self.sim.rate_hz
+        got = None if self.t0 is None else self._el.take(period, force)
+        if got is None:
+            return
+        t_s, c = got
+        t0, frame = self.t0.nanoseconds, self.p["frame_id"]
+        block = Block(t_s, c["charge_c"], c["current_a"], c["voltage_v"])
+        for msg in sample_blocks(block, t0, frame, self.n_el, period):
+            self.pub_el.publish(msg)
+        # the gap itself (quantity "gap", m): what the rig's virtual 6517B integrates its
+        # TENG from, as blocks rather than from 500 states/s (a starved virtual_electrometer
+        # took them seconds late: leaf_electrometer docs)
+        gap_msg = SampleBlock(
+            source="model:teng",
+            quantity="gap",
+            unit="m",
+            sample_period_s=period,
+            first_index=self.n_el,
+            values=c["gap"],
+        )
+        gap_msg.header.stamp = stamp(t0, float(t_s[0]))
+        gap_msg.header.frame_id = frame
+        self.pub_el.publish(gap_msg)
+        self.n_el += t_s.size
+
+    def on_shutdown(self) -> None:
+        """Stopped (Ctrl-C, the launch's end): the rows still held go out as a last block."""
+        self._publish_electrical(force=True)
 
     def _flush_events(self, final: bool = False) -> None:
         """Publish the events whose charge window has been computed (all of them when final:
@@ -248,10 +295,12 @@ class SimNode(Node):
             self.get_logger().warn(f"wind sample ignored: {exc}")
 
     def _reset_model(self) -> None:
+        self._publish_electrical(force=True)  # the old run's last rows, then a new stream
         self.sim.reset()
         self.teng.reset()
         self._pending.clear()
         self.n_el = 0
+        self._js_k = 0
         self.wall_fast0 = time.monotonic()
 
     def _srv_reset(self, _req, resp):

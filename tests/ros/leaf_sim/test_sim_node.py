@@ -27,14 +27,20 @@ def test_publishes_states_at_the_configured_rate(rclpy_node, start_process):
     js, hs = [], []
     _collect(rclpy_node, JointState, "/model/joint_states", js)
     _collect(rclpy_node, HybridState, "/model/state", hs)
-    proc = start_process([str(EXE), "--ros-args", "-p", "rate_hz:=200.0"])
-    assert rclpy_node.spin_until(lambda: len(hs) > 100, timeout=30), proc.output()
+    proc = start_process(
+        [str(EXE), "--ros-args", "-p", "rate_hz:=200.0", "-p", "joint_states_rate_hz:=40.0"]
+    )
+    assert rclpy_node.spin_until(lambda: len(hs) > 100 and len(js) > 5, timeout=30), proc.output()
     # the rate is a definition of the stamps, not a wall-clock figure: consecutive states are
     # 1/200 s apart in model time and in their stamps (integer ns: within 1 ns)
     t_model = [m.t_model_s for m in hs]
     assert all(abs(b - a - 0.005) < 1e-9 for a, b in zip(t_model, t_model[1:])), t_model[:5]
+    # joint states (display only) every 5th state: 1/40 s apart, at stamps of states
     ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in js]
-    assert all(abs(b - a - 5_000_000) <= 1 for a, b in zip(ns, ns[1:]))
+    assert all(abs(b - a - 25_000_000) <= 1 for a, b in zip(ns, ns[1:])), np.diff(ns)[:5]
+    # ... of the states 0, 5, 10, ... of the run (t0 = a state's stamp - its model time)
+    t0 = hs[0].header.stamp.sec * 10**9 + hs[0].header.stamp.nanosec - round(hs[0].t_model_s * 1e9)
+    assert all(min((n - t0) % 25_000_000, -(n - t0) % 25_000_000) <= 1 for n in ns), ns[:3]
     m = js[-1]
     assert list(m.name) == ["natural_leaf", "artificial_leaf"]
     assert len(m.position) == 2 and len(m.velocity) == 2
@@ -170,6 +176,11 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     kinds = ["impact" if e.kind == ContactEvent.IMPACT else "separation" for e in events]
     # the node waited for our subscriptions: every predicted event arrives, in order
     assert kinds == [e.kind for e in ref.events]
+    # every state's electrical sample, in one continuous stream (the last block flushed at the
+    # end of the run)
+    charge = [b for b in blocks if b.quantity == "charge"]
+    assert sum(len(b.values) for b in charge) == len(states) == 601
+    assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(charge, charge[1:]))
     assert all(e.source == ContactEvent.SOURCE_MODEL for e in events)
     impacts = [e for e in events if e.kind == ContactEvent.IMPACT]
     assert impacts and all(e.relative_velocity_rad_s > 0 for e in impacts)
@@ -182,6 +193,41 @@ def test_contact_events_of_an_impacting_design(rclpy_node, start_process):
     assert quantities == {("charge", "C"), ("voltage", "V"), ("current", "A"), ("gap", "m")}
     assert all(v >= 0 for b in blocks if b.quantity == "gap" for v in b.values)
     assert all(b.sample_period_s == pytest.approx(0.01) for b in blocks)
+
+
+def test_electrical_blocks_span_the_block_length_and_are_one_continuous_stream(
+    rclpy_node, start_process
+):
+    from sensor_msgs.msg import JointState
+
+    from leaf_interfaces.msg import HybridState, SampleBlock
+
+    blocks, states, js = [], [], []
+    _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
+    _collect(rclpy_node, JointState, "/model/joint_states", js, depth=5000)
+    # realtime, 50 Hz ticks of 2 states at 100 Hz: blocks of 0.1 s = 5 ticks; joint states off
+    args = ["-p", "rate_hz:=100.0", "-p", "electrical_block_s:=0.1"]
+    proc = start_process([str(EXE), "--ros-args", *args, "-p", "joint_states_rate_hz:=0.0"])
+    assert rclpy_node.spin_until(lambda: len(blocks) >= 4 * 8, timeout=30), proc.output()
+    assert not js  # rate 0: none, though subscribed
+    by_q = {}
+    for b in blocks:
+        by_q.setdefault(b.quantity, []).append(b)
+    assert set(by_q) == {"charge", "voltage", "current", "gap"}
+    stamp0 = states[0].header.stamp.sec * 10**9 + states[0].header.stamp.nanosec
+    stamp0 -= round(states[0].t_model_s * 1e9)  # t0 of the run
+    for bs in by_q.values():
+        bs = bs[:7]
+        # whole ticks of >= 0.1 s, the stream continuous: first_index + len = the next one
+        assert all(len(b.values) >= 10 for b in bs), [len(b.values) for b in bs]
+        assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(bs, bs[1:]))
+        for b in bs:
+            ns = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
+            # stamp = the acquisition (model) time of values[0], on the states' grid
+            k = round((ns - stamp0) / 1e7)
+            assert abs(ns - stamp0 - k * 10_000_000) <= 1 and k == b.first_index
+    assert sum(len(b.values) for b in by_q["charge"]) >= 70
 
 
 def _set(node, name, value):

@@ -55,6 +55,29 @@ def test_serialised_batch_equals_the_built_messages(frame):
         _same(deserialize_message(raw_js, JointState), js)
 
 
+def test_joint_states_of_chosen_rows_only():
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from leaf_sim.live import LiveSim
+    from leaf_sim.params import load_pair
+    from leaf_sim.ros_convert import StateSerializer, state_msgs
+
+    pair = load_pair(overrides={"mu": 0.6, "kappa": 0.6, "wind.speed_mps": 8.0})
+    cols, _ = LiveSim(pair, 200.0).due_columns(1.5)  # valid rows, then invalid ones
+    samples, _ = LiveSim(pair, 200.0).due(1.5)
+    rows = np.arange(3, len(samples), 7)
+    ser = StateSerializer(serialize_message)
+    js_raw, hs_raw = ser.serialize(cols, 5, "leaf_pair", pair, rows)
+    assert len(hs_raw) == len(samples) and len(js_raw) == rows.size
+    for raw, k in zip(js_raw, rows):
+        _same(
+            deserialize_message(raw, JointState),
+            state_msgs(samples[k], 5, "leaf_pair", pair, {})[0],
+        )
+    assert ser.serialize(cols, 5, "leaf_pair", pair, np.zeros(0, int))[0] == []
+
+
 def test_serialised_flexible_batch_carries_the_lamina_shapes():
     from rclpy.serialization import deserialize_message, serialize_message
 
