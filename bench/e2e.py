@@ -12,6 +12,9 @@ electrometer + driver, compare_node, recorder) and measures, on the steady part 
   camera + tracker + DDS + compare's settle_s + waiting for its next tick + the window
   computation. compare_node is set to --rate-hz / --settle-s for this (launch default: 2 Hz,
   0.2 s, i.e. >= 0.2 s by construction);
+  The metric's mechanical terms cover the window up to header.stamp; its electrical terms end
+  electrical_lag_s earlier (where the electrometer's events are complete): reported beside it
+  as electrical_lag_p50_ms / electrical_lag_p95_ms;
 * latency of a measurement: receive time of /tracking/leaves minus its stamp;
 * tracked rate: /tracking/leaves messages per second of wall time (and the tracker's dropped
   frames diagnostic); the camera renders one frame per world state at most, so <= 500 fps;
@@ -169,6 +172,7 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     ns = time.time_ns
     tracked: list[tuple[int, int]] = []  # (stamp ns, receive ns)
     metrics: list[tuple[int, int]] = []
+    elec_lag: list[float] = []  # electrical_lag_s of each metric
     diag: dict[str, str] = {}
     cdiag: dict[str, str] = {}
 
@@ -181,10 +185,15 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         lambda m: tracked.append((stamp(m.header), ns())),
         QoSProfile(depth=2000),
     )
+
+    def on_metric(m) -> None:
+        metrics.append((stamp(m.header), ns()))
+        elec_lag.append(m.electrical_lag_s)
+
     node.create_subscription(
         ComparisonMetrics,
         "/compare/metrics",
-        lambda m: metrics.append((stamp(m.header), ns())),
+        on_metric,
         100,
     )
 
@@ -242,6 +251,12 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         if i >= 0:
             lat_metric.append((recv - stamps[i]) / 1e6)
     lat_meas = [(r - s) / 1e6 for s, r in tracked[n0:]]
+    # the electrical terms' window ends this much before the metric's (NaN: none, stale)
+    el = np.array(elec_lag[m0:], float)
+    el_ok = el[np.isfinite(el)]
+    el_p50, el_p95 = (
+        (np.median(el_ok) * 1e3, np.percentile(el_ok, 95) * 1e3) if len(el_ok) else (np.nan,) * 2
+    )
     node.destroy_node()
     rclpy.try_shutdown()
     if not lat_metric:
@@ -268,6 +283,11 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         f"n={len(lm)}"
     )
     print(
+        f"electrical terms (electrometer's events complete): their window ends "
+        f"{el_p50:.1f} ms (p50) / {el_p95:.1f} ms (p95) before the metric's, "
+        f"{len(el) - len(el_ok)} of {len(el)} metrics without them (electrometer stale/waiting)"
+    )
+    print(
         f"CPU of the rig ({len(procs)} processes): {cpu:.0f} % of one core "
         f"({cpu / psutil.cpu_count():.0f} % of the {psutil.cpu_count()}-core machine); "
         f"machine load average {os.getloadavg()[0]:.1f}"
@@ -282,7 +302,8 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
     ratios = " ".join(f"{k}_ratio={v:.1f}" for k, v in a.parts.items())
     print(
         f"BENCH e2e latency_p95_ms={np.percentile(lm, 95):.1f} cpu_percent={cpu:.0f} "
-        f"latency_p50_ms={np.median(lm):.1f} tracking_latency_p95_ms="
+        f"latency_p50_ms={np.median(lm):.1f} electrical_lag_p50_ms={el_p50:.1f} "
+        f"electrical_lag_p95_ms={el_p95:.1f} tracking_latency_p95_ms="
         f"{np.percentile(lt, 95):.1f} tracked_fps={fps:.0f} camera_fps={a.camera_fps:g} "
         f"model_hz=500 dropped_frames={diag.get('dropped_frames')} "
         f"longest_skip_run={diag.get('longest_skip_run')} {cpus} {ratios}".rstrip()

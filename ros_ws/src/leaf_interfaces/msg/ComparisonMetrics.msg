@@ -48,5 +48,12 @@ float64 power_model_w                  # mean predicted power into the load [W]
 float64 power_measured_w               # mean measured power into the load [W]
 float64 load_ohm                       # the load the energy and power refer to [Ohm]
 float64 lag_s                          # how far the comparison runs behind the newest measurement [s]
+# The terms that need the electrometer's events (impact_rate_electrical_hz; with the electrical
+# match source the matching: episodes, event_*, charge per contact, impact_rate_model_hz; energy
+# and power of both sides) cover the window ending at T_e = header.stamp - electrical_lag_s, the
+# newest end for which the electrometer's events are complete; the others end at header.stamp.
+# electrical_lag_s = T - T_e: the electrical terms' window ends this much earlier [s];
+# 0 = the same window, NaN = no electrical window (electrometer stale, or not yet complete)
+float64 electrical_lag_s
 
 float64 agreement_score                # 0 (no agreement) .. 1 (perfect); definition in the README

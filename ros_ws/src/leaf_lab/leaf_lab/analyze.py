@@ -5,8 +5,10 @@ feeds the very same leaf_lab.compare core as compare_node and writes the same su
 configuration is the one the live comparison ran with, read from the bag's /compare/config
 (latched, published by compare_node); options override it; a bag without it gets the defaults
 (both said on the console and in summary.json `config_source`). When the bag holds the live
-node's /compare/metrics, the windows are recomputed at the recorded window ends and compared
-with the live values (`live_vs_offline` in summary.json).
+node's /compare/metrics, the windows are recomputed at the recorded window ends, the electrical
+terms at the recorded T_e (header.stamp - electrical_lag_s), and compared with the live values
+(`live_vs_offline` in summary.json); without them, on a grid, T_e by the same completeness rule
+applied to the whole recorded stream.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from leaf_lab.compare.window import (
     MESSAGE_FIELDS,
     compute_window,
     context,
+    electrical_end,
     window_end,
 )
 
@@ -222,7 +225,11 @@ def analyze(
     if recorded:
         for live in recorded:
             t_end = ingest.stamp_s(live.header)
-            w = compute_window(data, t_end, cfg, ctx=ctx)
+            # T_e as the live node had it (what had arrived then decided it): T - lag is
+            # exact, T and T_e being stamps within a factor 2 of each other; older bags
+            # (no field) waited for the electrometer with the whole window: T_e = T
+            t_elec = t_end - getattr(live, "electrical_lag_s", 0.0)
+            w = compute_window(data, t_end, cfg, ctx=ctx, t_end_electrical=t_elec)
             windows.append(w)
             if (w.samples_model, w.samples_measured) != (
                 live.samples_model,
@@ -253,7 +260,10 @@ def analyze(
         s0 = max(data.measured.span()[0], data.model.span()[0] - cfg.time_offset_s)
         t = s0 + cfg.window_s
         while math.isfinite(end) and t <= end + 1e-12:
-            windows.append(compute_window(data, ingest.round_to_stamp(t), cfg, ctx=ctx))
+            # no live windows: T_e by the completeness rule on the whole recorded stream
+            t_r = ingest.round_to_stamp(t)
+            t_elec = ingest.round_to_stamp(electrical_end(data, t_r))
+            windows.append(compute_window(data, t_r, cfg, ctx=ctx, t_end_electrical=t_elec))
             t += 1.0 / cfg.rate_hz
     rows, notes = compare_with_bag(
         inputs["live"],

@@ -41,10 +41,13 @@ from leaf_lab.compare.errors import CompareError
 from leaf_lab.compare.intake import INTAKE_TOPIC, Intake, cdr_stamp_ns
 from leaf_lab.compare.summary import preload_plotting, write_summary
 from leaf_lab.compare.window import (
+    ELECTROMETER_STALE_S,
     MESSAGE_FIELDS,
     WindowMetrics,
     compute_window,
     context,
+    electrical_end,
+    electrometer_state,
     window_end,
 )
 
@@ -143,6 +146,8 @@ class CompareNode(Node):
         self.behind_s: list[float] = []
         self.compute_s: list[float] = []
         self.skipped_ticks = 0  # ticks left out to keep TICK_SHARE
+        self.electrical_lag_s: list[float] = []  # per published window with electrical terms
+        self._electrometer_said = "none"  # the electrometer state last said on the console
         self._next_tick = -math.inf  # perf_counter time before which a tick is left out
         d = self.data
         self.received = 0  # messages taken (the stop's drain watches it)
@@ -247,6 +252,7 @@ class CompareNode(Node):
         self._config_pub.publish(String(data=config_json(self.cfg, self.p["electrical_quantity"])))
 
     def _publish_intake(self, final: bool = False) -> None:
+        self.intake.late_electrical_events = self.data.late_electrical_events
         for topic in self.intake.topics:  # TopicLoss tells streams apart by their count
             self.intake.publishers[topic] = max(1, self.count_publishers(topic))
         self._intake_pub.publish(String(data=self.intake.to_json(final)))
@@ -262,13 +268,20 @@ class CompareNode(Node):
             self.skipped_ticks += 1
             return
         self._last_end = t_end
+        # the electrical terms end where the electrometer's events are complete (also a stamp)
+        t_elec = ingest.round_to_stamp(electrical_end(self.data, t_end))
         m = compute_window(
             self.data,
             t_end,
             self.cfg,
             ctx=context(self.data, self.cfg, self.p["electrical_quantity"]),
+            t_end_electrical=t_elec,
         )
         m.lag_s = self.data.measured.span()[1] - t_end
+        if math.isfinite(t_elec):
+            # an electrical event arriving stamped before this is late: counted, said
+            self.data.electrical_used_end_s = max(self.data.electrical_used_end_s, t_elec)
+            self.electrical_lag_s.append(m.electrical_lag_s)
         self.windows.append(m)
         msg = metrics_to_msg(m)
         self._pub.publish(msg)
@@ -282,15 +295,42 @@ class CompareNode(Node):
             k: getattr(m, k)
             for k in ("agreement_score", "samples_model", "samples_measured", "outcome_source")
         }
+        state = electrometer_state(self.data, t_end)
+        late = self.data.late_electrical_events
         values.update(
             behind_s=f"{behind:.3f}",
             compute_ms=f"{1e3 * self.compute_s[-1]:.1f}",
             skipped_ticks=self.skipped_ticks,
             lost_inputs=self.intake.lost(),
+            electrometer=state,
+            electrical_lag_s=f"{m.electrical_lag_s:.3f}",
+            late_electrical_events=late,
         )
         level, text = "ok", "comparing"
         if behind > BEHIND_WARN_S:
             level, text = "warn", f"comparing {behind:.1f} s behind the measurement"
+        if state == "stale":
+            behind_e = t_end - self.data.electrometer_complete_s
+            level, text = (
+                "warn",
+                (
+                    f"{text}; electrometer stale: its events are complete only {behind_e:.1f} s "
+                    "before the window end, electrical terms NaN"
+                ),
+            )
+        elif state == "waiting":
+            text += "; waiting for the electrometer's first complete block: electrical terms NaN"
+        if late:
+            level, text = "warn", f"{text}; {late} electrical event(s) arrived after their window"
+        if state != self._electrometer_said and state in ("stale", "ok"):
+            if state == "stale":
+                self.get_logger().warning(
+                    "electrometer stale (its events complete more than "
+                    f"{ELECTROMETER_STALE_S:g} s before the window end): electrical terms NaN"
+                )
+            elif self._electrometer_said == "stale":
+                self.get_logger().info("electrometer back: electrical terms computed again")
+            self._electrometer_said = state
         self._diag.publish(level, text, values, stamp=msg.header.stamp)
 
     def live_figures(self) -> dict:
@@ -311,6 +351,10 @@ class CompareNode(Node):
             "behind_s": stats(self.behind_s),
             "compute_s": stats(self.compute_s),
             "behind_warn_s": BEHIND_WARN_S,
+            # T - T_e of the windows with electrical terms, and the electrical events that
+            # arrived stamped before an electrical window end already published
+            "electrical_lag_s": stats(self.electrical_lag_s),
+            "late_electrical_events": self.data.late_electrical_events,
             "skipped_ticks": self.skipped_ticks,
             "tick_share": TICK_SHARE,
             # per input topic: messages taken, lost by sequence gaps / middleware, unreadable
@@ -375,6 +419,13 @@ class CompareNode(Node):
                 f"compare_node: {self.intake.lost()} input message(s) lost live "
                 f"({', '.join(f'{t} {v}' for t, v in self._lost_by_topic().items())}): "
                 "summary.json live.inputs",
+                flush=True,
+            )
+        if self.data.late_electrical_events:
+            print(
+                f"compare_node: {self.data.late_electrical_events} electrical event(s) arrived "
+                "after a published window had covered their time (those windows lack them; "
+                "analyze has them): summary.json live.late_electrical_events",
                 flush=True,
             )
         paths = self.write_summary()

@@ -53,6 +53,9 @@ def _rig(mu: float, t_end: float = 8.0) -> CompareData:
         )
     data.electrical_event_messages = len(events)
     data.voltage.extend(T0 + t_read, volts, np.full(len(volts), n * dt))
+    # the driver's blocks vouch for the events up to their last reading (compare/ingest.py)
+    data.electrometer_blocks = len(range(0, len(volts), 250))
+    data.electrometer_complete_s = T0 + t_read[-1]
     return data
 
 
@@ -147,6 +150,8 @@ def test_the_prediction_is_the_models_own_electrical_output_not_another_sims():
         setattr(data, name, getattr(ref, name))
     data.model_event_messages = ref.model_event_messages
     data.electrical_event_messages = ref.electrical_event_messages
+    data.electrometer_blocks = ref.electrometer_blocks
+    data.electrometer_complete_s = ref.electrometer_complete_s
     n = 10
     for k, (mb, wb) in enumerate(
         zip(

@@ -22,6 +22,7 @@ def _data():
         data.electrical_events.append(t + 0.002, 0, -0.6e-9, np.nan, 10e6)
         data.electrical_events.append(t + 0.08, 1, 0.6e-9, np.nan, 10e6)
     data.electrical_event_messages = 4
+    data.electrometer_blocks, data.electrometer_complete_s = 1, 4.0  # events complete to 4 s
     return data
 
 

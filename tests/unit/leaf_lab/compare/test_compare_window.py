@@ -117,26 +117,147 @@ def test_electrical_events_become_the_match_source():
     assert compute_window(data, 4.5, cfg.replace(match_source="tracked")).match_source == "tracked"
 
 
-def test_window_end_waits_for_the_electrometers_events():
-    """The electrometer node publishes a block's events right after the block, and its
-    detector holds a spike until the baseline after it has arrived: a live window must not end
-    after what the newest block vouches for (live windows lacked events analyze then had),
-    unless the electrometer has stopped."""
+def _block(t0: float, n: int, count: int | None, quantity: str = "current"):
     from types import SimpleNamespace as NS
 
+    ns = round(t0 * 1e9)
+    hdr = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
+    block = NS(header=hdr, quantity=quantity, sample_period_s=0.002, values=[0.0] * n)
+    if count is not None:
+        block.events_published = count
+    return block
+
+
+def _event(t: float, index: int, kind: int = 0):
+    from types import SimpleNamespace as NS
+
+    ns = round(t * 1e9)
+    hdr = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
+    return NS(header=hdr, kind=kind, index=index, charge_c=-0.5e-9, energy_j=0.0, load_ohm=1e7)
+
+
+def test_the_electrical_window_ends_where_a_block_vouches_for_its_events():
+    """The mechanical window never waits for the electrometer; the electrical terms end at T_e:
+    the last sample of the newest block whose events (SampleBlock.events_published, sent before
+    it) have all arrived, less the detector's hold. A block taken before its events waits for
+    them; the first block taken only sets where the count starts; a stale electrometer gives no
+    electrical window (NaN), no electrometer the mechanical one."""
     from leaf_lab.compare import ingest
-    from leaf_lab.compare.window import ELECTROMETER_STALE_S, EVENT_LOOKAHEAD_S
+    from leaf_lab.compare.window import ELECTROMETER_STALE_S, EVENT_LOOKAHEAD_S, electrical_end
 
     data = pair()
-    free = window_end(data, CFG)
-    t_block = T_MEAS[-1] - 1.0
-    ns = round(t_block * 1e9)
-    hdr = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
-    block = NS(header=hdr, quantity="current", sample_period_s=0.002, values=[0.0] * 5)
-    ingest.add_sample_block(data, block, "voltage")  # another quantity still dates the events
-    assert window_end(data, CFG) == pytest.approx(t_block - EVENT_LOOKAHEAD_S - CFG.settle_s)
-    stale = pair()
-    ns = round((T_MEAS[-1] - ELECTROMETER_STALE_S - 1.0) * 1e9)
-    block.header = NS(stamp=NS(sec=ns // 10**9, nanosec=ns % 10**9))
-    ingest.add_sample_block(stale, block, "voltage")
-    assert window_end(stale, CFG) == free
+    t = window_end(data, CFG)
+    assert t == pytest.approx(T_MEAS[-1] - CFG.settle_s)
+    assert electrical_end(data, t) == t  # no electrometer: one window
+    ingest.add_sample_block(data, _block(1.0, 250, 3))  # the first: sets the count only
+    assert np.isnan(electrical_end(data, t))  # nothing vouched yet
+    ingest.add_sample_block(data, _block(1.5, 250, 5))  # its events 3, 4 not here yet
+    assert np.isnan(electrical_end(data, t))
+    ingest.add_electrical_event(data, _event(1.7, 3))
+    assert np.isnan(electrical_end(data, t))
+    ingest.add_electrical_event(data, _event(1.8, 4, kind=1))
+    last = 1.5 + 0.002 * 249
+    assert electrical_end(data, t) == pytest.approx(last - EVENT_LOOKAHEAD_S)
+    assert window_end(data, CFG) == t  # still not held back
+    # a block with no new events vouches at once; a later one again waits for its events
+    ingest.add_sample_block(data, _block(2.0, 250, 5, quantity="voltage"))
+    assert electrical_end(data, t) == pytest.approx(2.498 - EVENT_LOOKAHEAD_S)
+    ingest.add_sample_block(data, _block(2.5, 250, 6))
+    assert electrical_end(data, t) == pytest.approx(2.498 - EVENT_LOOKAHEAD_S)
+    assert electrical_end(data, 2.0) == 2.0  # never beyond the window end
+    # stale: the events complete more than ELECTROMETER_STALE_S before the window end
+    assert np.isnan(electrical_end(data, 2.498 - EVENT_LOOKAHEAD_S + ELECTROMETER_STALE_S + 0.1))
+    # blocks of bags from before the count: their events came after them (their first sample)
+    old = pair()
+    ingest.add_sample_block(old, _block(3.0, 250, None))
+    assert electrical_end(old, t) == pytest.approx(3.0 - EVENT_LOOKAHEAD_S)
+
+
+def test_electrical_terms_cover_their_own_window():
+    """With T_e 1 s before T, the electrical impact rate, the matching against the electrical
+    episodes (with the model's rate and charge per contact) and the energy cover (T_e - w, T_e];
+    angles, deflections, frequencies, the tracked rate and the outcome cover (T - w, T]. NaN
+    T_e: electrical terms NaN, the others unchanged."""
+    data = pair()
+    # model contacts every 0.5 s; the electrical ones 5 ms later, up to 4.7 s only
+    for t in np.arange(0.125, 6.0, 0.5):
+        data.model_events.append(t, 0, np.nan, np.nan, np.nan)
+        data.model_events.append(t + 0.1, 1, np.nan, np.nan, np.nan)
+        data.model_event_messages += 2
+        if t < 4.7:
+            data.electrical_events.append(t + 0.005, 0, -0.5e-9, np.nan, 10e6)
+            data.electrical_events.append(t + 0.105, 1, 0.5e-9, np.nan, 10e6)
+            data.electrical_event_messages += 2
+    t_end, cfg = 5.5, CFG.replace(window_s=2.0)
+    same = compute_window(data, t_end, cfg)
+    split = compute_window(data, t_end, cfg, t_end_electrical=4.5)
+    early = compute_window(data, 4.5, cfg)
+    assert split.electrical_lag_s == pytest.approx(1.0) and same.electrical_lag_s == 0.0
+    assert split.t_end_electrical_s == 4.5
+    for name in (
+        "rms_yc_artificial_m",
+        "rms_phi_natural_rad",
+        "freq_artificial_measured_hz",
+        "impact_rate_tracked_hz",
+        "outcome_measured",
+        "samples_measured",
+    ):
+        assert getattr(split, name) == getattr(same, name), name
+    for name in (
+        "impact_rate_electrical_hz",
+        "impact_rate_model_hz",
+        "event_precision",
+        "event_recall",
+        "episodes_model",
+        "episodes_measured",
+        "charge_per_contact_measured_c",
+        "energy_model_j",
+    ):
+        assert getattr(split, name) == getattr(early, name), name
+    # over (3.5, 5.5] the electrical episodes stop at 4.6 s: recall falls; over (2.5, 4.5] not
+    assert split.event_recall == pytest.approx(1.0) and same.event_recall < 0.9
+    none = compute_window(data, t_end, cfg, t_end_electrical=float("nan"))
+    assert np.isnan(none.electrical_lag_s)
+    assert np.isnan(none.impact_rate_electrical_hz) and np.isnan(none.event_f1)
+    assert np.isnan(none.charge_per_contact_measured_c) and np.isnan(none.energy_model_j)
+    assert none.rms_yc_artificial_m == same.rms_yc_artificial_m
+    assert np.isfinite(none.agreement_score)
+    assert np.isnan(none.score_terms["events"]) and np.isnan(none.score_terms["charge"])
+
+
+def test_the_lookahead_covers_the_detectors_hold():
+    """leaf_electrometer's detector publishes an event when its extent and level have arrived:
+    with the blocks cut anywhere, every event published with block j peaked less than
+    EVENT_LOOKAHEAD_S before the last sample of block j - 1, so a window ending that far before
+    a block whose events have all arrived lacks none (a TENG signal with contacts of 2-120 ms
+    dwell, noise 1 % of the largest spike; the longest hold seen: 86 ms, the bound 154 ms)."""
+    from leaf_common.teng import TengCircuit, TengParams
+    from leaf_electrometer.detection import EventDetector
+    from leaf_lab.compare.window import EVENT_LOOKAHEAD_S
+
+    rng = np.random.default_rng(1)
+    fine, dt = 20e-6, 0.002
+    t = np.arange(int(20.0 / fine)) * fine
+    gap, tc = np.full(t.size, 1e-3), 0.5
+    while tc < 19.0:
+        dwell, ramp = rng.uniform(0.002, 0.12), 0.005
+        closing, touching = (t >= tc - ramp) & (t < tc), (t >= tc) & (t < tc + dwell)
+        opening = (t >= tc + dwell) & (t < tc + dwell + ramp)
+        gap[closing] = 1e-3 * (tc - t[closing]) / ramp
+        gap[touching] = 0.0
+        gap[opening] = 1e-3 * (t[opening] - tc - dwell) / ramp
+        tc += dwell + ramp + rng.uniform(0.02, 0.4)
+    _, _, v = TengCircuit(TengParams(), fine).step(gap)
+    k = int(round(dt / fine))
+    volts = v[: v.size // k * k].reshape(-1, k).mean(axis=1)
+    volts = volts + rng.normal(0, 0.01 * np.abs(volts).max(), volts.size)
+    for block in (10, 250):
+        det, lasts, held, n = EventDetector("voltage", dt), [], [], 0
+        for j0 in range(0, volts.size, block):
+            values = volts[j0 : j0 + block]
+            events = det.process(values, j0 * dt)
+            lasts.append((j0 + len(values) - 1) * dt)
+            n += len(events)
+            held += [lasts[-2] - e.time_s for e in events if len(lasts) > 1]
+        assert n > 50, n  # the contacts were detected
+        assert max(held) < EVENT_LOOKAHEAD_S, (block, max(held))

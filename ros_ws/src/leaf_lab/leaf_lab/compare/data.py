@@ -33,10 +33,23 @@ class CompareData:
     model_charge: Series = field(default_factory=lambda: Series(("q",)))
     # electrometer samples of `electrical_quantity`, with their sample period
     voltage: Series = field(default_factory=lambda: Series(("v", "dt")))
-    # stamp of the first sample of the newest electrometer SampleBlock (any quantity): the
-    # electrometer node publishes a block's events right after the block, so every event
-    # before this stamp (less the detector's look-ahead) has been published
-    electrometer_block_s: float = float("-inf")
+    # How far the electrometer's events are complete (before compare/window.py's
+    # EVENT_LOOKAHEAD_S): the last sample of the newest SampleBlock (any quantity) whose events
+    # have all arrived. A block counts the events its publisher sent before it
+    # (SampleBlock.events_published; the ones its samples complete go first): it vouches only
+    # once the events up to that count are here (ingest.add_sample_block); a block without the
+    # count (older bags: events published after their block) vouches for its first sample.
+    electrometer_complete_s: float = float("-inf")
+    electrometer_blocks: int = 0  # SampleBlocks taken (any quantity): an electrometer publishes
+    electrical_next_index: int = 0  # 1 + the highest ContactEvent.index taken from it
+    # events_published of the first block taken: the events sent before it (before this node
+    # subscribed, or in flight) are not waited for
+    electrical_first_count: int | None = None
+    electrical_pending_blocks: list = field(default_factory=list)  # (count, vouched stamp)
+    # the newest electrical window end a published window used (live) and the events that
+    # arrived stamped at or before it: a window published without them (never silent)
+    electrical_used_end_s: float = float("-inf")
+    late_electrical_events: int = 0
     model_event_messages: int = 0  # 0: derive the model's contacts from its gap instead
     electrical_event_messages: int = 0
     # stamp at which the model's current run began (its latest reset: t_model_s restarted);

@@ -124,10 +124,29 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
 
 
 def add_electrical_event(data: CompareData, msg) -> None:
-    """leaf_interfaces/ContactEvent from the electrometer."""
+    """leaf_interfaces/ContactEvent from the electrometer. Its index (the publisher's running
+    number) releases the blocks that waited for it (add_sample_block); an event stamped at or
+    before an electrical window end already published is counted as late."""
     data.electrical_event_messages += 1
+    t = stamp_s(msg.header)
+    if t <= data.electrical_used_end_s:
+        data.late_electrical_events += 1
     if msg.kind in (IMPACT, SEPARATION):
-        data.electrical_events.append(stamp_s(msg.header), *_event_row(msg))
+        data.electrical_events.append(t, *_event_row(msg))
+    index = getattr(msg, "index", None)
+    if index is not None and int(index) + 1 > data.electrical_next_index:
+        data.electrical_next_index = int(index) + 1
+        _release_blocks(data)
+
+
+def _release_blocks(data: CompareData) -> None:
+    """Blocks whose events have all arrived vouch for their samples (in order: one publisher's
+    counts only grow)."""
+    pending = data.electrical_pending_blocks
+    have = max(data.electrical_next_index, data.electrical_first_count or 0)
+    while pending and pending[0][0] <= have:
+        _, vouched = pending.pop(0)
+        data.electrometer_complete_s = max(data.electrometer_complete_s, vouched)
 
 
 def add_model_electrical(data: CompareData, msg) -> None:
@@ -153,10 +172,31 @@ def add_model_electrical(data: CompareData, msg) -> None:
 
 
 def add_sample_block(data: CompareData, msg, quantity: str = "voltage") -> None:
-    """leaf_interfaces/SampleBlock of the given quantity (others are ignored; every block
-    dates how far the electrometer's events are complete, CompareData.electrometer_block_s)."""
+    """leaf_interfaces/SampleBlock of the given quantity (others are ignored). Every block
+    (any quantity) dates how far the electrometer's events are complete
+    (CompareData.electrometer_complete_s): its last sample, once the events_published events
+    sent before it have arrived (one publisher, one reliable topic, in order: the event with
+    index count - 1 here means every earlier one arrived or was lost, which the intake counts).
+    The first block taken only sets where the count starts (the events sent before it may have
+    gone out before this node subscribed: they never come). A block without the count (bags
+    from before it existed, whose electrometer published a block's events after it) vouches
+    for its first sample."""
     if len(msg.values):
-        data.electrometer_block_s = max(data.electrometer_block_s, stamp_s(msg.header))
+        t0 = stamp_s(msg.header)
+        data.electrometer_blocks += 1
+        count = getattr(msg, "events_published", None)
+        if count is None:
+            data.electrometer_complete_s = max(data.electrometer_complete_s, t0)
+        else:
+            count = int(count)
+            if data.electrical_first_count is None:
+                # it vouches for nothing itself: events sent just before it may still be in
+                # flight, and which of them will ever come is unknown
+                data.electrical_first_count = count
+            else:
+                last = t0 + msg.sample_period_s * (len(msg.values) - 1)
+                data.electrical_pending_blocks.append((count, last))
+                _release_blocks(data)
     if msg.quantity != quantity or not len(msg.values):
         return
     v = np.asarray(msg.values, float)

@@ -41,6 +41,9 @@ class Intake:
         # oldest and newest header stamp taken [ns]: analyze counts the bag's messages before,
         # within and after this span (a subscription that matched late misses the first ones)
         self.span: dict[str, list[int]] = {}
+        # electrometer events that arrived after a published window had covered their time
+        # (set by the node from CompareData.late_electrical_events)
+        self.late_electrical_events = 0
 
     def observe(self, topic: str, info: dict | None, stamp_ns: int | None = None) -> int:
         """One message taken; returns the sequence gap it reveals (0 if none)."""
@@ -74,7 +77,12 @@ class Intake:
         return out
 
     def to_json(self, final: bool) -> str:
-        return json.dumps({"final": final, "inputs": self.as_dict()}, sort_keys=True)
+        doc = {
+            "final": final,
+            "inputs": self.as_dict(),
+            "late_electrical_events": self.late_electrical_events,
+        }
+        return json.dumps(doc, sort_keys=True)
 
 
 def compare_with_bag(
@@ -101,6 +109,12 @@ def compare_with_bag(
         notes.append(
             "the bag's last /compare/intake is from before the live node's stop (the recorder "
             "stopped first): messages stamped after its newest count are not compared"
+        )
+    late = live.get("late_electrical_events", 0)
+    if late:
+        notes.append(
+            f"/electrometer/events: {late} event(s) reached the live node after a window it "
+            "published had covered their time: those live windows lack them, the bag has them"
         )
     for topic, got in sorted(live.get("inputs", {}).items()):
         rec = recorder_loss.get(topic, {})

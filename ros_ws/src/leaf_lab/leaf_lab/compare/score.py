@@ -13,6 +13,13 @@ which is 1 for e = 0, 0.5 at the term's scale s and tends to 0 for large errors:
   outcome     1 if the measured outcome class equals the model's, else 0
 
 score = sum(w_k * term_k) / sum(w_k) over the terms that have data (NaN if none), weights WEIGHTS.
+
+Which window each term covers (compare/window.py compute_window): angle, deflection, frequency
+and outcome the window ending at T (header.stamp); impacts, events and charge the window of the
+measured side they compare with: with the electrical match source the one ending at T_e =
+T - electrical_lag_s (where the electrometer's events are complete; NaN while it is stale, and
+the terms are then left out), with the tracked source the one ending at T. The score thereby
+combines terms of two windows up to electrical_lag_s apart: each is complete, none is waited for.
 """
 
 from __future__ import annotations

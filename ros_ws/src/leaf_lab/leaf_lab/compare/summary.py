@@ -25,6 +25,7 @@ from leaf_lab.compare.window import (
     WindowMetrics,
     compute_window,
     context,
+    electrical_end,
 )
 
 HEADLINE = (
@@ -75,7 +76,8 @@ RATE_BIN_S = 2.0  # bins of the impact-rate figure [s]
 def whole_run(
     data: CompareData, cfg: CompareConfig, ctx: Context | None = None
 ) -> WindowMetrics | None:
-    """The comparison over everything recorded (one window from the first to the last sample)."""
+    """The comparison over everything recorded (one window from the first to the last sample;
+    its electrical terms up to where the electrometer's events are complete)."""
     s0, s1 = data.measured.span()
     m0, m1 = data.model.span()
     if not all(math.isfinite(x) for x in (s0, s1, m0, m1)):
@@ -84,7 +86,15 @@ def whole_run(
     t_start = max(s0, m0 - cfg.time_offset_s)
     if t_end <= t_start:
         return None
-    return compute_window(data, t_end, cfg, window_s=t_end - t_start, ctx=ctx)
+    # the electrical terms end where the electrometer's events are complete, as live
+    return compute_window(
+        data,
+        t_end,
+        cfg,
+        window_s=t_end - t_start,
+        ctx=ctx,
+        t_end_electrical=electrical_end(data, t_end),
+    )
 
 
 def _jsonable(x):

@@ -59,9 +59,13 @@ class WindowMetrics:
     power_measured_w: float = NAN
     load_ohm: float = NAN
     lag_s: float = NAN  # live only: newest measurement stamp - window end when computed
+    # T - T_e: the electrical terms' window ends this much earlier (0: the same window; NaN:
+    # no electrical window, the electrometer stale or not yet vouching)
+    electrical_lag_s: float = NAN
     agreement_score: float = NAN
     # extras (not in the message)
     t_end_s: float = NAN  # end of the window, measurement time
+    t_end_electrical_s: float = NAN  # T_e, end of the electrical terms' window
     event_onset_offset_s: float = NAN  # measured source's median onset delay (matching)
     event_release_offset_s: float = NAN
     lag_correlation: float = NAN
@@ -75,6 +79,7 @@ class WindowMetrics:
 
 EXTRA_FIELDS = (
     "t_end_s",
+    "t_end_electrical_s",
     "lag_correlation",
     "match_source",
     "outcome_source",
@@ -113,32 +118,64 @@ def _covered(t: np.ndarray, t0: float, t1: float) -> float:
     return float(min(t1, t[-1]) - max(t0, t[0]))
 
 
-# The electrometer's events lag its samples: the detector holds a spike until its baseline
-# segments (3 x its window, <= 75 ms) have arrived; events before the newest block's start less
-# this are complete (compare/data.py electrometer_block_s)
-EVENT_LOOKAHEAD_S = 0.1
-# an electrometer whose newest block is this far behind the other streams has stopped (a lost
-# link): the windows no longer wait for it
+def _detector_hold_s() -> float:
+    """Longest time leaf_electrometer's detector can hold an event back after its peak before
+    it publishes it (its extent mode, the default for voltage and current: the extent and the
+    contact-side level, the bounces, and the wait for a neighbouring event still running; the
+    fixed-window modes hold 3 windows, <= 75 ms). From the detector's own constants, so that it
+    follows them."""
+    from leaf_electrometer import detection as d
+
+    win = d.EXTENT_CONTACT_S + max(d.EXTENT_LEVEL_S, d.EXTENT_MAX_S + d.EXTENT_SMOOTH_S)
+    return max(2 * win + d.BOUNCE_S, 3 * max(d.DEFAULT_WINDOW_S.values()))
+
+
+# The electrometer's events lag its samples: every event peaking more than this before the last
+# sample of a block whose events have all arrived has arrived (the detector's hold plus 10 ms
+# for its sample grid and the end of a spike; compare/data.py electrometer_complete_s)
+EVENT_LOOKAHEAD_S = round(_detector_hold_s() + 0.01, 3)
+# an electrometer whose events are complete only this far behind the window end has stopped (a
+# lost link): the electrical terms are NaN (stale) until it is back, and /diagnostics says so
 ELECTROMETER_STALE_S = 5.0
 
 
 def window_end(data: CompareData, cfg: CompareConfig) -> float:
-    """Newest window end the data allow: the older of the two streams' newest stamps (in
-    measurement time), and, while an electrometer publishes, no later than its events are
-    complete, minus settle_s. NaN before both streams have data. Live, a window computed
-    before an input had arrived would differ from analyze's recomputation of it."""
+    """Newest window end T the data allow: the older of the two streams' newest stamps (in
+    measurement time), minus settle_s. NaN before both streams have data. The electrometer does
+    not hold it back: the terms that need its events end at electrical_end instead."""
     m0, m1 = data.model.span()
     s0, s1 = data.measured.span()
     if not (math.isfinite(m1) and math.isfinite(s1)):
         return NAN
-    end = min(m1 - cfg.time_offset_s, s1)
-    e1 = data.electrometer_block_s - EVENT_LOOKAHEAD_S
-    if math.isfinite(e1) and e1 > end - ELECTROMETER_STALE_S:
-        end = min(end, e1)
-    end -= cfg.settle_s
+    end = min(m1 - cfg.time_offset_s, s1) - cfg.settle_s
     # a window that ends before both streams have begun holds nothing of one of them (seen
     # when one subscription's queue was taken before the other's on a loaded machine)
     return end if end > max(m0 - cfg.time_offset_s, s0) else NAN
+
+
+def electrical_end(data: CompareData, t_end: float) -> float:
+    """T_e: the newest end <= t_end for which the electrometer's events are complete (its newest
+    vouched sample less EVENT_LOOKAHEAD_S). t_end itself while no electrometer publishes (its
+    terms are NaN then); NaN while it cannot vouch for anything (events but no block yet) or is
+    stale (ELECTROMETER_STALE_S behind t_end): never a window its events did not complete."""
+    if not math.isfinite(t_end):
+        return NAN
+    if not (data.electrometer_blocks or data.electrical_event_messages):
+        return t_end
+    e1 = data.electrometer_complete_s - EVENT_LOOKAHEAD_S
+    if e1 >= t_end:
+        return t_end
+    return e1 if t_end - e1 <= ELECTROMETER_STALE_S else NAN
+
+
+def electrometer_state(data: CompareData, t_end: float) -> str:
+    """'none' (no electrometer publishes), 'waiting' (it has not vouched for any events yet),
+    'stale' (ELECTROMETER_STALE_S behind), 'ok': for /diagnostics."""
+    if not (data.electrometer_blocks or data.electrical_event_messages):
+        return "none"
+    if not math.isfinite(data.electrometer_complete_s):
+        return "waiting"
+    return "ok" if math.isfinite(electrical_end(data, t_end)) else "stale"
 
 
 @dataclass
@@ -169,15 +206,55 @@ def cfg_quantity(ctx: Context | None) -> str:
     return ctx.quantity if ctx is not None else "voltage"
 
 
+@dataclass
+class _Span:
+    """A window [a, b] of model time with the stamps of the model and measured rows in it."""
+
+    a: float
+    b: float
+    t_mod: np.ndarray
+    t_mea: np.ndarray
+
+    @property
+    def cov_mod(self) -> float:
+        return _covered(self.t_mod, self.a, self.b)
+
+    @property
+    def cov_mea(self) -> float:
+        return _covered(self.t_mea, self.a, self.b)
+
+    def rate_args(self) -> tuple[float, float, float]:
+        return self.a, self.b, self.cov_mea
+
+    def overlap(self) -> tuple[float, float]:
+        """The part both streams cover (NaN, NaN without rows of one of them)."""
+        if not (len(self.t_mod) and len(self.t_mea)):
+            return NAN, NAN
+        return (
+            max(self.a, self.t_mod[0], self.t_mea[0]),
+            min(self.b, self.t_mod[-1], self.t_mea[-1]),
+        )
+
+
+def _shifted(data: CompareData, a: float, b: float, offset: float) -> np.ndarray:
+    """Stamps of the measured rows in the model-time window [a, b], shifted into model time."""
+    return data.measured.between(a - offset, b - offset)["t"] + offset
+
+
 def compute_window(
     data: CompareData,
     t_end: float,
     cfg: CompareConfig,
     window_s: float | None = None,
     ctx: Context | None = None,
+    t_end_electrical: float | None = None,
 ) -> WindowMetrics:
-    """Metrics of the window (t_end - window_s, t_end] of measurement time. ctx: the shared
-    episodes (built from `data` when not given)."""
+    """Metrics of the window (t_end - window_s, t_end] of measurement time. The terms that need
+    the electrometer (its impact rate, the matching against its episodes with the charge per
+    contact of both sides and the model's impact rate they are compared with, energy and power
+    of both sides) cover (T_e - window_s, T_e] instead, T_e = t_end_electrical (None: t_end;
+    NaN: those terms NaN; window.electrical_end gives it). ctx: the shared episodes (built from
+    `data` when not given)."""
     w = cfg.window_s if window_s is None else window_s
     dt = 1.0 / cfg.resample_hz
     out = WindowMetrics(window_s=w, t_end_s=t_end, event_match_tolerance_s=cfg.event_tolerance_s)
@@ -249,19 +326,31 @@ def compute_window(
     model_eps = ep.model_episodes(data, cfg, teng) if ctx is None else ctx.model
     tracked_eps = ep.tracked_episodes(data, cfg) if ctx is None else ctx.tracked
     elec_eps = ep.electrical_episodes(data, cfg) if ctx is None else ctx.electrical
-    cov_mod, cov_mea = _covered(mod["t"], a, b), _covered(mea["t"], a, b)
-    out.impact_rate_model_hz = _rate(model_eps.onsets, a, b, cov_mod)
-    out.impact_rate_tracked_hz = _rate(tracked_eps.onsets + offset, a, b, cov_mea)
-    if data.electrical_event_messages:
-        out.impact_rate_electrical_hz = _rate(elec_eps.onsets + offset, a, b, cov_mea)
+    mech = _Span(a, b, mod["t"], mea["t"])
+    # the electrical terms' window: (T_e - w, T_e], the same offset (the newest estimate)
+    te = t_end if t_end_electrical is None else t_end_electrical
+    out.t_end_electrical_s = te
+    out.electrical_lag_s = t_end - te
+    elec = None
+    if te == t_end:
+        elec = mech
+    elif math.isfinite(te):
+        ae, be = te - w + offset, te + offset
+        elec = _Span(ae, be, data.model.between(ae, be)["t"], _shifted(data, ae, be, offset))
+    out.impact_rate_tracked_hz = _rate(tracked_eps.onsets + offset, a, b, mech.cov_mea)
+    if data.electrical_event_messages and elec is not None:
+        out.impact_rate_electrical_hz = _rate(elec_eps.onsets + offset, *elec.rate_args())
     src = cfg.match_source
     if src == "auto":
         src = "electrical" if data.electrical_event_messages else "tracked"
     out.match_source = src
     measured_eps = elec_eps if src == "electrical" else tracked_eps
     out.load_ohm = cfg.load_ohm
-    if len(mod["t"]) and len(mea["t"]):
-        lo, hi = max(a, mod["t"][0], mea["t"][0]), min(b, mod["t"][-1], mea["t"][-1])
+    # the matching and the model's rate go with the measured side they are compared with
+    match = elec if src == "electrical" else mech
+    if match is not None:
+        out.impact_rate_model_hz = _rate(model_eps.onsets, match.a, match.b, match.cov_mod)
+        lo, hi = match.overlap()
         if hi > lo:
             c = ep.compare_contacts(model_eps, measured_eps, offset, lo, hi, cfg)
             out.event_precision, out.event_recall = c.precision, c.recall
@@ -278,6 +367,9 @@ def compute_window(
             out.charge_per_contact_model_c = c.charge_model_c
             if src == "electrical":
                 out.charge_per_contact_measured_c = c.charge_measured_c
+    if elec is not None:
+        lo, hi = elec.overlap()
+        if hi > lo:
             out.energy_model_j = ep.energy_model(teng, lo, hi)
             out.power_model_w = out.energy_model_j / (hi - lo)
             out.energy_measured_j = ep.energy_measured(
