@@ -234,6 +234,12 @@ def test_summary_files_and_published_metrics(equal):
     assert len(scored) >= 10
     assert all(m.samples_model > 0 and m.samples_measured > 0 for m in scored)
     assert equal["summary"]["windows"]["count"] == len(metrics)
+    # the electrical terms end where the electrometer's events are complete, at or before the
+    # window end (issue 15: the windows no longer wait for them); NaN only while it had not
+    # vouched for any (the start) or was stale
+    lags = [m.electrical_lag_s for m in metrics if math.isfinite(m.electrical_lag_s)]
+    assert len(lags) >= len(metrics) // 2 and min(lags) >= 0.0, lags
+    assert equal["summary"]["live"]["late_electrical_events"] == 0, equal["summary"]["live"]
 
 
 def test_equal_parameters_agree(equal):

@@ -21,12 +21,12 @@ def _stamp(msg, t):
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
 
 
-def _messages(f_meas: float):
-    """Time-ordered (topic, msg) of 5 s: model at 250 Hz, tracking at 200 fps, impacts."""
+def _messages(f_meas: float, duration_s: float = 5.0):
+    """Time-ordered (topic, msg) of duration_s: model at 250 Hz, tracking at 200 fps, impacts."""
     from leaf_interfaces.msg import ContactEvent, HybridState, TrackedLeaves
 
     out = []
-    for t in np.arange(0, 5, 1 / 250):
+    for t in np.arange(0, duration_s, 1 / 250):
         m = HybridState()
         _stamp(m, T0 + t)
         m.artificial.y_c_m = -0.02 + 0.01 * math.cos(2 * math.pi * 4.0 * t)
@@ -36,12 +36,12 @@ def _messages(f_meas: float):
         m.gap_m = max(0.0, 3e-3 * math.sin(2 * math.pi * 4.0 * t))
         m.artificial.phi_rad = -0.3
         out.append((t, "/model/state", m))
-    for k, t in enumerate(np.arange(0.125, 5, 0.25)):  # gap reaches 0 at t = 1/8 + k/4
+    for k, t in enumerate(np.arange(0.125, duration_s, 0.25)):  # gap 0 at t = 1/8 + k/4
         e = ContactEvent(kind=ContactEvent.IMPACT, source=ContactEvent.SOURCE_MODEL, index=k)
         _stamp(e, T0 + t)
         out.append((t, "/model/contacts", e))
     rng = np.random.default_rng(5)
-    for k, t in enumerate(np.arange(0, 5, 1 / 200)):
+    for k, t in enumerate(np.arange(0, duration_s, 1 / 200)):
         m = TrackedLeaves(frame_index=k, separation_valid=True)
         _stamp(m, T0 + t)
         for pose, f, amp, y0, lever in (
@@ -67,6 +67,8 @@ TYPES = {
     "/tracking/leaves": "leaf_interfaces/msg/TrackedLeaves",
     "/compare/metrics": "leaf_interfaces/msg/ComparisonMetrics",
     "/compare/intake": "std_msgs/msg/String",
+    "/electrometer/samples": "leaf_interfaces/msg/SampleBlock",
+    "/electrometer/events": "leaf_interfaces/msg/ContactEvent",
 }
 
 
@@ -324,3 +326,150 @@ def test_compare_node_under_use_sim_time(rclpy_node, start_process):
             break
     assert got, proc.output()
     assert got[0].samples_model > 0 and got[0].samples_measured > 0
+
+
+def _electrometer(stop_s: float, block_s: float = 0.5, hold_s: float = 0.09):
+    """An electrometer's (block, its events) of [0, stop_s): 500 Hz voltage blocks of block_s
+    and, per model impact, an impact 3 ms and a separation 60 ms later, each sent with the
+    block after whose samples the detector would have published it (peak < last - hold_s)."""
+    from leaf_interfaces.msg import ContactEvent, SampleBlock
+
+    rng = np.random.default_rng(2)
+    times = [(t + 0.003, 0) for t in np.arange(0.125, 30, 0.25)]
+    times = sorted(times + [(t + 0.06, 1) for t, _ in times])
+    out, sent, n = [], 0, int(round(block_s * 500))
+    for t0 in np.arange(0.0, stop_s - 1e-9, block_s):
+        last = t0 + (n - 1) * 0.002
+        events = []
+        while times[sent][0] < last - hold_s:
+            t, kind = times[sent]
+            e = ContactEvent(kind=kind, source=ContactEvent.SOURCE_ELECTRICAL, index=sent)
+            e.charge_c, e.energy_j, e.load_ohm = (-0.5e-9 if kind == 0 else 0.5e-9), 0.0, 1e7
+            _stamp(e, T0 + t)
+            events.append(e)
+            sent += 1
+        b = SampleBlock(quantity="voltage", unit="V", sample_period_s=0.002)
+        b.first_index, b.events_published = int(round(t0 * 500)), sent
+        b.values = (0.01 * rng.standard_normal(n)).tolist()
+        _stamp(b, T0 + t0)
+        out.append((last, b, events))
+    return out
+
+
+def test_electrical_terms_end_where_the_electrometers_events_are_complete(
+    rclpy_node, start_process, tmp_path
+):
+    """The windows follow the mechanical streams (never held back by the electrometer); the
+    electrical terms end at T_e (electrical_lag_s): a block taken before its events (sent here
+    ticks apart, the order reversed) waits for them, so no live window lacks one; analyze
+    recomputes every window, T_e included, exactly from the bag; an electrometer that stopped
+    (5 s behind) gives NaN electrical terms and says so on /diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.qos import QoSProfile
+
+    from leaf_interfaces.msg import (
+        ComparisonMetrics,
+        ContactEvent,
+        HybridState,
+        SampleBlock,
+        TrackedLeaves,
+    )
+    from leaf_lab.analyze import main as analyze_main
+    from leaf_lab.compare import ingest
+
+    out_dir = tmp_path / "summary"
+    proc = start_process(
+        [EXE, "--ros-args", "-p", "window_s:=1.0", "-p", "rate_hz:=10.0"]
+        + ["-p", "contact_gap_m:=0.0002", "-p", f"output_dir:={out_dir}"]
+    )
+    qos = QoSProfile(depth=6000)
+    pubs = {
+        "/model/state": rclpy_node.create_publisher(HybridState, "/model/state", qos),
+        "/model/contacts": rclpy_node.create_publisher(ContactEvent, "/model/contacts", qos),
+        "/tracking/leaves": rclpy_node.create_publisher(TrackedLeaves, "/tracking/leaves", qos),
+        "/electrometer/samples": rclpy_node.create_publisher(
+            SampleBlock, "/electrometer/samples", qos
+        ),
+        "/electrometer/events": rclpy_node.create_publisher(
+            ContactEvent, "/electrometer/events", qos
+        ),
+    }
+    got: list = []
+    rclpy_node.create_subscription(ComparisonMetrics, "/compare/metrics", got.append, 100)
+    diag: list = []
+    rclpy_node.create_subscription(
+        DiagnosticArray,
+        "/diagnostics",
+        lambda m: diag.extend(s for s in m.status if "compare_node" in s.name),
+        100,
+    )
+    assert rclpy_node.spin_until(
+        lambda: (
+            all(p.get_subscription_count() for p in pubs.values())
+            and rclpy_node.count_publishers("/compare/metrics") > 0
+        ),
+        30.0,
+    ), proc.output()
+    duration, stop = 9.0, 3.0
+    mech = _messages(4.0, duration)
+    blocks = _electrometer(stop)
+    # in stamp order, each block 0.3 s after its last sample (the chain's latency) and its
+    # events 1 s of stamps after it (the race, stretched over ticks whose windows advance)
+    sched = [(ingest.stamp_s(m.header) - T0, topic, m) for topic, m in mech]
+    for last, b, evs in blocks:
+        sched.append((last + 0.3, "/electrometer/samples", b))
+        sched += [(last + 1.3, "/electrometer/events", e) for e in evs]
+    sched.sort(key=lambda x: x[0])
+    bag_msgs = []
+    for n, (_, topic, m) in enumerate(sched):
+        pubs[topic].publish(m)
+        bag_msgs.append((topic, m))
+        if n % 100 == 99:  # paced so that no reliable queue overflows
+            rclpy_node.spin_until(lambda: False, 0.05)
+    newest = T0 + duration - 1 / 200 - 0.2  # newest tracking stamp minus settle_s
+    assert rclpy_node.spin_until(
+        lambda: got and ingest.stamp_s(got[-1].header) >= newest - 1e-6, 30.0
+    ), proc.output()
+    rclpy_node.spin_until(lambda: False, 0.5)  # the last tick's /diagnostics
+    assert proc.stop(timeout=90.0) == 0
+    assert "summary written" in proc.output(), proc.output()
+
+    lags = [m.electrical_lag_s for m in got]
+    with_e = [m for m in got if math.isfinite(m.electrical_lag_s)]
+    assert with_e and all(m.electrical_lag_s >= 0 for m in with_e), lags
+    assert any(m.electrical_lag_s > 0 for m in with_e), lags  # the terms' own, earlier window
+    assert any(math.isfinite(m.event_f1) and m.impact_rate_electrical_hz > 0 for m in with_e)
+    # the electrometer stopped at 3 s: its events complete to 3 - 0.154 s; more than 5 s
+    # before the window end it is stale: its terms NaN, the others still computed
+    final = got[-1]
+    assert ingest.stamp_s(final.header) > T0 + stop + 5.0
+    assert math.isnan(final.electrical_lag_s) and math.isnan(final.impact_rate_electrical_hz)
+    assert math.isnan(final.event_f1) and math.isnan(final.energy_measured_j)
+    assert final.rms_yc_artificial_m < 2e-4 and math.isfinite(final.agreement_score)
+    last_diag = diag[-1]
+    vals = {kv.key: kv.value for kv in last_diag.values}
+    assert vals["electrometer"] == "stale" and "electrometer stale" in last_diag.message, vals
+    assert last_diag.level == DiagnosticStatus.WARN
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert summary["live"]["late_electrical_events"] == 0, summary["live"]
+    assert summary["live"]["electrical_lag_s"]["p50"] >= 0
+
+    bag = tmp_path / "el_bag"
+    write_bag(bag, bag_msgs + [("/compare/metrics", m) for m in got])
+    dest = tmp_path / "el_offline"
+    assert analyze_main([str(bag), "--out", str(dest), "--contact-gap-m", "0.0002"]) == 0
+    doc = json.loads((dest / "summary.json").read_text())
+    lv = doc["live_vs_offline"]
+    assert lv["equal"], lv
+    # only before the electrometer's first messages had reached the live node: they were in
+    # the bag, not live (the electrical rate and energy offline, NaN live)
+    assert set(lv["inputs_differ"]) <= {
+        "impact_rate_electrical_hz",
+        "energy_measured_j",
+        "power_measured_w",
+    }, lv
+    assert lv["compared"] >= len(got) // 2, lv
+    offline = {w["t_end_s"]: w for w in doc["window_metrics"]}
+    for m in with_e:  # the electrical window recomputed at the live T_e
+        w = offline[ingest.stamp_s(m.header)]
+        assert w["electrical_lag_s"] == m.electrical_lag_s

@@ -55,5 +55,10 @@ float64 lag_s                          # how far the comparison runs behind the 
 # electrical_lag_s = T - T_e: the electrical terms' window ends this much earlier [s];
 # 0 = the same window, NaN = no electrical window (electrometer stale, or not yet complete)
 float64 electrical_lag_s
+# the measured episodes the matching used: electrical | tracked (match_source auto: electrical
+# once the electrometer has sent an event)
+string match_source
+# where the model's episodes came from: events (its /model/contacts) | gap (none had arrived)
+string model_episode_source
 
 float64 agreement_score                # 0 (no agreement) .. 1 (perfect); definition in the README

@@ -229,7 +229,20 @@ def analyze(
             # exact, T and T_e being stamps within a factor 2 of each other; older bags
             # (no field) waited for the electrometer with the whole window: T_e = T
             t_elec = t_end - getattr(live, "electrical_lag_s", 0.0)
-            w = compute_window(data, t_end, cfg, ctx=ctx, t_end_electrical=t_elec)
+            # and the match source "auto" had chosen then, and where the model's episodes came
+            # from (its events, or its gap before the first event had arrived; older bags:
+            # decided here)
+            src = getattr(live, "match_source", "") or None
+            model_src = getattr(live, "model_episode_source", "") or None
+            w = compute_window(
+                data,
+                t_end,
+                cfg,
+                ctx=ctx,
+                t_end_electrical=t_elec,
+                match_source=src,
+                model_episode_source=model_src,
+            )
             windows.append(w)
             if (w.samples_model, w.samples_measured) != (
                 live.samples_model,

@@ -278,7 +278,7 @@ class CompareNode(Node):
             t_end_electrical=t_elec,
         )
         m.lag_s = self.data.measured.span()[1] - t_end
-        if math.isfinite(t_elec):
+        if math.isfinite(t_elec) and math.isfinite(self.data.electrometer_complete_s):
             # an electrical event arriving stamped before this is late: counted, said
             self.data.electrical_used_end_s = max(self.data.electrical_used_end_s, t_elec)
             self.electrical_lag_s.append(m.electrical_lag_s)

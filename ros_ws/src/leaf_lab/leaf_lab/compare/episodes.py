@@ -369,13 +369,24 @@ def charge_reading(cfg: CompareConfig, quantity: str) -> tuple[float, str]:
     return w, estimator
 
 
+def model_source(data: CompareData) -> str:
+    """'events' once the model has sent a contact event, else 'gap' (episodes from its gap)."""
+    return "events" if data.model_event_messages else "gap"
+
+
 def model_episodes(
-    data: CompareData, cfg: CompareConfig, teng: TengPrediction | None, quantity: str = "voltage"
+    data: CompareData,
+    cfg: CompareConfig,
+    teng: TengPrediction | None,
+    quantity: str = "voltage",
+    source: str | None = None,
 ) -> SourceEpisodes:
-    """From the model's contact events, or (when it publishes none) from its gap. Charge per
-    onset: the TENG prediction read by charge_estimator (with "step", the event's own charge_c
-    where the model sends one: leaf_sim.electrical computes that step)."""
-    if data.model_event_messages:
+    """From the model's contact events, or (when it publishes none) from its gap; source
+    ("events" | "gap") instead of that choice (analyze: the live window's, made from what had
+    arrived then). Charge per onset: the TENG prediction read by charge_estimator (with
+    "step", the event's own charge_c where the model sends one: leaf_sim.electrical computes
+    that step)."""
+    if (source or model_source(data)) == "events":
         src = _from_events(data.model_events.all(), cfg.merge_gap_s, data.model_events.derived)
     else:
         mod = data.model.all()

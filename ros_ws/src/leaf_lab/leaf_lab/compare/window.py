@@ -62,6 +62,8 @@ class WindowMetrics:
     # T - T_e: the electrical terms' window ends this much earlier (0: the same window; NaN:
     # no electrical window, the electrometer stale or not yet vouching)
     electrical_lag_s: float = NAN
+    match_source: str = ""  # the measured episodes matched: electrical | tracked
+    model_episode_source: str = ""  # the model's episodes from its events | its gap
     agreement_score: float = NAN
     # extras (not in the message)
     t_end_s: float = NAN  # end of the window, measurement time
@@ -69,7 +71,6 @@ class WindowMetrics:
     event_onset_offset_s: float = NAN  # measured source's median onset delay (matching)
     event_release_offset_s: float = NAN
     lag_correlation: float = NAN
-    match_source: str = ""
     outcome_source: str = ""
     score_terms: dict[str, float] = field(default_factory=dict)
 
@@ -81,7 +82,6 @@ EXTRA_FIELDS = (
     "t_end_s",
     "t_end_electrical_s",
     "lag_correlation",
-    "match_source",
     "outcome_source",
     "score_terms",
     "event_onset_offset_s",
@@ -248,13 +248,18 @@ def compute_window(
     window_s: float | None = None,
     ctx: Context | None = None,
     t_end_electrical: float | None = None,
+    match_source: str | None = None,
+    model_episode_source: str | None = None,
 ) -> WindowMetrics:
     """Metrics of the window (t_end - window_s, t_end] of measurement time. The terms that need
     the electrometer (its impact rate, the matching against its episodes with the charge per
     contact of both sides and the model's impact rate they are compared with, energy and power
     of both sides) cover (T_e - window_s, T_e] instead, T_e = t_end_electrical (None: t_end;
-    NaN: those terms NaN; window.electrical_end gives it). ctx: the shared episodes (built from
-    `data` when not given)."""
+    NaN: those terms NaN; window.electrical_end gives it). match_source: electrical or tracked
+    instead of cfg.match_source (analyze: the live window's, which "auto" decided from what had
+    arrived then); model_episode_source likewise ("events" | "gap": the model's episodes from
+    its contact events, or from its gap while none had arrived). ctx: the shared episodes
+    (built from `data` when not given)."""
     w = cfg.window_s if window_s is None else window_s
     dt = 1.0 / cfg.resample_hz
     out = WindowMetrics(window_s=w, t_end_s=t_end, event_match_tolerance_s=cfg.event_tolerance_s)
@@ -323,7 +328,12 @@ def compute_window(
     # Contacts: episodes of each source (leaf_common.contacts), built over the whole run and
     # counted/matched inside the window; the electrical events shifted by the offset.
     teng = ep.teng_prediction(data, cfg) if ctx is None else ctx.teng
-    model_eps = ep.model_episodes(data, cfg, teng) if ctx is None else ctx.model
+    model_src = model_episode_source or ep.model_source(data)
+    if ctx is None or model_src != ep.model_source(data):
+        model_eps = ep.model_episodes(data, cfg, teng, cfg_quantity(ctx), model_src)
+    else:
+        model_eps = ctx.model
+    out.model_episode_source = model_src
     tracked_eps = ep.tracked_episodes(data, cfg) if ctx is None else ctx.tracked
     elec_eps = ep.electrical_episodes(data, cfg) if ctx is None else ctx.electrical
     mech = _Span(a, b, mod["t"], mea["t"])
@@ -340,7 +350,7 @@ def compute_window(
     out.impact_rate_tracked_hz = _rate(tracked_eps.onsets + offset, a, b, mech.cov_mea)
     if data.electrical_event_messages and elec is not None:
         out.impact_rate_electrical_hz = _rate(elec_eps.onsets + offset, *elec.rate_args())
-    src = cfg.match_source
+    src = match_source or cfg.match_source
     if src == "auto":
         src = "electrical" if data.electrical_event_messages else "tracked"
     out.match_source = src
