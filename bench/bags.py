@@ -6,8 +6,13 @@ Every figure comes from counting: the publisher numbers its messages, the record
 metadata reports what it received and what it found missing by sequence number. Printed:
 recorded/published per load, the loss the recorder reported (which must equal
 published - recorded), the recorder's message rate under a flood as a ratio to a bare raw
-subscriber that writes nothing, and MB/s of 640x480 mono8 images at 200 Hz. Last line:
-``BENCH bags ratio=... loss_1k=... loss_4k=... image_mbps=...``.
+subscriber that writes nothing, MB/s of 640x480 mono8 images at 200 Hz, and the recorder's CPU
+per message under the rig's mix (bench/bags_mix.py: ~2200 msg/s on 9 topics) with its
+messages taken by executor callbacks (the old path) and by the intake thread, alternating in
+this process. Last line: ``BENCH bags ratio=... loss_1k=... loss_4k=... image_mbps=...
+intake_us_old=... intake_us_new=... intake_ratio=...``.
+
+    python bench/bags.py --intake-only   # only the CPU per message (~1 minute)
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import bags_mix  # bench/bags_mix.py: the rig's message mix
 import machine  # bench/machine.py: states the CPU and the load before the run
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -214,11 +220,36 @@ def flood_run(env, work: Path, duration: float) -> dict:
     }
 
 
+def intake_keys(env: dict[str, str], rounds: int) -> str:
+    """The rig's mix recorded in this process by both paths, alternating; the BENCH keys."""
+    runs = bags_mix.compare_paths(env, rounds=rounds)
+    old = sorted(r["us_per_msg"] for r in runs["executor"])
+    new = sorted(r["us_per_msg"] for r in runs["thread"])
+    ratios = sorted(
+        a["us_per_msg"] / b["us_per_msg"] for a, b in zip(runs["executor"], runs["thread"])
+    )
+    med = lambda v: v[len(v) // 2]  # noqa: E731
+    lost = sum(r["lost"] for path in runs.values() for r in path)
+    print(
+        f"intake, CPU of the recording process per recorded message (all its threads), "
+        f"{bags_mix.RATE} msg/s offered on {len(bags_mix.TOPICS)} topics: executor callbacks "
+        f"{med(old):.1f} us (runs {', '.join(f'{v:.1f}' for v in old)}), intake thread "
+        f"{med(new):.1f} us (runs {', '.join(f'{v:.1f}' for v in new)}); ratio per pair "
+        f"{', '.join(f'{v:.2f}' for v in ratios)} (median {med(ratios):.2f}); lost {lost}",
+        flush=True,
+    )
+    return (
+        f"intake_us_old={med(old):.1f} intake_us_new={med(new):.1f} intake_ratio={med(ratios):.2f}"
+    )
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--publish", nargs=4)
     p.add_argument("--bare", nargs=2)
     p.add_argument("--seconds", type=float, default=10.0, help="duration of the 1k/4k loads")
+    p.add_argument("--intake-only", action="store_true", help="only the CPU per message")
+    p.add_argument("--rounds", type=int, default=3, help="old/new pairs of the intake bench")
     ns = p.parse_args()
     if ns.publish:
         publish(ns.publish[0], ns.publish[1], float(ns.publish[2]), float(ns.publish[3]))
@@ -228,6 +259,9 @@ def main() -> None:
         return
     machine.announce()
     env = _env(int(os.environ.get("BENCH_DOMAIN", 150 + os.getpid() % 50)))
+    if ns.intake_only:
+        print(f"BENCH bags {intake_keys(env, ns.rounds)}")
+        return
     work = Path(tempfile.mkdtemp(prefix="bench_bags_"))
     try:
         results = {}
@@ -264,9 +298,10 @@ def main() -> None:
         )
         loss_1k = 1 - results["1k"]["recorded"] / results["1k"]["published"]
         loss_4k = 1 - results["4k"]["recorded"] / results["4k"]["published"]
+        intake = intake_keys(env, ns.rounds)
         print(
             f"BENCH bags ratio={ratio:.3f} loss_1k={loss_1k:.4f} loss_4k={loss_4k:.4f} "
-            f"image_mbps={mbps:.1f}"
+            f"image_mbps={mbps:.1f} {intake}"
         )
     finally:
         shutil.rmtree(work, ignore_errors=True)

@@ -80,6 +80,7 @@ NODE_SIDE = [
     "*/node_msgs.py",
     "*/image_msgs.py",
     "*/bag_ros.py",  # msg <-> core
+    "leaf_bag/intake.py",  # the recorder's own wait set over its subscriptions
     "*/live_view.py",  # the Foxglove relay node
     "*/analyze.py",
     "*/drop_cli.py",  # CLIs deserializing bag messages (rclpy.serialization)

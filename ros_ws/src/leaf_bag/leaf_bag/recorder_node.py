@@ -4,7 +4,8 @@ Subscribes with ``raw=True`` (CDR bytes, never deserialized) and message info: l
 middleware's reception time (the node clock under ``use_sim_time``), publish_time the source
 time, publication sequence numbers feed the loss accounting. Topics are discovered every
 ``polling_interval_ms``; the subscription QoS adapts to the publishers as rosbag2's does.
-Services ``~/pause``, ``~/resume``, ``~/split_bagfile`` (std_srvs/Trigger).
+Services ``~/pause``, ``~/resume``, ``~/split_bagfile`` (std_srvs/Trigger). Messages are taken
+by the intake thread (leaf_bag/intake.py), not by the executor, which serves the rest.
 """
 
 from __future__ import annotations
@@ -23,17 +24,18 @@ from std_srvs.srv import Trigger
 
 from leaf_bag import bag_ros, loss, msgdef, qos
 from leaf_bag.errors import BagError
+from leaf_bag.intake import DRAIN, Intake, IntakeGroup
 from leaf_bag.metadata import TopicInfo
 from leaf_bag.options import RecordOptions, TopicFilter
 from leaf_bag.writer import BagWriter
 from leaf_common.node.main import run_node
 from leaf_common.node.spec import executor_param
 
-_DRAIN = 256  # messages taken per callback at most
 # rclpy 7.1's EventsExecutor fails on a callback that takes the message info (SystemError:
-# null argument to internal routine, leaf_common/node/spin.py), and every recorded message
-# needs its reception/source times and sequence number: this node runs single_threaded
-# (_on_message takes what is queued itself, so the executor's round trip is paid per burst)
+# null argument to internal routine, leaf_common/node/spin.py) and ignores callback groups:
+# this node runs single_threaded, which only serves its services, timers and QoS events (the
+# recorded messages, with their reception/source times and sequence numbers, are taken by the
+# intake thread)
 _EXECUTOR = {
     "executor": executor_param(
         "single_threaded", why="the recorder's callbacks take the message info"
@@ -51,7 +53,9 @@ class _Sub:
 
 
 class Recorder(Node):
-    def __init__(self, opts: RecordOptions, context=None) -> None:
+    def __init__(self, opts: RecordOptions, context=None, *, intake_thread: bool = True) -> None:
+        """``intake_thread=False``: the messages are taken in executor callbacks instead (the
+        way before the intake thread; bench/bags.py's baseline)."""
         super().__init__(
             opts.node_name,
             context=context,
@@ -90,6 +94,8 @@ class Recorder(Node):
         self.before_clock = 0
         self._gaps_since_log: dict[str, int] = {}
         self._last_gap_log = 0.0
+        self._intake = Intake(self.context, self._record) if intake_thread else None
+        self._group = IntakeGroup() if intake_thread else None
         for name, cb in (
             ("pause", self._pause),
             ("resume", self._resume),
@@ -107,6 +113,8 @@ class Recorder(Node):
         except Exception:
             self.writer.close()  # never leave a half-open bag behind
             raise
+        if self._intake is not None:
+            self._intake.start()
 
     def _discover(self) -> None:
         """One discovery poll: subscribe to new published topics, re-adapt where needed."""
@@ -166,7 +174,10 @@ class Recorder(Node):
             bag_ros.dict_to_profile(request),
             raw=True,
             event_callbacks=events,
+            callback_group=self._group,
         )
+        if self._intake is not None:
+            self._intake.add(entry.sub, name)
         self.get_logger().info(
             f"Subscribed to topic '{name}' ({cls.__name__}, "
             f"{request['reliability']}, {request['durability']})"
@@ -188,9 +199,11 @@ class Recorder(Node):
             "re-subscribing with QoS adapted to all publishers"
         )
         self.writer.add_offered_profiles(name, offered)
+        # de-duplicating before the new subscription exists: the intake thread takes from it
+        # as soon as it is created
+        self._seen.setdefault(name, set())
         new = self._create(name, entry.sub.msg_type, offered)
         self._subs[name] = new
-        self._seen[name] = set()
         self._retiring.append((entry, len(infos), time.monotonic()))
 
     def _retire(self) -> None:
@@ -207,6 +220,8 @@ class Recorder(Node):
                 continue
             successor = self._subs[entry.topic].sub
             if successor.get_publisher_count() >= publishers or now - since > 5.0:
+                if self._intake is not None:
+                    self._intake.remove(entry.sub)
                 self.destroy_subscription(entry.sub)
                 entry.sub = None
                 since = now
@@ -218,6 +233,7 @@ class Recorder(Node):
         self.get_logger().warning(f"Not recording {name}: {why}")
 
     def _on_message(self, entry: _Sub, data: bytes, info: dict) -> None:
+        """The executor's callback (only without the intake thread)."""
         topic = entry.topic
         record = self._record
         record(topic, data, info)
@@ -229,7 +245,7 @@ class Recorder(Node):
             return
         handle, cls = sub.handle, sub.msg_type
         with handle:
-            for _ in range(_DRAIN):
+            for _ in range(DRAIN):
                 taken = handle.take_message(cls, True)
                 if taken is None:
                     return
@@ -303,6 +319,8 @@ class Recorder(Node):
             self.writer.set_custom_data("leaf_lab.before_first_clock", str(self.before_clock))
 
     def _flush_tick(self) -> None:
+        if self._intake is not None and self._intake.error is not None:
+            raise self._intake.error  # run_node reports it (a BagError: one line)
         if self.writer.flush_due():
             self.update_custom_data()
             self.writer.flush_if_due()
@@ -314,6 +332,8 @@ class Recorder(Node):
     def close(self) -> bool:
         """Close the bag and log what it holds; never raises (False if closing failed)."""
         log = self.get_logger()
+        if not self._stop_intake():
+            log.error("the intake thread did not stop within 5 s; closing the bag anyway")
         try:
             self.update_custom_data()
             meta = self.writer.close()
@@ -339,6 +359,14 @@ class Recorder(Node):
             f"{len(meta.files)} file(s)"
         )
         return True
+
+    def _stop_intake(self) -> bool:
+        # before the bag closes: every message taken is written and counted
+        return self._intake is None or self._intake.stop()
+
+    def destroy_node(self) -> None:
+        self._stop_intake()  # never destroy a subscription the thread is waiting on
+        super().destroy_node()
 
 
 def run_recorder(opts: RecordOptions, ros_args: list[str] | None = None) -> int:
