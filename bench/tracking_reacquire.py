@@ -157,7 +157,7 @@ def rig_frames(seconds=3.0):
     ]
     full, hidden = [], []
     for k, a in enumerate(angles):
-        markers, strokes = cam._scene_px(a)
+        markers, strokes = cam.scene_px(a)
         full.append(cam._frame.render(dict(markers), strokes, 1.0))
         if k >= 30:
             markers[HIDDEN] = None

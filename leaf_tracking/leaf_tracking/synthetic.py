@@ -63,7 +63,13 @@ class FrameRenderer:
     radius_px the disks' radius; noise_std the std of additive noise [grey levels]: drawn afresh
     per frame from rng (noise_bank=0) or picked per frame from noise_bank frames drawn once
     (a fresh full-frame normal draw costs more than everything else: the live camera's choice);
-    blur: Gaussian sigma [px] (0 = none). Noise needs rng, for reproducible frames."""
+    blur: Gaussian sigma [px] (0 = none). Noise needs rng, for reproducible frames.
+
+    reuse=True (a live camera's choice): the scene is not repainted from scratch per frame;
+    what the last frame drew (its strokes, its markers' patches) is cleared back to the
+    background and the new ones drawn, and the frame is written into one output buffer, so the
+    returned array is overwritten by the next render (copy it to keep it). The frames are the
+    same as without reuse (tests/unit/leaf_tracking/test_synthetic.py)."""
 
     def __init__(
         self,
@@ -77,6 +83,7 @@ class FrameRenderer:
         blur: float = 0.0,
         rng: np.random.Generator | None = None,
         dtype: type = np.uint8,
+        reuse: bool = False,
     ) -> None:
         if len(shape) != 2 or shape[0] < 1 or shape[1] < 1:
             raise TrackingError(f"shape={shape!r}: expected (height, width) with both >= 1")
@@ -97,6 +104,9 @@ class FrameRenderer:
         self.radius_px, self.noise_std, self.blur = float(radius_px), float(noise_std), blur
         self.rng, self.dtype = rng, dtype
         self._scene = np.empty(self.shape, np.float32)
+        self.reuse = bool(reuse)
+        self._drawn = None  # reuse: (strokes as drawn, marker patches) of the last frame
+        self._out = np.empty(self.shape, dtype) if reuse else None
         self._bank = None
         self._fresh = None
         if noise_std > 0 and noise_bank > 0:
@@ -104,11 +114,13 @@ class FrameRenderer:
         elif noise_std > 0:
             self._fresh = np.empty(self.shape, np.float32)
 
-    def _paint(self, img: np.ndarray, i0s, j0s, covs) -> None:
-        """Blend the marker level over what is there (paint over a leaf), clipped to the frame."""
+    def _paint(self, img: np.ndarray, i0s, j0s, covs) -> list[tuple[int, int, int, int]]:
+        """Blend the marker level over what is there (paint over a leaf), clipped to the frame;
+        returns the patches painted (rows a:b, columns cl:cr)."""
         h, w = self.shape
         n = covs.shape[1]
         level = np.float32(self.marker_level)
+        patches = []
         for i0, j0, c in zip(i0s.tolist(), j0s.tolist(), covs):
             a, b = max(i0, 0), min(i0 + n, h)
             cl, cr = max(j0, 0), min(j0 + n, w)
@@ -116,6 +128,19 @@ class FrameRenderer:
                 continue  # outside the frame
             patch = img[a:b, cl:cr]
             patch += c[a - i0 : b - i0, cl - j0 : cr - j0] * (level - patch)
+            patches.append((a, b, cl, cr))
+        return patches
+
+    def _clear(self, img: np.ndarray, drawn) -> None:
+        """Back to the background where the last frame drew: its marker patches, then its
+        strokes drawn again in the background level (cv2 sets a float image's stroke pixels,
+        it does not blend them: the same pixels come back)."""
+        strokes, patches = drawn
+        bg = self.background
+        for a, b, cl, cr in patches:
+            img[a:b, cl:cr] = bg
+        for pts, thickness in strokes:
+            cv2.polylines(img, [pts], False, bg, thickness, cv2.LINE_AA, _SHIFT)
 
     def render(
         self,
@@ -127,20 +152,29 @@ class FrameRenderer:
         (row i, column j) has its centre at x = j, y = i); brightness: illumination factor."""
         if not brightness >= 0:
             raise TrackingError(f"brightness={brightness}: must be >= 0")
-        img = self._scene
-        img.fill(self.background)
-        for s in strokes:
-            pts = np.rint(np.asarray(s.points_px, np.float64) * (1 << _SHIFT)).astype(np.int32)
-            # on a float image cv2 draws LINE_AA as 8-connected: the leaves are not measured
-            cv2.polylines(img, [pts], False, s.level, s.thickness_px, cv2.LINE_AA, _SHIFT)
         shown = [(n, p) for n, p in markers.items() if p is not None]
+        xy = None
         if shown:
             xy = np.array([p for _, p in shown], np.float64).reshape(-1, 2)
             bad = ~np.isfinite(xy).all(axis=1)
             if bad.any():
                 n, p = shown[int(np.argmax(bad))]
                 raise TrackingError(f"marker {n!r}: position {tuple(p)} is not finite")
-            self._paint(img, *disk_coverage(xy, self.radius_px))
+        img = self._scene
+        drawn, self._drawn = self._drawn, None  # None until this frame is complete
+        if drawn is not None:
+            self._clear(img, drawn)
+        else:
+            img.fill(self.background)
+        lines = []
+        for s in strokes:
+            pts = np.rint(np.asarray(s.points_px, np.float64) * (1 << _SHIFT)).astype(np.int32)
+            # on a float image cv2 draws LINE_AA as 8-connected: the leaves are not measured
+            cv2.polylines(img, [pts], False, s.level, s.thickness_px, cv2.LINE_AA, _SHIFT)
+            lines.append((pts, s.thickness_px))
+        patches = [] if xy is None else self._paint(img, *disk_coverage(xy, self.radius_px))
+        if self.reuse:
+            self._drawn = (lines, patches)
         if self.blur > 0:
             img = cv2.GaussianBlur(
                 img, (0, 0), sigmaX=self.blur, sigmaY=self.blur, borderType=cv2.BORDER_REPLICATE
@@ -155,6 +189,8 @@ class FrameRenderer:
         else:
             noise, k = img, 0.0
         # brightness x scene + noise, rounded and saturated to the output type in one pass
+        if self._out is not None:
+            return cv2.addWeighted(img, scale * brightness, noise, k, 0.0, self._out, depth)
         return cv2.addWeighted(img, scale * brightness, noise, k, 0.0, dtype=depth)
 
 

@@ -53,3 +53,17 @@ def test_a_frame_of_another_size_is_refused():
         ser.serialize(0, 0, np.zeros((4, 3), np.uint8))
     with pytest.raises(RigError, match="must be >= 1"):
         ImageSerializer(0, 3, "cam")
+
+
+def test_the_trackers_intake_reads_the_camera_frame_in_place():
+    """tracker_node's path (parse_image, image_to_array, to_gray) on the camera's bytes: the
+    grey frame it tracks is a view of the bytes rclpy handed over, no copy of the pixels."""
+    from leaf_tracking.frames import to_gray
+    from leaf_tracking.image_cdr import parse_image
+    from leaf_tracking.image_msgs import image_to_array
+
+    frame = np.random.default_rng(2).integers(0, 256, (560, 560), dtype=np.uint8)
+    raw = ImageSerializer(560, 560, "virtual_camera").serialize(1, 2, frame)
+    gray = to_gray(*image_to_array(parse_image(raw)))
+    assert np.array_equal(gray, frame) and gray.flags["C_CONTIGUOUS"]
+    assert np.shares_memory(gray, np.frombuffer(raw, np.uint8))

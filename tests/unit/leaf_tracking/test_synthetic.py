@@ -63,3 +63,31 @@ def test_bad_arguments_name_the_value():
         FrameRenderer((10, 10), 0.0, 1.0).render({"m": (float("nan"), 1.0)})
     with pytest.raises(TrackingError, match="shape="):
         FrameRenderer((0, 10), 0.0, 1.0)
+
+
+@pytest.mark.parametrize("polarity_levels", [(50.0, 230.0), (205.0, 25.0)])
+def test_reuse_clears_the_last_frame_and_gives_the_same_frames(polarity_levels):
+    """reuse (the live camera's): the last frame's strokes and marker patches cleared instead of
+    the scene repainted, one output buffer; frames equal to fresh renders, pixel for pixel, over
+    markers jumping anywhere (in, across and out of the frame), hidden ones, crossing strokes."""
+    bg, level = polarity_levels
+
+    def renderer(reuse):
+        rng = np.random.default_rng(3)
+        return FrameRenderer(
+            (90, 120), bg, level, 4.0, noise_std=2.0, noise_bank=4, rng=rng, reuse=reuse
+        )
+
+    fresh, reused = renderer(False), renderer(True)
+    rng = np.random.default_rng(1)
+    for k in range(60):
+        markers = {f"m{i}": tuple(rng.uniform([-10, -10], [130, 100])) for i in range(6)}
+        markers["m2"] = None if k % 5 == 0 else markers["m2"]
+        strokes = [
+            Stroke(rng.uniform(-20, 140, (int(rng.integers(2, 5)), 2)), int(t), 80.0)
+            for t in rng.integers(1, 4, 3)
+        ]
+        a = fresh.render(markers, strokes, 1.0 + 0.03 * math.sin(k)).copy()
+        b = reused.render(markers, strokes, 1.0 + 0.03 * math.sin(k))
+        np.testing.assert_array_equal(a, b)
+    assert reused.render({}) is b  # the one output buffer

@@ -221,13 +221,16 @@ PETIOLE_PX, LAMINA_PX = 2, 3  # stroke thickness of the leaves
 
 
 class CameraRenderer:
-    """Leaf poses -> mono8 frames through the calibration (FrameRenderer draws the pixels)."""
+    """Leaf poses -> mono8 frames through the calibration (FrameRenderer draws the pixels).
+    reuse: FrameRenderer's (the last frame's drawing cleared instead of the scene repainted,
+    one output buffer: a frame is overwritten by the next render)."""
 
     def __init__(
         self,
         calib: Calibration,
         settings: RenderSettings,
         geometry: dict[str, LeafGeometry] = DEFAULT_GEOMETRY,
+        reuse: bool = False,
     ) -> None:
         self.calib, self.s, self.geometry = calib, settings, geometry
         self.rng = np.random.default_rng(settings.seed)
@@ -243,12 +246,13 @@ class CameraRenderer:
             noise_std=settings.noise_std,
             noise_bank=NOISE_BANK,
             rng=self.rng,
+            reuse=reuse,
         )
 
     def markers_px(self, angles: dict[str, tuple | LeafPose]) -> dict[str, tuple[float, float]]:
-        return self._scene_px(angles)[0]
+        return self.scene_px(angles)[0]
 
-    def _scene_px(self, angles) -> tuple[dict[str, tuple[float, float]], list[Stroke]]:
+    def scene_px(self, angles) -> tuple[dict[str, tuple[float, float]], list[Stroke]]:
         """Marker pixels and the leaves' strokes (petiole O-P, lamina P ... tip) of one frame."""
         to_px, markers, strokes = self.calib.to_px, {}, []
         for leaf in LEAVES:
@@ -269,11 +273,15 @@ class CameraRenderer:
             strokes.append(Stroke(line, LAMINA_PX, self._leaf_level))
         return markers, strokes
 
-    def render(self, angles: dict[str, tuple | LeafPose]) -> tuple[np.ndarray, list[str]]:
+    def render(
+        self, angles: dict[str, tuple | LeafPose], scene=None
+    ) -> tuple[np.ndarray, list[str]]:
         """(mono8 frame, names of the markers hidden in it) for {leaf: (phi, theta_e) or
-        LeafPose}; RigError for an unusable lamina shape."""
+        LeafPose}, or for the scene_px(angles) already computed; RigError for an unusable
+        lamina shape."""
         s = self.s
-        markers, strokes = self._scene_px(angles)
+        markers, strokes = self.scene_px(angles) if scene is None else scene
+        markers = dict(markers)  # a hidden marker is taken out of this frame's copy only
         hidden: list[str] = []
         if s.occlusion_prob > 0 and self.rng.random() < s.occlusion_prob:
             hidden.append(MARKERS[int(self.rng.integers(len(MARKERS)))])

@@ -7,9 +7,11 @@ that world state, and stamped with the state's stamp (so frames follow world tim
 speed). On the first state it writes the calibration + initial marker pixels to
 `calibration_file` (YAML) and logs them, to configure the tracker identically.
 
-Cost (docs/rig.md): world states arrive raw and only those that become frames are deserialized
-(the stamp is read from the CDR bytes); a frame is rendered only when something subscribes to
-the images, and published as CDR bytes (rig/image_out.py), not as an Image message.
+Cost (docs/rig.md): world states arrive raw; the stamp is read from the CDR bytes, and of those
+that become frames only the fields drawn (rig/state_cdr.py), no message object; a frame is
+rendered only when something subscribes to the images, by clearing what the last frame drew
+rather than repainting the scene (FrameRenderer reuse), and published as CDR bytes
+(rig/image_out.py), not as an Image message.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from leaf_lab.rig.camera_render import (
 from leaf_lab.rig.errors import RigError
 from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
+from leaf_lab.rig.state_cdr import CameraState, read_camera_state
 from leaf_tracking.dds_profile import use_large_frame_profile
 
 FLOATS = {  # name: (default, low, high, description)
@@ -175,7 +178,7 @@ def renderer_from(v: dict) -> CameraRenderer:
         calib = Calibration(v["mm_per_px"], v["origin_u_px"], v["origin_v_px"])
     else:
         calib = reach_view(geometry, v["width"], v["height"])
-    return CameraRenderer(calib, settings, geometry)
+    return CameraRenderer(calib, settings, geometry, reuse=True)
 
 
 def _check_renderer(values: dict) -> None:
@@ -222,11 +225,24 @@ class VirtualCamera(Node):
             t = sec * 1_000_000_000 + nanosec
             if t < self._ignore_before_ns or t < self._next_t:
                 return
+            try:  # the fields drawn, from the bytes: no message object (rig/state_cdr.py)
+                state = read_camera_state(raw)
+            except RigError as e:
+                self.get_logger().warning(f"world state skipped: {e}", throttle_duration_sec=5.0)
+                return
+            self._on_camera_state(state)
+            return
         self._on_state(deserialize_message(raw, HybridState))
 
     def _on_state(self, msg: HybridState) -> None:
+        """A deserialized world state (bytes the raw reader does not take)."""
+        stamp = msg.header.stamp
+        t = stamp.sec * 1_000_000_000 + stamp.nanosec
+        self._on_camera_state(CameraState(t, msg.t_model_s, msg.natural, msg.artificial))
+
+    def _on_camera_state(self, msg: CameraState) -> None:
         # integer nanoseconds: a frame period never drifts by float round-off
-        t = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        t = msg.stamp_ns
         if t < self._ignore_before_ns:
             return  # a reset is pending, or this state is from the run before the reset
         if t < self._next_t:
@@ -251,21 +267,23 @@ class VirtualCamera(Node):
         if not publish:
             self._next_t = -math.inf
             return
-        self._publish(msg.header, angles)
+        self._publish(t, angles)
 
-    def _publish(self, header, angles) -> None:
-        self._warn_outside(angles)
+    def _publish(self, stamp_ns: int, angles) -> None:
+        scene = self.renderer.scene_px(angles)  # once: the warning and the frame share it
+        self._warn_outside(scene[0])
         if self._pub.get_subscription_count() == 0:
             self.unwatched += 1  # nobody would receive it: not drawn
             return
-        frame, _ = self.renderer.render(angles)
-        self._pub.publish(self._image.serialize(header.stamp.sec, header.stamp.nanosec, frame))
+        frame, _ = self.renderer.render(angles, scene)
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        self._pub.publish(self._image.serialize(sec, nanosec, frame))
         self.frames += 1
 
-    def _warn_outside(self, angles) -> None:
+    def _warn_outside(self, markers_px) -> None:
         """Log once per marker that leaves the frame (the tracker cannot follow it there)."""
         s, r = self.renderer.s, self.renderer.s.marker_radius_px
-        for name, (u, v) in self.renderer.markers_px(angles).items():
+        for name, (u, v) in markers_px.items():
             if name not in self._outside and not (r <= u < s.width - r and r <= v < s.height - r):
                 self._outside.add(name)
                 self.get_logger().warn(
