@@ -6,6 +6,18 @@ bench/e2e.py prints these ratios before the rig run.
   message does before the middleware) vs rig/image_out.py's CDR bytes from a template;
 * camera intake: every 500 Hz world state deserialized vs the stamp read from the bytes and only
   the states that become 100 fps frames deserialized;
+* camera state: a world state that becomes a frame deserialized into a HybridState (what the
+  camera did) vs the fields drawn read from its bytes (rig/state_cdr.py);
+* camera render: the scene computed twice (the outside-the-frame check, then the frame) and
+  repainted from scratch per frame vs computed once and only the last frame's strokes and
+  marker patches cleared, into one output buffer (FrameRenderer reuse; same frames);
+* camera threads: the camera's CPU per frame at 100 frames/s (render, then sleep until the
+  next frame) with OpenCV's default thread pool (its workers busy-wait after each parallel
+  call) vs one thread (cv2.setNumThreads(1), the camera node's setting); process CPU;
+* sim publish: one 500 Hz sim's serialization per 20 ms tick (10 states): a JointState per
+  state and four SampleBlocks per tick vs joint states at 50 Hz and the SampleBlocks of three
+  ticks at once (electrical_block_s 0.05); the publishes saved (rclpy + middleware ~40 us each,
+  the recorder's ~250 us each) come on top of this ratio;
 * compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks): the old
   estimators and the contact transitions recomputed over the whole run per tick vs the new
   estimators and the transitions extended by the new rows (bench/compare_parts.py);
@@ -81,6 +93,140 @@ def camera_intake() -> tuple[float, float]:
                 deserialize_message(r, HybridState)
 
     return _best(old, number=200), _best(new, number=200)
+
+
+def _world_states(n: int = 40) -> list:
+    from leaf_lab.rig.camera_render import DEFAULT_GEOMETRY
+
+    out = []
+    for k in range(n):
+        t = 0.01 * k
+        out.append(
+            {
+                "natural": (-0.3 + 0.2 * np.sin(3 * t), -0.2 + 0.3 * np.sin(5 * t)),
+                "artificial": (0.2 + 0.2 * np.sin(3 * t), 0.1 + 0.3 * np.sin(4 * t)),
+            }
+        )
+    return out, DEFAULT_GEOMETRY
+
+
+def camera_state() -> tuple[float, float]:
+    """Per world state that becomes a frame (a rigid world's HybridState, frame_id 'world')."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from leaf_interfaces.msg import HybridState
+    from leaf_lab.rig.camera_render import LEAVES, LeafPose
+    from leaf_lab.rig.state_cdr import read_camera_state
+
+    m = HybridState(t_model_s=1.5)
+    m.header.stamp.sec, m.header.frame_id = 100, "world"
+    m.natural.phi_rad, m.artificial.theta_e_rad = -0.3, 0.2
+    raw = serialize_message(m)
+
+    def old():
+        msg = deserialize_message(raw, HybridState)
+        return {leaf: LeafPose.of(getattr(msg, leaf), leaf) for leaf in LEAVES}
+
+    def new():
+        st = read_camera_state(raw)
+        return {leaf: LeafPose.of(getattr(st, leaf), leaf) for leaf in LEAVES}
+
+    return _best(old, number=200), _best(new, number=200)
+
+
+def camera_render() -> tuple[float, float]:
+    """Per frame, 560 x 560 from the leaves' reach, the leaves moving (40 poses in turn)."""
+    from leaf_lab.rig.camera_render import CameraRenderer, RenderSettings, reach_view
+
+    poses, geometry = _world_states()
+    calib, settings = reach_view(geometry, 560, 560), RenderSettings(width=560, height=560)
+    old_r = CameraRenderer(calib, settings, geometry)
+    new_r = CameraRenderer(calib, settings, geometry, reuse=True)
+    it_old, it_new = iter(range(10**9)), iter(range(10**9))
+
+    def old():
+        a = poses[next(it_old) % len(poses)]
+        old_r.markers_px(a)
+        old_r.render(a)
+
+    def new():
+        a = poses[next(it_new) % len(poses)]
+        scene = new_r.scene_px(a)
+        new_r.render(a, scene)
+
+    return _best(old, number=40), _best(new, number=40)
+
+
+def camera_threads(frames: int = 150) -> tuple[float, float]:
+    """Process CPU per frame rendered at 100 frames/s: OpenCV's default threads vs one."""
+    import cv2
+
+    from leaf_lab.rig.camera_render import CameraRenderer, RenderSettings, reach_view
+
+    poses, geometry = _world_states()
+    r = CameraRenderer(
+        reach_view(geometry, 560, 560), RenderSettings(width=560, height=560), geometry, True
+    )
+    default = cv2.getNumThreads()
+
+    def per_frame(threads: int) -> float:
+        cv2.setNumThreads(threads)
+        c0 = time.process_time()
+        for k in range(frames):
+            r.render(poses[k % len(poses)])
+            time.sleep(0.01)
+        return (time.process_time() - c0) / frames
+
+    try:
+        runs = [(per_frame(default), per_frame(1)) for _ in range(2)]
+    finally:
+        cv2.setNumThreads(default)
+    return min(a for a, _ in runs), min(b for _, b in runs)
+
+
+def sim_publish() -> tuple[float, float]:
+    """Per 20 ms tick of a 500 Hz sim (10 states): serialization of what it publishes."""
+    from rclpy.serialization import serialize_message
+
+    from leaf_sim.electrical import Block, PredictedTeng
+    from leaf_sim.live import LiveSim
+    from leaf_sim.params import load_pair
+    from leaf_sim.ros_convert import StateSerializer, sample_blocks
+    from leaf_sim.sample_buffer import SampleBuffer
+
+    pair = load_pair(overrides={"mu": 0.6})
+    sim = LiveSim(pair, 500.0)
+    ticks = [sim.due_columns(0.02 * (k + 1))[0] for k in range(30)]
+    teng = PredictedTeng(__import__("leaf_common.teng", fromlist=["TengParams"]).TengParams())
+    blocks = [teng.feed(c["t_s"], np.maximum(c["gap_m"], 0.0)) for c in ticks]
+    ser = StateSerializer(serialize_message)
+    period = 1 / 500
+
+    def electrical(block, first):
+        for msg in sample_blocks(block, 0, "world", first, period):
+            serialize_message(msg)
+        serialize_message(sample_blocks(block, 0, "world", first, period)[0])  # the gap's
+
+    def old():
+        for c, b in zip(ticks, blocks):
+            ser.serialize(c, 0, "world", pair)
+            electrical(b, 0)
+
+    buf = SampleBuffer(0.05)
+    every = 10  # 500 Hz / 50 Hz
+
+    def new():
+        for k, (c, b) in enumerate(zip(ticks, blocks)):
+            ser.serialize(c, 0, "world", pair, np.arange((-k * 10) % every, 10, every))
+            buf.add(b.t_s, {"q": b.charge_c, "i": b.current_a, "v": b.voltage_v, "g": b.t_s})
+            got = buf.take(period)
+            if got is not None:
+                t, col = got
+                electrical(Block(t, col["q"], col["i"], col["v"]), 0)
+
+    n = len(ticks)
+    old_s, new_s = _best(old, number=3), _best(new, number=3)
+    return old_s / n, new_s / n
 
 
 def compare_tick(run_s: float = 30.0) -> tuple[float, float]:
@@ -168,6 +314,10 @@ def run() -> dict[str, float]:
     for key, fn, unit in (
         ("camera_publish", camera_publish, "per frame"),
         ("camera_intake", camera_intake, "per frame (5 states)"),
+        ("camera_state", camera_state, "per world state that becomes a frame"),
+        ("camera_render", camera_render, "per 560x560 frame, leaves moving"),
+        ("camera_threads", camera_threads, "CPU per frame at 100 frames/s"),
+        ("sim_publish", sim_publish, "serialization per 20 ms tick of a 500 Hz sim"),
         ("compare_tick", compare_tick, "per tick, 30 s into a run"),
         ("executor_msg", lambda: executor(False), "per HybridState taken (deserialized)"),
         ("executor_raw", lambda: executor(True), "per HybridState taken raw"),

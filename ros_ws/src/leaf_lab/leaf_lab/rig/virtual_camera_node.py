@@ -20,6 +20,7 @@ import math
 import struct
 from pathlib import Path
 
+import cv2
 import yaml
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -362,6 +363,10 @@ def main(args=None) -> None:
     # camera_node: with Fast DDS's 512 kB a 300 kB frame is the only one in flight, and the
     # publishing side paid for that (~30 % of this node's samples in Publisher.publish)
     use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
+    # OpenCV's worker threads spin after each parallel call (the frame's addWeighted): at 100
+    # frames/s that busy-wait cost ~1.5 ms of CPU per frame, 4x the frame's own work
+    # (bench/e2e_parts.py camera_threads); one thread does the same work without it
+    cv2.setNumThreads(1)
     raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(RigError,)))
 
 
