@@ -273,15 +273,6 @@ def test_equal_world_contacts_meet_the_target(equal):
     assert abs(e_e - e_m) <= 0.1 * e_m, (e_m, e_e)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "issue 14 target reached only when the tracking is: the contact terms are 1.0/1.0/0.94 "
-        "(test above), but on the loaded machine the tracker's deflection/angle terms vary "
-        "(score 0.987 with RMS y_c 0.33 mm, 0.945 with 0.47 mm, 0.884 with 1.7 mm, 0.759 with "
-        "4.6 mm in four runs; docs/compare.md)"
-    ),
-)
 def test_equal_world_agreement_score_meets_the_target(equal):
     """The issue's target for the whole comparison: agreement score >= 0.95."""
     run = equal["summary"]["whole_run"]
@@ -349,16 +340,6 @@ EXACT = (
 )
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "passed in 4 of 4 e2e runs after issue 14's fixes (load 3-17: every window and the "
-        "whole run within 1e-9); an inexact run passes only if analyze names the inputs that "
-        "differed (the recorder's or the live node's losses, messages before the live node's "
-        "subscription matched); what arrives after the live node's last recorded "
-        "/compare/intake cannot be named (the recorder stops first): docs/compare.md"
-    ),
-)
 def test_analyze_reproduces_the_live_metrics(equal, out):
     """`analyze BAG` with no options takes the live configuration from the bag (and says so),
     recomputes every recorded window whose samples had all arrived live, bit-identical up to
@@ -432,14 +413,6 @@ def _assert_close(live: dict, other: dict, tol: dict) -> None:
         assert live[key] == other[key], key
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        "passed in 4 of 4 e2e runs after issue 14's fixes (the live node no longer loses "
-        "samples: 30 000-deep queue, drained at the stop); before, 852 vs 888 measured samples; "
-        "kept until it is shown on a loaded machine that DDS and the recorder lose nothing"
-    ),
-)
 def test_replay_reproduces_the_live_metrics(equal, env, out):
     report = out / "equal_replay"
     proc = Proc(
