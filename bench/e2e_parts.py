@@ -15,8 +15,9 @@ bench/e2e.py prints these ratios before the rig run.
   next frame) with OpenCV's default thread pool (its workers busy-wait after each parallel
   call) vs one thread (cv2.setNumThreads(1), the camera node's setting); process CPU;
 * sim publish: one 500 Hz sim's serialization per 20 ms tick (10 states): a JointState per
-  state and four SampleBlocks per tick vs joint states at 50 Hz and the SampleBlocks of three
-  ticks at once (electrical_block_s 0.05); the publishes saved (rclpy + middleware ~40 us each,
+  state, four SampleBlocks per tick and the state templates filled field by field vs joint
+  states at 50 Hz, the SampleBlocks of three ticks at once (electrical_block_s 0.05) and the
+  templates filled by three index assignments; the publishes saved (rclpy + middleware ~40 us each,
   the recorder's ~250 us each) come on top of this ratio;
 * compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks): the old
   estimators and the contact transitions recomputed over the whole run per tick vs the new
@@ -184,6 +185,22 @@ def camera_threads(frames: int = 150) -> tuple[float, float]:
     return min(a for a, _ in runs), min(b for _, b in runs)
 
 
+def _old_fill(self, stamps_ns, floats, bools):
+    """leaf_sim.ros_convert._Template.fill before issue 15's change: one assignment a field."""
+    n, size = stamps_ns.size, self.base.size
+    buf = np.tile(self.base, (n, 1))
+    sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
+    buf[:, self.sec_off : self.sec_off + 4] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
+    buf[:, self.nsec_off : self.nsec_off + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
+    f8 = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8).reshape(n, -1, 8)
+    for j, off in enumerate(self.float_off):
+        buf[:, off : off + 8] = f8[:, j, :]
+    for j, off in enumerate(self.bool_off):
+        buf[:, off] = bools[:, j]
+    raw = buf.tobytes()
+    return [raw[i * size : (i + 1) * size] for i in range(n)]
+
+
 def sim_publish() -> tuple[float, float]:
     """Per 20 ms tick of a 500 Hz sim (10 states): serialization of what it publishes."""
     from rclpy.serialization import serialize_message
@@ -224,8 +241,15 @@ def sim_publish() -> tuple[float, float]:
                 t, col = got
                 electrical(Block(t, col["q"], col["i"], col["v"]), 0)
 
+    ser_new = ser
+    ser = StateSerializer(serialize_message)  # old: the templates filled field by field
+    ser.serialize(ticks[0], 0, "world", pair)
+    for tpl in (*ser._hs.values(), *ser._js.values()):
+        tpl.fill = _old_fill.__get__(tpl)
     n = len(ticks)
-    old_s, new_s = _best(old, number=3), _best(new, number=3)
+    old_s = _best(old, number=3)
+    ser = ser_new
+    new_s = _best(new, number=3)
     return old_s / n, new_s / n
 
 

@@ -250,19 +250,29 @@ class _Template:
                 raise ValueError(f"template: bool field {path} not located")
             self.bool_off.append(diff[0])
         self.base = np.frombuffer(base, dtype=np.uint8)
+        # every byte of every float field, of the stamp (sec, nanosec) and of the bools as one
+        # index each: a batch is filled by three assignments, not one per field (issue 15)
+        self._float_idx = (self.float_off[:, None] + np.arange(8)).reshape(-1)
+        self._stamp_idx = np.concatenate(
+            [
+                np.arange(self.sec_off, self.sec_off + 4),
+                np.arange(self.nsec_off, self.nsec_off + 4),
+            ]
+        )
+        self._bool_idx = np.array(self.bool_off, dtype=np.int64)
 
     def fill(self, stamps_ns: np.ndarray, floats: np.ndarray, bools: np.ndarray) -> list[bytes]:
         """floats (N, len(floats)) and bools (N, len(bools)) in template order."""
         n, size = stamps_ns.size, self.base.size
         buf = np.tile(self.base, (n, 1))
         sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
-        buf[:, self.sec_off : self.sec_off + 4] = sec.astype("<i4").view(np.uint8).reshape(n, 4)
-        buf[:, self.nsec_off : self.nsec_off + 4] = nsec.astype("<u4").view(np.uint8).reshape(n, 4)
-        f8 = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8).reshape(n, -1, 8)
-        for j, off in enumerate(self.float_off):
-            buf[:, off : off + 8] = f8[:, j, :]
-        for j, off in enumerate(self.bool_off):
-            buf[:, off] = bools[:, j]
+        st = np.empty((n, 2), dtype="<u4")
+        st[:, 0] = sec.astype("<i4").view("<u4")
+        st[:, 1] = nsec
+        buf[:, self._stamp_idx] = st.view(np.uint8)
+        buf[:, self._float_idx] = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8)
+        if self._bool_idx.size:
+            buf[:, self._bool_idx] = bools
         raw = buf.tobytes()
         return [raw[i * size : (i + 1) * size] for i in range(n)]
 
