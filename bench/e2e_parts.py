@@ -10,7 +10,8 @@ bench/e2e.py prints these ratios before the rig run.
   camera did) vs the fields drawn read from its bytes (rig/state_cdr.py);
 * camera render: the scene computed twice (the outside-the-frame check, then the frame) and
   repainted from scratch per frame vs computed once and only the last frame's strokes and
-  marker patches cleared, into one output buffer (FrameRenderer reuse; same frames);
+  marker patches cleared, into one output buffer (FrameRenderer reuse; same frames); CPU of
+  this thread, alternated;
 * camera threads: the camera's CPU per frame at 100 frames/s (render, then sleep until the
   next frame) with OpenCV's default thread pool (its workers busy-wait after each parallel
   call) vs one thread (cv2.setNumThreads(1), the camera node's setting); process CPU;
@@ -135,27 +136,39 @@ def camera_state() -> tuple[float, float]:
     return _best(old, number=200), _best(new, number=200)
 
 
-def camera_render() -> tuple[float, float]:
-    """Per frame, 560 x 560 from the leaves' reach, the leaves moving (40 poses in turn)."""
+def camera_render(rounds: int = 40, frames: int = 20) -> tuple[float, float]:
+    """Per frame, 560 x 560 from the leaves' reach, the leaves moving (40 poses in turn), on
+    one OpenCV thread as in the node; CPU time of this thread, old and new alternated (the
+    difference is a few tens of us: wall-clock bests do not resolve it on a busy machine)."""
+    import cv2
+
     from leaf_lab.rig.camera_render import CameraRenderer, RenderSettings, reach_view
 
     poses, geometry = _world_states()
     calib, settings = reach_view(geometry, 560, 560), RenderSettings(width=560, height=560)
     old_r = CameraRenderer(calib, settings, geometry)
     new_r = CameraRenderer(calib, settings, geometry, reuse=True)
-    it_old, it_new = iter(range(10**9)), iter(range(10**9))
 
-    def old():
-        a = poses[next(it_old) % len(poses)]
+    def old(a):
         old_r.markers_px(a)
         old_r.render(a)
 
-    def new():
-        a = poses[next(it_new) % len(poses)]
-        scene = new_r.scene_px(a)
-        new_r.render(a, scene)
+    def new(a):
+        new_r.render(a, new_r.scene_px(a))
 
-    return _best(old, number=40), _best(new, number=40)
+    default = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    spent = {old: 0.0, new: 0.0}
+    try:
+        for r in range(rounds):
+            for fn in (old, new):
+                t0 = time.thread_time()
+                for k in range(frames):
+                    fn(poses[(r * frames + k) % len(poses)])
+                spent[fn] += time.thread_time() - t0
+    finally:
+        cv2.setNumThreads(default)
+    return spent[old] / (rounds * frames), spent[new] / (rounds * frames)
 
 
 def camera_threads(frames: int = 150) -> tuple[float, float]:
