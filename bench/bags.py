@@ -9,10 +9,11 @@ published - recorded), the recorder's message rate under a flood as a ratio to a
 subscriber that writes nothing, MB/s of 640x480 mono8 images at 200 Hz, and the recorder's CPU
 per message under the rig's mix (bench/bags_mix.py: ~2200 msg/s on 9 topics) with its
 messages taken by executor callbacks (the old path) and by the intake thread, alternating in
-this process. Last line: ``BENCH bags ratio=... loss_1k=... loss_4k=... image_mbps=...
-intake_us_old=... intake_us_new=... intake_ratio=...``.
+this process, and the CPU of one discovery poll, old and new. Last line: ``BENCH bags
+ratio=... loss_1k=... loss_4k=... image_mbps=... intake_us_old=... intake_us_new=...
+intake_ratio=... discover_us_old=... discover_us_new=...``.
 
-    python bench/bags.py --intake-only   # only the CPU per message (~1 minute)
+    python bench/bags.py --intake-only   # only the CPU figures (~1.5 minutes)
 """
 
 from __future__ import annotations
@@ -238,8 +239,17 @@ def intake_keys(env: dict[str, str], rounds: int) -> str:
         f"{', '.join(f'{v:.2f}' for v in ratios)} (median {med(ratios):.2f}); lost {lost}",
         flush=True,
     )
+    disc = bags_mix.discover_cost(env)
+    print(
+        f"discovery poll (every 100 ms), the mix's {len(bags_mix.TOPICS)} topics: every "
+        f"publisher's QoS each poll {disc['old']:.0f} us, only on a changed count / QoS event / "
+        f"every 10th poll {disc['new']:.0f} us of CPU; ratio {disc['old'] / disc['new']:.2f}",
+        flush=True,
+    )
     return (
-        f"intake_us_old={med(old):.1f} intake_us_new={med(new):.1f} intake_ratio={med(ratios):.2f}"
+        f"intake_us_old={med(old):.1f} intake_us_new={med(new):.1f} "
+        f"intake_ratio={med(ratios):.2f} discover_us_old={disc['old']:.0f} "
+        f"discover_us_new={disc['new']:.0f}"
     )
 
 

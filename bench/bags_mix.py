@@ -181,6 +181,56 @@ def run_phase(work: Path, name: str, seconds: float, warm: float, **recorder_kw)
     }
 
 
+def old_discover(rec) -> None:
+    """The discovery poll before the publisher counts (the baseline): every recorded topic's
+    publishers' QoS fetched and compared at every poll."""
+    for name, _types in rec.get_topic_names_and_types():
+        if name in rec._skipped or not rec._filter(name):
+            continue
+        infos = rec.get_publishers_info_by_topic(name)
+        if name in rec._subs:
+            rec._pub_counts[name] = max(1, len(infos))
+            rec._readapt(name, infos)
+    rec._retire()
+
+
+def discover_cost(env: dict[str, str], polls: int = 200) -> dict[str, float]:
+    """CPU per discovery poll on the mix's 9 topics, old and new, alternating in blocks."""
+    import rclpy
+    import rclpy.logging
+
+    from leaf_bag.options import RecordOptions
+    from leaf_bag.recorder_node import Recorder
+
+    work = Path(tempfile.mkdtemp(prefix="bench_disc_"))
+    os.environ.update(env)
+    pub = start_publisher(60, env)
+    rclpy.init()
+    try:
+        name = "bench_discover"
+        rclpy.logging.set_logger_level(name, rclpy.logging.LoggingSeverity.WARN)
+        rec = Recorder(RecordOptions(output=str(work / "d"), topics=list(TOPICS), node_name=name))
+        deadline = time.monotonic() + 30
+        while len(rec.writer.topics) < len(TOPICS) and time.monotonic() < deadline:
+            rec._discover()
+            time.sleep(0.1)
+        cost = {"old": 0.0, "new": 0.0}
+        for _ in range(4):
+            for key, poll in (("old", lambda: old_discover(rec)), ("new", rec._discover)):
+                t0 = time.thread_time()
+                for _ in range(polls // 4):
+                    poll()
+                cost[key] += time.thread_time() - t0
+        rec.close()
+        rec.destroy_node()
+        return {k: v / polls * 1e6 for k, v in cost.items()}
+    finally:
+        rclpy.try_shutdown()
+        pub.kill()
+        pub.communicate()
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def compare_paths(env: dict[str, str], rounds: int = 2, seconds: float = 6.0) -> dict:
     """The executor path (callbacks) against the intake thread, alternating, same publisher."""
     import rclpy

@@ -130,3 +130,37 @@ def test_a_failure_in_the_thread_is_raised_in_the_node(rclpy_context, tmp_path):
         rec.close()
         rec.destroy_node()
         node.destroy_node()
+
+
+def test_a_replaced_publisher_is_re_adapted_at_the_next_poll(rclpy_context, tmp_path, capfd):
+    """Discovery looks at a topic's publishers' QoS when their count changes, every 10th
+    poll, and -- here -- when the subscription's incompatible-QoS event came: a reliable
+    publisher replaced by a best-effort one keeps the count at 1."""
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    node = Node("intake_swap", context=rclpy_context)
+    reliable = node.create_publisher(String, "/swap", 10)
+    rec = _recorder(rclpy_context, tmp_path / "swap", ["/swap"])
+    try:
+        assert rec._subs["/swap"].request["reliability"] == "reliable"
+        node.destroy_publisher(reliable)
+        best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        node.create_publisher(String, "/swap", best_effort)
+        seen = ""
+
+        def warned() -> bool:
+            nonlocal seen
+            seen += capfd.readouterr().err
+            return "a publisher offers QoS incompatible" in seen
+
+        assert _until(warned), seen
+        assert _until(lambda: rec.count_publishers("/swap") == 1)
+        rec._polls = 0  # the next poll is not a full one
+        rec._discover()
+        assert rec._subs["/swap"].request["reliability"] == "best_effort"
+    finally:
+        rec.close()
+        rec.destroy_node()
+        node.destroy_node()

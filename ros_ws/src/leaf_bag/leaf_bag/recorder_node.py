@@ -36,6 +36,7 @@ from leaf_common.node.spec import executor_param
 # this node runs single_threaded, which only serves its services, timers and QoS events (the
 # recorded messages, with their reception/source times and sequence numbers, are taken by the
 # intake thread)
+_FULL_CHECK_POLLS = 10  # every publisher's QoS looked at (1 s at the default 100 ms polling)
 _EXECUTOR = {
     "executor": executor_param(
         "single_threaded", why="the recorder's callbacks take the message info"
@@ -90,6 +91,9 @@ class Recorder(Node):
         self._retiring: list[tuple[_Sub, int, float]] = []  # replaced, publishers, since
         self._seen: dict[str, set] = {}  # topic -> samples recorded while re-adapting
         self._pub_counts: dict[str, int] = {}
+        self._pubs_checked: dict[str, int] = {}  # publisher count at the last look at their QoS
+        self._recheck: set[str] = set()  # topics whose publishers to look at at the next poll
+        self._polls = 0
         self._skipped: dict[str, str] = {}
         self.before_clock = 0
         self._gaps_since_log: dict[str, int] = {}
@@ -117,18 +121,30 @@ class Recorder(Node):
             self._intake.start()
 
     def _discover(self) -> None:
-        """One discovery poll: subscribe to new published topics, re-adapt where needed."""
+        """One discovery poll: subscribe to new published topics, re-adapt where needed.
+
+        A recorded topic's publishers (their QoS profiles: ~100 us of rclpy per topic) are
+        looked at again only when their count changed, when a publisher offered incompatible
+        QoS (the subscription's event), and every ``_FULL_CHECK_POLLS``-th poll."""
+        self._polls += 1
+        full = self._polls % _FULL_CHECK_POLLS == 0
+        recheck, self._recheck = self._recheck, set()  # the intake thread adds to it
         for name, types in self.get_topic_names_and_types():
             if name in self._skipped or not self._filter(name):
                 continue
-            infos = self.get_publishers_info_by_topic(name)
+            count = self.count_publishers(name)
             if name in self._subs:
+                if count == self._pubs_checked.get(name) and not full and name not in recheck:
+                    continue
+                self._pubs_checked[name] = count
+                infos = self.get_publishers_info_by_topic(name)
                 self._pub_counts[name] = max(1, len(infos))
                 self._readapt(name, infos)
-            elif infos or self.opts.include_unpublished_topics:
+            elif count or self.opts.include_unpublished_topics:
                 # As rosbag2: a topic known only from its subscribers waits for a publisher,
                 # whose QoS the subscription must match.
-                self._subscribe(name, types, infos)
+                self._pubs_checked[name] = count
+                self._subscribe(name, types, self.get_publishers_info_by_topic(name))
         self._retire()
 
     def _subscribe(self, name: str, types: list[str], infos: list) -> None:
@@ -289,11 +305,13 @@ class Recorder(Node):
 
     def _incompatible(self, topic: str, event) -> None:
         # as rosbag2: a publisher that appeared later with QoS our subscription cannot match
+        # (and unlike rosbag2 re-adapted to at the next poll)
+        self._recheck.add(topic)
         policy = qos_policy_name_from_kind(event.last_policy_kind)
         self.get_logger().warning(
             f"{topic}: a publisher offers QoS incompatible with the "
             f"recording subscription ({policy}); its messages are not "
-            "recorded"
+            "recorded until the subscription is re-adapted"
         )
 
     def _pause(self, request, response):
