@@ -376,6 +376,7 @@ def test_electrical_terms_end_where_the_electrometers_events_are_complete(
     )
     from leaf_lab.analyze import main as analyze_main
     from leaf_lab.compare import ingest
+    from leaf_lab.compare.window import EVENT_LOOKAHEAD_S
 
     out_dir = tmp_path / "summary"
     proc = start_process(
@@ -453,6 +454,11 @@ def test_electrical_terms_end_where_the_electrometers_events_are_complete(
     summary = json.loads((out_dir / "summary.json").read_text())
     assert summary["live"]["late_electrical_events"] == 0, summary["live"]
     assert summary["live"]["electrical_lag_s"]["p50"] >= 0
+    # the whole run keeps the electrometer's complete part (up to its last block's events)
+    run = summary["whole_run"]
+    assert run["impact_rate_electrical_hz"] > 0 and run["event_f1"] > 0, run
+    t_e = ingest.stamp_s(blocks[-1][1].header) + 0.002 * 249 - EVENT_LOOKAHEAD_S
+    assert run["t_end_electrical_s"] == pytest.approx(t_e, abs=1e-6), run
 
     bag = tmp_path / "el_bag"
     write_bag(bag, bag_msgs + [("/compare/metrics", m) for m in got])

@@ -166,7 +166,12 @@ def test_the_electrical_window_ends_where_a_block_vouches_for_its_events():
     assert electrical_end(data, t) == pytest.approx(2.498 - EVENT_LOOKAHEAD_S)
     assert electrical_end(data, 2.0) == 2.0  # never beyond the window end
     # stale: the events complete more than ELECTROMETER_STALE_S before the window end
-    assert np.isnan(electrical_end(data, 2.498 - EVENT_LOOKAHEAD_S + ELECTROMETER_STALE_S + 0.1))
+    late_end = 2.498 - EVENT_LOOKAHEAD_S + ELECTROMETER_STALE_S + 0.1
+    assert np.isnan(electrical_end(data, late_end))
+    # ... but the whole run keeps the part its events completed
+    assert electrical_end(data, late_end, stale_s=np.inf) == pytest.approx(
+        2.498 - EVENT_LOOKAHEAD_S
+    )
     # blocks of bags from before the count: their events came after them (their first sample)
     old = pair()
     ingest.add_sample_block(old, _block(3.0, 250, None))

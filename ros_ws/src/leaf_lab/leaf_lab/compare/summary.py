@@ -86,14 +86,15 @@ def whole_run(
     t_start = max(s0, m0 - cfg.time_offset_s)
     if t_end <= t_start:
         return None
-    # the electrical terms end where the electrometer's events are complete, as live
+    # the electrical terms end where the electrometer's events are complete, as live, however
+    # long before the others' end it stopped (its complete part is still the whole run's)
     return compute_window(
         data,
         t_end,
         cfg,
         window_s=t_end - t_start,
         ctx=ctx,
-        t_end_electrical=electrical_end(data, t_end),
+        t_end_electrical=electrical_end(data, t_end, stale_s=math.inf),
     )
 
 

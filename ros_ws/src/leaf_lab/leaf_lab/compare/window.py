@@ -153,11 +153,15 @@ def window_end(data: CompareData, cfg: CompareConfig) -> float:
     return end if end > max(m0 - cfg.time_offset_s, s0) else NAN
 
 
-def electrical_end(data: CompareData, t_end: float) -> float:
+def electrical_end(
+    data: CompareData, t_end: float, stale_s: float = ELECTROMETER_STALE_S
+) -> float:
     """T_e: the newest end <= t_end for which the electrometer's events are complete (its newest
     vouched sample less EVENT_LOOKAHEAD_S). t_end itself while no electrometer publishes (its
     terms are NaN then); NaN while it cannot vouch for anything (events but no block yet) or is
-    stale (ELECTROMETER_STALE_S behind t_end): never a window its events did not complete."""
+    stale (stale_s behind t_end; the whole run passes inf: an electrometer that stopped before
+    the others still gives the whole run its complete part): never a window its events did not
+    complete."""
     if not math.isfinite(t_end):
         return NAN
     if not (data.electrometer_blocks or data.electrical_event_messages):
@@ -165,7 +169,7 @@ def electrical_end(data: CompareData, t_end: float) -> float:
     e1 = data.electrometer_complete_s - EVENT_LOOKAHEAD_S
     if e1 >= t_end:
         return t_end
-    return e1 if t_end - e1 <= ELECTROMETER_STALE_S else NAN
+    return e1 if t_end - e1 <= stale_s else NAN
 
 
 def electrometer_state(data: CompareData, t_end: float) -> str:
