@@ -230,6 +230,56 @@ def test_electrical_blocks_span_the_block_length_and_are_one_continuous_stream(
     assert sum(len(b.values) for b in by_q["charge"]) >= 70
 
 
+def test_rows_held_at_shutdown_go_out_as_a_last_block(rclpy_node, start_process):
+    """Ctrl-C while a 1 s block is being gathered: the samples since the last block are sent
+    on shutdown, so every state published has its electrical sample."""
+    import signal
+
+    from leaf_interfaces.msg import HybridState, SampleBlock
+
+    blocks, states = [], []
+    _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
+    args = ["-p", "rate_hz:=100.0", "-p", "electrical_block_s:=1.0"]
+    proc = start_process([str(EXE), "--ros-args", *args])
+    assert rclpy_node.spin_until(lambda: len(blocks) >= 4, timeout=30), proc.output()
+    rclpy_node.spin_until(lambda: False, timeout=0.5)  # into the next block
+    proc.p.send_signal(signal.SIGINT)
+    assert rclpy_node.spin_until(lambda: proc.p.poll() is not None, timeout=30), proc.output()
+    assert proc.p.returncode == 0, proc.output()
+    rclpy_node.spin_until(lambda: False, timeout=1.0)
+    charge = [b for b in blocks if b.quantity == "charge"]
+    assert len(charge[-1].values) < 100 <= len(charge[0].values)  # the last one: partial
+    assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(charge, charge[1:]))
+    # states 0, 1, ... at 100 Hz: the last one's index + 1 = every state published
+    assert charge[-1].first_index + len(charge[-1].values) == round(states[-1].t_model_s * 100) + 1
+
+
+def test_a_reset_sends_the_old_runs_rows_then_starts_a_new_stream(rclpy_node, start_process):
+    from std_srvs.srv import Trigger
+
+    from leaf_interfaces.msg import SampleBlock
+
+    blocks = []
+    _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    args = ["-p", "rate_hz:=100.0", "-p", "electrical_block_s:=1.0"]
+    proc = start_process([str(EXE), "--ros-args", *args])
+    assert rclpy_node.spin_until(lambda: len(blocks) >= 4, timeout=30), proc.output()
+    rclpy_node.spin_until(lambda: False, timeout=0.5)  # into the next block
+    cli = rclpy_node.create_client(Trigger, "/sim_node/reset")
+    assert cli.wait_for_service(timeout_sec=20)
+    fut = cli.call_async(Trigger.Request())
+    assert rclpy_node.spin_until(fut.done, timeout=15) and fut.result().success
+    charge = lambda: [b for b in blocks if b.quantity == "charge"]  # noqa: E731
+    assert rclpy_node.spin_until(lambda: charge()[-1].first_index == 0, timeout=15)
+    got = charge()
+    k = next(i for i, b in enumerate(got) if i and b.first_index == 0)
+    before = got[:k]
+    # the old run's partial block came before the new stream (first_index 0 again)
+    assert len(before[-1].values) < 100 <= len(before[0].values)
+    assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(before, before[1:]))
+
+
 def _set(node, name, value):
     cli = node.create_client(SetParameters, "/sim_node/set_parameters")
     assert cli.wait_for_service(timeout_sec=20)
