@@ -1,14 +1,17 @@
 """The electrometer acquisition loop (no rclpy): buffered reads, reconnect, counters, events.
 
-A worker thread arms timer-triggered buffer runs of ``points`` readings, reads them back and
-hands out uniform blocks (plus the events detected in them) through ``blocks`` (a queue the node
-drains). When the link drops it keeps trying to reconnect with exponential backoff, re-configures
-the instrument (which may have been power-cycled: zero check on again), and records the gap.
+A worker thread runs the instrument's timer-triggered buffer (continuous: one endless run into a
+ring of ``ring_s``, read every block; runs: fill-and-stop runs of ``points``), and hands out
+uniform blocks of ``points`` readings (plus the events detected in them) through ``blocks`` (a
+queue the node drains). When the link drops it keeps trying to reconnect with exponential
+backoff, re-configures the instrument (which may have been power-cycled: zero check on again),
+and records the gap.
 Blocks already read are queued before any further I/O, so a later fault never loses them.
 """
 
 from __future__ import annotations
 
+import math
 import queue
 import threading
 import time
@@ -39,7 +42,10 @@ class AcquisitionConfig:
     function: str = "charge"
     range_value: float | None = None  # None: autorange
     nplc: float = 0.01
+    # readings per published block (runs mode: per run); continuous mode polls the ring once
+    # per block, so the block's length is also the poll period
     points: int = 250
+    ring_s: float = 4.0  # continuous mode: the ring holds this long (a stall shorter is no loss)
     interval_s: float = 0.002
     zero_correct: bool = False
     auto_discharge: bool = False
@@ -157,10 +163,16 @@ STAMP_TOL_S = 1e-3  # stamps proven early by more than this are said (issue 12: 
 
 class _Ring:
     """Readings of one continuous run, placed in stream slots by reading number (timestamps
-    confirm them), cut into blocks of ``points`` once each slot is in or can no longer come."""
+    confirm them), cut into blocks of ``points`` once each slot is in or can no longer come.
 
-    def __init__(self, points: int, ring: int, dt: float) -> None:
+    The block is not the ring: a short block (50 ms) is out one poll after its last reading,
+    while the ring (seconds) keeps the readings for a host that stalls."""
+
+    def __init__(self, points: int, ring: int, dt: float, poll_points: int = 0) -> None:
         self.points, self.ring, self.period = points, ring, dt
+        # a missing slot has had its chance once the newest reading is this far past its
+        # block: it was in the ring for more than one poll after that block was complete
+        self.chance = min(max(points, 2 * poll_points), ring // 2)
         self.slots: dict[int, Reading] = {}
         self.first: Reading | None = None  # the run's first reading (slot 0)
         self.n0 = 0  # its reading number
@@ -183,6 +195,17 @@ class _Ring:
         if n >= 20 and den > 0 and self.newest > 50:
             self.period = float((n * sky - sk * sy) / den)
             self._tau0 = float((sy - self.period * sk) / n)
+
+    def want(self, numbers: np.ndarray) -> np.ndarray:
+        """Which reading numbers of a ring read are still needed (not yet in, not published):
+        the rest of the reply is skipped unparsed (the whole ring comes at every read)."""
+        if self.first is None:
+            return np.ones(numbers.size, dtype=bool)
+        slots = numbers - self.n0
+        need = slots >= self.emit_from
+        if self.slots:
+            need &= ~np.isin(slots, np.fromiter(self.slots, np.int64, len(self.slots)))
+        return need
 
     def ingest(self, readings: list[Reading]) -> int:
         good = [r for r in readings if r.number is not None]
@@ -222,10 +245,7 @@ class _Ring:
         while self.newest >= self.emit_from + self.points - 1:
             start, end = self.emit_from, self.emit_from + self.points
             present = sum(1 for k in range(start, end) if k in self.slots)
-            settled = (
-                self.newest - (end - 1) >= min(self.points, self.ring // 2)
-                or start < self.newest - self.ring + 1
-            )
+            settled = self.newest - (end - 1) >= self.chance or start < self.newest - self.ring + 1
             if present < self.points and not settled:
                 return
             values = np.full(self.points, np.nan)
@@ -430,13 +450,16 @@ class Acquisition:
     def _continuous_run(self, inst: Keithley6517B, held: list) -> None:
         cfg = self.cfg
         points, dt = cfg.points, cfg.interval_s
-        ring = min(BUFFER_MAX, max(2 * points, 64))
+        # the ring holds ring_s (at least 4 blocks): a host or link stalled for less loses no
+        # reading; it is read once per block (every read sends the whole ring: its cost grows
+        # with ring_s / block, see docs/electrometer.md)
+        ring = min(BUFFER_MAX, max(int(math.ceil(cfg.ring_s / dt)), 4 * points, 64))
+        poll_s = max(0.01, points * dt)
         self._anchors(inst)
         inst.prepare_continuous(ring, dt)
         t_init = self.clock()
         inst.initiate()
-        c = self._ring = _Ring(points, ring, dt)
-        poll_s = max(0.05, min(points, ring // 2) * dt * 0.5)
+        c = self._ring = _Ring(points, ring, dt, int(math.ceil(poll_s / dt)))
         next_poll = time.monotonic() + poll_s
         last_fresh, quiet_s = time.monotonic(), max(2.0, 4.0 * poll_s + 20.0 * dt)
         while not self._stop.is_set():
@@ -465,7 +488,7 @@ class Acquisition:
                 return
             next_poll = max(next_poll + poll_s, time.monotonic() + 0.25 * poll_s)
             t_before = self.clock()
-            readings, malformed = inst.buffer_data()
+            readings, malformed = inst.buffer_data(c.want)
             t_reply = self.clock()
             self.stats.malformed += malformed
             if malformed:

@@ -1,5 +1,6 @@
 """electrometer_node: a Keithley 6517B (GPIB / serial / TCP adapter via VISA) or a recorded file
--> /electrometer/samples (one SampleBlock per buffer run), /electrometer/events, /diagnostics.
+-> /electrometer/samples (one SampleBlock per block_s; runs mode: per buffer run),
+/electrometer/events, /diagnostics.
 
 All instrument work happens in leaf_electrometer.acquisition (no rclpy); this node only wires
 parameters and topics. Instrument parameters are read at start (restart to change them).
@@ -38,7 +39,24 @@ PARAMS = {
         210e15,
     ),
     "nplc": Param(0.01, "integration time [power-line cycles]", 0.01, 10.0),
-    "buffer_points": Param(500, "readings per SampleBlock (runs mode: per buffer run)", 2, 25000),
+    "buffer_points": Param(
+        500, "runs mode: readings per buffer run = per SampleBlock (continuous: block_s)", 2, 25000
+    ),
+    "block_s": Param(
+        0.05,
+        "continuous mode: length of a published SampleBlock, also the ring's poll period [s] "
+        "(rounded to whole readings, >= 2); a contact's events are out about this much sooner",
+        0.004,
+        10.0,
+    ),
+    "ring_s": Param(
+        4.0,
+        "continuous mode: readings the instrument's ring holds [s] (capped at 50000 readings, "
+        ">= 4 blocks): a host or link stalled for less loses none; every poll reads the whole "
+        "ring, so its cost grows with ring_s / block_s",
+        0.2,
+        100.0,
+    ),
     "buffer_mode": Param(
         "continuous",
         "continuous: one endless timer run into a ring read "
@@ -87,7 +105,12 @@ class ElectrometerNode(Node):
             function=p["function"],
             range_value=p["range"] or None,
             nplc=p["nplc"],
-            points=p["buffer_points"],
+            points=(
+                p["buffer_points"]
+                if p["buffer_mode"] == "runs"
+                else max(2, round(p["block_s"] / p["interval_s"]))
+            ),
+            ring_s=p["ring_s"],
             interval_s=p["interval_s"],
             zero_correct=p["zero_correct"],
             auto_discharge=p["auto_discharge"],

@@ -372,7 +372,7 @@ class Keithley6517B(Instrument):
         self.trigger_timer = interval_s
         self.write(":TRIG:COUN INF")
 
-    def buffer_data(self) -> tuple[list[Reading], int]:
+    def buffer_data(self, want=None) -> tuple[list[Reading], int]:
         """The stored readings (each complete in every configured element) and the number of
-        malformed ones skipped."""
-        return parse_buffer(self.ask(":TRAC:DATA?"), self.layout)
+        malformed ones skipped; ``want(numbers) -> mask``: only those (``parse_buffer``)."""
+        return parse_buffer(self.ask(":TRAC:DATA?"), self.layout, want)

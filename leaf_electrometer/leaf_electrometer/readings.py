@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from leaf_electrometer.errors import InstrumentError
 
@@ -193,7 +195,9 @@ def _reading_pattern(layout: Layout) -> re.Pattern:
     return re.compile(rf"^({num}){stat}{unit}$", re.IGNORECASE)
 
 
-def parse_buffer(text: str, layout: Layout) -> tuple[list[Reading], int]:
+def parse_buffer(
+    text: str, layout: Layout, want: Callable[[np.ndarray], np.ndarray] | None = None
+) -> tuple[list[Reading], int]:
     """Parse ``:TRAC:DATA?`` / ``:FETC?`` replies strictly against ``layout``.
 
     A reading is kept only when every configured element is present and well formed; anything
@@ -201,10 +205,47 @@ def parse_buffer(text: str, layout: Layout) -> tuple[list[Reading], int]:
     malformed. After a malformed one the parser resynchronises on the next field that is a
     complete reading element, so one bad reading never shifts or loses the others. Returns
     (readings, malformed) where malformed counts the bad readings (or runs of stray fields).
+
+    ``want(numbers) -> mask``: only readings whose number it accepts are parsed and returned
+    (layouts whose last element is the reading number). A ring read sends every stored
+    reading each time, most of them already taken: the reply is cut after each ``RDNG#``
+    and a piece whose number is not wanted is skipped unparsed (a malformed fragment in such
+    a piece is not counted); every other piece goes through the strict parser, which then
+    counts each bad reading on its own (a whole reply counts a run of them once). A reply
+    not cut cleanly that way (junk glued to a number) is parsed whole.
     """
+    body = text.strip()
+    if want is None or not layout.number or layout.vsource or not body:
+        return _parse_fields(body.split(",") if body else [], layout, want)
+    pieces = body.split("RDNG#")
+    n = len(pieces) - 1  # pieces ending in a reading number
+    try:
+        if body.count("RDNG#,") != n - (not pieces[-1]):
+            raise ValueError  # junk glued to a number: that reading is malformed
+        numbers = np.fromiter((int(p.rpartition(",")[2]) for p in pieces[:-1]), np.int64, n)
+    except ValueError:
+        return _parse_fields(body.split(","), layout, want)  # the strict parser says what
+    take = np.flatnonzero(np.asarray(want(numbers), dtype=bool))
     readings: list[Reading] = []
     malformed = 0
-    fields = text.strip().split(",") if text.strip() else []
+    for k in take:
+        piece = pieces[k][1:] if k else pieces[k]  # after the comma that follows RDNG#
+        got, bad = _parse_fields((piece + "RDNG#").split(","), layout, want)
+        readings += got
+        malformed += bad
+    if pieces[-1]:  # after the final RDNG#: a fragment
+        got, bad = _parse_fields(pieces[-1][1:].split(","), layout, want)
+        readings += got
+        malformed += bad
+    return readings, malformed
+
+
+def _parse_fields(
+    fields: list[str], layout: Layout, want: Callable[[int], bool] | None = None
+) -> tuple[list[Reading], int]:
+    """The field-by-field strict parser (``parse_buffer``; its pieces with ``want``)."""
+    readings: list[Reading] = []
+    malformed = 0
     pat = _reading_pattern(layout)
     i, n = 0, len(fields)
     while i < n:
@@ -244,7 +285,8 @@ def parse_buffer(text: str, layout: Layout) -> tuple[list[Reading], int]:
             while i < n and not pat.match(fields[i].strip()):
                 i += 1
             continue
-        readings.append(r)
+        if want is None or want(np.array([r.number]))[0]:
+            readings.append(r)
         i = j
     return readings, malformed
 

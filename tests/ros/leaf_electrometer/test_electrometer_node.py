@@ -88,7 +88,7 @@ def start_pair(start_process, tmp_path, port, points=500):
             "-p",
             "function:=charge",
             "-p",
-            f"buffer_points:={points}",
+            f"block_s:={points * 0.002:g}",
             "-p",
             "timeout_s:=1.0",
         ]

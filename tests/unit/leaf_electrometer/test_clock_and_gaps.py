@@ -138,20 +138,21 @@ def test_stamps_within_1ms_of_the_virtual_instrument_while_a_thread_hogs_the_cpu
     within_1ms(err, blocks, truth)
 
 
-def test_continuous_sampling_has_no_gaps_between_blocks(strict):
+@pytest.mark.parametrize("n", [250, 25])
+def test_continuous_sampling_has_no_gaps_between_blocks(strict, n):
     # fill-and-stop runs left the instrument idle between runs (median 28-69 ms per 1 s run);
     # the ring is read while it fills, so consecutive blocks are consecutive readings
     # -- under a thread hogging the GIL; the instrument's own record of every reading it took
     # says how much of the time the published blocks really sampled (not the driver's count).
-    # Issue 12: gaps <= 1 % of the time. (With 100-reading blocks, a ring of 0.4 s, 2 % of the
-    # readings were overwritten in one run at load 15: the driver's thread, behind the hog,
-    # missed the ring for > 0.4 s. 250 here, a 1 s ring; the node's default is 500, 2 s.)
-    n = 250
+    # Issue 12: gaps <= 1 % of the time. (With 100-reading blocks in a ring of twice the block,
+    # 0.4 s, 2 % of the readings were overwritten in one run at load 15: the driver's thread,
+    # behind the hog, missed the ring for > 0.4 s. The ring is no longer the block: 25-reading
+    # blocks (50 ms, the node's default) in the default 4 s ring.)
     emu = strict()
     with Hog():
-        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= 8, points=n)
+        acq, blocks, _, _ = run(emu.resource, lambda b: len(b) >= max(8, 2000 // n), points=n)
     truth = emu.truth()
-    assert len(blocks) >= 8 and acq.stats.unmeasured <= 0.01 * n * len(blocks)
+    assert len(blocks) >= max(8, 2000 // n) and acq.stats.unmeasured <= 0.01 * n * len(blocks)
     published = {float(f"{v:+.6E}") for b in blocks for v in b.values}
     t_end = blocks[-1].t0_s + n * blocks[-1].period_s
     taken = [v for v, t in truth.items() if blocks[0].t0_s - 1e-3 <= t < t_end - 1e-3]
@@ -171,12 +172,12 @@ def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
 
     def until(blocks):
         if len(blocks) == 3 and not state["paused"]:
-            emu.set("pause_s", 1.2)  # ring = 2 x 100 readings x 2 ms = 0.4 s
+            emu.set("pause_s", 1.6)  # ring = 4 blocks of 100 readings x 2 ms = 0.8 s
             state["paused"] = True
         return len(blocks) >= 14
 
     acq, blocks, events, said = run(
-        emu.resource, until, points=100, visa=VisaOptions(timeout_s=3.0)
+        emu.resource, until, points=100, ring_s=0.4, visa=VisaOptions(timeout_s=3.0)
     )
     truth = emu.truth()
     lost = [b for b in blocks if b.flags is not None]

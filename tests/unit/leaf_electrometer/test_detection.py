@@ -349,3 +349,40 @@ def test_a_bounce_is_inside_its_contacts_charge():
     for e in impacts:
         if e not in firsts:  # a re-contact seen as its own event: no charge of its own
             assert e.charge_c == 0.0 and e.time_s % 1.0 - 0.5 < 0.02
+
+
+@pytest.mark.parametrize(
+    "signal",
+    ["teng_voltage", "teng_charge", "overlapping_pulses"],
+)
+def test_short_blocks_give_the_events_of_long_blocks_and_a_bounded_hold_back(signal):
+    """electrometer_node publishes 50 ms blocks (25 readings) instead of 1 s ones: the events
+    must be the same, and each must be out by the block whose data reach 0.1 s + one block
+    past it -- compare_node takes a window as complete up to the newest block's start less
+    0.1 s (EVENT_LOOKAHEAD_S), with the block's events published before it."""
+    if signal == "teng_voltage":
+        ts, y, _, _ = _teng_readings(5.0, "voltage", seed=3)
+        quantity = "voltage"
+    elif signal == "teng_charge":
+        ts, y = teng_charge_run(4)[:2]
+        quantity = "charge"
+    else:
+        ts, y, _, _ = _current_pulses("cos", 4e-3, (0.02, 0.03), seed=7)
+        quantity = "current"
+    dt = ts[1] - ts[0]
+    long = _detect(quantity, ts, y, block=500)
+    det = EventDetector(quantity, dt, load_ohm=10e6)
+    short, hold = [], []
+    for k in range(0, len(y), 25):
+        got = det.process(y[k : k + 25], ts[k])
+        t_end = ts[k] + len(y[k : k + 25]) * dt  # the block's data end here
+        hold += [t_end - e.time_s for e in got]
+        short += got
+    assert len(long) >= 20
+    key = [(e.index, e.kind, e.measured) for e in short]
+    assert key == [(e.index, e.kind, e.measured) for e in long]
+    assert [e.time_s for e in short] == pytest.approx([e.time_s for e in long], abs=1e-9)
+    charges = [e.charge_c for e in long]
+    assert [e.charge_c for e in short] == pytest.approx(charges, rel=1e-9, nan_ok=True)
+    print(f"{signal}: hold-back max {max(hold) * 1e3:.0f} ms, median {np.median(hold) * 1e3:.0f}")
+    assert max(hold) <= 0.1 + 25 * dt + 1e-9

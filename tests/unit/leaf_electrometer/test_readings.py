@@ -166,3 +166,40 @@ def test_bare_readings_keep_their_place():
     values, flags, _ = readings_to_block(readings, 3)
     assert values[0] == pytest.approx(1.5e-9) and np.isnan(values[1])
     assert values[2] == pytest.approx(2.5e-9)
+
+
+def test_a_ring_read_parsing_only_the_wanted_readings_is_the_strict_parse():
+    """The driver parses only the readings of a ring read it still needs (the whole ring comes
+    at every poll): on replies cut, garbled and glued at random, the wanted readings are what
+    the strict parse of the whole reply gives, and a reply with bad readings is never clean."""
+    import random
+
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    rng = random.Random(1)
+    good = [
+        f"{rng.choice('+-')}1.2345{k % 10}E-0{k % 9}{rng.choice('NNNNOZ')}"
+        f"{rng.choice(['VDC', 'COUL'])},+{12.345 + k * 0.002:011.3f}secs,+{k:05d}RDNG#"
+        for k in range(40)
+    ]
+
+    def key(readings):
+        return [(repr(r.value), r.flag, r.unit, r.timestamp_s, r.number) for r in readings]
+
+    for _ in range(1500):
+        text = list(",".join(good[: rng.randint(0, 40)]))
+        for _ in range(rng.randint(0, 4)):
+            if not text:
+                break
+            i, op = rng.randrange(len(text)), rng.random()
+            if op < 0.3:
+                del text[i : i + rng.randint(1, 30)]
+            elif op < 0.6:
+                text.insert(i, rng.choice(",x E+-.#N0 \r"))
+            else:
+                text[i] = rng.choice(",x E+-.#N0RDNG")
+        text = "".join(text) + rng.choice(["", "", ",", " ,", ",+1.2"])
+        whole, bad = parse_buffer(text, layout)
+        every, bad_every = parse_buffer(text, layout, want=lambda n: np.ones(n.size, bool))
+        assert key(every) == key(whole) and (bad == 0) == (bad_every == 0), text
+        odd, _ = parse_buffer(text, layout, want=lambda n: n % 2 == 1)
+        assert key(odd) == key([r for r in whole if r.number % 2 == 1]), text
