@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import queue
+import random
 import threading
 import time
 from collections import deque
@@ -54,6 +55,9 @@ class AcquisitionConfig:
     allow_other_model: bool = False  # accept an instrument whose *IDN? is no 6517B
     buffer_mode: str = "continuous"  # continuous (ring, never stops) | runs
     anchor_probes: int = 24  # :READ? clock anchors at each connect
+    # continuous mode: mean spacing of the :FETC? clock probes between ring reads [s] (each at
+    # a random phase, 0.5-1.5x). Every 5 ms (200/s) before; see test_clock_and_gaps
+    probe_s: float = 0.0125
     detector: dict = field(default_factory=dict)
 
 
@@ -156,7 +160,6 @@ def readings_to_block(
     return values, flags, over
 
 
-PROBE_S = 0.005  # :FETC? clock probes between ring reads [s]
 HOLD_S = 2.0  # the first blocks of a ring wait for this much history of clock probes [s]
 STAMP_TOL_S = 1e-3  # stamps proven early by more than this are said (issue 12: 1 ms) [s]
 
@@ -282,6 +285,7 @@ class Acquisition:
         self._ever_connected = False
         self.clock_map = ClockMap()  # instrument time -> host time
         self._stamped: deque = deque(maxlen=16)  # (tau0, t0, index) of recent blocks
+        self._jitter = random.Random(0x6517)  # probe phases
         self._tst_last: float | None = None
         self.detector: EventDetector | None = None
         if config.function in ("charge", "current", "voltage"):
@@ -465,7 +469,7 @@ class Acquisition:
         while not self._stop.is_set():
             # between ring reads, cheap :FETC? probes: the newest reading's successor was not
             # yet taken when the probe left, a bound that measures the clocks' drift
-            while time.monotonic() < next_poll - PROBE_S:
+            while time.monotonic() < next_poll - 0.5 * cfg.probe_s:
                 if c.first is not None:
                     t_probe = self.clock()
                     try:
@@ -482,12 +486,12 @@ class Acquisition:
                         self.clock_map.add(c.tau_of(newest + 1), t_probe, anchor=False)
                         # ... and the newest reading existed when its reply was in
                         self.clock_map.add_upper(c.tau_of(newest), t_reply)
-                if self._stop.wait(PROBE_S):
+                # at random phases of the 2 ms sampling: the best of them is tight
+                if self._stop.wait(cfg.probe_s * (0.5 + self._jitter.random())):
                     return
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
                 return
             next_poll = max(next_poll + poll_s, time.monotonic() + 0.25 * poll_s)
-            t_before = self.clock()
             readings, malformed = inst.buffer_data(c.want)
             t_reply = self.clock()
             self.stats.malformed += malformed
@@ -512,12 +516,11 @@ class Acquisition:
                     else:
                         self.clock_map.add_floor(tau_first, t_init)
             if c.newest > newest_before and c.first is not None:
+                # the newest reading existed when the reply was in. (Its successor not being in
+                # the reply is no lower bound here: a buffer may show readings later than it
+                # takes them -- the virtual 6517B's waits for its world -- while :FETC? shows
+                # the newest taken; the probes are the lower bounds.)
                 self.clock_map.add_upper(c.tau_of(c.newest), t_reply)
-                if not malformed:
-                    # the newest reading's successor was not in the reply; with a malformed
-                    # reading in it the newest may be the one cut short (it was taken before
-                    # the read, so its successor as the bound would be too tight)
-                    self.clock_map.add(c.tau_of(c.newest + 1), t_before, anchor=False)
             if fresh:
                 last_fresh = time.monotonic()
             elif time.monotonic() - last_fresh > quiet_s:

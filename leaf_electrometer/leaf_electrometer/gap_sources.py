@@ -105,6 +105,27 @@ class LiveGap:
             if self.received == 1:
                 self.valid_from = t_s
 
+    def push_many(self, t_s: np.ndarray, gap_m: np.ndarray) -> int:
+        """A block of samples in time order at once (one copy, not one per sample as
+        ``push`` makes); those not after the newest held are dropped. Returns how many
+        were taken."""
+        t = np.asarray(t_s, dtype=float)
+        g = np.maximum(np.asarray(gap_m, dtype=float), 0.0)
+        with self._lock:
+            # as push one by one: a sample counts when it is after every one before it
+            last = self._t[-1] if self._t.size else -np.inf
+            keep = t > np.maximum.accumulate(np.concatenate([[last], t]))[:-1]
+            if not keep.all():
+                t, g = t[keep], g[keep]
+            if not t.size:
+                return 0
+            self._t = np.concatenate([self._t[-self._keep :], t])
+            self._g = np.concatenate([self._g[-self._keep :], g])
+            if self.received == 0:
+                self.valid_from = float(t[0])
+            self.received += int(t.size)
+            return int(t.size)
+
     def horizon(self) -> float:
         """Time of the newest sample: integrating beyond it would freeze a guess."""
         with self._lock:

@@ -76,6 +76,7 @@ class Virtual6517B:
         self.noise = {"VOLT": 5e-3, "CURR": 5e-10, "CHAR": 2e-12, "RES": 1e3}
         self.noise.update(noise or {})
         self.rng = np.random.default_rng(seed)
+        self._peek_rng = np.random.default_rng(seed + 7919)  # provisional :FETC? values
         self.lock = threading.Lock()
         self.reset()
 
@@ -169,10 +170,13 @@ class Virtual6517B:
         return None
 
     # --- readings --------------------------------------------------------------------------
-    def _integrate(self, t_end: float) -> float:
+    def _integrate(self, t_end: float, provisional: bool = False) -> float:
         f = self.s.func
         t_int = self.s.nplc[f] / self.line_hz
-        raw = self.signal.mean(ROW[f], max(t_end - t_int, 0.0), t_end)
+        raw = self.signal.mean(ROW[f], max(t_end - t_int, 0.0), t_end, force=not provisional)
+        if provisional:  # no state changes: not the discharge, not the noise stream
+            raw -= self.q_zero if f == "CHAR" else 0.0
+            return raw + self._peek_rng.normal(0.0, self.noise[f])
         if f == "CHAR":
             raw -= self.q_zero
             if self.s.adis and abs(raw) >= abs(self.s.adis_level):
@@ -228,9 +232,20 @@ class Virtual6517B:
 
     def _fetc_q(self) -> str:
         if self.arm is not None and self.s.feed_cont == "ALW":
+            now = self.signal.now()  # on arrival: computing the buffer takes time
+            t_first, count = self.arm
             self._fill_buffer()  # the newest reading of the running ring, nothing triggered
-            if self.buffer:
-                return self.buffer[-1]
+            # the newest reading *taken*, as on the instrument -- also when the buffer does not
+            # show it yet (its gap input not final): its number and time are what the driver's
+            # clock bounds use; its value is provisional (the gap known so far), the buffer's
+            # copy is the final one
+            period = self._period()
+            k = min(int((now - t_first) / period), int(min(count, 1e12)) - 1)
+            if k >= self.taken:
+                t_k = t_first + k * period
+                return self._format(self._integrate(t_k, provisional=True), t_k, k)
+            if 0 <= k and self.taken - k <= len(self.buffer):
+                return self.buffer[k - self.taken]
         return self._read_q()
 
     _meas_q = _read_q
@@ -252,8 +267,8 @@ class Virtual6517B:
         if self.arm is None:
             return
         t_first, count = self.arm
-        now = self.signal.now() - self.signal.settle_s  # readings whose gap input is final
-        period = max(self.s.trig_timer, self.s.nplc[self.s.func] / self.line_hz)
+        now = self.signal.final_until()  # readings whose gap input is final
+        period = self._period()
         if self.s.feed_cont == "ALW":
             # continuous: a ring of `points`, the oldest overwritten; numbered on from :INIT
             while self.taken < count:
@@ -274,6 +289,9 @@ class Virtual6517B:
             k = len(self.buffer)
             self.buffer.append(self._format(self._integrate(t_k), t_k, k))
         self.arm = None  # trigger count reached (or the buffer is full): back to idle
+
+    def _period(self) -> float:
+        return max(self.s.trig_timer, self.s.nplc[self.s.func] / self.line_hz)
 
     def _init(self, arg: str) -> None:
         if self.s.trig_source not in ("IMM", "TIM"):

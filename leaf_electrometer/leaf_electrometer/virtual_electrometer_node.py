@@ -5,8 +5,8 @@ before the first of them /rig/world/state (HybridState.gap_m, 0 while in_contact
 
 Publishes the model's truth on ~/truth (ContactEvent, stamps = wall time of the gap crossing,
 charge_c = Q(t+w) - Q(t-w) of the load circuit) and /diagnostics. Every gap sample is placed at
-its stamp (virtual_signal.StampBase), never at its arrival, and buffered readings wait for it
-(``topic_latency_s``).
+its stamp (virtual_signal.StampBase), never at its arrival, and a buffered reading waits until
+the world's samples have passed it (at most ``topic_latency_s``).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import math
 import queue
 import time
 
+import numpy as np
 from rclpy.node import Node
 
 from leaf_common import topics
@@ -48,9 +49,10 @@ PARAMS = {
     ),
     "topic_latency_s": Param(
         1.0,
-        "topic gap source: buffered readings become final this long after they are taken, so "
-        "world samples up to this late are used at their stamps (later: the last gap held; "
-        "the driver takes 2 s without readings as a lost link) [s]",
+        "topic gap source: a buffered reading is final once the world's samples have passed "
+        "it, and at the latest this long after it is taken (a stalled or absent world: its "
+        "last gap is held from there; the driver takes 2 s without readings as a lost link) "
+        "[s]",
         0.0,
         1.8,
     ),
@@ -155,11 +157,11 @@ class VirtualElectrometerNode(Node):
         t0 = self._stamps(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, t_arrival)
         if self._runs.block(msg.first_index):
             self._restart(t0)
-        dt = msg.sample_period_s
-        for k, gap in enumerate(msg.values):
-            t = t0 + k * dt
-            self.signal.feed(t, max(float(gap), 0.0))
-        self._late_max_s = max(self._late_max_s, t_arrival - t)
+        # one array operation per block: per sample (a Python loop copying the held samples
+        # each time) it was the node's largest own cost
+        t = t0 + msg.sample_period_s * np.arange(len(msg.values))
+        self.signal.feed_many(t, np.asarray(msg.values, dtype=float))
+        self._late_max_s = max(self._late_max_s, t_arrival - float(t[-1]))
 
     def _on_state(self, msg: HybridState) -> None:
         if self._state_sub is None:

@@ -7,13 +7,16 @@ detector uses) are reported through ``on_truth`` once their window has passed.
 
 A live gap source (samples of the world sim, stamped with the world's own time) arrives late and
 in bursts on a busy machine. Its samples are placed at their stamps, the signal is never
-computed beyond the newest one unless a reading forces it, and readings become final a constant
-``settle_s`` after they are taken (``final_until()`` = now - settle_s): a sample later than that
-is too late (its gap is held meanwhile, counted in ``held_s`` and ``late_samples``). The delay
-must be constant: the driver's clock map takes the newest visible reading as just taken (up to
-a constant), and a delay that followed the samples' lateness tilted its drift fit by 8 % on the
-rig. Taking arrival times, as before, moved contacts by up to 2 s and made the charge per
-contact anything from 0.07 to 0.9 nC on the loaded rig.
+computed beyond the newest one unless a reading forces it, and a reading at t is final once the
+source has passed t (a sample stamped >= t came; they come in order), at the latest
+``settle_s`` after t (``final_until()``): a stalled or absent source, whose gap is then held
+(counted in ``held_s``; samples arriving for time already computed in ``late_samples``). Before,
+every reading waited the whole ``settle_s`` (1 s on the rig) whatever the source did. The
+buffer shows a reading once it is final, so its delay varies with the source; the newest
+reading *taken* (``:FETC?``) does not wait (virtual_6517b), so that the driver's clock bounds
+stay right (a delay that followed the samples' lateness in every reply tilted its drift fit by
+8 % on the rig). Taking arrival times, as before that, moved contacts by up to 2 s and made the
+charge per contact anything from 0.07 to 0.9 nC on the loaded rig.
 """
 
 from __future__ import annotations
@@ -84,9 +87,14 @@ class VirtualSignal:
         return self._clock() - self.t_start
 
     def final_until(self) -> float:
-        """Instrument time up to which readings are final: now - settle_s (a constant delay,
-        whatever the live source's lateness)."""
-        return self.now() - self.settle_s
+        """Instrument time up to which readings are final: as far as a live source's samples
+        have come (not beyond now), and at least now - settle_s (a stalled source: its last
+        gap is held from there)."""
+        now = self.now()
+        horizon = getattr(self.gap, "horizon", None)
+        if horizon is None:
+            return now - self.settle_s
+        return max(now - self.settle_s, min(horizon(), now))
 
     def feed(self, t_s: float, gap_m: float) -> None:
         """A sample of the live source (LiveGap) at instrument time t_s; counted as late when
@@ -94,6 +102,13 @@ class VirtualSignal:
         if t_s < self.n * self.dt:
             self.late_samples += 1
         self.gap.push(t_s, gap_m)
+
+    def feed_many(self, t_s: np.ndarray, gap_m: np.ndarray) -> None:
+        """A block of live samples (``feed`` for each, in one copy)."""
+        t = np.asarray(t_s, dtype=float)
+        if t.size:
+            self.late_samples += int(np.count_nonzero(t < self.n * self.dt))
+            self.gap.push_many(t, gap_m)
 
     def restart(self, t_s: float) -> None:
         """The live source begins a new run at instrument time t_s: the world sim was reset, its
@@ -131,10 +146,10 @@ class VirtualSignal:
         return None
 
     def advance(self, t_s: float | None = None) -> None:
-        """Compute every sample up to time ``t_s`` (default: now - settle_s)."""
+        """Compute every sample up to time ``t_s`` (default: ``final_until()``)."""
         horizon = getattr(self.gap, "horizon", None)
         if t_s is None:
-            t_end = self.now() - self.settle_s
+            t_end = self.final_until()
             if horizon is not None:  # a live source: wait for its samples (readings force)
                 t_end = min(t_end, horizon())
         else:
@@ -190,11 +205,15 @@ class VirtualSignal:
         k = min(max(k, self.n - self.n_ring + 1, 0), self.n - 1)
         return float(self.ring[row, k % self.n_ring])
 
-    def mean(self, row: int, t_from: float, t_to: float) -> float:
-        """Mean of Q (row 0), I (1) or V (2) over [t_from, t_to] (an integrating ADC)."""
+    def mean(self, row: int, t_from: float, t_to: float, *, force: bool = True) -> float:
+        """Mean of Q (row 0), I (1) or V (2) over [t_from, t_to] (an integrating ADC);
+        ``force=False``: over the part already computed (a provisional value, nothing
+        advanced)."""
         with self._lock:
             k_to = int(t_to / self.dt)
-            if k_to >= self.n:
+            if not force and self.n == 0:
+                return 0.0  # nothing computed yet
+            if k_to >= self.n and force:
                 # up to and including sample k_to, so that a reading forced here averages the
                 # same samples as one taken after the background advance passed it
                 self.advance((k_to + 1.5) * self.dt)

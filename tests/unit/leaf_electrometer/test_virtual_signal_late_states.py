@@ -105,13 +105,21 @@ def test_late_states_keep_every_contact_at_its_stamp_with_its_charge():
     b = np.array([ring_late[c] for c in common])
     assert np.allclose(a, b, rtol=1e-9, atol=1e-12)
     assert sig.late_samples == 0
-    # ... and become visible a constant delay after they are taken (the driver's clock map
-    # takes the newest visible reading as just taken, up to a constant): within the 0.25 s
-    # between two ring reads, however late the states
-    for seen in (seen_on_time, seen_late):
-        lag = np.array([seen[c] - c for c in common])
-        assert np.ptp(lag) <= 0.25 + 0.011, (lag.min(), lag.max())
-        assert 1.0 <= lag.min() < 1.02
+    # ... and a reading is in the buffer once the world's states have passed it (then it is
+    # final), not topic_latency_s (1 s) after it as before: the next ring read after the state
+    # that covers it arrived (ring reads every 0.25 s, the signal thread every 10 ms)
+    during = [c for c in common if c < T_END - 2 * STATE_DT]  # (after: the fallback, below)
+    stamps = np.arange(STATE_DT, T_END, STATE_DT)
+    for seen, delay_of in ((seen_on_time, lambda t: 0.0), (seen_late, _starved)):
+        # states come in order: one is in once it and every one before it arrived
+        arrived = np.maximum.accumulate(stamps + np.array([delay_of(t) for t in stamps]))
+        taken = np.array(during) + 0.01 / 60  # (printed to 1 ms: the :INIT's phase)
+        first_after = np.searchsorted(stamps, taken - 1e-9)  # the first state stamped >= it
+        lag = np.array([seen[c] - c for c in during])
+        covered = arrived[first_after] - np.array(during)
+        assert np.all(lag >= covered - 1e-9)
+        assert np.all(lag <= covered + 0.25 + 0.011), (lag - covered).max()
+    assert np.median([seen_on_time[c] - c for c in during]) < 0.2  # it was 1.0-1.25 s
     # later than topic_latency_s: said (held signal, states lost), not hidden
     _, _, sig, _ = _run(lambda t: _starved(t, stall_s=0.8))
     assert sig.held_s > sig_on_time.held_s + 0.1 and sig.late_samples > 0
@@ -119,16 +127,57 @@ def test_late_states_keep_every_contact_at_its_stamp_with_its_charge():
 
 def test_a_stopped_world_does_not_stop_the_instrument():
     """After the world's last state the readings go on (the last gap held) topic_latency_s
-    behind now: the driver would take a silent ring for a lost link."""
+    behind now: the driver would take a silent ring for a lost link. While the world's states
+    come, a reading is final as far as they have come (never beyond now)."""
     clock = FakeClock()
     live = LiveGap()
     sig = VirtualSignal(live, clock=clock, settle_s=0.5)
+    clock.t = 0.3
+    assert sig.final_until() == pytest.approx(-0.2)  # no state yet: the fallback
     for t in np.arange(0.0, 1.0, STATE_DT):
         live.push(float(t), 1e-3)
+        if t <= 0.5:
+            clock.t = t + 0.02
+            assert sig.final_until() == pytest.approx(t)  # the stream passed t: final
+    clock.t = 0.99  # a world ahead of the instrument's clock: not beyond now
+    assert sig.final_until() == pytest.approx(0.99)
     clock.t = 3.0
     assert sig.final_until() == pytest.approx(2.5)
     sig.advance(sig.final_until())
     assert sig.held_s == pytest.approx(1.5, abs=0.01)
+
+
+def test_fetch_shows_the_newest_reading_taken_while_the_buffer_waits_for_the_world():
+    """The driver's clock bounds take :FETC? as the newest reading taken. The buffer shows a
+    reading once the world's states have passed it, so its delay follows their lateness; had
+    :FETC? followed the buffer, every bound would be off by that varying delay (the drift fit
+    tilted by 8 % on the rig with a varying delay)."""
+    clock = FakeClock()
+    live = LiveGap()
+    sig = VirtualSignal(live, clock=clock, settle_s=1.0)
+    inst = Virtual6517B(sig, noise={"VOLT": 0.0})
+    for cmd in (":SYST:ZCH OFF", ":SENS:FUNC 'VOLT'", ":SENS:VOLT:NPLC 0.01"):
+        inst.handle(cmd)
+    for cmd in (":FORM:ELEM READ,TST,RNUM", ":TRAC:CLE", ":TRAC:POIN 5000"):
+        inst.handle(cmd)
+    for cmd in (":TRAC:FEED SENS", ":TRAC:FEED:CONT ALW", ":TRIG:SOUR TIM", ":TRIG:TIM 0.002"):
+        inst.handle(cmd)
+    inst.handle(":TRIG:COUN INF")
+    clock.t = 0.5
+    inst.handle(":INIT")  # first reading at 0.5 + 0.01/60 s
+    for t in np.arange(0.0, 1.3, STATE_DT):
+        live.push(float(t), float(WORLD(np.array([t]))[0]))
+    clock.t = 1.6  # states up to 1.3 s: the buffer shows readings up to there
+    number = lambda item: int(item.split(",")[2].removesuffix("RDNG#"))  # noqa: E731
+    items = (inst.handle(":TRAC:DATA?") or "").split(",")
+    newest_final = int(items[-1].removesuffix("RDNG#"))
+    t_newest = 0.5 + 0.01 / 60 + newest_final * 0.002  # the newest state: 1.298 s
+    assert 1.298 - 0.002 < t_newest <= 1.298
+    taken = number(inst.handle(":FETC?"))
+    assert taken == int((1.6 - 0.5 - 0.01 / 60) / 0.002)  # 1.6 s: taken, not yet final
+    again = (inst.handle(":TRAC:DATA?") or "").split(",")
+    assert int(again[-1].removesuffix("RDNG#")) == newest_final  # the buffer still waits
+    assert sig.late_samples == 0 and sig.n * sig.dt <= 1.3 + 1e-9  # nothing computed ahead
 
 
 def test_stamp_base_keeps_a_foreign_clocks_spacing():
@@ -142,3 +191,22 @@ def test_stamp_base_keeps_a_foreign_clocks_spacing():
     assert foreign(500.5, 4.0) == pytest.approx(2.5)  # arrival ignored after the first
     assert foreign(10.0, 6.0) == pytest.approx(6.0)  # the bag looped: anchored again
     assert math.isfinite(foreign.shift)
+
+
+def test_a_block_of_states_is_taken_as_one_by_one():
+    """virtual_electrometer takes the world's gap blocks with one array operation (per sample
+    it cost ~0.1 ms, copying the held samples each time): the same samples are held, out of
+    order and repeated ones dropped alike."""
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        one, block = LiveGap(), LiveGap()
+        for _ in range(int(rng.integers(1, 6))):
+            t = np.sort(rng.uniform(0, 10, int(rng.integers(0, 30))))
+            if rng.random() < 0.5:
+                t = rng.uniform(0, 10, t.size)  # out of order
+            g = rng.normal(0, 1e-3, t.size)
+            for x, y in zip(t, g):
+                one.push(float(x), float(y))
+            block.push_many(t, g)
+        assert np.array_equal(one._t, block._t) and np.array_equal(one._g, block._g)
+        assert (one.received, one.valid_from) == (block.received, block.valid_from)
