@@ -13,7 +13,16 @@ Each figure comes with a baseline measured in the same process:
                  baseline the lenient element-by-element parser it replaced (parse_readings);
                  continuous mode parses the ring ~4 times per reading, at 500 readings/s
                  that needs >= 2 k readings/s
-Run: python bench/electrometer.py   (about 30 s)
+  chain_cpu_ratio  CPU of the whole electrometer chain in this process (virtual 6517B on
+                 loopback, its signal thread, the driver with its :FETC? probes, ring reads and
+                 detector) per second, the old settings (1 s blocks, probes every 5 ms, every
+                 reading of each ring read parsed) over the new defaults (50 ms blocks out of a
+                 4 s ring, probes every 12.5 ms, only the readings still needed parsed), the
+                 two alternating; chain_delay_ms the new defaults' block delay (host time a
+                 block is handed out - its last reading's stamp), mean (its old: printed)
+  intake_ratio   the virtual 6517B's intake of the world's gap blocks (20 samples each):
+                 per sample (LiveGap.push, as before) over per block (push_many)
+Run: python bench/electrometer.py   (about 60 s)
 """
 
 from __future__ import annotations
@@ -128,6 +137,89 @@ def bench_ring_parse() -> tuple[float, float]:
     )
 
 
+def _chain(points: int, ring_s: float, probe_s: float, parse_all: bool, run_s: float):
+    """(CPU seconds per second, mean block delay [s]) of a virtual 6517B + driver in process."""
+    from leaf_electrometer import acquisition as acq_mod
+
+    signal = VirtualSignal(flapping_gap())
+    thread = SignalThread(signal).start()
+    with ScpiServer(Virtual6517B(signal).handle, port=0) as srv:
+        cfg = acq_mod.AcquisitionConfig(
+            resource=f"TCPIP::127.0.0.1::{srv.port}::SOCKET",
+            function="voltage",
+            nplc=0.12,
+            points=points,
+            ring_s=ring_s,
+            probe_s=probe_s,
+        )
+        acq = acq_mod.Acquisition(cfg)
+        if parse_all:  # the parse before: every reading of every ring read
+            want = acq_mod._Ring.want
+            acq_mod._Ring.want = lambda self, n: np.ones(n.size, dtype=bool)
+        acq.start()
+        delays = []
+        try:
+            t_go = None
+            deadline = time.monotonic() + run_s + 15.0
+            while time.monotonic() < deadline:
+                try:
+                    block, _ = acq.blocks.get(timeout=0.2)
+                except Exception:  # noqa: BLE001 - queue.Empty
+                    continue
+                now = time.time()
+                if t_go is None:  # the first blocks come at once after the 2 s hold
+                    t_go, cpu0 = time.monotonic() + 1.0, None
+                    continue
+                if cpu0 is None and time.monotonic() >= t_go:
+                    cpu0, w0 = time.process_time(), time.monotonic()
+                if cpu0 is not None:
+                    delays.append(now - (block.t0_s + block.values.size * block.period_s))
+                    if time.monotonic() - w0 >= run_s:
+                        break
+            cpu = (time.process_time() - cpu0) / (time.monotonic() - w0)
+        finally:
+            acq.stop()
+            if parse_all:
+                acq_mod._Ring.want = want
+    thread.stop()
+    return cpu, float(np.mean(delays))
+
+
+def bench_chain(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, float, float]:
+    """(old CPU, new CPU [cores], old delay, new delay [s]): medians over alternating runs."""
+    old_cpu, new_cpu, old_d, new_d = [], [], [], []
+    for _ in range(rounds):
+        c, d = _chain(500, 2.0, 0.005, True, run_s)
+        old_cpu.append(c)
+        old_d.append(d)
+        c, d = _chain(25, 4.0, 0.0125, False, run_s)
+        new_cpu.append(c)
+        new_d.append(d)
+    med = statistics.median
+    return med(old_cpu), med(new_cpu), med(old_d), med(new_d)
+
+
+def bench_intake() -> tuple[float, float]:
+    """(per-sample, per-block) seconds for 2 s of the world's 500 Hz gap in 20-sample blocks."""
+    from leaf_electrometer.gap_sources import LiveGap
+
+    t = np.arange(0.0, 2.0, 0.002)
+    g = np.abs(np.sin(t)) * 1e-3
+    times = {"one": [], "block": []}
+    for _ in range(5):
+        live = LiveGap()
+        t0 = time.perf_counter()
+        for x, y in zip(t, g):
+            live.push(float(x), float(y))
+        times["one"].append(time.perf_counter() - t0)
+        live = LiveGap()
+        t0 = time.perf_counter()
+        for k in range(0, t.size, 20):
+            live.push_many(t[k : k + 20], g[k : k + 20])
+        times["block"].append(time.perf_counter() - t0)
+    return statistics.median(times["one"]), statistics.median(times["block"])
+
+
 def main() -> None:
     drv, raw = bench_read()
     print(
@@ -149,9 +241,22 @@ def main() -> None:
         f"ring parse: strict {strict:.0f} k readings/s, lenient baseline {lenient:.0f} k/s, "
         f"ratio {strict / lenient:.2f} (need >= 2 k readings/s)"
     )
+    c_old, c_new, d_old, d_new = bench_chain()
+    print(
+        f"chain: CPU {c_old * 100:.1f} % of a core with the old settings, {c_new * 100:.1f} % "
+        f"with the new defaults, ratio {c_old / c_new:.2f}; block delay {d_old * 1e3:.0f} ms "
+        f"-> {d_new * 1e3:.0f} ms (stamp of a block's last reading to its hand-out)"
+    )
+    one, block = bench_intake()
+    print(
+        f"intake: 1000 gap samples {one * 1e3:.1f} ms one by one, {block * 1e3:.2f} ms in "
+        f"blocks of 20, ratio {one / block:.0f}"
+    )
     print(
         f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
-        f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f}"
+        f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f} "
+        f"chain_cpu_ratio={c_old / c_new:.2f} chain_delay_ms={d_new * 1e3:.0f} "
+        f"intake_ratio={one / block:.0f}"
     )
 
 
