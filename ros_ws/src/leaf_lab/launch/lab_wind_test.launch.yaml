@@ -62,6 +62,12 @@ launch:
     param:
     - {name: resource, value: "$(var electrometer)"}
     - {name: function, value: "$(var function)"}
+    # every poll sends the instrument's whole ring (the 6517B has no partial read): 0.5 s
+    # blocks out of a 2 s ring keep the link at ~100 kB/s, as before issue 15; the driver's
+    # 50 ms default out of 4 s would need ~2 MB/s, more than GPIB or RS-232 is known to carry
+    # here (not measured on the instrument)
+    - {name: block_s, value: 0.5}
+    - {name: ring_s, value: 2.0}
 - node:
     pkg: leaf_lab
     exec: compare_node
