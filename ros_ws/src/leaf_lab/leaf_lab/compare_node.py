@@ -12,14 +12,18 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 
 import numpy as np
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import String
 
+from leaf_bag.intake import Intake as IntakeThread
+from leaf_bag.intake import IntakeGroup
 from leaf_common import topics
 from leaf_common.node import qos
 from leaf_common.node.diagnostics import Diagnostics
@@ -56,7 +60,6 @@ from leaf_lab.compare.window import (
 # the 2 s of qos.DEEP_INPUT lost 79 % of the model states) catches up instead of losing samples,
 # so its windows and whole run are computed from what the recorder has (analyze's input)
 QOS = QoSProfile(depth=30000)
-DRAIN_PER_CALLBACK = 256  # queued messages of a subscription taken per callback at most
 DRAIN_S = 15.0  # at the stop, the queued messages are taken before the summary, for up to this
 DRAIN_QUIET_S = 0.3  # ... until nothing more arrived for this long
 # /compare/config: latched, so that a recorder (or analyze's reader) that comes later gets it
@@ -99,10 +102,11 @@ def parameter_table() -> ParamTable:
         choices=("voltage", "current", "charge"),
         dynamic=True,
     )
-    # rclpy 7.1's EventsExecutor drops the message info its intake callbacks take (loss and
-    # stamp accounting): leaf_common/node/spin.py
+    # the inputs are taken by an intake thread (their message info for the loss accounting);
+    # rclpy 7.1's EventsExecutor ignores the callback group that keeps the executor from them
+    # (leaf_common/node/spin.py) and would take them too
     params["executor"] = executor_param(
-        "single_threaded", why="its intake callbacks take the message info"
+        "single_threaded", why="an intake thread takes its subscriptions' messages"
     )
     return ParamTable("compare_node", params)
 
@@ -178,19 +182,37 @@ class CompareNode(Node):
         self.intake = Intake([topic for _, topic, _, _ in subs])
         self._subs: dict = {}
         self._gaps_logged = 0.0  # monotonic time of the last loss warning
+        # The inputs are taken by a thread waiting on these subscriptions alone (leaf_bag's
+        # recorder intake), not by the executor: its wait set rebuilt per wake-up cost
+        # ~250-400 us per message (the 500 Hz model arrives one state at a time), more than
+        # taking one; the executor serves the timer, parameters and publishers. The lock keeps
+        # the data still while a window is computed.
+        self._lock = threading.Lock()
+        self._takers: dict = {}
+        self._thread = IntakeThread(self.context, self._record)
+        group = IntakeGroup()
         for cls, topic, take, raw in subs:
             events = SubscriptionEventCallbacks(
                 message_lost=lambda e, t=topic: self.intake.middleware_lost(t, e.total_count)
             )
             self._subs[topic] = self.create_subscription(
-                cls, topic, self._counted(topic, take), QOS, raw=raw, event_callbacks=events
+                cls,
+                topic,
+                lambda _msg: None,  # never called: the group keeps them from the executor
+                QOS,
+                raw=True,
+                event_callbacks=events,
+                callback_group=group,
             )
+            self._takers[topic] = (None if raw else cls, self._counted(topic, take))
+            self._thread.add(self._subs[topic], topic)
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
         self._intake_pub = self.create_publisher(String, INTAKE_TOPIC, LATCHED)
         self._publish_config()
         self._diag = Diagnostics(self, "leaf_lab")
         self._timer = self.create_timer(1.0 / self.cfg.rate_hz, self._tick)
+        self._thread.start()
 
     def _counted(self, topic: str, take):
         intake = self.intake
@@ -210,24 +232,14 @@ class CompareNode(Node):
                 if intake.bad[topic] == 1:
                     self.get_logger().warning(f"{topic}: message not taken: {e}")
 
-        def callback(msg, info) -> None:
-            one(msg, info)
-            # Take what is already queued on this subscription here (as the recorder does): a
-            # round trip through the executor per message (wait set, task) cost more than
-            # taking one, and a node seconds behind lost model states on the publishing side;
-            # bounded so that the timer and the other subscriptions still get their turn.
-            sub = self._subs.get(topic)
-            if sub is None:
-                return
-            handle, cls, raw = sub.handle, sub.msg_type, sub.raw
-            with handle:
-                for _ in range(DRAIN_PER_CALLBACK):
-                    taken = handle.take_message(cls, raw)
-                    if taken is None:
-                        return
-                    one(taken[0], taken[1])
+        return one
 
-        return callback
+    def _record(self, topic: str, data: bytes, info: dict) -> None:
+        """One message taken by the intake thread (its CDR bytes and message info)."""
+        cls, one = self._takers[topic]
+        msg = data if cls is None else deserialize_message(data, cls)
+        with self._lock:
+            one(msg, info)
 
     def _warn_lost(self) -> None:
         now = time.monotonic()
@@ -258,6 +270,12 @@ class CompareNode(Node):
         self._intake_pub.publish(String(data=self.intake.to_json(final)))
 
     def _tick(self) -> None:
+        if self._thread.error is not None:  # the intake thread failed: raised here, said
+            raise self._thread.error
+        with self._lock:
+            self._tick_locked()
+
+    def _tick_locked(self) -> None:
         self._publish_intake()
         # rounded to a stamp so that analyze, reading it back, computes the very same window
         t_end = ingest.round_to_stamp(window_end(self.data, self.cfg))
@@ -378,20 +396,26 @@ class CompareNode(Node):
         )
 
     def _drain(self) -> int:
-        """Take what is still queued (a node behind its inputs holds seconds of them when the
-        stop comes), so that the whole run is computed from every message it was sent."""
-        ex = self.executor
-        if ex is None:
-            return 0
+        """Let the intake thread take what is still queued (a node behind its inputs holds
+        seconds of them when the stop comes), so that the whole run is computed from every
+        message it was sent; then stop it."""
         self._timer.cancel()  # no window is computed while draining
         n0 = last = self.received
         t_end = time.monotonic() + DRAIN_S
         quiet_since = time.monotonic()
         while time.monotonic() < t_end and time.monotonic() - quiet_since < DRAIN_QUIET_S:
-            ex.spin_once(timeout_sec=0.05)
+            time.sleep(0.05)
             if self.received != last:
                 quiet_since, last = time.monotonic(), self.received
+        if not self._thread.stop():
+            print("compare_node: the intake thread did not stop within 5 s", flush=True)
+        if self._thread.error is not None:
+            raise self._thread.error
         return self.received - n0
+
+    def destroy_node(self) -> None:
+        self._thread.stop()  # before its subscriptions go
+        super().destroy_node()
 
     def _lost_by_topic(self) -> dict[str, int]:
         return {
