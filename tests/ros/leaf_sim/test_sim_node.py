@@ -249,19 +249,21 @@ def test_rows_held_at_shutdown_go_out_as_a_last_block(rclpy_node, start_process)
     assert proc.p.returncode == 0, proc.output()
     rclpy_node.spin_until(lambda: False, timeout=1.0)
     charge = [b for b in blocks if b.quantity == "charge"]
-    assert len(charge[-1].values) < 100 <= len(charge[0].values)  # the last one: partial
+    assert len(charge[0].values) >= 100  # whole ticks spanning >= 1 s while running
     assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(charge, charge[1:]))
-    # states 0, 1, ... at 100 Hz: the last one's index + 1 = every state published
+    # states 0, 1, ... at 100 Hz: the last one's index + 1 = every state published (without
+    # the flush the stream ends at the last whole second)
     assert charge[-1].first_index + len(charge[-1].values) == round(states[-1].t_model_s * 100) + 1
 
 
 def test_a_reset_sends_the_old_runs_rows_then_starts_a_new_stream(rclpy_node, start_process):
     from std_srvs.srv import Trigger
 
-    from leaf_interfaces.msg import SampleBlock
+    from leaf_interfaces.msg import HybridState, SampleBlock
 
-    blocks = []
+    blocks, states = [], []
     _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
     args = ["-p", "rate_hz:=100.0", "-p", "electrical_block_s:=1.0"]
     proc = start_process([str(EXE), "--ros-args", *args])
     assert rclpy_node.spin_until(lambda: len(blocks) >= 4, timeout=30), proc.output()
@@ -275,9 +277,13 @@ def test_a_reset_sends_the_old_runs_rows_then_starts_a_new_stream(rclpy_node, st
     got = charge()
     k = next(i for i, b in enumerate(got) if i and b.first_index == 0)
     before = got[:k]
-    # the old run's partial block came before the new stream (first_index 0 again)
-    assert len(before[-1].values) < 100 <= len(before[0].values)
     assert all(a.first_index + len(a.values) == b.first_index for a, b in zip(before, before[1:]))
+    # the old run's stream ends with its last state (the rows held were sent before the new
+    # stream began; without that they went into the new run's first block)
+    j = next(i for i, m in enumerate(states) if i and m.t_model_s < states[i - 1].t_model_s)
+    assert (
+        before[-1].first_index + len(before[-1].values) == round(states[j - 1].t_model_s * 100) + 1
+    )
 
 
 def _set(node, name, value):
