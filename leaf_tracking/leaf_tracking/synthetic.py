@@ -22,6 +22,14 @@ _SUB = (np.arange(_SUBROWS) - (_SUBROWS - 1) / 2.0) / _SUBROWS
 _SHIFT = 4  # cv2 sub-pixel drawing of strokes: coordinates in 1/16 px
 
 
+def render_on_one_thread() -> None:
+    """Run OpenCV (the renderer's full-frame passes) on the calling thread only. Its thread
+    pool's workers busy-wait after each parallel call: a live camera rendering at 100 frames/s
+    paid ~1 ms of CPU per frame for that spin, more than the frame itself (docs/rig.md,
+    bench/e2e_parts.py camera_threads). Process-wide: for a node that renders live."""
+    cv2.setNumThreads(1)
+
+
 def disk_coverage(xy: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Coverage of disks centred at xy[k] = (x, y): (row0 [k], col0 [k], cov [k, n, n]), cov the
     fraction of each pixel's area inside the disk, exact along 8 sub-rows per pixel row (a

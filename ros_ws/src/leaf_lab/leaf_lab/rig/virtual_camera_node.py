@@ -20,7 +20,6 @@ import math
 import struct
 from pathlib import Path
 
-import cv2
 import yaml
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
@@ -49,6 +48,7 @@ from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 from leaf_lab.rig.state_cdr import CameraState, read_camera_state
 from leaf_tracking.dds_profile import use_large_frame_profile
+from leaf_tracking.synthetic import render_on_one_thread
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
@@ -364,9 +364,9 @@ def main(args=None) -> None:
     # publishing side paid for that (~30 % of this node's samples in Publisher.publish)
     use_large_frame_profile()  # before rclpy.init: the participant takes it at creation
     # OpenCV's worker threads spin after each parallel call (the frame's addWeighted): at 100
-    # frames/s that busy-wait cost ~1.5 ms of CPU per frame, 4x the frame's own work
+    # frames/s that busy-wait cost ~1 ms of CPU per frame, more than the frame's own work
     # (bench/e2e_parts.py camera_threads); one thread does the same work without it
-    cv2.setNumThreads(1)
+    render_on_one_thread()
     raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(RigError,)))
 
 
