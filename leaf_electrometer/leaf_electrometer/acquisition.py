@@ -575,8 +575,12 @@ class Acquisition:
             return
         t0 = self.clock_map.host(tau0)
         period = period_inst * (1.0 + self.clock_map.drift)
-        self._check_stamps()
-        self._stamped.append((tau0, t0, self._next_index))
+        # re-placing a block costs a pass over the bounds: with short blocks, one block per
+        # ~second is kept for the check (the blocks between share its bounds), and checked then
+        stride = max(1, round(1.0 / (points * period_inst))) if points * period_inst else 1
+        if (self._next_index // points) % stride == 0:
+            self._check_stamps()
+            self._stamped.append((tau0, t0, self._next_index))
         n_ok = int(np.sum(np.isfinite(values)))
         over = int(np.sum(flags == FLAG_OVERFLOW))
         n_zero = int(np.sum(flags == FLAG_ZERO_CHECK))

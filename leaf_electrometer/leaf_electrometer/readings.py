@@ -230,7 +230,8 @@ def parse_buffer(
     malformed = 0
     for k in take:
         piece = pieces[k][1:] if k else pieces[k]  # after the comma that follows RDNG#
-        got, bad = _parse_fields((piece + "RDNG#").split(","), layout, want)
+        # (one reading per piece, its number wanted: no second look at it)
+        got, bad = _parse_fields((piece + "RDNG#").split(","), layout)
         readings += got
         malformed += bad
     if pieces[-1]:  # after the final RDNG#: a fragment

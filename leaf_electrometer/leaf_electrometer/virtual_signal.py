@@ -107,7 +107,11 @@ class VirtualSignal:
         """A block of live samples (``feed`` for each, in one copy)."""
         t = np.asarray(t_s, dtype=float)
         if t.size:
-            self.late_samples += int(np.count_nonzero(t < self.n * self.dt))
+            # late: new to the source (after its newest sample) but for time already computed;
+            # samples the source already covers (the world's states before its first gap
+            # block: the same gap) are no loss
+            h = self.gap.horizon()
+            self.late_samples += int(np.count_nonzero((t > h) & (t < self.n * self.dt)))
             self.gap.push_many(t, gap_m)
 
     def restart(self, t_s: float) -> None:

@@ -210,3 +210,26 @@ def test_a_block_of_states_is_taken_as_one_by_one():
             block.push_many(t, g)
         assert np.array_equal(one._t, block._t) and np.array_equal(one._g, block._g)
         assert (one.received, one.valid_from) == (block.received, block.valid_from)
+
+
+def test_a_block_for_time_the_states_already_covered_is_not_late():
+    """The world's first gap block repeats time its states already gave (virtual_electrometer
+    reads the states until the first block): no late samples (on the rig it warned "87 world
+    states arrived after their time had been computed" at every start); samples new to the
+    source but for time already computed still count."""
+    clock = FakeClock()
+    live = LiveGap()
+    sig = VirtualSignal(live, clock=clock, settle_s=1.0)
+    for t in np.arange(0.0, 1.0 + 1e-9, STATE_DT):
+        sig.feed(float(t), 1e-3)
+    clock.t = 1.01
+    sig.advance()
+    assert sig.n * sig.dt == pytest.approx(1.0, abs=2 * sig.dt)
+    block = np.arange(0.9, 1.05, STATE_DT)
+    sig.feed_many(block, np.full(block.size, 1e-3))
+    assert sig.late_samples == 0 and live.horizon() == pytest.approx(block[-1])
+    clock.t = 3.0
+    sig.advance(2.0)  # a reading forced past the source (held gap)
+    later = np.arange(1.1, 1.2, STATE_DT)
+    sig.feed_many(later, np.full(later.size, 1e-3))
+    assert sig.late_samples == later.size
