@@ -336,6 +336,11 @@ class Acquisition:
                 while not self._stop.is_set():
                     self._one_run(inst)
             except InstrumentError as exc:
+                if self._stop.is_set():
+                    # stopping (the node shuts down, likely with the instrument on the same
+                    # launch): a read cut short then is no link lost
+                    self.stats.connected = False
+                    break
                 was_connected = self.stats.connected
                 self._outage(exc)
                 if exc.fatal or (not exc.link_lost and not self._ever_connected):
