@@ -199,6 +199,25 @@ def test_readings_overwritten_during_a_stall_are_flagged_in_place(strict):
     assert any(lv == "warn" and "never arrived" in t for lv, t in said)
 
 
+def test_short_blocks_survive_a_stall_the_ring_holds(strict):
+    # 50 ms blocks (the default) out of the default 4 s ring: a 1 s stall of the link loses
+    # nothing. Before issue 15 the ring was twice the block (here 64 readings, 0.13 s): the
+    # same stall overwrote ~0.9 s of readings
+    emu = strict()
+    state = {"paused": False}
+
+    def until(blocks):
+        if len(blocks) == 4 and not state["paused"]:
+            emu.set("pause_s", 1.0)
+            state["paused"] = True
+        return len(blocks) >= 70
+
+    acq, blocks, _, _ = run(emu.resource, until, points=25, visa=VisaOptions(timeout_s=3.0))
+    assert state["paused"] and len(blocks) >= 70
+    assert acq.stats.unmeasured == 0 and all(b.flags is None for b in blocks)
+    assert [b.first_index for b in blocks] == [25 * k for k in range(len(blocks))]
+
+
 def test_link_drop_is_said_on_the_console_and_recovered(strict):
     emu = strict()
     state = {"dropped": False}
