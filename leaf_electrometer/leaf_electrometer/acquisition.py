@@ -473,8 +473,13 @@ class Acquisition:
         last_fresh, quiet_s = time.monotonic(), max(2.0, 4.0 * poll_s + 20.0 * dt)
         while not self._stop.is_set():
             # between ring reads, cheap :FETC? probes: the newest reading's successor was not
-            # yet taken when the probe left, a bound that measures the clocks' drift
-            while time.monotonic() < next_poll - 0.5 * cfg.probe_s:
+            # yet taken when the probe left, a bound that measures the clocks' drift. At least
+            # one per ring read: they are the only lower bounds, and on a busy host the reads
+            # alone can fill the poll period (25-reading blocks under a GIL hog: no probe ran,
+            # so the first blocks, waiting for HOLD_S of probes, were never published)
+            probed = False
+            while not probed or time.monotonic() < next_poll - 0.5 * cfg.probe_s:
+                probed = True
                 if c.first is not None:
                     t_probe = self.clock()
                     try:
@@ -492,7 +497,8 @@ class Acquisition:
                         # ... and the newest reading existed when its reply was in
                         self.clock_map.add_upper(c.tau_of(newest), t_reply)
                 # at random phases of the 2 ms sampling: the best of them is tight
-                if self._stop.wait(cfg.probe_s * (0.5 + self._jitter.random())):
+                pause = cfg.probe_s * (0.5 + self._jitter.random())
+                if self._stop.wait(min(pause, max(0.0, next_poll - time.monotonic()))):
                     return
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
                 return
