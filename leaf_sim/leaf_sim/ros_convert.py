@@ -12,6 +12,7 @@ import numpy as np
 from builtin_interfaces.msg import Time as TimeMsg
 from sensor_msgs.msg import JointState
 
+from leaf_common.cdr_template import CdrTemplate as _Template
 from leaf_interfaces.msg import ContactEvent, HybridState, LeafState, SampleBlock
 from leaf_sim.live import Sample
 from leaf_sim.params import PairParams
@@ -184,97 +185,6 @@ def shape_paths(n_points: int) -> tuple[str, ...]:
         for axis in ("x", "y")
         for k in range(n_points)
     )
-
-
-_SEC, _NSEC = 0x7A5C3E11, 0x3B6D2F13  # stamp sentinels (distinct 4-byte patterns)
-
-
-def _sentinel(k: int) -> float:
-    return -1.2345678901234e300 * (1.0 + 1e-3 * (k + 1))
-
-
-def _set(msg, path: str, value) -> None:
-    *head, last = path.split(".")
-    obj = msg
-    for part in head:
-        obj = getattr(obj, part)
-    if last.isdigit():  # an array element: position.0
-        obj[int(last)] = value
-    else:
-        setattr(obj, last, value)
-
-
-class _Template:
-    """One serialised message with the byte offset of each field to fill."""
-
-    def __init__(self, serialize, msg, floats: tuple[str, ...], bools: tuple[str, ...]) -> None:
-        import struct
-
-        for k, path in enumerate(floats):
-            _set(msg, path, _sentinel(k))
-        msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NSEC
-        for path in bools:
-            _set(msg, path, False)
-        base = bytes(serialize(msg))
-        if base[:2] != b"\x00\x01":  # CDR little endian: the fill below writes '<' values
-            raise ValueError(f"unexpected CDR encapsulation {base[:4]!r}")
-
-        def find(pattern: bytes, what: str) -> int:
-            if base.count(pattern) != 1:
-                raise ValueError(f"template: field {what} not found exactly once")
-            return base.find(pattern)
-
-        self.float_off = np.array(
-            [find(struct.pack("<d", _sentinel(k)), p) for k, p in enumerate(floats)]
-        )
-        self.sec_off = find(struct.pack("<i", _SEC), "stamp.sec")
-        self.nsec_off = find(struct.pack("<I", _NSEC), "stamp.nanosec")
-        self.bool_off = []
-        for path in bools:
-            # Fast CDR leaves alignment padding uninitialised, so two serialisations may differ
-            # in padding bytes too: the field is the one byte that is 0 with False and 1 with
-            # True in every one of a few independent pairs.
-            cands: set[int] | None = None
-            for _ in range(4):
-                _set(msg, path, False)
-                off = bytes(serialize(msg))
-                _set(msg, path, True)
-                on = bytes(serialize(msg))
-                _set(msg, path, False)
-                if len(on) != len(off) or len(off) != len(base):
-                    raise ValueError(f"template: bool field {path} changes the message length")
-                hits = {i for i, (a, b) in enumerate(zip(off, on)) if a == 0 and b == 1}
-                cands = hits if cands is None else cands & hits
-            diff = sorted(cands or ())
-            if len(diff) != 1:
-                raise ValueError(f"template: bool field {path} not located")
-            self.bool_off.append(diff[0])
-        self.base = np.frombuffer(base, dtype=np.uint8)
-        # every byte of every float field, of the stamp (sec, nanosec) and of the bools as one
-        # index each: a batch is filled by three assignments, not one per field (issue 15)
-        self._float_idx = (self.float_off[:, None] + np.arange(8)).reshape(-1)
-        self._stamp_idx = np.concatenate(
-            [
-                np.arange(self.sec_off, self.sec_off + 4),
-                np.arange(self.nsec_off, self.nsec_off + 4),
-            ]
-        )
-        self._bool_idx = np.array(self.bool_off, dtype=np.int64)
-
-    def fill(self, stamps_ns: np.ndarray, floats: np.ndarray, bools: np.ndarray) -> list[bytes]:
-        """floats (N, len(floats)) and bools (N, len(bools)) in template order."""
-        n, size = stamps_ns.size, self.base.size
-        buf = np.tile(self.base, (n, 1))
-        sec, nsec = np.divmod(stamps_ns, 1_000_000_000)
-        st = np.empty((n, 2), dtype="<u4")
-        st[:, 0] = sec.astype("<i4").view("<u4")
-        st[:, 1] = nsec
-        buf[:, self._stamp_idx] = st.view(np.uint8)
-        buf[:, self._float_idx] = np.ascontiguousarray(floats, dtype="<f8").view(np.uint8)
-        if self._bool_idx.size:
-            buf[:, self._bool_idx] = bools
-        raw = buf.tobytes()
-        return [raw[i * size : (i + 1) * size] for i in range(n)]
 
 
 class StateSerializer:
