@@ -136,13 +136,16 @@ def classify(
 
 
 def _count_impacts(gap: np.ndarray, contact_gap: float, release_gap: float) -> int:
-    in_contact = bool(gap[0] <= contact_gap)
-    n = 0
-    for g in gap[1:]:
-        if in_contact:
-            if g > release_gap:
-                in_contact = False
-        elif g <= contact_gap:
-            in_contact = True
-            n += 1
-    return n
+    """Separated -> contact transitions with hysteresis: a sample at or below contact_gap is in
+    contact, one above release_gap apart, one in between (or NaN) keeps the state before; the
+    first sample starts in contact only if it is at or below contact_gap. The state is carried
+    forward from the last sample that decides it (numpy, no Python loop: the live comparison
+    classifies two windows of ~2000 samples 20 times a second)."""
+    gap = np.asarray(gap, dtype=float)
+    if len(gap) < 2:
+        return 0
+    contact = gap <= contact_gap
+    decides = contact | (gap > release_gap)
+    last = np.maximum.accumulate(np.where(decides, np.arange(len(gap)), 0))
+    state = contact[last]
+    return int(np.count_nonzero(state[1:] & ~state[:-1]))

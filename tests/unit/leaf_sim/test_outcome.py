@@ -73,3 +73,32 @@ def test_names_and_colours():
 def test_bad_input(kwargs, fragment):
     with pytest.raises(ModelError, match=fragment):
         classify(phi_artificial_rad=None, **kwargs)
+
+
+def _count_impacts_loop(gap, contact_gap, release_gap):
+    """The state machine sample by sample (the rule as first written)."""
+    in_contact = bool(gap[0] <= contact_gap)
+    n = 0
+    for g in gap[1:]:
+        if in_contact:
+            if g > release_gap:
+                in_contact = False
+        elif g <= contact_gap:
+            in_contact = True
+            n += 1
+    return n
+
+
+def test_impact_count_equals_the_sample_by_sample_rule():
+    from leaf_sim.outcome import _count_impacts
+
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        n = int(rng.integers(2, 400))
+        # noise around the thresholds, runs inside the hysteresis band, NaN (lost tracking)
+        gap = rng.choice([0.0, 0.8e-3, 1.2e-3, 2e-3], n) + rng.normal(0, 0.4e-3, n)
+        gap[rng.random(n) < 0.05] = np.nan
+        if k % 3 == 0:
+            gap[0] = 1.2e-3  # the first sample inside the band
+        c, r = 1e-3, (1e-3, 1.5e-3)[k % 2]
+        assert _count_impacts(gap, c, r) == _count_impacts_loop(gap, c, r), k

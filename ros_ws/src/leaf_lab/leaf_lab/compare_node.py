@@ -72,6 +72,13 @@ BEHIND_WARN_S = 1.0
 # by none for c * (1 / share - 1), so the inputs are still taken when a window costs more than
 # the rate allows (a loaded machine, a long window) and the node does not fall behind them
 TICK_SHARE = 0.5
+# /compare/intake (its counts, for a recorder; the final one at the stop) and /diagnostics are
+# published at most this often, not with every window: at the bench's 20 windows/s the two
+# (the counts asking the graph for each input's publishers) took a fifth of the tick's time.
+# /diagnostics goes out at once when its level, the electrometer's state or the late events
+# change.
+INTAKE_PERIOD_S = 1.0
+DIAG_PERIOD_S = 0.5
 
 
 def config_json(cfg: CompareConfig, quantity: str) -> str:
@@ -121,8 +128,10 @@ def _check_config(values: dict) -> None:
     _config(values)
 
 
-def metrics_to_msg(m: WindowMetrics) -> ComparisonMetrics:
-    msg = ComparisonMetrics()
+def metrics_to_msg(m: WindowMetrics, msg: ComparisonMetrics | None = None) -> ComparisonMetrics:
+    """The window as a message; into `msg` when given (the node reuses one: a new message's
+    constructor sets and checks every field once more, a third of this function's time)."""
+    msg = ComparisonMetrics() if msg is None else msg
     ns = round(m.t_end_s * 1e9)
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
     msg.header.frame_id = "compare"
@@ -153,6 +162,8 @@ class CompareNode(Node):
         self.electrical_lag_s: list[float] = []  # per published window with electrical terms
         self._electrometer_said = "none"  # the electrometer state last said on the console
         self._next_tick = -math.inf  # perf_counter time before which a tick is left out
+        self._intake_at = -math.inf  # monotonic time of the last /compare/intake
+        self._diag_at, self._diag_said = -math.inf, None  # ... of /diagnostics, and what it said
         d = self.data
         self.received = 0  # messages taken (the stop's drain watches it)
         subs = (
@@ -207,6 +218,7 @@ class CompareNode(Node):
             self._takers[topic] = (None if raw else cls, self._counted(topic, take))
             self._thread.add(self._subs[topic], topic)
         self._pub = self.create_publisher(ComparisonMetrics, topics.COMPARE_METRICS, qos.METRICS)
+        self._metrics_msg = ComparisonMetrics()
         self._config_pub = self.create_publisher(String, CONFIG_TOPIC, LATCHED)
         self._intake_pub = self.create_publisher(String, INTAKE_TOPIC, LATCHED)
         self._publish_config()
@@ -276,7 +288,10 @@ class CompareNode(Node):
             self._tick_locked()
 
     def _tick_locked(self) -> None:
-        self._publish_intake()
+        now = time.monotonic()
+        if now - self._intake_at >= INTAKE_PERIOD_S:
+            self._intake_at = now
+            self._publish_intake()
         # rounded to a stamp so that analyze, reading it back, computes the very same window
         t_end = ingest.round_to_stamp(window_end(self.data, self.cfg))
         if not math.isfinite(t_end) or t_end <= self._last_end:
@@ -301,7 +316,7 @@ class CompareNode(Node):
             self.data.electrical_used_end_s = max(self.data.electrical_used_end_s, t_elec)
             self.electrical_lag_s.append(m.electrical_lag_s)
         self.windows.append(m)
-        msg = metrics_to_msg(m)
+        msg = metrics_to_msg(m, self._metrics_msg)  # published (serialized) at once
         self._pub.publish(msg)
         # how far the comparison runs behind the measurement: stamps are acquisition times on
         # the node's clock (the system clock live, /clock in a replay)
@@ -349,7 +364,10 @@ class CompareNode(Node):
             elif self._electrometer_said == "stale":
                 self.get_logger().info("electrometer back: electrical terms computed again")
             self._electrometer_said = state
-        self._diag.publish(level, text, values, stamp=msg.header.stamp)
+        said = (level, state, late)  # not the text: it holds the seconds behind
+        if said != self._diag_said or now - self._diag_at >= DIAG_PERIOD_S:
+            self._diag_at, self._diag_said = now, said
+            self._diag.publish(level, text, values, stamp=msg.header.stamp)
 
     def live_figures(self) -> dict:
         """The live node's own timing over the run, for the summary (summary.json "live")."""

@@ -175,3 +175,23 @@ def test_frequency_and_damping_equal_the_polyfit_forms():
         np.polyfit(tm, np.log(amp), 1)[0], rel=1e-12
     )
     assert signals.damping_ratio(x, DT, 5.5) == pytest.approx(0.07, rel=0.1)
+
+
+def test_batched_spectra_equal_one_by_one():
+    """dominant_frequencies (a window's four series in one batch) gives each series' own
+    dominant_frequency: other lengths, noise, a gust, flat and short series in one call."""
+    rng = np.random.default_rng(7)
+    t = np.arange(0, 4.0, DT)
+    xs = [
+        np.cos(2 * np.pi * 5.3 * t) + rng.normal(0, 0.3, len(t)),
+        np.exp(-0.8 * t) * np.sin(2 * np.pi * 17.1 * t + 1) + 0.4 * t,
+        np.sin(2 * np.pi * 0.5 * t) + 0.01 * np.cos(2 * np.pi * 6 * t),  # leakage: NaN
+        np.full(len(t), 0.3),  # flat: NaN
+        np.cos(2 * np.pi * 6.2 * t[:900]),  # another length
+        np.cos(2 * np.pi * 9.0 * t[:10]),  # too short: NaN
+        rng.normal(0, 1, len(t)),
+    ]
+    got = signals.dominant_frequencies(xs, DT, 1.0, 40.0)
+    want = [signals.dominant_frequency(x, DT, 1.0, 40.0) for x in xs]
+    assert np.isnan(want[2]) and np.isnan(want[3]) and np.isnan(want[5])
+    np.testing.assert_allclose(got, want, rtol=1e-9, equal_nan=True)

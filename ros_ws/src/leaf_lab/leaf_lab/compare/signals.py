@@ -123,9 +123,13 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
     if np.std(y) < 1e-12 * max(1.0, np.max(np.abs(x))):
         return np.nan
     hann, nfft, freqs, band = _spectrum_plan(n, float(dt), float(f_min), float(f_max))
-    spec = np.abs(np.fft.rfft(y * hann, nfft))
     if len(band) < 3:
         return np.nan
+    return _peak(np.abs(np.fft.rfft(y * hann, nfft)), freqs, band)
+
+
+def _peak(spec: np.ndarray, freqs: np.ndarray, band: np.ndarray) -> float:
+    """The dominant frequency on one padded spectrum (see dominant_frequency)."""
     i = band[int(np.argmax(spec[band]))]
     if i in (band[0], band[-1]):
         return np.nan
@@ -139,6 +143,41 @@ def dominant_frequency(x: np.ndarray, dt: float, f_min: float, f_max: float) -> 
     den = la - 2 * lb + lc
     frac = 0.5 * (la - lc) / den if den < 0 else 0.0
     return float(freqs[i] + frac * (freqs[1] - freqs[0]))
+
+
+def dominant_frequencies(
+    xs: list[np.ndarray], dt: float, f_min: float, f_max: float
+) -> list[float]:
+    """dominant_frequency of each series in xs; the series of equal length (a window's four y_c
+    series, resampled over the span both streams cover) detrended and transformed together:
+    one rfft call of a (k, nfft) batch instead of k, and one pass of each step over the batch
+    (a window spent more on the calls' overhead than on the transforms). Row by row the same
+    arithmetic as dominant_frequency (tests/unit/leaf_lab/compare/test_compare_signals.py)."""
+    out = [np.nan] * len(xs)
+    by_len: dict[int, list[int]] = {}
+    for k, x in enumerate(xs):
+        if len(x) >= MIN_SAMPLES:
+            by_len.setdefault(len(x), []).append(k)
+    for n, rows in by_len.items():
+        if len(rows) == 1:
+            out[rows[0]] = dominant_frequency(xs[rows[0]], dt, f_min, f_max)
+            continue
+        hann, nfft, freqs, band = _spectrum_plan(n, float(dt), float(f_min), float(f_max))
+        x = np.stack([xs[k] for k in rows])
+        tt = np.arange(n, dtype=float)
+        tc = tt - tt.mean()
+        xc = x - x.mean(axis=1, keepdims=True)
+        # np.polyfit's line, as _slope: elementwise, not a BLAS product (its threads spin)
+        slope = (tc * xc).sum(axis=1) / np.dot(tc, tc)
+        y = xc - slope[:, None] * tc
+        flat = np.std(y, axis=1) < 1e-12 * np.maximum(1.0, np.max(np.abs(x), axis=1))
+        if len(band) < 3:
+            continue
+        spec = np.abs(np.fft.rfft(y * hann, nfft, axis=1))
+        for r, k in enumerate(rows):
+            if not flat[r]:
+                out[k] = _peak(spec[r], freqs, band)
+    return out
 
 
 def damping_ratio(x: np.ndarray, dt: float, f_hz: float, min_rel_amplitude: float = 0.02) -> float:

@@ -322,12 +322,16 @@ def compute_window(
     s0, s1 = a, b
     if len(mod["t"]) and len(mea["t"]):
         s0, s1 = max(a, mod["t"][0], mea["t"][0]), min(b, mod["t"][-1], mea["t"][-1])
+    names, xs = [], []
     for src, rows in (("model", mod), ("measured", mea)):
         for col, leaf in (("yc_n", "natural"), ("yc_a", "artificial")):
-            _, x = signals.resample(rows["t"], rows[col], s0, s1, dt)
-            f = signals.dominant_frequency(x, dt, cfg.freq_min_hz, cfg.freq_max_hz)
-            setattr(out, f"freq_{leaf}_{src}_hz", f)
-            setattr(out, f"damping_{leaf}_{src}", signals.damping_ratio(x, dt, f))
+            names.append(f"{leaf}_{src}")
+            xs.append(signals.resample(rows["t"], rows[col], s0, s1, dt)[1])
+    # the four spectra in one batch (equal lengths: the same span and grid)
+    freqs = signals.dominant_frequencies(xs, dt, cfg.freq_min_hz, cfg.freq_max_hz)
+    for name, x, f in zip(names, xs, freqs):
+        setattr(out, f"freq_{name}_hz", f)
+        setattr(out, f"damping_{name}", signals.damping_ratio(x, dt, f))
 
     # Contacts: episodes of each source (leaf_common.contacts), built over the whole run and
     # counted/matched inside the window; the electrical events shifted by the offset.
