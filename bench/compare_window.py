@@ -8,9 +8,8 @@ blocks. Each tick is compare_node's own `_tick_locked` (a CompareNode in this pr
 private ROS domain, nothing subscribed): window end, the shared episodes, the window, the
 metrics message and its publication, /diagnostics and /compare/intake. Old and new run on the
 same data at each tick, alternating which goes first; CPU by time.thread_time (the tick's
-thread: the publications are written in it); the medians carry the claim. Old = the per-series
-spectra, leaf_sim's impact count sample by sample, /diagnostics and /compare/intake with every
-window (the code before issue 15's compare work); the windows of both must agree.
+thread: the publications are written in it); the medians carry the claim. Old = the code before
+issue 15's compare work (old_way below); the windows of both must agree.
 
     python bench/compare_window.py [--duration 30] [--ticks 200]
 Last line: BENCH compare_window tick_old_ms=... tick_new_ms=... ratio=... cpu_percent_new=...
@@ -46,15 +45,45 @@ def _count_impacts_loop(gap, contact_gap, release_gap):
     return n
 
 
+def _match_times_old(a, b, tolerance_s):
+    """leaf_common.contacts.match_times before issue 15: the assignment solved per cluster, a
+    cluster of one time per side included."""
+    from scipy.optimize import linear_sum_assignment
+
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ia_all, ib_all = np.flatnonzero(np.isfinite(a)), np.flatnonzero(np.isfinite(b))
+    if not len(ia_all) or not len(ib_all):
+        return []
+    times = np.concatenate([a[ia_all], b[ib_all]])
+    side = np.concatenate([np.zeros(len(ia_all), int), np.ones(len(ib_all), int)])
+    index = np.concatenate([ia_all, ib_all])
+    order = np.argsort(times, kind="stable")
+    pairs = []
+    for cl in np.split(order, np.flatnonzero(np.diff(times[order]) > tolerance_s) + 1):
+        ia, ib = index[cl][side[cl] == 0], index[cl][side[cl] == 1]
+        if not len(ia) or not len(ib):
+            continue
+        dist = np.abs(a[ia][:, None] - b[ib][None, :])
+        big = 1.0 + tolerance_s * (len(ia) + len(ib))
+        rows, cols = linear_sum_assignment(np.where(dist <= tolerance_s, dist, big))
+        pairs += [
+            (int(ia[r]), int(ib[c])) for r, c in zip(rows, cols) if dist[r, c] <= tolerance_s
+        ]
+    return sorted(pairs)
+
+
 @contextlib.contextmanager
 def old_way(node_module):
     """The code before this work: the four spectra one by one, the impact count's loop, the
+    assignment solver for every cluster of event times, the
     node's /diagnostics and /compare/intake published with every window, a new metrics
     message per window."""
+    from leaf_common import contacts
     from leaf_lab.compare import signals
     from leaf_sim import outcome
 
     saved = (
+        contacts.match_times,
         signals.dominant_frequencies,
         outcome._count_impacts,
         node_module.INTAKE_PERIOD_S,
@@ -67,6 +96,7 @@ def old_way(node_module):
         return [signals.dominant_frequency(x, dt, f_min, f_max) for x in xs]
 
     signals.dominant_frequencies = one_by_one
+    contacts.match_times = _match_times_old
     outcome._count_impacts = _count_impacts_loop
     node_module.INTAKE_PERIOD_S = node_module.DIAG_PERIOD_S = 0.0
     node_module.metrics_to_msg = lambda m, msg=None: to_msg(m)  # a new message per window
@@ -74,6 +104,7 @@ def old_way(node_module):
         yield
     finally:
         (
+            contacts.match_times,
             signals.dominant_frequencies,
             outcome._count_impacts,
             node_module.INTAKE_PERIOD_S,
@@ -207,6 +238,33 @@ def run(duration_s: float, ticks: int) -> dict:
     }
 
 
+def prediction_extend(run_s: float = 180.0) -> tuple[float, float]:
+    """(old, new) CPU seconds per tick to extend the whole-run prediction arrays (t, g, q, p of
+    the TENG on the model's gap: episodes.py) by one tick's 25 samples, run_s into a run:
+    joining new arrays (old) against the growable ones (new)."""
+    from leaf_lab.compare.episodes import _Grow
+
+    n, k = int(run_s * 500), 25
+    new_vals = np.ones(k)
+
+    def old():
+        arrs = [np.zeros(n) for _ in range(4)]
+        c0 = time.thread_time()
+        for _ in range(40):
+            arrs = [np.concatenate([a, new_vals]) for a in arrs]
+        return (time.thread_time() - c0) / 40
+
+    def new():
+        arrs = [_Grow(np.zeros(n)) for _ in range(4)]
+        c0 = time.thread_time()
+        for _ in range(40):
+            for a in arrs:
+                a.extend(new_vals)
+        return (time.thread_time() - c0) / 40
+
+    return min(old() for _ in range(5)), min(new() for _ in range(5))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=30.0, help="stream length [s]")
@@ -217,6 +275,13 @@ def main() -> int:
 
     machine.announce()
     r = run(a.duration, a.ticks)
+    p_old, p_new = prediction_extend()
+    r["extend_ratio"] = p_old / p_new
+    print(
+        f"prediction arrays extended per tick 180 s into a run: old {p_old * 1e6:.0f} us, "
+        f"new {p_new * 1e6:.1f} us CPU: ratio {p_old / p_new:.0f}x",
+        flush=True,
+    )
     print(
         f"compare_node tick (4 s window, estimate, {RATE_HZ:g} windows/s), median of "
         f"{r['ticks']} ticks: old {r['tick_old_ms']:.2f} ms, new {r['tick_new_ms']:.2f} ms CPU "
@@ -228,6 +293,7 @@ def main() -> int:
         f"BENCH compare_window tick_old_ms={r['tick_old_ms']:.2f} "
         f"tick_new_ms={r['tick_new_ms']:.2f} ratio={r['ratio']:.2f} "
         f"cpu_percent_old={r['cpu_percent_old']:.1f} cpu_percent_new={r['cpu_percent_new']:.1f} "
+        f"extend_ratio={r['extend_ratio']:.0f} "
         f"load={os.getloadavg()[0]:.1f}"
     )
     return 0

@@ -117,3 +117,41 @@ def test_match_times_one_to_one_and_offsets():
     assert m.onset_offset_s == pytest.approx(0.015) and m.release_offset_s == pytest.approx(0.045)
     m0 = match_episodes(model, meas, 0.01, 0.0)
     assert m0.onset_pairs == [] and m0.release_pairs == []
+
+
+def _match_times_every_cluster_solved(a, b, tol):
+    """match_times as first written: the assignment solved for every cluster, pairs too."""
+    from scipy.optimize import linear_sum_assignment
+
+    ia_all, ib_all = np.flatnonzero(np.isfinite(a)), np.flatnonzero(np.isfinite(b))
+    if not len(ia_all) or not len(ib_all):
+        return []
+    times = np.concatenate([a[ia_all], b[ib_all]])
+    side = np.concatenate([np.zeros(len(ia_all), int), np.ones(len(ib_all), int)])
+    index = np.concatenate([ia_all, ib_all])
+    order = np.argsort(times, kind="stable")
+    pairs = []
+    for cl in np.split(order, np.flatnonzero(np.diff(times[order]) > tol) + 1):
+        ia, ib = index[cl][side[cl] == 0], index[cl][side[cl] == 1]
+        if not len(ia) or not len(ib):
+            continue
+        dist = np.abs(a[ia][:, None] - b[ib][None, :])
+        rows, cols = linear_sum_assignment(np.where(dist <= tol, dist, 1.0 + tol * len(cl)))
+        pairs += [(int(ia[r]), int(ib[c])) for r, c in zip(rows, cols) if dist[r, c] <= tol]
+    return sorted(pairs)
+
+
+def test_match_times_equals_the_assignment_of_every_cluster():
+    """The shortcut for clusters of one time per side gives the pairs the solver gives: dense
+    and sparse events, duplicates, NaN, clusters of several."""
+    rng = np.random.default_rng(11)
+    for k in range(200):
+        a = np.sort(rng.uniform(0, 2, int(rng.integers(0, 15))))
+        b = np.concatenate(
+            [a[rng.random(len(a)) < 0.8], rng.uniform(0, 2, int(rng.integers(0, 4)))]
+        )
+        b = b + rng.normal(0, 0.01, len(b))
+        if len(b) and k % 4 == 0:
+            b[0] = np.nan
+        tol = (0.005, 0.02, 0.2)[k % 3]
+        assert match_times(a, b, tol) == _match_times_every_cluster_solved(a, b, tol), k

@@ -175,11 +175,23 @@ def match_times(a: np.ndarray, b: np.ndarray, tolerance_s: float) -> list[tuple[
     order = np.argsort(times, kind="stable")
     breaks = np.flatnonzero(np.diff(times[order]) > tolerance_s) + 1
     pairs: list[tuple[int, int]] = []
-    for cluster in np.split(order, breaks):
+    sides, idx = side[order].tolist(), index[order]
+    bounds = [0, *breaks.tolist(), len(order)]
+    for c0, c1 in zip(bounds[:-1], bounds[1:]):
+        n_b = sum(sides[c0:c1])
+        if n_b == 0 or n_b == c1 - c0:
+            continue  # one side only
+        if c1 - c0 == 2:
+            # one time of each side (the usual cluster): the assignment is that pair, if close
+            # enough (no assignment solver and no arrays per cluster: the live comparison
+            # matches four lists per window, 20 windows a second)
+            i, j = (idx[c0], idx[c0 + 1]) if sides[c0] == 0 else (idx[c0 + 1], idx[c0])
+            if abs(a[i] - b[j]) <= tolerance_s:
+                pairs.append((int(i), int(j)))
+            continue
+        cluster = order[c0:c1]
         ia = index[cluster][side[cluster] == 0]
         ib = index[cluster][side[cluster] == 1]
-        if not len(ia) or not len(ib):
-            continue
         dist = np.abs(a[ia][:, None] - b[ib][None, :])
         big = 1.0 + tolerance_s * (len(ia) + len(ib))
         rows, cols = linear_sum_assignment(np.where(dist <= tolerance_s, dist, big))

@@ -154,6 +154,31 @@ class _StepMedian:
         return NAN
 
 
+class _Grow:
+    """An append-only float64 array with spare capacity (doubled when full): the predictions'
+    whole-run arrays, extended at every tick by the new samples without copying the run (the
+    joined arrays were ~2.7 MB copied per tick after 3 minutes at 500 Hz). Values once written
+    never change, so a view handed out stays valid."""
+
+    def __init__(self, values: np.ndarray | None = None) -> None:
+        self._buf = np.empty(1024)
+        self.n = 0
+        if values is not None:
+            self.extend(values)
+
+    def extend(self, values: np.ndarray) -> None:
+        k = len(values)
+        if self.n + k > len(self._buf):
+            buf = np.empty(max(2 * (self.n + k), 1024))
+            buf[: self.n] = self._buf[: self.n]
+            self._buf = buf
+        self._buf[self.n : self.n + k] = values
+        self.n += k
+
+    def view(self) -> np.ndarray:
+        return self._buf[: self.n]
+
+
 def _blocks_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
     """Q(t) from the model's /model/electrical charge blocks, extended by the new rows (the
     same samples and arithmetic as one pass: finite values, one sample per stamp)."""
@@ -174,9 +199,9 @@ def _blocks_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction 
             "rows": 0,
             "raw_first": raw_t[0],
             "finite": 0,
-            "t": np.empty(0),
-            "q": np.empty(0),
-            "p": np.empty(0),
+            "t": _Grow(),
+            "q": _Grow(),
+            "p": _Grow(),
             "steps": _StepMedian(),
         }
     r0 = c["rows"]
@@ -188,22 +213,29 @@ def _blocks_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction 
         c["rows"], c["raw_last"] = len(raw_t), raw_t[-1]
         # one sample per stamp: the blocks' stamps (header + i * period) repeat where blocks
         # overlap (seen: 3287 of 13310 in a rig run), and dQ over dt = 0 made the energy 1e15x
-        prev_t = c["t"][-1:]
+        prev_t = c["t"].view()[-1:]
         keep = np.diff(np.concatenate([prev_t, t_new]), prepend=-np.inf)[len(prev_t) :] > 0
         t_new, q_new = t_new[keep], q_new[keep]
         if len(t_new):
             dt = np.diff(np.concatenate([prev_t, t_new]))
-            dq = np.diff(np.concatenate([c["q"][-1:], q_new]))
+            dq = np.diff(np.concatenate([c["q"].view()[-1:], q_new]))
             i = dq / dt
             if not len(prev_t):
                 i = np.concatenate([[0.0], i])  # the first sample: no current before it
             c["steps"].add(dt)
-            c["t"] = np.concatenate([c["t"], t_new])
-            c["q"] = np.concatenate([c["q"], q_new])
-            c["p"] = np.concatenate([c["p"], i * i * cfg.load_ohm])
-    if c["finite"] < 3 or len(c["t"]) < 3:
+            c["t"].extend(t_new)
+            c["q"].extend(q_new)
+            c["p"].extend(i * i * cfg.load_ohm)
+    if c["finite"] < 3 or c["t"].n < 3:
         return None
-    return TengPrediction(c["t"], c["q"], c["p"], cfg.load_ohm, ("blocks",), c["steps"].median())
+    return TengPrediction(
+        c["t"].view(),
+        c["q"].view(),
+        c["p"].view(),
+        cfg.load_ohm,
+        ("blocks",),
+        c["steps"].median(),
+    )
 
 
 def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | None:
@@ -236,10 +268,15 @@ def teng_prediction(data: CompareData, cfg: CompareConfig) -> TengPrediction | N
         data.teng_cache = c
     if len(raw_t) > c["rows"]:
         _teng_extend(c, mod)
-    if len(c["t"]) < 3:
+    if c["t"].n < 3:
         return None
     return TengPrediction(
-        c["t"], c["q"], c["p"], cfg.load_ohm, ("teng", *key), c["steps"].median()
+        c["t"].view(),
+        c["q"].view(),
+        c["p"].view(),
+        cfg.load_ohm,
+        ("teng", *key),
+        c["steps"].median(),
     )
 
 
@@ -262,10 +299,10 @@ def _teng_start(mod: dict, key: tuple) -> dict | None:
         "key": key,
         "circuit": circuit,
         # the NaN-free samples so far, their Q and power; rows = raw rows taken
-        "t": t[:1].copy(),
-        "g": g[:1].copy(),
-        "q": q_first[-1:].copy(),
-        "p": np.zeros(1),
+        "t": _Grow(t[:1]),
+        "g": _Grow(g[:1]),
+        "q": _Grow(q_first[-1:]),
+        "p": _Grow(np.zeros(1)),
         "steps": _StepMedian(),
         "rows": first + 1,
         "raw_first": mod["t"][0],
@@ -287,23 +324,22 @@ def _teng_extend(c: dict, mod: dict) -> None:
     # virtual 6517B do the same at 20 us): holding the gap over a whole 2 ms sample makes the
     # current spikier and the energy ~20 % larger. Anchored on the model's samples, so the
     # result does not depend on how the run is cut into chunks.
-    g0 = np.concatenate([c["g"][-1:], g_new[:-1]])
+    g0 = np.concatenate([c["g"].view()[-1:], g_new[:-1]])
     frac = np.arange(1, SUBSTEPS + 1) / SUBSTEPS
     gf = (g0[:, None] + (g_new - g0)[:, None] * frac[None, :]).ravel()
     qf, _, _ = c["circuit"].step(gf)
     q_new = qf[SUBSTEPS - 1 :: SUBSTEPS]
     # Q read at the model's stamps; power (dQ/dt)^2 R of each sample period, as the 6517B's
     # readings average over theirs
-    dq = np.diff(np.concatenate([c["q"][-1:], q_new]))
-    dt = np.diff(np.concatenate([c["t"][-1:], t_new]))
+    dq = np.diff(np.concatenate([c["q"].view()[-1:], q_new]))
+    dt = np.diff(np.concatenate([c["t"].view()[-1:], t_new]))
     c["steps"].add(dt)
     i = dq / np.maximum(dt, 1e-12)
     load = c["key"][3]
-    # one array each, not a list of per-tick chunks joined at every tick
-    c["t"] = np.concatenate([c["t"], t_new])
-    c["g"] = np.concatenate([c["g"], g_new])
-    c["q"] = np.concatenate([c["q"], q_new])
-    c["p"] = np.concatenate([c["p"], i * i * load])
+    c["t"].extend(t_new)
+    c["g"].extend(g_new)
+    c["q"].extend(q_new)
+    c["p"].extend(i * i * load)
 
 
 def predicted_charge(teng: TengPrediction, t: float, w: float, estimator: str) -> float:
