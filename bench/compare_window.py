@@ -265,6 +265,40 @@ def prediction_extend(run_s: float = 180.0) -> tuple[float, float]:
     return min(old() for _ in range(5)), min(new() for _ in range(5))
 
 
+def leaves_intake() -> tuple[float, float]:
+    """(old, new) CPU seconds per /tracking/leaves message taken: deserialized then added
+    (old) against read from its CDR bytes (new, compare/raw_state.py)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from leaf_interfaces.msg import TrackedLeaves
+    from leaf_lab.compare import ingest
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.data import CompareData
+
+    cfg, raws = CompareConfig(), []
+    for k in range(100):
+        m = TrackedLeaves()
+        m.header.stamp.sec, m.header.stamp.nanosec = 100, k * 10_000_000
+        m.header.frame_id, m.frame_index = "camera", k
+        m.natural.valid = m.artificial.valid = m.separation_valid = True
+        raws.append(serialize_message(m))
+
+    def best(take) -> float:
+        out = []
+        for _ in range(5):
+            d = CompareData()
+            c0 = time.thread_time()
+            for r in raws:
+                take(d, r)
+            out.append((time.thread_time() - c0) / len(raws))
+        return min(out)
+
+    old = best(
+        lambda d, r: ingest.add_tracked_leaves(d, deserialize_message(r, TrackedLeaves), cfg)
+    )
+    return old, best(lambda d, r: ingest.add_tracked_leaves_raw(d, r, cfg))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=30.0, help="stream length [s]")
@@ -275,6 +309,13 @@ def main() -> int:
 
     machine.announce()
     r = run(a.duration, a.ticks)
+    l_old, l_new = leaves_intake()
+    r["leaves_ratio"] = l_old / l_new
+    print(
+        f"/tracking/leaves per message: old {l_old * 1e6:.1f} us, new {l_new * 1e6:.1f} us CPU: "
+        f"ratio {l_old / l_new:.1f}x",
+        flush=True,
+    )
     p_old, p_new = prediction_extend()
     r["extend_ratio"] = p_old / p_new
     print(
@@ -293,7 +334,7 @@ def main() -> int:
         f"BENCH compare_window tick_old_ms={r['tick_old_ms']:.2f} "
         f"tick_new_ms={r['tick_new_ms']:.2f} ratio={r['ratio']:.2f} "
         f"cpu_percent_old={r['cpu_percent_old']:.1f} cpu_percent_new={r['cpu_percent_new']:.1f} "
-        f"extend_ratio={r['extend_ratio']:.0f} "
+        f"extend_ratio={r['extend_ratio']:.0f} leaves_ratio={r['leaves_ratio']:.1f} "
         f"load={os.getloadavg()[0]:.1f}"
     )
     return 0

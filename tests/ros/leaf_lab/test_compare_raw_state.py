@@ -110,3 +110,67 @@ def test_truncated_or_big_endian_bytes_are_one_clear_error():
         read_hybrid_state(raw[: len(raw) - 9])
     with pytest.raises(CompareError, match="not little-endian CDR"):
         read_hybrid_state(b"\x00\x00" + raw[2:])
+
+
+def _built_leaves():
+    """TrackedLeaves as rclpy serializes them: frame ids of every length mod 8 (each later
+    field's alignment moves), valid and invalid poses, NaN values, large frame indices."""
+    from rclpy.serialization import serialize_message
+
+    from leaf_interfaces.msg import TrackedLeaves
+
+    rng = np.random.default_rng(9)
+    out = []
+    for k in range(32):
+        m = TrackedLeaves()
+        m.header.stamp.sec, m.header.stamp.nanosec = int(rng.integers(0, 2**31)), k * 31_250_000
+        m.header.frame_id = "camera_optical"[: k % 9]
+        m.frame_index = int(rng.integers(0, 2**63))
+        for j, pose in enumerate((m.natural, m.artificial)):
+            pose.valid = bool((k >> j) & 1)
+            for name in ("lamina_angle_rad", "chord_angle_rad", "x_c_m", "y_c_m", "deflection_m"):
+                setattr(pose, name, float("nan") if k == 6 else float(rng.normal()))
+        m.separation_m, m.separation_valid = float(rng.normal()), bool(k % 3)
+        out.append(serialize_message(m))
+    return out
+
+
+def test_raw_tracked_leaves_equal_the_deserialized_message():
+    from rclpy.serialization import deserialize_message
+
+    from leaf_interfaces.msg import TrackedLeaves
+    from leaf_lab.compare import ingest
+    from leaf_lab.compare.config import CompareConfig
+    from leaf_lab.compare.data import CompareData
+    from leaf_lab.compare.raw_state import read_tracked_leaves
+
+    a, b = CompareData(), CompareData()
+    for gap_source in ("pose", "separation"):
+        cfg = CompareConfig(gap_source=gap_source)
+        for raw in _built_leaves():
+            msg = deserialize_message(raw, TrackedLeaves)
+            f = read_tracked_leaves(raw)
+            assert f.stamp_ns == msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            assert (f.frame_index, f.separation_valid) == (msg.frame_index, msg.separation_valid)
+            assert f.separation_m == msg.separation_m
+            for got, pose in ((f.natural, msg.natural), (f.artificial, msg.artificial)):
+                for name in got._fields:
+                    x, y = getattr(got, name), getattr(pose, name)
+                    assert x == y or (math.isnan(x) and math.isnan(y)), name
+            ingest.add_tracked_leaves_raw(a, raw, cfg)
+            ingest.add_tracked_leaves(b, msg, cfg)
+    ra, rb = a.measured.all(), b.measured.all()
+    assert len(ra["t"]) == 64
+    for col in ra:
+        np.testing.assert_array_equal(ra[col], rb[col])
+
+
+def test_truncated_tracked_leaves_are_one_clear_error():
+    from leaf_lab.compare.errors import CompareError
+    from leaf_lab.compare.raw_state import read_tracked_leaves
+
+    raw = _built_leaves()[5]
+    with pytest.raises(CompareError, match="truncated"):
+        read_tracked_leaves(raw[: len(raw) - 1])
+    with pytest.raises(CompareError, match="not little-endian CDR"):
+        read_tracked_leaves(b"\x00\x00" + raw[2:])

@@ -151,14 +151,13 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
     data, recorded, intake = CompareData(), [], []
     add = {
         T.MODEL_CONTACTS: lambda m: ingest.add_model_contact(data, m),
-        T.TRACKING_LEAVES: lambda m: ingest.add_tracked_leaves(data, m, cfg),
         T.ELECTROMETER_EVENTS: lambda m: ingest.add_electrical_event(data, m),
         T.ELECTROMETER_SAMPLES: lambda m: ingest.add_sample_block(data, m, quantity),
         T.COMPARE_METRICS: recorded.append,
         MODEL_ELECTRICAL: lambda m: ingest.add_model_electrical(data, m),
         INTAKE_TOPIC: intake.append,
     }
-    unreadable = 0
+    unreadable = unreadable_leaves = 0
     stamps: dict[str, list[int]] = {t: [] for t in present if t not in (INTAKE_TOPIC,)}
     for bm in reader.messages(present):
         if bm.topic in stamps:
@@ -169,6 +168,12 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
                 ingest.add_model_raw(data, bm.data)
             except CompareError:
                 unreadable += 1
+            continue
+        if bm.topic == T.TRACKING_LEAVES:  # raw too, as live
+            try:
+                ingest.add_tracked_leaves_raw(data, bm.data, cfg)
+            except CompareError:
+                unreadable_leaves += 1
             continue
         add[bm.topic](deserialize_message(bm.data, classes[bm.topic]))
     live = None
@@ -186,6 +191,10 @@ def read_bag(path: str, cfg: CompareConfig, quantity: str = "voltage"):
     problems = list(reader.problems)
     if unreadable:
         problems.append(f"{unreadable} /model/state message(s) are not a readable HybridState")
+    if unreadable_leaves:
+        problems.append(
+            f"{unreadable_leaves} /tracking/leaves message(s) are not a readable TrackedLeaves"
+        )
     return data, recorded, problems, inputs
 
 

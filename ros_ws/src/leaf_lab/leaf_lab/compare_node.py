@@ -170,11 +170,12 @@ class CompareNode(Node):
             # /model/state (500 Hz) raw: its fields read from the CDR bytes (compare/raw_state.py)
             (HybridState, topics.MODEL_STATE, lambda m: ingest.add_model_raw(d, m), True),
             (ContactEvent, topics.MODEL_CONTACTS, lambda m: ingest.add_model_contact(d, m), False),
+            # /tracking/leaves (100-900 Hz) raw likewise
             (
                 TrackedLeaves,
                 topics.TRACKING_LEAVES,
-                lambda m: ingest.add_tracked_leaves(d, m, self.cfg),
-                False,
+                lambda m: ingest.add_tracked_leaves_raw(d, m, self.cfg),
+                True,
             ),
             (
                 ContactEvent,
@@ -231,7 +232,7 @@ class CompareNode(Node):
 
         def one(msg, info) -> None:
             self.received += 1
-            if isinstance(msg, bytes):  # the raw /model/state
+            if isinstance(msg, bytes):  # the raw /model/state and /tracking/leaves
                 stamp = cdr_stamp_ns(msg)
             else:
                 stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -239,7 +240,7 @@ class CompareNode(Node):
                 self._warn_lost()
             try:
                 take(msg)
-            except CompareError as e:  # bytes that are not a HybridState: counted, said once
+            except CompareError as e:  # bytes that are not their message: counted, said once
                 intake.bad[topic] += 1
                 if intake.bad[topic] == 1:
                     self.get_logger().warning(f"{topic}: message not taken: {e}")

@@ -99,9 +99,32 @@ def add_model_contact(data: CompareData, msg) -> None:
 
 def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
     """leaf_interfaces/TrackedLeaves; invalid poses / separation become NaN."""
+    stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    _add_tracked(
+        data, stamp, msg.natural, msg.artificial, msg.separation_m, msg.separation_valid, cfg
+    )
+
+
+def add_tracked_leaves_raw(data: CompareData, raw: bytes, cfg: CompareConfig) -> None:
+    """A TrackedLeaves as CDR bytes (compare_node's raw subscription, analyze's bag): the same
+    row as add_tracked_leaves without building the message (compare/raw_state.py)."""
+    f = raw_state.read_tracked_leaves(raw)
+    _add_tracked(
+        data, f.stamp_ns, f.natural, f.artificial, f.separation_m, f.separation_valid, cfg
+    )
+
+
+def _add_tracked(
+    data: CompareData,
+    stamp_ns: int,
+    n,
+    a,
+    separation_m: float,
+    separation_valid: bool,
+    cfg: CompareConfig,
+) -> None:
     nan = math.nan
-    n, a = msg.natural, msg.artificial
-    sep = msg.separation_m if msg.separation_valid else nan
+    sep = separation_m if separation_valid else nan
     if cfg.gap_source == "pose":
         # the model's gap definition (leaf_sim assemble: (gamma_A - gamma_N) * r_ref)
         gap = (
@@ -112,7 +135,7 @@ def add_tracked_leaves(data: CompareData, msg, cfg: CompareConfig) -> None:
     else:
         gap = sep
     data.measured.append(
-        stamp_s(msg.header),
+        stamp_ns / 1e9,  # as stamp_s: from the integer nanoseconds
         n.lamina_angle_rad if n.valid else nan,
         a.lamina_angle_rad if a.valid else nan,
         n.y_c_m if n.valid else nan,

@@ -1,4 +1,5 @@
-"""The fields of a leaf_interfaces/HybridState the comparison uses, read from its CDR bytes.
+"""The fields of a leaf_interfaces/HybridState (and of a TrackedLeaves) the comparison uses,
+read from their CDR bytes.
 
 compare_node takes /model/state at 500 Hz; deserializing each into a message object (two
 LeafStates, their lamina arrays, strings) cost ~170 us on a loaded machine, 8 % of a core for
@@ -103,6 +104,72 @@ def read_hybrid_state(raw: bytes) -> StateFields:
         in_contact,
         valid,
         reason,
+    )
+
+
+class PoseFields(NamedTuple):
+    """A leaf_interfaces/LeafPose (names as in the message)."""
+
+    valid: bool
+    lamina_angle_rad: float
+    chord_angle_rad: float
+    x_c_m: float
+    y_c_m: float
+    deflection_m: float
+
+
+class LeavesFields(NamedTuple):
+    """A leaf_interfaces/TrackedLeaves (names as in the message; the stamp in nanoseconds)."""
+
+    stamp_ns: int
+    frame_index: int
+    natural: PoseFields
+    artificial: PoseFields
+    separation_m: float
+    separation_valid: bool
+
+
+_U64 = struct.Struct("<Q")
+_POSE = struct.Struct("<5d")
+
+
+def _pose(raw: bytes, pos: int) -> tuple[PoseFields, int]:
+    valid = raw[pos] != 0
+    pos = _align(pos + 1, 8)
+    return PoseFields(valid, *_POSE.unpack_from(raw, pos)), pos + _POSE.size
+
+
+def read_tracked_leaves(raw: bytes) -> LeavesFields:
+    """LeavesFields of one serialized TrackedLeaves (/tracking/leaves, 100-900 per second:
+    deserializing each cost ~55 us for the eleven numbers taken); CompareError for bytes that
+    are not one."""
+    if len(raw) < 16 or (raw[0], raw[1]) != _ENCAPSULATION_LE:
+        raise CompareError(
+            f"a /tracking/leaves message of {len(raw)} bytes is not little-endian CDR "
+            f"(encapsulation {raw[:2].hex() if len(raw) >= 2 else 'missing'}, expected 0001)"
+        )
+    try:
+        sec, nanosec, n_frame = _STAMP.unpack_from(raw, 4)
+        pos = _align(16 + n_frame, 8)
+        (frame_index,) = _U64.unpack_from(raw, pos)
+        natural, pos = _pose(raw, pos + 8)
+        artificial, pos = _pose(raw, pos)
+        pos = _align(pos, 8)
+        (separation_m,) = _D1.unpack_from(raw, pos)
+        if pos + 9 > len(raw):
+            raise struct.error("separation_valid runs past the end")
+        separation_valid = raw[pos + 8] != 0
+    except (struct.error, IndexError) as e:
+        raise CompareError(
+            f"a /tracking/leaves message of {len(raw)} bytes is truncated: {e}"
+        ) from e
+    return LeavesFields(
+        sec * 1_000_000_000 + nanosec,
+        frame_index,
+        natural,
+        artificial,
+        separation_m,
+        separation_valid,
     )
 
 
