@@ -67,6 +67,15 @@ PARAMS: dict[str, Param] = {
     "rate_hz": Param(
         500.0, "published states per second of model time [Hz]", 1.0, 10000.0, dynamic=True
     ),
+    "state_rate_hz": Param(
+        0.0,
+        "/model/state at this rate: the first grid sample at or after each 1/this of model "
+        "time (the virtual camera's frame selection); 0 or >= rate_hz = every grid sample; "
+        "the grid, the electrical blocks and the contacts keep rate_hz [Hz]",
+        0.0,
+        10000.0,
+        dynamic=True,
+    ),
     "joint_states_rate_hz": Param(
         50.0,
         "/model/joint_states (display only: RViz, robot_state_publisher) at about this rate: "

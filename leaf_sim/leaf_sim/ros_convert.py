@@ -223,10 +223,16 @@ class StateSerializer:
         return self._hs[key], self._js[frame]
 
     def serialize(
-        self, cols: dict, t0_ns: int, frame: str, pair: PairParams, js_rows=None
+        self,
+        cols: dict,
+        t0_ns: int,
+        frame: str,
+        pair: PairParams,
+        js_rows=None,
+        hs_rows=None,
     ) -> tuple[list[bytes], list[bytes]]:
-        """(JointState bytes, HybridState bytes): a HybridState per row of cols, a JointState
-        per row of js_rows (row indices, increasing; None = every row)."""
+        """(JointState bytes, HybridState bytes): a HybridState per row of hs_rows, a
+        JointState per row of js_rows (row indices into cols, increasing; None = every row)."""
         n = cols["t_s"].size
         stamps = t0_ns + np.rint(cols["t_s"] * 1e9).astype(np.int64)
         valid = np.asarray(cols["valid"], dtype=bool)
@@ -277,15 +283,22 @@ class StateSerializer:
                 valid,
             ]
         ).astype(np.uint8)
+        if hs_rows is not None:  # state_rate_hz below rate_hz (leaf_sim.state_rate)
+            sel = np.asarray(hs_rows, dtype=np.int64)
+            hs_stamps, floats, bools, valid = stamps[sel], floats[sel], bools[sel], valid[sel]
+        else:
+            hs_stamps = stamps
+        n_hs = hs_stamps.size
         out_hs: list[bytes] = []
         # the rows before the run left its validity (a prefix) have no reason, the rest the
         # sticky one
-        k = int(np.argmin(valid)) if not valid.all() else n
-        for sl, reason in ((slice(0, k), ""), (slice(k, n), str(cols.get("invalid_reason", "")))):
+        k = int(np.argmin(valid)) if not valid.all() else n_hs
+        reason = str(cols.get("invalid_reason", ""))
+        for sl, why in ((slice(0, k), ""), (slice(k, n_hs), reason)):
             if sl.start == sl.stop:
                 continue
-            hs_t, _ = self._templates(frame, reason, n_points)
-            out_hs += hs_t.fill(stamps[sl], floats[sl], bools[sl])
+            hs_t, _ = self._templates(frame, why, n_points)
+            out_hs += hs_t.fill(hs_stamps[sl], floats[sl], bools[sl])
         rows = slice(None) if js_rows is None else np.asarray(js_rows, dtype=np.int64)
         js_stamps = stamps[rows]
         if not js_stamps.size:

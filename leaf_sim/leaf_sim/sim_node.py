@@ -1,6 +1,7 @@
 """sim_node: the hybrid leaf-pair model live on ROS 2.
 
-Publishes /model/state (HybridState, every rate_hz grid sample), /model/joint_states
+Publishes /model/state (HybridState, every rate_hz grid sample, or at state_rate_hz: the
+first grid sample at or after each 1/state_rate_hz, leaf_sim.state_rate), /model/joint_states
 (sensor_msgs/JointState, for display: at joint_states_rate_hz, while something subscribes),
 /model/contacts (ContactEvent, with the predicted charge/energy), /model/electrical
 (SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical, and the
@@ -37,6 +38,7 @@ from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
 from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks, stamp
 from leaf_sim.sample_buffer import SampleBuffer
+from leaf_sim.state_rate import StatePicker
 
 TICK_S = 0.02  # realtime loop: 50 Hz ticks, each publishing the grid samples that came due
 FAST_TICK_S = 0.001  # offline: ticks back to back, each running steps for up to FAST_BUDGET_S
@@ -88,6 +90,8 @@ class SimNode(Node):
         # electrical rows of several ticks, published as one block per electrical_block_s
         self._el = SampleBuffer(self.p["electrical_block_s"])
         self._js_k = 0  # states since the start / reset: every js_every-th gets a joint state
+        # /model/state at state_rate_hz (the rig's world: what the camera renders)
+        self._states = StatePicker(self.p["state_rate_hz"], self.p["rate_hz"])
         self.t0: Time | None = None
         self._hold = False
         self.n_pub = 0
@@ -115,6 +119,8 @@ class SimNode(Node):
         if "rate_hz" in changes:
             self._publish_electrical(force=True)  # a block has one sample period
             self.sim.set_rate(self.p["rate_hz"])
+        if changes.keys() & {"rate_hz", "state_rate_hz"}:
+            self._states.set_rates(self.p["state_rate_hz"], self.p["rate_hz"])
 
     # -- loop ------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -194,7 +200,7 @@ class SimNode(Node):
             js_rows = self._joint_state_rows(cols["t_s"].size)
             # serialised once per batch (StateSerializer): ~1 us a state, not ~50 us
             js_raw, hs_raw = self.serializer.serialize(
-                cols, t0, frame, self.sim.stepper.pair, js_rows
+                cols, t0, frame, self.sim.stepper.pair, js_rows, self._states.rows(cols["t_s"])
             )
             for js in js_raw:
                 self.pub_js.publish(js)
@@ -298,6 +304,7 @@ class SimNode(Node):
         self._publish_electrical(force=True)  # the old run's last rows, then a new stream
         self.sim.reset()
         self.teng.reset()
+        self._states.reset()
         self._pending.clear()
         self.n_el = 0
         self._js_k = 0

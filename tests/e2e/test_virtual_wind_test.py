@@ -211,7 +211,8 @@ def test_bag_holds_every_topic_of_the_suite(equal):
     # they are reported: 67-96 % tracked alone, 46 % with two rigs on the machine at load 8; a
     # quarter is required)
     assert counts["/model/state"] >= 0.9 * 500 * DURATION_S, counts
-    assert counts["/rig/world/state"] >= 0.9 * 500 * DURATION_S, counts
+    # the world's states at the camera's 100 fps (state_rate_hz: what the camera renders)
+    assert counts["/rig/world/state"] >= 0.9 * 100 * DURATION_S, counts
     assert counts["/tracking/leaves"] >= 0.25 * 100 * DURATION_S, counts
     # a live comparison at 2 Hz over 10 s: at least 10 windows published
     assert counts["/compare/metrics"] >= 10, counts
@@ -469,6 +470,6 @@ def test_a_killed_node_stops_the_launch_and_the_bag_stays_readable(env, out, con
         )
     assert info.returncode == 0, info.stderr
     count = re.search(r"Topic: /rig/world/state \| Type: \S+ \| Count: (\d+)", info.stdout)
-    assert count and int(count.group(1)) >= 500, info.stdout  # > 1 s of the 500 Hz world
+    assert count and int(count.group(1)) >= 100, info.stdout  # > 1 s of the world at 100 fps
     counts = _bag_counts(bag)
     assert counts.get("/tracking/leaves", 0) > 0, counts

@@ -50,6 +50,11 @@ launch:
     - {name: frame_id, value: world}
     - {name: lamina, value: "$(var world_lamina)"}
     - {name: lamina_segments, value: "$(eval 'int($(var world_lamina_segments))')"}
+    # /rig/world/state at the camera's fps: the camera renders only those (the first grid
+    # state at or after each frame time, its own rule: the same frames as from all 500/s, for
+    # any fps); the 500 Hz grid stays in the gap blocks the virtual 6517B reads. The other
+    # 400 states/s went only to the recorder (~5 % of a core in the world; docs/rig.md)
+    - {name: state_rate_hz, value: "$(eval 'float($(var camera_fps))')"}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
@@ -75,6 +80,11 @@ launch:
     - {name: frame_id, value: world}
     - {name: lamina, value: "$(var world_lamina)"}
     - {name: lamina_segments, value: "$(eval 'int($(var world_lamina_segments))')"}
+    # /rig/world/state at the camera's fps: the camera renders only those (the first grid
+    # state at or after each frame time, its own rule: the same frames as from all 500/s, for
+    # any fps); the 500 Hz grid stays in the gap blocks the virtual 6517B reads. The other
+    # 400 states/s went only to the recorder (~5 % of a core in the world; docs/rig.md)
+    - {name: state_rate_hz, value: "$(eval 'float($(var camera_fps))')"}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
