@@ -19,8 +19,52 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from leaf_common.teng import TengCircuit, TengParams
+from leaf_common.teng import EPS0, TengCircuit, TengParams
 from leaf_sim.errors import ModelError
+
+try:  # the uniform grid's fine steps in one compiled loop (the numpy path: ~40 calls a tick)
+    from numba import njit
+except ImportError:  # pragma: no cover - numba is pinned in requirements.txt
+
+    def njit(*args, **kwargs):
+        return (lambda f: f) if not args or not callable(args[0]) else args[0]
+
+
+FAST = True  # the compiled path for a uniform grid (tests compare it with the numpy path)
+
+
+@njit(cache=True, nogil=True)
+def _fine_uniform(
+    tk, gk, n_sub, dt_s, q0, e0, area, sigma, d0, load, t_f, q_f, e_f, i_f, q_out
+):  # pragma: no cover - jitted
+    """The numpy path's arithmetic, operation for operation (the same results): each interval
+    (tk[j], tk[j + 1]) in n_sub TENG steps of dt_s, the gap linear in between, Leafwind's
+    exact step (leaf_common.teng._integrate), the current rescaled to the interval's step."""
+    q, e, k = q0, e0, 0
+    acc = 0.0
+    for j in range(tk.shape[0] - 1):
+        dtk = tk[j + 1] - tk[j]
+        dg = gk[j + 1] - gk[j]
+        dt_rep = dtk / n_sub
+        for s in range(1, n_sub + 1):
+            frac = s / n_sub
+            x = gk[j] + dg * frac
+            if x < 0.0 or x != x:
+                x = 0.0
+            qsc = area * sigma * x / (d0 + x)
+            b = (d0 + x) / (area * EPS0 * load)
+            qn = qsc + (q - qsc) * math.exp(-b * dt_s)
+            i = (qn - q) / dt_s
+            i *= dt_s / dt_rep
+            q = qn
+            acc += i * i * (load * dt_rep)
+            t_f[k] = tk[j] + dtk * frac
+            q_f[k] = q
+            e_f[k] = acc + e
+            i_f[k] = abs(i)
+            k += 1
+        q_out[j] = q
+    return q
 
 
 @dataclass(frozen=True)
@@ -106,6 +150,10 @@ class PredictedTeng:
             gk = np.concatenate([[self._g_last], g])
             dtk = np.diff(tk)
             n = np.maximum(np.rint(dtk / self.dt_s).astype(np.int64), 1)
+            if FAST and np.all(n == n[0]):
+                q_out, i_out = self._feed_uniform(tk, gk, int(n[0]), dtk)
+                self._t_last, self._g_last = float(t[-1]), float(g[-1])
+                return self._block(t_s, first, q_out, i_out)
             ends = np.cumsum(n)
             if np.all(n == n[0]):  # a uniform grid (the node's): broadcast, no index arrays
                 frac = np.arange(1, n[0] + 1) / n[0]
@@ -131,11 +179,47 @@ class PredictedTeng:
             q_prev = np.concatenate([[q_before], q_out[:-1]])
             i_out = (q_out - q_prev) / np.diff(tk)
             self._t_last, self._g_last = float(t[-1]), float(g[-1])
-        q_all = np.concatenate([first[0], q_out])
-        i_all = np.concatenate([first[1], i_out])
+        return self._block(t_s, first, q_out, i_out)
+
+    def _block(self, t_s, first, q_out, i_out) -> Block:
+        q_all = np.concatenate([first[0], q_out]) if first[0].size else q_out
+        i_all = np.concatenate([first[1], i_out]) if first[1].size else i_out
         return Block(
             np.asarray(t_s, dtype=float).reshape(-1), q_all, i_all, i_all * self.params.load_ohm
         )
+
+    def _feed_uniform(self, tk, gk, n_sub: int, dtk):
+        """The fine steps of a uniform grid (the node's) in one compiled loop."""
+        m = tk.size - 1
+        size = m * n_sub
+        t_f, q_f, e_f, i_f = (np.empty(size) for _ in range(4))
+        q_out = np.empty(m)
+        q_before = self._q_at_last
+        p = self.params
+        c = self._circuit
+        c.q = _fine_uniform(
+            tk,
+            gk,
+            n_sub,
+            self.dt_s,
+            c.q,
+            self._e_cum,
+            p.area_m2,
+            p.sigma_c_m2,
+            p.d0_m,
+            p.load_ohm,
+            t_f,
+            q_f,
+            e_f,
+            i_f,
+            q_out,
+        )
+        self._e_cum = float(e_f[-1])
+        self._append(t_f, q_f, e_f, i_f)
+        q_prev = np.empty(m)
+        q_prev[0] = q_before
+        q_prev[1:] = q_out[:-1]
+        return q_out, (q_out - q_prev) / dtk
 
     def _append(self, t, q, e, i) -> None:
         self._chunks.append((t, q, e, i))

@@ -238,51 +238,33 @@ class StateSerializer:
         valid = np.asarray(cols["valid"], dtype=bool)
         direction = math.nan if pair.wind.direction_rad is None else pair.wind.direction_rad
         fn, psi = cols["normal_force_n"], cols["psi"]
+        # one (N, HS_FLOATS) array filled by slices (was five column_stacks and a tile: their
+        # per-call cost, not the rows, was most of a 10-state tick)
+        floats = np.empty((n, len(HS_FLOATS)))
+        floats[:, 0] = cols["t_s"]
+        leaf = np.empty((n, 2, 9))  # natural's 9 LEAF_FIELDS, then artificial's
+        for j, key in enumerate(("phi", "phi_dot", "theta_e", "gamma", "y_c")):
+            leaf[:, :, j] = cols[key]
+        leaf[:, :, 5] = psi
         # Ortiz et al. 2015: the force is normal to the plate, CD = CN sin psi, CL = CN cos psi.
-        drag, lift = np.abs(fn) * np.sin(np.abs(psi)), fn * np.cos(psi)
-        leaf = [
-            np.column_stack(
-                [
-                    cols["phi"][:, i],
-                    cols["phi_dot"][:, i],
-                    cols["theta_e"][:, i],
-                    cols["gamma"][:, i],
-                    cols["y_c"][:, i],
-                    psi[:, i],
-                    drag[:, i],
-                    lift[:, i],
-                    cols["wind_moment_nm"][:, i],
-                ]
-            )
-            for i in range(2)
-        ]
-        const = np.tile([direction, pair.mu, pair.kappa], (n, 1))
-        floats = np.column_stack(
-            [
-                cols["t_s"],
-                leaf[0],
-                leaf[1],
-                cols["gap_m"],
-                cols["penetration_rad"],
-                cols["contact_force_n"],
-                cols["wind_speed_mps"],
-                const,
-                cols["lamina_gap_min_m"],
-                cols["lamina_gap_mean_m"],
-            ]
-        )
+        leaf[:, :, 6] = np.abs(fn) * np.sin(np.abs(psi))
+        leaf[:, :, 7] = fn * np.cos(psi)
+        leaf[:, :, 8] = cols["wind_moment_nm"]
+        floats[:, 1:19] = leaf.reshape(n, 18)
+        for j, key in enumerate(("gap_m", "penetration_rad", "contact_force_n", "wind_speed_mps")):
+            floats[:, 19 + j] = cols[key]
+        floats[:, 23:26] = (direction, pair.mu, pair.kappa)
+        floats[:, 26] = cols["lamina_gap_min_m"]
+        floats[:, 27] = cols["lamina_gap_mean_m"]
         shape = cols.get("lamina_shape")  # flexible: (N, 2, points, 2), in shape_paths order
         n_points = 0 if shape is None else shape.shape[2]
         if n_points:
             floats = np.column_stack([floats, shape.transpose(0, 1, 3, 2).reshape(n, -1)])
-        bools = np.column_stack(
-            [
-                cols["penetration_rad"] > 0.0,
-                cols["laminae_in_contact"],
-                cols["petioles_in_contact"],
-                valid,
-            ]
-        ).astype(np.uint8)
+        bools = np.empty((n, 4), dtype=np.uint8)
+        bools[:, 0] = cols["penetration_rad"] > 0.0
+        bools[:, 1] = cols["laminae_in_contact"]
+        bools[:, 2] = cols["petioles_in_contact"]
+        bools[:, 3] = valid
         if hs_rows is not None:  # state_rate_hz below rate_hz (leaf_sim.state_rate)
             sel = np.asarray(hs_rows, dtype=np.int64)
             hs_stamps, floats, bools, valid = stamps[sel], floats[sel], bools[sel], valid[sel]

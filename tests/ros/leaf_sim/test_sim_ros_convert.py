@@ -78,6 +78,31 @@ def test_joint_states_of_chosen_rows_only():
     assert ser.serialize(cols, 5, "leaf_pair", pair, np.zeros(0, int))[0] == []
 
 
+def test_states_of_chosen_rows_only():
+    """state_rate_hz: the HybridStates of hs_rows, valid ones and invalid ones (their reason),
+    are those of the whole batch."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from leaf_interfaces.msg import HybridState
+    from leaf_sim.live import LiveSim
+    from leaf_sim.params import load_pair
+    from leaf_sim.ros_convert import StateSerializer, state_msgs
+
+    pair = load_pair(overrides={"mu": 0.6, "kappa": 0.6, "wind.speed_mps": 8.0})
+    cols, _ = LiveSim(pair, 200.0).due_columns(1.5)  # valid rows, then invalid ones
+    samples, _ = LiveSim(pair, 200.0).due(1.5)
+    rows = np.arange(2, len(samples), 5)
+    assert cols["valid"][rows].any() and not cols["valid"][rows].all(), "precondition"
+    ser = StateSerializer(serialize_message)
+    js_raw, hs_raw = ser.serialize(cols, 5, "leaf_pair", pair, np.zeros(0, int), rows)
+    assert js_raw == [] and len(hs_raw) == rows.size
+    for raw, k in zip(hs_raw, rows):
+        _same(
+            deserialize_message(raw, HybridState),
+            state_msgs(samples[k], 5, "leaf_pair", pair, {})[1],
+        )
+
+
 def test_serialised_flexible_batch_carries_the_lamina_shapes():
     from rclpy.serialization import deserialize_message, serialize_message
 

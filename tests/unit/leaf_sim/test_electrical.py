@@ -93,3 +93,27 @@ def test_times_must_increase():
     teng.feed([0.0, 0.002], [1e-3, 1e-3])
     with pytest.raises(ModelError, match="increase"):
         teng.feed([0.001], [1e-3])
+
+
+def test_the_compiled_uniform_grid_path_gives_the_numpy_paths_results(monkeypatch):
+    """sim_node's 500 Hz grid in 20 ms ticks: Q, I, V per state, the fine history and every
+    event figure are the numpy path's, to the last bit (the same operations in order)."""
+    import leaf_sim.electrical as electrical
+
+    sim = LiveSim(load_pair(overrides={"mu": 0.6, "wind.speed_mps": 5.0}), 500.0)
+    ticks = [sim.due_columns(0.02 * (k + 1))[0] for k in range(150)]  # 3 s: impacts
+    runs = {}
+    for fast in (False, True):
+        monkeypatch.setattr(electrical, "FAST", fast)
+        teng = PredictedTeng(TengParams())
+        blocks = [
+            teng.feed(c["t_s"], np.where(c["laminae_in_contact"], 0.0, c["gap_m"])) for c in ticks
+        ]
+        figs = [teng.event(t) for t in np.arange(0.5, 2.95, 0.0137)]
+        runs[fast] = (blocks, figs, teng.peak_current_a(1.0, 2.9))
+    (b0, f0, p0), (b1, f1, p1) = runs[False], runs[True]
+    for a, b in zip(b0, b1):
+        for name in ("t_s", "charge_c", "current_a", "voltage_v"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert f0 == f1 and p0 == p1
+    assert any(math.isfinite(f.charge_c) and f.charge_c < -1e-10 for f in f1)  # contacts in it
