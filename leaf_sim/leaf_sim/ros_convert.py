@@ -6,6 +6,7 @@ the core modules do not have to; times are integer nanoseconds, no rclpy.
 
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
@@ -127,6 +128,14 @@ ELECTRICAL = (
 )
 
 
+def float64_values(values) -> array.array:
+    """A float64[] field's value as the array.array the message stores: a numpy array given
+    as such is checked and converted element by element (~80 us of a 30-sample block)."""
+    out = array.array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype="=f8").tobytes())
+    return out
+
+
 def sample_blocks(
     block, t0_ns: int, frame: str, first_index: int, period_s: float, source: str = "model:teng"
 ) -> list[SampleBlock]:
@@ -139,7 +148,7 @@ def sample_blocks(
             unit=unit,
             sample_period_s=float(period_s),
             first_index=int(first_index),
-            values=np.asarray(getattr(block, attr), dtype=float),
+            values=float64_values(getattr(block, attr)),
         )
         msg.header.stamp, msg.header.frame_id = stamp(t0_ns, float(block.t_s[0])), frame
         out.append(msg)

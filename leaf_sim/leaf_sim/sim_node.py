@@ -36,7 +36,13 @@ from leaf_sim.electrical import Block, PredictedTeng
 from leaf_sim.errors import ModelError
 from leaf_sim.live import LiveSim
 from leaf_sim.node_params import TABLE, pair_from_parameters
-from leaf_sim.ros_convert import StateSerializer, event_msg, sample_blocks, stamp
+from leaf_sim.ros_convert import (
+    StateSerializer,
+    event_msg,
+    float64_values,
+    sample_blocks,
+    stamp,
+)
 from leaf_sim.sample_buffer import SampleBuffer
 from leaf_sim.state_rate import StatePicker
 
@@ -266,7 +272,7 @@ class SimNode(Node):
             unit="m",
             sample_period_s=period,
             first_index=self.n_el,
-            values=c["gap"],
+            values=float64_values(c["gap"]),
         )
         gap_msg.header.stamp = stamp(t0, float(t_s[0]))
         gap_msg.header.frame_id = frame
