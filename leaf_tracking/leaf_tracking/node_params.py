@@ -69,12 +69,13 @@ TRACKER = ParamTable(
             0.05,
             1.0,
         ),
-        "joint_states_every_n": Param(
-            1,
-            "publish /tracking/joint_states for every n-th frame "
-            "(markers and leaves go out for every frame)",
-            1,
-            100000,
+        "joint_states_rate_hz": Param(
+            50.0,
+            "/tracking/joint_states (display only: RViz, robot_state_publisher; nothing in the "
+            "suite reads it) at about this rate: every round(fps / this)-th frame; 0 = none "
+            "(markers and leaves go out for every frame) [Hz]",
+            0.0,
+            100000.0,
             dynamic=True,
         ),
         "publish_debug_image": Param(False, "publish /tracking/debug_image", dynamic=True),

@@ -1,69 +1,102 @@
-"""Core results -> leaf_interfaces / sensor_msgs / diagnostic_msgs messages (node side)."""
+"""Core results -> the tracker's per-frame messages as CDR bytes (node side).
+
+tracker_node publishes three messages per frame (/tracking/markers, /tracking/leaves and, at
+joint_states_rate_hz, /tracking/joint_states). rclpy's ``publish(msg)`` converts a message
+object field by field before the DDS write (~50-70 us per message at 100 fps, profiled in the
+rig, issue 15); ``publish(bytes)`` does not. So each message is a CDR template (leaf_common.
+cdr_template, the sims' StateSerializer's) whose fields are filled by byte offset: a few us a
+message. The bytes deserialize to exactly the messages built field by field
+(tests/ros/leaf_tracking/test_tracking_ros_convert.py). JointState.position = lamina angle
+[rad] (NaN while a leaf is invalid), as sim_node's JointState.
+"""
 
 from __future__ import annotations
 
+import numpy as np
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
+from leaf_common.cdr_template import CdrTemplate
 from leaf_interfaces.msg import Marker, TrackedLeaves, TrackedMarkers
 
 from .session import FrameResult
 
 JOINTS = ("natural_leaf", "artificial_leaf")
+_POSE = ("lamina_angle_rad", "chord_angle_rad", "x_c_m", "y_c_m", "deflection_m")
+_MARKER_FLOATS = ("x_px", "y_px", "x_mm", "y_mm")
+_MAX_FRAME_IDS = 8  # templates kept per frame_id (a camera sends one)
 
 
-class ResultMessages:
-    """The three per-frame messages of one marker set, built once and refilled for every frame:
-    rosidl constructors build a default sub-message for every field, even a given one (four
-    Headers per frame when built anew), and rclpy's publish converts the message before it
-    returns, so refilling one object is safe. JointState.position = lamina angle [rad] (NaN
-    while a leaf is invalid), as sim_node's JointState."""
+class _Templates:
+    """The three templates of one frame_id."""
+
+    def __init__(self, names: tuple[str, ...], frame_id: str) -> None:
+        n = len(names)
+        m = TrackedMarkers(markers=[Marker(name=nm) for nm in names])
+        m.header.frame_id = frame_id
+        self.markers = CdrTemplate(
+            serialize_message,
+            m,
+            [f"markers.{i}.{f}" for f in _MARKER_FLOATS for i in range(n)],
+            [f"markers.{i}.valid" for i in range(n)],
+            f4=[f"markers.{i}.quality" for i in range(n)],
+            u4=["dropped_before"],
+            u8=["frame_index"],
+        )
+        leaves = TrackedLeaves()
+        leaves.header.frame_id = frame_id
+        self.leaves = CdrTemplate(
+            serialize_message,
+            leaves,
+            [f"{leaf}.{f}" for leaf in ("natural", "artificial") for f in _POSE]
+            + ["separation_m"],
+            ["natural.valid", "artificial.valid", "separation_valid"],
+            u8=["frame_index"],
+        )
+        js = JointState(name=list(JOINTS), position=[0.0, 0.0])
+        js.header.frame_id = frame_id
+        self.joints = CdrTemplate(serialize_message, js, ["position.0", "position.1"])
+
+
+class ResultSerializer:
+    """The per-frame messages of one marker set as bytes for ``Publisher.publish``."""
 
     def __init__(self, names: tuple[str, ...]) -> None:
-        self.markers = TrackedMarkers(markers=[Marker(name=n) for n in names])
-        self.leaves = TrackedLeaves()
-        self.joints = JointState(name=list(JOINTS))
+        self._names = tuple(names)
+        self._by_frame: dict[str, _Templates] = {}
 
-    def fill_markers(self, r: FrameResult, header) -> TrackedMarkers:
-        m = self.markers
-        m.header, m.frame_index, m.dropped_before = (
-            header,
-            int(r.frame_index),
-            int(r.dropped_before),
+    def _get(self, frame_id: str) -> _Templates:
+        t = self._by_frame.get(frame_id)
+        if t is None:
+            if len(self._by_frame) >= _MAX_FRAME_IDS:
+                self._by_frame.clear()
+            t = self._by_frame[frame_id] = _Templates(self._names, frame_id)
+        return t
+
+    def markers(self, r: FrameResult, sec: int, nanosec: int, frame_id: str) -> bytes:
+        floats = np.concatenate((r.x_px, r.y_px, r.x_mm, r.y_mm))
+        return self._get(frame_id).markers.one(
+            sec, nanosec, floats, r.valid, r.quality, (r.dropped_before,), (r.frame_index,)
         )
-        for mk, x, y, xm, ym, q, ok in zip(
-            m.markers,
-            r.x_px.tolist(),
-            r.y_px.tolist(),
-            r.x_mm.tolist(),
-            r.y_mm.tolist(),
-            r.quality.tolist(),
-            r.valid.tolist(),
-        ):
-            mk.x_px, mk.y_px, mk.x_mm, mk.y_mm, mk.quality, mk.valid = x, y, xm, ym, q, bool(ok)
-        return m
 
-    def fill_leaves(self, r: FrameResult, header) -> TrackedLeaves:
-        m = self.leaves
-        m.header, m.frame_index = header, int(r.frame_index)
-        for pose, p in ((m.natural, r.leaves["natural"]), (m.artificial, r.leaves["artificial"])):
-            pose.valid, pose.lamina_angle_rad, pose.chord_angle_rad = (
-                bool(p.valid),
-                float(p.lamina_angle_rad),
-                float(p.chord_angle_rad),
-            )
-            pose.x_c_m, pose.y_c_m, pose.deflection_m = (
-                float(p.x_c_m),
-                float(p.y_c_m),
-                float(p.deflection_m),
-            )
-        m.separation_m, m.separation_valid = float(r.separation_m), bool(r.separation_valid)
-        return m
+    def leaves(self, r: FrameResult, sec: int, nanosec: int, frame_id: str) -> bytes:
+        nat, art = r.leaves["natural"], r.leaves["artificial"]
+        floats = (
+            nat.lamina_angle_rad,
+            nat.chord_angle_rad,
+            nat.x_c_m,
+            nat.y_c_m,
+            nat.deflection_m,
+            art.lamina_angle_rad,
+            art.chord_angle_rad,
+            art.x_c_m,
+            art.y_c_m,
+            art.deflection_m,
+            r.separation_m,
+        )
+        bools = (bool(nat.valid), bool(art.valid), bool(r.separation_valid))
+        return self._get(frame_id).leaves.one(sec, nanosec, floats, bools, u8=(r.frame_index,))
 
-    def fill_joints(self, r: FrameResult, header) -> JointState:
-        m = self.joints
-        m.header = header
-        m.position = [
-            float(r.leaves["natural"].lamina_angle_rad),
-            float(r.leaves["artificial"].lamina_angle_rad),
-        ]
-        return m
+    def joints(self, r: FrameResult, sec: int, nanosec: int, frame_id: str) -> bytes:
+        angles = (r.leaves["natural"].lamina_angle_rad, r.leaves["artificial"].lamina_angle_rad)
+        return self._get(frame_id).joints.one(sec, nanosec, angles)

@@ -1,10 +1,12 @@
 """tracker_node: tracks the markers of /camera/image_raw (or of a video file / image folder) and
-publishes /tracking/markers, /tracking/leaves, /tracking/joint_states, /tracking/debug_image (on
-request) and /diagnostics. Frames it cannot use become diagnostics, never a crash.
+publishes /tracking/markers, /tracking/leaves, /tracking/joint_states (display only, at
+joint_states_rate_hz), /tracking/debug_image (on request) and /diagnostics. Frames it cannot use
+become diagnostics, never a crash.
 
 Live intake at 900 fps (docs/tracking.md, "Live at 900 fps"): a raw subscription parsed in place
-(image_cdr), a queue of image_queue_depth frames, the EventsExecutor, result messages refilled
-rather than rebuilt, and the Fast DDS profile with a large shared-memory segment (dds_profile)."""
+(image_cdr), a queue of image_queue_depth frames, the EventsExecutor, the result messages
+published as CDR bytes filled from templates (ros_convert), and the Fast DDS profile with a
+large shared-memory segment (dds_profile)."""
 
 from __future__ import annotations
 
@@ -16,7 +18,6 @@ from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import Image, JointState
-from std_msgs.msg import Header
 
 from leaf_common import topics
 from leaf_common.node import qos
@@ -59,7 +60,7 @@ class TrackerNode(Node):
         self._pub_d = self.create_publisher(Image, topics.TRACKING_DEBUG_IMAGE, qos.DEBUG_IMAGE)
         self._diag = Diagnostics(self, "camera")
         self._last_result = None
-        self._msgs = rc.ResultMessages(self._cfg.names)
+        self._msgs = rc.ResultSerializer(self._cfg.names)
         self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._thread = None
         self._stop = threading.Event()
@@ -127,9 +128,8 @@ class TrackerNode(Node):
         pacer = self._pacer
         if pacer is not None and not pacer.offer(t_s):
             return  # skipped: counted by the pacer, and as dropped by the session's stamps
-        header = Header(stamp=Time(sec=img.sec, nanosec=img.nanosec), frame_id=img.frame_id)
         t0 = self._wall_s()
-        self._process(frame, order, header, None, t_s)
+        self._process(frame, order, (img.sec, img.nanosec, img.frame_id), None, t_s)
         if pacer is not None:
             pacer.tracked(self._wall_s() - t0)
 
@@ -184,8 +184,8 @@ class TrackerNode(Node):
                 delay = t0_wall + fr.index * period - time.monotonic()
                 if delay > 0 and self._stop.wait(delay):
                     return None
-            stamp = t0 + Duration(nanoseconds=int(fr.index * period * 1e9))
-            header = Header(stamp=stamp.to_msg(), frame_id=self.p["frame_id"])
+            stamp = (t0 + Duration(nanoseconds=int(fr.index * period * 1e9))).to_msg()
+            header = (stamp.sec, stamp.nanosec, self.p["frame_id"])
             self._process(
                 fr.image, "bgr", header, fr.index if fr.counter is None else fr.counter, None
             )
@@ -211,14 +211,20 @@ class TrackerNode(Node):
                     raise  # else shutting down: the source thread's publishers are going
 
     def _publish(self, r, gray, header) -> None:
-        self._pub_m.publish(self._msgs.fill_markers(r, header))
-        self._pub_l.publish(self._msgs.fill_leaves(r, header))
-        if r.frame_index % self.p["joint_states_every_n"] == 0:
-            self._pub_j.publish(self._msgs.fill_joints(r, header))
+        """header: (stamp sec, stamp nanosec, frame_id) of the frame."""
+        msgs = self._msgs
+        self._pub_m.publish(msgs.markers(r, *header))
+        self._pub_l.publish(msgs.leaves(r, *header))
+        rate = self.p["joint_states_rate_hz"]
+        # display only (RViz): every round(fps / rate)-th frame by index, so that frames the
+        # pacer skips do not change the rate
+        if rate > 0 and r.frame_index % max(1, round(self._cfg.fps / rate)) == 0:
+            self._pub_j.publish(msgs.joints(r, *header))
         if self.p["publish_debug_image"] and r.frame_index % self.p["debug_every_n"] == 0:
             radius = max(m.radius_px for m in self._cfg.markers)
             pic = annotate(gray, r.names, r.x_px, r.y_px, r.valid, radius)
-            self._pub_d.publish(array_to_image(pic, header.stamp, header.frame_id))
+            stamp = Time(sec=header[0], nanosec=header[1])
+            self._pub_d.publish(array_to_image(pic, stamp, header[2]))
 
     def _fail(self, e: Exception, unsupported: bool = False) -> None:
         self._stats["unsupported" if unsupported else "errors"] += 1

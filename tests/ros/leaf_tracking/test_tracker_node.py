@@ -126,6 +126,8 @@ def test_topic_mode_encodings_and_unsupported_diagnostic(rclpy_node, start_proce
             "publish_debug_image:=true",
             "-p",
             "debug_every_n:=1",
+            "-p",
+            "joint_states_rate_hz:=900.0",  # the config's 900 fps: every frame
         ]
     )
     assert rclpy_node.spin_until(lambda: pub.get_subscription_count() > 0, 30), proc.output()
@@ -196,7 +198,7 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
             "-p",
             "wait_for_subscribers_s:=30.0",
             "-p",
-            "joint_states_every_n:=5",
+            "joint_states_rate_hz:=4.0",  # at 20 fps: every 5th frame
         ]
     )
     # the node waits for our subscription before it reads the folder: no frame is missed
@@ -219,7 +221,8 @@ def test_file_mode_reports_dropped_frame(rclpy_node, start_process, config, tmp_
         ),
         10,
     )
-    # joint_states_every_n:=5: the joint states of frames 0, 5, ..., 25 only (markers: all)
+    # joint_states_rate_hz:=4 at 20 fps: the joint states of frames 0, 5, ..., 25 only
+    # (markers: all)
     index_of = {
         (m.header.stamp.sec, m.header.stamp.nanosec): m.frame_index
         for m in got["/tracking/markers"]

@@ -1,6 +1,6 @@
-"""ros_convert.ResultMessages (messages built once, refilled per frame) carries exactly what
-messages built anew for every frame (below) carry through CDR, frame after frame (no ROS
-graph)."""
+"""ros_convert.ResultSerializer (CDR bytes filled from templates) deserializes to exactly the
+messages built anew, field by field, for every frame (below), frame after frame: lost markers,
+an uncalibrated config (NaN mm), two frame ids (no ROS graph)."""
 
 import math
 
@@ -20,7 +20,7 @@ from leaf_tracking.synthetic import leaf_scene, render_markers
 pytestmark = pytest.mark.ros
 
 
-# the messages built anew, field by field (what tracker_node published before the refill)
+# the messages built anew, field by field (what tracker_node published before the templates)
 def markers_msg(r: FrameResult, header) -> TrackedMarkers:
     msg = TrackedMarkers(
         header=header, frame_index=int(r.frame_index), dropped_before=int(r.dropped_before)
@@ -88,31 +88,34 @@ def same(a, b) -> bool:
     return a == b
 
 
-def test_refilled_messages_equal_fresh_ones():
-    truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(4)]
+@pytest.mark.parametrize("calibrated", [True, False])
+def test_serialized_messages_equal_fresh_ones(calibrated):
+    truths = [leaf_scene(k / 900.0, origin_px=(60.0, 120.0), length_px=200.0) for k in range(5)]
     names = tuple(truths[0])
-    cfg = TrackerConfig(
-        tuple(MarkerSpec(n, *truths[0][n]) for n in names),
-        Calibration(mm_per_px=0.1, origin_px=(60.0, 120.0)),
-        fps=900.0,
-    )
+    cal = Calibration(mm_per_px=0.1, origin_px=(60.0, 120.0)) if calibrated else Calibration()
+    cfg = TrackerConfig(tuple(MarkerSpec(n, *truths[0][n]) for n in names), cal, fps=900.0)
     session = TrackingSession(cfg)
-    msgs = rc.ResultMessages(cfg.names)
+    ser = rc.ResultSerializer(cfg.names)
     rng = np.random.default_rng(0)
     for k, t in enumerate(truths):
-        if k == 2:
+        if k >= 2:
             t = {n: (x, y) for n, (x, y) in t.items() if n != "natural_tip"}  # one lost
-        r = session.process(render_markers((240, 320), t, 4.0, "dark", 3.0, 1.0, 1.0, rng))
-        h = Header(frame_id="cam")
-        h.stamp.sec, h.stamp.nanosec = 10 + k, 1000 * k
-        for fresh, refilled in (
-            (markers_msg(r, h), msgs.fill_markers(r, h)),
-            (leaves_msg(r, h), msgs.fill_leaves(r, h)),
-            (joint_msg(r, h), msgs.fill_joints(r, h)),
+        r = session.process(
+            render_markers((240, 320), t, 4.0, "dark", 3.0, 1.0, 1.0, rng),
+            counter=k + (7 if k == 4 else 0),  # a gap: dropped_before > 0
+        )
+        frame_id = "cam" if k % 2 else "a_longer_camera_frame"
+        h = Header(frame_id=frame_id)
+        h.stamp.sec, h.stamp.nanosec = 10 + k, 999_999_000 + k
+        stamp = (h.stamp.sec, h.stamp.nanosec, frame_id)
+        for fresh, raw in (
+            (markers_msg(r, h), ser.markers(r, *stamp)),
+            (leaves_msg(r, h), ser.leaves(r, *stamp)),
+            (joint_msg(r, h), ser.joints(r, *stamp)),
         ):
-            # field by field after a round trip through CDR: the serialized bytes themselves
-            # may differ in the alignment padding, which the serializer does not clear
-            got, want = (
-                deserialize_message(serialize_message(m), type(fresh)) for m in (refilled, fresh)
-            )
+            # through CDR both: quality is a float32 on the wire
+            got = deserialize_message(raw, type(fresh))
+            want = deserialize_message(serialize_message(fresh), type(fresh))
             assert same(got, want), (k, got, want)
+        if k == 4:
+            assert r.dropped_before == 7 and not r.valid.all(), "precondition"
