@@ -11,7 +11,8 @@ per message under the rig's mix (bench/bags_mix.py: ~2200 msg/s on 9 topics) wit
 messages taken by executor callbacks (the old path) and by the intake thread, alternating in
 this process, and the CPU of one discovery poll, old and new. Last line: ``BENCH bags
 ratio=... loss_1k=... loss_4k=... image_mbps=... intake_us_old=... intake_us_new=...
-intake_ratio=... discover_us_old=... discover_us_new=...``.
+intake_ratio=... coalesce_us_old=... coalesce_ratio=... discover_us_old=...
+discover_us_new=...``.
 
     python bench/bags.py --intake-only   # only the CPU figures (~1.5 minutes)
 """
@@ -222,7 +223,9 @@ def flood_run(env, work: Path, duration: float) -> dict:
 
 
 def intake_keys(env: dict[str, str], rounds: int) -> str:
-    """The rig's mix recorded in this process by both paths, alternating; the BENCH keys."""
+    """The rig's mix recorded in this process by the intake paths, alternating; BENCH keys."""
+    from leaf_bag.intake import RECORDER_COALESCE_S
+
     runs = bags_mix.compare_paths(env, rounds=rounds)
     old = sorted(r["us_per_msg"] for r in runs["executor"])
     new = sorted(r["us_per_msg"] for r in runs["thread"])
@@ -231,12 +234,24 @@ def intake_keys(env: dict[str, str], rounds: int) -> str:
     )
     med = lambda v: v[len(v) // 2]  # noqa: E731
     lost = sum(r["lost"] for path in runs.values() for r in path)
+    per_turn = sorted(r["us_per_msg"] for r in runs["thread0"])
+    c_ratios = sorted(
+        a["us_per_msg"] / b["us_per_msg"] for a, b in zip(runs["thread0"], runs["thread"])
+    )
+    turns = [med(sorted(r["turns_per_s"] for r in runs[p])) for p in ("thread0", "thread")]
     print(
         f"intake, CPU of the recording process per recorded message (all its threads), "
         f"{bags_mix.RATE} msg/s offered on {len(bags_mix.TOPICS)} topics: executor callbacks "
         f"{med(old):.1f} us (runs {', '.join(f'{v:.1f}' for v in old)}), intake thread "
         f"{med(new):.1f} us (runs {', '.join(f'{v:.1f}' for v in new)}); ratio per pair "
         f"{', '.join(f'{v:.2f}' for v in ratios)} (median {med(ratios):.2f}); lost {lost}",
+        flush=True,
+    )
+    print(
+        f"intake_coalesce: old {med(per_turn):.1f} us (a turn per wake-up, {turns[0]:.0f} "
+        f"turns/s), new {med(new):.1f} us ({1e3 * RECORDER_COALESCE_S:.0f} ms "
+        f"coalescing, {turns[1]:.0f} turns/s) CPU per recorded message: ratio "
+        f"{med(c_ratios):.2f}x (per pair {', '.join(f'{v:.2f}' for v in c_ratios)})",
         flush=True,
     )
     disc = bags_mix.discover_cost(env)
@@ -248,7 +263,8 @@ def intake_keys(env: dict[str, str], rounds: int) -> str:
     )
     return (
         f"intake_us_old={med(old):.1f} intake_us_new={med(new):.1f} "
-        f"intake_ratio={med(ratios):.2f} discover_us_old={disc['old']:.0f} "
+        f"intake_ratio={med(ratios):.2f} coalesce_us_old={med(per_turn):.1f} "
+        f"coalesce_ratio={med(c_ratios):.2f} discover_us_old={disc['old']:.0f} "
         f"discover_us_new={disc['new']:.0f}"
     )
 

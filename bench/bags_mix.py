@@ -22,32 +22,53 @@ import tempfile
 import time
 from pathlib import Path
 
-# (topic, type, messages per burst, bursts per second, phase in the burst period [s]):
-# the rig's rates as `ros2 bag info` counted them (issue 15's bag, ~2200 msg/s)
+# (topic, type, messages per burst, bursts per second, phase in the burst period [s]): the
+# rig's steady rates (issue 15, session 7: the bags of `python bench/e2e.py` at 100 fps,
+# ~1500 msg/s: the sims' 500 Hz states in 50 Hz ticks, their electrical blocks every 60 ms,
+# /model/joint_states at 50 Hz, the tracker's markers + leaves per frame and its joint states
+# at 50 Hz, 50 ms electrometer blocks, compare_node's 20 Hz metrics and intake reports)
 MIX = (
     ("/rig/world/state", "leaf_interfaces/msg/HybridState", 10, 50, 0.000),
-    ("/rig/world/electrical", "leaf_interfaces/msg/SampleBlock", 4, 50, 0.001),
+    ("/rig/world/electrical", "leaf_interfaces/msg/SampleBlock", 4, 15, 0.001),
     ("/model/state", "leaf_interfaces/msg/HybridState", 10, 50, 0.007),
-    ("/model/joint_states", "sensor_msgs/msg/JointState", 10, 50, 0.007),
-    ("/model/electrical", "leaf_interfaces/msg/SampleBlock", 4, 50, 0.008),
+    ("/model/joint_states", "sensor_msgs/msg/JointState", 1, 50, 0.007),
+    ("/model/electrical", "leaf_interfaces/msg/SampleBlock", 3, 15, 0.008),
     ("/tracking/leaves", "leaf_interfaces/msg/TrackedLeaves", 1, 100, 0.003),
     ("/tracking/markers", "leaf_interfaces/msg/TrackedMarkers", 1, 100, 0.003),
-    ("/tracking/joint_states", "sensor_msgs/msg/JointState", 1, 100, 0.003),
-    ("/electrometer/samples", "leaf_interfaces/msg/SampleBlock", 1, 1, 0.005),
+    ("/tracking/joint_states", "sensor_msgs/msg/JointState", 1, 50, 0.003),
+    ("/electrometer/samples", "leaf_interfaces/msg/SampleBlock", 1, 20, 0.005),
+    ("/compare/metrics", "leaf_interfaces/msg/ComparisonMetrics", 1, 20, 0.004),
+    ("/compare/intake", "std_msgs/msg/String", 1, 20, 0.004),
+    ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", 1, 20, 0.002),
 )
 TOPICS = [m[0] for m in MIX]
 RATE = sum(n * hz for _, _, n, hz, _ in MIX)  # messages per second offered
+RECORDER_COALESCE_S = 0.01  # leaf_bag.intake.RECORDER_COALESCE_S (not imported: no rclpy here)
 
 
 def _payloads() -> dict[str, bytes]:
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
 
-    from leaf_interfaces.msg import HybridState, Marker, SampleBlock, TrackedLeaves, TrackedMarkers
+    from leaf_interfaces.msg import (
+        ComparisonMetrics,
+        HybridState,
+        Marker,
+        SampleBlock,
+        TrackedLeaves,
+        TrackedMarkers,
+    )
 
     js = JointState(name=["natural", "artificial"], position=[0.1, 0.2], velocity=[0.0, 0.0])
-    small = SampleBlock(source="model", quantity="voltage", unit="V", values=[0.0] * 3)
-    block = SampleBlock(source="6517B", quantity="current", unit="A", values=[0.0] * 500)
+    small = SampleBlock(source="model", quantity="voltage", unit="V", values=[0.0] * 30)
+    block = SampleBlock(source="6517B", quantity="current", unit="A", values=[0.0] * 25)
+    status = DiagnosticStatus(
+        name="tracker_node: camera",
+        message="tracking at 100 fps",
+        values=[KeyValue(key=f"key_{k}", value="0.000") for k in range(10)],
+    )
     return {
         "/rig/world/state": serialize_message(HybridState()),
         "/rig/world/electrical": serialize_message(small),
@@ -60,6 +81,9 @@ def _payloads() -> dict[str, bytes]:
         ),
         "/tracking/joint_states": serialize_message(js),
         "/electrometer/samples": serialize_message(block),
+        "/compare/metrics": serialize_message(ComparisonMetrics()),
+        "/compare/intake": serialize_message(String(data="{" + '"intake": 0, ' * 20 + "}")),
+        "/diagnostics": serialize_message(DiagnosticArray(status=[status])),
     }
 
 
@@ -153,11 +177,12 @@ def run_phase(work: Path, name: str, seconds: float, warm: float, **recorder_kw)
             subscribed = time.monotonic()  # matching follows within the warm-up
         if time.monotonic() - start > 30:
             raise RuntimeError(f"the recorder found {sorted(rec.writer.topics)} in 30 s")
-    n0, c0, t0 = rec.writer.meta.message_count, time.process_time(), time.monotonic()
+    turns = lambda: rec._intake.turns if rec._intake is not None else 0  # noqa: E731
+    n0, c0, t0, w0 = rec.writer.meta.message_count, time.process_time(), time.monotonic(), turns()
     th0 = thread_cpu()
     while time.monotonic() - t0 < seconds:
         ex.spin_once(timeout_sec=0.1)
-    n1, c1, t1 = rec.writer.meta.message_count, time.process_time(), time.monotonic()
+    n1, c1, t1, w1 = rec.writer.meta.message_count, time.process_time(), time.monotonic(), turns()
     th1 = thread_cpu()
     counts = {t: i.message_count for t, i in rec.writer.topics.items()}
     rec.on_shutdown()
@@ -171,6 +196,7 @@ def run_phase(work: Path, name: str, seconds: float, warm: float, **recorder_kw)
         "rate": n / (t1 - t0),
         "us_per_msg": (c1 - c0) / n * 1e6 if n else float("nan"),
         "cpu_percent": 100 * (c1 - c0) / (t1 - t0),
+        "turns_per_s": (w1 - w0) / (t1 - t0),
         "lost": gaps,
         "counts": counts,
         "threads": {
@@ -231,27 +257,34 @@ def discover_cost(env: dict[str, str], polls: int = 200) -> dict[str, float]:
         shutil.rmtree(work, ignore_errors=True)
 
 
+PATHS = {
+    "executor": {"intake_thread": False},  # callbacks of rclpy's executor (session 5's)
+    "thread0": {"coalesce_s": 0.0},  # the intake thread, a turn per wake-up (session 6's)
+    "thread": {},  # the intake thread as the recorder runs it (coalescing, session 7)
+}
+
+
 def compare_paths(env: dict[str, str], rounds: int = 2, seconds: float = 6.0) -> dict:
-    """The executor path (callbacks) against the intake thread, alternating, same publisher."""
+    """The recorder's intake paths (PATHS), alternating, same publisher."""
     import rclpy
 
     warm = 2.0
     work = Path(tempfile.mkdtemp(prefix="bench_mix_"))
     os.environ.update(env)
-    pub = start_publisher(rounds * 2 * (seconds + warm + 1.5) + 5, env)
+    pub = start_publisher(rounds * len(PATHS) * (seconds + warm + 1.5) + 5, env)
     rclpy.init()
     try:
-        out: dict[str, list[dict]] = {"executor": [], "thread": []}
+        out: dict[str, list[dict]] = {path: [] for path in PATHS}
         for r in range(rounds):
-            for path in ("executor", "thread"):
-                res = run_phase(
-                    work, f"{path}{r}", seconds, warm, intake_thread=(path == "thread")
-                )
+            for path, kw in PATHS.items():
+                res = run_phase(work, f"{path}{r}", seconds, warm, **kw)
                 out[path].append(res)
+                threads = ", ".join(f"{k} {v:.1f}" for k, v in list(res["threads"].items())[:4])
                 print(
                     f"intake {path:8s} round {r}: {res['messages']} messages "
-                    f"({res['rate']:.0f}/s), {res['us_per_msg']:.1f} us CPU per message, "
-                    f"{res['cpu_percent']:.0f} % of a core, lost {res['lost']}",
+                    f"({res['rate']:.0f}/s), {res['us_per_msg']:.1f} us CPU per message "
+                    f"({threads}), {res['cpu_percent']:.0f} % of a core, "
+                    f"{res['turns_per_s']:.0f} intake turns/s, lost {res['lost']}",
                     flush=True,
                 )
         return out

@@ -164,3 +164,45 @@ def test_a_replaced_publisher_is_re_adapted_at_the_next_poll(rclpy_context, tmp_
         rec.close()
         rec.destroy_node()
         node.destroy_node()
+
+
+def test_coalescing_takes_what_arrives_during_the_sleep_in_one_turn(rclpy_context, tmp_path):
+    """With coalesce_s the thread sleeps after a wake-up, then takes from every subscription
+    that has messages: messages published one by one during the sleep, on two topics, cost
+    one turn (a turn per message without it), and none is lost; a stop ends the sleep at once
+    and what had arrived is still recorded."""
+    from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import String
+
+    from leaf_bag import BagReader
+    from leaf_bag.options import RecordOptions
+    from leaf_bag.recorder_node import Recorder
+
+    node = Node("intake_coalesce", context=rclpy_context)
+    pubs = [node.create_publisher(String, t, 100) for t in ("/co_a", "/co_b")]
+    opts = RecordOptions(
+        output=str(tmp_path / "co"), topics=["/co_a", "/co_b"], node_name="intake_co"
+    )
+    rec = Recorder(opts, context=rclpy_context, coalesce_s=2.0)
+    try:
+        assert _until(lambda: (rec._discover(), len(rec.writer.topics) == 2)[1])
+        assert _until(lambda: all(p.get_subscription_count() >= 1 for p in pubs))
+        time.sleep(0.5)  # matched both ways
+        turns = rec._intake.turns
+        for i in range(10):  # 0.5 s of single messages, inside the 2 s sleep
+            pubs[i % 2].publish(String(data=str(i)))
+            time.sleep(0.05)
+        assert _until(lambda: rec.writer.meta.message_count == 10), rec.writer.meta.message_count
+        assert rec._intake.turns - turns <= 2  # the first wake-up (+ one the sleep may end)
+        t0 = time.monotonic()
+        pubs[0].publish(String(data="10"))
+        time.sleep(0.2)  # the thread now sleeps: a stop ends the sleep and takes the message
+        assert rec.close() is True
+        assert time.monotonic() - t0 < 1.5
+        assert rec.writer.meta.message_count == 11
+    finally:
+        rec.destroy_node()
+        node.destroy_node()
+    got = [deserialize_message(m.data, String).data for m in BagReader(tmp_path / "co").messages()]
+    assert sorted(got, key=int) == [str(i) for i in range(11)]

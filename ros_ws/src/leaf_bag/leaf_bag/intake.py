@@ -12,6 +12,15 @@ wakes a wait set that holds only its events, so the executor would still wake fo
 every burst, find nothing to do, and rebuild its wait set (measured: ~190 us per message). The
 thread reads them every ``EVENTS_S`` instead of waiting on them.
 
+``coalesce_s`` (the recorder's: ``RECORDER_COALESCE_S``): after a wake-up the thread sleeps that
+long before it takes, so that one turn takes what arrived meanwhile instead of one wake-up,
+wait-set rebuild and rmw wait per burst (the rig's publishers send ~1500 messages/s in
+~400-600 separate bursts: the sims' ticks, the tracker's three messages per frame, blocks,
+diagnostics). The messages wait in their subscriptions' queues (depth 1000 for the recorder);
+reception times come from the middleware, so the bag is unchanged. A turn that found a
+backlog (a subscription drained ``DRAIN`` messages) does not sleep. 0 (the default, and
+compare_node's, whose inputs feed a live latency): no sleep.
+
 Destroying a subscription is safe while the thread waits on it: the thread holds each handle
 it waits on (rclpy then defers the destruction), and a subscription is removed from the
 thread's list before it is destroyed (``remove``), under the same lock as the thread's
@@ -32,6 +41,7 @@ from rclpy.subscription import Subscription
 
 DRAIN = 256  # messages taken from one subscription per wake-up at most: the others' turn
 WAIT_NS = 200_000_000  # a stop request also wakes the wait (guard condition); this bounds it
+RECORDER_COALESCE_S = 0.01  # the recorder's coalesce_s (module docstring)
 EVENTS_S = 0.1  # how often the subscriptions' QoS events (lost counts, incompatible QoS) are read
 
 # record(topic, data, info) for every message taken
@@ -60,9 +70,13 @@ class Intake:
     """The thread: ``add``/``remove`` subscriptions, ``start``, ``stop``. An exception out of
     ``record`` stops the thread and is kept in ``error`` for the node to raise."""
 
-    def __init__(self, context, record: Record) -> None:
+    def __init__(self, context, record: Record, coalesce_s: float = 0.0) -> None:
         self._context = context
         self._record = record
+        self._coalesce_s = float(coalesce_s)
+        self._backlog = False  # the last turn left messages queued: no coalescing sleep
+        self.turns = 0  # wake-ups served (bench/bags.py)
+        self._sleeping = threading.Event()  # set by stop: ends a coalescing sleep at once
         self._lock = threading.Lock()
         self._subs: list[tuple[Subscription, str]] = []
         self._changed = True
@@ -91,6 +105,7 @@ class Intake:
     def stop(self, timeout: float = 5.0) -> bool:
         """Stop the thread (idempotent); False if it did not end within ``timeout``."""
         self._stopping = True
+        self._sleeping.set()
         thread = self._thread
         if thread is None:
             return True
@@ -132,16 +147,18 @@ class Intake:
     def _turn(self, state: _Held) -> bool:
         """One wait over the subscriptions, then every ready message taken and recorded;
         False when the thread is to end."""
-        wait_set = state.wait_set
-        wait_set.clear_entities()
-        for handle in state.handles:
-            wait_set.add_subscription(handle)
-        wait_set.add_guard_condition(self._wake)
-        wait_set.wait(WAIT_NS)
+        ready = self._wait(state, WAIT_NS)
+        self.turns += 1
         if self._stopping or not self._context.ok():
             return False
-        ready = wait_set.get_ready_entities("subscription")
+        stopping = False
+        if ready and self._coalesce_s and not self._backlog:
+            self._sleeping.wait(self._coalesce_s)  # what arrives meanwhile: this turn's
+            # a stop during the sleep still takes what had arrived (received before the stop)
+            stopping = self._stopping
+            ready = self._wait(state, 0)  # from every subscription that has some now
         record, by_pointer = self._record, state.by_pointer
+        backlog = False
         for pointer in ready:
             take, cls, topic = by_pointer[pointer]
             for _ in range(DRAIN):
@@ -149,11 +166,26 @@ class Intake:
                 if taken is None:
                     break
                 record(topic, taken[0], taken[1])
+            else:
+                backlog = True
+        self._backlog = backlog
+        if stopping:
+            return False
         now = time.monotonic()
         if state.events and now >= state.next_events:
             state.next_events = now + EVENTS_S
             self._serve_events(state.event_set, state.events)
         return True
+
+    def _wait(self, state: _Held, timeout_ns: int) -> list:
+        """The subscriptions with messages (pointers), after waiting up to timeout_ns."""
+        wait_set = state.wait_set
+        wait_set.clear_entities()
+        for handle in state.handles:
+            wait_set.add_subscription(handle)
+        wait_set.add_guard_condition(self._wake)
+        wait_set.wait(timeout_ns)
+        return wait_set.get_ready_entities("subscription")
 
     def _hold(self, held: ExitStack) -> _Held:
         """Hold every listed subscription (its handle and its event handlers) until the list

@@ -24,7 +24,7 @@ from std_srvs.srv import Trigger
 
 from leaf_bag import bag_ros, loss, msgdef, qos
 from leaf_bag.errors import BagError
-from leaf_bag.intake import DRAIN, Intake, IntakeGroup
+from leaf_bag.intake import DRAIN, RECORDER_COALESCE_S, Intake, IntakeGroup
 from leaf_bag.metadata import TopicInfo
 from leaf_bag.options import RecordOptions, TopicFilter
 from leaf_bag.writer import BagWriter
@@ -54,9 +54,18 @@ class _Sub:
 
 
 class Recorder(Node):
-    def __init__(self, opts: RecordOptions, context=None, *, intake_thread: bool = True) -> None:
+    def __init__(
+        self,
+        opts: RecordOptions,
+        context=None,
+        *,
+        intake_thread: bool = True,
+        coalesce_s: float = RECORDER_COALESCE_S,
+    ) -> None:
         """``intake_thread=False``: the messages are taken in executor callbacks instead (the
-        way before the intake thread; bench/bags.py's baseline)."""
+        way before the intake thread; bench/bags.py's baseline); ``coalesce_s``: the intake
+        thread's sleep after a wake-up (leaf_bag/intake.py; 0 = none, bench/bags.py's
+        baseline)."""
         super().__init__(
             opts.node_name,
             context=context,
@@ -98,7 +107,7 @@ class Recorder(Node):
         self.before_clock = 0
         self._gaps_since_log: dict[str, int] = {}
         self._last_gap_log = 0.0
-        self._intake = Intake(self.context, self._record) if intake_thread else None
+        self._intake = Intake(self.context, self._record, coalesce_s) if intake_thread else None
         self._group = IntakeGroup() if intake_thread else None
         for name, cb in (
             ("pause", self._pause),
