@@ -210,6 +210,11 @@ class _Ring:
             need &= ~np.isin(slots, np.fromiter(self.slots, np.int64, len(self.slots)))
         return need
 
+    def floor(self) -> int | None:
+        """The lowest reading number still needed (None before the first reading): the
+        readings of published blocks are never needed again."""
+        return None if self.first is None else self.n0 + self.emit_from
+
     def ingest(self, readings: list[Reading]) -> int:
         good = [r for r in readings if r.number is not None]
         if not good:
@@ -503,7 +508,7 @@ class Acquisition:
             if self._stop.wait(max(0.0, next_poll - time.monotonic())):
                 return
             next_poll = max(next_poll + poll_s, time.monotonic() + 0.25 * poll_s)
-            readings, malformed = inst.buffer_data(c.want)
+            readings, malformed = inst.buffer_data(c.want, c.floor())
             t_reply = self.clock()
             self.stats.malformed += malformed
             if malformed:

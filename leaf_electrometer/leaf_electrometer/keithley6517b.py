@@ -372,7 +372,8 @@ class Keithley6517B(Instrument):
         self.trigger_timer = interval_s
         self.write(":TRIG:COUN INF")
 
-    def buffer_data(self, want=None) -> tuple[list[Reading], int]:
+    def buffer_data(self, want=None, floor: int | None = None) -> tuple[list[Reading], int]:
         """The stored readings (each complete in every configured element) and the number of
-        malformed ones skipped; ``want(numbers) -> mask``: only those (``parse_buffer``)."""
-        return parse_buffer(self.ask(":TRAC:DATA?"), self.layout, want)
+        malformed ones skipped; ``want(numbers) -> mask``: only those; ``floor``: a running
+        ring's reply, none numbered below it wanted (``parse_buffer``)."""
+        return parse_buffer(self.ask(":TRAC:DATA?"), self.layout, want, floor)

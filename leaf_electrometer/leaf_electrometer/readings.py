@@ -13,6 +13,7 @@ V-source ``+0001.000Vsrc`` and bare floats (``:FORM:ELEM READ``). Overflow (9.9E
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Callable, Sequence
@@ -196,7 +197,10 @@ def _reading_pattern(layout: Layout) -> re.Pattern:
 
 
 def parse_buffer(
-    text: str, layout: Layout, want: Callable[[np.ndarray], np.ndarray] | None = None
+    text: str,
+    layout: Layout,
+    want: Callable[[np.ndarray], np.ndarray] | None = None,
+    floor: int | None = None,
 ) -> tuple[list[Reading], int]:
     """Parse ``:TRAC:DATA?`` / ``:FETC?`` replies strictly against ``layout``.
 
@@ -213,24 +217,92 @@ def parse_buffer(
     a piece is not counted); every other piece goes through the strict parser, which then
     counts each bad reading on its own (a whole reply counts a run of them once). A reply
     not cut cleanly that way (junk glued to a number) is parsed whole.
+
+    ``floor`` (with ``want``): no reading numbered below it is wanted, and the reply is a
+    ring's: its numbers ascend from its oldest reading to its newest, starting anywhere in
+    the reply (memory order) -- the wanted ones are the run that ends with the newest. Only
+    that run's numbers are read (the newest found by bisection, the run walked back from it)
+    instead of every reading's: ~2000 at each 50 ms poll of a 4 s ring, the driver's largest
+    cost. A reading whose number is garbled can end the run early: the readings before it
+    are read again on the next poll (still in the ring), or, once past their chance, said
+    lost.
     """
     body = text.strip()
     if want is None or not layout.number or layout.vsource or not body:
         return _parse_fields(body.split(",") if body else [], layout, want)
+    if floor is not None:
+        wanted = want
+        want = lambda m: np.asarray(wanted(m), dtype=bool) & (m >= floor)  # noqa: E731
     pieces = body.split("RDNG#")
     n = len(pieces) - 1  # pieces ending in a reading number
     try:
         if body.count("RDNG#,") != n - (not pieces[-1]):
             raise ValueError  # junk glued to a number: that reading is malformed
-        numbers = np.fromiter((int(p.rpartition(",")[2]) for p in pieces[:-1]), np.int64, n)
+        run = _newest_run(pieces, n, floor) if floor is not None and n > 2 else None
+        if run is None:
+            index = np.arange(n)
+            numbers = np.fromiter((int(p.rpartition(",")[2]) for p in pieces[:-1]), np.int64, n)
+        else:
+            index, numbers = run
     except ValueError:
         return _parse_fields(body.split(","), layout, want)  # the strict parser says what
-    take = np.flatnonzero(np.asarray(want(numbers), dtype=bool))
+    return _parse_pieces(index, numbers, pieces, layout, want)
+
+
+def _number(piece: str) -> int:
+    return int(piece.rpartition(",")[2])  # ValueError: not cut cleanly
+
+
+def _newest_run(pieces: list[str], n: int, floor: int) -> tuple[np.ndarray, np.ndarray]:
+    """(piece indices, numbers) of the run of readings numbered from ``floor`` on that ends
+    with the newest reading of a ring read, oldest first; the newest is where the ascending
+    numbers wrap (or the last piece), found by bisection against the first piece's number."""
+    first = _number(pieces[0])
+    if _number(pieces[n - 1]) >= first:
+        newest = n - 1  # oldest first (or not yet wrapped)
+    else:
+        lo, hi = 0, n - 1  # number(lo) >= first > number(hi)
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if _number(pieces[mid]) >= first:
+                lo = mid
+            else:
+                hi = mid
+        newest = lo
+    index: list[int] = []
+    numbers: list[int] = []
+    k = newest
+    for _ in range(n):
+        x = _number(pieces[k])
+        if x < floor:
+            break
+        index.append(k)
+        numbers.append(x)
+        k = k - 1 if k else n - 1
+    return np.array(index[::-1], dtype=np.int64), np.array(numbers[::-1], dtype=np.int64)
+
+
+def _parse_pieces(
+    index: np.ndarray, numbers: np.ndarray, pieces: list[str], layout: Layout, want: Callable
+) -> tuple[list[Reading], int]:
+    """The wanted pieces (``index``, numbered ``numbers``) of a reply cut at each ``RDNG#``
+    through the strict parser (each piece but the first begins with the comma after the
+    previous ``RDNG#``; the last one is what follows the final ``RDNG#``)."""
+    take = index[np.asarray(want(numbers), dtype=bool)] if len(index) else index
     readings: list[Reading] = []
     malformed = 0
-    for k in take:
-        piece = pieces[k][1:] if k else pieces[k]  # after the comma that follows RDNG#
+    whole = _piece_pattern(layout)
+    for k in take.tolist():
+        piece = pieces[k][1:] if k else pieces[k]
         # (one reading per piece, its number wanted: no second look at it)
+        m = whole.fullmatch(piece) if whole is not None else None
+        if m is not None:  # the usual piece, in one match: what _parse_fields gives for it
+            r = _make(float(m.group(1)), (m.group(2) or "N").upper(), (m.group(3) or "").upper())
+            r.timestamp_s = float(m.group(4))
+            r.timestamp_res_s = _resolution(m.group(4))
+            r.number = int(m.group(5))
+            readings.append(r)
+            continue
         got, bad = _parse_fields((piece + "RDNG#").split(","), layout)
         readings += got
         malformed += bad
@@ -239,6 +311,16 @@ def parse_buffer(
         readings += got
         malformed += bad
     return readings, malformed
+
+
+@functools.lru_cache(maxsize=16)
+def _piece_pattern(layout: Layout) -> re.Pattern | None:
+    """One reading of a ring read up to its ``RDNG#`` (reading, relative timestamp, number),
+    for the layouts the driver uses; None for others (RTC timestamps: field by field)."""
+    if not (layout.timestamp and layout.number) or layout.vsource:
+        return None
+    reading = _reading_pattern(layout).pattern[1:-1]  # without ^ and $
+    return re.compile(rf"{reading},({_NUM})secs,([+-]?\d+)", re.IGNORECASE)
 
 
 def _parse_fields(

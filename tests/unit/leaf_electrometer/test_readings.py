@@ -203,3 +203,79 @@ def test_a_ring_read_parsing_only_the_wanted_readings_is_the_strict_parse():
         assert key(every) == key(whole) and (bad == 0) == (bad_every == 0), text
         odd, _ = parse_buffer(text, layout, want=lambda n: n % 2 == 1)
         assert key(odd) == key([r for r in whole if r.number % 2 == 1]), text
+
+
+def test_a_ring_read_cut_short_keeps_the_readings_before_and_reports_the_cut_one():
+    """A reply cut short in its newest reading (a timeout mid-line): the wanted readings
+    before it are all there, each field checked, and the cut one counts as malformed."""
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    readings, bad = parse_buffer(_buffer(30, cut=29), layout, want=lambda n: n >= 20)
+    assert [r.number for r in readings] == list(range(20, 29)) and bad == 1
+    assert [r.value for r in readings] == [1.0 + k for k in range(20, 29)]
+    assert [r.timestamp_s for r in readings] == [round(0.002 * k, 3) for k in range(20, 29)]
+    assert {r.timestamp_res_s for r in readings} == {0.001}
+
+
+def test_a_ring_read_with_a_floor_is_the_strict_parse_of_its_newest_run():
+    """With ``floor`` only the run of readings that ends with the newest is looked at (a 4 s
+    ring sends ~2000 readings a poll, ~25 of them new), the reply oldest first or in memory
+    order (wrapped anywhere, as the strict emulator sends it). On replies cut, garbled and
+    glued at random it gives the strict parse of the whole reply restricted to the wanted
+    numbers from ``floor`` on -- all of them when the numbers still wrap cleanly, a part
+    (never another reading) when a garbled number ends the run early."""
+    import random
+    import re
+
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    rng = random.Random(2)
+    good = [
+        f"{rng.choice('+-')}1.2345{k % 10}E-0{k % 9}{rng.choice('NNNNOZ')}"
+        f"{rng.choice(['VDC', 'COUL'])},+{12.345 + k * 0.002:011.3f}secs,+{k:05d}RDNG#"
+        for k in range(60)
+    ]
+
+    def key(readings):
+        return [(repr(r.value), r.flag, r.unit, r.timestamp_s, r.number) for r in readings]
+
+    clean = 0
+    for _ in range(2000):
+        ring = good[: rng.randint(0, 60)]
+        wrap = rng.randint(0, len(ring)) if rng.random() < 0.5 else 0
+        text = list(",".join(ring[wrap:] + ring[:wrap]))  # memory order: newest mid-reply
+        for _ in range(rng.choice([0, 0, 1, 2, 3])):
+            if not text:
+                break
+            i, op = rng.randrange(len(text)), rng.random()
+            if op < 0.3:
+                del text[i : i + rng.randint(1, 30)]
+            elif op < 0.6:
+                text.insert(i, rng.choice(",x E+-.#N0 \r"))
+            else:
+                text[i] = rng.choice(",x E+-.#N0RDNG")
+        text = "".join(text) + rng.choice(["", "", ",", " ,", ",+1.2"])
+        floor = rng.randint(0, 60)
+        whole, _ = parse_buffer(text, layout)
+        odd, _ = parse_buffer(text, layout, want=lambda n: n % 2 == 1, floor=floor)
+        expected = [r for r in whole if r.number % 2 == 1 and r.number >= floor]
+        numbers = [int(n) for n in re.findall(r"([+-]?\d+)RDNG#", text)]
+        top = numbers.index(max(numbers)) + 1 if numbers else 0
+        if numbers[top:] + numbers[:top] == sorted(numbers):  # ascending, wrapped once
+            assert sorted(key(odd)) == sorted(key(expected)), text
+            clean += 1
+        else:
+            assert set(key(odd)) <= set(key(expected)), text
+    assert clean > 1500
+
+
+def test_a_ring_read_with_a_floor_reads_only_its_newest_run():
+    """The point of ``floor``: the numbers of the old readings are not read at all (here a
+    reading older than the floor whose number no parser could read goes unnoticed, where
+    the whole reply would be parsed field by field)."""
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    ring = _buffer(2000).split(",")
+    ring[3 * 500 + 2] = "+00xx0RDNG#"  # reading 500's number, unreadable
+    text = ",".join(ring[3 * 1200 :] + ring[: 3 * 1200])  # memory order, newest at 1199
+    readings, bad = parse_buffer(text, layout, want=lambda n: n >= 0, floor=1990)
+    assert [r.number for r in readings] == list(range(1990, 2000)) and bad == 0
+    readings, bad = parse_buffer(text, layout, want=lambda n: n >= 1990)
+    assert [r.number for r in readings] == list(range(1990, 2000)) and bad == 1
