@@ -186,33 +186,60 @@ class Virtual6517B:
             raw = 1e14  # an open input: the model has no resistance to show
         return raw + self.rng.normal(0.0, self.noise[f])
 
-    def _format(self, value: float, t_s: float, number: int) -> str:
+    def _integrate_many(self, t_end: np.ndarray) -> np.ndarray:
+        """``_integrate`` of readings ending at each of ``t_end`` (in order), in one pass: the
+        same values (to a few ulp of the mean) and the same noise stream."""
         f = self.s.func
-        status = "N"
+        t_int = self.s.nplc[f] / self.line_hz
+        raw = self.signal.means(ROW[f], np.maximum(t_end - t_int, 0.0), t_end)
+        if f == "CHAR":
+            if self.s.adis:  # each discharge moves the zero of the readings after it
+                out = raw.tolist()
+                for i, x in enumerate(out):
+                    x -= self.q_zero
+                    if abs(x) >= abs(self.s.adis_level):
+                        self.q_zero += x
+                        x = 0.0
+                    out[i] = x
+                raw = np.array(out)
+            else:
+                raw = raw - self.q_zero
+        elif f == "RES":
+            raw = np.full(raw.size, 1e14)
+        return raw + self.rng.normal(0.0, self.noise[f], size=raw.size)
+
+    def _format(self, value: float, t_s: float, number: int) -> str:
+        return self._format_many(np.array([value]), np.array([t_s]), number)[0]
+
+    def _format_many(self, values: np.ndarray, t_s: np.ndarray, first: int) -> list[str]:
+        """The reading strings of ``values`` taken at ``t_s``, numbered from ``first`` on."""
+        f = self.s.func
+        el = self.s.elements
+        n = len(values)
         if self.s.zch:
-            value, status = 9.91e37, "Z"
+            values, status = np.full(n, 9.91e37), ["Z"] * n
         else:
             limit = (
                 RANGES[f][-1]
                 if self.s.auto[f]
                 else next((r for r in RANGES[f] if r >= self.s.rng[f]), RANGES[f][-1])
             )
-            if abs(value) > 1.05 * limit:
-                value, status = 9.9e37, "O"
-        el = self.s.elements
-        text = f"{value:+.6E}"
-        if "STAT" in el:
-            text += status
-        if "UNIT" in el:
-            text += UNIT[f]
-        out = [text]
+            over = np.abs(values) > 1.05 * limit
+            values = np.where(over, 9.9e37, values)
+            status = np.where(over, "O", "N").tolist()
+        template = "{0:+.6E}" + ("{1}" if "STAT" in el else "") + (UNIT[f] if "UNIT" in el else "")
         if "TST" in el:
-            out.append(f"{t_s - self.t_zero:+012.3f}secs")
+            template += ",{2:+012.3f}secs"
         if "RNUM" in el:
-            out.append(f"{number:+06d}RDNG#")
+            template += ",{3:+06d}RDNG#"
         if "VSO" in el:
-            out.append("+0000.000Vsrc")
-        return ",".join(out)
+            template += ",+0000.000Vsrc"
+        fmt = template.format
+        times = (np.asarray(t_s, dtype=float) - self.t_zero).tolist()
+        return [
+            fmt(v, s, t, k)
+            for v, s, t, k in zip(values.tolist(), status, times, range(first, first + n))
+        ]
 
     def _take(self) -> str:
         # triggered on arrival; the A/D integrates for NPLC line cycles and the reading is
@@ -271,24 +298,29 @@ class Virtual6517B:
         period = self._period()
         if self.s.feed_cont == "ALW":
             # continuous: a ring of `points`, the oldest overwritten; numbered on from :INIT
-            while self.taken < count:
-                t_k = t_first + self.taken * period
-                if t_k > now:
-                    return
-                self.buffer.append(self._format(self._integrate(t_k), t_k, self.taken))
-                self.taken += 1
-                if len(self.buffer) > self.s.points:
-                    del self.buffer[: len(self.buffer) - self.s.points]
-            self.arm = None
+            self.taken += self._take_due(self.taken, count, t_first, period, now)
+            if len(self.buffer) > self.s.points:
+                del self.buffer[: len(self.buffer) - self.s.points]
+            if self.taken >= count:
+                self.arm = None
             return
         room = self.s.points if self.s.feed_cont == "NEXT" else 0
-        while len(self.buffer) < min(count, room):
-            t_k = t_first + len(self.buffer) * period
-            if t_k > now:
-                return
-            k = len(self.buffer)
-            self.buffer.append(self._format(self._integrate(t_k), t_k, k))
-        self.arm = None  # trigger count reached (or the buffer is full): back to idle
+        k = len(self.buffer)
+        if k < min(count, room):
+            self._take_due(k, min(count, room), t_first, period, now)
+        if len(self.buffer) >= min(count, room):
+            self.arm = None  # trigger count reached (or the buffer is full): back to idle
+
+    def _take_due(self, k: int, end: float, t_first: float, period: float, now: float) -> int:
+        """Append the readings k, k+1, ... (before ``end``) whose time has come by ``now``, all
+        in one pass; how many."""
+        due = int(math.floor((now - t_first) / period)) + 2 - k  # one more than can be due
+        last = k + max(0, due) if math.isinf(end) else min(int(end), k + max(0, due))
+        t = t_first + np.arange(k, last) * period
+        t = t[t <= now]  # the times ascend: the due ones are a prefix
+        if t.size:
+            self.buffer += self._format_many(self._integrate_many(t), t, k)
+        return int(t.size)
 
     def _period(self) -> float:
         return max(self.s.trig_timer, self.s.nplc[self.s.func] / self.line_hz)

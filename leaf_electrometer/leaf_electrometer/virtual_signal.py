@@ -226,6 +226,27 @@ class VirtualSignal:
             pos = np.arange(k0, k1 + 1) % self.n_ring
             return float(self.ring[row, pos].mean())
 
+    def means(self, row: int, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+        """``mean`` (forced) of many windows at once: one advance to the last and one gather,
+        instead of a lock, an advance and a numpy mean per reading (most of the virtual
+        6517B's CPU with 50 ms ring reads). The sums run in another order: the same values
+        to within a few ulp."""
+        t_to = np.asarray(t_to, dtype=float)
+        if not t_to.size:
+            return np.zeros(0)
+        with self._lock:
+            k_to = (t_to / self.dt).astype(np.int64)  # t >= 0: int() of each
+            top = int(k_to.max())
+            if top >= self.n:
+                self.advance((top + 1.5) * self.dt)  # as mean() for the last window
+            k1 = np.minimum(k_to, self.n - 1)
+            k_from = (np.asarray(t_from, dtype=float) / self.dt).astype(np.int64)
+            k0 = np.minimum(np.maximum(k_from, max(self.n - self.n_ring + 1, 0)), k1)
+            length = k1 - k0 + 1
+            starts = np.cumsum(length) - length
+            idx = np.repeat(k0 - starts, length) + np.arange(int(length.sum()))
+            return np.add.reduceat(self.ring[row, idx % self.n_ring], starts) / length
+
 
 class StampBase:
     """Instrument time of a live state from its header stamp, never from its arrival.

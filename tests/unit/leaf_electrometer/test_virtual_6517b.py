@@ -145,3 +145,58 @@ def test_a_triggered_reading_is_stamped_by_the_instruments_timing_not_by_a_late_
     stamps = [part for part in inst.handle(":TRAC:DATA?").split(",") if part.endswith("secs")]
     first = float(stamps[0][:-4])
     assert first == pytest.approx(t_init - 100.01 + 0.02, abs=6e-4)
+
+
+def _reference_take_due(inst):
+    """The per-reading buffer fill the batched one replaced (one integration each)."""
+
+    def take_due(k, end, t_first, period, now):
+        n = 0
+        while k + n < end:
+            t_k = t_first + (k + n) * period
+            if t_k > now:
+                break
+            inst.buffer.append(inst._format(inst._integrate(t_k), t_k, k + n))
+            n += 1
+        return n
+
+    return take_due
+
+
+@pytest.mark.parametrize("func, adis", [("VOLT", False), ("CHAR", True), ("CHAR", False)])
+def test_the_batched_buffer_fill_gives_the_per_reading_readings(func, adis):
+    """The ring's readings computed in one pass per request are those of one integration per
+    reading: the same numbers, stamps, status and noise stream, values within a few ulp;
+    polled at irregular times (a late poll brings hundreds at once), through an
+    auto-discharge of the charge integrator and the ring's overwrite."""
+    from leaf_electrometer.gap_sources import flapping_gap
+    from leaf_electrometer.virtual_6517b import Virtual6517B
+    from leaf_electrometer.virtual_signal import VirtualSignal
+
+    replies = []
+    for batched in (True, False):
+        now = {"t": 0.0}
+        signal = VirtualSignal(flapping_gap(), clock=lambda now=now: now["t"], history_s=2.0)
+        inst = Virtual6517B(signal, seed=5)
+        if not batched:
+            inst._take_due = _reference_take_due(inst)
+        setup = f":SYST:ZCH OFF;:SENS:FUNC '{func}';:SENS:{func}:NPLC 0.01"
+        if adis:
+            setup += ";:SENS:CHAR:ADIS ON;:SENS:CHAR:ADIS:LEV 2e-10"
+        inst.handle(setup)
+        inst.handle(":TRAC:CLE;:TRAC:POIN 300;:TRAC:FEED:CONT ALW;:TRIG:SOUR TIM")
+        inst.handle(":TRIG:TIM 0.002;:TRIG:COUN INF;:INIT")
+        got = []
+        for dt in [0.05, 0.0013, 0.7, 0.05, 0.0, 0.002, 0.4, 0.05]:
+            now["t"] += dt
+            got.append(inst.handle(":TRAC:DATA?").split(","))
+        replies.append(got)
+    new, old = replies
+    assert [len(r) for r in new] == [len(r) for r in old]
+    assert sum(len(r) for r in new) > 3 * 600  # several full rings of 300 readings
+    for a, b in zip(new, old):
+        assert a[1::3] == b[1::3] and a[2::3] == b[2::3]  # stamps, numbers
+        va = np.array([float(x[:13]) for x in a[0::3]])  # '+1.234567E-09'
+        vb = np.array([float(x[:13]) for x in b[0::3]])
+        assert [x[13:] for x in a[0::3]] == [x[13:] for x in b[0::3]]  # status + unit
+        assert va == pytest.approx(vb, rel=2e-6, abs=1e-15)  # the print's 7th digit at most

@@ -15,14 +15,15 @@ def _serve(conn) -> None:
     signal = VirtualSignal(flapping_gap())
     inst = Virtual6517B(signal, seed=3)
     truth: list[tuple[float, float]] = []
-    fmt = inst._format
+    fmt = inst._format_many
 
-    def recording(value, t_s, number):
-        text = fmt(value, t_s, number)
-        truth.append((float(text[:13]), t_s + signal.t_start))  # the virtual runs on monotonic
-        return text
+    def recording(values, t_s, first):
+        texts = fmt(values, t_s, first)
+        # the virtual runs on monotonic
+        truth.extend((float(x[:13]), t + signal.t_start) for x, t in zip(texts, t_s))
+        return texts
 
-    inst._format = recording
+    inst._format_many = recording  # every reading's string is made there
     thread = SignalThread(signal).start()
     srv = ScpiServer(inst.handle, port=0).start()
     conn.send(srv.port)
