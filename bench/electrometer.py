@@ -22,7 +22,17 @@ Each figure comes with a baseline measured in the same process:
                  block is handed out - its last reading's stamp), mean (its old: printed)
   intake_ratio   the virtual 6517B's intake of the world's gap blocks (20 samples each):
                  per sample (LiveGap.push, as before) over per block (push_many)
-Run: python bench/electrometer.py   (about 60 s)
+  ring_read_ratio  the driver's parse of one poll of the default ring (4 s at 2 ms: 2000
+                 readings, 25 of them new), CPU: every reading's number read (before issue
+                 15's second round) over only the newest run's (``parse_buffer(floor=)``),
+                 median of 200 polls each, the reply oldest first and in memory order
+  virtual_fill_ratio  the virtual 6517B answering 50 ms :TRAC:DATA? polls of a 4 s ring at
+                 2 ms (fake clock, 20 s of readings), CPU: one integration (lock, advance,
+                 numpy mean) per reading as before over the batched fill
+  chain_code_ratio  CPU of the chain in this process (as chain_cpu_ratio) with the default
+                 settings, the previous code (every ring number read, readings integrated
+                 one by one) over the current, alternating
+Run: python bench/electrometer.py   (about 90 s)
 """
 
 from __future__ import annotations
@@ -137,13 +147,107 @@ def bench_ring_parse() -> tuple[float, float]:
     )
 
 
-def _chain(points: int, ring_s: float, probe_s: float, parse_all: bool, run_s: float):
+def _old_ring_parse(text: str, layout: Layout, want):
+    """The ring read's parse before: every reading's number read, the wanted pieces field by
+    field (the baseline of ring_read_ratio)."""
+    from leaf_electrometer.readings import _parse_fields
+
+    body = text.strip()
+    pieces = body.split("RDNG#")
+    n = len(pieces) - 1
+    if body.count("RDNG#,") != n - (not pieces[-1]):
+        raise AssertionError("the bench's reply is clean")
+    numbers = np.fromiter((int(p.rpartition(",")[2]) for p in pieces[:-1]), np.int64, n)
+    readings = []
+    for k in np.flatnonzero(np.asarray(want(numbers), dtype=bool)):
+        piece = pieces[k][1:] if k else pieces[k]
+        readings += _parse_fields((piece + "RDNG#").split(","), layout)[0]
+    return readings
+
+
+def bench_ring_read(polls: int = 200) -> dict[str, tuple[float, float]]:
+    """{order: (old, new) CPU seconds per poll} for one poll of the default ring."""
+    fields = [
+        f"{-1e-10 * (k % 7):+.6E}NVDC,+{12.345 + 0.002 * k:011.3f}secs,+{k:05d}RDNG#"
+        for k in range(1000, 3000)
+    ]
+    layout = Layout.of(("READ", "STAT", "UNIT", "TST", "RNUM"))
+    floor = 2975  # the 25 readings of the newest 50 ms
+
+    def want(n):
+        return n >= floor
+
+    replies = {
+        "oldest_first": ",".join(fields),
+        "memory_order": ",".join(fields[1200:] + fields[:1200]),  # positions = number % 2000
+    }
+    out = {}
+    for order, text in replies.items():
+        base = _old_ring_parse(text, layout, want)
+        got, bad = parse_buffer(text, layout, want, floor)
+        assert bad == 0 and sorted(r.number for r in got) == sorted(r.number for r in base)
+        assert len(got) == 25
+        old, new = [], []
+        for _ in range(polls):  # alternating, so that a shared machine's load hits both
+            t0 = time.thread_time()
+            _old_ring_parse(text, layout, want)
+            t1 = time.thread_time()
+            parse_buffer(text, layout, want, floor)
+            t2 = time.thread_time()
+            old.append(t1 - t0)
+            new.append(t2 - t1)
+        out[order] = (statistics.median(old), statistics.median(new))
+    return out
+
+
+def _per_reading_take_due(self, k, end, t_first, period, now):
+    """The virtual 6517B's buffer fill before: one integration per reading."""
+    n = 0
+    while k + n < end:
+        t_k = t_first + (k + n) * period
+        if t_k > now:
+            break
+        self.buffer.append(self._format(self._integrate(t_k), t_k, k + n))
+        n += 1
+    return n
+
+
+def bench_virtual_fill(seconds: float = 20.0) -> tuple[float, float]:
+    """(old, new) CPU seconds per second of readings: 50 ms polls of a 4 s ring at 2 ms."""
+    times = {True: 0.0, False: 0.0}
+    for _ in range(2):
+        for batched in (False, True):
+            now = {"t": 0.0}
+            signal = VirtualSignal(flapping_gap(), clock=lambda now=now: now["t"], history_s=5.0)
+            inst = Virtual6517B(signal)
+            if not batched:
+                inst._take_due = _per_reading_take_due.__get__(inst)
+            inst.handle(":SYST:ZCH OFF;:SENS:FUNC 'VOLT';:SENS:VOLT:NPLC 0.01")
+            inst.handle(":TRAC:CLE;:TRAC:POIN 2000;:TRAC:FEED:CONT ALW;:TRIG:SOUR TIM")
+            inst.handle(":TRIG:TIM 0.002;:TRIG:COUN INF;:INIT")
+            t0 = time.thread_time()
+            for _ in range(int(seconds / 0.05)):
+                now["t"] += 0.05
+                inst.handle(":TRAC:DATA?")
+            times[batched] += time.thread_time() - t0
+    return times[False] / (2 * seconds), times[True] / (2 * seconds)
+
+
+def _chain(
+    points: int,
+    ring_s: float,
+    probe_s: float,
+    parse_all: bool,
+    run_s: float,
+    old_code: bool = False,
+):
     """(CPU seconds per second, mean block delay [s]) of a virtual 6517B + driver in process."""
     from leaf_electrometer import acquisition as acq_mod
 
     signal = VirtualSignal(flapping_gap())
     thread = SignalThread(signal).start()
-    with ScpiServer(Virtual6517B(signal).handle, port=0) as srv:
+    inst = Virtual6517B(signal)
+    with ScpiServer(inst.handle, port=0) as srv:
         cfg = acq_mod.AcquisitionConfig(
             resource=f"TCPIP::127.0.0.1::{srv.port}::SOCKET",
             function="voltage",
@@ -156,6 +260,10 @@ def _chain(points: int, ring_s: float, probe_s: float, parse_all: bool, run_s: f
         if parse_all:  # the parse before: every reading of every ring read
             want = acq_mod._Ring.want
             acq_mod._Ring.want = lambda self, n: np.ones(n.size, dtype=bool)
+        if old_code:  # the code before: every ring number read, readings one by one
+            floor = acq_mod._Ring.floor
+            acq_mod._Ring.floor = lambda self: None
+            inst._take_due = _per_reading_take_due.__get__(inst)
         acq.start()
         delays = []
         try:
@@ -181,6 +289,8 @@ def _chain(points: int, ring_s: float, probe_s: float, parse_all: bool, run_s: f
             acq.stop()
             if parse_all:
                 acq_mod._Ring.want = want
+            if old_code:
+                acq_mod._Ring.floor = floor
     thread.stop()
     return cpu, float(np.mean(delays))
 
@@ -190,6 +300,20 @@ def bench_chain(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, floa
     old_cpu, new_cpu, old_d, new_d = [], [], [], []
     for _ in range(rounds):
         c, d = _chain(500, 2.0, 0.005, True, run_s)
+        old_cpu.append(c)
+        old_d.append(d)
+        c, d = _chain(25, 4.0, 0.0125, False, run_s)
+        new_cpu.append(c)
+        new_d.append(d)
+    med = statistics.median
+    return med(old_cpu), med(new_cpu), med(old_d), med(new_d)
+
+
+def bench_chain_code(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, float, float]:
+    """(old code CPU, new code CPU [cores], old delay, new delay [s]), default settings."""
+    old_cpu, new_cpu, old_d, new_d = [], [], [], []
+    for _ in range(rounds):
+        c, d = _chain(25, 4.0, 0.0125, False, run_s, old_code=True)
         old_cpu.append(c)
         old_d.append(d)
         c, d = _chain(25, 4.0, 0.0125, False, run_s)
@@ -247,6 +371,25 @@ def main() -> None:
         f"with the new defaults, ratio {c_old / c_new:.2f}; block delay {d_old * 1e3:.0f} ms "
         f"-> {d_new * 1e3:.0f} ms (stamp of a block's last reading to its hand-out)"
     )
+    ring = bench_ring_read()
+    for order, (o, n) in ring.items():
+        print(
+            f"ring read ({order.replace('_', ' ')}): one poll of a 4 s ring (2000 readings, 25 "
+            f"new) {o * 1e3:.2f} ms CPU reading every number, {n * 1e3:.2f} ms the newest run "
+            f"only, ratio {o / n:.1f}"
+        )
+    ring_ratio = min(o / n for o, n in ring.values())
+    f_old, f_new = bench_virtual_fill()
+    print(
+        f"virtual fill: 50 ms polls of a 4 s ring at 2 ms, {f_old * 100:.2f} % of a core "
+        f"integrating reading by reading, {f_new * 100:.2f} % batched, ratio {f_old / f_new:.1f}"
+    )
+    k_old, k_new, kd_old, kd_new = bench_chain_code()
+    print(
+        f"chain code: CPU {k_old * 100:.1f} % of a core with the previous code, "
+        f"{k_new * 100:.1f} % with the current, ratio {k_old / k_new:.2f} (default settings; "
+        f"block delay {kd_old * 1e3:.0f} ms -> {kd_new * 1e3:.0f} ms)"
+    )
     one, block = bench_intake()
     print(
         f"intake: 1000 gap samples {one * 1e3:.1f} ms one by one, {block * 1e3:.2f} ms in "
@@ -256,7 +399,8 @@ def main() -> None:
         f"BENCH electrometer read_ratio={drv / raw:.3f} wave_parse_ms={ours:.1f} "
         f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f} "
         f"chain_cpu_ratio={c_old / c_new:.2f} chain_delay_ms={d_new * 1e3:.0f} "
-        f"intake_ratio={one / block:.0f}"
+        f"intake_ratio={one / block:.0f} ring_read_ratio={ring_ratio:.1f} "
+        f"virtual_fill_ratio={f_old / f_new:.1f} chain_code_ratio={k_old / k_new:.2f}"
     )
 
 
