@@ -29,6 +29,10 @@ Each figure comes with a baseline measured in the same process:
   virtual_fill_ratio  the virtual 6517B answering 50 ms :TRAC:DATA? polls of a 4 s ring at
                  2 ms (fake clock, 20 s of readings), CPU: one integration (lock, advance,
                  numpy mean) per reading as before over the batched fill
+  clock_fit_ratio  the ClockMap's refit after a new bound (each block's stamp; 20 a second),
+                 with the bounds of a 600 s window (probes every 12.5 ms, 0.1 s buckets:
+                 6000 lower and 6000 upper bounds): arrays from lists and a hull over every
+                 bound (as before) over the cached chunk hulls and array views, median
   chain_code_ratio  CPU of the chain in this process (as chain_cpu_ratio) with the default
                  settings, the previous code (every ring number read, readings integrated
                  one by one) over the current, alternating
@@ -309,6 +313,39 @@ def bench_chain(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, floa
     return med(old_cpu), med(new_cpu), med(old_d), med(new_d)
 
 
+def bench_clock_fit(window_s: float = 600.0, fits: int = 40) -> tuple[float, float]:
+    """(old, new) CPU seconds per refit of a ClockMap holding ``window_s`` of bounds."""
+    from leaf_electrometer.clock_map import ClockMap, _envelope_slope
+
+    rng = np.random.default_rng(3)
+    cm = ClockMap()
+    for k in range(24):
+        cm.add(0.001 * k, 100.0 + 0.001 * k - rng.random() * 1e-3)
+    tau = 0.0
+    while tau < window_s:
+        tau += 0.0125
+        cm.add(tau, 100.0 + 2e-6 * tau - rng.random() * 1e-3, anchor=False)
+        cm.add_upper(tau, 100.0 + 2e-6 * tau + rng.random() * 1e-3)
+
+    def old_fit():  # what _get did: lists -> arrays, the hull over every bound
+        lists = [list(b) for b in (cm._anchors, cm._slope, cm._floors, cm._uppers)]
+        _envelope_slope(lists[1])
+        return [np.array(x, dtype=float).reshape(-1, 2) for x in lists]
+
+    old, new = [], []
+    for _ in range(fits):
+        tau += 0.0125
+        cm.add(tau, 100.0 + 2e-6 * tau - rng.random() * 1e-3, anchor=False)
+        t0 = time.thread_time()
+        old_fit()
+        t1 = time.thread_time()
+        cm.host(tau)  # the refit (the new bound dropped the old fit) and one stamp
+        t2 = time.thread_time()
+        old.append(t1 - t0)
+        new.append(t2 - t1)
+    return statistics.median(old), statistics.median(new)
+
+
 def bench_chain_code(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, float, float]:
     """(old code CPU, new code CPU [cores], old delay, new delay [s]), default settings."""
     old_cpu, new_cpu, old_d, new_d = [], [], [], []
@@ -384,6 +421,11 @@ def main() -> None:
         f"virtual fill: 50 ms polls of a 4 s ring at 2 ms, {f_old * 100:.2f} % of a core "
         f"integrating reading by reading, {f_new * 100:.2f} % batched, ratio {f_old / f_new:.1f}"
     )
+    c_fit_old, c_fit_new = bench_clock_fit()
+    print(
+        f"clock fit: refit with 600 s of bounds {c_fit_old * 1e3:.2f} ms CPU over every bound, "
+        f"{c_fit_new * 1e3:.2f} ms with the cached chunk hulls, ratio {c_fit_old / c_fit_new:.1f}"
+    )
     k_old, k_new, kd_old, kd_new = bench_chain_code()
     print(
         f"chain code: CPU {k_old * 100:.1f} % of a core with the previous code, "
@@ -400,7 +442,8 @@ def main() -> None:
         f"detect_msps={msps:.1f} ring_parse_kps={strict:.0f} "
         f"chain_cpu_ratio={c_old / c_new:.2f} chain_delay_ms={d_new * 1e3:.0f} "
         f"intake_ratio={one / block:.0f} ring_read_ratio={ring_ratio:.1f} "
-        f"virtual_fill_ratio={f_old / f_new:.1f} chain_code_ratio={k_old / k_new:.2f}"
+        f"virtual_fill_ratio={f_old / f_new:.1f} clock_fit_ratio={c_fit_old / c_fit_new:.1f} "
+        f"chain_code_ratio={k_old / k_new:.2f}"
     )
 
 

@@ -27,8 +27,6 @@ readings late (which would make those bounds too high) moves the stamps at most 
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 MIN_SPAN_S = 4.0  # below this the drift is not measurable against the latency noise
@@ -60,11 +58,11 @@ class ClockMap:
         # print resolution of the stamp scale's timestamps: its phase against the anchors'
         # scale is known only to within half of it either way (0: the same scale)
         self.quantum_s = quantum_s
-        self._floors: deque[tuple[float, float]] = deque(maxlen=64)
-        self._anchors: deque[tuple[float, float]] = deque(maxlen=max_points)
-        self._slope: deque[tuple[float, float]] = deque(maxlen=max_points)
-        self._uppers: deque[tuple[float, float]] = deque(maxlen=max_points)
-        self._ceilings: deque[tuple[float, float]] = deque(maxlen=max_points)
+        self._floors = _Bounds(64)
+        self._anchors = _Bounds(max_points)
+        self._slope = _Bounds(max_points)
+        self._uppers = _Bounds(max_points)
+        self._ceilings = _Bounds(max_points)
         self._fit: tuple[float, float, float] | None = None  # (tau_ref, offset, drift)
 
     def reset(self) -> None:
@@ -90,11 +88,11 @@ class ClockMap:
             key = int(tau // BUCKET_S)
             if self._slope and int(self._slope[-1][0] // BUCKET_S) == key:
                 if y > self._slope[-1][1]:
-                    self._slope[-1] = (float(tau), y)
+                    self._slope.set_last(float(tau), y)
                     self._fit = None
                 return
         pts = self._anchors if anchor else self._slope
-        pts.append((float(tau), y))
+        pts.append(float(tau), y)
         # old bounds go once the window has enough newer ones (drift may change slowly)
         while len(pts) > 8 and pts[0][0] < tau - self.window_s:
             pts.popleft()
@@ -104,7 +102,7 @@ class ClockMap:
         """A reading on the anchors' scale taken no earlier than instrument time ``tau`` (its
         printed timestamp less half a digit) was in by ``host_after`` (its reply read): an
         upper bound on that scale."""
-        self._ceilings.append((float(tau), float(host_after) - float(tau)))
+        self._ceilings.append(float(tau), float(host_after) - float(tau))
         self._fit = None
 
     def add_upper(self, tau: float, host_after: float) -> None:
@@ -115,10 +113,10 @@ class ClockMap:
         key = int(tau // BUCKET_S)
         if self._uppers and int(self._uppers[-1][0] // BUCKET_S) == key:
             if y < self._uppers[-1][1]:
-                self._uppers[-1] = (float(tau), y)
+                self._uppers.set_last(float(tau), y)
                 self._fit = None
             return
-        self._uppers.append((float(tau), y))
+        self._uppers.append(float(tau), y)
         while len(self._uppers) > 8 and self._uppers[0][0] < tau - self.window_s:
             self._uppers.popleft()
         self._fit = None
@@ -126,7 +124,7 @@ class ClockMap:
     def add_floor(self, tau: float, host_before: float) -> None:
         """A bound that holds on the *stamp* scale without any constant: the ``:INIT`` of a
         running ring, whose first reading's (fitted) timestamp is the scale the stamps use."""
-        self._floors.append((float(tau), float(host_before) - float(tau)))
+        self._floors.append(float(tau), float(host_before) - float(tau))
         self._fit = None
 
     def host(self, tau: float) -> float:
@@ -174,9 +172,9 @@ class ClockMap:
         if not self._anchors:
             raise ValueError("ClockMap has no anchor yet")
         if self._fit is None:
-            fit = _envelope_slope(self._slope)
+            fit = self._slope.envelope_slope()
             if fit is None:
-                fit = _envelope_slope(self._anchors)
+                fit = self._anchors.envelope_slope()
             # A bound carried along the drift to where it is used keeps its worth only as far
             # as the drift is known. Until it is measured, each bound is lowered by the
             # crystal's possible drift (DRIFT_MAX) times its distance (a cone), so that the
@@ -190,7 +188,7 @@ class ClockMap:
                 drift, spread = fit[0], 0.0
 
             def arr(points):
-                return np.array(points, dtype=float).reshape(-1, 2) if points else None
+                return points.view() if points else None
 
             self._fit = (
                 drift,
@@ -203,6 +201,97 @@ class ClockMap:
                 None if not self._ceilings else arr(self._ceilings) * (1.0, -1.0),
             )
         return self._fit
+
+
+HULL_CHUNK = 64  # bounds per cached piece of the upper hull
+
+
+class _Bounds:
+    """(tau, bound) pairs in arrival order, at most ``maxlen`` (the oldest go first, as a
+    deque's), held in one numpy array: the lifts use a view of it, and the upper hull of
+    each complete chunk of HULL_CHUNK bounds is kept, so that the drift fit is the hull of
+    ~25 chunk hulls and the newest chunk. Before, every fit (each block, after any new bound)
+    built arrays from deques and a hull over every bound in Python: 0.4 ms with the 200
+    bounds of a 20 s run, 7.5 ms with the ~6000 of the 600 s window (20 fits a second)."""
+
+    def __init__(self, maxlen: int) -> None:
+        self.maxlen = maxlen
+        self._a = np.empty((64, 2))
+        self._lo = self._hi = 0
+        self._first = 0  # running number of the bound at _lo (chunks count by it)
+        self._hulls: dict[int, list[tuple[float, float]]] = {}
+
+    def __len__(self) -> int:
+        return self._hi - self._lo
+
+    def __iter__(self):
+        return iter(map(tuple, self._a[self._lo : self._hi].tolist()))
+
+    def __getitem__(self, i: int) -> tuple[float, float]:
+        n = len(self)
+        if not -n <= i < n:
+            raise IndexError(i)
+        t, y = self._a[self._lo + i % n]
+        return float(t), float(y)
+
+    def view(self) -> np.ndarray:
+        return self._a[self._lo : self._hi]
+
+    def clear(self) -> None:
+        self._first += len(self)
+        self._lo = self._hi = 0
+        self._hulls.clear()
+
+    def append(self, tau: float, y: float) -> None:
+        if self._hi == len(self._a):
+            n = len(self)
+            if self._lo >= n:  # room at the front: move down
+                self._a[:n] = self._a[self._lo : self._hi]
+            else:
+                a = np.empty((2 * len(self._a), 2))
+                a[:n] = self._a[self._lo : self._hi]
+                self._a = a
+            self._lo, self._hi = 0, n
+        self._a[self._hi] = (tau, y)
+        self._hi += 1
+        if len(self) > self.maxlen:
+            self.popleft()
+
+    def set_last(self, tau: float, y: float) -> None:
+        self._a[self._hi - 1] = (tau, y)
+
+    def popleft(self) -> None:
+        self._lo += 1
+        self._first += 1
+        for c in [c for c in self._hulls if (c + 1) * HULL_CHUNK <= self._first]:
+            del self._hulls[c]
+
+    def envelope_slope(self) -> tuple[float, float] | None:
+        """``_envelope_slope`` of these bounds: the upper hull of all of them is the hull of
+        the chunks' hulls (a chunk's is cached once it is complete and the newest bound,
+        which ``set_last`` may still raise, is past it)."""
+        n = len(self)
+        if n < 4:
+            return None
+        pts = self.view()
+        t_min, t_max = float(pts[:, 0].min()), float(pts[:, 0].max())
+        if t_max - t_min < MIN_SPAN_S:
+            return None
+        end = self._first + n  # running number after the newest
+        cand: list[tuple[float, float]] = []
+        c = self._first // HULL_CHUNK
+        while c * HULL_CHUNK < end:
+            lo, hi = max(c * HULL_CHUNK, self._first), min((c + 1) * HULL_CHUNK, end)
+            whole = lo == c * HULL_CHUNK and hi == (c + 1) * HULL_CHUNK and hi < end
+            hull = self._hulls.get(c) if whole else None
+            if hull is None:
+                chunk = pts[lo - self._first : hi - self._first].tolist()
+                hull = _upper_hull(sorted(map(tuple, chunk)))
+                if whole:
+                    self._hulls[c] = hull
+            cand += hull
+            c += 1
+        return _mid_edge(_upper_hull(sorted(cand)), 0.5 * (t_min + t_max))
 
 
 def _lift(points: np.ndarray, tau: float, drift: float, spread: float) -> float:
@@ -224,16 +313,25 @@ def _envelope_slope(points) -> tuple[float, float] | None:
     pts = sorted(points)
     if pts[-1][0] - pts[0][0] < MIN_SPAN_S:
         return None
+    return _mid_edge(_upper_hull(pts), 0.5 * (pts[0][0] + pts[-1][0]))
+
+
+def _upper_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The upper convex hull of points sorted by (tau, bound): monotone chain."""
     hull: list[tuple[float, float]] = []
-    for p in pts:  # upper hull, monotone chain
+    for p in pts:
         while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) >= 0.0:
             hull.pop()
         hull.append(p)
+    return hull
+
+
+def _mid_edge(hull: list[tuple[float, float]], mid: float) -> tuple[float, float] | None:
+    """(slope, length) of the hull edge over ``mid``. The least gap integrated over the span
+    (not over the points: 24 anchors at the connect would pull the edge to the first 0.1 s):
+    the hull edge over the span's middle."""
     if len(hull) < 2:
         return None
-    # the least gap integrated over the span (not over the points: 24 anchors at the connect
-    # would pull the edge to the first 0.1 s): the hull edge over the span's middle
-    mid = 0.5 * (pts[0][0] + pts[-1][0])
     for (t0, y0), (t1, y1) in zip(hull, hull[1:]):
         if t0 <= mid <= t1 and t1 > t0:
             return float((y1 - y0) / (t1 - t0)), float(t1 - t0)

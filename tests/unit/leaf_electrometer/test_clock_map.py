@@ -135,3 +135,31 @@ def test_bounds_recorded_on_a_loaded_machine_place_every_block_within_half_a_ms(
                 errors.append(stamp - (t + c0 + c1 * (t - tau_truth)))
     errors = np.abs(errors)[2 if case.startswith("strict_late") else 0 :]
     assert errors.max() < 0.5e-3, np.round(errors * 1e3, 2)
+
+
+def test_the_cached_hull_gives_the_drift_fit_of_every_bound():
+    """The drift fit over chunk hulls (kept as bounds come, replace the newest, and leave the
+    window or the deque's maxlen) is the fit of the hull over every bound, at every step of
+    ten minutes of probes: the same (slope, edge length), exactly."""
+    from leaf_electrometer.clock_map import _Bounds, _envelope_slope
+
+    rng = np.random.default_rng(7)
+    b = _Bounds(2000)
+    tau, checked, fitted, longest = 0.0, 0, 0, 0
+    for step in range(6500):
+        tau += rng.uniform(0.05, 0.15)
+        y = 1e-5 * tau - rng.exponential(3e-4) - (rng.random() < 0.1) * rng.uniform(0, 5e-3)
+        if len(b) and rng.random() < 0.3:
+            b.set_last(b[-1][0] + 0.01, max(b[-1][1], y))  # a better bound of its bucket
+        else:
+            b.append(tau, y)
+        window = 400.0 if step < 4000 else 150.0  # first the maxlen drops bounds, then this
+        while len(b) > 8 and b[0][0] < tau - window:
+            b.popleft()
+        longest = max(longest, len(b))
+        if step % 7 == 0 or step > 6400:
+            want = _envelope_slope(list(b))
+            assert b.envelope_slope() == want
+            checked += 1
+            fitted += want is not None
+    assert checked > 900 and fitted > 800 and longest == 2000 and len(b) < 1600
