@@ -12,6 +12,8 @@ bench/e2e.py prints these ratios before the rig run.
   repainted from scratch per frame vs computed once and only the last frame's strokes and
   marker patches cleared, into one output buffer (FrameRenderer reuse; same frames); CPU of
   this thread, alternated;
+* camera markers: the six markers' coverage and paint per frame, numpy vs compiled loops
+  (the same pixels); CPU time of this thread;
 * camera threads: the camera's CPU per frame at 100 frames/s (render, then sleep until the
   next frame) with OpenCV's default thread pool (its workers busy-wait after each parallel
   call) vs one thread (cv2.setNumThreads(1), the camera node's setting); process CPU;
@@ -20,6 +22,12 @@ bench/e2e.py prints these ratios before the rig run.
   states at 50 Hz, the SampleBlocks of three ticks at once (electrical_block_s 0.05) and the
   templates filled by three index assignments; the publishes saved (rclpy + middleware ~40 us each,
   the recorder's ~250 us each) come on top of this ratio;
+* sim teng: PredictedTeng per 20 ms tick, the numpy path vs the uniform grid's compiled loop
+  (the same results, tests/unit/leaf_sim/test_electrical.py); CPU time of this thread;
+* sim blocks: a SampleBlock built and serialized with its values as a numpy array vs as the
+  array.array the message stores; CPU time of this thread;
+* world states: the world's /rig/world/state, CPU of this process per second of model time
+  (one raw subscriber process), every 500 Hz state vs state_rate_hz 100 (the camera's fps);
 * compare tick, 30 s into a run (500 Hz model, 100 fps measurement, 20 Hz ticks): the old
   estimators and the contact transitions recomputed over the whole run per tick vs the new
   estimators and the transitions extended by the new rows (bench/compare_parts.py);
@@ -171,6 +179,33 @@ def camera_render(rounds: int = 40, frames: int = 20) -> tuple[float, float]:
     return spent[old] / (rounds * frames), spent[new] / (rounds * frames)
 
 
+def camera_markers(frames: int = 200) -> tuple[float, float]:
+    """Per frame, the six markers of the 560 x 560 view (coverage + paint): the numpy formula
+    and per-patch numpy paint vs the compiled loops (the same pixels,
+    tests/unit/leaf_tracking/test_synthetic.py); CPU time of this thread, alternated."""
+    from leaf_lab.rig.camera_render import CameraRenderer, RenderSettings, reach_view
+    from leaf_tracking.synthetic import _disk_coverage_numpy, compile_kernels, disk_coverage
+
+    poses, geometry = _world_states()
+    r = CameraRenderer(
+        reach_view(geometry, 560, 560), RenderSettings(width=560, height=560), geometry, True
+    )
+    fr = r._frame
+    xys = [np.array(list(r.markers_px(p).values()), np.float64) for p in poses]
+    img = np.full((560, 560), 40.0, np.float32)
+    compile_kernels()
+
+    def old():
+        for k in range(frames):
+            fr._paint_numpy(img, *_disk_coverage_numpy(xys[k % len(xys)], fr.radius_px))
+
+    def new():
+        for k in range(frames):
+            fr._paint(img, *disk_coverage(xys[k % len(xys)], fr.radius_px))
+
+    return tuple(_alternated([(old, frames), (new, frames)], rounds=4))
+
+
 def camera_threads(frames: int = 150) -> tuple[float, float]:
     """Process CPU per frame rendered at 100 frames/s: OpenCV's default threads vs one."""
     import cv2
@@ -266,6 +301,139 @@ def sim_publish() -> tuple[float, float]:
     return old_s / n, new_s / n
 
 
+def _sim_ticks(n: int = 150):
+    """n 20 ms ticks of a 500 Hz sim (mu 0.6, U 5 m/s: repeated impacts) and their TENG gaps."""
+    from leaf_sim.live import LiveSim
+    from leaf_sim.params import load_pair
+
+    pair = load_pair(overrides={"mu": 0.6, "wind.speed_mps": 5.0})
+    sim = LiveSim(pair, 500.0)
+    ticks = [sim.due_columns(0.02 * (k + 1))[0] for k in range(n)]
+    gaps = [np.where(c["laminae_in_contact"], 0.0, c["gap_m"]) for c in ticks]
+    return pair, ticks, gaps
+
+
+def _alternated(fns, rounds: int = 6) -> list[float]:
+    """CPU seconds of this thread per call of each fn(), alternated, the best round each."""
+    best = [float("inf")] * len(fns)
+    for _ in range(rounds):
+        for k, (fn, calls) in enumerate(fns):
+            t0 = time.thread_time()
+            fn()
+            best[k] = min(best[k], (time.thread_time() - t0) / calls)
+    return best
+
+
+def sim_teng() -> tuple[float, float]:
+    """Per 20 ms tick (10 states at 500 Hz): PredictedTeng.feed + ready, the numpy path
+    (FAST off: ~40 numpy calls a tick) vs the uniform grid's compiled loop (same results)."""
+    import leaf_sim.electrical as electrical
+    from leaf_common.teng import TengParams
+
+    _, ticks, gaps = _sim_ticks()
+
+    def run(fast: bool):
+        electrical.FAST = fast
+        teng = electrical.PredictedTeng(TengParams())
+        for c, g in zip(ticks, gaps):
+            teng.feed(c["t_s"], g)
+            teng.ready(c["t_s"][0])
+
+    try:
+        run(True)  # compiled (numba's cache) before timing
+        old, new = _alternated([(lambda: run(False), len(ticks)), (lambda: run(True), len(ticks))])
+    finally:
+        electrical.FAST = True
+    return old, new
+
+
+def sim_blocks() -> tuple[float, float]:
+    """Per SampleBlock of 30 samples (a sim's 60 ms block) built and serialized: values as a
+    numpy array (checked and converted element by element) vs the array.array it stores."""
+    from rclpy.serialization import serialize_message
+
+    from leaf_interfaces.msg import SampleBlock
+    from leaf_sim.ros_convert import float64_values
+
+    v = np.random.default_rng(1).normal(size=30)
+
+    def old():
+        for _ in range(50):
+            serialize_message(SampleBlock(quantity="charge", unit="C", values=v))
+
+    def new():
+        for _ in range(50):
+            serialize_message(SampleBlock(quantity="charge", unit="C", values=float64_values(v)))
+
+    return tuple(_alternated([(old, 50), (new, 50)]))
+
+
+_SUBSCRIBER = """
+import sys, rclpy
+from leaf_interfaces.msg import HybridState
+rclpy.init()
+node = rclpy.create_node("world_bench_sub")
+node.create_subscription(HybridState, "world_bench", lambda m: None, 1000, raw=True)
+try:
+    rclpy.spin(node)
+except Exception:  # terminated: rclpy's SIGTERM handler shut the context down
+    if rclpy.ok():
+        raise
+"""
+
+
+def world_states(rounds: int = 2, ticks: int = 50) -> tuple[float, float]:
+    """The rig's world, CPU of this process (rclpy, serialization, the middleware's threads)
+    per second of model time at 50 ticks/s, one raw subscriber process (the camera's; the
+    rig's recorder is a second one): every 500 Hz state serialized and published vs
+    state_rate_hz 100 (leaf_sim.state_rate: the camera's 100 frames/s); also printed: the
+    same with no states sent."""
+    import rclpy
+    from rclpy.serialization import serialize_message
+
+    from leaf_interfaces.msg import HybridState
+    from leaf_sim.ros_convert import StateSerializer
+    from leaf_sim.state_rate import StatePicker
+
+    pair, cols, _ = _sim_ticks(ticks)
+    domain = 151 + (os.getpid() + 7) % 50
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    sub = subprocess.Popen([sys.executable, "-c", _SUBSCRIBER], env=env)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    spent: dict[float, list[float]] = {500.0: [], 100.0: [], 1e-3: []}
+    try:
+        node = rclpy.create_node("world_bench_pub", context=ctx)
+        pub = node.create_publisher(HybridState, "world_bench", 1000)
+        t_end = time.monotonic() + 20.0
+        while pub.get_subscription_count() == 0 and time.monotonic() < t_end:
+            time.sleep(0.05)
+        if pub.get_subscription_count() == 0:
+            raise RuntimeError("world_states bench: the subscriber process was not discovered")
+        time.sleep(0.5)  # matching settles
+        ser = StateSerializer(serialize_message)
+        empty = np.zeros(0, dtype=np.int64)
+        for rate in [500.0, 100.0, 1e-3] * rounds:
+            picker = StatePicker(rate, 500.0)
+            c0, t = time.process_time(), time.monotonic()
+            for c in cols:
+                _, raw = ser.serialize(c, 0, "world", pair, empty, picker.rows(c["t_s"]))
+                for r in raw:
+                    pub.publish(r)
+                t += 0.02
+                time.sleep(max(0.0, t - time.monotonic()))
+            spent[rate].append((time.process_time() - c0) / (ticks * 0.02))
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        sub.terminate()
+        sub.wait(10)
+    # the part that does not scale with the states sent: the ticks' serialization of no rows,
+    # the pacing, the middleware's own threads (only the t = 0 state published)
+    print(f"world_states: {min(spent[1e-3]) * 1e3:.1f} ms CPU per second with no states sent")
+    return min(spent[500.0]), min(spent[100.0])
+
+
 def compare_tick(run_s: float = 30.0) -> tuple[float, float]:
     """compare_node's tick, old estimators and whole-run transitions vs new (CPU time):
     bench/compare_parts.py, where the comparison's own bench keeps it."""
@@ -353,8 +521,12 @@ def run() -> dict[str, float]:
         ("camera_intake", camera_intake, "per frame (5 states)"),
         ("camera_state", camera_state, "per world state that becomes a frame"),
         ("camera_render", camera_render, "per 560x560 frame, leaves moving"),
+        ("camera_markers", camera_markers, "CPU per frame of the six markers"),
         ("camera_threads", camera_threads, "CPU per frame at 100 frames/s"),
         ("sim_publish", sim_publish, "serialization per 20 ms tick of a 500 Hz sim"),
+        ("sim_teng", sim_teng, "CPU per 20 ms tick of the TENG prediction"),
+        ("sim_blocks", sim_blocks, "CPU per 30-sample SampleBlock built and serialized"),
+        ("world_states", world_states, "CPU per second of the world's /rig/world/state"),
         ("compare_tick", compare_tick, "per tick, 30 s into a run"),
         ("executor_msg", lambda: executor(False), "per HybridState taken (deserialized)"),
         ("executor_raw", lambda: executor(True), "per HybridState taken raw"),

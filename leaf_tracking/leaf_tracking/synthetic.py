@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import cv2
+import numba
 import numpy as np
 
 from .errors import TrackingError
@@ -30,13 +31,75 @@ def render_on_one_thread() -> None:
     cv2.setNumThreads(1)
 
 
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) the markers' loops before the first frame: a live
+    camera's first frame would otherwise wait for the compiler (about a second)."""
+    i0, j0, cov = disk_coverage(np.array([[2.0, 2.0]]), 1.0)
+    _paint_disks(
+        np.zeros((4, 4), np.float32), i0, j0, cov, np.float32(1), np.empty((1, 4), np.int64)
+    )
+
+
 def disk_coverage(xy: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Coverage of disks centred at xy[k] = (x, y): (row0 [k], col0 [k], cov [k, n, n]), cov the
     fraction of each pixel's area inside the disk, exact along 8 sub-rows per pixel row (a
     chord's overlap with each pixel column), so it is symmetric about the centre and the blob's
     centroid is the centre to < 0.01 px for radii >= 4 px (the pixel grid itself leaves a few
-    1/1000 px: tests/unit/leaf_tracking/test_synthetic.py). All disks at once: numpy's
-    per-call cost, not the arithmetic, is what a per-disk loop pays."""
+    1/1000 px: tests/unit/leaf_tracking/test_synthetic.py). One compiled loop over all disks
+    (the numpy formula, _disk_coverage_numpy, in the same operations: the same numbers; its ~15
+    small array calls were ~100 us of a live camera's frame)."""
+    r = float(radius_px)
+    n = math.ceil(2.0 * r + 1.0) + 1
+    xy = np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2)
+    i0 = np.floor(xy[:, 1] - r + 0.5).astype(np.int64)
+    j0 = np.floor(xy[:, 0] - r + 0.5).astype(np.int64)
+    cov = np.empty((xy.shape[0], n, n), np.float32)
+    _coverage(xy, r, i0, j0, _SUB, cov)
+    return i0, j0, cov
+
+
+@numba.njit(cache=True, nogil=True)
+def _coverage(xy, r, i0, j0, sub, cov):  # pragma: no cover - jitted
+    n = cov.shape[1]
+    m = sub.shape[0]
+    for k in range(xy.shape[0]):
+        x, y = xy[k, 0], xy[k, 1]
+        for a in range(n):
+            base = (i0[k] - y) + a
+            for c in range(n):
+                edge = ((j0[k] - x) + c) - 0.5
+                acc = 0.0
+                for s in range(m):
+                    dy = base + sub[s]
+                    half = math.sqrt(max(r * r - dy * dy, 0.0))
+                    acc += max(min(half, edge + 1.0) - max(-half, edge), 0.0)
+                cov[k, a, c] = acc / m
+
+
+@numba.njit(cache=True, nogil=True)
+def _paint_disks(img, i0s, j0s, covs, level, box):  # pragma: no cover - jitted
+    """FrameRenderer._paint_numpy's arithmetic per pixel (float32: c * (level - p) + p);
+    the drawn patches' (a, b, cl, cr) into box, their count returned."""
+    h, w = img.shape
+    n = covs.shape[1]
+    drawn = 0
+    for k in range(covs.shape[0]):
+        i0, j0 = i0s[k], j0s[k]
+        a, b = max(i0, 0), min(i0 + n, h)
+        cl, cr = max(j0, 0), min(j0 + n, w)
+        if a >= b or cl >= cr:
+            continue  # outside the frame
+        for i in range(a, b):
+            for j in range(cl, cr):
+                p = img[i, j]
+                img[i, j] = p + covs[k, i - i0, j - j0] * (level - p)
+        box[drawn, 0], box[drawn, 1], box[drawn, 2], box[drawn, 3] = a, b, cl, cr
+        drawn += 1
+    return drawn
+
+
+def _disk_coverage_numpy(xy: np.ndarray, radius_px: float):
+    """disk_coverage as numpy arrays (the reference its compiled loop is tested against)."""
     r = float(radius_px)
     n = math.ceil(2.0 * r + 1.0) + 1
     x, y = xy[:, 0], xy[:, 1]
@@ -124,7 +187,13 @@ class FrameRenderer:
 
     def _paint(self, img: np.ndarray, i0s, j0s, covs) -> list[tuple[int, int, int, int]]:
         """Blend the marker level over what is there (paint over a leaf), clipped to the frame;
-        returns the patches painted (rows a:b, columns cl:cr)."""
+        returns the patches painted (rows a:b, columns cl:cr). One compiled loop
+        (_paint_disks); _paint_numpy is the same per patch in numpy (the same pixels)."""
+        box = np.empty((covs.shape[0], 4), np.int64)
+        drawn = _paint_disks(img, i0s, j0s, covs, np.float32(self.marker_level), box)
+        return [tuple(b) for b in box[:drawn].tolist()]
+
+    def _paint_numpy(self, img: np.ndarray, i0s, j0s, covs) -> list[tuple[int, int, int, int]]:
         h, w = self.shape
         n = covs.shape[1]
         level = np.float32(self.marker_level)

@@ -91,3 +91,31 @@ def test_reuse_clears_the_last_frame_and_gives_the_same_frames(polarity_levels):
         b = reused.render(markers, strokes, 1.0 + 0.03 * math.sin(k))
         np.testing.assert_array_equal(a, b)
     assert reused.render({}) is b  # the one output buffer
+
+
+@pytest.mark.parametrize("r", [2.5, 4.0, 7.3])
+def test_compiled_coverage_is_the_numpy_formulas(r):
+    """disk_coverage's compiled loop gives the numpy formula's numbers (the same operations in
+    order), frames from it are the frames from that formula."""
+    from leaf_tracking.synthetic import _disk_coverage_numpy
+
+    xy = np.random.default_rng(3).uniform(-5.0, 45.0, (64, 2))
+    xy[:8] = np.round(xy[:8])  # whole and half pixels too
+    xy[8:16] = np.round(xy[8:16]) + 0.5
+    for got, want in zip(disk_coverage(xy, r), _disk_coverage_numpy(xy, r)):
+        assert got.dtype == want.dtype
+        np.testing.assert_array_equal(got, want)
+
+
+def test_compiled_paint_is_the_numpy_paint():
+    """The markers painted by the compiled loop are the numpy path's pixels (over strokes,
+    overlapping each other, cut by the frame's edges, outside it)."""
+    xy = np.random.default_rng(5).uniform(-6.0, 66.0, (40, 2))
+    xy[-1] = (-30.0, 5.0)  # wholly outside
+    r = FrameRenderer((60, 70), background=50.0, marker_level=230.0, radius_px=4.0)
+    cov = disk_coverage(xy, 4.0)
+    base = np.random.default_rng(6).uniform(0, 255, (60, 70)).astype(np.float32)
+    a, b = base.copy(), base.copy()
+    pa, pb = r._paint(a, *cov), r._paint_numpy(b, *cov)
+    assert pa == pb and 30 < len(pa) < len(xy)  # some cut off, some outside
+    np.testing.assert_array_equal(a, b)

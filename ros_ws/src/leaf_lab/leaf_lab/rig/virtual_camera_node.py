@@ -48,7 +48,7 @@ from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 from leaf_lab.rig.state_cdr import CameraState, read_camera_state
 from leaf_tracking.dds_profile import use_large_frame_profile
-from leaf_tracking.synthetic import render_on_one_thread
+from leaf_tracking.synthetic import compile_kernels, render_on_one_thread
 
 FLOATS = {  # name: (default, low, high, description)
     "fps": (200.0, 1.0, 2000.0, "frame rate in world time [frames/s]"),
@@ -367,6 +367,7 @@ def main(args=None) -> None:
     # frames/s that busy-wait cost ~1 ms of CPU per frame, more than the frame's own work
     # (bench/e2e_parts.py camera_threads); one thread does the same work without it
     render_on_one_thread()
+    compile_kernels()  # the markers' compiled loops, before the first frame
     raise SystemExit(run_node(VirtualCamera, args, name="virtual_camera", errors=(RigError,)))
 
 
