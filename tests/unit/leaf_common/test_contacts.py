@@ -153,5 +153,7 @@ def test_match_times_equals_the_assignment_of_every_cluster():
         b = b + rng.normal(0, 0.01, len(b))
         if len(b) and k % 4 == 0:
             b[0] = np.nan
+        if k % 5 == 0:  # exact ties: the same times on both sides, and repeated
+            b = np.concatenate([a, a[:2]])
         tol = (0.005, 0.02, 0.2)[k % 3]
         assert match_times(a, b, tol) == _match_times_every_cluster_solved(a, b, tol), k

@@ -165,33 +165,33 @@ def match_times(a: np.ndarray, b: np.ndarray, tolerance_s: float) -> list[tuple[
         raise CommonError(f"match tolerance {tolerance_s} s must be > 0")
     a = np.asarray(a, float)
     b = np.asarray(b, float)
-    ia_all = np.flatnonzero(np.isfinite(a))
-    ib_all = np.flatnonzero(np.isfinite(b))
-    if not len(ia_all) or not len(ib_all):
+    # plain Python for the sort and the clusters: the live comparison matches four lists of a
+    # few times per window, 20 windows a second, where numpy's per-call cost was the whole cost
+    # (the same order: a stable sort of a's finite times followed by b's)
+    items = [(t, 0, i) for i, t in enumerate(a.tolist()) if math.isfinite(t)]
+    n_a = len(items)
+    items += [(t, 1, j) for j, t in enumerate(b.tolist()) if math.isfinite(t)]
+    if n_a == 0 or n_a == len(items):
         return []
-    times = np.concatenate([a[ia_all], b[ib_all]])
-    side = np.concatenate([np.zeros(len(ia_all), int), np.ones(len(ib_all), int)])
-    index = np.concatenate([ia_all, ib_all])
-    order = np.argsort(times, kind="stable")
-    breaks = np.flatnonzero(np.diff(times[order]) > tolerance_s) + 1
+    items.sort(key=lambda it: it[0])
     pairs: list[tuple[int, int]] = []
-    sides, idx = side[order].tolist(), index[order]
-    bounds = [0, *breaks.tolist(), len(order)]
-    for c0, c1 in zip(bounds[:-1], bounds[1:]):
-        n_b = sum(sides[c0:c1])
-        if n_b == 0 or n_b == c1 - c0:
-            continue  # one side only
-        if c1 - c0 == 2:
-            # one time of each side (the usual cluster): the assignment is that pair, if close
-            # enough (no assignment solver and no arrays per cluster: the live comparison
-            # matches four lists per window, 20 windows a second)
-            i, j = (idx[c0], idx[c0 + 1]) if sides[c0] == 0 else (idx[c0 + 1], idx[c0])
-            if abs(a[i] - b[j]) <= tolerance_s:
-                pairs.append((int(i), int(j)))
+    c0 = 0
+    for c1 in range(1, len(items) + 1):
+        if c1 < len(items) and items[c1][0] - items[c1 - 1][0] <= tolerance_s:
             continue
-        cluster = order[c0:c1]
-        ia = index[cluster][side[cluster] == 0]
-        ib = index[cluster][side[cluster] == 1]
+        cluster = items[c0:c1]
+        c0 = c1
+        n_b = sum(it[1] for it in cluster)
+        if n_b == 0 or n_b == len(cluster):
+            continue  # one side only
+        if len(cluster) == 2:
+            # one time of each side (the usual cluster): the assignment is that pair, if close
+            (ta, _, i), (tb, _, j) = cluster if cluster[0][1] == 0 else cluster[::-1]
+            if abs(ta - tb) <= tolerance_s:
+                pairs.append((i, j))
+            continue
+        ia = np.array([it[2] for it in cluster if it[1] == 0])
+        ib = np.array([it[2] for it in cluster if it[1] == 1])
         dist = np.abs(a[ia][:, None] - b[ib][None, :])
         big = 1.0 + tolerance_s * (len(ia) + len(ib))
         rows, cols = linear_sum_assignment(np.where(dist <= tolerance_s, dist, big))
@@ -230,10 +230,26 @@ def match_episodes(
     source's median delay (onsets and releases separately: a spike at the gap's opening, a gap
     threshold above zero, a camera's exposure each date an event differently); the final
     matching is done with that delay removed, within tolerance_s. The offsets are returned."""
-    mo = np.array([e.onset_s for e in model], float)
-    mr = np.array([e.release_s for e in model], float)
-    so = np.array([e.onset_s for e in measured], float)
-    sr = np.array([e.release_s for e in measured], float)
+    return match_episode_times(
+        np.array([e.onset_s for e in model], float),
+        np.array([e.release_s for e in model], float),
+        np.array([e.onset_s for e in measured], float),
+        np.array([e.release_s for e in measured], float),
+        tolerance_s,
+        offset_search_s,
+    )
+
+
+def match_episode_times(
+    mo: np.ndarray,
+    mr: np.ndarray,
+    so: np.ndarray,
+    sr: np.ndarray,
+    tolerance_s: float,
+    offset_search_s: float = 0.0,
+) -> EpisodeMatch:
+    """match_episodes on the episodes' onset and release times (model mo, mr; measured so, sr;
+    NaN for a missing one), for callers that hold them as arrays."""
     if not (tolerance_s > 0 and offset_search_s >= 0):
         raise CommonError(
             f"tolerance_s={tolerance_s} must be > 0, offset_search_s={offset_search_s} >= 0"

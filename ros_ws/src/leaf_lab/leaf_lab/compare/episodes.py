@@ -25,7 +25,7 @@ from leaf_common.contacts import (
     Episode,
     episodes,
     gap_transitions,
-    match_episodes,
+    match_episode_times,
 )
 from leaf_common.teng import TengCircuit, TengParams
 from leaf_lab.compare import incremental
@@ -509,11 +509,9 @@ def compare_contacts(
     reach = max(tol, cfg.offset_search_s)
     keep_m = np.flatnonzero(_near(mo, lo, hi, reach) | _near(mr, lo, hi, reach))
     keep_s = np.flatnonzero(_near(so, lo, hi, reach) | _near(sr, lo, hi, reach))
-    eps_m = [Episode(mo[k], mr[k]) for k in keep_m]
-    eps_s = [Episode(so[k], sr[k]) for k in keep_s]
-    m = match_episodes(eps_m, eps_s, tol, cfg.offset_search_s)
-    out.onset_offset_s, out.release_offset_s = m.onset_offset_s, m.release_offset_s
     mo_k, mr_k, so_k, sr_k = mo[keep_m], mr[keep_m], so[keep_s], sr[keep_s]
+    m = match_episode_times(mo_k, mr_k, so_k, sr_k, tol, cfg.offset_search_s)
+    out.onset_offset_s, out.release_offset_s = m.onset_offset_s, m.release_offset_s
     in_mo, in_mr = _inside(mo_k, lo, hi), _inside(mr_k, lo, hi)
     in_so, in_sr = _inside(so_k, lo, hi), _inside(sr_k, lo, hi)
     n_model = int(in_mo.sum() + in_mr.sum())
