@@ -177,6 +177,80 @@ def test_frequency_and_damping_equal_the_polyfit_forms():
     assert signals.damping_ratio(x, DT, 5.5) == pytest.approx(0.07, rel=0.1)
 
 
+def _other_signals(rng, n_series):
+    """Series of kinds the comparison's own fixtures are not: damped tones with noise, two tones
+    of about equal height, a 0.5 Hz gust with a small tone (leakage), white and brown noise,
+    clipped impacts with a drift, a tracking gap bridged linearly with a restart jump, the
+    rig's gust-modulated flapping; lengths 16-2600, other bands now and then."""
+    for k in range(n_series):
+        n = int(rng.integers(16, 2600))
+        t = np.arange(n) * DT
+        f = rng.uniform(0.3, 60)
+        kind = k % 7
+        if kind == 0:
+            x = np.exp(-rng.uniform(0, 3) * t) * np.cos(2 * np.pi * f * t + rng.uniform(0, 6))
+            x = x + rng.normal(0, rng.uniform(0, 0.5), n)
+        elif kind == 1:
+            x = np.cos(2 * np.pi * f * t)
+            x = x + rng.uniform(0.8, 1.2) * np.cos(2 * np.pi * f * rng.uniform(0.8, 1.25) * t + 1)
+        elif kind == 2:
+            x = np.sin(2 * np.pi * 0.5 * t) + rng.uniform(0, 0.1) * np.cos(2 * np.pi * f * t)
+        elif kind == 3:
+            x = rng.normal(size=n) if k % 2 else np.cumsum(rng.normal(size=n))
+        elif kind == 4:
+            x = np.maximum(0, np.sin(2 * np.pi * f * t)) + 0.3 * t + rng.normal(0, 0.05, n)
+        elif kind == 5:
+            x = np.cos(2 * np.pi * f * t)
+            i0 = int(rng.integers(0, n))
+            i1 = min(n, i0 + int(rng.integers(0, n // 3 + 1)))
+            if i1 > i0 + 1:
+                x[i0:i1] = np.linspace(x[i0], x[i1 - 1], i1 - i0)
+            x[int(rng.integers(0, n)) :] += rng.uniform(-1, 1)
+        else:
+            f = rng.uniform(4, 8)
+            x = -0.02 + 0.01 * np.cos(2 * np.pi * f * t) * (1 + 0.3 * np.cos(np.pi * t))
+            x = x + rng.normal(0, 3e-5, n)
+        band = (1.0, 40.0) if k % 5 else (rng.uniform(0.05, 5), rng.uniform(6, 249))
+        yield x, band
+
+
+def test_batched_spectra_equal_the_whole_8x_spectrum():
+    """dominant_frequencies (a window's series in one batch, each 8x spectrum read from a 2x one
+    and 9 direct bins where that decides it) gives dominant_frequency's value (the whole 8x
+    spectrum) on signals of other kinds, in batches of two of equal length."""
+    rng = np.random.default_rng(21)
+    nan = 0
+    for x, (lo, hi) in _other_signals(rng, 280):
+        xs = [x, x + rng.normal(0, 1e-3 * np.std(x) + 1e-12, len(x))]
+        got = signals.dominant_frequencies(xs, DT, lo, hi)
+        want = [signals.dominant_frequency(v, DT, lo, hi) for v in xs]
+        nan += int(np.isnan(want[0]))
+        np.testing.assert_allclose(got, want, rtol=1e-9, equal_nan=True)
+    assert 40 < nan < 240  # NaN cases (leakage, edges, short, flat) and values both tested
+
+
+def test_batched_spectra_take_the_2x_path_and_are_as_accurate(monkeypatch):
+    """On the rig's kind of series the whole 8x spectrum is not computed at all, and the value
+    is the known frequency as closely as the 8x spectrum's: tones of known frequency, damped,
+    with noise."""
+    full = []
+    peak = signals._peak
+    monkeypatch.setattr(signals, "_peak", lambda *a: full.append(1) or peak(*a))
+    rng = np.random.default_rng(2)
+    t = np.arange(2000) * DT
+    for f in np.linspace(2.0, 35.0, 23):
+        xs = [
+            np.exp(-0.3 * t) * np.cos(2 * np.pi * f * t + p) + rng.normal(0, 0.05, len(t))
+            for p in (0.0, 1.0, 2.0, 3.0)
+        ]
+        got = signals.dominant_frequencies(xs, DT, 1.0, 40.0)
+        assert not full, f"{f} Hz: the whole 8x spectrum was computed"
+        want = [signals.dominant_frequency(x, DT, 1.0, 40.0) for x in xs]
+        full.clear()
+        np.testing.assert_allclose(got, want, rtol=1e-9)
+        assert np.max(np.abs(np.array(got) - f)) < 0.02  # 4 s of samples: bins of 0.03 Hz
+
+
 def test_batched_spectra_equal_one_by_one():
     """dominant_frequencies (a window's four series in one batch) gives each series' own
     dominant_frequency: other lengths, noise, a gust, flat and short series in one call."""
@@ -195,3 +269,20 @@ def test_batched_spectra_equal_one_by_one():
     want = [signals.dominant_frequency(x, DT, 1.0, 40.0) for x in xs]
     assert np.isnan(want[2]) and np.isnan(want[3]) and np.isnan(want[5])
     np.testing.assert_allclose(got, want, rtol=1e-9, equal_nan=True)
+
+
+def test_batched_spectra_equal_the_whole_8x_spectrum_on_leaf_sims_motion():
+    """The same on leaf_sim's own y_c (repeated impacts at 6 m/s: the maximum often sits on the
+    band's low edge, next to the gust) in 4 s windows every 0.25 s."""
+    from leaf_sim.params import load_pair
+    from leaf_sim.solver import simulate
+
+    res = simulate(
+        load_pair().replace({"wind.speed_mps": 6.0, "mu": 0.6, "kappa": 1.0}), 6.5, output_dt_s=DT
+    )
+    for t0 in np.arange(1.0, 2.5, 0.25):
+        k = (res.t_s >= t0) & (res.t_s <= t0 + 4.0)
+        xs = [res.y_c[k, 0], res.y_c[k, 1], res.theta_e[k, 0], res.theta_e[k, 1]]
+        got = signals.dominant_frequencies(xs, DT, 1.0, 40.0)
+        want = [signals.dominant_frequency(x, DT, 1.0, 40.0) for x in xs]
+        np.testing.assert_allclose(got, want, rtol=1e-9, equal_nan=True)

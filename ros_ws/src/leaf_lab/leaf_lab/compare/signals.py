@@ -145,23 +145,120 @@ def _peak(spec: np.ndarray, freqs: np.ndarray, band: np.ndarray) -> float:
     return float(freqs[i] + frac * (freqs[1] - freqs[0]))
 
 
+# The fast read of the 8x spectrum (dominant_frequencies): a 2x-padded rfft (every 4th bin of
+# the 8x grid), then the 8x bins within one 2x bin of its largest in-band value evaluated
+# directly (9 bins, a DFT at those frequencies only). Exact as long as the 8x maximum is in
+# that neighbourhood: it is when no other 2x peak, and nothing within one 2x bin of a band edge,
+# comes within ZOOM_REL of the largest (a peak keeps >= 96 % of its height half a 2x bin away:
+# Hann, 2x padding), and the leakage test is decided unless the peak is within 1 / ZOOM_REL of
+# its threshold; otherwise the whole 8x spectrum, as dominant_frequency.
+ZOOM_STEP = 4  # 8x bins per 2x bin
+ZOOM_REL = 0.9
+
+
+@lru_cache(maxsize=8)
+def _zoom_plan(n: int, dt: float, f_min: float, f_max: float):
+    """The 2x grid's bins of each part of the 8x spectrum of n samples, and the tables of the
+    direct 8x evaluation (None when the band is too close to the spectrum's ends for it)."""
+    _, nfft, _, band = _spectrum_plan(n, dt, f_min, f_max)
+    if len(band) < 3:
+        return None
+    b0, b1 = int(band[0]), int(band[-1])
+    k = ZOOM_STEP * np.arange(nfft // ZOOM_STEP // 2 + 1)
+    j_in = np.flatnonzero((k >= b0) & (k <= b1))
+    j_edge = np.flatnonzero((np.abs(k - b0) <= ZOOM_STEP) | (np.abs(k - b1) <= ZOOM_STEP))
+    if len(j_in) < 3:
+        return None
+    # outside the band: 2x bins 1 .. below, above .. end (slices: a fancy index of the ~1700
+    # columns cost more than the transform)
+    below, above = slice(1, int(j_in[0]) if len(j_in) else 1), slice(int(j_in[-1]) + 1, None)
+    if below.stop <= 1 and above.start >= len(k):
+        return None
+    band_2x = slice(int(j_in[0]), int(j_in[-1]) + 1)
+    twiddle = np.exp(-2j * np.pi * np.arange(nfft) / nfft)
+    steps = np.arange(n)
+    # W^(q n) for the 9 bins, as the right factor of one product (n x 9)
+    table = np.ascontiguousarray(
+        twiddle[(np.arange(2 * ZOOM_STEP + 1)[:, None] * steps[None, :]) % nfft].T
+    )
+    for a in (j_in, j_edge, twiddle, steps, table):
+        a.flags.writeable = False
+    return j_in, band_2x, below, above, j_edge, twiddle, steps, table
+
+
+def _zoom_peaks(coarse: np.ndarray, yw: np.ndarray, zoom, band: np.ndarray, freqs) -> list:
+    """dominant_frequency of each row of yw from its 2x spectrum (the rows of `coarse`) and 9
+    direct 8x bins; None for a row that this does not decide (see ZOOM_REL)."""
+    j_in, band_2x, below, above, j_edge, twiddle, steps, table = zoom
+    b0, b1 = int(band[0]), int(band[-1])
+    v = coarse[:, band_2x]
+    m = np.argmax(v, axis=1)
+    rows = np.arange(len(v))
+    top = v[rows, m]
+    j = j_in[m]
+    # the 9 8x bins read: those within one 2x bin of the maximum; at a band edge the 9 from
+    # the edge on (a maximum on the edge is NaN, whatever the rest)
+    low, high_edge = ZOOM_STEP * (j - 1) < b0, ZOOM_STEP * (j + 1) > b1
+    k0 = np.where(low, b0, np.where(high_edge, b1 - 2 * ZOOM_STEP, ZOOM_STEP * (j - 1)))
+    at_edge = low | high_edge
+    # away from the edges: nothing near one (or beyond it) about as high as the maximum
+    clear = at_edge | (coarse[:, j_edge].max(axis=1) < ZOOM_REL * top)
+    high = v >= ZOOM_REL * top[:, None]
+    # X[k0 + q] = sum_n yw[n] W^(k0 n) W^(q n), q = 0..8, every row in one product
+    u = yw * twiddle[(k0[:, None] * steps[None, :]) % len(twiddle)]
+    fine = np.abs(u @ table)
+    outside = np.maximum(
+        coarse[:, below].max(axis=1, initial=-np.inf),
+        coarse[:, above].max(axis=1, initial=-np.inf),
+    )
+    out: list = [None] * len(v)
+    for r in rows.tolist():
+        if not clear[r]:
+            continue
+        # the values about as high as the maximum must be one run next to it, within the 8x
+        # bins read (else another peak, or a broad one, might hold the 8x maximum)
+        lo = hi = mr = int(m[r])
+        row = high[r]
+        while lo > 0 and row[lo - 1]:
+            lo -= 1
+        while hi < len(row) - 1 and row[hi + 1]:
+            hi += 1
+        if np.count_nonzero(row) != hi - lo + 1 or lo < mr - 1 or hi > mr + 1:
+            continue
+        f = fine[r]
+        q = int(np.argmax(f))
+        i = int(k0[r]) + q
+        if at_edge[r] and i in (b0, b1):
+            out[r] = np.nan  # the maximum on the band's edge, as the whole spectrum's
+            continue
+        if not 0 < q < len(f) - 1 or (at_edge[r] and hi > lo):
+            continue  # the 8x maximum may lie beyond the bins read
+        if f[q] < LEAKAGE_FRACTION * outside[r]:
+            out[r] = np.nan  # the 8x outside is at least the 2x one
+            continue
+        if f[q] < LEAKAGE_FRACTION * outside[r] / ZOOM_REL:
+            continue  # the 8x outside might still be above the threshold
+        la, lb, lc = (np.log(f[k] + 1e-300) for k in (q - 1, q, q + 1))
+        den = la - 2 * lb + lc
+        frac = 0.5 * (la - lc) / den if den < 0 else 0.0
+        out[r] = float(freqs[i] + frac * (freqs[1] - freqs[0]))
+    return out
+
+
 def dominant_frequencies(
     xs: list[np.ndarray], dt: float, f_min: float, f_max: float
 ) -> list[float]:
     """dominant_frequency of each series in xs; the series of equal length (a window's four y_c
-    series, resampled over the span both streams cover) detrended and transformed together:
-    one rfft call of a (k, nfft) batch instead of k, and one pass of each step over the batch
-    (a window spent more on the calls' overhead than on the transforms). Row by row the same
-    arithmetic as dominant_frequency (tests/unit/leaf_lab/compare/test_compare_signals.py)."""
+    series, resampled over the span both streams cover) detrended and transformed together,
+    each 8x spectrum read from a 2x one and 9 of its own bins where that decides it (ZOOM_REL;
+    the four 8x FFTs were a quarter of a window's CPU). The same values as dominant_frequency
+    (tests/unit/leaf_lab/compare/test_compare_signals.py, on signals of other kinds)."""
     out = [np.nan] * len(xs)
     by_len: dict[int, list[int]] = {}
     for k, x in enumerate(xs):
         if len(x) >= MIN_SAMPLES:
             by_len.setdefault(len(x), []).append(k)
     for n, rows in by_len.items():
-        if len(rows) == 1:
-            out[rows[0]] = dominant_frequency(xs[rows[0]], dt, f_min, f_max)
-            continue
         hann, nfft, freqs, band = _spectrum_plan(n, float(dt), float(f_min), float(f_max))
         x = np.stack([xs[k] for k in rows])
         tt = np.arange(n, dtype=float)
@@ -173,10 +270,17 @@ def dominant_frequencies(
         flat = np.std(y, axis=1) < 1e-12 * np.maximum(1.0, np.max(np.abs(x), axis=1))
         if len(band) < 3:
             continue
-        spec = np.abs(np.fft.rfft(y * hann, nfft, axis=1))
+        yw = y * hann
+        zoom = _zoom_plan(n, float(dt), float(f_min), float(f_max))
+        fast = [None] * len(rows)
+        if zoom:
+            coarse = np.abs(np.fft.rfft(yw, nfft // ZOOM_STEP, axis=1))
+            fast = _zoom_peaks(coarse, yw, zoom, band, freqs)
         for r, k in enumerate(rows):
-            if not flat[r]:
-                out[k] = _peak(spec[r], freqs, band)
+            if flat[r]:
+                continue
+            f = fast[r]
+            out[k] = _peak(np.abs(np.fft.rfft(yw[r], nfft)), freqs, band) if f is None else f
     return out
 
 
