@@ -24,11 +24,12 @@ from pathlib import Path
 
 # (topic, type, messages per burst, bursts per second, phase in the burst period [s]): the
 # rig's steady rates (issue 15, session 7: the bags of `python bench/e2e.py` at 100 fps,
-# ~1500 msg/s: the sims' 500 Hz states in 50 Hz ticks, their electrical blocks every 60 ms,
+# ~1100 msg/s: the model's 500 Hz states in 50 Hz ticks, the world's at the camera's 100 fps
+# (state_rate_hz), the sims' electrical blocks every 60 ms,
 # /model/joint_states at 50 Hz, the tracker's markers + leaves per frame and its joint states
 # at 50 Hz, 50 ms electrometer blocks, compare_node's 20 Hz metrics and intake reports)
 MIX = (
-    ("/rig/world/state", "leaf_interfaces/msg/HybridState", 10, 50, 0.000),
+    ("/rig/world/state", "leaf_interfaces/msg/HybridState", 1, 100, 0.000),
     ("/rig/world/electrical", "leaf_interfaces/msg/SampleBlock", 4, 15, 0.001),
     ("/model/state", "leaf_interfaces/msg/HybridState", 10, 50, 0.007),
     ("/model/joint_states", "sensor_msgs/msg/JointState", 1, 50, 0.007),

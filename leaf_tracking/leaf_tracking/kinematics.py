@@ -57,26 +57,33 @@ class LeafKinematics:
         self._y0: dict[str, float] = {}
         a_tip = f"{LEAVES[1]}_tip"
         self._a_tip = names.index(a_tip) if a_tip in names else -1
+        # the origin in the rotated frame: the same for every frame
+        self._origin_uv = cal_origin_uv(calibration) if calibration.origin_px is not None else None
 
     def compute(
-        self, x_px: np.ndarray, y_px: np.ndarray, valid: np.ndarray
+        self, x_px: np.ndarray, y_px: np.ndarray, valid: np.ndarray, mm=None
     ) -> tuple[dict[str, LeafPose], float, bool]:
+        """mm: (x_mm, y_mm) of the markers if the caller has them (calibration.to_mm of the
+        same points), else computed here."""
         cal = self.cal
         u, v = cal.rotate_up(x_px, y_px)  # axis-aligned, y up, px
-        xm, ym = cal.to_mm(x_px, y_px)  # NaN without scale/origin
+        xm, ym = cal.to_mm(x_px, y_px) if mm is None else mm  # NaN without scale/origin
+        # Python floats and bools: per-element numpy indexing costs more than the arithmetic
+        # (issue 15: the tracker's per-frame Python at 100-900 fps); the same doubles
+        u, v, xm, ym, ok = u.tolist(), v.tolist(), xm.tolist(), ym.tolist(), valid.tolist()
         poses = {}
         for leaf in LEAVES:
             ix = self._idx[leaf]
-            if leaf not in self.leaves or not all(valid[i] for i in ix):
+            if leaf not in self.leaves or not (ok[ix[0]] and ok[ix[1]] and ok[ix[2]]):
                 poses[leaf] = LeafPose()
                 continue
             b, c, t = ix
             lamina = math.atan2(v[t] - v[b], u[t] - u[b])
             chord = NAN
-            if cal.origin_px is not None:
-                uo, vo = cal.rotate_up(np.array(cal.origin_px[0]), np.array(cal.origin_px[1]))
-                chord = math.atan2(float(v[c] - vo), float(u[c] - uo))
-            xc, yc = float(xm[c]) * 1e-3, float(ym[c]) * 1e-3
+            if self._origin_uv is not None:
+                uo, vo = self._origin_uv
+                chord = math.atan2(v[c] - vo, u[c] - uo)
+            xc, yc = xm[c] * 1e-3, ym[c] * 1e-3
             defl = NAN
             if math.isfinite(yc):
                 y0 = self._y0.setdefault(leaf, yc)
@@ -88,10 +95,16 @@ class LeafKinematics:
             cal.has_scale
             and self._a_tip >= 0
             and LEAVES[0] in self.leaves
-            and valid[self._a_tip]
-            and all(valid[i] for i in nat)
+            and ok[self._a_tip]
+            and all(ok[i] for i in nat)
         ):
-            pts = [(float(xm[i]), float(ym[i])) for i in nat]
-            sep = point_to_polyline((float(xm[self._a_tip]), float(ym[self._a_tip])), pts) * 1e-3
+            pts = [(xm[i], ym[i]) for i in nat]
+            sep = point_to_polyline((xm[self._a_tip], ym[self._a_tip]), pts) * 1e-3
             sep_ok = True
         return poses, sep, sep_ok
+
+
+def cal_origin_uv(cal: Calibration) -> tuple[float, float]:
+    """The origin in rotate_up's frame (as compute did per leaf and frame before)."""
+    uo, vo = cal.rotate_up(np.array(cal.origin_px[0]), np.array(cal.origin_px[1]))
+    return float(uo), float(vo)

@@ -50,7 +50,7 @@ class TrackingSession:
             t_s = self._index / self.fps if self.fps else float("nan")
         m = self.tracker.step(frame, gap=1 + dropped)
         xm, ym = self.config.calibration.to_mm(m.x_px, m.y_px)
-        poses, sep, sep_ok = self.kin.compute(m.x_px, m.y_px, m.valid)
+        poses, sep, sep_ok = self.kin.compute(m.x_px, m.y_px, m.valid, (xm, ym))
         return FrameResult(
             self._index if counter is None else int(counter),
             float(t_s),

@@ -96,3 +96,22 @@ def test_without_origin_only_lamina_angle():
     p = poses["natural"]
     assert p.valid and math.isfinite(p.lamina_angle_rad)
     assert math.isnan(p.chord_angle_rad) and math.isnan(p.y_c_m) and not ok
+
+
+@pytest.mark.parametrize("cal", [Calibration(0.1, (50.0, 200.0), 0.3), Calibration(0.2, None)])
+def test_given_mm_equal_computed_mm(cal):
+    """The session passes the markers' mm (computed once per frame): the same poses, to the
+    bit, as computing them here; lost markers included."""
+    rng = np.random.default_rng(5)
+    a, b = LeafKinematics(NAMES, cal), LeafKinematics(NAMES, cal)
+    for _ in range(50):
+        x, y = rng.uniform(0, 600, 6), rng.uniform(0, 600, 6)
+        valid = rng.uniform(0, 1, 6) > 0.2
+        pa, sa, oka = a.compute(x, y, valid)
+        pb, sb, okb = b.compute(x, y, valid, cal.to_mm(x, y))
+        assert oka == okb and (sa == sb or (math.isnan(sa) and math.isnan(sb)))
+        for leaf in pa:
+            for f in ("lamina_angle_rad", "chord_angle_rad", "x_c_m", "y_c_m", "deflection_m"):
+                va, vb = getattr(pa[leaf], f), getattr(pb[leaf], f)
+                assert va == vb or (math.isnan(va) and math.isnan(vb)), (leaf, f)
+            assert pa[leaf].valid == pb[leaf].valid
