@@ -14,8 +14,8 @@ thread reads them every ``EVENTS_S`` instead of waiting on them.
 
 ``coalesce_s`` (the recorder's: ``RECORDER_COALESCE_S``): after a wake-up the thread sleeps that
 long before it takes, so that one turn takes what arrived meanwhile instead of one wake-up,
-wait-set rebuild and rmw wait per burst (the rig's publishers send ~1500 messages/s in
-~400-600 separate bursts: the sims' ticks, the tracker's three messages per frame, blocks,
+wait-set rebuild and rmw wait per burst (the rig's publishers send ~1100 messages/s in
+~450 separate bursts: the sims' ticks, the tracker's two or three messages per frame, blocks,
 diagnostics). The messages wait in their subscriptions' queues (depth 1000 for the recorder);
 reception times come from the middleware, so the bag is unchanged. A turn that found a
 backlog (a subscription drained ``DRAIN`` messages) does not sleep. 0 (the default, and
