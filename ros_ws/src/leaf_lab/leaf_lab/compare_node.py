@@ -75,10 +75,15 @@ TICK_SHARE = 0.5
 # /compare/intake (its counts, for a recorder; the final one at the stop) and /diagnostics are
 # published at most this often, not with every window: at the bench's 20 windows/s the two
 # (the counts asking the graph for each input's publishers) took a fifth of the tick's time.
-# /diagnostics goes out at once when its level, the electrometer's state or the late events
-# change.
+# /diagnostics goes out at once when its level, the electrometer's state, the late events or
+# the ticks left out (TICK_SHARE) change.
 INTAKE_PERIOD_S = 1.0
 DIAG_PERIOD_S = 0.5
+# after a wake-up the intake thread waits this long and then takes what every input has (one
+# turn for a burst of states, frames and blocks instead of a wake-up per message; leaf_bag
+# intake's coalesce_s, the recorder's is 10 ms): at most this much later in a window, against a
+# metric latency of ~60 ms
+INTAKE_COALESCE_S = 0.005
 
 
 def config_json(cfg: CompareConfig, quantity: str) -> str:
@@ -201,7 +206,7 @@ class CompareNode(Node):
         # the data still while a window is computed.
         self._lock = threading.Lock()
         self._takers: dict = {}
-        self._thread = IntakeThread(self.context, self._record)
+        self._thread = IntakeThread(self.context, self._record, coalesce_s=INTAKE_COALESCE_S)
         group = IntakeGroup()
         for cls, topic, take, raw in subs:
             events = SubscriptionEventCallbacks(
@@ -365,7 +370,8 @@ class CompareNode(Node):
             elif self._electrometer_said == "stale":
                 self.get_logger().info("electrometer back: electrical terms computed again")
             self._electrometer_said = state
-        said = (level, state, late)  # not the text: it holds the seconds behind
+        # not the text (it holds the seconds behind); ticks left out are said at once
+        said = (level, state, late, self.skipped_ticks)
         if said != self._diag_said or now - self._diag_at >= DIAG_PERIOD_S:
             self._diag_at, self._diag_said = now, said
             self._diag.publish(level, text, values, stamp=msg.header.stamp)

@@ -95,7 +95,7 @@ def _slope(t: np.ndarray, y: np.ndarray) -> float:
     return float(np.dot(tc, y - y.mean()) / np.dot(tc, tc))
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=64)
 def _spectrum_plan(n: int, dt: float, f_min: float, f_max: float):
     """What a spectrum of n samples reuses (window lengths repeat from tick to tick): the Hann
     window, the padded length, the frequencies and the band's bins."""
@@ -156,7 +156,7 @@ ZOOM_STEP = 4  # 8x bins per 2x bin
 ZOOM_REL = 0.9
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=64)
 def _zoom_plan(n: int, dt: float, f_min: float, f_max: float):
     """The 2x grid's bins of each part of the 8x spectrum of n samples, and the tables of the
     direct 8x evaluation (None when the band is too close to the spectrum's ends for it)."""
@@ -175,15 +175,27 @@ def _zoom_plan(n: int, dt: float, f_min: float, f_max: float):
     if below.stop <= 1 and above.start >= len(k):
         return None
     band_2x = slice(int(j_in[0]), int(j_in[-1]) + 1)
+    twiddle, steps, table = _direct_tables(nfft)
+    for a in (j_in, j_edge):
+        a.flags.writeable = False
+    return j_in, band_2x, below, above, j_edge, twiddle, steps[:n], table[:n]
+
+
+@lru_cache(maxsize=4)
+def _direct_tables(nfft: int):
+    """The 8x grid's twiddles W^m = exp(-2 pi i m / nfft) and, for the direct bins, W^(q n) for
+    q = 0..8 and every sample n of the longest series this grid serves (nfft / 8 of them; a
+    shorter series uses the first rows): per grid, not per series length, since the window's
+    length changes from tick to tick (a plan per length was rebuilt at most ticks live)."""
     twiddle = np.exp(-2j * np.pi * np.arange(nfft) / nfft)
-    steps = np.arange(n)
-    # W^(q n) for the 9 bins, as the right factor of one product (n x 9)
+    steps = np.arange(nfft // 8)
+    # as the right factor of one product (n x 9)
     table = np.ascontiguousarray(
         twiddle[(np.arange(2 * ZOOM_STEP + 1)[:, None] * steps[None, :]) % nfft].T
     )
-    for a in (j_in, j_edge, twiddle, steps, table):
+    for a in (twiddle, steps, table):
         a.flags.writeable = False
-    return j_in, band_2x, below, above, j_edge, twiddle, steps, table
+    return twiddle, steps, table
 
 
 def _zoom_peaks(coarse: np.ndarray, yw: np.ndarray, zoom, band: np.ndarray, freqs) -> list:
