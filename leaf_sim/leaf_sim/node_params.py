@@ -156,6 +156,14 @@ PARAMS: dict[str, Param] = {
         dynamic=True,
     ),
     "wind_topic": Param("/wind", "leaf_interfaces/WindSpeed topic used when wind_source=topic"),
+    "electrical": Param(
+        "teng",
+        "/model/electrical: teng = the predicted charge, voltage and current blocks and the "
+        "gap that drives them, contact events with their charge, energy and peak current; "
+        "gap = the gap blocks only (no TENG here: the rig's world, whose TENG is the virtual "
+        "6517B's), contact events without those figures (NaN)",
+        choices=("teng", "gap"),
+    ),
     # predicted electrical output: the virtual electrometer's TENG parameters (names, defaults)
     "area_m2": Param(5e-4, "TENG contact area S [m^2]", 1e-8, 1.0),
     "sigma_c_m2": Param(1.8e-6, "tribo-charge density sigma [C/m^2]", 1e-9, 1e-2),

@@ -5,7 +5,8 @@ first grid sample at or after each 1/state_rate_hz, leaf_sim.state_rate), /model
 (sensor_msgs/JointState, for display: at joint_states_rate_hz, while something subscribes),
 /model/contacts (ContactEvent, with the predicted charge/energy), /model/electrical
 (SampleBlocks: the TENG's charge, voltage into load_ohm and current, leaf_sim.electrical, and the
-gap that drives it, quantity "gap"; one block per quantity per electrical_block_s) and
+gap that drives it, quantity "gap"; one block per quantity per electrical_block_s; with
+electrical:=gap the gap blocks alone, no TENG: the rig's world) and
 /diagnostics. `realtime:=true` locks model time to the node
 clock (sim time under use_sim_time); `realtime:=false` runs `duration_s` of model time as fast
 as possible and exits.
@@ -91,6 +92,8 @@ class SimNode(Node):
         self.teng = PredictedTeng(
             teng, dt_s=self.p["model_dt_s"], window_s=self.p["charge_window_s"]
         )
+        # electrical:=gap (the rig's world): no TENG here, the gap blocks only
+        self._predict = self.p["electrical"] == "teng"
         self._pending = []  # model events waiting for their charge window to be computed
         self.n_el = 0  # electrical samples published since the start / reset
         # electrical rows of several ticks, published as one block per electrical_block_s
@@ -219,16 +222,12 @@ class SimNode(Node):
             gap = cols["lamina_gap_mean_m"].copy()
             if not self.sim.flexible:
                 gap[cols["laminae_in_contact"]] = 0.0
-            block = self.teng.feed(cols["t_s"], gap)
-            self._el.add(
-                block.t_s,
-                {
-                    "charge_c": block.charge_c,
-                    "current_a": block.current_a,
-                    "voltage_v": block.voltage_v,
-                    "gap": gap,
-                },
-            )
+            if self._predict:
+                block = self.teng.feed(cols["t_s"], gap)
+                rows = {"charge_c": block.charge_c, "current_a": block.current_a}
+                self._el.add(cols["t_s"], {**rows, "voltage_v": block.voltage_v, "gap": gap})
+            else:  # electrical:=gap (the rig's world): the virtual 6517B's TENG input only
+                self._el.add(cols["t_s"], {"gap": gap})
             self._publish_electrical()
         self._pending += events
         self._flush_events()
@@ -260,9 +259,10 @@ class SimNode(Node):
             return
         t_s, c = got
         t0, frame = self.t0.nanoseconds, self.p["frame_id"]
-        block = Block(t_s, c["charge_c"], c["current_a"], c["voltage_v"])
-        for msg in sample_blocks(block, t0, frame, self.n_el, period):
-            self.pub_el.publish(msg)
+        if self._predict:
+            block = Block(t_s, c["charge_c"], c["current_a"], c["voltage_v"])
+            for msg in sample_blocks(block, t0, frame, self.n_el, period):
+                self.pub_el.publish(msg)
         # the gap itself (quantity "gap", m): what the rig's virtual 6517B integrates its
         # TENG from, as blocks rather than from 500 states/s (a starved virtual_electrometer
         # took them seconds late: leaf_electrometer docs)
@@ -285,15 +285,16 @@ class SimNode(Node):
 
     def _flush_events(self, final: bool = False) -> None:
         """Publish the events whose charge window has been computed (all of them when final:
-        a window reaching past the run's end gets NaN figures)."""
+        a window reaching past the run's end gets NaN figures; with electrical:=gap at once,
+        without figures)."""
         t0, frame = self.t0.nanoseconds, self.p["frame_id"]
-        while self._pending and (final or self.teng.ready(self._pending[0].t_s)):
+        ready = self.teng.ready if self._predict else lambda _t: True
+        while self._pending and (final or ready(self._pending[0].t_s)):
             ev = self._pending.pop(0)
             self.n_events += 1
+            figures = self.teng.event(ev.t_s) if self._predict else None
             self.pub_ev.publish(
-                event_msg(
-                    ev, t0, frame, self.n_events, self.teng.event(ev.t_s), self.p["load_ohm"]
-                )
+                event_msg(ev, t0, frame, self.n_events, figures, self.p["load_ohm"])
             )
 
     # -- wind topic, services, diagnostics -------------------------------------------------

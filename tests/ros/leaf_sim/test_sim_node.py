@@ -423,15 +423,18 @@ def test_flexible_live_run_publishes_shapes(rclpy_node, start_process):
 def test_state_rate_below_the_grid_sends_fewer_states_and_keeps_the_grid(
     rclpy_node, start_process
 ):
-    """state_rate_hz (the rig's world: the camera's fps) thins /model/state only: the
-    electrical blocks (the virtual 6517B's gap) keep every 500 Hz grid sample."""
-    from leaf_interfaces.msg import HybridState, SampleBlock
+    """state_rate_hz (the rig's world: the camera's fps) thins /model/state only: the gap
+    blocks (the virtual 6517B's TENG input) keep every 500 Hz grid sample. electrical:=gap
+    (the rig's world too): only those blocks, contact events without the TENG's figures."""
+    from leaf_interfaces.msg import ContactEvent, HybridState, SampleBlock
 
-    states, blocks = [], []
+    states, blocks, events = [], [], []
     _collect(rclpy_node, HybridState, "/model/state", states, depth=5000)
     _collect(rclpy_node, SampleBlock, "/model/electrical", blocks, depth=5000)
+    _collect(rclpy_node, ContactEvent, "/model/contacts", events)
     args = ["realtime:=false", "duration_s:=1.0", "rate_hz:=500.0", "state_rate_hz:=100.0"]
     args += ["fast_chunk_s:=0.02", "wait_for_subscribers_s:=30.0", "joint_states_rate_hz:=0.0"]
+    args += ["mu:=0.6", "wind_speed:=5.0", "electrical:=gap"]  # an impact at t = 0.986 s
     proc = start_process([str(EXE), "--ros-args", *[x for a in args for x in ("-p", a)]])
     assert rclpy_node.spin_until(lambda: proc.p.poll() is not None, timeout=60), proc.output()
     assert proc.p.returncode == 0, proc.output()
@@ -439,6 +442,8 @@ def test_state_rate_below_the_grid_sends_fewer_states_and_keeps_the_grid(
     # the grid samples 0, 5, 10, ... (t = 0, 10, 20 ms): 101 of the 501
     t_model = np.array([m.t_model_s for m in states])
     np.testing.assert_allclose(t_model, np.arange(101) * 0.01, atol=1e-12)
-    gap = [b for b in blocks if b.quantity == "gap"]
-    assert sum(len(b.values) for b in gap) == 501
-    assert all(b.sample_period_s == pytest.approx(0.002) for b in gap)
+    assert {b.quantity for b in blocks} == {"gap"}
+    assert sum(len(b.values) for b in blocks) == 501
+    assert all(b.sample_period_s == pytest.approx(0.002) for b in blocks)
+    impacts = [e for e in events if e.kind == ContactEvent.IMPACT]
+    assert impacts and all(math.isnan(e.charge_c) and math.isnan(e.energy_j) for e in impacts)

@@ -55,6 +55,10 @@ launch:
     # any fps); the 500 Hz grid stays in the gap blocks the virtual 6517B reads. The other
     # 400 states/s went only to the recorder (~5 % of a core in the world; docs/rig.md)
     - {name: state_rate_hz, value: "$(eval 'float($(var camera_fps))')"}
+    # only the gap blocks: the virtual 6517B integrates the TENG from them itself (its
+    # /virtual_electrometer/truth has the charge per contact); the world's own TENG prediction
+    # was read by nobody but the recorder (/rig/world/contacts then without charge figures)
+    - {name: electrical, value: gap}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
@@ -85,6 +89,10 @@ launch:
     # any fps); the 500 Hz grid stays in the gap blocks the virtual 6517B reads. The other
     # 400 states/s went only to the recorder (~5 % of a core in the world; docs/rig.md)
     - {name: state_rate_hz, value: "$(eval 'float($(var camera_fps))')"}
+    # only the gap blocks: the virtual 6517B integrates the TENG from them itself (its
+    # /virtual_electrometer/truth has the charge per contact); the world's own TENG prediction
+    # was read by nobody but the recorder (/rig/world/contacts then without charge figures)
+    - {name: electrical, value: gap}
     remap:
     - {from: /model/state, to: /rig/world/state}
     - {from: /model/joint_states, to: /rig/world/joint_states}
