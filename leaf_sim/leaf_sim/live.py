@@ -60,6 +60,7 @@ class LiveSim:
         self._k = -1  # last grid index published
         self._invalid_reason = ""  # sticky until reset: set at the first invalid state
         self._t_valid = -math.inf  # last published grid time still valid
+        self._pair_cache = None  # (pair, levers, validity ranges)
 
     @property
     def t_s(self) -> float:
@@ -103,6 +104,15 @@ class LiveSim:
             )
         return out, events
 
+    def _of_pair(self, pair: PairParams):
+        """The levers and validity ranges of the stepper's pair, computed again only when the
+        pair is another one (a mu or kappa set replaces it: PairParams is frozen)."""
+        cached = self._pair_cache
+        if cached is None or cached[0] is not pair:
+            levers = np.array([pair.natural.lever_m, pair.artificial.lever_m])
+            self._pair_cache = cached = (pair, levers, validity.ranges(pair))
+        return cached[1], cached[2]
+
     def due_columns(self, t_model_s: float) -> tuple[dict, list[ContactEventData]]:
         """As due(), as arrays (one row per grid sample; pair fields (N, 2)) without a Python
         object per sample: the offline node publishes ~10^4-10^5 states per second this way.
@@ -119,14 +129,13 @@ class LiveSim:
         self._k = k_end if self.stepper.status == "ok" else self._k + n
         if n == 0:
             return {}, events
-        pair = self.stepper.pair
-        levers = np.array([pair.natural.lever_m, pair.artificial.lever_m])
+        levers, ranges = self._of_pair(self.stepper.pair)
         gam = arrays["gamma"]
         pen = np.maximum(gam[:, 0] - gam[:, 1], 0.0)  # Eq. 3: A must stay above N
         gap = arrays["gap_m"]
         valid = np.full(n, not self._invalid_reason)
         if not self._invalid_reason:
-            bad, why = validity.first_invalid(arrays["phi"], validity.ranges(pair))
+            bad, why = validity.first_invalid(arrays["phi"], ranges)
             if bad is not None:
                 valid[bad:] = False
                 self._invalid_reason = f"since t = {arrays['t_s'][bad]:.4f} s: {why}"
