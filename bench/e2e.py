@@ -1,7 +1,8 @@
 """End-to-end latency and CPU of the whole virtual wind test (issue 8).
 
 Runs `ros2 launch leaf_lab virtual_wind_test.launch.yaml world_like_model:=true` on a private
-domain (world + model sim_node at 500 Hz, virtual camera at --camera-fps, tracker, virtual
+domain (world + model sim_node at 500 Hz; the world's states sent at the camera's fps, its
+500 Hz grid in the gap blocks; virtual camera at --camera-fps, tracker, virtual
 electrometer + driver, compare_node, recorder) and measures, on the steady part of the run:
 
 * latency of a metric: for each /compare/metrics message, its receive time (wall clock of this
@@ -264,8 +265,9 @@ def _measure(a, launch: subprocess.Popen, out: Path) -> int:
         return 1
     lm, lt = np.array(lat_metric), np.array(lat_meas)
     print(
-        f"rig: world/model 500 Hz, camera {a.camera_fps:g} fps requested, 560x560; compare "
-        f"rate {a.rate_hz:g} Hz, settle {a.settle_s:g} s; {t1 - t0:.1f} s measured"
+        f"rig: world/model 500 Hz (world states at the camera's fps), camera "
+        f"{a.camera_fps:g} fps requested, 560x560; compare rate {a.rate_hz:g} Hz, settle "
+        f"{a.settle_s:g} s; {t1 - t0:.1f} s measured"
     )
     print(
         f"tracked {fps:.0f} fps achieved (tracker diagnostics: fps {diag.get('fps')}, dropped "
