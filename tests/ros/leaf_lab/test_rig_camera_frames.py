@@ -14,11 +14,13 @@ pytestmark = pytest.mark.ros
 T0_NS = 1_765_000_000_123_456_789  # a wall-clock t0 that is not a multiple of any period
 
 
-def _frames(fps: float, t_model_s: np.ndarray) -> list[int]:
-    """Stamps [ns] of the frames VirtualCamera._on_camera_state renders from these states."""
+def _frames(fps: float, t_model_s: np.ndarray, said: list | None = None) -> list[int]:
+    """Stamps [ns] of the frames VirtualCamera._on_camera_state renders from these states
+    (its console warnings appended to `said`)."""
     from leaf_lab.rig.camera_render import LeafPose
     from leaf_lab.rig.start_sequence import StartSequence
     from leaf_lab.rig.state_cdr import CameraState
+    from leaf_lab.rig.state_spacing import StateSpacing
     from leaf_lab.rig.virtual_camera_node import VirtualCamera
 
     out: list[int] = []
@@ -31,6 +33,8 @@ def _frames(fps: float, t_model_s: np.ndarray) -> list[int]:
         _subscribed=lambda: True,
         _calibration_written=True,
         _publish=lambda stamp_ns, angles: out.append(stamp_ns),
+        _spacing=StateSpacing(),
+        get_logger=lambda: SimpleNamespace(warning=(said if said is not None else []).append),
     )
     pose = LeafPose(-0.2, -0.3, (), ())
     for t in t_model_s:
@@ -48,8 +52,11 @@ def test_states_at_the_camera_fps_give_the_frames_of_every_grid_state(fps):
     for a in range(0, grid.size, 10):  # sim_node's 20 ms ticks
         rows = picker.rows(grid[a : a + 10])
         sent += list(grid[a : a + 10] if rows is None else grid[a : a + 10][rows])
-    full = _frames(fps, grid)
+    said: list[str] = []
+    full = _frames(fps, grid, said)
     assert len(full) > 300
     assert _frames(fps, np.array(sent)) == full
+    # above the world's 500 Hz grid: one frame per state, and the camera says so (once)
+    assert len(said) == (1 if fps > 500 else 0), said
     if fps <= 500:  # nothing sent that is not rendered
         assert len(sent) == len(full)

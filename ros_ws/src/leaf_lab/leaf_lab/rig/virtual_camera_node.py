@@ -47,6 +47,7 @@ from leaf_lab.rig.errors import RigError
 from leaf_lab.rig.image_out import ImageSerializer
 from leaf_lab.rig.start_sequence import AWAIT_SUBSCRIBER, IDLE, StartSequence
 from leaf_lab.rig.state_cdr import CameraState, read_camera_state
+from leaf_lab.rig.state_spacing import StateSpacing
 from leaf_tracking.dds_profile import use_large_frame_profile
 from leaf_tracking.synthetic import compile_kernels, render_on_one_thread
 
@@ -198,6 +199,7 @@ class VirtualCamera(Node):
         self._ignore_before_ns = -math.inf
         self.renderer = renderer_from(self.p.values)
         self._next_t = -math.inf
+        self._spacing = StateSpacing()
         self._calibration_written = False
         self.frames = 0
         self.unwatched = 0  # frames due while nothing subscribed to the images (not rendered)
@@ -268,6 +270,9 @@ class VirtualCamera(Node):
         if not publish:
             self._next_t = -math.inf
             return
+        sparse = self._spacing.frame(t, round(1e9 / self.p["fps"]))
+        if sparse:
+            self.get_logger().warning(sparse)
         self._publish(t, angles)
 
     def _publish(self, stamp_ns: int, angles) -> None:
@@ -305,6 +310,7 @@ class VirtualCamera(Node):
         )
 
     def _reset_world(self) -> None:
+        self._spacing.reset()
         grid = self.p["reset_grid_s"]
         if grid <= 0:
             self._call_resets()
