@@ -33,6 +33,9 @@ Each figure comes with a baseline measured in the same process:
                  with the bounds of a 600 s window (probes every 12.5 ms, 0.1 s buckets:
                  6000 lower and 6000 upper bounds): arrays from lists and a hull over every
                  bound (as before) over the cached chunk hulls and array views, median
+  ring_transfer_ratio  one ring read of the defaults (~94 kB over loopback from the virtual
+                 6517B) through the transport, CPU: pyvisa-py's 4 kB socket reads in 20 kB
+                 chunks (before) over the transport's RECV_CHUNK, alternating, median of 60
   chain_code_ratio  CPU of the chain in this process (as chain_cpu_ratio) with the default
                  settings, the previous code (every ring number read, readings integrated
                  one by one) over the current, alternating
@@ -346,6 +349,29 @@ def bench_clock_fit(window_s: float = 600.0, fits: int = 40) -> tuple[float, flo
     return statistics.median(old), statistics.median(new)
 
 
+def bench_ring_transfer(reads: int = 60) -> tuple[float, float]:
+    """(old, new) CPU seconds per ring read of a full 4 s ring at 2 ms through the transport."""
+    from leaf_electrometer.transport import RECV_CHUNK, VisaTransport
+
+    signal = VirtualSignal(flapping_gap())
+    inst = Virtual6517B(signal)
+    inst.handle(":SYST:ZCH OFF;:SENS:FUNC 'VOLT'")
+    inst.buffer = inst._format_many(np.full(2000, -1.5e-3), np.arange(2000) * 0.002, 4000)
+    old, new = [], []
+    with ScpiServer(inst.handle, port=0) as srv:
+        t = VisaTransport(f"TCPIP::127.0.0.1::{srv.port}::SOCKET")
+        session = t._inst.visalib.sessions[t._inst.session]
+        for _ in range(reads):
+            for size, chunk, out in ((4096, 20 * 1024, old), (RECV_CHUNK, RECV_CHUNK, new)):
+                session.max_recv_size, t._inst.chunk_size = size, chunk
+                t0 = time.thread_time()
+                reply = t.query(":TRAC:DATA?")
+                out.append(time.thread_time() - t0)
+                assert reply.count("RDNG#") == 2000
+        t.close()
+    return statistics.median(old), statistics.median(new)
+
+
 def bench_chain_code(rounds: int = 2, run_s: float = 6.0) -> tuple[float, float, float, float]:
     """(old code CPU, new code CPU [cores], old delay, new delay [s]), default settings."""
     old_cpu, new_cpu, old_d, new_d = [], [], [], []
@@ -426,6 +452,11 @@ def main() -> None:
         f"clock fit: refit with 600 s of bounds {c_fit_old * 1e3:.2f} ms CPU over every bound, "
         f"{c_fit_new * 1e3:.2f} ms with the cached chunk hulls, ratio {c_fit_old / c_fit_new:.1f}"
     )
+    x_old, x_new = bench_ring_transfer()
+    print(
+        f"ring transfer: one ring read (~94 kB) {x_old * 1e3:.2f} ms CPU in 4 kB socket reads, "
+        f"{x_new * 1e3:.2f} ms in the transport's chunks, ratio {x_old / x_new:.1f}"
+    )
     k_old, k_new, kd_old, kd_new = bench_chain_code()
     print(
         f"chain code: CPU {k_old * 100:.1f} % of a core with the previous code, "
@@ -443,7 +474,7 @@ def main() -> None:
         f"chain_cpu_ratio={c_old / c_new:.2f} chain_delay_ms={d_new * 1e3:.0f} "
         f"intake_ratio={one / block:.0f} ring_read_ratio={ring_ratio:.1f} "
         f"virtual_fill_ratio={f_old / f_new:.1f} clock_fit_ratio={c_fit_old / c_fit_new:.1f} "
-        f"chain_code_ratio={k_old / k_new:.2f}"
+        f"ring_transfer_ratio={x_old / x_new:.1f} chain_code_ratio={k_old / k_new:.2f}"
     )
 
 

@@ -66,6 +66,9 @@ def check_resource(resource: str) -> None:
         )
 
 
+RECV_CHUNK = 1 << 18  # bytes per socket read: a whole 4 s ring read of the defaults
+
+
 class VisaTransport:
     """A pyvisa resource, e.g. ``GPIB0::27::INSTR``, ``ASRL/dev/ttyUSB0::INSTR``,
     ``TCPIP::192.168.0.20::1234::SOCKET`` (GPIB-Ethernet or serial-Ethernet adapter)."""
@@ -103,10 +106,18 @@ class VisaTransport:
             # pyvisa-py leaves Nagle on and its VI_ATTR_TCPIP_NODELAY setter raises
             # UnknownAttribute (pyvisa-py 0.8): a write after a write then waits for the peer's
             # delayed ACK (~40 ms on Linux), smearing trigger timing. Set it on the socket.
-            sock = getattr(inst.visalib.sessions.get(inst.session), "interface", None)
+            session = inst.visalib.sessions.get(inst.session)
+            sock = getattr(session, "interface", None)
             if isinstance(sock, socket.socket):
                 sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 sock.setsockopt(socket.SOL_SOCKET, socket.SO_KEEPALIVE, 1)
+            # pyvisa-py's socket session takes 4 kB per recv and scans all it holds for the
+            # terminator after each, in reads of the resource's chunk_size (20 kB): a ring read
+            # of the defaults (~94 kB) cost 0.3 ms CPU, 0.12 ms in larger chunks. Only how the
+            # same bytes come off the socket changes (a reply still ends at the terminator)
+            if isinstance(getattr(session, "max_recv_size", None), int):
+                session.max_recv_size = max(session.max_recv_size, RECV_CHUNK)
+            inst.chunk_size = max(inst.chunk_size, RECV_CHUNK)
         if resource.upper().startswith("ASRL"):
             from pyvisa import constants
 

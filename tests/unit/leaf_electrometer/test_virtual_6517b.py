@@ -200,3 +200,30 @@ def test_the_batched_buffer_fill_gives_the_per_reading_readings(func, adis):
         vb = np.array([float(x[:13]) for x in b[0::3]])
         assert [x[13:] for x in a[0::3]] == [x[13:] for x in b[0::3]]  # status + unit
         assert va == pytest.approx(vb, rel=2e-6, abs=1e-15)  # the print's 7th digit at most
+
+
+def test_a_ring_read_comes_off_the_socket_in_few_reads(make_rig):
+    """A ring read of the defaults (~94 kB) arrives whole, in one or two of pyvisa-py's
+    session reads (it took five of 20 kB, each five 4 kB recvs with a scan of everything
+    held for the terminator: 0.3 ms CPU per poll, 0.12 ms now); the next reply follows
+    intact."""
+    from leaf_electrometer.transport import VisaTransport
+
+    rig = make_rig()
+    inst = rig.instrument
+    inst.handle(":SYST:ZCH OFF;:SENS:FUNC 'VOLT'")
+    with inst.lock:  # a full 4 s ring at 2 ms, as after 4 s of a running ring
+        t_k = np.arange(2000) * 0.002
+        inst.buffer = inst._format_many(np.full(2000, -1.5e-3), t_k + inst.t_zero, 4000)
+    t = VisaTransport(rig.resource)
+    try:
+        session = t._inst.visalib.sessions[t._inst.session]
+        reads = []
+        read = session.read
+        session.read = lambda count: reads.append(count) or read(count)
+        reply = t.query(":TRAC:DATA?")
+        assert len(reply) > 80_000 and reply.count("RDNG#") == 2000 and not reply.endswith(",")
+        assert len(reads) <= 2
+        assert t.query("*IDN?").startswith("KEITHLEY")
+    finally:
+        t.close()
