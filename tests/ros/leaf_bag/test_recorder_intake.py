@@ -206,3 +206,36 @@ def test_coalescing_takes_what_arrives_during_the_sleep_in_one_turn(rclpy_contex
         node.destroy_node()
     got = [deserialize_message(m.data, String).data for m in BagReader(tmp_path / "co").messages()]
     assert sorted(got, key=int) == [str(i) for i in range(11)]
+
+
+def test_a_turn_that_took_a_flood_is_not_followed_by_a_sleep(rclpy_context, tmp_path):
+    """After a turn that took FLOOD_TURN messages or more the thread takes without sleeping
+    (under a flood the sleeps cut what the recorder keeps up with); after a turn of a few
+    messages it sleeps again."""
+    from rclpy.node import Node
+    from std_msgs.msg import String
+
+    from leaf_bag.intake import FLOOD_TURN
+    from leaf_bag.options import RecordOptions
+    from leaf_bag.recorder_node import Recorder
+
+    node = Node("intake_flood", context=rclpy_context)
+    pub = node.create_publisher(String, "/fl_a", 1000)
+    opts = RecordOptions(output=str(tmp_path / "fl"), topics=["/fl_a"], node_name="intake_fl")
+    rec = Recorder(opts, context=rclpy_context, coalesce_s=1.0)
+    try:
+        assert _until(lambda: (rec._discover(), len(rec.writer.topics) == 1)[1])
+        assert _until(lambda: pub.get_subscription_count() >= 1)
+        time.sleep(0.5)  # matched both ways
+        n = 2 * FLOOD_TURN
+        for i in range(n):  # inside the first wake-up's 1 s sleep
+            pub.publish(String(data=str(i)))
+        assert _until(lambda: rec.writer.meta.message_count == n), rec.writer.meta.message_count
+        assert rec._intake._backlog is True
+        pub.publish(String(data="one"))
+        assert _until(lambda: rec.writer.meta.message_count == n + 1)
+        assert rec._intake._backlog is False  # a turn of one message: the next one sleeps
+    finally:
+        rec.close()
+        rec.destroy_node()
+        node.destroy_node()

@@ -17,9 +17,10 @@ long before it takes, so that one turn takes what arrived meanwhile instead of o
 wait-set rebuild and rmw wait per burst (the rig's publishers send ~1100 messages/s in
 ~450 separate bursts: the sims' ticks, the tracker's two or three messages per frame, blocks,
 diagnostics). The messages wait in their subscriptions' queues (depth 1000 for the recorder);
-reception times come from the middleware, so the bag is unchanged. A turn that found a
-backlog (a subscription drained ``DRAIN`` messages) does not sleep. 0 (the default, and
-compare_node's, whose inputs feed a live latency): no sleep.
+reception times come from the middleware, so the bag is unchanged. The turn after one that
+found a backlog (a subscription drained ``DRAIN`` messages, or ``FLOOD_TURN`` taken in all)
+does not sleep, nor does any while messages come at ``FLOOD_RATE`` or more (a flood). 0 (the
+default, and compare_node's, whose inputs feed a live latency): no sleep.
 
 Destroying a subscription is safe while the thread waits on it: the thread holds each handle
 it waits on (rclpy then defers the destruction), and a subscription is removed from the
@@ -42,6 +43,14 @@ from rclpy.subscription import Subscription
 DRAIN = 256  # messages taken from one subscription per wake-up at most: the others' turn
 WAIT_NS = 200_000_000  # a stop request also wakes the wait (guard condition); this bounds it
 RECORDER_COALESCE_S = 0.01  # the recorder's coalesce_s (module docstring)
+# Above this rate (messages a second taken, over the last FLOOD_WINDOW_S) or after a turn that
+# took FLOOD_TURN messages the load is a flood, not bursts: no coalescing sleep. A recorder
+# that cannot keep up must not also sleep (under a 40 k msg/s flood the 10 ms sleeps cut it to
+# 0.84-0.92 of a bare subscriber, bench/bags.py's ratio; without them 0.98-0.99). The rig's
+# ~1100 messages/s coalesce.
+FLOOD_TURN = 64
+FLOOD_RATE = 5000.0
+FLOOD_WINDOW_S = 0.25
 EVENTS_S = 0.1  # how often the subscriptions' QoS events (lost counts, incompatible QoS) are read
 
 # record(topic, data, info) for every message taken
@@ -75,6 +84,7 @@ class Intake:
         self._record = record
         self._coalesce_s = float(coalesce_s)
         self._backlog = False  # the last turn left messages queued: no coalescing sleep
+        self._rate_t0, self._rate_n, self._flood = time.monotonic(), 0, False
         self.turns = 0  # wake-ups served (bench/bags.py)
         self._sleeping = threading.Event()  # set by stop: ends a coalescing sleep at once
         self._lock = threading.Lock()
@@ -144,6 +154,15 @@ class Intake:
         finally:
             held.close()
 
+    def _flooded(self, n: int) -> bool:
+        """Whether the messages taken over the last FLOOD_WINDOW_S came at FLOOD_RATE or more."""
+        self._rate_n += n
+        now = time.monotonic()
+        if now - self._rate_t0 >= FLOOD_WINDOW_S:
+            self._flood = self._rate_n / (now - self._rate_t0) >= FLOOD_RATE
+            self._rate_t0, self._rate_n = now, 0
+        return self._flood
+
     def _turn(self, state: _Held) -> bool:
         """One wait over the subscriptions, then every ready message taken and recorded;
         False when the thread is to end."""
@@ -158,7 +177,7 @@ class Intake:
             stopping = self._stopping
             ready = self._wait(state, 0)  # from every subscription that has some now
         record, by_pointer = self._record, state.by_pointer
-        backlog = False
+        backlog, n = False, 0
         for pointer in ready:
             take, cls, topic = by_pointer[pointer]
             for _ in range(DRAIN):
@@ -166,9 +185,11 @@ class Intake:
                 if taken is None:
                     break
                 record(topic, taken[0], taken[1])
+                n += 1
             else:
                 backlog = True
-        self._backlog = backlog
+        flood = self._flooded(n)  # counts every turn's messages
+        self._backlog = backlog or n >= FLOOD_TURN or flood
         if stopping:
             return False
         now = time.monotonic()
