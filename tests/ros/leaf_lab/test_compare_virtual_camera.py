@@ -53,6 +53,24 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
         ),
         30.0,
     ), proc.output()
+    # warm-up states (earlier world time) until a frame arrives: the camera then sees this
+    # subscriber and its subscription is matched both ways (on a loaded machine the first
+    # test states went into frames nobody yet received, and 24 of 25 arrived)
+    warm, t_warm = HybridState(), 5.0
+    warm.artificial.phi_rad, warm.natural.phi_rad = -0.2, -0.4
+
+    def warm_up() -> bool:
+        nonlocal t_warm
+        t_warm += 0.005
+        warm.header.stamp.sec, warm.header.stamp.nanosec = divmod(
+            round(t_warm * 1e9), 1_000_000_000
+        )
+        pub.publish(warm)
+        return len(frames) > 0
+
+    assert rclpy_node.spin_until(warm_up, 30.0), proc.output()
+    rclpy_node.spin_until(lambda: False, 0.3)  # the warm-up's last frames
+    frames.clear()
     states = []
     for k in range(100):  # 0.5 s of world at 200 Hz -> 25 frames at 50 fps
         t = 10.0 + k * 0.005
@@ -73,7 +91,15 @@ def test_virtual_camera_renders_world_states(rclpy_node, start_process, tmp_path
         states.append(m)
         pub.publish(m)
         rclpy_node.spin_until(lambda: False, 0.005)
-    assert rclpy_node.spin_until(lambda: len(frames) >= 25, 20.0), (len(frames), proc.output())
+
+    def of_the_test() -> list:  # a late warm-up frame is not one of them
+        return [x for x in frames if x.header.stamp.sec >= 10]
+
+    assert rclpy_node.spin_until(lambda: len(of_the_test()) >= 25, 20.0), (
+        len(of_the_test()),
+        proc.output(),
+    )
+    frames[:] = of_the_test()
     assert len(frames) == 25
     f = frames[3]
     assert (f.encoding, f.width, f.height, f.step, len(f.data)) == (
