@@ -153,6 +153,7 @@ def main() -> None:
     import rclpy
     from builtin_interfaces.msg import Time
     from rclpy.node import Node
+    from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Header
 
@@ -175,7 +176,7 @@ def main() -> None:
             time.sleep(0.05)
         time.sleep(1.0)  # both directions of discovery
         names, rs = results(50)
-        old_msgs, ser = OldMessages(names), ResultSerializer(names)
+        old_msgs, ser = OldMessages(names), ResultSerializer(names, serialize_message)
         pub_m, pub_l, pub_j = pubs
         every = round(100.0 / 50.0)  # joint_states_rate_hz 50 at 100 fps
 

@@ -7,13 +7,14 @@ rig, issue 15); ``publish(bytes)`` does not. So each message is a CDR template (
 cdr_template, the sims' StateSerializer's) whose fields are filled by byte offset: a few us a
 message. The bytes deserialize to exactly the messages built field by field
 (tests/ros/leaf_tracking/test_tracking_ros_convert.py). JointState.position = lamina angle
-[rad] (NaN while a leaf is invalid), as sim_node's JointState.
+[rad] (NaN while a leaf is invalid), as sim_node's JointState. The serializer
+(rclpy.serialization.serialize_message) is passed in, as to leaf_sim's StateSerializer: no
+rclpy here.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from leaf_common.cdr_template import CdrTemplate
@@ -30,12 +31,12 @@ _MAX_FRAME_IDS = 8  # templates kept per frame_id (a camera sends one)
 class _Templates:
     """The three templates of one frame_id."""
 
-    def __init__(self, names: tuple[str, ...], frame_id: str) -> None:
+    def __init__(self, serialize, names: tuple[str, ...], frame_id: str) -> None:
         n = len(names)
         m = TrackedMarkers(markers=[Marker(name=nm) for nm in names])
         m.header.frame_id = frame_id
         self.markers = CdrTemplate(
-            serialize_message,
+            serialize,
             m,
             [f"markers.{i}.{f}" for f in _MARKER_FLOATS for i in range(n)],
             [f"markers.{i}.valid" for i in range(n)],
@@ -46,7 +47,7 @@ class _Templates:
         leaves = TrackedLeaves()
         leaves.header.frame_id = frame_id
         self.leaves = CdrTemplate(
-            serialize_message,
+            serialize,
             leaves,
             [f"{leaf}.{f}" for leaf in ("natural", "artificial") for f in _POSE]
             + ["separation_m"],
@@ -55,14 +56,16 @@ class _Templates:
         )
         js = JointState(name=list(JOINTS), position=[0.0, 0.0])
         js.header.frame_id = frame_id
-        self.joints = CdrTemplate(serialize_message, js, ["position.0", "position.1"])
+        self.joints = CdrTemplate(serialize, js, ["position.0", "position.1"])
 
 
 class ResultSerializer:
-    """The per-frame messages of one marker set as bytes for ``Publisher.publish``."""
+    """The per-frame messages of one marker set as bytes for ``Publisher.publish``; serialize
+    is rclpy.serialization.serialize_message (the templates' layout comes from it)."""
 
-    def __init__(self, names: tuple[str, ...]) -> None:
+    def __init__(self, names: tuple[str, ...], serialize) -> None:
         self._names = tuple(names)
+        self._serialize = serialize
         self._by_frame: dict[str, _Templates] = {}
 
     def _get(self, frame_id: str) -> _Templates:
@@ -70,7 +73,7 @@ class ResultSerializer:
         if t is None:
             if len(self._by_frame) >= _MAX_FRAME_IDS:
                 self._by_frame.clear()
-            t = self._by_frame[frame_id] = _Templates(self._names, frame_id)
+            t = self._by_frame[frame_id] = _Templates(self._serialize, self._names, frame_id)
         return t
 
     def markers(self, r: FrameResult, sec: int, nanosec: int, frame_id: str) -> bytes:

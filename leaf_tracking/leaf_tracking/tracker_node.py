@@ -17,6 +17,7 @@ from dataclasses import replace
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image, JointState
 
 from leaf_common import topics
@@ -60,7 +61,7 @@ class TrackerNode(Node):
         self._pub_d = self.create_publisher(Image, topics.TRACKING_DEBUG_IMAGE, qos.DEBUG_IMAGE)
         self._diag = Diagnostics(self, "camera")
         self._last_result = None
-        self._msgs = rc.ResultSerializer(self._cfg.names)
+        self._msgs = rc.ResultSerializer(self._cfg.names, serialize_message)
         self.create_timer(self.p["diagnostics_period_s"], self._diagnose)
         self._thread = None
         self._stop = threading.Event()

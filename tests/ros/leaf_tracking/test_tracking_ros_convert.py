@@ -95,7 +95,7 @@ def test_serialized_messages_equal_fresh_ones(calibrated):
     cal = Calibration(mm_per_px=0.1, origin_px=(60.0, 120.0)) if calibrated else Calibration()
     cfg = TrackerConfig(tuple(MarkerSpec(n, *truths[0][n]) for n in names), cal, fps=900.0)
     session = TrackingSession(cfg)
-    ser = rc.ResultSerializer(cfg.names)
+    ser = rc.ResultSerializer(cfg.names, serialize_message)
     rng = np.random.default_rng(0)
     for k, t in enumerate(truths):
         if k >= 2:
